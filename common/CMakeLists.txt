@@ -1,0 +1,26 @@
+# The portable C11 core: one source compiled as double (_f64), float (_f32) and Q16.16 (_q16).
+# The Cortex-M builds (cmake/toolchains/) reuse this file with ENDLESS_FORMATS set.
+set(ENDLESS_FORMATS "f64;f32;q16" CACHE STRING "Number formats of the core to build")
+
+add_library(endless_base STATIC src/status.c src/names.c src/q16.c)
+add_library(endless::base ALIAS endless_base)
+target_include_directories(endless_base PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_compile_definitions(endless_base PUBLIC ENDLESS_MAX_CABLES=${ENDLESS_MAX_CABLES})
+endless_target_flags(endless_base)
+
+set(ENDLESS_CORE_SOURCES src/linalg.c src/model.c src/kinematics.c src/forces.c)
+foreach(fmt IN LISTS ENDLESS_FORMATS)
+  string(TOUPPER ${fmt} FMT)
+  add_library(endless_core_${fmt} STATIC ${ENDLESS_CORE_SOURCES})
+  add_library(endless::core_${fmt} ALIAS endless_core_${fmt})
+  target_compile_definitions(endless_core_${fmt} PRIVATE ENDLESS_FMT_${FMT})
+  target_link_libraries(endless_core_${fmt} PUBLIC endless_base)
+  if(NOT fmt STREQUAL "q16")
+    find_library(ENDLESS_LIBM m)
+    if(ENDLESS_LIBM)
+      target_link_libraries(endless_core_${fmt} PUBLIC ${ENDLESS_LIBM})
+    endif()
+  endif()
+  endless_target_flags(endless_core_${fmt})
+endforeach()

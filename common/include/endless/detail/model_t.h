@@ -1,0 +1,18 @@
+/* Template of endless/model.h (see detail/tmpl.h). */
+
+typedef struct {
+    uint8_t m;                                 /* cables */
+    ENDLESS_S base[ENDLESS_MAX_CABLES][3];     /* a_i, world frame [m] */
+    ENDLESS_S platform[ENDLESS_MAX_CABLES][3]; /* b_i, platform frame [m] */
+    ENDLESS_S f_min[ENDLESS_MAX_CABLES];       /* [N], >= 0 */
+    ENDLESS_S f_max[ENDLESS_MAX_CABLES];       /* [N], >= f_min */
+} ENDLESS_T(model);
+
+/* Validate a model: m in [ENDLESS_MIN_CABLES, ENDLESS_MAX_CABLES]; every coordinate finite
+ * with |x| <= ENDLESS_MODEL_MAX_COORD_M; 0 <= f_min <= f_max <= ENDLESS_MODEL_MAX_FORCE_N,
+ * f_max > 0; no two cables with both anchors coincident. fault (may be NULL) names the
+ * first failure. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL model, or m out of range),
+ * ENDLESS_E_NONFINITE, ENDLESS_E_RANGE, ENDLESS_E_SINGULAR (duplicate cable).
+ * Start-up or host; O(m^2). */
+endless_status_t ENDLESS_N(model_validate)(const ENDLESS_T(model) *model,
+                                           endless_model_fault_t *fault);

@@ -1,0 +1,49 @@
+/* Force distribution: closed form (CF), improved closed form (ICF) and verification.
+ *
+ * CF (eq. 4): f = f_m - A (A^T A)^-1 (w + A^T f_m), f_m = (f_min + f_max) / 2, solved with
+ * a 6x6 Cholesky factor of A^T A; feasible when every f_i is within its bounds.
+ * ICF (the paper's "advanced closed form"): while a force is out of bounds, clamp the worst
+ * violator to its bound, move its contribution into the wrench, drop it and solve again on
+ * the remaining cables. It fails when fewer than 6 cables remain, when the reduced A^T A
+ * loses rank (rank check of the Cholesky factor), or when the equilibrium residual of the
+ * result exceeds its tolerance: a least-squares answer that satisfies the bounds but not
+ * A^T f + w = 0 is never accepted. At most m - 6 + 1 solves.
+ *
+ * Internally forces are solved scaled by 2^-s with 2^s >= max f_max (data->f_shift), so that
+ * in the q16 build sums over the cables stay far inside Q16.16; outputs are in newtons.
+ * Scaled bounds are rounded inwards, so q16 results never leave [f_min, f_max]. */
+#ifndef ENDLESS_FORCES_H
+#define ENDLESS_FORCES_H
+
+#include <stdint.h>
+
+#include "endless/config.h"
+#include "endless/kinematics.h"
+#include "endless/scalar.h"
+#include "endless/status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Why a distribution was rejected. */
+typedef enum {
+    ENDLESS_FD_OK = 0,
+    ENDLESS_FD_BOUNDS,   /* CF: a force outside its bounds */
+    ENDLESS_FD_TOO_FEW,  /* ICF: fewer than 6 free cables remain */
+    ENDLESS_FD_RANK,     /* the (reduced) A^T A lost rank: rank check of the Cholesky factor */
+    ENDLESS_FD_RESIDUAL, /* the result violates equilibrium beyond the residual tolerance */
+    ENDLESS_FD_NUMERIC   /* overflow or non-finite intermediate (status says which) */
+} endless_fd_reason_t;
+
+/* Short name of a reason ("bounds", "rank", ...); never NULL. */
+const char *endless_fd_reason_str(endless_fd_reason_t reason);
+
+#define ENDLESS_TEMPLATE "endless/detail/forces_t.h"
+#include "endless/detail/instantiate.h"
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,53 @@
+/* Private: float format of sc.h. */
+#include <math.h>
+
+#define ENDLESS_SFX _f32
+#define ENDLESS_S endless_f32_t
+#define ENDLESS_A endless_acc_f32_t
+
+typedef float sc_t;
+typedef float acc_t;
+
+/* compile-time constant from a literal */
+#define SC_C(x) ((sc_t)(x))
+#define SC_ZERO 0.0f
+#define SC_ONE 1.0f
+
+static inline int sc_isfinite(sc_t a) { return isfinite(a); }
+static inline sc_t sc_from_int(int32_t i) { return (sc_t)i; }
+static inline sc_t sc_neg(sc_t a) { return -a; }
+static inline sc_t sc_add(sc_flags_t *fl, sc_t a, sc_t b) { (void)fl; return a + b; }
+static inline sc_t sc_sub(sc_flags_t *fl, sc_t a, sc_t b) { (void)fl; return a - b; }
+static inline sc_t sc_mul(sc_flags_t *fl, sc_t a, sc_t b) { (void)fl; return a * b; }
+static inline sc_t sc_div(sc_flags_t *fl, sc_t a, sc_t b) { (void)fl; return a / b; }
+static inline sc_t sc_half(sc_t a) { return 0.5f * a; }
+static inline sc_t sc_sqrt(sc_flags_t *fl, sc_t a)
+{
+    (void)fl;
+    return sqrtf(a);
+}
+static inline void sc_sincos(sc_t a, sc_t *s, sc_t *c)
+{
+    *s = sinf(a);
+    *c = cosf(a);
+}
+static inline sc_t sc_atan2(sc_t y, sc_t x) { return atan2f(y, x); }
+/* a * 2^e, e in [-31, 31]; floor/ceil variants only matter for q16 */
+static inline sc_t sc_ldexp(sc_flags_t *fl, sc_t a, int e) { (void)fl; return ldexpf(a, e); }
+static inline sc_t sc_ldexp_floor(sc_t a, int e) { return ldexpf(a, e); }
+static inline sc_t sc_ldexp_ceil(sc_t a, int e) { return ldexpf(a, e); }
+
+static inline acc_t acc_zero(void) { return 0.0f; }
+static inline acc_t acc_of(sc_t a) { return a; }
+static inline acc_t acc_mac(sc_flags_t *fl, acc_t s, sc_t a, sc_t b) { (void)fl; return s + a * b; }
+static inline acc_t acc_add(sc_flags_t *fl, acc_t s, acc_t a) { (void)fl; return s + a; }
+static inline acc_t acc_sub(sc_flags_t *fl, acc_t s, acc_t a) { (void)fl; return s - a; }
+static inline sc_t acc_get(sc_flags_t *fl, acc_t s) { (void)fl; return s; }
+static inline sc_t acc_div(sc_flags_t *fl, acc_t s, sc_t d) { (void)fl; return s / d; }
+static inline sc_t acc_sqrt(sc_flags_t *fl, acc_t s) { (void)fl; return sqrtf(s); }
+static inline acc_t acc_scale(sc_flags_t *fl, acc_t s, sc_t k) { (void)fl; return s * k; }
+static inline acc_t acc_abs(acc_t s) { return fabsf(s); }
+/* smallest squared cable length accepted by ik [m^2] */
+#define SC_LEN_MIN_SQ ((acc_t)1e-12)
+/* a / b for b > 0, for reporting ratios only */
+static inline sc_t acc_ratio(acc_t a, acc_t b) { return (sc_t)(a / b); }

@@ -1,0 +1,5 @@
+add_library(endless_test_support STATIC support/robots.c)
+target_include_directories(endless_test_support PUBLIC support)
+target_link_libraries(endless_test_support PUBLIC endless_core_f64 endless_core_f32 endless_core_q16)
+endless_target_flags(endless_test_support)
+add_subdirectory(unit)

@@ -1,0 +1,31 @@
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+
+# A unit test per module, compiled once per number format from one source.
+function(endless_unit_test name)
+  foreach(fmt IN ITEMS f64 f32 q16)
+    string(TOUPPER ${fmt} FMT)
+    add_executable(${name}_${fmt} ${name}.c)
+    target_compile_definitions(${name}_${fmt} PRIVATE ENDLESS_FMT_${FMT})
+    target_include_directories(${name}_${fmt} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(${name}_${fmt} PRIVATE endless_test_support PkgConfig::CMOCKA m)
+    endless_target_flags(${name}_${fmt})
+    add_test(NAME unit.${name}.${fmt} COMMAND ${name}_${fmt})
+    set_tests_properties(unit.${name}.${fmt} PROPERTIES LABELS "unit;${fmt}")
+  endforeach()
+endfunction()
+
+endless_unit_test(test_linalg)
+endless_unit_test(test_model)
+endless_unit_test(test_kinematics)
+endless_unit_test(test_forces)
+
+# Tests that are about one format or compare the formats with each other.
+foreach(name IN ITEMS test_q16 test_formats)
+  add_executable(${name} ${name}.c)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE endless_test_support PkgConfig::CMOCKA m)
+  endless_target_flags(${name})
+  add_test(NAME unit.${name} COMMAND ${name})
+  set_tests_properties(unit.${name} PROPERTIES LABELS "unit")
+endforeach()

@@ -1,0 +1,279 @@
+/* Closed-form and improved closed-form force distribution and verify, in the format named
+ * by ENDLESS_FMT_*. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "tfmt.h"
+
+#define PI 3.14159265358979323846
+
+#if defined(ENDLESS_FMT_F64)
+#define FIG3_RESIDUAL 1e-9 /* the bound for double */
+#elif defined(ENDLESS_FMT_F32)
+#define FIG3_RESIDUAL 2e-4
+#else
+#define FIG3_RESIDUAL 2e-2
+#endif
+
+static tmodel_t model;
+static tdata_t data;
+
+static void load_z12(double fmax)
+{
+    endless_model_f64_t md;
+    endless_test_z12_paper(&md, fmax);
+    tmodel_from(&md, &model);
+    assert_int_equal(F(data_init)(&model, &data, NULL), ENDLESS_OK);
+}
+
+/* The paper's Fig. 3: at r = (0, 0, 1.5) every yaw angle of a full turn has all 12 forces in
+ * [1, 10] N. 360 angles, each accepted by ICF and independently verified. */
+static void test_fig3_full_turn(void **state)
+{
+    (void)state;
+    load_z12(10.0);
+    double worst_res = 0.0;
+    for (int k = 0; k < 360; k++) {
+        double yaw = -PI + 2.0 * PI * k / 360.0;
+        tpose_t p;
+        tpose_make(0, 0, 1.5, 0, 0, yaw, &p);
+        assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+        tsc_t f[ENDLESS_MAX_CABLES + 1];
+        f[12] = from_d(12345.0); /* guard word after the 12 outputs */
+        tinfo_t info;
+        endless_status_t st = F(fd_icf)(&model, &data, NULL, NULL, f, &info);
+        if (st != ENDLESS_OK) {
+            fail_msg("yaw %d deg: status %d (%s), reason %s", k - 180, st, endless_status_str(st),
+                     endless_fd_reason_str(info.reason));
+        }
+        assert_int_equal(to_d(f[12]), 12345.0);
+        for (int i = 0; i < 12; i++) {
+            assert_true(to_d(f[i]) >= 1.0 && to_d(f[i]) <= 10.0);
+        }
+        tcheck_t chk;
+        assert_int_equal(F(fd_verify)(&model, &data, NULL, f, from_d(FIG3_RESIDUAL), &chk),
+                         ENDLESS_OK);
+        assert_int_equal(chk.worst_cable, -1);
+        if (to_d(chk.residual) > worst_res) {
+            worst_res = to_d(chk.residual);
+        }
+        assert_true(info.solves >= 1 && info.solves <= 12 - 5);
+    }
+    print_message("[%s] Fig. 3 turn: 360/360 feasible, worst residual %.3g\n", FMT_NAME, worst_res);
+    assert_true(worst_res <= FIG3_RESIDUAL);
+}
+
+/* Poses where ICF clamps exactly cables 1-4 (the only ones with a moment about z): the
+ * remaining 8 cables give a rank-5 system. A least-squares answer of it satisfies the bounds
+ * but leaves a moment about z unbalanced (found with a rank-unchecked solve, 0.152 N m for
+ * the first pose); it must be reported infeasible. */
+static void test_rank_deficient_z12(void **state)
+{
+    (void)state;
+    const struct {
+        double fmax, x, y, z, yaw;
+    } cases[] = {
+        {100.0, 0.51055916216965036, 0.80980339063425877, 0.24131672067273396,
+         0.24483686777572711},
+        {10.0, 0.66286409777668354, 0.18808399677764953, 0.50565494684369272,
+         -2.8847954032897816},
+        {100.0, 1.1832774337236205, -0.44487026941939489, 0.27207365376427073,
+         -1.6516100110559886},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        load_z12(cases[c].fmax);
+        tpose_t p;
+        tpose_make(cases[c].x, cases[c].y, cases[c].z, 0, 0, cases[c].yaw, &p);
+        assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+        tsc_t f[ENDLESS_MAX_CABLES];
+        tinfo_t info;
+        assert_int_equal(F(fd_icf)(&model, &data, NULL, NULL, f, &info), ENDLESS_E_INFEASIBLE);
+        assert_int_equal(info.reason, ENDLESS_FD_RANK);
+        assert_int_equal(info.clamped_mask, 0xFu);
+        assert_int_equal(info.solves, 5);
+        /* the last iterate is not a valid distribution and verify says so */
+        assert_int_equal(F(fd_verify)(&model, &data, NULL, f, from_d(1e-3), NULL),
+                         ENDLESS_E_INFEASIBLE);
+    }
+    /* also for any tolerance: with rank_tol 0 the Cholesky may pass on rounding noise, and
+     * the residual check must still refuse (f64 and f32; q16 sums are exact so the pivot is
+     * exactly 0 and the rank check itself refuses) */
+    load_z12(100.0);
+    tpose_t p;
+    tpose_make(cases[0].x, cases[0].y, cases[0].z, 0, 0, cases[0].yaw, &p);
+    assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+    topts_t o;
+    F(fd_opts_default)(&o);
+    o.rank_tol = 0;
+    tsc_t f[ENDLESS_MAX_CABLES];
+    tinfo_t info;
+    assert_int_equal(F(fd_icf)(&model, &data, NULL, &o, f, &info), ENDLESS_E_INFEASIBLE);
+    assert_true(info.reason == ENDLESS_FD_RANK || info.reason == ENDLESS_FD_RESIDUAL ||
+                info.reason == ENDLESS_FD_TOO_FEW);
+}
+
+/* Far from the centre CF fails, ICF succeeds after clamping, and both are verified. */
+static void test_cf_and_icf_agree(void **state)
+{
+    (void)state;
+    load_z12(10.0);
+    endless_test_rng_t rng;
+    endless_test_rng_seed(&rng, 11);
+    int cf_ok = 0, icf_ok = 0, icf_only = 0;
+    for (int n = 0; n < 3000; n++) {
+        tpose_t p;
+        tpose_make(endless_test_rng_uniform(&rng, -1.5, 1.5), endless_test_rng_uniform(&rng, -1.5, 1.5),
+                   endless_test_rng_uniform(&rng, 0.3, 2.7), 0, 0,
+                   endless_test_rng_uniform(&rng, -PI, PI), &p);
+        if (F(ik)(&model, &p, &data) != ENDLESS_OK) {
+            continue;
+        }
+        tsc_t fc[ENDLESS_MAX_CABLES], fi[ENDLESS_MAX_CABLES];
+        tinfo_t ic, ii;
+        endless_status_t sc = F(fd_cf)(&model, &data, NULL, NULL, fc, &ic);
+        endless_status_t si = F(fd_icf)(&model, &data, NULL, NULL, fi, &ii);
+        assert_true(sc == ENDLESS_OK || sc == ENDLESS_E_INFEASIBLE);
+        assert_true(si == ENDLESS_OK || si == ENDLESS_E_INFEASIBLE);
+        if (sc == ENDLESS_OK) {
+            cf_ok++;
+            /* CF feasible: ICF takes the same first solve and stops there */
+            assert_int_equal(si, ENDLESS_OK);
+            assert_int_equal(ii.solves, 1);
+            for (int i = 0; i < 12; i++) {
+                assert_int_equal(fc[i], fi[i]);
+            }
+        } else {
+            assert_int_equal(ic.reason, ENDLESS_FD_BOUNDS);
+            assert_true(ic.worst_cable >= 0 && ic.worst_cable < 12);
+            /* the unconstrained CF answer is in equilibrium, only out of bounds */
+            tcheck_t chk;
+            assert_int_equal(F(fd_verify)(&model, &data, NULL, fc, from_d(1e6), &chk),
+                             ENDLESS_E_INFEASIBLE);
+            assert_int_equal(chk.worst_cable, ic.worst_cable);
+            assert_true(to_d(chk.residual) <= 100 * FIG3_RESIDUAL);
+        }
+        if (si == ENDLESS_OK) {
+            icf_ok++;
+            icf_only += (sc != ENDLESS_OK);
+            assert_int_equal(F(fd_verify)(&model, &data, NULL, fi, from_d(FIG3_RESIDUAL), NULL),
+                             ENDLESS_OK);
+        }
+        assert_true(ii.solves <= 12 - 5);
+    }
+    print_message("[%s] 3000 poses: CF %d, ICF %d feasible (%d by ICF only)\n", FMT_NAME, cf_ok,
+                  icf_ok, icf_only);
+    assert_true(icf_ok > cf_ok);
+    assert_true(icf_only > 100);
+}
+
+static void test_verify(void **state)
+{
+    (void)state;
+    load_z12(10.0);
+    tpose_t p;
+    tpose_make(0, 0, 1.5, 0, 0, 0.4, &p);
+    assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+    tsc_t f[ENDLESS_MAX_CABLES];
+    assert_int_equal(F(fd_icf)(&model, &data, NULL, NULL, f, NULL), ENDLESS_OK);
+    tcheck_t chk;
+    /* a force below its bound */
+    tsc_t g[ENDLESS_MAX_CABLES];
+    memcpy(g, f, sizeof g);
+    g[6] = from_d(0.5);
+    assert_int_equal(F(fd_verify)(&model, &data, NULL, g, from_d(1e6), &chk), ENDLESS_E_INFEASIBLE);
+    assert_int_equal(chk.worst_cable, 6);
+    assert_true(fabs(to_d(chk.worst_excess) - 0.5) < 1e-3);
+    /* in bounds but out of equilibrium */
+    memcpy(g, f, sizeof g);
+    g[2] = (to_d(g[2]) > 5.0) ? from_d(to_d(g[2]) - 1.0) : from_d(to_d(g[2]) + 1.0);
+    assert_int_equal(F(fd_verify)(&model, &data, NULL, g, from_d(0.1), &chk), ENDLESS_E_INFEASIBLE);
+    assert_int_equal(chk.worst_cable, -1);
+    assert_true(to_d(chk.residual) > 0.1);
+    /* an applied wrench the solution does not balance */
+    const tsc_t w[6] = {from_d(1.0), 0, 0, 0, 0, 0};
+    assert_int_equal(F(fd_verify)(&model, &data, w, f, from_d(0.5), &chk), ENDLESS_E_INFEASIBLE);
+    /* and one that the distribution does balance */
+    assert_int_equal(F(fd_icf)(&model, &data, w, NULL, f, NULL), ENDLESS_OK);
+    assert_int_equal(F(fd_verify)(&model, &data, w, f, from_d(FIG3_RESIDUAL), &chk), ENDLESS_OK);
+}
+
+static void test_bad_input(void **state)
+{
+    (void)state;
+    load_z12(10.0);
+    tsc_t f[ENDLESS_MAX_CABLES];
+    /* no ik yet */
+    assert_int_equal(F(fd_cf)(&model, &data, NULL, NULL, f, NULL), ENDLESS_E_ARG);
+    assert_int_equal(F(fd_icf)(&model, &data, NULL, NULL, f, NULL), ENDLESS_E_ARG);
+    assert_int_equal(F(fd_verify)(&model, &data, NULL, f, from_d(1), NULL), ENDLESS_E_ARG);
+    tpose_t p;
+    tpose_make(0, 0, 1.5, 0, 0, 0, &p);
+    assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+    assert_int_equal(F(fd_cf)(NULL, &data, NULL, NULL, f, NULL), ENDLESS_E_ARG);
+    assert_int_equal(F(fd_icf)(&model, NULL, NULL, NULL, f, NULL), ENDLESS_E_ARG);
+    assert_int_equal(F(fd_icf)(&model, &data, NULL, NULL, NULL, NULL), ENDLESS_E_ARG);
+    assert_int_equal(F(fd_verify)(&model, &data, NULL, NULL, from_d(1), NULL), ENDLESS_E_ARG);
+    assert_int_equal(F(fd_verify)(&model, &data, NULL, f, from_d(-1), NULL), ENDLESS_E_ARG);
+    /* f untouched on argument errors */
+    for (int i = 0; i < 12; i++) {
+        f[i] = from_d(7.0);
+    }
+    tmodel_t other = model;
+    other.m = 8;
+    assert_int_equal(F(fd_icf)(&other, &data, NULL, NULL, f, NULL), ENDLESS_E_ARG);
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(to_d(f[i]), 7.0);
+    }
+#if !defined(ENDLESS_FMT_Q16)
+    tsc_t w[6] = {0, 0, (tsc_t)NAN, 0, 0, 0};
+    assert_int_equal(F(fd_cf)(&model, &data, w, NULL, f, NULL), ENDLESS_E_NONFINITE);
+    assert_int_equal(F(fd_icf)(&model, &data, w, NULL, f, NULL), ENDLESS_E_NONFINITE);
+    assert_int_equal(F(fd_verify)(&model, &data, w, f, from_d(1), NULL), ENDLESS_E_NONFINITE);
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(to_d(f[i]), 7.0);
+    }
+    w[2] = 0;
+    f[3] = (tsc_t)INFINITY;
+    assert_int_equal(F(fd_verify)(&model, &data, w, f, from_d(1), NULL), ENDLESS_E_NONFINITE);
+#endif
+}
+
+/* A wrench far beyond what the cables can hold: the float formats report it infeasible; in
+ * Q16.16 the solution of A^T A y = v leaves the format and must come back as overflow, never
+ * as a wrapped-around "feasible" answer. */
+static void test_huge_wrench(void **state)
+{
+    (void)state;
+    load_z12(2.0);
+    tpose_t p;
+    tpose_make(0, 0, 1.5, 0, 0, 0, &p);
+    assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+    const tsc_t w[6] = {0, 0, 0, 0, 0, from_d(30000.0)};
+    tsc_t f[ENDLESS_MAX_CABLES];
+    tinfo_t info;
+    endless_status_t st = F(fd_cf)(&model, &data, w, NULL, f, &info);
+#if defined(ENDLESS_FMT_Q16)
+    assert_int_equal(st, ENDLESS_E_OVERFLOW);
+    assert_int_equal(info.reason, ENDLESS_FD_NUMERIC);
+    assert_int_equal(F(fd_icf)(&model, &data, w, NULL, f, &info), ENDLESS_E_OVERFLOW);
+#else
+    assert_int_equal(st, ENDLESS_E_INFEASIBLE);
+    assert_int_equal(F(fd_icf)(&model, &data, w, NULL, f, &info), ENDLESS_E_INFEASIBLE);
+#endif
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_fig3_full_turn), cmocka_unit_test(test_rank_deficient_z12),
+        cmocka_unit_test(test_cf_and_icf_agree), cmocka_unit_test(test_verify),
+        cmocka_unit_test(test_bad_input),      cmocka_unit_test(test_huge_wrench),
+    };
+    return cmocka_run_group_tests_name("forces_" FMT_NAME, tests, NULL, NULL);
+}
