@@ -17,10 +17,10 @@ void ENDLESS_N(fd_opts_default)(ENDLESS_T(fd_opts) *opts)
     opts->rank_tol = 1e-9;
 #elif defined(ENDLESS_FMT_F32)
     opts->residual_rel = 2e-5f;
-    opts->rank_tol = 1e-4f;
+    opts->rank_tol = 1e-5f;
 #else
     opts->residual_rel = SC_ONE >> 10;
-    opts->rank_tol = SC_ONE >> 12;
+    opts->rank_tol = SC_ONE >> 15;
 #endif
 }
 

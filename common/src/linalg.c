@@ -194,36 +194,41 @@ endless_status_t ENDLESS_N(chol6_factor)(uint8_t n, const acc_t G[36], sc_t rank
             maxdiag = G[6 * i + i];
         }
     }
+    fl = 0; /* the narrowing above only tested finiteness */
     c->n = n;
+    c->e = 0;
     if (!(maxdiag > acc_zero())) {
         c->pivot_ratio = SC_ZERO;
         return ENDLESS_E_SINGULAR;
     }
-    acc_t threshold = acc_scale(&fl, maxdiag, rank_tol);
-    acc_t min_pivot = maxdiag;
+    const int e = acc_exp2_even(maxdiag);
+    c->e = (int8_t)e;
+    const facc_t maxdiag_s = facc_from_acc(&fl, maxdiag, e);
+    const facc_t threshold = acc_scale(&fl, maxdiag_s, rank_tol);
+    facc_t min_pivot = maxdiag_s;
     for (uint8_t k = 0; k < n; k++) {
-        acc_t d = G[6 * k + k];
+        facc_t d = facc_from_acc(&fl, G[6 * k + k], e);
         for (uint8_t j = 0; j < k; j++) {
-            d = acc_mac(&fl, d, sc_neg(c->l[k][j]), c->l[k][j]);
+            d = facc_msub(&fl, d, c->l[k][j], c->l[k][j]);
         }
-        if (!(d > threshold) || !(d > acc_zero())) {
-            c->pivot_ratio = (d > acc_zero()) ? acc_ratio(d, maxdiag) : SC_ZERO;
+        if (!(d > threshold) || !(d > 0)) {
+            c->pivot_ratio = (d > 0) ? acc_ratio(d, maxdiag_s) : SC_ZERO;
             return ENDLESS_E_SINGULAR;
         }
         if (d < min_pivot) {
             min_pivot = d;
         }
-        sc_t lkk = acc_sqrt(&fl, d);
+        const fac_t lkk = facc_sqrt(&fl, d);
         c->l[k][k] = lkk;
         for (uint8_t i = (uint8_t)(k + 1u); i < n; i++) {
-            acc_t s = G[6 * i + k];
+            facc_t s = facc_from_acc(&fl, G[6 * i + k], e);
             for (uint8_t j = 0; j < k; j++) {
-                s = acc_mac(&fl, s, sc_neg(c->l[i][j]), c->l[k][j]);
+                s = facc_msub(&fl, s, c->l[i][j], c->l[k][j]);
             }
-            c->l[i][k] = acc_div(&fl, s, lkk);
+            c->l[i][k] = facc_div(&fl, s, lkk);
         }
     }
-    c->pivot_ratio = acc_ratio(min_pivot, maxdiag);
+    c->pivot_ratio = acc_ratio(min_pivot, maxdiag_s);
     return flags_status(fl);
 }
 
@@ -234,24 +239,29 @@ endless_status_t ENDLESS_N(chol6_solve)(const ENDLESS_T(chol6) *c, const sc_t b[
     }
     sc_flags_t fl = 0;
     const uint8_t n = c->n;
+    /* G = 2^e L L^T: y = 2^(-e/2) L^-T (2^(-e/2) L^-1 b) */
+    const int half_e = -(int)c->e / 2;
     sc_t z[6];
     for (uint8_t i = 0; i < n; i++) {
-        acc_t s = acc_of(b[i]);
+        sacc_t s = sacc_of(b[i]);
         for (uint8_t j = 0; j < i; j++) {
-            s = acc_mac(&fl, s, sc_neg(c->l[i][j]), z[j]);
+            s = sacc_msub(&fl, s, c->l[i][j], z[j]);
         }
-        z[i] = acc_div(&fl, s, c->l[i][i]);
+        z[i] = sacc_div(&fl, s, c->l[i][i]);
+    }
+    for (uint8_t i = 0; i < n; i++) {
+        z[i] = sc_ldexp(&fl, z[i], half_e);
     }
     for (uint8_t ii = n; ii > 0u; ii--) {
         uint8_t i = (uint8_t)(ii - 1u);
-        acc_t s = acc_of(z[i]);
+        sacc_t s = sacc_of(z[i]);
         for (uint8_t j = (uint8_t)(i + 1u); j < n; j++) {
-            s = acc_mac(&fl, s, sc_neg(c->l[j][i]), z[j]);
+            s = sacc_msub(&fl, s, c->l[j][i], z[j]);
         }
-        z[i] = acc_div(&fl, s, c->l[i][i]);
+        z[i] = sacc_div(&fl, s, c->l[i][i]);
     }
     for (uint8_t i = 0; i < n; i++) {
-        x[i] = z[i];
+        x[i] = sc_ldexp(&fl, z[i], half_e);
     }
     return flags_status(fl);
 }

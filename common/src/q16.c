@@ -145,10 +145,12 @@ endless_q16_t endless_q16_atan2(endless_q16_t y_in, endless_q16_t x_in)
         }
     }
     z += offset;
-    if (z > K_PI_Q30) {
-        z -= K_TWO_PI_Q30;
-    } else if (z < -K_PI_Q30) {
-        z += K_TWO_PI_Q30;
+    /* the result has the sign of y (pi for y = 0, x < 0): CORDIC's last-bit wobble around
+     * 0 or +-pi must not flip it */
+    if (y_in >= 0) {
+        z = (z < 0) ? 0 : ((z > K_PI_Q30) ? K_PI_Q30 : z);
+    } else {
+        z = (z > 0) ? 0 : ((z < -K_PI_Q30) ? -K_PI_Q30 : z);
     }
     return q30_to_q16(z);
 }

@@ -51,3 +51,21 @@ static inline acc_t acc_abs(acc_t s) { return fabsf(s); }
 #define SC_LEN_MIN_SQ ((acc_t)1e-12)
 /* a / b for b > 0, for reporting ratios only */
 static inline sc_t acc_ratio(acc_t a, acc_t b) { return (sc_t)(a / b); }
+/* Cholesky factor arithmetic (see sc_q16.h for why it is a type of its own) */
+typedef float fac_t;
+typedef float facc_t;
+typedef float sacc_t;
+static inline facc_t facc_from_acc(sc_flags_t *fl, acc_t g, int e) { (void)fl; return ldexpf(g, -e); }
+static inline facc_t facc_msub(sc_flags_t *fl, facc_t s, fac_t a, fac_t b) { (void)fl; return s - a * b; }
+static inline fac_t facc_sqrt(sc_flags_t *fl, facc_t d) { (void)fl; return sqrtf(d); }
+static inline fac_t facc_div(sc_flags_t *fl, facc_t s, fac_t l) { (void)fl; return s / l; }
+static inline sacc_t sacc_of(sc_t v) { return v; }
+static inline sacc_t sacc_msub(sc_flags_t *fl, sacc_t s, fac_t l, sc_t z) { (void)fl; return s - l * z; }
+static inline sc_t sacc_div(sc_flags_t *fl, sacc_t s, fac_t l) { (void)fl; return s / l; }
+/* even e with g / 2^e in [1/4, 1), for g > 0 */
+static inline int acc_exp2_even(acc_t g)
+{
+    int k;
+    (void)frexpf(g, &k);
+    return (k % 2 == 0) ? k : k + 1;
+}

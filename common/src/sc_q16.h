@@ -194,3 +194,78 @@ static inline sc_t acc_ratio(acc_t a, acc_t b)
     sc_flags_t ignored = 0;
     return sc_sat(&ignored, (a * 65536) / b);
 }
+/* Cholesky factor arithmetic. A Q16.16 factor of an ill-conditioned A^T A (Z12 has pivot
+ * ratios near 1e-4) costs several per cent of force accuracy, so the factor is computed on
+ * G / 2^e (largest diagonal in [1/4, 1), every |L_ij| <= 1) in Q1.30 (fac_t, int32) with
+ * Q2.60 sums (facc_t, int64). The triangular solves keep Q16.16 unknowns and accumulate
+ * L * z in Q17.46 (sacc_t, int64). Every narrowing saturates and sets SC_OVERFLOW. */
+typedef int32_t fac_t;
+typedef int64_t facc_t;
+typedef int64_t sacc_t;
+static inline facc_t facc_from_acc(sc_flags_t *fl, acc_t g, int e)
+{
+    /* Q32.32 -> Q2.60 of g / 2^e: multiply the raw value by 2^(28 - e) */
+    int sh = 28 - e;
+    if (sh >= 0) {
+        acc_t lim = INT64_MAX >> sh;
+        if (g > lim || g < -lim) {
+            *fl |= SC_OVERFLOW;
+            return (g > 0) ? INT64_MAX : INT64_MIN;
+        }
+        return g * ((acc_t)1 << sh);
+    }
+    if (sh < -62) {
+        return 0;
+    }
+    return (g + ((acc_t)1 << (-sh - 1))) >> -sh;
+}
+static inline facc_t facc_msub(sc_flags_t *fl, facc_t s, fac_t a, fac_t b)
+{
+    return acc_sub(fl, s, (int64_t)a * b);
+}
+static inline fac_t facc_sqrt(sc_flags_t *fl, facc_t d)
+{
+    /* sqrt of a Q2.60 raw value is the Q1.30 raw root: the same integer square root as
+     * endless_q16_sqrt_acc */
+    uint8_t dom = 0;
+    uint8_t ovf = 0;
+    fac_t r = endless_q16_sqrt_acc(d, &dom, &ovf);
+    if (dom != 0u) {
+        *fl |= SC_DOMAIN;
+    }
+    if (ovf != 0u) {
+        *fl |= SC_OVERFLOW;
+    }
+    return r;
+}
+static inline fac_t facc_div(sc_flags_t *fl, facc_t s, fac_t l)
+{
+    if (l == 0) {
+        *fl |= SC_DIV0;
+        return (s >= 0) ? INT32_MAX : INT32_MIN;
+    }
+    return sc_sat(fl, sc_div_round(s, l)); /* Q2.60 / Q1.30 = Q1.30 */
+}
+static inline sacc_t sacc_of(sc_t v) { return (sacc_t)v * ((sacc_t)1 << 30); }
+static inline sacc_t sacc_msub(sc_flags_t *fl, sacc_t s, fac_t l, sc_t z)
+{
+    return acc_sub(fl, s, (int64_t)l * z);
+}
+static inline sc_t sacc_div(sc_flags_t *fl, sacc_t s, fac_t l)
+{
+    if (l == 0) {
+        *fl |= SC_DIV0;
+        return (s >= 0) ? INT32_MAX : INT32_MIN;
+    }
+    return sc_sat(fl, sc_div_round(s, l)); /* Q17.46 / Q1.30 = Q16.16 */
+}
+/* even e with g / 2^e in [1/4, 1), for g > 0 in Q32.32 */
+static inline int acc_exp2_even(acc_t g)
+{
+    int bits = 0;
+    for (acc_t v = g; v > 0 && bits < 64; v >>= 1) {
+        bits++;
+    }
+    int k = bits - 32; /* g / 2^32 in [2^(k-1), 2^k) */
+    return (k % 2 == 0) ? k : k + 1;
+}

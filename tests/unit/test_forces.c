@@ -125,7 +125,7 @@ static void test_cf_and_icf_agree(void **state)
     load_z12(10.0);
     endless_test_rng_t rng;
     endless_test_rng_seed(&rng, 11);
-    int cf_ok = 0, icf_ok = 0, icf_only = 0;
+    int cf_ok = 0, icf_ok = 0, icf_only = 0, overflows = 0;
     for (int n = 0; n < 3000; n++) {
         tpose_t p;
         tpose_make(endless_test_rng_uniform(&rng, -1.5, 1.5), endless_test_rng_uniform(&rng, -1.5, 1.5),
@@ -139,6 +139,15 @@ static void test_cf_and_icf_agree(void **state)
         endless_status_t sc = F(fd_cf)(&model, &data, NULL, NULL, fc, &ic);
         endless_status_t si = F(fd_icf)(&model, &data, NULL, NULL, fi, &ii);
         assert_true(sc == ENDLESS_OK || sc == ENDLESS_E_INFEASIBLE);
+#if defined(ENDLESS_FMT_Q16)
+        /* a reduced system with a pivot just above the rank tolerance can have a solution
+         * beyond Q16.16: reported as overflow (no distribution), never as a wrong answer */
+        if (si == ENDLESS_E_OVERFLOW) {
+            assert_int_equal(ii.reason, ENDLESS_FD_NUMERIC);
+            overflows++;
+            continue;
+        }
+#endif
         assert_true(si == ENDLESS_OK || si == ENDLESS_E_INFEASIBLE);
         if (sc == ENDLESS_OK) {
             cf_ok++;
@@ -166,8 +175,9 @@ static void test_cf_and_icf_agree(void **state)
         }
         assert_true(ii.solves <= 12 - 5);
     }
-    print_message("[%s] 3000 poses: CF %d, ICF %d feasible (%d by ICF only)\n", FMT_NAME, cf_ok,
-                  icf_ok, icf_only);
+    print_message("[%s] 3000 poses: CF %d, ICF %d feasible (%d by ICF only), %d overflows\n",
+                  FMT_NAME, cf_ok, icf_ok, icf_only, overflows);
+    assert_true(overflows <= 50);
     assert_true(icf_ok > cf_ok);
     assert_true(icf_only > 100);
 }

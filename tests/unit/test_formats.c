@@ -1,1 +1,194 @@
-int main(void){return 0;}
+/* float and Q16.16 against double on the same poses (one binary links all three builds).
+ *
+ * For each robot, N random poses over its workspace: IK lengths, CF and ICF forces. Forces
+ * are compared where both formats accept with the same clamped set; the error bound is
+ * relative to the force band f_max - f_min. Accept/reject disagreements happen only at the
+ * border of the feasible set and are counted and bounded. Output buffers carry guard words. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <math.h>
+
+#include <cmocka.h>
+
+#include "endless/forces.h"
+#include "robots.h"
+
+#define PI 3.14159265358979323846
+#define POSES 2000
+#define GUARD_F64 -777.0
+#define GUARD_F32 -777.0f
+#define GUARD_Q16 ((endless_q16_t)0x5A5A5A5A)
+
+/* Bounds (measured worst values are printed by the test and recorded in docs/numerics.md) */
+#define F32_FORCE_REL 2e-3 /* of f_max - f_min; measured 1.4e-3 */
+#define Q16_FORCE_REL 5e-3 /* measured 4.6e-3, tighter than the required 1 % */
+#define F32_LEN_ABS 2e-6   /* m */
+#define Q16_LEN_ABS 1e-4   /* m */
+#define DECISION_REL 0.01  /* share of poses where a format decides differently */
+
+typedef struct {
+    const char *name;
+    endless_model_f64_t m;
+    double lo[3], hi[3];
+    double tilt;
+} robot_case_t;
+
+typedef struct {
+    double len_err, force_err;
+    int accepted, compared, differ;
+} stats_t;
+
+static void note_force_err(stats_t *s, double err) { s->force_err = fmax(s->force_err, err); }
+
+static void run_case(const robot_case_t *rc, stats_t *s32, stats_t *s16, stats_t *c32,
+                     stats_t *c16)
+{
+    endless_model_f32_t m32;
+    endless_model_q16_t m16;
+    endless_test_model_to_f32(&rc->m, &m32);
+    assert_int_equal(endless_test_model_to_q16(&rc->m, &m16), 0);
+    static endless_data_f64_t d64;
+    static endless_data_f32_t d32;
+    static endless_data_q16_t d16;
+    assert_int_equal(endless_data_init_f64(&rc->m, &d64, NULL), ENDLESS_OK);
+    assert_int_equal(endless_data_init_f32(&m32, &d32, NULL), ENDLESS_OK);
+    assert_int_equal(endless_data_init_q16(&m16, &d16, NULL), ENDLESS_OK);
+    const int m = rc->m.m;
+    const double band = rc->m.f_max[0] - rc->m.f_min[0];
+    endless_test_rng_t rng;
+    endless_test_rng_seed(&rng, 2024);
+    for (int n = 0; n < POSES; n++) {
+        double x = endless_test_rng_uniform(&rng, rc->lo[0], rc->hi[0]);
+        double y = endless_test_rng_uniform(&rng, rc->lo[1], rc->hi[1]);
+        double z = endless_test_rng_uniform(&rng, rc->lo[2], rc->hi[2]);
+        double roll = endless_test_rng_uniform(&rng, -rc->tilt, rc->tilt);
+        double pitch = endless_test_rng_uniform(&rng, -rc->tilt, rc->tilt);
+        double yaw = endless_test_rng_uniform(&rng, -PI, PI);
+        endless_pose_f64_t p64;
+        endless_pose_f32_t p32;
+        endless_pose_q16_t p16;
+        endless_test_pose_f64(x, y, z, roll, pitch, yaw, &p64);
+        endless_test_pose_to_f32(&p64, &p32);
+        (void)endless_rot_from_rpy_f32((float)roll, (float)pitch, (float)yaw, p32.R);
+        assert_int_equal(endless_test_pose_q16(x, y, z, roll, pitch, yaw, &p16), 0);
+        assert_int_equal(endless_ik_f64(&rc->m, &p64, &d64), ENDLESS_OK);
+        assert_int_equal(endless_ik_f32(&m32, &p32, &d32), ENDLESS_OK);
+        assert_int_equal(endless_ik_q16(&m16, &p16, &d16), ENDLESS_OK);
+        for (int i = 0; i < m; i++) {
+            s32->len_err = fmax(s32->len_err, fabs((double)d32.length[i] - d64.length[i]));
+            s16->len_err = fmax(s16->len_err, fabs(endless_q16_to_f64(d16.length[i]) - d64.length[i]));
+        }
+        for (int method = 0; method < 2; method++) {
+            double f64[ENDLESS_MAX_CABLES + 1];
+            float f32[ENDLESS_MAX_CABLES + 1];
+            endless_q16_t f16[ENDLESS_MAX_CABLES + 1];
+            f64[m] = GUARD_F64;
+            f32[m] = GUARD_F32;
+            f16[m] = GUARD_Q16;
+            endless_fd_info_f64_t i64;
+            endless_fd_info_f32_t i32;
+            endless_fd_info_q16_t i16;
+            endless_status_t a, b, c;
+            if (method == 0) {
+                a = endless_fd_icf_f64(&rc->m, &d64, NULL, NULL, f64, &i64);
+                b = endless_fd_icf_f32(&m32, &d32, NULL, NULL, f32, &i32);
+                c = endless_fd_icf_q16(&m16, &d16, NULL, NULL, f16, &i16);
+            } else {
+                a = endless_fd_cf_f64(&rc->m, &d64, NULL, NULL, f64, &i64);
+                b = endless_fd_cf_f32(&m32, &d32, NULL, NULL, f32, &i32);
+                c = endless_fd_cf_q16(&m16, &d16, NULL, NULL, f16, &i16);
+            }
+            assert_true(f64[m] == GUARD_F64 && f32[m] == GUARD_F32 && f16[m] == GUARD_Q16);
+            stats_t *t32 = method == 0 ? s32 : c32;
+            stats_t *t16 = method == 0 ? s16 : c16;
+            t32->accepted += (b == ENDLESS_OK);
+            t16->accepted += (c == ENDLESS_OK);
+            t32->differ += ((a == ENDLESS_OK) != (b == ENDLESS_OK));
+            t16->differ += ((a == ENDLESS_OK) != (c == ENDLESS_OK));
+            if (a == ENDLESS_OK && b == ENDLESS_OK && i64.clamped_mask == i32.clamped_mask) {
+                t32->compared++;
+                for (int i = 0; i < m; i++) {
+                    note_force_err(t32, fabs((double)f32[i] - f64[i]) / band);
+                }
+            }
+            if (a == ENDLESS_OK && c == ENDLESS_OK && i64.clamped_mask == i16.clamped_mask) {
+                t16->compared++;
+                for (int i = 0; i < m; i++) {
+                    note_force_err(t16, fabs(endless_q16_to_f64(f16[i]) - f64[i]) / band);
+                }
+            }
+            /* whatever the format decided, an accepted answer is inside the bounds */
+            for (int i = 0; i < m; i++) {
+                if (b == ENDLESS_OK) {
+                    assert_true(f32[i] >= m32.f_min[i] && f32[i] <= m32.f_max[i]);
+                }
+                if (c == ENDLESS_OK) {
+                    assert_true(f16[i] >= m16.f_min[i] && f16[i] <= m16.f_max[i]);
+                }
+            }
+        }
+    }
+}
+
+static void report_and_check(const char *robot, const char *method, const stats_t *s32,
+                             const stats_t *s16)
+{
+    print_message("%-14s %-3s f32: force %.2e of band (%d compared), %d/%d differ | "
+                  "q16: force %.2e of band (%d compared), %d/%d differ\n",
+                  robot, method, s32->force_err, s32->compared, s32->differ, POSES,
+                  s16->force_err, s16->compared, s16->differ, POSES);
+    assert_true(s32->len_err <= F32_LEN_ABS);
+    assert_true(s16->len_err <= Q16_LEN_ABS);
+    assert_true(s32->force_err <= F32_FORCE_REL);
+    assert_true(s16->force_err <= Q16_FORCE_REL);
+    assert_true(s32->differ <= DECISION_REL * POSES);
+    assert_true(s16->differ <= DECISION_REL * POSES);
+}
+
+static void run_robot(const robot_case_t *rc)
+{
+    stats_t s32 = {0}, s16 = {0}, c32 = {0}, c16 = {0};
+    run_case(rc, &s32, &s16, &c32, &c16);
+    assert_true(s32.compared > POSES / 20); /* the comparison is not vacuous */
+    print_message("%-14s IK  f32: length %.2e m | q16: length %.2e m\n", rc->name, s32.len_err,
+                  s16.len_err);
+    report_and_check(rc->name, "ICF", &s32, &s16);
+    report_and_check(rc->name, "CF", &c32, &c16);
+}
+
+static void test_z12(void **state)
+{
+    (void)state;
+    robot_case_t rc = {"z12/10N", {0}, {-1.6, -1.6, 0.2}, {1.6, 1.6, 2.8}, 0.0};
+    endless_test_z12_paper(&rc.m, 10.0);
+    run_robot(&rc);
+    rc.name = "z12/100N";
+    endless_test_z12_paper(&rc.m, 100.0);
+    run_robot(&rc);
+    rc.name = "z12/100N/tilt";
+    rc.tilt = 0.2;
+    run_robot(&rc);
+}
+
+static void test_cube8(void **state)
+{
+    (void)state;
+    robot_case_t rc = {"cube8/10N", {0}, {-1.5, -1.5, 0.5}, {1.5, 1.5, 2.5}, 0.3};
+    endless_test_cube8(&rc.m, 10.0);
+    run_robot(&rc);
+    rc.name = "cube8/100N";
+    endless_test_cube8(&rc.m, 100.0);
+    run_robot(&rc);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_z12),
+        cmocka_unit_test(test_cube8),
+    };
+    return cmocka_run_group_tests_name("formats", tests, NULL, NULL);
+}

@@ -5,6 +5,9 @@
  *   _f32    float               float                  boards with a single-precision FPU
  *   _q16    int32_t, Q16.16     int64_t, Q32.32        boards without an FPU
  *
+ * The Cholesky factor has a type of its own (endless_fac_*_t): Q1.30 in the q16 build,
+ * because a Q16.16 factor of an ill-conditioned A^T A loses most of the force accuracy.
+ *
  * Q16.16: value = raw / 65536, range [-32768, 32768 - 2^-16], resolution 2^-16 = 1.53e-5.
  * The accumulator of the q16 build holds exact sums of products of two Q16.16 numbers
  * (Q32.32 in int64); it is narrowed to Q16.16 once, with rounding and saturation. */
@@ -23,6 +26,11 @@ typedef int32_t endless_q16_t;
 typedef double endless_acc_f64_t;
 typedef float endless_acc_f32_t;
 typedef int64_t endless_acc_q16_t;
+/* Cholesky factor entries (linalg.h): the q16 build keeps them in Q1.30 (int32) after
+ * scaling the matrix so that its largest diagonal entry is in (1/4, 1]. */
+typedef double endless_fac_f64_t;
+typedef float endless_fac_f32_t;
+typedef int32_t endless_fac_q16_t;
 
 #define ENDLESS_Q16_ONE ((endless_q16_t)65536)
 #define ENDLESS_Q16_MAX ((endless_q16_t)INT32_MAX)

@@ -9,7 +9,7 @@ typedef struct {
 } ENDLESS_T(fd_opts);
 
 /* Defaults: residual_rel 1e-10 (f64), 2e-5 (f32), 2^-10 (q16); rank_tol 1e-9 (f64),
- * 1e-4 (f32), 2^-12 (q16). See docs/numerics.md for how they were chosen. */
+ * 1e-5 (f32), 2^-15 (q16). See docs/numerics.md for how they were chosen. */
 void ENDLESS_N(fd_opts_default)(ENDLESS_T(fd_opts) *opts);
 
 /* What a distribution did. */

@@ -21,9 +21,13 @@ endless_status_t ENDLESS_N(rot_from_quat)(const ENDLESS_S q[4], ENDLESS_S R[9]);
 endless_status_t ENDLESS_N(rot_to_quat)(const ENDLESS_S R[9], ENDLESS_S q[4]);
 
 /* Cholesky factor G = L L^T of a symmetric n x n matrix, n <= 6. */
+/* The factor is of G / 2^e, with the even exponent e chosen so that the largest diagonal
+ * entry of G / 2^e lies in (1/4, 1]: every |L_ij| <= 1 then, which the q16 build stores in
+ * Q1.30. The solve undoes the scaling. */
 typedef struct {
     uint8_t n;
-    ENDLESS_S l[6][6];        /* lower triangle of L; in q16 Q16.16 */
+    int8_t e;                 /* scaling exponent (even) */
+    ENDLESS_L l[6][6];        /* lower triangle of L; q16: Q1.30 */
     ENDLESS_S pivot_ratio;    /* smallest pivot / largest diagonal entry of G */
 } ENDLESS_T(chol6);
 
