@@ -3,3 +3,15 @@ target_include_directories(endless_test_support PUBLIC support)
 target_link_libraries(endless_test_support PUBLIC endless_core_f64 endless_core_f32 endless_core_q16)
 endless_target_flags(endless_test_support)
 add_subdirectory(unit)
+
+# Cortex-M builds of the core (scripts/mcu-check, docs/mcu.md): the Cortex-M0 q16 build must
+# not contain a floating-point routine. Registered only where the cross compiler is installed
+# (scripts/install-deps mcu). The MCU trees go into this build tree so that host trees
+# tested in parallel never share one.
+find_program(ENDLESS_ARM_NONE_EABI_GCC arm-none-eabi-gcc)
+if(ENDLESS_ARM_NONE_EABI_GCC)
+  add_test(NAME mcu.cortex-m0-no-float
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/mcu-check --build-dir ${CMAKE_CURRENT_BINARY_DIR}/mcu)
+  add_test(NAME mcu.check-self-test COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/mcu-check --self-test)
+  set_tests_properties(mcu.cortex-m0-no-float mcu.check-self-test PROPERTIES LABELS "mcu" TIMEOUT 300)
+endif()
