@@ -29,5 +29,7 @@ foreach(fmt IN LISTS ENDLESS_FORMATS)
       endif()
     endif()
   endif()
+  # the core never reads errno (STYLE: no global errno); this lets sqrt be one instruction
+  target_compile_options(endless_core_${fmt} PRIVATE -fno-math-errno)
   endless_target_flags(endless_core_${fmt})
 endforeach()

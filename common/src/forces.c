@@ -52,7 +52,7 @@ static acc_t residual_acc(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t *
     return worst;
 }
 
-/* Common entry checks; fills the scaled bounds. Returns ENDLESS_OK or the error. */
+/* Common entry checks; scales the wrench. Returns ENDLESS_OK or the error. */
 static endless_status_t prepare(const ENDLESS_T(model) *model, ENDLESS_T(data) *d,
                                 const sc_t *w, const sc_t *f, sc_t ws[6])
 {
@@ -71,23 +71,17 @@ static endless_status_t prepare(const ENDLESS_T(model) *model, ENDLESS_T(data) *
         }
         ws[k] = sc_ldexp(&fl, wk, neg_s);
     }
-    for (uint8_t i = 0; i < d->m; i++) {
-        d->lo_s[i] = sc_ldexp_ceil(model->f_min[i], neg_s);
-        d->hi_s[i] = sc_ldexp_floor(model->f_max[i], neg_s);
-    }
     return (fl != 0u) ? ENDLESS_E_OVERFLOW : ENDLESS_OK;
 }
 
-/* A^T A over the cables not in `clamped` (lower triangle and its mirror) */
-static void gram_build(sc_flags_t *fl, ENDLESS_T(data) *d, uint32_t clamped)
+/* A^T A over all cables (lower triangle and its mirror); ICF removes cables by downdates */
+static void gram_build(sc_flags_t *fl, ENDLESS_T(data) *d)
 {
     for (int r = 0; r < 6; r++) {
         for (int c = 0; c <= r; c++) {
             acc_t s = acc_zero();
             for (uint8_t i = 0; i < d->m; i++) {
-                if ((clamped & (1u << i)) == 0u) {
-                    s = acc_mac(fl, s, d->at[r][i], d->at[c][i]);
-                }
+                s = acc_mac(fl, s, d->at[r][i], d->at[c][i]);
             }
             d->gram[6 * r + c] = s;
             d->gram[6 * c + r] = s;
@@ -107,21 +101,35 @@ static void gram_downdate(sc_flags_t *fl, ENDLESS_T(data) *d, uint8_t j)
     }
 }
 
-/* One closed-form solve over the free cables: fs_i = fm_i - A_i (A_F^T A_F)^-1 v with
- * v = ws + wc + A_F^T fm. wc: contribution of the clamped cables (accumulator, scaled). */
-static endless_status_t solve_free(sc_flags_t *fl, ENDLESS_T(data) *d, const sc_t ws[6],
-                                   const acc_t wc[6], uint32_t clamped, sc_t rank_tol)
+/* v = w_s + A^T f_m over all cables (accumulator, scaled): the right-hand side of the
+ * first solve. ICF updates it as cables are clamped (vacc_clamp). */
+static void vacc_init(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t ws[6], acc_t v[6])
+{
+    for (int k = 0; k < 6; k++) {
+        acc_t s = acc_of(ws[k]);
+        for (uint8_t i = 0; i < d->m; i++) {
+            s = acc_mac(fl, s, d->at[k][i], d->fm_s[i]);
+        }
+        v[k] = s;
+    }
+}
+
+/* cable j leaves the free set at force `bound`: its term moves from A_F^T f_m to the wrench */
+static void vacc_clamp(sc_flags_t *fl, const ENDLESS_T(data) *d, uint8_t j, sc_t bound, acc_t v[6])
+{
+    for (int k = 0; k < 6; k++) {
+        v[k] = acc_mac(fl, acc_mac(fl, v[k], d->at[k][j], bound), sc_neg(d->at[k][j]), d->fm_s[j]);
+    }
+}
+
+/* One closed-form solve over the free cables: fs_i = fm_i - A_i (A_F^T A_F)^-1 v, where
+ * v = w_s + (clamped forces) + A_F^T f_m is kept by the caller in the accumulator. */
+static endless_status_t solve_free(sc_flags_t *fl, ENDLESS_T(data) *d, const acc_t vacc[6],
+                                   uint32_t clamped, sc_t rank_tol)
 {
     sc_t v[6];
     for (int k = 0; k < 6; k++) {
-        acc_t s = acc_add(fl, acc_of(ws[k]), wc[k]);
-        for (uint8_t i = 0; i < d->m; i++) {
-            if ((clamped & (1u << i)) == 0u) {
-                sc_t fm = sc_half(sc_add(fl, d->lo_s[i], d->hi_s[i]));
-                s = acc_mac(fl, s, d->at[k][i], fm);
-            }
-        }
-        v[k] = acc_get(fl, s);
+        v[k] = acc_get(fl, vacc[k]);
     }
     endless_status_t st = ENDLESS_N(chol6_factor)(6, d->gram, rank_tol, &d->chol);
     if (st != ENDLESS_OK) {
@@ -134,8 +142,7 @@ static endless_status_t solve_free(sc_flags_t *fl, ENDLESS_T(data) *d, const sc_
     }
     for (uint8_t i = 0; i < d->m; i++) {
         if ((clamped & (1u << i)) == 0u) {
-            sc_t fm = sc_half(sc_add(fl, d->lo_s[i], d->hi_s[i]));
-            acc_t s = acc_of(fm);
+            acc_t s = acc_of(d->fm_s[i]);
             for (int k = 0; k < 6; k++) {
                 s = acc_mac(fl, s, sc_neg(d->at[k][i]), y[k]);
             }
@@ -231,9 +238,10 @@ endless_status_t ENDLESS_N(fd_cf)(const ENDLESS_T(model) *model, ENDLESS_T(data)
         return st;
     }
     sc_flags_t fl = 0;
-    const acc_t wc[6] = {0};
-    gram_build(&fl, data, 0u);
-    st = solve_free(&fl, data, ws, wc, 0u, opts->rank_tol);
+    acc_t v[6];
+    vacc_init(&fl, data, ws, v);
+    gram_build(&fl, data);
+    st = solve_free(&fl, data, v, 0u, opts->rank_tol);
     info->solves = 1;
     info->pivot_ratio = data->chol.pivot_ratio;
     if (st == ENDLESS_E_SINGULAR) {
@@ -278,14 +286,15 @@ endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) *model, ENDLESS_T(data
         return st;
     }
     sc_flags_t fl = 0;
-    acc_t wc[6] = {0};
+    acc_t v[6];
+    vacc_init(&fl, data, ws, v);
     uint32_t clamped = 0;
     uint32_t at_max = 0;
     const uint8_t m = data->m;
-    gram_build(&fl, data, 0u);
+    gram_build(&fl, data);
     /* at most m - 5 solves: each failed solve clamps one cable, and 6 must stay free */
     for (uint8_t iter = 0; iter <= (uint8_t)(m - ENDLESS_DOF); iter++) {
-        st = solve_free(&fl, data, ws, wc, clamped, opts->rank_tol);
+        st = solve_free(&fl, data, v, clamped, opts->rank_tol);
         info->solves = (uint8_t)(iter + 1u);
         info->pivot_ratio = data->chol.pivot_ratio;
         if (st == ENDLESS_E_SINGULAR) {
@@ -317,9 +326,7 @@ endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) *model, ENDLESS_T(data
         info->clamped++;
         info->clamped_mask = clamped;
         info->worst_cable = (int16_t)j;
-        for (int k = 0; k < 6; k++) {
-            wc[k] = acc_mac(&fl, wc[k], data->at[k][j], bound);
-        }
+        vacc_clamp(&fl, data, (uint8_t)j, bound, v);
         gram_downdate(&fl, data, (uint8_t)j);
         if ((int)m - (int)info->clamped < ENDLESS_DOF) {
             break;

@@ -28,6 +28,14 @@ endless_status_t ENDLESS_N(data_init)(const ENDLESS_T(model) *model, ENDLESS_T(d
     memset(data, 0, sizeof *data);
     data->m = model->m;
     data->f_shift = s;
+    /* scaled bounds, rounded inwards so that q16 results never leave [f_min, f_max]
+     * (validation keeps f_max - f_min >= 1e-3 N, so they stay ordered) */
+    sc_flags_t fl = 0;
+    for (uint8_t i = 0; i < model->m; i++) {
+        data->lo_s[i] = sc_ldexp_ceil(model->f_min[i], -(int)s);
+        data->hi_s[i] = sc_ldexp_floor(model->f_max[i], -(int)s);
+        data->fm_s[i] = sc_half(sc_add(&fl, data->lo_s[i], data->hi_s[i]));
+    }
     return ENDLESS_OK;
 }
 
@@ -68,9 +76,10 @@ endless_status_t ENDLESS_N(ik)(const ENDLESS_T(model) *model, const ENDLESS_T(po
         }
         sc_t len = acc_sqrt(&fl, len2);
         data->length[i] = len;
+        const rcp_t inv_len = sc_recip(&fl, len);
         sc_t *u = data->u[i];
         for (int k = 0; k < 3; k++) {
-            u[k] = sc_div(&fl, l[k], len);
+            u[k] = sc_mul_rcp(&fl, l[k], inv_len);
             data->at[k][i] = u[k];
         }
         sc_t mom[3];

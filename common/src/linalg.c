@@ -220,12 +220,14 @@ endless_status_t ENDLESS_N(chol6_factor)(uint8_t n, const acc_t G[36], sc_t rank
         }
         const fac_t lkk = facc_sqrt(&fl, d);
         c->l[k][k] = lkk;
+        const fac_t rk = facc_rcp(&fl, lkk);
+        c->l_rcp[k] = rk;
         for (uint8_t i = (uint8_t)(k + 1u); i < n; i++) {
             facc_t s = facc_from_acc(&fl, G[6 * i + k], e);
             for (uint8_t j = 0; j < k; j++) {
                 s = facc_msub(&fl, s, c->l[i][j], c->l[k][j]);
             }
-            c->l[i][k] = facc_div(&fl, s, lkk);
+            c->l[i][k] = facc_mul_rcp(&fl, s, rk);
         }
     }
     c->pivot_ratio = acc_ratio(min_pivot, maxdiag_s);
@@ -247,10 +249,12 @@ endless_status_t ENDLESS_N(chol6_solve)(const ENDLESS_T(chol6) *c, const sc_t b[
         for (uint8_t j = 0; j < i; j++) {
             s = sacc_msub(&fl, s, c->l[i][j], z[j]);
         }
-        z[i] = sacc_div(&fl, s, c->l[i][i]);
+        z[i] = sacc_mul_rcp(&fl, s, c->l_rcp[i]);
     }
-    for (uint8_t i = 0; i < n; i++) {
-        z[i] = sc_ldexp(&fl, z[i], half_e);
+    if (SC_CHOL_SCALED) {
+        for (uint8_t i = 0; i < n; i++) {
+            z[i] = sc_ldexp(&fl, z[i], half_e);
+        }
     }
     for (uint8_t ii = n; ii > 0u; ii--) {
         uint8_t i = (uint8_t)(ii - 1u);
@@ -258,10 +262,10 @@ endless_status_t ENDLESS_N(chol6_solve)(const ENDLESS_T(chol6) *c, const sc_t b[
         for (uint8_t j = (uint8_t)(i + 1u); j < n; j++) {
             s = sacc_msub(&fl, s, c->l[j][i], z[j]);
         }
-        z[i] = sacc_div(&fl, s, c->l[i][i]);
+        z[i] = sacc_mul_rcp(&fl, s, c->l_rcp[i]);
     }
     for (uint8_t i = 0; i < n; i++) {
-        x[i] = sc_ldexp(&fl, z[i], half_e);
+        x[i] = SC_CHOL_SCALED ? sc_ldexp(&fl, z[i], half_e) : z[i];
     }
     return flags_status(fl);
 }

@@ -1,5 +1,6 @@
 /* Private: float format of sc.h. */
 #include <math.h>
+#include <string.h>
 
 #define ENDLESS_SFX _f32
 #define ENDLESS_S endless_f32_t
@@ -32,10 +33,23 @@ static inline void sc_sincos(sc_t a, sc_t *s, sc_t *c)
     *c = cosf(a);
 }
 static inline sc_t sc_atan2(sc_t y, sc_t x) { return atan2f(y, x); }
-/* a * 2^e, e in [-31, 31]; floor/ceil variants only matter for q16 */
-static inline sc_t sc_ldexp(sc_flags_t *fl, sc_t a, int e) { (void)fl; return ldexpf(a, e); }
-static inline sc_t sc_ldexp_floor(sc_t a, int e) { return ldexpf(a, e); }
-static inline sc_t sc_ldexp_ceil(sc_t a, int e) { return ldexpf(a, e); }
+/* 2^e for e in the normal exponent range, built from its bits (ldexp is a library call,
+ * and the scalings of the force distribution are on the control loop's path) */
+static inline sc_t sc_pow2(int e)
+{
+    uint32_t bits = (uint32_t)(e + 127) << 23;
+    sc_t r;
+    memcpy(&r, &bits, sizeof r);
+    return r;
+}
+/* a * 2^e, e in [-60, 60] (exact); floor/ceil variants only matter for q16 */
+static inline sc_t sc_ldexp(sc_flags_t *fl, sc_t a, int e) { (void)fl; return a * sc_pow2(e); }
+static inline sc_t sc_ldexp_floor(sc_t a, int e) { return a * sc_pow2(e); }
+static inline sc_t sc_ldexp_ceil(sc_t a, int e) { return a * sc_pow2(e); }
+/* reciprocal, to multiply by (one division for the three components of a vector) */
+typedef sc_t rcp_t;
+static inline rcp_t sc_recip(sc_flags_t *fl, sc_t x) { (void)fl; return SC_ONE / x; }
+static inline sc_t sc_mul_rcp(sc_flags_t *fl, sc_t a, rcp_t r) { (void)fl; return a * r; }
 
 static inline acc_t acc_zero(void) { return 0.0f; }
 static inline acc_t acc_of(sc_t a) { return a; }
@@ -55,17 +69,17 @@ static inline sc_t acc_ratio(acc_t a, acc_t b) { return (sc_t)(a / b); }
 typedef float fac_t;
 typedef float facc_t;
 typedef float sacc_t;
-static inline facc_t facc_from_acc(sc_flags_t *fl, acc_t g, int e) { (void)fl; return ldexpf(g, -e); }
+static inline facc_t facc_from_acc(sc_flags_t *fl, acc_t g, int e) { (void)fl; (void)e; return g; }
 static inline facc_t facc_msub(sc_flags_t *fl, facc_t s, fac_t a, fac_t b) { (void)fl; return s - a * b; }
 static inline fac_t facc_sqrt(sc_flags_t *fl, facc_t d) { (void)fl; return sqrtf(d); }
 static inline fac_t facc_div(sc_flags_t *fl, facc_t s, fac_t l) { (void)fl; return s / l; }
+/* multiply by the reciprocal of a diagonal entry of L (q16 divides instead) */
+static inline fac_t facc_rcp(sc_flags_t *fl, fac_t l) { (void)fl; return SC_ONE / l; }
+static inline fac_t facc_mul_rcp(sc_flags_t *fl, facc_t s, fac_t r) { (void)fl; return s * r; }
+static inline sc_t sacc_mul_rcp(sc_flags_t *fl, sacc_t s, fac_t r) { (void)fl; return s * r; }
 static inline sacc_t sacc_of(sc_t v) { return v; }
 static inline sacc_t sacc_msub(sc_flags_t *fl, sacc_t s, fac_t l, sc_t z) { (void)fl; return s - l * z; }
 static inline sc_t sacc_div(sc_flags_t *fl, sacc_t s, fac_t l) { (void)fl; return s / l; }
-/* even e with g / 2^e in [1/4, 1), for g > 0 */
-static inline int acc_exp2_even(acc_t g)
-{
-    int k;
-    (void)frexpf(g, &k);
-    return (k % 2 == 0) ? k : k + 1;
-}
+/* the floating-point factor needs no scaling (its exponent does that): e = 0 */
+static inline int acc_exp2_even(acc_t g) { (void)g; return 0; }
+#define SC_CHOL_SCALED 0

@@ -107,6 +107,27 @@ static inline sc_t sc_ldexp_ceil(sc_t a, int e)
     return (sc_t)(-((-(int64_t)a) >> -e));
 }
 
+/* Reciprocal in Q.30 (int64): 2^46 / x_raw, so that a * (1/x) with |a| <= |x| stays below
+ * 2^46 and keeps about 30 bits; x <= 0 sets SC_DIV0 (callers pass lengths > 0). */
+typedef int64_t rcp_t;
+static inline rcp_t sc_recip(sc_flags_t *fl, sc_t x)
+{
+    if (x <= 0) {
+        *fl |= SC_DIV0;
+        return 0;
+    }
+    return (((int64_t)1 << 46) + x / 2) / x;
+}
+static inline sc_t sc_mul_rcp(sc_flags_t *fl, sc_t a, rcp_t r)
+{
+    int64_t p;
+    if (__builtin_mul_overflow((int64_t)a, r, &p)) {
+        *fl |= SC_OVERFLOW;
+        return ((a < 0) != (r < 0)) ? INT32_MIN : INT32_MAX;
+    }
+    return sc_sat(fl, (p + ((int64_t)1 << 29)) >> 30);
+}
+
 /* Accumulator: exact Q32.32 sums. acc_mac detects int64 overflow (never reached for the
  * magnitudes the model limits allow, but checked rather than assumed). */
 static inline acc_t acc_zero(void) { return 0; }
@@ -246,6 +267,12 @@ static inline fac_t facc_div(sc_flags_t *fl, facc_t s, fac_t l)
     }
     return sc_sat(fl, sc_div_round(s, l)); /* Q2.60 / Q1.30 = Q1.30 */
 }
+/* the "reciprocal" of a diagonal entry is the entry itself: q16 divides with exact rounding
+ * (a Q1.30 reciprocal would cost accuracy where the pivots are small) */
+static inline fac_t facc_rcp(sc_flags_t *fl, fac_t l) { (void)fl; return l; }
+static inline fac_t facc_mul_rcp(sc_flags_t *fl, facc_t s, fac_t r) { return facc_div(fl, s, r); }
+static inline sc_t sacc_div(sc_flags_t *fl, sacc_t s, fac_t l);
+static inline sc_t sacc_mul_rcp(sc_flags_t *fl, sacc_t s, fac_t r) { return sacc_div(fl, s, r); }
 static inline sacc_t sacc_of(sc_t v) { return (sacc_t)v * ((sacc_t)1 << 30); }
 static inline sacc_t sacc_msub(sc_flags_t *fl, sacc_t s, fac_t l, sc_t z)
 {
@@ -259,6 +286,7 @@ static inline sc_t sacc_div(sc_flags_t *fl, sacc_t s, fac_t l)
     }
     return sc_sat(fl, sc_div_round(s, l)); /* Q17.46 / Q1.30 = Q16.16 */
 }
+#define SC_CHOL_SCALED 1
 /* even e with g / 2^e in [1/4, 1), for g > 0 in Q32.32 */
 static inline int acc_exp2_even(acc_t g)
 {

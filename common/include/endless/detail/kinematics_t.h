@@ -20,12 +20,14 @@ typedef struct {
     ENDLESS_A gram[36];                    /* A_F^T A_F over the free cables */
     ENDLESS_T(chol6) chol;
     ENDLESS_S fs[ENDLESS_MAX_CABLES];      /* scaled forces f / 2^s */
-    ENDLESS_S lo_s[ENDLESS_MAX_CABLES];    /* scaled bounds, rounded inwards */
+    /* set by data_init: */
+    ENDLESS_S lo_s[ENDLESS_MAX_CABLES];    /* scaled bounds f / 2^s, rounded inwards */
     ENDLESS_S hi_s[ENDLESS_MAX_CABLES];
+    ENDLESS_S fm_s[ENDLESS_MAX_CABLES];    /* scaled mid-range force */
 } ENDLESS_T(data);
 
 /* Prepare data for a model: validates the model (see model_validate, fault may be NULL)
- * and computes the force scale. Returns the statuses of model_validate and ENDLESS_E_ARG
+ * and computes the force scale and the scaled force bounds. Returns the statuses of model_validate and ENDLESS_E_ARG
  * (data NULL); data is zeroed except m and f_shift on success, untouched on error.
  * Start-up or host. */
 endless_status_t ENDLESS_N(data_init)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,

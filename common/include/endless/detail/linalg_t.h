@@ -28,6 +28,7 @@ typedef struct {
     uint8_t n;
     int8_t e;                 /* scaling exponent (even) */
     ENDLESS_L l[6][6];        /* lower triangle of L; q16: Q1.30 */
+    ENDLESS_L l_rcp[6];       /* 1 / L_kk (q16: L_kk itself, the q16 build divides exactly) */
     ENDLESS_S pivot_ratio;    /* smallest pivot / largest diagonal entry of G */
 } ENDLESS_T(chol6);
 
