@@ -31,3 +31,14 @@ if(ENDLESS_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+include(CMakePackageConfigHelpers)
+install(EXPORT endlessTargets NAMESPACE endless:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/endless)
+configure_package_config_file(cmake/endlessConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/endlessConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/endless)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/endlessConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/endlessConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/endlessConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/endless)

@@ -33,3 +33,16 @@ foreach(fmt IN LISTS ENDLESS_FORMATS)
   target_compile_options(endless_core_${fmt} PRIVATE -fno-math-errno)
   endless_target_flags(endless_core_${fmt})
 endforeach()
+
+# install and export: another CMake project does find_package(endless) and links
+# endless::core_f64 (or core_f32, core_q16)
+include(GNUInstallDirs)
+set_target_properties(endless_base PROPERTIES EXPORT_NAME base)
+set(endless_install_targets endless_base)
+foreach(fmt IN LISTS ENDLESS_FORMATS)
+  set_target_properties(endless_core_${fmt} PROPERTIES EXPORT_NAME core_${fmt})
+  list(APPEND endless_install_targets endless_core_${fmt})
+endforeach()
+install(TARGETS ${endless_install_targets} EXPORT endlessTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/endless DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -79,10 +79,18 @@ static void gram_build(sc_flags_t *fl, ENDLESS_T(data) *d)
 {
     for (int r = 0; r < 6; r++) {
         for (int c = 0; c <= r; c++) {
-            acc_t s = acc_zero();
-            for (uint8_t i = 0; i < d->m; i++) {
-                s = acc_mac(fl, s, d->at[r][i], d->at[c][i]);
+            /* two partial sums: independent chains the compiler can pair in SIMD lanes */
+            acc_t s0 = acc_zero();
+            acc_t s1 = acc_zero();
+            uint8_t i = 0;
+            for (; (uint8_t)(i + 1u) < d->m; i = (uint8_t)(i + 2u)) {
+                s0 = acc_mac(fl, s0, d->at[r][i], d->at[c][i]);
+                s1 = acc_mac(fl, s1, d->at[r][i + 1u], d->at[c][i + 1u]);
             }
+            if (i < d->m) {
+                s0 = acc_mac(fl, s0, d->at[r][i], d->at[c][i]);
+            }
+            const acc_t s = acc_add(fl, s0, s1);
             d->gram[6 * r + c] = s;
             d->gram[6 * c + r] = s;
         }

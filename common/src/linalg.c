@@ -178,15 +178,15 @@ endless_status_t ENDLESS_N(rot_to_quat)(const sc_t R[9], sc_t q[4])
     return ENDLESS_OK;
 }
 
-endless_status_t ENDLESS_N(chol6_factor)(uint8_t n, const acc_t G[36], sc_t rank_tol,
+endless_status_t ENDLESS_N(chol6_factor)(uint8_t n_in, const acc_t G[36], sc_t rank_tol,
                                          ENDLESS_T(chol6) *c)
 {
-    if (G == NULL || c == NULL || n == 0u || n > 6u || !(rank_tol >= SC_ZERO)) {
+    if (G == NULL || c == NULL || n_in == 0u || n_in > 6u || !(rank_tol >= SC_ZERO)) {
         return ENDLESS_E_ARG;
     }
     sc_flags_t fl = 0;
     acc_t maxdiag = acc_zero();
-    for (uint8_t i = 0; i < n; i++) {
+    for (int i = 0; i < (int)n_in; i++) {
         if (!sc_isfinite(acc_get(&fl, G[6 * i + i]))) {
             return ENDLESS_E_NONFINITE;
         }
@@ -195,8 +195,9 @@ endless_status_t ENDLESS_N(chol6_factor)(uint8_t n, const acc_t G[36], sc_t rank
         }
     }
     fl = 0; /* the narrowing above only tested finiteness */
-    c->n = n;
+    c->n = n_in;
     c->e = 0;
+    const int n = n_in;
     if (!(maxdiag > acc_zero())) {
         c->pivot_ratio = SC_ZERO;
         return ENDLESS_E_SINGULAR;
@@ -206,9 +207,9 @@ endless_status_t ENDLESS_N(chol6_factor)(uint8_t n, const acc_t G[36], sc_t rank
     const facc_t maxdiag_s = facc_from_acc(&fl, maxdiag, e);
     const facc_t threshold = acc_scale(&fl, maxdiag_s, rank_tol);
     facc_t min_pivot = maxdiag_s;
-    for (uint8_t k = 0; k < n; k++) {
+    for (int k = 0; k < n; k++) {
         facc_t d = facc_from_acc(&fl, G[6 * k + k], e);
-        for (uint8_t j = 0; j < k; j++) {
+        for (int j = 0; j < k; j++) {
             d = facc_msub(&fl, d, c->l[k][j], c->l[k][j]);
         }
         if (!(d > threshold) || !(d > 0)) {
@@ -222,9 +223,9 @@ endless_status_t ENDLESS_N(chol6_factor)(uint8_t n, const acc_t G[36], sc_t rank
         c->l[k][k] = lkk;
         const fac_t rk = facc_rcp(&fl, lkk);
         c->l_rcp[k] = rk;
-        for (uint8_t i = (uint8_t)(k + 1u); i < n; i++) {
+        for (int i = k + 1; i < n; i++) {
             facc_t s = facc_from_acc(&fl, G[6 * i + k], e);
-            for (uint8_t j = 0; j < k; j++) {
+            for (int j = 0; j < k; j++) {
                 s = facc_msub(&fl, s, c->l[i][j], c->l[k][j]);
             }
             c->l[i][k] = facc_mul_rcp(&fl, s, rk);
@@ -240,31 +241,30 @@ endless_status_t ENDLESS_N(chol6_solve)(const ENDLESS_T(chol6) *c, const sc_t b[
         return ENDLESS_E_ARG;
     }
     sc_flags_t fl = 0;
-    const uint8_t n = c->n;
+    const int n = c->n;
     /* G = 2^e L L^T: y = 2^(-e/2) L^-T (2^(-e/2) L^-1 b) */
     const int half_e = -(int)c->e / 2;
     sc_t z[6];
-    for (uint8_t i = 0; i < n; i++) {
+    for (int i = 0; i < n; i++) {
         sacc_t s = sacc_of(b[i]);
-        for (uint8_t j = 0; j < i; j++) {
+        for (int j = 0; j < i; j++) {
             s = sacc_msub(&fl, s, c->l[i][j], z[j]);
         }
         z[i] = sacc_mul_rcp(&fl, s, c->l_rcp[i]);
     }
     if (SC_CHOL_SCALED) {
-        for (uint8_t i = 0; i < n; i++) {
+        for (int i = 0; i < n; i++) {
             z[i] = sc_ldexp(&fl, z[i], half_e);
         }
     }
-    for (uint8_t ii = n; ii > 0u; ii--) {
-        uint8_t i = (uint8_t)(ii - 1u);
+    for (int i = n - 1; i >= 0; i--) {
         sacc_t s = sacc_of(z[i]);
-        for (uint8_t j = (uint8_t)(i + 1u); j < n; j++) {
+        for (int j = i + 1; j < n; j++) {
             s = sacc_msub(&fl, s, c->l[j][i], z[j]);
         }
         z[i] = sacc_mul_rcp(&fl, s, c->l_rcp[i]);
     }
-    for (uint8_t i = 0; i < n; i++) {
+    for (int i = 0; i < n; i++) {
         x[i] = SC_CHOL_SCALED ? sc_ldexp(&fl, z[i], half_e) : z[i];
     }
     return flags_status(fl);
