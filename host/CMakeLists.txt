@@ -1,0 +1,18 @@
+# Host tools (C++17, Eigen): the endless_host library and the `endless` CLI.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Threads REQUIRED)
+
+file(GLOB ENDLESS_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/src/*.cpp)
+add_library(endless_host STATIC ${ENDLESS_HOST_SOURCES})
+add_library(endless::host ALIAS endless_host)
+target_include_directories(endless_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/lib/include)
+target_link_libraries(endless_host PUBLIC endless_core_f64 Eigen3::Eigen Threads::Threads
+                                   PRIVATE nlohmann_json::nlohmann_json)
+endless_target_flags(endless_host)
+
+file(GLOB ENDLESS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cpp)
+add_executable(endless ${ENDLESS_CLI_SOURCES})
+target_link_libraries(endless PRIVATE endless_host)
+endless_target_flags(endless)
+install(TARGETS endless RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,111 @@
+// Robot description (robots/*.json): loader, writer, parametric generators.
+//
+// Format (docs/robot-format.md): one JSON object
+//   { "name": str, "cables": [ { "base": [x,y,z], "platform": [x,y,z], "f_min": N, "f_max": N,
+//       "winch": { "bus": int, "node": 1..127, "drum_radius_m": >0, "gear_ratio": >0,
+//                  "encoder_counts_per_rev": int>0, "rated_torque_nm": >0,
+//                  "max_speed_mps": >0, "max_accel_mps2": >0 } }, ... ],
+//     "platform": { "mass_kg": >=0, "com": [x,y,z] },
+//     "wrench": [fx,fy,fz,mx,my,mz]            (optional, default zero: the paper's choice)
+//     "frame": { "min": [x,y,z], "max": [x,y,z] },
+//     "cable_diameter_m": >=0                  (optional, default 0.004)
+//     "buses": [ { "name": str, "bitrate": int, "fd": bool } ],
+//     "control": { "rate_hz": >0, "max_cable_speed_mps": >0, "tracking_tolerance_m": >0,
+//                  "heartbeat_timeout_ms": >0, "bus_load_limit": (0,1] } }
+// Every field is required unless marked optional; unknown fields are errors. Geometry is
+// checked with the C core (endless_model_validate_f64): 7..ENDLESS_MAX_CABLES cables, finite
+// values, 0 <= f_min < f_max, no duplicate cable. Nothing is half-loaded: a load either
+// returns a complete Robot or throws InputError naming file, JSON path, expected and found.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "endless/model.h"
+
+namespace endless {
+
+struct Winch {
+    int bus = 0;  // index into Robot::buses
+    int node = 1; // CANopen node id 1..127, unique per bus
+    double drum_radius_m = 0.05;
+    double gear_ratio = 10.0;
+    int32_t encoder_counts_per_rev = 4096;
+    double rated_torque_nm = 2.0;
+    double max_speed_mps = 1.0;
+    double max_accel_mps2 = 5.0;
+};
+
+struct Cable {
+    Eigen::Vector3d base = Eigen::Vector3d::Zero();     // a_i, world frame [m]
+    Eigen::Vector3d platform = Eigen::Vector3d::Zero(); // b_i, platform frame [m]
+    double f_min = 1.0;                                 // [N]
+    double f_max = 10.0;                                // [N]
+    Winch winch;
+};
+
+struct CanBus {
+    std::string name = "can0";
+    int bitrate = 1000000;
+    bool fd = false;
+};
+
+struct Control {
+    double rate_hz = 1000.0;
+    double max_cable_speed_mps = 0.5;
+    double tracking_tolerance_m = 0.01;
+    double heartbeat_timeout_ms = 100.0;
+    double bus_load_limit = 0.7;
+};
+
+struct Box {
+    Eigen::Vector3d min = Eigen::Vector3d::Zero();
+    Eigen::Vector3d max = Eigen::Vector3d::Zero();
+    double volume() const;
+    bool contains(const Eigen::Vector3d &p) const;
+};
+
+using Wrench = Eigen::Matrix<double, 6, 1>;
+
+struct Robot {
+    std::string name;
+    std::vector<Cable> cables;
+    double platform_mass_kg = 0.0;
+    Eigen::Vector3d platform_com = Eigen::Vector3d::Zero();
+    Wrench wrench = Wrench::Zero(); // applied wrench (force, torque about the platform origin)
+    Box frame;
+    double cable_diameter_m = 0.004;
+    std::vector<CanBus> buses;
+    Control control;
+
+    // The C core's model (throws InputError naming the cable and field when the core's
+    // validation fails).
+    endless_model_f64_t model() const;
+    // Same force limits for every cable.
+    void set_force_limits(double f_min, double f_max);
+};
+
+// Load and validate; throws InputError("PATH: JSON.PATH: expected ..., found ...").
+Robot load_robot(const std::string &path);
+// Parse from a string; `source` names it in messages.
+Robot parse_robot(const std::string &json_text, const std::string &source);
+// Serialise (round-trips through parse_robot).
+std::string robot_to_json(const Robot &robot);
+// Write atomically (temporary file, then rename); throws Error on I/O failure.
+void save_robot(const Robot &robot, const std::string &path);
+
+// The families of the paper's Table 1. Winches on ceil(m / 4) buses named can0, can1, ...
+// at 1 Mbit/s, four drives per bus, nodes 1..4; frame = bounding box of the base anchors.
+struct ZParams {
+    double rB = 2.0, rP = 0.3, HB = 3.0, hB = 2.0, HP = 0.5, hP = 0.3;
+    double f_min = 1.0, f_max = 10.0;
+};
+Robot make_z9(const ZParams &p);
+Robot make_z12(const ZParams &p);
+// A classic 8-cable spatial robot of crossed type (base on the corners of a 4 x 4 x 3 m
+// frame, platform a 0.2 m cube); same geometry as tests/support/robots.c.
+Robot make_cube8(double f_min = 1.0, double f_max = 10.0);
+
+} // namespace endless

@@ -1,0 +1,49 @@
+// Atomic file writes: a temporary file next to the target, fsync, then rename.
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fcntl.h>
+#include <string>
+#include <unistd.h>
+
+#include "endless/host/error.hpp"
+#include "endless/host/output.hpp"
+
+namespace endless {
+
+void write_file_atomic(const std::string &path, const std::string &contents)
+{
+    std::string tmp = path + ".tmp.XXXXXX";
+    int fd = mkstemp(tmp.data());
+    if (fd < 0) {
+        throw Error(path + ": cannot create a temporary file: " + std::strerror(errno));
+    }
+    const char *p = contents.data();
+    size_t left = contents.size();
+    while (left > 0) {
+        ssize_t n = ::write(fd, p, left);
+        if (n < 0) {
+            if (errno == EINTR) {
+                continue;
+            }
+            int e = errno;
+            ::close(fd);
+            ::unlink(tmp.c_str());
+            throw Error(path + ": write failed: " + std::strerror(e));
+        }
+        p += n;
+        left -= static_cast<size_t>(n);
+    }
+    if (::fchmod(fd, 0644) != 0 || ::fsync(fd) != 0 || ::close(fd) != 0) {
+        int e = errno;
+        ::unlink(tmp.c_str());
+        throw Error(path + ": write failed: " + std::strerror(e));
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        int e = errno;
+        ::unlink(tmp.c_str());
+        throw Error(path + ": cannot rename the temporary file: " + std::strerror(e));
+    }
+}
+
+} // namespace endless

@@ -1,0 +1,53 @@
+// The `endless` command line: one function per subcommand, registered in endless.cpp.
+// A subcommand parses its own arguments with Args and throws InputError for bad input
+// (the dispatcher prints "endless SUBCOMMAND: <message>" and exits with 2).
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace endless::cli {
+
+// Minimal option parser: --name VALUE, --name=VALUE, --flag, and positionals.
+class Args {
+public:
+    // `valued`: options that take a value; `flags`: options without value.
+    Args(const std::vector<std::string> &argv, const std::vector<std::string> &valued,
+         const std::vector<std::string> &flags);
+    bool flag(const std::string &name) const;
+    std::optional<std::string> get(const std::string &name) const;
+    std::string get_or(const std::string &name, const std::string &fallback) const;
+    double number(const std::string &name, double fallback) const;   // throws InputError
+    int integer(const std::string &name, int fallback) const;        // throws InputError
+    const std::vector<std::string> &positionals() const { return pos_; }
+    // exactly n positionals, else InputError("expected N ..., got ...")
+    void require_positionals(size_t n, const std::string &what) const;
+
+private:
+    std::map<std::string, std::string> values_;
+    std::map<std::string, bool> flags_;
+    std::vector<std::string> pos_;
+};
+
+// "x,y,z" -> three numbers (throws InputError naming the option)
+std::vector<double> parse_list(const std::string &text, size_t n, const std::string &option);
+
+// true when stderr is a terminal and --quiet was not given
+bool progress_wanted(const Args &args);
+
+using Command = int (*)(const std::vector<std::string> &argv);
+struct CommandInfo {
+    const char *name;
+    const char *summary;
+    Command run;
+};
+
+// Subcommands (each in its own cmd_*.cpp)
+int cmd_robot(const std::vector<std::string> &argv);
+int cmd_workspace(const std::vector<std::string> &argv);
+int cmd_forces(const std::vector<std::string> &argv);
+int cmd_reproduce(const std::vector<std::string> &argv);
+
+} // namespace endless::cli

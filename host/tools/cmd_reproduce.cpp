@@ -1,0 +1,12 @@
+#include "cli.hpp"
+#include "endless/host/error.hpp"
+
+namespace endless::cli {
+
+int cmd_reproduce(const std::vector<std::string> &argv)
+{
+    (void)argv;
+    throw Error("not built yet");
+}
+
+} // namespace endless::cli

@@ -1,0 +1,65 @@
+// endless: host tools for cable-driven parallel robots.
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "cli.hpp"
+#include "endless/host/error.hpp"
+
+namespace {
+
+using endless::cli::CommandInfo;
+
+const CommandInfo k_commands[] = {
+    {"robot", "write a robot description of the paper's Z9 / Z12 families (or an 8-cable robot)",
+     endless::cli::cmd_robot},
+    {"workspace", "total-orientation workspace: hull or grid, any force distribution method",
+     endless::cli::cmd_workspace},
+    {"forces", "force distribution along a turn at one position (CSV and plot, paper Fig. 3)",
+     endless::cli::cmd_forces},
+    {"reproduce", "regenerate docs/reproduction.md: the paper's Table 2 and figures beside ours",
+     endless::cli::cmd_reproduce},
+};
+
+void usage(FILE *to)
+{
+    std::fprintf(to, "usage: endless SUBCOMMAND [OPTIONS]   (endless SUBCOMMAND --help for its options)\n\n");
+    for (const auto &c : k_commands) {
+        std::fprintf(to, "  %-10s %s\n", c.name, c.summary);
+    }
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
+    }
+    const std::string sub = argv[1];
+    if (sub == "--help" || sub == "-h" || sub == "help") {
+        usage(stdout);
+        return 0;
+    }
+    std::vector<std::string> rest(argv + 2, argv + argc);
+    for (const auto &c : k_commands) {
+        if (sub != c.name) {
+            continue;
+        }
+        try {
+            return c.run(rest);
+        } catch (const endless::InputError &e) {
+            std::fprintf(stderr, "endless %s: %s\n", c.name, e.what());
+            return 2;
+        } catch (const std::exception &e) {
+            std::fprintf(stderr, "endless %s: %s\n", c.name, e.what());
+            return 1;
+        }
+    }
+    std::fprintf(stderr, "endless: unknown subcommand '%s'\n", sub.c_str());
+    usage(stderr);
+    return 2;
+}
