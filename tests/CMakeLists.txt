@@ -3,6 +3,13 @@ target_include_directories(endless_test_support PUBLIC support)
 target_link_libraries(endless_test_support PUBLIC endless_core_f64 endless_core_f32 endless_core_q16)
 endless_target_flags(endless_test_support)
 add_subdirectory(unit)
+add_subdirectory(host)
+add_subdirectory(bench)
+add_subdirectory(analysis)
+
+# find_package(endless) from an installed tree works for another CMake project
+add_test(NAME install.find-package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(install.find-package PROPERTIES LABELS "install" TIMEOUT 120)
 
 # Cortex-M builds of the core (scripts/mcu-check, docs/mcu.md): the Cortex-M0 q16 build must
 # not contain a floating-point routine. Registered only where the cross compiler is installed
