@@ -225,9 +225,10 @@ static endless_status_t finish(sc_flags_t *fl, const ENDLESS_T(data) *d, const s
     return ENDLESS_OK;
 }
 
-endless_status_t ENDLESS_N(fd_cf)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
-                                  const sc_t w[6], const ENDLESS_T(fd_opts) *opts, sc_t f[],
-                                  ENDLESS_T(fd_info) *info)
+/* CF (icf = 0) and ICF (icf = 1): the same solve; ICF clamps and solves again where CF stops */
+static endless_status_t distribute(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
+                                   const sc_t w[6], const ENDLESS_T(fd_opts) *opts, sc_t f[],
+                                   ENDLESS_T(fd_info) *info, int icf)
 {
     ENDLESS_T(fd_info) local_info;
     ENDLESS_T(fd_opts) def;
@@ -249,65 +250,20 @@ endless_status_t ENDLESS_N(fd_cf)(const ENDLESS_T(model) *model, ENDLESS_T(data)
     acc_t v[6];
     vacc_init(&fl, data, ws, v);
     gram_build(&fl, data);
-    st = solve_free(&fl, data, v, 0u, opts->rank_tol);
-    info->solves = 1;
-    info->pivot_ratio = data->chol.pivot_ratio;
-    if (st == ENDLESS_E_SINGULAR) {
-        info->reason = ENDLESS_FD_RANK;
-        return st;
-    }
-    if (st != ENDLESS_OK || fl != 0u) {
-        info->reason = ENDLESS_FD_NUMERIC;
-        return (st != ENDLESS_OK) ? st : ENDLESS_E_OVERFLOW;
-    }
-    write_forces(&fl, model, data, 0u, 0u, f);
-    sc_t excess;
-    int worst = worst_violator(data, 0u, &excess);
-    if (worst >= 0) {
-        sc_flags_t report_fl = 0;
-        info->residual = acc_get(&report_fl, residual_acc(&report_fl, data, w, f));
-        info->worst_cable = (int16_t)worst;
-        info->reason = ENDLESS_FD_BOUNDS;
-        return ENDLESS_E_INFEASIBLE;
-    }
-    return finish(&fl, data, w, f, opts, info);
-}
-
-endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
-                                   const sc_t w[6], const ENDLESS_T(fd_opts) *opts, sc_t f[],
-                                   ENDLESS_T(fd_info) *info)
-{
-    ENDLESS_T(fd_info) local_info;
-    ENDLESS_T(fd_opts) def;
-    if (info == NULL) {
-        info = &local_info;
-    }
-    if (opts == NULL) {
-        ENDLESS_N(fd_opts_default)(&def);
-        opts = &def;
-    }
-    info_reset(info);
-    sc_t ws[6];
-    endless_status_t st = prepare(model, data, w, f, ws);
-    if (st != ENDLESS_OK) {
-        info->reason = ENDLESS_FD_NUMERIC;
-        return st;
-    }
-    sc_flags_t fl = 0;
-    acc_t v[6];
-    vacc_init(&fl, data, ws, v);
     uint32_t clamped = 0;
     uint32_t at_max = 0;
     const uint8_t m = data->m;
-    gram_build(&fl, data);
     /* at most m - 5 solves: each failed solve clamps one cable, and 6 must stay free */
     for (uint8_t iter = 0; iter <= (uint8_t)(m - ENDLESS_DOF); iter++) {
         st = solve_free(&fl, data, v, clamped, opts->rank_tol);
         info->solves = (uint8_t)(iter + 1u);
         info->pivot_ratio = data->chol.pivot_ratio;
         if (st == ENDLESS_E_SINGULAR) {
-            write_forces(&fl, model, data, clamped, at_max, f);
             info->reason = ENDLESS_FD_RANK;
+            if (!icf) {
+                return st; /* CF: A^T A itself is singular */
+            }
+            write_forces(&fl, model, data, clamped, at_max, f);
             return ENDLESS_E_INFEASIBLE;
         }
         if (st != ENDLESS_OK || fl != 0u) {
@@ -319,6 +275,15 @@ endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) *model, ENDLESS_T(data
         if (j < 0) {
             write_forces(&fl, model, data, clamped, at_max, f);
             return finish(&fl, data, w, f, opts, info);
+        }
+        info->worst_cable = (int16_t)j;
+        if (!icf) {
+            /* CF: report the unconstrained solution and its (equilibrium) residual */
+            sc_flags_t report_fl = 0;
+            write_forces(&report_fl, model, data, 0u, 0u, f);
+            info->residual = acc_get(&report_fl, residual_acc(&report_fl, data, w, f));
+            info->reason = ENDLESS_FD_BOUNDS;
+            return ENDLESS_E_INFEASIBLE;
         }
         /* clamp the worst violator, move its force into the wrench, drop it */
         const uint32_t bit = 1u << (uint32_t)j;
@@ -333,7 +298,6 @@ endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) *model, ENDLESS_T(data
         clamped |= bit;
         info->clamped++;
         info->clamped_mask = clamped;
-        info->worst_cable = (int16_t)j;
         vacc_clamp(&fl, data, (uint8_t)j, bound, v);
         gram_downdate(&fl, data, (uint8_t)j);
         if ((int)m - (int)info->clamped < ENDLESS_DOF) {
@@ -343,6 +307,20 @@ endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) *model, ENDLESS_T(data
     write_forces(&fl, model, data, clamped, at_max, f);
     info->reason = ENDLESS_FD_TOO_FEW;
     return ENDLESS_E_INFEASIBLE;
+}
+
+endless_status_t ENDLESS_N(fd_cf)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
+                                  const sc_t w[6], const ENDLESS_T(fd_opts) *opts, sc_t f[],
+                                  ENDLESS_T(fd_info) *info)
+{
+    return distribute(model, data, w, opts, f, info, 0);
+}
+
+endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
+                                   const sc_t w[6], const ENDLESS_T(fd_opts) *opts, sc_t f[],
+                                   ENDLESS_T(fd_info) *info)
+{
+    return distribute(model, data, w, opts, f, info, 1);
 }
 
 endless_status_t ENDLESS_N(fd_verify)(const ENDLESS_T(model) *model,

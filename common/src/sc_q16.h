@@ -244,29 +244,11 @@ static inline facc_t facc_msub(sc_flags_t *fl, facc_t s, fac_t a, fac_t b)
 {
     return acc_sub(fl, s, (int64_t)a * b);
 }
-static inline fac_t facc_sqrt(sc_flags_t *fl, facc_t d)
-{
-    /* sqrt of a Q2.60 raw value is the Q1.30 raw root: the same integer square root as
-     * endless_q16_sqrt_acc */
-    uint8_t dom = 0;
-    uint8_t ovf = 0;
-    fac_t r = endless_q16_sqrt_acc(d, &dom, &ovf);
-    if (dom != 0u) {
-        *fl |= SC_DOMAIN;
-    }
-    if (ovf != 0u) {
-        *fl |= SC_OVERFLOW;
-    }
-    return r;
-}
-static inline fac_t facc_div(sc_flags_t *fl, facc_t s, fac_t l)
-{
-    if (l == 0) {
-        *fl |= SC_DIV0;
-        return (s >= 0) ? INT32_MAX : INT32_MIN;
-    }
-    return sc_sat(fl, sc_div_round(s, l)); /* Q2.60 / Q1.30 = Q1.30 */
-}
+/* sqrt of a Q2.60 raw value is the Q1.30 raw root: the same integer square root as for the
+ * Q32.32 -> Q16.16 case */
+static inline fac_t facc_sqrt(sc_flags_t *fl, facc_t d) { return acc_sqrt(fl, d); }
+/* Q2.60 / Q1.30 = Q1.30: the same raw division as acc_div */
+static inline fac_t facc_div(sc_flags_t *fl, facc_t s, fac_t l) { return acc_div(fl, s, l); }
 /* the "reciprocal" of a diagonal entry is the entry itself: q16 divides with exact rounding
  * (a Q1.30 reciprocal would cost accuracy where the pivots are small) */
 static inline fac_t facc_rcp(sc_flags_t *fl, fac_t l) { (void)fl; return l; }
@@ -278,14 +260,8 @@ static inline sacc_t sacc_msub(sc_flags_t *fl, sacc_t s, fac_t l, sc_t z)
 {
     return acc_sub(fl, s, (int64_t)l * z);
 }
-static inline sc_t sacc_div(sc_flags_t *fl, sacc_t s, fac_t l)
-{
-    if (l == 0) {
-        *fl |= SC_DIV0;
-        return (s >= 0) ? INT32_MAX : INT32_MIN;
-    }
-    return sc_sat(fl, sc_div_round(s, l)); /* Q17.46 / Q1.30 = Q16.16 */
-}
+/* Q17.46 / Q1.30 = Q16.16: the same raw division as acc_div */
+static inline sc_t sacc_div(sc_flags_t *fl, sacc_t s, fac_t l) { return acc_div(fl, s, l); }
 #define SC_CHOL_SCALED 1
 /* even e with g / 2^e in [1/4, 1), for g > 0 in Q32.32 */
 static inline int acc_exp2_even(acc_t g)
