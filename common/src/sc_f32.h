@@ -11,4 +11,10 @@ typedef float acc_t;
 #define SC_FP_BIAS 127
 #define SC_FP_MANT_BITS 23
 
+#define SC_FP_SQRT sqrtf
+#define SC_FP_SIN sinf
+#define SC_FP_COS cosf
+#define SC_FP_ATAN2 atan2f
+#define SC_FP_FABS fabsf
+
 #include "sc_fp.h"

@@ -11,4 +11,10 @@ typedef double acc_t;
 #define SC_FP_BIAS 1023
 #define SC_FP_MANT_BITS 52
 
+#define SC_FP_SQRT sqrt
+#define SC_FP_SIN sin
+#define SC_FP_COS cos
+#define SC_FP_ATAN2 atan2
+#define SC_FP_FABS fabs
+
 #include "sc_fp.h"

@@ -1,9 +1,10 @@
 /* Private: the floating-point formats of sc.h (f64 and f32). The including header defines
  * sc_t, acc_t (the same type), SC_FP_BITS_T (an unsigned integer of its size), SC_FP_BIAS and
- * SC_FP_MANT_BITS (exponent bias and mantissa width); <tgmath.h> picks sqrt or sqrtf, sin or
- * sinf, and so on, from the argument type. */
+ * SC_FP_MANT_BITS (exponent bias and mantissa width), and names the libm functions of its
+ * precision (SC_FP_SQRT, SC_FP_SIN, SC_FP_COS, SC_FP_ATAN2, SC_FP_FABS). (<tgmath.h> would
+ * pick them by type, but newlib's needs the complex functions, which it lacks.) */
+#include <math.h>
 #include <string.h>
-#include <tgmath.h>
 
 /* compile-time constant from a literal */
 #define SC_C(x) ((sc_t)(x))
@@ -21,14 +22,14 @@ static inline sc_t sc_half(sc_t a) { return (sc_t)0.5 * a; }
 static inline sc_t sc_sqrt(sc_flags_t *fl, sc_t a)
 {
     (void)fl;
-    return sqrt(a);
+    return SC_FP_SQRT(a);
 }
 static inline void sc_sincos(sc_t a, sc_t *s, sc_t *c)
 {
-    *s = sin(a);
-    *c = cos(a);
+    *s = SC_FP_SIN(a);
+    *c = SC_FP_COS(a);
 }
-static inline sc_t sc_atan2(sc_t y, sc_t x) { return atan2(y, x); }
+static inline sc_t sc_atan2(sc_t y, sc_t x) { return SC_FP_ATAN2(y, x); }
 /* 2^e for e in the normal exponent range, built from its bits (ldexp is a library call,
  * and the scalings of the force distribution are on the control loop's path) */
 static inline sc_t sc_pow2(int e)
@@ -54,9 +55,9 @@ static inline acc_t acc_add(sc_flags_t *fl, acc_t s, acc_t a) { (void)fl; return
 static inline acc_t acc_sub(sc_flags_t *fl, acc_t s, acc_t a) { (void)fl; return s - a; }
 static inline sc_t acc_get(sc_flags_t *fl, acc_t s) { (void)fl; return s; }
 static inline sc_t acc_div(sc_flags_t *fl, acc_t s, sc_t d) { (void)fl; return s / d; }
-static inline sc_t acc_sqrt(sc_flags_t *fl, acc_t s) { (void)fl; return sqrt(s); }
+static inline sc_t acc_sqrt(sc_flags_t *fl, acc_t s) { (void)fl; return SC_FP_SQRT(s); }
 static inline acc_t acc_scale(sc_flags_t *fl, acc_t s, sc_t k) { (void)fl; return s * k; }
-static inline acc_t acc_abs(acc_t s) { return fabs(s); }
+static inline acc_t acc_abs(acc_t s) { return SC_FP_FABS(s); }
 /* smallest squared cable length accepted by ik [m^2] */
 #define SC_LEN_MIN_SQ ((acc_t)1e-12)
 /* a / b for b > 0, for reporting ratios only */
@@ -67,7 +68,7 @@ typedef sc_t facc_t;
 typedef sc_t sacc_t;
 static inline facc_t facc_from_acc(sc_flags_t *fl, acc_t g, int e) { (void)fl; (void)e; return g; }
 static inline facc_t facc_msub(sc_flags_t *fl, facc_t s, fac_t a, fac_t b) { (void)fl; return s - a * b; }
-static inline fac_t facc_sqrt(sc_flags_t *fl, facc_t d) { (void)fl; return sqrt(d); }
+static inline fac_t facc_sqrt(sc_flags_t *fl, facc_t d) { (void)fl; return SC_FP_SQRT(d); }
 static inline fac_t facc_div(sc_flags_t *fl, facc_t s, fac_t l) { (void)fl; return s / l; }
 /* multiply by the reciprocal of a diagonal entry of L (q16 divides instead) */
 static inline fac_t facc_rcp(sc_flags_t *fl, fac_t l) { (void)fl; return SC_ONE / l; }
