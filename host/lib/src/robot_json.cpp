@@ -1,0 +1,763 @@
+// Robot description JSON (docs/robot-format.md): strict loader and canonical writer.
+//
+// The loader parses with a SAX handler of its own rather than json::parse so that it can
+// report a line and column for every syntax error (including number overflow, which
+// nlohmann reports without a position), reject duplicate keys (json::parse keeps the last
+// one silently) and keep the document's key order, so that unknown and missing fields are
+// reported in the order of the file. The result is converted into a local Robot that is returned
+// only when every check and Robot::model() have passed: nothing is half-loaded.
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fcntl.h>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <string>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "endless/host/error.hpp"
+#include "endless/host/output.hpp"
+#include "endless/host/robot.hpp"
+
+namespace endless {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+// Largest robot description read from a file; a real one is a few kB, and the limit keeps
+// `endless robot check /dev/zero` from reading forever.
+constexpr size_t k_max_file_bytes = 16u << 20;
+constexpr int k_max_depth = 64;
+// Linux network interface names (SocketCAN buses) are at most IFNAMSIZ - 1 bytes.
+constexpr size_t k_max_bus_name = 15;
+constexpr double k_min_band_n = 1e-3; // f_max - f_min, as the core requires (model.c)
+
+// ---------------------------------------------------------------------------------------
+// Parsing: SAX handler building an ordered DOM
+
+class Builder : public nlohmann::json_sax<Json> {
+public:
+    explicit Builder(Json &root) : root_(root) {}
+
+    bool null() override { return value(Json(nullptr)); }
+    bool boolean(bool v) override { return value(Json(v)); }
+    bool number_integer(number_integer_t v) override { return value(Json(v)); }
+    bool number_unsigned(number_unsigned_t v) override { return value(Json(v)); }
+    bool number_float(number_float_t v, const string_t &) override { return value(Json(v)); }
+    bool string(string_t &v) override { return value(Json(std::move(v))); }
+    bool binary(binary_t &) override { return refuse("binary values are not JSON"); }
+    bool start_object(std::size_t) override { return open(Json::object()); }
+    bool start_array(std::size_t) override { return open(Json::array()); }
+    bool end_object() override { return close(); }
+    bool end_array() override { return close(); }
+
+    bool key(string_t &k) override
+    {
+        Frame &f = stack_.back();
+        if (f.node->contains(k)) {
+            error_path_ = f.path;
+            error_ = "duplicate field '" + k + "'";
+            return false;
+        }
+        f.key = k;
+        return true;
+    }
+
+    bool parse_error(std::size_t position, const std::string &last_token,
+                     const nlohmann::detail::exception &ex) override
+    {
+        syntax_ = true;
+        position_ = position;
+        // number overflow (406) is reported after the whole token: point at its start
+        overflow_ = ex.id == 406;
+        token_size_ = last_token.size();
+        std::string what = ex.what();
+        size_t cut = what.find("column ");
+        if (cut != std::string::npos) {
+            cut = what.find(": ", cut);
+        } else {
+            cut = what.find("] ");
+        }
+        error_ = cut == std::string::npos ? what : what.substr(cut + 2);
+        return false;
+    }
+
+    // The message after "SOURCE: " for a failed parse.
+    std::string message(const std::string &text) const
+    {
+        if (!syntax_) {
+            return error_path_.empty() ? error_ : error_path_ + ": " + error_;
+        }
+        size_t idx = position_ > 0 ? position_ - 1 : 0;
+        if (overflow_ && position_ >= token_size_) {
+            idx = position_ - token_size_;
+        }
+        // idx: 0-based byte offset of the offending character (text.size() at the end)
+        idx = std::min(idx, text.size());
+        const auto head = text.begin() + static_cast<std::ptrdiff_t>(idx);
+        const size_t line = 1 + static_cast<size_t>(std::count(text.begin(), head, '\n'));
+        const size_t line_start = idx == 0 ? 0 : text.rfind('\n', idx - 1) + 1; // npos + 1 == 0
+        const size_t column = idx - line_start + 1;
+        std::ostringstream s;
+        s << "invalid JSON at line " << line << ", column " << column << ": " << error_;
+        return s.str();
+    }
+
+private:
+    struct Frame {
+        Json *node;
+        std::string path;
+        std::string key;
+    };
+
+    bool refuse(const std::string &msg)
+    {
+        error_ = msg;
+        return false;
+    }
+
+    // where the next value goes, and its path
+    std::pair<Json *, std::string> slot()
+    {
+        if (stack_.empty()) {
+            return {&root_, ""};
+        }
+        Frame &f = stack_.back();
+        if (f.node->is_array()) {
+            std::string path = f.path + "[" + std::to_string(f.node->size()) + "]";
+            f.node->push_back(Json());
+            return {&f.node->back(), path};
+        }
+        std::string path = f.path.empty() ? f.key : f.path + "." + f.key;
+        Json &slot = (*f.node)[f.key];
+        return {&slot, path};
+    }
+
+    bool value(Json v)
+    {
+        *slot().first = std::move(v);
+        return true;
+    }
+
+    bool open(Json container)
+    {
+        if (stack_.size() >= static_cast<size_t>(k_max_depth)) {
+            error_path_ = stack_.back().path;
+            error_ = "nested deeper than " + std::to_string(k_max_depth) + " levels";
+            return false;
+        }
+        auto s = slot();
+        *s.first = std::move(container);
+        stack_.push_back(Frame{s.first, s.second, ""});
+        return true;
+    }
+
+    bool close()
+    {
+        stack_.pop_back();
+        return true;
+    }
+
+    Json &root_;
+    std::vector<Frame> stack_;
+    bool syntax_ = false;
+    bool overflow_ = false;
+    size_t position_ = 0;
+    size_t token_size_ = 0;
+    std::string error_path_;
+    std::string error_;
+};
+
+// ---------------------------------------------------------------------------------------
+// Checking: every failure throws InputError("SOURCE: PATH: expected ..., found ...")
+
+std::string fmt(double v)
+{
+    std::string s = Json(v).dump();
+    if (s.size() > 2 && s.compare(s.size() - 2, 2, ".0") == 0) {
+        s.resize(s.size() - 2);
+    }
+    return s;
+}
+
+// a bound computed from the input (f_min + 0.001): no round-trip digits
+std::string fmt_bound(double v)
+{
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.10g", v);
+    return buf;
+}
+
+std::string describe(const Json &v)
+{
+    switch (v.type()) {
+    case Json::value_t::null: return "null";
+    case Json::value_t::boolean: return v.get<bool>() ? "true" : "false";
+    case Json::value_t::number_float: // as written: "1.0" where an integer is expected
+    case Json::value_t::number_integer:
+    case Json::value_t::number_unsigned: return v.dump();
+    case Json::value_t::string: {
+        std::string s = v.get<std::string>();
+        if (s.size() > 40) {
+            s = s.substr(0, 37) + "...";
+        }
+        return "string " + Json(s).dump(-1, ' ', false, Json::error_handler_t::replace);
+    }
+    case Json::value_t::array: return "an array of " + std::to_string(v.size());
+    case Json::value_t::object: return "an object";
+    default: return v.type_name();
+    }
+}
+
+size_t edit_distance(const std::string &a, const std::string &b)
+{
+    std::vector<size_t> row(b.size() + 1);
+    for (size_t j = 0; j <= b.size(); j++) {
+        row[j] = j;
+    }
+    for (size_t i = 1; i <= a.size(); i++) {
+        size_t diag = row[0];
+        row[0] = i;
+        for (size_t j = 1; j <= b.size(); j++) {
+            size_t up = row[j];
+            size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + cost});
+            diag = up;
+        }
+    }
+    return row[b.size()];
+}
+
+class Checker {
+public:
+    explicit Checker(std::string source) : source_(std::move(source)) {}
+
+    [[noreturn]] void fail(const std::string &path, const std::string &msg) const
+    {
+        throw InputError(source_ + ": " + (path.empty() ? msg : path + ": " + msg));
+    }
+    [[noreturn]] void expected(const std::string &path, const std::string &what,
+                               const Json &found) const
+    {
+        fail(path, "expected " + what + ", found " + describe(found));
+    }
+
+    // An object with exactly the given fields (`optional` ones may be absent).
+    void object(const Json &v, const std::string &path, const std::string &what,
+                const std::vector<std::string> &required,
+                const std::vector<std::string> &optional = {}) const
+    {
+        if (!v.is_object()) {
+            expected(path, what, v);
+        }
+        for (const auto &item : v.items()) {
+            const std::string &k = item.key();
+            if (std::find(required.begin(), required.end(), k) != required.end() ||
+                std::find(optional.begin(), optional.end(), k) != optional.end()) {
+                continue;
+            }
+            std::string msg = "unknown field '" + k + "'";
+            std::string best;
+            size_t best_d = 3;
+            for (const auto *list : {&required, &optional}) {
+                for (const auto &name : *list) {
+                    size_t d = edit_distance(k, name);
+                    if (d < best_d) {
+                        best_d = d;
+                        best = name;
+                    }
+                }
+            }
+            if (!best.empty() && k.size() > 2) {
+                msg += " (did you mean '" + best + "'?)";
+            }
+            fail(path, msg);
+        }
+        for (const auto &k : required) {
+            if (!v.contains(k)) {
+                fail(path, "missing field '" + k + "'");
+            }
+        }
+    }
+
+    double number(const Json &v, const std::string &path) const
+    {
+        if (!v.is_number()) {
+            expected(path, "a number", v);
+        }
+        double x = v.get<double>();
+        if (!std::isfinite(x)) { // the parser rejects overflow; this guards other callers
+            expected(path, "a finite number", v);
+        }
+        return x;
+    }
+    double at_least(const Json &v, const std::string &path, double lo) const
+    {
+        double x = v.is_number() ? v.get<double>() : std::nan("");
+        if (!(x >= lo) || !std::isfinite(x)) {
+            expected(path, "a number >= " + fmt(lo), v);
+        }
+        return x;
+    }
+    double positive(const Json &v, const std::string &path) const
+    {
+        double x = v.is_number() ? v.get<double>() : std::nan("");
+        if (!(x > 0) || !std::isfinite(x)) {
+            expected(path, "a number > 0", v);
+        }
+        return x;
+    }
+    double in_range(const Json &v, const std::string &path, double lo, double hi,
+                    const std::string &what) const
+    {
+        double x = v.is_number() ? v.get<double>() : std::nan("");
+        if (!(x >= lo && x <= hi)) {
+            expected(path, what, v);
+        }
+        return x;
+    }
+    long long integer(const Json &v, const std::string &path, long long lo, long long hi,
+                      const std::string &what) const
+    {
+        bool ok = false;
+        long long x = 0;
+        if (v.is_number_unsigned()) {
+            auto u = v.get<unsigned long long>();
+            ok = u <= static_cast<unsigned long long>(hi);
+            x = ok ? static_cast<long long>(u) : 0;
+        } else if (v.is_number_integer()) {
+            x = v.get<long long>();
+            ok = true;
+        }
+        if (!ok || x < lo || x > hi) {
+            expected(path, what, v);
+        }
+        return x;
+    }
+    std::string string(const Json &v, const std::string &path, const std::string &what) const
+    {
+        if (!v.is_string() || v.get_ref<const std::string &>().empty()) {
+            expected(path, what, v);
+        }
+        return v.get<std::string>();
+    }
+    bool boolean(const Json &v, const std::string &path) const
+    {
+        if (!v.is_boolean()) {
+            expected(path, "true or false", v);
+        }
+        return v.get<bool>();
+    }
+    // n finite numbers with |x| <= limit
+    std::vector<double> numbers(const Json &v, const std::string &path, size_t n,
+                                double limit, const std::string &unit) const
+    {
+        std::string what = "an array of " + std::to_string(n) + " finite numbers";
+        if (!v.is_array()) {
+            expected(path, what, v);
+        }
+        if (v.size() != n) {
+            fail(path, "expected " + what + ", found an array of " + std::to_string(v.size()));
+        }
+        std::vector<double> out;
+        for (size_t k = 0; k < n; k++) {
+            std::string p = path + "[" + std::to_string(k) + "]";
+            double x = number(v[k], p);
+            if (std::fabs(x) > limit) {
+                expected(p, "a number in [-" + fmt(limit) + ", " + fmt(limit) + "]" + unit, v[k]);
+            }
+            out.push_back(x);
+        }
+        return out;
+    }
+    Eigen::Vector3d point(const Json &v, const std::string &path) const
+    {
+        auto x = numbers(v, path, 3, ENDLESS_MODEL_MAX_COORD_M, " (m)");
+        return Eigen::Vector3d(x[0], x[1], x[2]);
+    }
+
+    const std::string &source() const { return source_; }
+
+private:
+    std::string source_;
+};
+
+Winch parse_winch(const Checker &c, const Json &v, const std::string &path, size_t nbus)
+{
+    c.object(v, path, "a winch object",
+             {"bus", "node", "drum_radius_m", "gear_ratio", "encoder_counts_per_rev",
+              "rated_torque_nm", "max_speed_mps", "max_accel_mps2"});
+    Winch w;
+    const std::string bus_range = nbus == 1 ? "0" : "0.." + std::to_string(nbus - 1);
+    w.bus = static_cast<int>(c.integer(v["bus"], path + ".bus", 0,
+                                       static_cast<long long>(nbus) - 1,
+                                       "a bus index in " + bus_range + " (buses[] has " +
+                                           std::to_string(nbus) + ")"));
+    w.node = static_cast<int>(c.integer(v["node"], path + ".node", 1, 127,
+                                        "a CANopen node id, an integer in 1..127"));
+    w.drum_radius_m = c.positive(v["drum_radius_m"], path + ".drum_radius_m");
+    w.gear_ratio = c.positive(v["gear_ratio"], path + ".gear_ratio");
+    w.encoder_counts_per_rev = static_cast<int32_t>(
+        c.integer(v["encoder_counts_per_rev"], path + ".encoder_counts_per_rev", 1,
+                  std::numeric_limits<int32_t>::max(), "an integer in 1..2147483647"));
+    w.rated_torque_nm = c.positive(v["rated_torque_nm"], path + ".rated_torque_nm");
+    w.max_speed_mps = c.positive(v["max_speed_mps"], path + ".max_speed_mps");
+    w.max_accel_mps2 = c.positive(v["max_accel_mps2"], path + ".max_accel_mps2");
+    return w;
+}
+
+Cable parse_cable(const Checker &c, const Json &v, const std::string &path, size_t nbus)
+{
+    c.object(v, path, "a cable object", {"base", "platform", "f_min", "f_max", "winch"});
+    Cable cable;
+    cable.base = c.point(v["base"], path + ".base");
+    cable.platform = c.point(v["platform"], path + ".platform");
+    cable.f_min = c.at_least(v["f_min"], path + ".f_min", 0.0);
+    const double lo = cable.f_min + k_min_band_n;
+    const double hi = ENDLESS_MODEL_MAX_FORCE_N;
+    cable.f_max = c.in_range(v["f_max"], path + ".f_max", lo, hi,
+                             "a number in [f_min + 0.001, " + fmt(hi) + "] = [" + fmt_bound(lo) +
+                                 ", " + fmt(hi) + "]");
+    cable.winch = parse_winch(c, v["winch"], path + ".winch", nbus);
+    return cable;
+}
+
+bool valid_bus_name(const std::string &s)
+{
+    if (s.empty() || s.size() > k_max_bus_name || s == "." || s == "..") {
+        return false;
+    }
+    for (unsigned char ch : s) {
+        if (ch <= ' ' || ch >= 0x7f || ch == '/' || ch == ':') {
+            return false;
+        }
+    }
+    return true;
+}
+
+Robot convert(const Checker &c, const Json &doc)
+{
+    if (!doc.is_object()) {
+        c.fail("", std::string("expected a JSON object at the top level, found ") +
+                       doc.type_name());
+    }
+    c.object(doc, "", "a JSON object",
+             {"name", "cables", "platform", "frame", "buses", "control"},
+             {"wrench", "cable_diameter_m"});
+    Robot r;
+    r.name = c.string(doc["name"], "name", "a non-empty string");
+
+    // buses first: the winches refer to them
+    const Json &buses = doc["buses"];
+    if (!buses.is_array() || buses.empty()) {
+        c.expected("buses", "an array of 1 or more bus objects", buses);
+    }
+    for (size_t b = 0; b < buses.size(); b++) {
+        const std::string p = "buses[" + std::to_string(b) + "]";
+        const Json &v = buses[b];
+        c.object(v, p, "a bus object", {"name", "bitrate", "fd"});
+        CanBus bus;
+        bus.name = c.string(v["name"], p + ".name", "a network interface name");
+        if (!valid_bus_name(bus.name)) {
+            c.expected(p + ".name",
+                       "a network interface name (1 to 15 printable ASCII characters, no "
+                       "space, '/' or ':')",
+                       v["name"]);
+        }
+        for (size_t o = 0; o < b; o++) {
+            if (r.buses[o].name == bus.name) {
+                c.fail(p + ".name", "duplicate bus name '" + bus.name + "' (also buses[" +
+                                        std::to_string(o) + "])");
+            }
+        }
+        bus.bitrate = static_cast<int>(c.integer(v["bitrate"], p + ".bitrate", 1,
+                                                 std::numeric_limits<int>::max(),
+                                                 "a bitrate in bit/s, an integer > 0"));
+        bus.fd = c.boolean(v["fd"], p + ".fd");
+        r.buses.push_back(bus);
+    }
+
+    const Json &cables = doc["cables"];
+    const std::string count = std::to_string(ENDLESS_MIN_CABLES) + " to " +
+                              std::to_string(ENDLESS_MAX_CABLES) + " cables";
+    if (!cables.is_array()) {
+        c.expected("cables", "an array of " + count, cables);
+    }
+    if (cables.size() < ENDLESS_MIN_CABLES || cables.size() > ENDLESS_MAX_CABLES) {
+        c.fail("cables", "expected an array of " + count + ", found an array of " +
+                             std::to_string(cables.size()));
+    }
+    for (size_t i = 0; i < cables.size(); i++) {
+        const std::string p = "cables[" + std::to_string(i) + "]";
+        Cable cable = parse_cable(c, cables[i], p, r.buses.size());
+        for (size_t o = 0; o < i; o++) {
+            const Winch &w = r.cables[o].winch;
+            if (w.bus == cable.winch.bus && w.node == cable.winch.node) {
+                c.fail(p + ".winch.node",
+                       "expected a node id not yet used on bus " +
+                           std::to_string(w.bus) + " ('" + r.buses[w.bus].name +
+                           "'), found " + std::to_string(w.node) + " (also cables[" +
+                           std::to_string(o) + "])");
+            }
+        }
+        r.cables.push_back(cable);
+    }
+
+    const Json &platform = doc["platform"];
+    c.object(platform, "platform", "a platform object", {"mass_kg", "com"});
+    r.platform_mass_kg = c.at_least(platform["mass_kg"], "platform.mass_kg", 0.0);
+    r.platform_com = c.point(platform["com"], "platform.com");
+
+    if (doc.contains("wrench")) {
+        auto w = c.numbers(doc["wrench"], "wrench", 6, std::numeric_limits<double>::max(), "");
+        for (int k = 0; k < 6; k++) {
+            r.wrench[k] = w[k];
+        }
+    }
+
+    const Json &frame = doc["frame"];
+    c.object(frame, "frame", "a frame object", {"min", "max"});
+    r.frame.min = c.point(frame["min"], "frame.min");
+    r.frame.max = c.point(frame["max"], "frame.max");
+    for (int k = 0; k < 3; k++) {
+        if (!(r.frame.max[k] > r.frame.min[k])) {
+            const std::string p = "frame.max[" + std::to_string(k) + "]";
+            c.expected(p, "a number > frame.min[" + std::to_string(k) + "] = " +
+                              fmt_bound(r.frame.min[k]),
+                       frame["max"][k]);
+        }
+    }
+
+    if (doc.contains("cable_diameter_m")) {
+        r.cable_diameter_m = c.at_least(doc["cable_diameter_m"], "cable_diameter_m", 0.0);
+    }
+
+    const Json &control = doc["control"];
+    c.object(control, "control", "a control object",
+             {"rate_hz", "max_cable_speed_mps", "tracking_tolerance_m", "heartbeat_timeout_ms",
+              "bus_load_limit"});
+    r.control.rate_hz = c.positive(control["rate_hz"], "control.rate_hz");
+    r.control.max_cable_speed_mps =
+        c.positive(control["max_cable_speed_mps"], "control.max_cable_speed_mps");
+    r.control.tracking_tolerance_m =
+        c.positive(control["tracking_tolerance_m"], "control.tracking_tolerance_m");
+    r.control.heartbeat_timeout_ms =
+        c.positive(control["heartbeat_timeout_ms"], "control.heartbeat_timeout_ms");
+    const Json &load = control["bus_load_limit"];
+    double x = load.is_number() ? load.get<double>() : 0.0;
+    if (!(x > 0.0 && x <= 1.0)) {
+        c.expected("control.bus_load_limit", "a number in (0, 1]", load);
+    }
+    r.control.bus_load_limit = x;
+
+    // geometry as the core sees it (duplicate cables; everything else was checked above)
+    try {
+        (void)r.model();
+    } catch (const InputError &e) {
+        throw InputError(c.source() + ": " + e.what());
+    }
+    return r;
+}
+
+// ---------------------------------------------------------------------------------------
+// Writing: canonical layout, objects one field per line, arrays of numbers on one line
+
+void need_finite(double v, const std::string &path)
+{
+    if (!std::isfinite(v)) {
+        const char *found = std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf";
+        throw InputError(path + ": expected a finite number, found " + found);
+    }
+}
+
+Json vec(const double *v, int n, const std::string &path)
+{
+    Json a = Json::array();
+    for (int k = 0; k < n; k++) {
+        need_finite(v[k], path + "[" + std::to_string(k) + "]");
+        a.push_back(v[k]);
+    }
+    return a;
+}
+
+Json num(double v, const std::string &path)
+{
+    need_finite(v, path);
+    return Json(v);
+}
+
+Json to_json(const Robot &r)
+{
+    Json doc = Json::object();
+    doc["name"] = r.name;
+    Json cables = Json::array();
+    for (size_t i = 0; i < r.cables.size(); i++) {
+        const Cable &c = r.cables[i];
+        const std::string p = "cables[" + std::to_string(i) + "]";
+        Json jc = Json::object();
+        jc["base"] = vec(c.base.data(), 3, p + ".base");
+        jc["platform"] = vec(c.platform.data(), 3, p + ".platform");
+        jc["f_min"] = num(c.f_min, p + ".f_min");
+        jc["f_max"] = num(c.f_max, p + ".f_max");
+        const Winch &w = c.winch;
+        Json jw = Json::object();
+        jw["bus"] = w.bus;
+        jw["node"] = w.node;
+        jw["drum_radius_m"] = num(w.drum_radius_m, p + ".winch.drum_radius_m");
+        jw["gear_ratio"] = num(w.gear_ratio, p + ".winch.gear_ratio");
+        jw["encoder_counts_per_rev"] = w.encoder_counts_per_rev;
+        jw["rated_torque_nm"] = num(w.rated_torque_nm, p + ".winch.rated_torque_nm");
+        jw["max_speed_mps"] = num(w.max_speed_mps, p + ".winch.max_speed_mps");
+        jw["max_accel_mps2"] = num(w.max_accel_mps2, p + ".winch.max_accel_mps2");
+        jc["winch"] = jw;
+        cables.push_back(jc);
+    }
+    doc["cables"] = cables;
+    Json platform = Json::object();
+    platform["mass_kg"] = num(r.platform_mass_kg, "platform.mass_kg");
+    platform["com"] = vec(r.platform_com.data(), 3, "platform.com");
+    doc["platform"] = platform;
+    doc["wrench"] = vec(r.wrench.data(), 6, "wrench");
+    Json frame = Json::object();
+    frame["min"] = vec(r.frame.min.data(), 3, "frame.min");
+    frame["max"] = vec(r.frame.max.data(), 3, "frame.max");
+    doc["frame"] = frame;
+    doc["cable_diameter_m"] = num(r.cable_diameter_m, "cable_diameter_m");
+    Json buses = Json::array();
+    for (const auto &b : r.buses) {
+        Json jb = Json::object();
+        jb["name"] = b.name;
+        jb["bitrate"] = b.bitrate;
+        jb["fd"] = b.fd;
+        buses.push_back(jb);
+    }
+    doc["buses"] = buses;
+    Json control = Json::object();
+    control["rate_hz"] = num(r.control.rate_hz, "control.rate_hz");
+    control["max_cable_speed_mps"] =
+        num(r.control.max_cable_speed_mps, "control.max_cable_speed_mps");
+    control["tracking_tolerance_m"] =
+        num(r.control.tracking_tolerance_m, "control.tracking_tolerance_m");
+    control["heartbeat_timeout_ms"] =
+        num(r.control.heartbeat_timeout_ms, "control.heartbeat_timeout_ms");
+    control["bus_load_limit"] = num(r.control.bus_load_limit, "control.bus_load_limit");
+    doc["control"] = control;
+    return doc;
+}
+
+void print(const Json &v, int indent, std::string &out)
+{
+    const std::string pad(static_cast<size_t>(indent) + 2, ' ');
+    if (v.is_object() && !v.empty()) {
+        out += "{\n";
+        size_t n = 0;
+        for (const auto &item : v.items()) {
+            out += pad + Json(item.key()).dump() + ": ";
+            print(item.value(), indent + 2, out);
+            out += ++n < v.size() ? ",\n" : "\n";
+        }
+        out += std::string(static_cast<size_t>(indent), ' ') + "}";
+    } else if (v.is_array() && !v.empty() && (v[0].is_object() || v[0].is_array())) {
+        out += "[\n";
+        for (size_t k = 0; k < v.size(); k++) {
+            out += pad;
+            print(v[k], indent + 2, out);
+            out += k + 1 < v.size() ? ",\n" : "\n";
+        }
+        out += std::string(static_cast<size_t>(indent), ' ') + "]";
+    } else if (v.is_array()) {
+        out += "[";
+        for (size_t k = 0; k < v.size(); k++) {
+            out += (k > 0 ? ", " : "") + v[k].dump();
+        }
+        out += "]";
+    } else {
+        out += v.dump();
+    }
+}
+
+std::string serialise(const Robot &robot, const std::string &source)
+{
+    try {
+        std::string out;
+        print(to_json(robot), 0, out);
+        out += "\n";
+        return out;
+    } catch (const nlohmann::json::type_error &) { // invalid UTF-8 in a name
+        throw InputError(source + ": name, buses[].name: expected valid UTF-8 strings");
+    } catch (const InputError &e) {
+        throw InputError(source + ": " + e.what());
+    }
+}
+
+} // namespace
+
+Robot parse_robot(const std::string &json_text, const std::string &source)
+{
+    Json doc;
+    Builder builder(doc);
+    if (!Json::sax_parse(json_text, &builder, Json::input_format_t::json, true, false)) {
+        throw InputError(source + ": " + builder.message(json_text));
+    }
+    return convert(Checker(source), doc);
+}
+
+Robot load_robot(const std::string &path)
+{
+    int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+        throw InputError(path + ": cannot open: " + std::strerror(errno));
+    }
+    std::string text;
+    char buf[65536];
+    for (;;) {
+        ssize_t n = ::read(fd, buf, sizeof buf);
+        if (n < 0 && errno == EINTR) {
+            continue;
+        }
+        if (n < 0) {
+            int e = errno;
+            ::close(fd);
+            throw InputError(path + ": cannot read: " + std::strerror(e));
+        }
+        if (n == 0) {
+            break;
+        }
+        text.append(buf, static_cast<size_t>(n));
+        if (text.size() > k_max_file_bytes) {
+            ::close(fd);
+            throw InputError(path + ": cannot read: larger than " +
+                             std::to_string(k_max_file_bytes >> 20) +
+                             " MiB, not a robot description");
+        }
+    }
+    ::close(fd);
+    return parse_robot(text, path);
+}
+
+std::string robot_to_json(const Robot &robot)
+{
+    const std::string source = "robot '" + robot.name + "'";
+    std::string text = serialise(robot, source);
+    // what we write must load: check it the way a reader will
+    (void)parse_robot(text, source);
+    return text;
+}
+
+void save_robot(const Robot &robot, const std::string &path)
+{
+    std::string text = serialise(robot, path);
+    (void)parse_robot(text, path);
+    write_file_atomic(path, text);
+}
+
+} // namespace endless
