@@ -35,7 +35,10 @@ void write_file_atomic(const std::string &path, const std::string &contents)
         p += n;
         left -= static_cast<size_t>(n);
     }
-    if (::fchmod(fd, 0644) != 0 || ::fsync(fd) != 0 || ::close(fd) != 0) {
+    // mkstemp creates 0600; give the file the mode a plain create would (0666 less umask)
+    const mode_t mask = ::umask(0);
+    ::umask(mask);
+    if (::fchmod(fd, 0666 & ~mask) != 0 || ::fsync(fd) != 0 || ::close(fd) != 0) {
         int e = errno;
         ::unlink(tmp.c_str());
         throw Error(path + ": write failed: " + std::strerror(e));
@@ -44,6 +47,14 @@ void write_file_atomic(const std::string &path, const std::string &contents)
         int e = errno;
         ::unlink(tmp.c_str());
         throw Error(path + ": cannot rename the temporary file: " + std::strerror(e));
+    }
+    // make the rename itself durable
+    const size_t slash = path.find_last_of('/');
+    const std::string dir = (slash == std::string::npos) ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+    int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+    if (dfd >= 0) {
+        (void)::fsync(dfd);
+        ::close(dfd);
     }
 }
 
