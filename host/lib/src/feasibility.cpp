@@ -1,7 +1,12 @@
-// Feasibility of a pose with each method (cf and icf through the C core).
+// Feasibility of a pose with each method: cf and icf through the C core, dykstra and exact
+// (hyperplane shifting) here. Algorithms and tolerances: docs/feasibility.md.
 #include "endless/host/feasibility.hpp"
 
-#include <cstring>
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "endless/forces.h"
 #include "endless/host/error.hpp"
@@ -59,23 +64,335 @@ std::vector<Wrench> WrenchSet::vertices() const
     return out;
 }
 
+namespace {
+
+constexpr int kMax = ENDLESS_MAX_CABLES;
+// Equilibrium tolerance of every accepted force vector [N or N m] (feasibility.hpp).
+constexpr double kResidualTol = 1e-6;
+// A^T A is taken as singular (rank(A^T) < 6) below this Cholesky pivot ratio
+// (pivot / largest diagonal). The smallest ratio over 20000 random poses (tilt +-0.3 rad)
+// was 4e-3 for Z12 and 2e-7 for the 8-cable robot; an exactly rank-deficient structure
+// matrix gives ~1e-17.
+constexpr double kRankTol = 1e-12;
+// Hyperplane shifting: a column whose part orthogonal to the columns already chosen is below
+// this fraction of its length adds no dimension, and the subsets containing that prefix span
+// less than 5 dimensions. Any unit normal gives a valid (necessary) inequality, so the only
+// effect of this threshold is to skip nearly degenerate facets.
+constexpr double kSpanTol = 1e-10;
+
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+} // namespace
+
 struct PoseEvaluator::Impl {
     Method method;
     DykstraOptions dykstra;
+    ExactOptions exact;
     endless_model_f64_t model;
     endless_data_f64_t data;
     long evaluations = 0;
     long nonconverged = 0;
+    long hyperplane = 0;
+    long without_forces = 0;
+    int m = 0;
+
+    // per-evaluator scratch, fixed size (no allocation per evaluation)
+    double lo[kMax], hi[kMax], mid[kMax], half[kMax];
+    double colnorm[kMax];
+    Mat6 gram;
+    Eigen::LLT<Mat6> llt;
+    bool full_rank = false;
+    double xt[6][kMax];       // (A^T A)^-1 A^T: projection onto {A^T f = -w} is f - xt^T r
+    double x[kMax], q[kMax];  // Dykstra iterate (in the box) and box correction
+    // hyperplane shifting: coordinates of the columns and of the centre offset in the
+    // orthogonal complement of the first L chosen columns (6 - L rows), L = 0..3
+    double P0[6][kMax], P1[5][kMax], P2[4][kMax], P3[3][kMax];
+    double g0[6], g1[5], g2[4], g3[3];
+
+    bool ik(const Eigen::Vector3d &r, const Eigen::Matrix3d &R);
+    void factor();
+    bool run_dykstra(const Wrench &w, int max_iterations, PoseResult &res);
+    double hyperplane_margin(const Wrench &w);
 };
 
+namespace {
+
+// Householder reflection that maps column idx of `in` (k rows) onto the first axis; the
+// other k - 1 rows of the reflected columns (and of g) are the coordinates in the orthogonal
+// complement of that column, within the current subspace. Returns false when the column has
+// no component there (it adds no dimension).
+template <int K>
+bool reflect(const double (&in)[K][kMax], const double (&gin)[K], int m, int idx, double scale,
+             double (&out)[K - 1][kMax], double (&gout)[K - 1])
+{
+    double v[K];
+    double nn = 0.0;
+    for (int r = 0; r < K; r++) {
+        v[r] = in[r][idx];
+        nn += v[r] * v[r];
+    }
+    const double n = std::sqrt(nn);
+    if (!(n > kSpanTol * scale)) {
+        return false;
+    }
+    v[0] += v[0] >= 0.0 ? n : -n;
+    double vv = 0.0;
+    for (int r = 0; r < K; r++) {
+        vv += v[r] * v[r];
+    }
+    const double beta = 2.0 / vv;
+    for (int j = 0; j < m; j++) {
+        double d = 0.0;
+        for (int r = 0; r < K; r++) {
+            d += v[r] * in[r][j];
+        }
+        d *= beta;
+        for (int r = 1; r < K; r++) {
+            out[r - 1][j] = in[r][j] - d * v[r];
+        }
+    }
+    double d = 0.0;
+    for (int r = 0; r < K; r++) {
+        d += v[r] * gin[r];
+    }
+    d *= beta;
+    for (int r = 1; r < K; r++) {
+        gout[r - 1] = gin[r] - d * v[r];
+    }
+    return true;
+}
+
+} // namespace
+
+bool PoseEvaluator::Impl::ik(const Eigen::Vector3d &r, const Eigen::Matrix3d &R)
+{
+    endless_pose_f64_t pose;
+    for (int k = 0; k < 3; k++) {
+        pose.r[k] = r[k];
+        for (int j = 0; j < 3; j++) {
+            pose.R[3 * k + j] = R(k, j);
+        }
+    }
+    return endless_ik_f64(&model, &pose, &data) == ENDLESS_OK;
+}
+
+// A^T A of the pose of the last ik, its Cholesky factor with the rank check, and
+// (A^T A)^-1 A^T for the affine projection.
+void PoseEvaluator::Impl::factor()
+{
+    for (int a = 0; a < 6; a++) {
+        for (int b = a; b < 6; b++) {
+            double sum = 0.0;
+            for (int i = 0; i < m; i++) {
+                sum += data.at[a][i] * data.at[b][i];
+            }
+            gram(a, b) = sum;
+            gram(b, a) = sum;
+        }
+    }
+    llt.compute(gram);
+    full_rank = false;
+    if (llt.info() != Eigen::Success) {
+        return;
+    }
+    const double dmax = gram.diagonal().maxCoeff();
+    const auto L = llt.matrixLLT();
+    for (int k = 0; k < 6; k++) {
+        if (!(L(k, k) * L(k, k) > kRankTol * dmax)) {
+            return;
+        }
+    }
+    full_rank = true;
+    for (int i = 0; i < m; i++) {
+        Vec6 col;
+        for (int a = 0; a < 6; a++) {
+            col[a] = data.at[a][i];
+        }
+        llt.solveInPlace(col);
+        for (int a = 0; a < 6; a++) {
+            xt[a][i] = col[a];
+        }
+    }
+}
+
+// Dykstra from f_m: y = P_affine(x), x' = P_box(y + q), q' = y + q - x'. The affine set
+// needs no correction term (its projection is affine, the correction would stay in the range
+// of A and cancel). Needs factor().
+// Feasible: the box iterate moved less than the tolerance and its residual is within
+// kResidualTol (then it is verified by the core). Infeasible with converged = true: a
+// separating hyperplane was found. The projection step d = x - y = A (A^T A)^-1 r (r = A^T x
+// + w) equals A c for the wrench direction c = (A^T A)^-1 r, and any c with
+//   |c^T (A^T f_m + w)| > sum_i |c^T a_i| half_i,  c^T (A^T f_m + w) = d^T (f_m - x) + d^T d
+// proves that -w is outside the available wrench set (the support-function test of the exact
+// method). When the sets do not meet, d converges to the gap vector, whose c separates, so
+// the test eventually fires. Infeasible with converged = false: the iteration cap.
+bool PoseEvaluator::Impl::run_dykstra(const Wrench &w, int max_iterations, PoseResult &res)
+{
+    res.iterations = 0;
+    res.converged = false;
+    if (!full_rank) {
+        res.converged = true;
+        return false;
+    }
+    for (int i = 0; i < m; i++) {
+        x[i] = mid[i];
+        q[i] = 0.0;
+    }
+    double change = std::numeric_limits<double>::infinity();
+    for (int it = 0;; it++) { // ends at it == max_iterations at the latest
+        double r[6];
+        double resid = 0.0;
+        for (int a = 0; a < 6; a++) {
+            double sum = w[a];
+            for (int i = 0; i < m; i++) {
+                sum += data.at[a][i] * x[i];
+            }
+            r[a] = sum;
+            resid = std::max(resid, std::fabs(sum));
+        }
+        if ((change < dykstra.tolerance && resid <= kResidualTol) || resid == 0.0) {
+            res.converged = true;
+            double fs[kMax];
+            std::copy(x, x + m, fs);
+            if (endless_fd_verify_f64(&model, &data, w.data(), fs, kResidualTol, nullptr) !=
+                ENDLESS_OK) {
+                return false;
+            }
+            res.forces = Eigen::Map<const Eigen::VectorXd>(fs, m);
+            return true;
+        }
+        if (it == max_iterations) {
+            break;
+        }
+        res.iterations = it + 1;
+        change = 0.0;
+        double off = 0.0, off_abs = 0.0, support = 0.0;
+        for (int i = 0; i < m; i++) {
+            double d = 0.0;
+            for (int a = 0; a < 6; a++) {
+                d += xt[a][i] * r[a];
+            }
+            off += d * (mid[i] - x[i] + d);
+            off_abs += std::fabs(d) * (std::fabs(mid[i] - x[i]) + std::fabs(d));
+            support += std::fabs(d) * half[i];
+            const double z = x[i] - d + q[i];
+            const double xn = std::min(std::max(z, lo[i]), hi[i]);
+            q[i] = z - xn;
+            change = std::max(change, std::fabs(xn - x[i]));
+            x[i] = xn;
+        }
+        if (std::fabs(off) - support > 1e-9 * (support + off_abs)) {
+            res.converged = true;
+            return false;
+        }
+    }
+    return false;
+}
+
+// Capacity margin of -w in Z = {A^T f : lo <= f <= hi} (needs factor()). Z = A^T f_m +
+// sum_i [-half_i, half_i] a_i, so for a unit normal c its support is c^T A^T f_m +
+// sum_i |c^T a_i| half_i and both facets of c give the margin
+//   sum_i |c^T a_i| half_i - |c^T g|,  g = A^T f_m + w.
+// The facet normals are the normals of every 5-column subset spanning 5 dimensions. They are
+// enumerated depth first: after each chosen column a Householder reflection drops one
+// dimension, so after three columns every quantity lives in a 3-D complement, where the
+// normal of the remaining pair (j, l) is the cross product of their coordinates.
+double PoseEvaluator::Impl::hyperplane_margin(const Wrench &w)
+{
+    if (!full_rank) {
+        // Z is flat: no interior, so infeasible; margin = -(distance of -w to range(A^T)).
+        Eigen::SelfAdjointEigenSolver<Mat6> es(gram);
+        const double lmax = es.eigenvalues().maxCoeff();
+        double d2 = 0.0;
+        for (int k = 0; k < 6; k++) {
+            if (es.eigenvalues()[k] <= std::sqrt(kRankTol) * lmax) {
+                const double p = es.eigenvectors().col(k).dot(w);
+                d2 += p * p;
+            }
+        }
+        return d2 > 0.0 ? -std::sqrt(d2) : 0.0;
+    }
+    for (int i = 0; i < m; i++) {
+        colnorm[i] = 0.0;
+    }
+    for (int a = 0; a < 6; a++) {
+        double sum = w[a];
+        for (int i = 0; i < m; i++) {
+            P0[a][i] = data.at[a][i];
+            sum += data.at[a][i] * mid[i];
+            colnorm[i] += data.at[a][i] * data.at[a][i];
+        }
+        g0[a] = sum;
+    }
+    for (int i = 0; i < m; i++) {
+        colnorm[i] = std::sqrt(colnorm[i]);
+    }
+    double best = std::numeric_limits<double>::infinity();
+    for (int i1 = 0; i1 + 5 <= m; i1++) {
+        if (!reflect<6>(P0, g0, m, i1, colnorm[i1], P1, g1)) continue;
+        for (int i2 = i1 + 1; i2 + 4 <= m; i2++) {
+            if (!reflect<5>(P1, g1, m, i2, colnorm[i2], P2, g2)) continue;
+            for (int i3 = i2 + 1; i3 + 3 <= m; i3++) {
+                if (!reflect<4>(P2, g2, m, i3, colnorm[i3], P3, g3)) continue;
+                for (int j = i3 + 1; j + 2 <= m; j++) {
+                    const double pj0 = P3[0][j], pj1 = P3[1][j], pj2 = P3[2][j];
+                    for (int l = j + 1; l < m; l++) {
+                        const double c0 = pj1 * P3[2][l] - pj2 * P3[1][l];
+                        const double c1 = pj2 * P3[0][l] - pj0 * P3[2][l];
+                        const double c2 = pj0 * P3[1][l] - pj1 * P3[0][l];
+                        const double nc = std::sqrt(c0 * c0 + c1 * c1 + c2 * c2);
+                        if (!(nc > kSpanTol * colnorm[j] * colnorm[l])) continue;
+                        double support = 0.0;
+                        for (int i = 0; i < m; i++) {
+                            support += std::fabs(c0 * P3[0][i] + c1 * P3[1][i] + c2 * P3[2][i]) * half[i];
+                        }
+                        const double off = std::fabs(c0 * g3[0] + c1 * g3[1] + c2 * g3[2]);
+                        best = std::min(best, (support - off) / nc);
+                    }
+                }
+            }
+        }
+    }
+    // full rank guarantees a spanning subset, hence at least one facet
+    return best;
+}
+
 PoseEvaluator::PoseEvaluator(const Robot &robot, Method method, const DykstraOptions &dykstra)
+    : PoseEvaluator(robot, method, dykstra, ExactOptions{})
+{
+}
+
+PoseEvaluator::PoseEvaluator(const Robot &robot, Method method, const DykstraOptions &dykstra,
+                             const ExactOptions &exact)
     : impl_(std::make_unique<Impl>())
 {
-    impl_->method = method;
-    impl_->dykstra = dykstra;
-    impl_->model = robot.model();
-    if (endless_data_init_f64(&impl_->model, &impl_->data, nullptr) != ENDLESS_OK) {
+    if (!(dykstra.tolerance > 0.0) || !std::isfinite(dykstra.tolerance)) {
+        throw InputError("Dykstra tolerance: expected a finite number > 0, found " +
+                         std::to_string(dykstra.tolerance));
+    }
+    if (dykstra.max_iterations < 1) {
+        throw InputError("Dykstra iteration cap: expected an integer >= 1, found " +
+                         std::to_string(dykstra.max_iterations));
+    }
+    if (exact.force_iterations < 1) {
+        throw InputError("exact force search iteration cap: expected an integer >= 1, found " +
+                         std::to_string(exact.force_iterations));
+    }
+    Impl &s = *impl_;
+    s.method = method;
+    s.dykstra = dykstra;
+    s.exact = exact;
+    s.model = robot.model();
+    if (endless_data_init_f64(&s.model, &s.data, nullptr) != ENDLESS_OK) {
         throw InputError("robot model rejected by the core");
+    }
+    s.m = s.model.m;
+    for (int i = 0; i < s.m; i++) {
+        s.lo[i] = s.model.f_min[i];
+        s.hi[i] = s.model.f_max[i];
+        s.mid[i] = 0.5 * (s.lo[i] + s.hi[i]);
+        s.half[i] = 0.5 * (s.hi[i] - s.lo[i]);
     }
 }
 
@@ -88,26 +405,60 @@ PoseResult PoseEvaluator::evaluate(const Eigen::Vector3d &r, const Eigen::Matrix
     Impl &s = *impl_;
     s.evaluations++;
     PoseResult res;
-    endless_pose_f64_t pose;
-    for (int k = 0; k < 3; k++) {
-        pose.r[k] = r[k];
-        for (int j = 0; j < 3; j++) {
-            pose.R[3 * k + j] = R(k, j);
-        }
-    }
-    if (endless_ik_f64(&s.model, &pose, &s.data) != ENDLESS_OK) {
-        return res; // a zero-length cable or a non-finite pose: not feasible
+    if (!w.allFinite() || !s.ik(r, R)) {
+        return res; // a zero-length cable, a non-finite pose or wrench: not feasible
     }
     double f[ENDLESS_MAX_CABLES];
-    endless_status_t st;
     switch (s.method) {
-    case Method::cf: st = endless_fd_cf_f64(&s.model, &s.data, w.data(), nullptr, f, nullptr); break;
-    case Method::icf: st = endless_fd_icf_f64(&s.model, &s.data, w.data(), nullptr, f, nullptr); break;
-    default: throw Error(std::string("method ") + method_name(s.method) + " is not available yet");
+    case Method::cf:
+    case Method::icf: {
+        const endless_status_t st =
+            s.method == Method::cf
+                ? endless_fd_cf_f64(&s.model, &s.data, w.data(), nullptr, f, nullptr)
+                : endless_fd_icf_f64(&s.model, &s.data, w.data(), nullptr, f, nullptr);
+        if (st == ENDLESS_OK) {
+            res.feasible = true;
+            res.forces = Eigen::Map<Eigen::VectorXd>(f, s.m);
+        }
+        return res;
     }
-    if (st == ENDLESS_OK) {
-        res.feasible = true;
-        res.forces = Eigen::Map<Eigen::VectorXd>(f, s.model.m);
+    case Method::dykstra:
+        s.factor();
+        res.feasible = s.run_dykstra(w, s.dykstra.max_iterations, res);
+        if (!res.converged) {
+            s.nonconverged++;
+        }
+        return res;
+    case Method::exact: {
+        const bool icf_ok =
+            endless_fd_icf_f64(&s.model, &s.data, w.data(), nullptr, f, nullptr) == ENDLESS_OK;
+        if (icf_ok) {
+            res.feasible = true;
+            res.forces = Eigen::Map<Eigen::VectorXd>(f, s.m);
+            if (!s.exact.margin_always) {
+                return res;
+            }
+        }
+        s.factor();
+        res.margin = s.hyperplane_margin(w);
+        res.has_margin = true;
+        if (icf_ok) {
+            return res;
+        }
+        s.hyperplane++;
+        res.feasible = s.full_rank && res.margin >= 0.0;
+        if (res.feasible && s.exact.forces) {
+            // feasibility is settled, only a force vector is wanted: a longer run is worth it
+            PoseResult d;
+            if (s.run_dykstra(w, s.exact.force_iterations, d)) {
+                res.forces = std::move(d.forces);
+            } else {
+                s.without_forces++;
+            }
+            res.iterations = d.iterations;
+        }
+        return res;
+    }
     }
     return res;
 }
@@ -116,16 +467,44 @@ PoseResult PoseEvaluator::evaluate(const Eigen::Vector3d &r, const Eigen::Matrix
                                    const WrenchSet &ws)
 {
     PoseResult last;
+    double margin = std::numeric_limits<double>::infinity();
+    bool all_margins = true;
     for (const Wrench &w : ws.vertices()) {
         last = evaluate(r, R, w);
         if (!last.feasible) {
-            return last;
+            return last; // exact: the failing vertex's margin (< 0)
         }
+        all_margins = all_margins && last.has_margin;
+        margin = std::min(margin, last.margin);
+    }
+    last.has_margin = all_margins;
+    if (all_margins) {
+        last.margin = margin;
     }
     return last;
 }
 
+double PoseEvaluator::capacity_margin(const Eigen::Vector3d &r, const Eigen::Matrix3d &R,
+                                      const Wrench &w)
+{
+    Impl &s = *impl_;
+    if (!w.allFinite() || !s.ik(r, R)) {
+        return std::numeric_limits<double>::quiet_NaN();
+    }
+    s.factor();
+    return s.hyperplane_margin(w);
+}
+
 long PoseEvaluator::evaluations() const { return impl_->evaluations; }
 long PoseEvaluator::dykstra_nonconverged() const { return impl_->nonconverged; }
+long PoseEvaluator::exact_hyperplane() const { return impl_->hyperplane; }
+long PoseEvaluator::exact_without_forces() const { return impl_->without_forces; }
+
+double capacity_margin(const Robot &robot, const Eigen::Vector3d &r, const Eigen::Matrix3d &R,
+                       const Wrench &w)
+{
+    PoseEvaluator ev(robot, Method::exact);
+    return ev.capacity_margin(r, R, w);
+}
 
 } // namespace endless

@@ -8,8 +8,12 @@
 //   exact    hyperplane shifting (Bouchard et al.): the available wrench set
 //            {A^T f : f in box} is a zonotope; w is feasible iff -w lies inside it; the
 //            capacity margin is the signed distance of -w to its nearest facet (> 0 inside).
-//            A rank-checked ICF success is used first as a sufficient test.
+//            A rank-checked ICF success is used first as a sufficient test; when ICF fails
+//            the facets decide and Dykstra is asked for a force vector (forces stay empty
+//            when it finds none: the pose is still feasible). A structure matrix of rank
+//            < 6 is infeasible.
 // Every accepted force vector satisfies the bounds and |A^T f + w|_inf <= 1e-6 N.
+// Algorithms, tolerances and measured times: docs/feasibility.md.
 #pragma once
 
 #include <Eigen/Core>
@@ -30,6 +34,18 @@ struct DykstraOptions {
     int max_iterations = 5000;
 };
 
+struct ExactOptions {
+    // Compute the capacity margin also when ICF already proved the pose feasible (costs
+    // the full facet enumeration, C(m, 5) normals, on every pose).
+    bool margin_always = false;
+    // Look for a force vector (Dykstra with DykstraOptions::tolerance, up to
+    // force_iterations) when the facets proved a pose feasible that ICF could not solve; the
+    // forces stay empty when it finds none (or when this is false): the pose is still
+    // feasible. Workspace runs that only need yes/no save the time with forces = false.
+    bool forces = true;
+    int force_iterations = 50000; // >= 1
+};
+
 // A set of applied wrenches: one wrench, or an axis-aligned box given by its corners (the
 // vertices are tested; a pose is feasible for the box iff it is for every vertex, since the
 // feasible wrench set is convex).
@@ -42,7 +58,8 @@ struct WrenchSet {
 struct PoseResult {
     bool feasible = false;
     Eigen::VectorXd forces; // the distribution found (for the last wrench tested), if any
-    double margin = 0.0;    // exact: capacity margin [N or N m]; others: 0
+    double margin = 0.0;    // exact: capacity margin [N or N m] if has_margin; others: 0
+    bool has_margin = false; // exact: margin was computed (ICF failed, or margin_always)
     int iterations = 0;     // dykstra: iterations used
     bool converged = true;  // dykstra
 };
@@ -50,7 +67,11 @@ struct PoseResult {
 // One per thread: holds the C core's data and the method's scratch.
 class PoseEvaluator {
 public:
+    // Throws InputError for options out of range (Dykstra tolerance > 0, max_iterations >= 1,
+    // force_iterations >= 1).
     PoseEvaluator(const Robot &robot, Method method, const DykstraOptions &dykstra = {});
+    PoseEvaluator(const Robot &robot, Method method, const DykstraOptions &dykstra,
+                  const ExactOptions &exact);
     ~PoseEvaluator();
     PoseEvaluator(const PoseEvaluator &) = delete;
     PoseEvaluator &operator=(const PoseEvaluator &) = delete;
@@ -58,16 +79,30 @@ public:
 
     // Feasibility at position r [m] and rotation R for wrench w.
     PoseResult evaluate(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const Wrench &w);
-    // For every vertex of a wrench set (stops at the first infeasible one).
+    // For every vertex of a wrench set (stops at the first infeasible one). exact: when
+    // infeasible, the margin of the failing vertex; when feasible, the smallest margin over
+    // the vertices if each had one (has_margin), which margin_always guarantees.
     PoseResult evaluate(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const WrenchSet &ws);
+
+    // Capacity margin of wrench w at the pose by hyperplane shifting alone, whatever the
+    // method (no ICF shortcut) [N or N m]: > 0 strictly feasible, < 0 infeasible;
+    // rank(A^T) < 6 gives minus the distance of -w to the range of A^T (0 if inside it).
+    // NaN when the inverse kinematics fails (a cable of zero length, non-finite pose).
+    double capacity_margin(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const Wrench &w);
 
     // Counters since construction.
     long evaluations() const;
-    long dykstra_nonconverged() const;
+    long dykstra_nonconverged() const; // Method::dykstra evaluations that hit the cap
+    long exact_hyperplane() const;     // exact: evaluations decided by the facets (ICF failed)
+    long exact_without_forces() const; // exact: feasible, but Dykstra gave no force vector
 
 private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };
+
+// Convenience: one evaluator for one call (allocates; use PoseEvaluator in loops).
+double capacity_margin(const Robot &robot, const Eigen::Vector3d &r, const Eigen::Matrix3d &R,
+                       const Wrench &w);
 
 } // namespace endless
