@@ -1,12 +1,369 @@
+// endless workspace: total-orientation (or inclusion) workspace of a robot, hull or grid.
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <system_error>
+#include <unistd.h>
+
 #include "cli.hpp"
 #include "endless/host/error.hpp"
+#include "endless/host/feasibility.hpp"
+#include "endless/host/output.hpp"
+#include "endless/host/robot.hpp"
+#include "endless/host/workspace.hpp"
 
 namespace endless::cli {
 
+namespace {
+
+const char k_usage[] =
+    "usage: endless workspace ROBOT.json (--hull [SPEC] | --grid SPEC) -o DIR [OPTIONS]\n"
+    "\n"
+    "Total-orientation workspace (every orientation of the set feasible) or inclusion\n"
+    "workspace (at least one), by the hull method or on a grid (docs/workspace.md).\n"
+    "\n"
+    "  --hull SPEC          hull method; SPEC: comma-separated, every key optional:\n"
+    "                       depth=D (3; 4*4^D+2 rays), tol=T (1e-4 m, bisection accuracy),\n"
+    "                       center=X:Y:Z (0:0:1.5 m, must be in the workspace),\n"
+    "                       radius=R (0: rays end at the frame box) ('--hull=' for defaults)\n"
+    "  --grid SPEC          grid of cell centres; SPEC: CELL (m), or "
+    "cell=CELL[,box=X0:Y0:Z0:X1:Y1:Z1]\n"
+    "                       (box default: the robot's frame)\n"
+    "  --orientation SPEC   constant | rpy:R,P,Y | yaw:N | range:roll=A:B:N,pitch=A:B:N,yaw=A:B:N\n"
+    "                       (radians; default yaw:360, a full turn)\n"
+    "  --method M           cf | icf | dykstra | exact (default icf)\n"
+    "  --criterion C        total | inclusion (default total)\n"
+    "  --fmin N, --fmax N   override every cable's force limits [N]\n"
+    "  --wrench W           applied wrench fx,fy,fz,mx,my,mz [N, N m] (default: the robot's)\n"
+    "  --wrench-box LO:HI   a box of wrenches, LO and HI six comma-separated numbers each\n"
+    "  --dykstra-tol T      Dykstra tolerance [N] (default 1e-6)\n"
+    "  --dykstra-iter N     Dykstra iteration cap (default 5000)\n"
+    "  --threads N          worker threads (default 1)\n"
+    "  -o DIR               output directory (created if missing): report.json, mesh.stl,\n"
+    "                       mesh.ply and, for a grid, points.csv; every file written atomically\n"
+    "  --quiet              no progress bar and no summary\n"
+    "  --help               this text\n"
+    "\n"
+    "Exit status: 0 ok, 2 bad input (one line on stderr, no file written), 1 other failure.\n";
+
+std::vector<std::string> split(const std::string &s, char sep)
+{
+    std::vector<std::string> out;
+    std::string item;
+    std::stringstream ss(s);
+    while (std::getline(ss, item, sep)) {
+        out.push_back(item);
+    }
+    if (!s.empty() && s.back() == sep) {
+        out.push_back("");
+    }
+    return out;
+}
+
+double number(const std::string &text, const std::string &what)
+{
+    errno = 0;
+    char *end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || errno != 0 || !std::isfinite(v)) {
+        throw InputError(what + ": expected a finite number, found '" + text + "'");
+    }
+    return v;
+}
+
+std::vector<double> numbers(const std::string &text, char sep, size_t n, const std::string &what)
+{
+    const auto parts = split(text, sep);
+    if (parts.size() != n) {
+        throw InputError(what + ": expected " + std::to_string(n) + " numbers separated by '" +
+                         std::string(1, sep) + "', found '" + text + "'");
+    }
+    std::vector<double> out;
+    for (const auto &p : parts) {
+        out.push_back(number(p, what));
+    }
+    return out;
+}
+
+Eigen::Vector3d vec3(const std::vector<double> &v)
+{
+    return {v[0], v[1], v[2]};
+}
+
+HullSpec parse_hull(const std::string &text)
+{
+    HullSpec h;
+    const std::string what = "--hull '" + text + "'";
+    if (text.empty() || text == "default") {
+        return h;
+    }
+    bool seen[4] = {false, false, false, false};
+    for (const auto &part : split(text, ',')) {
+        const size_t eq = part.find('=');
+        if (eq == std::string::npos) {
+            throw InputError(what + ": expected key=value (depth, tol, center, radius), found '" +
+                             part + "'");
+        }
+        const std::string key = part.substr(0, eq), value = part.substr(eq + 1);
+        const int idx = key == "depth"    ? 0
+                        : key == "tol"    ? 1
+                        : key == "center" ? 2
+                        : key == "radius" ? 3
+                                          : -1;
+        if (idx < 0) {
+            throw InputError(what + ": unknown key '" + key +
+                             "' (expected depth, tol, center, radius)");
+        }
+        if (seen[idx]) {
+            throw InputError(what + ": '" + key + "' given twice");
+        }
+        seen[idx] = true;
+        if (idx == 0) {
+            const double d = number(value, what + ": depth");
+            if (d != std::floor(d) || d < 0 || d > 8) {
+                throw InputError(what + ": depth: expected an integer in [0, 8], found '" + value +
+                                 "'");
+            }
+            h.depth = static_cast<int>(d);
+        } else if (idx == 1) {
+            h.tolerance = number(value, what + ": tol");
+            if (!(h.tolerance >= 1e-9 && h.tolerance <= 1.0)) {
+                throw InputError(what + ": tol: expected a length in [1e-9, 1] m, found '" + value +
+                                 "'");
+            }
+        } else if (idx == 2) {
+            h.center = vec3(numbers(value, ':', 3, what + ": center"));
+        } else {
+            h.max_radius = number(value, what + ": radius");
+            if (!(h.max_radius >= 0)) {
+                throw InputError(what + ": radius: expected a length >= 0 m, found '" + value +
+                                 "'");
+            }
+        }
+    }
+    return h;
+}
+
+GridSpec parse_grid(const std::string &text)
+{
+    GridSpec g;
+    const std::string what = "--grid '" + text + "'";
+    if (text.find('=') == std::string::npos) {
+        g.cell = number(text, what);
+    } else {
+        bool seen_cell = false, seen_box = false;
+        for (const auto &part : split(text, ',')) {
+            const size_t eq = part.find('=');
+            const std::string key = eq == std::string::npos ? part : part.substr(0, eq);
+            const std::string value = eq == std::string::npos ? "" : part.substr(eq + 1);
+            if (key == "cell" && eq != std::string::npos && !seen_cell) {
+                g.cell = number(value, what + ": cell");
+                seen_cell = true;
+            } else if (key == "box" && eq != std::string::npos && !seen_box) {
+                const auto b = numbers(value, ':', 6, what + ": box");
+                g.box.min = Eigen::Vector3d(b[0], b[1], b[2]);
+                g.box.max = Eigen::Vector3d(b[3], b[4], b[5]);
+                if (!(g.box.min.array() < g.box.max.array()).all()) {
+                    throw InputError(what + ": box: expected X0 < X1, Y0 < Y1, Z0 < Z1");
+                }
+                seen_box = true;
+            } else {
+                throw InputError(what +
+                                 ": expected CELL or cell=CELL[,box=X0:Y0:Z0:X1:Y1:Z1], found '" +
+                                 part + "'");
+            }
+        }
+        if (!seen_cell) {
+            throw InputError(what + ": cell=CELL is required");
+        }
+    }
+    if (!(g.cell >= 1e-4 && g.cell <= 100)) {
+        throw InputError(what + ": expected a cell size in [1e-4, 100] m");
+    }
+    return g;
+}
+
+Wrench wrench6(const std::string &text, const std::string &what)
+{
+    const auto v = numbers(text, ',', 6, what);
+    Wrench w;
+    for (int k = 0; k < 6; k++) {
+        w[k] = v[static_cast<size_t>(k)];
+    }
+    return w;
+}
+
+// The nearest existing ancestor of dir must be a writable directory (dir itself, if it
+// exists); checked before the computation so that a long run never ends in "cannot write".
+void check_output_dir(const std::string &dir)
+{
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::path p = fs::absolute(fs::path(dir), ec);
+    if (ec) {
+        throw InputError("-o " + dir + ": " + ec.message());
+    }
+    fs::path probe = p;
+    while (!fs::exists(probe, ec)) {
+        if (!probe.has_parent_path() || probe.parent_path() == probe) {
+            break;
+        }
+        probe = probe.parent_path();
+    }
+    if (!fs::is_directory(probe, ec)) {
+        throw InputError("-o " + dir + ": " + probe.string() + " is not a directory");
+    }
+    if (::access(probe.c_str(), W_OK | X_OK) != 0) {
+        throw InputError("-o " + dir + ": " + probe.string() + " is not writable");
+    }
+}
+
+} // namespace
+
 int cmd_workspace(const std::vector<std::string> &argv)
 {
-    (void)argv;
-    throw Error("not built yet");
+    const Args args(argv,
+                    {"orientation", "method", "fmin", "fmax", "hull", "grid", "criterion", "wrench",
+                     "wrench-box", "dykstra-tol", "dykstra-iter", "threads", "output"},
+                    {"quiet", "help"});
+    if (args.flag("help")) {
+        std::fputs(k_usage, stdout);
+        return 0;
+    }
+    args.require_positionals(1, "one robot file (ROBOT.json)");
+
+    // Everything is validated before the computation: bad input writes no file.
+    WorkspaceSpec spec;
+    spec.method = parse_method(args.get_or("method", "icf"));
+    spec.orientations = OrientationSet::parse(args.get_or("orientation", "yaw:360"));
+    const std::string crit = args.get_or("criterion", "total");
+    if (crit == "total") {
+        spec.criterion = Criterion::total;
+    } else if (crit == "inclusion") {
+        spec.criterion = Criterion::inclusion;
+    } else {
+        throw InputError("--criterion: expected total or inclusion, found '" + crit + "'");
+    }
+    spec.threads = args.integer("threads", 1);
+    if (spec.threads < 1 || spec.threads > 1024) {
+        throw InputError("--threads: expected 1 to 1024, found " + *args.get("threads"));
+    }
+    spec.dykstra.tolerance = args.number("dykstra-tol", spec.dykstra.tolerance);
+    if (!(spec.dykstra.tolerance > 0)) {
+        throw InputError("--dykstra-tol: expected a number > 0, found " + *args.get("dykstra-tol"));
+    }
+    spec.dykstra.max_iterations = args.integer("dykstra-iter", spec.dykstra.max_iterations);
+    if (spec.dykstra.max_iterations < 1) {
+        throw InputError("--dykstra-iter: expected an integer >= 1, found " +
+                         *args.get("dykstra-iter"));
+    }
+    const bool hull = args.get("hull").has_value(), grid = args.get("grid").has_value();
+    if (hull == grid) {
+        throw InputError(hull ? "--hull and --grid exclude each other"
+                              : "expected --hull SPEC or --grid SPEC (see --help)");
+    }
+    HullSpec hs;
+    GridSpec gs;
+    if (hull) {
+        hs = parse_hull(*args.get("hull"));
+    } else {
+        gs = parse_grid(*args.get("grid"));
+    }
+    if (args.get("wrench") && args.get("wrench-box")) {
+        throw InputError("--wrench and --wrench-box exclude each other");
+    }
+    const auto out = args.get("output");
+    if (!out || out->empty()) {
+        throw InputError("expected -o DIR (output directory)");
+    }
+    check_output_dir(*out);
+
+    Robot robot = load_robot(args.positionals()[0]);
+    if (args.get("fmin") || args.get("fmax")) {
+        for (auto &c : robot.cables) {
+            c.f_min = args.number("fmin", c.f_min);
+            c.f_max = args.number("fmax", c.f_max);
+        }
+        try {
+            (void)robot.model();
+        } catch (const InputError &e) {
+            throw InputError(std::string("--fmin/--fmax: ") + e.what());
+        }
+    }
+    spec.wrenches = WrenchSet::single(robot.wrench);
+    if (auto w = args.get("wrench")) {
+        spec.wrenches = WrenchSet::single(wrench6(*w, "--wrench"));
+    } else if (auto wb = args.get("wrench-box")) {
+        const auto parts = split(*wb, ':');
+        if (parts.size() != 2) {
+            throw InputError(
+                "--wrench-box: expected LO:HI (six comma-separated numbers each), found '" + *wb +
+                "'");
+        }
+        spec.wrenches.lo = wrench6(parts[0], "--wrench-box LO");
+        spec.wrenches.hi = wrench6(parts[1], "--wrench-box HI");
+        for (int k = 0; k < 6; k++) {
+            if (spec.wrenches.lo[k] > spec.wrenches.hi[k]) {
+                throw InputError("--wrench-box: expected LO <= HI in every component");
+            }
+        }
+    }
+    if (hull && hs.max_radius == 0 && !robot.frame.contains(hs.center)) {
+        std::ostringstream s;
+        s << "--hull: centre (" << hs.center.x() << "," << hs.center.y() << "," << hs.center.z()
+          << ") is outside the frame box of " << robot.name;
+        throw InputError(s.str());
+    }
+    { // the method must be usable with these options before any work starts
+        PoseEvaluator probe(robot, spec.method, spec.dykstra);
+        (void)probe;
+    }
+    spec.progress = progress_wanted(args);
+
+    const WorkspaceResult res =
+        hull ? hull_workspace(robot, spec, hs) : grid_workspace(robot, spec, gs);
+
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::create_directories(*out, ec);
+    if (ec || !fs::is_directory(*out)) {
+        throw Error(*out + ": cannot create the output directory: " + ec.message());
+    }
+    const std::string dir = *out + "/";
+    write_stl(dir + "mesh.stl", res.mesh,
+              robot.name + " " + res.method_used + " " + method_name(spec.method));
+    write_ply(dir + "mesh.ply", res.mesh);
+    if (grid) {
+        write_points_csv(dir + "points.csv", res.points);
+    }
+    write_file_atomic(dir + "report.json", workspace_report_json(robot, spec, res));
+
+    if (!args.flag("quiet")) {
+        std::printf("%s: %s workspace, %s, %s (%zu orientations): volume %.4f m^3",
+                    robot.name.c_str(),
+                    spec.criterion == Criterion::total ? "total-orientation" : "inclusion",
+                    method_name(spec.method), spec.orientations.spec.c_str(),
+                    spec.orientations.items.size(), res.volume_m3);
+        if (hull) {
+            std::printf(" (hull depth %d, %zu vertices, tol %g m)\n", hs.depth,
+                        res.mesh.vertices.size(), hs.tolerance);
+        } else {
+            std::printf(" (grid %g m, %ld of %zu cells)\n", res.grid_spec.cell, res.feasible_points,
+                        res.grid.size());
+        }
+        std::printf("time %.3f s wall, %.3f s CPU, %d thread%s; %ld evaluations; -> %s\n",
+                    res.seconds, res.cpu_seconds, res.threads, res.threads == 1 ? "" : "s",
+                    res.evaluations, out->c_str());
+        if (res.dykstra_nonconverged > 0) {
+            std::printf("dykstra: %ld evaluations did not converge (counted infeasible)\n",
+                        res.dykstra_nonconverged);
+        }
+    }
+    return 0;
 }
 
 } // namespace endless::cli

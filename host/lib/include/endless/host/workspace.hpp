@@ -26,7 +26,7 @@ struct WorkspaceSpec {
     DykstraOptions dykstra;
     OrientationSet orientations;
     Criterion criterion = Criterion::total;
-    WrenchSet wrenches;      // default: the robot's wrench
+    WrenchSet wrenches;      // as given (default zero); the CLI uses the robot's wrench
     int threads = 1;         // >= 1
     bool progress = false;   // progress bar on stderr
 };
@@ -64,8 +64,27 @@ struct WorkspaceResult {
 };
 
 // Is position r in the workspace (every / some orientation feasible for every wrench)?
+// Total: stops at the first infeasible orientation; inclusion: at the first feasible one.
+// Throws InputError for an empty orientation set.
 bool position_in_workspace(PoseEvaluator &ev, const Eigen::Vector3d &r, const WorkspaceSpec &spec);
 
+// The hull's start mesh: an octahedron whose triangles are split in four `depth` times, every
+// vertex pushed onto the unit sphere; 4 * 4^depth + 2 vertices, 8 * 4^depth triangles,
+// counter-clockwise seen from outside. depth in [0, 10], else InputError.
+Mesh unit_sphere_mesh(int depth);
+
+// Hull method: rays from hull.center through the vertices of unit_sphere_mesh(hull.depth);
+// along each ray the border is searched on radii j * h, h = L / ceil(L / tolerance) <= tolerance,
+// L = hull.max_radius, or (max_radius = 0) the distance from the centre to the frame box
+// along the ray. Every vertex of the result is a tested position of the workspace, and the
+// next radius outwards is not (for the binding orientation) unless the ray ended at L. Volume of the
+// star-shaped mesh by the divergence theorem. Throws InputError for bad settings, a centre
+// outside the frame box (max_radius = 0), or a centre that is not in the workspace.
+// Grid: every cell centre min + (i + 1/2) cell of grid.box (default the robot's frame) is
+// tested; volume = cells in x cell^3; mesh = boundary faces of the in-cells. The result does
+// not depend on spec.threads. Throws InputError for bad settings.
+// Both: spec.threads threads, each with its own PoseEvaluator; progress bar on stderr when
+// spec.progress; an Error thrown by the evaluator (e.g. a method not available) is rethrown.
 WorkspaceResult hull_workspace(const Robot &robot, const WorkspaceSpec &spec, const HullSpec &hull);
 WorkspaceResult grid_workspace(const Robot &robot, const WorkspaceSpec &spec, const GridSpec &grid);
 
