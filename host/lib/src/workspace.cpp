@@ -248,8 +248,11 @@ std::vector<PoseEvaluator> make_evaluators(const Robot &robot, const WorkspaceSp
 {
     std::vector<PoseEvaluator> evs;
     evs.reserve(static_cast<size_t>(n));
+    // a workspace needs yes/no only: exact skips the force search of hyperplane-proved poses
+    ExactOptions exact;
+    exact.forces = false;
     for (int t = 0; t < n; t++) {
-        evs.emplace_back(robot, spec.method, spec.dykstra);
+        evs.emplace_back(robot, spec.method, spec.dykstra, exact);
     }
     return evs;
 }
