@@ -49,5 +49,6 @@ int cmd_robot(const std::vector<std::string> &argv);
 int cmd_workspace(const std::vector<std::string> &argv);
 int cmd_forces(const std::vector<std::string> &argv);
 int cmd_reproduce(const std::vector<std::string> &argv);
+int cmd_interference(const std::vector<std::string> &argv);
 
 } // namespace endless::cli

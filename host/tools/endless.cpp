@@ -19,6 +19,8 @@ const CommandInfo k_commands[] = {
      endless::cli::cmd_workspace},
     {"forces", "force distribution along a turn at one position (CSV and plot, paper Fig. 3)",
      endless::cli::cmd_forces},
+    {"interference", "cable-cable interference regions and maps, interference-free workspace (Fig. 5)",
+     endless::cli::cmd_interference},
     {"reproduce", "regenerate docs/reproduction.md: the paper's Table 2 and figures beside ours",
      endless::cli::cmd_reproduce},
 };

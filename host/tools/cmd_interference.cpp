@@ -1,0 +1,558 @@
+// endless interference: cable-cable interference regions and maps, the interference-free
+// total-orientation workspace, and the paper's Fig. 5.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <system_error>
+
+#include "cli.hpp"
+#include "endless/host/error.hpp"
+#include "endless/host/feasibility.hpp"
+#include "endless/host/interference.hpp"
+#include "endless/host/output.hpp"
+#include "endless/host/plot.hpp"
+#include "endless/host/robot.hpp"
+#include "endless/host/workspace.hpp"
+
+namespace endless::cli
+{
+
+namespace
+{
+
+const char k_usage[] =
+    "usage: endless interference ROBOT.json [OPTIONS] -o DIR\n"
+    "\n"
+    "Cable-cable interference (Perreault's regions, the paper's eq. 5-9) over an orientation\n"
+    "set, checked by segment distances, against the total-orientation workspace on the same\n"
+    "grid: the interference-free workspace, the clearance between the two, and the paper's\n"
+    "Fig. 5 (docs/interference.md).\n"
+    "\n"
+    "  --orientation SPEC   constant | rpy:R,P,Y | yaw:N | range:roll=A:B:N,pitch=A:B:N,yaw=A:B:N\n"
+    "                       (radians; default yaw:360, a full turn)\n"
+    "  --grid SPEC          CELL (m) or cell=CELL[,box=X0:Y0:Z0:X1:Y1:Z1] (default 0.05, the "
+    "frame)\n"
+    "  --method M           force distribution of the workspace: cf | icf | dykstra | exact\n"
+    "                       (default icf)\n"
+    "  --fmin N, --fmax N   override every cable's force limits [N]\n"
+    "  --diameter D         cable diameter [m] (default: the robot file's cable_diameter_m)\n"
+    "  --anchor-zone L      largest contact zone excluded at a shared anchor [m] (default 0.1)\n"
+    "  --region-yaw N       yaw angles of the exported region triangles (default 36)\n"
+    "  --threads N          worker threads (default 1)\n"
+    "  -o DIR               output directory (created if missing): report.json,\n"
+    "                       interference.{stl,ply} (the map's cells), free.{stl,ply} (the\n"
+    "                       interference-free workspace), regions.stl (Perreault triangles),\n"
+    "                       section-y0.json (region polygons in the plane y = 0),\n"
+    "                       fig5-xz, fig5-xz-lateral, fig5-xy (.svg and .png)\n"
+    "  --quiet              no progress bar and no summary\n"
+    "  --help               this text\n"
+    "\n"
+    "Exit status: 0 ok, 2 bad input (one line on stderr, no file written), 1 other failure.\n";
+
+using json = nlohmann::ordered_json;
+
+double seconds_since(std::chrono::steady_clock::time_point t0)
+{
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double finite_number(const std::string &text, const std::string &what)
+{
+    errno = 0;
+    char *end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || errno != 0 || !std::isfinite(v)) {
+        throw InputError(what + ": expected a finite number, found '" + text + "'");
+    }
+    return v;
+}
+
+GridSpec parse_grid(const std::string &text)
+{
+    GridSpec g;
+    const std::string what = "--grid '" + text + "'";
+    if (text.find('=') == std::string::npos) {
+        g.cell = finite_number(text, what);
+    } else {
+        bool seen_cell = false, seen_box = false;
+        std::stringstream ss(text);
+        std::string part;
+        while (std::getline(ss, part, ',')) {
+            const size_t eq = part.find('=');
+            const std::string key = eq == std::string::npos ? part : part.substr(0, eq);
+            const std::string value = eq == std::string::npos ? "" : part.substr(eq + 1);
+            if (key == "cell" && eq != std::string::npos && !seen_cell) {
+                g.cell = finite_number(value, what + ": cell");
+                seen_cell = true;
+            } else if (key == "box" && eq != std::string::npos && !seen_box) {
+                std::vector<double> b;
+                std::stringstream bs(value);
+                std::string item;
+                while (std::getline(bs, item, ':')) {
+                    b.push_back(finite_number(item, what + ": box"));
+                }
+                if (b.size() != 6 || value.back() == ':') {
+                    throw InputError(what +
+                                     ": box: expected six numbers X0:Y0:Z0:X1:Y1:Z1, found '" +
+                                     value + "'");
+                }
+                g.box.min = Eigen::Vector3d(b[0], b[1], b[2]);
+                g.box.max = Eigen::Vector3d(b[3], b[4], b[5]);
+                if (!(g.box.min.array() < g.box.max.array()).all()) {
+                    throw InputError(what + ": box: expected X0 < X1, Y0 < Y1, Z0 < Z1");
+                }
+                seen_box = true;
+            } else {
+                throw InputError(what +
+                                 ": expected CELL or cell=CELL[,box=X0:Y0:Z0:X1:Y1:Z1], found '" +
+                                 part + "'");
+            }
+        }
+        if (!seen_cell) {
+            throw InputError(what + ": cell=CELL is required");
+        }
+    }
+    if (!(g.cell >= 1e-3 && g.cell <= 100)) {
+        throw InputError(what + ": expected a cell size in [0.001, 100] m");
+    }
+    return g;
+}
+
+void check_output_dir(const std::string &dir)
+{
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::path p = fs::absolute(fs::path(dir), ec);
+    if (ec) {
+        throw InputError("-o " + dir + ": " + ec.message());
+    }
+    fs::path probe = p;
+    while (!fs::exists(probe, ec)) {
+        if (!probe.has_parent_path() || probe.parent_path() == probe) {
+            break;
+        }
+        probe = probe.parent_path();
+    }
+    if (!fs::is_directory(probe, ec)) {
+        throw InputError("-o " + dir + ": " + probe.string() + " is not a directory");
+    }
+    if (::access(probe.c_str(), W_OK | X_OK) != 0) {
+        throw InputError("-o " + dir + ": " + probe.string() + " is not writable");
+    }
+}
+
+json vec(const Eigen::Vector3d &v)
+{
+    return {v.x(), v.y(), v.z()};
+}
+
+json map_json(const InterferenceMap &m)
+{
+    return {{"cells", m.cells_set},
+            {"volume_m3", m.volume_m3},
+            {"evaluations", m.evaluations},
+            {"seconds", m.seconds},
+            {"cpu_seconds", m.cpu_seconds}};
+}
+
+json comparison_json(const MapComparison &c)
+{
+    return {{"both", c.both},
+            {"neither", c.neither},
+            {"only_geometric", c.only_reference},
+            {"only_numeric", c.only_other},
+            {"only_geometric_at_border", c.only_reference_border},
+            {"only_numeric_at_border", c.only_other_border},
+            {"farther_than_one_cell", c.far()}};
+}
+
+// Cells of a workspace grid and a map, overlap and clearance
+json separation_json(const WorkspaceResult &ws, const InterferenceMap &m)
+{
+    const InterferenceFree f = interference_free(ws, m);
+    return {{"interference_cells", f.interference_cells},
+            {"overlap_cells", f.overlap_cells},
+            {"overlap_m3", static_cast<double>(f.overlap_cells) * std::pow(m.grid_spec.cell, 3)},
+            {"clearance_m", f.clearance_m}};
+}
+
+struct Layers {
+    std::vector<Eigen::Vector2d> workspace, map, region, overlap_map, overlap_region;
+};
+
+// One cell row (axis `normal` at index `row`) or, row < 0, the projection along `normal`.
+Layers section(const std::vector<unsigned char> &W, const InterferenceMap &map,
+               const InterferenceMap &region, int normal, int row)
+{
+    const Eigen::Vector3i n = map.dims;
+    const int a1 = normal == 0 ? 1 : 0, a2 = normal == 2 ? 1 : 2;
+    Layers L;
+    const double h = map.grid_spec.cell;
+    for (int v = 0; v < n[a2]; v++) {
+        for (int u = 0; u < n[a1]; u++) {
+            bool w = false, x = false, g = false, o = false, og = false;
+            const int r0 = row < 0 ? 0 : row, r1 = row < 0 ? n[normal] : row + 1;
+            for (int r = r0; r < r1; r++) {
+                Eigen::Vector3i c;
+                c[normal] = r;
+                c[a1] = u;
+                c[a2] = v;
+                const size_t idx = static_cast<size_t>(c.x()) +
+                                   static_cast<size_t>(n.x()) *
+                                       (static_cast<size_t>(c.y()) +
+                                        static_cast<size_t>(n.y()) * static_cast<size_t>(c.z()));
+                w = w || W[idx];
+                x = x || map.grid[idx];
+                g = g || region.grid[idx];
+                o = o || (W[idx] && map.grid[idx]);
+                og = og || (W[idx] && region.grid[idx]);
+            }
+            const Eigen::Vector2d p(map.grid_spec.box.min[a1] + (u + 0.5) * h,
+                                    map.grid_spec.box.min[a2] + (v + 0.5) * h);
+            if (x) {
+                L.map.push_back(p);
+            }
+            if (g) {
+                L.region.push_back(p);
+            }
+            if (w) {
+                L.workspace.push_back(p);
+            }
+            if (o) {
+                L.overlap_map.push_back(p);
+            }
+            if (og) {
+                L.overlap_region.push_back(p);
+            }
+        }
+    }
+    return L;
+}
+
+std::string cell_plot(const Layers &L, const InterferenceMap &map, int normal,
+                      const std::string &title)
+{
+    const int a1 = normal == 0 ? 1 : 0, a2 = normal == 2 ? 1 : 2;
+    const char *names = "xyz";
+    CellMap cm;
+    cm.title = title;
+    cm.xlabel = std::string(1, names[a1]) + " [m]";
+    cm.ylabel = std::string(1, names[a2]) + " [m]";
+    cm.cell = map.grid_spec.cell;
+    cm.xmin = map.grid_spec.box.min[a1];
+    cm.xmax = map.grid_spec.box.min[a1] + map.dims[a1] * cm.cell;
+    cm.ymin = map.grid_spec.box.min[a2];
+    cm.ymax = map.grid_spec.box.min[a2] + map.dims[a2] * cm.cell;
+    cm.layers.push_back({"I, conservative map", "#f5b7b1", L.map});
+    cm.layers.push_back({"I, Perreault region", "#c0392b", L.region});
+    cm.layers.push_back({"W", "#27ae60", L.workspace});
+    cm.layers.push_back({"W and I (map)", "#7f8c8d", L.overlap_map});
+    cm.layers.push_back({"W and I (Perreault)", "#000000", L.overlap_region});
+    return svg_cell_map(cm, 900, normal == 2 ? 660 : 540);
+}
+
+std::string fmt(double v, int prec = 3)
+{
+    char b[64];
+    std::snprintf(b, sizeof b, "%.*f", prec, v);
+    return b;
+}
+
+} // namespace
+
+int cmd_interference(const std::vector<std::string> &argv)
+{
+    const auto t_start = std::chrono::steady_clock::now();
+    const Args args(argv,
+                    {"orientation", "grid", "method", "fmin", "fmax", "diameter", "anchor-zone",
+                     "region-yaw", "threads", "output"},
+                    {"quiet", "help"});
+    if (args.flag("help")) {
+        std::fputs(k_usage, stdout);
+        return 0;
+    }
+    args.require_positionals(1, "one robot file (ROBOT.json)");
+
+    // Everything is validated before the computation: bad input writes no file.
+    InterferenceSpec ispec;
+    ispec.orientations = OrientationSet::parse(args.get_or("orientation", "yaw:360"));
+    ispec.grid = parse_grid(args.get_or("grid", "0.05"));
+    ispec.anchor_zone_m = args.number("anchor-zone", ispec.anchor_zone_m);
+    if (!(ispec.anchor_zone_m > 0 && ispec.anchor_zone_m <= 10)) {
+        throw InputError("--anchor-zone: expected a length in (0, 10] m, found " +
+                         *args.get("anchor-zone"));
+    }
+    ispec.threads = args.integer("threads", 1);
+    if (ispec.threads < 1 || ispec.threads > 1024) {
+        throw InputError("--threads: expected 1 to 1024, found " + *args.get("threads"));
+    }
+    const int region_yaw = args.integer("region-yaw", 36);
+    if (region_yaw < 1 || region_yaw > 3600) {
+        throw InputError("--region-yaw: expected 1 to 3600, found " + *args.get("region-yaw"));
+    }
+    WorkspaceSpec wspec;
+    wspec.method = parse_method(args.get_or("method", "icf"));
+    wspec.orientations = ispec.orientations;
+    wspec.threads = ispec.threads;
+    const auto out = args.get("output");
+    if (!out || out->empty()) {
+        throw InputError("expected -o DIR (output directory)");
+    }
+    check_output_dir(*out);
+
+    Robot robot = load_robot(args.positionals()[0]);
+    if (args.get("fmin") || args.get("fmax")) {
+        for (auto &c : robot.cables) {
+            c.f_min = args.number("fmin", c.f_min);
+            c.f_max = args.number("fmax", c.f_max);
+        }
+        try {
+            (void)robot.model();
+        } catch (const InputError &e) {
+            throw InputError(std::string("--fmin/--fmax: ") + e.what());
+        }
+    }
+    if (args.get("diameter")) {
+        robot.cable_diameter_m = args.number("diameter", 0);
+        if (!(robot.cable_diameter_m >= 0 && robot.cable_diameter_m < ispec.anchor_zone_m)) {
+            throw InputError("--diameter: expected a length in [0, anchor zone) m, found " +
+                             *args.get("diameter"));
+        }
+    }
+    if (!(robot.cable_diameter_m < ispec.anchor_zone_m)) {
+        throw InputError("--anchor-zone: expected more than the cable diameter (" +
+                         std::to_string(robot.cable_diameter_m) + " m)");
+    }
+    wspec.wrenches = WrenchSet::single(robot.wrench);
+    GridSpec wgrid = ispec.grid;
+    wgrid.early_exit = true;
+    { // the grid and the method must be usable before any work starts
+        PoseEvaluator probe(robot, wspec.method, wspec.dykstra);
+        (void)probe;
+        (void)yaw_arcs(ispec.orientations);
+        const Box b = ispec.grid.box.min.isZero() && ispec.grid.box.max.isZero() ? robot.frame
+                                                                                 : ispec.grid.box;
+        double cells = 1;
+        for (int a = 0; a < 3; a++) {
+            const double c = std::floor((b.max[a] - b.min[a]) / ispec.grid.cell + 1e-9);
+            if (!(c >= 1)) {
+                throw InputError("--grid: the box is not at least one cell wide along each axis");
+            }
+            cells *= c;
+        }
+        if (cells > 2e8) {
+            throw InputError("--grid: " + std::to_string(static_cast<long long>(cells)) +
+                             " cells, expected at most 2e8 (choose a larger cell)");
+        }
+    }
+    const bool quiet = args.flag("quiet");
+    ispec.progress = progress_wanted(args);
+    wspec.progress = ispec.progress;
+
+    // the computation
+    const InterferenceMap geo = geometric_interference_map(robot, ispec);
+    const InterferenceMap num_centre = numeric_interference_map(robot, ispec, CellRule::centre);
+    const InterferenceMap num_cell = numeric_interference_map(robot, ispec, CellRule::cell);
+    Robot thin = robot;
+    thin.cable_diameter_m = 0;
+    const InterferenceMap num_thin = numeric_interference_map(thin, ispec, CellRule::centre);
+    const MapComparison cmp = compare_maps(geo, num_centre);
+    const MapComparison cmp_thin = compare_maps(geo, num_thin);
+
+    const WorkspaceResult ws = grid_workspace(robot, wspec, wgrid);
+    const InterferenceFree fr = interference_free(ws, num_cell);
+    auto t0 = std::chrono::steady_clock::now();
+    const CableClearance cc =
+        min_cable_clearance(robot, ws.points, ispec.orientations, ispec.threads);
+    const double clearance_s = seconds_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    std::vector<Eigen::Matrix3d> rots;
+    for (int k = 0; k < region_yaw; k++) {
+        rots.push_back(
+            Eigen::AngleAxisd(-M_PI + 2 * M_PI * k / region_yaw, Eigen::Vector3d::UnitZ())
+                .toRotationMatrix());
+    }
+    const Mesh regions = region_mesh(robot, rots, num_cell.grid_spec.box);
+    const auto polys = region_section(robot, ispec.orientations, 1, 0.0, num_cell.grid_spec.box);
+    const double regions_s = seconds_since(t0);
+
+    // figures: the cell row touching y = 0 (or the frame's middle), the lateral view, z = 1.5
+    const Eigen::Vector3i n = num_cell.dims;
+    const double h = num_cell.grid_spec.cell;
+    const Box &box = num_cell.grid_spec.box;
+    auto row_at = [&](int axis, double value) {
+        const int r = static_cast<int>(std::floor((value - box.min[axis]) / h));
+        return std::max(0, std::min(n[axis] - 1, r));
+    };
+    const int jy =
+        row_at(1, box.min.y() < 0 && box.max.y() > 0 ? -1e-9 : 0.5 * (box.min.y() + box.max.y()));
+    const double y_row = box.min.y() + (jy + 0.5) * h;
+    const int kz = row_at(2, fr.clearance_m >= 0 ? fr.clearance_workspace.z()
+                                                 : 0.5 * (box.min.z() + box.max.z()));
+    const double z_row = box.min.z() + (kz + 0.5) * h;
+    const std::string who =
+        robot.name + ", " + ispec.orientations.spec + ", " + method_name(wspec.method);
+    const std::string svg_xz = cell_plot(section(ws.grid, num_cell, geo, 1, jy), num_cell, 1,
+                                         "W and I, cells at y = " + fmt(y_row) + " m: " + who);
+    const std::string svg_lat = cell_plot(section(ws.grid, num_cell, geo, 1, -1), num_cell, 1,
+                                          "Fig. 5, lateral view (along y): " + who);
+    const std::string svg_xy =
+        cell_plot(section(ws.grid, num_cell, geo, 2, kz), num_cell, 2,
+                  "W and I, cells at z = " + fmt(z_row) + " m (closest approach): " + who);
+
+    // report
+    json pairs = json::array();
+    long n_base = 0, n_plat = 0;
+    for (size_t k = 0; k < geo.pairs.size(); k++) {
+        const auto [i, j] = geo.pairs[k];
+        const AnchorShare s = shared_anchor(robot, i, j);
+        n_base += s == AnchorShare::base;
+        n_plat += s == AnchorShare::platform;
+        if (geo.pair_cells[k] == 0 && num_centre.pair_cells[k] == 0 &&
+            num_cell.pair_cells[k] == 0) {
+            continue;
+        }
+        pairs.push_back({{"cables", {i + 1, j + 1}},
+                         {"shared_anchor", s == AnchorShare::none   ? "none"
+                                           : s == AnchorShare::base ? "base"
+                                                                    : "platform"},
+                         {"geometric_cells", geo.pair_cells[k]},
+                         {"numeric_centre_cells", num_centre.pair_cells[k]},
+                         {"numeric_cell_cells", num_cell.pair_cells[k]}});
+    }
+    json arcs = json::array();
+    for (const auto &a : yaw_arcs(ispec.orientations)) {
+        arcs.push_back({{"yaw_lo_rad", a.lo},
+                        {"yaw_hi_rad", a.hi},
+                        {"full_turn", a.full_turn},
+                        {"samples", a.samples.size()},
+                        {"max_gap_rad", a.max_gap}});
+    }
+    json rep;
+    rep["robot"] = {{"name", robot.name},
+                    {"file", args.positionals()[0]},
+                    {"cables", robot.cables.size()},
+                    {"cable_diameter_m", robot.cable_diameter_m}};
+    rep["settings"] = {{"orientations",
+                        {{"spec", ispec.orientations.spec},
+                         {"count", ispec.orientations.items.size()},
+                         {"arcs", arcs}}},
+                       {"grid",
+                        {{"cell_m", h},
+                         {"box", {{"min", vec(box.min)}, {"max", vec(box.max)}}},
+                         {"dims", {n.x(), n.y(), n.z()}},
+                         {"cells", num_cell.grid.size()}}},
+                       {"workspace_method", method_name(wspec.method)},
+                       {"anchor_zone_m", ispec.anchor_zone_m},
+                       {"region_yaw", region_yaw},
+                       {"threads", ispec.threads}};
+    rep["pairs"] = {{"checked", geo.pairs.size()},
+                    {"shared_base_anchor", n_base},
+                    {"shared_platform_anchor", n_plat},
+                    {"interfering", pairs}};
+    rep["maps"] = {{"geometric", map_json(geo)},
+                   {"numeric_centre", map_json(num_centre)},
+                   {"numeric_cell", map_json(num_cell)},
+                   {"numeric_centre_zero_diameter", map_json(num_thin)},
+                   {"interference_map", "numeric_cell"}};
+    rep["agreement"] = {{"reference", "geometric"},
+                        {"numeric_centre", comparison_json(cmp)},
+                        {"numeric_centre_zero_diameter", comparison_json(cmp_thin)}};
+    rep["workspace"] = {{"method", method_name(wspec.method)},
+                        {"cells", ws.feasible_points},
+                        {"volume_m3", ws.volume_m3},
+                        {"seconds", ws.seconds}};
+    rep["interference_free"] = {{"map", "numeric_cell"},
+                                {"workspace_cells", fr.workspace_cells},
+                                {"interference_cells", fr.interference_cells},
+                                {"overlap_cells", fr.overlap_cells},
+                                {"free_cells", fr.free_cells},
+                                {"workspace_m3", fr.workspace_m3},
+                                {"interference_m3", fr.interference_m3},
+                                {"free_m3", fr.free_m3},
+                                {"clearance_m", fr.clearance_m},
+                                {"clearance_workspace_cell_m", vec(fr.clearance_workspace)},
+                                {"clearance_interference_cell_m", vec(fr.clearance_interference)}};
+    rep["separation"] = {{"geometric", separation_json(ws, geo)},
+                         {"numeric_centre", separation_json(ws, num_centre)},
+                         {"numeric_cell", separation_json(ws, num_cell)}};
+    json ccj = {{"distance_m", std::isfinite(cc.distance_m) ? json(cc.distance_m) : json(nullptr)},
+                {"evaluations", cc.evaluations},
+                {"seconds", clearance_s}};
+    if (cc.i >= 0) {
+        ccj["cables"] = {cc.i + 1, cc.j + 1};
+        ccj["position_m"] = vec(cc.r);
+        ccj["yaw_rad"] = cc.yaw;
+    }
+    rep["cable_clearance_in_workspace"] = ccj;
+    const double interference_s =
+        geo.seconds + num_centre.seconds + num_cell.seconds + num_thin.seconds;
+    rep["timings"] = {{"geometric_s", geo.seconds},
+                      {"numeric_centre_s", num_centre.seconds},
+                      {"numeric_cell_s", num_cell.seconds},
+                      {"numeric_zero_diameter_s", num_thin.seconds},
+                      {"interference_total_s", interference_s},
+                      {"workspace_s", ws.seconds},
+                      {"cable_clearance_s", clearance_s},
+                      {"regions_s", regions_s}};
+    json sec = json::array();
+    for (const auto &p : polys) {
+        json pts = json::array();
+        for (const auto &q : p.points) {
+            pts.push_back({q.x(), q.y()});
+        }
+        sec.push_back(
+            {{"cables", {p.i + 1, p.j + 1}}, {"yaw_rad", {p.yaw_lo, p.yaw_hi}}, {"xz_m", pts}});
+    }
+    const json section_doc = {{"robot", robot.name},
+                              {"plane", "y = 0"},
+                              {"orientations", ispec.orientations.spec},
+                              {"note", "quadrilaterals between the sections of each Perreault "
+                                       "triangle at neighbouring yaw samples"},
+                              {"polygons", sec}};
+
+    // output
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::create_directories(*out, ec);
+    if (ec || !fs::is_directory(*out)) {
+        throw Error(*out + ": cannot create the output directory: " + ec.message());
+    }
+    const std::string dir = *out + "/";
+    write_stl(dir + "interference.stl", fr.interference_mesh, robot.name + " interference map");
+    write_ply(dir + "interference.ply", fr.interference_mesh);
+    write_stl(dir + "free.stl", fr.free_mesh, robot.name + " interference-free workspace");
+    write_ply(dir + "free.ply", fr.free_mesh);
+    write_stl(dir + "regions.stl", regions, robot.name + " Perreault regions");
+    write_file_atomic(dir + "section-y0.json", section_doc.dump() + "\n");
+    write_svg_and_png(dir + "fig5-xz", svg_xz);
+    write_svg_and_png(dir + "fig5-xz-lateral", svg_lat);
+    write_svg_and_png(dir + "fig5-xy", svg_xy);
+    rep["timings"]["total_s"] = seconds_since(t_start);
+    write_file_atomic(dir + "report.json", rep.dump(2) + "\n");
+
+    if (!quiet) {
+        std::printf("%s: %zu pairs, %s: interference map %ld cells (%.3f m^3, conservative), "
+                    "Perreault region %ld cells; workspace %.3f m^3, interference-free %.3f m^3, "
+                    "overlap %ld cells, clearance %s m; interference %.2f s, workspace %.2f s\n",
+                    robot.name.c_str(), geo.pairs.size(), ispec.orientations.spec.c_str(),
+                    num_cell.cells_set, num_cell.volume_m3, geo.cells_set, ws.volume_m3, fr.free_m3,
+                    fr.overlap_cells, fr.clearance_m < 0 ? "n/a" : fmt(fr.clearance_m).c_str(),
+                    interference_s, ws.seconds);
+    }
+    return 0;
+}
+
+} // namespace endless::cli
