@@ -54,7 +54,7 @@ const char k_usage[] =
     "                       interference.{stl,ply} (the map's cells), free.{stl,ply} (the\n"
     "                       interference-free workspace), regions.stl (Perreault triangles),\n"
     "                       section-y0.json (region polygons in the plane y = 0),\n"
-    "                       fig5-xz, fig5-xz-lateral, fig5-xy (.svg and .png)\n"
+    "                       fig5-xz, fig5-xz-lateral, fig5-xy, regions (.svg and .png)\n"
     "  --quiet              no progress bar and no summary\n"
     "  --help               this text\n"
     "\n"
@@ -364,8 +364,8 @@ int cmd_interference(const std::vector<std::string> &argv)
     const InterferenceMap geo = geometric_interference_map(robot, ispec);
     const InterferenceMap num_centre = numeric_interference_map(robot, ispec, CellRule::centre);
     const InterferenceMap num_cell = numeric_interference_map(robot, ispec, CellRule::cell);
-    Robot thin = robot;
-    thin.cable_diameter_m = 0;
+    Robot thin = robot; // the geometric model's cables, within rounding
+    thin.cable_diameter_m = 1e-6;
     const InterferenceMap num_thin = numeric_interference_map(thin, ispec, CellRule::centre);
     const MapComparison cmp = compare_maps(geo, num_centre);
     const MapComparison cmp_thin = compare_maps(geo, num_thin);
@@ -405,12 +405,21 @@ int cmd_interference(const std::vector<std::string> &argv)
     const std::string who =
         robot.name + ", " + ispec.orientations.spec + ", " + method_name(wspec.method);
     const std::string svg_xz = cell_plot(section(ws.grid, num_cell, geo, 1, jy), num_cell, 1,
-                                         "W and I, cells at y = " + fmt(y_row) + " m: " + who);
+                                         "xz at y = " + fmt(y_row) + " m: " + who);
     const std::string svg_lat = cell_plot(section(ws.grid, num_cell, geo, 1, -1), num_cell, 1,
                                           "Fig. 5, lateral view (along y): " + who);
     const std::string svg_xy =
         cell_plot(section(ws.grid, num_cell, geo, 2, kz), num_cell, 2,
-                  "W and I, cells at z = " + fmt(z_row) + " m (closest approach): " + who);
+                  "xy at z = " + fmt(z_row) + " m (closest approach): " + who);
+
+    // the triangles of eq. 8-9 for the region yaw angles, both sides drawn
+    Mesh both = regions;
+    for (const auto &t : regions.triangles) {
+        both.triangles.emplace_back(t[0], t[2], t[1]);
+    }
+    const std::string svg_regions = svg_mesh_view(
+        both, box,
+        "Perreault triangles, " + std::to_string(region_yaw) + " yaw angles: " + robot.name);
 
     // report
     json pairs = json::array();
@@ -465,11 +474,11 @@ int cmd_interference(const std::vector<std::string> &argv)
     rep["maps"] = {{"geometric", map_json(geo)},
                    {"numeric_centre", map_json(num_centre)},
                    {"numeric_cell", map_json(num_cell)},
-                   {"numeric_centre_zero_diameter", map_json(num_thin)},
+                   {"numeric_centre_1um", map_json(num_thin)},
                    {"interference_map", "numeric_cell"}};
     rep["agreement"] = {{"reference", "geometric"},
                         {"numeric_centre", comparison_json(cmp)},
-                        {"numeric_centre_zero_diameter", comparison_json(cmp_thin)}};
+                        {"numeric_centre_1um", comparison_json(cmp_thin)}};
     rep["workspace"] = {{"method", method_name(wspec.method)},
                         {"cells", ws.feasible_points},
                         {"volume_m3", ws.volume_m3},
@@ -502,7 +511,7 @@ int cmd_interference(const std::vector<std::string> &argv)
     rep["timings"] = {{"geometric_s", geo.seconds},
                       {"numeric_centre_s", num_centre.seconds},
                       {"numeric_cell_s", num_cell.seconds},
-                      {"numeric_zero_diameter_s", num_thin.seconds},
+                      {"numeric_centre_1um_s", num_thin.seconds},
                       {"interference_total_s", interference_s},
                       {"workspace_s", ws.seconds},
                       {"cable_clearance_s", clearance_s},
@@ -540,6 +549,7 @@ int cmd_interference(const std::vector<std::string> &argv)
     write_svg_and_png(dir + "fig5-xz", svg_xz);
     write_svg_and_png(dir + "fig5-xz-lateral", svg_lat);
     write_svg_and_png(dir + "fig5-xy", svg_xy);
+    write_svg_and_png(dir + "regions", svg_regions);
     rep["timings"]["total_s"] = seconds_since(t_start);
     write_file_atomic(dir + "report.json", rep.dump(2) + "\n");
 

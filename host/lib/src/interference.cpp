@@ -266,6 +266,9 @@ bool dips_below(const PairData &p, size_t a, const V3 &r, double f0, double v0, 
     if (v0 < thr || v1 < thr) {
         return true;
     }
+    if (thr <= 0) {
+        return false; // a distance is never negative
+    }
     if (0.5 * (v0 + v1 - L * (f1 - f0)) >= thr || L * (f1 - f0) < 1e-9) {
         return false;
     }
