@@ -266,25 +266,38 @@ bool PoseEvaluator::Impl::run_dykstra(const Wrench &w, int max_iterations, PoseR
             break;
         }
         res.iterations = it + 1;
-        change = 0.0;
-        double off = 0.0, off_abs = 0.0, support = 0.0;
+        // d = A (A^T A)^-1 r, the affine projection step (loops kept simple so that they
+        // vectorise: this is where Dykstra spends its time)
+        double d[kMax];
         for (int i = 0; i < m; i++) {
-            double d = 0.0;
-            for (int a = 0; a < 6; a++) {
-                d += xt[a][i] * r[a];
+            d[i] = xt[0][i] * r[0];
+        }
+        for (int a = 1; a < 6; a++) {
+            for (int i = 0; i < m; i++) {
+                d[i] += xt[a][i] * r[a];
             }
-            off += d * (mid[i] - x[i] + d);
-            off_abs += std::fabs(d) * (std::fabs(mid[i] - x[i]) + std::fabs(d));
-            support += std::fabs(d) * half[i];
-            const double z = x[i] - d + q[i];
+        }
+        // the separation test costs as much as the step: every 8th iteration is enough to
+        // stop early on infeasible poses
+        if ((it & 7) == 7) {
+            double off = 0.0, off_abs = 0.0, support = 0.0;
+            for (int i = 0; i < m; i++) {
+                off += d[i] * (mid[i] - x[i] + d[i]);
+                off_abs += std::fabs(d[i]) * (std::fabs(mid[i] - x[i]) + std::fabs(d[i]));
+                support += std::fabs(d[i]) * half[i];
+            }
+            if (std::fabs(off) - support > 1e-9 * (support + off_abs)) {
+                res.converged = true;
+                return false;
+            }
+        }
+        change = 0.0;
+        for (int i = 0; i < m; i++) {
+            const double z = x[i] - d[i] + q[i];
             const double xn = std::min(std::max(z, lo[i]), hi[i]);
             q[i] = z - xn;
             change = std::max(change, std::fabs(xn - x[i]));
             x[i] = xn;
-        }
-        if (std::fabs(off) - support > 1e-9 * (support + off_abs)) {
-            res.converged = true;
-            return false;
         }
     }
     return false;
