@@ -2,7 +2,8 @@
 // segment distances on Z12 (h_P 0.2 and 0.3) and the 8-cable robot, maps, meshes, the
 // interference-free workspace and `endless interference`.
 //   test_interference          the test suite
-//   test_interference --bench  the timed full run (Z12, 5 cm, 360 yaw angles, 2 threads)
+//   test_interference --bench [THREADS]  the timed full run (Z12, 5 cm, 360 yaw angles,
+//                                        2 threads by default), every map <= 10 s
 #include <sys/wait.h>
 
 #include <Eigen/Geometry>
@@ -643,17 +644,17 @@ void test_cli()
 
 // -- benchmark ---------------------------------------------------------------------------------
 
-int bench()
+int bench(int threads)
 {
     for (double hP : {0.2, 0.3}) {
         const Robot rb = z12(hP);
-        const InterferenceSpec s = spec_of("yaw:360", 0.05, 2);
+        const InterferenceSpec s = spec_of("yaw:360", 0.05, threads);
         const InterferenceMap g = geometric_interference_map(rb, s);
         const InterferenceMap nc = numeric_interference_map(rb, s, CellRule::centre);
         const InterferenceMap nx = numeric_interference_map(rb, s, CellRule::cell);
-        std::printf("bench Z12 h_P %.1f, 5 cm, yaw:360, 2 threads: geometric %.2f s (%ld cells), "
+        std::printf("bench Z12 h_P %.1f, 5 cm, yaw:360, %d thread(s): geometric %.2f s (%ld cells), "
                     "numeric centre %.2f s (%ld), numeric cell %.2f s (%ld)\n",
-                    hP, g.seconds, g.cells_set, nc.seconds, nc.cells_set, nx.seconds, nx.cells_set);
+                    hP, threads, g.seconds, g.cells_set, nc.seconds, nc.cells_set, nx.seconds, nx.cells_set);
         CHECK(g.seconds <= 10 && nc.seconds <= 10 && nx.seconds <= 10);
     }
     return endless::test::finish();
@@ -664,7 +665,7 @@ int bench()
 int main(int argc, char **argv)
 {
     if (argc > 1 && std::string(argv[1]) == "--bench") {
-        return bench();
+        return bench(argc > 2 ? std::atoi(argv[2]) : 2);
     }
     using endless::test::run;
     const auto t0 = std::chrono::steady_clock::now();
