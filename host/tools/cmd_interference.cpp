@@ -52,7 +52,8 @@ const char k_usage[] =
     "  --threads N          worker threads (default 1)\n"
     "  -o DIR               output directory (created if missing): report.json,\n"
     "                       interference.{stl,ply} (the map's cells), free.{stl,ply} (the\n"
-    "                       interference-free workspace), regions.stl (Perreault triangles),\n"
+    "                       interference-free workspace), regions.{stl,ply} (Perreault "
+    "triangles),\n"
     "                       section-y0.json (region polygons in the plane y = 0),\n"
     "                       fig5-xz, fig5-xz-lateral, fig5-xy, regions (.svg and .png)\n"
     "  --quiet              no progress bar and no summary\n"
@@ -545,6 +546,7 @@ int cmd_interference(const std::vector<std::string> &argv)
     write_stl(dir + "free.stl", fr.free_mesh, robot.name + " interference-free workspace");
     write_ply(dir + "free.ply", fr.free_mesh);
     write_stl(dir + "regions.stl", regions, robot.name + " Perreault regions");
+    write_ply(dir + "regions.ply", regions);
     write_file_atomic(dir + "section-y0.json", section_doc.dump() + "\n");
     write_svg_and_png(dir + "fig5-xz", svg_xz);
     write_svg_and_png(dir + "fig5-xz-lateral", svg_lat);

@@ -369,6 +369,15 @@ void test_interference_free()
             "cables at least %.3f m apart in W\n",
             fn.workspace_cells, g.cells_set, n.cells_set, fg.clearance_m, fn.clearance_m,
             cc.distance_m);
+        // the Z9 too, with h_P = 0.2 (not with Table 1's 0.3: docs/interference.md)
+        ZParams p9;
+        p9.hP = 0.2;
+        const Robot r9 = make_z9(p9);
+        const WorkspaceResult ws9 = grid_workspace(r9, w, gs);
+        const InterferenceFree f9 = interference_free(ws9, geometric_interference_map(r9, s));
+        CHECK(ws9.feasible_points > 100 && f9.interference_cells > 100 && f9.overlap_cells == 0 &&
+              f9.clearance_m > 0.2);
+        CHECK(min_cable_clearance(r9, ws9.points, s.orientations, 2).distance_m > 0.05);
         // ... and at h_P = 0.3 they are not
         const Robot r3 = z12(0.3);
         const WorkspaceResult ws3 = grid_workspace(r3, w, gs);
@@ -652,9 +661,11 @@ int bench(int threads)
         const InterferenceMap g = geometric_interference_map(rb, s);
         const InterferenceMap nc = numeric_interference_map(rb, s, CellRule::centre);
         const InterferenceMap nx = numeric_interference_map(rb, s, CellRule::cell);
-        std::printf("bench Z12 h_P %.1f, 5 cm, yaw:360, %d thread(s): geometric %.2f s (%ld cells), "
-                    "numeric centre %.2f s (%ld), numeric cell %.2f s (%ld)\n",
-                    hP, threads, g.seconds, g.cells_set, nc.seconds, nc.cells_set, nx.seconds, nx.cells_set);
+        std::printf(
+            "bench Z12 h_P %.1f, 5 cm, yaw:360, %d thread(s): geometric %.2f s (%ld cells), "
+            "numeric centre %.2f s (%ld), numeric cell %.2f s (%ld)\n",
+            hP, threads, g.seconds, g.cells_set, nc.seconds, nc.cells_set, nx.seconds,
+            nx.cells_set);
         CHECK(g.seconds <= 10 && nc.seconds <= 10 && nx.seconds <= 10);
     }
     return endless::test::finish();
