@@ -611,7 +611,8 @@ void test_cli()
     for (const char *f :
          {"report.json", "interference.stl", "interference.ply", "free.stl", "free.ply",
           "regions.stl", "section-y0.json", "fig5-xz.svg", "fig5-xz.png", "fig5-xz-lateral.svg",
-          "fig5-xz-lateral.png", "fig5-xy.svg", "fig5-xy.png"}) {
+          "fig5-xz-lateral.png", "fig5-xy.svg", "fig5-xy.png", "regions.ply", "regions.svg",
+          "regions.png"}) {
         CHECK_MSG(fs::exists(dir + "/out/" + f), std::string("wrote ") + f);
     }
     for (const auto &e : fs::directory_iterator(dir + "/out")) {
