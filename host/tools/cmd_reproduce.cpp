@@ -383,7 +383,9 @@ int cmd_reproduce(const std::vector<std::string> &argv)
        << "Cross-sections through the hull centre (cell " << num(cell_map, 2) << " m, " << yaw_map
        << " yaw angles): exact (light), ICF, CF (dark) on top of each other.\n\n"
        << "![xz section](figures/section-xz.png)\n\n![xy section](figures/section-xy.png)\n\n"
-       << "SVG versions of every figure are next to the PNGs.\n\n"
+       << "SVG versions of every figure are next to the PNGs. Fig. 5 (cable-cable interference "
+          "at h_P = 0.2 and 0.3) and the paper's claim that the interference region and the "
+          "workspace are separate are in `interference.md`, made by `endless interference`.\n\n"
        << "## Where and why the numbers differ\n\n"
        << "- **Absolute volumes.** The paper states neither the orientation sampling, the hull depth "
           "nor the centre, so its volumes cannot be matched number for number. With the settings "
