@@ -156,6 +156,7 @@ struct ArcData {
 };
 
 struct PairData {
+    size_t index = 0; // in the list of pairs
     int i = 0, j = 0;
     AnchorShare share = AnchorShare::none;
     V3 ai, aj, A; // A = a_j - a_i
@@ -187,6 +188,7 @@ std::vector<PairData> pair_data(const Robot &robot, const std::vector<ArcData> &
     for (int i = 0; i < m; i++) {
         for (int j = i + 1; j < m; j++) {
             PairData p;
+            p.index = out.size();
             p.i = i;
             p.j = j;
             p.share = shared_anchor(robot, i, j);
@@ -250,6 +252,15 @@ inline SharedPose shared_pose(const PairData &p, size_t a, const V3 &r, double c
 
 struct Tally {
     long evaluations = 0;
+    // per pair and arc: the sample that last found interference; a full turn is scanned from
+    // there (neighbouring cells usually interfere near the same yaw)
+    std::vector<size_t> hint;
+    size_t arcs = 0;
+    size_t *slot(size_t pair, size_t arc)
+    {
+        const size_t i = pair * arcs + arc;
+        return i < hint.size() ? &hint[i] : nullptr;
+    }
 };
 
 inline double pair_distance(const PairData &p, size_t a, const V3 &r, double cs, double sn)
@@ -293,11 +304,17 @@ int classify_general(const PairData &p, const std::vector<ArcData> &arcs, const 
         const double lo = thr - rho, hi = thr + rho + p.lphi[a] * ad.arc.max_gap / 2;
         const auto &S = ad.arc.samples;
         const size_t n = S.size();
-        size_t k = 0;
-        while (k < n) {
+        size_t *hint = tally.slot(p.index, a);
+        const size_t start = ad.arc.full_turn && hint ? *hint % n : 0;
+        size_t m = 0; // samples done, from `start` on (cyclic on a full turn)
+        while (m < n) {
+            const size_t k = (start + m) % n;
             const double v = pair_distance(p, a, r, ad.c[k], ad.s[k]);
             tally.evaluations++;
             if (v < lo) {
+                if (hint) {
+                    *hint = k;
+                }
                 return 1;
             }
             double target = mixed ? lo : hi;
@@ -315,8 +332,7 @@ int classify_general(const PairData &p, const std::vector<ArcData> &arcs, const 
                             ((side < 0 && k == 0) || (side > 0 && k + 1 == n))) {
                             continue;
                         }
-                        const size_t k2 =
-                            (k + n + static_cast<size_t>(side + static_cast<int>(n))) % n;
+                        const size_t k2 = side < 0 ? (k + n - 1) % n : (k + 1) % n;
                         double f2 = S[k2];
                         if (side < 0 && k2 > k) {
                             f2 -= k_two_pi;
@@ -329,6 +345,9 @@ int classify_general(const PairData &p, const std::vector<ArcData> &arcs, const 
                                              ? dips_below(p, a, r, f2, v2, S[k], v, thr, tally)
                                              : dips_below(p, a, r, S[k], v, f2, v2, thr, tally);
                         if (dip) {
+                            if (hint) {
+                                *hint = k;
+                            }
                             return 1;
                         }
                     }
@@ -337,12 +356,19 @@ int classify_general(const PairData &p, const std::vector<ArcData> &arcs, const 
             if (p.lphi[a] <= 0) {
                 break; // the distance does not depend on phi
             }
+            // samples within `allow` of this one cannot reach the target (Lipschitz in phi)
             const double allow = (v - target) / p.lphi[a];
-            size_t k2 = k + 1;
-            while (k2 < n && S[k2] - S[k] <= allow) {
-                k2++;
+            if (ad.arc.full_turn) {
+                const double steps = std::floor(allow / ad.arc.max_gap * (1 - 1e-12));
+                m += 1 +
+                     (steps > 0 ? static_cast<size_t>(std::min(steps, static_cast<double>(n))) : 0);
+            } else {
+                size_t m2 = m + 1;
+                while (m2 < n && S[m2] - S[m] <= allow) {
+                    m2++;
+                }
+                m = m2;
             }
-            k = k2;
         }
     }
     return mixed ? -1 : 0;
@@ -1171,6 +1197,10 @@ InterferenceMap numeric_interference_map(const Robot &robot, const InterferenceS
     std::vector<std::vector<long>> counts(static_cast<size_t>(threads),
                                           std::vector<long>(pairs.size(), 0));
     std::vector<Tally> tallies(static_cast<size_t>(threads));
+    for (auto &t : tallies) {
+        t.arcs = arcs.size();
+        t.hint.assign(pairs.size() * arcs.size(), 0);
+    }
     std::vector<size_t> all(pairs.size());
     for (size_t p = 0; p < pairs.size(); p++) {
         all[p] = p;
