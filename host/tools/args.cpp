@@ -84,21 +84,10 @@ std::string Args::get_or(const std::string &name, const std::string &fallback) c
     return v ? *v : fallback;
 }
 
-static double to_number(const std::string &text, const std::string &what)
-{
-    errno = 0;
-    char *end = nullptr;
-    double v = std::strtod(text.c_str(), &end);
-    if (text.empty() || end == nullptr || *end != '\0' || errno != 0 || !std::isfinite(v)) {
-        throw InputError(what + ": expected a finite number, found '" + text + "'");
-    }
-    return v;
-}
-
 double Args::number(const std::string &name, double fallback) const
 {
     auto v = get(name);
-    return v ? to_number(*v, "--" + name) : fallback;
+    return v ? parse_number(*v, "--" + name) : fallback;
 }
 
 int Args::integer(const std::string &name, int fallback) const
@@ -132,7 +121,7 @@ std::vector<double> parse_list(const std::string &text, size_t n, const std::str
     std::stringstream ss(text);
     std::string item;
     while (std::getline(ss, item, ',')) {
-        out.push_back(to_number(item, option));
+        out.push_back(parse_number(item, option));
     }
     if (out.size() != n || (!text.empty() && text.back() == ',')) {
         std::ostringstream s;

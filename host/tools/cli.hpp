@@ -8,6 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "endless/host/robot.hpp"
+#include "endless/host/workspace.hpp"
+
 namespace endless::cli {
 
 // Minimal option parser: --name VALUE, --name=VALUE, --flag, and positionals.
@@ -33,6 +36,23 @@ private:
 
 // "x,y,z" -> three numbers (throws InputError naming the option)
 std::vector<double> parse_list(const std::string &text, size_t n, const std::string &option);
+
+// Shared option parsing of the subcommands (options.cpp); every failure is an InputError
+// whose message starts with `what`.
+double parse_number(const std::string &text, const std::string &what); // finite
+std::vector<std::string> split(const std::string &text, char sep);    // keeps empty fields
+std::vector<double> parse_numbers(const std::string &text, char sep, size_t n,
+                                  const std::string &what);
+// CELL or cell=CELL[,box=X0:Y0:Z0:X1:Y1:Z1], cell in [min_cell_m, 100] m
+GridSpec parse_grid(const std::string &text, double min_cell_m);
+Wrench parse_wrench(const std::string &text, const std::string &what); // six numbers
+// The nearest existing ancestor of dir must be a writable directory; checked before any
+// computation so that bad input never leaves a directory or a file behind.
+void check_output_dir(const std::string &dir);
+// -o DIR, required and checked
+std::string output_dir(const Args &args);
+// load_robot, then --fmin / --fmax (when given) applied to every cable and validated
+Robot load_robot_with_limits(const Args &args, const std::string &path);
 
 // true when stderr is a terminal and --quiet was not given
 bool progress_wanted(const Args &args);

@@ -50,30 +50,6 @@ const char k_usage[] =
     "Exit status: 0 every orientation feasible, 1 some are not (or another failure),\n"
     "2 bad input (one line on stderr, no file written).\n";
 
-// The nearest existing ancestor of dir must be a writable directory; checked before the
-// computation so that bad input never leaves a directory or a file behind.
-void check_output_dir(const std::string &dir)
-{
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    fs::path probe = fs::absolute(fs::path(dir), ec);
-    if (ec) {
-        throw InputError("-o " + dir + ": " + ec.message());
-    }
-    while (!fs::exists(probe, ec)) {
-        if (!probe.has_parent_path() || probe.parent_path() == probe) {
-            break;
-        }
-        probe = probe.parent_path();
-    }
-    if (!fs::is_directory(probe, ec)) {
-        throw InputError("-o " + dir + ": " + probe.string() + " is not a directory");
-    }
-    if (::access(probe.c_str(), W_OK | X_OK) != 0) {
-        throw InputError("-o " + dir + ": " + probe.string() + " is not writable");
-    }
-}
-
 std::string g(double v, int digits = 10)
 {
     char buf[40];
@@ -131,30 +107,11 @@ int cmd_forces(const std::vector<std::string> &argv)
     const Eigen::Vector3d r(p[0], p[1], p[2]);
     const Method method = parse_method(args.get_or("method", "icf"));
     const OrientationSet set = OrientationSet::parse(args.get_or("orientation", "yaw:360"));
-    const auto out = args.get("output");
-    if (!out || out->empty()) {
-        throw InputError("expected -o DIR (output directory)");
-    }
-    check_output_dir(*out);
-
-    Robot robot = load_robot(args.positionals()[0]);
-    if (args.get("fmin") || args.get("fmax")) {
-        for (auto &c : robot.cables) {
-            c.f_min = args.number("fmin", c.f_min);
-            c.f_max = args.number("fmax", c.f_max);
-        }
-        try {
-            (void)robot.model();
-        } catch (const InputError &e) {
-            throw InputError(std::string("--fmin/--fmax: ") + e.what());
-        }
-    }
+    const std::string out = output_dir(args);
+    Robot robot = load_robot_with_limits(args, args.positionals()[0]);
     Wrench w = robot.wrench;
     if (auto ws = args.get("wrench")) {
-        const auto v = parse_list(*ws, 6, "--wrench");
-        for (int k = 0; k < 6; k++) {
-            w[k] = v[static_cast<size_t>(k)];
-        }
+        w = parse_wrench(*ws, "--wrench");
     }
     const size_t m = robot.cables.size();
     const size_t n = set.items.size();
@@ -309,11 +266,11 @@ int cmd_forces(const std::vector<std::string> &argv)
 
     namespace fs = std::filesystem;
     std::error_code ec;
-    fs::create_directories(*out, ec);
-    if (ec || !fs::is_directory(*out)) {
-        throw Error(*out + ": cannot create the output directory: " + ec.message());
+    fs::create_directories(out, ec);
+    if (ec || !fs::is_directory(out)) {
+        throw Error(out + ": cannot create the output directory: " + ec.message());
     }
-    const std::string dir = *out + "/";
+    const std::string dir = out + "/";
     write_file_atomic(dir + "forces.csv", csv.str());
     write_svg_and_png(dir + "forces", svg);
 

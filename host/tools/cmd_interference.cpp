@@ -68,91 +68,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0)
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-double finite_number(const std::string &text, const std::string &what)
-{
-    errno = 0;
-    char *end = nullptr;
-    const double v = std::strtod(text.c_str(), &end);
-    if (text.empty() || *end != '\0' || errno != 0 || !std::isfinite(v)) {
-        throw InputError(what + ": expected a finite number, found '" + text + "'");
-    }
-    return v;
-}
-
-GridSpec parse_grid(const std::string &text)
-{
-    GridSpec g;
-    const std::string what = "--grid '" + text + "'";
-    if (text.find('=') == std::string::npos) {
-        g.cell = finite_number(text, what);
-    } else {
-        bool seen_cell = false, seen_box = false;
-        std::stringstream ss(text);
-        std::string part;
-        while (std::getline(ss, part, ',')) {
-            const size_t eq = part.find('=');
-            const std::string key = eq == std::string::npos ? part : part.substr(0, eq);
-            const std::string value = eq == std::string::npos ? "" : part.substr(eq + 1);
-            if (key == "cell" && eq != std::string::npos && !seen_cell) {
-                g.cell = finite_number(value, what + ": cell");
-                seen_cell = true;
-            } else if (key == "box" && eq != std::string::npos && !seen_box) {
-                std::vector<double> b;
-                std::stringstream bs(value);
-                std::string item;
-                while (std::getline(bs, item, ':')) {
-                    b.push_back(finite_number(item, what + ": box"));
-                }
-                if (b.size() != 6 || value.back() == ':') {
-                    throw InputError(what +
-                                     ": box: expected six numbers X0:Y0:Z0:X1:Y1:Z1, found '" +
-                                     value + "'");
-                }
-                g.box.min = Eigen::Vector3d(b[0], b[1], b[2]);
-                g.box.max = Eigen::Vector3d(b[3], b[4], b[5]);
-                if (!(g.box.min.array() < g.box.max.array()).all()) {
-                    throw InputError(what + ": box: expected X0 < X1, Y0 < Y1, Z0 < Z1");
-                }
-                seen_box = true;
-            } else {
-                throw InputError(what +
-                                 ": expected CELL or cell=CELL[,box=X0:Y0:Z0:X1:Y1:Z1], found '" +
-                                 part + "'");
-            }
-        }
-        if (!seen_cell) {
-            throw InputError(what + ": cell=CELL is required");
-        }
-    }
-    if (!(g.cell >= 1e-3 && g.cell <= 100)) {
-        throw InputError(what + ": expected a cell size in [0.001, 100] m");
-    }
-    return g;
-}
-
-void check_output_dir(const std::string &dir)
-{
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    fs::path p = fs::absolute(fs::path(dir), ec);
-    if (ec) {
-        throw InputError("-o " + dir + ": " + ec.message());
-    }
-    fs::path probe = p;
-    while (!fs::exists(probe, ec)) {
-        if (!probe.has_parent_path() || probe.parent_path() == probe) {
-            break;
-        }
-        probe = probe.parent_path();
-    }
-    if (!fs::is_directory(probe, ec)) {
-        throw InputError("-o " + dir + ": " + probe.string() + " is not a directory");
-    }
-    if (::access(probe.c_str(), W_OK | X_OK) != 0) {
-        throw InputError("-o " + dir + ": " + probe.string() + " is not writable");
-    }
-}
-
 json vec(const Eigen::Vector3d &v)
 {
     return {v.x(), v.y(), v.z()};
@@ -288,7 +203,7 @@ int cmd_interference(const std::vector<std::string> &argv)
     // Everything is validated before the computation: bad input writes no file.
     InterferenceSpec ispec;
     ispec.orientations = OrientationSet::parse(args.get_or("orientation", "yaw:360"));
-    ispec.grid = parse_grid(args.get_or("grid", "0.05"));
+    ispec.grid = parse_grid(args.get_or("grid", "0.05"), 1e-3);
     ispec.anchor_zone_m = args.number("anchor-zone", ispec.anchor_zone_m);
     if (!(ispec.anchor_zone_m > 0 && ispec.anchor_zone_m <= 10)) {
         throw InputError("--anchor-zone: expected a length in (0, 10] m, found " +
@@ -306,24 +221,8 @@ int cmd_interference(const std::vector<std::string> &argv)
     wspec.method = parse_method(args.get_or("method", "icf"));
     wspec.orientations = ispec.orientations;
     wspec.threads = ispec.threads;
-    const auto out = args.get("output");
-    if (!out || out->empty()) {
-        throw InputError("expected -o DIR (output directory)");
-    }
-    check_output_dir(*out);
-
-    Robot robot = load_robot(args.positionals()[0]);
-    if (args.get("fmin") || args.get("fmax")) {
-        for (auto &c : robot.cables) {
-            c.f_min = args.number("fmin", c.f_min);
-            c.f_max = args.number("fmax", c.f_max);
-        }
-        try {
-            (void)robot.model();
-        } catch (const InputError &e) {
-            throw InputError(std::string("--fmin/--fmax: ") + e.what());
-        }
-    }
+    const std::string out = output_dir(args);
+    Robot robot = load_robot_with_limits(args, args.positionals()[0]);
     if (args.get("diameter")) {
         robot.cable_diameter_m = args.number("diameter", 0);
         if (!(robot.cable_diameter_m >= 0 && robot.cable_diameter_m < ispec.anchor_zone_m)) {
@@ -536,11 +435,11 @@ int cmd_interference(const std::vector<std::string> &argv)
     // output
     namespace fs = std::filesystem;
     std::error_code ec;
-    fs::create_directories(*out, ec);
-    if (ec || !fs::is_directory(*out)) {
-        throw Error(*out + ": cannot create the output directory: " + ec.message());
+    fs::create_directories(out, ec);
+    if (ec || !fs::is_directory(out)) {
+        throw Error(out + ": cannot create the output directory: " + ec.message());
     }
-    const std::string dir = *out + "/";
+    const std::string dir = out + "/";
     write_stl(dir + "interference.stl", fr.interference_mesh, robot.name + " interference map");
     write_ply(dir + "interference.ply", fr.interference_mesh);
     write_stl(dir + "free.stl", fr.free_mesh, robot.name + " interference-free workspace");

@@ -50,45 +50,6 @@ const char k_usage[] =
     "\n"
     "Exit status: 0 ok, 2 bad input (one line on stderr, no file written), 1 other failure.\n";
 
-std::vector<std::string> split(const std::string &s, char sep)
-{
-    std::vector<std::string> out;
-    std::string item;
-    std::stringstream ss(s);
-    while (std::getline(ss, item, sep)) {
-        out.push_back(item);
-    }
-    if (!s.empty() && s.back() == sep) {
-        out.push_back("");
-    }
-    return out;
-}
-
-double number(const std::string &text, const std::string &what)
-{
-    errno = 0;
-    char *end = nullptr;
-    const double v = std::strtod(text.c_str(), &end);
-    if (text.empty() || *end != '\0' || errno != 0 || !std::isfinite(v)) {
-        throw InputError(what + ": expected a finite number, found '" + text + "'");
-    }
-    return v;
-}
-
-std::vector<double> numbers(const std::string &text, char sep, size_t n, const std::string &what)
-{
-    const auto parts = split(text, sep);
-    if (parts.size() != n) {
-        throw InputError(what + ": expected " + std::to_string(n) + " numbers separated by '" +
-                         std::string(1, sep) + "', found '" + text + "'");
-    }
-    std::vector<double> out;
-    for (const auto &p : parts) {
-        out.push_back(number(p, what));
-    }
-    return out;
-}
-
 Eigen::Vector3d vec3(const std::vector<double> &v)
 {
     return {v[0], v[1], v[2]};
@@ -123,22 +84,22 @@ HullSpec parse_hull(const std::string &text)
         }
         seen[idx] = true;
         if (idx == 0) {
-            const double d = number(value, what + ": depth");
+            const double d = parse_number(value, what + ": depth");
             if (d != std::floor(d) || d < 0 || d > 8) {
                 throw InputError(what + ": depth: expected an integer in [0, 8], found '" + value +
                                  "'");
             }
             h.depth = static_cast<int>(d);
         } else if (idx == 1) {
-            h.tolerance = number(value, what + ": tol");
+            h.tolerance = parse_number(value, what + ": tol");
             if (!(h.tolerance >= 1e-9 && h.tolerance <= 1.0)) {
                 throw InputError(what + ": tol: expected a length in [1e-9, 1] m, found '" + value +
                                  "'");
             }
         } else if (idx == 2) {
-            h.center = vec3(numbers(value, ':', 3, what + ": center"));
+            h.center = vec3(parse_numbers(value, ':', 3, what + ": center"));
         } else {
-            h.max_radius = number(value, what + ": radius");
+            h.max_radius = parse_number(value, what + ": radius");
             if (!(h.max_radius >= 0)) {
                 throw InputError(what + ": radius: expected a length >= 0 m, found '" + value +
                                  "'");
@@ -146,80 +107,6 @@ HullSpec parse_hull(const std::string &text)
         }
     }
     return h;
-}
-
-GridSpec parse_grid(const std::string &text)
-{
-    GridSpec g;
-    const std::string what = "--grid '" + text + "'";
-    if (text.find('=') == std::string::npos) {
-        g.cell = number(text, what);
-    } else {
-        bool seen_cell = false, seen_box = false;
-        for (const auto &part : split(text, ',')) {
-            const size_t eq = part.find('=');
-            const std::string key = eq == std::string::npos ? part : part.substr(0, eq);
-            const std::string value = eq == std::string::npos ? "" : part.substr(eq + 1);
-            if (key == "cell" && eq != std::string::npos && !seen_cell) {
-                g.cell = number(value, what + ": cell");
-                seen_cell = true;
-            } else if (key == "box" && eq != std::string::npos && !seen_box) {
-                const auto b = numbers(value, ':', 6, what + ": box");
-                g.box.min = Eigen::Vector3d(b[0], b[1], b[2]);
-                g.box.max = Eigen::Vector3d(b[3], b[4], b[5]);
-                if (!(g.box.min.array() < g.box.max.array()).all()) {
-                    throw InputError(what + ": box: expected X0 < X1, Y0 < Y1, Z0 < Z1");
-                }
-                seen_box = true;
-            } else {
-                throw InputError(what +
-                                 ": expected CELL or cell=CELL[,box=X0:Y0:Z0:X1:Y1:Z1], found '" +
-                                 part + "'");
-            }
-        }
-        if (!seen_cell) {
-            throw InputError(what + ": cell=CELL is required");
-        }
-    }
-    if (!(g.cell >= 1e-4 && g.cell <= 100)) {
-        throw InputError(what + ": expected a cell size in [1e-4, 100] m");
-    }
-    return g;
-}
-
-Wrench wrench6(const std::string &text, const std::string &what)
-{
-    const auto v = numbers(text, ',', 6, what);
-    Wrench w;
-    for (int k = 0; k < 6; k++) {
-        w[k] = v[static_cast<size_t>(k)];
-    }
-    return w;
-}
-
-// The nearest existing ancestor of dir must be a writable directory (dir itself, if it
-// exists); checked before the computation so that a long run never ends in "cannot write".
-void check_output_dir(const std::string &dir)
-{
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    fs::path p = fs::absolute(fs::path(dir), ec);
-    if (ec) {
-        throw InputError("-o " + dir + ": " + ec.message());
-    }
-    fs::path probe = p;
-    while (!fs::exists(probe, ec)) {
-        if (!probe.has_parent_path() || probe.parent_path() == probe) {
-            break;
-        }
-        probe = probe.parent_path();
-    }
-    if (!fs::is_directory(probe, ec)) {
-        throw InputError("-o " + dir + ": " + probe.string() + " is not a directory");
-    }
-    if (::access(probe.c_str(), W_OK | X_OK) != 0) {
-        throw InputError("-o " + dir + ": " + probe.string() + " is not writable");
-    }
 }
 
 } // namespace
@@ -271,32 +158,16 @@ int cmd_workspace(const std::vector<std::string> &argv)
     if (hull) {
         hs = parse_hull(*args.get("hull"));
     } else {
-        gs = parse_grid(*args.get("grid"));
+        gs = parse_grid(*args.get("grid"), 1e-4);
     }
     if (args.get("wrench") && args.get("wrench-box")) {
         throw InputError("--wrench and --wrench-box exclude each other");
     }
-    const auto out = args.get("output");
-    if (!out || out->empty()) {
-        throw InputError("expected -o DIR (output directory)");
-    }
-    check_output_dir(*out);
-
-    Robot robot = load_robot(args.positionals()[0]);
-    if (args.get("fmin") || args.get("fmax")) {
-        for (auto &c : robot.cables) {
-            c.f_min = args.number("fmin", c.f_min);
-            c.f_max = args.number("fmax", c.f_max);
-        }
-        try {
-            (void)robot.model();
-        } catch (const InputError &e) {
-            throw InputError(std::string("--fmin/--fmax: ") + e.what());
-        }
-    }
+    const std::string out = output_dir(args);
+    Robot robot = load_robot_with_limits(args, args.positionals()[0]);
     spec.wrenches = WrenchSet::single(robot.wrench);
     if (auto w = args.get("wrench")) {
-        spec.wrenches = WrenchSet::single(wrench6(*w, "--wrench"));
+        spec.wrenches = WrenchSet::single(parse_wrench(*w, "--wrench"));
     } else if (auto wb = args.get("wrench-box")) {
         const auto parts = split(*wb, ':');
         if (parts.size() != 2) {
@@ -304,8 +175,8 @@ int cmd_workspace(const std::vector<std::string> &argv)
                 "--wrench-box: expected LO:HI (six comma-separated numbers each), found '" + *wb +
                 "'");
         }
-        spec.wrenches.lo = wrench6(parts[0], "--wrench-box LO");
-        spec.wrenches.hi = wrench6(parts[1], "--wrench-box HI");
+        spec.wrenches.lo = parse_wrench(parts[0], "--wrench-box LO");
+        spec.wrenches.hi = parse_wrench(parts[1], "--wrench-box HI");
         for (int k = 0; k < 6; k++) {
             if (spec.wrenches.lo[k] > spec.wrenches.hi[k]) {
                 throw InputError("--wrench-box: expected LO <= HI in every component");
@@ -329,11 +200,11 @@ int cmd_workspace(const std::vector<std::string> &argv)
 
     namespace fs = std::filesystem;
     std::error_code ec;
-    fs::create_directories(*out, ec);
-    if (ec || !fs::is_directory(*out)) {
-        throw Error(*out + ": cannot create the output directory: " + ec.message());
+    fs::create_directories(out, ec);
+    if (ec || !fs::is_directory(out)) {
+        throw Error(out + ": cannot create the output directory: " + ec.message());
     }
-    const std::string dir = *out + "/";
+    const std::string dir = out + "/";
     write_stl(dir + "mesh.stl", res.mesh,
               robot.name + " " + res.method_used + " " + method_name(spec.method));
     write_ply(dir + "mesh.ply", res.mesh);
@@ -357,7 +228,7 @@ int cmd_workspace(const std::vector<std::string> &argv)
         }
         std::printf("time %.3f s wall, %.3f s CPU, %d thread%s; %ld evaluations; -> %s\n",
                     res.seconds, res.cpu_seconds, res.threads, res.threads == 1 ? "" : "s",
-                    res.evaluations, out->c_str());
+                    res.evaluations, out.c_str());
         if (res.dykstra_nonconverged > 0) {
             std::printf("dykstra: %ld evaluations did not converge (counted infeasible)\n",
                         res.dykstra_nonconverged);
