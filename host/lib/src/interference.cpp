@@ -1,5 +1,6 @@
 // Cable-cable interference: Perreault regions, segment distances, maps (see interference.hpp
 // and docs/interference.md).
+#include "stopwatch.hpp"
 #include "endless/host/interference.hpp"
 
 #include <Eigen/Geometry>
@@ -34,22 +35,7 @@ constexpr double k_inf = std::numeric_limits<double>::infinity();
 
 using V3 = Eigen::Vector3d;
 
-double cpu_now()
-{
-    timespec ts{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-struct Stopwatch {
-    std::chrono::steady_clock::time_point wall0 = std::chrono::steady_clock::now();
-    double cpu0 = cpu_now();
-    double wall() const
-    {
-        return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    }
-    double cpu() const { return cpu_now() - cpu0; }
-};
+using detail::Stopwatch;
 
 // Rz(phi) v from cos and sin
 inline V3 rot_z(double c, double s, const V3 &v)

@@ -1,4 +1,5 @@
 // Total-orientation and inclusion workspaces: hull method and grid (see workspace.hpp).
+#include "stopwatch.hpp"
 #include "endless/host/workspace.hpp"
 
 #include <Eigen/Geometry>
@@ -51,22 +52,7 @@ Box Mesh::bbox() const
 
 namespace {
 
-double cpu_now()
-{
-    timespec ts{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-struct Stopwatch {
-    std::chrono::steady_clock::time_point wall0 = std::chrono::steady_clock::now();
-    double cpu0 = cpu_now();
-    double wall() const
-    {
-        return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    }
-    double cpu() const { return cpu_now() - cpu0; }
-};
+using detail::Stopwatch;
 
 std::string fmt_point(const Eigen::Vector3d &p)
 {
