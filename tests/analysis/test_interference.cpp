@@ -418,17 +418,28 @@ Agreement agreement(const std::string &what, Robot rb, const std::string &orient
 
 void test_agreement()
 {
+    // The acceptance settings (5 cm, 360 yaw angles) in optimised builds; the unoptimised
+    // sanitizer build checks the same properties on a 10 cm grid with 90 angles, which it
+    // runs in a minute instead of a quarter of an hour.
+#ifdef __OPTIMIZE__
+    const double cell = 0.05;
+    const char *turn = "yaw:360";
+#else
+    const double cell = 0.1;
+    const char *turn = "yaw:90";
+#endif
+    const double per_05 = std::pow(0.05 / cell, 3); // cell counts scale with the cell volume
     for (double hP : {0.2, 0.3}) {
         const Agreement a =
-            agreement("Z12 h_P " + std::to_string(hP).substr(0, 3), z12(hP), "yaw:360", 0.05);
-        CHECK(a.thick.far() == 0 && a.thick.both > 40000);
+            agreement("Z12 h_P " + std::to_string(hP).substr(0, 3), z12(hP), turn, cell);
+        CHECK(a.thick.far() == 0 && a.thick.both > 40000 * per_05);
         CHECK(a.thin.only_reference + a.thin.only_other <= 10);
     }
-    const Agreement c = agreement("cube8", make_cube8(), "yaw:360", 0.05);
+    const Agreement c = agreement("cube8", make_cube8(), turn, cell);
     CHECK(c.thick.far() == 0 && c.thick.neither == 0); // crossed pairs cross everywhere at some yaw
     // a turn that keeps clear of the yaw angles where crossed pairs cross everywhere
-    const Agreement c2 = agreement("cube8", make_cube8(), "range:yaw=0.1:0.5:41", 0.05);
-    CHECK(c2.thin.both + c2.thin.only_other + c2.thin.only_reference < 1000);
+    const Agreement c2 = agreement("cube8", make_cube8(), "range:yaw=0.1:0.5:41", cell);
+    CHECK(c2.thin.both + c2.thin.only_other + c2.thin.only_reference < 1000 * per_05);
 }
 
 void test_threads_and_rules()
