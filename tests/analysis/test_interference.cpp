@@ -428,6 +428,15 @@ void test_agreement()
     const double cell = 0.1;
     const char *turn = "yaw:90";
 #endif
+    // the 8-cable robot interferes in every cell on a full turn (nothing to prune): in the
+    // unoptimised build it gets a coarser grid still
+#ifdef __OPTIMIZE__
+    const double cell8 = cell;
+    const char *turn8 = turn;
+#else
+    const double cell8 = 0.25;
+    const char *turn8 = "yaw:36";
+#endif
     const double per_05 = std::pow(0.05 / cell, 3); // cell counts scale with the cell volume
     for (double hP : {0.2, 0.3}) {
         const Agreement a =
@@ -435,11 +444,12 @@ void test_agreement()
         CHECK(a.thick.far() == 0 && a.thick.both > 40000 * per_05);
         CHECK(a.thin.only_reference + a.thin.only_other <= 10);
     }
-    const Agreement c = agreement("cube8", make_cube8(), turn, cell);
+    const Agreement c = agreement("cube8", make_cube8(), turn8, cell8);
     CHECK(c.thick.far() == 0 && c.thick.neither == 0); // crossed pairs cross everywhere at some yaw
     // a turn that keeps clear of the yaw angles where crossed pairs cross everywhere
-    const Agreement c2 = agreement("cube8", make_cube8(), "range:yaw=0.1:0.5:41", cell);
-    CHECK(c2.thin.both + c2.thin.only_other + c2.thin.only_reference < 1000 * per_05);
+    const Agreement c2 = agreement("cube8", make_cube8(), "range:yaw=0.1:0.5:41", cell8);
+    CHECK(c2.thin.both + c2.thin.only_other + c2.thin.only_reference <
+          1000 * std::pow(0.05 / cell8, 3));
 }
 
 void test_threads_and_rules()
