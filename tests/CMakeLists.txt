@@ -5,7 +5,9 @@ endless_target_flags(endless_test_support)
 add_subdirectory(unit)
 add_subdirectory(host)
 add_subdirectory(bench)
-add_subdirectory(analysis)
+if(TARGET endless_host)
+  add_subdirectory(analysis) # needs the host library (ENDLESS_BUILD_HOST)
+endif()
 
 # find_package(endless) from an installed tree works for another CMake project
 add_test(NAME install.find-package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${PROJECT_BINARY_DIR})
