@@ -51,6 +51,8 @@ Wrench parse_wrench(const std::string &text, const std::string &what); // six nu
 void check_output_dir(const std::string &dir);
 // -o DIR, required and checked
 std::string output_dir(const Args &args);
+// create DIR (after the computation) and return it with a trailing '/'; throws Error
+std::string make_output_dir(const std::string &dir);
 // load_robot, then --fmin / --fmax (when given) applied to every cable and validated
 Robot load_robot_with_limits(const Args &args, const std::string &path);
 

@@ -264,13 +264,7 @@ int cmd_forces(const std::vector<std::string> &argv)
         csv << "\n";
     }
 
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    fs::create_directories(out, ec);
-    if (ec || !fs::is_directory(out)) {
-        throw Error(out + ": cannot create the output directory: " + ec.message());
-    }
-    const std::string dir = out + "/";
+    const std::string dir = make_output_dir(out);
     write_file_atomic(dir + "forces.csv", csv.str());
     write_svg_and_png(dir + "forces", svg);
 

@@ -433,13 +433,7 @@ int cmd_interference(const std::vector<std::string> &argv)
                               {"polygons", sec}};
 
     // output
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    fs::create_directories(out, ec);
-    if (ec || !fs::is_directory(out)) {
-        throw Error(out + ": cannot create the output directory: " + ec.message());
-    }
-    const std::string dir = out + "/";
+    const std::string dir = make_output_dir(out);
     write_stl(dir + "interference.stl", fr.interference_mesh, robot.name + " interference map");
     write_ply(dir + "interference.ply", fr.interference_mesh);
     write_stl(dir + "free.stl", fr.free_mesh, robot.name + " interference-free workspace");

@@ -198,13 +198,7 @@ int cmd_workspace(const std::vector<std::string> &argv)
     const WorkspaceResult res =
         hull ? hull_workspace(robot, spec, hs) : grid_workspace(robot, spec, gs);
 
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    fs::create_directories(out, ec);
-    if (ec || !fs::is_directory(out)) {
-        throw Error(out + ": cannot create the output directory: " + ec.message());
-    }
-    const std::string dir = out + "/";
+    const std::string dir = make_output_dir(out);
     write_stl(dir + "mesh.stl", res.mesh,
               robot.name + " " + res.method_used + " " + method_name(spec.method));
     write_ply(dir + "mesh.ply", res.mesh);

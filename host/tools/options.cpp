@@ -134,6 +134,17 @@ std::string output_dir(const Args &args)
     return *out;
 }
 
+std::string make_output_dir(const std::string &dir)
+{
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir)) {
+        throw Error(dir + ": cannot create the output directory: " + ec.message());
+    }
+    return dir + "/";
+}
+
 Robot load_robot_with_limits(const Args &args, const std::string &path)
 {
     Robot robot = load_robot(path);
