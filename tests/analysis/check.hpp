@@ -3,7 +3,12 @@
 #pragma once
 
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <functional>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 
 namespace endless::test {
@@ -34,6 +39,24 @@ inline void run(const char *name, const std::function<void()> &body)
         counter().failed++;
         std::fprintf(stderr, "%s: unexpected exception: %s\n", name, e.what());
     }
+}
+// whole file as a string ("" if it cannot be read)
+inline std::string slurp(const std::string &path)
+{
+    std::ifstream f(path, std::ios::binary);
+    std::stringstream s;
+    s << f.rdbuf();
+    return s.str();
+}
+// a new empty directory under the system's temporary directory
+inline std::string temp_dir(const std::string &tag)
+{
+    std::string t =
+        (std::filesystem::temp_directory_path() / ("endless-" + tag + "-XXXXXX")).string();
+    if (mkdtemp(t.data()) == nullptr) {
+        throw std::runtime_error("mkdtemp failed");
+    }
+    return t;
 }
 inline int finish()
 {

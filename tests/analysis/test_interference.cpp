@@ -588,22 +588,8 @@ void test_exports()
 
 // -- the CLI -----------------------------------------------------------------------------------
 
-std::string slurp(const std::string &path)
-{
-    std::ifstream f(path, std::ios::binary);
-    std::stringstream s;
-    s << f.rdbuf();
-    return s.str();
-}
-
-std::string temp_dir()
-{
-    std::string t = (fs::temp_directory_path() / "endless-intf-XXXXXX").string();
-    if (mkdtemp(t.data()) == nullptr) {
-        throw Error("mkdtemp failed");
-    }
-    return t;
-}
+using endless::test::slurp;
+std::string temp_dir() { return endless::test::temp_dir("intf"); }
 
 int run_cli(const std::string &args, const std::string &err_file)
 {

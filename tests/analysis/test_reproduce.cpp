@@ -25,13 +25,7 @@ bool exists(const std::string &p)
     return ::stat(p.c_str(), &st) == 0;
 }
 
-std::string slurp(const std::string &p)
-{
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
+using endless::test::slurp;
 
 } // namespace
 

@@ -446,22 +446,8 @@ void test_threads()
 
 // -- files -------------------------------------------------------------------------------------
 
-std::string slurp(const std::string &path)
-{
-    std::ifstream f(path, std::ios::binary);
-    std::stringstream s;
-    s << f.rdbuf();
-    return s.str();
-}
-
-std::string temp_dir()
-{
-    std::string t = (fs::temp_directory_path() / "endless-ws-XXXXXX").string();
-    if (mkdtemp(t.data()) == nullptr) {
-        throw Error("mkdtemp failed");
-    }
-    return t;
-}
+using endless::test::slurp;
+std::string temp_dir() { return endless::test::temp_dir("ws"); }
 
 void test_outputs()
 {
