@@ -1109,6 +1109,21 @@ bool pair_interferes(const Robot &robot, int i, int j, const Eigen::Vector3d &r,
     return shared_rule(pi, ci.base, cj.base, theta_c, anchor_zone_m, margin_m);
 }
 
+// sum the per-thread cell counts of each pair into pair_cells; returns the evaluations
+static long merge_counts(const std::vector<std::vector<long>> &counts, const std::vector<Tally> &tallies,
+                  std::vector<long> &pair_cells)
+{
+    pair_cells.assign(counts.empty() ? 0 : counts[0].size(), 0);
+    long evals = 0;
+    for (size_t t = 0; t < counts.size(); t++) {
+        for (size_t p = 0; p < pair_cells.size(); p++) {
+            pair_cells[p] += counts[t][p];
+        }
+        evals += tallies[t].evaluations;
+    }
+    return evals;
+}
+
 InterferenceMap geometric_interference_map(const Robot &robot, const InterferenceSpec &spec)
 {
     const Stopwatch sw;
@@ -1158,14 +1173,8 @@ InterferenceMap geometric_interference_map(const Robot &robot, const Interferenc
                       grid, cnt,   tally};
                   oct.run(ch.lo, ch.hi, shared);
               });
-    std::vector<long> pair_cells(pairs.size(), 0);
-    long evals = 0;
-    for (int t = 0; t < threads; t++) {
-        for (size_t p = 0; p < pairs.size(); p++) {
-            pair_cells[p] += counts[static_cast<size_t>(t)][p];
-        }
-        evals += tallies[static_cast<size_t>(t)].evaluations;
-    }
+    std::vector<long> pair_cells;
+    const long evals = merge_counts(counts, tallies, pair_cells);
     return finish_map("geometric", g, pairs, std::move(grid), pair_cells, evals, threads, sw);
 }
 
@@ -1208,14 +1217,8 @@ InterferenceMap numeric_interference_map(const Robot &robot, const InterferenceS
                              tallies[static_cast<size_t>(t)]};
                   oct.run(ch.lo, ch.hi, all);
               });
-    std::vector<long> pair_cells(pairs.size(), 0);
-    long evals = 0;
-    for (int t = 0; t < threads; t++) {
-        for (size_t p = 0; p < pairs.size(); p++) {
-            pair_cells[p] += counts[static_cast<size_t>(t)][p];
-        }
-        evals += tallies[static_cast<size_t>(t)].evaluations;
-    }
+    std::vector<long> pair_cells;
+    const long evals = merge_counts(counts, tallies, pair_cells);
     return finish_map(rule == CellRule::cell ? "numeric-cell" : "numeric-centre", g, pairs,
                       std::move(grid), pair_cells, evals, threads, sw);
 }
