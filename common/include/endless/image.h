@@ -1,0 +1,156 @@
+/* Robot image: the one binary the firmware is configured from (written by `endless pack`).
+ *
+ * Layout, byte by byte: docs/robot-image.md. Little-endian; magic, format version, section
+ * table, robot model, winches, buses, control parameters, the orientation set of the maps,
+ * the workspace map and the interference map (bit grids over the frame box), CRC-32.
+ *
+ * The parser uses no heap: the parsed view holds plain values copied out of the image, and
+ * the map bit arrays point into the caller's buffer, which must outlive the view and stay
+ * unchanged. Work is bounded by the image size (one CRC pass plus O(m^2) model checks).
+ * Start-up or host; never in the control loop (the queries below are loop-safe). */
+#ifndef ENDLESS_IMAGE_H
+#define ENDLESS_IMAGE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "endless/config.h"
+#include "endless/model.h"
+#include "endless/status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define ENDLESS_IMAGE_MAGIC "ENDLSIMG" /* 8 bytes, no terminator in the file */
+#define ENDLESS_IMAGE_VERSION 1u
+#define ENDLESS_IMAGE_MAX_BUSES 8
+#define ENDLESS_IMAGE_BUS_NAME_LEN 16 /* including the terminating NUL */
+
+/* Why an image was refused: one reason per check, so tests and messages can tell them apart. */
+typedef enum {
+    ENDLESS_IMAGE_OK = 0,
+    ENDLESS_IMAGE_E_ARG,        /* NULL buffer/output */
+    ENDLESS_IMAGE_E_TRUNCATED,  /* buffer shorter than the header or than the declared size */
+    ENDLESS_IMAGE_E_MAGIC,      /* wrong magic */
+    ENDLESS_IMAGE_E_VERSION,    /* format version not supported (future or zero) */
+    ENDLESS_IMAGE_E_SIZE,       /* declared total size differs from the buffer length */
+    ENDLESS_IMAGE_E_CRC,        /* CRC-32 mismatch */
+    ENDLESS_IMAGE_E_SECTION,    /* section table: unknown/duplicate/missing id, out of bounds, overlap, misaligned */
+    ENDLESS_IMAGE_E_FIELD,      /* a field value out of its range (names the field) */
+    ENDLESS_IMAGE_E_NONFINITE,  /* NaN or infinity in a float field (names the field) */
+    ENDLESS_IMAGE_E_MODEL,      /* the model fails endless_model_validate_f64 */
+    ENDLESS_IMAGE_E_MAP         /* map dimensions or origin do not match the frame box / bit count */
+} endless_image_error_t;
+
+/* Where parsing failed: reason, status, a field name ("cables[3].winch.node", "map.ws.nx", ...),
+ * cable index or -1, and the byte offset of the offending field (or 0). */
+typedef struct {
+    endless_image_error_t reason;
+    endless_status_t status;
+    char field[48];
+    int16_t cable;
+    uint32_t offset;
+} endless_image_fault_t;
+
+typedef struct {
+    uint8_t bus;                     /* index into endless_image_t.buses */
+    uint8_t node;                    /* CANopen node id 1..127, unique per bus */
+    double drum_radius_m;            /* > 0 */
+    double gear_ratio;               /* motor revolutions per drum revolution, > 0 */
+    int32_t encoder_counts_per_rev;  /* motor encoder, > 0 */
+    double rated_torque_nm;          /* motor rated torque (0x6076), > 0 */
+    double max_speed_mps;            /* cable speed limit of the winch, > 0 */
+    double max_accel_mps2;           /* > 0 */
+} endless_image_winch_t;
+
+typedef struct {
+    char name[ENDLESS_IMAGE_BUS_NAME_LEN]; /* NUL-terminated, e.g. "can0" */
+    uint32_t bitrate;                       /* nominal bit rate [bit/s] */
+    uint8_t fd;                             /* 1 when the bus runs CAN FD */
+} endless_image_bus_t;
+
+typedef struct {
+    double rate_hz;              /* control loop rate */
+    double max_cable_speed_mps;  /* safety limit on every cable */
+    double tracking_tolerance_m; /* pose error limit (FK on measured lengths) */
+    double heartbeat_timeout_ms; /* consumer heartbeat timeout per drive */
+    double bus_load_limit;       /* (0, 1]: worst-case load refused above this */
+} endless_image_control_t;
+
+/* The orientation set the maps hold for: roll x pitch x yaw, each n samples from min with
+ * step (max - min) / n when the range is a full turn ("yaw:N": [-pi, pi), n samples),
+ * otherwise (max - min) / (n - 1) (ends included); n = 1 means the single value min. */
+typedef struct {
+    double min_rad[3];
+    double max_rad[3];
+    uint16_t n[3];
+    uint8_t full_turn[3]; /* 1: the range is [min, min + 2 pi) sampled without its end */
+} endless_image_orientation_t;
+
+/* A bit grid over the frame box: cell (i, j, k) has centre origin_m + (i, j, k) * cell_m,
+ * bit index i + nx * (j + ny * k), bit b of byte b / 8 is (b % 8) (LSB first). */
+typedef struct {
+    double origin_m[3]; /* centre of cell (0, 0, 0), world frame */
+    double cell_m;      /* > 0 */
+    uint16_t nx, ny, nz;
+    const uint8_t *bits; /* into the caller's image buffer; (nx*ny*nz + 7) / 8 bytes */
+} endless_image_map_t;
+
+typedef struct {
+    uint32_t version;
+    char robot_name[32];
+    endless_model_f64_t model; /* anchors and force limits, validated */
+    endless_image_winch_t winch[ENDLESS_MAX_CABLES];
+    uint8_t n_buses;
+    endless_image_bus_t buses[ENDLESS_IMAGE_MAX_BUSES];
+    endless_image_control_t control;
+    double platform_mass_kg;
+    double platform_com_m[3];
+    double wrench[6];           /* applied wrench [N, N m] */
+    double frame_min_m[3];
+    double frame_max_m[3];
+    double cable_diameter_m;
+    endless_image_orientation_t orientation;
+    endless_image_map_t workspace;    /* bit set: the cell is in the total-orientation workspace */
+    endless_image_map_t interference; /* bit set: the cell is free of cable-cable interference */
+} endless_image_t;
+
+/* Parse and validate an image. buf/len: the whole image (the view points into buf).
+ * Returns ENDLESS_OK, ENDLESS_E_ARG, ENDLESS_E_RANGE (size, section, field, map),
+ * ENDLESS_E_CRC, ENDLESS_E_VERSION, ENDLESS_E_NONFINITE, or the model's status;
+ * fault (may be NULL) says which check failed. On failure *out is zeroed. */
+endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_image_t *out,
+                                     endless_image_fault_t *fault);
+
+/* Short name of a reason ("bad magic", "CRC mismatch", ...); never NULL. */
+const char *endless_image_error_str(endless_image_error_t reason);
+
+/* CRC-32 (IEEE 802.3, reflected, init and final xor 0xFFFFFFFF) of n bytes. */
+uint32_t endless_image_crc32(const uint8_t *data, size_t n);
+
+/* Verdict of a position query. */
+typedef enum {
+    ENDLESS_IMAGE_POS_OK = 0,           /* inside both maps (conservative, docs/robot-image.md) */
+    ENDLESS_IMAGE_POS_OUTSIDE_FRAME,    /* outside the map grid */
+    ENDLESS_IMAGE_POS_NOT_WORKSPACE,    /* a cell it touches is not in the workspace map */
+    ENDLESS_IMAGE_POS_INTERFERENCE      /* a cell it touches is not interference-free */
+} endless_image_pos_t;
+
+/* Is position p [m, world frame] in the workspace and interference-free maps, for every
+ * orientation of the image's set? O(1); control loop. ENDLESS_E_ARG (NULL),
+ * ENDLESS_E_NONFINITE (p not finite: *verdict = OUTSIDE_FRAME). */
+endless_status_t endless_image_check_position(const endless_image_t *img, const double p_m[3],
+                                              endless_image_pos_t *verdict);
+
+/* Check n sampled positions (p_m[i][0..2]) before motion. On the first sample that is not
+ * ENDLESS_IMAGE_POS_OK, *first_bad = its index and *verdict its verdict; when all pass,
+ * *first_bad = n and *verdict = OK. O(n). Start-up. ENDLESS_E_ARG, ENDLESS_E_NONFINITE. */
+endless_status_t endless_image_check_path(const endless_image_t *img, const double (*p_m)[3],
+                                          size_t n, size_t *first_bad, endless_image_pos_t *verdict);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
