@@ -4,6 +4,7 @@ project(endless VERSION 0.1.0 LANGUAGES C CXX)
 option(ENDLESS_BUILD_TESTS "Build the test suite" ON)
 option(ENDLESS_BUILD_HOST "Build the host tools (C++17, Eigen)" ON)
 option(ENDLESS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ENDLESS_WITH_LCM "LCM types and telemetry of endless-fw (needs lcm-gen, pkg-config lcm)" ON)
 set(ENDLESS_MAX_CABLES 16 CACHE STRING "Maximum cable count of the core (7..32)")
 
 set(CMAKE_C_STANDARD 11)
@@ -20,6 +21,9 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(EndlessWarnings)
 
 add_subdirectory(common)
+if(ENDLESS_WITH_LCM AND NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(common/lcmtypes) # endless::lcmtypes_c, endless::lcmtypes_cpp
+endif()
 if(ENDLESS_BUILD_HOST AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(host)
 endif()
