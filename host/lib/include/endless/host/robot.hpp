@@ -53,7 +53,7 @@ struct CanBus {
 };
 
 struct Control {
-    double rate_hz = 1000.0;
+    double rate_hz = 500.0; // 4 drives per 1 Mbit/s bus: (8 x 135 + 55) bit x 500 Hz = 57 %
     double max_cable_speed_mps = 0.5;
     double tracking_tolerance_m = 0.01;
     double heartbeat_timeout_ms = 100.0;
