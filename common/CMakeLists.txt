@@ -34,6 +34,16 @@ foreach(fmt IN LISTS ENDLESS_FORMATS)
   endless_target_flags(endless_core_${fmt})
 endforeach()
 
+# The robot image parser (docs/robot-image.md): double-based, so only where the f64 core is
+# built; the firmware and the host tools link endless::image.
+if("f64" IN_LIST ENDLESS_FORMATS)
+  add_library(endless_image STATIC src/image.c)
+  add_library(endless::image ALIAS endless_image)
+  target_link_libraries(endless_image PUBLIC endless_core_f64)
+  target_compile_options(endless_image PRIVATE -fno-math-errno)
+  endless_target_flags(endless_image)
+endif()
+
 # install and export: another CMake project does find_package(endless) and links
 # endless::core_f64 (or core_f32, core_q16)
 include(GNUInstallDirs)
@@ -43,6 +53,10 @@ foreach(fmt IN LISTS ENDLESS_FORMATS)
   set_target_properties(endless_core_${fmt} PROPERTIES EXPORT_NAME core_${fmt})
   list(APPEND endless_install_targets endless_core_${fmt})
 endforeach()
+if(TARGET endless_image)
+  set_target_properties(endless_image PROPERTIES EXPORT_NAME image)
+  list(APPEND endless_install_targets endless_image)
+endif()
 install(TARGETS ${endless_install_targets} EXPORT endlessTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/endless DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

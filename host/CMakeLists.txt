@@ -7,7 +7,7 @@ file(GLOB ENDLESS_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib
 add_library(endless_host STATIC ${ENDLESS_HOST_SOURCES})
 add_library(endless::host ALIAS endless_host)
 target_include_directories(endless_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/lib/include)
-target_link_libraries(endless_host PUBLIC endless_core_f64 Eigen3::Eigen Threads::Threads
+target_link_libraries(endless_host PUBLIC endless_core_f64 endless_image Eigen3::Eigen Threads::Threads
                                    PRIVATE nlohmann_json::nlohmann_json)
 endless_target_flags(endless_host)
 

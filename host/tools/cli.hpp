@@ -72,5 +72,7 @@ int cmd_workspace(const std::vector<std::string> &argv);
 int cmd_forces(const std::vector<std::string> &argv);
 int cmd_reproduce(const std::vector<std::string> &argv);
 int cmd_interference(const std::vector<std::string> &argv);
+int cmd_pack(const std::vector<std::string> &argv);    // cmd_pack.cpp
+int cmd_inspect(const std::vector<std::string> &argv); // cmd_pack.cpp
 
 } // namespace endless::cli

@@ -23,6 +23,10 @@ const CommandInfo k_commands[] = {
      endless::cli::cmd_interference},
     {"reproduce", "regenerate docs/reproduction.md: the paper's Table 2 and figures beside ours",
      endless::cli::cmd_reproduce},
+    {"pack", "write the robot image the firmware reads: model, limits, buses, workspace and interference maps",
+     endless::cli::cmd_pack},
+    {"inspect", "verify a robot image with the firmware's parser and print what it holds",
+     endless::cli::cmd_inspect},
 };
 
 void usage(FILE *to)

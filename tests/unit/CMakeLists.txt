@@ -29,3 +29,13 @@ foreach(name IN ITEMS test_q16 test_formats)
   add_test(NAME unit.${name} COMMAND ${name})
   set_tests_properties(unit.${name} PROPERTIES LABELS "unit")
 endforeach()
+
+# The robot image parser (double-based, one build): the golden image is a C array written by
+# `endless pack --c-array` (tests/data/image/regen.sh).
+if(TARGET endless_image)
+  add_executable(test_image test_image.c ${PROJECT_SOURCE_DIR}/tests/data/image/z12-small.c)
+  target_link_libraries(test_image PRIVATE endless_image PkgConfig::CMOCKA m)
+  endless_target_flags(test_image)
+  add_test(NAME unit.test_image COMMAND test_image)
+  set_tests_properties(unit.test_image PROPERTIES LABELS "unit")
+endif()

@@ -117,8 +117,9 @@ typedef struct {
 } endless_image_t;
 
 /* Parse and validate an image. buf/len: the whole image (the view points into buf).
- * Returns ENDLESS_OK, ENDLESS_E_ARG, ENDLESS_E_RANGE (size, section, field, map),
- * ENDLESS_E_CRC, ENDLESS_E_VERSION, ENDLESS_E_NONFINITE, or the model's status;
+ * Returns ENDLESS_OK, ENDLESS_E_ARG, ENDLESS_E_RANGE (truncated, size, section, field, map),
+ * ENDLESS_E_CRC, ENDLESS_E_VERSION (bad magic or version), ENDLESS_E_NONFINITE, or the
+ * model's status (reason ENDLESS_IMAGE_E_MODEL);
  * fault (may be NULL) says which check failed. On failure *out is zeroed. */
 endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_image_t *out,
                                      endless_image_fault_t *fault);
@@ -148,6 +149,17 @@ endless_status_t endless_image_check_position(const endless_image_t *img, const 
  * *first_bad = n and *verdict = OK. O(n). Start-up. ENDLESS_E_ARG, ENDLESS_E_NONFINITE. */
 endless_status_t endless_image_check_path(const endless_image_t *img, const double (*p_m)[3],
                                           size_t n, size_t *first_bad, endless_image_pos_t *verdict);
+
+/* Bit (i, j, k) of a parsed map: 1 or 0; 0 for indices outside the grid or a NULL map.
+ * O(1); control loop. */
+int endless_image_map_bit(const endless_image_map_t *map, uint32_t i, uint32_t j, uint32_t k);
+
+/* Orientation number `index` of the set (roll slowest, yaw fastest, the order of the host's
+ * OrientationSet), as roll, pitch, yaw [rad]. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL),
+ * ENDLESS_E_RANGE (index >= n[0] n[1] n[2], or a count of 0; rpy_rad untouched).
+ * O(1); anywhere. */
+endless_status_t endless_image_orientation_at(const endless_image_orientation_t *set,
+                                              uint32_t index, double rpy_rad[3]);
 
 #ifdef __cplusplus
 }

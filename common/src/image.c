@@ -1,0 +1,812 @@
+/* Robot image parser and map queries (docs/robot-image.md). Double-based; no heap. */
+#include "endless/image.h"
+
+#include <math.h>
+#include <string.h>
+
+/* ---- layout constants (docs/robot-image.md) ------------------------------------------- */
+
+#define HDR_SIZE 24u          /* magic, version, total size, section count, reserved */
+#define SEC_ENTRY_SIZE 16u    /* id, offset, size, reserved */
+#define MAX_SECTIONS 16u
+#define N_SECTION_IDS 7u
+#define ROBOT_SIZE 176u
+#define CABLE_SIZE 112u
+#define BUS_SIZE 24u
+#define CONTROL_SIZE 40u
+#define ORIENT_SIZE 64u
+#define MAP_HDR_SIZE 48u
+#define CRC_SIZE 4u
+#define MAX_CELLS 2000000000.0
+
+enum { SEC_ROBOT = 1, SEC_CABLES, SEC_BUSES, SEC_CONTROL, SEC_ORIENT, SEC_WS_MAP, SEC_IF_MAP };
+
+typedef struct {
+    uint32_t offset;
+    uint32_t size;
+} section_t;
+
+typedef struct {
+    const uint8_t *buf;
+    endless_image_fault_t *fault;
+    endless_image_t *out;
+} ctx_t;
+
+static uint32_t rd_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
+           ((uint32_t)p[3] << 24);
+}
+
+static uint16_t rd_u16(const uint8_t *p)
+{
+    return (uint16_t)((uint32_t)p[0] | ((uint32_t)p[1] << 8));
+}
+
+static double rd_f64(const uint8_t *p)
+{
+    uint64_t u = 0;
+    for (int k = 7; k >= 0; k--) {
+        u = (u << 8) | (uint64_t)p[k];
+    }
+    double d;
+    memcpy(&d, &u, sizeof d);
+    return d;
+}
+
+static endless_status_t status_of(endless_image_error_t reason)
+{
+    switch (reason) {
+    case ENDLESS_IMAGE_OK: return ENDLESS_OK;
+    case ENDLESS_IMAGE_E_ARG: return ENDLESS_E_ARG;
+    case ENDLESS_IMAGE_E_MAGIC: return ENDLESS_E_VERSION;
+    case ENDLESS_IMAGE_E_VERSION: return ENDLESS_E_VERSION;
+    case ENDLESS_IMAGE_E_CRC: return ENDLESS_E_CRC;
+    case ENDLESS_IMAGE_E_NONFINITE: return ENDLESS_E_NONFINITE;
+    default: return ENDLESS_E_RANGE;
+    }
+}
+
+static void copy_name(char *dst, size_t cap, const char *src)
+{
+    size_t k = 0;
+    for (; k + 1 < cap && src[k] != '\0'; k++) {
+        dst[k] = src[k];
+    }
+    dst[k] = '\0';
+}
+
+static void put_index(char *dst, size_t cap, const char *prefix, int index, const char *suffix)
+{
+    /* "prefix[index]suffix" without snprintf (freestanding builds) */
+    char num[8];
+    int n = 0;
+    unsigned v = index < 0 ? 0u : (unsigned)index;
+    do {
+        num[n++] = (char)('0' + (int)(v % 10u));
+        v /= 10u;
+    } while (v != 0u && n < 7);
+    size_t k = 0;
+    for (const char *s = prefix; *s != '\0' && k + 1 < cap; s++) {
+        dst[k++] = *s;
+    }
+    if (k + 1 < cap) {
+        dst[k++] = '[';
+    }
+    while (n > 0 && k + 1 < cap) {
+        dst[k++] = num[--n];
+    }
+    if (k + 1 < cap) {
+        dst[k++] = ']';
+    }
+    for (const char *s = suffix; *s != '\0' && k + 1 < cap; s++) {
+        dst[k++] = *s;
+    }
+    dst[k] = '\0';
+}
+
+static endless_status_t fail_at(ctx_t *c, endless_image_error_t reason, const char *field,
+                                int cable, uint32_t offset)
+{
+    if (c->fault != NULL) {
+        c->fault->reason = reason;
+        c->fault->status = status_of(reason);
+        copy_name(c->fault->field, sizeof c->fault->field, field);
+        c->fault->cable = (int16_t)cable;
+        c->fault->offset = offset;
+    }
+    memset(c->out, 0, sizeof *c->out);
+    return status_of(reason);
+}
+
+static endless_status_t fail_idx(ctx_t *c, endless_image_error_t reason, const char *prefix,
+                                 int index, const char *suffix, int cable, uint32_t offset)
+{
+    char name[48];
+    put_index(name, sizeof name, prefix, index, suffix);
+    return fail_at(c, reason, name, cable, offset);
+}
+
+/* A finite double at offset off, optionally within [lo, hi] (closed) */
+static endless_status_t get_f64(ctx_t *c, uint32_t off, double lo, double hi, const char *field,
+                                int cable, double *v)
+{
+    *v = rd_f64(c->buf + off);
+    if (!isfinite(*v)) {
+        return fail_at(c, ENDLESS_IMAGE_E_NONFINITE, field, cable, off);
+    }
+    if (!(*v >= lo && *v <= hi)) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, field, cable, off);
+    }
+    return ENDLESS_OK;
+}
+
+/* same, with a name built as prefix[index]suffix */
+static endless_status_t get_f64_idx(ctx_t *c, uint32_t off, double lo, double hi,
+                                    const char *prefix, int index, const char *suffix, int cable,
+                                    double *v)
+{
+    *v = rd_f64(c->buf + off);
+    if (!isfinite(*v)) {
+        return fail_idx(c, ENDLESS_IMAGE_E_NONFINITE, prefix, index, suffix, cable, off);
+    }
+    if (!(*v >= lo && *v <= hi)) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, prefix, index, suffix, cable, off);
+    }
+    return ENDLESS_OK;
+}
+
+static int zero_bytes(const uint8_t *p, size_t n)
+{
+    for (size_t k = 0; k < n; k++) {
+        if (p[k] != 0u) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* NUL-terminated string of 1..cap-1 printable ASCII characters, zero after the NUL */
+static int good_name(const uint8_t *p, size_t cap, int strict)
+{
+    size_t n = 0;
+    while (n < cap && p[n] != 0u) {
+        const uint8_t ch = p[n];
+        if (ch < 0x20u || ch > 0x7Eu) {
+            return 0;
+        }
+        if (strict && (ch == ' ' || ch == '/' || ch == ':')) {
+            return 0;
+        }
+        n++;
+    }
+    return n >= 1u && n < cap && zero_bytes(p + n, cap - n);
+}
+
+/* ---- CRC-32 ---------------------------------------------------------------------------- */
+
+uint32_t endless_image_crc32(const uint8_t *data, size_t n)
+{
+    /* bitwise, table-free: 8 shifts per byte; the image is parsed once at start-up */
+    uint32_t crc = 0xFFFFFFFFu;
+    if (data == NULL) {
+        return 0u;
+    }
+    for (size_t i = 0; i < n; i++) {
+        crc ^= (uint32_t)data[i];
+        for (int k = 0; k < 8; k++) {
+            const uint32_t mask = (uint32_t)(-(int32_t)(crc & 1u));
+            crc = (crc >> 1) ^ (0xEDB88320u & mask);
+        }
+    }
+    return crc ^ 0xFFFFFFFFu;
+}
+
+const char *endless_image_error_str(endless_image_error_t reason)
+{
+    switch (reason) {
+    case ENDLESS_IMAGE_OK: return "ok";
+    case ENDLESS_IMAGE_E_ARG: return "bad argument";
+    case ENDLESS_IMAGE_E_TRUNCATED: return "truncated image";
+    case ENDLESS_IMAGE_E_MAGIC: return "bad magic (not a robot image)";
+    case ENDLESS_IMAGE_E_VERSION: return "unsupported format version";
+    case ENDLESS_IMAGE_E_SIZE: return "declared size differs from the image length";
+    case ENDLESS_IMAGE_E_CRC: return "CRC mismatch";
+    case ENDLESS_IMAGE_E_SECTION: return "bad section table";
+    case ENDLESS_IMAGE_E_FIELD: return "field out of range";
+    case ENDLESS_IMAGE_E_NONFINITE: return "non-finite number";
+    case ENDLESS_IMAGE_E_MODEL: return "invalid robot model";
+    case ENDLESS_IMAGE_E_MAP: return "map does not match the frame box";
+    default: return "unknown reason";
+    }
+}
+
+/* ---- sections -------------------------------------------------------------------------- */
+
+static const char *section_name(uint32_t id)
+{
+    static const char *const names[N_SECTION_IDS + 1u] = {
+        "section", "section.robot", "section.cables", "section.buses", "section.control",
+        "section.orientation", "section.map.ws", "section.map.if"};
+    return id <= N_SECTION_IDS ? names[id] : names[0];
+}
+
+static endless_status_t read_sections(ctx_t *c, uint32_t total, section_t sec[N_SECTION_IDS + 1u])
+{
+    const uint8_t *b = c->buf;
+    const uint32_t count = rd_u32(b + 16);
+    if (count < N_SECTION_IDS || count > MAX_SECTIONS) {
+        return fail_at(c, ENDLESS_IMAGE_E_SECTION, "header.section_count", -1, 16);
+    }
+    if (rd_u32(b + 20) != 0u) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "header.reserved", -1, 20);
+    }
+    const uint32_t table_end = HDR_SIZE + count * SEC_ENTRY_SIZE;
+    const uint32_t data_end = total - CRC_SIZE;
+    if (table_end > data_end) {
+        return fail_at(c, ENDLESS_IMAGE_E_SECTION, "header.section_count", -1, 16);
+    }
+    memset(sec, 0, sizeof(section_t) * (N_SECTION_IDS + 1u));
+    uint8_t seen[N_SECTION_IDS + 1u] = {0};
+    for (uint32_t k = 0; k < count; k++) {
+        const uint32_t at = HDR_SIZE + k * SEC_ENTRY_SIZE;
+        const uint32_t id = rd_u32(b + at);
+        const uint32_t off = rd_u32(b + at + 4);
+        const uint32_t size = rd_u32(b + at + 8);
+        if (id < 1u || id > N_SECTION_IDS) {
+            return fail_idx(c, ENDLESS_IMAGE_E_SECTION, "sections", (int)k, ".id", -1, at);
+        }
+        if (seen[id] != 0u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_SECTION, "sections", (int)k, ".id (duplicate)", -1,
+                            at);
+        }
+        seen[id] = 1u;
+        if (rd_u32(b + at + 12) != 0u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "sections", (int)k, ".reserved", -1, at + 12);
+        }
+        if (off % 8u != 0u || off < table_end || off > data_end || size > data_end - off) {
+            return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, at + 4);
+        }
+        sec[id].offset = off;
+        sec[id].size = size;
+    }
+    for (uint32_t id = 1; id <= N_SECTION_IDS; id++) {
+        if (seen[id] == 0u) {
+            return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, 16);
+        }
+        for (uint32_t o = id + 1u; o <= N_SECTION_IDS; o++) {
+            const section_t a = sec[id], z = sec[o];
+            if (a.offset < z.offset + z.size && z.offset < a.offset + a.size) {
+                return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(o), -1, 0);
+            }
+        }
+    }
+    static const uint32_t fixed[N_SECTION_IDS + 1u] = {0, ROBOT_SIZE, 0, 0, CONTROL_SIZE,
+                                                       ORIENT_SIZE, 0, 0};
+    for (uint32_t id = 1; id <= N_SECTION_IDS; id++) {
+        if (fixed[id] != 0u && sec[id].size != fixed[id]) {
+            return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, sec[id].offset);
+        }
+    }
+    if (sec[SEC_WS_MAP].size < MAP_HDR_SIZE || sec[SEC_IF_MAP].size < MAP_HDR_SIZE) {
+        return fail_at(c, ENDLESS_IMAGE_E_SECTION,
+                       section_name(sec[SEC_WS_MAP].size < MAP_HDR_SIZE ? SEC_WS_MAP : SEC_IF_MAP),
+                       -1, 0);
+    }
+    return ENDLESS_OK;
+}
+
+/* ---- robot, cables, buses, control, orientation --------------------------------------- */
+
+static endless_status_t read_robot(ctx_t *c, section_t s)
+{
+    const uint8_t *p = c->buf + s.offset;
+    endless_image_t *o = c->out;
+    if (!good_name(p, 32, 0)) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.name", -1, s.offset);
+    }
+    memcpy(o->robot_name, p, 32);
+    const uint8_t m = p[32];
+    if (m < ENDLESS_MIN_CABLES || m > ENDLESS_MAX_CABLES) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.cable_count", -1, s.offset + 32);
+    }
+    const uint8_t nb = p[33];
+    if (nb < 1u || nb > ENDLESS_IMAGE_MAX_BUSES) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.bus_count", -1, s.offset + 33);
+    }
+    if (!zero_bytes(p + 34, 6)) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.reserved", -1, s.offset + 34);
+    }
+    o->model.m = m;
+    o->n_buses = nb;
+    const double L = ENDLESS_MODEL_MAX_COORD_M;
+    uint32_t at = s.offset + 40;
+    endless_status_t st = get_f64(c, at, 0.0, 1e6, "robot.platform_mass_kg", -1,
+                                  &o->platform_mass_kg);
+    at += 8;
+    for (int k = 0; k < 3 && st == ENDLESS_OK; k++, at += 8) {
+        st = get_f64_idx(c, at, -L, L, "robot.platform_com_m", k, "", -1, &o->platform_com_m[k]);
+    }
+    for (int k = 0; k < 6 && st == ENDLESS_OK; k++, at += 8) {
+        st = get_f64_idx(c, at, -1e9, 1e9, "robot.wrench", k, "", -1, &o->wrench[k]);
+    }
+    for (int k = 0; k < 3 && st == ENDLESS_OK; k++, at += 8) {
+        st = get_f64_idx(c, at, -L, L, "robot.frame_min_m", k, "", -1, &o->frame_min_m[k]);
+    }
+    for (int k = 0; k < 3 && st == ENDLESS_OK; k++, at += 8) {
+        st = get_f64_idx(c, at, -L, L, "robot.frame_max_m", k, "", -1, &o->frame_max_m[k]);
+        if (st == ENDLESS_OK && !(o->frame_max_m[k] > o->frame_min_m[k])) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "robot.frame_max_m", k, " (<= min)", -1, at);
+        }
+    }
+    if (st == ENDLESS_OK) {
+        st = get_f64(c, at, 0.0, 1.0, "robot.cable_diameter_m", -1, &o->cable_diameter_m);
+    }
+    return st;
+}
+
+static endless_status_t read_cables(ctx_t *c, section_t s)
+{
+    endless_image_t *o = c->out;
+    const int m = o->model.m;
+    if (s.size != (uint32_t)m * CABLE_SIZE) {
+        return fail_at(c, ENDLESS_IMAGE_E_SECTION, "section.cables", -1, s.offset);
+    }
+    const double inf = HUGE_VAL;
+    endless_status_t st = ENDLESS_OK;
+    for (int i = 0; i < m; i++) {
+        uint32_t at = s.offset + (uint32_t)i * CABLE_SIZE;
+        /* the model's own ranges are endless_model_validate_f64's: only finiteness here, so
+         * that a bad anchor or force limit is reported as a model fault */
+        for (int k = 0; k < 3 && st == ENDLESS_OK; k++, at += 8) {
+            st = get_f64_idx(c, at, -inf, inf, "cables", i, ".base", i, &o->model.base[i][k]);
+        }
+        for (int k = 0; k < 3 && st == ENDLESS_OK; k++, at += 8) {
+            st = get_f64_idx(c, at, -inf, inf, "cables", i, ".platform", i,
+                             &o->model.platform[i][k]);
+        }
+        if (st == ENDLESS_OK) {
+            st = get_f64_idx(c, at, -inf, inf, "cables", i, ".f_min", i, &o->model.f_min[i]);
+        }
+        at += 8;
+        if (st == ENDLESS_OK) {
+            st = get_f64_idx(c, at, -inf, inf, "cables", i, ".f_max", i, &o->model.f_max[i]);
+        }
+        at += 8;
+        endless_image_winch_t *w = &o->winch[i];
+        static const char *const wname[5] = {".winch.drum_radius_m", ".winch.gear_ratio",
+                                             ".winch.rated_torque_nm", ".winch.max_speed_mps",
+                                             ".winch.max_accel_mps2"};
+        static const double whi[5] = {10.0, 1e6, 1e6, 100.0, 1e4};
+        double *wv[5] = {&w->drum_radius_m, &w->gear_ratio, &w->rated_torque_nm,
+                         &w->max_speed_mps, &w->max_accel_mps2};
+        for (int k = 0; k < 5 && st == ENDLESS_OK; k++, at += 8) {
+            st = get_f64_idx(c, at, 0.0, whi[k], "cables", i, wname[k], i, wv[k]);
+            if (st == ENDLESS_OK && !(*wv[k] > 0.0)) {
+                return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, wname[k], i, at);
+            }
+        }
+        if (st != ENDLESS_OK) {
+            return st;
+        }
+        const uint32_t enc = rd_u32(c->buf + at);
+        if (enc < 1u || enc > 0x7FFFFFFFu) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.encoder_counts_per_rev",
+                            i, at);
+        }
+        w->encoder_counts_per_rev = (int32_t)enc;
+        at += 4;
+        w->bus = c->buf[at];
+        w->node = c->buf[at + 1];
+        if (w->bus >= o->n_buses) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.bus", i, at);
+        }
+        if (w->node < 1u || w->node > 127u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.node", i, at + 1);
+        }
+        for (int j = 0; j < i; j++) {
+            if (o->winch[j].bus == w->bus && o->winch[j].node == w->node) {
+                return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.node (duplicate)",
+                                i, at + 1);
+            }
+        }
+        if (rd_u16(c->buf + at + 2) != 0u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".reserved", i, at + 2);
+        }
+    }
+    return st;
+}
+
+static endless_status_t read_buses(ctx_t *c, section_t s)
+{
+    endless_image_t *o = c->out;
+    if (s.size != (uint32_t)o->n_buses * BUS_SIZE) {
+        return fail_at(c, ENDLESS_IMAGE_E_SECTION, "section.buses", -1, s.offset);
+    }
+    for (int k = 0; k < o->n_buses; k++) {
+        const uint32_t at = s.offset + (uint32_t)k * BUS_SIZE;
+        const uint8_t *p = c->buf + at;
+        if (!good_name(p, ENDLESS_IMAGE_BUS_NAME_LEN, 1)) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".name", -1, at);
+        }
+        for (int j = 0; j < k; j++) {
+            if (memcmp(o->buses[j].name, p, ENDLESS_IMAGE_BUS_NAME_LEN) == 0) {
+                return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".name (duplicate)", -1, at);
+            }
+        }
+        memcpy(o->buses[k].name, p, ENDLESS_IMAGE_BUS_NAME_LEN);
+        const uint32_t rate = rd_u32(p + 16);
+        if (rate < 1u || rate > 0x7FFFFFFFu) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".bitrate", -1, at + 16);
+        }
+        o->buses[k].bitrate = rate;
+        if (p[20] > 1u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".fd", -1, at + 20);
+        }
+        o->buses[k].fd = p[20];
+        if (!zero_bytes(p + 21, 3)) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".reserved", -1, at + 21);
+        }
+    }
+    return ENDLESS_OK;
+}
+
+static endless_status_t read_control(ctx_t *c, section_t s)
+{
+    endless_image_control_t *k = &c->out->control;
+    static const char *const name[5] = {"control.rate_hz", "control.max_cable_speed_mps",
+                                        "control.tracking_tolerance_m",
+                                        "control.heartbeat_timeout_ms", "control.bus_load_limit"};
+    static const double hi[5] = {100000.0, 100.0, 10.0, 1e6, 1.0};
+    double *v[5] = {&k->rate_hz, &k->max_cable_speed_mps, &k->tracking_tolerance_m,
+                    &k->heartbeat_timeout_ms, &k->bus_load_limit};
+    for (uint32_t j = 0; j < 5u; j++) {
+        const uint32_t at = s.offset + 8u * j;
+        endless_status_t st = get_f64(c, at, 0.0, hi[j], name[j], -1, v[j]);
+        if (st != ENDLESS_OK) {
+            return st;
+        }
+        if (!(*v[j] > 0.0)) {
+            return fail_at(c, ENDLESS_IMAGE_E_FIELD, name[j], -1, at);
+        }
+    }
+    return ENDLESS_OK;
+}
+
+#define IMG_PI 3.14159265358979323846
+#define IMG_TWO_PI 6.28318530717958647692
+
+static endless_status_t read_orientation(ctx_t *c, section_t s)
+{
+    endless_image_orientation_t *r = &c->out->orientation;
+    static const char *const axis[3] = {"roll", "pitch", "yaw"};
+    const uint8_t *p = c->buf + s.offset;
+    double count = 1.0;
+    for (int a = 0; a < 3; a++) {
+        const uint32_t at_min = s.offset + 8u * (uint32_t)a, at_max = at_min + 24u;
+        const uint32_t at_n = s.offset + 48u + 2u * (uint32_t)a, at_ft = s.offset + 54u + (uint32_t)a;
+        endless_status_t st = get_f64_idx(c, at_min, -4.0 * IMG_PI, 4.0 * IMG_PI,
+                                          "orientation.min_rad", a, "", -1, &r->min_rad[a]);
+        if (st == ENDLESS_OK) {
+            st = get_f64_idx(c, at_max, -4.0 * IMG_PI, 4.0 * IMG_PI, "orientation.max_rad", a, "",
+                             -1, &r->max_rad[a]);
+        }
+        if (st != ENDLESS_OK) {
+            return st;
+        }
+        r->n[a] = rd_u16(p + 48 + 2 * a);
+        r->full_turn[a] = p[54 + a];
+        if (r->n[a] < 1u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "orientation.n", a, "", -1, at_n);
+        }
+        if (r->full_turn[a] > 1u ||
+            (r->full_turn[a] == 1u &&
+             !(fabs(r->max_rad[a] - r->min_rad[a] - IMG_TWO_PI) <= 1e-9))) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "orientation.full_turn", a, "", -1, at_ft);
+        }
+        if (!(r->max_rad[a] >= r->min_rad[a]) || (r->n[a] == 1u && r->max_rad[a] != r->min_rad[a] &&
+                                                  r->full_turn[a] == 0u)) {
+            (void)axis;
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "orientation.max_rad", a, "", -1, at_max);
+        }
+        count *= (double)r->n[a];
+    }
+    if (count > 1e7) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "orientation.n (product > 1e7)", -1,
+                       s.offset + 48u);
+    }
+    if (!zero_bytes(p + 57, 7)) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "orientation.reserved", -1, s.offset + 57u);
+    }
+    return ENDLESS_OK;
+}
+
+/* ---- maps ------------------------------------------------------------------------------ */
+
+static endless_status_t read_map(ctx_t *c, section_t s, const char *pfx, endless_image_map_t *m)
+{
+    const uint8_t *p = c->buf + s.offset;
+    const endless_image_t *o = c->out;
+    char name[48];
+    size_t n0 = strlen(pfx);
+    memcpy(name, pfx, n0 + 1u);
+#define MAPNAME(suffix) (memcpy(name + n0, suffix, sizeof(suffix)), name)
+    endless_status_t st = get_f64(c, s.offset + 24u, 1e-4, 100.0, MAPNAME(".cell_m"), -1, &m->cell_m);
+    if (st != ENDLESS_OK) {
+        return st;
+    }
+    for (int a = 0; a < 3; a++) {
+        st = get_f64(c, s.offset + 8u * (uint32_t)a, -ENDLESS_MODEL_MAX_COORD_M - 100.0,
+                     ENDLESS_MODEL_MAX_COORD_M + 100.0, MAPNAME(".origin_m"), -1, &m->origin_m[a]);
+        if (st != ENDLESS_OK) {
+            return st;
+        }
+    }
+    m->nx = rd_u16(p + 32);
+    m->ny = rd_u16(p + 34);
+    m->nz = rd_u16(p + 36);
+    if (rd_u16(p + 38) != 0u || rd_u32(p + 44) != 0u) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, MAPNAME(".reserved"), -1, s.offset + 38u);
+    }
+    /* the grid of the host tools: floor(len / cell) cells per axis, centre of cell 0 at
+     * min + cell / 2 (host/lib/src/workspace.cpp) */
+    const uint16_t dims[3] = {m->nx, m->ny, m->nz};
+    static const char *const dname[3] = {".nx", ".ny", ".nz"};
+    for (int a = 0; a < 3; a++) {
+        const double len = o->frame_max_m[a] - o->frame_min_m[a];
+        const double want = floor(len / m->cell_m + 1e-9);
+        if (dims[a] < 1u || (double)dims[a] != want) {
+            return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(dname[a]), -1,
+                           s.offset + 32u + 2u * (uint32_t)a);
+        }
+        const double centre = o->frame_min_m[a] + 0.5 * m->cell_m;
+        if (!(fabs(m->origin_m[a] - centre) <= 1e-9 * (1.0 + fabs(centre)))) {
+            return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".origin_m"), -1,
+                           s.offset + 8u * (uint32_t)a);
+        }
+    }
+    const double cells = (double)m->nx * (double)m->ny * (double)m->nz;
+    if (cells > MAX_CELLS) {
+        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".cells"), -1, s.offset + 32u);
+    }
+    const uint32_t ncell = (uint32_t)m->nx * (uint32_t)m->ny * (uint32_t)m->nz;
+    const uint32_t nbytes = rd_u32(p + 40);
+    if (nbytes != (ncell + 7u) / 8u) {
+        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".bytes"), -1, s.offset + 40u);
+    }
+    if (s.size != MAP_HDR_SIZE + nbytes) {
+        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".bytes (section size)"), -1,
+                       s.offset + 40u);
+    }
+    m->bits = p + MAP_HDR_SIZE;
+    if (ncell % 8u != 0u && (m->bits[nbytes - 1u] >> (ncell % 8u)) != 0u) {
+        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".bits (padding)"), -1,
+                       s.offset + MAP_HDR_SIZE + nbytes - 1u);
+    }
+#undef MAPNAME
+    return ENDLESS_OK;
+}
+
+/* ---- parse ----------------------------------------------------------------------------- */
+
+endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_image_t *out,
+                                     endless_image_fault_t *fault)
+{
+    if (fault != NULL) {
+        memset(fault, 0, sizeof *fault);
+        fault->cable = -1;
+    }
+    if (out == NULL || buf == NULL) {
+        if (fault != NULL) {
+            fault->reason = ENDLESS_IMAGE_E_ARG;
+            fault->status = ENDLESS_E_ARG;
+            copy_name(fault->field, sizeof fault->field, buf == NULL ? "buf" : "out");
+        }
+        if (out != NULL) {
+            memset(out, 0, sizeof *out);
+        }
+        return ENDLESS_E_ARG;
+    }
+    ctx_t c = {buf, fault, out};
+    memset(out, 0, sizeof *out);
+    if (len < HDR_SIZE) {
+        return fail_at(&c, ENDLESS_IMAGE_E_TRUNCATED, "header", -1, (uint32_t)len);
+    }
+    if (memcmp(buf, ENDLESS_IMAGE_MAGIC, 8) != 0) {
+        return fail_at(&c, ENDLESS_IMAGE_E_MAGIC, "header.magic", -1, 0);
+    }
+    const uint32_t version = rd_u32(buf + 8);
+    if (version == 0u || version > ENDLESS_IMAGE_VERSION) {
+        return fail_at(&c, ENDLESS_IMAGE_E_VERSION, "header.version", -1, 8);
+    }
+    const uint32_t total = rd_u32(buf + 12);
+    if ((size_t)total > len) {
+        return fail_at(&c, ENDLESS_IMAGE_E_TRUNCATED, "header.total_size", -1, 12);
+    }
+    if ((size_t)total != len || total < HDR_SIZE + CRC_SIZE) {
+        return fail_at(&c, ENDLESS_IMAGE_E_SIZE, "header.total_size", -1, 12);
+    }
+    const uint32_t crc = rd_u32(buf + total - CRC_SIZE);
+    if (endless_image_crc32(buf, total - CRC_SIZE) != crc) {
+        return fail_at(&c, ENDLESS_IMAGE_E_CRC, "crc32", -1, total - CRC_SIZE);
+    }
+    section_t sec[N_SECTION_IDS + 1u];
+    endless_status_t st = read_sections(&c, total, sec);
+    if (st == ENDLESS_OK) {
+        st = read_robot(&c, sec[SEC_ROBOT]);
+    }
+    if (st == ENDLESS_OK) {
+        st = read_buses(&c, sec[SEC_BUSES]);
+    }
+    if (st == ENDLESS_OK) {
+        st = read_cables(&c, sec[SEC_CABLES]);
+    }
+    if (st == ENDLESS_OK) {
+        st = read_control(&c, sec[SEC_CONTROL]);
+    }
+    if (st == ENDLESS_OK) {
+        st = read_orientation(&c, sec[SEC_ORIENT]);
+    }
+    if (st == ENDLESS_OK) {
+        endless_model_fault_t mf;
+        const endless_status_t ms = endless_model_validate_f64(&out->model, &mf);
+        if (ms != ENDLESS_OK) {
+            const char *what = endless_model_field_str(mf.field);
+            char name[48];
+            if (mf.cable >= 0) {
+                const char *pre = "cables";
+                put_index(name, sizeof name, pre, mf.cable, "");
+                size_t n = strlen(name);
+                if (n + 2u < sizeof name) {
+                    name[n++] = ' ';
+                    copy_name(name + n, sizeof name - n, what);
+                }
+            } else {
+                copy_name(name, sizeof name, what);
+            }
+            const uint32_t at = mf.cable >= 0 ? sec[SEC_CABLES].offset +
+                                                    (uint32_t)mf.cable * CABLE_SIZE
+                                              : sec[SEC_ROBOT].offset + 32u;
+            (void)fail_at(&c, ENDLESS_IMAGE_E_MODEL, name, mf.cable, at);
+            if (fault != NULL) {
+                fault->status = ms;
+            }
+            return ms;
+        }
+    }
+    if (st == ENDLESS_OK) {
+        st = read_map(&c, sec[SEC_WS_MAP], "map.ws", &out->workspace);
+    }
+    if (st == ENDLESS_OK) {
+        st = read_map(&c, sec[SEC_IF_MAP], "map.if", &out->interference);
+    }
+    if (st == ENDLESS_OK) {
+        out->version = version;
+    }
+    return st;
+}
+
+/* ---- queries --------------------------------------------------------------------------- */
+
+int endless_image_map_bit(const endless_image_map_t *map, uint32_t i, uint32_t j, uint32_t k)
+{
+    if (map == NULL || map->bits == NULL || i >= map->nx || j >= map->ny || k >= map->nz) {
+        return 0;
+    }
+    const uint32_t b = i + (uint32_t)map->nx * (j + (uint32_t)map->ny * k);
+    return (map->bits[b / 8u] >> (b % 8u)) & 1;
+}
+
+/* The lower corner (lo) of the 2x2x2 cell-centre neighbourhood of p, and whether p is in
+ * the hull of the centres; lo[a] + 1 may equal n[a] only when n[a] == 1. */
+static int neighbourhood(const endless_image_map_t *m, const double p[3], uint32_t lo[3],
+                         uint32_t hi[3])
+{
+    const uint16_t n[3] = {m->nx, m->ny, m->nz};
+    for (int a = 0; a < 3; a++) {
+        const double u = (p[a] - m->origin_m[a]) / m->cell_m;
+        const double top = (double)(n[a] - 1u);
+        if (!(u >= 0.0 && u <= top)) {
+            return 0;
+        }
+        uint32_t i = (uint32_t)u; /* u in [0, 65534]: the cast is exact floor */
+        if (i + 1u > (uint32_t)(n[a] - 1u)) {
+            i = n[a] >= 2u ? (uint32_t)(n[a] - 2u) : 0u;
+        }
+        lo[a] = i;
+        hi[a] = n[a] >= 2u ? i + 1u : i;
+    }
+    return 1;
+}
+
+static int all_set(const endless_image_map_t *m, const uint32_t lo[3], const uint32_t hi[3])
+{
+    for (uint32_t k = lo[2]; k <= hi[2]; k++) {
+        for (uint32_t j = lo[1]; j <= hi[1]; j++) {
+            for (uint32_t i = lo[0]; i <= hi[0]; i++) {
+                if (!endless_image_map_bit(m, i, j, k)) {
+                    return 0;
+                }
+            }
+        }
+    }
+    return 1;
+}
+
+endless_status_t endless_image_check_position(const endless_image_t *img, const double p_m[3],
+                                              endless_image_pos_t *verdict)
+{
+    if (img == NULL || p_m == NULL || verdict == NULL || img->workspace.bits == NULL ||
+        img->interference.bits == NULL) {
+        if (verdict != NULL) {
+            *verdict = ENDLESS_IMAGE_POS_OUTSIDE_FRAME;
+        }
+        return ENDLESS_E_ARG;
+    }
+    *verdict = ENDLESS_IMAGE_POS_OUTSIDE_FRAME;
+    if (!isfinite(p_m[0]) || !isfinite(p_m[1]) || !isfinite(p_m[2])) {
+        return ENDLESS_E_NONFINITE;
+    }
+    uint32_t lo[3], hi[3];
+    if (!neighbourhood(&img->workspace, p_m, lo, hi)) {
+        return ENDLESS_OK;
+    }
+    if (!all_set(&img->workspace, lo, hi)) {
+        *verdict = ENDLESS_IMAGE_POS_NOT_WORKSPACE;
+    } else if (!all_set(&img->interference, lo, hi)) {
+        *verdict = ENDLESS_IMAGE_POS_INTERFERENCE;
+    } else {
+        *verdict = ENDLESS_IMAGE_POS_OK;
+    }
+    return ENDLESS_OK;
+}
+
+endless_status_t endless_image_check_path(const endless_image_t *img, const double (*p_m)[3],
+                                          size_t n, size_t *first_bad, endless_image_pos_t *verdict)
+{
+    if (img == NULL || (p_m == NULL && n > 0u) || first_bad == NULL || verdict == NULL) {
+        if (first_bad != NULL) {
+            *first_bad = 0;
+        }
+        if (verdict != NULL) {
+            *verdict = ENDLESS_IMAGE_POS_OUTSIDE_FRAME;
+        }
+        return ENDLESS_E_ARG;
+    }
+    for (size_t i = 0; i < n; i++) {
+        const endless_status_t st = endless_image_check_position(img, p_m[i], verdict);
+        if (st != ENDLESS_OK || *verdict != ENDLESS_IMAGE_POS_OK) {
+            *first_bad = i;
+            return st;
+        }
+    }
+    *first_bad = n;
+    *verdict = ENDLESS_IMAGE_POS_OK;
+    return ENDLESS_OK;
+}
+
+endless_status_t endless_image_orientation_at(const endless_image_orientation_t *set,
+                                              uint32_t index, double rpy_rad[3])
+{
+    if (set == NULL || rpy_rad == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    const uint32_t total = (uint32_t)set->n[0] * set->n[1] * set->n[2];
+    if (set->n[0] < 1u || set->n[1] < 1u || set->n[2] < 1u || index >= total) {
+        return ENDLESS_E_RANGE;
+    }
+    /* roll slowest, yaw fastest (the host's range:... order) */
+    const uint32_t idx[3] = {index / ((uint32_t)set->n[1] * set->n[2]),
+                             (index / set->n[2]) % set->n[1], index % set->n[2]};
+    for (int a = 0; a < 3; a++) {
+        const double lo = set->min_rad[a], span = set->max_rad[a] - set->min_rad[a];
+        if (set->n[a] == 1u) {
+            rpy_rad[a] = lo;
+        } else if (set->full_turn[a] != 0u) {
+            rpy_rad[a] = lo + span * (double)idx[a] / (double)set->n[a];
+        } else {
+            rpy_rad[a] = lo + span * (double)idx[a] / (double)(set->n[a] - 1u);
+        }
+    }
+    return ENDLESS_OK;
+}

@@ -1,0 +1,427 @@
+// Robot image writer (docs/robot-image.md) and the host's wrapper of the C parser.
+#include "endless/host/image.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <sstream>
+
+#include "endless/host/error.hpp"
+
+namespace endless {
+
+namespace {
+
+constexpr double k_pi = 3.14159265358979323846;
+
+class Writer {
+public:
+    std::string bytes;
+    void u8(unsigned v) { bytes.push_back(static_cast<char>(v & 0xFFu)); }
+    void u16(unsigned v)
+    {
+        u8(v);
+        u8(v >> 8);
+    }
+    void u32(uint32_t v)
+    {
+        for (int k = 0; k < 4; k++) {
+            u8(static_cast<unsigned>(v >> (8 * k)));
+        }
+    }
+    void f64(double d)
+    {
+        uint64_t u = 0;
+        std::memcpy(&u, &d, sizeof u);
+        for (int k = 0; k < 8; k++) {
+            u8(static_cast<unsigned>(u >> (8 * k)));
+        }
+    }
+    void name(const std::string &s, size_t cap)
+    {
+        for (size_t k = 0; k < cap; k++) {
+            u8(k < s.size() ? static_cast<unsigned char>(s[k]) : 0u);
+        }
+    }
+    void zeros(size_t n) { bytes.append(n, '\0'); }
+    void align8()
+    {
+        while (bytes.size() % 8 != 0) {
+            u8(0);
+        }
+    }
+    void put_u32_at(size_t at, uint32_t v)
+    {
+        for (int k = 0; k < 4; k++) {
+            bytes[at + static_cast<size_t>(k)] = static_cast<char>((v >> (8 * k)) & 0xFFu);
+        }
+    }
+};
+
+void write_map(Writer &w, const Robot &robot, const ImageMaps &maps,
+               const std::vector<unsigned char> &cells)
+{
+    for (int a = 0; a < 3; a++) {
+        w.f64(robot.frame.min[a] + 0.5 * maps.cell);
+    }
+    w.f64(maps.cell);
+    w.u16(static_cast<unsigned>(maps.dims.x()));
+    w.u16(static_cast<unsigned>(maps.dims.y()));
+    w.u16(static_cast<unsigned>(maps.dims.z()));
+    w.u16(0);
+    const size_t n = cells.size();
+    w.u32(static_cast<uint32_t>((n + 7) / 8));
+    w.u32(0);
+    std::string bits((n + 7) / 8, '\0');
+    for (size_t b = 0; b < n; b++) {
+        if (cells[b]) {
+            bits[b / 8] = static_cast<char>(static_cast<unsigned char>(bits[b / 8]) | (1u << (b % 8)));
+        }
+    }
+    w.bytes += bits;
+}
+
+} // namespace
+
+endless_image_orientation_t image_orientation(const OrientationSet &set)
+{
+    endless_image_orientation_t o{};
+    for (int a = 0; a < 3; a++) {
+        o.n[a] = 1;
+    }
+    const std::string &spec = set.spec;
+    const std::string what = "orientation '" + spec + "'";
+    auto count16 = [&](long n) {
+        if (n < 1 || n > 65535) {
+            throw InputError(what + ": a robot image holds at most 65535 angles per axis");
+        }
+        return static_cast<uint16_t>(n);
+    };
+    if (spec == "constant") {
+        // identity
+    } else if (spec.rfind("yaw:", 0) == 0) {
+        o.min_rad[2] = -k_pi;
+        o.max_rad[2] = k_pi;
+        o.n[2] = count16(static_cast<long>(set.items.size()));
+        o.full_turn[2] = 1;
+    } else if (spec.rfind("rpy:", 0) == 0) {
+        if (set.items.size() != 1) {
+            throw InputError(what + ": expected one orientation");
+        }
+        const Orientation &q = set.items[0];
+        const double v[3] = {q.roll, q.pitch, q.yaw};
+        for (int a = 0; a < 3; a++) {
+            o.min_rad[a] = o.max_rad[a] = v[a];
+        }
+    } else if (spec.rfind("range:", 0) == 0) {
+        std::stringstream ss(spec.substr(6));
+        std::string part;
+        while (std::getline(ss, part, ',')) {
+            const size_t eq = part.find('=');
+            const std::string axis = part.substr(0, eq);
+            const int a = axis == "roll" ? 0 : axis == "pitch" ? 1 : 2;
+            double lo = 0, hi = 0;
+            long n = 0;
+            if (std::sscanf(part.c_str() + eq + 1, "%lf:%lf:%ld", &lo, &hi, &n) != 3) {
+                throw InputError(what + ": cannot read '" + part + "'");
+            }
+            o.min_rad[a] = lo;
+            o.max_rad[a] = n == 1 ? lo : hi;
+            o.n[a] = count16(n);
+        }
+    } else {
+        throw InputError(what + ": not an orientation set a robot image can hold");
+    }
+    // the firmware expands the set with endless_image_orientation_at: it must be the host's
+    const size_t total = static_cast<size_t>(o.n[0]) * o.n[1] * o.n[2];
+    if (total != set.items.size()) {
+        throw InputError(what + ": the image's description gives " + std::to_string(total) +
+                         " orientations, the set has " + std::to_string(set.items.size()));
+    }
+    for (size_t k = 0; k < total; k++) {
+        double rpy[3];
+        if (endless_image_orientation_at(&o, static_cast<uint32_t>(k), rpy) != ENDLESS_OK ||
+            rpy[0] != set.items[k].roll || rpy[1] != set.items[k].pitch ||
+            rpy[2] != set.items[k].yaw) {
+            throw InputError(what + ": orientation " + std::to_string(k) +
+                             " differs from the image's description of the set");
+        }
+    }
+    return o;
+}
+
+std::string encode_image(const Robot &robot, const OrientationSet &set, const ImageMaps &maps)
+{
+    const endless_image_orientation_t orient = image_orientation(set);
+    if (robot.name.empty() || robot.name.size() > 31) {
+        throw InputError("robot name '" + robot.name + "': a robot image holds 1 to 31 characters");
+    }
+    if (robot.buses.empty() || robot.buses.size() > ENDLESS_IMAGE_MAX_BUSES) {
+        throw InputError("buses: a robot image holds 1 to " +
+                         std::to_string(ENDLESS_IMAGE_MAX_BUSES) + " buses, found " +
+                         std::to_string(robot.buses.size()));
+    }
+    for (const auto &b : robot.buses) {
+        if (b.name.empty() || b.name.size() >= ENDLESS_IMAGE_BUS_NAME_LEN) {
+            throw InputError("bus name '" + b.name + "': a robot image holds 1 to 15 characters");
+        }
+    }
+    const size_t cells = static_cast<size_t>(maps.dims.x()) * maps.dims.y() * maps.dims.z();
+    if ((maps.dims.array() < 1).any() || (maps.dims.array() > 65535).any() ||
+        maps.workspace.size() != cells || maps.free.size() != cells) {
+        throw InputError("maps: dimensions and cell counts do not match");
+    }
+    (void)robot.model(); // throws InputError naming the cable
+
+    Writer w;
+    w.bytes.append(ENDLESS_IMAGE_MAGIC, 8);
+    w.u32(ENDLESS_IMAGE_VERSION);
+    w.u32(0); // total size, patched below
+    const uint32_t n_sections = 7;
+    w.u32(n_sections);
+    w.u32(0);
+    const size_t table = w.bytes.size();
+    w.zeros(16 * n_sections);
+    uint32_t id = 0;
+    auto begin = [&]() {
+        w.align8();
+        id++;
+        const size_t at = table + 16 * (id - 1);
+        w.put_u32_at(at, id);
+        w.put_u32_at(at + 4, static_cast<uint32_t>(w.bytes.size()));
+        return w.bytes.size();
+    };
+    auto end = [&](size_t start) {
+        w.put_u32_at(table + 16 * (id - 1) + 8, static_cast<uint32_t>(w.bytes.size() - start));
+    };
+
+    size_t s = begin(); // 1 robot
+    w.name(robot.name, 32);
+    w.u8(static_cast<unsigned>(robot.cables.size()));
+    w.u8(static_cast<unsigned>(robot.buses.size()));
+    w.zeros(6);
+    w.f64(robot.platform_mass_kg);
+    for (int a = 0; a < 3; a++) {
+        w.f64(robot.platform_com[a]);
+    }
+    for (int a = 0; a < 6; a++) {
+        w.f64(robot.wrench[a]);
+    }
+    for (int a = 0; a < 3; a++) {
+        w.f64(robot.frame.min[a]);
+    }
+    for (int a = 0; a < 3; a++) {
+        w.f64(robot.frame.max[a]);
+    }
+    w.f64(robot.cable_diameter_m);
+    end(s);
+
+    s = begin(); // 2 cables
+    for (const auto &c : robot.cables) {
+        for (int a = 0; a < 3; a++) {
+            w.f64(c.base[a]);
+        }
+        for (int a = 0; a < 3; a++) {
+            w.f64(c.platform[a]);
+        }
+        w.f64(c.f_min);
+        w.f64(c.f_max);
+        w.f64(c.winch.drum_radius_m);
+        w.f64(c.winch.gear_ratio);
+        w.f64(c.winch.rated_torque_nm);
+        w.f64(c.winch.max_speed_mps);
+        w.f64(c.winch.max_accel_mps2);
+        w.u32(static_cast<uint32_t>(c.winch.encoder_counts_per_rev));
+        w.u8(static_cast<unsigned>(c.winch.bus));
+        w.u8(static_cast<unsigned>(c.winch.node));
+        w.u16(0);
+    }
+    end(s);
+
+    s = begin(); // 3 buses
+    for (const auto &b : robot.buses) {
+        w.name(b.name, ENDLESS_IMAGE_BUS_NAME_LEN);
+        w.u32(static_cast<uint32_t>(b.bitrate));
+        w.u8(b.fd ? 1 : 0);
+        w.zeros(3);
+    }
+    end(s);
+
+    s = begin(); // 4 control
+    w.f64(robot.control.rate_hz);
+    w.f64(robot.control.max_cable_speed_mps);
+    w.f64(robot.control.tracking_tolerance_m);
+    w.f64(robot.control.heartbeat_timeout_ms);
+    w.f64(robot.control.bus_load_limit);
+    end(s);
+
+    s = begin(); // 5 orientation set
+    for (int a = 0; a < 3; a++) {
+        w.f64(orient.min_rad[a]);
+    }
+    for (int a = 0; a < 3; a++) {
+        w.f64(orient.max_rad[a]);
+    }
+    for (int a = 0; a < 3; a++) {
+        w.u16(orient.n[a]);
+    }
+    for (int a = 0; a < 3; a++) {
+        w.u8(orient.full_turn[a]);
+    }
+    w.zeros(7);
+    end(s);
+
+    s = begin(); // 6 workspace map
+    write_map(w, robot, maps, maps.workspace);
+    end(s);
+    s = begin(); // 7 interference-free map
+    write_map(w, robot, maps, maps.free);
+    end(s);
+
+    w.align8();
+    w.put_u32_at(12, static_cast<uint32_t>(w.bytes.size() + 4));
+    w.u32(endless_image_crc32(reinterpret_cast<const uint8_t *>(w.bytes.data()), w.bytes.size()));
+
+    // what the firmware would refuse is never written
+    endless_image_t img;
+    endless_image_fault_t fault;
+    if (endless_image_parse(reinterpret_cast<const uint8_t *>(w.bytes.data()), w.bytes.size(), &img,
+                            &fault) != ENDLESS_OK) {
+        throw InputError(std::string("robot image refused by the parser: ") +
+                         endless_image_error_str(fault.reason) + ": " + fault.field);
+    }
+    return w.bytes;
+}
+
+PackResult pack_image(const Robot &robot, const PackSpec &spec)
+{
+    PackResult res;
+    WorkspaceSpec ws;
+    ws.method = Method::icf;
+    ws.orientations = spec.orientations;
+    ws.criterion = Criterion::total;
+    ws.wrenches = WrenchSet::single(robot.wrench);
+    ws.threads = spec.threads;
+    ws.progress = spec.progress;
+    GridSpec grid;
+    grid.cell = spec.cell;
+    grid.box = robot.frame;
+    grid.early_exit = true;
+    (void)image_orientation(spec.orientations); // refuse before the long part
+    const WorkspaceResult w = grid_workspace(robot, ws, grid);
+
+    InterferenceSpec is;
+    is.orientations = spec.orientations;
+    is.grid = grid;
+    is.anchor_zone_m = spec.anchor_zone_m;
+    is.threads = spec.threads;
+    is.progress = spec.progress;
+    const InterferenceMap m = numeric_interference_map(robot, is, CellRule::cell);
+    if (m.dims != w.grid_dims || m.grid.size() != w.grid.size()) {
+        throw Error("pack: the workspace and interference grids differ");
+    }
+    res.maps.cell = spec.cell;
+    res.maps.dims = w.grid_dims;
+    res.maps.workspace = w.grid;
+    res.maps.free.resize(m.grid.size());
+    for (size_t k = 0; k < m.grid.size(); k++) {
+        res.maps.free[k] = m.grid[k] ? 0 : 1;
+        res.workspace_cells += w.grid[k] ? 1 : 0;
+        res.free_cells += res.maps.free[k];
+        res.both_cells += (w.grid[k] && res.maps.free[k]) ? 1 : 0;
+    }
+    res.workspace_seconds = w.seconds;
+    res.interference_seconds = m.seconds;
+    res.image = encode_image(robot, spec.orientations, res.maps);
+    return res;
+}
+
+std::string image_c_array(const std::string &image, const std::string &symbol,
+                          const std::string &comment)
+{
+    bool ok = !symbol.empty() && !(symbol[0] >= '0' && symbol[0] <= '9') && symbol.size() <= 64;
+    for (char ch : symbol) {
+        ok = ok && ((ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') ||
+                    (ch >= '0' && ch <= '9') || ch == '_');
+    }
+    if (!ok) {
+        throw InputError("C symbol '" + symbol + "': expected a C identifier of at most 64 characters");
+    }
+    std::string out;
+    out += "/* " + comment + " */\n";
+    out += "#include <stddef.h>\n#include <stdint.h>\n\n";
+    out += "extern const uint8_t " + symbol + "[" + std::to_string(image.size()) + "];\n";
+    out += "extern const size_t " + symbol + "_size;\n\n";
+    out += "const uint8_t " + symbol + "[" + std::to_string(image.size()) + "] = {\n";
+    char b[8];
+    for (size_t k = 0; k < image.size(); k++) {
+        std::snprintf(b, sizeof b, "0x%02x,", static_cast<unsigned char>(image[k]));
+        out += (k % 16 == 0) ? "    " : " ";
+        out += b;
+        if (k % 16 == 15 || k + 1 == image.size()) {
+            out += "\n";
+        }
+    }
+    out += "};\n";
+    out += "const size_t " + symbol + "_size = sizeof " + symbol + ";\n";
+    return out;
+}
+
+endless_image_t parse_image(const std::string &bytes, const std::string &source)
+{
+    endless_image_t img;
+    endless_image_fault_t fault;
+    if (endless_image_parse(reinterpret_cast<const uint8_t *>(bytes.data()), bytes.size(), &img,
+                            &fault) != ENDLESS_OK) {
+        throw InputError(source + ": " + endless_image_error_str(fault.reason) + ": " +
+                         fault.field + " (byte " + std::to_string(fault.offset) + ")");
+    }
+    return img;
+}
+
+Robot image_robot(const endless_image_t &img)
+{
+    Robot r;
+    r.name = img.robot_name;
+    for (int i = 0; i < img.model.m; i++) {
+        Cable c;
+        c.base = Eigen::Vector3d(img.model.base[i][0], img.model.base[i][1], img.model.base[i][2]);
+        c.platform = Eigen::Vector3d(img.model.platform[i][0], img.model.platform[i][1],
+                                     img.model.platform[i][2]);
+        c.f_min = img.model.f_min[i];
+        c.f_max = img.model.f_max[i];
+        const endless_image_winch_t &w = img.winch[i];
+        c.winch.bus = w.bus;
+        c.winch.node = w.node;
+        c.winch.drum_radius_m = w.drum_radius_m;
+        c.winch.gear_ratio = w.gear_ratio;
+        c.winch.encoder_counts_per_rev = w.encoder_counts_per_rev;
+        c.winch.rated_torque_nm = w.rated_torque_nm;
+        c.winch.max_speed_mps = w.max_speed_mps;
+        c.winch.max_accel_mps2 = w.max_accel_mps2;
+        r.cables.push_back(c);
+    }
+    r.platform_mass_kg = img.platform_mass_kg;
+    r.platform_com = Eigen::Vector3d(img.platform_com_m[0], img.platform_com_m[1], img.platform_com_m[2]);
+    for (int k = 0; k < 6; k++) {
+        r.wrench[k] = img.wrench[k];
+    }
+    r.frame.min = Eigen::Vector3d(img.frame_min_m[0], img.frame_min_m[1], img.frame_min_m[2]);
+    r.frame.max = Eigen::Vector3d(img.frame_max_m[0], img.frame_max_m[1], img.frame_max_m[2]);
+    r.cable_diameter_m = img.cable_diameter_m;
+    for (int b = 0; b < img.n_buses; b++) {
+        CanBus bus;
+        bus.name = img.buses[b].name;
+        bus.bitrate = static_cast<int>(img.buses[b].bitrate);
+        bus.fd = img.buses[b].fd != 0;
+        r.buses.push_back(bus);
+    }
+    r.control.rate_hz = img.control.rate_hz;
+    r.control.max_cable_speed_mps = img.control.max_cable_speed_mps;
+    r.control.tracking_tolerance_m = img.control.tracking_tolerance_m;
+    r.control.heartbeat_timeout_ms = img.control.heartbeat_timeout_ms;
+    r.control.bus_load_limit = img.control.bus_load_limit;
+    return r;
+}
+
+} // namespace endless

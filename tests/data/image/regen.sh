@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Regenerate the small golden robot image of tests/unit/test_image.c (and the fuzz seed) from
+# robots/z12.json; run after a change of the format or of the robot file:
+#   tests/data/image/regen.sh BUILD_DIR        (BUILD_DIR holds host/endless)
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+root=$(cd "$here/../../.." && pwd)
+build=${1:?usage: regen.sh BUILD_DIR}
+"$build/host/endless" pack "$root/robots/z12.json" --grid 0.5 --orientation yaw:36 --quiet \
+  -o "$here/z12-small.img" --c-array "$here/z12-small.c" --c-symbol endless_test_image
+mkdir -p "$root/tests/fuzz/corpus/image"
+cp "$here/z12-small.img" "$root/tests/fuzz/corpus/image/z12-small.img"

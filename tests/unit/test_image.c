@@ -1,0 +1,598 @@
+/* Robot image parser (common/src/image.c, docs/robot-image.md) on a small golden image made
+ * by `endless pack` (tests/data/image/regen.sh): round trip of the fields, every truncation,
+ * every single-bit flip, each corruption with its own reason, and the map queries. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "endless/image.h"
+
+extern const uint8_t endless_test_image[];
+extern const size_t endless_test_image_size;
+
+enum { SEC_ROBOT = 1, SEC_CABLES, SEC_BUSES, SEC_CONTROL, SEC_ORIENT, SEC_WS_MAP, SEC_IF_MAP };
+
+static uint32_t rd32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+static void wr32(uint8_t *p, uint32_t v)
+{
+    for (int k = 0; k < 4; k++) {
+        p[k] = (uint8_t)(v >> (8 * k));
+    }
+}
+
+static void wr64(uint8_t *p, double d)
+{
+    uint64_t u;
+    memcpy(&u, &d, sizeof u);
+    for (int k = 0; k < 8; k++) {
+        p[k] = (uint8_t)(u >> (8 * k));
+    }
+}
+
+/* a heap copy of exactly len bytes, so that ASan sees any read past the end */
+static uint8_t *copy_image(size_t len)
+{
+    uint8_t *b = malloc(len == 0 ? 1 : len);
+    assert_non_null(b);
+    memcpy(b, endless_test_image, len < endless_test_image_size ? len : endless_test_image_size);
+    return b;
+}
+
+static uint32_t sec_offset(const uint8_t *b, uint32_t id)
+{
+    const uint32_t n = rd32(b + 16);
+    for (uint32_t k = 0; k < n; k++) {
+        if (rd32(b + 24 + 16 * k) == id) {
+            return rd32(b + 24 + 16 * k + 4);
+        }
+    }
+    fail_msg("section %u not in the table", id);
+    return 0;
+}
+
+static uint32_t sec_entry(const uint8_t *b, uint32_t id)
+{
+    const uint32_t n = rd32(b + 16);
+    for (uint32_t k = 0; k < n; k++) {
+        if (rd32(b + 24 + 16 * k) == id) {
+            return 24 + 16 * k;
+        }
+    }
+    fail_msg("section %u not in the table", id);
+    return 0;
+}
+
+static void fix_crc(uint8_t *b, size_t len)
+{
+    wr32(b + len - 4, endless_image_crc32(b, len - 4));
+}
+
+static int all_zero(const void *p, size_t n)
+{
+    const uint8_t *q = p;
+    for (size_t k = 0; k < n; k++) {
+        if (q[k] != 0) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* parse, expect failure with reason and status; the output is zeroed */
+static void expect_reject(const uint8_t *b, size_t len, endless_image_error_t reason,
+                          endless_status_t status, const char *field)
+{
+    endless_image_t img;
+    memset(&img, 0xA5, sizeof img);
+    endless_image_fault_t f;
+    const endless_status_t st = endless_image_parse(b, len, &img, &f);
+    if (st != status || f.reason != reason || f.status != status ||
+        (field != NULL && strcmp(f.field, field) != 0)) {
+        fail_msg("expected %s / %d / %s, got %s / %d / %s", endless_image_error_str(reason),
+                 (int)status, field ? field : "*", endless_image_error_str(f.reason), (int)st,
+                 f.field);
+    }
+    assert_true(all_zero(&img, sizeof img));
+}
+
+static void test_crc32_known_value(void **state)
+{
+    (void)state;
+    assert_int_equal(endless_image_crc32((const uint8_t *)"123456789", 9), 0xCBF43926u);
+    assert_int_equal(endless_image_crc32((const uint8_t *)"", 0), 0u);
+}
+
+static void test_golden_parses(void **state)
+{
+    (void)state;
+    endless_image_t img;
+    endless_image_fault_t f;
+    assert_int_equal(endless_image_parse(endless_test_image, endless_test_image_size, &img, &f),
+                     ENDLESS_OK);
+    assert_int_equal(f.reason, ENDLESS_IMAGE_OK);
+    assert_int_equal(img.version, 1);
+    assert_string_equal(img.robot_name, "endless-z12");
+    assert_int_equal(img.model.m, 12);
+    assert_int_equal(img.n_buses, 3);
+    assert_string_equal(img.buses[2].name, "can2");
+    assert_int_equal(img.buses[0].bitrate, 1000000);
+    assert_int_equal(img.winch[11].bus, 2);
+    assert_int_equal(img.winch[11].node, 4);
+    assert_true(img.control.rate_hz == 500.0);
+    assert_true(img.control.bus_load_limit == 0.7);
+    assert_true(img.model.f_min[0] == 1.0 && img.model.f_max[0] == 10.0);
+    assert_true(img.frame_min_m[0] == -2.0 && img.frame_max_m[2] == 3.0);
+    assert_int_equal(img.orientation.n[2], 36);
+    assert_int_equal(img.orientation.full_turn[2], 1);
+    assert_int_equal(img.workspace.nx, 8);
+    assert_int_equal(img.workspace.ny, 8);
+    assert_int_equal(img.workspace.nz, 6);
+    assert_true(img.workspace.cell_m == 0.5);
+    assert_true(img.workspace.origin_m[0] == -1.75);
+    assert_int_equal(img.interference.nx, 8);
+    /* the view points into the buffer */
+    assert_true(img.workspace.bits > endless_test_image &&
+                img.workspace.bits < endless_test_image + endless_test_image_size);
+}
+
+static void test_truncated_at_every_length(void **state)
+{
+    (void)state;
+    for (size_t len = 0; len < endless_test_image_size; len++) {
+        uint8_t *b = copy_image(len);
+        expect_reject(b, len, ENDLESS_IMAGE_E_TRUNCATED, ENDLESS_E_RANGE, NULL);
+        free(b);
+    }
+}
+
+static void test_longer_buffer_is_size_error(void **state)
+{
+    (void)state;
+    const size_t len = endless_test_image_size + 8;
+    uint8_t *b = calloc(len, 1);
+    assert_non_null(b);
+    memcpy(b, endless_test_image, endless_test_image_size);
+    expect_reject(b, len, ENDLESS_IMAGE_E_SIZE, ENDLESS_E_RANGE, "header.total_size");
+    free(b);
+}
+
+static void test_every_single_bit_flip(void **state)
+{
+    (void)state;
+    const size_t len = endless_test_image_size;
+    uint8_t *b = copy_image(len);
+    for (size_t at = 0; at < len; at++) {
+        for (int bit = 0; bit < 8; bit++) {
+            b[at] ^= (uint8_t)(1u << bit);
+            endless_image_t img;
+            endless_image_fault_t f;
+            const endless_status_t st = endless_image_parse(b, len, &img, &f);
+            endless_image_error_t want = ENDLESS_IMAGE_E_CRC;
+            if (at < 8) {
+                want = ENDLESS_IMAGE_E_MAGIC;
+            } else if (at < 12) {
+                want = ENDLESS_IMAGE_E_VERSION;
+            } else if (at < 16) {
+                want = rd32(b + 12) > len ? ENDLESS_IMAGE_E_TRUNCATED : ENDLESS_IMAGE_E_SIZE;
+            }
+            if (st == ENDLESS_OK || f.reason != want) {
+                fail_msg("bit %d of byte %zu: expected %s, got %s (%s)", bit, at,
+                         endless_image_error_str(want), endless_image_error_str(f.reason), f.field);
+            }
+            b[at] ^= (uint8_t)(1u << bit);
+        }
+    }
+    free(b);
+}
+
+static void test_wrong_magic(void **state)
+{
+    (void)state;
+    uint8_t *b = copy_image(endless_test_image_size);
+    memcpy(b, "ENDLSIMH", 8);
+    fix_crc(b, endless_test_image_size);
+    expect_reject(b, endless_test_image_size, ENDLESS_IMAGE_E_MAGIC, ENDLESS_E_VERSION,
+                  "header.magic");
+    free(b);
+}
+
+static void test_future_and_zero_version(void **state)
+{
+    (void)state;
+    const size_t len = endless_test_image_size;
+    uint8_t *b = copy_image(len);
+    wr32(b + 8, ENDLESS_IMAGE_VERSION + 1u);
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_VERSION, ENDLESS_E_VERSION, "header.version");
+    wr32(b + 8, 0);
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_VERSION, ENDLESS_E_VERSION, "header.version");
+    free(b);
+}
+
+static void test_crc_mismatch(void **state)
+{
+    (void)state;
+    const size_t len = endless_test_image_size;
+    uint8_t *b = copy_image(len);
+    b[len - 1] ^= 0x80u;
+    expect_reject(b, len, ENDLESS_IMAGE_E_CRC, ENDLESS_E_CRC, "crc32");
+    free(b);
+}
+
+/* modify one u32 of the section table (entry of `id`, field at +at), fix the CRC, expect */
+static void section_case(uint32_t id, uint32_t at, uint32_t value, endless_image_error_t reason,
+                         const char *field)
+{
+    const size_t len = endless_test_image_size;
+    uint8_t *b = copy_image(len);
+    wr32(b + sec_entry(b, id) + at, value);
+    fix_crc(b, len);
+    expect_reject(b, len, reason, ENDLESS_E_RANGE, field);
+    free(b);
+}
+
+static void test_section_table(void **state)
+{
+    (void)state;
+    const uint32_t total = (uint32_t)endless_test_image_size;
+    /* offset out of bounds, at the CRC, misaligned, size past the end */
+    section_case(SEC_CABLES, 4, total, ENDLESS_IMAGE_E_SECTION, "section.cables");
+    section_case(SEC_CABLES, 4, 0x7FFFFFF8u, ENDLESS_IMAGE_E_SECTION, "section.cables");
+    section_case(SEC_WS_MAP, 8, 0xFFFFFFF0u, ENDLESS_IMAGE_E_SECTION, "section.map.ws");
+    section_case(SEC_ROBOT, 4, 140, ENDLESS_IMAGE_E_SECTION, "section.robot");
+    section_case(SEC_ROBOT, 4, 0, ENDLESS_IMAGE_E_SECTION, "section.robot"); /* in the header */
+    /* overlap: control placed on the cables */
+    {
+        const size_t len = endless_test_image_size;
+        uint8_t *b = copy_image(len);
+        wr32(b + sec_entry(b, SEC_CONTROL) + 4, sec_offset(b, SEC_CABLES));
+        fix_crc(b, len);
+        expect_reject(b, len, ENDLESS_IMAGE_E_SECTION, ENDLESS_E_RANGE, NULL);
+        free(b);
+    }
+    /* unknown and duplicate ids, wrong fixed size, wrong cable section size */
+    section_case(SEC_IF_MAP, 0, 99, ENDLESS_IMAGE_E_SECTION, "sections[6].id");
+    section_case(SEC_IF_MAP, 0, SEC_WS_MAP, ENDLESS_IMAGE_E_SECTION, "sections[6].id (duplicate)");
+    section_case(SEC_CONTROL, 8, 32, ENDLESS_IMAGE_E_SECTION, "section.control");
+    section_case(SEC_CABLES, 8, 11 * 112, ENDLESS_IMAGE_E_SECTION, "section.cables");
+    section_case(SEC_ROBOT, 12, 1, ENDLESS_IMAGE_E_FIELD, "sections[0].reserved");
+    /* section count */
+    {
+        const size_t len = endless_test_image_size;
+        uint8_t *b = copy_image(len);
+        wr32(b + 16, 6);
+        fix_crc(b, len);
+        expect_reject(b, len, ENDLESS_IMAGE_E_SECTION, ENDLESS_E_RANGE, "header.section_count");
+        wr32(b + 16, 1000000);
+        fix_crc(b, len);
+        expect_reject(b, len, ENDLESS_IMAGE_E_SECTION, ENDLESS_E_RANGE, "header.section_count");
+        free(b);
+    }
+}
+
+/* write a double at byte `at` of section `id`, fix the CRC, expect */
+static void f64_case(uint32_t id, uint32_t at, double v, endless_image_error_t reason,
+                     endless_status_t status, const char *field, int cable)
+{
+    const size_t len = endless_test_image_size;
+    uint8_t *b = copy_image(len);
+    wr64(b + sec_offset(b, id) + at, v);
+    fix_crc(b, len);
+    expect_reject(b, len, reason, status, field);
+    endless_image_t img;
+    endless_image_fault_t f;
+    (void)endless_image_parse(b, len, &img, &f);
+    assert_int_equal(f.cable, cable);
+    free(b);
+}
+
+static void test_nonfinite_fields(void **state)
+{
+    (void)state;
+    /* cable 3: base x at 3 * 112 */
+    f64_case(SEC_CABLES, 3 * 112, NAN, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE,
+             "cables[3].base", 3);
+    f64_case(SEC_CABLES, 5 * 112 + 7 * 8, INFINITY, ENDLESS_IMAGE_E_NONFINITE,
+             ENDLESS_E_NONFINITE, "cables[5].f_max", 5);
+    f64_case(SEC_ROBOT, 40, NAN, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE,
+             "robot.platform_mass_kg", -1);
+    f64_case(SEC_CONTROL, 0, NAN, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE,
+             "control.rate_hz", -1);
+    f64_case(SEC_WS_MAP, 24, NAN, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE,
+             "map.ws.cell_m", -1);
+    f64_case(SEC_ORIENT, 16, -INFINITY, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE,
+             "orientation.min_rad[2]", -1);
+}
+
+static void test_field_ranges(void **state)
+{
+    (void)state;
+    f64_case(SEC_CONTROL, 0, -500.0, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, "control.rate_hz", -1);
+    f64_case(SEC_CONTROL, 32, 1.5, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE,
+             "control.bus_load_limit", -1);
+    f64_case(SEC_CABLES, 2 * 112 + 64, 0.0, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE,
+             "cables[2].winch.drum_radius_m", 2);
+    /* frame max below min */
+    f64_case(SEC_ROBOT, 40 + 8 * 13, -3.0, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE,
+             "robot.frame_max_m[0] (<= min)", -1);
+    /* a yaw full turn that is not 2 pi */
+    f64_case(SEC_ORIENT, 40, 3.0, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE,
+             "orientation.full_turn[2]", -1);
+    const size_t len = endless_test_image_size;
+    uint8_t *b = copy_image(len);
+    const uint32_t c7 = sec_offset(b, SEC_CABLES) + 7 * 112;
+    b[c7 + 108] = 3; /* bus index: 3 buses */
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, "cables[7].winch.bus");
+    b[c7 + 108] = 1;
+    b[c7 + 109] = 0; /* node 0 */
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, "cables[7].winch.node");
+    b[c7 + 109] = 1; /* cable 4 is bus 1 node 1 */
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE,
+                  "cables[7].winch.node (duplicate)");
+    memcpy(b, endless_test_image, len);
+    memcpy(b + sec_offset(b, SEC_BUSES) + 24, "can0", 4); /* bus 1 named like bus 0 */
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, "buses[1].name (duplicate)");
+    memcpy(b, endless_test_image, len);
+    b[sec_offset(b, SEC_ROBOT) + 32] = 6; /* cable count */
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, "robot.cable_count");
+    free(b);
+}
+
+static void test_model_fault(void **state)
+{
+    (void)state;
+    /* f_max below f_min on cable 4: the core's validation names it */
+    f64_case(SEC_CABLES, 4 * 112 + 7 * 8, 0.5, ENDLESS_IMAGE_E_MODEL, ENDLESS_E_RANGE,
+             "cables[4] f_max", 4);
+    /* base anchor beyond the core's coordinate limit */
+    f64_case(SEC_CABLES, 1 * 112, 2000.0, ENDLESS_IMAGE_E_MODEL, ENDLESS_E_RANGE,
+             "cables[1] base anchor", 1);
+}
+
+static void test_map_mismatch(void **state)
+{
+    (void)state;
+    const size_t len = endless_test_image_size;
+    uint8_t *b = copy_image(len);
+    const uint32_t ws = sec_offset(b, SEC_WS_MAP), ifm = sec_offset(b, SEC_IF_MAP);
+    b[ws + 32] = 9; /* nx: the frame is 8 cells of 0.5 m */
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE, "map.ws.nx");
+    memcpy(b, endless_test_image, len);
+    b[ifm + 36] = 5; /* nz */
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE, "map.if.nz");
+    memcpy(b, endless_test_image, len);
+    wr32(b + ws + 40, 47); /* byte count */
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE, "map.ws.bytes");
+    memcpy(b, endless_test_image, len);
+    wr64(b + ws + 8, -1.70); /* origin y off the cell centre */
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE, "map.ws.origin_m");
+    memcpy(b, endless_test_image, len);
+    wr64(b + ws + 24, 0.4); /* cell: 10 cells of 0.4 m, the map says 8 */
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE, "map.ws.nx");
+    free(b);
+}
+
+/* ---- queries on a modified golden image ---------------------------------------------- */
+
+typedef struct {
+    uint8_t *buf;
+    endless_image_t img;
+} qfix_t;
+
+/* every bit of both maps set, then ws cell (3,3,3) and interference cell (5,2,1) cleared */
+static int q_setup(void **state)
+{
+    qfix_t *q = calloc(1, sizeof *q);
+    const size_t len = endless_test_image_size;
+    q->buf = copy_image(len);
+    const uint32_t ws = sec_offset(q->buf, SEC_WS_MAP), ifm = sec_offset(q->buf, SEC_IF_MAP);
+    memset(q->buf + ws + 48, 0xFF, 48); /* 384 cells: no padding bits */
+    memset(q->buf + ifm + 48, 0xFF, 48);
+    const uint32_t a = 3 + 8 * (3 + 8 * 3), c = 5 + 8 * (2 + 8 * 1);
+    q->buf[ws + 48 + a / 8] &= (uint8_t) ~(1u << (a % 8));
+    q->buf[ifm + 48 + c / 8] &= (uint8_t) ~(1u << (c % 8));
+    fix_crc(q->buf, len);
+    if (endless_image_parse(q->buf, len, &q->img, NULL) != ENDLESS_OK) {
+        return -1;
+    }
+    *state = q;
+    return 0;
+}
+
+static int q_teardown(void **state)
+{
+    qfix_t *q = *state;
+    free(q->buf);
+    free(q);
+    return 0;
+}
+
+/* centre of cell (i, j, k) plus (dx, dy, dz) cells */
+static void at(const endless_image_t *img, double i, double j, double k, double p[3])
+{
+    p[0] = img->workspace.origin_m[0] + i * img->workspace.cell_m;
+    p[1] = img->workspace.origin_m[1] + j * img->workspace.cell_m;
+    p[2] = img->workspace.origin_m[2] + k * img->workspace.cell_m;
+}
+
+static endless_image_pos_t verdict_at(const endless_image_t *img, double i, double j, double k)
+{
+    double p[3];
+    at(img, i, j, k, p);
+    endless_image_pos_t v = ENDLESS_IMAGE_POS_OK;
+    assert_int_equal(endless_image_check_position(img, p, &v), ENDLESS_OK);
+    return v;
+}
+
+static void test_position_queries(void **state)
+{
+    const qfix_t *q = *state;
+    const endless_image_t *img = &q->img;
+    assert_int_equal(endless_image_map_bit(&img->workspace, 3, 3, 3), 0);
+    assert_int_equal(endless_image_map_bit(&img->workspace, 3, 3, 2), 1);
+    assert_int_equal(endless_image_map_bit(&img->interference, 5, 2, 1), 0);
+    assert_int_equal(endless_image_map_bit(&img->workspace, 8, 0, 0), 0); /* outside */
+    /* far from both cleared cells */
+    assert_int_equal(verdict_at(img, 0.5, 6.5, 4.5), ENDLESS_IMAGE_POS_OK);
+    /* every position whose 8 surrounding centres include (3,3,3) is refused */
+    assert_int_equal(verdict_at(img, 3.0, 3.0, 3.0), ENDLESS_IMAGE_POS_NOT_WORKSPACE);
+    assert_int_equal(verdict_at(img, 2.01, 2.01, 2.01), ENDLESS_IMAGE_POS_NOT_WORKSPACE);
+    assert_int_equal(verdict_at(img, 3.99, 3.99, 3.99), ENDLESS_IMAGE_POS_NOT_WORKSPACE);
+    assert_int_equal(verdict_at(img, 2.5, 3.7, 3.2), ENDLESS_IMAGE_POS_NOT_WORKSPACE);
+    /* ... and one whose neighbourhood does not touch it is accepted */
+    assert_int_equal(verdict_at(img, 4.01, 3.5, 3.5), ENDLESS_IMAGE_POS_OK);
+    assert_int_equal(verdict_at(img, 1.99, 3.5, 3.5), ENDLESS_IMAGE_POS_OK);
+    /* interference cell (5,2,1) */
+    assert_int_equal(verdict_at(img, 4.5, 1.5, 0.5), ENDLESS_IMAGE_POS_INTERFERENCE);
+    assert_int_equal(verdict_at(img, 5.5, 2.5, 1.5), ENDLESS_IMAGE_POS_INTERFERENCE);
+    assert_int_equal(verdict_at(img, 6.5, 2.5, 1.5), ENDLESS_IMAGE_POS_OK);
+    /* the hull of the centres is inside, anything beyond outside */
+    assert_int_equal(verdict_at(img, 0.0, 0.0, 0.0), ENDLESS_IMAGE_POS_OK);
+    assert_int_equal(verdict_at(img, 7.0, 7.0, 5.0), ENDLESS_IMAGE_POS_OK);
+    assert_int_equal(verdict_at(img, -0.01, 0.0, 0.0), ENDLESS_IMAGE_POS_OUTSIDE_FRAME);
+    assert_int_equal(verdict_at(img, 7.0, 7.01, 5.0), ENDLESS_IMAGE_POS_OUTSIDE_FRAME);
+    assert_int_equal(verdict_at(img, 3.0, 3.0, 5.2), ENDLESS_IMAGE_POS_OUTSIDE_FRAME);
+    assert_int_equal(verdict_at(img, 1e300, 0.0, 0.0), ENDLESS_IMAGE_POS_OUTSIDE_FRAME);
+    assert_int_equal(verdict_at(img, -1e300, 0.0, 0.0), ENDLESS_IMAGE_POS_OUTSIDE_FRAME);
+    /* not finite, NULL */
+    double p[3] = {0.0, NAN, 1.0};
+    endless_image_pos_t v = ENDLESS_IMAGE_POS_OK;
+    assert_int_equal(endless_image_check_position(img, p, &v), ENDLESS_E_NONFINITE);
+    assert_int_equal(v, ENDLESS_IMAGE_POS_OUTSIDE_FRAME);
+    p[1] = INFINITY;
+    assert_int_equal(endless_image_check_position(img, p, &v), ENDLESS_E_NONFINITE);
+    assert_int_equal(endless_image_check_position(NULL, p, &v), ENDLESS_E_ARG);
+    assert_int_equal(endless_image_check_position(img, NULL, &v), ENDLESS_E_ARG);
+    assert_int_equal(endless_image_check_position(img, p, NULL), ENDLESS_E_ARG);
+    endless_image_t empty;
+    memset(&empty, 0, sizeof empty);
+    v = ENDLESS_IMAGE_POS_OK;
+    assert_int_equal(endless_image_check_position(&empty, p, &v), ENDLESS_E_ARG);
+    assert_int_equal(v, ENDLESS_IMAGE_POS_OUTSIDE_FRAME);
+}
+
+static void test_path_query(void **state)
+{
+    const qfix_t *q = *state;
+    const endless_image_t *img = &q->img;
+    double path[6][3];
+    for (int s = 0; s < 6; s++) {
+        at(img, 0.5 + 0.2 * s, 6.5, 4.5, path[s]);
+    }
+    size_t bad = 99;
+    endless_image_pos_t v = ENDLESS_IMAGE_POS_NOT_WORKSPACE;
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 6, &bad, &v), ENDLESS_OK);
+    assert_int_equal(bad, 6);
+    assert_int_equal(v, ENDLESS_IMAGE_POS_OK);
+    at(img, 3.2, 3.2, 3.2, path[3]);
+    at(img, 5.5, 2.5, 1.5, path[4]);
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 6, &bad, &v), ENDLESS_OK);
+    assert_int_equal(bad, 3);
+    assert_int_equal(v, ENDLESS_IMAGE_POS_NOT_WORKSPACE);
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])(path + 4), 2, &bad, &v), ENDLESS_OK);
+    assert_int_equal(bad, 0);
+    assert_int_equal(v, ENDLESS_IMAGE_POS_INTERFERENCE);
+    path[1][2] = NAN;
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 6, &bad, &v), ENDLESS_E_NONFINITE);
+    assert_int_equal(bad, 1);
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 0, &bad, &v), ENDLESS_OK);
+    assert_int_equal(bad, 0);
+    assert_int_equal(endless_image_check_path(img, NULL, 0, &bad, &v), ENDLESS_OK);
+    assert_int_equal(endless_image_check_path(img, NULL, 2, &bad, &v), ENDLESS_E_ARG);
+    assert_int_equal(endless_image_check_path(NULL, (const double(*)[3])path, 2, &bad, &v), ENDLESS_E_ARG);
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 2, NULL, &v), ENDLESS_E_ARG);
+}
+
+static void test_orientation_at(void **state)
+{
+    const qfix_t *q = *state;
+    const endless_image_orientation_t *o = &q->img.orientation;
+    double rpy[3] = {9, 9, 9};
+    const double pi = 3.14159265358979323846;
+    assert_int_equal(endless_image_orientation_at(o, 0, rpy), ENDLESS_OK);
+    assert_true(rpy[0] == 0.0 && rpy[1] == 0.0 && rpy[2] == -pi);
+    assert_int_equal(endless_image_orientation_at(o, 35, rpy), ENDLESS_OK);
+    assert_true(rpy[2] == -pi + 2.0 * pi * 35.0 / 36.0);
+    assert_int_equal(endless_image_orientation_at(o, 36, rpy), ENDLESS_E_RANGE);
+    assert_int_equal(endless_image_orientation_at(NULL, 0, rpy), ENDLESS_E_ARG);
+    /* a range set, ends included: roll slowest */
+    endless_image_orientation_t r;
+    memset(&r, 0, sizeof r);
+    r.n[0] = 3;
+    r.n[1] = 1;
+    r.n[2] = 2;
+    r.min_rad[0] = -0.2;
+    r.max_rad[0] = 0.2;
+    r.min_rad[2] = 1.0;
+    r.max_rad[2] = 2.0;
+    assert_int_equal(endless_image_orientation_at(&r, 5, rpy), ENDLESS_OK);
+    assert_true(rpy[0] == 0.2 && rpy[1] == 0.0 && rpy[2] == 2.0);
+    assert_int_equal(endless_image_orientation_at(&r, 2, rpy), ENDLESS_OK);
+    assert_true(rpy[0] == 0.0 && rpy[2] == 1.0);
+}
+
+static void test_null_arguments(void **state)
+{
+    (void)state;
+    endless_image_t img;
+    endless_image_fault_t f;
+    assert_int_equal(endless_image_parse(NULL, 10, &img, &f), ENDLESS_E_ARG);
+    assert_int_equal(f.reason, ENDLESS_IMAGE_E_ARG);
+    assert_int_equal(endless_image_parse(endless_test_image, endless_test_image_size, NULL, &f),
+                     ENDLESS_E_ARG);
+    assert_int_equal(endless_image_parse(endless_test_image, endless_test_image_size, &img, NULL),
+                     ENDLESS_OK);
+    for (int r = ENDLESS_IMAGE_OK; r <= ENDLESS_IMAGE_E_MAP; r++) {
+        assert_non_null(endless_image_error_str((endless_image_error_t)r));
+        for (int s = ENDLESS_IMAGE_OK; s < r; s++) {
+            assert_true(strcmp(endless_image_error_str((endless_image_error_t)r),
+                               endless_image_error_str((endless_image_error_t)s)) != 0);
+        }
+    }
+    assert_string_equal(endless_image_error_str((endless_image_error_t)99), "unknown reason");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_crc32_known_value),
+        cmocka_unit_test(test_golden_parses),
+        cmocka_unit_test(test_truncated_at_every_length),
+        cmocka_unit_test(test_longer_buffer_is_size_error),
+        cmocka_unit_test(test_every_single_bit_flip),
+        cmocka_unit_test(test_wrong_magic),
+        cmocka_unit_test(test_future_and_zero_version),
+        cmocka_unit_test(test_crc_mismatch),
+        cmocka_unit_test(test_section_table),
+        cmocka_unit_test(test_nonfinite_fields),
+        cmocka_unit_test(test_field_ranges),
+        cmocka_unit_test(test_model_fault),
+        cmocka_unit_test(test_map_mismatch),
+        cmocka_unit_test_setup_teardown(test_position_queries, q_setup, q_teardown),
+        cmocka_unit_test_setup_teardown(test_path_query, q_setup, q_teardown),
+        cmocka_unit_test_setup_teardown(test_orientation_at, q_setup, q_teardown),
+        cmocka_unit_test(test_null_arguments),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
