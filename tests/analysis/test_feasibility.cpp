@@ -6,7 +6,8 @@
 //     |A^T f + w|_inf <= 1e-6);
 //   - the fast facet enumeration matches a brute-force one (FullPivLU kernel per subset);
 //   - a wrench box infeasible although its centre is feasible, ICF's rank-5 poses of Z12, a
-//     rank-deficient robot, the paper's Fig. 3 pose, a clearly infeasible wrench.
+//     rank-deficient robot, the paper's Fig. 3 pose, a clearly infeasible wrench;
+//   - Dykstra's fixed-size kernels are bit-identical to the plain loops.
 // Prints agreement counts and the time per evaluation of each method (docs/feasibility.md).
 #include <glpk.h>
 
@@ -604,6 +605,138 @@ void options_case()
                     ex.capacity_margin(Eigen::Vector3d(0, 0, 1.5), yaw(0), Wrench::Zero())) == 0);
 }
 
+// The plain-loop Dykstra (the formulation before the fixed-size kernels, feasibility.cpp): the
+// same projections, tests and summation order, written out independently on the core's A^T.
+struct RefDykstra {
+    bool feasible = false, converged = false;
+    int iterations = 0;
+    Eigen::VectorXd forces;
+};
+
+RefDykstra reference_dykstra(const Pose &p, const Robot &robot, const Wrench &w, int cap)
+{
+    const int m = p.model.m;
+    const Eigen::MatrixXd AT = p.AT();
+    RefDykstra out;
+    Eigen::Matrix<double, 6, 6> gram;
+    for (int a = 0; a < 6; a++) {
+        for (int b = a; b < 6; b++) {
+            double sum = 0.0;
+            for (int i = 0; i < m; i++) sum += AT(a, i) * AT(b, i);
+            gram(a, b) = gram(b, a) = sum;
+        }
+    }
+    const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(gram);
+    Eigen::MatrixXd xt(6, m); // (A^T A)^-1 A^T, column by column like factor()
+    for (int i = 0; i < m; i++) {
+        Eigen::Matrix<double, 6, 1> col = AT.col(i);
+        llt.solveInPlace(col);
+        xt.col(i) = col;
+    }
+    std::vector<double> lo(m), hi(m), mid(m), half(m), x(m), q(m, 0.0), d(m);
+    for (int i = 0; i < m; i++) {
+        lo[i] = robot.cables[i].f_min;
+        hi[i] = robot.cables[i].f_max;
+        mid[i] = 0.5 * (lo[i] + hi[i]);
+        half[i] = 0.5 * (hi[i] - lo[i]);
+        x[i] = mid[i];
+    }
+    double change = 1e300;
+    for (int it = 0;; it++) {
+        double r[6], resid = 0.0;
+        for (int a = 0; a < 6; a++) {
+            double sum = w[a];
+            for (int i = 0; i < m; i++) sum += AT(a, i) * x[i];
+            r[a] = sum;
+            resid = std::max(resid, std::fabs(sum));
+        }
+        if ((change < 1e-6 && resid <= 1e-6) || resid == 0.0) {
+            out.converged = true;
+            out.forces = Eigen::Map<const Eigen::VectorXd>(x.data(), m);
+            out.feasible = p.verifies(out.forces, w);
+            return out;
+        }
+        if (it == cap) return out;
+        out.iterations = it + 1;
+        for (int i = 0; i < m; i++) {
+            d[i] = xt(0, i) * r[0];
+        }
+        for (int a = 1; a < 6; a++) {
+            for (int i = 0; i < m; i++) d[i] += xt(a, i) * r[a];
+        }
+        if ((it & 7) == 7) {
+            double off = 0.0, off_abs = 0.0, support = 0.0;
+            for (int i = 0; i < m; i++) {
+                off += d[i] * (mid[i] - x[i] + d[i]);
+                off_abs += std::fabs(d[i]) * (std::fabs(mid[i] - x[i]) + std::fabs(d[i]));
+                support += std::fabs(d[i]) * half[i];
+            }
+            if (std::fabs(off) - support > 1e-9 * (support + off_abs)) {
+                out.converged = true;
+                return out;
+            }
+        }
+        change = 0.0;
+        for (int i = 0; i < m; i++) {
+            const double z = x[i] - d[i] + q[i];
+            const double xn = std::min(std::max(z, lo[i]), hi[i]);
+            q[i] = z - xn;
+            change = std::max(change, std::fabs(xn - x[i]));
+            x[i] = xn;
+        }
+    }
+}
+
+// The fixed-size kernels (8 and 12 cables) and the general one (here 9 and 10 cables) give
+// bit-identical iterates to the plain loops: the same verdict, iteration count and forces on
+// random poses, feasible, infeasible and capped ones (so the speed-up changes no result).
+void kernel_case()
+{
+    Robot z10 = z12(10);
+    z10.cables.erase(z10.cables.begin() + 10, z10.cables.end());
+    const struct {
+        const char *name;
+        Robot robot;
+    } robots[] = {{"z12 [1,10]", z12(10)},         {"z12 [1,100]", z12(100)},
+                  {"cube8 [1,10]", make_cube8(1, 10)}, {"z9", make_z9({})},
+                  {"z12 without cables 11-12", z10}};
+    std::mt19937_64 rng(17);
+    std::uniform_real_distribution<double> u(-1, 1);
+    for (const auto &c : robots) {
+        const int cap = 2000;
+        DykstraOptions opt;
+        opt.max_iterations = cap;
+        PoseEvaluator dyk(c.robot, Method::dykstra, opt);
+        Pose p(c.robot);
+        int counts[3] = {0, 0, 0}; // feasible, proved infeasible, capped
+        for (int k = 0; k < 400; k++) {
+            const Eigen::Vector3d r(1.6 * u(rng), 1.6 * u(rng), 1.5 + 1.2 * u(rng));
+            const Eigen::Matrix3d R = yaw(M_PI * u(rng));
+            Wrench w = Wrench::Zero();
+            if (k % 2) w[2] = -5.0 * (1 + u(rng));
+            if (!p.at(r, R)) continue;
+            const PoseResult got = dyk.evaluate(r, R, w);
+            if (Eigen::FullPivLU<Eigen::MatrixXd>(p.AT()).rank() < 6) {
+                continue; // the library's rank test decides these, not the iteration
+            }
+            const RefDykstra ref = reference_dykstra(p, c.robot, w, cap);
+            CHECK_MSG(got.feasible == ref.feasible && got.converged == ref.converged &&
+                          got.iterations == ref.iterations,
+                      std::string(c.name) + ": kernel and plain loops differ at pose " +
+                          std::to_string(k));
+            if (got.feasible && ref.feasible) {
+                CHECK_MSG(got.forces == ref.forces,
+                          std::string(c.name) + ": forces not bit-identical at pose " +
+                              std::to_string(k));
+            }
+            counts[ref.feasible ? 0 : ref.converged ? 1 : 2]++;
+        }
+        std::printf("kernel %s: %d feasible, %d proved infeasible, %d capped, all identical\n",
+                    c.name, counts[0], counts[1], counts[2]);
+        CHECK(counts[0] > 0 && counts[1] > 0);
+    }
+}
+
 // Time per call, best of 5 rounds over the same poses (robust against a loaded machine):
 // 300 random Z12 poses (f in [1, 100], w = 0) on which ICF fails.
 void timing_case()
@@ -658,6 +791,7 @@ int main()
     run("rank", rank_case);
     run("hand", hand_cases);
     run("options", options_case);
+    run("kernel", kernel_case);
     run("timing", timing_case);
     std::printf("total %.1f s\n", seconds_since(t0));
     return endless::test::finish();

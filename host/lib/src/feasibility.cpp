@@ -104,7 +104,6 @@ struct PoseEvaluator::Impl {
     Eigen::LLT<Mat6> llt;
     bool full_rank = false;
     double xt[6][kMax];       // (A^T A)^-1 A^T: projection onto {A^T f = -w} is f - xt^T r
-    double x[kMax], q[kMax];  // Dykstra iterate (in the box) and box correction
     // hyperplane shifting: coordinates of the columns and of the centre offset in the
     // orthogonal complement of the first L chosen columns (6 - L rows), L = 0..3
     double P0[6][kMax], P1[5][kMax], P2[4][kMax], P3[3][kMax];
@@ -113,6 +112,7 @@ struct PoseEvaluator::Impl {
     bool ik(const Eigen::Vector3d &r, const Eigen::Matrix3d &R);
     void factor();
     bool run_dykstra(const Wrench &w, int max_iterations, PoseResult &res);
+    template <int M> bool dykstra_kernel(const Wrench &w, int max_iterations, PoseResult &res);
     double hyperplane_margin(const Wrench &w);
 };
 
@@ -235,70 +235,94 @@ bool PoseEvaluator::Impl::run_dykstra(const Wrench &w, int max_iterations, PoseR
         res.converged = true;
         return false;
     }
-    for (int i = 0; i < m; i++) {
-        x[i] = mid[i];
-        q[i] = 0.0;
+    // the cable counts of the shipped robots get a kernel whose loops have a compile-time
+    // length (fully unrolled and vectorised); any other m takes the general one
+    switch (m) {
+    case 8: return dykstra_kernel<8>(w, max_iterations, res);
+    case 12: return dykstra_kernel<12>(w, max_iterations, res);
+    default: return dykstra_kernel<0>(w, max_iterations, res);
     }
+}
+
+// The iteration of run_dykstra for M cables (M = 0: m from the model). Every sum is formed
+// in the same order whatever M, so all kernels give bit-identical iterates. r = A^T x + w is
+// accumulated column by column from the transposed copy atc (six independent sums, one per
+// wrench component, each in the order i = 0..m-1), which vectorises over the components
+// instead of being six serial reductions.
+template <int M>
+bool PoseEvaluator::Impl::dykstra_kernel(const Wrench &w, int max_iterations, PoseResult &res)
+{
+    // fixed-size Eigen types for M > 0, bounded (no heap) dynamic ones for M = 0
+    constexpr int N = M > 0 ? M : Eigen::Dynamic;
+    constexpr int NMax = M > 0 ? M : kMax;
+    using VecM = Eigen::Matrix<double, N, 1, Eigen::ColMajor, NMax, 1>;
+    using MatA = Eigen::Matrix<double, 6, N, Eigen::ColMajor, 6, NMax>;
+    using MatX = Eigen::Matrix<double, N, 6, Eigen::ColMajor, NMax, 6>;
+    const int n = M > 0 ? M : m;
+    MatA A(6, n);  // A^T
+    MatX X(n, 6);  // ((A^T A)^-1 A^T)^T
+    VecM lo_v(n), hi_v(n), mid_v(n), half_v(n), x(n), q(n), d(n);
+    for (int i = 0; i < n; i++) {
+        for (int a = 0; a < 6; a++) {
+            A(a, i) = data.at[a][i];
+            X(i, a) = xt[a][i];
+        }
+        lo_v[i] = lo[i];
+        hi_v[i] = hi[i];
+        mid_v[i] = mid[i];
+        half_v[i] = half[i];
+    }
+    x = mid_v;
+    q.setZero();
     double change = std::numeric_limits<double>::infinity();
     for (int it = 0;; it++) { // ends at it == max_iterations at the latest
-        double r[6];
-        double resid = 0.0;
-        for (int a = 0; a < 6; a++) {
-            double sum = w[a];
-            for (int i = 0; i < m; i++) {
-                sum += data.at[a][i] * x[i];
-            }
-            r[a] = sum;
-            resid = std::max(resid, std::fabs(sum));
+        Vec6 r = w;
+        for (int i = 0; i < n; i++) {
+            r += A.col(i) * x[i];
         }
+        const double resid = r.cwiseAbs().maxCoeff();
         if ((change < dykstra.tolerance && resid <= kResidualTol) || resid == 0.0) {
             res.converged = true;
             double fs[kMax];
-            std::copy(x, x + m, fs);
+            for (int i = 0; i < n; i++) {
+                fs[i] = x[i];
+            }
             if (endless_fd_verify_f64(&model, &data, w.data(), fs, kResidualTol, nullptr) !=
                 ENDLESS_OK) {
                 return false;
             }
-            res.forces = Eigen::Map<const Eigen::VectorXd>(fs, m);
+            res.forces = Eigen::Map<const Eigen::VectorXd>(fs, n);
             return true;
         }
         if (it == max_iterations) {
             break;
         }
         res.iterations = it + 1;
-        // d = A (A^T A)^-1 r, the affine projection step (loops kept simple so that they
-        // vectorise: this is where Dykstra spends its time)
-        double d[kMax];
-        for (int i = 0; i < m; i++) {
-            d[i] = xt[0][i] * r[0];
-        }
+        // d = A (A^T A)^-1 r, the affine projection step: this is where Dykstra spends its
+        // time
+        d = X.col(0) * r[0];
         for (int a = 1; a < 6; a++) {
-            for (int i = 0; i < m; i++) {
-                d[i] += xt[a][i] * r[a];
-            }
+            d += X.col(a) * r[a];
         }
         // the separation test costs as much as the step: every 8th iteration is enough to
         // stop early on infeasible poses
         if ((it & 7) == 7) {
             double off = 0.0, off_abs = 0.0, support = 0.0;
-            for (int i = 0; i < m; i++) {
-                off += d[i] * (mid[i] - x[i] + d[i]);
-                off_abs += std::fabs(d[i]) * (std::fabs(mid[i] - x[i]) + std::fabs(d[i]));
-                support += std::fabs(d[i]) * half[i];
+            for (int i = 0; i < n; i++) {
+                off += d[i] * (mid_v[i] - x[i] + d[i]);
+                off_abs += std::fabs(d[i]) * (std::fabs(mid_v[i] - x[i]) + std::fabs(d[i]));
+                support += std::fabs(d[i]) * half_v[i];
             }
             if (std::fabs(off) - support > 1e-9 * (support + off_abs)) {
                 res.converged = true;
                 return false;
             }
         }
-        change = 0.0;
-        for (int i = 0; i < m; i++) {
-            const double z = x[i] - d[i] + q[i];
-            const double xn = std::min(std::max(z, lo[i]), hi[i]);
-            q[i] = z - xn;
-            change = std::max(change, std::fabs(xn - x[i]));
-            x[i] = xn;
-        }
+        const VecM z = x - d + q;
+        const VecM xn = z.cwiseMax(lo_v).cwiseMin(hi_v);
+        q = z - xn;
+        change = (xn - x).cwiseAbs().maxCoeff();
+        x = xn;
     }
     return false;
 }
