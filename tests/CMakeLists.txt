@@ -24,3 +24,12 @@ if(ENDLESS_ARM_NONE_EABI_GCC)
   add_test(NAME mcu.check-self-test COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/mcu-check --self-test)
   set_tests_properties(mcu.cortex-m0-no-float mcu.check-self-test PROPERTIES LABELS "mcu" TIMEOUT 300)
 endif()
+
+# libFuzzer on the robot image parser (scripts/fuzz: its own clang tree in this build tree),
+# about 60 s; fails on any crash or sanitizer report. Label fuzz: the Release pass only.
+find_program(ENDLESS_CLANG clang)
+if(ENDLESS_CLANG AND TARGET endless_image)
+  add_test(NAME fuzz.image COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz
+           --build-dir ${CMAKE_CURRENT_BINARY_DIR}/fuzz --time 60)
+  set_tests_properties(fuzz.image PROPERTIES LABELS "fuzz" TIMEOUT 600)
+endif()

@@ -523,14 +523,26 @@ static endless_status_t read_orientation(ctx_t *c, section_t s)
 
 /* ---- maps ------------------------------------------------------------------------------ */
 
+/* "map.ws" + ".nx" into dst (cap bytes); returns dst */
+static const char *map_field(char *dst, size_t cap, const char *pfx, const char *suffix)
+{
+    size_t k = 0;
+    for (const char *s = pfx; *s != '\0' && k + 1u < cap; s++) {
+        dst[k++] = *s;
+    }
+    for (const char *s = suffix; *s != '\0' && k + 1u < cap; s++) {
+        dst[k++] = *s;
+    }
+    dst[k] = '\0';
+    return dst;
+}
+
 static endless_status_t read_map(ctx_t *c, section_t s, const char *pfx, endless_image_map_t *m)
 {
     const uint8_t *p = c->buf + s.offset;
     const endless_image_t *o = c->out;
     char name[48];
-    size_t n0 = strlen(pfx);
-    memcpy(name, pfx, n0 + 1u);
-#define MAPNAME(suffix) (memcpy(name + n0, suffix, sizeof(suffix)), name)
+#define MAPNAME(suffix) map_field(name, sizeof name, pfx, suffix)
     endless_status_t st = get_f64(c, s.offset + 24u, 1e-4, 100.0, MAPNAME(".cell_m"), -1, &m->cell_m);
     if (st != ENDLESS_OK) {
         return st;
