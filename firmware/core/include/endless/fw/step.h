@@ -265,6 +265,7 @@ typedef struct {
     uint8_t tpdo_seen;
     uint16_t statusword;
     endless_cia402_state_t cia;
+    uint64_t cia_since_us;          /* when cia last changed (enable timeout) */
     int32_t actual_pos_cnt;
     int16_t torque_actual_permille;
     /* start-up configuration */
@@ -274,8 +275,9 @@ typedef struct {
     uint64_t sdo_sent_us;
     uint8_t operational;
     /* sent */
+    uint8_t sent;                   /* an RPDO was sent: target_pos_cnt is valid */
     uint16_t cw;                    /* last controlword */
-    uint64_t cw_since_us;           /* when the current enable step started */
+    uint64_t cw_since_us;           /* when the controlword last changed */
     int32_t target_pos_cnt;
     int16_t torque_offset_permille;
     uint8_t saturated;
@@ -296,6 +298,7 @@ typedef struct {
     uint8_t has_approach;
     endless_fw_approach_t approach;
     double t_resume_s;    /* trajectory time where the plan joins it */
+    double ramp_s;        /* > 0 when resuming: the trajectory's time rate ramps 0 -> 1 in ramp_s */
     double duration_s;    /* approach + (trajectory duration - t_resume_s) */
 } endless_fw_plan_t;
 
@@ -310,6 +313,8 @@ typedef struct {
     uint8_t m;
     uint32_t period_us;
     double dt_s;
+    uint8_t interp_value;         /* 0x60C2: period = interp_value * 10^interp_exp s */
+    int8_t interp_exp;
     double b_max_m;               /* largest |b_i| (tracking error of orientation) */
     double max_speed_mps[ENDLESS_MAX_CABLES]; /* min(control limit, winch limit) */
     endless_fw_drive_t drive[ENDLESS_MAX_CABLES];
@@ -325,9 +330,13 @@ typedef struct {
     endless_fw_check_t check;
     uint8_t plan_ready;           /* the plan passed its pre-check */
     uint8_t resume_pending;       /* a trajectory was interrupted by a fault */
+    double resume_t_s;            /* trajectory time where it was interrupted */
     double t_plan_s;              /* time along the plan */
     double time_scale;            /* 1 while running, ramps to 0 in STOPPING */
     uint8_t quitting;
+    uint8_t shutting_down;        /* STOPPING after QUIT: controlword shutdown sent */
+    uint8_t reset_comm_sent;      /* INIT: NMT reset communication sent */
+    uint8_t nmt_preop_due;        /* STOPPED: NMT pre-operational still to send */
 
     double pose_cmd[6];           /* commanded pose */
     double pose_hold[6];          /* READY / STOPPING hold pose */
@@ -350,7 +359,6 @@ typedef struct {
     int64_t overrun_cycle[32];    /* ring of the cycles with new overruns */
     uint32_t overrun_head;
     uint32_t overrun_count;
-    uint8_t fault_reset_phase;    /* 0 none, 1 sent 0x0000, 2 sent 0x0080 */
 
     /* counters */
     int64_t tx_frames;
