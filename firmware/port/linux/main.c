@@ -1,0 +1,628 @@
+/* endless-fw: the Linux port of the controller firmware (firmware/README.md, "Linux port").
+ *
+ * Start-up (everything checked before the first frame): arguments, robot image, bus budget,
+ * trajectory pre-check; then the CAN sockets, LCM, memory locking and SCHED_FIFO. The loop
+ * sleeps to absolute deadlines on CLOCK_MONOTONIC, drains the sockets, runs the portable
+ * step (firmware/core), sends its frames and hands telemetry and events to the publisher
+ * thread. SIGINT/SIGTERM: controlled stop (QUIT: slow down, hold, shut the drives down, NMT
+ * pre-operational), then a summary line. */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <inttypes.h>
+#include <math.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <sched.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "args.h"
+#include "canframe.h"
+#include "endless/fw/step.h"
+#include "endless/image.h"
+#include "socketcan.h"
+#include "txq.h"
+#if ENDLESS_PORT_WITH_LCM
+#include <lcm/lcm.h>
+
+#include "publisher.h"
+#include "telemetry.h"
+#endif
+
+enum {
+    EXIT_DONE = 0,    /* trajectory completed, or stopped on request (signal, --duration) */
+    EXIT_USAGE = 2,   /* bad argument, unreadable file, malformed trajectory file */
+    EXIT_REFUSED = 3, /* image refused, bus load over the limit, trajectory refused */
+    EXIT_FAULT = 4,   /* a fault stopped the robot (or the stop did not finish in time) */
+    EXIT_SYSTEM = 5   /* CAN socket, LCM, thread or clock failure */
+};
+
+#define MAX_IMAGE_BYTES (64u * 1024u * 1024u)
+#define MAX_TRAJ_BYTES (8u * 1024u * 1024u)
+#define MAX_WAYPOINTS 50000u
+#define STOP_GRACE_S 5.0 /* QUIT must reach STOPPED within stop_time_s + this */
+
+static volatile sig_atomic_t g_signal = 0;
+static volatile sig_atomic_t g_fault_reset = 0;
+
+static endless_image_t g_img;
+static endless_fw_t g_fw;
+static endless_fw_output_t g_out;
+static endless_fw_frame_t g_rx[ENDLESS_FW_MAX_RX];
+static endless_fw_waypoint_t g_wp[MAX_WAYPOINTS];
+static endless_socketcan_t g_can[ENDLESS_IMAGE_MAX_BUSES];
+static endless_txq_t g_txq[ENDLESS_IMAGE_MAX_BUSES];
+static endless_txq_item_t g_batch[ENDLESS_IMAGE_MAX_BUSES][ENDLESS_FW_MAX_TX];
+#if ENDLESS_PORT_WITH_LCM
+static endless_pub_t g_pub;
+#endif
+
+static void say(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static void say(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("endless-fw: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+}
+
+static void on_stop(int sig)
+{
+    g_signal = sig;
+}
+
+static void on_usr1(int sig)
+{
+    (void)sig;
+    g_fault_reset = 1;
+}
+
+static int64_t mono_ns(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static int64_t real_us(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static int32_t sat_us(int64_t ns)
+{
+    int64_t us = ns / 1000;
+    if (us > INT32_MAX) {
+        return INT32_MAX;
+    }
+    if (us < INT32_MIN) {
+        return INT32_MIN;
+    }
+    return (int32_t)us;
+}
+
+/* Read a whole file into a malloc'ed buffer (start-up only). 0 on success, else errno. */
+static int read_file(const char *path, size_t max, uint8_t **buf, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (f == NULL) {
+        return errno;
+    }
+    struct stat st;
+    if (fstat(fileno(f), &st) != 0) {
+        int e = errno;
+        fclose(f);
+        return e;
+    }
+    if (!S_ISREG(st.st_mode)) {
+        fclose(f);
+        return EISDIR;
+    }
+    if ((uint64_t)st.st_size > max) {
+        fclose(f);
+        return EFBIG;
+    }
+    size_t n = (size_t)st.st_size;
+    uint8_t *b = malloc(n + 1u);
+    if (b == NULL) {
+        fclose(f);
+        return ENOMEM;
+    }
+    size_t got = n ? fread(b, 1, n, f) : 0;
+    int bad = ferror(f);
+    fclose(f);
+    if (got != n || bad) {
+        free(b);
+        return EIO;
+    }
+    b[n] = 0;
+    *buf = b;
+    *len = n;
+    return 0;
+}
+
+static endless_status_t send_frame(void *ctx, const struct canfd_frame *frame, int fd, int *again)
+{
+    return endless_socketcan_send(ctx, frame, fd, again);
+}
+
+static void print_event(const endless_fw_event_t *ev, int quiet)
+{
+    if (quiet && ev->severity == ENDLESS_FW_SEV_INFO) {
+        return;
+    }
+    static const char *sev[] = {"info", "warning", "FAULT"};
+    const char *s = (ev->severity >= 0 && ev->severity <= 2) ? sev[ev->severity] : "?";
+    say("cycle %" PRId64 ": %s: %s (%s)", ev->cycle, s, ev->text,
+        endless_fw_event_str((endless_fw_event_code_t)ev->code));
+}
+
+int main(int argc, char **argv)
+{
+    endless_fwargs_t args;
+    char msg[256];
+    if (endless_fwargs_parse(argc, argv, &args, msg, sizeof msg) != ENDLESS_OK) {
+        say("%s", msg);
+        return EXIT_USAGE;
+    }
+    if (args.help) {
+        fputs(endless_fwargs_usage(), stdout);
+        return EXIT_DONE;
+    }
+
+    /* ---- robot image ---- */
+    uint8_t *image = NULL;
+    size_t image_len = 0;
+    int e = read_file(args.image_path, MAX_IMAGE_BYTES, &image, &image_len);
+    if (e != 0) {
+        say("--image '%s': %s", args.image_path, e == EFBIG ? "larger than 64 MiB" : strerror(e));
+        return EXIT_USAGE;
+    }
+    endless_image_fault_t ifault;
+    endless_status_t st = endless_image_parse(image, image_len, &g_img, &ifault);
+    if (st != ENDLESS_OK) {
+        if (ifault.cable >= 0) {
+            say("image '%s' refused: %s, field '%s' (cable %d) at byte %" PRIu32, args.image_path,
+                endless_image_error_str(ifault.reason), ifault.field[0] ? ifault.field : "-", ifault.cable,
+                ifault.offset);
+        } else {
+            say("image '%s' refused: %s, field '%s' at byte %" PRIu32, args.image_path,
+                endless_image_error_str(ifault.reason), ifault.field[0] ? ifault.field : "-", ifault.offset);
+        }
+        return EXIT_REFUSED;
+    }
+    if (args.n_can != g_img.n_buses) {
+        say("--can: %" PRIu32 " interface%s given, image '%s' (%s) has %u bus%s", args.n_can,
+            args.n_can == 1 ? "" : "s", args.image_path, g_img.robot_name, g_img.n_buses,
+            g_img.n_buses == 1 ? "" : "es");
+        return EXIT_USAGE;
+    }
+
+    /* ---- bus budget, firmware state ---- */
+    endless_fw_params_t params;
+    endless_fw_params_default(&params);
+    params.rate_hz = args.rate_hz;
+    const double rate_hz = args.rate_hz > 0.0 ? args.rate_hz : g_img.control.rate_hz;
+    uint16_t hb_ms = params.heartbeat_producer_ms;
+    if (hb_ms == 0) {
+        double h = g_img.control.heartbeat_timeout_ms / 2.0;
+        hb_ms = (uint16_t)(h < 1.0 ? 1.0 : (h > 65535.0 ? 65535.0 : h));
+    }
+    endless_fw_bus_budget_t budget;
+    st = endless_fw_bus_budget(&g_img, rate_hz, hb_ms, params.fd_data_bitrate, &budget);
+    if (st == ENDLESS_E_BUS) {
+        int b = budget.worst_bus;
+        say("bus load refused: bus %d (%s, %" PRIu32 " bit/s%s) with %u drives at %g Hz needs %.1f %% of "
+            "the bus, limit %.1f %%",
+            b, g_img.buses[b].name, g_img.buses[b].bitrate, g_img.buses[b].fd ? ", FD" : "", budget.drives[b],
+            rate_hz, 100.0 * budget.load[b], 100.0 * budget.limit);
+        return EXIT_REFUSED;
+    }
+    if (st != ENDLESS_OK) {
+        say("bus budget of image '%s' at %g Hz: %s", args.image_path, rate_hz, endless_status_str(st));
+        return EXIT_REFUSED;
+    }
+    endless_fw_event_t why;
+    memset(&why, 0, sizeof why);
+    st = endless_fw_init(&g_fw, &g_img, &params, &why);
+    if (st != ENDLESS_OK) {
+        say("configuration refused: %s (%s)", why.text[0] ? why.text : "-", endless_status_str(st));
+        return EXIT_REFUSED;
+    }
+
+    /* ---- trajectory ---- */
+    endless_fw_traj_t traj;
+    const double pose0[6] = {args.traj_position_m[0], args.traj_position_m[1], args.traj_position_m[2], 0, 0, 0};
+    if (args.traj == ENDLESS_FWARGS_TRAJ_TURN) {
+        st = endless_fw_traj_yaw_turn(pose0, args.traj_duration_s, args.traj_turns, &traj);
+    } else if (args.traj == ENDLESS_FWARGS_TRAJ_HOLD) {
+        st = endless_fw_traj_hold(pose0, args.traj_duration_s, &traj);
+    } else {
+        uint8_t *text = NULL;
+        size_t text_len = 0;
+        e = read_file(args.traj_path, MAX_TRAJ_BYTES, &text, &text_len);
+        if (e != 0) {
+            say("--trajectory '%s': %s", args.traj_path, e == EFBIG ? "larger than 8 MiB" : strerror(e));
+            return EXIT_USAGE;
+        }
+        endless_fw_csv_error_t cerr;
+        memset(&cerr, 0, sizeof cerr);
+        st = endless_fw_traj_parse_csv((const char *)text, text_len, g_wp, MAX_WAYPOINTS, &traj, &cerr);
+        free(text);
+        if (st != ENDLESS_OK) {
+            say("--trajectory '%s':%" PRIu32 ":%" PRIu32 ": %s", args.traj_path, cerr.line, cerr.column,
+                cerr.text[0] ? cerr.text : endless_status_str(st));
+            return EXIT_USAGE;
+        }
+    }
+    if (st != ENDLESS_OK) {
+        say("--trajectory: %s", endless_status_str(st));
+        return EXIT_USAGE;
+    }
+    endless_fw_event_t bad;
+    memset(&bad, 0, sizeof bad);
+    uint32_t n_checked = 0;
+    st = endless_fw_check_trajectory(&g_fw, &traj, NULL, &bad, &n_checked);
+    if (st != ENDLESS_OK) {
+        say("trajectory refused: %s", bad.text[0] ? bad.text : endless_status_str(st));
+        return EXIT_REFUSED;
+    }
+    st = endless_fw_set_trajectory(&g_fw, &traj);
+    if (st != ENDLESS_OK) {
+        say("trajectory: %s", endless_status_str(st));
+        return EXIT_REFUSED;
+    }
+
+    /* ---- CAN ---- */
+    for (uint32_t b = 0; b < args.n_can; ++b) {
+        uint8_t nodes[ENDLESS_MAX_CABLES];
+        size_t n = 0;
+        for (uint32_t i = 0; i < g_fw.m; ++i) {
+            if (g_img.winch[i].bus == b) {
+                nodes[n++] = g_img.winch[i].node;
+            }
+        }
+        int err = 0;
+        if (n == 0) {
+            say("image '%s': bus %u (%s) has no drive", args.image_path, b, g_img.buses[b].name);
+            return EXIT_REFUSED;
+        }
+        st = endless_socketcan_open(&g_can[b], args.can[b], nodes, n, g_img.buses[b].fd, &err);
+        if (st != ENDLESS_OK) {
+            if (err == 0 && st == ENDLESS_E_BUS) {
+                say("--can %s: bus %u is CAN FD in the image but the interface MTU is %d (classic)", args.can[b],
+                    b, g_can[b].mtu);
+            } else {
+                say("--can %s: cannot open a raw CAN socket: %s", args.can[b],
+                    err ? strerror(err) : endless_status_str(st));
+            }
+            for (uint32_t k = 0; k < b; ++k) {
+                endless_socketcan_close(&g_can[k]);
+            }
+            return EXIT_SYSTEM;
+        }
+        (void)endless_txq_init(&g_txq[b]);
+        if (!args.quiet) {
+            say("bus %u: %s -> %s, %zu drive%s, %s frames, worst-case load %.1f %%", b, g_img.buses[b].name,
+                args.can[b], n, n == 1 ? "" : "s", g_can[b].fd_frames ? "FD" : "classic", 100.0 * budget.load[b]);
+        }
+    }
+
+    /* ---- LCM ---- */
+#if ENDLESS_PORT_WITH_LCM
+    lcm_t *lcm = NULL;
+    if (!args.lcm_off) {
+        lcm = lcm_create(args.lcm_url);
+        if (lcm == NULL) {
+            say("--lcm %s: LCM could not be created", args.lcm_url ? args.lcm_url : "(default)");
+            for (uint32_t b = 0; b < args.n_can; ++b) {
+                endless_socketcan_close(&g_can[b]);
+            }
+            return EXIT_SYSTEM;
+        }
+        if (endless_pub_start(&g_pub, lcm, args.channel) != ENDLESS_OK) {
+            say("LCM publisher thread could not be started");
+            lcm_destroy(lcm);
+            return EXIT_SYSTEM;
+        }
+    }
+#else
+    if (!args.lcm_off && !args.quiet) {
+        say("warning: built without LCM (ENDLESS_WITH_LCM=OFF): no telemetry");
+    }
+#endif
+
+    /* ---- signals, memory, scheduling ---- */
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sigemptyset(&sa.sa_mask);
+    sa.sa_handler = on_stop;
+    (void)sigaction(SIGINT, &sa, NULL);
+    (void)sigaction(SIGTERM, &sa, NULL);
+    sa.sa_handler = on_usr1;
+    (void)sigaction(SIGUSR1, &sa, NULL);
+    sa.sa_handler = SIG_IGN;
+    (void)sigaction(SIGPIPE, &sa, NULL);
+
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+        say("warning: mlockall: %s (page faults may delay the loop)", strerror(errno));
+    }
+    if (args.rt_prio > 0) {
+        struct sched_param sp;
+        memset(&sp, 0, sizeof sp);
+        sp.sched_priority = args.rt_prio;
+        if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+            say("warning: SCHED_FIFO priority %d: %s (running with normal scheduling)", args.rt_prio,
+                strerror(errno));
+        }
+    }
+
+    /* ---- the loop ---- */
+    const int64_t period_ns = (int64_t)llround(1e9 / rate_hz);
+    if (!args.quiet) {
+        say("%s: %u cables, %u buses, %g Hz (period %" PRId64 " us), trajectory of %.3f s checked (%" PRIu32
+            " samples), decimation %" PRIu32,
+            g_img.robot_name, g_fw.m, g_img.n_buses, rate_hz, period_ns / 1000, traj.duration_s, n_checked,
+            args.decimation);
+    }
+    const int64_t t_start = mono_ns();
+    int64_t deadline = t_start + period_ns;
+    uint64_t cycles = 0, overruns = 0;
+    int64_t lat_max = 0, compute_max = 0, lat_sum = 0;
+    uint64_t rx_pending_cycles = 0;
+    int exit_code = EXIT_DONE;
+    const char *reason = "completed";
+    char reason_buf[128] = "";
+    int quit_sent = 0, start_pending = 0, fault_seen = 0;
+    int64_t quit_at = 0;
+    uint32_t next_cmd = 0; /* decided from a step's events, sent with the next step */
+    endless_fw_state_t last_state = ENDLESS_FW_STATE_INIT;
+    uint8_t err_warned[ENDLESS_IMAGE_MAX_BUSES] = {0};
+    const int64_t stop_limit_ns = (int64_t)((params.stop_time_s + STOP_GRACE_S) * 1e9);
+
+    for (;;) {
+        struct timespec ts = {(time_t)(deadline / 1000000000), (long)(deadline % 1000000000)};
+        int rc;
+        while ((rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL)) == EINTR) {
+        }
+        if (rc != 0) {
+            say("clock_nanosleep: %s", strerror(rc));
+            exit_code = EXIT_SYSTEM;
+            reason = "clock failure";
+            break;
+        }
+        const int64_t woke = mono_ns();
+        const int64_t lat = woke - deadline;
+        const int64_t utime = real_us();
+        if (lat > lat_max) {
+            lat_max = lat;
+        }
+        lat_sum += lat;
+
+        /* drain the sockets, one frame per bus in turn so that no bus starves the others */
+        uint32_t n_rx = 0;
+        int more = 1;
+        while (more && n_rx < ENDLESS_FW_MAX_RX) {
+            more = 0;
+            for (uint32_t b = 0; b < args.n_can && n_rx < ENDLESS_FW_MAX_RX; ++b) {
+                struct canfd_frame lf;
+                int fd = 0, got = 0;
+                if (endless_socketcan_recv(&g_can[b], &lf, &fd, &got) != ENDLESS_OK || !got) {
+                    continue;
+                }
+                more = 1;
+                endless_socketcan_err_t ek = endless_socketcan_error_kind(&lf);
+                if ((ek == ENDLESS_SOCKETCAN_ERR_BUSOFF || ek == ENDLESS_SOCKETCAN_ERR_PASSIVE) &&
+                    err_warned[b] < (uint8_t)ek) {
+                    err_warned[b] = (uint8_t)ek;
+                    say("warning: bus %u (%s): %s", b, args.can[b], endless_socketcan_err_str(ek));
+                }
+                if (endless_port_frame_from_linux(&lf, fd, &g_rx[n_rx].frame) == ENDLESS_OK) {
+                    g_rx[n_rx].bus = (uint8_t)b;
+                    ++n_rx;
+                }
+            }
+        }
+        if (n_rx == ENDLESS_FW_MAX_RX) {
+            ++rx_pending_cycles; /* the rest waits in the socket for the next cycle */
+        }
+
+        /* commands */
+        uint32_t cmd = next_cmd;
+        next_cmd = 0;
+        const int64_t elapsed = woke - t_start;
+        if (!quit_sent) {
+            const char *why_quit = NULL;
+            if (g_signal) {
+                snprintf(reason_buf, sizeof reason_buf, "signal %s", g_signal == SIGINT ? "SIGINT" : "SIGTERM");
+                why_quit = reason_buf;
+            } else if (args.duration_s > 0.0 && (double)elapsed * 1e-9 >= args.duration_s) {
+                why_quit = "duration";
+            }
+            if (why_quit != NULL) {
+                reason = why_quit;
+                cmd |= ENDLESS_FW_CMD_QUIT;
+                quit_sent = 1;
+                quit_at = woke;
+            }
+        }
+        if (!quit_sent && last_state == ENDLESS_FW_STATE_READY && start_pending) {
+            cmd |= ENDLESS_FW_CMD_START;
+            start_pending = 0;
+        }
+        if (!quit_sent && last_state == ENDLESS_FW_STATE_FAULT && g_fault_reset) {
+            g_fault_reset = 0;
+            cmd |= ENDLESS_FW_CMD_FAULT_RESET;
+        }
+
+        endless_fw_input_t in = {(uint64_t)(woke / 1000), g_rx, n_rx, cmd, overruns};
+        const int64_t t0 = mono_ns();
+        st = endless_fw_step(&g_fw, &in, &g_out);
+        const int64_t compute = mono_ns() - t0;
+        if (compute > compute_max) {
+            compute_max = compute;
+        }
+        ++cycles;
+        if (st != ENDLESS_OK) {
+            say("control step refused its input: %s", endless_status_str(st));
+            exit_code = EXIT_FAULT;
+            reason = "step error";
+            break;
+        }
+
+        /* frames, per bus in the step's order */
+        uint32_t n_batch[ENDLESS_IMAGE_MAX_BUSES] = {0};
+        for (uint32_t i = 0; i < g_out.n_tx; ++i) {
+            uint8_t b = g_out.tx[i].bus;
+            int fd = 0;
+            if (b >= args.n_can) {
+                continue;
+            }
+            endless_txq_item_t *it = &g_batch[b][n_batch[b]];
+            if (endless_port_frame_to_linux(&g_out.tx[i].frame, &it->frame, &fd) == ENDLESS_OK) {
+                it->fd = (uint8_t)fd;
+                ++n_batch[b];
+            }
+        }
+        for (uint32_t b = 0; b < args.n_can; ++b) {
+            (void)endless_txq_push(&g_txq[b], g_batch[b], n_batch[b]);
+            (void)endless_txq_flush(&g_txq[b], send_frame, &g_can[b], NULL);
+        }
+
+        /* events and state */
+        const endless_fw_state_t state = (endless_fw_state_t)g_out.telemetry.state;
+        for (uint32_t i = 0; i < g_out.n_events; ++i) {
+            const endless_fw_event_t *ev = &g_out.events[i];
+            print_event(ev, args.quiet);
+#if ENDLESS_PORT_WITH_LCM
+            if (lcm != NULL) {
+                endless_pub_event_t pe;
+                (void)endless_port_event_copy(ev, utime, &pe);
+                (void)endless_pub_event(&g_pub, &pe);
+            }
+#endif
+            if (quit_sent) {
+                continue;
+            }
+            if (ev->code == ENDLESS_FW_EV_TRAJ_DONE) {
+                reason = "completed";
+                next_cmd = ENDLESS_FW_CMD_QUIT;
+            } else if (ev->code == ENDLESS_FW_EV_TRAJ_REFUSED) {
+                snprintf(reason_buf, sizeof reason_buf, "trajectory refused: %.100s", ev->text);
+                reason = reason_buf;
+                exit_code = EXIT_REFUSED;
+                next_cmd = ENDLESS_FW_CMD_QUIT;
+            } else if (ev->severity == ENDLESS_FW_SEV_FAULT && !fault_seen) {
+                fault_seen = 1;
+                snprintf(reason_buf, sizeof reason_buf, "fault: %.100s", ev->text);
+                reason = reason_buf;
+                exit_code = EXIT_FAULT;
+                if (!args.hold_on_fault) {
+                    next_cmd = ENDLESS_FW_CMD_QUIT;
+                }
+            }
+            if (next_cmd == ENDLESS_FW_CMD_QUIT) {
+                quit_sent = 1;
+                quit_at = woke;
+            }
+        }
+        if (!quit_sent && state == ENDLESS_FW_STATE_READY && last_state != ENDLESS_FW_STATE_READY) {
+            start_pending = 1; /* every entry into READY: first enable, and after a fault reset (resume) */
+        }
+        if (!quit_sent && fault_seen && state != ENDLESS_FW_STATE_FAULT && state != ENDLESS_FW_STATE_INIT) {
+            fault_seen = 0; /* recovered by a fault reset (--hold-on-fault) */
+            exit_code = EXIT_DONE;
+            reason = "completed";
+        }
+        last_state = state;
+
+#if ENDLESS_PORT_WITH_LCM
+        if (lcm != NULL && (g_out.telemetry.cycle % (int64_t)args.decimation) == 0) {
+            endless_port_timing_t tm;
+            tm.utime_us = utime;
+            tm.decimation = (int32_t)args.decimation;
+            tm.wake_latency_us = sat_us(lat);
+            tm.wake_latency_max_us = sat_us(lat_max);
+            tm.compute_us = sat_us(compute);
+            tm.compute_max_us = sat_us(compute_max);
+            tm.overruns = (int64_t)overruns;
+            tm.can_tx_frames = tm.can_rx_frames = tm.can_error_frames = tm.can_tx_enobufs = 0;
+            for (uint32_t b = 0; b < args.n_can; ++b) {
+                tm.can_tx_frames += (int64_t)g_can[b].stats.tx_frames;
+                tm.can_rx_frames += (int64_t)g_can[b].stats.rx_frames;
+                tm.can_error_frames += (int64_t)g_can[b].stats.rx_errors;
+                tm.can_tx_enobufs += (int64_t)g_can[b].stats.tx_enobufs;
+            }
+            endless_telemetry_t msg_t;
+            if (endless_port_telemetry_copy(&g_out.telemetry, &tm, &msg_t) == ENDLESS_OK) {
+                (void)endless_pub_telemetry(&g_pub, &msg_t);
+            }
+        }
+#endif
+        if (g_out.done) {
+            break;
+        }
+        if (quit_sent && woke - quit_at > stop_limit_ns) {
+            say("the controlled stop did not finish within %.1f s (state %s)", (double)stop_limit_ns * 1e-9,
+                endless_fw_state_str(state));
+            exit_code = EXIT_FAULT;
+            reason = "stop timeout";
+            break;
+        }
+        /* overrun: the work ended after the next deadline; skip the missed periods */
+        const int64_t end = mono_ns();
+        deadline += period_ns;
+        if (end > deadline) {
+            ++overruns;
+            while (deadline <= end) {
+                deadline += period_ns;
+            }
+        }
+    }
+
+#if ENDLESS_PORT_WITH_LCM
+    endless_pub_stats_t ps;
+    memset(&ps, 0, sizeof ps);
+    if (lcm != NULL) {
+        endless_pub_stop(&g_pub);
+        endless_pub_stats(&g_pub, &ps);
+        lcm_destroy(lcm);
+    }
+#endif
+    uint64_t tx = 0, rx = 0, errf = 0, enobufs = 0, txerr = 0;
+    for (uint32_t b = 0; b < args.n_can; ++b) {
+        tx += g_can[b].stats.tx_frames;
+        rx += g_can[b].stats.rx_frames;
+        errf += g_can[b].stats.rx_errors;
+        enobufs += g_can[b].stats.tx_enobufs;
+        txerr += g_can[b].stats.tx_errors;
+        endless_socketcan_close(&g_can[b]);
+    }
+    free(image);
+    fprintf(stderr,
+            "endless-fw: summary: cycles=%" PRIu64 " overruns=%" PRIu64 " latency_max_us=%" PRId64
+            " latency_mean_us=%.1f compute_max_us=%" PRId64 " tx_frames=%" PRIu64 " rx_frames=%" PRIu64
+            " error_frames=%" PRIu64 " enobufs=%" PRIu64 " tx_errors=%" PRIu64 " rx_full_cycles=%" PRIu64
+#if ENDLESS_PORT_WITH_LCM
+            " telemetry=%" PRIu64 " telemetry_dropped=%" PRIu64 " events=%" PRIu64 " events_dropped=%" PRIu64
+            " lcm_publish_max_us=%" PRId64
+#endif
+            " state=%s reason=\"%s\" exit=%d\n",
+            cycles, overruns, lat_max / 1000, cycles ? (double)lat_sum / (double)cycles / 1000.0 : 0.0,
+            compute_max / 1000, tx, rx, errf, enobufs, txerr, rx_pending_cycles,
+#if ENDLESS_PORT_WITH_LCM
+            ps.telemetry_published, ps.telemetry_dropped, ps.events_published, ps.events_dropped,
+            ps.publish_max_ns / 1000,
+#endif
+            endless_fw_state_str(last_state), reason, exit_code);
+    return exit_code;
+}

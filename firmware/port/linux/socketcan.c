@@ -1,0 +1,252 @@
+/* SocketCAN raw sockets (socketcan.h). */
+#define _GNU_SOURCE
+#include "socketcan.h"
+
+#include <errno.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+
+/* CANopen function codes (COB-ID = function + node) the master receives from a drive. */
+static const canid_t rx_functions[ENDLESS_SOCKETCAN_IDS_PER_NODE] = {0x180u, 0x080u, 0x580u, 0x700u};
+
+endless_status_t endless_socketcan_filters(const uint8_t *nodes, size_t n, struct can_filter *filters,
+                                           size_t cap, size_t *count)
+{
+    if (count != NULL) {
+        *count = 0;
+    }
+    if (nodes == NULL || filters == NULL || count == NULL || n == 0 || n > ENDLESS_SOCKETCAN_MAX_NODES ||
+        cap < ENDLESS_SOCKETCAN_IDS_PER_NODE * n) {
+        return ENDLESS_E_ARG;
+    }
+    for (size_t i = 0; i < n; ++i) {
+        if (nodes[i] < 1u || nodes[i] > 127u) {
+            return ENDLESS_E_RANGE;
+        }
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < n; ++i) {
+        for (size_t f = 0; f < ENDLESS_SOCKETCAN_IDS_PER_NODE; ++f) {
+            filters[k].can_id = rx_functions[f] + nodes[i];
+            /* the flags in the mask make extended-format and remote frames miss the filter */
+            filters[k].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
+            ++k;
+        }
+    }
+    *count = k;
+    return ENDLESS_OK;
+}
+
+static endless_status_t fail(endless_socketcan_t *s, int *errno_out, int e)
+{
+    if (s->fd >= 0) {
+        (void)close(s->fd);
+    }
+    s->fd = -1;
+    if (errno_out != NULL) {
+        *errno_out = e;
+    }
+    return ENDLESS_E_BUS;
+}
+
+endless_status_t endless_socketcan_open(endless_socketcan_t *s, const char *ifname, const uint8_t *nodes,
+                                        size_t n, int want_fd, int *errno_out)
+{
+    if (errno_out != NULL) {
+        *errno_out = 0;
+    }
+    if (s == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    memset(s, 0, sizeof *s);
+    s->fd = -1;
+    if (ifname == NULL || ifname[0] == '\0' || strlen(ifname) >= IFNAMSIZ) {
+        return ENDLESS_E_ARG;
+    }
+    struct can_filter filters[ENDLESS_SOCKETCAN_MAX_FILTERS];
+    size_t n_filters = 0;
+    endless_status_t st = endless_socketcan_filters(nodes, n, filters, ENDLESS_SOCKETCAN_MAX_FILTERS, &n_filters);
+    if (st != ENDLESS_OK) {
+        return st;
+    }
+    memcpy(s->name, ifname, strlen(ifname) + 1u);
+
+    s->fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+    if (s->fd < 0) {
+        return fail(s, errno_out, errno);
+    }
+    struct ifreq ifr;
+    memset(&ifr, 0, sizeof ifr);
+    memcpy(ifr.ifr_name, s->name, sizeof s->name);
+    if (ioctl(s->fd, SIOCGIFINDEX, &ifr) < 0) {
+        return fail(s, errno_out, errno);
+    }
+    s->ifindex = ifr.ifr_ifindex;
+    if (ioctl(s->fd, SIOCGIFMTU, &ifr) < 0) {
+        return fail(s, errno_out, errno);
+    }
+    s->mtu = ifr.ifr_mtu;
+    if (s->mtu != (int)CAN_MTU && s->mtu != (int)CANFD_MTU) {
+        return fail(s, errno_out, EPROTOTYPE); /* not a CAN interface (or CAN XL) */
+    }
+    if (s->mtu == (int)CANFD_MTU) {
+        int on = 1;
+        if (setsockopt(s->fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on) < 0) {
+            return fail(s, errno_out, errno);
+        }
+        s->fd_frames = 1;
+    } else if (want_fd) {
+        return fail(s, errno_out, 0);
+    }
+    if (setsockopt(s->fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters,
+                   (socklen_t)(n_filters * sizeof filters[0])) < 0) {
+        return fail(s, errno_out, errno);
+    }
+    can_err_mask_t err_mask = CAN_ERR_MASK;
+    if (setsockopt(s->fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) {
+        return fail(s, errno_out, errno);
+    }
+    struct sockaddr_can addr;
+    memset(&addr, 0, sizeof addr);
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = s->ifindex;
+    if (bind(s->fd, (struct sockaddr *)&addr, sizeof addr) < 0) {
+        return fail(s, errno_out, errno);
+    }
+    return ENDLESS_OK;
+}
+
+static int fd_len_valid(uint8_t len)
+{
+    switch (len) {
+    case 12: case 16: case 20: case 24: case 32: case 48: case 64:
+        return 1;
+    default:
+        return len <= 8u;
+    }
+}
+
+endless_status_t endless_socketcan_send(endless_socketcan_t *s, const struct canfd_frame *frame, int fd,
+                                        int *again)
+{
+    if (again != NULL) {
+        *again = 0;
+    }
+    if (s == NULL || frame == NULL || again == NULL || s->fd < 0) {
+        return ENDLESS_E_ARG;
+    }
+    size_t size;
+    if (fd) {
+        if (!s->fd_frames || !fd_len_valid(frame->len)) {
+            return ENDLESS_E_ARG;
+        }
+        size = CANFD_MTU;
+    } else {
+        if (frame->len > CAN_MAX_DLEN) {
+            return ENDLESS_E_ARG;
+        }
+        size = CAN_MTU; /* struct can_frame is a prefix of struct canfd_frame */
+    }
+    ssize_t w = send(s->fd, frame, size, MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (w == (ssize_t)size) {
+        ++s->stats.tx_frames;
+        return ENDLESS_OK;
+    }
+    int e = (w < 0) ? errno : EIO;
+    s->stats.last_errno = (uint32_t)e;
+    if (e == ENOBUFS || e == EAGAIN || e == EWOULDBLOCK) {
+        ++s->stats.tx_enobufs;
+        *again = 1;
+    } else {
+        ++s->stats.tx_errors;
+    }
+    return ENDLESS_E_BUS;
+}
+
+endless_status_t endless_socketcan_recv(endless_socketcan_t *s, struct canfd_frame *frame, int *fd, int *got)
+{
+    if (got != NULL) {
+        *got = 0;
+    }
+    if (s == NULL || frame == NULL || fd == NULL || got == NULL || s->fd < 0) {
+        return ENDLESS_E_ARG;
+    }
+    ssize_t r = recv(s->fd, frame, sizeof *frame, MSG_DONTWAIT);
+    if (r < 0) {
+        if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) {
+            return ENDLESS_OK;
+        }
+        s->stats.last_errno = (uint32_t)errno;
+        ++s->stats.rx_bad;
+        return ENDLESS_E_BUS;
+    }
+    if (r == (ssize_t)CAN_MTU) {
+        *fd = 0;
+        if (frame->len > CAN_MAX_DLEN) {
+            ++s->stats.rx_bad;
+            return ENDLESS_E_BUS;
+        }
+    } else if (r == (ssize_t)CANFD_MTU) {
+        *fd = 1;
+        if (!fd_len_valid(frame->len)) {
+            ++s->stats.rx_bad;
+            return ENDLESS_E_BUS;
+        }
+    } else {
+        ++s->stats.rx_bad;
+        return ENDLESS_E_BUS;
+    }
+    if (frame->can_id & CAN_ERR_FLAG) {
+        ++s->stats.rx_errors;
+    } else {
+        ++s->stats.rx_frames;
+    }
+    *got = 1;
+    return ENDLESS_OK;
+}
+
+endless_socketcan_err_t endless_socketcan_error_kind(const struct canfd_frame *frame)
+{
+    if (frame == NULL || !(frame->can_id & CAN_ERR_FLAG)) {
+        return ENDLESS_SOCKETCAN_ERR_NONE;
+    }
+    canid_t cls = frame->can_id & CAN_ERR_MASK;
+    if (cls & CAN_ERR_BUSOFF) {
+        return ENDLESS_SOCKETCAN_ERR_BUSOFF;
+    }
+    if (cls & CAN_ERR_CRTL) {
+        uint8_t c = frame->data[1];
+        if (c & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) {
+            return ENDLESS_SOCKETCAN_ERR_PASSIVE;
+        }
+        if (c & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) {
+            return ENDLESS_SOCKETCAN_ERR_WARNING;
+        }
+    }
+    return ENDLESS_SOCKETCAN_ERR_OTHER;
+}
+
+const char *endless_socketcan_err_str(endless_socketcan_err_t kind)
+{
+    switch (kind) {
+    case ENDLESS_SOCKETCAN_ERR_NONE: return "no error";
+    case ENDLESS_SOCKETCAN_ERR_OTHER: return "bus error";
+    case ENDLESS_SOCKETCAN_ERR_WARNING: return "error-warning";
+    case ENDLESS_SOCKETCAN_ERR_PASSIVE: return "error-passive";
+    case ENDLESS_SOCKETCAN_ERR_BUSOFF: return "bus-off";
+    default: return "unknown error kind";
+    }
+}
+
+void endless_socketcan_close(endless_socketcan_t *s)
+{
+    if (s != NULL && s->fd >= 0) {
+        (void)close(s->fd);
+        s->fd = -1;
+    }
+}

@@ -1,0 +1,30 @@
+# Tests of the Linux port of the firmware (firmware/port/linux/): CMocka unit tests of its
+# modules (no CAN needed), the LCM publisher over memq://, the endless-fw command line, and
+# the SocketCAN program for a real vcan interface (tests/hil/test_socketcan.c).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+
+set(port_tests test_args test_txq test_spsc test_canframe)
+if(ENDLESS_WITH_LCM)
+  list(APPEND port_tests test_telemetry test_publisher)
+endif()
+foreach(name IN LISTS port_tests)
+  add_executable(port_${name} ${name}.c)
+  target_link_libraries(port_${name} PRIVATE endless_fw_port PkgConfig::CMOCKA)
+  endless_target_flags(port_${name})
+  add_test(NAME port.${name} COMMAND port_${name})
+  set_tests_properties(port.${name} PROPERTIES LABELS "unit;port" TIMEOUT 60)
+endforeach()
+
+# endless-fw's start-up refusals: one line, the right exit code, no frame (needs no CAN)
+add_test(NAME port.endless-fw.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:endless-fw>
+                                          $<$<TARGET_EXISTS:endless>:$<TARGET_FILE:endless>>)
+set_tests_properties(port.endless-fw.cli PROPERTIES LABELS "port" TIMEOUT 120 SKIP_RETURN_CODE 77)
+
+# The SocketCAN program: runs where vcan0 exists (natively, or inside the HIL VM by
+# tests/hil/); here it reports SKIP (exit 77) when the kernel has no CAN or no vcan0.
+add_executable(test_socketcan ${PROJECT_SOURCE_DIR}/tests/hil/test_socketcan.c)
+target_link_libraries(test_socketcan PRIVATE endless_fw_socketcan endless_fw_port)
+endless_target_flags(test_socketcan)
+add_test(NAME port.socketcan.vcan0 COMMAND test_socketcan vcan0)
+set_tests_properties(port.socketcan.vcan0 PROPERTIES LABELS "port;vcan" TIMEOUT 60 SKIP_RETURN_CODE 77)
