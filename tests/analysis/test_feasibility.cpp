@@ -7,7 +7,7 @@
 //   - the fast facet enumeration matches a brute-force one (FullPivLU kernel per subset);
 //   - a wrench box infeasible although its centre is feasible, ICF's rank-5 poses of Z12, a
 //     rank-deficient robot, the paper's Fig. 3 pose, a clearly infeasible wrench;
-//   - Dykstra's fixed-size kernels are bit-identical to the plain loops.
+//   - Dykstra's kernels (AVX, fixed-size, general) are bit-identical to the plain loops.
 // Prints agreement counts and the time per evaluation of each method (docs/feasibility.md).
 #include <glpk.h>
 
@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <random>
 #include <string>
@@ -687,8 +688,8 @@ RefDykstra reference_dykstra(const Pose &p, const Robot &robot, const Wrench &w,
     }
 }
 
-// The fixed-size kernels (8 and 12 cables) and the general one (here 9 and 10 cables) give
-// bit-identical iterates to the plain loops: the same verdict, iteration count and forces on
+// The kernels, AVX (8 and 12 cables, on processors with AVX), portable fixed-size (8 and 12)
+// and general (here 9 and 10 cables), give bit-identical iterates to the plain loops: the same verdict, iteration count and forces on
 // random poses, feasible, infeasible and capped ones (so the speed-up changes no result).
 void kernel_case()
 {
@@ -791,7 +792,12 @@ int main()
     run("rank", rank_case);
     run("hand", hand_cases);
     run("options", options_case);
-    run("kernel", kernel_case);
+    run("kernel", kernel_case); // AVX where the processor has it
+    run("kernel portable", [] {
+        setenv("ENDLESS_DYKSTRA_KERNEL", "portable", 1); // read by the PoseEvaluator constructor
+        kernel_case();
+        unsetenv("ENDLESS_DYKSTRA_KERNEL");
+    });
     run("timing", timing_case);
     std::printf("total %.1f s\n", seconds_since(t0));
     return endless::test::finish();

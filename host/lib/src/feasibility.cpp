@@ -8,6 +8,12 @@
 #include <cmath>
 #include <limits>
 
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <cstdlib>
+#include <immintrin.h>
+#define ENDLESS_DYKSTRA_AVX 1
+#endif
+
 #include "endless/forces.h"
 #include "endless/host/error.hpp"
 
@@ -113,6 +119,8 @@ struct PoseEvaluator::Impl {
     void factor();
     bool run_dykstra(const Wrench &w, int max_iterations, PoseResult &res);
     template <int M> bool dykstra_kernel(const Wrench &w, int max_iterations, PoseResult &res);
+    template <int M> bool run_avx(const Wrench &w, int max_iterations, PoseResult &res);
+    bool use_avx = false;
     double hyperplane_margin(const Wrench &w);
 };
 
@@ -164,6 +172,123 @@ bool reflect(const double (&in)[K][kMax], const double (&gin)[K], int m, int idx
 }
 
 } // namespace
+
+#ifdef ENDLESS_DYKSTRA_AVX
+// Outcome of dykstra_avx.
+enum class AvxEnd { converged, separated, cap };
+
+// The Dykstra iteration of run_dykstra for M = 8 or 12 cables with 256-bit AVX vectors (no
+// FMA: every product is rounded before its sum, as in the portable kernel), for x86-64
+// processors that have AVX (chosen at run time). The same operations in the same order as
+// dykstra_kernel, so the iterates are bit-identical. A: column i = A^T(:, i) in rows 0..5,
+// rows 6 and 7 zero; X: the rows of (A^T A)^-1 A^T; w8: w, then two zeros. On return x
+// holds the last box iterate and *iterations the iterations done.
+template <int M>
+__attribute__((target("avx"))) AvxEnd dykstra_avx(const double (&A)[M][8], const double (&X)[6][kMax],
+                                                  const double *lo, const double *hi,
+                                                  const double *mid, const double *half,
+                                                  const double (&w8)[8], double tolerance,
+                                                  int max_iterations, double (&x)[kMax],
+                                                  int *iterations)
+{
+    constexpr int B = M / 4;
+    static_assert(M % 4 == 0, "blocks of four cables");
+    const __m256d sign = _mm256_set1_pd(-0.0);
+    __m256d xv[B], qv[B], lov[B], hiv[B];
+    for (int b = 0; b < B; b++) {
+        xv[b] = _mm256_loadu_pd(mid + 4 * b);
+        qv[b] = _mm256_setzero_pd();
+        lov[b] = _mm256_loadu_pd(lo + 4 * b);
+        hiv[b] = _mm256_loadu_pd(hi + 4 * b);
+    }
+    const __m256d w0 = _mm256_loadu_pd(w8), w1 = _mm256_loadu_pd(w8 + 4);
+    double change = std::numeric_limits<double>::infinity();
+    *iterations = 0;
+    for (int it = 0;; it++) {
+        alignas(32) double xs[M];
+        for (int b = 0; b < B; b++) {
+            _mm256_store_pd(xs + 4 * b, xv[b]);
+        }
+        // r = A^T x + w, each component summed in the order i = 0..M-1
+        __m256d r0 = w0, r1 = w1;
+        for (int i = 0; i < M; i++) {
+            const __m256d xi = _mm256_set1_pd(xs[i]);
+            r0 = _mm256_add_pd(r0, _mm256_mul_pd(_mm256_loadu_pd(A[i]), xi));
+            r1 = _mm256_add_pd(r1, _mm256_mul_pd(_mm256_loadu_pd(A[i] + 4), xi));
+        }
+        alignas(32) double r[8];
+        _mm256_store_pd(r, r0);
+        _mm256_store_pd(r + 4, r1);
+        double resid = 0.0;
+        for (int a = 0; a < 6; a++) {
+            resid = std::max(resid, std::fabs(r[a]));
+        }
+        if ((change < tolerance && resid <= kResidualTol) || resid == 0.0) {
+            std::copy(xs, xs + M, x);
+            return AvxEnd::converged;
+        }
+        if (it == max_iterations) {
+            std::copy(xs, xs + M, x);
+            return AvxEnd::cap;
+        }
+        *iterations = it + 1;
+        // d = A (A^T A)^-1 r
+        __m256d dv[B];
+        {
+            const __m256d ra = _mm256_set1_pd(r[0]);
+            for (int b = 0; b < B; b++) {
+                dv[b] = _mm256_mul_pd(_mm256_loadu_pd(X[0] + 4 * b), ra);
+            }
+        }
+        for (int a = 1; a < 6; a++) {
+            const __m256d ra = _mm256_set1_pd(r[a]);
+            for (int b = 0; b < B; b++) {
+                dv[b] = _mm256_add_pd(dv[b], _mm256_mul_pd(_mm256_loadu_pd(X[a] + 4 * b), ra));
+            }
+        }
+        if ((it & 7) == 7) { // the separation test of dykstra_kernel, term by term
+            alignas(32) double d[M];
+            for (int b = 0; b < B; b++) {
+                _mm256_store_pd(d + 4 * b, dv[b]);
+            }
+            double off = 0.0, off_abs = 0.0, support = 0.0;
+            for (int i = 0; i < M; i++) {
+                off += d[i] * (mid[i] - xs[i] + d[i]);
+                off_abs += std::fabs(d[i]) * (std::fabs(mid[i] - xs[i]) + std::fabs(d[i]));
+                support += std::fabs(d[i]) * half[i];
+            }
+            if (std::fabs(off) - support > 1e-9 * (support + off_abs)) {
+                std::copy(xs, xs + M, x);
+                return AvxEnd::separated;
+            }
+        }
+        // z = x - d + q; x' = min(max(z, lo), hi) with std::max / std::min's operand order
+        __m256d cv = _mm256_setzero_pd();
+        for (int b = 0; b < B; b++) {
+            const __m256d z = _mm256_add_pd(_mm256_sub_pd(xv[b], dv[b]), qv[b]);
+            const __m256d xn = _mm256_min_pd(hiv[b], _mm256_max_pd(lov[b], z));
+            qv[b] = _mm256_sub_pd(z, xn);
+            cv = _mm256_max_pd(cv, _mm256_andnot_pd(sign, _mm256_sub_pd(xn, xv[b])));
+            xv[b] = xn;
+        }
+        alignas(32) double c4[4];
+        _mm256_store_pd(c4, cv);
+        change = std::max(std::max(c4[0], c4[1]), std::max(c4[2], c4[3]));
+    }
+}
+
+// AVX kernels are used when the processor has AVX, unless ENDLESS_DYKSTRA_KERNEL=portable
+// (the tests compare both with the plain loops).
+bool avx_wanted()
+{
+    const char *k = std::getenv("ENDLESS_DYKSTRA_KERNEL");
+    if (k != nullptr && std::string(k) == "portable") {
+        return false;
+    }
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx");
+}
+#endif
 
 bool PoseEvaluator::Impl::ik(const Eigen::Vector3d &r, const Eigen::Matrix3d &R)
 {
@@ -237,12 +362,45 @@ bool PoseEvaluator::Impl::run_dykstra(const Wrench &w, int max_iterations, PoseR
     }
     // the cable counts of the shipped robots get a kernel whose loops have a compile-time
     // length (fully unrolled and vectorised); any other m takes the general one
+#ifdef ENDLESS_DYKSTRA_AVX
+    if (use_avx && (m == 8 || m == 12)) {
+        return m == 8 ? run_avx<8>(w, max_iterations, res) : run_avx<12>(w, max_iterations, res);
+    }
+#endif
     switch (m) {
     case 8: return dykstra_kernel<8>(w, max_iterations, res);
     case 12: return dykstra_kernel<12>(w, max_iterations, res);
     default: return dykstra_kernel<0>(w, max_iterations, res);
     }
 }
+
+#ifdef ENDLESS_DYKSTRA_AVX
+template <int M>
+bool PoseEvaluator::Impl::run_avx(const Wrench &w, int max_iterations, PoseResult &res)
+{
+    alignas(32) double A[M][8];
+    for (int i = 0; i < M; i++) {
+        for (int a = 0; a < 6; a++) {
+            A[i][a] = data.at[a][i];
+        }
+        A[i][6] = A[i][7] = 0.0;
+    }
+    alignas(32) double w8[8] = {w[0], w[1], w[2], w[3], w[4], w[5], 0.0, 0.0};
+    double fs[kMax];
+    const AvxEnd end = dykstra_avx<M>(A, xt, lo, hi, mid, half, w8, dykstra.tolerance,
+                                      max_iterations, fs, &res.iterations);
+    if (end == AvxEnd::cap) {
+        return false;
+    }
+    res.converged = true;
+    if (end == AvxEnd::separated ||
+        endless_fd_verify_f64(&model, &data, w.data(), fs, kResidualTol, nullptr) != ENDLESS_OK) {
+        return false;
+    }
+    res.forces = Eigen::Map<const Eigen::VectorXd>(fs, M);
+    return true;
+}
+#endif
 
 // The iteration of run_dykstra for M cables (M = 0: m from the model). Every sum is formed
 // in the same order whatever M, so all kernels give bit-identical iterates. r = A^T x + w is
@@ -425,6 +583,9 @@ PoseEvaluator::PoseEvaluator(const Robot &robot, Method method, const DykstraOpt
         throw InputError("robot model rejected by the core");
     }
     s.m = s.model.m;
+#ifdef ENDLESS_DYKSTRA_AVX
+    s.use_avx = avx_wanted();
+#endif
     for (int i = 0; i < s.m; i++) {
         s.lo[i] = s.model.f_min[i];
         s.hi[i] = s.model.f_max[i];
