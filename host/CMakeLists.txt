@@ -16,3 +16,15 @@ add_executable(endless ${ENDLESS_CLI_SOURCES})
 target_link_libraries(endless PRIVATE endless_host)
 endless_target_flags(endless)
 install(TARGETS endless RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# endless monitor / endless plot: the LCM telemetry monitor (host/lib/src/lcm/), only where the
+# generated LCM types exist (ENDLESS_WITH_LCM); without it the CLI says so and exits 1.
+if(TARGET endless_lcmtypes_cpp)
+  add_library(endless_monitor STATIC lib/src/lcm/monitor.cpp lib/src/lcm/telemetry_fields.cpp
+                                     lib/src/lcm/telemetry_plot.cpp)
+  add_library(endless::monitor ALIAS endless_monitor)
+  target_link_libraries(endless_monitor PUBLIC endless_host endless_lcmtypes_cpp)
+  endless_target_flags(endless_monitor)
+  target_link_libraries(endless PRIVATE endless_monitor)
+  target_compile_definitions(endless PRIVATE ENDLESS_HAVE_MONITOR=1)
+endif()

@@ -11,6 +11,9 @@ endif()
 if(TARGET endless_host)
   add_subdirectory(analysis) # needs the host library (ENDLESS_BUILD_HOST)
 endif()
+if(TARGET endless_monitor)
+  add_subdirectory(monitor) # endless monitor / plot: needs LCM (ENDLESS_WITH_LCM)
+endif()
 
 # find_package(endless) from an installed tree works for another CMake project
 add_test(NAME install.find-package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${PROJECT_BINARY_DIR})

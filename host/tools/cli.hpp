@@ -72,6 +72,8 @@ int cmd_workspace(const std::vector<std::string> &argv);
 int cmd_forces(const std::vector<std::string> &argv);
 int cmd_reproduce(const std::vector<std::string> &argv);
 int cmd_interference(const std::vector<std::string> &argv);
+int cmd_monitor(const std::vector<std::string> &argv); // cmd_monitor.cpp
+int cmd_plot(const std::vector<std::string> &argv);    // cmd_plot.cpp
 int cmd_pack(const std::vector<std::string> &argv);    // cmd_pack.cpp
 int cmd_inspect(const std::vector<std::string> &argv); // cmd_pack.cpp
 

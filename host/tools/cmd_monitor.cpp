@@ -1,0 +1,188 @@
+// endless monitor: endless-fw's LCM telemetry live (or from an LCM log), CSV, and the
+// stream check the HIL tests use (docs/telemetry.md).
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "cli.hpp"
+#include "endless/host/error.hpp"
+
+#ifdef ENDLESS_HAVE_MONITOR
+#include <lcm/lcm-cpp.hpp>
+#include <sys/time.h>
+
+#include "endless/host/lcmlog.hpp"
+#include "endless/host/monitor.hpp"
+#endif
+
+namespace endless::cli {
+
+namespace {
+
+const char k_usage[] =
+    "usage: endless monitor [--url URL] [--channel PREFIX] [--log FILE] [--csv FILE]\n"
+    "                       [--check SPEC] [--duration S] [--quiet]\n"
+    "\n"
+    "Subscribes to endless-fw's telemetry (channel PREFIX + TELEMETRY) and events (PREFIX +\n"
+    "EVENT); on a terminal it shows a live view refreshed 4 times a second. With --log it\n"
+    "reads an LCM log file (lcm-logger) instead, using the logger's receive times.\n"
+    "\n"
+    "  --url URL        LCM URL (default: LCM's default, udpm://239.255.76.67:7667?ttl=0)\n"
+    "  --channel PREFIX channel prefix (default ENDLESS_)\n"
+    "  --log FILE       read an LCM log instead of subscribing\n"
+    "  --csv FILE       every telemetry message as a CSV row in FILE, every event in\n"
+    "                   FILE less .csv plus -events.csv (written as .partial, renamed at the end)\n"
+    "  --check SPEC     rate=HZ,duration=S[,min-fraction=0.95][,late-ms=100][,max-missing=0][,wait=10]:\n"
+    "                   watch S seconds from the first telemetry message, print one summary\n"
+    "                   line and exit 1 when too few messages arrived (fewer than\n"
+    "                   min-fraction * HZ * S), more than max-missing were lost (cycle-counter\n"
+    "                   gaps), any was malformed, out of order or received more than late-ms\n"
+    "                   after its utime; live, give up after `wait` s without telemetry\n"
+    "  --duration S     stop after S seconds (live; default: until SIGINT / SIGTERM)\n"
+    "  --quiet          no live view and no summary (the check line is still printed)\n"
+    "  --help           this text\n"
+    "\n"
+    "Exit status: 0 done (check passed), 1 check failed or another failure, 2 bad input.\n";
+
+#ifdef ENDLESS_HAVE_MONITOR
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void on_signal(int) { g_stop = 1; }
+
+int64_t now_utime()
+{
+    struct timeval tv;
+    gettimeofday(&tv, nullptr);
+    return static_cast<int64_t>(tv.tv_sec) * 1000000 + tv.tv_usec;
+}
+
+std::string events_csv_path(const std::string &csv)
+{
+    const std::string stem =
+        (csv.size() > 4 && csv.compare(csv.size() - 4, 4, ".csv") == 0) ? csv.substr(0, csv.size() - 4) : csv;
+    return stem + "-events.csv";
+}
+#endif
+
+} // namespace
+
+int cmd_monitor(const std::vector<std::string> &argv)
+{
+    Args args(argv, {"url", "channel", "log", "csv", "check", "duration"}, {"quiet", "help"});
+    if (args.flag("help")) {
+        std::fputs(k_usage, stdout);
+        return 0;
+    }
+    args.require_positionals(0, "arguments");
+#ifndef ENDLESS_HAVE_MONITOR
+    throw Error("this build has no LCM (configured with ENDLESS_WITH_LCM=OFF)");
+#else
+    const Channels ch = channels_for_prefix(args.get_or("channel", "ENDLESS_"));
+    std::optional<CheckSpec> spec;
+    if (auto c = args.get("check")) {
+        spec = parse_check_spec(*c);
+    }
+    double duration_s = 0;
+    if (auto d = args.get("duration")) {
+        duration_s = parse_number(*d, "--duration");
+        if (!(duration_s > 0)) {
+            throw InputError("--duration: expected a time > 0 s, found " + *d);
+        }
+    }
+    const auto log = args.get("log");
+    if (log && args.get("url")) {
+        throw InputError("--log and --url exclude each other");
+    }
+    const bool quiet = args.flag("quiet");
+    Monitor monitor(ch, spec ? spec->late_ms : 100);
+    if (spec) {
+        monitor.set_window(spec->duration_s);
+    }
+    std::unique_ptr<LcmLogReader> reader;
+    if (log) {
+        reader = std::make_unique<LcmLogReader>(*log); // InputError before any file is written
+    }
+    std::unique_ptr<lcm::LCM> lcm;
+    if (!log) {
+        const std::string url = args.get_or("url", "");
+        // LCM itself prints a line of its own for an unknown provider: refuse those first
+        bool known = url.empty();
+        for (const char *p : {"udpm://", "memq://", "file://", "tcpq://", "mpudpm://"}) {
+            known = known || url.rfind(p, 0) == 0;
+        }
+        if (!known) {
+            throw InputError("--url '" + url + "': unknown LCM provider (udpm://, memq://, file://, tcpq://, mpudpm://)");
+        }
+        lcm = std::make_unique<lcm::LCM>(url);
+        if (!lcm->good()) {
+            throw InputError("--url '" + url + "': LCM cannot open it");
+        }
+        subscribe_monitor(*lcm, monitor);
+    }
+    if (auto csv = args.get("csv")) {
+        monitor.open_csv(*csv, events_csv_path(*csv));
+    }
+
+    if (reader) {
+        LcmLogEvent ev;
+        while (!monitor.done() && reader->next(ev)) {
+            monitor.handle(ev.utime, ev.channel, ev.data.data(), ev.data.size());
+        }
+    } else {
+        std::signal(SIGINT, on_signal);
+        std::signal(SIGTERM, on_signal);
+        const bool view = !quiet && isatty(STDOUT_FILENO) != 0;
+        const int64_t start = now_utime();
+        int64_t next_view = start;
+        while (g_stop == 0 && !monitor.done()) {
+            const int64_t now = now_utime();
+            if (duration_s > 0 && now - start >= static_cast<int64_t>(duration_s * 1e6)) {
+                break;
+            }
+            if (spec && monitor.counts().telemetry == 0 && now - start > static_cast<int64_t>(spec->wait_s * 1e6)) {
+                break;
+            }
+            // a window that ends with the stream (the publisher stopped) ends here too
+            if (spec && monitor.counts().telemetry > 0 &&
+                now - monitor.counts().first_recv_utime > static_cast<int64_t>(spec->duration_s * 1e6) + 500000) {
+                break;
+            }
+            if (view && now >= next_view) {
+                std::fputs(("\x1b[H\x1b[2J" + monitor.live_view(now)).c_str(), stdout);
+                std::fflush(stdout);
+                next_view = now + 250000;
+            }
+            if (lcm->handleTimeout(50) < 0) {
+                throw Error("LCM receive failed");
+            }
+        }
+    }
+    monitor.close_csv();
+
+    const MonitorCounts &c = monitor.counts();
+    if (spec) {
+        const CheckResult r = monitor.check(*spec);
+        std::printf("%s\n", r.line.c_str());
+        for (const auto &p : monitor.problems()) {
+            std::printf("  %s\n", p.c_str());
+        }
+        return r.pass ? 0 : 1;
+    }
+    if (!quiet) {
+        std::printf("%lld telemetry messages, missing %lld in %lld gap(s), malformed %lld, late %lld, "
+                    "out of order %lld, events %lld\n",
+                    static_cast<long long>(c.telemetry), static_cast<long long>(c.missing),
+                    static_cast<long long>(c.gaps), static_cast<long long>(c.malformed),
+                    static_cast<long long>(c.late), static_cast<long long>(c.out_of_order),
+                    static_cast<long long>(c.events));
+        for (const auto &p : monitor.problems()) {
+            std::printf("  %s\n", p.c_str());
+        }
+    }
+    return 0;
+#endif
+}
+
+} // namespace endless::cli
