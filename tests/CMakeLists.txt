@@ -5,6 +5,9 @@ endless_target_flags(endless_test_support)
 add_subdirectory(unit)
 add_subdirectory(host)
 add_subdirectory(bench)
+if(TARGET endless_fw_core)
+  add_subdirectory(firmware) # firmware/core: CMocka tests on a mocked port
+endif()
 if(TARGET endless_fw_port)
   add_subdirectory(port) # firmware/port/linux: unit tests, endless-fw CLI, SocketCAN on vcan
 endif()

@@ -235,6 +235,23 @@ static int orientation_ok(const endless_image_t *img, const double pose[6], int 
     return 1;
 }
 
+/* the nearest pose whose roll/pitch/yaw lie in the set: the measured pose (FK) is off the set
+ * by its estimation error, while a commanded pose must be in it */
+static void clamp_orientation(const endless_image_t *img, double pose[6])
+{
+    const endless_image_orientation_t *o = &img->orientation;
+    for (int a = 0; a < 3; a++) {
+        if (o->full_turn[a])
+            continue;
+        const double lo = o->min_rad[a];
+        const double hi = (o->n[a] <= 1u) ? o->min_rad[a] : o->max_rad[a];
+        if (pose[3 + a] < lo)
+            pose[3 + a] = lo;
+        if (pose[3 + a] > hi)
+            pose[3 + a] = hi;
+    }
+}
+
 static const char *pos_verdict_str(endless_image_pos_t v)
 {
     switch (v) {
@@ -330,6 +347,7 @@ static void check_begin(endless_fw_t *fw)
 static void refuse(endless_fw_t *fw, endless_fw_event_t *bad, uint32_t idx, double t, int cable,
                    double value, double limit, const char *fmt, ...)
 {
+    fw->check.index = idx;
     if (bad == NULL)
         return;
     char why[64];
@@ -965,8 +983,12 @@ static int all_tpdo(const endless_fw_t *fw)
     return 1;
 }
 
-/* FK of the measured lengths into pose_est; 0 on failure (fault raised) */
-static int estimate(endless_fw_t *fw, endless_fw_output_t *out, uint8_t max_iter)
+/* FK of the measured lengths into pose_est, warm-started from the last estimate. strict (the
+ * first estimate after enable, which becomes the hold pose): converged or a residual below a
+ * tenth of the tracking tolerance, else an FK fault. Otherwise the best iterate is kept and its
+ * residual (lengths that no pose has, e.g. a winch that stopped following) is part of the
+ * tracking error. Returns 0 on failure (fault raised). */
+static int estimate(endless_fw_t *fw, endless_fw_output_t *out, uint8_t max_iter, int strict)
 {
     double len[ENDLESS_MAX_CABLES];
     measured_lengths(fw, len);
@@ -977,17 +999,19 @@ static int estimate(endless_fw_t *fw, endless_fw_output_t *out, uint8_t max_iter
     endless_fw_fk_info_t info = {0, 0.0};
     const endless_status_t st = endless_fw_fk(&fw->model, &fw->fk_data, len, pose, &o, &info);
     const double tol = fw->img->control.tracking_tolerance_m;
-    if ((st == ENDLESS_OK || (st == ENDLESS_E_TIMEOUT && info.residual_m <= 0.1 * tol)) && finite6(pose)) {
+    const int usable = (st == ENDLESS_OK || st == ENDLESS_E_TIMEOUT) && finite6(pose) &&
+                       isfinite(info.residual_m);
+    if (usable && (!strict || st == ENDLESS_OK || info.residual_m <= 0.1 * tol)) {
         memcpy(fw->pose_est, pose, sizeof pose);
         fw->est_valid = 1;
+        fw->fk_residual_m = (st == ENDLESS_OK) ? 0.0 : info.residual_m;
         return 1;
     }
-    if (st == ENDLESS_E_NONFINITE || !finite6(pose))
+    if (st == ENDLESS_E_NONFINITE || (usable == 0 && !finite6(pose)))
         fault(fw, out, ENDLESS_FW_EV_NONFINITE, -1, 0.0, 0.0, "forward kinematics: non-finite pose");
     else
         fault(fw, out, ENDLESS_FW_EV_FK, -1, info.residual_m, 0.1 * tol,
-              "forward kinematics did not converge (%s, residual %.3g m)", endless_status_str(st),
-              info.residual_m);
+              "forward kinematics failed (%s, residual %.3g m)", endless_status_str(st), info.residual_m);
     return 0;
 }
 
@@ -1064,9 +1088,9 @@ static int control(endless_fw_t *fw, endless_fw_output_t *out)
     /* tracking: forward kinematics of what the drives report */
     if (!all_tpdo(fw))
         return 1;
-    if (!estimate(fw, out, fw->params.fk.max_iter))
+    if (!estimate(fw, out, fw->params.fk.max_iter, 0))
         return 0;
-    fw->tracking_error_m = pose_distance(fw, fw->pose_cmd, fw->pose_est);
+    fw->tracking_error_m = pose_distance(fw, fw->pose_cmd, fw->pose_est) + fw->fk_residual_m;
     const double tol = fw->img->control.tracking_tolerance_m;
     if (!isfinite(fw->tracking_error_m)) {
         fault(fw, out, ENDLESS_FW_EV_NONFINITE, -1, 0.0, tol, "tracking error not finite");
@@ -1092,7 +1116,10 @@ static void ignored(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd, co
 static void start_plan(endless_fw_t *fw, endless_fw_output_t *out, double t_resume)
 {
     double dist = 0.0;
-    const endless_status_t st = plan_make(fw, fw->traj, fw->pose_est, t_resume, &fw->plan, &dist);
+    double from[6];
+    memcpy(from, fw->pose_est, sizeof from);
+    clamp_orientation(fw->img, from);
+    const endless_status_t st = plan_make(fw, fw->traj, from, t_resume, &fw->plan, &dist);
     if (st != ENDLESS_OK) {
         emit(fw, out, ENDLESS_FW_EV_TRAJ_REFUSED, -1, 0.0, 0.0, "cannot plan the trajectory (%s)",
              endless_status_str(st));
@@ -1216,10 +1243,11 @@ static void enter_ready(endless_fw_t *fw, endless_fw_output_t *out)
             (void)endless_fw_traj_sample(fw->traj, 0.0, seed);
         memcpy(fw->pose_est, seed, sizeof seed);
     }
-    if (!estimate(fw, out, ENDLESS_FW_FK_FIRST_ITER))
+    if (!estimate(fw, out, ENDLESS_FW_FK_FIRST_ITER, 1))
         return;
     memcpy(fw->pose_hold, fw->pose_est, sizeof fw->pose_hold);
-    memcpy(fw->pose_cmd, fw->pose_est, sizeof fw->pose_cmd);
+    clamp_orientation(fw->img, fw->pose_hold);
+    memcpy(fw->pose_cmd, fw->pose_hold, sizeof fw->pose_cmd);
     fw->len_prev_valid = 0;
     fw->time_scale = 1.0;
     set_state(fw, out, ENDLESS_FW_STATE_READY);

@@ -174,7 +174,8 @@ typedef struct {
     double rpy_cmd_rad[3];              /* yaw unwrapped */
     double position_est_m[3];           /* forward kinematics of the measured lengths */
     double rpy_est_rad[3];
-    double tracking_error_m;            /* |p_cmd - p_est| + b_max * angle(R_cmd^T R_est) */
+    double tracking_error_m;            /* |p_cmd - p_est| + b_max * angle(R_cmd^T R_est)
+                                           + the FK residual max_i |l_i(p_est) - l_meas_i| */
     float length_cmd_m[ENDLESS_MAX_CABLES];
     float length_meas_m[ENDLESS_MAX_CABLES];
     float cable_speed_mps[ENDLESS_MAX_CABLES];   /* commanded */
@@ -342,6 +343,7 @@ typedef struct {
     double pose_hold[6];          /* READY / STOPPING hold pose */
     double pose_est[6];           /* FK estimate (warm start) */
     uint8_t est_valid;
+    double fk_residual_m;         /* residual of the last estimate (0 when converged) */
     double len_cmd[ENDLESS_MAX_CABLES];
     double len_prev[ENDLESS_MAX_CABLES];
     uint8_t len_prev_valid;

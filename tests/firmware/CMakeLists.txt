@@ -1,0 +1,17 @@
+# CMocka tests of firmware/core, one file per module, on a mocked port (fwharness: a Z12 image
+# in memory and simulated CiA 402 drives).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+
+add_library(endless_fw_harness STATIC fwharness.c)
+target_include_directories(endless_fw_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(endless_fw_harness PUBLIC endless_fw_core endless_test_support m)
+endless_target_flags(endless_fw_harness)
+
+foreach(name IN ITEMS test_canopen test_winch test_traj test_fk test_step test_safety)
+  add_executable(fw_${name} ${name}.c)
+  target_link_libraries(fw_${name} PRIVATE endless_fw_harness PkgConfig::CMOCKA m)
+  endless_target_flags(fw_${name})
+  add_test(NAME fw.${name} COMMAND fw_${name})
+  set_tests_properties(fw.${name} PROPERTIES LABELS "unit;firmware" TIMEOUT 120)
+endforeach()

@@ -1,0 +1,80 @@
+/* Test harness of the firmware core: a Z12 image filled in memory and simulated CiA 402
+ * drives that answer the step's frames (the "mocked port": the step is pure, so a test feeds
+ * it inputs and looks at its outputs). */
+#ifndef ENDLESS_FW_HARNESS_H
+#define ENDLESS_FW_HARNESS_H
+
+#include <stdint.h>
+
+#include "endless/fw/canopen.h"
+#include "endless/fw/step.h"
+#include "endless/image.h"
+
+#define FWH_MAX_RX 512
+#define FWH_MAP_N 40 /* cells per axis */
+
+typedef struct {
+    uint8_t bus, node;
+    uint8_t nmt;            /* heartbeat state byte */
+    endless_cia402_state_t cia;
+    uint16_t cw, prev_cw;
+    int32_t target_cnt;
+    int32_t pos_cnt;
+    int16_t torque_permille;
+    uint16_t hb_ms;         /* producer time written by SDO */
+    int8_t mode;
+    uint8_t interp_v;
+    int8_t interp_e;
+    uint64_t hb_next_us;
+    /* injected behaviour */
+    uint8_t silent;         /* sends nothing at all (heartbeat lost) */
+    uint8_t frozen;         /* stops following the target */
+    uint8_t ignore_sdo;
+    uint32_t abort_index;   /* abort an SDO write to this index */
+    uint8_t no_enable;      /* ignores the controlword */
+    int sdo_writes;
+    int rpdos;
+} fwh_drive_t;
+
+typedef struct {
+    uint8_t ws_bits[(FWH_MAP_N * FWH_MAP_N * FWH_MAP_N + 7) / 8];
+    uint8_t if_bits[(FWH_MAP_N * FWH_MAP_N * FWH_MAP_N + 7) / 8];
+    endless_image_t img;
+    endless_fw_params_t params;
+    endless_fw_t fw;
+    endless_fw_output_t out;
+    fwh_drive_t drive[ENDLESS_MAX_CABLES];
+    endless_fw_frame_t rx[FWH_MAX_RX];
+    uint32_t n_rx;
+    endless_fw_frame_t inject[16]; /* extra frames for the next step */
+    uint32_t n_inject;
+    uint64_t now_us;
+    uint64_t overruns;
+    /* what the steps produced, summed since fwh_init */
+    int bad_frames;     /* RPDOs with an out-of-range value, or not quick stop in FAULT */
+    int steps;
+} fwh_t;
+
+/* Z12 of the paper (f in [1, 100] N, w = 0), 3 buses of 1 Mbit/s with 4 drives each, 500 Hz,
+ * maps: every cell set over x, y in [-1, 1], z in [0.4, 2.4] (cell 0.05 m), yaw full turn. */
+void fwh_image(fwh_t *h);
+/* fwh_image + params defaults + endless_fw_init + the drives; returns the init status. */
+int fwh_init(fwh_t *h);
+/* One step with commands; drives answer (their frames are the next step's input). */
+void fwh_step(fwh_t *h, uint32_t commands);
+/* Step until the state is reached or max steps pass; returns 1 when reached. */
+int fwh_run_until(fwh_t *h, endless_fw_state_t state, int max_steps);
+/* From init to READY (drives boot, configure, enable). Returns 1 when reached. */
+int fwh_ready(fwh_t *h);
+/* Was event code emitted in the last step? Returns its index or -1. */
+int fwh_event(const fwh_t *h, int code);
+/* Step until event code appears (within max steps); returns its index in h->out or -1. */
+int fwh_wait_event(fwh_t *h, int code, int max_steps);
+/* Count of RPDOs with controlword cw in the last step's output, and of drives covered. */
+int fwh_count_rpdo(const fwh_t *h, uint16_t cw);
+/* Set or clear the map bit of the cell containing p (workspace map). */
+void fwh_map_set(fwh_t *h, const double p[3], int value);
+/* The centre pose used by the tests: (0, 0, 1.2) m, no rotation. */
+extern const double fwh_centre[6];
+
+#endif

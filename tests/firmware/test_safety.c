@@ -1,0 +1,335 @@
+/* The safety monitors of the step: each one triggers its reaction (quick stop to every drive
+ * in the same step, an event naming the cause, state FAULT) and, for the 50 steps after the
+ * fault, no frame carries a non-finite or out-of-limit value (fwharness checks every RPDO of
+ * every step: target in [0, max counts], torque in [-1000, 1000], quick stop and zero
+ * feed-forward in FAULT). */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "fwharness.h"
+
+static fwh_t *ready(void)
+{
+    fwh_t *h = calloc(1, sizeof *h);
+    assert_non_null(h);
+    assert_int_equal(fwh_init(h), ENDLESS_OK);
+    assert_true(fwh_ready(h));
+    for (int s = 0; s < 5; s++)
+        fwh_step(h, 0);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    return h;
+}
+
+static endless_fw_traj_t g_traj;
+static endless_fw_waypoint_t g_wp[4];
+
+static fwh_t *running(void)
+{
+    fwh_t *h = ready();
+    const char csv[] = "0,0,0,1.2,0,0,0\n10,0.3,0,1.2,0,0,0.5\n";
+    assert_int_equal(endless_fw_traj_parse_csv(csv, strlen(csv), g_wp, 4, &g_traj, NULL), ENDLESS_OK);
+    assert_int_equal(endless_fw_set_trajectory(&h->fw, &g_traj), ENDLESS_OK);
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
+    for (int s = 0; s < 500; s++)
+        fwh_step(h, 0);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_RUNNING);
+    return h;
+}
+
+/* the step's output after the cause: the fault event, FAULT, quick stop to all 12 drives */
+static const endless_fw_event_t *expect_fault_n(fwh_t *h, int code, int max_steps, int n_quick_stops)
+{
+    int e = fwh_event(h, code);
+    for (int s = 0; s < max_steps && e < 0; s++) {
+        if (h->fw.state == ENDLESS_FW_STATE_FAULT) {
+            for (uint32_t k = 0; k < h->out.n_events; k++)
+                print_error("unexpected event %d: %s\n", h->out.events[k].code, h->out.events[k].text);
+            fail_msg("FAULT before event %d", code);
+        }
+        fwh_step(h, 0);
+        e = fwh_event(h, code);
+    }
+    if (e < 0)
+        fail_msg("no event %d (state %d)", code, h->fw.state);
+    const endless_fw_event_t *ev = &h->out.events[e];
+    assert_int_equal(ev->severity, ENDLESS_FW_SEV_FAULT);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
+    assert_int_equal(h->out.telemetry.state, ENDLESS_FW_STATE_FAULT);
+    assert_true(strlen(ev->text) > 10);
+    assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_QUICK_STOP), n_quick_stops);
+    assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), 0);
+    return ev;
+}
+
+static const endless_fw_event_t *expect_fault(fwh_t *h, int code, int max_steps)
+{
+    return expect_fault_n(h, code, max_steps, 12);
+}
+
+static void after_fault(fwh_t *h)
+{
+    for (int s = 0; s < 50; s++) {
+        fwh_step(h, 0);
+        assert_int_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
+    }
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
+static void test_forces_infeasible(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    h->img.wrench[2] = -1e5; /* a load no distribution in [1, 100] N holds */
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_FORCES_INFEASIBLE, 2);
+    assert_non_null(strstr(ev->text, "no force distribution"));
+    h->img.wrench[2] = 0.0;
+    after_fault(h);
+}
+
+static void test_nonfinite(void **state)
+{
+    (void)state;
+    fwh_t *h = running();
+    g_wp[1].pose[0] = NAN; /* the trajectory storage goes bad under the loop */
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_NONFINITE, 2);
+    assert_int_equal(ev->state, ENDLESS_FW_STATE_FAULT);
+    after_fault(h);
+}
+
+static void test_outside_maps(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    const double p[3] = {0.0, 0.0, 1.2};
+    fwh_map_set(h, p, 0);
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_OUTSIDE_MAPS, 2);
+    assert_true(ev->value == (double)ENDLESS_IMAGE_POS_NOT_WORKSPACE);
+    assert_non_null(strstr(ev->text, "outside the workspace map"));
+    after_fault(h);
+}
+
+static void test_cable_speed(void **state)
+{
+    (void)state;
+    fwh_t *h = running();
+    h->fw.max_speed_mps[6] = 1e-4;
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_CABLE_SPEED, 2);
+    assert_int_equal(ev->cable, 6);
+    assert_int_equal(ev->bus, 1);
+    assert_int_equal(ev->node, 12);
+    assert_true(ev->value > ev->limit && ev->limit == 1e-4);
+    after_fault(h);
+}
+
+static void test_tracking(void **state)
+{
+    (void)state;
+    fwh_t *h = running();
+    h->drive[2].frozen = 1; /* the winch stops following */
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_TRACKING, 5000);
+    assert_true(ev->value > 0.01 && ev->limit == 0.01);
+    after_fault(h);
+}
+
+static void test_drive_fault(void **state)
+{
+    (void)state;
+    fwh_t *h = running();
+    h->drive[9].cia = ENDLESS_CIA402_FAULT_REACTION_ACTIVE;
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_DRIVE_FAULT, 3);
+    assert_int_equal(ev->cable, 9);
+    assert_true(ev->value == (double)endless_cia402_statusword_of(ENDLESS_CIA402_FAULT_REACTION_ACTIVE));
+    after_fault(h);
+}
+
+static void test_drive_left_enabled(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    h->drive[1].cia = ENDLESS_CIA402_SWITCH_ON_DISABLED;
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_DRIVE_STATE, 3);
+    assert_int_equal(ev->cable, 1);
+    after_fault(h);
+}
+
+static void test_emcy(void **state)
+{
+    (void)state;
+    fwh_t *h = running();
+    endless_canopen_emcy_t e = {0x2310, 0x03, {0, 0, 0, 0, 0}}; /* over-current */
+    h->inject[0].bus = 2;
+    endless_canopen_encode_emcy(h->img.winch[8].node, &e, &h->inject[0].frame);
+    h->n_inject = 1;
+    fwh_step(h, 0);
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_EMCY, 0);
+    assert_int_equal(ev->cable, 8);
+    assert_true(ev->value == (double)0x2310);
+    assert_non_null(strstr(ev->text, "0x2310"));
+    after_fault(h);
+}
+
+static void test_emcy_cleared_is_not_a_fault(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    endless_canopen_emcy_t e = {0x0000, 0x00, {0, 0, 0, 0, 0}};
+    h->inject[0].bus = 0;
+    endless_canopen_encode_emcy(h->img.winch[0].node, &e, &h->inject[0].frame);
+    h->n_inject = 1;
+    fwh_step(h, 0);
+    assert_true(fwh_event(h, ENDLESS_FW_EV_EMCY_CLEARED) >= 0);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    free(h);
+}
+
+static void test_heartbeat_timeout(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    /* the drive stops everything; its last heartbeat went out at hb_next - 50 ms */
+    h->drive[11].silent = 1;
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_HEARTBEAT_TIMEOUT, 200);
+    assert_int_equal(ev->cable, 11);
+    assert_true(ev->limit == 100.0);
+    /* detected within its configured time: in the first step more than the timeout after the
+     * step that received the last heartbeat */
+    const uint64_t last_hb = h->fw.drive[11].hb_last_us;
+    const uint64_t detected = h->now_us - h->fw.period_us;
+    assert_true(detected - last_hb > 100000u);
+    assert_true(detected - last_hb <= 100000u + h->fw.period_us);
+    after_fault(h);
+}
+
+static void test_heartbeat_in_time_is_fine(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    for (int s = 0; s < 1000; s++) /* 2 s of 50 ms heartbeats */
+        fwh_step(h, 0);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    free(h);
+}
+
+static void error_frame(fwh_t *h, uint8_t bus, uint32_t cls)
+{
+    h->inject[h->n_inject].bus = bus;
+    memset(&h->inject[h->n_inject].frame, 0, sizeof h->inject[0].frame);
+    h->inject[h->n_inject].frame.id = cls;
+    h->inject[h->n_inject].frame.flags = ENDLESS_CAN_FLAG_ERR;
+    h->inject[h->n_inject].frame.len = 8;
+    h->n_inject++;
+}
+
+static void test_bus_off(void **state)
+{
+    (void)state;
+    fwh_t *h = running();
+    error_frame(h, 1, ENDLESS_CAN_ERR_BUSOFF);
+    fwh_step(h, 0);
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_BUS_OFF, 0);
+    assert_int_equal(ev->bus, 1);
+    assert_non_null(strstr(ev->text, "can1"));
+    after_fault(h);
+}
+
+static void test_error_storm(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    /* 10 error frames within the 1 s window are tolerated ... */
+    for (int k = 0; k < 10; k++) {
+        error_frame(h, 2, ENDLESS_CAN_ERR_PROT);
+        fwh_step(h, 0);
+    }
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->out.telemetry.can_error_frames, 10);
+    /* ... the 11th is a storm */
+    error_frame(h, 2, ENDLESS_CAN_ERR_PROT);
+    fwh_step(h, 0);
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_ERROR_FRAMES, 0);
+    assert_int_equal(ev->bus, 2);
+    assert_true(ev->value == 11.0 && ev->limit == 10.0);
+    after_fault(h);
+
+    /* spread over more than the window: no storm */
+    h = ready();
+    for (int k = 0; k < 30; k++) {
+        error_frame(h, 0, ENDLESS_CAN_ERR_PROT);
+        for (int s = 0; s < 60; s++) /* 120 ms apart: at most 9 per second */
+            fwh_step(h, 0);
+    }
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    free(h);
+}
+
+static void test_overruns(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    /* an overrun now and then (one per 300 cycles) is tolerated */
+    for (int k = 0; k < 10; k++) {
+        h->overruns++;
+        for (int s = 0; s < 300; s++)
+            fwh_step(h, 0);
+    }
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->out.telemetry.overruns, 10);
+    /* five within a second (500 cycles) are not: one more than a second after the last ... */
+    for (int s = 0; s < 600; s++)
+        fwh_step(h, 0);
+    for (int k = 0; k < 4; k++) {
+        h->overruns++;
+        fwh_step(h, 0);
+        fwh_step(h, 0);
+    }
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    h->overruns++;
+    fwh_step(h, 0);
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_OVERRUNS, 0);
+    assert_true(ev->limit == 5.0);
+    after_fault(h);
+}
+
+static void test_rpdo_gate(void **state)
+{
+    (void)state;
+    fwh_t *h = running();
+    /* a length the gate must refuse (the winch range shrinks under the running loop) */
+    h->fw.drive[4].winch.max_length_m = 0.5;
+    const endless_fw_event_t *ev = expect_fault_n(h, ENDLESS_FW_EV_RPDO_REFUSED, 2, 11);
+    assert_int_equal(ev->cable, 4);
+    /* the other drives got their quick stop in the same step; drive 4's last target is now out
+     * of its range too, so it gets nothing rather than a refused value */
+    after_fault(h);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_forces_infeasible),
+        cmocka_unit_test(test_nonfinite),
+        cmocka_unit_test(test_outside_maps),
+        cmocka_unit_test(test_cable_speed),
+        cmocka_unit_test(test_tracking),
+        cmocka_unit_test(test_drive_fault),
+        cmocka_unit_test(test_drive_left_enabled),
+        cmocka_unit_test(test_emcy),
+        cmocka_unit_test(test_emcy_cleared_is_not_a_fault),
+        cmocka_unit_test(test_heartbeat_timeout),
+        cmocka_unit_test(test_heartbeat_in_time_is_fine),
+        cmocka_unit_test(test_bus_off),
+        cmocka_unit_test(test_error_storm),
+        cmocka_unit_test(test_overruns),
+        cmocka_unit_test(test_rpdo_gate),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,470 @@
+/* step.h: start-up (NMT, SDO), the CiA 402 enable sequence, trajectories with the pre-check
+ * and the approach, stop and quit, fault reset and resume, the bus budget. The drives are
+ * simulated (fwharness.c); every output frame of every step is checked for range. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "fwharness.h"
+
+#define PI 3.14159265358979323846
+
+static fwh_t *h_new(void)
+{
+    fwh_t *h = calloc(1, sizeof *h);
+    assert_non_null(h);
+    assert_int_equal(fwh_init(h), ENDLESS_OK);
+    return h;
+}
+
+static void test_bus_budget(void **state)
+{
+    (void)state;
+    fwh_t *h = calloc(1, sizeof *h);
+    fwh_image(h);
+    endless_fw_bus_budget_t b;
+    /* 4 drives per bus at 500 Hz: (4 * 2 * 135 + 55) * 500 + 4 * 65 * 20 (heartbeat 50 ms) */
+    assert_int_equal(endless_fw_bus_budget(&h->img, 500.0, 50, 0, &b), ENDLESS_OK);
+    assert_int_equal(b.n_buses, 3);
+    for (int k = 0; k < 3; k++) {
+        assert_int_equal(b.drives[k], 4);
+        assert_true(fabs(b.bits_per_s[k] - (1135.0 * 500.0 + 4.0 * 65.0 * 20.0)) < 1e-6);
+    }
+    /* twelve drives on one bus at 1 kHz: 330 %, refused */
+    for (int i = 0; i < 12; i++)
+        h->img.winch[i].bus = 0;
+    for (int i = 0; i < 12; i++)
+        h->img.winch[i].node = (uint8_t)(1 + i);
+    assert_int_equal(endless_fw_bus_budget(&h->img, 1000.0, 50, 0, &b), ENDLESS_E_BUS);
+    assert_int_equal(b.worst_bus, 0);
+    assert_true(fabs(b.load[0] - (3295.0 * 1000.0 + 12.0 * 65.0 * 20.0) / 1e6) < 1e-9);
+    h->img.control.rate_hz = 1000.0;
+    endless_fw_event_t why;
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, NULL, &why), ENDLESS_E_BUS);
+    assert_non_null(strstr(why.text, "bus 0 (can0)"));
+    /* CAN FD at 5 Mbit/s data phase carries it */
+    h->img.buses[0].fd = 1;
+    assert_int_equal(endless_fw_bus_budget(&h->img, 1000.0, 50, 5000000, &b), ENDLESS_E_BUS);
+    assert_true(b.load[0] > 1.0); /* arbitration at 1 Mbit/s still dominates: 12 * 2 * 56.6 us */
+    assert_int_equal(endless_fw_bus_budget(&h->img, 250.0, 50, 5000000, &b), ENDLESS_OK);
+    free(h);
+}
+
+static void test_startup_sequence(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_INIT);
+    fwh_step(h, 0);
+    /* NMT reset communication to all nodes of every bus */
+    assert_int_equal(h->out.n_tx, 3);
+    for (uint32_t k = 0; k < 3; k++) {
+        assert_int_equal(h->out.tx[k].bus, k);
+        assert_int_equal(h->out.tx[k].frame.id, 0);
+        assert_int_equal(h->out.tx[k].frame.data[0], 0x82);
+        assert_int_equal(h->out.tx[k].frame.data[1], 0);
+    }
+    fwh_step(h, 0); /* boot-ups arrive: PREOP, first SDO write to every drive */
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_PREOP);
+    assert_true(fwh_event(h, ENDLESS_FW_EV_DRIVE_SEEN) >= 0);
+    int sdo = 0;
+    for (uint32_t k = 0; k < h->out.n_tx; k++)
+        if ((h->out.tx[k].frame.id & 0x780u) == 0x600u) {
+            sdo++;
+            const uint8_t want[8] = {0x2F, 0x60, 0x60, 0x00, 0x08, 0, 0, 0};
+            assert_memory_equal(h->out.tx[k].frame.data, want, 8);
+        }
+    assert_int_equal(sdo, 12);
+    assert_true(fwh_ready(h));
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(h->drive[i].mode, 8);
+        assert_int_equal(h->drive[i].hb_ms, 50); /* heartbeat_timeout_ms 100 / 2 */
+        assert_int_equal(h->drive[i].interp_v, 2); /* 2 ms = 2 * 10^-3 s */
+        assert_int_equal(h->drive[i].interp_e, -3);
+        assert_int_equal(h->drive[i].sdo_writes, 4);
+        assert_int_equal(h->drive[i].nmt, ENDLESS_CANOPEN_HB_OPERATIONAL);
+        assert_int_equal(h->drive[i].cia, ENDLESS_CIA402_OPERATION_ENABLED);
+    }
+    /* holding: RPDOs (enable operation) then SYNC on every bus, in that order */
+    fwh_step(h, 0);
+    assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), 12);
+    int sync_seen[3] = {0, 0, 0};
+    for (uint32_t k = 0; k < h->out.n_tx; k++) {
+        const uint8_t b = h->out.tx[k].bus;
+        if (h->out.tx[k].frame.id == 0x080)
+            sync_seen[b]++;
+        else
+            assert_int_equal(sync_seen[b], 0);
+    }
+    assert_true(sync_seen[0] == 1 && sync_seen[1] == 1 && sync_seen[2] == 1);
+    /* the hold pose is the pose of the measured lengths */
+    const endless_fw_telemetry_t *t = &h->out.telemetry;
+    assert_true(fabs(t->position_est_m[2] - 1.2) < 1e-5 && fabs(t->position_est_m[0]) < 1e-5);
+    assert_true(t->tracking_error_m < 1e-4);
+    assert_int_equal(t->n_cables, 12);
+    assert_int_equal(t->state, ENDLESS_FW_STATE_READY);
+    assert_true(t->force_n[0] >= 1.0f && t->force_n[0] <= 100.0f);
+    assert_int_equal(t->statusword[0] & 0x6F, 0x27);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
+/* the controlwords one drive receives on the way to operation enabled */
+static void test_enable_sequence(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    uint16_t seen[8];
+    int n = 0;
+    uint16_t last = 0xFFFF;
+    for (int s = 0; s < 500 && h->fw.state != ENDLESS_FW_STATE_READY; s++) {
+        fwh_step(h, 0);
+        for (uint32_t k = 0; k < h->out.n_tx; k++) {
+            endless_canopen_rpdo1_t v;
+            uint8_t node = 0;
+            if (h->out.tx[k].bus == 0 &&
+                endless_canopen_decode_rpdo1(&h->out.tx[k].frame, &node, &v) == ENDLESS_OK && node == 10 &&
+                v.controlword != last && n < 8) {
+                seen[n++] = v.controlword;
+                last = v.controlword;
+                /* the target during enabling is the drive's own position: no jump */
+                assert_int_equal(v.target_pos_cnt, h->drive[0].pos_cnt);
+                assert_int_equal(v.torque_offset_permille, 0);
+            }
+        }
+    }
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(n, 3);
+    assert_int_equal(seen[0], ENDLESS_CIA402_CW_SHUTDOWN);
+    assert_int_equal(seen[1], ENDLESS_CIA402_CW_SWITCH_ON);
+    assert_int_equal(seen[2], ENDLESS_CIA402_CW_ENABLE_OPERATION);
+    free(h);
+}
+
+/* a drive that starts in FAULT gets a fault reset (rising edge of bit 7), then the sequence;
+ * one in QUICK STOP ACTIVE gets disable voltage first */
+static void test_enable_from_fault_and_quick_stop(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    h->drive[0].cia = ENDLESS_CIA402_FAULT;
+    h->drive[1].cia = ENDLESS_CIA402_QUICK_STOP_ACTIVE;
+    uint16_t seen0[8], seen1[8];
+    int n0 = 0, n1 = 0;
+    for (int s = 0; s < 500 && h->fw.state != ENDLESS_FW_STATE_READY; s++) {
+        fwh_step(h, 0);
+        for (uint32_t k = 0; k < h->out.n_tx; k++) {
+            endless_canopen_rpdo1_t v;
+            uint8_t node = 0;
+            if (h->out.tx[k].bus != 0 || endless_canopen_decode_rpdo1(&h->out.tx[k].frame, &node, &v) != ENDLESS_OK)
+                continue;
+            if (node == 10 && (n0 == 0 || seen0[n0 - 1] != v.controlword) && n0 < 8)
+                seen0[n0++] = v.controlword;
+            if (node == 11 && (n1 == 0 || seen1[n1 - 1] != v.controlword) && n1 < 8)
+                seen1[n1++] = v.controlword;
+        }
+    }
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(n0, 4);
+    assert_int_equal(seen0[0], ENDLESS_CIA402_CW_FAULT_RESET);
+    assert_int_equal(seen0[1], ENDLESS_CIA402_CW_SHUTDOWN);
+    assert_int_equal(seen0[3], ENDLESS_CIA402_CW_ENABLE_OPERATION);
+    assert_int_equal(n1, 4);
+    assert_int_equal(seen1[0], ENDLESS_CIA402_CW_DISABLE_VOLTAGE);
+    assert_int_equal(seen1[1], ENDLESS_CIA402_CW_SHUTDOWN);
+    free(h);
+}
+
+/* a drive that never enables: enable timeout fault naming it */
+static void test_enable_timeout(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    h->drive[5].no_enable = 1;
+    const int e = fwh_wait_event(h, ENDLESS_FW_EV_ENABLE_TIMEOUT, 2000);
+    assert_true(e >= 0);
+    assert_int_equal(h->out.events[e].cable, 5);
+    assert_int_equal(h->out.events[e].node, h->img.winch[5].node);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
+    free(h);
+}
+
+static void test_sdo_abort_and_silence(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    h->drive[2].abort_index = 0x60C2;
+    int e = fwh_wait_event(h, ENDLESS_FW_EV_SDO, 200);
+    assert_true(e >= 0);
+    assert_int_equal(h->out.events[e].cable, 2);
+    assert_true(h->out.events[e].value == (double)ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE);
+    assert_true(h->out.events[e].limit == (double)0x60C2);
+    assert_non_null(strstr(h->out.events[e].text, "0x60C2"));
+    free(h);
+
+    h = h_new();
+    h->drive[7].ignore_sdo = 1;
+    e = fwh_wait_event(h, ENDLESS_FW_EV_SDO, 500);
+    assert_true(e >= 0);
+    assert_int_equal(h->out.events[e].cable, 7);
+    assert_true(h->out.events[e].value == 0.0); /* no answer */
+    /* one retry: two requests in all */
+    free(h);
+
+    h = h_new();
+    h->drive[4].silent = 1;
+    e = fwh_wait_event(h, ENDLESS_FW_EV_BOOT_TIMEOUT, 5000);
+    assert_true(e >= 0);
+    assert_int_equal(h->out.events[e].cable, 4);
+    free(h);
+}
+
+static int run_to_done(fwh_t *h, int max_steps)
+{
+    for (int s = 0; s < max_steps; s++) {
+        fwh_step(h, 0);
+        if (fwh_event(h, ENDLESS_FW_EV_TRAJ_DONE) >= 0)
+            return 1;
+        if (h->fw.state == ENDLESS_FW_STATE_FAULT)
+            return 0;
+    }
+    return 0;
+}
+
+static void test_yaw_turn(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    endless_fw_traj_t t;
+    assert_int_equal(endless_fw_traj_yaw_turn(fwh_centre, 10.0, 1.0, &t), ENDLESS_OK);
+    assert_int_equal(endless_fw_set_trajectory(&h->fw, &t), ENDLESS_OK);
+    assert_true(fwh_ready(h));
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_int_equal(fwh_event(h, ENDLESS_FW_EV_APPROACH), -1); /* at the first sample already */
+    const int e = fwh_wait_event(h, ENDLESS_FW_EV_TRAJ_ACCEPTED, 100);
+    assert_true(e >= 0);
+    assert_true(h->out.events[e].value == 5001.0); /* 10 s at 2 ms, both ends */
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_RUNNING);
+    assert_true(run_to_done(h, 6000));
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    const endless_fw_telemetry_t *tl = &h->out.telemetry;
+    assert_true(fabs(tl->rpy_cmd_rad[2] - 2.0 * PI) < 1e-9);
+    /* the estimate followed the turn (unwrapped) within one cycle of lag */
+    assert_true(fabs(tl->rpy_est_rad[2] - 2.0 * PI) < 1e-3);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
+static void test_approach_prepended(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    const double p[6] = {0.1, 0.0, 1.2, 0.0, 0.0, 0.0};
+    endless_fw_traj_t t;
+    endless_fw_traj_hold(p, 0.5, &t);
+    endless_fw_set_trajectory(&h->fw, &t);
+    assert_true(fwh_ready(h));
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    const int e = fwh_event(h, ENDLESS_FW_EV_APPROACH);
+    assert_true(e >= 0);
+    assert_true(fabs(h->out.events[e].value - 0.1) < 1e-4);
+    assert_true(run_to_done(h, 5000));
+    assert_true(fabs(h->out.telemetry.position_cmd_m[0] - 0.1) < 1e-12);
+    assert_true(fabs(h->out.telemetry.position_est_m[0] - 0.1) < 1e-4);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
+static const char leaving[] = "t,x,y,z,roll,pitch,yaw\n"
+                              "0, 0, 0, 1.2, 0, 0, 0\n"
+                              "10, 1.5, 0, 1.2, 0, 0, 0\n";
+
+static void test_precheck_refuses(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    endless_fw_waypoint_t wp[4];
+    endless_fw_traj_t t;
+    assert_int_equal(endless_fw_traj_parse_csv(leaving, strlen(leaving), wp, 4, &t, NULL), ENDLESS_OK);
+    /* the first sample whose position leaves the map grid (x > 0.95 m) */
+    uint32_t first = 0;
+    for (uint32_t k = 0;; k++) {
+        double q[6];
+        endless_fw_traj_sample(&t, (double)k * 0.002, q);
+        if (q[0] > 0.95) {
+            first = k;
+            break;
+        }
+    }
+    endless_fw_event_t bad;
+    uint32_t n = 0;
+    assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
+    if (n != first)
+        print_error("refused: %s\n", bad.text);
+    assert_int_equal(n, first);
+    char want[32];
+    snprintf(want, sizeof want, "sample %u at", (unsigned)first);
+    assert_non_null(strstr(bad.text, want));
+    assert_non_null(strstr(bad.text, "outside the map grid"));
+    assert_true(fabs(bad.value - first * 0.002) < 1e-9);
+
+    /* the same through START: refused before motion, still READY, nothing moved */
+    endless_fw_set_trajectory(&h->fw, &t);
+    assert_true(fwh_ready(h));
+    const int32_t before = h->drive[0].pos_cnt;
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    const int e = fwh_wait_event(h, ENDLESS_FW_EV_TRAJ_REFUSED, 100);
+    assert_true(e >= 0);
+    assert_non_null(strstr(h->out.events[e].text, want));
+    assert_int_equal(h->out.events[e].severity, ENDLESS_FW_SEV_WARNING);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    for (int s = 0; s < 10; s++)
+        fwh_step(h, 0);
+    assert_int_equal(h->drive[0].pos_cnt, before);
+
+    /* a hole in the workspace map on the way */
+    const double hole[3] = {0.5, 0.0, 1.2};
+    fwh_map_set(h, hole, 0);
+    const char inside[] = "0,0,0,1.2,0,0,0\n10,0.8,0,1.2,0,0,0\n";
+    assert_int_equal(endless_fw_traj_parse_csv(inside, strlen(inside), wp, 4, &t, NULL), ENDLESS_OK);
+    assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
+    assert_non_null(strstr(bad.text, "outside the workspace map"));
+    fwh_map_set(h, hole, 1);
+    assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_OK);
+    assert_int_equal(n, 5001);
+
+    /* roll outside the orientation set (roll is fixed at 0 in the maps) */
+    const char rolled[] = "0,0,0,1.2,0,0,0\n10,0,0,1.2,0.1,0,0\n";
+    endless_fw_traj_parse_csv(rolled, strlen(rolled), wp, 4, &t, NULL);
+    assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
+    assert_non_null(strstr(bad.text, "roll"));
+    assert_int_equal(n, 1); /* sample 0 has roll 0; sample 1 already leaves the set */
+
+    /* too fast for the cable speed limit (0.5 m/s): 1 m in 1 s */
+    const char fast[] = "0,0,0,1.2,0,0,0\n1,0,0,2.2,0,0,0\n";
+    endless_fw_traj_parse_csv(fast, strlen(fast), wp, 4, &t, NULL);
+    assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
+    assert_non_null(strstr(bad.text, "speed"));
+    assert_true(bad.cable >= 0);
+    assert_true(bad.limit == 0.5);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
+static void test_stop_and_quit(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    endless_fw_traj_t t;
+    endless_fw_traj_yaw_turn(fwh_centre, 10.0, 1.0, &t);
+    endless_fw_set_trajectory(&h->fw, &t);
+    assert_true(fwh_ready(h));
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
+    for (int s = 0; s < 1000; s++)
+        fwh_step(h, 0);
+    assert_int_equal(endless_fw_set_trajectory(&h->fw, NULL), ENDLESS_E_STATE);
+    fwh_step(h, ENDLESS_FW_CMD_STOP);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_STOPPING);
+    const double yaw_at_stop = h->out.telemetry.rpy_cmd_rad[2];
+    /* slows down within stop_time_s (0.5 s = 250 cycles), then holds in READY */
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_READY, 300));
+    const double yaw_held = h->out.telemetry.rpy_cmd_rad[2];
+    assert_true(yaw_held > yaw_at_stop && yaw_held - yaw_at_stop < 0.5);
+    for (int s = 0; s < 10; s++)
+        fwh_step(h, 0);
+    assert_true(h->out.telemetry.rpy_cmd_rad[2] == yaw_held);
+    fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_STOPPING);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_STOPPED, 50));
+    /* the drives were shut down and put into pre-operational */
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(h->drive[i].cia, ENDLESS_CIA402_READY_TO_SWITCH_ON);
+        assert_int_equal(h->drive[i].nmt, ENDLESS_CANOPEN_HB_PREOP);
+    }
+    assert_int_equal(h->out.done, 1);
+    fwh_step(h, 0);
+    assert_int_equal(h->out.n_tx, 0);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
+/* a fault mid-trajectory, fault reset, re-enable, and the trajectory resumes where it stopped
+ * after a checked approach, to its end */
+static void test_fault_reset_resume(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    endless_fw_traj_t t;
+    endless_fw_traj_yaw_turn(fwh_centre, 10.0, 1.0, &t);
+    endless_fw_set_trajectory(&h->fw, &t);
+    assert_true(fwh_ready(h));
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
+    for (int s = 0; s < 2000; s++)
+        fwh_step(h, 0);
+    /* the drive of cable 3 reports a fault */
+    h->drive[3].cia = ENDLESS_CIA402_FAULT;
+    fwh_step(h, 0);
+    fwh_step(h, 0);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
+    const double t_fault = h->fw.resume_t_s;
+    assert_true(t_fault > 3.0 && t_fault < 5.0);
+    for (int s = 0; s < 20; s++)
+        fwh_step(h, 0);
+    assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_QUICK_STOP), 12);
+    fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
+    assert_true(fwh_event(h, ENDLESS_FW_EV_FAULT_RESET) >= 0);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_ENABLING);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 500));
+    assert_true(h->fw.plan.t_resume_s == t_fault);
+    assert_true(run_to_done(h, 8000));
+    assert_true(fabs(h->out.telemetry.rpy_cmd_rad[2] - 2.0 * PI) < 1e-9);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
+static void test_commands_ignored(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_event(h, ENDLESS_FW_EV_COMMAND_IGNORED) >= 0);
+    assert_true(fwh_ready(h));
+    fwh_step(h, ENDLESS_FW_CMD_START); /* no trajectory */
+    const int e = fwh_event(h, ENDLESS_FW_EV_COMMAND_IGNORED);
+    assert_true(e >= 0);
+    assert_non_null(strstr(h->out.events[e].text, "no trajectory"));
+    fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
+    assert_true(fwh_event(h, ENDLESS_FW_EV_COMMAND_IGNORED) >= 0);
+    /* time going backwards is refused, nothing sent */
+    endless_fw_input_t in = {h->now_us - 5000, NULL, 0, 0, 0};
+    assert_int_equal(endless_fw_step(&h->fw, &in, &h->out), ENDLESS_E_ARG);
+    free(h);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_bus_budget),
+        cmocka_unit_test(test_startup_sequence),
+        cmocka_unit_test(test_enable_sequence),
+        cmocka_unit_test(test_enable_from_fault_and_quick_stop),
+        cmocka_unit_test(test_enable_timeout),
+        cmocka_unit_test(test_sdo_abort_and_silence),
+        cmocka_unit_test(test_yaw_turn),
+        cmocka_unit_test(test_approach_prepended),
+        cmocka_unit_test(test_precheck_refuses),
+        cmocka_unit_test(test_stop_and_quit),
+        cmocka_unit_test(test_fault_reset_resume),
+        cmocka_unit_test(test_commands_ignored),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

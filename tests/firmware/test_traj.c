@@ -1,0 +1,156 @@
+/* traj.h: hold, yaw turn, approach, CSV parsing (errors name line and column) and sampling. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "endless/fw/traj.h"
+
+#define PI 3.14159265358979323846
+
+static void test_hold_and_turn(void **state)
+{
+    (void)state;
+    const double p[6] = {0.1, -0.2, 1.2, 0.0, 0.0, 0.5};
+    endless_fw_traj_t t;
+    assert_int_equal(endless_fw_traj_hold(p, 2.0, &t), ENDLESS_OK);
+    double q[6];
+    assert_int_equal(endless_fw_traj_sample(&t, 1.0, q), ENDLESS_OK);
+    assert_memory_equal(p, q, sizeof q);
+    assert_int_equal(endless_fw_traj_yaw_turn(p, 10.0, 1.0, &t), ENDLESS_OK);
+    assert_int_equal(endless_fw_traj_sample(&t, 0.0, q), ENDLESS_OK);
+    assert_true(fabs(q[5] - 0.5) < 1e-12);
+    assert_int_equal(endless_fw_traj_sample(&t, 5.0, q), ENDLESS_OK);
+    assert_true(fabs(q[5] - (0.5 + PI)) < 1e-12); /* the quintic is symmetric */
+    assert_int_equal(endless_fw_traj_sample(&t, 10.0, q), ENDLESS_OK);
+    assert_true(fabs(q[5] - (0.5 + 2.0 * PI)) < 1e-12);
+    assert_int_equal(endless_fw_traj_sample(&t, 99.0, q), ENDLESS_OK); /* clamped */
+    assert_true(fabs(q[5] - (0.5 + 2.0 * PI)) < 1e-12);
+    assert_true(q[0] == 0.1 && q[1] == -0.2 && q[2] == 1.2);
+    assert_int_equal(endless_fw_traj_sample(&t, NAN, q), ENDLESS_E_NONFINITE);
+    assert_int_equal(endless_fw_traj_yaw_turn(p, 0.0, 1.0, &t), ENDLESS_E_RANGE);
+    assert_int_equal(endless_fw_traj_yaw_turn(p, 1.0, 0.0, &t), ENDLESS_E_RANGE);
+    const double bad[6] = {0, 0, NAN, 0, 0, 0};
+    assert_int_equal(endless_fw_traj_hold(bad, 1.0, &t), ENDLESS_E_NONFINITE);
+}
+
+static void test_approach(void **state)
+{
+    (void)state;
+    const double a[6] = {0, 0, 1, 0, 0, 0};
+    const double b[6] = {0.3, 0.4, 1, 0, 0, 0.1};
+    endless_fw_approach_t ap;
+    assert_int_equal(endless_fw_approach_make(a, b, 0.1, 0.2, 0.0, &ap), ENDLESS_OK);
+    /* 0.5 m at 0.1 m/s mean 5 s, peak of the quintic 15/8 of the mean: 9.375 s */
+    assert_true(fabs(ap.duration_s - 5.0 * 15.0 / 8.0) < 1e-12);
+    double q[6];
+    assert_int_equal(endless_fw_approach_sample(&ap, ap.duration_s / 2.0, q), ENDLESS_OK);
+    assert_true(fabs(q[0] - 0.15) < 1e-12 && fabs(q[5] - 0.05) < 1e-12);
+    /* the peak speed is the limit: finite difference at the middle */
+    double q2[6];
+    const double h = 1e-4;
+    endless_fw_approach_sample(&ap, ap.duration_s / 2.0 + h, q2);
+    const double v = hypot(q2[0] - q[0], q2[1] - q[1]) / h;
+    assert_true(fabs(v - 0.1) < 1e-4);
+    assert_int_equal(endless_fw_approach_make(a, b, 0.0, 0.2, 0.0, &ap), ENDLESS_E_RANGE);
+}
+
+static const char good[] =
+    "# a comment\n"
+    "t,x,y,z,roll,pitch,yaw\n"
+    "\n"
+    "1.0, 0, 0, 1.2, 0, 0, 0\n"
+    "2.0, 0.1, 0, 1.2, 0, 0, 0.5\r\n"
+    "  4.0,0.1,0.1,1.3,0.01,-0.01,1.0\n";
+
+static void test_csv_good(void **state)
+{
+    (void)state;
+    endless_fw_waypoint_t wp[8];
+    endless_fw_traj_t t;
+    endless_fw_csv_error_t err;
+    assert_int_equal(endless_fw_traj_parse_csv(good, strlen(good), wp, 8, &t, &err), ENDLESS_OK);
+    assert_int_equal(t.kind, ENDLESS_FW_TRAJ_CSV);
+    assert_int_equal(t.n_wp, 3);
+    assert_true(t.duration_s == 3.0);
+    assert_true(wp[0].t_s == 0.0 && wp[1].t_s == 1.0 && wp[2].t_s == 3.0);
+    double q[6];
+    /* through the waypoints */
+    assert_int_equal(endless_fw_traj_sample(&t, 1.0, q), ENDLESS_OK);
+    assert_true(fabs(q[0] - 0.1) < 1e-12 && fabs(q[5] - 0.5) < 1e-12);
+    assert_int_equal(endless_fw_traj_sample(&t, 3.0, q), ENDLESS_OK);
+    assert_true(fabs(q[2] - 1.3) < 1e-12 && fabs(q[3] - 0.01) < 1e-12);
+    /* zero speed at the ends, continuous speed at an inner waypoint */
+    double a[6], b[6];
+    const double h = 1e-6;
+    endless_fw_traj_sample(&t, 0.0, a);
+    endless_fw_traj_sample(&t, h, b);
+    assert_true(fabs(b[0] - a[0]) / h < 1e-3);
+    double l[6], r[6], c[6];
+    endless_fw_traj_sample(&t, 1.0 - h, l);
+    endless_fw_traj_sample(&t, 1.0, c);
+    endless_fw_traj_sample(&t, 1.0 + h, r);
+    assert_true(fabs((c[5] - l[5]) / h - (r[5] - c[5]) / h) < 1e-3);
+    /* text without a terminating NUL: only len bytes are read */
+    char buf[64];
+    const char two[] = "0,0,0,1,0,0,0\n1,0,0,1,0,0,0\nGARBAGE";
+    memcpy(buf, two, sizeof two);
+    assert_int_equal(endless_fw_traj_parse_csv(buf, 28, wp, 8, &t, &err), ENDLESS_OK);
+    assert_int_equal(t.n_wp, 2);
+}
+
+static void expect_error(const char *text, uint32_t line, uint32_t col, endless_status_t st)
+{
+    endless_fw_waypoint_t wp[4];
+    endless_fw_traj_t t;
+    memset(&t, 0x33, sizeof t);
+    endless_fw_csv_error_t err;
+    memset(&err, 0, sizeof err);
+    assert_int_equal(endless_fw_traj_parse_csv(text, strlen(text), wp, 4, &t, &err), st);
+    if (err.line != line || err.column != col)
+        print_error("for \"%s\": %s\n", text, err.text);
+    assert_int_equal(err.line, line);
+    assert_int_equal(err.column, col);
+    assert_true(strstr(err.text, "line") != NULL);
+    assert_int_equal(t.n_wp, 0x33333333u); /* untouched */
+}
+
+static void test_csv_errors(void **state)
+{
+    (void)state;
+    /* a bad number: column of the first bad character */
+    expect_error("0,0,0,1,0,0,0\n1,0,0,1x,0,0,0\n", 2, 8, ENDLESS_E_RANGE);
+    /* a missing field at the end of the line */
+    expect_error("0,0,0,1,0,0,0\n1,0,0,1,0,0\n", 2, 12, ENDLESS_E_RANGE);
+    /* an empty field */
+    expect_error("0,0,,1,0,0,0\n", 1, 5, ENDLESS_E_RANGE);
+    /* too many fields */
+    expect_error("0,0,0,1,0,0,0,9\n", 1, 14, ENDLESS_E_RANGE);
+    /* time not increasing, after comments */
+    expect_error("# c\n0,0,0,1,0,0,0\n# c\n0,0,0,1,0,0,0\n", 4, 1, ENDLESS_E_RANGE);
+    /* non-finite value */
+    expect_error("0,0,0,1,0,0,0\n1,0,0,1,0,nan,0\n", 2, 11, ENDLESS_E_NONFINITE);
+    expect_error("0,0,0,1,0,0,0\n1,inf,0,1,0,0,0\n", 2, 3, ENDLESS_E_NONFINITE);
+    /* one waypoint only */
+    expect_error("0,0,0,1,0,0,0\n", 1, 1, ENDLESS_E_RANGE);
+    /* more waypoints than storage (4) */
+    expect_error("0,0,0,1,0,0,0\n1,0,0,1,0,0,0\n2,0,0,1,0,0,0\n3,0,0,1,0,0,0\n4,0,0,1,0,0,0\n", 5, 1,
+                 ENDLESS_E_RANGE);
+    /* a header line after data is an error at column 1 */
+    expect_error("0,0,0,1,0,0,0\nt,x,y,z,r,p,y\n", 2, 1, ENDLESS_E_RANGE);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_hold_and_turn),
+        cmocka_unit_test(test_approach),
+        cmocka_unit_test(test_csv_good),
+        cmocka_unit_test(test_csv_errors),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
