@@ -101,7 +101,8 @@ typedef enum {
     ENDLESS_FW_EV_FORCES_INFEASIBLE = 100, /* ICF found no distribution; value = fd reason */
     ENDLESS_FW_EV_NONFINITE = 101,         /* a NaN/inf pose, length or force; value = 0 */
     ENDLESS_FW_EV_OUTSIDE_MAPS = 102,      /* commanded pose outside the maps or the orientation set;
-                                              value = image_pos verdict (or 10 + axis for the set) */
+                                              value = image_pos verdict, or the angle [rad]
+                                              outside the set */
     ENDLESS_FW_EV_CABLE_SPEED = 103,       /* value = |cable speed| [m/s], limit [m/s] */
     ENDLESS_FW_EV_TRACKING = 104,          /* value = tracking error [m], limit = tolerance [m] */
     ENDLESS_FW_EV_DRIVE_FAULT = 105,       /* statusword reports FAULT / fault reaction; value = statusword */
