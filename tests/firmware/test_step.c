@@ -54,6 +54,8 @@ static void test_bus_budget(void **state)
     assert_int_equal(endless_fw_bus_budget(&h->img, 1000.0, 50, 5000000, &b), ENDLESS_E_BUS);
     assert_true(b.load[0] > 1.0); /* arbitration at 1 Mbit/s still dominates: 12 * 2 * 56.6 us */
     assert_int_equal(endless_fw_bus_budget(&h->img, 250.0, 50, 5000000, &b), ENDLESS_OK);
+    /* (24 * 56.6 us + 40.6 us) * 250 + 12 * 65 * 20 bit/s of heartbeats (docs/can-protocol.md) */
+    assert_true(fabs(b.load[0] - ((24.0 * 56600e-9 + 40600e-9) * 250.0 + 15600.0 / 1e6)) < 1e-12);
     free(h);
 }
 
