@@ -28,3 +28,14 @@ target_link_libraries(test_socketcan PRIVATE endless_fw_socketcan endless_fw_por
 endless_target_flags(test_socketcan)
 add_test(NAME port.socketcan.vcan0 COMMAND test_socketcan vcan0)
 set_tests_properties(port.socketcan.vcan0 PROPERTIES LABELS "port;vcan" TIMEOUT 60 SKIP_RETURN_CODE 77)
+
+# endless-bench-port: the step of Z12, wake-up latency, the publisher hand-over (figures in
+# docs/benchmarks.md); needs the firmware core's simulated drives (tests/firmware/fwharness)
+if(TARGET endless_fw_harness)
+  add_executable(endless-bench-port bench_port.c)
+  target_link_libraries(endless-bench-port PRIVATE endless_fw_harness endless_fw_port)
+  target_link_options(endless-bench-port PRIVATE -Wl,--wrap=endless_fw_step)
+  endless_target_flags(endless-bench-port)
+  add_test(NAME bench.port.smoke COMMAND endless-bench-port --cycles 200 --rate 2000 --rt 0)
+  set_tests_properties(bench.port.smoke PROPERTIES LABELS "bench;port" TIMEOUT 120)
+endif()

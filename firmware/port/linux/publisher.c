@@ -73,14 +73,14 @@ static void drain(endless_pub_t *p)
 static void *run(void *arg)
 {
     endless_pub_t *p = arg;
+    const struct timespec poll = {0, ENDLESS_PUB_POLL_US * 1000L};
     for (;;) {
-        while (sem_wait(&p->wake) != 0 && errno == EINTR) {
-        }
+        const int stop = atomic_load(&p->stop);
         drain(p);
-        if (atomic_load(&p->stop)) {
-            drain(p);
-            return NULL;
+        if (stop) {
+            return NULL; /* stop was set before this drain: everything queued went out */
         }
+        (void)nanosleep(&poll, NULL);
     }
 }
 
@@ -125,11 +125,7 @@ endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *pre
     atomic_init(&p->ev_published, 0);
     atomic_init(&p->errors, 0);
     atomic_init(&p->publish_max_ns, 0);
-    if (sem_init(&p->wake, 0, 0) != 0) {
-        return ENDLESS_E_STATE;
-    }
     if (pthread_create(&p->thread, NULL, run, p) != 0) {
-        (void)sem_destroy(&p->wake);
         return ENDLESS_E_STATE;
     }
     p->running = 1;
@@ -141,11 +137,7 @@ int endless_pub_telemetry(endless_pub_t *p, const endless_telemetry_t *msg)
     if (p == NULL || msg == NULL || !p->running) {
         return 0;
     }
-    int ok = endless_spsc_push(&p->tel, msg);
-    if (ok) {
-        (void)sem_post(&p->wake);
-    }
-    return ok;
+    return endless_spsc_push(&p->tel, msg);
 }
 
 int endless_pub_event(endless_pub_t *p, const endless_pub_event_t *ev)
@@ -153,11 +145,7 @@ int endless_pub_event(endless_pub_t *p, const endless_pub_event_t *ev)
     if (p == NULL || ev == NULL || !p->running) {
         return 0;
     }
-    int ok = endless_spsc_push(&p->ev, ev);
-    if (ok) {
-        (void)sem_post(&p->wake);
-    }
-    return ok;
+    return endless_spsc_push(&p->ev, ev);
 }
 
 void endless_pub_stop(endless_pub_t *p)
@@ -166,9 +154,7 @@ void endless_pub_stop(endless_pub_t *p)
         return;
     }
     atomic_store(&p->stop, 1);
-    (void)sem_post(&p->wake);
     (void)pthread_join(p->thread, NULL);
-    (void)sem_destroy(&p->wake);
     p->running = 0;
 }
 

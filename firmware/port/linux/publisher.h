@@ -6,13 +6,15 @@
  * (endless_event_t, every event), default prefix "ENDLESS". A full ring drops the new message
  * and counts it: telemetry gaps show as jumps of `cycle` at the subscriber; the event ring is
  * larger (256) so that a burst of events survives a stalled publisher.
- * Loop side: endless_pub_telemetry, endless_pub_event (copy + sem_post, no lock, no
- * allocation). Start-up/shutdown: start, stop. */
+ * The thread polls the rings every ENDLESS_PUB_POLL_US (1 ms) instead of being woken: the loop
+ * side is then a copy and two atomic operations, no system call (a semaphore post costs a
+ * futex wake-up per message, about 7 us here: docs/benchmarks.md). Messages wait at most one
+ * poll period. Loop side: endless_pub_telemetry, endless_pub_event (no lock, no allocation,
+ * no system call). Start-up/shutdown: start, stop. */
 #ifndef ENDLESS_PORT_PUBLISHER_H
 #define ENDLESS_PORT_PUBLISHER_H
 
 #include <pthread.h>
-#include <semaphore.h>
 #include <stdatomic.h>
 #include <stdint.h>
 
@@ -32,6 +34,7 @@ extern "C" {
 #define ENDLESS_PUB_TEXT_LEN 128
 #define ENDLESS_PUB_CHANNEL_LEN 64
 #define ENDLESS_PUB_DEFAULT_PREFIX "ENDLESS"
+#define ENDLESS_PUB_POLL_US 1000
 
 /* An event as the loop hands it over: the fields of endless_event_t with the text inline. */
 typedef struct {
@@ -68,7 +71,6 @@ typedef struct {
     endless_telemetry_t tel_buf[ENDLESS_PUB_TELEMETRY_SLOTS];
     endless_pub_event_t ev_buf[ENDLESS_PUB_EVENT_SLOTS];
     pthread_t thread;
-    sem_t wake;
     _Atomic int stop;
     int running;
     _Atomic uint64_t tel_published, ev_published, errors;
@@ -77,8 +79,8 @@ typedef struct {
 
 /* Start the publisher thread on lcm (owned by the caller, must outlive the publisher) with
  * channel prefix (NULL = "ENDLESS"; letters, digits, '_', '-', '.', '/' only, at most 48
- * characters). Start-up. ENDLESS_E_ARG (NULL p or lcm, bad prefix), ENDLESS_E_STATE (thread
- * or semaphore could not be created; nothing is left running). */
+ * characters). Start-up. ENDLESS_E_ARG (NULL p or lcm, bad prefix), ENDLESS_E_STATE (the
+ * thread could not be created; nothing is left running). */
 endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *prefix);
 
 /* Queue one telemetry message (copied). Returns 1 when queued, 0 when dropped (ring full or
