@@ -130,6 +130,15 @@ static void bootup(fwh_t *h, fwh_drive_t *d)
     drive_tx(h, d, &f);
 }
 
+void fwh_reboot(fwh_t *h, int i)
+{
+    fwh_drive_t *d = &h->drive[i];
+    d->cia = ENDLESS_CIA402_SWITCH_ON_DISABLED;
+    d->cw = d->prev_cw = 0;
+    d->mode = 0;
+    bootup(h, d);
+}
+
 static void drive_sdo(fwh_t *h, fwh_drive_t *d, const endless_sdo_t *s)
 {
     if (d->ignore_sdo || s->cmd != ENDLESS_SDO_DOWNLOAD_REQ)

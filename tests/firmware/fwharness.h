@@ -74,6 +74,9 @@ int fwh_wait_event(fwh_t *h, int code, int max_steps);
 int fwh_count_rpdo(const fwh_t *h, uint16_t cw);
 /* Set or clear the map bit of the cell containing p (workspace map). */
 void fwh_map_set(fwh_t *h, const double p[3], int value);
+/* Power-cycle drive i: boot-up heartbeat, pre-operational, switch on disabled, no heartbeat
+ * producer time until configured again. */
+void fwh_reboot(fwh_t *h, int i);
 /* The centre pose used by the tests: (0, 0, 1.2) m, no rotation. */
 extern const double fwh_centre[6];
 

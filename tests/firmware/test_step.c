@@ -433,6 +433,34 @@ static void test_fault_reset_resume(void **state)
     free(h);
 }
 
+/* a drive reboots while READY: fault (drive state lost), and the fault reset configures it
+ * again (PREOP) before enabling */
+static void test_drive_reboot(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    assert_true(fwh_ready(h));
+    fwh_reboot(h, 6);
+    fwh_step(h, 0);
+    const int e = fwh_event(h, ENDLESS_FW_EV_DRIVE_STATE);
+    assert_true(e >= 0);
+    assert_int_equal(h->out.events[e].cable, 6);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
+    for (int s = 0; s < 100; s++) /* no heartbeats from it now: no second fault, no crash */
+        fwh_step(h, 0);
+    fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_PREOP);
+    assert_true(fwh_ready(h));
+    assert_int_equal(h->drive[6].mode, 8);
+    assert_int_equal(h->drive[6].sdo_writes, 8);
+    assert_int_equal(h->drive[5].sdo_writes, 4);
+    for (int s = 0; s < 300; s++)
+        fwh_step(h, 0);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
 static void test_commands_ignored(void **state)
 {
     (void)state;
@@ -466,6 +494,7 @@ int main(void)
         cmocka_unit_test(test_precheck_refuses),
         cmocka_unit_test(test_stop_and_quit),
         cmocka_unit_test(test_fault_reset_resume),
+        cmocka_unit_test(test_drive_reboot),
         cmocka_unit_test(test_commands_ignored),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -321,10 +321,22 @@ static endless_status_t plan_make(endless_fw_t *fw, const endless_fw_traj_t *tra
         *distance = pose_distance(fw, from, first);
         if (!isfinite(*distance))
             return ENDLESS_E_NONFINITE;
-        if (*distance > fw->img->control.tracking_tolerance_m) {
+        /* farther than the tracking tolerance (or than a quarter of the slowest cable's
+         * travel in one cycle, so that starting needs no jump a cable could not make) */
+        double vmin = fw->max_speed_mps[0];
+        for (uint8_t i = 1; i < fw->m; i++)
+            vmin = fmin(vmin, fw->max_speed_mps[i]);
+        if (*distance > fw->img->control.tracking_tolerance_m || *distance > 0.25 * vmin * fw->dt_s) {
             plan->has_approach = 1;
+            /* a cable moves at most `distance`; the quintic's peak acceleration is
+             * 10 / sqrt(3) distance / T^2, kept below the slowest winch's limit (10 % margin) */
+            double amin = fw->img->winch[0].max_accel_mps2;
+            for (uint8_t i = 1; i < fw->m; i++)
+                amin = fmin(amin, fw->img->winch[i].max_accel_mps2);
+            const double t_acc = 1.1 * sqrt(5.7735026918962576 * *distance / amin);
             st = endless_fw_approach_make(from, first, fw->params.approach_speed_mps,
-                                          fw->params.approach_rate_rad_s, 0.0, &plan->approach);
+                                          fw->params.approach_rate_rad_s, fmax(t_acc, 2.0 * fw->dt_s),
+                                          &plan->approach);
             if (st != ENDLESS_OK)
                 return st;
         }
@@ -705,12 +717,6 @@ endless_status_t endless_fw_set_trajectory(endless_fw_t *fw, const endless_fw_tr
 
 /* ---- received frames --------------------------------------------------------------------- */
 
-static int configured_state(endless_fw_state_t s)
-{
-    return s == ENDLESS_FW_STATE_ENABLING || s == ENDLESS_FW_STATE_READY || s == ENDLESS_FW_STATE_RUNNING ||
-           s == ENDLESS_FW_STATE_STOPPING;
-}
-
 static void sdo_answer(endless_fw_t *fw, endless_fw_output_t *out, int i, const endless_sdo_t *s);
 
 static void receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_fw_output_t *out)
@@ -767,10 +773,18 @@ static void receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_fw_o
         d->hb_state = s;
         if (d->operational == 1u && s == ENDLESS_CANOPEN_HB_OPERATIONAL)
             d->operational = 2;
-        if (d->operational == 2u && s != ENDLESS_CANOPEN_HB_OPERATIONAL && configured_state(fw->state))
+        if (d->operational == 2u && s != ENDLESS_CANOPEN_HB_OPERATIONAL) {
+            /* rebooted (boot-up: its configuration is gone) or put out of operational: the
+             * fault reset goes through PREOP for it */
+            d->operational = 0;
+            d->sdo_step = 0;
+            d->sdo_pending = 0;
+            d->sdo_tries = 0;
+            d->hb_monitored = 0;
             fault(fw, out, ENDLESS_FW_EV_DRIVE_STATE, i, (double)s, 0.0,
                   "cable %d: drive node %u left operational (heartbeat state 0x%02X)", i + 1,
                   (unsigned)node, (unsigned)s);
+        }
         break;
     }
     case ENDLESS_CANOPEN_KIND_TPDO1: {
@@ -1182,6 +1196,7 @@ static void commands(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd)
                         fw->drive[i].sdo_step = 0;
                         fw->drive[i].sdo_pending = 0;
                         fw->drive[i].sdo_tries = 0;
+                        fw->drive[i].hb_monitored = 0; /* re-armed by its 0x1017 write */
                     }
                 }
                 set_state(fw, out, ENDLESS_FW_STATE_PREOP);

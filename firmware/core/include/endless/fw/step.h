@@ -387,7 +387,8 @@ endless_status_t endless_fw_set_trajectory(endless_fw_t *fw, const endless_fw_tr
 
 /* Check a whole trajectory as START will, from the pose `from` (the measured pose; NULL: the
  * trajectory's first sample, no approach): the approach (when |from - first sample| is above
- * the tracking tolerance) and every sample at the control period, against the maps
+ * the tracking tolerance, or above a quarter of the slowest cable's travel in one period at
+ * its speed limit) and every sample at the control period, against the maps
  * (endless_image_check_path), the orientation set, IK and ICF, the cable speed limit
  * (min of control.max_cable_speed_mps and the winch's) and the winch acceleration limit.
  * bad (may be NULL) receives the first bad sample as an ENDLESS_FW_EV_TRAJ_REFUSED event
