@@ -26,12 +26,12 @@ const char k_usage[] =
     "usage: endless monitor [--url URL] [--channel PREFIX] [--log FILE] [--csv FILE]\n"
     "                       [--check SPEC] [--duration S] [--quiet]\n"
     "\n"
-    "Subscribes to endless-fw's telemetry (channel PREFIX + TELEMETRY) and events (PREFIX +\n"
-    "EVENT); on a terminal it shows a live view refreshed 4 times a second. With --log it\n"
+    "Subscribes to endless-fw's telemetry (channel PREFIX_TELEMETRY) and events\n"
+    "(PREFIX_EVENT); on a terminal it shows a live view refreshed 4 times a second. With --log it\n"
     "reads an LCM log file (lcm-logger) instead, using the logger's receive times.\n"
     "\n"
     "  --url URL        LCM URL (default: LCM's default, udpm://239.255.76.67:7667?ttl=0)\n"
-    "  --channel PREFIX channel prefix (default ENDLESS_)\n"
+    "  --channel PREFIX channel prefix, as endless-fw --channel (default ENDLESS)\n"
     "  --log FILE       read an LCM log instead of subscribing\n"
     "  --csv FILE       every telemetry message as a CSV row in FILE, every event in\n"
     "                   FILE less .csv plus -events.csv (written as .partial, renamed at the end)\n"
@@ -79,7 +79,7 @@ int cmd_monitor(const std::vector<std::string> &argv)
 #ifndef ENDLESS_HAVE_MONITOR
     throw Error("this build has no LCM (configured with ENDLESS_WITH_LCM=OFF)");
 #else
-    const Channels ch = channels_for_prefix(args.get_or("channel", "ENDLESS_"));
+    const Channels ch = channels_for_prefix(args.get_or("channel", "ENDLESS"));
     std::optional<CheckSpec> spec;
     if (auto c = args.get("check")) {
         spec = parse_check_spec(*c);

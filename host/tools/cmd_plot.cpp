@@ -17,13 +17,13 @@ namespace {
 const char k_usage[] =
     "usage: endless plot FILE -o DIR [--channel PREFIX] [--title TEXT] [--quiet]\n"
     "\n"
-    "FILE is an LCM log (lcm-logger; telemetry on PREFIX + TELEMETRY) or a telemetry CSV of\n"
+    "FILE is an LCM log (lcm-logger; telemetry on PREFIX_TELEMETRY) or a telemetry CSV of\n"
     "endless monitor --csv. Writes DIR/forces.svg/.png (every cable's force over time, the\n"
     "[f_min, f_max] band shaded), DIR/tracking.svg/.png (tracking error over time) and\n"
     "DIR/latency.svg/.png (histogram of the loop's wake-up latency).\n"
     "\n"
     "  -o DIR            output directory (created if missing)\n"
-    "  --channel PREFIX  channel prefix in a log (default ENDLESS_)\n"
+    "  --channel PREFIX  channel prefix in a log (default ENDLESS)\n"
     "  --title TEXT      plot title prefix (default: the file name)\n"
     "  --quiet           no summary line\n"
     "\n"
@@ -43,7 +43,7 @@ int cmd_plot(const std::vector<std::string> &argv)
     throw Error("this build has no LCM (configured with ENDLESS_WITH_LCM=OFF)");
 #else
     const std::string path = args.positionals()[0];
-    const Channels ch = channels_for_prefix(args.get_or("channel", "ENDLESS_"));
+    const Channels ch = channels_for_prefix(args.get_or("channel", "ENDLESS"));
     const std::vector<telemetry_t> run = load_telemetry(path, ch.telemetry);
     const size_t slash = path.find_last_of('/');
     const std::string title = args.get_or("title", slash == std::string::npos ? path : path.substr(slash + 1));

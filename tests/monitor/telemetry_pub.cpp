@@ -38,7 +38,7 @@ long long number(const char *opt, const char *text)
 
 int main(int argc, char **argv)
 {
-    std::string url, log, prefix = "ENDLESS_";
+    std::string url, log, prefix = "ENDLESS";
     long long count = 100, gap_at = -1, gap_len = 0, malformed_after = -1, event_after = -1, delay_ms = 0;
     endless::test::SequenceSpec s;
     for (int i = 1; i < argc; i++) {
@@ -69,7 +69,7 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "telemetry_pub: give one of --url or --log; rate, decimation >= 1, cables 1..16\n");
         return 2;
     }
-    const std::string tch = prefix + "TELEMETRY", ech = prefix + "EVENT";
+    const std::string tch = prefix + "_TELEMETRY", ech = prefix + "_EVENT";
     std::unique_ptr<lcm::LCM> lcm;
     std::unique_ptr<endless::LcmLogWriter> writer;
     if (!log.empty()) {

@@ -48,11 +48,11 @@ expect_eq "$rc" 0 "no check: exit 0"
 expect_eq "$out" "300 telemetry messages, missing 0 in 0 gap(s), malformed 0, late 0, out of order 0, events 0" "no check: summary"
 
 # channel prefix
-"$pub" --log "$t/hil.lcm" --count 50 --channel HIL_
-out=$("$cli" monitor --log "$t/hil.lcm" --channel HIL_ --check rate=100,duration=0.49); rc=$?
-expect_eq "$rc" 0 "HIL_ prefix: passes"
+"$pub" --log "$t/hil.lcm" --count 50 --channel HIL
+out=$("$cli" monitor --log "$t/hil.lcm" --channel HIL --check rate=100,duration=0.49); rc=$?
+expect_eq "$rc" 0 "HIL prefix: passes"
 out=$("$cli" monitor --log "$t/hil.lcm" --check rate=100,duration=0.49); rc=$?
-expect_eq "$rc" 1 "default prefix on a HIL_ log: fails"
+expect_eq "$rc" 1 "default prefix on a HIL log: fails"
 expect_in "$out" "check FAIL (no telemetry on ENDLESS_TELEMETRY)" "default prefix: no telemetry"
 
 # plots of a log and of a CSV

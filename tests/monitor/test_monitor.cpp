@@ -133,7 +133,9 @@ void test_check_spec()
     CHECK_THROWS(InputError, parse_check_spec("rate=1,duration=1,speed=3"), "unknown key 'speed'");
     CHECK_THROWS(InputError, parse_check_spec("rate=1,duration"), "'duration': expected KEY=VALUE");
     CHECK_THROWS(InputError, parse_check_spec("rate=1,duration=1,max-missing=1.5"), "max-missing: expected an integer");
-    CHECK(channels_for_prefix("HIL_").telemetry == "HIL_TELEMETRY" && channels_for_prefix("HIL_").event == "HIL_EVENT");
+    CHECK(channels_for_prefix("HIL").telemetry == "HIL_TELEMETRY" && channels_for_prefix("HIL").event == "HIL_EVENT");
+    CHECK(channels_for_prefix("ENDLESS").telemetry == Channels{}.telemetry);
+    CHECK_THROWS(InputError, channels_for_prefix(""), "--channel: expected a non-empty prefix");
     CHECK_THROWS(InputError, channels_for_prefix("a b"), "--channel: 'a b'");
 }
 

@@ -14,9 +14,40 @@
 #include "endless/host/monitor.hpp"
 #include "telemetry_fields.hpp"
 
+#ifdef ENDLESS_MONITOR_FW_NAMES
+#include "endless/fw/canopen.h"
+#include "endless/fw/step.h"
+#endif
+
 namespace endless {
 
 namespace {
+
+// "RUNNING (4)" where the firmware's names are built in, else the number
+std::string state_name(int state)
+{
+#ifdef ENDLESS_MONITOR_FW_NAMES
+    return std::string(endless_fw_state_str(static_cast<endless_fw_state_t>(state))) + " (" + std::to_string(state) + ")";
+#else
+    return std::to_string(state);
+#endif
+}
+std::string drive_name(int state)
+{
+#ifdef ENDLESS_MONITOR_FW_NAMES
+    return endless_cia402_state_str(static_cast<endless_cia402_state_t>(state));
+#else
+    return std::to_string(state);
+#endif
+}
+std::string event_name(int code)
+{
+#ifdef ENDLESS_MONITOR_FW_NAMES
+    return std::string(endless_fw_event_str(static_cast<endless_fw_event_code_t>(code))) + " (" + std::to_string(code) + ")";
+#else
+    return std::to_string(code);
+#endif
+}
 
 constexpr size_t k_max_problems = 20;
 constexpr size_t k_recent_events = 6;
@@ -99,12 +130,15 @@ Channels channels_for_prefix(const std::string &prefix)
             throw InputError("--channel: '" + prefix + "': only letters, digits and _ . / - allowed");
         }
     }
-    if (prefix.size() + 9 > 63) {
+    if (prefix.empty()) {
+        throw InputError("--channel: expected a non-empty prefix (channels are PREFIX_TELEMETRY, PREFIX_EVENT)");
+    }
+    if (prefix.size() + 10 > 63) {
         throw InputError("--channel: '" + prefix + "': too long (channels are at most 63 bytes)");
     }
     Channels ch;
-    ch.telemetry = prefix + "TELEMETRY";
-    ch.event = prefix + "EVENT";
+    ch.telemetry = prefix + "_TELEMETRY";
+    ch.event = prefix + "_EVENT";
     return ch;
 }
 
@@ -503,8 +537,8 @@ std::string Monitor::live_view(int64_t now_utime) const
         }
         const double age_s = static_cast<double>(now_utime - c.last_recv_utime) / 1e6;
         std::snprintf(buf, sizeof buf,
-                      "state %d   cycle %" PRId64 "   t %.3f s   %.1f msg/s, %.1f cycles/s (decimation %d)%s\n",
-                      t.state, t.cycle, t.t_traj_s, msg_rate, cycle_rate, t.decimation,
+                      "state %s   cycle %" PRId64 "   t %.3f s   %.1f msg/s, %.1f cycles/s (decimation %d)%s\n",
+                      state_name(t.state).c_str(), t.cycle, t.t_traj_s, msg_rate, cycle_rate, t.decimation,
                       age_s > 1.0 ? "   NO TELEMETRY FOR > 1 s" : "");
         v += buf;
         std::snprintf(buf, sizeof buf,
@@ -525,17 +559,16 @@ std::string Monitor::live_view(int64_t now_utime) const
                       t.rpy_cmd_rad[1] * 57.29577951308232, t.rpy_cmd_rad[2] * 57.29577951308232,
                       t.position_est_m[0], t.position_est_m[1], t.position_est_m[2], t.tracking_error_m * 1e3);
         v += buf;
-        std::snprintf(buf, sizeof buf, "\ncable  length cmd [m]  meas [m]  speed [m/s]  force [N] (%.1f..%.1f)  drive  statusword\n",
+        std::snprintf(buf, sizeof buf, "\ncable  length cmd [m]  meas [m]  speed [m/s]  force [N] (%.1f..%.1f)  statusword  drive\n",
                       static_cast<double>(t.f_min_n), static_cast<double>(t.f_max_n));
         v += buf;
         for (int i = 0; i < t.n_cables; i++) {
             const bool out = t.force_n[i] < t.f_min_n || t.force_n[i] > t.f_max_n;
-            std::snprintf(buf, sizeof buf, "%5d  %14.4f  %8.4f  %11.4f  %9.2f%s  %5d  0x%04X\n", i + 1,
+            std::snprintf(buf, sizeof buf, "%5d  %14.4f  %8.4f  %11.4f  %9.2f%s  0x%04X      ", i + 1,
                           static_cast<double>(t.length_cmd_m[i]), static_cast<double>(t.length_meas_m[i]),
                           static_cast<double>(t.cable_speed_mps[i]), static_cast<double>(t.force_n[i]),
-                          out ? " OUT OF BAND" : "", t.drive_state[i],
-                          static_cast<unsigned>(static_cast<uint16_t>(t.statusword[i])));
-            v += buf;
+                          out ? " OUT OF BAND" : "", static_cast<unsigned>(static_cast<uint16_t>(t.statusword[i])));
+            v += buf + drive_name(t.drive_state[i]) + "\n";
         }
     }
     std::snprintf(buf, sizeof buf,
@@ -546,9 +579,10 @@ std::string Monitor::live_view(int64_t now_utime) const
     if (!events_.empty()) {
         v += "\nlast events:\n";
         for (const auto &e : events_) {
-            std::snprintf(buf, sizeof buf, "  cycle %" PRId64 "  code %d  severity %d  state %d  ", e.cycle, e.code,
-                          e.severity, e.state);
-            v += buf + e.text.substr(0, 100) + "\n";
+            static const char *const severity[] = {"info", "warning", "FAULT"};
+            std::snprintf(buf, sizeof buf, "  cycle %" PRId64 "  %s  ", e.cycle,
+                          (e.severity >= 0 && e.severity <= 2) ? severity[e.severity] : "?");
+            v += buf + event_name(e.code) + "  " + e.text.substr(0, 100) + "\n";
         }
     }
     if (!problems_.empty()) {

@@ -21,13 +21,14 @@ class LCM;
 
 namespace endless {
 
-// Channel names: PREFIX + "TELEMETRY" and PREFIX + "EVENT" (default prefix "ENDLESS_").
+// Channel names: PREFIX_TELEMETRY and PREFIX_EVENT (default prefix ENDLESS), as endless-fw's
+// --channel PREFIX publishes them.
 struct Channels {
     std::string telemetry = "ENDLESS_TELEMETRY";
     std::string event = "ENDLESS_EVENT";
 };
-// Throws InputError when the prefix is empty-able but makes a channel longer than LCM's
-// 63 bytes or holds a character outside [A-Za-z0-9_./-].
+// Throws InputError when the prefix is empty, makes a channel longer than LCM's 63 bytes
+// or holds a character outside [A-Za-z0-9_./-].
 Channels channels_for_prefix(const std::string &prefix);
 
 // --check rate=HZ[,min-fraction=F][,duration=S][,late-ms=MS][,max-missing=N][,wait=S]
