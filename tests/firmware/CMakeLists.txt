@@ -15,3 +15,11 @@ foreach(name IN ITEMS test_canopen test_winch test_traj test_fk test_step test_s
   add_test(NAME fw.${name} COMMAND fw_${name})
   set_tests_properties(fw.${name} PROPERTIES LABELS "unit;firmware" TIMEOUT 120)
 endforeach()
+
+# endless-bench-fwstep: step time per phase (figures in docs/benchmarks.md); the smoke test
+# only shows that it runs (its timings mean nothing)
+add_executable(endless-bench-fwstep bench_step.c)
+target_link_libraries(endless-bench-fwstep PRIVATE endless_fw_harness m)
+endless_target_flags(endless-bench-fwstep)
+add_test(NAME bench.fwstep.smoke COMMAND endless-bench-fwstep --cycles 500 --json)
+set_tests_properties(bench.fwstep.smoke PROPERTIES LABELS "bench" TIMEOUT 120)

@@ -1,7 +1,10 @@
+/* clock_gettime for the step time of the benchmark */
+#define _POSIX_C_SOURCE 200809L
 #include "fwharness.h"
 
 #include <math.h>
 #include <string.h>
+#include <time.h>
 
 #include "robots.h"
 
@@ -273,7 +276,11 @@ void fwh_step(fwh_t *h, uint32_t commands)
     h->n_rx = 0;
     h->n_inject = 0;
     endless_fw_input_t in = {h->now_us, rx, n, commands, h->overruns};
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
     endless_fw_step(&h->fw, &in, &h->out);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    h->step_ns = (uint64_t)((t1.tv_sec - t0.tv_sec) * 1000000000LL + (t1.tv_nsec - t0.tv_nsec));
     h->steps++;
     check_frames(h);
     for (uint32_t k = 0; k < h->out.n_tx; k++)

@@ -53,6 +53,7 @@ typedef struct {
     /* what the steps produced, summed since fwh_init */
     int bad_frames;     /* RPDOs with an out-of-range value, or not quick stop in FAULT */
     int steps;
+    uint64_t step_ns;   /* CLOCK_MONOTONIC time of the last endless_fw_step call (benchmark) */
 } fwh_t;
 
 /* Z12 of the paper (f in [1, 100] N, w = 0), 3 buses of 1 Mbit/s with 4 drives each, 500 Hz,

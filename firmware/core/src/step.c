@@ -84,7 +84,7 @@ void endless_fw_params_default(endless_fw_params_t *p)
     p->error_window_ms = 1000;
     p->overruns_max = 5;
     p->overrun_window_cycles = 0;
-    p->check_samples_per_cycle = 200;
+    p->check_samples_per_cycle = 100;
     endless_fw_fk_opts_default(&p->fk);
 }
 

@@ -223,7 +223,8 @@ typedef struct {
     uint32_t error_window_ms;        /* ... within this window on one bus (1000) */
     uint32_t overruns_max;           /* repeated overruns: this many ... (5) */
     uint32_t overrun_window_cycles;  /* ... within this many cycles; 0: one second (0) */
-    uint32_t check_samples_per_cycle;/* pre-check work per cycle in READY (200) */
+    uint32_t check_samples_per_cycle;/* pre-check work per cycle in READY (100: about
+                                        0.2 ms on a 2-core x86 host, docs/benchmarks.md) */
     endless_fw_fk_opts_t fk;         /* forward kinematics (fk.h defaults) */
 } endless_fw_params_t;
 
