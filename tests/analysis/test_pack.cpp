@@ -1,0 +1,379 @@
+// Robot images end to end: `endless pack` -> the C parser gives back the robot and the maps
+// the host library computes (every cell), the C queries agree with the host grids at every
+// cell centre and at random positions, the --c-array source compiles with the C compiler and
+// parses, and bad command lines exit 2 with one line and leave no file.
+#include <sys/wait.h>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "check.hpp"
+#include "endless/host/error.hpp"
+#include "endless/host/image.hpp"
+#include "endless/host/interference.hpp"
+#include "endless/host/output.hpp"
+#include "endless/host/robot.hpp"
+#include "endless/host/workspace.hpp"
+#include "endless/image.h"
+
+namespace fs = std::filesystem;
+using endless::test::slurp;
+using namespace endless;
+
+namespace {
+
+const std::string k_src = ENDLESS_SOURCE_DIR;
+
+struct Run {
+    int rc = -1;
+    std::string out, err;
+};
+
+Run cli(const std::string &args, const std::string &dir)
+{
+    const std::string o = dir + "/cli.out", e = dir + "/cli.err";
+    const std::string cmd = std::string(ENDLESS_CLI) + " " + args + " >" + o + " 2>" + e;
+    const int st = std::system(cmd.c_str());
+    Run r;
+    r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    r.out = slurp(o);
+    r.err = slurp(e);
+    fs::remove(o);
+    fs::remove(e);
+    return r;
+}
+
+// the host's own maps of the same settings, 1 byte per cell
+struct HostMaps {
+    std::vector<unsigned char> ws, freecells;
+    Eigen::Vector3i dims;
+};
+
+HostMaps host_maps(const Robot &robot, const std::string &orient, double cell)
+{
+    WorkspaceSpec ws;
+    ws.method = Method::icf;
+    ws.orientations = OrientationSet::parse(orient);
+    ws.wrenches = WrenchSet::single(robot.wrench);
+    ws.threads = 2;
+    GridSpec g;
+    g.cell = cell;
+    const WorkspaceResult w = grid_workspace(robot, ws, g);
+    InterferenceSpec is;
+    is.orientations = ws.orientations;
+    is.grid = g;
+    is.threads = 2;
+    const InterferenceMap m = numeric_interference_map(robot, is, CellRule::cell);
+    HostMaps h;
+    h.ws = w.grid;
+    h.dims = w.grid_dims;
+    for (unsigned char c : m.grid) {
+        h.freecells.push_back(c ? 0 : 1);
+    }
+    return h;
+}
+
+size_t idx(const Eigen::Vector3i &n, int i, int j, int k)
+{
+    return static_cast<size_t>(i) +
+           static_cast<size_t>(n.x()) * (static_cast<size_t>(j) + static_cast<size_t>(n.y()) * k);
+}
+
+// the documented query rule, from the host grids: the cells whose centres are the 8 grid
+// nodes around p (docs/robot-image.md)
+endless_image_pos_t host_verdict(const HostMaps &h, const Eigen::Vector3d &origin, double cell,
+                                 const Eigen::Vector3d &p)
+{
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+        const double u = (p[a] - origin[a]) / cell;
+        if (!(u >= 0 && u <= h.dims[a] - 1)) {
+            return ENDLESS_IMAGE_POS_OUTSIDE_FRAME;
+        }
+        lo[a] = std::min(static_cast<int>(std::floor(u)), std::max(h.dims[a] - 2, 0));
+        hi[a] = h.dims[a] >= 2 ? lo[a] + 1 : lo[a];
+    }
+    bool ws = true, fr = true;
+    for (int k = lo[2]; k <= hi[2]; k++) {
+        for (int j = lo[1]; j <= hi[1]; j++) {
+            for (int i = lo[0]; i <= hi[0]; i++) {
+                ws = ws && h.ws[idx(h.dims, i, j, k)];
+                fr = fr && h.freecells[idx(h.dims, i, j, k)];
+            }
+        }
+    }
+    return !ws ? ENDLESS_IMAGE_POS_NOT_WORKSPACE
+               : !fr ? ENDLESS_IMAGE_POS_INTERFERENCE : ENDLESS_IMAGE_POS_OK;
+}
+
+void test_round_trip(const std::string &dir)
+{
+    // Z12 with h_P = 0.2 (interference-free inside its workspace at fine cells) on a smaller
+    // frame, so that a 15 cm grid with 72 yaw angles has cells of every kind and stays quick
+    Robot robot = load_robot(k_src + "/robots/z12-interference.json");
+    robot.frame.min = Eigen::Vector3d(-1.2, -1.2, 0.4);
+    robot.frame.max = Eigen::Vector3d(1.2, 1.2, 2.8);
+    const std::string robot_file = dir + "/zs.json";
+    save_robot(robot, robot_file);
+    const std::string img_file = dir + "/z12.img";
+    const Run r = cli("pack '" + robot_file + "' --grid 0.15 --orientation yaw:72 --threads 2 -o '" +
+                          img_file + "'",
+                      dir);
+    CHECK_MSG(r.rc == 0 && r.err.empty(), "pack exits 0: " + r.err);
+    CHECK_MSG(r.out.find("bytes") != std::string::npos && r.out.find("16 x 16 x 16") != std::string::npos,
+              "pack prints a summary: " + r.out);
+    const std::string bytes = slurp(img_file);
+    const endless_image_t img = parse_image(bytes, img_file);
+
+    // the robot: every field, through the robot file's own serialisation
+    CHECK_MSG(robot_to_json(image_robot(img)) == robot_to_json(robot),
+              "the image holds the robot file exactly");
+    const endless_model_f64_t m = robot.model();
+    CHECK(img.model.m == m.m);
+    bool same_model = true;
+    for (int i = 0; i < m.m; i++) {
+        for (int a = 0; a < 3; a++) {
+            same_model = same_model && img.model.base[i][a] == m.base[i][a] &&
+                         img.model.platform[i][a] == m.platform[i][a];
+        }
+        same_model = same_model && img.model.f_min[i] == m.f_min[i] && img.model.f_max[i] == m.f_max[i];
+    }
+    CHECK_MSG(same_model, "model equal bit for bit");
+
+    // the orientation set expands to the host's
+    const OrientationSet set = OrientationSet::parse("yaw:72");
+    const uint32_t n = img.orientation.n[0] * img.orientation.n[1] * img.orientation.n[2];
+    CHECK(n == set.items.size());
+    bool same_set = true;
+    for (uint32_t k = 0; k < n; k++) {
+        double rpy[3];
+        same_set = same_set && endless_image_orientation_at(&img.orientation, k, rpy) == ENDLESS_OK &&
+                   rpy[0] == set.items[k].roll && rpy[1] == set.items[k].pitch &&
+                   rpy[2] == set.items[k].yaw;
+    }
+    CHECK_MSG(same_set, "orientation set equal");
+
+    // the maps: every cell, against the host library's maps computed here
+    const HostMaps h = host_maps(robot, "yaw:72", 0.15);
+    CHECK(img.workspace.nx == h.dims.x() && img.workspace.ny == h.dims.y() &&
+          img.workspace.nz == h.dims.z());
+    long differ = 0, ws_set = 0, fr_set = 0;
+    for (int k = 0; k < h.dims.z(); k++) {
+        for (int j = 0; j < h.dims.y(); j++) {
+            for (int i = 0; i < h.dims.x(); i++) {
+                const size_t b = idx(h.dims, i, j, k);
+                const int w = endless_image_map_bit(&img.workspace, i, j, k);
+                const int f = endless_image_map_bit(&img.interference, i, j, k);
+                differ += (w != h.ws[b]) + (f != h.freecells[b]);
+                ws_set += w;
+                fr_set += f;
+            }
+        }
+    }
+    CHECK_MSG(differ == 0, std::to_string(differ) + " cells differ between image and host");
+    const long cells = static_cast<long>(h.ws.size());
+    CHECK_MSG(ws_set > 0 && ws_set < cells && fr_set > 0 && fr_set < cells,
+              "both maps have set and clear cells (" + std::to_string(ws_set) + ", " +
+                  std::to_string(fr_set) + " of " + std::to_string(cells) + ")");
+
+    // queries: every cell centre, and random positions over (and a little beyond) the frame
+    const Eigen::Vector3d origin(img.workspace.origin_m[0], img.workspace.origin_m[1],
+                                 img.workspace.origin_m[2]);
+    const double cell = img.workspace.cell_m;
+    long disagree = 0, ok = 0, tested = 0;
+    auto check_at = [&](const Eigen::Vector3d &p) {
+        endless_image_pos_t v;
+        const double q[3] = {p.x(), p.y(), p.z()};
+        if (endless_image_check_position(&img, q, &v) != ENDLESS_OK) {
+            disagree++;
+            return;
+        }
+        disagree += v != host_verdict(h, origin, cell, p);
+        ok += v == ENDLESS_IMAGE_POS_OK;
+        tested++;
+    };
+    for (int k = 0; k < h.dims.z(); k++) {
+        for (int j = 0; j < h.dims.y(); j++) {
+            for (int i = 0; i < h.dims.x(); i++) {
+                check_at(origin + cell * Eigen::Vector3d(i, j, k));
+            }
+        }
+    }
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> U(-0.2, 1.2);
+    for (int s = 0; s < 20000; s++) {
+        const Eigen::Vector3d t(U(rng), U(rng), U(rng));
+        check_at(robot.frame.min + t.cwiseProduct(robot.frame.max - robot.frame.min));
+    }
+    CHECK_MSG(disagree == 0, std::to_string(disagree) + " of " + std::to_string(tested) +
+                                 " query verdicts differ from the host grids");
+    CHECK_MSG(ok > 0, "some positions are accepted");
+
+    // a whole path: the first offending sample is reported
+    std::vector<std::array<double, 3>> path;
+    for (int k = 0; k < h.dims.z(); k++) {
+        for (int j = 0; j < h.dims.y(); j++) {
+            for (int i = 0; i < h.dims.x(); i++) {
+                const Eigen::Vector3d p = origin + cell * Eigen::Vector3d(i, j, k);
+                path.push_back({p.x(), p.y(), p.z()});
+            }
+        }
+    }
+    size_t first = 0, want = path.size();
+    for (size_t s = 0; s < path.size() && want == path.size(); s++) {
+        if (host_verdict(h, origin, cell, Eigen::Vector3d(path[s][0], path[s][1], path[s][2])) !=
+            ENDLESS_IMAGE_POS_OK) {
+            want = s;
+        }
+    }
+    endless_image_pos_t v;
+    CHECK(endless_image_check_path(&img, reinterpret_cast<const double(*)[3]>(path.data()),
+                                   path.size(), &first, &v) == ENDLESS_OK);
+    CHECK_MSG(first == want, "path: first bad sample " + std::to_string(first) + ", host " +
+                                 std::to_string(want));
+
+    // inspect verifies and prints
+    const Run in = cli("inspect '" + img_file + "' --bench 10", dir);
+    CHECK_MSG(in.rc == 0 && in.out.find("valid robot image") != std::string::npos &&
+                  in.out.find("worst-case load 57 %") != std::string::npos &&
+                  in.out.find("us per parse") != std::string::npos,
+              "inspect: " + in.out + in.err);
+}
+
+void test_c_array(const std::string &dir)
+{
+    const std::string img_file = dir + "/c8.img", c_file = dir + "/c8_image.c";
+    const Run r = cli("pack '" + k_src + "/robots/cube8.json' --grid 0.5 --orientation constant " +
+                          "--fmax 50 -o '" + img_file + "' --c-array '" + c_file +
+                          "' --c-symbol cube8_image --quiet",
+                      dir);
+    CHECK_MSG(r.rc == 0 && r.out.empty() && r.err.empty(), "pack --c-array: " + r.err);
+    const std::string bytes = slurp(img_file);
+    const endless_image_t img = parse_image(bytes, img_file);
+    CHECK(img.model.f_max[3] == 50.0);
+    // a program linking the generated source and the parser library, built by the C compiler
+    const std::string main_c = dir + "/main.c";
+    write_file_atomic(main_c,
+                      "#include <stdio.h>\n#include \"endless/image.h\"\n"
+                      "extern const uint8_t cube8_image[];\nextern const size_t cube8_image_size;\n"
+                      "int main(void) {\n  endless_image_t img;\n  endless_image_fault_t f;\n"
+                      "  if (endless_image_parse(cube8_image, cube8_image_size, &img, &f) != ENDLESS_OK) {\n"
+                      "    printf(\"refused: %s\\n\", f.field);\n    return 1;\n  }\n"
+                      "  printf(\"%zu %08x %s %d\\n\", cube8_image_size,\n"
+                      "         (unsigned)endless_image_crc32(cube8_image, cube8_image_size), img.robot_name, img.model.m);\n"
+                      "  return 0;\n}\n");
+    const std::string exe = dir + "/c8prog";
+    const std::string cc = std::string(ENDLESS_C_COMPILER) + " -std=c11 -Wall -Wextra -Werror -I'" +
+                           ENDLESS_INCLUDE_DIR + "' -DENDLESS_MAX_CABLES=" +
+                           std::to_string(ENDLESS_MAX_CABLES) + " '" + main_c + "' '" + c_file +
+                           "' '" + ENDLESS_IMAGE_LIB + "' '" + ENDLESS_CORE_F64_LIB + "' '" +
+                           ENDLESS_BASE_LIB + "' -lm -o '" + exe + "' 2>'" + dir + "/cc.err'";
+    CHECK_MSG(std::system(cc.c_str()) == 0, "the --c-array source compiles: " + slurp(dir + "/cc.err"));
+    const std::string run = "'" + exe + "' >'" + dir + "/prog.out'";
+    CHECK(std::system(run.c_str()) == 0);
+    char want[128];
+    std::snprintf(want, sizeof want, "%zu %08x cube8 8\n", bytes.size(),
+                  static_cast<unsigned>(endless_image_crc32(
+                      reinterpret_cast<const uint8_t *>(bytes.data()), bytes.size())));
+    CHECK_MSG(slurp(dir + "/prog.out") == want,
+              "the linked array is the image: " + slurp(dir + "/prog.out") + " vs " + want);
+}
+
+void test_orientations()
+{
+    for (const char *spec : {"constant", "rpy:0.1,-0.2,0.3", "yaw:360", "yaw:1",
+                             "range:yaw=-1:1:5", "range:roll=-0.1:0.1:3,pitch=0.2:0.2:1,yaw=0:3:4"}) {
+        const OrientationSet set = OrientationSet::parse(spec);
+        const endless_image_orientation_t o = image_orientation(set);
+        bool same = o.n[0] * o.n[1] * o.n[2] == set.items.size();
+        for (size_t k = 0; same && k < set.items.size(); k++) {
+            double rpy[3];
+            same = endless_image_orientation_at(&o, static_cast<uint32_t>(k), rpy) == ENDLESS_OK &&
+                   rpy[0] == set.items[k].roll && rpy[1] == set.items[k].pitch &&
+                   rpy[2] == set.items[k].yaw;
+        }
+        CHECK_MSG(same, std::string("orientation set ") + spec + " round trips");
+    }
+    CHECK_THROWS(InputError, image_orientation(OrientationSet::parse("yaw:70000")), "65535");
+}
+
+void expect_bad(const std::string &args, const std::string &needle, const std::string &dir,
+                const std::string &cmd)
+{
+    const Run r = cli(args, dir);
+    const bool one_line = r.err.rfind("endless " + cmd + ": ", 0) == 0 &&
+                          r.err.find('\n') == r.err.size() - 1;
+    CHECK_MSG(r.rc == 2 && one_line && r.err.find(needle) != std::string::npos,
+              "'" + args + "': exit " + std::to_string(r.rc) + ", stderr '" + r.err + "'");
+}
+
+void test_cli_errors(const std::string &dir)
+{
+    const std::string robot = k_src + "/robots/z12.json";
+    const std::string bad = dir + "/bad";
+    fs::create_directories(bad);
+    const std::string o = " -o '" + bad + "/x.img'";
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {"pack '" + dir + "/nope.json'" + o, "nope.json"},
+        {"pack '" + robot + "' --grid 0.001" + o, "--grid"},
+        {"pack '" + robot + "' --grid 5cm" + o, "--grid"},
+        {"pack '" + robot + "' --orientation yaw:0" + o, "orientation"},
+        {"pack '" + robot + "' --orientation yaw:70000" + o, "65535"},
+        {"pack '" + robot + "' --orientation spin" + o, "orientation"},
+        {"pack '" + robot + "' --threads 0" + o, "--threads"},
+        {"pack '" + robot + "' --anchor-zone 0" + o, "--anchor-zone"},
+        {"pack '" + robot + "' --fmin 20" + o, "fmin"},
+        {"pack '" + robot + "' --colour red" + o, "unknown option"},
+        {"pack '" + robot + "'", "expected -o"},
+        {"pack '" + robot + "' '" + robot + "'" + o, "robot file"},
+        {"pack" + o, "robot file"},
+        {"pack '" + robot + "' -o '" + bad + "/no-dir/x.img'", "does not exist"},
+        {"pack '" + robot + "' -o '" + bad + "'", "is a directory"},
+        {"pack '" + robot + "'" + o + " --c-array '" + bad + "/x.img'", "same file"},
+        {"pack '" + robot + "'" + o + " --c-array '" + bad + "/none/x.c'", "--c-array"},
+        {"pack '" + robot + "'" + o + " --c-array '" + bad + "/x.c' --c-symbol 9lives",
+         "C identifier"},
+        {"inspect '" + dir + "/nope.img'", "cannot open"},
+        {"inspect", "robot image"},
+        {"inspect '" + bad + "'", "is a directory"},
+        {"inspect '" + robot + "' --bench -1", "--bench"},
+        {"inspect '" + robot + "'", "bad magic"},
+    };
+    for (const auto &c : cases) {
+        expect_bad(c.first, c.second, dir, c.first.substr(0, c.first.find(' ')));
+        CHECK_MSG(fs::is_empty(bad), "no file left by '" + c.first + "'");
+    }
+    // a corrupted and a truncated image: one line naming the reason and the field
+    const std::string good = slurp(dir + "/z12.img");
+    std::string flipped = good;
+    flipped[700] = static_cast<char>(flipped[700] ^ 4);
+    write_file_atomic(bad + "/flip.img", flipped);
+    expect_bad("inspect '" + bad + "/flip.img'", "CRC mismatch: crc32", dir, "inspect");
+    write_file_atomic(bad + "/cut.img", good.substr(0, good.size() - 1));
+    expect_bad("inspect '" + bad + "/cut.img'", "truncated image: header.total_size", dir, "inspect");
+    CHECK(cli("pack --help", dir).rc == 0);
+    CHECK(cli("inspect --help", dir).rc == 0);
+    for (const auto &e : fs::directory_iterator(dir)) {
+        CHECK_MSG(e.path().filename().string().find(".tmp") == std::string::npos,
+                  "no temporary left: " + e.path().string());
+    }
+}
+
+} // namespace
+
+int main()
+{
+    const std::string dir = endless::test::temp_dir("image");
+    endless::test::run("round trip", [&] { test_round_trip(dir); });
+    endless::test::run("c array", [&] { test_c_array(dir); });
+    endless::test::run("orientations", [] { test_orientations(); });
+    endless::test::run("cli errors", [&] { test_cli_errors(dir); });
+    fs::remove_all(dir);
+    return endless::test::finish();
+}
