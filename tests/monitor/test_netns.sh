@@ -39,7 +39,8 @@ grep -q "^check PASS: 150 telemetry messages" "$t/live.out" && ok "live: 150 mes
 "$cli" monitor --log "$t/rec.lcm" --check rate=100,duration=1.55 --csv "$t/log.csv" >"$t/log.out"; rc=$?
 cat "$t/log.out"
 [ "$rc" = 0 ] && ok "log check passes" || bad "log check exit $rc"
-if cmp -s <(content "$t/live.csv") <(content "$t/log.csv"); then ok "live and log CSV identical"; else bad "live and log CSV differ"; fi
+# lcm-logger and the monitor both take the kernel's receive timestamp: identical, recv_utime included
+if cmp -s "$t/live.csv" "$t/log.csv"; then ok "live and log CSV identical"; else bad "live and log CSV differ"; fi
 if cmp -s "$t/live-events.csv" "$t/log-events.csv" || cmp -s <(cut -d, -f2- "$t/live-events.csv") <(cut -d, -f2- "$t/log-events.csv"); then
   ok "live and log events identical"
 else
