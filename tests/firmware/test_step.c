@@ -461,6 +461,47 @@ static void test_drive_reboot(void **state)
     free(h);
 }
 
+/* a bus with CAN FD: its RPDOs and SYNC carry the FD flag; a torque offset that saturates is a
+ * warning (once), never a value beyond 1000 per mille */
+static void test_fd_and_saturation(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    h->img.buses[1].fd = 1;
+    for (int i = 0; i < 12; i++)
+        h->img.winch[i].rated_torque_nm = 0.05; /* 100 per mille per N: saturates above 10 N */
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
+    int saturated = 0;
+    int after_ready = 0;
+    for (int s = 0; s < 600 && after_ready < 20; s++) {
+        fwh_step(h, 0);
+        if (h->fw.state == ENDLESS_FW_STATE_READY)
+            after_ready++;
+        for (uint32_t k = 0; k < h->out.n_events; k++)
+            if (h->out.events[k].code == ENDLESS_FW_EV_TORQUE_SATURATED) {
+                saturated++;
+                assert_int_equal(h->out.events[k].severity, ENDLESS_FW_SEV_WARNING);
+                assert_true(h->out.events[k].value > 10.0 && fabs(h->out.events[k].limit - 10.0) < 1e-9);
+            }
+    }
+    assert_true(saturated >= 1 && saturated <= 12); /* once per cable, not every cycle */
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    int fd = 0, classic = 0;
+    for (uint32_t k = 0; k < h->out.n_tx; k++) {
+        const endless_fw_frame_t *f = &h->out.tx[k];
+        if (f->bus == 1)
+            fd += (f->frame.flags & ENDLESS_CAN_FLAG_FD) ? 1 : 0;
+        else
+            classic += (f->frame.flags & ENDLESS_CAN_FLAG_FD) ? 0 : 1;
+    }
+    assert_int_equal(fd, 5);       /* 4 RPDOs + SYNC */
+    assert_int_equal(classic, 10);
+    for (int i = 0; i < 12; i++)
+        assert_true(h->out.telemetry.torque_offset_permille[i] <= 1000);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
 static void test_commands_ignored(void **state)
 {
     (void)state;
@@ -495,6 +536,7 @@ int main(void)
         cmocka_unit_test(test_stop_and_quit),
         cmocka_unit_test(test_fault_reset_resume),
         cmocka_unit_test(test_drive_reboot),
+        cmocka_unit_test(test_fd_and_saturation),
         cmocka_unit_test(test_commands_ignored),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -733,10 +733,11 @@ static void receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_fw_o
         if (b >= ENDLESS_IMAGE_MAX_BUSES)
             return;
         if ((f->id & ENDLESS_CAN_ERR_BUSOFF) != 0u) {
+            const uint32_t before = out->n_events;
             fault(fw, out, ENDLESS_FW_EV_BUS_OFF, -1, (double)f->id, 0.0, "bus %u (%s) is bus-off",
                   (unsigned)b, b < fw->img->n_buses ? fw->img->buses[b].name : "?");
-            if (out->n_events > 0 && out->events[0].code == ENDLESS_FW_EV_BUS_OFF)
-                out->events[0].bus = (int8_t)b;
+            if (out->n_events > before)
+                out->events[before].bus = (int8_t)b;
             return;
         }
         const uint64_t win = (uint64_t)fw->params.error_window_ms * 1000u;
