@@ -14,6 +14,7 @@
 #include <cmocka.h>
 
 #include "fwharness.h"
+#include "robots.h"
 
 static fwh_t *ready(void)
 {
@@ -312,6 +313,57 @@ static void test_rpdo_gate(void **state)
     after_fault(h);
 }
 
+/* garbage on the bus (random ids, lengths, flags and bytes, among them EMCY, heartbeats, SDO
+ * answers and TPDOs of our nodes with random contents) while running: whatever state it
+ * leads to, no frame the step sends is out of range, and too many frames are counted */
+static void test_garbage_frames(void **state)
+{
+    (void)state;
+    endless_test_rng_t rng;
+    endless_test_rng_seed(&rng, 7);
+    for (int round = 0; round < 20; round++) {
+        fwh_t *h = running();
+        for (int s = 0; s < 200; s++) {
+            const int n = (int)endless_test_rng_uniform(&rng, 0.0, 16.0);
+            for (int k = 0; k < n && h->n_inject < 16; k++) {
+                endless_fw_frame_t *f = &h->inject[h->n_inject++];
+                memset(f, 0, sizeof *f);
+                f->bus = (uint8_t)endless_test_rng_uniform(&rng, 0.0, 4.0); /* bus 3 does not exist */
+                const double pick = endless_test_rng_uniform(&rng, 0.0, 1.0);
+                if (pick < 0.5) /* an id of one of our nodes */
+                    f->frame.id = 0x080u + 0x080u * (uint32_t)endless_test_rng_uniform(&rng, 0.0, 14.0) +
+                                  (uint32_t)endless_test_rng_uniform(&rng, 9.0, 15.0);
+                else
+                    f->frame.id = (uint32_t)endless_test_rng_uniform(&rng, 0.0, 4096.0);
+                f->frame.len = (uint8_t)endless_test_rng_uniform(&rng, 0.0, 65.0);
+                const double fl = endless_test_rng_uniform(&rng, 0.0, 1.0);
+                f->frame.flags = fl < 0.7 ? 0u : (uint8_t)endless_test_rng_uniform(&rng, 0.0, 16.0);
+                for (int b = 0; b < ENDLESS_CAN_MAX_DLEN; b++)
+                    f->frame.data[b] = (uint8_t)endless_test_rng_uniform(&rng, 0.0, 256.0);
+            }
+            fwh_step(h, 0);
+            assert_true(h->out.n_tx <= ENDLESS_FW_MAX_TX);
+            if (h->fw.state == ENDLESS_FW_STATE_FAULT)
+                assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), 0);
+        }
+        assert_int_equal(h->bad_frames, 0);
+        free(h);
+    }
+    /* more frames than a step takes */
+    fwh_t *h = ready();
+    endless_fw_frame_t *many = calloc(ENDLESS_FW_MAX_RX + 10, sizeof *many);
+    assert_non_null(many);
+    for (int k = 0; k < ENDLESS_FW_MAX_RX + 10; k++)
+        many[k].frame.id = 0x7FF;
+    endless_fw_input_t in = {h->now_us, many, ENDLESS_FW_MAX_RX + 10, 0, 0};
+    assert_int_equal(endless_fw_step(&h->fw, &in, &h->out), ENDLESS_OK);
+    const int e = fwh_event(h, ENDLESS_FW_EV_RX_DROPPED);
+    assert_true(e >= 0);
+    assert_true(h->out.events[e].value == 10.0);
+    free(many);
+    free(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -330,6 +382,7 @@ int main(void)
         cmocka_unit_test(test_error_storm),
         cmocka_unit_test(test_overruns),
         cmocka_unit_test(test_rpdo_gate),
+        cmocka_unit_test(test_garbage_frames),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
