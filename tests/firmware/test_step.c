@@ -398,6 +398,41 @@ static void test_stop_and_quit(void **state)
     free(h);
 }
 
+/* QUIT while enabling and while in FAULT: STOPPED without a fault on the way */
+static void test_quit_early(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_ENABLING, 200));
+    fwh_step(h, 0);
+    fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    assert_true(h->fw.state == ENDLESS_FW_STATE_STOPPING || h->fw.state == ENDLESS_FW_STATE_STOPPED);
+    for (int s = 0; s < 50 && h->fw.state != ENDLESS_FW_STATE_STOPPED; s++) {
+        fwh_step(h, 0);
+        assert_int_not_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
+    }
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_STOPPED);
+    assert_int_equal(h->out.done, 1);
+    for (int i = 0; i < 12; i++)
+        assert_int_equal(h->drive[i].nmt, ENDLESS_CANOPEN_HB_PREOP);
+    free(h);
+
+    h = h_new();
+    assert_true(fwh_ready(h));
+    h->drive[0].cia = ENDLESS_CIA402_FAULT;
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_FAULT, 5));
+    fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_STOPPED);
+    assert_int_equal(h->out.done, 1);
+    int preop = 0;
+    for (uint32_t k = 0; k < h->out.n_tx; k++)
+        if (h->out.tx[k].frame.id == 0 && h->out.tx[k].frame.data[0] == ENDLESS_CANOPEN_NMT_PREOP)
+            preop++;
+    assert_int_equal(preop, 3);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
 /* a fault mid-trajectory, fault reset, re-enable, and the trajectory resumes where it stopped
  * after a checked approach, to its end */
 static void test_fault_reset_resume(void **state)
@@ -534,6 +569,7 @@ int main(void)
         cmocka_unit_test(test_approach_prepended),
         cmocka_unit_test(test_precheck_refuses),
         cmocka_unit_test(test_stop_and_quit),
+        cmocka_unit_test(test_quit_early),
         cmocka_unit_test(test_fault_reset_resume),
         cmocka_unit_test(test_drive_reboot),
         cmocka_unit_test(test_fd_and_saturation),

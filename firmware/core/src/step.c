@@ -1156,9 +1156,14 @@ static void commands(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd)
             set_state(fw, out, ENDLESS_FW_STATE_STOPPING);
             break;
         case ENDLESS_FW_STATE_READY:
-        case ENDLESS_FW_STATE_ENABLING:
             fw->check.active = 0;
             fw->time_scale = 0.0;
+            set_state(fw, out, ENDLESS_FW_STATE_STOPPING);
+            break;
+        case ENDLESS_FW_STATE_ENABLING:
+            /* nothing holds a pose yet: straight to the shutdown of the drives */
+            fw->time_scale = 0.0;
+            fw->shutting_down = 1;
             set_state(fw, out, ENDLESS_FW_STATE_STOPPING);
             break;
         case ENDLESS_FW_STATE_STOPPING:
