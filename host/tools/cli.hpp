@@ -76,5 +76,6 @@ int cmd_monitor(const std::vector<std::string> &argv); // cmd_monitor.cpp
 int cmd_plot(const std::vector<std::string> &argv);    // cmd_plot.cpp
 int cmd_pack(const std::vector<std::string> &argv);    // cmd_pack.cpp
 int cmd_inspect(const std::vector<std::string> &argv); // cmd_pack.cpp
+int cmd_winchsim(const std::vector<std::string> &argv); // cmd_winchsim.cpp
 
 } // namespace endless::cli

@@ -31,6 +31,8 @@ const CommandInfo k_commands[] = {
      endless::cli::cmd_pack},
     {"inspect", "verify a robot image with the firmware's parser and print what it holds",
      endless::cli::cmd_inspect},
+    {"winchsim", "simulated CiA 402 winch drives on SocketCAN (vcan) with fault injection, for HIL tests",
+     endless::cli::cmd_winchsim},
 };
 
 void usage(FILE *to)

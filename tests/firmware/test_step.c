@@ -466,6 +466,24 @@ static void test_fault_reset_resume(void **state)
     assert_true(fabs(h->out.telemetry.rpy_cmd_rad[2] - 2.0 * PI) < 1e-9);
     assert_int_equal(h->bad_frames, 0);
     free(h);
+
+    /* a fault closer to the end than half the resume ramp still ends exactly at the end */
+    h = h_new();
+    endless_fw_set_trajectory(&h->fw, &t);
+    assert_true(fwh_ready(h));
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
+    while (h->fw.t_traj_s < 9.9)
+        fwh_step(h, 0);
+    h->drive[0].cia = ENDLESS_CIA402_FAULT;
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_FAULT, 5));
+    fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 500));
+    assert_true(run_to_done(h, 2000));
+    assert_true(fabs(h->out.telemetry.rpy_cmd_rad[2] - 2.0 * PI) < 1e-9);
+    assert_true(h->fw.t_traj_s == 10.0 || fabs(h->fw.t_traj_s - 10.0) < 1e-9);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
 }
 
 /* a drive reboots while READY: fault (drive state lost), and the fault reset configures it

@@ -341,9 +341,12 @@ static endless_status_t plan_make(endless_fw_t *fw, const endless_fw_traj_t *tra
                 return st;
         }
     }
-    const double rest = traj->duration_s - t_resume;
-    plan->duration_s = (plan->has_approach ? plan->approach.duration_s : 0.0) +
-                       (rest > 0.0 ? rest : 0.0) + plan->ramp_s / 2.0;
+    /* plan time u after the approach that reaches the trajectory's end: the inverse of
+     * plan_traj_time's ramp */
+    const double rest = fmax(traj->duration_s - t_resume, 0.0);
+    const double T = plan->ramp_s;
+    const double u = (T <= 0.0) ? rest : (rest >= T / 2.0 ? rest + T / 2.0 : sqrt(2.0 * T * rest));
+    plan->duration_s = (plan->has_approach ? plan->approach.duration_s : 0.0) + u;
     return ENDLESS_OK;
 }
 
@@ -1185,7 +1188,6 @@ static void commands(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd)
                 fw->drive[i].cia_since_us = fw->now_us;
                 fw->drive[i].saturated = 0;
             }
-            fw->err_window_count[0] = 0;
             memset(fw->err_window_count, 0, sizeof fw->err_window_count);
             fw->overrun_count = 0;
             fw->time_scale = 1.0;
