@@ -1,0 +1,216 @@
+// Winch-drive simulator: CiA 402 drives as CANopen slaves (the drive side of
+// docs/can-protocol.md), used by `endless winchsim` and the HIL scenarios (tests/hil/).
+//
+// WinchSim is the protocol and motion logic without sockets: frames go in through receive()
+// with the time they arrived, time advances through poll(), and every frame the drives send
+// comes out of take_output() with its bus. The SocketCAN loop (run_winchsim) is a thin layer
+// on top; the unit tests (tests/host/test_winchsim.cpp) drive the class directly.
+//
+// What a simulated drive does:
+//   NMT      boot-up heartbeat, then pre-operational; start / stop / pre-op / reset node /
+//            reset communication (reset: the drive state machine restarts too)
+//   heartbeat producer with the period of 0x1017 (writable by SDO), state byte = NMT state
+//   SDO      expedited server for 0x1000, 0x1001, 0x1017, 0x6040, 0x6041, 0x6060, 0x6061,
+//            0x6064, 0x6076, 0x6077, 0x607A, 0x60B2, 0x60C2 sub 1/2 (pre-op and operational)
+//   RPDO1    (operational) controlword through the CiA 402 state machine, target position,
+//            torque offset
+//   SYNC     (operational) one CSP step: the position follows the target through a
+//            first-order lag, limited in speed and acceleration; then TPDO1 (statusword,
+//            position actual, torque actual = torque offset + a following-error term)
+//   faults   EMCY and fault reaction (decelerate, then FAULT); quick stop decelerates, then
+//            switch on disabled (quick stop option code 2); fault reset on the rising edge
+//            of controlword bit 7 sends the EMCY "error reset" (code 0x0000)
+//
+// Injected faults (--fault SPEC, parse_winchsim_fault): see the grammar there.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include "endless/fw/canopen.h"
+
+namespace endless {
+
+// One simulated drive: where it sits and how its winch moves.
+struct SimDriveConfig {
+    int bus = 0;                    // index into WinchSimConfig::buses
+    uint8_t node = 1;               // CANopen node id 1..127, unique per bus
+    double counts_per_m = 130379.7; // encoder counts per metre of cable (gear * cpr / (2 pi r))
+    double max_speed_mps = 1.0;     // cable speed limit, > 0
+    double max_accel_mps2 = 5.0;    // > 0
+    uint32_t rated_torque_mnm = 2000; // 0x6076 [mN m]
+};
+
+enum class SimFaultKind {
+    heartbeat_stop, // the heartbeat producer stops (the drive otherwise runs on)
+    emcy,           // EMCY with `code`, fault reaction, FAULT
+    silent,         // the drive stops answering: no TPDO, heartbeat, SDO or EMCY
+    late_tpdo,      // every TPDO1 goes out delay_ms after its SYNC
+    garbage,        // per SYNC on the bus: `count` frames endless does not use, or drive
+                    // frames of the wrong length (seeded, reproducible)
+    error_frames    // per SYNC on the bus: `count` error frames (where the interface allows)
+};
+
+// One injected fault. It starts at the first SYNC at or after `at_s` seconds counted from
+// the first SYNC the simulator saw on any bus, or at the `cycle`-th SYNC (1-based) on its
+// bus; it lasts `for_s` seconds (< 0: for ever). emcy happens once when it starts.
+struct SimFault {
+    SimFaultKind kind = SimFaultKind::emcy;
+    int bus = -1;          // bus index; -1 = every bus (node faults: the node's buses)
+    int node = 0;          // node id, 0 for the bus faults (garbage, error_frames)
+    double at_s = -1.0;    // trigger time, or < 0 when cycle is used
+    int64_t cycle = -1;    // trigger cycle, or < 0 when at_s is used
+    double for_s = -1.0;   // duration [s], < 0 = for ever
+    uint16_t code = 0x2310; // EMCY error code (0x2310: continuous over-current)
+    double delay_ms = 0.0;  // late_tpdo
+    int count = 2;          // garbage / error_frames per SYNC
+    uint32_t seed = 1;      // garbage
+    std::string text;       // the SPEC as given (messages)
+};
+
+struct WinchSimConfig {
+    std::vector<std::string> buses;    // interface names, by bus index
+    std::vector<SimDriveConfig> drives;
+    double lag_s = 0.01;               // first-order lag of the position loop, > 0
+    uint16_t heartbeat_ms = 50;        // 0x1017 at boot (0 = no heartbeat until written)
+    double torque_permille_per_m = 1.0e4; // following-error part of torque actual
+    std::vector<SimFault> faults;
+};
+
+// "KIND[:key=value,...]" with KIND heartbeat-stop | emcy | silent | late-tpdo | garbage |
+// error-frames and keys node=N (required for the node faults), bus=B (a bus index or
+// name), at=SECONDS or cycle=N (one of them, default at=0), for=SECONDS, code=0xHHHH
+// (emcy), delay=MS (late-tpdo, default 20), count=N (garbage/error-frames, 1..64,
+// default 2), seed=N (garbage). bus_names resolve bus=NAME. Throws InputError naming the
+// SPEC and the part that is wrong.
+SimFault parse_winchsim_fault(const std::string &spec, const std::vector<std::string> &bus_names);
+
+// Validates a configuration: at least one bus and drive, unique (bus, node), node ids
+// 1..127, positive finite limits, faults naming existing buses and nodes. Throws
+// InputError saying which entry is wrong.
+void validate_winchsim_config(const WinchSimConfig &config);
+
+// A frame the simulator sends, on its bus.
+struct SimOutFrame {
+    int bus = 0;
+    endless_can_frame_t frame{};
+};
+
+// Counters of one run (reported by the CLI at exit).
+struct WinchSimStats {
+    uint64_t rx = 0;               // frames received
+    uint64_t tx = 0;               // frames sent
+    uint64_t syncs = 0;            // SYNC frames received (all buses)
+    uint64_t rpdo_bad = 0;         // RPDO1 frames of a wrong length or with a torque offset out of range
+    uint64_t unknown = 0;          // frames of ids the drives do not use
+    uint64_t faults_started = 0;
+    uint64_t target_jumps = 0;     // RPDOs whose target differed from the drive's position by
+                                   // more than 2 cycles at the speed limit while enabled
+};
+
+class WinchSim {
+public:
+    // Throws InputError (validate_winchsim_config). t0_s: the start time (boot-up heartbeats
+    // are sent at the first poll).
+    explicit WinchSim(WinchSimConfig config, double t0_s = 0.0);
+
+    // The drive's position before the first motion [counts] (the cable length times
+    // counts_per_m at the start pose, docs/can-protocol.md); also its target. Start-up.
+    void set_initial_position(size_t i, double pos_cnt);
+    // A frame that arrived on `bus` at time t_s (monotonic seconds, non-decreasing).
+    void receive(int bus, const endless_can_frame_t &frame, double t_s);
+    // Advance time: heartbeats, delayed TPDOs and fault timers due at or before t_s.
+    void poll(double t_s);
+    // The earliest time something is due (heartbeat, delayed TPDO), for the socket loop's
+    // poll timeout; +inf when nothing is scheduled.
+    double next_due_s() const;
+    // Frames to send, in order; the queue is emptied.
+    std::vector<SimOutFrame> take_output();
+    // One line per notable thing that happened (fault started/ended, EMCY sent, state
+    // changes into fault), emptied by the call.
+    std::vector<std::string> take_log();
+
+    const WinchSimStats &stats() const { return stats_; }
+    size_t drive_count() const { return drives_.size(); }
+    // Observers for tests and the CLI summary.
+    endless_cia402_state_t drive_state(size_t i) const { return drives_.at(i).state; }
+    uint8_t drive_nmt(size_t i) const { return drives_.at(i).nmt; }
+    double drive_position_cnt(size_t i) const { return drives_.at(i).pos_cnt; }
+    double drive_velocity_cnt_s(size_t i) const { return drives_.at(i).vel_cnt_s; }
+    int32_t drive_target_cnt(size_t i) const { return drives_.at(i).target_cnt; }
+    const SimDriveConfig &drive_config(size_t i) const { return drives_.at(i).cfg; }
+    bool fault_active(size_t k) const { return faults_.at(k).active; }
+
+private:
+    struct Drive {
+        SimDriveConfig cfg;
+        uint8_t nmt = ENDLESS_CANOPEN_HB_BOOTUP; // heartbeat state byte
+        bool booted = false;
+        endless_cia402_state_t state = ENDLESS_CIA402_SWITCH_ON_DISABLED;
+        uint16_t prev_cw = 0;
+        uint16_t heartbeat_ms = 0;
+        double next_heartbeat_s = 0.0;
+        int8_t mode = 0;
+        uint8_t interp_period = 0;
+        int8_t interp_exp = -3;
+        int32_t target_cnt = 0;
+        int16_t torque_offset = 0;
+        double pos_cnt = 0.0;
+        double vel_cnt_s = 0.0;
+        double last_sync_s = -1.0;
+        uint8_t error_register = 0;
+        uint16_t emcy_code = 0;
+    };
+    struct FaultState {
+        SimFault spec;
+        bool started = false;
+        bool active = false;
+        double started_s = 0.0;
+    };
+    struct Delayed {
+        double due_s;
+        SimOutFrame frame;
+    };
+
+    int find_drive(int bus, uint8_t node) const;
+    bool node_fault(size_t drive, SimFaultKind kind) const;
+    const FaultState *active_node_fault(size_t drive, SimFaultKind kind) const;
+    void send(int bus, const endless_can_frame_t &f);
+    void send_from(size_t drive, const endless_can_frame_t &f);
+    void boot(size_t drive, double t_s);
+    void on_nmt(int bus, const endless_can_frame_t &f, double t_s);
+    void on_sdo(size_t drive, const endless_can_frame_t &f);
+    void on_rpdo(size_t drive, const endless_can_frame_t &f);
+    void on_sync(int bus, double t_s);
+    void step_motion(Drive &d, double dt_s);
+    void enter_fault(size_t drive, uint16_t code, const std::string &why);
+    void update_faults(int sync_bus, double t_s);
+    void bus_noise(int bus);
+    uint16_t statusword(const Drive &d) const;
+    void log(const std::string &line);
+
+    WinchSimConfig cfg_;
+    std::vector<Drive> drives_;
+    std::vector<FaultState> faults_;
+    std::vector<int64_t> bus_syncs_;
+    std::deque<Delayed> delayed_;
+    std::vector<SimOutFrame> out_;
+    std::vector<std::string> log_;
+    WinchSimStats stats_;
+    double t_now_s_;
+    double first_sync_s_ = -1.0;
+    bool booted_ = false;
+    uint32_t rng_ = 1;
+};
+
+// The SocketCAN loop: one raw socket per bus (CAN FD frames accepted, error frames
+// received and counted), the simulator fed with every frame, its output written back.
+// Runs until *stop becomes non-zero (a signal handler sets it) or duration_s (> 0) passes.
+// Writes the log lines to stderr unless quiet. Throws Error when a socket cannot be
+// opened or bound (names the interface and the reason). Linux only.
+WinchSimStats run_winchsim(WinchSim &sim, const std::vector<std::string> &interfaces,
+                           volatile int *stop, double duration_s, bool quiet);
+
+} // namespace endless

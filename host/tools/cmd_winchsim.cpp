@@ -1,0 +1,332 @@
+// endless winchsim: CiA 402 winch drives on SocketCAN (host/lib winchsim.hpp).
+#include <cerrno>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "cli.hpp"
+#include "endless/host/error.hpp"
+#include "endless/host/robot.hpp"
+#include "endless/host/winchsim.hpp"
+#include "endless/image.h"
+
+namespace endless::cli {
+
+namespace {
+
+const char k_usage[] =
+    "usage: endless winchsim (--image ROBOT.img | --robot ROBOT.json) [OPTIONS]\n"
+    "\n"
+    "Simulates the robot's winch drives as CANopen / CiA 402 slaves on SocketCAN interfaces\n"
+    "(vcan in the HIL tests): NMT, heartbeat, SDO server, CSP following on SYNC with the\n"
+    "winch's speed and acceleration limits and a first-order lag, TPDO1, EMCY; injected\n"
+    "faults. Runs until SIGTERM / SIGINT (or --duration), then prints one summary line.\n"
+    "\n"
+    "  --image FILE        robot image (endless pack): winches, bus map\n"
+    "  --robot FILE        or the robot description (robots/*.json)\n"
+    "  --can LIST          buses to simulate, comma-separated: BUS (the interface has the\n"
+    "                      bus's name) or BUS=IFACE; BUS is a bus name or index of the robot\n"
+    "                      (default: every bus, on interfaces of the same name)\n"
+    "  --nodes LIST        node ids to simulate on those buses: N, A-B, comma-separated\n"
+    "                      (default: every node of the robot on them)\n"
+    "  --start X,Y,Z[,YAW] platform pose the drives' positions start from [m, rad]\n"
+    "                      (default: the centre of the frame box, yaw 0)\n"
+    "  --fault SPEC        inject a fault (repeatable):\n"
+    "                        heartbeat-stop:node=N | emcy:node=N[,code=0xHHHH] | silent:node=N\n"
+    "                        | late-tpdo:node=N[,delay=MS] | garbage[:count=N,seed=N]\n"
+    "                        | error-frames[:count=N]\n"
+    "                      each with [,bus=B][,at=SECONDS | ,cycle=N][,for=SECONDS]; at= counts\n"
+    "                      from the first SYNC, cycle= counts SYNCs on the bus (from 1)\n"
+    "  --lag-ms MS         time constant of the position loop (default 10)\n"
+    "  --heartbeat-ms MS   heartbeat period at boot, 0x1017 (default 50; 0 = off)\n"
+    "  --duration S        stop after S seconds (default: run until a signal)\n"
+    "  --quiet             no log lines (the summary line stays)\n"
+    "  --help              this text\n"
+    "\n"
+    "Exit status: 0 after a signal or --duration, 1 a socket failure, 2 bad input.\n";
+
+volatile int g_winchsim_stop = 0;
+extern "C" void winchsim_on_signal(int) { g_winchsim_stop = 1; }
+
+std::vector<uint8_t> read_all(const std::string &path)
+{
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        throw InputError(path + ": cannot open: " + std::strerror(errno));
+    }
+    return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// What the simulator needs of a robot, from an image or a robot file.
+struct Source {
+    std::vector<std::string> buses;
+    struct W {
+        int bus;
+        int node;
+        double counts_per_m, max_speed, max_accel, rated_torque_nm;
+        Eigen::Vector3d base, platform;
+    };
+    std::vector<W> winches;
+    Eigen::Vector3d frame_min, frame_max;
+};
+
+double counts_per_m(double cpr, double gear, double radius)
+{
+    return cpr * gear / (2.0 * M_PI * radius);
+}
+
+Source from_image(const std::string &path)
+{
+    const std::vector<uint8_t> buf = read_all(path);
+    static endless_image_t img; // large; one per process
+    endless_image_fault_t fault{};
+    const endless_status_t st = endless_image_parse(buf.data(), buf.size(), &img, &fault);
+    if (st != ENDLESS_OK) {
+        std::string where = fault.field[0] ? std::string(" in ") + fault.field : std::string();
+        throw InputError(path + ": robot image refused: " + endless_image_error_str(fault.reason) + where +
+                         " (byte " + std::to_string(fault.offset) + ")");
+    }
+    Source s;
+    for (unsigned b = 0; b < img.n_buses; ++b) {
+        s.buses.emplace_back(img.buses[b].name);
+    }
+    for (unsigned i = 0; i < img.model.m; ++i) {
+        const endless_image_winch_t &w = img.winch[i];
+        s.winches.push_back({w.bus, w.node, counts_per_m(w.encoder_counts_per_rev, w.gear_ratio, w.drum_radius_m),
+                             w.max_speed_mps, w.max_accel_mps2, w.rated_torque_nm,
+                             Eigen::Vector3d(img.model.base[i][0], img.model.base[i][1], img.model.base[i][2]),
+                             Eigen::Vector3d(img.model.platform[i][0], img.model.platform[i][1],
+                                             img.model.platform[i][2])});
+    }
+    s.frame_min = Eigen::Vector3d(img.frame_min_m[0], img.frame_min_m[1], img.frame_min_m[2]);
+    s.frame_max = Eigen::Vector3d(img.frame_max_m[0], img.frame_max_m[1], img.frame_max_m[2]);
+    return s;
+}
+
+Source from_robot(const std::string &path)
+{
+    const Robot r = load_robot(path);
+    Source s;
+    for (const auto &b : r.buses) {
+        s.buses.push_back(b.name);
+    }
+    for (const auto &c : r.cables) {
+        const Winch &w = c.winch;
+        s.winches.push_back({w.bus, w.node, counts_per_m(w.encoder_counts_per_rev, w.gear_ratio, w.drum_radius_m),
+                             w.max_speed_mps, w.max_accel_mps2, w.rated_torque_nm, c.base, c.platform});
+    }
+    s.frame_min = r.frame.min;
+    s.frame_max = r.frame.max;
+    return s;
+}
+
+std::set<int> parse_nodes(const std::string &text)
+{
+    std::set<int> out;
+    for (const std::string &part : split(text, ',')) {
+        const size_t dash = part.find('-');
+        const std::string what = "--nodes '" + text + "'";
+        int lo = 0, hi = 0;
+        if (dash == std::string::npos) {
+            lo = hi = static_cast<int>(parse_number(part, what));
+        } else {
+            lo = static_cast<int>(parse_number(part.substr(0, dash), what));
+            hi = static_cast<int>(parse_number(part.substr(dash + 1), what));
+        }
+        if (lo < 1 || hi > 127 || lo > hi || std::to_string(lo) + (dash == std::string::npos ? "" : "-" + std::to_string(hi)) != part) {
+            throw InputError(what + ": '" + part + "' is not a node id 1..127 or a range A-B of them");
+        }
+        for (int n = lo; n <= hi; ++n) {
+            out.insert(n);
+        }
+    }
+    return out;
+}
+
+} // namespace
+
+int cmd_winchsim(const std::vector<std::string> &argv_in)
+{
+    // --fault repeats: take those out before the common parser sees the rest
+    std::vector<std::string> fault_specs, argv;
+    for (size_t i = 0; i < argv_in.size(); ++i) {
+        const std::string &a = argv_in[i];
+        if (a == "--fault") {
+            if (i + 1 >= argv_in.size()) {
+                throw InputError("--fault needs a SPEC");
+            }
+            fault_specs.push_back(argv_in[++i]);
+        } else if (a.rfind("--fault=", 0) == 0) {
+            fault_specs.push_back(a.substr(8));
+        } else {
+            argv.push_back(a);
+        }
+    }
+    const Args args(argv, {"image", "robot", "can", "nodes", "start", "lag-ms", "heartbeat-ms", "duration"},
+                    {"quiet", "help"});
+    if (args.flag("help")) {
+        std::fputs(k_usage, stdout);
+        return 0;
+    }
+    args.require_positionals(0, "arguments");
+    const auto image = args.get("image");
+    const auto robot = args.get("robot");
+    if (image.has_value() == robot.has_value()) {
+        throw InputError("give exactly one of --image FILE and --robot FILE (try --help)");
+    }
+    const Source src = image ? from_image(*image) : from_robot(*robot);
+
+    // buses: robot bus index -> interface
+    std::vector<int> robot_bus;
+    std::vector<std::string> ifaces;
+    if (const auto can = args.get("can")) {
+        for (const std::string &item : split(*can, ',')) {
+            const size_t eq = item.find('=');
+            const std::string bus = item.substr(0, eq);
+            int index = -1;
+            for (size_t b = 0; b < src.buses.size(); ++b) {
+                if (src.buses[b] == bus || std::to_string(b) == bus) {
+                    index = static_cast<int>(b);
+                }
+            }
+            if (index < 0) {
+                std::string known;
+                for (const auto &b : src.buses) {
+                    known += (known.empty() ? "" : ", ") + b;
+                }
+                throw InputError("--can '" + *can + "': the robot has no bus '" + bus + "' (it has " + known + ")");
+            }
+            const std::string iface = eq == std::string::npos ? src.buses[static_cast<size_t>(index)] : item.substr(eq + 1);
+            if (iface.empty() || iface.size() > 15) {
+                throw InputError("--can '" + *can + "': bad interface name '" + iface + "'");
+            }
+            for (int rb : robot_bus) {
+                if (rb == index) {
+                    throw InputError("--can '" + *can + "': bus '" + bus + "' given twice");
+                }
+            }
+            robot_bus.push_back(index);
+            ifaces.push_back(iface);
+        }
+    } else {
+        for (size_t b = 0; b < src.buses.size(); ++b) {
+            robot_bus.push_back(static_cast<int>(b));
+            ifaces.push_back(src.buses[b]);
+        }
+    }
+    std::set<int> nodes;
+    if (const auto n = args.get("nodes")) {
+        nodes = parse_nodes(*n);
+    }
+
+    Eigen::Vector3d start = 0.5 * (src.frame_min + src.frame_max);
+    double yaw = 0.0;
+    if (const auto s = args.get("start")) {
+        const std::vector<std::string> parts = split(*s, ',');
+        if (parts.size() != 3 && parts.size() != 4) {
+            throw InputError("--start '" + *s + "': expected X,Y,Z or X,Y,Z,YAW");
+        }
+        for (int k = 0; k < 3; ++k) {
+            start[k] = parse_number(parts[static_cast<size_t>(k)], "--start");
+        }
+        if (parts.size() == 4) {
+            yaw = parse_number(parts[3], "--start");
+        }
+    }
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+
+    WinchSimConfig cfg;
+    cfg.buses = ifaces;
+    std::vector<double> initial;
+    for (const auto &w : src.winches) {
+        int sim_bus = -1;
+        for (size_t b = 0; b < robot_bus.size(); ++b) {
+            if (robot_bus[b] == w.bus) {
+                sim_bus = static_cast<int>(b);
+            }
+        }
+        if (sim_bus < 0 || (!nodes.empty() && !nodes.count(w.node))) {
+            continue;
+        }
+        SimDriveConfig d;
+        d.bus = sim_bus;
+        d.node = static_cast<uint8_t>(w.node);
+        d.counts_per_m = w.counts_per_m;
+        d.max_speed_mps = w.max_speed;
+        d.max_accel_mps2 = w.max_accel;
+        d.rated_torque_mnm = static_cast<uint32_t>(std::lround(w.rated_torque_nm * 1000.0));
+        cfg.drives.push_back(d);
+        initial.push_back((w.base - start - R * w.platform).norm() * w.counts_per_m);
+    }
+    if (cfg.drives.empty()) {
+        throw InputError("no drive of the robot matches --can and --nodes");
+    }
+    for (int n : nodes) {
+        bool found = false;
+        for (const auto &d : cfg.drives) {
+            found = found || d.node == n;
+        }
+        if (!found) {
+            throw InputError("--nodes: the robot has no node " + std::to_string(n) + " on the simulated buses");
+        }
+    }
+    const double lag_ms = args.number("lag-ms", 10.0);
+    if (!(lag_ms > 0.0) || lag_ms > 10000.0) {
+        throw InputError("--lag-ms: expected a time constant in (0, 10000] ms");
+    }
+    cfg.lag_s = lag_ms * 1e-3;
+    const int hb = args.integer("heartbeat-ms", 50);
+    if (hb < 0 || hb > 65535) {
+        throw InputError("--heartbeat-ms " + std::to_string(hb) + ": expected 0..65535");
+    }
+    cfg.heartbeat_ms = static_cast<uint16_t>(hb);
+    const double duration = args.number("duration", 0.0);
+    if (duration < 0.0) {
+        throw InputError("--duration: expected a number of seconds >= 0");
+    }
+    for (const auto &spec : fault_specs) {
+        cfg.faults.push_back(parse_winchsim_fault(spec, ifaces));
+    }
+    const bool quiet = args.flag("quiet");
+
+    WinchSim sim(cfg);
+    for (size_t i = 0; i < initial.size(); ++i) {
+        sim.set_initial_position(i, initial[i]);
+    }
+    struct sigaction sa {};
+    sa.sa_handler = winchsim_on_signal;
+    sigaction(SIGTERM, &sa, nullptr);
+    sigaction(SIGINT, &sa, nullptr);
+    if (!quiet) {
+        std::string list;
+        for (size_t b = 0; b < ifaces.size(); ++b) {
+            list += (b ? ", " : "") + ifaces[b];
+        }
+        std::fprintf(stderr, "winchsim: %zu drives on %s, %zu faults\n", cfg.drives.size(), list.c_str(),
+                     cfg.faults.size());
+    }
+    const WinchSimStats st = run_winchsim(sim, ifaces, &g_winchsim_stop, duration, quiet);
+    size_t enabled = 0, faulted = 0;
+    for (size_t i = 0; i < sim.drive_count(); ++i) {
+        enabled += sim.drive_state(i) == ENDLESS_CIA402_OPERATION_ENABLED;
+        faulted += sim.drive_state(i) == ENDLESS_CIA402_FAULT;
+    }
+    std::printf("winchsim: rx %llu tx %llu sync %llu bad-rpdo %llu target-jumps %llu faults %llu; "
+                "drives %zu enabled %zu fault %zu\n",
+                static_cast<unsigned long long>(st.rx), static_cast<unsigned long long>(st.tx),
+                static_cast<unsigned long long>(st.syncs), static_cast<unsigned long long>(st.rpdo_bad),
+                static_cast<unsigned long long>(st.target_jumps), static_cast<unsigned long long>(st.faults_started),
+                sim.drive_count(), enabled, faulted);
+    std::fflush(stdout);
+    return 0;
+}
+
+} // namespace endless::cli

@@ -1,0 +1,493 @@
+// hil_canlog_check: decode a candump-style frame log (hil_canlog, candump -L) and check that
+// it is valid CiA 402 traffic of the endless master.
+//
+//   hil_canlog_check [OPTIONS] LOG
+//
+// Always checked:
+//   - every line parses; every frame of the master (NMT, SYNC, RPDO1, SDO request) decodes
+//     with the firmware's codec (endless/fw/canopen.h); SYNC has no data
+//   - SYNC once per cycle per bus: after the first RPDO of a bus, no SYNC comes without an
+//     RPDO since the previous one, no node gets two RPDOs in one cycle (so every RPDO went
+//     out before its cycle's SYNC), and the SYNC counts of the buses differ by at most one
+//   - controlwords are CiA 402 commands (0x00, 0x02, 0x06, 0x07, 0x0F, 0x80) and each node
+//     goes 0x06 -> 0x07 -> 0x0F: 0x0F only after 0x07, 0x07 only after 0x06 (or 0x0F)
+//   - torque offsets in [-1000, 1000] per mille; target positions >= 0
+// Options:
+//   --max-cnt C         every target position <= C counts
+//   --max-step-cnt S    consecutive targets of a node differ by at most S counts
+//   --nodes-per-bus N   every cycle carries exactly N RPDOs (one per node)
+//   --buses N           exactly N buses carry SYNC
+//   --require-enabled   every node that got an RPDO was commanded 0x0F
+//   --require-quick-stop  every node commanded 0x0F was later commanded 0x02
+//   --no-motion         no node's target ever changes and no 0x0F is sent
+//   --min-cycles N      at least N SYNCs on every bus
+//   --strict            drive frames (TPDO1, EMCY, heartbeat, SDO response) must decode too
+//   --verbose           the controlword sequence of every node
+// Prints one summary line ("canlog-check: LOG: ok ..." or "... FAILED, N problems") after
+// at most 20 problem lines "LOG:LINE: what". Exit 0 valid, 1 invalid, 2 usage or
+// unreadable file.
+#include <algorithm>
+#include <cinttypes>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "endless/fw/canopen.h"
+
+namespace {
+
+struct Options {
+    long long max_cnt = -1;
+    long long max_step_cnt = -1;
+    int nodes_per_bus = 0;
+    int buses = 0;
+    bool require_enabled = false;
+    bool require_quick_stop = false;
+    bool no_motion = false;
+    long long min_cycles = 0;
+    bool strict = false;
+    bool verbose = false;
+};
+
+struct NodeState {
+    std::vector<uint16_t> cws; // distinct consecutive controlwords
+    bool have_target = false;
+    int32_t first_target = 0, last_target = 0;
+    bool enabled = false, quick_stop_after_enable = false;
+    long long rpdos = 0;
+};
+
+struct BusState {
+    long long syncs = 0;
+    bool cyclic = false;        // an RPDO has been seen
+    std::set<uint8_t> in_cycle; // nodes with an RPDO since the last SYNC
+    long long cycle_rpdos = 0;
+    std::map<uint8_t, NodeState> nodes;
+};
+
+struct Result {
+    std::vector<std::string> problems;
+    long long problem_count = 0;
+    long long frames = 0, rpdo = 0, tpdo = 0, emcy = 0, heartbeat = 0, sdo = 0, nmt = 0, errors = 0,
+              malformed_drive = 0, unknown = 0;
+    std::map<std::string, BusState> buses;
+};
+
+void problem(Result &r, const std::string &where, const std::string &what)
+{
+    ++r.problem_count;
+    if (r.problems.size() < 20) {
+        r.problems.push_back(where + ": " + what);
+    }
+}
+
+int hexval(char c)
+{
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+// "(T) IFACE ID#DATA" -> frame; false with a reason
+bool parse_line(const std::string &line, std::string &iface, endless_can_frame_t &f, std::string &why)
+{
+    std::istringstream in(line);
+    std::string ts, body;
+    if (!(in >> ts >> iface >> body) || ts.size() < 3 || ts.front() != '(' || ts.back() != ')') {
+        why = "expected '(TIME) IFACE ID#DATA'";
+        return false;
+    }
+    std::memset(&f, 0, sizeof f);
+    const size_t hash = body.find('#');
+    if (hash == std::string::npos || hash == 0 || hash > 8) {
+        why = "no ID#DATA in '" + body + "'";
+        return false;
+    }
+    uint32_t id = 0;
+    for (size_t i = 0; i < hash; ++i) {
+        const int v = hexval(body[i]);
+        if (v < 0) {
+            why = "bad identifier '" + body.substr(0, hash) + "'";
+            return false;
+        }
+        id = id * 16u + static_cast<uint32_t>(v);
+    }
+    size_t p = hash + 1;
+    if (hash == 8 && (id & 0x20000000u)) { // error frame
+        f.flags |= ENDLESS_CAN_FLAG_ERR;
+        id &= 0x1FFFFFFFu;
+    } else if (hash != 3) {
+        why = "extended identifier '" + body.substr(0, hash) + "' (endless uses 11-bit ids)";
+        return false;
+    }
+    f.id = id;
+    if (p < body.size() && body[p] == 'R') {
+        f.flags |= ENDLESS_CAN_FLAG_RTR;
+        return true;
+    }
+    size_t max = 8;
+    if (p < body.size() && body[p] == '#') { // CAN FD: ##F
+        if (p + 1 >= body.size() || hexval(body[p + 1]) < 0) {
+            why = "CAN FD frame without its flags digit";
+            return false;
+        }
+        f.flags |= ENDLESS_CAN_FLAG_FD;
+        if (hexval(body[p + 1]) & 1) {
+            f.flags |= ENDLESS_CAN_FLAG_BRS;
+        }
+        p += 2;
+        max = ENDLESS_CAN_MAX_DLEN;
+    }
+    const size_t nhex = body.size() - p;
+    if (nhex % 2 != 0 || nhex / 2 > max) {
+        why = "data of " + std::to_string(nhex) + " hex digits";
+        return false;
+    }
+    for (size_t i = 0; i < nhex / 2; ++i) {
+        const int hi = hexval(body[p + 2 * i]), lo = hexval(body[p + 2 * i + 1]);
+        if (hi < 0 || lo < 0) {
+            why = "bad data byte";
+            return false;
+        }
+        f.data[i] = static_cast<uint8_t>(hi * 16 + lo);
+    }
+    f.len = static_cast<uint8_t>(nhex / 2);
+    return true;
+}
+
+bool known_cw(uint16_t cw)
+{
+    return cw == ENDLESS_CIA402_CW_DISABLE_VOLTAGE || cw == ENDLESS_CIA402_CW_QUICK_STOP ||
+           cw == ENDLESS_CIA402_CW_SHUTDOWN || cw == ENDLESS_CIA402_CW_SWITCH_ON ||
+           cw == ENDLESS_CIA402_CW_ENABLE_OPERATION || cw == ENDLESS_CIA402_CW_FAULT_RESET;
+}
+
+std::string hex(unsigned v, int w)
+{
+    char b[16];
+    std::snprintf(b, sizeof b, "0x%0*X", w, v);
+    return b;
+}
+
+void on_sync(Result &r, BusState &b, const Options &o, const std::string &where)
+{
+    ++b.syncs;
+    if (b.cyclic) {
+        if (b.cycle_rpdos == 0) {
+            problem(r, where, "SYNC without an RPDO since the previous SYNC (two SYNCs in one cycle)");
+        }
+        if (o.nodes_per_bus > 0 && b.cycle_rpdos != o.nodes_per_bus) {
+            problem(r, where, "cycle with " + std::to_string(b.cycle_rpdos) + " RPDOs, expected " +
+                                  std::to_string(o.nodes_per_bus));
+        }
+    }
+    b.in_cycle.clear();
+    b.cycle_rpdos = 0;
+}
+
+void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t &f, const std::string &where)
+{
+    uint8_t node = 0;
+    endless_canopen_rpdo1_t v{};
+    if (endless_canopen_decode_rpdo1(&f, &node, &v) != ENDLESS_OK) {
+        problem(r, where, "RPDO1 " + hex(f.id, 3) + " does not decode (length " + std::to_string(f.len) + ")");
+        return;
+    }
+    ++r.rpdo;
+    b.cyclic = true;
+    ++b.cycle_rpdos;
+    if (!b.in_cycle.insert(node).second) {
+        problem(r, where, "node " + std::to_string(node) + " got two RPDOs in one cycle (an RPDO after its SYNC)");
+    }
+    NodeState &n = b.nodes[node];
+    ++n.rpdos;
+    const uint16_t cw = v.controlword;
+    if (!known_cw(cw)) {
+        problem(r, where, "node " + std::to_string(node) + ": controlword " + hex(cw, 4) + " is not a CiA 402 command endless sends");
+    } else if (n.cws.empty() || n.cws.back() != cw) {
+        const uint16_t prev = n.cws.empty() ? 0xFFFFu : n.cws.back();
+        if (cw == ENDLESS_CIA402_CW_ENABLE_OPERATION) {
+            const bool ok = prev == ENDLESS_CIA402_CW_SWITCH_ON && n.cws.size() >= 2 &&
+                            n.cws[n.cws.size() - 2] == ENDLESS_CIA402_CW_SHUTDOWN;
+            if (!ok) {
+                problem(r, where, "node " + std::to_string(node) + ": enable operation 0x000F not preceded by 0x0006 -> 0x0007");
+            }
+            n.enabled = true;
+        } else if (cw == ENDLESS_CIA402_CW_SWITCH_ON && prev != ENDLESS_CIA402_CW_SHUTDOWN &&
+                   prev != ENDLESS_CIA402_CW_ENABLE_OPERATION) {
+            problem(r, where, "node " + std::to_string(node) + ": switch on 0x0007 not after shutdown 0x0006");
+        } else if (cw == ENDLESS_CIA402_CW_QUICK_STOP && n.enabled) {
+            n.quick_stop_after_enable = true;
+        }
+        n.cws.push_back(cw);
+    }
+    if (v.torque_offset_permille < -ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX ||
+        v.torque_offset_permille > ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX) {
+        problem(r, where, "node " + std::to_string(node) + ": torque offset " + std::to_string(v.torque_offset_permille) +
+                              " per mille out of [-1000, 1000]");
+    }
+    const int32_t t = v.target_pos_cnt;
+    if (t < 0 || (o.max_cnt >= 0 && t > o.max_cnt)) {
+        problem(r, where, "node " + std::to_string(node) + ": target position " + std::to_string(t) + " counts out of [0, " +
+                              (o.max_cnt >= 0 ? std::to_string(o.max_cnt) : std::string("int32")) + "]");
+    }
+    if (n.have_target) {
+        const long long step = static_cast<long long>(t) - n.last_target;
+        if (o.max_step_cnt >= 0 && (step > o.max_step_cnt || -step > o.max_step_cnt)) {
+            problem(r, where, "node " + std::to_string(node) + ": target jumps by " + std::to_string(step) +
+                                  " counts in one cycle (limit " + std::to_string(o.max_step_cnt) + ")");
+        }
+        if (o.no_motion && t != n.first_target) {
+            problem(r, where, "node " + std::to_string(node) + ": target moves (" + std::to_string(n.first_target) + " -> " +
+                                  std::to_string(t) + ") where no motion was expected");
+        }
+    } else {
+        n.have_target = true;
+        n.first_target = t;
+    }
+    n.last_target = t;
+    if (o.no_motion && cw == ENDLESS_CIA402_CW_ENABLE_OPERATION) {
+        problem(r, where, "node " + std::to_string(node) + ": enable operation sent where no motion was expected");
+    }
+}
+
+Result check(std::istream &in, const std::string &name, const Options &o)
+{
+    Result r;
+    std::string line;
+    long long lineno = 0;
+    while (std::getline(in, line)) {
+        ++lineno;
+        if (line.empty()) {
+            continue;
+        }
+        const std::string where = name + ":" + std::to_string(lineno);
+        std::string iface, why;
+        endless_can_frame_t f;
+        if (!parse_line(line, iface, f, why)) {
+            problem(r, where, "unreadable line: " + why);
+            continue;
+        }
+        ++r.frames;
+        BusState &b = r.buses[iface];
+        endless_canopen_kind_t kind = ENDLESS_CANOPEN_KIND_UNKNOWN;
+        uint8_t node = 0;
+        endless_canopen_classify(&f, &kind, &node);
+        switch (kind) {
+        case ENDLESS_CANOPEN_KIND_ERROR:
+            ++r.errors;
+            break;
+        case ENDLESS_CANOPEN_KIND_SYNC:
+            if (f.len != 0) {
+                problem(r, where, "SYNC with " + std::to_string(f.len) + " data bytes");
+            }
+            on_sync(r, b, o, where);
+            break;
+        case ENDLESS_CANOPEN_KIND_RPDO1:
+            on_rpdo(r, b, o, f, where);
+            break;
+        case ENDLESS_CANOPEN_KIND_NMT: {
+            uint8_t cmd = 0, nd = 0;
+            if (endless_canopen_decode_nmt(&f, &cmd, &nd) != ENDLESS_OK) {
+                problem(r, where, "NMT frame does not decode");
+            }
+            ++r.nmt;
+            break;
+        }
+        case ENDLESS_CANOPEN_KIND_SDO_RX: {
+            uint8_t nd = 0, to = 0;
+            endless_sdo_t v{};
+            if (endless_canopen_decode_sdo(&f, &nd, &to, &v) != ENDLESS_OK) {
+                problem(r, where, "SDO request " + hex(f.id, 3) + " does not decode");
+            }
+            ++r.sdo;
+            break;
+        }
+        case ENDLESS_CANOPEN_KIND_TPDO1: {
+            endless_canopen_tpdo1_t v{};
+            if (endless_canopen_decode_tpdo1(&f, &node, &v) == ENDLESS_OK) {
+                ++r.tpdo;
+            } else {
+                ++r.malformed_drive;
+                if (o.strict) {
+                    problem(r, where, "TPDO1 " + hex(f.id, 3) + " does not decode");
+                }
+            }
+            break;
+        }
+        case ENDLESS_CANOPEN_KIND_EMCY: {
+            endless_canopen_emcy_t v{};
+            if (endless_canopen_decode_emcy(&f, &node, &v) == ENDLESS_OK) {
+                ++r.emcy;
+            } else {
+                ++r.malformed_drive;
+                if (o.strict) {
+                    problem(r, where, "EMCY " + hex(f.id, 3) + " does not decode");
+                }
+            }
+            break;
+        }
+        case ENDLESS_CANOPEN_KIND_HEARTBEAT: {
+            uint8_t st = 0;
+            if (endless_canopen_decode_heartbeat(&f, &node, &st) == ENDLESS_OK) {
+                ++r.heartbeat;
+            } else {
+                ++r.malformed_drive;
+                if (o.strict) {
+                    problem(r, where, "heartbeat " + hex(f.id, 3) + " does not decode");
+                }
+            }
+            break;
+        }
+        case ENDLESS_CANOPEN_KIND_SDO_TX: {
+            uint8_t nd = 0, to = 0;
+            endless_sdo_t v{};
+            if (endless_canopen_decode_sdo(&f, &nd, &to, &v) != ENDLESS_OK) {
+                ++r.malformed_drive;
+                if (o.strict) {
+                    problem(r, where, "SDO response " + hex(f.id, 3) + " does not decode");
+                }
+            }
+            break;
+        }
+        default:
+            ++r.unknown;
+            if (o.strict) {
+                problem(r, where, "frame " + hex(f.id, 3) + " of an id endless does not use");
+            }
+            break;
+        }
+    }
+    const std::string end = name + ":end";
+    long long lo = -1, hi = -1;
+    int sync_buses = 0;
+    for (auto &[iface, b] : r.buses) {
+        if (b.syncs > 0) {
+            ++sync_buses;
+            lo = lo < 0 ? b.syncs : std::min(lo, b.syncs);
+            hi = std::max(hi, b.syncs);
+        }
+        if (b.syncs < o.min_cycles) {
+            problem(r, end, iface + ": " + std::to_string(b.syncs) + " SYNCs, expected at least " + std::to_string(o.min_cycles));
+        }
+        for (auto &[node, n] : b.nodes) {
+            const std::string who = iface + " node " + std::to_string(node);
+            if (o.require_enabled && !n.enabled) {
+                problem(r, end, who + " was never commanded enable operation 0x000F");
+            }
+            if (o.require_quick_stop && n.enabled && !n.quick_stop_after_enable) {
+                problem(r, end, who + " was enabled but never commanded quick stop 0x0002");
+            }
+        }
+    }
+    if (o.buses > 0 && sync_buses != o.buses) {
+        problem(r, end, std::to_string(sync_buses) + " buses carry SYNC, expected " + std::to_string(o.buses));
+    }
+    if (hi - lo > 1) {
+        problem(r, end, "SYNC counts of the buses differ by " + std::to_string(hi - lo) + " (from " + std::to_string(lo) +
+                            " to " + std::to_string(hi) + "): not once per cycle per bus");
+    }
+    return r;
+}
+
+} // namespace
+
+#ifndef HIL_CANLOG_CHECK_NO_MAIN
+namespace {
+long long number(const char *opt, const char *v)
+{
+    char *e = nullptr;
+    const long long x = std::strtoll(v, &e, 0);
+    if (e == v || *e != '\0' || x < 0) {
+        std::fprintf(stderr, "canlog-check: %s: expected a whole number >= 0, found '%s'\n", opt, v);
+        std::exit(2);
+    }
+    return x;
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    Options o;
+    const char *path = nullptr;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        auto value = [&]() -> const char * {
+            if (i + 1 >= argc) {
+                std::fprintf(stderr, "canlog-check: %s needs a value\n", a.c_str());
+                std::exit(2);
+            }
+            return argv[++i];
+        };
+        if (a == "--max-cnt") o.max_cnt = number(argv[i], value());
+        else if (a == "--max-step-cnt") o.max_step_cnt = number(argv[i], value());
+        else if (a == "--nodes-per-bus") o.nodes_per_bus = static_cast<int>(number(argv[i], value()));
+        else if (a == "--buses") o.buses = static_cast<int>(number(argv[i], value()));
+        else if (a == "--min-cycles") o.min_cycles = number(argv[i], value());
+        else if (a == "--require-enabled") o.require_enabled = true;
+        else if (a == "--require-quick-stop") o.require_quick_stop = true;
+        else if (a == "--no-motion") o.no_motion = true;
+        else if (a == "--strict") o.strict = true;
+        else if (a == "--verbose") o.verbose = true;
+        else if (a == "--help" || a == "-h") {
+            std::printf("usage: hil_canlog_check [--max-cnt C] [--max-step-cnt S] [--nodes-per-bus N] [--buses N]\n"
+                        "       [--min-cycles N] [--require-enabled] [--require-quick-stop] [--no-motion] [--strict]\n"
+                        "       [--verbose] LOG\n");
+            return 0;
+        } else if (!a.empty() && a[0] == '-') {
+            std::fprintf(stderr, "canlog-check: unknown option '%s'\n", a.c_str());
+            return 2;
+        } else if (path == nullptr) {
+            path = argv[i];
+        } else {
+            std::fprintf(stderr, "canlog-check: one LOG only\n");
+            return 2;
+        }
+    }
+    if (path == nullptr) {
+        std::fprintf(stderr, "canlog-check: no LOG given (try --help)\n");
+        return 2;
+    }
+    std::ifstream in(path);
+    if (!in) {
+        std::fprintf(stderr, "canlog-check: %s: cannot open\n", path);
+        return 2;
+    }
+    const Result r = check(in, path, o);
+    for (const auto &p : r.problems) {
+        std::printf("%s\n", p.c_str());
+    }
+    if (o.verbose) {
+        for (const auto &[iface, b] : r.buses) {
+            for (const auto &[node, n] : b.nodes) {
+                std::string seq;
+                for (uint16_t cw : n.cws) {
+                    seq += " " + hex(cw, 2);
+                }
+                std::printf("  %s node %u: %lld RPDOs, controlwords%s\n", iface.c_str(), node, n.rpdos, seq.c_str());
+            }
+        }
+    }
+    std::string sync;
+    for (const auto &[iface, b] : r.buses) {
+        if (b.syncs > 0) {
+            sync += (sync.empty() ? "" : " ") + iface + "=" + std::to_string(b.syncs);
+        }
+    }
+    std::printf("canlog-check: %s: %s: %lld frames, SYNC %s, RPDO %lld, TPDO %lld, EMCY %lld, heartbeat %lld, "
+                "SDO %lld, NMT %lld, error frames %lld, malformed drive frames %lld, unknown %lld\n",
+                path, r.problem_count ? ("FAILED, " + std::to_string(r.problem_count) + " problems").c_str() : "ok",
+                r.frames, sync.empty() ? "none" : sync.c_str(), r.rpdo, r.tpdo, r.emcy, r.heartbeat, r.sdo, r.nmt,
+                r.errors, r.malformed_drive, r.unknown);
+    return r.problem_count ? 1 : 0;
+}
+#endif
