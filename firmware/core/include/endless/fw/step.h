@@ -8,7 +8,8 @@
  * out->events[] entry.
  *
  * Firmware states (ENDLESS_FW_STATE_*, docs/telemetry.md "Event codes and states"):
- *   INIT     waiting for every drive's heartbeat (boot-up or any state)
+ *   INIT     NMT reset communication on every bus, then waiting for every drive's
+ *            heartbeat (its boot-up message)
  *   PREOP    expedited SDO writes to each drive: 0x6060 = 8 (CSP), 0x1017 heartbeat
  *            producer time, 0x60C2 interpolation period; then NMT start, wait operational
  *   ENABLING controlword shutdown -> switch on -> enable operation per drive (statusword
