@@ -127,6 +127,9 @@ int main(int argc, char **argv)
                run.max_ns / 1e3, run.n);
         printf("endless_fw_check_trajectory: %u samples in %.3f s (%.3f us per sample)\n", n, check_s, per);
     }
+    free(hold.v);
+    free(check.v);
+    free(run.v);
     free(h);
     return 0;
 }
