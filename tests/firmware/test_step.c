@@ -45,8 +45,21 @@ static void test_bus_budget(void **state)
     assert_int_equal(endless_fw_bus_budget(&h->img, 1000.0, 50, 0, &b), ENDLESS_E_BUS);
     assert_int_equal(b.worst_bus, 0);
     assert_true(fabs(b.load[0] - (3295.0 * 1000.0 + 12.0 * 65.0 * 20.0) / 1e6) < 1e-9);
-    h->img.control.rate_hz = 1000.0;
     endless_fw_event_t why;
+    /* refusals of init, each with its reason */
+    h->img.control.rate_hz = 300.0; /* 3333 us: not v * 10^e s with v in 1..255 */
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, NULL, &why), ENDLESS_E_RANGE);
+    assert_non_null(strstr(why.text, "0x60C2"));
+    h->img.control.rate_hz = 500.0;
+    h->img.interference.bits = NULL;
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, NULL, &why), ENDLESS_E_ARG);
+    assert_non_null(strstr(why.text, "map"));
+    h->img.interference.bits = h->if_bits;
+    h->img.winch[3].node = h->img.winch[2].node;
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, NULL, &why), ENDLESS_E_RANGE);
+    assert_non_null(strstr(why.text, "share node"));
+    h->img.winch[3].node = 4;
+    h->img.control.rate_hz = 1000.0;
     assert_int_equal(endless_fw_init(&h->fw, &h->img, NULL, &why), ENDLESS_E_BUS);
     assert_non_null(strstr(why.text, "bus 0 (can0)"));
     /* CAN FD at 5 Mbit/s data phase carries it */

@@ -612,6 +612,8 @@ endless_status_t endless_fw_init(endless_fw_t *fw, const endless_image_t *img,
         p->boot_timeout_ms == 0u || p->overruns_max == 0u || p->overruns_max > 32u ||
         p->error_window_ms == 0u || p->fk.max_iter == 0u || p->fk.max_iter > 100u)
         return init_fail(why, ENDLESS_E_ARG, -1, 0, 0, "run parameters out of range");
+    if (img->workspace.bits == NULL || img->interference.bits == NULL)
+        return init_fail(why, ENDLESS_E_ARG, -1, 0, 0, "image without workspace or interference map");
     fw->img = img;
     const double rate = (p->rate_hz > 0.0) ? p->rate_hz : img->control.rate_hz;
     if (!isfinite(rate) || rate <= 0.0 || rate > 100000.0)
