@@ -187,17 +187,20 @@ static int good_name(const uint8_t *p, size_t cap, int strict)
 
 uint32_t endless_image_crc32(const uint8_t *data, size_t n)
 {
-    /* bitwise, table-free: 8 shifts per byte; the image is parsed once at start-up */
+    /* reflected polynomial 0xEDB88320, four bits per step: a 64-byte table instead of 1 KiB
+     * (flash on the MCU) at about a quarter of the bitwise loop's time */
+    static const uint32_t nibble[16] = {
+        0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu, 0x76DC4190u, 0x6B6B51F4u,
+        0x4DB26158u, 0x5005713Cu, 0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu,
+        0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu};
     uint32_t crc = 0xFFFFFFFFu;
     if (data == NULL) {
         return 0u;
     }
     for (size_t i = 0; i < n; i++) {
         crc ^= (uint32_t)data[i];
-        for (int k = 0; k < 8; k++) {
-            const uint32_t mask = (uint32_t)(-(int32_t)(crc & 1u));
-            crc = (crc >> 1) ^ (0xEDB88320u & mask);
-        }
+        crc = (crc >> 4) ^ nibble[crc & 0x0Fu];
+        crc = (crc >> 4) ^ nibble[crc & 0x0Fu];
     }
     return crc ^ 0xFFFFFFFFu;
 }
