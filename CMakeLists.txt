@@ -20,21 +20,33 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(EndlessWarnings)
 
+# Bare metal (Cortex-M, cmake/toolchains/cortex-*.cmake) builds the core only; a Linux cross
+# build (cmake/toolchains/aarch64-linux-gnu.cmake) builds the firmware and its tests too.
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  set(ENDLESS_BARE_METAL ON)
+else()
+  set(ENDLESS_BARE_METAL OFF)
+endif()
+
+# install() without COMPONENT lands in the Debian package of its part (packaging/)
+set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME dev)
 add_subdirectory(common)
-if(ENDLESS_WITH_LCM AND NOT CMAKE_CROSSCOMPILING)
+if(ENDLESS_WITH_LCM AND NOT ENDLESS_BARE_METAL)
   add_subdirectory(common/lcmtypes) # endless::lcmtypes_c, endless::lcmtypes_cpp
 endif()
-if(TARGET endless_image AND NOT CMAKE_CROSSCOMPILING)
+if(TARGET endless_image)
   add_subdirectory(firmware) # endless::fw_core (portable), endless-fw (port/linux)
 endif()
 if(ENDLESS_BUILD_HOST AND NOT CMAKE_CROSSCOMPILING)
+  set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME host)
   add_subdirectory(host)
+  set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME dev)
 endif()
-if(ENDLESS_BUILD_TESTS AND CMAKE_CROSSCOMPILING)
+if(ENDLESS_BUILD_TESTS AND ENDLESS_BARE_METAL)
   # bare-metal link programs of the core (scripts/mcu-check)
   add_subdirectory(tests/mcu)
 endif()
-if(ENDLESS_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING)
+if(ENDLESS_BUILD_TESTS AND NOT ENDLESS_BARE_METAL)
   enable_testing()
   add_subdirectory(tests)
 endif()
@@ -49,3 +61,7 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/endlessConfigVersio
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/endlessConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/endlessConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/endless)
+
+if(NOT ENDLESS_BARE_METAL)
+  add_subdirectory(packaging) # CPack DEB: endless-fw (with its service), endless-tools, endless-dev
+endif()

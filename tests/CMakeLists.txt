@@ -19,6 +19,14 @@ if(TARGET endless_monitor)
   add_subdirectory(monitor) # endless monitor / plot: needs LCM (ENDLESS_WITH_LCM)
 endif()
 
+add_subdirectory(packaging) # cpack -G DEB, dpkg -c, systemd-analyze verify; scripts/flash --dry-run
+
+# The rest builds and runs host programs: not in a cross build (preset arm64), whose tests
+# run in qemu-aarch64-static
+if(CMAKE_CROSSCOMPILING)
+  return()
+endif()
+
 # find_package(endless) from an installed tree works for another CMake project
 add_test(NAME install.find-package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(install.find-package PROPERTIES LABELS "install" TIMEOUT 120)
@@ -33,6 +41,16 @@ if(ENDLESS_ARM_NONE_EABI_GCC)
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/mcu-check --build-dir ${CMAKE_CURRENT_BINARY_DIR}/mcu)
   add_test(NAME mcu.check-self-test COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/mcu-check --self-test)
   set_tests_properties(mcu.cortex-m0-no-float mcu.check-self-test PROPERTIES LABELS "mcu" TIMEOUT 300)
+endif()
+
+# The control step on an emulated Cortex-M4F (QEMU mps2-an386, semihosting) against the host's
+# forces (scripts/mcu-run, docs/mcu.md); needs scripts/install-deps mcu cross.
+find_program(ENDLESS_QEMU_SYSTEM_ARM qemu-system-arm)
+if(ENDLESS_ARM_NONE_EABI_GCC AND ENDLESS_QEMU_SYSTEM_ARM AND TARGET endless AND TARGET endless-mcu-ref)
+  add_test(NAME mcu.m4f-control-step
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/mcu-run --endless $<TARGET_FILE:endless>
+                   --ref $<TARGET_FILE:endless-mcu-ref> --build-dir ${CMAKE_CURRENT_BINARY_DIR}/mcu-run)
+  set_tests_properties(mcu.m4f-control-step PROPERTIES LABELS "mcu" TIMEOUT 900)
 endif()
 
 # libFuzzer on the robot image parser (scripts/fuzz: its own clang tree in this build tree),

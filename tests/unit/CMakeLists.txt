@@ -20,6 +20,14 @@ endless_unit_test(test_model)
 endless_unit_test(test_kinematics)
 endless_unit_test(test_forces)
 
+# Debian 12's aarch64-linux-gnu-gcc 12.2 crashes (internal compiler error in
+# vect_transform_reduction) vectorising run_case of test_formats.c at -O3: cross builds for
+# arm64 compile that file without the loop vectoriser.
+if(CMAKE_C_COMPILER_ID STREQUAL "GNU" AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64"
+   AND CMAKE_C_COMPILER_VERSION VERSION_LESS 13)
+  set_source_files_properties(test_formats.c PROPERTIES COMPILE_OPTIONS -fno-tree-loop-vectorize)
+endif()
+
 # Tests that are about one format or compare the formats with each other.
 foreach(name IN ITEMS test_q16 test_formats)
   add_executable(${name} ${name}.c)

@@ -1,0 +1,147 @@
+/* The emulated board run of the control step (run.h). */
+#include "run.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#include "endless/fw/step.h"
+#include "endless/fw/traj.h"
+#include "endless/fw/winch.h"
+#include "endless/image.h"
+#include "endless/kinematics.h"
+#include "loopback.h"
+
+static endless_image_t g_img;
+static endless_fw_t g_fw;
+static endless_fw_output_t g_out;
+static endless_mcu_loopback_t g_lb;
+static endless_fw_frame_t g_rx[ENDLESS_FW_MAX_RX];
+static endless_data_f64_t g_data;
+static char g_line[ENDLESS_MCU_LINE_LEN];
+
+/* " " and the 16 hex digits of the bits of v at line[*pos] (bounded by the buffer) */
+static void put_hex(size_t *pos, double v)
+{
+    static const char k_digits[] = "0123456789abcdef";
+    uint64_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    if (*pos + 18 >= sizeof g_line)
+        return;
+    g_line[(*pos)++] = ' ';
+    for (int s = 60; s >= 0; s -= 4)
+        g_line[(*pos)++] = k_digits[(bits >> s) & 0xFu];
+    g_line[*pos] = '\0';
+}
+
+static void emit_events(endless_mcu_emit_fn emit, void *ctx, const endless_fw_output_t *out)
+{
+    for (uint32_t i = 0; i < out->n_events; ++i) {
+        const endless_fw_event_t *ev = &out->events[i];
+        (void)snprintf(g_line, sizeof g_line, "E %ld %d %d %d %s", (long)ev->cycle, (int)ev->code,
+                       (int)ev->severity, (int)ev->cable, ev->text);
+        emit(ctx, g_line);
+    }
+}
+
+endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_emit_fn emit,
+                                 void *ctx, uint32_t *force_lines)
+{
+    if (image == NULL || emit == NULL)
+        return ENDLESS_E_ARG;
+    endless_image_fault_t err;
+    endless_status_t st = endless_image_parse(image, len, &g_img, &err);
+    if (st != ENDLESS_OK) {
+        (void)snprintf(g_line, sizeof g_line, "E 0 0 2 -1 image refused: %s (%s)",
+                       endless_image_error_str(err.reason), err.field);
+        emit(ctx, g_line);
+        return st;
+    }
+    endless_fw_params_t params;
+    endless_fw_params_default(&params);
+    endless_fw_event_t why;
+    st = endless_fw_init(&g_fw, &g_img, &params, &why);
+    if (st != ENDLESS_OK) {
+        (void)snprintf(g_line, sizeof g_line, "E 0 %d 2 -1 init refused: %s", (int)why.code, why.text);
+        emit(ctx, g_line);
+        return st;
+    }
+    const double pose0[6] = ENDLESS_MCU_POSE;
+    endless_fw_traj_t traj;
+    st = endless_fw_traj_yaw_turn(pose0, ENDLESS_MCU_DURATION_S, ENDLESS_MCU_TURNS, &traj);
+    if (st == ENDLESS_OK)
+        st = endless_fw_set_trajectory(&g_fw, &traj);
+    if (st != ENDLESS_OK)
+        return st;
+
+    /* the drives stand at the cable lengths of the start pose */
+    endless_pose_f64_t pose;
+    pose.r[0] = pose0[0];
+    pose.r[1] = pose0[1];
+    pose.r[2] = pose0[2];
+    st = endless_rot_from_rpy_f64(pose0[3], pose0[4], pose0[5], pose.R);
+    if (st == ENDLESS_OK)
+        st = endless_data_init_f64(&g_fw.model, &g_data, NULL);
+    if (st == ENDLESS_OK)
+        st = endless_ik_f64(&g_fw.model, &pose, &g_data);
+    int32_t cnt[ENDLESS_MAX_CABLES] = {0};
+    for (uint8_t i = 0; st == ENDLESS_OK && i < g_fw.m; ++i)
+        st = endless_fw_winch_counts(&g_fw.drive[i].winch, g_data.length[i], &cnt[i]);
+    if (st == ENDLESS_OK)
+        st = endless_mcu_loopback_init(&g_lb, &g_fw, cnt);
+    if (st != ENDLESS_OK)
+        return st;
+
+    uint32_t n_rx = 0, lines = 0, cmd = 0;
+    uint8_t quit_sent = 0, failed = 0;
+    endless_fw_state_t last = ENDLESS_FW_STATE_INIT;
+    uint32_t cycle = 0;
+    for (; cycle < ENDLESS_MCU_MAX_CYCLES; ++cycle) {
+        const uint64_t now_us = (uint64_t)cycle * g_fw.period_us;
+        endless_fw_input_t in = {now_us, g_rx, n_rx, cmd, 0};
+        cmd = 0;
+        st = endless_fw_step(&g_fw, &in, &g_out);
+        if (st != ENDLESS_OK)
+            return st;
+        emit_events(emit, ctx, &g_out);
+        for (uint32_t i = 0; i < g_out.n_events && !quit_sent; ++i) {
+            const endless_fw_event_t *ev = &g_out.events[i];
+            if (ev->code == ENDLESS_FW_EV_TRAJ_DONE) {
+                cmd = ENDLESS_FW_CMD_QUIT;
+                quit_sent = 1;
+            } else if (ev->code == ENDLESS_FW_EV_TRAJ_REFUSED || ev->severity == ENDLESS_FW_SEV_FAULT) {
+                cmd = ENDLESS_FW_CMD_QUIT;
+                quit_sent = 1;
+                failed = 1;
+            }
+        }
+        const endless_fw_state_t state = (endless_fw_state_t)g_out.telemetry.state;
+        if (!quit_sent && state == ENDLESS_FW_STATE_READY && last != ENDLESS_FW_STATE_READY)
+            cmd = ENDLESS_FW_CMD_START;
+        if (state == ENDLESS_FW_STATE_RUNNING && g_fw.force_valid &&
+            (uint64_t)g_fw.cycle % ENDLESS_MCU_EVERY == 0) {
+            int n = snprintf(g_line, sizeof g_line, "T %ld %d", (long)g_fw.cycle, (int)state);
+            size_t pos = n > 0 ? (size_t)n : 0u;
+            put_hex(&pos, g_fw.t_traj_s);
+            for (int k = 0; k < 3; ++k)
+                put_hex(&pos, g_fw.pose_cmd[k]);
+            put_hex(&pos, g_fw.pose_cmd[5]);
+            for (uint8_t i = 0; i < g_fw.m; ++i)
+                put_hex(&pos, g_fw.force[i]);
+            emit(ctx, g_line);
+            ++lines;
+        }
+        last = state;
+        if (g_out.done)
+            break;
+        st = endless_mcu_loopback_step(&g_lb, now_us + g_fw.period_us, g_out.tx, g_out.n_tx, g_rx,
+                                       ENDLESS_FW_MAX_RX, &n_rx);
+        if (st != ENDLESS_OK)
+            return st;
+    }
+    (void)snprintf(g_line, sizeof g_line, "D %lu %s %lu %lu", (unsigned long)cycle,
+                   endless_fw_state_str(last), (unsigned long)lines, (unsigned long)g_lb.dropped);
+    emit(ctx, g_line);
+    if (force_lines != NULL)
+        *force_lines = lines;
+    return (failed || !g_out.done) ? ENDLESS_E_STATE : ENDLESS_OK;
+}
