@@ -160,7 +160,7 @@ int main(int argc, char **argv)
     /* ---- 3. handing telemetry to the publisher ---- */
     static endless_pub_t pub;
     lcm_t *lcm = lcm_create("memq://");
-    if (lcm == NULL || endless_pub_start(&pub, lcm, NULL) != ENDLESS_OK) {
+    if (lcm == NULL || endless_pub_start(&pub, lcm, NULL, 0) != ENDLESS_OK) {
         fprintf(stderr, "endless-bench-port: memq publisher failed\n");
         return 1;
     }

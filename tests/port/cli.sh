@@ -42,7 +42,7 @@ expect 3 "^endless-fw: image '$tmp/garbage.img' refused: " --image "$tmp/garbage
 "$fw" --help >"$tmp/help" 2>&1 && grep -q "exit codes" "$tmp/help" || { echo "FAIL: --help"; fails=$((fails + 1)); }
 
 if [ -n "$endless" ] && [ -x "$endless" ]; then
-  if "$endless" pack "$src/robots/z12.json" -o "$tmp/z12.img" --quiet >"$tmp/pack.log" 2>&1; then
+  if "$endless" pack "$src/robots/z12.json" -o "$tmp/z12.img" --grid 0.15 --quiet >"$tmp/pack.log" 2>&1; then
     cp "$tmp/z12.img" "$tmp/flip.img"
     # one flipped byte in the middle: the CRC refuses it
     size=$(stat -c %s "$tmp/flip.img")

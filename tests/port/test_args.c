@@ -39,6 +39,7 @@ static void test_defaults(void **state)
     assert_true(a.duration_s == 0.0);
     assert_int_equal(a.quiet, 0);
     assert_int_equal(a.hold_on_fault, 0);
+    assert_int_equal(a.max_overruns, 0);
     assert_int_equal(a.help, 0);
 }
 
@@ -49,7 +50,7 @@ static void test_all_options(void **state)
     char msg[256];
     assert_int_equal(PARSE(&a, msg, "--image=r.img", "--can", "can0", "--trajectory", "turn:0.1,-0.2,1.25,30,-2",
                            "--rate", "500", "--lcm", "memq://", "--channel", "ROBOT_A", "--decimation=5", "--rt", "0",
-                           "--duration", "12.5", "--quiet", "--hold-on-fault"),
+                           "--duration", "12.5", "--quiet", "--hold-on-fault", "--max-overruns", "20"),
                      ENDLESS_OK);
     assert_string_equal(a.image_path, "r.img");
     assert_int_equal(a.n_can, 1);
@@ -63,6 +64,7 @@ static void test_all_options(void **state)
     assert_true(a.duration_s == 12.5);
     assert_int_equal(a.quiet, 1);
     assert_int_equal(a.hold_on_fault, 1);
+    assert_int_equal(a.max_overruns, 20);
 }
 
 static void test_trajectories(void **state)
@@ -122,6 +124,8 @@ static void test_bad(void **state)
         BAD("--decimation: 0 is not in", "--image", "x", "--can", "c", "--decimation", "0"),
         BAD("--decimation: '2.5' is not an integer", "--image", "x", "--can", "c", "--decimation", "2.5"),
         BAD("--rt: priority 100 is not in 0..99", "--image", "x", "--can", "c", "--rt", "100"),
+        BAD("--max-overruns: 33 is not in 1..32", "--image", "x", "--can", "c", "--max-overruns", "33"),
+        BAD("--max-overruns: 'many'", "--image", "x", "--can", "c", "--max-overruns", "many"),
         BAD("--duration: 0 s is not in", "--image", "x", "--can", "c", "--duration", "0"),
         BAD("--duration: 'inf'", "--image", "x", "--can", "c", "--duration", "inf"),
         BAD("--lcm: 'localhost' is not a URL", "--image", "x", "--can", "c", "--lcm", "localhost"),

@@ -63,7 +63,7 @@ static void run(const char *prefix, const char *ch_tel, const char *ch_ev)
     endless_event_t_subscription_t *se = endless_event_t_subscribe(lcm, ch_ev, on_ev, &r);
     assert_non_null(st);
     assert_non_null(se);
-    assert_int_equal(endless_pub_start(&pub, lcm, prefix), ENDLESS_OK);
+    assert_int_equal(endless_pub_start(&pub, lcm, prefix, 0), ENDLESS_OK);
 
     int queued_tel = 0, queued_ev = 0;
     for (int i = 0; i < N_TEL; ++i) {
@@ -140,10 +140,11 @@ static void test_refusals(void **state)
     (void)state;
     lcm_t *lcm = lcm_create("memq://");
     assert_non_null(lcm);
-    assert_int_equal(endless_pub_start(&pub, NULL, NULL), ENDLESS_E_ARG);
-    assert_int_equal(endless_pub_start(NULL, lcm, NULL), ENDLESS_E_ARG);
-    assert_int_equal(endless_pub_start(&pub, lcm, "bad prefix"), ENDLESS_E_ARG);
-    assert_int_equal(endless_pub_start(&pub, lcm, ""), ENDLESS_E_ARG);
+    assert_int_equal(endless_pub_start(&pub, NULL, NULL, 0), ENDLESS_E_ARG);
+    assert_int_equal(endless_pub_start(NULL, lcm, NULL, 0), ENDLESS_E_ARG);
+    assert_int_equal(endless_pub_start(&pub, lcm, "bad prefix", 0), ENDLESS_E_ARG);
+    assert_int_equal(endless_pub_start(&pub, lcm, "", 0), ENDLESS_E_ARG);
+    assert_int_equal(endless_pub_start(&pub, lcm, NULL, 2000000u), ENDLESS_E_ARG);
     lcm_destroy(lcm);
 }
 

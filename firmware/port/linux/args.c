@@ -11,7 +11,7 @@
 static const char usage[] =
     "usage: endless-fw --image FILE --can IF[,IF...] [--trajectory SPEC] [--rate HZ]\n"
     "                  [--lcm URL|off] [--channel PREFIX] [--decimation N] [--rt PRIO]\n"
-    "                  [--duration S] [--hold-on-fault] [--quiet]\n"
+    "                  [--duration S] [--max-overruns N] [--hold-on-fault] [--quiet]\n"
     "  --image FILE       robot image written by `endless pack` (the only configuration)\n"
     "  --can IF,...       one SocketCAN interface per bus of the image, in its bus order\n"
     "  --trajectory SPEC  turn[:X,Y,Z[,DURATION_S[,TURNS]]]  (default turn:0,0,1.5,20,1)\n"
@@ -23,6 +23,7 @@ static const char usage[] =
     "  --decimation N     publish telemetry every N cycles (default 10); events always\n"
     "  --rt PRIO          SCHED_FIFO priority 1..99 (default 50), 0: normal scheduling\n"
     "  --duration S       controlled stop after S seconds (default: end of the trajectory)\n"
+    "  --max-overruns N   fault after N loop overruns within one second (1..32, default 5)\n"
     "  --hold-on-fault    on a fault stay in FAULT (drives quick-stopped) until SIGUSR1\n"
     "                     (fault reset, re-enable, resume) or SIGINT/SIGTERM; default: stop\n"
     "  --quiet            only warnings, errors and the summary line\n"
@@ -205,7 +206,7 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
         }
     }
     int seen_image = 0, seen_can = 0, seen_traj = 0, seen_rate = 0, seen_lcm = 0, seen_dec = 0, seen_rt = 0,
-        seen_dur = 0, seen_channel = 0;
+        seen_dur = 0, seen_channel = 0, seen_overruns = 0;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         if (strcmp(a, "--quiet") == 0) {
@@ -237,6 +238,7 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
         else if (strcmp(name, "--rt") == 0) seen = &seen_rt;
         else if (strcmp(name, "--duration") == 0) seen = &seen_dur;
         else if (strcmp(name, "--channel") == 0) seen = &seen_channel;
+        else if (strcmp(name, "--max-overruns") == 0) seen = &seen_overruns;
         else return bad(msg, msg_len, "unknown option '%s' (see --help)", name);
         if (*seen) {
             return bad(msg, msg_len, "%s given twice", name);
@@ -281,6 +283,10 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
             if (!to_long(v, &l)) return bad(msg, msg_len, "--rt: '%s' is not an integer", v);
             if (l < 0 || l > 99) return bad(msg, msg_len, "--rt: priority %ld is not in 0..99", l);
             out->rt_prio = (int)l;
+        } else if (seen == &seen_overruns) {
+            if (!to_long(v, &l)) return bad(msg, msg_len, "--max-overruns: '%s' is not an integer", v);
+            if (l < 1 || l > 32) return bad(msg, msg_len, "--max-overruns: %ld is not in 1..32", l);
+            out->max_overruns = (uint32_t)l;
         } else if (seen == &seen_channel) {
             size_t n = strlen(v);
             if (n == 0 || n > 48) return bad(msg, msg_len, "--channel: prefix '%s' must have 1..48 characters", v);

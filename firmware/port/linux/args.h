@@ -2,7 +2,7 @@
  *
  *   endless-fw --image FILE --can IF[,IF...] [--trajectory SPEC] [--rate HZ] [--lcm URL|off]
  *              [--channel PREFIX] [--decimation N] [--rt PRIO] [--duration S]
- *              [--hold-on-fault] [--quiet]
+ *              [--max-overruns N] [--hold-on-fault] [--quiet]
  *
  * SPEC: turn[:X,Y,Z[,DURATION_S[,TURNS]]]   full yaw turn(s) at (X, Y, Z) [m]; default
  *                                           (0, 0, 1.5), 20 s, 1 turn (TURNS may be negative)
@@ -47,6 +47,7 @@ typedef struct {
     uint32_t decimation;                         /* --decimation, default 10 */
     int rt_prio;                                 /* --rt, default 50; 0 = no SCHED_FIFO */
     double duration_s;                           /* --duration; 0 = until the trajectory ends */
+    uint32_t max_overruns;                       /* --max-overruns: fault after N overruns in 1 s; 0 = core default (5) */
     int hold_on_fault;                           /* --hold-on-fault: stay in FAULT, SIGUSR1 resets */
     int quiet;                                   /* --quiet: no start-up lines, summary only */
     int help;                                    /* --help: print usage, exit 0 */
@@ -59,7 +60,7 @@ typedef struct {
 #define ENDLESS_FWARGS_MAX_RATE_HZ 20000.0
 
 /* Parse argv[1..argc-1] into *out. Options take their value as the next argument or after
- * '=' (--rate=500). Ranges: --rate (0, 20000] Hz, --decimation 1..1000000, --rt 0..99,
+ * '=' (--rate=500). Ranges: --rate (0, 20000] Hz, --decimation 1..1000000, --rt 0..99, --max-overruns 1..32,
  * --duration (0, 1e6] s, --channel 1..48 of
  * [A-Za-z0-9_./-], turn/hold numbers finite, durations (0, 1e6] s, turns non-zero with
  * |turns| <= 1000, at most 8 interfaces of 1..15 characters.

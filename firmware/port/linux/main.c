@@ -10,6 +10,8 @@
 #include <errno.h>
 #include <inttypes.h>
 #include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -26,6 +28,7 @@
 #include "endless/fw/step.h"
 #include "endless/image.h"
 #include "socketcan.h"
+#include "spsc.h"
 #include "txq.h"
 #if ENDLESS_PORT_WITH_LCM
 #include <lcm/lcm.h>
@@ -82,6 +85,16 @@ static void on_usr1(int sig)
 {
     (void)sig;
     g_fault_reset = 1;
+}
+
+/* Touch the stack the loop may use once, so that no page fault happens in the loop (with
+ * mlockall(MCL_FUTURE) the pages stay). */
+static void prefault_stack(void)
+{
+    volatile unsigned char buf[256 * 1024];
+    for (size_t i = 0; i < sizeof buf; i += 4096) {
+        buf[i] = 0;
+    }
 }
 
 static int64_t mono_ns(void)
@@ -155,15 +168,76 @@ static endless_status_t send_frame(void *ctx, const struct canfd_frame *frame, i
     return endless_socketcan_send(ctx, frame, fd, again);
 }
 
-static void print_event(const endless_fw_event_t *ev, int quiet)
+/* Lines for stderr leave the loop through a ring and are written by a logger thread: a write
+ * to a terminal or a serial console can take milliseconds, which the loop must not wait for.
+ * A full ring drops the line and counts it (the summary says how many). */
+#define LOG_SLOTS 256
+typedef struct {
+    int64_t cycle;
+    int16_t code;   /* event code, 0 for a port line */
+    int8_t severity;
+    char text[ENDLESS_FW_TEXT_LEN + 32];
+} log_line_t;
+static log_line_t g_log_buf[LOG_SLOTS];
+static endless_spsc_t g_log;
+static _Atomic int g_log_stop;
+
+static void print_line(const log_line_t *l)
+{
+    static const char *sev[] = {"info", "warning", "FAULT"};
+    const char *s = (l->severity >= 0 && l->severity <= 2) ? sev[l->severity] : "?";
+    if (l->code != 0) {
+        say("cycle %" PRId64 ": %s: %s (%s)", l->cycle, s, l->text,
+            endless_fw_event_str((endless_fw_event_code_t)l->code));
+    } else {
+        say("cycle %" PRId64 ": %s: %s", l->cycle, s, l->text);
+    }
+}
+
+static void *logger(void *arg)
+{
+    (void)arg;
+    const struct timespec poll = {0, 20 * 1000 * 1000L};
+    log_line_t l;
+    for (;;) {
+        const int stop = atomic_load(&g_log_stop);
+        while (endless_spsc_pop(&g_log, &l)) {
+            print_line(&l);
+        }
+        if (stop) {
+            return NULL;
+        }
+        (void)nanosleep(&poll, NULL);
+    }
+}
+
+static void log_event(const endless_fw_event_t *ev, int quiet)
 {
     if (quiet && ev->severity == ENDLESS_FW_SEV_INFO) {
         return;
     }
-    static const char *sev[] = {"info", "warning", "FAULT"};
-    const char *s = (ev->severity >= 0 && ev->severity <= 2) ? sev[ev->severity] : "?";
-    say("cycle %" PRId64 ": %s: %s (%s)", ev->cycle, s, ev->text,
-        endless_fw_event_str((endless_fw_event_code_t)ev->code));
+    log_line_t l;
+    l.cycle = ev->cycle;
+    l.code = ev->code;
+    l.severity = ev->severity;
+    size_t n = strnlen(ev->text, sizeof ev->text);
+    memcpy(l.text, ev->text, n);
+    l.text[n] = '\0';
+    (void)endless_spsc_push(&g_log, &l);
+}
+
+static void log_port(int64_t cycle, int8_t severity, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void log_port(int64_t cycle, int8_t severity, const char *fmt, ...)
+{
+    log_line_t l;
+    l.cycle = cycle;
+    l.code = 0;
+    l.severity = severity;
+    va_list ap;
+    va_start(ap, fmt);
+    (void)vsnprintf(l.text, sizeof l.text, fmt, ap);
+    va_end(ap);
+    (void)endless_spsc_push(&g_log, &l);
 }
 
 int main(int argc, char **argv)
@@ -211,6 +285,9 @@ int main(int argc, char **argv)
     endless_fw_params_t params;
     endless_fw_params_default(&params);
     params.rate_hz = args.rate_hz;
+    if (args.max_overruns > 0) {
+        params.overruns_max = args.max_overruns;
+    }
     const double rate_hz = args.rate_hz > 0.0 ? args.rate_hz : g_img.control.rate_hz;
     uint16_t hb_ms = params.heartbeat_producer_ms;
     if (hb_ms == 0) {
@@ -282,6 +359,15 @@ int main(int argc, char **argv)
         return EXIT_REFUSED;
     }
 
+    /* ---- the logger thread (stderr lines of the loop) ---- */
+    (void)endless_spsc_init(&g_log, g_log_buf, LOG_SLOTS, sizeof g_log_buf[0]);
+    atomic_init(&g_log_stop, 0);
+    pthread_t log_thread;
+    if (pthread_create(&log_thread, NULL, logger, NULL) != 0) {
+        say("the logger thread could not be started");
+        return EXIT_SYSTEM;
+    }
+
     /* ---- CAN ---- */
     for (uint32_t b = 0; b < args.n_can; ++b) {
         uint8_t nodes[ENDLESS_MAX_CABLES];
@@ -312,8 +398,9 @@ int main(int argc, char **argv)
         }
         (void)endless_txq_init(&g_txq[b]);
         if (!args.quiet) {
-            say("bus %u: %s -> %s, %zu drive%s, %s frames, worst-case load %.1f %%", b, g_img.buses[b].name,
-                args.can[b], n, n == 1 ? "" : "s", g_can[b].fd_frames ? "FD" : "classic", 100.0 * budget.load[b]);
+            say("bus %u: %s -> %s, %zu drive%s, %s bus (interface MTU %d), worst-case load %.1f %%", b,
+                g_img.buses[b].name, args.can[b], n, n == 1 ? "" : "s", g_img.buses[b].fd ? "CAN FD" : "classic",
+                g_can[b].mtu, 100.0 * budget.load[b]);
         }
     }
 
@@ -329,7 +416,10 @@ int main(int argc, char **argv)
             }
             return EXIT_SYSTEM;
         }
-        if (endless_pub_start(&g_pub, lcm, args.channel) != ENDLESS_OK) {
+        /* poll at half the telemetry period, within [1, 20] ms: fewer wake-ups on slow machines */
+        double poll_us = 0.5e6 * (double)args.decimation / rate_hz;
+        poll_us = poll_us < 1000.0 ? 1000.0 : (poll_us > 20000.0 ? 20000.0 : poll_us);
+        if (endless_pub_start(&g_pub, lcm, args.channel, (uint32_t)poll_us) != ENDLESS_OK) {
             say("LCM publisher thread could not be started");
             lcm_destroy(lcm);
             return EXIT_SYSTEM;
@@ -355,6 +445,8 @@ int main(int argc, char **argv)
 
     if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
         say("warning: mlockall: %s (page faults may delay the loop)", strerror(errno));
+    } else {
+        prefault_stack();
     }
     if (args.rt_prio > 0) {
         struct sched_param sp;
@@ -424,7 +516,8 @@ int main(int argc, char **argv)
                 if ((ek == ENDLESS_SOCKETCAN_ERR_BUSOFF || ek == ENDLESS_SOCKETCAN_ERR_PASSIVE) &&
                     err_warned[b] < (uint8_t)ek) {
                     err_warned[b] = (uint8_t)ek;
-                    say("warning: bus %u (%s): %s", b, args.can[b], endless_socketcan_err_str(ek));
+                    log_port((int64_t)cycles, ENDLESS_FW_SEV_WARNING, "bus %u (%s): %s", b, args.can[b],
+                             endless_socketcan_err_str(ek));
                 }
                 if (endless_port_frame_from_linux(&lf, fd, &g_rx[n_rx].frame) == ENDLESS_OK) {
                     g_rx[n_rx].bus = (uint8_t)b;
@@ -502,7 +595,7 @@ int main(int argc, char **argv)
         const endless_fw_state_t state = (endless_fw_state_t)g_out.telemetry.state;
         for (uint32_t i = 0; i < g_out.n_events; ++i) {
             const endless_fw_event_t *ev = &g_out.events[i];
-            print_event(ev, args.quiet);
+            log_event(ev, args.quiet);
 #if ENDLESS_PORT_WITH_LCM
             if (lcm != NULL) {
                 endless_pub_event_t pe;
@@ -589,6 +682,10 @@ int main(int argc, char **argv)
         }
     }
 
+    atomic_store(&g_log_stop, 1);
+    (void)pthread_join(log_thread, NULL);
+    const uint64_t log_dropped = atomic_load(&g_log.dropped);
+
 #if ENDLESS_PORT_WITH_LCM
     endless_pub_stats_t ps;
     memset(&ps, 0, sizeof ps);
@@ -611,14 +708,14 @@ int main(int argc, char **argv)
     fprintf(stderr,
             "endless-fw: summary: cycles=%" PRIu64 " overruns=%" PRIu64 " latency_max_us=%" PRId64
             " latency_mean_us=%.1f compute_max_us=%" PRId64 " tx_frames=%" PRIu64 " rx_frames=%" PRIu64
-            " error_frames=%" PRIu64 " enobufs=%" PRIu64 " tx_errors=%" PRIu64 " rx_full_cycles=%" PRIu64
+            " error_frames=%" PRIu64 " enobufs=%" PRIu64 " tx_errors=%" PRIu64 " rx_full_cycles=%" PRIu64 " log_dropped=%" PRIu64
 #if ENDLESS_PORT_WITH_LCM
             " telemetry=%" PRIu64 " telemetry_dropped=%" PRIu64 " events=%" PRIu64 " events_dropped=%" PRIu64
             " lcm_publish_max_us=%" PRId64
 #endif
             " state=%s reason=\"%s\" exit=%d\n",
             cycles, overruns, lat_max / 1000, cycles ? (double)lat_sum / (double)cycles / 1000.0 : 0.0,
-            compute_max / 1000, tx, rx, errf, enobufs, txerr, rx_pending_cycles,
+            compute_max / 1000, tx, rx, errf, enobufs, txerr, rx_pending_cycles, log_dropped,
 #if ENDLESS_PORT_WITH_LCM
             ps.telemetry_published, ps.telemetry_dropped, ps.events_published, ps.events_dropped,
             ps.publish_max_ns / 1000,

@@ -73,7 +73,7 @@ static void drain(endless_pub_t *p)
 static void *run(void *arg)
 {
     endless_pub_t *p = arg;
-    const struct timespec poll = {0, ENDLESS_PUB_POLL_US * 1000L};
+    const struct timespec poll = {(time_t)(p->poll_us / 1000000u), (long)(p->poll_us % 1000000u) * 1000L};
     for (;;) {
         const int stop = atomic_load(&p->stop);
         drain(p);
@@ -101,9 +101,9 @@ static int prefix_ok(const char *s)
     return 1;
 }
 
-endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *prefix)
+endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *prefix, uint32_t poll_us)
 {
-    if (p == NULL || lcm == NULL) {
+    if (p == NULL || lcm == NULL || poll_us > 1000000u) {
         return ENDLESS_E_ARG;
     }
     if (prefix == NULL) {
@@ -114,6 +114,7 @@ endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *pre
     }
     memset(p, 0, sizeof *p);
     p->lcm = lcm;
+    p->poll_us = poll_us ? poll_us : ENDLESS_PUB_POLL_US;
     (void)snprintf(p->ch_telemetry, sizeof p->ch_telemetry, "%s_TELEMETRY", prefix);
     (void)snprintf(p->ch_event, sizeof p->ch_event, "%s_EVENT", prefix);
     if (endless_spsc_init(&p->tel, p->tel_buf, ENDLESS_PUB_TELEMETRY_SLOTS, sizeof p->tel_buf[0]) != ENDLESS_OK ||

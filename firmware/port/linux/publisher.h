@@ -6,10 +6,11 @@
  * (endless_event_t, every event), default prefix "ENDLESS". A full ring drops the new message
  * and counts it: telemetry gaps show as jumps of `cycle` at the subscriber; the event ring is
  * larger (256) so that a burst of events survives a stalled publisher.
- * The thread polls the rings every ENDLESS_PUB_POLL_US (1 ms) instead of being woken: the loop
+ * The thread polls the rings every poll_us (default ENDLESS_PUB_POLL_US, 1 ms) instead of being
+ * woken: the loop
  * side is then a copy and two atomic operations, no system call (a semaphore post costs a
  * futex wake-up per message, about 7 us here: docs/benchmarks.md). Messages wait at most one
- * poll period. Loop side: endless_pub_telemetry, endless_pub_event (no lock, no allocation,
+ * poll period; the rings must hold what arrives within one (64 telemetry slots). Loop side: endless_pub_telemetry, endless_pub_event (no lock, no allocation,
  * no system call). Start-up/shutdown: start, stop. */
 #ifndef ENDLESS_PORT_PUBLISHER_H
 #define ENDLESS_PORT_PUBLISHER_H
@@ -73,15 +74,16 @@ typedef struct {
     pthread_t thread;
     _Atomic int stop;
     int running;
+    uint32_t poll_us;
     _Atomic uint64_t tel_published, ev_published, errors;
     _Atomic int64_t publish_max_ns;
 } endless_pub_t;
 
 /* Start the publisher thread on lcm (owned by the caller, must outlive the publisher) with
  * channel prefix (NULL = "ENDLESS"; letters, digits, '_', '-', '.', '/' only, at most 48
- * characters). Start-up. ENDLESS_E_ARG (NULL p or lcm, bad prefix), ENDLESS_E_STATE (the
+ * characters), polling every poll_us (0 = ENDLESS_PUB_POLL_US; at most 1 s). Start-up. ENDLESS_E_ARG (NULL p or lcm, bad prefix), ENDLESS_E_STATE (the
  * thread could not be created; nothing is left running). */
-endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *prefix);
+endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *prefix, uint32_t poll_us);
 
 /* Queue one telemetry message (copied). Returns 1 when queued, 0 when dropped (ring full or
  * not running). Control loop; never blocks. */
