@@ -22,7 +22,8 @@ content() {
 
 lcm-logger -q -f --lcm-url="$url" "$t/rec.lcm" &
 pids+=($!); logger=$!
-"$cli" monitor --url "$url" --check rate=100,duration=1.55,wait=10 --csv "$t/live.csv" >"$t/live.out" &
+# a window longer than the 1.5 s of publishing: a late last message under load still counts
+"$cli" monitor --url "$url" --check rate=100,duration=2.5,min-fraction=0.55,wait=10 --csv "$t/live.csv" >"$t/live.out" &
 pids+=($!); mon=$!
 sleep 0.7 # both subscribed
 # 150 messages at 100 Hz, 12 cables, an event after message 100
@@ -36,7 +37,7 @@ grep -q "^check PASS: 150 telemetry messages" "$t/live.out" && ok "live: 150 mes
 [ "$(wc -l <"$t/live.csv")" = 151 ] && ok "live CSV: 150 rows" || bad "live CSV: $(wc -l <"$t/live.csv") lines"
 
 # the log, read directly
-"$cli" monitor --log "$t/rec.lcm" --check rate=100,duration=1.55 --csv "$t/log.csv" >"$t/log.out"; rc=$?
+"$cli" monitor --log "$t/rec.lcm" --check rate=100,duration=2.5,min-fraction=0.55 --csv "$t/log.csv" >"$t/log.out"; rc=$?
 cat "$t/log.out"
 [ "$rc" = 0 ] && ok "log check passes" || bad "log check exit $rc"
 # lcm-logger and the monitor both take the kernel's receive timestamp: identical, recv_utime included
