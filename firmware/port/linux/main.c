@@ -65,6 +65,18 @@ static endless_txq_item_t g_batch[ENDLESS_IMAGE_MAX_BUSES][ENDLESS_FW_MAX_TX];
 static endless_pub_t g_pub;
 #endif
 
+static uint8_t *g_image_buf; /* the image file's bytes: g_img points into them */
+
+/* Every return from main frees what start-up allocated (atexit). */
+static void release(void)
+{
+    free(g_image_buf);
+    g_image_buf = NULL;
+    for (size_t b = 0; b < ENDLESS_IMAGE_MAX_BUSES; ++b) {
+        endless_socketcan_close(&g_can[b]);
+    }
+}
+
 static void say(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 static void say(const char *fmt, ...)
 {
@@ -254,15 +266,18 @@ int main(int argc, char **argv)
     }
 
     /* ---- robot image ---- */
-    uint8_t *image = NULL;
+    for (size_t b = 0; b < ENDLESS_IMAGE_MAX_BUSES; ++b) {
+        g_can[b].fd = -1;
+    }
+    (void)atexit(release);
     size_t image_len = 0;
-    int e = read_file(args.image_path, MAX_IMAGE_BYTES, &image, &image_len);
+    int e = read_file(args.image_path, MAX_IMAGE_BYTES, &g_image_buf, &image_len);
     if (e != 0) {
         say("--image '%s': %s", args.image_path, e == EFBIG ? "larger than 64 MiB" : strerror(e));
         return EXIT_USAGE;
     }
     endless_image_fault_t ifault;
-    endless_status_t st = endless_image_parse(image, image_len, &g_img, &ifault);
+    endless_status_t st = endless_image_parse(g_image_buf, image_len, &g_img, &ifault);
     if (st != ENDLESS_OK) {
         if (ifault.cable >= 0) {
             say("image '%s' refused: %s, field '%s' (cable %d) at byte %" PRIu32, args.image_path,
@@ -704,7 +719,6 @@ int main(int argc, char **argv)
         txerr += g_can[b].stats.tx_errors;
         endless_socketcan_close(&g_can[b]);
     }
-    free(image);
     fprintf(stderr,
             "endless-fw: summary: cycles=%" PRIu64 " overruns=%" PRIu64 " latency_max_us=%" PRId64
             " latency_mean_us=%.1f compute_max_us=%" PRId64 " tx_frames=%" PRIu64 " rx_frames=%" PRIu64
