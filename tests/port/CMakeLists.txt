@@ -16,6 +16,14 @@ foreach(name IN LISTS port_tests)
   set_tests_properties(port.${name} PROPERTIES LABELS "unit;port" TIMEOUT 60)
 endforeach()
 
+if(ENDLESS_WITH_LCM)
+  # the same over UDP multicast, kept inside a private network namespace (skips without root)
+  add_test(NAME port.test_publisher.udpm
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/support/netns-run $<TARGET_FILE:port_test_publisher>)
+  set_tests_properties(port.test_publisher.udpm PROPERTIES LABELS "port" TIMEOUT 60 SKIP_RETURN_CODE 77
+                       ENVIRONMENT "ENDLESS_TEST_LCM_URL=udpm://239.255.76.67:7667?ttl=0")
+endif()
+
 # endless-fw's start-up refusals: one line, the right exit code, no frame (needs no CAN)
 add_test(NAME port.endless-fw.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:endless-fw>
                                           $<$<TARGET_EXISTS:endless>:$<TARGET_FILE:endless>>)

@@ -1,10 +1,13 @@
 /* The LCM publisher thread of endless-fw (firmware/port/linux/publisher.h) over LCM's memq://
- * provider (in-process, no network): every queued telemetry message and event arrives on its
- * channel, in order and with its content; the channel prefix is configurable; stats count. */
+ * provider (in-process, no network), or the URL in ENDLESS_TEST_LCM_URL (CTest runs it once
+ * more with UDP multicast inside a private network namespace, tests/support/netns-run):
+ * every queued telemetry message and event arrives on its channel, in order and with its
+ * content; the channel prefix is configurable; stats count. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -53,9 +56,15 @@ static void on_ev(const lcm_recv_buf_t *rbuf, const char *channel, const endless
 
 static endless_pub_t pub; /* large: not on the stack */
 
+static const char *url(void)
+{
+    const char *u = getenv("ENDLESS_TEST_LCM_URL");
+    return (u != NULL && *u != '\0') ? u : "memq://";
+}
+
 static void run(const char *prefix, const char *ch_tel, const char *ch_ev)
 {
-    lcm_t *lcm = lcm_create("memq://");
+    lcm_t *lcm = lcm_create(url());
     assert_non_null(lcm);
     received_t r;
     memset(&r, 0, sizeof r);
@@ -73,6 +82,11 @@ static void run(const char *prefix, const char *ch_tel, const char *ch_ev)
         m.n_cables = 12;
         m.force_n[3] = 1.5f * (float)i;
         queued_tel += endless_pub_telemetry(&pub, &m);
+        /* paced like the loop: each message is handled before the next (a burst of UDP
+         * datagrams could overflow LCM's receive side, which is not what is tested here) */
+        for (int k = 0; k < 200 && r.n_tel < i + 1; ++k) {
+            (void)lcm_handle_timeout(lcm, 5);
+        }
         if (i % 4 == 0) {
             endless_pub_event_t e;
             memset(&e, 0, sizeof e);
@@ -138,7 +152,7 @@ static void test_prefix(void **state)
 static void test_refusals(void **state)
 {
     (void)state;
-    lcm_t *lcm = lcm_create("memq://");
+    lcm_t *lcm = lcm_create(url());
     assert_non_null(lcm);
     assert_int_equal(endless_pub_start(&pub, NULL, NULL, 0), ENDLESS_E_ARG);
     assert_int_equal(endless_pub_start(NULL, lcm, NULL, 0), ENDLESS_E_ARG);
