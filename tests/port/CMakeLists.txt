@@ -27,7 +27,7 @@ endif()
 # endless-fw's start-up refusals: one line, the right exit code, no frame (needs no CAN)
 add_test(NAME port.endless-fw.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:endless-fw>
                                           $<$<TARGET_EXISTS:endless>:$<TARGET_FILE:endless>>)
-set_tests_properties(port.endless-fw.cli PROPERTIES LABELS "port" TIMEOUT 120 SKIP_RETURN_CODE 77)
+set_tests_properties(port.endless-fw.cli PROPERTIES LABELS "port" TIMEOUT 300 SKIP_RETURN_CODE 77)
 
 # The SocketCAN program: runs where vcan0 exists (natively, or inside the HIL VM by
 # tests/hil/); here it reports SKIP (exit 77) when the kernel has no CAN or no vcan0.

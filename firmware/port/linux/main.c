@@ -123,6 +123,7 @@ static int64_t real_us(void)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
+#if ENDLESS_PORT_WITH_LCM
 static int32_t sat_us(int64_t ns)
 {
     int64_t us = ns / 1000;
@@ -134,6 +135,7 @@ static int32_t sat_us(int64_t ns)
     }
     return (int32_t)us;
 }
+#endif
 
 /* Read a whole file into a malloc'ed buffer (start-up only). 0 on success, else errno. */
 static int read_file(const char *path, size_t max, uint8_t **buf, size_t *len)
@@ -510,6 +512,7 @@ int main(int argc, char **argv)
         const int64_t woke = mono_ns();
         const int64_t lat = woke - deadline;
         const int64_t utime = real_us();
+        (void)utime; /* used by the telemetry (ENDLESS_WITH_LCM) */
         if (lat > lat_max) {
             lat_max = lat;
         }
