@@ -1,7 +1,9 @@
 /* Bare-metal main of the emulated Cortex-M4F board run (docs/mcu.md): QEMU's MPS2-AN386
  * (Cortex-M4 with FPU), output over Arm semihosting. Runs endless_mcu_run (run.h) on the
  * robot image linked in as the C array of `endless pack --c-array --c-symbol
- * endless_mcu_image` and prints its lines; then ends the emulation: semihosting exit
+ * endless_mcu_image` and prints its lines and the stack's high-water mark ("S stack bytes
+ * used N", from the paint of startup_mps2.c) and the heap newlib's printf took ("S heap
+ * bytes used N"); then ends the emulation: semihosting exit
  * "application exit" when the run succeeded, "run-time error" (QEMU exits with 1)
  * otherwise. Needs a debugger or QEMU with -semihosting-config enable=on: on a board
  * without one the BKPT instruction stops the core. */
@@ -10,6 +12,11 @@
 
 #include "run.h"
 
+void *sbrk(ptrdiff_t incr); /* newlib (<unistd.h> hides it under -std=c11) */
+
+extern char _sheap[];
+extern const uint32_t _sstack[];
+extern const uint32_t _estack[];
 extern const uint8_t endless_mcu_image[];
 extern const size_t endless_mcu_image_size;
 
@@ -33,11 +40,42 @@ static void emit(void *ctx, const char *line)
     (void)semihosting(SEMIHOSTING_SYS_WRITE0, "\n");
 }
 
+/* bytes of the stack ever written: from the bottom, the first word that lost the paint */
+static uint32_t stack_used(void)
+{
+    const uint32_t *p = _sstack;
+    while (p < _estack && *p == 0xDEADBEEFu)
+        ++p;
+    return (uint32_t)((uintptr_t)_estack - (uintptr_t)p);
+}
+
+static void emit_u32(const char *label, uint32_t v)
+{
+    char buf[48];
+    size_t n = 0;
+    while (label[n] != '\0' && n < 32) {
+        buf[n] = label[n];
+        ++n;
+    }
+    char digits[12];
+    int k = 0;
+    do {
+        digits[k++] = (char)('0' + v % 10u);
+        v /= 10u;
+    } while (v > 0u && k < 11);
+    while (k > 0)
+        buf[n++] = digits[--k];
+    buf[n] = '\0';
+    emit(NULL, buf);
+}
+
 int main(void)
 {
     uint32_t lines = 0;
     const endless_status_t st =
         endless_mcu_run(endless_mcu_image, endless_mcu_image_size, emit, NULL, &lines);
+    emit_u32("S stack bytes used ", stack_used());
+    emit_u32("S heap bytes used ", (uint32_t)((char *)sbrk(0) - _sheap));
     const uint32_t reason = (st == ENDLESS_OK && lines > 0) ? ADP_STOPPED_APPLICATION_EXIT
                                                             : ADP_STOPPED_RUNTIME_ERROR;
     for (;;)

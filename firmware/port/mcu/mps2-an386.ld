@@ -1,8 +1,9 @@
 /* Linker script of the emulated board run: QEMU's MPS2-AN386 (Cortex-M4F), code in SSRAM1
  * (4 MiB at 0, where the vector table is read at reset: the "flash" here) and data in
  * SSRAM2/3 (4 MiB at 0x20000000). The regions are the board's; what the program needs
- * (docs/mcu.md) is what `arm-none-eabi-size` reports: text + data in flash, data + bss +
- * STACK_SIZE in RAM. */
+ * (docs/mcu.md) is what `arm-none-eabi-size` reports: text + data in flash, data + bss
+ * (STACK_SIZE included) in RAM, plus the heap newlib takes above it (main_mps2.c prints
+ * it). */
 MEMORY
 {
     FLASH (rx)  : ORIGIN = 0x00000000, LENGTH = 4M
@@ -10,7 +11,7 @@ MEMORY
 }
 
 ENTRY(Reset_Handler)
-STACK_SIZE = 32K;
+STACK_SIZE = 16K;
 
 SECTIONS
 {
@@ -48,9 +49,12 @@ SECTIONS
         . = ALIGN(4);
         _ebss = .;
     } > RAM
-    end = _ebss;
-    _end = _ebss;
-    /* the stack right above .bss: the RAM the program needs is _estack - ORIGIN(RAM) */
-    .stack (NOLOAD) : { . = ALIGN(8); . = . + STACK_SIZE; . = ALIGN(8); } > RAM
+    /* the stack right above .bss */
+    .stack (NOLOAD) : { . = ALIGN(8); _sstack = .; . = . + STACK_SIZE; . = ALIGN(8); } > RAM
     _estack = ADDR(.stack) + SIZEOF(.stack);
+    /* newlib's heap (nosys _sbrk grows it from `end`) above the stack: the step itself never
+     * allocates, but newlib's printf of a double (_dtoa_r, the %g of the event texts) does */
+    _sheap = _estack;
+    end = _sheap;
+    _end = _sheap;
 }

@@ -15,7 +15,10 @@ static endless_image_t g_img;
 static endless_fw_t g_fw;
 static endless_fw_output_t g_out;
 static endless_mcu_loopback_t g_lb;
-static endless_fw_frame_t g_rx[ENDLESS_FW_MAX_RX];
+/* the loop-back's answers to one step: m TPDOs, heartbeats and SDO answers, far below the
+ * step's ENDLESS_FW_MAX_RX (more would be counted in the D line's dropped) */
+#define ENDLESS_MCU_RX_CAP 64u
+static endless_fw_frame_t g_rx[ENDLESS_MCU_RX_CAP];
 static endless_data_f64_t g_data;
 static char g_line[ENDLESS_MCU_LINE_LEN];
 
@@ -134,7 +137,7 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
         if (g_out.done)
             break;
         st = endless_mcu_loopback_step(&g_lb, now_us + g_fw.period_us, g_out.tx, g_out.n_tx, g_rx,
-                                       ENDLESS_FW_MAX_RX, &n_rx);
+                                       ENDLESS_MCU_RX_CAP, &n_rx);
         if (st != ENDLESS_OK)
             return st;
     }
@@ -143,5 +146,5 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
     emit(ctx, g_line);
     if (force_lines != NULL)
         *force_lines = lines;
-    return (failed || !g_out.done) ? ENDLESS_E_STATE : ENDLESS_OK;
+    return (failed || !g_out.done || g_lb.dropped > 0) ? ENDLESS_E_STATE : ENDLESS_OK;
 }

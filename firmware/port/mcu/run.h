@@ -41,8 +41,8 @@ typedef void (*endless_mcu_emit_fn)(void *ctx, const char *line);
 /* Run as described above on the image of len bytes. *force_lines (may be NULL) = T lines
  * emitted. Returns ENDLESS_OK (the trajectory ran to its end and the step stopped),
  * ENDLESS_E_ARG (NULL), the image parser's or endless_fw_init's status (image refused),
- * ENDLESS_E_STATE (a fault, a refused trajectory or no STOPPED within the cycle limit:
- * the E lines say why). Start-up code, O(cycles). */
+ * ENDLESS_E_STATE (a fault, a refused trajectory, no STOPPED within the cycle limit, or
+ * loop-back answers dropped: the E and D lines say why). Start-up code, O(cycles). */
 endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_emit_fn emit,
                                  void *ctx, uint32_t *force_lines);
 

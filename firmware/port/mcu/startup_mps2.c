@@ -1,5 +1,6 @@
 /* Start-up of the emulated board run on the Cortex-M4F: vector table, FPU on (the
- * hard-float ABI passes doubles in FPU registers), .data copy, .bss clear, main. The linker
+ * hard-float ABI passes doubles in FPU registers), .data copy, .bss clear, stack painted
+ * (0xDEADBEEF, for the high-water mark), main. The linker
  * script (mps2-an386.ld) provides the section symbols. */
 #include <stddef.h>
 #include <stdint.h>
@@ -9,6 +10,7 @@ extern uint32_t _sdata[];
 extern uint32_t _edata[];
 extern uint32_t _sbss[];
 extern uint32_t _ebss[];
+extern uint32_t _sstack[];
 extern uint32_t _estack[];
 
 int main(void);
@@ -33,6 +35,12 @@ void Reset_Handler(void)
     }
     for (uint32_t *dst = _sbss; dst < _ebss; dst++) {
         *dst = 0u;
+    }
+    /* paint the stack below the current frame: main_mps2.c measures the high-water mark */
+    uint32_t *sp;
+    __asm__ volatile("mov %0, sp" : "=r"(sp));
+    for (uint32_t *p = _sstack; p < sp - 16; p++) {
+        *p = 0xDEADBEEFu;
     }
     (void)main();
     default_handler();
