@@ -1,7 +1,9 @@
 // endless monitor: endless-fw's LCM telemetry live (or from an LCM log), CSV, and the
 // stream check the HIL tests use (docs/telemetry.md).
+#include <cerrno>
 #include <chrono>
 #include <csignal>
+#include <cstring>
 #include <cstdio>
 #include <string>
 #include <unistd.h>
@@ -154,8 +156,8 @@ int cmd_monitor(const std::vector<std::string> &argv)
                 std::fflush(stdout);
                 next_view = now + 250000;
             }
-            if (lcm->handleTimeout(50) < 0) {
-                throw Error("LCM receive failed");
+            if (lcm->handleTimeout(50) < 0 && g_stop == 0 && errno != EINTR) {
+                throw Error(std::string("LCM receive failed: ") + std::strerror(errno));
             }
         }
     }

@@ -58,5 +58,18 @@ wait "$mon"; rc=$?
 [ "$rc" = 0 ] && ok "replay monitor exit 0" || bad "replay monitor exit $rc"
 if cmp -s <(content "$t/live.csv") <(content "$t/replay.csv"); then ok "live and replayed CSV identical"; else bad "live and replayed CSV differ ($(wc -l <"$t/replay.csv") lines)"; fi
 
+# SIGTERM (as the HIL scenarios stop it) ends a live monitor cleanly: exit 0, the CSV in place
+"$cli" monitor --url "$url" --csv "$t/term.csv" --quiet &
+pids+=($!); mon=$!
+sleep 0.5
+"$pub" --url "$url" --count 300 --rate 100 &
+pids+=($!); pub_pid=$!
+sleep 1
+kill -TERM "$mon"; wait "$mon"; rc=$?
+kill "$pub_pid" 2>/dev/null; wait "$pub_pid" 2>/dev/null
+[ "$rc" = 0 ] && ok "SIGTERM: exit 0" || bad "SIGTERM: exit $rc"
+n=$(($(wc -l <"$t/term.csv" 2>/dev/null || echo 0) - 1))
+[ "$n" -gt 50 ] && [ ! -e "$t/term.csv.partial" ] && ok "SIGTERM: CSV with $n rows" || bad "SIGTERM: CSV with $n rows"
+
 echo "test_netns: $fails failure(s)"
 [ "$fails" = 0 ]
