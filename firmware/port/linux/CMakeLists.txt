@@ -12,7 +12,7 @@ target_include_directories(endless_fw_socketcan PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(endless_fw_socketcan PUBLIC endless_base)
 endless_target_flags(endless_fw_socketcan)
 
-add_library(endless_fw_port STATIC args.c canframe.c txq.c spsc.c)
+add_library(endless_fw_port STATIC args.c canframe.c txq.c spsc.c supervise.c)
 add_library(endless::fw_port ALIAS endless_fw_port)
 target_include_directories(endless_fw_port PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(endless_fw_port PUBLIC endless_fw_socketcan endless_fw_core Threads::Threads m)

@@ -29,6 +29,7 @@
 #include "endless/image.h"
 #include "socketcan.h"
 #include "spsc.h"
+#include "supervise.h"
 #include "txq.h"
 #if ENDLESS_PORT_WITH_LCM
 #include <lcm/lcm.h>
@@ -488,15 +489,11 @@ int main(int argc, char **argv)
     uint64_t cycles = 0, overruns = 0;
     int64_t lat_max = 0, compute_max = 0, lat_sum = 0;
     uint64_t rx_pending_cycles = 0;
-    int exit_code = EXIT_DONE;
-    const char *reason = "completed";
-    char reason_buf[128] = "";
-    int quit_sent = 0, start_pending = 0, fault_seen = 0;
-    int64_t quit_at = 0;
-    uint32_t next_cmd = 0; /* decided from a step's events, sent with the next step */
-    endless_fw_state_t last_state = ENDLESS_FW_STATE_INIT;
+    endless_port_sup_t sup;
+    endless_port_sup_init(&sup, args.hold_on_fault, args.duration_s, params.stop_time_s + STOP_GRACE_S);
+    int fail_code = 0; /* a system or step failure overrides the supervisor's exit code */
+    const char *fail_reason = NULL;
     uint8_t err_warned[ENDLESS_IMAGE_MAX_BUSES] = {0};
-    const int64_t stop_limit_ns = (int64_t)((params.stop_time_s + STOP_GRACE_S) * 1e9);
 
     for (;;) {
         struct timespec ts = {(time_t)(deadline / 1000000000), (long)(deadline % 1000000000)};
@@ -505,8 +502,8 @@ int main(int argc, char **argv)
         }
         if (rc != 0) {
             say("clock_nanosleep: %s", strerror(rc));
-            exit_code = EXIT_SYSTEM;
-            reason = "clock failure";
+            fail_code = EXIT_SYSTEM;
+            fail_reason = "clock failure";
             break;
         }
         const int64_t woke = mono_ns();
@@ -548,31 +545,11 @@ int main(int argc, char **argv)
         }
 
         /* commands */
-        uint32_t cmd = next_cmd;
-        next_cmd = 0;
         const int64_t elapsed = woke - t_start;
-        if (!quit_sent) {
-            const char *why_quit = NULL;
-            if (g_signal) {
-                snprintf(reason_buf, sizeof reason_buf, "signal %s", g_signal == SIGINT ? "SIGINT" : "SIGTERM");
-                why_quit = reason_buf;
-            } else if (args.duration_s > 0.0 && (double)elapsed * 1e-9 >= args.duration_s) {
-                why_quit = "duration";
-            }
-            if (why_quit != NULL) {
-                reason = why_quit;
-                cmd |= ENDLESS_FW_CMD_QUIT;
-                quit_sent = 1;
-                quit_at = woke;
-            }
-        }
-        if (!quit_sent && last_state == ENDLESS_FW_STATE_READY && start_pending) {
-            cmd |= ENDLESS_FW_CMD_START;
-            start_pending = 0;
-        }
-        if (!quit_sent && last_state == ENDLESS_FW_STATE_FAULT && g_fault_reset) {
+        int fault_reset = g_fault_reset;
+        const uint32_t cmd = endless_port_sup_commands(&sup, elapsed, (int)g_signal, &fault_reset);
+        if (!fault_reset) {
             g_fault_reset = 0;
-            cmd |= ENDLESS_FW_CMD_FAULT_RESET;
         }
 
         endless_fw_input_t in = {(uint64_t)(woke / 1000), g_rx, n_rx, cmd, overruns};
@@ -585,8 +562,8 @@ int main(int argc, char **argv)
         ++cycles;
         if (st != ENDLESS_OK) {
             say("control step refused its input: %s", endless_status_str(st));
-            exit_code = EXIT_FAULT;
-            reason = "step error";
+            fail_code = EXIT_FAULT;
+            fail_reason = "step error";
             break;
         }
 
@@ -609,8 +586,7 @@ int main(int argc, char **argv)
             (void)endless_txq_flush(&g_txq[b], send_frame, &g_can[b], NULL);
         }
 
-        /* events and state */
-        const endless_fw_state_t state = (endless_fw_state_t)g_out.telemetry.state;
+        /* events: the logger, the publisher, the supervisor */
         for (uint32_t i = 0; i < g_out.n_events; ++i) {
             const endless_fw_event_t *ev = &g_out.events[i];
             log_event(ev, args.quiet);
@@ -621,40 +597,8 @@ int main(int argc, char **argv)
                 (void)endless_pub_event(&g_pub, &pe);
             }
 #endif
-            if (quit_sent) {
-                continue;
-            }
-            if (ev->code == ENDLESS_FW_EV_TRAJ_DONE) {
-                reason = "completed";
-                next_cmd = ENDLESS_FW_CMD_QUIT;
-            } else if (ev->code == ENDLESS_FW_EV_TRAJ_REFUSED) {
-                snprintf(reason_buf, sizeof reason_buf, "trajectory refused: %.100s", ev->text);
-                reason = reason_buf;
-                exit_code = EXIT_REFUSED;
-                next_cmd = ENDLESS_FW_CMD_QUIT;
-            } else if (ev->severity == ENDLESS_FW_SEV_FAULT && !fault_seen) {
-                fault_seen = 1;
-                snprintf(reason_buf, sizeof reason_buf, "fault: %.100s", ev->text);
-                reason = reason_buf;
-                exit_code = EXIT_FAULT;
-                if (!args.hold_on_fault) {
-                    next_cmd = ENDLESS_FW_CMD_QUIT;
-                }
-            }
-            if (next_cmd == ENDLESS_FW_CMD_QUIT) {
-                quit_sent = 1;
-                quit_at = woke;
-            }
         }
-        if (!quit_sent && state == ENDLESS_FW_STATE_READY && last_state != ENDLESS_FW_STATE_READY) {
-            start_pending = 1; /* every entry into READY: first enable, and after a fault reset (resume) */
-        }
-        if (!quit_sent && fault_seen && state != ENDLESS_FW_STATE_FAULT && state != ENDLESS_FW_STATE_INIT) {
-            fault_seen = 0; /* recovered by a fault reset (--hold-on-fault) */
-            exit_code = EXIT_DONE;
-            reason = "completed";
-        }
-        last_state = state;
+        const int end_loop = endless_port_sup_after(&sup, &g_out, elapsed);
 
 #if ENDLESS_PORT_WITH_LCM
         if (lcm != NULL && (g_out.telemetry.cycle % (int64_t)args.decimation) == 0) {
@@ -679,14 +623,10 @@ int main(int argc, char **argv)
             }
         }
 #endif
-        if (g_out.done) {
-            break;
-        }
-        if (quit_sent && woke - quit_at > stop_limit_ns) {
-            say("the controlled stop did not finish within %.1f s (state %s)", (double)stop_limit_ns * 1e-9,
-                endless_fw_state_str(state));
-            exit_code = EXIT_FAULT;
-            reason = "stop timeout";
+        if (end_loop) {
+            if (!g_out.done) {
+                say("the controlled stop did not finish within %.1f s", sup.stop_limit_s);
+            }
             break;
         }
         /* overrun: the work ended after the next deadline; skip the missed periods */
@@ -713,6 +653,7 @@ int main(int argc, char **argv)
         lcm_destroy(lcm);
     }
 #endif
+    const int exit_code = fail_code ? fail_code : sup.exit_code;
     uint64_t tx = 0, rx = 0, errf = 0, enobufs = 0, txerr = 0;
     for (uint32_t b = 0; b < args.n_can; ++b) {
         tx += g_can[b].stats.tx_frames;
@@ -737,6 +678,6 @@ int main(int argc, char **argv)
             ps.telemetry_published, ps.telemetry_dropped, ps.events_published, ps.events_dropped,
             ps.publish_max_ns / 1000,
 #endif
-            endless_fw_state_str(last_state), reason, exit_code);
+            endless_fw_state_str(sup.last_state), fail_reason ? fail_reason : sup.reason, exit_code);
     return exit_code;
 }

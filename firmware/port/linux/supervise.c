@@ -1,0 +1,90 @@
+/* The loop's supervisor (supervise.h). */
+#include "supervise.h"
+
+#include <signal.h>
+#include <stdio.h>
+#include <string.h>
+
+void endless_port_sup_init(endless_port_sup_t *s, int hold_on_fault, double duration_s, double stop_limit_s)
+{
+    memset(s, 0, sizeof *s);
+    s->hold_on_fault = hold_on_fault;
+    s->duration_s = duration_s;
+    s->stop_limit_s = stop_limit_s;
+    s->last_state = ENDLESS_FW_STATE_INIT;
+    s->exit_code = ENDLESS_SUP_EXIT_DONE;
+    snprintf(s->reason, sizeof s->reason, "completed");
+}
+
+static void quit(endless_port_sup_t *s, int64_t now_ns)
+{
+    s->next_cmd |= ENDLESS_FW_CMD_QUIT;
+    s->quit_sent = 1;
+    s->quit_at_ns = now_ns;
+}
+
+uint32_t endless_port_sup_commands(endless_port_sup_t *s, int64_t elapsed_ns, int signal, int *fault_reset)
+{
+    if (!s->quit_sent) {
+        if (signal != 0) {
+            snprintf(s->reason, sizeof s->reason, "signal %s",
+                     signal == SIGINT ? "SIGINT" : (signal == SIGTERM ? "SIGTERM" : "other"));
+            quit(s, elapsed_ns);
+        } else if (s->duration_s > 0.0 && (double)elapsed_ns * 1e-9 >= s->duration_s) {
+            snprintf(s->reason, sizeof s->reason, "duration");
+            quit(s, elapsed_ns);
+        }
+    }
+    uint32_t cmd = s->next_cmd;
+    s->next_cmd = 0;
+    if (!s->quit_sent && s->last_state == ENDLESS_FW_STATE_READY && s->start_pending) {
+        cmd |= ENDLESS_FW_CMD_START;
+        s->start_pending = 0;
+    }
+    if (!s->quit_sent && s->last_state == ENDLESS_FW_STATE_FAULT && fault_reset != NULL && *fault_reset) {
+        *fault_reset = 0;
+        cmd |= ENDLESS_FW_CMD_FAULT_RESET;
+    }
+    return cmd;
+}
+
+int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out, int64_t elapsed_ns)
+{
+    const endless_fw_state_t state = (endless_fw_state_t)out->telemetry.state;
+    for (uint32_t i = 0; i < out->n_events && !s->quit_sent; ++i) {
+        const endless_fw_event_t *ev = &out->events[i];
+        if (ev->code == ENDLESS_FW_EV_TRAJ_DONE) {
+            snprintf(s->reason, sizeof s->reason, "completed");
+            quit(s, elapsed_ns);
+        } else if (ev->code == ENDLESS_FW_EV_TRAJ_REFUSED) {
+            snprintf(s->reason, sizeof s->reason, "trajectory refused: %.100s", ev->text);
+            s->exit_code = ENDLESS_SUP_EXIT_REFUSED;
+            quit(s, elapsed_ns);
+        } else if (ev->severity == ENDLESS_FW_SEV_FAULT && !s->fault_seen) {
+            s->fault_seen = 1;
+            snprintf(s->reason, sizeof s->reason, "fault: %.100s", ev->text);
+            s->exit_code = ENDLESS_SUP_EXIT_FAULT;
+            if (!s->hold_on_fault) {
+                quit(s, elapsed_ns);
+            }
+        }
+    }
+    if (!s->quit_sent && state == ENDLESS_FW_STATE_READY && s->last_state != ENDLESS_FW_STATE_READY) {
+        s->start_pending = 1; /* every entry into READY: the first enable, and after a fault reset */
+    }
+    if (!s->quit_sent && s->fault_seen && state != ENDLESS_FW_STATE_FAULT && state != ENDLESS_FW_STATE_INIT) {
+        s->fault_seen = 0; /* recovered by a fault reset (hold_on_fault) */
+        s->exit_code = ENDLESS_SUP_EXIT_DONE;
+        snprintf(s->reason, sizeof s->reason, "completed");
+    }
+    s->last_state = state;
+    if (out->done) {
+        return 1;
+    }
+    if (s->quit_sent && (double)(elapsed_ns - s->quit_at_ns) * 1e-9 > s->stop_limit_s) {
+        snprintf(s->reason, sizeof s->reason, "stop timeout (state %s)", endless_fw_state_str(state));
+        s->exit_code = ENDLESS_SUP_EXIT_FAULT;
+        return 1;
+    }
+    return 0;
+}
