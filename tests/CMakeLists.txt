@@ -44,7 +44,7 @@ if(ENDLESS_ARM_NONE_EABI_GCC)
 endif()
 
 # The control step on an emulated Cortex-M4F (QEMU mps2-an386, semihosting) against the host's
-# forces (scripts/mcu-run, docs/mcu.md); needs scripts/install-deps mcu cross.
+# forces (scripts/mcu-run, docs/mcu.md); needs scripts/install-deps mcu (qemu-system-arm).
 find_program(ENDLESS_QEMU_SYSTEM_ARM qemu-system-arm)
 if(ENDLESS_ARM_NONE_EABI_GCC AND ENDLESS_QEMU_SYSTEM_ARM AND TARGET endless AND TARGET endless-mcu-ref)
   add_test(NAME mcu.m4f-control-step
