@@ -151,6 +151,7 @@ int cmd_pack(const std::vector<std::string> &argv)
     const std::string symbol = args.get_or("c-symbol", "endless_robot_image");
     (void)image_c_array("", symbol, ""); // a bad symbol is refused before the work
     const Robot robot = load_robot_with_limits(args, args.positionals()[0]);
+    check_image_limits(robot);
     if (!(robot.cable_diameter_m < spec.anchor_zone_m)) {
         throw InputError("--anchor-zone: expected more than the cable diameter (" +
                          std::to_string(robot.cable_diameter_m) + " m)");

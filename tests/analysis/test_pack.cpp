@@ -349,6 +349,14 @@ void test_cli_errors(const std::string &dir)
         expect_bad(c.first, c.second, dir, c.first.substr(0, c.first.find(' ')));
         CHECK_MSG(fs::is_empty(bad), "no file left by '" + c.first + "'");
     }
+    {   // a robot the format cannot hold is refused before the computation
+        Robot r = load_robot(robot);
+        r.name = std::string(40, 'z');
+        save_robot(r, dir + "/long-name.json");
+        expect_bad("pack '" + dir + "/long-name.json'" + o, "1 to 31 characters", dir, "pack");
+        CHECK(fs::is_empty(bad));
+        fs::remove(dir + "/long-name.json");
+    }
     // a corrupted and a truncated image: one line naming the reason and the field
     const std::string good = slurp(dir + "/z12.img");
     std::string flipped = good;

@@ -150,9 +150,8 @@ endless_image_orientation_t image_orientation(const OrientationSet &set)
     return o;
 }
 
-std::string encode_image(const Robot &robot, const OrientationSet &set, const ImageMaps &maps)
+void check_image_limits(const Robot &robot)
 {
-    const endless_image_orientation_t orient = image_orientation(set);
     if (robot.name.empty() || robot.name.size() > 31) {
         throw InputError("robot name '" + robot.name + "': a robot image holds 1 to 31 characters");
     }
@@ -166,6 +165,12 @@ std::string encode_image(const Robot &robot, const OrientationSet &set, const Im
             throw InputError("bus name '" + b.name + "': a robot image holds 1 to 15 characters");
         }
     }
+}
+
+std::string encode_image(const Robot &robot, const OrientationSet &set, const ImageMaps &maps)
+{
+    const endless_image_orientation_t orient = image_orientation(set);
+    check_image_limits(robot);
     const size_t cells = static_cast<size_t>(maps.dims.x()) * maps.dims.y() * maps.dims.z();
     if ((maps.dims.array() < 1).any() || (maps.dims.array() > 65535).any() ||
         maps.workspace.size() != cells || maps.free.size() != cells) {

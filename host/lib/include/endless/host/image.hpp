@@ -29,6 +29,10 @@ struct ImageMaps {
     std::vector<unsigned char> free;
 };
 
+// What the format cannot hold: a name over 31 characters, more than ENDLESS_IMAGE_MAX_BUSES
+// buses, a bus name over 15 characters (InputError naming it).
+void check_image_limits(const Robot &robot);
+
 // Serialise an image. Throws InputError for what the format cannot hold (a name over 31
 // characters, more than ENDLESS_IMAGE_MAX_BUSES buses, a bus name over 15 characters, map
 // dimensions that are not the frame's grid), and Error when the C parser refuses the result.
