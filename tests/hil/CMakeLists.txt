@@ -42,7 +42,7 @@ set(hil_out ${CMAKE_CURRENT_BINARY_DIR}/results)
 add_test(NAME hil.run
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run --build-dir ${PROJECT_BINARY_DIR} --out ${hil_out}
                       --no-build --fixture)
-set_tests_properties(hil.run PROPERTIES LABELS "hil" TIMEOUT 420 FIXTURES_SETUP hil_results
+set_tests_properties(hil.run PROPERTIES LABELS "hil" TIMEOUT 450 FIXTURES_SETUP hil_results RUN_SERIAL TRUE
                      RESOURCE_LOCK hil_vcan)
 foreach(s IN LISTS ENDLESS_HIL_SCENARIOS)
   add_test(NAME hil.${s} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run --result ${hil_out} ${s})

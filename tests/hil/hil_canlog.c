@@ -10,7 +10,8 @@
  * Timestamps: CLOCK_MONOTONIC when the frame was read. Frames of one interface keep their
  * order (one socket each); frames of different interfaces are interleaved as read.
  * Error frames of every class are received (CAN_RAW_ERR_FILTER) and logged.
- * Runs until SIGTERM or SIGINT, then flushes, prints "canlog: N frames" on stderr and exits
+ * Prints "canlog: recording N interfaces" on stderr once every socket is bound (scenarios
+ * wait for that line before starting what they record). Runs until SIGTERM or SIGINT, then flushes, prints "canlog: N frames" on stderr and exits
  * 0; exits 1 when an interface cannot be opened (one line naming it), 2 on a usage error.
  * Started before the programs whose traffic it records (tests/hil/scenarios). Linux only. */
 #define _GNU_SOURCE
@@ -140,6 +141,7 @@ int main(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
     sigaction(SIGINT, &sa, NULL);
     unsigned long long frames = 0;
+    fprintf(stderr, "canlog: recording %d interface%s\n", n, n == 1 ? "" : "s"); /* ready: the scenarios wait for it */
     while (!g_stop) {
         int r = poll(pfd, (nfds_t)n, 200);
         if (r < 0 && errno != EINTR) {

@@ -21,6 +21,9 @@
 //   --require-quick-stop  every node commanded 0x0F was later commanded 0x02
 //   --no-motion         no node's target ever changes and no 0x0F is sent
 //   --min-cycles N      at least N SYNCs on every bus
+//   --final-cw CW       the last controlword of every node is CW (e.g. 0x06 after a
+//                       controlled stop)
+//   --no-quick-stop     no node is ever commanded 0x02
 //   --strict            drive frames (TPDO1, EMCY, heartbeat, SDO response) must decode too
 //   --verbose           the controlword sequence of every node
 // Prints one summary line ("canlog-check: LOG: ok ..." or "... FAILED, N problems") after
@@ -52,6 +55,8 @@ struct Options {
     bool require_quick_stop = false;
     bool no_motion = false;
     long long min_cycles = 0;
+    int final_cw = -1;
+    bool no_quick_stop = false;
     bool strict = false;
     bool verbose = false;
 };
@@ -383,6 +388,18 @@ Result check(std::istream &in, const std::string &name, const Options &o)
             if (o.require_enabled && !n.enabled) {
                 problem(r, end, who + " was never commanded enable operation 0x000F");
             }
+            if (o.final_cw >= 0 && (n.cws.empty() || n.cws.back() != o.final_cw)) {
+                problem(r, end, who + ": last controlword " + (n.cws.empty() ? std::string("none") : hex(n.cws.back(), 4)) +
+                                    ", expected " + hex(static_cast<unsigned>(o.final_cw), 4));
+            }
+            if (o.no_quick_stop) {
+                for (uint16_t cw : n.cws) {
+                    if (cw == ENDLESS_CIA402_CW_QUICK_STOP) {
+                        problem(r, end, who + " was commanded quick stop 0x0002");
+                        break;
+                    }
+                }
+            }
             if (o.require_quick_stop && n.enabled && !n.quick_stop_after_enable) {
                 problem(r, end, who + " was enabled but never commanded quick stop 0x0002");
             }
@@ -433,6 +450,8 @@ int main(int argc, char **argv)
         else if (a == "--nodes-per-bus") o.nodes_per_bus = static_cast<int>(number(argv[i], value()));
         else if (a == "--buses") o.buses = static_cast<int>(number(argv[i], value()));
         else if (a == "--min-cycles") o.min_cycles = number(argv[i], value());
+        else if (a == "--final-cw") o.final_cw = static_cast<int>(number(argv[i], value()));
+        else if (a == "--no-quick-stop") o.no_quick_stop = true;
         else if (a == "--require-enabled") o.require_enabled = true;
         else if (a == "--require-quick-stop") o.require_quick_stop = true;
         else if (a == "--no-motion") o.no_motion = true;
@@ -441,6 +460,7 @@ int main(int argc, char **argv)
         else if (a == "--help" || a == "-h") {
             std::printf("usage: hil_canlog_check [--max-cnt C] [--max-step-cnt S] [--nodes-per-bus N] [--buses N]\n"
                         "       [--min-cycles N] [--require-enabled] [--require-quick-stop] [--no-motion] [--strict]\n"
+                        "       [--final-cw CW] [--no-quick-stop]\n"
                         "       [--verbose] LOG\n");
             return 0;
         } else if (!a.empty() && a[0] == '-') {

@@ -229,6 +229,17 @@ void test_each_rule_fails()
     noqs.text = noqs.text.substr(0, noqs.text.rfind('\n') + 1);
     r = run(noqs.text, req);
     CHECK_MSG(mentions(r, "never commanded quick stop"), "--require-quick-stop");
+    Options fin;
+    fin.final_cw = ENDLESS_CIA402_CW_SHUTDOWN;
+    fin.no_quick_stop = true;
+    r = run(nominal().text, fin);
+    CHECK_MSG(mentions(r, "last controlword 0x0002, expected 0x0006") && mentions(r, "was commanded quick stop"),
+              "--final-cw and --no-quick-stop");
+    Log shut = nominal();
+    shut.cycle(ENDLESS_CIA402_CW_SHUTDOWN, 1950);
+    fin.no_quick_stop = false;
+    r = run(shut.text, fin);
+    CHECK_MSG(r.problem_count == 0, "--final-cw 0x06 passes after a shutdown");
 }
 
 void test_drive_garbage_and_errors()
