@@ -20,6 +20,9 @@ if(TARGET endless_monitor)
 endif()
 
 add_subdirectory(packaging) # cpack -G DEB, dpkg -c, systemd-analyze verify; scripts/flash --dry-run
+if(TARGET endless_fw_core)
+  add_subdirectory(mcu-run) # the loop-back drives of the emulated Cortex-M4F run
+endif()
 
 # The rest builds and runs host programs: not in a cross build (preset arm64), whose tests
 # run in qemu-aarch64-static
