@@ -163,7 +163,30 @@ static void test_hold_on_fault_and_resume(void **state)
     assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), 0);
     step_out(ENDLESS_FW_STATE_READY);
     endless_port_sup_after(&s, &out, t);
-    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), ENDLESS_FW_CMD_START); /* resume */
+    /* the fault came while RUNNING: the step resumes the trajectory itself, no START */
+    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), 0);
+    step_out(ENDLESS_FW_STATE_RUNNING);
+    endless_port_sup_after(&s, &out, t);
+    /* interrupted again while RUNNING, then a second fault while re-enabling: the step still
+     * resumes by itself, no START */
+    step_out(ENDLESS_FW_STATE_FAULT);
+    add_event(ENDLESS_FW_EV_EMCY, ENDLESS_FW_SEV_FAULT, "EMCY 0x5530 from node 4");
+    endless_port_sup_after(&s, &out, t);
+    fr = 1;
+    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), ENDLESS_FW_CMD_FAULT_RESET);
+    step_out(ENDLESS_FW_STATE_ENABLING);
+    endless_port_sup_after(&s, &out, t);
+    step_out(ENDLESS_FW_STATE_FAULT);
+    add_event(ENDLESS_FW_EV_ENABLE_TIMEOUT, ENDLESS_FW_SEV_FAULT, "node 4 did not enable");
+    endless_port_sup_after(&s, &out, t);
+    fr = 1;
+    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), ENDLESS_FW_CMD_FAULT_RESET);
+    step_out(ENDLESS_FW_STATE_ENABLING);
+    endless_port_sup_after(&s, &out, t);
+    step_out(ENDLESS_FW_STATE_READY);
+    endless_port_sup_after(&s, &out, t);
+    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), 0);
+    assert_int_equal(s.exit_code, ENDLESS_SUP_EXIT_DONE);
     /* a signal in a held FAULT quits with the fault's exit code */
     step_out(ENDLESS_FW_STATE_FAULT);
     add_event(ENDLESS_FW_EV_EMCY, ENDLESS_FW_SEV_FAULT, "EMCY 0x2310 from node 2");
@@ -173,6 +196,30 @@ static void test_hold_on_fault_and_resume(void **state)
     assert_int_equal(endless_port_sup_after(&s, &out, t), 1);
     assert_int_equal(s.exit_code, ENDLESS_SUP_EXIT_FAULT);
     assert_string_equal(s.reason, "signal SIGINT");
+}
+
+/* A fault before the trajectory ever ran (boot or enable): after the fault reset, READY gets
+ * the START the first READY would have had. */
+static void test_fault_before_running(void **state)
+{
+    (void)state;
+    endless_port_sup_t s;
+    endless_port_sup_init(&s, 1, 0.0, 5.5);
+    int64_t t = 0;
+    int fr = 0;
+    endless_port_sup_commands(&s, t, 0, &fr);
+    step_out(ENDLESS_FW_STATE_ENABLING);
+    endless_port_sup_after(&s, &out, t);
+    step_out(ENDLESS_FW_STATE_FAULT);
+    add_event(ENDLESS_FW_EV_ENABLE_TIMEOUT, ENDLESS_FW_SEV_FAULT, "node 4 did not enable");
+    endless_port_sup_after(&s, &out, t);
+    fr = 1;
+    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), ENDLESS_FW_CMD_FAULT_RESET);
+    step_out(ENDLESS_FW_STATE_ENABLING);
+    endless_port_sup_after(&s, &out, t);
+    step_out(ENDLESS_FW_STATE_READY);
+    endless_port_sup_after(&s, &out, t);
+    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), ENDLESS_FW_CMD_START);
 }
 
 static void test_refused_and_stop_timeout(void **state)
@@ -204,6 +251,7 @@ int main(void)
         cmocka_unit_test(test_signal_and_duration),
         cmocka_unit_test(test_fault_stops),
         cmocka_unit_test(test_hold_on_fault_and_resume),
+        cmocka_unit_test(test_fault_before_running),
         cmocka_unit_test(test_refused_and_stop_timeout),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -62,6 +62,9 @@ int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out
             quit(s, elapsed_ns);
         } else if (ev->severity == ENDLESS_FW_SEV_FAULT && !s->fault_seen) {
             s->fault_seen = 1;
+            /* kept until READY is entered again: a later fault while re-enabling does not clear it */
+            s->interrupted |=
+                s->last_state == ENDLESS_FW_STATE_RUNNING || s->last_state == ENDLESS_FW_STATE_STOPPING;
             snprintf(s->reason, sizeof s->reason, "fault: %.100s", ev->text);
             s->exit_code = ENDLESS_SUP_EXIT_FAULT;
             if (!s->hold_on_fault) {
@@ -70,7 +73,8 @@ int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out
         }
     }
     if (!s->quit_sent && state == ENDLESS_FW_STATE_READY && s->last_state != ENDLESS_FW_STATE_READY) {
-        s->start_pending = 1; /* every entry into READY: the first enable, and after a fault reset */
+        s->start_pending = !s->interrupted; /* an interrupted trajectory is resumed by the step */
+        s->interrupted = 0;
     }
     if (!s->quit_sent && s->fault_seen && state != ENDLESS_FW_STATE_FAULT && state != ENDLESS_FW_STATE_INIT) {
         s->fault_seen = 0; /* recovered by a fault reset (hold_on_fault) */

@@ -3,8 +3,9 @@
  * step's output; tests feed it synthetic outputs.
  *
  * Rules:
- *   - START once on every entry into READY (the first enable, and after a fault reset: the
- *     interrupted trajectory resumes);
+ *   - START once on entering READY: after the first enable, and after a fault reset when the
+ *     fault came before the trajectory ran (a trajectory interrupted while RUNNING is resumed
+ *     by the step itself on entering READY: a START there would be ignored);
  *   - QUIT (controlled stop: slow down, shut the drives down, NMT pre-operational) when
  *     SIGINT/SIGTERM arrived, the run lasted --duration, the trajectory is done, the START
  *     pre-check refused the trajectory, or a fault occurred (unless hold_on_fault: then stay
@@ -37,6 +38,7 @@ typedef struct {
     int quit_sent;
     int start_pending;
     int fault_seen;
+    int interrupted;       /* the fault came while RUNNING/STOPPING: the step resumes by itself */
     uint32_t next_cmd;     /* decided from a step's events, sent with the next step */
     int64_t quit_at_ns;
     endless_fw_state_t last_state;
