@@ -28,3 +28,4 @@ add_test(NAME monitor.bench-smoke COMMAND bench_monitor --url memq:// --seconds 
 set_tests_properties(monitor.lib monitor.cli monitor.netns-logger monitor.python monitor.bench-smoke
                      PROPERTIES LABELS "monitor" TIMEOUT 120 ENVIRONMENT "${ENDLESS_MONITOR_ENV}")
 set_tests_properties(monitor.netns-logger PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL ON)
+set_tests_properties(monitor.python PROPERTIES SKIP_RETURN_CODE 77) # without python3

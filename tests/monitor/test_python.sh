@@ -4,6 +4,7 @@
 # docs/telemetry.md) runs on it.
 set -euo pipefail
 py=${ENDLESS_LCMTYPES_PYTHON_DIR:?}
+command -v python3 >/dev/null || { echo "test_python: SKIP: no python3 on this machine" >&2; exit 77; }
 t=$(mktemp -d /tmp/endless-monpy-XXXXXX)
 trap 'rm -rf "$t"' EXIT
 here=$(cd "$(dirname "$0")" && pwd)
