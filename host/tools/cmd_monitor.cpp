@@ -77,7 +77,9 @@ int cmd_monitor(const std::vector<std::string> &argv)
         std::fputs(k_usage, stdout);
         return 0;
     }
-    args.require_positionals(0, "arguments");
+    if (!args.positionals().empty()) {
+        throw InputError("unexpected argument '" + args.positionals()[0] + "' (options only, see --help)");
+    }
 #ifndef ENDLESS_HAVE_MONITOR
     throw Error("this build has no LCM (configured with ENDLESS_WITH_LCM=OFF)");
 #else

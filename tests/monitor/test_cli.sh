@@ -90,6 +90,7 @@ bad_input "endless monitor: --url 'nope://x': unknown LCM provider" monitor --ur
 bad_input "endless monitor: --channel: 'a b'" monitor --channel "a b" --log "$t/ok.lcm"
 bad_input "endless monitor: --duration: expected a time > 0 s" monitor --duration 0 --url memq://
 bad_input "endless monitor: unknown option --rate" monitor --rate 3
+bad_input "endless monitor: unexpected argument 'run.lcm' (options only, see --help)" monitor run.lcm
 bad_input "endless plot: $t/gap-events.csv: line 1: column decimation missing" plot "$t/gap-events.csv" -o "$t/p2"
 bad_input "endless plot: $t/trunc.lcm: event at byte 4512" plot "$t/trunc.lcm" -o "$t/p3"
 for f in none.csv none.csv.partial trunc.csv trunc.csv.partial trunc-events.csv.partial p2 p3; do
