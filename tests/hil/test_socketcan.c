@@ -9,7 +9,8 @@
  * error-passive) with their classification, CAN FD when the MTU is CANFD_MTU (refusal of an FD
  * bus on a classic interface otherwise), non-blocking receive, a send burst with a tiny socket
  * buffer (ENOBUFS/EAGAIN are counted, never fatal; the counters add up) and the transmit queue
- * retrying until every frame went out in order, and opening a missing interface.
+ * retrying until every frame went out in order, a send on the interface set down (ENETDOWN:
+ * counted as an error, not retried; needs root), and opening a missing interface.
  * Prints one line per failed check and a final result line
  *   test_socketcan: PASS|FAIL ...
  * Exit: 0 pass, 1 a check failed, 77 no CAN in this kernel or no such interface (skip). */
@@ -347,6 +348,43 @@ int main(int argc, char **argv)
         CHECK(q.failed == 0 && q.overflow == 0);
     }
 
+    /* ---- a hard send error (interface down: ENETDOWN) is counted, not retried (root only) ---- */
+    int down_checked = 0;
+    if (geteuid() == 0) {
+        struct ifreq ifr;
+        memset(&ifr, 0, sizeof ifr);
+        snprintf(ifr.ifr_name, sizeof ifr.ifr_name, "%s", ifname);
+        if (ioctl(a.fd, SIOCGIFFLAGS, &ifr) == 0) {
+            const short up_flags = ifr.ifr_flags;
+            ifr.ifr_flags = (short)(up_flags & ~IFF_UP);
+            if (ioctl(a.fd, SIOCSIFFLAGS, &ifr) == 0) {
+                down_checked = 1;
+                struct canfd_frame f;
+                memset(&f, 0, sizeof f);
+                f.can_id = 0x203;
+                f.len = 8;
+                const uint64_t errors_before = a.stats.tx_errors;
+                int again = 1;
+                CHECK(endless_socketcan_send(&a, &f, 0, &again) == ENDLESS_E_BUS);
+                CHECK(again == 0);
+                CHECK(a.stats.tx_errors == errors_before + 1);
+                CHECK(a.stats.last_errno == ENETDOWN);
+                /* through the queue: the frame is dropped and counted, the queue empties */
+                static endless_txq_t q2;
+                endless_txq_init(&q2);
+                endless_txq_item_t it;
+                memset(&it, 0, sizeof it);
+                it.frame = f;
+                endless_txq_push(&q2, &it, 1);
+                CHECK(endless_txq_flush(&q2, send_cb, &a, NULL) == ENDLESS_E_BUS);
+                CHECK(q2.n == 0 && q2.failed == 1);
+                ifr.ifr_flags = up_flags;
+                CHECK(ioctl(a.fd, SIOCSIFFLAGS, &ifr) == 0);
+                CHECK(endless_socketcan_send(&a, &f, 0, &again) == ENDLESS_OK); /* up again: sends */
+            }
+        }
+    }
+
     /* ---- a missing interface ---- */
     {
         endless_socketcan_t m;
@@ -361,8 +399,9 @@ int main(int argc, char **argv)
     endless_socketcan_close(&a); /* idempotent */
     endless_socketcan_close(&c);
     close(peer);
-    printf("test_socketcan: %s %s: %d checks, %d failed; mtu %d (%s); ENOBUFS/EAGAIN provoked %llu times\n",
+    printf("test_socketcan: %s %s: %d checks, %d failed; mtu %d (%s); ENOBUFS/EAGAIN provoked %llu times; "
+           "interface-down send %s\n",
            failures ? "FAIL" : "PASS", ifname, checks, failures, a.mtu, fd_if ? "CAN FD" : "classic",
-           (unsigned long long)provoked);
+           (unsigned long long)provoked, down_checked ? "checked" : "not checked (not root)");
     return failures ? 1 : 0;
 }
