@@ -75,6 +75,30 @@ for v in $(grep -o '\${\?ENDLESS_[A-Z_]*' "$tmp/root/lib/systemd/system/endless-
   grep -q "^$v=" "$tmp/root/etc/endless/endless.conf" || bad "endless.conf does not set $v (used by ExecStart)"
 done
 
+# the default conf's values pass the packaged endless-fw's own checks (arguments, image,
+# trajectory pre-check) up to the CAN sockets; native trees only (the binary must run here).
+# In a network namespace of its own: nothing it opens can reach a network.
+if [ "$arch" = "$(dpkg --print-architecture)" ] && [ -x "$build/host/endless" ] && unshare -n true 2>/dev/null; then
+  echo "--- the default endless.conf with the packaged endless-fw"
+  "$build/host/endless" pack "$(dirname "$0")/../../robots/z12.json" --grid 0.1 --quiet -o "$tmp/robot.img"
+  conf_err=$(
+    set -a
+    # shellcheck disable=SC1091
+    . "$tmp/root/etc/endless/endless.conf"
+    set +a
+    # the conf's values as ExecStart passes them; the image and the three buses of this one
+    # shellcheck disable=SC2086
+    timeout 60 unshare -n "$tmp/root/usr/bin/endless-fw" --image "$tmp/robot.img" --can can0,can1,can2 \
+      --trajectory "$ENDLESS_TRAJECTORY" --lcm "$ENDLESS_LCM" --channel "$ENDLESS_CHANNEL" \
+      --decimation "$ENDLESS_DECIMATION" --rt "$ENDLESS_RT_PRIO" $ENDLESS_OPTIONS 2>&1 >/dev/null
+  ) && conf_rc=0 || conf_rc=$?
+  echo "endless-fw: exit $conf_rc: $conf_err"
+  # (the new network namespace has no CAN interface, whatever the machine has)
+  if [ "$conf_rc" -ne 5 ] || ! grep -q -- '--can can0' <<<"$conf_err"; then
+    bad "the default conf's options did not get endless-fw to its CAN sockets (want exit 5 at --can can0)"
+  fi
+fi
+
 if [ -n "$dev" ]; then
   dpkg -c "$dev" >"$tmp/dev.list"
   for f in ./usr/include/endless/forces.h ./usr/lib/cmake/endless/endlessConfig.cmake ./usr/lib/libendless_core_f64.a; do
