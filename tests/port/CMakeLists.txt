@@ -29,12 +29,13 @@ add_test(NAME port.endless-fw.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.s
                                           $<$<TARGET_EXISTS:endless>:$<TARGET_FILE:endless>>)
 set_tests_properties(port.endless-fw.cli PROPERTIES LABELS "port" TIMEOUT 300 SKIP_RETURN_CODE 77)
 
-# The SocketCAN program: runs where vcan0 exists (natively, or inside the HIL VM by
-# tests/hil/); here it reports SKIP (exit 77) when the kernel has no CAN or no vcan0.
+# The SocketCAN program on real vcan: natively in a private network namespace where the kernel
+# has vcan (socketcan.sh, FD and classic MTU), in the HIL VM by tests/hil/; here (no CAN in the
+# kernel) it reports SKIP (exit 77).
 add_executable(test_socketcan ${PROJECT_SOURCE_DIR}/tests/hil/test_socketcan.c)
 target_link_libraries(test_socketcan PRIVATE endless_fw_socketcan endless_fw_port)
 endless_target_flags(test_socketcan)
-add_test(NAME port.socketcan.vcan0 COMMAND test_socketcan vcan0)
+add_test(NAME port.socketcan.vcan0 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/socketcan.sh $<TARGET_FILE:test_socketcan>)
 set_tests_properties(port.socketcan.vcan0 PROPERTIES LABELS "port;vcan" TIMEOUT 60 SKIP_RETURN_CODE 77)
 
 # endless-bench-port: the step of Z12, wake-up latency, the publisher hand-over (figures in
