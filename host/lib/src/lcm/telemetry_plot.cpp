@@ -2,6 +2,7 @@
 // write_telemetry_plots (monitor.hpp).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <string>
@@ -201,7 +202,9 @@ std::vector<std::string> write_telemetry_plots(const std::vector<telemetry_t> &r
         te_max = std::max(te_max, t.tracking_error_m * 1e3);
     }
     tracking.series.push_back(std::move(te));
-    tracking.subtitle = "max " + std::to_string(te_max).substr(0, 8) + " mm";
+    char sub[64];
+    std::snprintf(sub, sizeof sub, "max %.2f mm, last %.2f mm", te_max, run.back().tracking_error_m * 1e3);
+    tracking.subtitle = sub;
     write_svg_and_png(dir + "tracking", svg_line_plot(tracking, 1000, 400));
     written.push_back("tracking");
 
