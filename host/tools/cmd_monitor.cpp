@@ -99,6 +99,9 @@ int cmd_monitor(const std::vector<std::string> &argv)
     if (log && args.get("url")) {
         throw InputError("--log and --url exclude each other");
     }
+    if (log && args.get("duration")) {
+        throw InputError("--duration is for live runs; with --log use --check ...,duration=S");
+    }
     const bool quiet = args.flag("quiet");
     Monitor monitor(ch, spec ? spec->late_ms : 100);
     if (spec) {

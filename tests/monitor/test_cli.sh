@@ -86,6 +86,7 @@ bad_input "endless monitor: $t/none.lcm: cannot open" monitor --log "$t/none.lcm
 bad_input "endless monitor: $t/trunc.lcm: event at byte 4512: truncated" monitor --log "$t/trunc.lcm" --csv "$t/trunc.csv"
 bad_input "endless monitor: $t/ok.csv: not an LCM log" monitor --log "$t/ok.csv"
 bad_input "endless monitor: --log and --url exclude each other" monitor --log "$t/ok.lcm" --url memq://
+bad_input "endless monitor: --duration is for live runs" monitor --log "$t/ok.lcm" --duration 3
 bad_input "endless monitor: --url 'nope://x': unknown LCM provider" monitor --url nope://x
 bad_input "endless monitor: --channel: 'a b'" monitor --channel "a b" --log "$t/ok.lcm"
 bad_input "endless monitor: --duration: expected a time > 0 s" monitor --duration 0 --url memq://
