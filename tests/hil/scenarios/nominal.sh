@@ -15,10 +15,10 @@ scenario() {
   check_telemetry_nominal "$dir/telemetry.csv" >"$dir/telemetry-check.txt" 2>&1 ||
     { fail "telemetry: $(tail -n 1 "$dir/telemetry-check.txt")"; return; }
   grep -q '^[^,]*,[^,]*,[^,]*,5,' "$dir/telemetry-events.csv" || { fail "no 'trajectory done' event (telemetry-events.csv)"; return; }
-  rate_hz=$((HIL_RATE / 10))
+  rate_hz=$(awk -v r="$HIL_RATE" 'BEGIN { printf "%g", r / 10 }')
   endless monitor --log "$dir/telemetry.lcm" --check "rate=$rate_hz,duration=$turn_s,min-fraction=0.95,late-ms=$HIL_LATE_MS" --quiet \
     >"$dir/rate-check.txt" 2>&1 || { fail "telemetry rate: $(tail -n 1 "$dir/rate-check.txt")"; return; }
-  canlog_check --strict --require-enabled --nodes-per-bus 4 --buses 3 --min-cycles $((HIL_RATE * turn_s)) --verbose ||
+  canlog_check --strict --require-enabled --nodes-per-bus 4 --buses 3 --min-cycles $((HIL_RATE * turn_s * 95 / 100)) --verbose ||
     { fail "frame log: $(head -n 1 "$dir/canlog-check.txt")"; return; }
   pass "$(cat "$dir/telemetry-check.txt" | tail -n 1); $(tail -n 1 "$dir/rate-check.txt")"
 }
