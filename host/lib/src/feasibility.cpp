@@ -404,7 +404,7 @@ bool PoseEvaluator::Impl::run_avx(const Wrench &w, int max_iterations, PoseResul
 
 // The iteration of run_dykstra for M cables (M = 0: m from the model). Every sum is formed
 // in the same order whatever M, so all kernels give bit-identical iterates. r = A^T x + w is
-// accumulated column by column from the transposed copy atc (six independent sums, one per
+// accumulated column by column from the copy A of A^T (six independent sums, one per
 // wrench component, each in the order i = 0..m-1), which vectorises over the components
 // instead of being six serial reductions.
 template <int M>
