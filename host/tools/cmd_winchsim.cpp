@@ -32,9 +32,10 @@ const char k_usage[] =
     "\n"
     "  --image FILE        robot image (endless pack): winches, bus map\n"
     "  --robot FILE        or the robot description (robots/*.json)\n"
-    "  --can LIST          buses to simulate, comma-separated: BUS (the interface has the\n"
-    "                      bus's name) or BUS=IFACE; BUS is a bus name or index of the robot\n"
-    "                      (default: every bus, on interfaces of the same name)\n"
+    "  --can LIST          interfaces, comma-separated, for the robot's buses in their order\n"
+    "                      (as endless-fw's --can; fewer: the first buses only), or BUS=IFACE\n"
+    "                      items with BUS a bus name or index of the robot\n"
+    "                      (default: every bus, on interfaces of the bus's name)\n"
     "  --nodes LIST        node ids to simulate on those buses: N, A-B, comma-separated\n"
     "                      (default: every node of the robot on them)\n"
     "  --start X,Y,Z[,YAW] platform pose the drives' positions start from [m, rad]\n"
@@ -188,11 +189,21 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
     std::vector<int> robot_bus;
     std::vector<std::string> ifaces;
     if (const auto can = args.get("can")) {
-        for (const std::string &item : split(*can, ',')) {
+        const std::vector<std::string> items = split(*can, ',');
+        const bool mapped = can->find('=') != std::string::npos;
+        if (!mapped && items.size() > src.buses.size()) {
+            throw InputError("--can '" + *can + "': " + std::to_string(items.size()) + " interfaces for a robot with " +
+                             std::to_string(src.buses.size()) + " bus" + (src.buses.size() == 1 ? "" : "es"));
+        }
+        for (size_t k = 0; k < items.size(); ++k) {
+            const std::string &item = items[k];
             const size_t eq = item.find('=');
-            const std::string bus = item.substr(0, eq);
-            int index = -1;
-            for (size_t b = 0; b < src.buses.size(); ++b) {
+            if (mapped && eq == std::string::npos) {
+                throw InputError("--can '" + *can + "': give every item as BUS=IFACE, or only interfaces in bus order");
+            }
+            int index = mapped ? -1 : static_cast<int>(k);
+            const std::string bus = mapped ? item.substr(0, eq) : src.buses[k];
+            for (size_t b = 0; mapped && b < src.buses.size(); ++b) {
                 if (src.buses[b] == bus || std::to_string(b) == bus) {
                     index = static_cast<int>(b);
                 }
@@ -204,7 +215,7 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
                 }
                 throw InputError("--can '" + *can + "': the robot has no bus '" + bus + "' (it has " + known + ")");
             }
-            const std::string iface = eq == std::string::npos ? src.buses[static_cast<size_t>(index)] : item.substr(eq + 1);
+            const std::string iface = mapped ? item.substr(eq + 1) : item;
             if (iface.empty() || iface.size() > 15) {
                 throw InputError("--can '" + *can + "': bad interface name '" + iface + "'");
             }
@@ -266,9 +277,6 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
         cfg.drives.push_back(d);
         initial.push_back((w.base - start - R * w.platform).norm() * w.counts_per_m);
     }
-    if (cfg.drives.empty()) {
-        throw InputError("no drive of the robot matches --can and --nodes");
-    }
     for (int n : nodes) {
         bool found = false;
         for (const auto &d : cfg.drives) {
@@ -277,6 +285,9 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
         if (!found) {
             throw InputError("--nodes: the robot has no node " + std::to_string(n) + " on the simulated buses");
         }
+    }
+    if (cfg.drives.empty()) {
+        throw InputError("no drive of the robot matches --can and --nodes");
     }
     const double lag_ms = args.number("lag-ms", 10.0);
     if (!(lag_ms > 0.0) || lag_ms > 10000.0) {

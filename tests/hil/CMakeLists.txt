@@ -26,7 +26,9 @@ add_executable(test_canlog_check test_canlog_check.cpp)
 target_link_libraries(test_canlog_check PRIVATE endless_host)
 endless_target_flags(test_canlog_check)
 add_test(NAME host.canlog-check COMMAND test_canlog_check)
-set_tests_properties(host.winchsim host.canlog-check PROPERTIES LABELS "host" TIMEOUT 60)
+add_test(NAME host.winchsim-cli
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/winchsim_cli.sh $<TARGET_FILE:endless> ${PROJECT_SOURCE_DIR}/robots)
+set_tests_properties(host.winchsim host.canlog-check host.winchsim-cli PROPERTIES LABELS "host" TIMEOUT 60)
 
 # The scenarios: one run of the harness (one VM boot for all of them), then one test per
 # scenario that passes only when that scenario's result file says so.
