@@ -40,8 +40,11 @@ grep -q "^check PASS: 150 telemetry messages" "$t/live.out" && ok "live: 150 mes
 "$cli" monitor --log "$t/rec.lcm" --check rate=100,duration=2.5,min-fraction=0.55 --csv "$t/log.csv" >"$t/log.out"; rc=$?
 cat "$t/log.out"
 [ "$rc" = 0 ] && ok "log check passes" || bad "log check exit $rc"
-# lcm-logger and the monitor both take the kernel's receive timestamp: identical, recv_utime included
-if cmp -s "$t/live.csv" "$t/log.csv"; then ok "live and log CSV identical"; else bad "live and log CSV differ"; fi
+# lcm-logger and the monitor both take LCM's receive time: the same rows, and recv_utime
+# agrees too except, now and then, for the first message (seen 49 to 133 us apart)
+if cmp -s <(content "$t/live.csv") <(content "$t/log.csv"); then ok "live and log CSV identical"; else bad "live and log CSV differ"; fi
+n_recv=$(paste -d' ' <(cut -d, -f1 "$t/live.csv") <(cut -d, -f1 "$t/log.csv") | awk 'NR > 2 && $1 != $2' | wc -l)
+[ "$n_recv" = 0 ] && ok "recv_utime equal from the second message on" || bad "recv_utime differs in $n_recv later rows"
 if cmp -s "$t/live-events.csv" "$t/log-events.csv" || cmp -s <(cut -d, -f2- "$t/live-events.csv") <(cut -d, -f2- "$t/log-events.csv"); then
   ok "live and log events identical"
 else
@@ -57,6 +60,21 @@ lcm-logplayer --lcm-url="$url" "$t/rec.lcm" || bad "lcm-logplayer failed"
 wait "$mon"; rc=$?
 [ "$rc" = 0 ] && ok "replay monitor exit 0" || bad "replay monitor exit $rc"
 if cmp -s <(content "$t/live.csv") <(content "$t/replay.csv"); then ok "live and replayed CSV identical"; else bad "live and replayed CSV differ ($(wc -l <"$t/replay.csv") lines)"; fi
+
+# endless-fw's own telemetry, recorded in the HIL VM (tests/data/monitor/README.md): replayed
+# with lcm-logplayer, a live monitor sees what --log reads
+fw=${ENDLESS_SOURCE_DIR:?}/tests/data/monitor/fw-turn.lcm
+"$cli" monitor --log "$fw" --csv "$t/fw-log.csv" >"$t/fw-log.out"; rc=$?
+[ "$rc" = 0 ] && grep -qx "10 telemetry messages, missing 0 in 0 gap(s), malformed 0, late 0, out of order 0, events 32" "$t/fw-log.out" &&
+  ok "firmware log: 10 messages, 32 events" || bad "firmware log: exit $rc, $(cat "$t/fw-log.out")"
+"$cli" monitor --url "$url" --duration 5 --csv "$t/fw-replay.csv" --quiet &
+pids+=($!); mon=$!
+sleep 0.7
+lcm-logplayer --lcm-url="$url" "$fw" >/dev/null || bad "lcm-logplayer failed on the firmware log"
+wait "$mon"; rc=$?
+[ "$rc" = 0 ] && ok "firmware replay: exit 0" || bad "firmware replay: exit $rc"
+if cmp -s <(content "$t/fw-log.csv") <(content "$t/fw-replay.csv"); then ok "firmware log and replay CSV identical"; else bad "firmware log and replay CSV differ"; fi
+if cmp -s <(cut -d, -f2- "$t/fw-log-events.csv") <(cut -d, -f2- "$t/fw-replay-events.csv"); then ok "firmware events identical"; else bad "firmware events differ"; fi
 
 # SIGTERM (as the HIL scenarios stop it) ends a live monitor cleanly: exit 0, the CSV in place
 "$cli" monitor --url "$url" --csv "$t/term.csv" --quiet &

@@ -1,8 +1,14 @@
 # telemetry-live: endless monitor subscribes live while lcm-logger records the same
 # firmware telemetry (a short turn of Z12). Asserts: the live monitor received telemetry and
 # events, and its CSVs are identical to those of `endless monitor --log` on the recorded log
-# (both take the kernel's receive timestamp, so even recv_utime agrees).
+# but for the receive-time columns (recv_utime, late: the logger's and the monitor's receive
+# times of a message can differ).
 turn_s=${HIL_LIVE_TURN_S:-8}
+# CSV without the recv_utime and late columns
+content() {
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "recv_utime" || $i == "late") skip[i] = 1 }
+           { out = ""; for (i = 1; i <= NF; i++) if (!skip[i]) out = out (out == "" ? "" : ",") $i; print out }' "$1"
+}
 scenario() {
   start_rig
   start_bg live endless monitor --csv "$dir/live.csv" --quiet
@@ -18,8 +24,12 @@ scenario() {
   rows=$(($(wc -l <"$dir/live.csv") - 1))
   events=$(($(wc -l <"$dir/live-events.csv") - 1))
   [ "$rows" -gt 0 ] && [ "$events" -gt 0 ] || { fail "live monitor: $rows telemetry rows, $events events"; return; }
-  cmp -s "$dir/live.csv" "$dir/telemetry.csv" ||
+  content "$dir/live.csv" >"$dir/live.content"
+  content "$dir/telemetry.csv" >"$dir/log.content"
+  cmp -s "$dir/live.content" "$dir/log.content" ||
     { fail "live and log telemetry CSV differ ($rows live rows, $(($(wc -l <"$dir/telemetry.csv") - 1)) from the log)"; return; }
-  cmp -s "$dir/live-events.csv" "$dir/telemetry-events.csv" || { fail "live and log events CSV differ"; return; }
-  pass "live and log identical: $rows telemetry messages, $events events (endless-fw exit $fw_rc)"
+  cut -d, -f2- "$dir/live-events.csv" >"$dir/live-events.content"
+  cut -d, -f2- "$dir/telemetry-events.csv" >"$dir/log-events.content"
+  cmp -s "$dir/live-events.content" "$dir/log-events.content" || { fail "live and log events CSV differ"; return; }
+  pass "live and log agree (receive times aside): $rows telemetry messages, $events events (endless-fw exit $fw_rc)"
 }
