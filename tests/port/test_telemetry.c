@@ -121,7 +121,10 @@ static void test_every_telemetry_field(void **state)
     uint8_t buf[4096];
     int n = endless_telemetry_t_encode(buf, 0, (int)sizeof buf, &o);
     assert_true(n > 0);
+    /* the copy zeroes its output, padding included; decode writes fields only, so d starts
+     * zeroed too and the whole-struct comparison sees no stack garbage in the padding */
     endless_telemetry_t d;
+    memset(&d, 0, sizeof d);
     assert_int_equal(endless_telemetry_t_decode(buf, 0, n, &d), n);
     assert_memory_equal(&d, &o, sizeof d);
     endless_telemetry_t_decode_cleanup(&d);
