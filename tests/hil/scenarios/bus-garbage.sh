@@ -11,6 +11,7 @@ scenario() {
   wait_exit fw 45 || { stop_rig; fail "endless-fw did not stop within 45 s"; return; }
   stop_rig
   telemetry_csv || { fail "endless monitor could not read the LCM log: $(tail -n 1 "$dir/monitor.log")"; return; }
+  sim_clean || return
   garbage=$(grep -cE ' can2 (07F|100|2FF|3A5|47E|555|6FF|7EF)#| can2 18[1-4]#[0-9A-F]{6}$| can2 70[1-4]#$| can2 08[1-4]#[0-9A-F]{4}$' "$dir/frames.log")
   [ "$garbage" -gt 0 ] || { fail "no garbage frame reached can2"; return; }
   errors=$(grep -cE ' can2 2[0-9A-F]{7}#' "$dir/frames.log")

@@ -36,5 +36,6 @@ scenario() {
   canlog_check --require-enabled --nodes-per-bus 4 --buses 3 --verbose || { fail "frame log: $(head -n 1 "$dir/canlog-check.txt")"; return; }
   seq=$(grep 'can0 node 1:' "$dir/canlog-check.txt")
   echo "$seq" | grep -q '0x0F 0x02 0x80 0x06 0x07 0x0F' || { fail "can0 node 1 controlwords: $seq"; return; }
+  sim_clean || return
   pass "fault 106 -> SIGUSR1 -> fault reset -> 0x80 0x06 0x07 0x0F -> $(cat "$dir/resume.txt")"
 }

@@ -223,3 +223,12 @@ first_frame_time() {
 last_frame_time() {
   grep -E "$1" "$dir/frames.log" | tail -n 1 | sed 's/^(\([0-9.]*\)).*/\1/'
 }
+
+# sim_clean: the simulated drives' own count of bad values is zero (RPDOs of a wrong length
+# or torque offset, targets further from the position than 0.1 s at the speed limit while
+# enabled); the summary line of endless winchsim
+sim_clean() {
+  _line=$(grep '^winchsim: rx ' "$dir/winchsim.log" | tail -n 1)
+  echo "$_line" | grep -q 'bad-rpdo 0 target-jumps 0' || { fail "the drives saw bad values: ${_line:-no winchsim summary}"; return 1; }
+  return 0
+}

@@ -20,5 +20,6 @@ scenario() {
     >"$dir/rate-check.txt" 2>&1 || { fail "telemetry rate: $(tail -n 1 "$dir/rate-check.txt")"; return; }
   canlog_check --strict --require-enabled --nodes-per-bus 4 --buses 3 --min-cycles $((HIL_RATE * turn_s * 95 / 100)) --verbose ||
     { fail "frame log: $(head -n 1 "$dir/canlog-check.txt")"; return; }
+  sim_clean || return
   pass "$(cat "$dir/telemetry-check.txt" | tail -n 1); $(tail -n 1 "$dir/rate-check.txt")"
 }

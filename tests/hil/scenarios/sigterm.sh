@@ -17,5 +17,6 @@ scenario() {
   [ "$faults" = 0 ] || { fail "$faults fault events during a controlled stop"; return; }
   canlog_check --require-enabled --no-quick-stop --final-cw 0x06 --nodes-per-bus 4 --buses 3 ||
     { fail "frame log: $(head -n 1 "$dir/canlog-check.txt")"; return; }
+  sim_clean || return
   pass "SIGTERM mid-turn: RUNNING -> STOPPING -> STOPPED, exit 0, every drive shut down (0x06), no quick stop"
 }
