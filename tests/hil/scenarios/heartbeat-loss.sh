@@ -19,5 +19,6 @@ scenario() {
     { fail "heartbeat timeout reported after $measured ms (limit $limit ms)"; return; }
   [ "$react_ms" -le "$bound_ms" ] ||
     { fail "first quick stop $react_ms ms after the last heartbeat of node 2 (bound $bound_ms ms)"; return; }
+  measured=$(awk -v m="$measured" 'BEGIN { printf "%.1f", m }')
   pass "event 107 on bus 1 node 2 after $measured ms (timeout $limit ms), quick stop on the bus $react_ms ms after the last heartbeat, every drive quick-stopped"
 }
