@@ -277,6 +277,51 @@ static void test_yaw_turn(void **state)
     free(h);
 }
 
+/* The harness's drives report at SYNC k the target of cycle k (read at step k + 1): compared
+ * with the command sent one cycle earlier (the default), the tracking error is the FK error
+ * only; compared with this cycle's command it is one cycle of motion. Largest error over a
+ * 10 s turn for a delay of `delay` cycles. */
+static double turn_tracking_max(uint32_t delay)
+{
+    fwh_t *h = h_new();
+    h->params.tracking_delay_cycles = delay;
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
+    endless_fw_traj_t t;
+    assert_int_equal(endless_fw_traj_yaw_turn(fwh_centre, 10.0, 1.0, &t), ENDLESS_OK);
+    assert_int_equal(endless_fw_set_trajectory(&h->fw, &t), ENDLESS_OK);
+    assert_true(fwh_ready(h));
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    double worst = 0.0;
+    int done = 0;
+    for (int s = 0; s < 6000 && !done; s++) {
+        fwh_step(h, 0);
+        assert_true(h->fw.state != ENDLESS_FW_STATE_FAULT);
+        if (h->fw.state == ENDLESS_FW_STATE_RUNNING && h->out.telemetry.tracking_error_m > worst)
+            worst = h->out.telemetry.tracking_error_m;
+        done = fwh_event(h, ENDLESS_FW_EV_TRAJ_DONE) >= 0;
+    }
+    assert_true(done);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+    return worst;
+}
+
+static void test_tracking_delay(void **state)
+{
+    (void)state;
+    const double aligned = turn_tracking_max(1);
+    const double current = turn_tracking_max(0);
+    print_message("tracking error over the turn: delay 1: %g m, delay 0: %g m\n", aligned, current);
+    /* aligned: the FK error and the counts' quantisation (1 count = 7.7 um here); current: one
+     * cycle of platform motion, b_max * 2 pi / 10 s * 2 ms plus the cables' share */
+    assert_true(aligned < 5e-5);
+    assert_true(current > 20.0 * aligned && current < 5e-3);
+    fwh_t *h = h_new();
+    h->params.tracking_delay_cycles = ENDLESS_FW_TRACK_DELAY_MAX + 1u;
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_E_ARG);
+    free(h);
+}
+
 static void test_approach_prepended(void **state)
 {
     (void)state;
@@ -597,6 +642,7 @@ int main(void)
         cmocka_unit_test(test_enable_timeout),
         cmocka_unit_test(test_sdo_abort_and_silence),
         cmocka_unit_test(test_yaw_turn),
+        cmocka_unit_test(test_tracking_delay),
         cmocka_unit_test(test_approach_prepended),
         cmocka_unit_test(test_precheck_refuses),
         cmocka_unit_test(test_stop_and_quit),

@@ -85,6 +85,7 @@ void endless_fw_params_default(endless_fw_params_t *p)
     p->overruns_max = 5;
     p->overrun_window_cycles = 0;
     p->check_samples_per_cycle = 100;
+    p->tracking_delay_cycles = 1;
     endless_fw_fk_opts_default(&p->fk);
 }
 
@@ -610,7 +611,8 @@ endless_status_t endless_fw_init(endless_fw_t *fw, const endless_image_t *img,
         !(p->approach_rate_rad_s > 0.0) || !(p->stop_time_s > 0.0) || !isfinite(p->stop_time_s) ||
         p->check_samples_per_cycle == 0u || p->sdo_timeout_ms == 0u || p->enable_timeout_ms == 0u ||
         p->boot_timeout_ms == 0u || p->overruns_max == 0u || p->overruns_max > 32u ||
-        p->error_window_ms == 0u || p->fk.max_iter == 0u || p->fk.max_iter > 100u)
+        p->error_window_ms == 0u || p->fk.max_iter == 0u || p->fk.max_iter > 100u ||
+        p->tracking_delay_cycles > ENDLESS_FW_TRACK_DELAY_MAX)
         return init_fail(why, ENDLESS_E_ARG, -1, 0, 0, "run parameters out of range");
     if (img->workspace.bits == NULL || img->interference.bits == NULL)
         return init_fail(why, ENDLESS_E_ARG, -1, 0, 0, "image without workspace or interference map");
@@ -1105,12 +1107,29 @@ static int control(endless_fw_t *fw, endless_fw_output_t *out)
     memcpy(fw->len_prev, fw->len_cmd, sizeof fw->len_prev);
     fw->len_prev_valid = 1;
 
-    /* tracking: forward kinematics of what the drives report */
+    /* the ring of commands sent: this cycle's goes out with this step's RPDOs */
+    const uint32_t ring = ENDLESS_FW_TRACK_DELAY_MAX + 1u;
+    const double *ref = fw->pose_cmd;
+    const uint32_t delay = fw->params.tracking_delay_cycles;
+    if (delay > 0u && fw->pose_sent_n > 0u) {
+        /* the command of `delay` cycles ago, or the oldest kept right after a (re)start */
+        const uint32_t back = (delay <= fw->pose_sent_n) ? delay : fw->pose_sent_n;
+        ref = fw->pose_sent[(fw->pose_sent_head + ring - back) % ring];
+    }
+    double ref_pose[6];
+    memcpy(ref_pose, ref, sizeof ref_pose);
+    memcpy(fw->pose_sent[fw->pose_sent_head], fw->pose_cmd, sizeof fw->pose_sent[0]);
+    fw->pose_sent_head = (fw->pose_sent_head + 1u) % ring;
+    if (fw->pose_sent_n < ring)
+        fw->pose_sent_n++;
+
+    /* tracking: forward kinematics of what the drives report, against the command they were
+     * reporting on (params.tracking_delay_cycles) */
     if (!all_tpdo(fw))
         return 1;
     if (!estimate(fw, out, fw->params.fk.max_iter, 0))
         return 0;
-    fw->tracking_error_m = pose_distance(fw, fw->pose_cmd, fw->pose_est) + fw->fk_residual_m;
+    fw->tracking_error_m = pose_distance(fw, ref_pose, fw->pose_est) + fw->fk_residual_m;
     const double tol = fw->img->control.tracking_tolerance_m;
     if (!isfinite(fw->tracking_error_m)) {
         fault(fw, out, ENDLESS_FW_EV_NONFINITE, -1, 0.0, tol, "tracking error not finite");
@@ -1194,6 +1213,7 @@ static void commands(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd)
             fw->overrun_count = 0;
             fw->time_scale = 1.0;
             fw->len_prev_valid = 0;
+            fw->pose_sent_n = 0;
             /* a drive lost from NMT needs the whole start-up again */
             uint8_t lost = 0;
             for (uint8_t i = 0; i < fw->m; i++)
@@ -1274,6 +1294,7 @@ static void enter_ready(endless_fw_t *fw, endless_fw_output_t *out)
     clamp_orientation(fw->img, fw->pose_hold);
     memcpy(fw->pose_cmd, fw->pose_hold, sizeof fw->pose_cmd);
     fw->len_prev_valid = 0;
+    fw->pose_sent_n = 0;
     fw->time_scale = 1.0;
     set_state(fw, out, ENDLESS_FW_STATE_READY);
     if (fw->resume_pending && fw->traj != NULL)

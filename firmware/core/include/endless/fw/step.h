@@ -52,6 +52,7 @@ extern "C" {
 #define ENDLESS_FW_MAX_EVENTS 16 /* events one step may emit; more are counted in events_dropped */
 #define ENDLESS_FW_TEXT_LEN 96   /* event text, including the NUL */
 #define ENDLESS_FW_CHECK_CHUNK 64 /* samples of one endless_image_check_path call */
+#define ENDLESS_FW_TRACK_DELAY_MAX 8 /* largest params.tracking_delay_cycles */
 
 /* ---- states ------------------------------------------------------------------------------ */
 
@@ -226,6 +227,10 @@ typedef struct {
     uint32_t overrun_window_cycles;  /* ... within this many cycles; 0: one second (0) */
     uint32_t check_samples_per_cycle;/* pre-check work per cycle in READY (100: about
                                         0.2 ms on a 2-core x86 host, docs/benchmarks.md) */
+    uint32_t tracking_delay_cycles;  /* the tracking error compares the measured pose with the command
+                                        sent this many cycles earlier, 0..ENDLESS_FW_TRACK_DELAY_MAX:
+                                        a drive reports at SYNC k the position of cycle k's target,
+                                        which the step of cycle k + 1 reads (1) */
     endless_fw_fk_opts_t fk;         /* forward kinematics (fk.h defaults) */
 } endless_fw_params_t;
 
@@ -345,6 +350,9 @@ typedef struct {
     double pose_cmd[6];           /* commanded pose */
     double pose_hold[6];          /* READY / STOPPING hold pose */
     double pose_est[6];           /* FK estimate (warm start) */
+    double pose_sent[ENDLESS_FW_TRACK_DELAY_MAX + 1][6]; /* ring of the last commands sent */
+    uint32_t pose_sent_head;      /* next slot */
+    uint32_t pose_sent_n;         /* valid entries, 0 after every (re)start of motion */
     uint8_t est_valid;
     double fk_residual_m;         /* residual of the last estimate (0 when converged) */
     double len_cmd[ENDLESS_MAX_CABLES];
