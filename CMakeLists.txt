@@ -37,7 +37,9 @@ endif()
 if(TARGET endless_image)
   add_subdirectory(firmware) # endless::fw_core (portable), endless-fw (port/linux)
 endif()
-if(ENDLESS_BUILD_HOST AND NOT CMAKE_CROSSCOMPILING)
+# host tools cross-build for Linux targets (the emulated arm64 board of tests/hil: winchsim,
+# monitor); the arm64 preset keeps them off
+if(ENDLESS_BUILD_HOST AND NOT ENDLESS_BARE_METAL)
   set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME host)
   add_subdirectory(host)
   set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME dev)

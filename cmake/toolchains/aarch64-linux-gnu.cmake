@@ -1,6 +1,9 @@
 # 64-bit Arm Linux boards (Debian arm64): Debian's gcc-aarch64-linux-gnu cross compiler
 # (scripts/install-deps cross). Builds endless-fw, the portable core and their tests; the
-# host tools are not cross-built (preset arm64 sets ENDLESS_BUILD_HOST=OFF).
+# host tools are not cross-built by preset arm64 (ENDLESS_BUILD_HOST=OFF), but do build with
+# ENDLESS_BUILD_HOST=ON for the emulated arm64 board's HIL run (scripts/hil-arm64): Eigen and
+# nlohmann-json are header-only, found through the host's CMake packages (package mode BOTH)
+# and Debian's cross g++, which searches /usr/include after its own headers.
 #   cmake --preset arm64            (or: cmake -S . -B build/arm64 -G Ninja \
 #         -DCMAKE_TOOLCHAIN_FILE=cmake/toolchains/aarch64-linux-gnu.cmake -DENDLESS_BUILD_HOST=OFF)
 #
