@@ -57,3 +57,16 @@ add_test(NAME hil.native
                       --out ${CMAKE_CURRENT_BINARY_DIR}/results-native --native --no-build --only smoke,nominal)
 set_tests_properties(hil.native PROPERTIES LABELS "hil" TIMEOUT 300 SKIP_RETURN_CODE 77
                      RESOURCE_LOCK hil_vcan)
+
+# The emulated arm64 board (scripts/hil-arm64, docs/hil.md): cross-builds the rig's programs
+# into its own tree inside this one, boots the arm64 QEMU VM and runs smoke and nominal there
+# (about 3 minutes here). Registered where the arm64 cross toolchain (scripts/install-deps
+# cross) and qemu-system-aarch64 are installed; RUN_SERIAL like hil.run (one TCG VM at a time).
+find_program(ENDLESS_AARCH64_GXX aarch64-linux-gnu-g++)
+find_program(ENDLESS_QEMU_SYSTEM_AARCH64 qemu-system-aarch64)
+if(ENDLESS_AARCH64_GXX AND ENDLESS_QEMU_SYSTEM_AARCH64 AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME hil.arm64
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/hil-arm64 --build-dir ${CMAKE_CURRENT_BINARY_DIR}/arm64
+                        --host-build-dir ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/results-arm64)
+  set_tests_properties(hil.arm64 PROPERTIES LABELS "hil;arm64" TIMEOUT 600 RUN_SERIAL TRUE)
+endif()
