@@ -80,7 +80,7 @@ done
 # In a network namespace of its own: nothing it opens can reach a network.
 if [ "$arch" = "$(dpkg --print-architecture)" ] && [ -x "$build/host/endless" ] && unshare -n true 2>/dev/null; then
   echo "--- the default endless.conf with the packaged endless-fw"
-  "$build/host/endless" pack "$(dirname "$0")/../../robots/z12.json" --grid 0.1 --quiet -o "$tmp/robot.img"
+  "$build/host/endless" pack "$(dirname "$0")/../../robots/z12.json" --grid 0.1 --orientation yaw:36 --quiet -o "$tmp/robot.img"
   conf_err=$(
     set -a
     # shellcheck disable=SC1091
