@@ -2,6 +2,8 @@
 // message; finish() prints "N passed, M failed" and returns the exit code.
 #pragma once
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -10,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace endless::test {
 
@@ -30,15 +33,55 @@ inline void check(bool ok, const char *file, int line, const std::string &msg)
         std::fprintf(stderr, "%s:%d: check failed: %s\n", file, line, msg.c_str());
     }
 }
-// run a named case, turning an unexpected exception into a failure
+// The cases run() runs: every one, or those named by `--only A,B,...` (select_cases), so
+// that CMake can register a long test as several that CTest runs in parallel.
+inline std::vector<std::string> &selected_cases()
+{
+    static std::vector<std::string> names;
+    return names;
+}
+inline long &cases_run()
+{
+    static long n = 0;
+    return n;
+}
+// Reads `--only A,B,...` from the command line; returns false (after a message) on anything else.
+inline bool select_cases(int argc, char **argv)
+{
+    for (int i = 1; i < argc; i++) {
+        const std::string a = argv[i];
+        if (a == "--only" && i + 1 < argc) {
+            std::stringstream ss(argv[++i]);
+            std::string n;
+            while (std::getline(ss, n, ',')) {
+                if (!n.empty()) {
+                    selected_cases().push_back(n);
+                }
+            }
+        } else {
+            std::fprintf(stderr, "usage: %s [--only CASE,...] (unexpected '%s')\n", argv[0], a.c_str());
+            return false;
+        }
+    }
+    return true;
+}
+// run a named case (when selected), turning an unexpected exception into a failure
 inline void run(const char *name, const std::function<void()> &body)
 {
+    const auto &sel = selected_cases();
+    if (!sel.empty() && std::find(sel.begin(), sel.end(), std::string(name)) == sel.end()) {
+        return;
+    }
+    cases_run()++;
+    const auto t0 = std::chrono::steady_clock::now();
     try {
         body();
     } catch (const std::exception &e) {
         counter().failed++;
         std::fprintf(stderr, "%s: unexpected exception: %s\n", name, e.what());
     }
+    std::printf("case %s: %.1f s\n", name,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 }
 // whole file as a string ("" if it cannot be read)
 inline std::string slurp(const std::string &path)
@@ -60,6 +103,12 @@ inline std::string temp_dir(const std::string &tag)
 }
 inline int finish()
 {
+    // a selection naming a case that does not exist must not pass by running nothing
+    if (!selected_cases().empty() && cases_run() != static_cast<long>(selected_cases().size())) {
+        counter().failed++;
+        std::fprintf(stderr, "--only named %zu cases, %ld of them exist\n", selected_cases().size(),
+                     cases_run());
+    }
     std::printf("%ld passed, %ld failed\n", counter().passed, counter().failed);
     return counter().failed == 0 ? 0 : 1;
 }

@@ -416,26 +416,19 @@ Agreement agreement(const std::string &what, Robot rb, const std::string &orient
     return a;
 }
 
-void test_agreement()
+void test_agreement_z12()
 {
     // The acceptance settings (5 cm, 360 yaw angles) in optimised builds; the unoptimised
     // sanitizer build checks the same properties on a 10 cm grid with 90 angles, which it
     // runs in a minute instead of a quarter of an hour.
+    // (The 8-cable robot, test_agreement_cube8, interferes in every cell on a full turn:
+    // nothing to prune, so the unoptimised build gives it a coarser grid still.)
 #ifdef __OPTIMIZE__
     const double cell = 0.05;
     const char *turn = "yaw:360";
 #else
     const double cell = 0.1;
     const char *turn = "yaw:90";
-#endif
-    // the 8-cable robot interferes in every cell on a full turn (nothing to prune): in the
-    // unoptimised build it gets a coarser grid still
-#ifdef __OPTIMIZE__
-    const double cell8 = cell;
-    const char *turn8 = turn;
-#else
-    const double cell8 = 0.25;
-    const char *turn8 = "yaw:36";
 #endif
     const double per_05 = std::pow(0.05 / cell, 3); // cell counts scale with the cell volume
     for (double hP : {0.2, 0.3}) {
@@ -444,6 +437,17 @@ void test_agreement()
         CHECK(a.thick.far() == 0 && a.thick.both > 40000 * per_05);
         CHECK(a.thin.only_reference + a.thin.only_other <= 10);
     }
+}
+
+void test_agreement_cube8()
+{
+#ifdef __OPTIMIZE__
+    const double cell8 = 0.05;
+    const char *turn8 = "yaw:360";
+#else
+    const double cell8 = 0.25;
+    const char *turn8 = "yaw:36";
+#endif
     const Agreement c = agreement("cube8", make_cube8(), turn8, cell8);
     CHECK(c.thick.far() == 0 && c.thick.neither == 0); // crossed pairs cross everywhere at some yaw
     // a turn that keeps clear of the yaw angles where crossed pairs cross everywhere
@@ -687,6 +691,9 @@ int main(int argc, char **argv)
         return bench(argc > 2 ? std::atoi(argv[2]) : 2);
     }
     using endless::test::run;
+    if (!endless::test::select_cases(argc, argv)) {
+        return 2;
+    }
     const auto t0 = std::chrono::steady_clock::now();
     run("segment_distance", test_segment_distance);
     run("arcs", test_arcs);
@@ -694,7 +701,8 @@ int main(int argc, char **argv)
     run("shared_anchors", test_shared_anchors);
     run("parallel_pairs", test_parallel_pairs);
     run("interference_free", test_interference_free);
-    run("agreement", test_agreement);
+    run("agreement_z12", test_agreement_z12);
+    run("agreement_cube8", test_agreement_cube8);
     run("threads_and_rules", test_threads_and_rules);
     run("exports", test_exports);
     run("cli", test_cli);
