@@ -326,66 +326,83 @@ void test_parallel_pairs()
     }
 }
 
-void test_interference_free()
-{
-    { // a non-crossed 8-cable robot at constant orientation: no two cables meet
-        const Robot rb = box8();
-        InterferenceSpec s = spec_of("constant", 0.1);
-        s.grid.box.min = V3(-1.5, -1.5, 0.5);
-        s.grid.box.max = V3(1.5, 1.5, 2.5);
-        const InterferenceMap g = geometric_interference_map(rb, s);
-        const InterferenceMap n = numeric_interference_map(rb, s, CellRule::cell);
-        CHECK(g.cells_set == 0 && n.cells_set == 0);
-        std::vector<V3> pts;
-        for (double x = -1.4; x <= 1.4; x += 0.2) {
-            for (double z = 0.6; z <= 2.4; z += 0.2) {
-                pts.emplace_back(x, 0.3 * x, z);
-            }
+void test_free_box8()
+{ // a non-crossed 8-cable robot at constant orientation: no two cables meet
+    const Robot rb = box8();
+    InterferenceSpec s = spec_of("constant", 0.1);
+    s.grid.box.min = V3(-1.5, -1.5, 0.5);
+    s.grid.box.max = V3(1.5, 1.5, 2.5);
+    const InterferenceMap g = geometric_interference_map(rb, s);
+    const InterferenceMap n = numeric_interference_map(rb, s, CellRule::cell);
+    CHECK(g.cells_set == 0 && n.cells_set == 0);
+    std::vector<V3> pts;
+    for (double x = -1.4; x <= 1.4; x += 0.2) {
+        for (double z = 0.6; z <= 2.4; z += 0.2) {
+            pts.emplace_back(x, 0.3 * x, z);
         }
-        const CableClearance cc = min_cable_clearance(rb, pts, s.orientations, 2);
-        CHECK(cc.distance_m > 0.05 && cc.i >= 0);
     }
-    { // Z12 with h_P = 0.2 (the paper's Fig. 5): workspace and interference region separate
-        const Robot rb = z12(0.2);
-        InterferenceSpec s = spec_of("yaw:72", 0.1);
-        WorkspaceSpec w;
+    const CableClearance cc = min_cable_clearance(rb, pts, s.orientations, 2);
+    CHECK(cc.distance_m > 0.05 && cc.i >= 0);
+}
+
+// The workspace and interference maps of the Z robots: 0.1 m grid, 72 yaw angles, 2 threads
+// (three cases, so that CTest can run them in parallel: minutes each in the sanitizer build).
+struct FreeSetup {
+    InterferenceSpec s = spec_of("yaw:72", 0.1);
+    WorkspaceSpec w;
+    GridSpec gs;
+    FreeSetup()
+    {
         w.orientations = s.orientations;
         w.threads = 2;
-        GridSpec gs;
         gs.cell = 0.1;
-        const WorkspaceResult ws = grid_workspace(rb, w, gs);
-        const InterferenceMap g = geometric_interference_map(rb, s);
-        const InterferenceMap n = numeric_interference_map(rb, s, CellRule::cell);
-        const InterferenceFree fg = interference_free(ws, g), fn = interference_free(ws, n);
-        CHECK(ws.feasible_points > 1000 && g.cells_set > 1000);
-        CHECK(fg.overlap_cells == 0 && fg.clearance_m > 0.25);
-        CHECK(fn.overlap_cells == 0 && fn.clearance_m >= 0.1 - 1e-9 &&
-              fn.free_cells == fn.workspace_cells);
-        CHECK(std::fabs(fn.free_mesh.volume() - fn.free_m3) < 1e-9);
-        const CableClearance cc = min_cable_clearance(rb, ws.points, s.orientations, 2);
-        CHECK(cc.distance_m > 0.05);
-        std::printf(
-            "Z12 h_P 0.2 (0.1 m, yaw:72): W %ld cells, I %ld / %ld cells, clearance %.3f / %.3f m, "
-            "cables at least %.3f m apart in W\n",
-            fn.workspace_cells, g.cells_set, n.cells_set, fg.clearance_m, fn.clearance_m,
-            cc.distance_m);
-        // the Z9 too, with h_P = 0.2 (not with Table 1's 0.3: docs/interference.md)
-        ZParams p9;
-        p9.hP = 0.2;
-        const Robot r9 = make_z9(p9);
-        const WorkspaceResult ws9 = grid_workspace(r9, w, gs);
-        const InterferenceFree f9 = interference_free(ws9, geometric_interference_map(r9, s));
-        CHECK(ws9.feasible_points > 100 && f9.interference_cells > 100 && f9.overlap_cells == 0 &&
-              f9.clearance_m > 0.2);
-        CHECK(min_cable_clearance(r9, ws9.points, s.orientations, 2).distance_m > 0.05);
-        // ... and at h_P = 0.3 they are not
-        const Robot r3 = z12(0.3);
-        const WorkspaceResult ws3 = grid_workspace(r3, w, gs);
-        const InterferenceFree f3 = interference_free(ws3, geometric_interference_map(r3, s));
-        CHECK(f3.overlap_cells > 0 && f3.clearance_m == 0);
-        const CableClearance c3 = min_cable_clearance(r3, ws3.points, s.orientations, 2);
-        CHECK(c3.distance_m < 0);
     }
+};
+
+void test_free_z12_hp02()
+{ // Z12 with h_P = 0.2 (the paper's Fig. 5): workspace and interference region separate
+    const FreeSetup f;
+    const Robot rb = z12(0.2);
+    const WorkspaceResult ws = grid_workspace(rb, f.w, f.gs);
+    const InterferenceMap g = geometric_interference_map(rb, f.s);
+    const InterferenceMap n = numeric_interference_map(rb, f.s, CellRule::cell);
+    const InterferenceFree fg = interference_free(ws, g), fn = interference_free(ws, n);
+    CHECK(ws.feasible_points > 1000 && g.cells_set > 1000);
+    CHECK(fg.overlap_cells == 0 && fg.clearance_m > 0.25);
+    CHECK(fn.overlap_cells == 0 && fn.clearance_m >= 0.1 - 1e-9 &&
+          fn.free_cells == fn.workspace_cells);
+    CHECK(std::fabs(fn.free_mesh.volume() - fn.free_m3) < 1e-9);
+    const CableClearance cc = min_cable_clearance(rb, ws.points, f.s.orientations, 2);
+    CHECK(cc.distance_m > 0.05);
+    std::printf(
+        "Z12 h_P 0.2 (0.1 m, yaw:72): W %ld cells, I %ld / %ld cells, clearance %.3f / %.3f m, "
+        "cables at least %.3f m apart in W\n",
+        fn.workspace_cells, g.cells_set, n.cells_set, fg.clearance_m, fn.clearance_m,
+        cc.distance_m);
+}
+
+void test_free_z9()
+{ // the Z9 too, with h_P = 0.2 (not with Table 1's 0.3: docs/interference.md)
+    const FreeSetup f;
+    ZParams p9;
+    p9.hP = 0.2;
+    const Robot r9 = make_z9(p9);
+    const WorkspaceResult ws9 = grid_workspace(r9, f.w, f.gs);
+    const InterferenceFree f9 = interference_free(ws9, geometric_interference_map(r9, f.s));
+    CHECK(ws9.feasible_points > 100 && f9.interference_cells > 100 && f9.overlap_cells == 0 &&
+          f9.clearance_m > 0.2);
+    CHECK(min_cable_clearance(r9, ws9.points, f.s.orientations, 2).distance_m > 0.05);
+}
+
+void test_free_z12_hp03()
+{ // ... and at h_P = 0.3 workspace and interference region are not separate
+    const FreeSetup f;
+    const Robot r3 = z12(0.3);
+    const WorkspaceResult ws3 = grid_workspace(r3, f.w, f.gs);
+    const InterferenceFree f3 = interference_free(ws3, geometric_interference_map(r3, f.s));
+    CHECK(f3.overlap_cells > 0 && f3.clearance_m == 0);
+    const CableClearance c3 = min_cable_clearance(r3, ws3.points, f.s.orientations, 2);
+    CHECK(c3.distance_m < 0);
 }
 
 // -- the two methods on the paper's robots ---------------------------------------------------
@@ -700,7 +717,10 @@ int main(int argc, char **argv)
     run("crossing_pair", test_crossing_pair);
     run("shared_anchors", test_shared_anchors);
     run("parallel_pairs", test_parallel_pairs);
-    run("interference_free", test_interference_free);
+    run("free_box8", test_free_box8);
+    run("free_z12_hp02", test_free_z12_hp02);
+    run("free_z9", test_free_z9);
+    run("free_z12_hp03", test_free_z12_hp03);
     run("agreement_z12", test_agreement_z12);
     run("agreement_cube8", test_agreement_cube8);
     run("threads_and_rules", test_threads_and_rules);

@@ -4,7 +4,7 @@
 # yaw spans 2 pi); every force while RUNNING within [f_min, f_max]; the final tracking error
 # within the image's tolerance; telemetry at >= 95 % of rate / decimation; the frame log is
 # valid CiA 402 traffic (SYNC once per cycle per bus, 4 RPDOs before each SYNC).
-turn_s=${HIL_TURN_S:-60}
+turn_s=${HIL_TURN_S:-30}
 scenario() {
   start_rig
   start_fw "turn:0,0,1.5,$turn_s"
