@@ -476,7 +476,14 @@ void test_agreement_cube8()
 void test_threads_and_rules()
 {
     const Robot rb = z12(0.3);
-    InterferenceSpec s1 = spec_of("yaw:90", 0.1, 1), s2 = spec_of("yaw:90", 0.1, 3);
+    // the same checks on a coarser grid in the unoptimised sanitizer build (the numeric maps
+    // test a whole yaw arc per cell and pair: 294 s there with 0.1 m cells)
+#ifdef __OPTIMIZE__
+    const double cell = 0.1;
+#else
+    const double cell = 0.2;
+#endif
+    InterferenceSpec s1 = spec_of("yaw:90", cell, 1), s2 = spec_of("yaw:90", cell, 3);
     const InterferenceMap a = numeric_interference_map(rb, s1, CellRule::cell);
     const InterferenceMap b = numeric_interference_map(rb, s2, CellRule::cell);
     const InterferenceMap c = geometric_interference_map(rb, s1);
@@ -490,14 +497,16 @@ void test_threads_and_rules()
     std::uniform_real_distribution<double> u(-0.5, 0.5);
     int missed = 0, tested = 0;
     for (int t = 0; t < 20000; t++) {
-        const Eigen::Vector3i c3(static_cast<int>(rng() % 40), static_cast<int>(rng() % 40),
-                                 static_cast<int>(rng() % 30));
-        const size_t idx = static_cast<size_t>(c3.x() + 40 * (c3.y() + 40 * c3.z()));
+        const Eigen::Vector3i &n = a.dims;
+        const Eigen::Vector3i c3(static_cast<int>(rng() % static_cast<unsigned>(n.x())),
+                                 static_cast<int>(rng() % static_cast<unsigned>(n.y())),
+                                 static_cast<int>(rng() % static_cast<unsigned>(n.z())));
+        const size_t idx = static_cast<size_t>(c3.x() + n.x() * (c3.y() + n.y() * c3.z()));
         if (a.grid[idx]) {
             continue;
         }
         const V3 r = a.grid_spec.box.min +
-                     0.1 * (c3.cast<double>() + V3(0.5 + u(rng), 0.5 + u(rng), 0.5 + u(rng)));
+                     cell * (c3.cast<double>() + V3(0.5 + u(rng), 0.5 + u(rng), 0.5 + u(rng)));
         const double phi = arcs[0].lo + (arcs[0].hi - arcs[0].lo) * (u(rng) + 0.5);
         tested++;
         for (int i = 0; i < 12; i++) {
@@ -506,8 +515,10 @@ void test_threads_and_rules()
             }
         }
     }
-    CHECK_MSG(missed == 0 && tested > 10000,
-              "no interference anywhere in a clear cell, at any yaw");
+    // (about 60 % of the cells are clear at 0.1 m, fewer at 0.2 m)
+    CHECK_MSG(missed == 0 && tested > (cell < 0.15 ? 10000 : 4000),
+              "no interference anywhere in a clear cell, at any yaw: " + std::to_string(missed) +
+                  " interfering of " + std::to_string(tested) + " samples");
 
     CHECK_THROWS(InputError, numeric_interference_map(rb, spec_of("yaw:4", -1), CellRule::centre),
                  "cell");
