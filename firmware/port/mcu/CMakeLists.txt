@@ -7,10 +7,11 @@ if(ENDLESS_BARE_METAL)
   set(ENDLESS_MCU_IMAGE_C "" CACHE FILEPATH
       "robot image as C: endless pack ROBOT --c-array FILE --c-symbol endless_mcu_image")
   if(ENDLESS_MCU_IMAGE_C)
-    add_executable(endless_mcu_fw main_mps2.c startup_mps2.c run.c loopback.c ${ENDLESS_MCU_IMAGE_C})
+    add_executable(endless_mcu_fw main_mps2.c startup_cortexm.c run.c loopback.c ${ENDLESS_MCU_IMAGE_C})
     set_target_properties(endless_mcu_fw PROPERTIES SUFFIX ".elf"
                           LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mps2-an386.ld)
     target_include_directories(endless_mcu_fw PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(endless_mcu_fw PRIVATE ENDLESS_STARTUP_FPU ENDLESS_STARTUP_PAINT_STACK)
     target_compile_options(endless_mcu_fw PRIVATE --specs=nano.specs -fno-math-errno)
     target_link_libraries(endless_mcu_fw PRIVATE endless_fw_core)
     target_link_options(endless_mcu_fw PRIVATE

@@ -2,7 +2,7 @@
  * (Cortex-M4 with FPU), output over Arm semihosting. Runs endless_mcu_run (run.h) on the
  * robot image linked in as the C array of `endless pack --c-array --c-symbol
  * endless_mcu_image` and prints its lines and the stack's high-water mark ("S stack bytes
- * used N", from the paint of startup_mps2.c) and the heap newlib's printf took ("S heap
+ * used N", from the paint of startup_cortexm.c) and the heap newlib's printf took ("S heap
  * bytes used N"); then ends the emulation: semihosting exit
  * "application exit" when the run succeeded, "run-time error" (QEMU exits with 1)
  * otherwise. Needs a debugger or QEMU with -semihosting-config enable=on: on a board

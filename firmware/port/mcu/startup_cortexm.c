@@ -1,7 +1,13 @@
-/* Start-up of the emulated board run on the Cortex-M4F: vector table, FPU on (the
- * hard-float ABI passes doubles in FPU registers), .data copy, .bss clear, stack painted
- * (0xDEADBEEF, for the high-water mark), main. The linker
- * script (mps2-an386.ld) provides the section symbols. */
+/* Cortex-M start-up shared by the bare-metal programs: vector table, .data copy, .bss clear,
+ * main. The same for ARMv6-M and ARMv7E-M (entries 4-6, MemManage, BusFault and UsageFault,
+ * are reserved on ARMv6-M and ignored there); the linker script places the table at address
+ * 0 and provides the section symbols. Options, as compile definitions of the program:
+ *   ENDLESS_STARTUP_FPU          FPU on before anything else (CPACR CP10/CP11 full access:
+ *                                the hard-float ABI passes doubles in FPU registers)
+ *   ENDLESS_STARTUP_PAINT_STACK  paint the stack below the current frame with 0xDEADBEEF,
+ *                                from _sstack, for a high-water mark (main_mps2.c)
+ * Used by the emulated board run (mps2-an386.ld, both options) and the link programs of
+ * tests/mcu (mcu.ld, neither: they are linked and measured, not run). */
 #include <stddef.h>
 #include <stdint.h>
 
@@ -10,13 +16,17 @@ extern uint32_t _sdata[];
 extern uint32_t _edata[];
 extern uint32_t _sbss[];
 extern uint32_t _ebss[];
+#ifdef ENDLESS_STARTUP_PAINT_STACK
 extern uint32_t _sstack[];
+#endif
 extern uint32_t _estack[];
 
 int main(void);
 void Reset_Handler(void);
 
+#ifdef ENDLESS_STARTUP_FPU
 #define SCB_CPACR (*(volatile uint32_t *)0xE000ED88u)
+#endif
 
 static void default_handler(void)
 {
@@ -26,8 +36,10 @@ static void default_handler(void)
 
 void Reset_Handler(void)
 {
+#ifdef ENDLESS_STARTUP_FPU
     SCB_CPACR |= 0xFu << 20; /* CP10 and CP11: full access */
     __asm__ volatile("dsb\n\tisb" ::: "memory");
+#endif
     const uint32_t *src = _sidata;
     for (uint32_t *dst = _sdata; dst < _edata; dst++) {
         *dst = *src;
@@ -36,12 +48,14 @@ void Reset_Handler(void)
     for (uint32_t *dst = _sbss; dst < _ebss; dst++) {
         *dst = 0u;
     }
+#ifdef ENDLESS_STARTUP_PAINT_STACK
     /* paint the stack below the current frame: main_mps2.c measures the high-water mark */
     uint32_t *sp;
     __asm__ volatile("mov %0, sp" : "=r"(sp));
     for (uint32_t *p = _sstack; p < sp - 16; p++) {
         *p = 0xDEADBEEFu;
     }
+#endif
     (void)main();
     default_handler();
 }
