@@ -1,11 +1,13 @@
 # The firmware: core/ the portable control step (C11, no heap, no OS calls: it also compiles
 # with arm-none-eabi-gcc) and port/linux/ endless-fw (SocketCAN, clock_nanosleep, LCM).
+add_subdirectory(protocol) # endless::canopen, linked by the host too
+
 add_library(endless_fw_core STATIC
-  core/src/canopen.c core/src/winch.c core/src/traj.c core/src/fk.c core/src/step.c)
+  core/src/winch.c core/src/traj.c core/src/fk.c core/src/step.c)
 add_library(endless::fw_core ALIAS endless_fw_core)
 target_include_directories(endless_fw_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/core/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(endless_fw_core PUBLIC endless_core_f64 endless_image)
+target_link_libraries(endless_fw_core PUBLIC endless_canopen endless_core_f64 endless_image)
 target_compile_options(endless_fw_core PRIVATE -fno-math-errno)
 endless_target_flags(endless_fw_core)
 

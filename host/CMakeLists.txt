@@ -11,8 +11,8 @@ target_link_libraries(endless_host PUBLIC endless_core_f64 endless_image Eigen3:
                                    PRIVATE nlohmann_json::nlohmann_json)
 endless_target_flags(endless_host)
 # The drive simulator (lib/src/winchsim.cpp, endless winchsim) speaks CAN through the
-# firmware's frame codec (endless/fw/canopen.h in endless::fw_core, configured before host/).
-target_link_libraries(endless_host PUBLIC endless_fw_core)
+# frame codec of the protocol library (endless::canopen, configured before host/).
+target_link_libraries(endless_host PUBLIC endless_canopen)
 
 file(GLOB ENDLESS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cpp)
 add_executable(endless ${ENDLESS_CLI_SOURCES})

@@ -24,12 +24,13 @@ endless_target_flags(endless-bench-fwstep)
 add_test(NAME bench.fwstep.smoke COMMAND endless-bench-fwstep --cycles 500 --json)
 set_tests_properties(bench.fwstep.smoke PROPERTIES LABELS "bench" TIMEOUT 120)
 
-# firmware/core stays portable: every source compiles for a Cortex-M4F with newlib, warnings as
+# firmware/core and the protocol library stay portable: every source compiles for a Cortex-M4F with newlib, warnings as
 # errors (where scripts/install-deps mcu installed the cross compiler)
 find_program(ENDLESS_FW_ARM_GCC arm-none-eabi-gcc)
 if(ENDLESS_FW_ARM_GCC)
-  file(GLOB fw_core_sources ${PROJECT_SOURCE_DIR}/firmware/core/src/*.c)
+  file(GLOB fw_core_sources ${PROJECT_SOURCE_DIR}/firmware/core/src/*.c
+                            ${PROJECT_SOURCE_DIR}/firmware/protocol/src/*.c)
   add_test(NAME fw.core-compiles-for-cortex-m4f
-           COMMAND bash -c "set -e; for f in \"$@\"; do ${ENDLESS_FW_ARM_GCC} -std=c11 -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -O2 -Wall -Wextra -Wpedantic -Wshadow -Wvla -Werror -DENDLESS_MAX_CABLES=${ENDLESS_MAX_CABLES} -I${PROJECT_SOURCE_DIR}/common/include -I${PROJECT_SOURCE_DIR}/firmware/core/include -c \"$f\" -o /dev/null; done" fwcore ${fw_core_sources})
+           COMMAND bash -c "set -e; for f in \"$@\"; do ${ENDLESS_FW_ARM_GCC} -std=c11 -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -O2 -Wall -Wextra -Wpedantic -Wshadow -Wvla -Werror -DENDLESS_MAX_CABLES=${ENDLESS_MAX_CABLES} -I${PROJECT_SOURCE_DIR}/common/include -I${PROJECT_SOURCE_DIR}/firmware/core/include -I${PROJECT_SOURCE_DIR}/firmware/protocol/include -c \"$f\" -o /dev/null; done" fwcore ${fw_core_sources})
   set_tests_properties(fw.core-compiles-for-cortex-m4f PROPERTIES LABELS "firmware;mcu" TIMEOUT 120)
 endif()

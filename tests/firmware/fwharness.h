@@ -6,7 +6,7 @@
 
 #include <stdint.h>
 
-#include "endless/fw/canopen.h"
+#include "endless/protocol/canopen.h"
 #include "endless/fw/step.h"
 #include "endless/image.h"
 

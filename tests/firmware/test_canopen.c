@@ -8,7 +8,7 @@
 
 #include <cmocka.h>
 
-#include "endless/fw/canopen.h"
+#include "endless/protocol/canopen.h"
 
 static void expect_bytes(const endless_can_frame_t *f, uint32_t id, uint8_t len, const uint8_t *want)
 {

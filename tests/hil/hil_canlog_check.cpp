@@ -5,7 +5,7 @@
 //
 // Always checked:
 //   - every line parses; every frame of the master (NMT, SYNC, RPDO1, SDO request) decodes
-//     with the firmware's codec (endless/fw/canopen.h); SYNC has no data
+//     with the firmware's codec (endless/protocol/canopen.h); SYNC has no data
 //   - SYNC once per cycle per bus: after the first RPDO of a bus, no SYNC comes without an
 //     RPDO since the previous one, no node gets two RPDOs in one cycle (so every RPDO went
 //     out before its cycle's SYNC), and the SYNC counts of the buses differ by at most one
@@ -42,7 +42,7 @@
 #include <string>
 #include <vector>
 
-#include "endless/fw/canopen.h"
+#include "endless/protocol/canopen.h"
 
 namespace {
 

@@ -1,13 +1,13 @@
 // The drive simulator without sockets: frames in through WinchSim::receive, out through
 // take_output (host/lib winchsim.hpp). Every frame is made and read with the firmware's
-// codec (endless/fw/canopen.h), so the two sides agree on the bytes.
+// codec (endless/protocol/canopen.h), so the two sides agree on the bytes.
 #include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
 
 #include "../analysis/check.hpp"
-#include "endless/fw/canopen.h"
+#include "endless/protocol/canopen.h"
 #include "endless/host/error.hpp"
 #include "endless/host/winchsim.hpp"
 

@@ -4,7 +4,7 @@
 
 #include <linux/can.h>
 
-#include "endless/fw/canopen.h"
+#include "endless/protocol/canopen.h"
 #include "endless/status.h"
 
 #ifdef __cplusplus

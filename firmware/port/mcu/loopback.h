@@ -26,7 +26,7 @@
 #include <stdint.h>
 
 #include "endless/config.h"
-#include "endless/fw/canopen.h"
+#include "endless/protocol/canopen.h"
 #include "endless/fw/step.h"
 #include "endless/status.h"
 

@@ -15,7 +15,7 @@
 #include "telemetry_fields.hpp"
 
 #ifdef ENDLESS_MONITOR_FW_NAMES
-#include "endless/fw/canopen.h"
+#include "endless/protocol/canopen.h"
 #include "endless/fw/step.h"
 #endif
 

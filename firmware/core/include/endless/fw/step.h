@@ -35,7 +35,7 @@
 
 #include "endless/config.h"
 #include "endless/forces.h"
-#include "endless/fw/canopen.h"
+#include "endless/protocol/canopen.h"
 #include "endless/fw/fk.h"
 #include "endless/fw/traj.h"
 #include "endless/fw/winch.h"

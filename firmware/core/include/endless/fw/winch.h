@@ -16,7 +16,7 @@
 
 #include <stdint.h>
 
-#include "endless/fw/canopen.h"
+#include "endless/protocol/canopen.h"
 #include "endless/image.h"
 #include "endless/status.h"
 

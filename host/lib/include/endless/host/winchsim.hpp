@@ -29,7 +29,7 @@
 #include <string>
 #include <vector>
 
-#include "endless/fw/canopen.h"
+#include "endless/protocol/canopen.h"
 
 namespace endless {
 

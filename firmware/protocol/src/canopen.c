@@ -1,5 +1,5 @@
 /* CANopen / CiA 402 frame codec (canopen.h). */
-#include "endless/fw/canopen.h"
+#include "endless/protocol/canopen.h"
 
 #include <string.h>
 

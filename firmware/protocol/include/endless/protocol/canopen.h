@@ -11,8 +11,8 @@
  *   SDO response 0x580 + node       SDO request 0x600 + node   (expedited, 8 bytes)
  *   heartbeat 0x700 + node [state]
  */
-#ifndef ENDLESS_FW_CANOPEN_H
-#define ENDLESS_FW_CANOPEN_H
+#ifndef ENDLESS_PROTOCOL_CANOPEN_H
+#define ENDLESS_PROTOCOL_CANOPEN_H
 
 #include <stdint.h>
 
