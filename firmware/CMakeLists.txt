@@ -3,7 +3,8 @@
 add_subdirectory(protocol) # endless::canopen, linked by the host too
 
 add_library(endless_fw_core STATIC
-  core/src/winch.c core/src/traj.c core/src/fk.c core/src/step.c)
+  core/src/winch.c core/src/traj.c core/src/fk.c core/src/drives.c core/src/motion.c
+  core/src/monitors.c core/src/supervisor.c core/src/step.c)
 add_library(endless::fw_core ALIAS endless_fw_core)
 target_include_directories(endless_fw_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/core/include> $<INSTALL_INTERFACE:include>)

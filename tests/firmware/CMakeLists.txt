@@ -34,3 +34,13 @@ if(ENDLESS_FW_ARM_GCC)
            COMMAND bash -c "set -e; for f in \"$@\"; do ${ENDLESS_FW_ARM_GCC} -std=c11 -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -O2 -Wall -Wextra -Wpedantic -Wshadow -Wvla -Werror -DENDLESS_MAX_CABLES=${ENDLESS_MAX_CABLES} -I${PROJECT_SOURCE_DIR}/common/include -I${PROJECT_SOURCE_DIR}/firmware/core/include -I${PROJECT_SOURCE_DIR}/firmware/protocol/include -c \"$f\" -o /dev/null; done" fwcore ${fw_core_sources})
   set_tests_properties(fw.core-compiles-for-cortex-m4f PROPERTIES LABELS "firmware;mcu" TIMEOUT 120)
 endif()
+
+# endless-fw-framelog: every frame of five deterministic scenarios; fw.framelog compares their
+# SHA-256 with tests/data/fw-framelog.sha256, recorded from the core before its split into four
+# parts (the logs were identical byte for byte): a change of any frame the step emits fails it
+add_executable(endless-fw-framelog framelog.c)
+target_link_libraries(endless-fw-framelog PRIVATE endless_fw_harness m)
+endless_target_flags(endless-fw-framelog)
+add_test(NAME fw.framelog
+         COMMAND bash -c "set -e; while read -r sum name; do got=$($<TARGET_FILE:endless-fw-framelog> \"$name\" 2>/dev/null | sha256sum | cut -d' ' -f1); if [ \"$got\" != \"$sum\" ]; then echo \"fw.framelog: $name: frames changed (sha256 $got, recorded $sum)\"; exit 1; fi; echo \"fw.framelog: $name: identical\"; done < ${PROJECT_SOURCE_DIR}/tests/data/fw-framelog.sha256")
+set_tests_properties(fw.framelog PROPERTIES LABELS "unit;firmware" TIMEOUT 300)

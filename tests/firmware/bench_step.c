@@ -86,16 +86,16 @@ int main(int argc, char **argv)
         add(&hold, h->step_ns);
     }
     fwh_step(h, ENDLESS_FW_CMD_START);
-    while (h->fw.state == ENDLESS_FW_STATE_READY) {
+    while (h->fw.sup.state == ENDLESS_FW_STATE_CHECKING) {
         fwh_step(h, 0);
         add(&check, h->step_ns);
     }
-    while (h->fw.state == ENDLESS_FW_STATE_RUNNING) {
+    while (h->fw.sup.state == ENDLESS_FW_STATE_RUNNING) {
         fwh_step(h, 0);
         add(&run, h->step_ns);
     }
-    if (h->fw.state != ENDLESS_FW_STATE_READY || h->bad_frames != 0) {
-        fprintf(stderr, "endless-bench-fwstep: the run did not end in READY (state %d)\n", h->fw.state);
+    if (h->fw.sup.state != ENDLESS_FW_STATE_READY || h->bad_frames != 0) {
+        fprintf(stderr, "endless-bench-fwstep: the run did not end in READY (state %d)\n", h->fw.sup.state);
         return 1;
     }
     /* the whole pre-check at once, as the port may do at start-up */
@@ -121,7 +121,7 @@ int main(int argc, char **argv)
         printf("endless_fw_step, Z12 (12 drives, 3 buses), simulated drives:\n");
         printf("  READY hold          mean %8.2f us  p99 %8.2f us  max %8.2f us  (%ld cycles)\n", hm, h99,
                hold.max_ns / 1e3, hold.n);
-        printf("  READY + pre-check   mean %8.2f us  p99 %8.2f us  max %8.2f us  (%ld cycles, %u samples per cycle)\n",
+        printf("  CHECKING (pre-check) mean %8.2f us  p99 %8.2f us  max %8.2f us  (%ld cycles, %u samples per cycle)\n",
                cm, c99, check.max_ns / 1e3, check.n, h->fw.params.check_samples_per_cycle);
         printf("  RUNNING             mean %8.2f us  p99 %8.2f us  max %8.2f us  (%ld cycles)\n", rm, r99,
                run.max_ns / 1e3, run.n);

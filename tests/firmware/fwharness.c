@@ -10,8 +10,28 @@
 
 const double fwh_centre[6] = {0.0, 0.0, 1.2, 0.0, 0.0, 0.0};
 
+static const endless_image_t *g_last_img;
+
+const char *fwh_text(const endless_fw_event_t *e)
+{
+    static char buf[4][ENDLESS_FW_TEXT_LEN * 2];
+    static unsigned k;
+    char *b = buf[k++ % 4u];
+    const char *names[ENDLESS_IMAGE_MAX_BUSES] = {0};
+    uint8_t n = 0;
+    if (g_last_img != NULL) {
+        n = g_last_img->n_buses;
+        for (uint8_t i = 0; i < n && i < ENDLESS_IMAGE_MAX_BUSES; i++) {
+            names[i] = g_last_img->buses[i].name;
+        }
+    }
+    (void)endless_fw_event_text(e, names, n, b, sizeof buf[0]);
+    return b;
+}
+
 void fwh_image(fwh_t *h)
 {
+    g_last_img = &h->img;
     endless_image_t *img = &h->img;
     memset(img, 0, sizeof *img);
     img->version = ENDLESS_IMAGE_VERSION;
@@ -253,14 +273,14 @@ static void check_frames(fwh_t *h)
         }
         const fwh_drive_t *d = find(h, h->out.tx[k].bus, n);
         int idx = (int)(d - h->drive);
-        const int32_t max_cnt = h->fw.drive[idx].winch.max_cnt;
+        const int32_t max_cnt = h->fw.drives.drive[idx].winch.max_cnt;
         if (v.target_pos_cnt < 0 || v.target_pos_cnt > max_cnt || v.torque_offset_permille > 1000 ||
             v.torque_offset_permille < -1000)
             h->bad_frames++;
-        if (h->fw.state == ENDLESS_FW_STATE_FAULT && v.controlword != ENDLESS_CIA402_CW_QUICK_STOP)
+        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && v.controlword != ENDLESS_CIA402_CW_QUICK_STOP)
             h->bad_frames++;
         /* a fault reaction holds the last target: no jump */
-        if (h->fw.state == ENDLESS_FW_STATE_FAULT && v.torque_offset_permille != 0)
+        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && v.torque_offset_permille != 0)
             h->bad_frames++;
     }
 }
@@ -314,11 +334,11 @@ int fwh_event(const fwh_t *h, int code)
 int fwh_run_until(fwh_t *h, endless_fw_state_t state, int max_steps)
 {
     for (int s = 0; s < max_steps; s++) {
-        if (h->fw.state == state)
+        if (h->fw.sup.state == state)
             return 1;
         fwh_step(h, 0);
     }
-    return h->fw.state == state;
+    return h->fw.sup.state == state;
 }
 
 int fwh_wait_event(fwh_t *h, int code, int max_steps)

@@ -78,6 +78,9 @@ void fwh_map_set(fwh_t *h, const double p[3], int value);
 /* Power-cycle drive i: boot-up heartbeat, pre-operational, switch on disabled, no heartbeat
  * producer time until configured again. */
 void fwh_reboot(fwh_t *h, int i);
+/* The text of an event (endless_fw_event_text with the bus names of the last fwh_image);
+ * one of 4 rotating buffers, so that a few may be used in one expression. */
+const char *fwh_text(const endless_fw_event_t *e);
 /* The centre pose used by the tests: (0, 0, 1.2) m, no rotation. */
 extern const double fwh_centre[6];
 

@@ -24,7 +24,7 @@ static fwh_t *ready(void)
     assert_true(fwh_ready(h));
     for (int s = 0; s < 5; s++)
         fwh_step(h, 0);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     return h;
 }
 
@@ -41,7 +41,7 @@ static fwh_t *running(void)
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
     for (int s = 0; s < 500; s++)
         fwh_step(h, 0);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_RUNNING);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_RUNNING);
     return h;
 }
 
@@ -50,21 +50,21 @@ static const endless_fw_event_t *expect_fault_n(fwh_t *h, int code, int max_step
 {
     int e = fwh_event(h, code);
     for (int s = 0; s < max_steps && e < 0; s++) {
-        if (h->fw.state == ENDLESS_FW_STATE_FAULT) {
+        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT) {
             for (uint32_t k = 0; k < h->out.n_events; k++)
-                print_error("unexpected event %d: %s\n", h->out.events[k].code, h->out.events[k].text);
+                print_error("unexpected event %d: %s\n", h->out.events[k].code, fwh_text(&h->out.events[k]));
             fail_msg("FAULT before event %d", code);
         }
         fwh_step(h, 0);
         e = fwh_event(h, code);
     }
     if (e < 0)
-        fail_msg("no event %d (state %d)", code, h->fw.state);
+        fail_msg("no event %d (state %d)", code, h->fw.sup.state);
     const endless_fw_event_t *ev = &h->out.events[e];
     assert_int_equal(ev->severity, ENDLESS_FW_SEV_FAULT);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
     assert_int_equal(h->out.telemetry.state, ENDLESS_FW_STATE_FAULT);
-    assert_true(strlen(ev->text) > 10);
+    assert_true(strlen(fwh_text(ev)) > 10);
     assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_QUICK_STOP), n_quick_stops);
     assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), 0);
     return ev;
@@ -79,7 +79,7 @@ static void after_fault(fwh_t *h)
 {
     for (int s = 0; s < 50; s++) {
         fwh_step(h, 0);
-        assert_int_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
+        assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
     }
     assert_int_equal(h->bad_frames, 0);
     free(h);
@@ -91,7 +91,7 @@ static void test_forces_infeasible(void **state)
     fwh_t *h = ready();
     h->img.wrench[2] = -1e5; /* a load no distribution in [1, 100] N holds */
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_FORCES_INFEASIBLE, 2);
-    assert_non_null(strstr(ev->text, "no force distribution"));
+    assert_non_null(strstr(fwh_text(ev), "no force distribution"));
     h->img.wrench[2] = 0.0;
     after_fault(h);
 }
@@ -114,7 +114,7 @@ static void test_outside_maps(void **state)
     fwh_map_set(h, p, 0);
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_OUTSIDE_MAPS, 2);
     assert_true(ev->value == (double)ENDLESS_IMAGE_POS_NOT_WORKSPACE);
-    assert_non_null(strstr(ev->text, "outside the workspace map"));
+    assert_non_null(strstr(fwh_text(ev), "outside the workspace map"));
     after_fault(h);
 }
 
@@ -122,7 +122,7 @@ static void test_cable_speed(void **state)
 {
     (void)state;
     fwh_t *h = running();
-    h->fw.max_speed_mps[6] = 1e-4;
+    h->fw.motion.max_speed_mps[6] = 1e-4;
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_CABLE_SPEED, 2);
     assert_int_equal(ev->cable, 6);
     assert_int_equal(ev->bus, 1);
@@ -174,7 +174,7 @@ static void test_emcy(void **state)
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_EMCY, 0);
     assert_int_equal(ev->cable, 8);
     assert_true(ev->value == (double)0x2310);
-    assert_non_null(strstr(ev->text, "0x2310"));
+    assert_non_null(strstr(fwh_text(ev), "0x2310"));
     after_fault(h);
 }
 
@@ -188,7 +188,7 @@ static void test_emcy_cleared_is_not_a_fault(void **state)
     h->n_inject = 1;
     fwh_step(h, 0);
     assert_true(fwh_event(h, ENDLESS_FW_EV_EMCY_CLEARED) >= 0);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     free(h);
 }
 
@@ -203,7 +203,7 @@ static void test_heartbeat_timeout(void **state)
     assert_true(ev->limit == 100.0);
     /* detected within its configured time: in the first step more than the timeout after the
      * step that received the last heartbeat */
-    const uint64_t last_hb = h->fw.drive[11].hb_last_us;
+    const uint64_t last_hb = h->fw.drives.drive[11].hb_last_us;
     const uint64_t detected = h->now_us - h->fw.period_us;
     assert_true(detected - last_hb > 100000u);
     assert_true(detected - last_hb <= 100000u + h->fw.period_us);
@@ -216,7 +216,7 @@ static void test_heartbeat_in_time_is_fine(void **state)
     fwh_t *h = ready();
     for (int s = 0; s < 1000; s++) /* 2 s of 50 ms heartbeats */
         fwh_step(h, 0);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     free(h);
 }
 
@@ -238,7 +238,7 @@ static void test_bus_off(void **state)
     fwh_step(h, 0);
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_BUS_OFF, 0);
     assert_int_equal(ev->bus, 1);
-    assert_non_null(strstr(ev->text, "can1"));
+    assert_non_null(strstr(fwh_text(ev), "can1"));
     after_fault(h);
 }
 
@@ -251,7 +251,7 @@ static void test_error_storm(void **state)
         error_frame(h, 2, ENDLESS_CAN_ERR_PROT);
         fwh_step(h, 0);
     }
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     assert_int_equal(h->out.telemetry.can_error_frames, 10);
     /* ... the 11th is a storm */
     error_frame(h, 2, ENDLESS_CAN_ERR_PROT);
@@ -268,7 +268,7 @@ static void test_error_storm(void **state)
         for (int s = 0; s < 60; s++) /* 120 ms apart: at most 9 per second */
             fwh_step(h, 0);
     }
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     free(h);
 }
 
@@ -282,7 +282,7 @@ static void test_overruns(void **state)
         for (int s = 0; s < 300; s++)
             fwh_step(h, 0);
     }
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     assert_int_equal(h->out.telemetry.overruns, 10);
     /* five within a second (500 cycles) are not: one more than a second after the last ... */
     for (int s = 0; s < 600; s++)
@@ -292,7 +292,7 @@ static void test_overruns(void **state)
         fwh_step(h, 0);
         fwh_step(h, 0);
     }
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     h->overruns++;
     fwh_step(h, 0);
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_OVERRUNS, 0);
@@ -305,7 +305,7 @@ static void test_rpdo_gate(void **state)
     (void)state;
     fwh_t *h = running();
     /* a length the gate must refuse (the winch range shrinks under the running loop) */
-    h->fw.drive[4].winch.max_length_m = 0.5;
+    h->fw.drives.drive[4].winch.max_length_m = 0.5;
     const endless_fw_event_t *ev = expect_fault_n(h, ENDLESS_FW_EV_RPDO_REFUSED, 2, 11);
     assert_int_equal(ev->cable, 4);
     /* the other drives got their quick stop in the same step; drive 4's last target is now out
@@ -343,7 +343,7 @@ static void test_garbage_frames(void **state)
             }
             fwh_step(h, 0);
             assert_true(h->out.n_tx <= ENDLESS_FW_MAX_TX);
-            if (h->fw.state == ENDLESS_FW_STATE_FAULT)
+            if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT)
                 assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), 0);
         }
         assert_int_equal(h->bad_frames, 0);

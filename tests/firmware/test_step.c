@@ -49,19 +49,19 @@ static void test_bus_budget(void **state)
     /* refusals of init, each with its reason */
     h->img.control.rate_hz = 300.0; /* 3333 us: not v * 10^e s with v in 1..255 */
     assert_int_equal(endless_fw_init(&h->fw, &h->img, NULL, &why), ENDLESS_E_RANGE);
-    assert_non_null(strstr(why.text, "0x60C2"));
+    assert_non_null(strstr(fwh_text(&why), "0x60C2"));
     h->img.control.rate_hz = 500.0;
     h->img.interference.bits = NULL;
     assert_int_equal(endless_fw_init(&h->fw, &h->img, NULL, &why), ENDLESS_E_ARG);
-    assert_non_null(strstr(why.text, "map"));
+    assert_non_null(strstr(fwh_text(&why), "map"));
     h->img.interference.bits = h->if_bits;
     h->img.winch[3].node = h->img.winch[2].node;
     assert_int_equal(endless_fw_init(&h->fw, &h->img, NULL, &why), ENDLESS_E_RANGE);
-    assert_non_null(strstr(why.text, "share node"));
+    assert_non_null(strstr(fwh_text(&why), "share node"));
     h->img.winch[3].node = 4;
     h->img.control.rate_hz = 1000.0;
     assert_int_equal(endless_fw_init(&h->fw, &h->img, NULL, &why), ENDLESS_E_BUS);
-    assert_non_null(strstr(why.text, "bus 0 (can0)"));
+    assert_non_null(strstr(fwh_text(&why), "bus 0 (can0)"));
     /* CAN FD at 5 Mbit/s data phase carries it */
     h->img.buses[0].fd = 1;
     assert_int_equal(endless_fw_bus_budget(&h->img, 1000.0, 50, 5000000, &b), ENDLESS_E_BUS);
@@ -76,7 +76,7 @@ static void test_startup_sequence(void **state)
 {
     (void)state;
     fwh_t *h = h_new();
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_INIT);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_INIT);
     fwh_step(h, 0);
     /* NMT reset communication to all nodes of every bus */
     assert_int_equal(h->out.n_tx, 3);
@@ -87,7 +87,7 @@ static void test_startup_sequence(void **state)
         assert_int_equal(h->out.tx[k].frame.data[1], 0);
     }
     fwh_step(h, 0); /* boot-ups arrive: PREOP, first SDO write to every drive */
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_PREOP);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_PREOP);
     assert_true(fwh_event(h, ENDLESS_FW_EV_DRIVE_SEEN) >= 0);
     int sdo = 0;
     for (uint32_t k = 0; k < h->out.n_tx; k++)
@@ -139,7 +139,7 @@ static void test_enable_sequence(void **state)
     uint16_t seen[8];
     int n = 0;
     uint16_t last = 0xFFFF;
-    for (int s = 0; s < 500 && h->fw.state != ENDLESS_FW_STATE_READY; s++) {
+    for (int s = 0; s < 500 && h->fw.sup.state != ENDLESS_FW_STATE_READY; s++) {
         fwh_step(h, 0);
         for (uint32_t k = 0; k < h->out.n_tx; k++) {
             endless_canopen_rpdo1_t v;
@@ -155,7 +155,7 @@ static void test_enable_sequence(void **state)
             }
         }
     }
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     assert_int_equal(n, 3);
     assert_int_equal(seen[0], ENDLESS_CIA402_CW_SHUTDOWN);
     assert_int_equal(seen[1], ENDLESS_CIA402_CW_SWITCH_ON);
@@ -173,7 +173,7 @@ static void test_enable_from_fault_and_quick_stop(void **state)
     h->drive[1].cia = ENDLESS_CIA402_QUICK_STOP_ACTIVE;
     uint16_t seen0[8], seen1[8];
     int n0 = 0, n1 = 0;
-    for (int s = 0; s < 500 && h->fw.state != ENDLESS_FW_STATE_READY; s++) {
+    for (int s = 0; s < 500 && h->fw.sup.state != ENDLESS_FW_STATE_READY; s++) {
         fwh_step(h, 0);
         for (uint32_t k = 0; k < h->out.n_tx; k++) {
             endless_canopen_rpdo1_t v;
@@ -186,7 +186,7 @@ static void test_enable_from_fault_and_quick_stop(void **state)
                 seen1[n1++] = v.controlword;
         }
     }
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     assert_int_equal(n0, 4);
     assert_int_equal(seen0[0], ENDLESS_CIA402_CW_FAULT_RESET);
     assert_int_equal(seen0[1], ENDLESS_CIA402_CW_SHUTDOWN);
@@ -207,7 +207,7 @@ static void test_enable_timeout(void **state)
     assert_true(e >= 0);
     assert_int_equal(h->out.events[e].cable, 5);
     assert_int_equal(h->out.events[e].node, h->img.winch[5].node);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
     free(h);
 }
 
@@ -221,7 +221,7 @@ static void test_sdo_abort_and_silence(void **state)
     assert_int_equal(h->out.events[e].cable, 2);
     assert_true(h->out.events[e].value == (double)ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE);
     assert_true(h->out.events[e].limit == (double)0x60C2);
-    assert_non_null(strstr(h->out.events[e].text, "0x60C2"));
+    assert_non_null(strstr(fwh_text(&h->out.events[e]), "0x60C2"));
     free(h);
 
     h = h_new();
@@ -247,7 +247,7 @@ static int run_to_done(fwh_t *h, int max_steps)
         fwh_step(h, 0);
         if (fwh_event(h, ENDLESS_FW_EV_TRAJ_DONE) >= 0)
             return 1;
-        if (h->fw.state == ENDLESS_FW_STATE_FAULT)
+        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT)
             return 0;
     }
     return 0;
@@ -266,9 +266,9 @@ static void test_yaw_turn(void **state)
     const int e = fwh_wait_event(h, ENDLESS_FW_EV_TRAJ_ACCEPTED, 100);
     assert_true(e >= 0);
     assert_true(h->out.events[e].value == 5001.0); /* 10 s at 2 ms, both ends */
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_RUNNING);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_RUNNING);
     assert_true(run_to_done(h, 6000));
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     const endless_fw_telemetry_t *tl = &h->out.telemetry;
     assert_true(fabs(tl->rpy_cmd_rad[2] - 2.0 * PI) < 1e-9);
     /* the estimate followed the turn (unwrapped) within one cycle of lag */
@@ -295,8 +295,8 @@ static double turn_tracking_max(uint32_t delay)
     int done = 0;
     for (int s = 0; s < 6000 && !done; s++) {
         fwh_step(h, 0);
-        assert_true(h->fw.state != ENDLESS_FW_STATE_FAULT);
-        if (h->fw.state == ENDLESS_FW_STATE_RUNNING && h->out.telemetry.tracking_error_m > worst)
+        assert_true(h->fw.sup.state != ENDLESS_FW_STATE_FAULT);
+        if (h->fw.sup.state == ENDLESS_FW_STATE_RUNNING && h->out.telemetry.tracking_error_m > worst)
             worst = h->out.telemetry.tracking_error_m;
         done = fwh_event(h, ENDLESS_FW_EV_TRAJ_DONE) >= 0;
     }
@@ -367,12 +367,12 @@ static void test_precheck_refuses(void **state)
     uint32_t n = 0;
     assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
     if (n != first)
-        print_error("refused: %s\n", bad.text);
+        print_error("refused: %s\n", fwh_text(&bad));
     assert_int_equal(n, first);
     char want[32];
     snprintf(want, sizeof want, "sample %u at", (unsigned)first);
-    assert_non_null(strstr(bad.text, want));
-    assert_non_null(strstr(bad.text, "outside the map grid"));
+    assert_non_null(strstr(fwh_text(&bad), want));
+    assert_non_null(strstr(fwh_text(&bad), "outside the map grid"));
     assert_true(fabs(bad.value - first * 0.002) < 1e-9);
 
     /* the same through START: refused before motion, still READY, nothing moved */
@@ -382,9 +382,9 @@ static void test_precheck_refuses(void **state)
     fwh_step(h, ENDLESS_FW_CMD_START);
     const int e = fwh_wait_event(h, ENDLESS_FW_EV_TRAJ_REFUSED, 100);
     assert_true(e >= 0);
-    assert_non_null(strstr(h->out.events[e].text, want));
+    assert_non_null(strstr(fwh_text(&h->out.events[e]), want));
     assert_int_equal(h->out.events[e].severity, ENDLESS_FW_SEV_WARNING);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     for (int s = 0; s < 10; s++)
         fwh_step(h, 0);
     assert_int_equal(h->drive[0].pos_cnt, before);
@@ -395,7 +395,7 @@ static void test_precheck_refuses(void **state)
     const char inside[] = "0,0,0,1.2,0,0,0\n10,0.8,0,1.2,0,0,0\n";
     assert_int_equal(endless_fw_traj_parse_csv(inside, strlen(inside), wp, 4, &t, NULL), ENDLESS_OK);
     assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
-    assert_non_null(strstr(bad.text, "outside the workspace map"));
+    assert_non_null(strstr(fwh_text(&bad), "outside the workspace map"));
     fwh_map_set(h, hole, 1);
     assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_OK);
     assert_int_equal(n, 5001);
@@ -404,14 +404,14 @@ static void test_precheck_refuses(void **state)
     const char rolled[] = "0,0,0,1.2,0,0,0\n10,0,0,1.2,0.1,0,0\n";
     endless_fw_traj_parse_csv(rolled, strlen(rolled), wp, 4, &t, NULL);
     assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
-    assert_non_null(strstr(bad.text, "roll"));
+    assert_non_null(strstr(fwh_text(&bad), "roll"));
     assert_int_equal(n, 1); /* sample 0 has roll 0; sample 1 already leaves the set */
 
     /* too fast for the cable speed limit (0.5 m/s): 1 m in 1 s */
     const char fast[] = "0,0,0,1.2,0,0,0\n1,0,0,2.2,0,0,0\n";
     endless_fw_traj_parse_csv(fast, strlen(fast), wp, 4, &t, NULL);
     assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
-    assert_non_null(strstr(bad.text, "speed"));
+    assert_non_null(strstr(fwh_text(&bad), "speed"));
     assert_true(bad.cable >= 0);
     assert_true(bad.limit == 0.5);
     assert_int_equal(h->bad_frames, 0);
@@ -432,7 +432,7 @@ static void test_stop_and_quit(void **state)
         fwh_step(h, 0);
     assert_int_equal(endless_fw_set_trajectory(&h->fw, NULL), ENDLESS_E_STATE);
     fwh_step(h, ENDLESS_FW_CMD_STOP);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_STOPPING);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPING);
     const double yaw_at_stop = h->out.telemetry.rpy_cmd_rad[2];
     /* slows down within stop_time_s (0.5 s = 250 cycles), then holds in READY */
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_READY, 300));
@@ -442,7 +442,8 @@ static void test_stop_and_quit(void **state)
         fwh_step(h, 0);
     assert_true(h->out.telemetry.rpy_cmd_rad[2] == yaw_held);
     fwh_step(h, ENDLESS_FW_CMD_QUIT);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_STOPPING);
+    /* held still: QUITTING has nothing to slow down and hands over to SHUTDOWN at once */
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_SHUTDOWN);
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_STOPPED, 50));
     /* the drives were shut down and put into pre-operational */
     for (int i = 0; i < 12; i++) {
@@ -464,12 +465,12 @@ static void test_quit_early(void **state)
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_ENABLING, 200));
     fwh_step(h, 0);
     fwh_step(h, ENDLESS_FW_CMD_QUIT);
-    assert_true(h->fw.state == ENDLESS_FW_STATE_STOPPING || h->fw.state == ENDLESS_FW_STATE_STOPPED);
-    for (int s = 0; s < 50 && h->fw.state != ENDLESS_FW_STATE_STOPPED; s++) {
+    assert_true(h->fw.sup.state == ENDLESS_FW_STATE_SHUTDOWN || h->fw.sup.state == ENDLESS_FW_STATE_STOPPED);
+    for (int s = 0; s < 50 && h->fw.sup.state != ENDLESS_FW_STATE_STOPPED; s++) {
         fwh_step(h, 0);
-        assert_int_not_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
+        assert_int_not_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
     }
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_STOPPED);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPED);
     assert_int_equal(h->out.done, 1);
     for (int i = 0; i < 12; i++)
         assert_int_equal(h->drive[i].nmt, ENDLESS_CANOPEN_HB_PREOP);
@@ -480,7 +481,7 @@ static void test_quit_early(void **state)
     h->drive[0].cia = ENDLESS_CIA402_FAULT;
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_FAULT, 5));
     fwh_step(h, ENDLESS_FW_CMD_QUIT);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_STOPPED);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPED);
     assert_int_equal(h->out.done, 1);
     int preop = 0;
     for (uint32_t k = 0; k < h->out.n_tx; k++)
@@ -509,17 +510,17 @@ static void test_fault_reset_resume(void **state)
     h->drive[3].cia = ENDLESS_CIA402_FAULT;
     fwh_step(h, 0);
     fwh_step(h, 0);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
-    const double t_fault = h->fw.resume_t_s;
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
+    const double t_fault = h->fw.motion.resume_t_s;
     assert_true(t_fault > 3.0 && t_fault < 5.0);
     for (int s = 0; s < 20; s++)
         fwh_step(h, 0);
     assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_QUICK_STOP), 12);
     fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
     assert_true(fwh_event(h, ENDLESS_FW_EV_FAULT_RESET) >= 0);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_ENABLING);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_ENABLING);
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 500));
-    assert_true(h->fw.plan.t_resume_s == t_fault);
+    assert_true(h->fw.motion.plan.t_resume_s == t_fault);
     assert_true(run_to_done(h, 8000));
     assert_true(fabs(h->out.telemetry.rpy_cmd_rad[2] - 2.0 * PI) < 1e-9);
     assert_int_equal(h->bad_frames, 0);
@@ -531,7 +532,7 @@ static void test_fault_reset_resume(void **state)
     assert_true(fwh_ready(h));
     fwh_step(h, ENDLESS_FW_CMD_START);
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
-    while (h->fw.t_traj_s < 9.9)
+    while (h->fw.motion.t_traj_s < 9.9)
         fwh_step(h, 0);
     h->drive[0].cia = ENDLESS_CIA402_FAULT;
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_FAULT, 5));
@@ -539,7 +540,7 @@ static void test_fault_reset_resume(void **state)
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 500));
     assert_true(run_to_done(h, 2000));
     assert_true(fabs(h->out.telemetry.rpy_cmd_rad[2] - 2.0 * PI) < 1e-9);
-    assert_true(h->fw.t_traj_s == 10.0 || fabs(h->fw.t_traj_s - 10.0) < 1e-9);
+    assert_true(h->fw.motion.t_traj_s == 10.0 || fabs(h->fw.motion.t_traj_s - 10.0) < 1e-9);
     assert_int_equal(h->bad_frames, 0);
     free(h);
 }
@@ -556,18 +557,18 @@ static void test_drive_reboot(void **state)
     const int e = fwh_event(h, ENDLESS_FW_EV_DRIVE_STATE);
     assert_true(e >= 0);
     assert_int_equal(h->out.events[e].cable, 6);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_FAULT);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
     for (int s = 0; s < 100; s++) /* no heartbeats from it now: no second fault, no crash */
         fwh_step(h, 0);
     fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_PREOP);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_PREOP);
     assert_true(fwh_ready(h));
     assert_int_equal(h->drive[6].mode, 8);
     assert_int_equal(h->drive[6].sdo_writes, 8);
     assert_int_equal(h->drive[5].sdo_writes, 4);
     for (int s = 0; s < 300; s++)
         fwh_step(h, 0);
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     assert_int_equal(h->bad_frames, 0);
     free(h);
 }
@@ -586,7 +587,7 @@ static void test_fd_and_saturation(void **state)
     int after_ready = 0;
     for (int s = 0; s < 600 && after_ready < 20; s++) {
         fwh_step(h, 0);
-        if (h->fw.state == ENDLESS_FW_STATE_READY)
+        if (h->fw.sup.state == ENDLESS_FW_STATE_READY)
             after_ready++;
         for (uint32_t k = 0; k < h->out.n_events; k++)
             if (h->out.events[k].code == ENDLESS_FW_EV_TORQUE_SATURATED) {
@@ -596,7 +597,7 @@ static void test_fd_and_saturation(void **state)
             }
     }
     assert_true(saturated >= 1 && saturated <= 12); /* once per cable, not every cycle */
-    assert_int_equal(h->fw.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     int fd = 0, classic = 0;
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         const endless_fw_frame_t *f = &h->out.tx[k];
@@ -623,7 +624,7 @@ static void test_commands_ignored(void **state)
     fwh_step(h, ENDLESS_FW_CMD_START); /* no trajectory */
     const int e = fwh_event(h, ENDLESS_FW_EV_COMMAND_IGNORED);
     assert_true(e >= 0);
-    assert_non_null(strstr(h->out.events[e].text, "no trajectory"));
+    assert_non_null(strstr(fwh_text(&h->out.events[e]), "no trajectory"));
     fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
     assert_true(fwh_event(h, ENDLESS_FW_EV_COMMAND_IGNORED) >= 0);
     /* time going backwards is refused, nothing sent */

@@ -115,7 +115,7 @@ static void expect_error(const char *text, uint32_t line, uint32_t col, endless_
         print_error("for \"%s\": %s\n", text, err.text);
     assert_int_equal(err.line, line);
     assert_int_equal(err.column, col);
-    assert_true(strstr(err.text, "line") != NULL);
+    assert_true(err.text[0] != '\0'); /* what was wrong; the port prefixes line and column */
     assert_int_equal(t.n_wp, 0x33333333u); /* untouched */
 }
 

@@ -21,13 +21,13 @@ static void setup_drives(void)
 {
     memset(&g_fw, 0, sizeof g_fw);
     g_fw.m = 3;
-    g_fw.drive[0].bus = 0;
-    g_fw.drive[0].node = 1;
-    g_fw.drive[1].bus = 0;
-    g_fw.drive[1].node = 2;
-    g_fw.drive[2].bus = 1;
-    g_fw.drive[2].node = 1;
-    g_fw.drive[2].fd = 1;
+    g_fw.drives.drive[0].bus = 0;
+    g_fw.drives.drive[0].node = 1;
+    g_fw.drives.drive[1].bus = 0;
+    g_fw.drives.drive[1].node = 2;
+    g_fw.drives.drive[2].bus = 1;
+    g_fw.drives.drive[2].node = 1;
+    g_fw.drives.drive[2].fd = 1;
     const int32_t pos[3] = {1000, 2000, 3000};
     assert_int_equal(endless_mcu_loopback_init(&g_lb, &g_fw, pos), ENDLESS_OK);
 }

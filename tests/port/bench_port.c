@@ -134,12 +134,12 @@ int main(int argc, char **argv)
     }
     g_timing = 1;
     long ran = 0;
-    for (; ran < cycles && h->fw.state == ENDLESS_FW_STATE_RUNNING; ++ran) {
+    for (; ran < cycles && h->fw.sup.state == ENDLESS_FW_STATE_RUNNING; ++ran) {
         fwh_step(h, 0);
     }
     g_timing = 0;
     printf("step: Z12 (m = %d, 3 buses, 500 Hz), RUNNING a yaw turn of %.0f s, %ld cycles, %s%s\n",
-           h->img.model.m, turn_s, ran, sched, h->fw.state == ENDLESS_FW_STATE_RUNNING ? "" : " (left RUNNING early)");
+           h->img.model.m, turn_s, ran, sched, h->fw.sup.state == ENDLESS_FW_STATE_RUNNING ? "" : " (left RUNNING early)");
     report("endless_fw_step", g_step_ns, g_step_n);
     free(h);
 

@@ -27,11 +27,23 @@ static void step_out(endless_fw_state_t state)
 
 static void add_event(int code, int severity, const char *text)
 {
+    (void)text; /* what the event is about; its text comes from the table (endless_fw_event_text) */
     endless_fw_event_t *e = &out.events[out.n_events++];
     memset(e, 0, sizeof *e);
     e->code = (int16_t)code;
     e->severity = (int8_t)severity;
-    snprintf(e->text, sizeof e->text, "%s", text);
+    e->cable = 2;
+    e->bus = 1;
+    e->node = 3;
+    if (code == ENDLESS_FW_EV_HEARTBEAT_TIMEOUT) {
+        e->value = 120.0;
+    } else if (code == ENDLESS_FW_EV_TRAJ_REFUSED) {
+        e->detail = ENDLESS_FW_DETAIL_REFUSED_SPEED;
+        e->aux[0] = 12;
+        e->value = 0.024;
+        e->aux[1] = 0.6;
+        e->limit = 0.5;
+    }
 }
 
 /* INIT -> READY -> RUNNING; returns the commands seen on the way */
@@ -123,13 +135,13 @@ static void test_fault_stops(void **state)
     add_event(ENDLESS_FW_EV_STATE, ENDLESS_FW_SEV_INFO, "RUNNING -> FAULT");
     assert_int_equal(endless_port_sup_after(&s, &out, t), 0);
     assert_int_equal(s.exit_code, ENDLESS_SUP_EXIT_FAULT);
-    assert_string_equal(s.reason, "fault: heartbeat of node 3 on bus 1 lost");
+    assert_string_equal(s.reason, "fault: cable 3: no heartbeat from node 3 for 120.0 ms");
     /* QUIT next; no fault reset without --hold-on-fault */
     assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), ENDLESS_FW_CMD_QUIT);
     step_out(ENDLESS_FW_STATE_FAULT);
     add_event(ENDLESS_FW_EV_EMCY, ENDLESS_FW_SEV_FAULT, "a second fault");
     endless_port_sup_after(&s, &out, t);
-    assert_string_equal(s.reason, "fault: heartbeat of node 3 on bus 1 lost"); /* the first cause stays */
+    assert_string_equal(s.reason, "fault: cable 3: no heartbeat from node 3 for 120.0 ms"); /* the first cause stays */
     step_out(ENDLESS_FW_STATE_STOPPED);
     assert_int_equal(endless_port_sup_after(&s, &out, t), 1);
     assert_int_equal(s.exit_code, ENDLESS_SUP_EXIT_FAULT);
@@ -234,7 +246,7 @@ static void test_refused_and_stop_timeout(void **state)
     add_event(ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_SEV_WARNING, "sample 12 at t=0.024 s: cable 3 speed");
     endless_port_sup_after(&s, &out, t);
     assert_int_equal(s.exit_code, ENDLESS_SUP_EXIT_REFUSED);
-    assert_string_equal(s.reason, "trajectory refused: sample 12 at t=0.024 s: cable 3 speed");
+    assert_string_equal(s.reason, "trajectory refused: sample 12 at t=0.024 s: cable 3 speed 0.6000 m/s above 0.5000 m/s");
     assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), ENDLESS_FW_CMD_QUIT);
     /* STOPPED never comes: the loop ends 5.5 s after the QUIT with exit 4 */
     step_out(ENDLESS_FW_STATE_STOPPING);

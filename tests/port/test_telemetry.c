@@ -163,10 +163,10 @@ static void test_every_event_field(void **state)
     e.node = 4;
     e.value = 151.5;
     e.limit = 100.0;
-    strcpy(e.text, "heartbeat of bus 2 node 4 (cable 7) missing for 151.5 ms > 100 ms");
+    const char *names[3] = {"can0", "can1", "can2"};
     endless_pub_event_t p;
     memset(&p, 0x5A, sizeof p);
-    assert_int_equal(endless_port_event_copy(&e, 1765000000999999LL, &p), ENDLESS_OK);
+    assert_int_equal(endless_port_event_copy(&e, names, 3, 1765000000999999LL, &p), ENDLESS_OK);
     assert_true(p.utime == 1765000000999999LL);
     assert_true(p.cycle == 98765);
     assert_int_equal(p.code, ENDLESS_FW_EV_HEARTBEAT_TIMEOUT);
@@ -177,14 +177,16 @@ static void test_every_event_field(void **state)
     assert_int_equal(p.node, 4);
     assert_true(p.value == 151.5);
     assert_true(p.limit == 100.0);
-    assert_string_equal(p.text, e.text);
+    assert_string_equal(p.text, "cable 8: no heartbeat from node 4 for 151.5 ms");
 
-    /* a text without its terminator is cut, never read beyond the field */
-    memset(e.text, 'x', sizeof e.text);
-    assert_int_equal(endless_port_event_copy(&e, 0, &p), ENDLESS_OK);
-    assert_int_equal(strlen(p.text), sizeof e.text < sizeof p.text ? sizeof e.text : sizeof p.text - 1);
-    assert_int_equal(endless_port_event_copy(NULL, 0, &p), ENDLESS_E_ARG);
-    assert_int_equal(endless_port_event_copy(&e, 0, NULL), ENDLESS_E_ARG);
+    /* the bus name of a bus event; a bus outside the names is "?" */
+    e.code = ENDLESS_FW_EV_BUS_OFF;
+    assert_int_equal(endless_port_event_copy(&e, names, 3, 0, &p), ENDLESS_OK);
+    assert_string_equal(p.text, "bus 2 (can2) is bus-off");
+    assert_int_equal(endless_port_event_copy(&e, NULL, 0, 0, &p), ENDLESS_OK);
+    assert_string_equal(p.text, "bus 2 (?) is bus-off");
+    assert_int_equal(endless_port_event_copy(NULL, names, 3, 0, &p), ENDLESS_E_ARG);
+    assert_int_equal(endless_port_event_copy(&e, names, 3, 0, NULL), ENDLESS_E_ARG);
 }
 
 int main(void)

@@ -2,7 +2,6 @@
 #include "endless/fw/traj.h"
 
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -58,14 +57,26 @@ endless_status_t endless_fw_traj_yaw_turn(const double pose[6], double duration_
     return ENDLESS_OK;
 }
 
+/* append src (at most max characters) to the NUL-terminated dst of capacity cap */
+static void str_append(char *dst, size_t cap, const char *src, size_t max)
+{
+    size_t n = strlen(dst);
+    for (size_t k = 0; k < max && src[k] != '\0' && n + 1u < cap; k++) {
+        dst[n++] = src[k];
+    }
+    dst[n] = '\0';
+}
+
+/* err->text = what (the port prefixes "line L, column C: ") */
 static void csv_fail(endless_fw_csv_error_t *err, uint32_t line, uint32_t col, const char *what)
 {
-    if (err == NULL)
+    if (err == NULL) {
         return;
+    }
     err->line = line;
     err->column = col;
-    snprintf(err->text, sizeof err->text, "line %u, column %u: %.56s", (unsigned)line, (unsigned)col,
-             what);
+    err->text[0] = '\0';
+    str_append(err->text, sizeof err->text, what, sizeof err->text);
 }
 
 static int is_space(char c)
@@ -134,8 +145,9 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
             char *stop = NULL;
             const double x = strtod(buf, &stop);
             if (stop != buf + flen) {
-                char what[64];
-                snprintf(what, sizeof what, "not a number: \"%.24s\"", buf);
+                char what[64] = "not a number: \"";
+                str_append(what, sizeof what, buf, 24);
+                str_append(what, sizeof what, "\"", 1);
                 csv_fail(err, line, col + (uint32_t)(stop - buf), what);
                 return ENDLESS_E_RANGE;
             }

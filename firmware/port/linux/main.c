@@ -191,8 +191,10 @@ typedef struct {
     int64_t cycle;
     int16_t code;   /* event code, 0 for a port line */
     int8_t severity;
+    endless_fw_event_t ev; /* an event's numbers: the logger thread makes its text */
     char text[ENDLESS_FW_TEXT_LEN + 32];
 } log_line_t;
+static const char *g_bus_names[ENDLESS_IMAGE_MAX_BUSES];
 static log_line_t g_log_buf[LOG_SLOTS];
 static endless_spsc_t g_log;
 static _Atomic int g_log_stop;
@@ -202,7 +204,9 @@ static void print_line(const log_line_t *l)
     static const char *sev[] = {"info", "warning", "FAULT"};
     const char *s = (l->severity >= 0 && l->severity <= 2) ? sev[l->severity] : "?";
     if (l->code != 0) {
-        say("cycle %" PRId64 ": %s: %s (%s)", l->cycle, s, l->text,
+        char text[ENDLESS_FW_TEXT_LEN + 32];
+        (void)endless_fw_event_text(&l->ev, g_bus_names, g_img.n_buses, text, sizeof text);
+        say("cycle %" PRId64 ": %s: %s (%s)", l->cycle, s, text,
             endless_fw_event_str((endless_fw_event_code_t)l->code));
     } else {
         say("cycle %" PRId64 ": %s: %s", l->cycle, s, l->text);
@@ -235,9 +239,8 @@ static void log_event(const endless_fw_event_t *ev, int quiet)
     l.cycle = ev->cycle;
     l.code = ev->code;
     l.severity = ev->severity;
-    size_t n = strnlen(ev->text, sizeof ev->text);
-    memcpy(l.text, ev->text, n);
-    l.text[n] = '\0';
+    l.ev = *ev;
+    l.text[0] = '\0';
     (void)endless_spsc_push(&g_log, &l);
 }
 
@@ -326,11 +329,16 @@ int main(int argc, char **argv)
         say("bus budget of image '%s' at %g Hz: %s", args.image_path, rate_hz, endless_status_str(st));
         return EXIT_REFUSED;
     }
+    for (uint8_t b = 0; b < g_img.n_buses && b < ENDLESS_IMAGE_MAX_BUSES; ++b) {
+        g_bus_names[b] = g_img.buses[b].name;
+    }
     endless_fw_event_t why;
     memset(&why, 0, sizeof why);
     st = endless_fw_init(&g_fw, &g_img, &params, &why);
     if (st != ENDLESS_OK) {
-        say("configuration refused: %s (%s)", why.text[0] ? why.text : "-", endless_status_str(st));
+        char text[ENDLESS_FW_TEXT_LEN];
+        (void)endless_fw_event_text(&why, g_bus_names, g_img.n_buses, text, sizeof text);
+        say("configuration refused: %s (%s)", why.code != 0 ? text : "-", endless_status_str(st));
         return EXIT_REFUSED;
     }
 
@@ -368,7 +376,9 @@ int main(int argc, char **argv)
     uint32_t n_checked = 0;
     st = endless_fw_check_trajectory(&g_fw, &traj, NULL, &bad, &n_checked);
     if (st != ENDLESS_OK) {
-        say("trajectory refused: %s", bad.text[0] ? bad.text : endless_status_str(st));
+        char text[ENDLESS_FW_TEXT_LEN];
+        (void)endless_fw_event_text(&bad, g_bus_names, g_img.n_buses, text, sizeof text);
+        say("trajectory refused: %s", bad.code != 0 ? text : endless_status_str(st));
         return EXIT_REFUSED;
     }
     st = endless_fw_set_trajectory(&g_fw, &traj);
@@ -491,6 +501,8 @@ int main(int argc, char **argv)
     uint64_t rx_pending_cycles = 0;
     endless_port_sup_t sup;
     endless_port_sup_init(&sup, args.hold_on_fault, args.duration_s, params.stop_time_s + STOP_GRACE_S);
+    sup.bus_names = g_bus_names;
+    sup.n_buses = g_img.n_buses;
     int fail_code = 0; /* a system or step failure overrides the supervisor's exit code */
     const char *fail_reason = NULL;
     uint8_t err_warned[ENDLESS_IMAGE_MAX_BUSES] = {0};
@@ -593,7 +605,7 @@ int main(int argc, char **argv)
 #if ENDLESS_PORT_WITH_LCM
             if (lcm != NULL) {
                 endless_pub_event_t pe;
-                (void)endless_port_event_copy(ev, utime, &pe);
+                (void)endless_port_event_copy(ev, g_bus_names, g_img.n_buses, utime, &pe);
                 (void)endless_pub_event(&g_pub, &pe);
             }
 #endif

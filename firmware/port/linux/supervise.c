@@ -57,7 +57,9 @@ int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out
             snprintf(s->reason, sizeof s->reason, "completed");
             quit(s, elapsed_ns);
         } else if (ev->code == ENDLESS_FW_EV_TRAJ_REFUSED) {
-            snprintf(s->reason, sizeof s->reason, "trajectory refused: %.100s", ev->text);
+            char text[ENDLESS_FW_TEXT_LEN];
+            (void)endless_fw_event_text(ev, s->bus_names, s->n_buses, text, sizeof text);
+            snprintf(s->reason, sizeof s->reason, "trajectory refused: %.100s", text);
             s->exit_code = ENDLESS_SUP_EXIT_REFUSED;
             quit(s, elapsed_ns);
         } else if (ev->severity == ENDLESS_FW_SEV_FAULT && !s->fault_seen) {
@@ -65,7 +67,9 @@ int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out
             /* kept until READY is entered again: a later fault while re-enabling does not clear it */
             s->interrupted |=
                 s->last_state == ENDLESS_FW_STATE_RUNNING || s->last_state == ENDLESS_FW_STATE_STOPPING;
-            snprintf(s->reason, sizeof s->reason, "fault: %.100s", ev->text);
+            char text[ENDLESS_FW_TEXT_LEN];
+            (void)endless_fw_event_text(ev, s->bus_names, s->n_buses, text, sizeof text);
+            snprintf(s->reason, sizeof s->reason, "fault: %.100s", text);
             s->exit_code = ENDLESS_SUP_EXIT_FAULT;
             if (!s->hold_on_fault) {
                 quit(s, elapsed_ns);

@@ -34,6 +34,8 @@ typedef struct {
     int hold_on_fault;
     double duration_s;     /* 0: no limit */
     double stop_limit_s;   /* QUIT -> STOPPED must take at most this */
+    const char *const *bus_names; /* the image's bus names for event texts (may be NULL) */
+    uint8_t n_buses;
     /* state */
     int quit_sent;
     int start_pending;

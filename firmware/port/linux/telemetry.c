@@ -61,7 +61,8 @@ endless_status_t endless_port_telemetry_copy(const endless_fw_telemetry_t *in, c
     return ENDLESS_OK;
 }
 
-endless_status_t endless_port_event_copy(const endless_fw_event_t *in, int64_t utime_us, endless_pub_event_t *out)
+endless_status_t endless_port_event_copy(const endless_fw_event_t *in, const char *const *bus_names,
+                                         uint8_t n_buses, int64_t utime_us, endless_pub_event_t *out)
 {
     if (in == NULL || out == NULL) {
         return ENDLESS_E_ARG;
@@ -77,11 +78,6 @@ endless_status_t endless_port_event_copy(const endless_fw_event_t *in, int64_t u
     out->node = in->node;
     out->value = in->value;
     out->limit = in->limit;
-    size_t n = strnlen(in->text, sizeof in->text);
-    if (n >= sizeof out->text) {
-        n = sizeof out->text - 1;
-    }
-    memcpy(out->text, in->text, n);
-    out->text[n] = '\0';
+    (void)endless_fw_event_text(in, bus_names, n_buses, out->text, sizeof out->text);
     return ENDLESS_OK;
 }

@@ -38,9 +38,11 @@ typedef struct {
 endless_status_t endless_port_telemetry_copy(const endless_fw_telemetry_t *in, const endless_port_timing_t *t,
                                              endless_telemetry_t *out);
 
-/* A core event with the port's clock into the publisher's event slot (text truncated to fit,
- * always NUL-terminated). ENDLESS_E_ARG (NULL). */
-endless_status_t endless_port_event_copy(const endless_fw_event_t *in, int64_t utime_us, endless_pub_event_t *out);
+/* A core event with the port's clock into the publisher's event slot, its text made from the
+ * protocol library's table (endless_fw_event_text; bus_names, may be NULL, names the image's
+ * n_buses buses), truncated to fit and always NUL-terminated. ENDLESS_E_ARG (NULL). */
+endless_status_t endless_port_event_copy(const endless_fw_event_t *in, const char *const *bus_names,
+                                         uint8_t n_buses, int64_t utime_us, endless_pub_event_t *out);
 
 #ifdef __cplusplus
 }

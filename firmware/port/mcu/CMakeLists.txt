@@ -16,8 +16,6 @@ if(ENDLESS_BARE_METAL)
     target_link_libraries(endless_mcu_fw PRIVATE endless_fw_core)
     target_link_options(endless_mcu_fw PRIVATE
       --specs=nano.specs --specs=nosys.specs -nostartfiles
-      # the step's event texts print numbers with %g: newlib-nano's float formatting
-      -u _printf_float
       -T${CMAKE_CURRENT_SOURCE_DIR}/mps2-an386.ld
       -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/endless_mcu_fw.map)
     endless_target_flags(endless_mcu_fw)

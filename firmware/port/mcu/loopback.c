@@ -13,9 +13,9 @@ endless_status_t endless_mcu_loopback_init(endless_mcu_loopback_t *lb, const end
     lb->n = fw->m;
     for (uint8_t i = 0; i < lb->n; ++i) {
         endless_mcu_drive_t *d = &lb->drive[i];
-        d->bus = fw->drive[i].bus;
-        d->node = fw->drive[i].node;
-        d->fd = fw->drive[i].fd;
+        d->bus = fw->drives.drive[i].bus;
+        d->node = fw->drives.drive[i].node;
+        d->fd = fw->drives.drive[i].fd;
         d->nmt = ENDLESS_CANOPEN_HB_PREOP;
         d->boot_due = 1;
         d->cia = ENDLESS_CIA402_SWITCH_ON_DISABLED; /* NOT READY -> here is drive-internal */

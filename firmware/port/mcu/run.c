@@ -40,8 +40,12 @@ static void emit_events(endless_mcu_emit_fn emit, void *ctx, const endless_fw_ou
 {
     for (uint32_t i = 0; i < out->n_events; ++i) {
         const endless_fw_event_t *ev = &out->events[i];
-        (void)snprintf(g_line, sizeof g_line, "E %ld %d %d %d %s", (long)ev->cycle, (int)ev->code,
-                       (int)ev->severity, (int)ev->cable, ev->text);
+        /* numbers only: the host side (endless-mcu-ref) has the text table */
+        int n = snprintf(g_line, sizeof g_line, "E %ld %d %d %d %d %d", (long)ev->cycle, (int)ev->code,
+                         (int)ev->severity, (int)ev->cable, (int)ev->detail, (int)ev->arg);
+        size_t pos = n > 0 ? (size_t)n : 0u;
+        put_hex(&pos, ev->value);
+        put_hex(&pos, ev->limit);
         emit(ctx, g_line);
     }
 }
@@ -64,7 +68,8 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
     endless_fw_event_t why;
     st = endless_fw_init(&g_fw, &g_img, &params, &why);
     if (st != ENDLESS_OK) {
-        (void)snprintf(g_line, sizeof g_line, "E 0 %d 2 -1 init refused: %s", (int)why.code, why.text);
+        (void)snprintf(g_line, sizeof g_line, "E 0 %d 2 -1 %d %d init refused", (int)why.code, (int)why.detail,
+                       (int)why.arg);
         emit(ctx, g_line);
         return st;
     }
@@ -83,12 +88,12 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
     pose.r[2] = pose0[2];
     st = endless_rot_from_rpy_f64(pose0[3], pose0[4], pose0[5], pose.R);
     if (st == ENDLESS_OK)
-        st = endless_data_init_f64(&g_fw.model, &g_data, NULL);
+        st = endless_data_init_f64(&g_fw.motion.model, &g_data, NULL);
     if (st == ENDLESS_OK)
-        st = endless_ik_f64(&g_fw.model, &pose, &g_data);
+        st = endless_ik_f64(&g_fw.motion.model, &pose, &g_data);
     int32_t cnt[ENDLESS_MAX_CABLES] = {0};
     for (uint8_t i = 0; st == ENDLESS_OK && i < g_fw.m; ++i)
-        st = endless_fw_winch_counts(&g_fw.drive[i].winch, g_data.length[i], &cnt[i]);
+        st = endless_fw_winch_counts(&g_fw.drives.drive[i].winch, g_data.length[i], &cnt[i]);
     if (st == ENDLESS_OK)
         st = endless_mcu_loopback_init(&g_lb, &g_fw, cnt);
     if (st != ENDLESS_OK)
@@ -120,16 +125,16 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
         const endless_fw_state_t state = (endless_fw_state_t)g_out.telemetry.state;
         if (!quit_sent && state == ENDLESS_FW_STATE_READY && last != ENDLESS_FW_STATE_READY)
             cmd = ENDLESS_FW_CMD_START;
-        if (state == ENDLESS_FW_STATE_RUNNING && g_fw.force_valid &&
-            (uint64_t)g_fw.cycle % ENDLESS_MCU_EVERY == 0) {
-            int n = snprintf(g_line, sizeof g_line, "T %ld %d", (long)g_fw.cycle, (int)state);
+        const endless_fw_telemetry_t *tm = &g_out.telemetry;
+        if (state == ENDLESS_FW_STATE_RUNNING && (uint64_t)tm->cycle % ENDLESS_MCU_EVERY == 0) {
+            int n = snprintf(g_line, sizeof g_line, "T %ld %d", (long)tm->cycle, (int)state);
             size_t pos = n > 0 ? (size_t)n : 0u;
-            put_hex(&pos, g_fw.t_traj_s);
+            put_hex(&pos, tm->t_traj_s);
             for (int k = 0; k < 3; ++k)
-                put_hex(&pos, g_fw.pose_cmd[k]);
-            put_hex(&pos, g_fw.pose_cmd[5]);
-            for (uint8_t i = 0; i < g_fw.m; ++i)
-                put_hex(&pos, g_fw.force[i]);
+                put_hex(&pos, tm->position_cmd_m[k]);
+            put_hex(&pos, tm->rpy_cmd_rad[2]);
+            for (int8_t i = 0; i < tm->n_cables; ++i)
+                put_hex(&pos, (double)tm->force_n[i]);
             emit(ctx, g_line);
             ++lines;
         }

@@ -14,39 +14,25 @@
 #include "endless/host/monitor.hpp"
 #include "telemetry_fields.hpp"
 
-#ifdef ENDLESS_MONITOR_FW_NAMES
 #include "endless/protocol/canopen.h"
-#include "endless/fw/step.h"
-#endif
+#include "endless/protocol/events.h"
 
 namespace endless {
 
 namespace {
 
-// "RUNNING (4)" where the firmware's names are built in, else the number
+// "RUNNING (4)": the names of the protocol library (endless/protocol/events.h)
 std::string state_name(int state)
 {
-#ifdef ENDLESS_MONITOR_FW_NAMES
     return std::string(endless_fw_state_str(static_cast<endless_fw_state_t>(state))) + " (" + std::to_string(state) + ")";
-#else
-    return std::to_string(state);
-#endif
 }
 std::string drive_name(int state)
 {
-#ifdef ENDLESS_MONITOR_FW_NAMES
     return endless_cia402_state_str(static_cast<endless_cia402_state_t>(state));
-#else
-    return std::to_string(state);
-#endif
 }
 std::string event_name(int code)
 {
-#ifdef ENDLESS_MONITOR_FW_NAMES
     return std::string(endless_fw_event_str(static_cast<endless_fw_event_code_t>(code))) + " (" + std::to_string(code) + ")";
-#else
-    return std::to_string(code);
-#endif
 }
 
 constexpr size_t k_max_problems = 20;

@@ -51,7 +51,8 @@ endless_status_t endless_fw_traj_hold(const double pose[6], double duration_s,
 endless_status_t endless_fw_traj_yaw_turn(const double pose[6], double duration_s, double turns,
                                           endless_fw_traj_t *out);
 
-/* Why a CSV text was refused: 1-based line and column of the offending character/field. */
+/* Why a CSV text was refused: 1-based line and column of the offending character/field and
+ * what was wrong there (a person reads "line L, column C: text"). */
 typedef struct {
     uint32_t line;
     uint32_t column;

@@ -1,0 +1,103 @@
+/* The drives part of the control step: the CiA 402 master of every winch drive.
+ *
+ * One endless_fw_drive_t per cable holds what the master knows of its drive (NMT and
+ * heartbeat, the start-up SDO configuration, the CiA 402 state from the statusword, the
+ * feedback of TPDO1) and what it last sent (controlword, target, feed-forward). The part
+ * decodes the received frames into that state, runs the start-up SDO sequence, chooses the
+ * controlword of the enable sequence, and turns the supervisor's per-drive decision
+ * (endless_fw_rpdo_plan_t) into RPDO1 frames through the gate of winch.h, followed by SYNC.
+ * It never decides a state: what it finds goes to the monitors (monitors.h) as facts and
+ * to the supervisor as verdicts. Portable C, no heap; every function is O(m) or O(1). */
+#ifndef ENDLESS_FW_DRIVES_H
+#define ENDLESS_FW_DRIVES_H
+
+#include <stdint.h>
+
+#include "endless/config.h"
+#include "endless/fw/winch.h"
+#include "endless/protocol/canopen.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define ENDLESS_FW_SDO_STEPS 4u /* start-up SDO writes per drive (drives.c: sdo_request) */
+
+/* What the master knows of one drive (one per cable). */
+typedef struct {
+    uint8_t bus;
+    uint8_t node;
+    uint8_t fd;
+    endless_fw_winch_t winch;
+    /* received */
+    uint8_t hb_seen;
+    uint8_t hb_state;
+    uint64_t hb_last_us;
+    uint8_t hb_monitored;           /* heartbeat timeout armed (after 0x1017 was confirmed) */
+    uint8_t tpdo_seen;
+    uint16_t statusword;
+    endless_cia402_state_t cia;
+    uint64_t cia_since_us;          /* when cia last changed (enable timeout) */
+    int32_t actual_pos_cnt;
+    int16_t torque_actual_permille;
+    /* start-up configuration */
+    uint8_t sdo_step;               /* next SDO write, 0..ENDLESS_FW_SDO_STEPS */
+    uint8_t sdo_pending;
+    uint8_t sdo_tries;
+    uint64_t sdo_sent_us;
+    uint8_t operational;            /* 0 not started, 1 NMT start sent, 2 operational */
+    /* sent */
+    uint8_t sent;                   /* an RPDO was sent: target_pos_cnt is valid */
+    uint16_t cw;                    /* last controlword */
+    uint64_t cw_since_us;           /* when the controlword last changed */
+    int32_t target_pos_cnt;
+    int16_t torque_offset_permille;
+    uint8_t saturated;
+} endless_fw_drive_t;
+
+/* The supervisor's decision for one drive in one cycle. */
+typedef struct {
+    uint8_t send;
+    uint16_t cw;
+    double length_m;
+    double force_n;
+} endless_fw_rpdo_plan_t;
+
+/* The drives part. */
+typedef struct {
+    endless_fw_drive_t drive[ENDLESS_MAX_CABLES];
+    uint8_t m;
+    uint8_t interp_value;   /* 0x60C2: period = interp_value * 10^interp_exp s */
+    int8_t interp_exp;
+    int64_t tx_frames;      /* frames emitted since init, all buses */
+    int64_t rx_frames;      /* frames received since init (error frames included) */
+    int64_t error_frames;
+} endless_fw_drives_t;
+
+/* Index of the drive at (bus, node), or -1. */
+int endless_fw_drives_find(const endless_fw_drives_t *d, uint8_t bus, uint8_t node);
+
+/* Controlword that moves drive d one step towards operation enabled at now_us (a fault
+ * reset is a rising edge of bit 7, re-armed with 0x0000 after 50 ms in FAULT). */
+uint16_t endless_fw_drives_enable_cw(const endless_fw_drive_t *d, uint64_t now_us);
+
+/* Measured cable lengths of every drive from its position actual [m]. */
+void endless_fw_drives_lengths(const endless_fw_drives_t *d, double len_m[]);
+
+/* 1 when every drive has sent a TPDO1. */
+int endless_fw_drives_all_tpdo(const endless_fw_drives_t *d);
+
+/* A plan that holds drive i at its position actual with controlword cw (sent only once a
+ * TPDO1 told where it is), feed-forward zero. */
+void endless_fw_drives_hold_actual(const endless_fw_drives_t *d, uint8_t i, uint16_t cw,
+                                   endless_fw_rpdo_plan_t *r);
+
+/* Forget drive i's start-up configuration (it rebooted or left NMT operational): the next
+ * PREOP configures it again and re-arms its heartbeat monitor. */
+void endless_fw_drives_forget_config(endless_fw_drive_t *d);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

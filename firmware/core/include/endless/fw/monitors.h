@@ -1,0 +1,68 @@
+/* The monitors of the control step: pure functions that return verdicts.
+ *
+ * A monitor looks at facts (the drives' state, the measured and commanded values, the
+ * port's counters) and returns 1 with a verdict when something is wrong, else 0. It never
+ * acts: the supervisor (supervisor.h) turns a verdict into the FAULT state and the fault
+ * reaction. A verdict is an event (endless/protocol/events.h) without cycle and state, which
+ * the supervisor fills in. The windowed monitors (error frames, overruns) keep their window
+ * in endless_fw_monitors_t, which only they change. Portable C, no heap, O(1) or O(m). */
+#ifndef ENDLESS_FW_MONITORS_H
+#define ENDLESS_FW_MONITORS_H
+
+#include <stdint.h>
+
+#include "endless/fw/drives.h"
+#include "endless/image.h"
+#include "endless/protocol/events.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define ENDLESS_FW_OVERRUN_RING 32u
+
+typedef struct {
+    uint64_t err_window_start_us[ENDLESS_IMAGE_MAX_BUSES];
+    uint32_t err_window_count[ENDLESS_IMAGE_MAX_BUSES];
+    uint64_t overruns_last;
+    uint8_t overruns_seen;
+    int64_t overrun_cycle[ENDLESS_FW_OVERRUN_RING]; /* ring of the cycles with new overruns */
+    uint32_t overrun_head;
+    uint32_t overrun_count;
+    uint64_t overruns;      /* the port's count, as last passed in */
+} endless_fw_monitors_t;
+
+/* A fresh verdict of code for cable (-1: none); bus and node from the drive. */
+void endless_fw_verdict(endless_fw_event_t *v, int code, const endless_fw_drives_t *d, int cable);
+
+/* An error frame of class bits err_class on bus at now_us: bus-off is a verdict at once;
+ * other classes count in the bus's window (more than max within window_ms: a verdict). */
+int endless_fw_mon_error_frame(endless_fw_monitors_t *m, uint8_t bus, uint32_t err_class,
+                               uint64_t now_us, uint32_t max, uint32_t window_ms,
+                               endless_fw_event_t *v);
+
+/* EMCY of drive i with error code and register: 1 (a verdict) for a non-zero code. */
+int endless_fw_mon_emcy(const endless_fw_drives_t *d, int i, uint16_t code, uint8_t reg,
+                        endless_fw_event_t *v);
+
+/* Heartbeat consumer: the first armed drive silent for longer than timeout_ms. */
+int endless_fw_mon_heartbeats(const endless_fw_drives_t *d, uint64_t now_us, double timeout_ms,
+                              endless_fw_event_t *v);
+
+/* Repeated overruns: the port's cumulative count at this cycle; max overruns within
+ * window_cycles is a verdict. */
+int endless_fw_mon_overruns(endless_fw_monitors_t *m, int64_t cycle, uint64_t overruns, uint32_t max,
+                            uint32_t window_cycles, endless_fw_event_t *v);
+
+/* Every drive in operation enabled (while the platform is held): the first that reports
+ * FAULT / fault reaction or left operation enabled. */
+int endless_fw_mon_drives_enabled(const endless_fw_drives_t *d, endless_fw_event_t *v);
+
+/* Forget the windows (fault reset). */
+void endless_fw_mon_reset(endless_fw_monitors_t *m);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

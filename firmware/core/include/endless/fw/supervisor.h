@@ -1,0 +1,44 @@
+/* The supervisor of the control step: the state machine.
+ *
+ * Every mode is a state (endless_fw_state_t, endless/protocol/events.h); what each does:
+ *   INIT      first cycle: NMT reset communication on every bus; then waits for every
+ *             drive's boot-up heartbeat -> PREOP (boot timeout: FAULT)
+ *   PREOP     the start-up SDO writes of every drive (drives.c), NMT start -> ENABLING
+ *   ENABLING  controlword shutdown -> switch on -> enable operation per drive, targets = the
+ *             actual positions -> READY, or CHECKING when a fault interrupted a trajectory
+ *             (the plan resumes it after a checked approach from the measured pose)
+ *   READY     holding the pose estimated from the measured lengths; START -> CHECKING
+ *   CHECKING  holding, the pre-check of the plan runs (params.check_samples_per_cycle per
+ *             cycle): accepted -> RUNNING, refused or STOP -> READY
+ *   RUNNING   the plan: sample -> IK -> forces -> lengths; its end -> READY; STOP -> STOPPING
+ *   STOPPING  the plan's time rate falls to zero in params.stop_time_s, then READY
+ *   QUITTING  (QUIT while moving or holding) the same slow-down, then SHUTDOWN
+ *   SHUTDOWN  controlword shutdown to every drive until all are ready to switch on (or the
+ *             enable timeout) -> STOPPED
+ *   STOPPED   on entry NMT pre-operational on every bus; then nothing; out->done = 1
+ *   FAULT     entered through endless_fw_sup_fault only (one event names the cause): the
+ *             fault reaction every cycle; FAULT_RESET -> PREOP (a drive lost its
+ *             configuration) or ENABLING
+ * Operator commands act in the state they arrive in and are ignored (an event) elsewhere. */
+#ifndef ENDLESS_FW_SUPERVISOR_H
+#define ENDLESS_FW_SUPERVISOR_H
+
+#include <stdint.h>
+
+#include "endless/protocol/events.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    endless_fw_state_t state;
+    uint64_t state_since_us;  /* when the state was entered */
+    int64_t state_cycle;      /* the cycle in which it was entered */
+} endless_fw_supervisor_t;
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,54 @@
+/* Private to firmware/core: the functions the four parts of the step call across parts.
+ * They take the whole endless_fw_t because each part reads the run's configuration (image,
+ * parameters, period) and the other parts' state; each writes only its own part, except
+ * the supervisor, which owns the state and the fault. */
+#ifndef ENDLESS_FW_INTERNAL_H
+#define ENDLESS_FW_INTERNAL_H
+
+#include "endless/fw/step.h"
+
+/* ---- events and frames (supervisor.c) ---- */
+
+/* Append event v (cycle and state filled in here); counted in events_dropped when full. */
+void fw_push_event(endless_fw_t *fw, endless_fw_output_t *out, const endless_fw_event_t *v);
+/* The state change to s, with its event (nothing when s is the state). */
+void fw_set_state(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_state_t s);
+/* The one way into FAULT: verdict v becomes the event naming the cause; ignored in FAULT
+ * and STOPPED (the first fault of a run counts until reset). */
+void fw_fault(endless_fw_t *fw, endless_fw_output_t *out, const endless_fw_event_t *v);
+/* Frame f on bus into out->tx. */
+void fw_tx(endless_fw_t *fw, endless_fw_output_t *out, uint8_t bus, const endless_can_frame_t *f);
+
+/* The supervisor's part of one cycle: operator commands, the state's work, the per-drive
+ * decisions into r, and the frames (RPDOs + SYNC, or NMT on entering STOPPED). */
+void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd, endless_fw_rpdo_plan_t r[]);
+
+/* ---- drives.c ---- */
+
+endless_status_t fw_drives_init(endless_fw_t *fw, endless_fw_event_t *why);
+void fw_drives_receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_fw_output_t *out);
+/* The start-up SDO writes and NMT start; 1 when every drive is configured and operational. */
+int fw_drives_preop(endless_fw_t *fw, endless_fw_output_t *out);
+/* NMT cmd to all nodes on every bus. */
+void fw_drives_nmt_all(endless_fw_t *fw, endless_fw_output_t *out, uint8_t cmd);
+/* The fault reaction of every drive into r. */
+void fw_drives_fault_reaction(const endless_fw_t *fw, endless_fw_rpdo_plan_t r[]);
+/* The RPDOs of r through the gate, then SYNC on every bus. */
+void fw_drives_emit(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[]);
+
+/* ---- motion.c ---- */
+
+endless_status_t fw_motion_init(endless_fw_t *fw, endless_fw_event_t *why);
+/* IK, forces and the monitors at motion.pose_cmd: len_cmd, speed_cmd, force; 0 on fault. */
+int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out);
+/* FK of the measured lengths into pose_est (strict: the first estimate); 0 on fault. */
+int fw_motion_estimate(endless_fw_t *fw, endless_fw_output_t *out, uint8_t max_iter, int strict);
+/* The plan from the measured pose to the trajectory at t_resume_s; 1 when its pre-check
+ * may begin (the check is reset), 0 when it cannot be planned (event emitted). */
+int fw_motion_start_plan(endless_fw_t *fw, endless_fw_output_t *out, double t_resume_s);
+/* Pre-check up to max samples: 0 more remain, 1 all passed, -1 refused (bad filled). */
+int fw_motion_check_run(endless_fw_t *fw, uint32_t max, endless_fw_event_t *bad);
+/* The hold pose from a fresh strict estimate (first estimate seeded); 0 on fault. */
+int fw_motion_hold_measured(endless_fw_t *fw, endless_fw_output_t *out);
+
+#endif

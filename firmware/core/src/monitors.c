@@ -1,0 +1,138 @@
+/* The monitors: pure verdicts (monitors.h). */
+#include "endless/fw/monitors.h"
+
+#include <math.h>
+#include <string.h>
+
+void endless_fw_verdict(endless_fw_event_t *v, int code, const endless_fw_drives_t *d, int cable)
+{
+    memset(v, 0, sizeof *v);
+    v->code = (int16_t)code;
+    v->severity = (int8_t)endless_fw_event_severity((endless_fw_event_code_t)code);
+    v->cable = (int16_t)cable;
+    v->bus = -1;
+    v->node = -1;
+    if (d != NULL && cable >= 0 && cable < (int)d->m) {
+        v->bus = (int8_t)d->drive[cable].bus;
+        v->node = (int8_t)d->drive[cable].node;
+    }
+}
+
+int endless_fw_mon_error_frame(endless_fw_monitors_t *m, uint8_t bus, uint32_t err_class, uint64_t now_us,
+                               uint32_t max, uint32_t window_ms, endless_fw_event_t *v)
+{
+    if (bus >= ENDLESS_IMAGE_MAX_BUSES) {
+        return 0;
+    }
+    if ((err_class & ENDLESS_CAN_ERR_BUSOFF) != 0u) {
+        endless_fw_verdict(v, ENDLESS_FW_EV_BUS_OFF, NULL, -1);
+        v->bus = (int8_t)bus;
+        v->value = (double)err_class;
+        return 1;
+    }
+    const uint64_t win = (uint64_t)window_ms * 1000u;
+    if (m->err_window_count[bus] == 0u || now_us - m->err_window_start_us[bus] > win) {
+        m->err_window_start_us[bus] = now_us;
+        m->err_window_count[bus] = 0;
+    }
+    m->err_window_count[bus]++;
+    if (m->err_window_count[bus] > max) {
+        endless_fw_verdict(v, ENDLESS_FW_EV_ERROR_FRAMES, NULL, -1);
+        v->bus = (int8_t)bus;
+        v->value = (double)m->err_window_count[bus];
+        v->limit = (double)max;
+        v->aux[0] = (double)window_ms;
+        return 1;
+    }
+    return 0;
+}
+
+int endless_fw_mon_emcy(const endless_fw_drives_t *d, int i, uint16_t code, uint8_t reg, endless_fw_event_t *v)
+{
+    if (code == 0u) {
+        endless_fw_verdict(v, ENDLESS_FW_EV_EMCY_CLEARED, d, i);
+        return 0;
+    }
+    endless_fw_verdict(v, ENDLESS_FW_EV_EMCY, d, i);
+    v->value = (double)code;
+    v->limit = (double)reg;
+    return 1;
+}
+
+int endless_fw_mon_heartbeats(const endless_fw_drives_t *d, uint64_t now_us, double timeout_ms,
+                              endless_fw_event_t *v)
+{
+    const uint64_t tmo = (uint64_t)llround(timeout_ms * 1000.0);
+    for (uint8_t i = 0; i < d->m; i++) {
+        const endless_fw_drive_t *dr = &d->drive[i];
+        if (dr->hb_monitored && now_us - dr->hb_last_us > tmo) {
+            endless_fw_verdict(v, ENDLESS_FW_EV_HEARTBEAT_TIMEOUT, d, i);
+            v->value = (double)(now_us - dr->hb_last_us) / 1000.0;
+            v->limit = timeout_ms;
+            return 1;
+        }
+    }
+    return 0;
+}
+
+int endless_fw_mon_overruns(endless_fw_monitors_t *m, int64_t cycle, uint64_t overruns, uint32_t max,
+                            uint32_t window_cycles, endless_fw_event_t *v)
+{
+    int verdict = 0;
+    if (m->overruns_seen && overruns > m->overruns_last) {
+        uint64_t fresh = overruns - m->overruns_last;
+        if (fresh > ENDLESS_FW_OVERRUN_RING) {
+            fresh = ENDLESS_FW_OVERRUN_RING;
+        }
+        for (uint64_t k = 0; k < fresh; k++) {
+            m->overrun_cycle[m->overrun_head] = cycle;
+            m->overrun_head = (m->overrun_head + 1u) % ENDLESS_FW_OVERRUN_RING;
+            if (m->overrun_count < ENDLESS_FW_OVERRUN_RING) {
+                m->overrun_count++;
+            }
+        }
+        if (max >= 1u && max <= ENDLESS_FW_OVERRUN_RING && m->overrun_count >= max) {
+            /* the max-th most recent overrun */
+            const uint32_t idx = (m->overrun_head + ENDLESS_FW_OVERRUN_RING - max) % ENDLESS_FW_OVERRUN_RING;
+            const int64_t span = cycle - m->overrun_cycle[idx];
+            if (span < (int64_t)window_cycles) {
+                endless_fw_verdict(v, ENDLESS_FW_EV_OVERRUNS, NULL, -1);
+                v->value = (double)max;
+                v->limit = (double)max;
+                v->aux[0] = (double)(span + 1);
+                v->aux[1] = (double)window_cycles;
+                verdict = 1;
+            }
+        }
+    }
+    m->overruns_last = overruns;
+    m->overruns_seen = 1;
+    m->overruns = overruns;
+    return verdict;
+}
+
+int endless_fw_mon_drives_enabled(const endless_fw_drives_t *d, endless_fw_event_t *v)
+{
+    for (uint8_t i = 0; i < d->m; i++) {
+        const endless_fw_drive_t *dr = &d->drive[i];
+        if (dr->cia == ENDLESS_CIA402_FAULT || dr->cia == ENDLESS_CIA402_FAULT_REACTION_ACTIVE) {
+            endless_fw_verdict(v, ENDLESS_FW_EV_DRIVE_FAULT, d, i);
+            v->value = (double)dr->statusword;
+            v->arg = (int16_t)dr->cia;
+            return 1;
+        }
+        if (dr->cia != ENDLESS_CIA402_OPERATION_ENABLED) {
+            endless_fw_verdict(v, ENDLESS_FW_EV_DRIVE_STATE, d, i);
+            v->value = (double)dr->cia;
+            v->arg = (int16_t)dr->cia;
+            return 1;
+        }
+    }
+    return 0;
+}
+
+void endless_fw_mon_reset(endless_fw_monitors_t *m)
+{
+    memset(m->err_window_count, 0, sizeof m->err_window_count);
+    m->overrun_count = 0;
+}

@@ -1,0 +1,416 @@
+/* The supervisor: the state machine of the control step (supervisor.h). */
+#include "endless/fw/supervisor.h"
+
+#include <string.h>
+
+#include "fw_internal.h"
+
+/* ---- events, states, faults, frames -------------------------------------------------------- */
+
+void fw_push_event(endless_fw_t *fw, endless_fw_output_t *out, const endless_fw_event_t *v)
+{
+    if (out->n_events >= ENDLESS_FW_MAX_EVENTS) {
+        out->events_dropped++;
+        return;
+    }
+    endless_fw_event_t *e = &out->events[out->n_events];
+    *e = *v;
+    e->cycle = fw->cycle;
+    e->state = (int8_t)fw->sup.state;
+    out->n_events++;
+}
+
+void fw_set_state(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_state_t s)
+{
+    if (fw->sup.state == s) {
+        return;
+    }
+    const endless_fw_state_t prev = fw->sup.state;
+    fw->sup.state = s;
+    fw->sup.state_since_us = fw->now_us;
+    fw->sup.state_cycle = fw->cycle;
+    endless_fw_event_t v;
+    endless_fw_verdict(&v, ENDLESS_FW_EV_STATE, NULL, -1);
+    v.value = (double)prev;
+    fw_push_event(fw, out, &v);
+}
+
+void fw_fault(endless_fw_t *fw, endless_fw_output_t *out, const endless_fw_event_t *v)
+{
+    const endless_fw_state_t s = fw->sup.state;
+    if (s == ENDLESS_FW_STATE_FAULT || s == ENDLESS_FW_STATE_STOPPED) {
+        return;
+    }
+    endless_fw_motion_t *mo = &fw->motion;
+    if (s == ENDLESS_FW_STATE_RUNNING || (s == ENDLESS_FW_STATE_STOPPING && mo->time_scale > 0.0)) {
+        mo->resume_valid = 1;
+        mo->resume_t_s = mo->t_traj_s;
+    }
+    fw->sup.state = ENDLESS_FW_STATE_FAULT;
+    fw->sup.state_since_us = fw->now_us;
+    fw->sup.state_cycle = fw->cycle;
+    fw_push_event(fw, out, v);
+    endless_fw_event_t st;
+    endless_fw_verdict(&st, ENDLESS_FW_EV_STATE, NULL, -1);
+    st.value = (double)s;
+    fw_push_event(fw, out, &st);
+}
+
+void fw_tx(endless_fw_t *fw, endless_fw_output_t *out, uint8_t bus, const endless_can_frame_t *f)
+{
+    if (out->n_tx >= ENDLESS_FW_MAX_TX) {
+        return; /* cannot happen: ENDLESS_FW_MAX_TX covers 2 frames per drive + SYNC per bus */
+    }
+    out->tx[out->n_tx].bus = bus;
+    out->tx[out->n_tx].frame = *f;
+    out->n_tx++;
+    fw->drives.tx_frames++;
+}
+
+/* ---- commands ------------------------------------------------------------------------------ */
+
+static void ignored(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd, uint8_t detail)
+{
+    endless_fw_event_t v;
+    endless_fw_verdict(&v, ENDLESS_FW_EV_COMMAND_IGNORED, NULL, -1);
+    v.detail = detail;
+    v.value = (double)cmd;
+    fw_push_event(fw, out, &v);
+}
+
+static void cmd_quit(endless_fw_t *fw, endless_fw_output_t *out)
+{
+    switch (fw->sup.state) {
+    case ENDLESS_FW_STATE_RUNNING:
+    case ENDLESS_FW_STATE_STOPPING: fw_set_state(fw, out, ENDLESS_FW_STATE_QUITTING); break;
+    case ENDLESS_FW_STATE_READY:
+    case ENDLESS_FW_STATE_CHECKING:
+        fw->motion.time_scale = 0.0;
+        fw_set_state(fw, out, ENDLESS_FW_STATE_QUITTING);
+        break;
+    case ENDLESS_FW_STATE_ENABLING:
+        /* nothing holds a pose yet: straight to the shutdown of the drives */
+        fw->motion.time_scale = 0.0;
+        fw_set_state(fw, out, ENDLESS_FW_STATE_SHUTDOWN);
+        break;
+    case ENDLESS_FW_STATE_INIT:
+    case ENDLESS_FW_STATE_PREOP:
+    case ENDLESS_FW_STATE_FAULT: fw_set_state(fw, out, ENDLESS_FW_STATE_STOPPED); break;
+    case ENDLESS_FW_STATE_QUITTING:
+    case ENDLESS_FW_STATE_SHUTDOWN:
+    case ENDLESS_FW_STATE_STOPPED: break;
+    }
+}
+
+static void cmd_fault_reset(endless_fw_t *fw, endless_fw_output_t *out)
+{
+    if (fw->sup.state != ENDLESS_FW_STATE_FAULT) {
+        ignored(fw, out, ENDLESS_FW_CMD_FAULT_RESET, 0);
+        return;
+    }
+    endless_fw_event_t v;
+    endless_fw_verdict(&v, ENDLESS_FW_EV_FAULT_RESET, NULL, -1);
+    fw_push_event(fw, out, &v);
+    for (uint8_t i = 0; i < fw->m; i++) {
+        fw->drives.drive[i].cia_since_us = fw->now_us;
+        fw->drives.drive[i].saturated = 0;
+    }
+    endless_fw_mon_reset(&fw->mon);
+    fw->motion.time_scale = 1.0;
+    fw->motion.len_prev_valid = 0;
+    fw->motion.pose_sent_n = 0;
+    /* a drive lost from NMT needs the whole start-up again */
+    uint8_t lost = 0;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (fw->drives.drive[i].operational != 2u || fw->drives.drive[i].sdo_step < ENDLESS_FW_SDO_STEPS) {
+            lost = 1;
+        }
+    }
+    if (lost) {
+        for (uint8_t i = 0; i < fw->m; i++) {
+            if (fw->drives.drive[i].operational != 2u) {
+                endless_fw_drives_forget_config(&fw->drives.drive[i]);
+            }
+        }
+        fw_set_state(fw, out, ENDLESS_FW_STATE_PREOP);
+    } else {
+        fw_set_state(fw, out, ENDLESS_FW_STATE_ENABLING);
+    }
+}
+
+static void commands(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd)
+{
+    if (cmd & ENDLESS_FW_CMD_QUIT) {
+        cmd_quit(fw, out);
+        return;
+    }
+    if (cmd & ENDLESS_FW_CMD_FAULT_RESET) {
+        cmd_fault_reset(fw, out);
+    }
+    if (cmd & ENDLESS_FW_CMD_STOP) {
+        if (fw->sup.state == ENDLESS_FW_STATE_RUNNING) {
+            fw_set_state(fw, out, ENDLESS_FW_STATE_STOPPING);
+        } else if (fw->sup.state == ENDLESS_FW_STATE_CHECKING) {
+            fw_set_state(fw, out, ENDLESS_FW_STATE_READY);
+        } else {
+            ignored(fw, out, ENDLESS_FW_CMD_STOP, 0);
+        }
+    }
+    if (cmd & ENDLESS_FW_CMD_START) {
+        if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->motion.traj != NULL && fw->motion.est_valid) {
+            fw->motion.resume_valid = 0;
+            if (fw_motion_start_plan(fw, out, 0.0)) {
+                fw_set_state(fw, out, ENDLESS_FW_STATE_CHECKING);
+            }
+        } else if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->motion.traj == NULL) {
+            ignored(fw, out, ENDLESS_FW_CMD_START, ENDLESS_FW_DETAIL_NO_TRAJECTORY);
+        } else {
+            ignored(fw, out, ENDLESS_FW_CMD_START, 0);
+        }
+    }
+}
+
+/* ---- the states ---------------------------------------------------------------------------- */
+
+static int timed_out(const endless_fw_t *fw, uint64_t since_us, uint32_t ms)
+{
+    return fw->now_us - since_us > (uint64_t)ms * 1000u;
+}
+
+static void boot_timeout(endless_fw_t *fw, endless_fw_output_t *out, int i, uint8_t detail)
+{
+    endless_fw_event_t v;
+    endless_fw_verdict(&v, ENDLESS_FW_EV_BOOT_TIMEOUT, &fw->drives, i);
+    v.detail = detail;
+    v.limit = (double)fw->params.boot_timeout_ms;
+    fw_fault(fw, out, &v);
+}
+
+static void enable_timeout(endless_fw_t *fw, endless_fw_output_t *out, int i, uint8_t detail)
+{
+    endless_fw_event_t v;
+    endless_fw_verdict(&v, ENDLESS_FW_EV_ENABLE_TIMEOUT, &fw->drives, i);
+    v.detail = detail;
+    v.value = (double)fw->drives.drive[i].cia;
+    v.arg = (int16_t)fw->drives.drive[i].cia;
+    v.limit = (double)fw->params.enable_timeout_ms;
+    fw_fault(fw, out, &v);
+}
+
+static void state_preop(endless_fw_t *fw, endless_fw_output_t *out)
+{
+    if (fw_drives_preop(fw, out)) {
+        for (uint8_t i = 0; i < fw->m; i++) {
+            fw->drives.drive[i].cia_since_us = fw->now_us;
+        }
+        fw_set_state(fw, out, ENDLESS_FW_STATE_ENABLING);
+        return;
+    }
+    if (fw->sup.state == ENDLESS_FW_STATE_PREOP && timed_out(fw, fw->sup.state_since_us, fw->params.boot_timeout_ms)) {
+        for (uint8_t i = 0; i < fw->m; i++) {
+            if (fw->drives.drive[i].sdo_step < ENDLESS_FW_SDO_STEPS || fw->drives.drive[i].operational != 2u) {
+                boot_timeout(fw, out, i, ENDLESS_FW_DETAIL_BOOT_NOT_OPERATIONAL);
+                return;
+            }
+        }
+    }
+}
+
+static void state_init(endless_fw_t *fw, endless_fw_output_t *out)
+{
+    if (fw->cycle == 1) {
+        /* every drive answers with its boot-up message, also one that booted before us */
+        fw_drives_nmt_all(fw, out, ENDLESS_CANOPEN_NMT_RESET_COMM);
+    }
+    uint8_t all = 1;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (!fw->drives.drive[i].hb_seen) {
+            all = 0;
+        }
+    }
+    if (all) {
+        fw_set_state(fw, out, ENDLESS_FW_STATE_PREOP);
+        state_preop(fw, out);
+    } else if (timed_out(fw, fw->sup.state_since_us, fw->params.boot_timeout_ms)) {
+        for (uint8_t i = 0; i < fw->m; i++) {
+            if (!fw->drives.drive[i].hb_seen) {
+                boot_timeout(fw, out, i, 0);
+                break;
+            }
+        }
+    }
+}
+
+/* the plan-commanded lengths and forces of every drive */
+static void command_all(const endless_fw_t *fw, endless_fw_rpdo_plan_t r[])
+{
+    for (uint8_t i = 0; i < fw->m; i++) {
+        r[i].send = 1;
+        r[i].cw = ENDLESS_CIA402_CW_ENABLE_OPERATION;
+        r[i].length_m = fw->motion.len_cmd[i];
+        r[i].force_n = fw->motion.force[i];
+    }
+}
+
+static void state_enabling(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[])
+{
+    uint8_t all = 1;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        endless_fw_drive_t *d = &fw->drives.drive[i];
+        if (!d->tpdo_seen) {
+            all = 0;
+            if (timed_out(fw, fw->sup.state_since_us, fw->params.enable_timeout_ms)) {
+                enable_timeout(fw, out, i, ENDLESS_FW_DETAIL_ENABLE_NO_TPDO);
+                return;
+            }
+            continue;
+        }
+        const uint16_t cw = endless_fw_drives_enable_cw(d, fw->now_us);
+        if (cw != d->cw) {
+            d->cw_since_us = fw->now_us;
+        }
+        endless_fw_drives_hold_actual(&fw->drives, i, cw, &r[i]);
+        if (d->cia != ENDLESS_CIA402_OPERATION_ENABLED) {
+            all = 0;
+            if (timed_out(fw, d->cia_since_us, fw->params.enable_timeout_ms)) {
+                enable_timeout(fw, out, i, 0);
+                return;
+            }
+        }
+    }
+    if (!all || !fw_motion_hold_measured(fw, out)) {
+        return;
+    }
+    fw_set_state(fw, out, ENDLESS_FW_STATE_READY);
+    if (fw->motion.resume_valid && fw->motion.traj != NULL &&
+        fw_motion_start_plan(fw, out, fw->motion.resume_t_s)) {
+        fw_set_state(fw, out, ENDLESS_FW_STATE_CHECKING);
+    }
+    if (fw_motion_control(fw, out)) {
+        command_all(fw, r);
+    }
+}
+
+static void state_checking(endless_fw_t *fw, endless_fw_output_t *out)
+{
+    endless_fw_event_t bad;
+    const int c = fw_motion_check_run(fw, fw->params.check_samples_per_cycle, &bad);
+    if (c < 0) {
+        fw->motion.resume_valid = 0;
+        fw_set_state(fw, out, ENDLESS_FW_STATE_READY);
+        fw_push_event(fw, out, &bad);
+    } else if (c > 0) {
+        endless_fw_event_t v;
+        endless_fw_verdict(&v, ENDLESS_FW_EV_TRAJ_ACCEPTED, NULL, -1);
+        v.value = (double)fw->motion.check.n;
+        v.limit = fw->motion.plan.duration_s;
+        fw_push_event(fw, out, &v);
+        fw->motion.t_plan_s = 0.0;
+        fw->motion.time_scale = 1.0;
+        fw->motion.resume_valid = 0;
+        fw_set_state(fw, out, ENDLESS_FW_STATE_RUNNING);
+    }
+}
+
+/* READY, CHECKING, RUNNING, STOPPING, QUITTING: the platform is held or moved */
+static void state_moving(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[])
+{
+    endless_fw_motion_t *mo = &fw->motion;
+    endless_fw_event_t v;
+    if (endless_fw_mon_drives_enabled(&fw->drives, &v)) {
+        fw_fault(fw, out, &v);
+        return;
+    }
+    if (fw->sup.state == ENDLESS_FW_STATE_CHECKING) {
+        state_checking(fw, out);
+    }
+    endless_fw_state_t s = fw->sup.state;
+    if (s == ENDLESS_FW_STATE_READY || s == ENDLESS_FW_STATE_CHECKING) {
+        memcpy(mo->pose_cmd, mo->pose_hold, sizeof mo->pose_cmd);
+    } else {
+        const int slowing = (s == ENDLESS_FW_STATE_STOPPING || s == ENDLESS_FW_STATE_QUITTING);
+        if (slowing && mo->time_scale > 0.0) {
+            mo->time_scale -= fw->dt_s / fw->params.stop_time_s;
+            if (mo->time_scale < 0.0) {
+                mo->time_scale = 0.0;
+            }
+        }
+        if (!slowing || mo->time_scale > 0.0) {
+            mo->t_plan_s += fw->dt_s * mo->time_scale;
+            if (mo->t_plan_s > mo->plan.duration_s) {
+                mo->t_plan_s = mo->plan.duration_s;
+            }
+            double tt = 0.0;
+            const endless_status_t st = endless_fw_plan_sample(&mo->plan, mo->traj, mo->t_plan_s, mo->pose_cmd, &tt);
+            if (st != ENDLESS_OK) {
+                endless_fw_verdict(&v, ENDLESS_FW_EV_NONFINITE, NULL, -1);
+                v.detail = ENDLESS_FW_DETAIL_NF_SAMPLE;
+                v.value = mo->t_plan_s;
+                v.arg = (int16_t)st;
+                fw_fault(fw, out, &v);
+                return;
+            }
+            mo->t_traj_s = tt;
+        }
+    }
+    if (!fw_motion_control(fw, out)) {
+        return;
+    }
+    command_all(fw, r);
+    s = fw->sup.state;
+    if (s == ENDLESS_FW_STATE_RUNNING && mo->t_plan_s >= mo->plan.duration_s) {
+        endless_fw_verdict(&v, ENDLESS_FW_EV_TRAJ_DONE, NULL, -1);
+        v.value = mo->t_traj_s;
+        fw_push_event(fw, out, &v);
+        memcpy(mo->pose_hold, mo->pose_cmd, sizeof mo->pose_hold);
+        fw_set_state(fw, out, ENDLESS_FW_STATE_READY);
+    } else if ((s == ENDLESS_FW_STATE_STOPPING || s == ENDLESS_FW_STATE_QUITTING) && mo->time_scale <= 0.0) {
+        memcpy(mo->pose_hold, mo->pose_cmd, sizeof mo->pose_hold);
+        fw_set_state(fw, out, s == ENDLESS_FW_STATE_QUITTING ? ENDLESS_FW_STATE_SHUTDOWN : ENDLESS_FW_STATE_READY);
+    }
+}
+
+static void state_shutdown(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[])
+{
+    uint8_t all = 1;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        endless_fw_drives_hold_actual(&fw->drives, i, ENDLESS_CIA402_CW_SHUTDOWN, &r[i]);
+        if (fw->drives.drive[i].cia != ENDLESS_CIA402_READY_TO_SWITCH_ON) {
+            all = 0;
+        }
+    }
+    if (all || timed_out(fw, fw->sup.state_since_us, fw->params.enable_timeout_ms)) {
+        fw_set_state(fw, out, ENDLESS_FW_STATE_STOPPED);
+    }
+}
+
+/* ---- one cycle ----------------------------------------------------------------------------- */
+
+void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd, endless_fw_rpdo_plan_t r[])
+{
+    commands(fw, out, cmd);
+    switch (fw->sup.state) {
+    case ENDLESS_FW_STATE_INIT: state_init(fw, out); break;
+    case ENDLESS_FW_STATE_PREOP: state_preop(fw, out); break;
+    case ENDLESS_FW_STATE_ENABLING: state_enabling(fw, out, r); break;
+    case ENDLESS_FW_STATE_READY:
+    case ENDLESS_FW_STATE_CHECKING:
+    case ENDLESS_FW_STATE_RUNNING:
+    case ENDLESS_FW_STATE_STOPPING:
+    case ENDLESS_FW_STATE_QUITTING: state_moving(fw, out, r); break;
+    case ENDLESS_FW_STATE_SHUTDOWN: state_shutdown(fw, out, r); break;
+    case ENDLESS_FW_STATE_FAULT:
+    case ENDLESS_FW_STATE_STOPPED: break;
+    }
+    if (fw->sup.state == ENDLESS_FW_STATE_STOPPED) {
+        /* on entry: NMT pre-operational, then nothing more is sent */
+        if (fw->sup.state_cycle == fw->cycle) {
+            fw_drives_nmt_all(fw, out, ENDLESS_CANOPEN_NMT_PREOP);
+        }
+        return;
+    }
+    if (fw->sup.state == ENDLESS_FW_STATE_FAULT) {
+        fw_drives_fault_reaction(fw, r);
+    }
+    fw_drives_emit(fw, out, r);
+}
