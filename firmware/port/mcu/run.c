@@ -1,7 +1,6 @@
 /* The emulated board run of the control step (run.h). */
 #include "run.h"
 
-#include <stdio.h>
 #include <string.h>
 
 #include "endless/fw/step.h"
@@ -23,6 +22,46 @@ static endless_data_f64_t g_data;
 static char g_line[ENDLESS_MCU_LINE_LEN];
 
 /* " " and the 16 hex digits of the bits of v at line[*pos] (bounded by the buffer) */
+/* The report lines are made by hand, not with snprintf: newlib-nano's printf family links its
+ * heap (malloc), which the board image must not have (docs/mcu.md). */
+static void put_str(size_t *pos, const char *t)
+{
+    while (*t != '\0' && *pos + 1 < sizeof g_line) {
+        g_line[(*pos)++] = *t++;
+    }
+    g_line[*pos] = '\0';
+}
+
+static void put_int(size_t *pos, long v)
+{
+    char tmp[24];
+    size_t n = 0;
+    unsigned long u = v < 0 ? 0UL - (unsigned long)v : (unsigned long)v;
+    do {
+        tmp[n++] = (char)('0' + (int)(u % 10UL));
+        u /= 10UL;
+    } while (u != 0UL && n < sizeof tmp);
+    if (*pos + 1 < sizeof g_line) {
+        g_line[(*pos)++] = ' ';
+    }
+    if (v < 0 && *pos + 1 < sizeof g_line) {
+        g_line[(*pos)++] = '-';
+    }
+    while (n > 0 && *pos + 1 < sizeof g_line) {
+        g_line[(*pos)++] = tmp[--n];
+    }
+    g_line[*pos] = '\0';
+}
+
+/* "X" then the numbers, each after a space */
+static size_t line_start(const char *tag)
+{
+    size_t pos = 0;
+    g_line[0] = '\0';
+    put_str(&pos, tag);
+    return pos;
+}
+
 static void put_hex(size_t *pos, double v)
 {
     static const char k_digits[] = "0123456789abcdef";
@@ -41,9 +80,13 @@ static void emit_events(endless_mcu_emit_fn emit, void *ctx, const endless_fw_ou
     for (uint32_t i = 0; i < out->n_events; ++i) {
         const endless_fw_event_t *ev = &out->events[i];
         /* numbers only: the host side (endless-mcu-ref) has the text table */
-        int n = snprintf(g_line, sizeof g_line, "E %ld %d %d %d %d %d", (long)ev->cycle, (int)ev->code,
-                         (int)ev->severity, (int)ev->cable, (int)ev->detail, (int)ev->arg);
-        size_t pos = n > 0 ? (size_t)n : 0u;
+        size_t pos = line_start("E");
+        put_int(&pos, (long)ev->cycle);
+        put_int(&pos, ev->code);
+        put_int(&pos, ev->severity);
+        put_int(&pos, ev->cable);
+        put_int(&pos, ev->detail);
+        put_int(&pos, ev->arg);
         put_hex(&pos, ev->value);
         put_hex(&pos, ev->limit);
         emit(ctx, g_line);
@@ -58,8 +101,11 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
     endless_image_fault_t err;
     endless_status_t st = endless_image_parse(image, len, &g_img, &err);
     if (st != ENDLESS_OK) {
-        (void)snprintf(g_line, sizeof g_line, "E 0 0 2 -1 image refused: %s (%s)",
-                       endless_image_error_str(err.reason), err.field);
+        size_t pos = line_start("E 0 0 2 -1 image refused: ");
+        put_str(&pos, endless_image_error_str(err.reason));
+        put_str(&pos, " (");
+        put_str(&pos, err.field);
+        put_str(&pos, ")");
         emit(ctx, g_line);
         return st;
     }
@@ -68,8 +114,12 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
     endless_fw_event_t why;
     st = endless_fw_init(&g_fw, &g_img, &params, &why);
     if (st != ENDLESS_OK) {
-        (void)snprintf(g_line, sizeof g_line, "E 0 %d 2 -1 %d %d init refused", (int)why.code, (int)why.detail,
-                       (int)why.arg);
+        size_t pos = line_start("E 0");
+        put_int(&pos, why.code);
+        put_str(&pos, " 2 -1");
+        put_int(&pos, why.detail);
+        put_int(&pos, why.arg);
+        put_str(&pos, " init refused");
         emit(ctx, g_line);
         return st;
     }
@@ -127,8 +177,9 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
             cmd = ENDLESS_FW_CMD_START;
         const endless_fw_telemetry_t *tm = &g_out.telemetry;
         if (state == ENDLESS_FW_STATE_RUNNING && (uint64_t)tm->cycle % ENDLESS_MCU_EVERY == 0) {
-            int n = snprintf(g_line, sizeof g_line, "T %ld %d", (long)tm->cycle, (int)state);
-            size_t pos = n > 0 ? (size_t)n : 0u;
+            size_t pos = line_start("T");
+            put_int(&pos, (long)tm->cycle);
+            put_int(&pos, (long)state);
             put_hex(&pos, tm->t_traj_s);
             for (int k = 0; k < 3; ++k)
                 put_hex(&pos, tm->position_cmd_m[k]);
@@ -146,8 +197,12 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
         if (st != ENDLESS_OK)
             return st;
     }
-    (void)snprintf(g_line, sizeof g_line, "D %lu %s %lu %lu", (unsigned long)cycle,
-                   endless_fw_state_str(last), (unsigned long)lines, (unsigned long)g_lb.dropped);
+    size_t pos = line_start("D");
+    put_int(&pos, (long)cycle);
+    put_str(&pos, " ");
+    put_str(&pos, endless_fw_state_str(last));
+    put_int(&pos, (long)lines);
+    put_int(&pos, (long)g_lb.dropped);
     emit(ctx, g_line);
     if (force_lines != NULL)
         *force_lines = lines;
