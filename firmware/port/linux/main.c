@@ -258,112 +258,140 @@ static void log_port(int64_t cycle, int8_t severity, const char *fmt, ...)
     (void)endless_spsc_push(&g_log, &l);
 }
 
-int main(int argc, char **argv)
-{
-    endless_fwargs_t args;
-    char msg[256];
-    if (endless_fwargs_parse(argc, argv, &args, msg, sizeof msg) != ENDLESS_OK) {
-        say("%s", msg);
-        return EXIT_USAGE;
-    }
-    if (args.help) {
-        fputs(endless_fwargs_usage(), stdout);
-        return EXIT_DONE;
-    }
+/* ---- one run: start-up, cycles, summary --------------------------------------------------- */
 
-    /* ---- robot image ---- */
+/* What a run of endless-fw holds between start-up, its cycles and the summary. */
+typedef struct {
+    endless_fwargs_t args;
+    endless_fw_params_t params;
+    endless_fw_bus_budget_t budget;
+    endless_fw_traj_t traj;
+    uint32_t n_checked;
+    double rate_hz;
+    pthread_t log_thread;
+    int log_started;
+#if ENDLESS_PORT_WITH_LCM
+    lcm_t *lcm;
+#endif
+    endless_port_sup_t sup;
+    int64_t period_ns;
+    int64_t t_start;
+    int64_t deadline;
+    uint64_t cycles;
+    uint64_t overruns;
+    int64_t lat_max;
+    int64_t compute_max;
+    int64_t lat_sum;
+    uint64_t rx_pending_cycles;
+    int fail_code; /* a system or step failure overrides the supervisor's exit code */
+    const char *fail_reason;
+    uint8_t err_warned[ENDLESS_IMAGE_MAX_BUSES];
+} run_t;
+
+static run_t g_run;
+
+/* the image file, parsed, and its buses against --can; 0 or an exit code */
+static int load_image(run_t *r)
+{
     for (size_t b = 0; b < ENDLESS_IMAGE_MAX_BUSES; ++b) {
         g_can[b].fd = -1;
     }
     (void)atexit(release);
     size_t image_len = 0;
-    int e = read_file(args.image_path, MAX_IMAGE_BYTES, &g_image_buf, &image_len);
+    int e = read_file(r->args.image_path, MAX_IMAGE_BYTES, &g_image_buf, &image_len);
     if (e != 0) {
-        say("--image '%s': %s", args.image_path, e == EFBIG ? "larger than 64 MiB" : strerror(e));
+        say("--image '%s': %s", r->args.image_path, e == EFBIG ? "larger than 64 MiB" : strerror(e));
         return EXIT_USAGE;
     }
     endless_image_fault_t ifault;
     endless_status_t st = endless_image_parse(g_image_buf, image_len, &g_img, &ifault);
     if (st != ENDLESS_OK) {
         if (ifault.cable >= 0) {
-            say("image '%s' refused: %s, field '%s' (cable %d) at byte %" PRIu32, args.image_path,
+            say("image '%s' refused: %s, field '%s' (cable %d) at byte %" PRIu32, r->args.image_path,
                 endless_image_error_str(ifault.reason), ifault.field[0] ? ifault.field : "-", ifault.cable,
                 ifault.offset);
         } else {
-            say("image '%s' refused: %s, field '%s' at byte %" PRIu32, args.image_path,
+            say("image '%s' refused: %s, field '%s' at byte %" PRIu32, r->args.image_path,
                 endless_image_error_str(ifault.reason), ifault.field[0] ? ifault.field : "-", ifault.offset);
         }
         return EXIT_REFUSED;
     }
-    if (args.n_can != g_img.n_buses) {
-        say("--can: %" PRIu32 " interface%s given, image '%s' (%s) has %u bus%s", args.n_can,
-            args.n_can == 1 ? "" : "s", args.image_path, g_img.robot_name, g_img.n_buses,
+    if (r->args.n_can != g_img.n_buses) {
+        say("--can: %" PRIu32 " interface%s given, image '%s' (%s) has %u bus%s", r->args.n_can,
+            r->args.n_can == 1 ? "" : "s", r->args.image_path, g_img.robot_name, g_img.n_buses,
             g_img.n_buses == 1 ? "" : "es");
         return EXIT_USAGE;
-    }
-
-    /* ---- bus budget, firmware state ---- */
-    endless_fw_params_t params;
-    endless_fw_params_default(&params);
-    params.rate_hz = args.rate_hz;
-    if (args.max_overruns > 0) {
-        params.overruns_max = args.max_overruns;
-    }
-    const double rate_hz = args.rate_hz > 0.0 ? args.rate_hz : g_img.control.rate_hz;
-    uint16_t hb_ms = params.heartbeat_producer_ms;
-    if (hb_ms == 0) {
-        double h = g_img.control.heartbeat_timeout_ms / 2.0;
-        hb_ms = (uint16_t)(h < 1.0 ? 1.0 : (h > 65535.0 ? 65535.0 : h));
-    }
-    endless_fw_bus_budget_t budget;
-    st = endless_fw_bus_budget(&g_img, rate_hz, hb_ms, params.fd_data_bitrate, &budget);
-    if (st == ENDLESS_E_BUS) {
-        int b = budget.worst_bus;
-        say("bus load refused: bus %d (%s, %" PRIu32 " bit/s%s) with %u drives at %g Hz needs %.1f %% of "
-            "the bus, limit %.1f %%",
-            b, g_img.buses[b].name, g_img.buses[b].bitrate, g_img.buses[b].fd ? ", FD" : "", budget.drives[b],
-            rate_hz, 100.0 * budget.load[b], 100.0 * budget.limit);
-        return EXIT_REFUSED;
-    }
-    if (st != ENDLESS_OK) {
-        say("bus budget of image '%s' at %g Hz: %s", args.image_path, rate_hz, endless_status_str(st));
-        return EXIT_REFUSED;
     }
     for (uint8_t b = 0; b < g_img.n_buses && b < ENDLESS_IMAGE_MAX_BUSES; ++b) {
         g_bus_names[b] = g_img.buses[b].name;
     }
+    return 0;
+}
+
+/* run parameters, the bus budget and the firmware state; 0 or an exit code */
+static int configure(run_t *r)
+{
+    endless_fw_params_default(&r->params);
+    r->params.rate_hz = r->args.rate_hz;
+    if (r->args.max_overruns > 0) {
+        r->params.overruns_max = r->args.max_overruns;
+    }
+    r->rate_hz = r->args.rate_hz > 0.0 ? r->args.rate_hz : g_img.control.rate_hz;
+    uint16_t hb_ms = r->params.heartbeat_producer_ms;
+    if (hb_ms == 0) {
+        double h = g_img.control.heartbeat_timeout_ms / 2.0;
+        hb_ms = (uint16_t)(h < 1.0 ? 1.0 : (h > 65535.0 ? 65535.0 : h));
+    }
+    endless_status_t st = endless_fw_bus_budget(&g_img, r->rate_hz, hb_ms, r->params.fd_data_bitrate, &r->budget);
+    if (st == ENDLESS_E_BUS) {
+        int b = r->budget.worst_bus;
+        say("bus load refused: bus %d (%s, %" PRIu32 " bit/s%s) with %u drives at %g Hz needs %.1f %% of "
+            "the bus, limit %.1f %%",
+            b, g_img.buses[b].name, g_img.buses[b].bitrate, g_img.buses[b].fd ? ", FD" : "", r->budget.drives[b],
+            r->rate_hz, 100.0 * r->budget.load[b], 100.0 * r->budget.limit);
+        return EXIT_REFUSED;
+    }
+    if (st != ENDLESS_OK) {
+        say("bus budget of image '%s' at %g Hz: %s", r->args.image_path, r->rate_hz, endless_status_str(st));
+        return EXIT_REFUSED;
+    }
     endless_fw_event_t why;
     memset(&why, 0, sizeof why);
-    st = endless_fw_init(&g_fw, &g_img, &params, &why);
+    st = endless_fw_init(&g_fw, &g_img, &r->params, &why);
     if (st != ENDLESS_OK) {
         char text[ENDLESS_FW_TEXT_LEN];
         (void)endless_fw_event_text(&why, g_bus_names, g_img.n_buses, text, sizeof text);
         say("configuration refused: %s (%s)", why.code != 0 ? text : "-", endless_status_str(st));
         return EXIT_REFUSED;
     }
+    return 0;
+}
 
-    /* ---- trajectory ---- */
-    endless_fw_traj_t traj;
-    const double pose0[6] = {args.traj_position_m[0], args.traj_position_m[1], args.traj_position_m[2], 0, 0, 0};
-    if (args.traj == ENDLESS_FWARGS_TRAJ_TURN) {
-        st = endless_fw_traj_yaw_turn(pose0, args.traj_duration_s, args.traj_turns, &traj);
-    } else if (args.traj == ENDLESS_FWARGS_TRAJ_HOLD) {
-        st = endless_fw_traj_hold(pose0, args.traj_duration_s, &traj);
+/* the trajectory of --trajectory, checked whole before anything moves; 0 or an exit code */
+static int load_trajectory(run_t *r)
+{
+    endless_status_t st = ENDLESS_OK;
+    const endless_fwargs_t *a = &r->args;
+    const double pose0[6] = {a->traj_position_m[0], a->traj_position_m[1], a->traj_position_m[2], 0, 0, 0};
+    if (a->traj == ENDLESS_FWARGS_TRAJ_TURN) {
+        st = endless_fw_traj_yaw_turn(pose0, a->traj_duration_s, a->traj_turns, &r->traj);
+    } else if (a->traj == ENDLESS_FWARGS_TRAJ_HOLD) {
+        st = endless_fw_traj_hold(pose0, a->traj_duration_s, &r->traj);
     } else {
         uint8_t *text = NULL;
         size_t text_len = 0;
-        e = read_file(args.traj_path, MAX_TRAJ_BYTES, &text, &text_len);
+        const int e = read_file(a->traj_path, MAX_TRAJ_BYTES, &text, &text_len);
         if (e != 0) {
-            say("--trajectory '%s': %s", args.traj_path, e == EFBIG ? "larger than 8 MiB" : strerror(e));
+            say("--trajectory '%s': %s", a->traj_path, e == EFBIG ? "larger than 8 MiB" : strerror(e));
             return EXIT_USAGE;
         }
         endless_fw_csv_error_t cerr;
         memset(&cerr, 0, sizeof cerr);
-        st = endless_fw_traj_parse_csv((const char *)text, text_len, g_wp, MAX_WAYPOINTS, &traj, &cerr);
+        st = endless_fw_traj_parse_csv((const char *)text, text_len, g_wp, MAX_WAYPOINTS, &r->traj, &cerr);
         free(text);
         if (st != ENDLESS_OK) {
-            say("--trajectory '%s':%" PRIu32 ":%" PRIu32 ": %s", args.traj_path, cerr.line, cerr.column,
-                cerr.text[0] ? cerr.text : endless_status_str(st));
+            say("--trajectory '%s':%" PRIu32 ":%" PRIu32 ": line %" PRIu32 ", column %" PRIu32 ": %s", a->traj_path,
+                cerr.line, cerr.column, cerr.line, cerr.column, cerr.text[0] ? cerr.text : endless_status_str(st));
             return EXIT_USAGE;
         }
     }
@@ -373,31 +401,25 @@ int main(int argc, char **argv)
     }
     endless_fw_event_t bad;
     memset(&bad, 0, sizeof bad);
-    uint32_t n_checked = 0;
-    st = endless_fw_check_trajectory(&g_fw, &traj, NULL, &bad, &n_checked);
+    st = endless_fw_check_trajectory(&g_fw, &r->traj, NULL, &bad, &r->n_checked);
     if (st != ENDLESS_OK) {
         char text[ENDLESS_FW_TEXT_LEN];
         (void)endless_fw_event_text(&bad, g_bus_names, g_img.n_buses, text, sizeof text);
         say("trajectory refused: %s", bad.code != 0 ? text : endless_status_str(st));
         return EXIT_REFUSED;
     }
-    st = endless_fw_set_trajectory(&g_fw, &traj);
+    st = endless_fw_set_trajectory(&g_fw, &r->traj);
     if (st != ENDLESS_OK) {
         say("trajectory: %s", endless_status_str(st));
         return EXIT_REFUSED;
     }
+    return 0;
+}
 
-    /* ---- the logger thread (stderr lines of the loop) ---- */
-    (void)endless_spsc_init(&g_log, g_log_buf, LOG_SLOTS, sizeof g_log_buf[0]);
-    atomic_init(&g_log_stop, 0);
-    pthread_t log_thread;
-    if (pthread_create(&log_thread, NULL, logger, NULL) != 0) {
-        say("the logger thread could not be started");
-        return EXIT_SYSTEM;
-    }
-
-    /* ---- CAN ---- */
-    for (uint32_t b = 0; b < args.n_can; ++b) {
+/* one raw socket per bus with the drives' receive filters; 0 or an exit code */
+static int open_can(run_t *r)
+{
+    for (uint32_t b = 0; b < r->args.n_can; ++b) {
         uint8_t nodes[ENDLESS_MAX_CABLES];
         size_t n = 0;
         for (uint32_t i = 0; i < g_fw.m; ++i) {
@@ -407,16 +429,16 @@ int main(int argc, char **argv)
         }
         int err = 0;
         if (n == 0) {
-            say("image '%s': bus %u (%s) has no drive", args.image_path, b, g_img.buses[b].name);
+            say("image '%s': bus %u (%s) has no drive", r->args.image_path, b, g_img.buses[b].name);
             return EXIT_REFUSED;
         }
-        st = endless_socketcan_open(&g_can[b], args.can[b], nodes, n, g_img.buses[b].fd, &err);
+        const endless_status_t st = endless_socketcan_open(&g_can[b], r->args.can[b], nodes, n, g_img.buses[b].fd, &err);
         if (st != ENDLESS_OK) {
             if (err == 0 && st == ENDLESS_E_BUS) {
-                say("--can %s: bus %u is CAN FD in the image but the interface MTU is %d (classic)", args.can[b],
+                say("--can %s: bus %u is CAN FD in the image but the interface MTU is %d (classic)", r->args.can[b],
                     b, g_can[b].mtu);
             } else {
-                say("--can %s: cannot open a raw CAN socket: %s", args.can[b],
+                say("--can %s: cannot open a raw CAN socket: %s", r->args.can[b],
                     err ? strerror(err) : endless_status_str(st));
             }
             for (uint32_t k = 0; k < b; ++k) {
@@ -425,41 +447,49 @@ int main(int argc, char **argv)
             return EXIT_SYSTEM;
         }
         (void)endless_txq_init(&g_txq[b]);
-        if (!args.quiet) {
+        if (!r->args.quiet) {
             say("bus %u: %s -> %s, %zu drive%s, %s bus (interface MTU %d), worst-case load %.1f %%", b,
-                g_img.buses[b].name, args.can[b], n, n == 1 ? "" : "s", g_img.buses[b].fd ? "CAN FD" : "classic",
-                g_can[b].mtu, 100.0 * budget.load[b]);
+                g_img.buses[b].name, r->args.can[b], n, n == 1 ? "" : "s", g_img.buses[b].fd ? "CAN FD" : "classic",
+                g_can[b].mtu, 100.0 * r->budget.load[b]);
         }
     }
+    return 0;
+}
 
-    /* ---- LCM ---- */
+/* the LCM publisher thread (or the warning of a build without LCM); 0 or an exit code */
+static int start_lcm(run_t *r)
+{
 #if ENDLESS_PORT_WITH_LCM
-    lcm_t *lcm = NULL;
-    if (!args.lcm_off) {
-        lcm = lcm_create(args.lcm_url);
-        if (lcm == NULL) {
-            say("--lcm %s: LCM could not be created", args.lcm_url ? args.lcm_url : "(default)");
-            for (uint32_t b = 0; b < args.n_can; ++b) {
+    r->lcm = NULL;
+    if (!r->args.lcm_off) {
+        r->lcm = lcm_create(r->args.lcm_url);
+        if (r->lcm == NULL) {
+            say("--lcm %s: LCM could not be created", r->args.lcm_url ? r->args.lcm_url : "(default)");
+            for (uint32_t b = 0; b < r->args.n_can; ++b) {
                 endless_socketcan_close(&g_can[b]);
             }
             return EXIT_SYSTEM;
         }
         /* poll at half the telemetry period, within [1, 20] ms: fewer wake-ups on slow machines */
-        double poll_us = 0.5e6 * (double)args.decimation / rate_hz;
+        double poll_us = 0.5e6 * (double)r->args.decimation / r->rate_hz;
         poll_us = poll_us < 1000.0 ? 1000.0 : (poll_us > 20000.0 ? 20000.0 : poll_us);
-        if (endless_pub_start(&g_pub, lcm, args.channel, (uint32_t)poll_us) != ENDLESS_OK) {
+        if (endless_pub_start(&g_pub, r->lcm, r->args.channel, (uint32_t)poll_us) != ENDLESS_OK) {
             say("LCM publisher thread could not be started");
-            lcm_destroy(lcm);
+            lcm_destroy(r->lcm);
             return EXIT_SYSTEM;
         }
     }
 #else
-    if (!args.lcm_off && !args.quiet) {
+    if (!r->args.lcm_off && !r->args.quiet) {
         say("warning: built without LCM (ENDLESS_WITH_LCM=OFF): no telemetry");
     }
 #endif
+    return 0;
+}
 
-    /* ---- signals, memory, scheduling ---- */
+/* signals, locked memory, real-time scheduling */
+static void realtime(const run_t *r)
+{
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sigemptyset(&sa.sa_mask);
@@ -476,198 +506,242 @@ int main(int argc, char **argv)
     } else {
         prefault_stack();
     }
-    if (args.rt_prio > 0) {
+    if (r->args.rt_prio > 0) {
         struct sched_param sp;
         memset(&sp, 0, sizeof sp);
-        sp.sched_priority = args.rt_prio;
+        sp.sched_priority = r->args.rt_prio;
         if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
-            say("warning: SCHED_FIFO priority %d: %s (running with normal scheduling)", args.rt_prio,
+            say("warning: SCHED_FIFO priority %d: %s (running with normal scheduling)", r->args.rt_prio,
                 strerror(errno));
         }
     }
+}
 
-    /* ---- the loop ---- */
-    const int64_t period_ns = (int64_t)llround(1e9 / rate_hz);
-    if (!args.quiet) {
+/* everything before the first cycle; 0 or an exit code */
+static int start_up(run_t *r)
+{
+    int rc = load_image(r);
+    if (rc == 0) {
+        rc = configure(r);
+    }
+    if (rc == 0) {
+        rc = load_trajectory(r);
+    }
+    if (rc != 0) {
+        return rc;
+    }
+    (void)endless_spsc_init(&g_log, g_log_buf, LOG_SLOTS, sizeof g_log_buf[0]);
+    atomic_init(&g_log_stop, 0);
+    if (pthread_create(&r->log_thread, NULL, logger, NULL) != 0) {
+        say("the logger thread could not be started");
+        return EXIT_SYSTEM;
+    }
+    r->log_started = 1;
+    rc = open_can(r);
+    if (rc == 0) {
+        rc = start_lcm(r);
+    }
+    if (rc != 0) {
+        return rc;
+    }
+    realtime(r);
+    r->period_ns = (int64_t)llround(1e9 / r->rate_hz);
+    if (!r->args.quiet) {
         say("%s: %u cables, %u buses, %g Hz (period %" PRId64 " us), trajectory of %.3f s checked (%" PRIu32
             " samples), decimation %" PRIu32,
-            g_img.robot_name, g_fw.m, g_img.n_buses, rate_hz, period_ns / 1000, traj.duration_s, n_checked,
-            args.decimation);
+            g_img.robot_name, g_fw.m, g_img.n_buses, r->rate_hz, r->period_ns / 1000, r->traj.duration_s,
+            r->n_checked, r->args.decimation);
     }
-    const int64_t t_start = mono_ns();
-    int64_t deadline = t_start + period_ns;
-    uint64_t cycles = 0, overruns = 0;
-    int64_t lat_max = 0, compute_max = 0, lat_sum = 0;
-    uint64_t rx_pending_cycles = 0;
-    endless_port_sup_t sup;
-    endless_port_sup_init(&sup, args.hold_on_fault, args.duration_s, params.stop_time_s + STOP_GRACE_S);
-    sup.bus_names = g_bus_names;
-    sup.n_buses = g_img.n_buses;
-    int fail_code = 0; /* a system or step failure overrides the supervisor's exit code */
-    const char *fail_reason = NULL;
-    uint8_t err_warned[ENDLESS_IMAGE_MAX_BUSES] = {0};
+    endless_port_sup_init(&r->sup, r->args.hold_on_fault, r->args.duration_s, r->params.stop_time_s + STOP_GRACE_S);
+    r->sup.bus_names = g_bus_names;
+    r->sup.n_buses = g_img.n_buses;
+    return 0;
+}
 
-    for (;;) {
-        struct timespec ts = {(time_t)(deadline / 1000000000), (long)(deadline % 1000000000)};
-        int rc;
-        while ((rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL)) == EINTR) {
-        }
-        if (rc != 0) {
-            say("clock_nanosleep: %s", strerror(rc));
-            fail_code = EXIT_SYSTEM;
-            fail_reason = "clock failure";
-            break;
-        }
-        const int64_t woke = mono_ns();
-        const int64_t lat = woke - deadline;
-        const int64_t utime = real_us();
-        (void)utime; /* used by the telemetry (ENDLESS_WITH_LCM) */
-        if (lat > lat_max) {
-            lat_max = lat;
-        }
-        lat_sum += lat;
+/* ---- one cycle ---- */
 
-        /* drain the sockets, one frame per bus in turn so that no bus starves the others */
-        uint32_t n_rx = 0;
-        int more = 1;
-        while (more && n_rx < ENDLESS_FW_MAX_RX) {
-            more = 0;
-            for (uint32_t b = 0; b < args.n_can && n_rx < ENDLESS_FW_MAX_RX; ++b) {
-                struct canfd_frame lf;
-                int fd = 0, got = 0;
-                if (endless_socketcan_recv(&g_can[b], &lf, &fd, &got) != ENDLESS_OK || !got) {
-                    continue;
-                }
-                more = 1;
-                endless_socketcan_err_t ek = endless_socketcan_error_kind(&lf);
-                if ((ek == ENDLESS_SOCKETCAN_ERR_BUSOFF || ek == ENDLESS_SOCKETCAN_ERR_PASSIVE) &&
-                    err_warned[b] < (uint8_t)ek) {
-                    err_warned[b] = (uint8_t)ek;
-                    log_port((int64_t)cycles, ENDLESS_FW_SEV_WARNING, "bus %u (%s): %s", b, args.can[b],
-                             endless_socketcan_err_str(ek));
-                }
-                if (endless_port_frame_from_linux(&lf, fd, &g_rx[n_rx].frame) == ENDLESS_OK) {
-                    g_rx[n_rx].bus = (uint8_t)b;
-                    ++n_rx;
-                }
-            }
-        }
-        if (n_rx == ENDLESS_FW_MAX_RX) {
-            ++rx_pending_cycles; /* the rest waits in the socket for the next cycle */
-        }
-
-        /* commands */
-        const int64_t elapsed = woke - t_start;
-        int fault_reset = g_fault_reset;
-        const uint32_t cmd = endless_port_sup_commands(&sup, elapsed, (int)g_signal, &fault_reset);
-        if (!fault_reset) {
-            g_fault_reset = 0;
-        }
-
-        endless_fw_input_t in = {(uint64_t)(woke / 1000), g_rx, n_rx, cmd, overruns};
-        const int64_t t0 = mono_ns();
-        st = endless_fw_step(&g_fw, &in, &g_out);
-        const int64_t compute = mono_ns() - t0;
-        if (compute > compute_max) {
-            compute_max = compute;
-        }
-        ++cycles;
-        if (st != ENDLESS_OK) {
-            say("control step refused its input: %s", endless_status_str(st));
-            fail_code = EXIT_FAULT;
-            fail_reason = "step error";
-            break;
-        }
-
-        /* frames, per bus in the step's order */
-        uint32_t n_batch[ENDLESS_IMAGE_MAX_BUSES] = {0};
-        for (uint32_t i = 0; i < g_out.n_tx; ++i) {
-            uint8_t b = g_out.tx[i].bus;
-            int fd = 0;
-            if (b >= args.n_can) {
+/* drain the sockets, one frame per bus in turn so that no bus starves the others */
+static uint32_t drain_rx(run_t *r)
+{
+    uint32_t n_rx = 0;
+    int more = 1;
+    while (more && n_rx < ENDLESS_FW_MAX_RX) {
+        more = 0;
+        for (uint32_t b = 0; b < r->args.n_can && n_rx < ENDLESS_FW_MAX_RX; ++b) {
+            struct canfd_frame lf;
+            int fd = 0, got = 0;
+            if (endless_socketcan_recv(&g_can[b], &lf, &fd, &got) != ENDLESS_OK || !got) {
                 continue;
             }
-            endless_txq_item_t *it = &g_batch[b][n_batch[b]];
-            if (endless_port_frame_to_linux(&g_out.tx[i].frame, &it->frame, &fd) == ENDLESS_OK) {
-                it->fd = (uint8_t)fd;
-                ++n_batch[b];
+            more = 1;
+            endless_socketcan_err_t ek = endless_socketcan_error_kind(&lf);
+            if ((ek == ENDLESS_SOCKETCAN_ERR_BUSOFF || ek == ENDLESS_SOCKETCAN_ERR_PASSIVE) &&
+                r->err_warned[b] < (uint8_t)ek) {
+                r->err_warned[b] = (uint8_t)ek;
+                log_port((int64_t)r->cycles, ENDLESS_FW_SEV_WARNING, "bus %u (%s): %s", b, r->args.can[b],
+                         endless_socketcan_err_str(ek));
             }
-        }
-        for (uint32_t b = 0; b < args.n_can; ++b) {
-            (void)endless_txq_push(&g_txq[b], g_batch[b], n_batch[b]);
-            (void)endless_txq_flush(&g_txq[b], send_frame, &g_can[b], NULL);
-        }
-
-        /* events: the logger, the publisher, the supervisor */
-        for (uint32_t i = 0; i < g_out.n_events; ++i) {
-            const endless_fw_event_t *ev = &g_out.events[i];
-            log_event(ev, args.quiet);
-#if ENDLESS_PORT_WITH_LCM
-            if (lcm != NULL) {
-                endless_pub_event_t pe;
-                (void)endless_port_event_copy(ev, g_bus_names, g_img.n_buses, utime, &pe);
-                (void)endless_pub_event(&g_pub, &pe);
-            }
-#endif
-        }
-        const int end_loop = endless_port_sup_after(&sup, &g_out, elapsed);
-
-#if ENDLESS_PORT_WITH_LCM
-        if (lcm != NULL && (g_out.telemetry.cycle % (int64_t)args.decimation) == 0) {
-            endless_port_timing_t tm;
-            tm.utime_us = utime;
-            tm.decimation = (int32_t)args.decimation;
-            tm.wake_latency_us = sat_us(lat);
-            tm.wake_latency_max_us = sat_us(lat_max);
-            tm.compute_us = sat_us(compute);
-            tm.compute_max_us = sat_us(compute_max);
-            tm.overruns = (int64_t)overruns;
-            tm.can_tx_frames = tm.can_rx_frames = tm.can_error_frames = tm.can_tx_enobufs = 0;
-            for (uint32_t b = 0; b < args.n_can; ++b) {
-                tm.can_tx_frames += (int64_t)g_can[b].stats.tx_frames;
-                tm.can_rx_frames += (int64_t)g_can[b].stats.rx_frames;
-                tm.can_error_frames += (int64_t)g_can[b].stats.rx_errors;
-                tm.can_tx_enobufs += (int64_t)g_can[b].stats.tx_enobufs;
-            }
-            endless_telemetry_t msg_t;
-            if (endless_port_telemetry_copy(&g_out.telemetry, &tm, &msg_t) == ENDLESS_OK) {
-                (void)endless_pub_telemetry(&g_pub, &msg_t);
-            }
-        }
-#endif
-        if (end_loop) {
-            if (!g_out.done) {
-                say("the controlled stop did not finish within %.1f s", sup.stop_limit_s);
-            }
-            break;
-        }
-        /* overrun: the work ended after the next deadline; skip the missed periods */
-        const int64_t end = mono_ns();
-        deadline += period_ns;
-        if (end > deadline) {
-            ++overruns;
-            while (deadline <= end) {
-                deadline += period_ns;
+            if (endless_port_frame_from_linux(&lf, fd, &g_rx[n_rx].frame) == ENDLESS_OK) {
+                g_rx[n_rx].bus = (uint8_t)b;
+                ++n_rx;
             }
         }
     }
+    if (n_rx == ENDLESS_FW_MAX_RX) {
+        ++r->rx_pending_cycles; /* the rest waits in the socket for the next cycle */
+    }
+    return n_rx;
+}
 
-    atomic_store(&g_log_stop, 1);
-    (void)pthread_join(log_thread, NULL);
+/* the step's frames, per bus in the step's order */
+static void send_tx(const run_t *r)
+{
+    uint32_t n_batch[ENDLESS_IMAGE_MAX_BUSES] = {0};
+    for (uint32_t i = 0; i < g_out.n_tx; ++i) {
+        uint8_t b = g_out.tx[i].bus;
+        int fd = 0;
+        if (b >= r->args.n_can) {
+            continue;
+        }
+        endless_txq_item_t *it = &g_batch[b][n_batch[b]];
+        if (endless_port_frame_to_linux(&g_out.tx[i].frame, &it->frame, &fd) == ENDLESS_OK) {
+            it->fd = (uint8_t)fd;
+            ++n_batch[b];
+        }
+    }
+    for (uint32_t b = 0; b < r->args.n_can; ++b) {
+        (void)endless_txq_push(&g_txq[b], g_batch[b], n_batch[b]);
+        (void)endless_txq_flush(&g_txq[b], send_frame, &g_can[b], NULL);
+    }
+}
+
+/* the step's events to the logger and the publisher; telemetry at its decimation */
+static void publish(const run_t *r, int64_t utime, int64_t lat, int64_t compute)
+{
+    for (uint32_t i = 0; i < g_out.n_events; ++i) {
+        const endless_fw_event_t *ev = &g_out.events[i];
+        log_event(ev, r->args.quiet);
+#if ENDLESS_PORT_WITH_LCM
+        if (r->lcm != NULL) {
+            endless_pub_event_t pe;
+            (void)endless_port_event_copy(ev, g_bus_names, g_img.n_buses, utime, &pe);
+            (void)endless_pub_event(&g_pub, &pe);
+        }
+#endif
+    }
+#if ENDLESS_PORT_WITH_LCM
+    if (r->lcm != NULL && (g_out.telemetry.cycle % (int64_t)r->args.decimation) == 0) {
+        endless_port_timing_t tm;
+        tm.utime_us = utime;
+        tm.decimation = (int32_t)r->args.decimation;
+        tm.wake_latency_us = sat_us(lat);
+        tm.wake_latency_max_us = sat_us(r->lat_max);
+        tm.compute_us = sat_us(compute);
+        tm.compute_max_us = sat_us(r->compute_max);
+        tm.overruns = (int64_t)r->overruns;
+        tm.can_tx_frames = tm.can_rx_frames = tm.can_error_frames = tm.can_tx_enobufs = 0;
+        for (uint32_t b = 0; b < r->args.n_can; ++b) {
+            tm.can_tx_frames += (int64_t)g_can[b].stats.tx_frames;
+            tm.can_rx_frames += (int64_t)g_can[b].stats.rx_frames;
+            tm.can_error_frames += (int64_t)g_can[b].stats.rx_errors;
+            tm.can_tx_enobufs += (int64_t)g_can[b].stats.tx_enobufs;
+        }
+        endless_telemetry_t msg_t;
+        if (endless_port_telemetry_copy(&g_out.telemetry, &tm, &msg_t) == ENDLESS_OK) {
+            (void)endless_pub_telemetry(&g_pub, &msg_t);
+        }
+    }
+#else
+    (void)utime;
+    (void)lat;
+    (void)compute;
+#endif
+}
+
+/* one period: wait, receive, step, send, publish; 1 when the loop ends */
+static int cycle(run_t *r)
+{
+    struct timespec ts = {(time_t)(r->deadline / 1000000000), (long)(r->deadline % 1000000000)};
+    int rc;
+    while ((rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL)) == EINTR) {
+    }
+    if (rc != 0) {
+        say("clock_nanosleep: %s", strerror(rc));
+        r->fail_code = EXIT_SYSTEM;
+        r->fail_reason = "clock failure";
+        return 1;
+    }
+    const int64_t woke = mono_ns();
+    const int64_t lat = woke - r->deadline;
+    const int64_t utime = real_us();
+    if (lat > r->lat_max) {
+        r->lat_max = lat;
+    }
+    r->lat_sum += lat;
+    const uint32_t n_rx = drain_rx(r);
+
+    const int64_t elapsed = woke - r->t_start;
+    int fault_reset = g_fault_reset;
+    const uint32_t cmd = endless_port_sup_commands(&r->sup, elapsed, (int)g_signal, &fault_reset);
+    if (!fault_reset) {
+        g_fault_reset = 0;
+    }
+    endless_fw_input_t in = {(uint64_t)(woke / 1000), g_rx, n_rx, cmd, r->overruns};
+    const int64_t t0 = mono_ns();
+    const endless_status_t st = endless_fw_step(&g_fw, &in, &g_out);
+    const int64_t compute = mono_ns() - t0;
+    if (compute > r->compute_max) {
+        r->compute_max = compute;
+    }
+    ++r->cycles;
+    if (st != ENDLESS_OK) {
+        say("control step refused its input: %s", endless_status_str(st));
+        r->fail_code = EXIT_FAULT;
+        r->fail_reason = "step error";
+        return 1;
+    }
+    send_tx(r);
+    publish(r, utime, lat, compute);
+    if (endless_port_sup_after(&r->sup, &g_out, elapsed)) {
+        if (!g_out.done) {
+            say("the controlled stop did not finish within %.1f s", r->sup.stop_limit_s);
+        }
+        return 1;
+    }
+    /* overrun: the work ended after the next deadline; skip the missed periods */
+    const int64_t end = mono_ns();
+    r->deadline += r->period_ns;
+    if (end > r->deadline) {
+        ++r->overruns;
+        while (r->deadline <= end) {
+            r->deadline += r->period_ns;
+        }
+    }
+    return 0;
+}
+
+/* ---- the end ---- */
+
+/* threads stopped, sockets closed, the one summary line; returns the exit code */
+static int summary(run_t *r)
+{
+    if (r->log_started) {
+        atomic_store(&g_log_stop, 1);
+        (void)pthread_join(r->log_thread, NULL);
+    }
     const uint64_t log_dropped = atomic_load(&g_log.dropped);
-
 #if ENDLESS_PORT_WITH_LCM
     endless_pub_stats_t ps;
     memset(&ps, 0, sizeof ps);
-    if (lcm != NULL) {
+    if (r->lcm != NULL) {
         endless_pub_stop(&g_pub);
         endless_pub_stats(&g_pub, &ps);
-        lcm_destroy(lcm);
+        lcm_destroy(r->lcm);
     }
 #endif
-    const int exit_code = fail_code ? fail_code : sup.exit_code;
+    const int exit_code = r->fail_code ? r->fail_code : r->sup.exit_code;
     uint64_t tx = 0, rx = 0, errf = 0, enobufs = 0, txerr = 0;
-    for (uint32_t b = 0; b < args.n_can; ++b) {
+    for (uint32_t b = 0; b < r->args.n_can; ++b) {
         tx += g_can[b].stats.tx_frames;
         rx += g_can[b].stats.rx_frames;
         errf += g_can[b].stats.rx_errors;
@@ -684,12 +758,40 @@ int main(int argc, char **argv)
             " lcm_publish_max_us=%" PRId64
 #endif
             " state=%s reason=\"%s\" exit=%d\n",
-            cycles, overruns, lat_max / 1000, cycles ? (double)lat_sum / (double)cycles / 1000.0 : 0.0,
-            compute_max / 1000, tx, rx, errf, enobufs, txerr, rx_pending_cycles, log_dropped,
+            r->cycles, r->overruns, r->lat_max / 1000,
+            r->cycles ? (double)r->lat_sum / (double)r->cycles / 1000.0 : 0.0, r->compute_max / 1000, tx, rx, errf,
+            enobufs, txerr, r->rx_pending_cycles, log_dropped,
 #if ENDLESS_PORT_WITH_LCM
             ps.telemetry_published, ps.telemetry_dropped, ps.events_published, ps.events_dropped,
             ps.publish_max_ns / 1000,
 #endif
-            endless_fw_state_str(sup.last_state), fail_reason ? fail_reason : sup.reason, exit_code);
+            endless_fw_state_str(r->sup.last_state), r->fail_reason ? r->fail_reason : r->sup.reason, exit_code);
     return exit_code;
+}
+
+int main(int argc, char **argv)
+{
+    run_t *r = &g_run;
+    char msg[256];
+    if (endless_fwargs_parse(argc, argv, &r->args, msg, sizeof msg) != ENDLESS_OK) {
+        say("%s", msg);
+        return EXIT_USAGE;
+    }
+    if (r->args.help) {
+        fputs(endless_fwargs_usage(), stdout);
+        return EXIT_DONE;
+    }
+    const int rc = start_up(r);
+    if (rc != 0) {
+        if (r->log_started) {
+            atomic_store(&g_log_stop, 1);
+            (void)pthread_join(r->log_thread, NULL);
+        }
+        return rc;
+    }
+    r->t_start = mono_ns();
+    r->deadline = r->t_start + r->period_ns;
+    while (!cycle(r)) {
+    }
+    return summary(r);
 }
