@@ -8,7 +8,7 @@ target_include_directories(endless_fw_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(endless_fw_harness PUBLIC endless_fw_core endless_test_support m)
 endless_target_flags(endless_fw_harness)
 
-foreach(name IN ITEMS test_canopen test_winch test_traj test_fk test_step test_safety)
+foreach(name IN ITEMS test_canopen test_events test_winch test_traj test_fk test_monitors test_step test_safety)
   add_executable(fw_${name} ${name}.c)
   target_link_libraries(fw_${name} PRIVATE endless_fw_harness PkgConfig::CMOCKA m)
   endless_target_flags(fw_${name})
@@ -44,3 +44,12 @@ endless_target_flags(endless-fw-framelog)
 add_test(NAME fw.framelog
          COMMAND bash -c "set -e; while read -r sum name; do got=$($<TARGET_FILE:endless-fw-framelog> \"$name\" 2>/dev/null | sha256sum | cut -d' ' -f1); if [ \"$got\" != \"$sum\" ]; then echo \"fw.framelog: $name: frames changed (sha256 $got, recorded $sum)\"; exit 1; fi; echo \"fw.framelog: $name: identical\"; done < ${PROJECT_SOURCE_DIR}/tests/data/fw-framelog.sha256")
 set_tests_properties(fw.framelog PROPERTIES LABELS "unit;firmware" TIMEOUT 300)
+
+# endless-fw-events: the event table of docs/telemetry.md from the protocol library's table;
+# docs.event-table fails when the docs differ from it (the lines between the two markers)
+add_executable(endless-fw-events events_table.c)
+target_link_libraries(endless-fw-events PRIVATE endless_canopen)
+endless_target_flags(endless-fw-events)
+add_test(NAME docs.event-table
+         COMMAND bash -c "set -e; doc=${PROJECT_SOURCE_DIR}/docs/telemetry.md; got=$(sed -n '/<!-- event-table begin -->/,/<!-- event-table end -->/p' \"$doc\" | sed '1d;$d'); want=$($<TARGET_FILE:endless-fw-events> --markdown); if [ \"$got\" != \"$want\" ]; then diff <(echo \"$want\") <(echo \"$got\") | head -20; echo 'docs.event-table: docs/telemetry.md differs from the table of firmware/protocol/src/events.c: replace the lines between the event-table markers with the output of endless-fw-events --markdown'; exit 1; fi; echo 'docs.event-table: docs/telemetry.md holds the table'")
+set_tests_properties(docs.event-table PROPERTIES LABELS "unit;firmware;docs" TIMEOUT 60)
