@@ -89,10 +89,10 @@ static void test_forces_infeasible(void **state)
 {
     (void)state;
     fwh_t *h = ready();
-    h->img.wrench[2] = -1e5; /* a load no distribution in [1, 100] N holds */
+    h->fw.motion.wrench[2] = -1e5; /* a load no distribution in [1, 100] N holds (the step's copy of the image's wrench) */
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_FORCES_INFEASIBLE, 2);
     assert_non_null(strstr(fwh_text(ev), "no force distribution"));
-    h->img.wrench[2] = 0.0;
+    h->fw.motion.wrench[2] = 0.0;
     after_fault(h);
 }
 

@@ -130,7 +130,7 @@ endless_status_t fw_drives_init(endless_fw_t *fw, endless_fw_event_t *why)
         }
         double bn = 0.0;
         for (int k = 0; k < 3; k++) {
-            bn += fw->motion.model.platform[i][k] * fw->motion.model.platform[i][k];
+            bn += img->model.platform[i][k] * img->model.platform[i][k];
         }
         bn = sqrt(bn);
         double lmax = 0.0;
@@ -138,12 +138,12 @@ endless_status_t fw_drives_init(endless_fw_t *fw, endless_fw_event_t *why)
             double s = 0.0;
             for (int k = 0; k < 3; k++) {
                 const double corner = ((c >> k) & 1) ? img->frame_max_m[k] : img->frame_min_m[k];
-                const double dd = fw->motion.model.base[i][k] - corner;
+                const double dd = img->model.base[i][k] - corner;
                 s += dd * dd;
             }
             lmax = fmax(lmax, sqrt(s));
         }
-        endless_status_t st = endless_fw_winch_init(w, lmax + bn, fw->motion.model.f_max[i], &d->winch);
+        endless_status_t st = endless_fw_winch_init(w, lmax + bn, img->model.f_max[i], &d->winch);
         if (st != ENDLESS_OK) {
             return refuse_init(why, st, ENDLESS_FW_DETAIL_INIT_WINCH, i, 0, 0);
         }

@@ -6,6 +6,14 @@
 
 #include "endless/linalg.h"
 
+/* the numerics in the step's format (real.h); lengths and poses cross the API as double */
+typedef endless_fw_real_t real;
+#if defined(ENDLESS_FW_F32)
+#define FK_TINY_RAD 1e-30f /* no rotation below this */
+#else
+#define FK_TINY_RAD 1e-300
+#endif
+
 #define ENDLESS_PI 3.14159265358979323846
 
 void endless_fw_fk_opts_default(endless_fw_fk_opts_t *opts)
@@ -13,25 +21,25 @@ void endless_fw_fk_opts_default(endless_fw_fk_opts_t *opts)
     if (opts == NULL)
         return;
     opts->max_iter = 10;
-    opts->tol_m = 1e-7;
+    opts->tol_m = ENDLESS_FW_FK_TOL_M;
     opts->lambda0 = 1e-3;
 }
 
 /* residuals e_i = |l_i(pose)| - l_i at a pose given by r and R; max |e| and sum e^2 */
-static endless_status_t residuals(const endless_model_f64_t *model, endless_data_f64_t *data,
-                                  const double r[3], const double R[9], const double *len,
-                                  double e[], double *emax, double *ssq)
+static endless_status_t residuals(const endless_fw_model_t *model, endless_fw_data_t *data,
+                                  const real r[3], const real R[9], const real *len,
+                                  real e[], real *emax, real *ssq)
 {
-    endless_pose_f64_t p;
+    endless_fw_pose_t p;
     memcpy(p.r, r, sizeof p.r);
     memcpy(p.R, R, sizeof p.R);
-    const endless_status_t st = endless_ik_f64(model, &p, data);
+    const endless_status_t st = endless_fw_r_ik(model, &p, data);
     if (st != ENDLESS_OK)
         return st;
-    double mx = 0.0, s = 0.0;
+    real mx = 0, s = 0;
     for (uint8_t i = 0; i < model->m; i++) {
         e[i] = data->length[i] - len[i];
-        mx = fmax(mx, fabs(e[i]));
+        mx = endless_fw_r_fmax(mx, endless_fw_r_fabs(e[i]));
         s += e[i] * e[i];
     }
     if (!isfinite(s))
@@ -42,27 +50,27 @@ static endless_status_t residuals(const endless_model_f64_t *model, endless_data
 }
 
 /* R <- exp([w]) R (Rodrigues) */
-static void rotate_left(const double w[3], double R[9])
+static void rotate_left(const real w[3], real R[9])
 {
-    const double th = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-    if (th < 1e-300)
+    const real th = endless_fw_r_sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    if (th < FK_TINY_RAD)
         return;
-    const double k[3] = {w[0] / th, w[1] / th, w[2] / th};
-    const double s = sin(th), c = 1.0 - cos(th);
-    const double K[9] = {0, -k[2], k[1], k[2], 0, -k[0], -k[1], k[0], 0};
-    double K2[9], E[9], out[9];
+    const real k[3] = {w[0] / th, w[1] / th, w[2] / th};
+    const real s = endless_fw_r_sin(th), c = (real)1 - endless_fw_r_cos(th);
+    const real K[9] = {0, -k[2], k[1], k[2], 0, -k[0], -k[1], k[0], 0};
+    real K2[9], E[9], out[9];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
-            double acc = 0.0;
+            real acc = 0;
             for (int l = 0; l < 3; l++)
                 acc += K[3 * i + l] * K[3 * l + j];
             K2[3 * i + j] = acc;
         }
     for (int i = 0; i < 9; i++)
-        E[i] = ((i % 4) == 0 ? 1.0 : 0.0) + s * K[i] + c * K2[i];
+        E[i] = ((i % 4) == 0 ? (real)1 : (real)0) + s * K[i] + c * K2[i];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
-            double acc = 0.0;
+            real acc = 0;
             for (int l = 0; l < 3; l++)
                 acc += E[3 * i + l] * R[3 * l + j];
             out[3 * i + j] = acc;
@@ -70,25 +78,26 @@ static void rotate_left(const double w[3], double R[9])
     memcpy(R, out, sizeof out);
 }
 
-static endless_status_t pose_out(const double r[3], const double R[9], double yaw_ref, double pose[6])
+static endless_status_t pose_out(const real r[3], const real R[9], double yaw_ref, double pose[6])
 {
-    double ro = 0.0, pi_ = 0.0, ya = 0.0;
-    const endless_status_t st = endless_rot_to_rpy_f64(R, &ro, &pi_, &ya);
+    real ro = 0, pi_ = 0, ya_r = 0;
+    const endless_status_t st = endless_fw_r_rot_to_rpy(R, &ro, &pi_, &ya_r);
     if (st != ENDLESS_OK)
         return st;
-    /* unwrap yaw to within pi of the warm start */
+    /* unwrap yaw to within pi of the warm start (in double: the yaw of many turns) */
+    double ya = (double)ya_r;
     const double turns = round((yaw_ref - ya) / (2.0 * ENDLESS_PI));
     ya += turns * 2.0 * ENDLESS_PI;
-    pose[0] = r[0];
-    pose[1] = r[1];
-    pose[2] = r[2];
-    pose[3] = ro;
-    pose[4] = pi_;
+    pose[0] = (double)r[0];
+    pose[1] = (double)r[1];
+    pose[2] = (double)r[2];
+    pose[3] = (double)ro;
+    pose[4] = (double)pi_;
     pose[5] = ya;
     return ENDLESS_OK;
 }
 
-endless_status_t endless_fw_fk(const endless_model_f64_t *model, endless_data_f64_t *data,
+endless_status_t endless_fw_fk(const endless_fw_model_t *model, endless_fw_data_t *data,
                                const double length_m[], double pose[6],
                                const endless_fw_fk_opts_t *opts, endless_fw_fk_info_t *info)
 {
@@ -109,27 +118,37 @@ endless_status_t endless_fw_fk(const endless_model_f64_t *model, endless_data_f6
         if (!isfinite(pose[k]))
             return ENDLESS_E_NONFINITE;
 
-    double r[3] = {pose[0], pose[1], pose[2]};
-    double R[9];
-    endless_status_t st = endless_rot_from_rpy_f64(pose[3], pose[4], pose[5], R);
-    if (st != ENDLESS_OK)
-        return st;
+    real r[3] = {(real)pose[0], (real)pose[1], (real)pose[2]};
+    real R[9];
     const double yaw_ref = pose[5];
-    double e[ENDLESS_MAX_CABLES];
-    double emax = 0.0, ssq = 0.0;
-    st = residuals(model, data, r, R, length_m, e, &emax, &ssq);
+#if defined(ENDLESS_FW_F32)
+    /* the yaw of many turns reduced to one turn before it becomes a float */
+    const double yaw0 = yaw_ref - 2.0 * ENDLESS_PI * round(yaw_ref / (2.0 * ENDLESS_PI));
+#else
+    const double yaw0 = yaw_ref;
+#endif
+    endless_status_t st = endless_fw_r_rot_from_rpy((real)pose[3], (real)pose[4], (real)yaw0, R);
     if (st != ENDLESS_OK)
         return st;
-    double lambda = o.lambda0;
+    real len[ENDLESS_MAX_CABLES];
+    for (uint8_t i = 0; i < m; i++)
+        len[i] = (real)length_m[i];
+    const real tol = (real)o.tol_m;
+    real e[ENDLESS_MAX_CABLES];
+    real emax = 0, ssq = 0;
+    st = residuals(model, data, r, R, len, e, &emax, &ssq);
+    if (st != ENDLESS_OK)
+        return st;
+    real lambda = (real)o.lambda0;
     uint8_t it = 0;
     endless_status_t result = ENDLESS_E_TIMEOUT;
-    if (emax <= o.tol_m)
+    if (emax <= tol)
         result = ENDLESS_OK;
     while (result != ENDLESS_OK && it < o.max_iter) {
         it++;
         /* normal equations at the current pose (data holds its IK) */
-        double G[36] = {0};
-        double g[6] = {0};
+        real G[36] = {0};
+        real g[6] = {0};
         for (uint8_t i = 0; i < m; i++) {
             for (int a = 0; a < 6; a++) {
                 g[a] += data->at[a][i] * e[i];
@@ -143,45 +162,45 @@ endless_status_t endless_fw_fk(const endless_model_f64_t *model, endless_data_f6
         /* a few damping increases per iteration; each is one trial pose */
         uint8_t accepted = 0;
         for (int trial = 0; trial < 8 && !accepted; trial++) {
-            double H[36];
+            real H[36];
             memcpy(H, G, sizeof H);
             for (int a = 0; a < 6; a++)
-                H[7 * a] += lambda * G[7 * a] + 1e-12;
-            endless_chol6_f64_t c;
-            st = endless_chol6_factor_f64(6, H, 1e-14, &c);
+                H[7 * a] += lambda * G[7 * a] + (real)1e-12;
+            endless_fw_chol6_t c;
+            st = endless_fw_r_chol6_factor(6, H, (real)1e-14, &c);
             if (st != ENDLESS_OK) {
-                lambda = (lambda > 0.0) ? lambda * 10.0 : 1e-3;
+                lambda = (lambda > 0) ? lambda * (real)10 : (real)1e-3;
                 continue;
             }
-            double dx[6];
-            st = endless_chol6_solve_f64(&c, g, dx);
+            real dx[6];
+            st = endless_fw_r_chol6_solve(&c, g, dx);
             if (st != ENDLESS_OK)
                 return st;
-            double r2[3] = {r[0] + dx[0], r[1] + dx[1], r[2] + dx[2]};
-            double R2[9];
+            real r2[3] = {r[0] + dx[0], r[1] + dx[1], r[2] + dx[2]};
+            real R2[9];
             memcpy(R2, R, sizeof R2);
             rotate_left(dx + 3, R2);
-            double e2[ENDLESS_MAX_CABLES];
-            double emax2 = 0.0, ssq2 = 0.0;
-            st = residuals(model, data, r2, R2, length_m, e2, &emax2, &ssq2);
+            real e2[ENDLESS_MAX_CABLES];
+            real emax2 = 0, ssq2 = 0;
+            st = residuals(model, data, r2, R2, len, e2, &emax2, &ssq2);
             if (st == ENDLESS_OK && ssq2 < ssq) {
                 memcpy(r, r2, sizeof r);
                 memcpy(R, R2, sizeof R);
-                memcpy(e, e2, sizeof(double) * m);
+                memcpy(e, e2, sizeof(real) * m);
                 emax = emax2;
                 ssq = ssq2;
-                lambda *= 0.1;
+                lambda *= (real)0.1;
                 accepted = 1;
             } else {
-                lambda = (lambda > 0.0) ? lambda * 10.0 : 1e-3;
+                lambda = (lambda > 0) ? lambda * (real)10 : (real)1e-3;
             }
         }
         if (!accepted) {
             /* data holds the IK of the last trial: restore the accepted pose's */
-            (void)residuals(model, data, r, R, length_m, e, &emax, &ssq);
+            (void)residuals(model, data, r, R, len, e, &emax, &ssq);
             break;
         }
-        if (emax <= o.tol_m)
+        if (emax <= tol)
             result = ENDLESS_OK;
     }
     st = pose_out(r, R, yaw_ref, pose);
@@ -189,7 +208,7 @@ endless_status_t endless_fw_fk(const endless_model_f64_t *model, endless_data_f6
         return st;
     if (info != NULL) {
         info->iterations = it;
-        info->residual_m = emax;
+        info->residual_m = (double)emax;
     }
     return result;
 }

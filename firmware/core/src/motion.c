@@ -89,18 +89,25 @@ static void clamp_orientation(const endless_image_t *img, double pose[6])
     }
 }
 
-/* IK at a pose given as x, y, z, roll, pitch, yaw */
-static endless_status_t ik6(const endless_fw_t *fw, endless_data_f64_t *data, const double p[6])
+/* IK at a pose given as x, y, z, roll, pitch, yaw, in the step's format */
+static endless_status_t ik6(const endless_fw_t *fw, endless_fw_data_t *data, const double p[6])
 {
-    endless_pose_f64_t pose;
-    pose.r[0] = p[0];
-    pose.r[1] = p[1];
-    pose.r[2] = p[2];
-    endless_status_t st = endless_rot_from_rpy_f64(p[3], p[4], p[5], pose.R);
+    endless_fw_pose_t pose;
+    pose.r[0] = (endless_fw_real_t)p[0];
+    pose.r[1] = (endless_fw_real_t)p[1];
+    pose.r[2] = (endless_fw_real_t)p[2];
+#if defined(ENDLESS_FW_F32)
+    /* an unwrapped yaw of many turns loses its fraction as a float: reduce it first */
+    const double yaw = p[5] - 6.283185307179586 * round(p[5] / 6.283185307179586);
+#else
+    const double yaw = p[5];
+#endif
+    endless_status_t st = endless_fw_r_rot_from_rpy((endless_fw_real_t)p[3], (endless_fw_real_t)p[4],
+                                                    (endless_fw_real_t)yaw, pose.R);
     if (st != ENDLESS_OK) {
         return st;
     }
-    return endless_ik_f64(&fw->motion.model, &pose, data);
+    return endless_fw_r_ik(&fw->motion.model, &pose, data);
 }
 
 static void fault_nonfinite(endless_fw_t *fw, endless_fw_output_t *out, uint8_t detail, int cable)
@@ -116,14 +123,17 @@ static void fault_nonfinite(endless_fw_t *fw, endless_fw_output_t *out, uint8_t 
 endless_status_t fw_motion_init(endless_fw_t *fw, endless_fw_event_t *why)
 {
     endless_fw_motion_t *mo = &fw->motion;
-    mo->model = fw->img->model;
+    endless_fw_r_model_from_f64(&fw->img->model, &mo->model);
+    for (int k = 0; k < 6; k++) {
+        mo->wrench[k] = (endless_fw_real_t)fw->img->wrench[k];
+    }
     endless_model_fault_t mf;
-    endless_status_t st = endless_data_init_f64(&mo->model, &mo->data, &mf);
+    endless_status_t st = endless_fw_r_data_init(&mo->model, &mo->data, &mf);
     if (st == ENDLESS_OK) {
-        st = endless_data_init_f64(&mo->model, &mo->fk_data, &mf);
+        st = endless_fw_r_data_init(&mo->model, &mo->fk_data, &mf);
     }
     if (st == ENDLESS_OK) {
-        st = endless_data_init_f64(&mo->model, &mo->chk_data, &mf);
+        st = endless_fw_r_data_init(&mo->model, &mo->chk_data, &mf);
     }
     if (st != ENDLESS_OK) {
         if (why != NULL) {
@@ -138,12 +148,12 @@ endless_status_t fw_motion_init(endless_fw_t *fw, endless_fw_event_t *why)
         }
         return st;
     }
-    endless_fd_opts_default_f64(&mo->fd_opts);
+    endless_fw_r_fd_opts_default(&mo->fd_opts);
     fw->m = mo->model.m;
     for (uint8_t i = 0; i < fw->m; i++) {
         double bn = 0.0;
         for (int k = 0; k < 3; k++) {
-            bn += mo->model.platform[i][k] * mo->model.platform[i][k];
+            bn += fw->img->model.platform[i][k] * fw->img->model.platform[i][k];
         }
         bn = sqrt(bn);
         if (bn > mo->b_max_m) {
@@ -276,7 +286,7 @@ static int check_sample(endless_fw_t *fw, uint32_t idx, double t, const double p
         return 0;
     }
     for (uint8_t i = 0; i < fw->m; i++) {
-        const double l = fw->motion.chk_data.length[i];
+        const double l = (double)fw->motion.chk_data.length[i];
         int32_t cnt = 0;
         if (endless_fw_winch_counts(&fw->drives.drive[i].winch, l, &cnt) != ENDLESS_OK) {
             refuse(fw, bad, idx, t, i, ENDLESS_FW_DETAIL_REFUSED_WINCH_RANGE, fw->drives.drive[i].winch.max_length_m);
@@ -305,10 +315,10 @@ static int check_sample(endless_fw_t *fw, uint32_t idx, double t, const double p
         c->len_prev[i] = l;
         c->speed_prev[i] = v;
     }
-    double f[ENDLESS_MAX_CABLES];
-    endless_fd_info_f64_t info;
-    st = endless_fd_icf_f64(&fw->motion.model, &fw->motion.chk_data, fw->img->wrench, &fw->motion.fd_opts, f,
-                            &info);
+    endless_fw_real_t f[ENDLESS_MAX_CABLES];
+    endless_fw_fd_info_t info;
+    st = endless_fw_r_fd_icf(&fw->motion.model, &fw->motion.chk_data, fw->motion.wrench, &fw->motion.fd_opts, f,
+                             &info);
     if (st != ENDLESS_OK) {
         refuse(fw, bad, idx, t, -1, ENDLESS_FW_DETAIL_REFUSED_FORCES, 0.0);
         if (bad != NULL) {
@@ -601,7 +611,7 @@ int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
         return 0;
     }
     for (uint8_t i = 0; i < fw->m; i++) {
-        const double l = mo->data.length[i];
+        const double l = (double)mo->data.length[i];
         if (!isfinite(l)) {
             fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_LENGTH, i);
             return 0;
@@ -618,10 +628,10 @@ int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
         mo->len_cmd[i] = l;
         mo->speed_cmd[i] = v;
     }
-    double f[ENDLESS_MAX_CABLES];
-    endless_fd_info_f64_t info;
+    endless_fw_real_t f[ENDLESS_MAX_CABLES];
+    endless_fw_fd_info_t info;
     memset(&info, 0, sizeof info);
-    st = endless_fd_icf_f64(&mo->model, &mo->data, fw->img->wrench, &mo->fd_opts, f, &info);
+    st = endless_fw_r_fd_icf(&mo->model, &mo->data, mo->wrench, &mo->fd_opts, f, &info);
     if (st != ENDLESS_OK) {
         if (st == ENDLESS_E_NONFINITE) {
             fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_FORCES, -1);
@@ -641,7 +651,7 @@ int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
             fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_FORCE, i);
             return 0;
         }
-        mo->force[i] = f[i];
+        mo->force[i] = (double)f[i];
     }
     mo->force_valid = 1;
     memcpy(mo->len_prev, mo->len_cmd, sizeof mo->len_prev);

@@ -178,8 +178,10 @@ static void telemetry(const endless_fw_t *fw, endless_fw_telemetry_t *t)
         t->torque_actual_permille[i] = d->torque_actual_permille;
         t->statusword[i] = d->statusword;
         t->drive_state[i] = (int8_t)d->cia;
-        fmin = fmin < mo->model.f_min[i] ? fmin : mo->model.f_min[i];
-        fmax = fmax > mo->model.f_max[i] ? fmax : mo->model.f_max[i];
+        const double lo = fw->img->model.f_min[i];
+        const double hi = fw->img->model.f_max[i];
+        fmin = fmin < lo ? fmin : lo;
+        fmax = fmax > hi ? fmax : hi;
     }
     t->f_min_n = (float)(fw->m ? fmin : 0.0);
     t->f_max_n = (float)fmax;

@@ -138,9 +138,9 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
     pose.r[2] = pose0[2];
     st = endless_rot_from_rpy_f64(pose0[3], pose0[4], pose0[5], pose.R);
     if (st == ENDLESS_OK)
-        st = endless_data_init_f64(&g_fw.motion.model, &g_data, NULL);
+        st = endless_data_init_f64(&g_img.model, &g_data, NULL);
     if (st == ENDLESS_OK)
-        st = endless_ik_f64(&g_fw.motion.model, &pose, &g_data);
+        st = endless_ik_f64(&g_img.model, &pose, &g_data);
     int32_t cnt[ENDLESS_MAX_CABLES] = {0};
     for (uint8_t i = 0; st == ENDLESS_OK && i < g_fw.m; ++i)
         st = endless_fw_winch_counts(&g_fw.drives.drive[i].winch, g_data.length[i], &cnt[i]);

@@ -16,6 +16,7 @@
 
 #include "endless/config.h"
 #include "endless/forces.h"
+#include "endless/fw/real.h"
 #include "endless/fw/traj.h"
 #include "endless/kinematics.h"
 #include "endless/model.h"
@@ -45,11 +46,12 @@ typedef struct {
 } endless_fw_plan_t;
 
 typedef struct {
-    endless_model_f64_t model;
-    endless_data_f64_t data;      /* IK + force distribution of the commanded pose */
-    endless_data_f64_t fk_data;   /* forward kinematics */
-    endless_data_f64_t chk_data;  /* pre-check */
-    endless_fd_opts_f64_t fd_opts;
+    endless_fw_model_t model;     /* the image's model in the step's format (real.h) */
+    endless_fw_data_t data;       /* IK + force distribution of the commanded pose */
+    endless_fw_data_t fk_data;    /* forward kinematics */
+    endless_fw_data_t chk_data;   /* pre-check */
+    endless_fw_fd_opts_t fd_opts;
+    endless_fw_real_t wrench[6];  /* the image's applied wrench */
     double b_max_m;               /* largest |b_i| (tracking error of orientation) */
     double max_speed_mps[ENDLESS_MAX_CABLES]; /* min(control limit, winch limit) */
 
