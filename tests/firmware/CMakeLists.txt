@@ -53,3 +53,20 @@ endless_target_flags(endless-fw-events)
 add_test(NAME docs.event-table
          COMMAND bash -c "set -e; doc=${PROJECT_SOURCE_DIR}/docs/telemetry.md; got=$(sed -n '/<!-- event-table begin -->/,/<!-- event-table end -->/p' \"$doc\" | sed '1d;$d'); want=$($<TARGET_FILE:endless-fw-events> --markdown); if [ \"$got\" != \"$want\" ]; then diff <(echo \"$want\") <(echo \"$got\") | head -20; echo 'docs.event-table: docs/telemetry.md differs from the table of firmware/protocol/src/events.c: replace the lines between the event-table markers with the output of endless-fw-events --markdown'; exit 1; fi; echo 'docs.event-table: docs/telemetry.md holds the table'")
 set_tests_properties(docs.event-table PROPERTIES LABELS "unit;firmware;docs" TIMEOUT 60)
+
+# the f32 build of the core against the f64 build: the harness and the frame-log program built
+# again on endless::fw_core_f32; fw.f32-vs-f64 compares their target counts and forces cycle
+# by cycle over the nominal turn and the fault-reset scenario (bounds: tests/firmware/f32_vs_f64.sh)
+if(TARGET endless_fw_core_f32)
+  add_library(endless_fw_harness_f32 STATIC fwharness.c)
+  target_include_directories(endless_fw_harness_f32 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(endless_fw_harness_f32 PUBLIC endless_fw_core_f32 endless_test_support m)
+  endless_target_flags(endless_fw_harness_f32)
+  add_executable(endless-fw-framelog-f32 framelog.c)
+  target_link_libraries(endless-fw-framelog-f32 PRIVATE endless_fw_harness_f32 m)
+  endless_target_flags(endless-fw-framelog-f32)
+  add_test(NAME fw.f32-vs-f64
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/f32_vs_f64.sh $<TARGET_FILE:endless-fw-framelog>
+                   $<TARGET_FILE:endless-fw-framelog-f32>)
+  set_tests_properties(fw.f32-vs-f64 PROPERTIES LABELS "unit;firmware" TIMEOUT 300)
+endif()

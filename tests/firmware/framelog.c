@@ -7,7 +7,10 @@
  * same source builds against the old and the new core: the frame logs of the two must be
  * identical byte for byte (docs/architecture.md, "How the split was checked").
  *
- *   endless-fw-framelog SCENARIO    nominal | stop | emcy-reset | heartbeat | quit-enabling */
+ *   endless-fw-framelog [--telemetry] SCENARIO    nominal | stop | emcy-reset | heartbeat | quit-enabling
+ *
+ * --telemetry prints instead one line per cycle: "T cycle state target counts... forces..."
+ * (the f32 build of the core is compared with the f64 build this way: fw.f32-vs-f64). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,8 +19,22 @@
 
 enum { ST_ENABLING = 2, ST_READY = 3, ST_RUNNING = 4, ST_FAULT = 7 };
 
+static int g_telemetry;
+
 static void dump(const fwh_t *h)
 {
+    if (g_telemetry) {
+        const endless_fw_telemetry_t *t = &h->out.telemetry;
+        printf("T %lld %d", (long long)t->cycle, (int)t->state);
+        for (int i = 0; i < t->n_cables; i++) {
+            printf(" %ld", (long)t->target_pos_cnt[i]);
+        }
+        for (int i = 0; i < t->n_cables; i++) {
+            printf(" %.9g", (double)t->force_n[i]);
+        }
+        printf("\n");
+        return;
+    }
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         const endless_fw_frame_t *f = &h->out.tx[k];
         printf("F %lld %u %03X %u", (long long)h->out.telemetry.cycle, (unsigned)f->bus, (unsigned)f->frame.id,
@@ -76,8 +93,13 @@ static int quit(fwh_t *h)
 
 int main(int argc, char **argv)
 {
+    if (argc == 3 && strcmp(argv[1], "--telemetry") == 0) {
+        g_telemetry = 1;
+        argv++;
+        argc--;
+    }
     if (argc != 2) {
-        fprintf(stderr, "usage: endless-fw-framelog nominal|stop|emcy-reset|heartbeat|quit-enabling\n");
+        fprintf(stderr, "usage: endless-fw-framelog [--telemetry] nominal|stop|emcy-reset|heartbeat|quit-enabling\n");
         return 2;
     }
     const char *sc = argv[1];
