@@ -54,6 +54,15 @@ if(ENDLESS_ARM_NONE_EABI_GCC AND ENDLESS_QEMU_SYSTEM_ARM AND TARGET endless AND 
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/mcu-run --endless $<TARGET_FILE:endless>
                    --ref $<TARGET_FILE:endless-mcu-ref> --build-dir ${CMAKE_CURRENT_BINARY_DIR}/mcu-run)
   set_tests_properties(mcu.m4f-control-step PROPERTIES LABELS "mcu" TIMEOUT 900)
+  if(TARGET endless-mcu-ref-f32)
+    # the f32 step on the FPU (its own tree DIR/m4f-f32); RUN_SERIAL with the f64 run: both
+    # pack into the same DIR
+    add_test(NAME mcu.m4f-control-step-f32
+             COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/mcu-run --format f32 --endless $<TARGET_FILE:endless>
+                     --ref $<TARGET_FILE:endless-mcu-ref-f32> --build-dir ${CMAKE_CURRENT_BINARY_DIR}/mcu-run)
+    set_tests_properties(mcu.m4f-control-step-f32 PROPERTIES LABELS "mcu" TIMEOUT 900 RUN_SERIAL ON)
+    set_tests_properties(mcu.m4f-control-step PROPERTIES RUN_SERIAL ON)
+  endif()
 endif()
 
 # libFuzzer on the robot image parser (scripts/fuzz: its own clang tree in this build tree),

@@ -33,6 +33,45 @@ static uint32_t semihosting(uint32_t op, const void *arg)
     return r0;
 }
 
+/* SysTick (Armv7-M): a 24-bit down counter on the processor clock. Under QEMU with
+ * -icount shift=0 the processor clock is virtual time, one nanosecond per instruction, so
+ * ticks count instructions (calibrate() measures how many per tick). */
+#define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
+#define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
+#define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
+
+static uint32_t g_tick_last;
+static uint32_t g_tick_total;
+
+/* free-running: called at least once per 2^24 ticks (every step calls it twice) */
+uint32_t endless_mcu_ticks(void)
+{
+    const uint32_t now = SYST_CVR & 0xFFFFFFu;
+    g_tick_total += (g_tick_last - now) & 0xFFFFFFu;
+    g_tick_last = now;
+    return g_tick_total;
+}
+
+static void systick_start(void)
+{
+    SYST_RVR = 0xFFFFFFu;
+    SYST_CVR = 0u;
+    SYST_CSR = 0x5u; /* enable, processor clock, no interrupt */
+    g_tick_last = SYST_CVR & 0xFFFFFFu;
+    g_tick_total = 0u;
+}
+
+#define CALIBRATION_LOOPS 1000000u
+
+/* ticks of a loop of exactly 2 instructions per iteration (subs, bne) */
+static uint32_t calibrate(void)
+{
+    uint32_t n = CALIBRATION_LOOPS;
+    const uint32_t t0 = endless_mcu_ticks();
+    __asm__ volatile("1: subs %0, %0, #1\n\tbne 1b" : "+r"(n) : : "cc");
+    return endless_mcu_ticks() - t0;
+}
+
 static void emit(void *ctx, const char *line)
 {
     (void)ctx;
@@ -51,9 +90,9 @@ static uint32_t stack_used(void)
 
 static void emit_u32(const char *label, uint32_t v)
 {
-    char buf[48];
+    char buf[72];
     size_t n = 0;
-    while (label[n] != '\0' && n < 32) {
+    while (label[n] != '\0' && n < 56) {
         buf[n] = label[n];
         ++n;
     }
@@ -71,9 +110,12 @@ static void emit_u32(const char *label, uint32_t v)
 
 int main(void)
 {
+    systick_start();
+    const uint32_t cal_ticks = calibrate();
     uint32_t lines = 0;
     const endless_status_t st =
         endless_mcu_run(endless_mcu_image, endless_mcu_image_size, emit, NULL, &lines);
+    emit_u32("S calibration instructions 2000000 ticks ", cal_ticks);
     emit_u32("S stack bytes used ", stack_used());
     emit_u32("S heap bytes used ", (uint32_t)((char *)sbrk(0) - _sheap));
     const uint32_t reason = (st == ENDLESS_OK && lines > 0) ? ADP_STOPPED_APPLICATION_EXIT

@@ -17,11 +17,22 @@
 
 #include "run.h"
 
+uint32_t endless_mcu_ticks(void)
+{
+    return 0; /* the host has no board clock: no S line of step ticks */
+}
+
 /* Bounds (docs/mcu.md): both sides run the same C in IEEE 754 double (the M4F in software,
  * its FPU being single precision); they differ only where libm differs (newlib's and
  * glibc's sin, cos, atan2 within an ulp or two), which the ICF and FK iterations carry
  * into the results. */
+#if defined(ENDLESS_FW_F32)
+/* the f32 step: a float force of up to 10 N has an ulp of 1e-6 N; libm's ulp differences in
+ * sinf/cosf pass through the ICF's solves in float (measured: 1.4e-6 N) */
+#define ENDLESS_MCU_FORCE_TOL 1e-4 /* N */
+#else
 #define ENDLESS_MCU_FORCE_TOL 1e-6 /* N */
+#endif
 #define ENDLESS_MCU_POSE_TOL 1e-9  /* m, rad */
 #define MAX_LINES 8192
 

@@ -153,13 +153,23 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
     uint8_t quit_sent = 0, failed = 0;
     endless_fw_state_t last = ENDLESS_FW_STATE_INIT;
     uint32_t cycle = 0;
+    uint32_t n_run = 0, max_ticks = 0;
+    uint64_t sum_ticks = 0;
     for (; cycle < ENDLESS_MCU_MAX_CYCLES; ++cycle) {
         const uint64_t now_us = (uint64_t)cycle * g_fw.period_us;
         endless_fw_input_t in = {now_us, g_rx, n_rx, cmd, 0};
         cmd = 0;
+        const uint32_t t0 = endless_mcu_ticks();
         st = endless_fw_step(&g_fw, &in, &g_out);
+        const uint32_t ticks = endless_mcu_ticks() - t0;
         if (st != ENDLESS_OK)
             return st;
+        if (g_out.telemetry.state == ENDLESS_FW_STATE_RUNNING && last == ENDLESS_FW_STATE_RUNNING) {
+            /* a RUNNING step that began in RUNNING: sample, IK, forces, FK, RPDOs */
+            n_run++;
+            sum_ticks += ticks;
+            max_ticks = ticks > max_ticks ? ticks : max_ticks;
+        }
         emit_events(emit, ctx, &g_out);
         for (uint32_t i = 0; i < g_out.n_events && !quit_sent; ++i) {
             const endless_fw_event_t *ev = &g_out.events[i];
@@ -196,6 +206,15 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
                                        ENDLESS_MCU_RX_CAP, &n_rx);
         if (st != ENDLESS_OK)
             return st;
+    }
+    if (sum_ticks > 0u) {
+        size_t p = line_start("S running steps");
+        put_int(&p, (long)n_run);
+        put_str(&p, " ticks total");
+        put_int(&p, (long)sum_ticks);
+        put_str(&p, " max");
+        put_int(&p, (long)max_ticks);
+        emit(ctx, g_line);
     }
     size_t pos = line_start("D");
     put_int(&pos, (long)cycle);

@@ -35,6 +35,10 @@ extern "C" {
 #define ENDLESS_MCU_MAX_CYCLES 20000u
 #define ENDLESS_MCU_LINE_LEN 512
 
+/* A free-running tick count of the board (the MPS2's SysTick; 0 where there is none, as on
+ * the host). run.c reads it around every RUNNING step and prints the counts in an S line. */
+uint32_t endless_mcu_ticks(void);
+
 /* Receives one NUL-terminated line (without newline). */
 typedef void (*endless_mcu_emit_fn)(void *ctx, const char *line);
 
