@@ -4,22 +4,7 @@
 #include <math.h>
 #include <string.h>
 
-/* ---- layout constants (docs/robot-image.md) ------------------------------------------- */
-
-#define HDR_SIZE 24u          /* magic, version, total size, section count, reserved */
-#define SEC_ENTRY_SIZE 16u    /* id, offset, size, reserved */
-#define MAX_SECTIONS 16u
-#define N_SECTION_IDS 7u
-#define ROBOT_SIZE 176u
-#define CABLE_SIZE 112u
-#define BUS_SIZE 24u
-#define CONTROL_SIZE 40u
-#define ORIENT_SIZE 64u
-#define MAP_HDR_SIZE 48u
-#define CRC_SIZE 4u
-#define MAX_CELLS 2000000000.0
-
-enum { SEC_ROBOT = 1, SEC_CABLES, SEC_BUSES, SEC_CONTROL, SEC_ORIENT, SEC_WS_MAP, SEC_IF_MAP };
+/* The layout (ids, sizes, offsets): endless/image_layout.h, the one copy. */
 
 typedef struct {
     uint32_t offset;
@@ -228,35 +213,37 @@ const char *endless_image_error_str(endless_image_error_t reason)
 
 static const char *section_name(uint32_t id)
 {
-    static const char *const names[N_SECTION_IDS + 1u] = {
+    static const char *const names[ENDLESS_IMAGE_N_SECTIONS + 1u] = {
         "section", "section.robot", "section.cables", "section.buses", "section.control",
         "section.orientation", "section.map.ws", "section.map.if"};
-    return id <= N_SECTION_IDS ? names[id] : names[0];
+    return id <= ENDLESS_IMAGE_N_SECTIONS ? names[id] : names[0];
 }
 
-static endless_status_t read_sections(ctx_t *c, uint32_t total, section_t sec[N_SECTION_IDS + 1u])
+static endless_status_t read_sections(ctx_t *c, uint32_t total, section_t sec[ENDLESS_IMAGE_N_SECTIONS + 1u])
 {
     const uint8_t *b = c->buf;
-    const uint32_t count = rd_u32(b + 16);
-    if (count < N_SECTION_IDS || count > MAX_SECTIONS) {
-        return fail_at(c, ENDLESS_IMAGE_E_SECTION, "header.section_count", -1, 16);
+    const uint32_t count = rd_u32(b + ENDLESS_IMAGE_HDR_SECTION_COUNT);
+    if (count < ENDLESS_IMAGE_N_SECTIONS || count > ENDLESS_IMAGE_MAX_SECTIONS) {
+        return fail_at(c, ENDLESS_IMAGE_E_SECTION, "header.section_count", -1,
+                       ENDLESS_IMAGE_HDR_SECTION_COUNT);
     }
-    if (rd_u32(b + 20) != 0u) {
-        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "header.reserved", -1, 20);
+    if (rd_u32(b + ENDLESS_IMAGE_HDR_RESERVED) != 0u) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "header.reserved", -1, ENDLESS_IMAGE_HDR_RESERVED);
     }
-    const uint32_t table_end = HDR_SIZE + count * SEC_ENTRY_SIZE;
-    const uint32_t data_end = total - CRC_SIZE;
+    const uint32_t table_end = ENDLESS_IMAGE_HDR_SIZE + count * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
+    const uint32_t data_end = total - ENDLESS_IMAGE_CRC_SIZE;
     if (table_end > data_end) {
-        return fail_at(c, ENDLESS_IMAGE_E_SECTION, "header.section_count", -1, 16);
+        return fail_at(c, ENDLESS_IMAGE_E_SECTION, "header.section_count", -1,
+                       ENDLESS_IMAGE_HDR_SECTION_COUNT);
     }
-    memset(sec, 0, sizeof(section_t) * (N_SECTION_IDS + 1u));
-    uint8_t seen[N_SECTION_IDS + 1u] = {0};
+    memset(sec, 0, sizeof(section_t) * (ENDLESS_IMAGE_N_SECTIONS + 1u));
+    uint8_t seen[ENDLESS_IMAGE_N_SECTIONS + 1u] = {0};
     for (uint32_t k = 0; k < count; k++) {
-        const uint32_t at = HDR_SIZE + k * SEC_ENTRY_SIZE;
-        const uint32_t id = rd_u32(b + at);
-        const uint32_t off = rd_u32(b + at + 4);
-        const uint32_t size = rd_u32(b + at + 8);
-        if (id < 1u || id > N_SECTION_IDS) {
+        const uint32_t at = ENDLESS_IMAGE_HDR_SIZE + k * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
+        const uint32_t id = rd_u32(b + at + ENDLESS_IMAGE_SEC_ID);
+        const uint32_t off = rd_u32(b + at + ENDLESS_IMAGE_SEC_OFFSET);
+        const uint32_t size = rd_u32(b + at + ENDLESS_IMAGE_SEC_SIZE);
+        if (id < 1u || id > ENDLESS_IMAGE_N_SECTIONS) {
             return fail_idx(c, ENDLESS_IMAGE_E_SECTION, "sections", (int)k, ".id", -1, at);
         }
         if (seen[id] != 0u) {
@@ -264,36 +251,37 @@ static endless_status_t read_sections(ctx_t *c, uint32_t total, section_t sec[N_
                             at);
         }
         seen[id] = 1u;
-        if (rd_u32(b + at + 12) != 0u) {
-            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "sections", (int)k, ".reserved", -1, at + 12);
+        if (rd_u32(b + at + ENDLESS_IMAGE_SEC_RESERVED) != 0u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "sections", (int)k, ".reserved", -1,
+                            at + ENDLESS_IMAGE_SEC_RESERVED);
         }
         if (off % 8u != 0u || off < table_end || off > data_end || size > data_end - off) {
-            return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, at + 4);
+            return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, at + ENDLESS_IMAGE_SEC_OFFSET);
         }
         sec[id].offset = off;
         sec[id].size = size;
     }
-    for (uint32_t id = 1; id <= N_SECTION_IDS; id++) {
+    for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
         if (seen[id] == 0u) {
-            return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, 16);
+            return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, ENDLESS_IMAGE_HDR_SECTION_COUNT);
         }
-        for (uint32_t o = id + 1u; o <= N_SECTION_IDS; o++) {
+        for (uint32_t o = id + 1u; o <= ENDLESS_IMAGE_N_SECTIONS; o++) {
             const section_t a = sec[id], z = sec[o];
             if (a.offset < z.offset + z.size && z.offset < a.offset + a.size) {
                 return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(o), -1, 0);
             }
         }
     }
-    static const uint32_t fixed[N_SECTION_IDS + 1u] = {0, ROBOT_SIZE, 0, 0, CONTROL_SIZE,
-                                                       ORIENT_SIZE, 0, 0};
-    for (uint32_t id = 1; id <= N_SECTION_IDS; id++) {
+    static const uint32_t fixed[ENDLESS_IMAGE_N_SECTIONS + 1u] = {0, ENDLESS_IMAGE_ROBOT_SIZE, 0, 0, ENDLESS_IMAGE_CONTROL_SIZE,
+                                                       ENDLESS_IMAGE_ORIENT_SIZE, 0, 0};
+    for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
         if (fixed[id] != 0u && sec[id].size != fixed[id]) {
             return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, sec[id].offset);
         }
     }
-    if (sec[SEC_WS_MAP].size < MAP_HDR_SIZE || sec[SEC_IF_MAP].size < MAP_HDR_SIZE) {
+    if (sec[ENDLESS_IMAGE_SEC_WS_MAP].size < ENDLESS_IMAGE_MAP_HDR_SIZE || sec[ENDLESS_IMAGE_SEC_IF_MAP].size < ENDLESS_IMAGE_MAP_HDR_SIZE) {
         return fail_at(c, ENDLESS_IMAGE_E_SECTION,
-                       section_name(sec[SEC_WS_MAP].size < MAP_HDR_SIZE ? SEC_WS_MAP : SEC_IF_MAP),
+                       section_name(sec[ENDLESS_IMAGE_SEC_WS_MAP].size < ENDLESS_IMAGE_MAP_HDR_SIZE ? ENDLESS_IMAGE_SEC_WS_MAP : ENDLESS_IMAGE_SEC_IF_MAP),
                        -1, 0);
     }
     return ENDLESS_OK;
@@ -305,43 +293,50 @@ static endless_status_t read_robot(ctx_t *c, section_t s)
 {
     const uint8_t *p = c->buf + s.offset;
     endless_image_t *o = c->out;
-    if (!good_name(p, 32, 0)) {
+    if (!good_name(p + ENDLESS_IMAGE_ROBOT_NAME, ENDLESS_IMAGE_NAME_LEN, 0)) {
         return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.name", -1, s.offset);
     }
-    memcpy(o->robot_name, p, 32);
-    const uint8_t m = p[32];
+    memcpy(o->robot_name, p + ENDLESS_IMAGE_ROBOT_NAME, ENDLESS_IMAGE_NAME_LEN);
+    const uint8_t m = p[ENDLESS_IMAGE_ROBOT_CABLE_COUNT];
     if (m < ENDLESS_MIN_CABLES || m > ENDLESS_MAX_CABLES) {
-        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.cable_count", -1, s.offset + 32);
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.cable_count", -1,
+                       s.offset + ENDLESS_IMAGE_ROBOT_CABLE_COUNT);
     }
-    const uint8_t nb = p[33];
+    const uint8_t nb = p[ENDLESS_IMAGE_ROBOT_BUS_COUNT];
     if (nb < 1u || nb > ENDLESS_IMAGE_MAX_BUSES) {
-        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.bus_count", -1, s.offset + 33);
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.bus_count", -1,
+                       s.offset + ENDLESS_IMAGE_ROBOT_BUS_COUNT);
     }
-    if (!zero_bytes(p + 34, 6)) {
-        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.reserved", -1, s.offset + 34);
+    if (!zero_bytes(p + ENDLESS_IMAGE_ROBOT_RESERVED, ENDLESS_IMAGE_ROBOT_MASS - ENDLESS_IMAGE_ROBOT_RESERVED)) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.reserved", -1,
+                       s.offset + ENDLESS_IMAGE_ROBOT_RESERVED);
     }
     o->model.m = m;
     o->n_buses = nb;
     const double L = ENDLESS_MODEL_MAX_COORD_M;
-    uint32_t at = s.offset + 40;
+    uint32_t at = s.offset + ENDLESS_IMAGE_ROBOT_MASS;
     endless_status_t st = get_f64(c, at, 0.0, 1e6, "robot.platform_mass_kg", -1,
                                   &o->platform_mass_kg);
-    at += 8;
+    at = s.offset + ENDLESS_IMAGE_ROBOT_COM;
     for (int k = 0; k < 3 && st == ENDLESS_OK; k++, at += 8) {
         st = get_f64_idx(c, at, -L, L, "robot.platform_com_m", k, "", -1, &o->platform_com_m[k]);
     }
+    at = s.offset + ENDLESS_IMAGE_ROBOT_WRENCH;
     for (int k = 0; k < 6 && st == ENDLESS_OK; k++, at += 8) {
         st = get_f64_idx(c, at, -1e9, 1e9, "robot.wrench", k, "", -1, &o->wrench[k]);
     }
+    at = s.offset + ENDLESS_IMAGE_ROBOT_FRAME_MIN;
     for (int k = 0; k < 3 && st == ENDLESS_OK; k++, at += 8) {
         st = get_f64_idx(c, at, -L, L, "robot.frame_min_m", k, "", -1, &o->frame_min_m[k]);
     }
+    at = s.offset + ENDLESS_IMAGE_ROBOT_FRAME_MAX;
     for (int k = 0; k < 3 && st == ENDLESS_OK; k++, at += 8) {
         st = get_f64_idx(c, at, -L, L, "robot.frame_max_m", k, "", -1, &o->frame_max_m[k]);
         if (st == ENDLESS_OK && !(o->frame_max_m[k] > o->frame_min_m[k])) {
             return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "robot.frame_max_m", k, " (<= min)", -1, at);
         }
     }
+    at = s.offset + ENDLESS_IMAGE_ROBOT_CABLE_DIAMETER;
     if (st == ENDLESS_OK) {
         st = get_f64(c, at, 0.0, 1.0, "robot.cable_diameter_m", -1, &o->cable_diameter_m);
     }
@@ -352,30 +347,32 @@ static endless_status_t read_cables(ctx_t *c, section_t s)
 {
     endless_image_t *o = c->out;
     const int m = o->model.m;
-    if (s.size != (uint32_t)m * CABLE_SIZE) {
+    if (s.size != (uint32_t)m * ENDLESS_IMAGE_CABLE_SIZE) {
         return fail_at(c, ENDLESS_IMAGE_E_SECTION, "section.cables", -1, s.offset);
     }
     const double inf = HUGE_VAL;
     endless_status_t st = ENDLESS_OK;
     for (int i = 0; i < m; i++) {
-        uint32_t at = s.offset + (uint32_t)i * CABLE_SIZE;
+        const uint32_t entry = s.offset + (uint32_t)i * ENDLESS_IMAGE_CABLE_SIZE;
+        uint32_t at = entry + ENDLESS_IMAGE_CABLE_BASE;
         /* the model's own ranges are endless_model_validate_f64's: only finiteness here, so
          * that a bad anchor or force limit is reported as a model fault */
         for (int k = 0; k < 3 && st == ENDLESS_OK; k++, at += 8) {
             st = get_f64_idx(c, at, -inf, inf, "cables", i, ".base", i, &o->model.base[i][k]);
         }
+        at = entry + ENDLESS_IMAGE_CABLE_PLATFORM;
         for (int k = 0; k < 3 && st == ENDLESS_OK; k++, at += 8) {
             st = get_f64_idx(c, at, -inf, inf, "cables", i, ".platform", i,
                              &o->model.platform[i][k]);
         }
+        at = entry + ENDLESS_IMAGE_CABLE_F_MIN;
         if (st == ENDLESS_OK) {
             st = get_f64_idx(c, at, -inf, inf, "cables", i, ".f_min", i, &o->model.f_min[i]);
         }
-        at += 8;
+        at = entry + ENDLESS_IMAGE_CABLE_F_MAX;
         if (st == ENDLESS_OK) {
             st = get_f64_idx(c, at, -inf, inf, "cables", i, ".f_max", i, &o->model.f_max[i]);
         }
-        at += 8;
         endless_image_winch_t *w = &o->winch[i];
         static const char *const wname[5] = {".winch.drum_radius_m", ".winch.gear_ratio",
                                              ".winch.rated_torque_nm", ".winch.max_speed_mps",
@@ -383,7 +380,11 @@ static endless_status_t read_cables(ctx_t *c, section_t s)
         static const double whi[5] = {10.0, 1e6, 1e6, 100.0, 1e4};
         double *wv[5] = {&w->drum_radius_m, &w->gear_ratio, &w->rated_torque_nm,
                          &w->max_speed_mps, &w->max_accel_mps2};
-        for (int k = 0; k < 5 && st == ENDLESS_OK; k++, at += 8) {
+        static const uint32_t woff[5] = {ENDLESS_IMAGE_CABLE_DRUM_RADIUS, ENDLESS_IMAGE_CABLE_GEAR_RATIO,
+                                         ENDLESS_IMAGE_CABLE_RATED_TORQUE, ENDLESS_IMAGE_CABLE_MAX_SPEED,
+                                         ENDLESS_IMAGE_CABLE_MAX_ACCEL};
+        for (int k = 0; k < 5 && st == ENDLESS_OK; k++) {
+            at = entry + woff[k];
             st = get_f64_idx(c, at, 0.0, whi[k], "cables", i, wname[k], i, wv[k]);
             if (st == ENDLESS_OK && !(*wv[k] > 0.0)) {
                 return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, wname[k], i, at);
@@ -392,29 +393,32 @@ static endless_status_t read_cables(ctx_t *c, section_t s)
         if (st != ENDLESS_OK) {
             return st;
         }
+        at = entry + ENDLESS_IMAGE_CABLE_ENCODER;
         const uint32_t enc = rd_u32(c->buf + at);
         if (enc < 1u || enc > 0x7FFFFFFFu) {
             return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.encoder_counts_per_rev",
                             i, at);
         }
         w->encoder_counts_per_rev = (int32_t)enc;
-        at += 4;
-        w->bus = c->buf[at];
-        w->node = c->buf[at + 1];
+        w->bus = c->buf[entry + ENDLESS_IMAGE_CABLE_BUS];
+        w->node = c->buf[entry + ENDLESS_IMAGE_CABLE_NODE];
         if (w->bus >= o->n_buses) {
-            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.bus", i, at);
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.bus", i,
+                            entry + ENDLESS_IMAGE_CABLE_BUS);
         }
         if (w->node < 1u || w->node > 127u) {
-            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.node", i, at + 1);
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.node", i,
+                            entry + ENDLESS_IMAGE_CABLE_NODE);
         }
         for (int j = 0; j < i; j++) {
             if (o->winch[j].bus == w->bus && o->winch[j].node == w->node) {
                 return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.node (duplicate)",
-                                i, at + 1);
+                                i, entry + ENDLESS_IMAGE_CABLE_NODE);
             }
         }
-        if (rd_u16(c->buf + at + 2) != 0u) {
-            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".reserved", i, at + 2);
+        if (rd_u16(c->buf + entry + ENDLESS_IMAGE_CABLE_RESERVED) != 0u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".reserved", i,
+                            entry + ENDLESS_IMAGE_CABLE_RESERVED);
         }
     }
     return st;
@@ -423,32 +427,34 @@ static endless_status_t read_cables(ctx_t *c, section_t s)
 static endless_status_t read_buses(ctx_t *c, section_t s)
 {
     endless_image_t *o = c->out;
-    if (s.size != (uint32_t)o->n_buses * BUS_SIZE) {
+    if (s.size != (uint32_t)o->n_buses * ENDLESS_IMAGE_BUS_SIZE) {
         return fail_at(c, ENDLESS_IMAGE_E_SECTION, "section.buses", -1, s.offset);
     }
     for (int k = 0; k < o->n_buses; k++) {
-        const uint32_t at = s.offset + (uint32_t)k * BUS_SIZE;
+        const uint32_t at = s.offset + (uint32_t)k * ENDLESS_IMAGE_BUS_SIZE;
         const uint8_t *p = c->buf + at;
-        if (!good_name(p, ENDLESS_IMAGE_BUS_NAME_LEN, 1)) {
+        if (!good_name(p + ENDLESS_IMAGE_BUS_NAME, ENDLESS_IMAGE_BUS_NAME_LEN, 1)) {
             return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".name", -1, at);
         }
         for (int j = 0; j < k; j++) {
-            if (memcmp(o->buses[j].name, p, ENDLESS_IMAGE_BUS_NAME_LEN) == 0) {
+            if (memcmp(o->buses[j].name, p + ENDLESS_IMAGE_BUS_NAME, ENDLESS_IMAGE_BUS_NAME_LEN) == 0) {
                 return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".name (duplicate)", -1, at);
             }
         }
-        memcpy(o->buses[k].name, p, ENDLESS_IMAGE_BUS_NAME_LEN);
-        const uint32_t rate = rd_u32(p + 16);
+        memcpy(o->buses[k].name, p + ENDLESS_IMAGE_BUS_NAME, ENDLESS_IMAGE_BUS_NAME_LEN);
+        const uint32_t rate = rd_u32(p + ENDLESS_IMAGE_BUS_BITRATE);
         if (rate < 1u || rate > 0x7FFFFFFFu) {
-            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".bitrate", -1, at + 16);
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".bitrate", -1,
+                            at + ENDLESS_IMAGE_BUS_BITRATE);
         }
         o->buses[k].bitrate = rate;
-        if (p[20] > 1u) {
-            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".fd", -1, at + 20);
+        if (p[ENDLESS_IMAGE_BUS_FD] > 1u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".fd", -1, at + ENDLESS_IMAGE_BUS_FD);
         }
-        o->buses[k].fd = p[20];
-        if (!zero_bytes(p + 21, 3)) {
-            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".reserved", -1, at + 21);
+        o->buses[k].fd = p[ENDLESS_IMAGE_BUS_FD];
+        if (!zero_bytes(p + ENDLESS_IMAGE_BUS_RESERVED, ENDLESS_IMAGE_BUS_SIZE - ENDLESS_IMAGE_BUS_RESERVED)) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".reserved", -1,
+                            at + ENDLESS_IMAGE_BUS_RESERVED);
         }
     }
     return ENDLESS_OK;
@@ -461,10 +467,14 @@ static endless_status_t read_control(ctx_t *c, section_t s)
                                         "control.tracking_tolerance_m",
                                         "control.heartbeat_timeout_ms", "control.bus_load_limit"};
     static const double hi[5] = {100000.0, 100.0, 10.0, 1e6, 1.0};
+    static const uint32_t off[5] = {ENDLESS_IMAGE_CONTROL_RATE, ENDLESS_IMAGE_CONTROL_MAX_CABLE_SPEED,
+                                    ENDLESS_IMAGE_CONTROL_TRACKING_TOL,
+                                    ENDLESS_IMAGE_CONTROL_HEARTBEAT_TIMEOUT,
+                                    ENDLESS_IMAGE_CONTROL_BUS_LOAD_LIMIT};
     double *v[5] = {&k->rate_hz, &k->max_cable_speed_mps, &k->tracking_tolerance_m,
                     &k->heartbeat_timeout_ms, &k->bus_load_limit};
     for (uint32_t j = 0; j < 5u; j++) {
-        const uint32_t at = s.offset + 8u * j;
+        const uint32_t at = s.offset + off[j];
         endless_status_t st = get_f64(c, at, 0.0, hi[j], name[j], -1, v[j]);
         if (st != ENDLESS_OK) {
             return st;
@@ -486,8 +496,10 @@ static endless_status_t read_orientation(ctx_t *c, section_t s)
     const uint8_t *p = c->buf + s.offset;
     double count = 1.0;
     for (int a = 0; a < 3; a++) {
-        const uint32_t at_min = s.offset + 8u * (uint32_t)a, at_max = at_min + 24u;
-        const uint32_t at_n = s.offset + 48u + 2u * (uint32_t)a, at_ft = s.offset + 54u + (uint32_t)a;
+        const uint32_t at_min = s.offset + ENDLESS_IMAGE_ORIENT_MIN + 8u * (uint32_t)a;
+        const uint32_t at_max = s.offset + ENDLESS_IMAGE_ORIENT_MAX + 8u * (uint32_t)a;
+        const uint32_t at_n = s.offset + ENDLESS_IMAGE_ORIENT_N + 2u * (uint32_t)a;
+        const uint32_t at_ft = s.offset + ENDLESS_IMAGE_ORIENT_FULL_TURN + (uint32_t)a;
         endless_status_t st = get_f64_idx(c, at_min, -4.0 * IMG_PI, 4.0 * IMG_PI,
                                           "orientation.min_rad", a, "", -1, &r->min_rad[a]);
         if (st == ENDLESS_OK) {
@@ -497,8 +509,8 @@ static endless_status_t read_orientation(ctx_t *c, section_t s)
         if (st != ENDLESS_OK) {
             return st;
         }
-        r->n[a] = rd_u16(p + 48 + 2 * a);
-        r->full_turn[a] = p[54 + a];
+        r->n[a] = rd_u16(c->buf + at_n);
+        r->full_turn[a] = c->buf[at_ft];
         if (r->n[a] < 1u) {
             return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "orientation.n", a, "", -1, at_n);
         }
@@ -516,10 +528,11 @@ static endless_status_t read_orientation(ctx_t *c, section_t s)
     }
     if (count > 1e7) {
         return fail_at(c, ENDLESS_IMAGE_E_FIELD, "orientation.n (product > 1e7)", -1,
-                       s.offset + 48u);
+                       s.offset + ENDLESS_IMAGE_ORIENT_N);
     }
-    if (!zero_bytes(p + 57, 7)) {
-        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "orientation.reserved", -1, s.offset + 57u);
+    if (!zero_bytes(p + ENDLESS_IMAGE_ORIENT_RESERVED, ENDLESS_IMAGE_ORIENT_SIZE - ENDLESS_IMAGE_ORIENT_RESERVED)) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "orientation.reserved", -1,
+                       s.offset + ENDLESS_IMAGE_ORIENT_RESERVED);
     }
     return ENDLESS_OK;
 }
@@ -546,57 +559,59 @@ static endless_status_t read_map(ctx_t *c, section_t s, const char *pfx, endless
     const endless_image_t *o = c->out;
     char name[48];
 #define MAPNAME(suffix) map_field(name, sizeof name, pfx, suffix)
-    endless_status_t st = get_f64(c, s.offset + 24u, 1e-4, 100.0, MAPNAME(".cell_m"), -1, &m->cell_m);
+    endless_status_t st = get_f64(c, s.offset + ENDLESS_IMAGE_MAP_CELL, 1e-4, 100.0, MAPNAME(".cell_m"), -1, &m->cell_m);
     if (st != ENDLESS_OK) {
         return st;
     }
     for (int a = 0; a < 3; a++) {
-        st = get_f64(c, s.offset + 8u * (uint32_t)a, -ENDLESS_MODEL_MAX_COORD_M - 100.0,
+        st = get_f64(c, s.offset + ENDLESS_IMAGE_MAP_ORIGIN + 8u * (uint32_t)a, -ENDLESS_MODEL_MAX_COORD_M - 100.0,
                      ENDLESS_MODEL_MAX_COORD_M + 100.0, MAPNAME(".origin_m"), -1, &m->origin_m[a]);
         if (st != ENDLESS_OK) {
             return st;
         }
     }
-    m->nx = rd_u16(p + 32);
-    m->ny = rd_u16(p + 34);
-    m->nz = rd_u16(p + 36);
-    if (rd_u16(p + 38) != 0u || rd_u32(p + 44) != 0u) {
-        return fail_at(c, ENDLESS_IMAGE_E_FIELD, MAPNAME(".reserved"), -1, s.offset + 38u);
+    m->nx = rd_u16(p + ENDLESS_IMAGE_MAP_NX);
+    m->ny = rd_u16(p + ENDLESS_IMAGE_MAP_NY);
+    m->nz = rd_u16(p + ENDLESS_IMAGE_MAP_NZ);
+    if (rd_u16(p + ENDLESS_IMAGE_MAP_RESERVED_16) != 0u || rd_u32(p + ENDLESS_IMAGE_MAP_RESERVED_32) != 0u) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, MAPNAME(".reserved"), -1,
+                       s.offset + ENDLESS_IMAGE_MAP_RESERVED_16);
     }
     /* the grid of the host tools: floor(len / cell) cells per axis, centre of cell 0 at
      * min + cell / 2 (host/lib/src/workspace.cpp) */
     const uint16_t dims[3] = {m->nx, m->ny, m->nz};
     static const char *const dname[3] = {".nx", ".ny", ".nz"};
+    static const uint32_t doff[3] = {ENDLESS_IMAGE_MAP_NX, ENDLESS_IMAGE_MAP_NY, ENDLESS_IMAGE_MAP_NZ};
     for (int a = 0; a < 3; a++) {
         const double len = o->frame_max_m[a] - o->frame_min_m[a];
         const double want = floor(len / m->cell_m + 1e-9);
         if (dims[a] < 1u || (double)dims[a] != want) {
             return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(dname[a]), -1,
-                           s.offset + 32u + 2u * (uint32_t)a);
+                           s.offset + doff[a]);
         }
         const double centre = o->frame_min_m[a] + 0.5 * m->cell_m;
         if (!(fabs(m->origin_m[a] - centre) <= 1e-9 * (1.0 + fabs(centre)))) {
             return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".origin_m"), -1,
-                           s.offset + 8u * (uint32_t)a);
+                           s.offset + ENDLESS_IMAGE_MAP_ORIGIN + 8u * (uint32_t)a);
         }
     }
     const double cells = (double)m->nx * (double)m->ny * (double)m->nz;
-    if (cells > MAX_CELLS) {
-        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".cells"), -1, s.offset + 32u);
+    if (cells > ENDLESS_IMAGE_MAX_CELLS) {
+        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".cells"), -1, s.offset + ENDLESS_IMAGE_MAP_NX);
     }
     const uint32_t ncell = (uint32_t)m->nx * (uint32_t)m->ny * (uint32_t)m->nz;
-    const uint32_t nbytes = rd_u32(p + 40);
+    const uint32_t nbytes = rd_u32(p + ENDLESS_IMAGE_MAP_BYTES);
     if (nbytes != (ncell + 7u) / 8u) {
-        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".bytes"), -1, s.offset + 40u);
+        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".bytes"), -1, s.offset + ENDLESS_IMAGE_MAP_BYTES);
     }
-    if (s.size != MAP_HDR_SIZE + nbytes) {
+    if (s.size != ENDLESS_IMAGE_MAP_BITS + nbytes) {
         return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".bytes (section size)"), -1,
-                       s.offset + 40u);
+                       s.offset + ENDLESS_IMAGE_MAP_BYTES);
     }
-    m->bits = p + MAP_HDR_SIZE;
+    m->bits = p + ENDLESS_IMAGE_MAP_BITS;
     if (ncell % 8u != 0u && (m->bits[nbytes - 1u] >> (ncell % 8u)) != 0u) {
         return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".bits (padding)"), -1,
-                       s.offset + MAP_HDR_SIZE + nbytes - 1u);
+                       s.offset + ENDLESS_IMAGE_MAP_BITS + nbytes - 1u);
     }
 #undef MAPNAME
     return ENDLESS_OK;
@@ -624,43 +639,45 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
     }
     ctx_t c = {buf, fault, out};
     memset(out, 0, sizeof *out);
-    if (len < HDR_SIZE) {
+    if (len < ENDLESS_IMAGE_HDR_SIZE) {
         return fail_at(&c, ENDLESS_IMAGE_E_TRUNCATED, "header", -1, (uint32_t)len);
     }
-    if (memcmp(buf, ENDLESS_IMAGE_MAGIC, 8) != 0) {
-        return fail_at(&c, ENDLESS_IMAGE_E_MAGIC, "header.magic", -1, 0);
+    if (memcmp(buf + ENDLESS_IMAGE_HDR_MAGIC, ENDLESS_IMAGE_MAGIC, ENDLESS_IMAGE_MAGIC_LEN) != 0) {
+        return fail_at(&c, ENDLESS_IMAGE_E_MAGIC, "header.magic", -1, ENDLESS_IMAGE_HDR_MAGIC);
     }
-    const uint32_t version = rd_u32(buf + 8);
+    const uint32_t version = rd_u32(buf + ENDLESS_IMAGE_HDR_VERSION);
     if (version == 0u || version > ENDLESS_IMAGE_VERSION) {
-        return fail_at(&c, ENDLESS_IMAGE_E_VERSION, "header.version", -1, 8);
+        return fail_at(&c, ENDLESS_IMAGE_E_VERSION, "header.version", -1, ENDLESS_IMAGE_HDR_VERSION);
     }
-    const uint32_t total = rd_u32(buf + 12);
+    const uint32_t total = rd_u32(buf + ENDLESS_IMAGE_HDR_TOTAL_SIZE);
     if ((size_t)total > len) {
-        return fail_at(&c, ENDLESS_IMAGE_E_TRUNCATED, "header.total_size", -1, 12);
+        return fail_at(&c, ENDLESS_IMAGE_E_TRUNCATED, "header.total_size", -1,
+                       ENDLESS_IMAGE_HDR_TOTAL_SIZE);
     }
-    if ((size_t)total != len || total < HDR_SIZE + CRC_SIZE) {
-        return fail_at(&c, ENDLESS_IMAGE_E_SIZE, "header.total_size", -1, 12);
+    if ((size_t)total != len || total < ENDLESS_IMAGE_HDR_SIZE + ENDLESS_IMAGE_CRC_SIZE) {
+        return fail_at(&c, ENDLESS_IMAGE_E_SIZE, "header.total_size", -1,
+                       ENDLESS_IMAGE_HDR_TOTAL_SIZE);
     }
-    const uint32_t crc = rd_u32(buf + total - CRC_SIZE);
-    if (endless_image_crc32(buf, total - CRC_SIZE) != crc) {
-        return fail_at(&c, ENDLESS_IMAGE_E_CRC, "crc32", -1, total - CRC_SIZE);
+    const uint32_t crc = rd_u32(buf + total - ENDLESS_IMAGE_CRC_SIZE);
+    if (endless_image_crc32(buf, total - ENDLESS_IMAGE_CRC_SIZE) != crc) {
+        return fail_at(&c, ENDLESS_IMAGE_E_CRC, "crc32", -1, total - ENDLESS_IMAGE_CRC_SIZE);
     }
-    section_t sec[N_SECTION_IDS + 1u];
+    section_t sec[ENDLESS_IMAGE_N_SECTIONS + 1u];
     endless_status_t st = read_sections(&c, total, sec);
     if (st == ENDLESS_OK) {
-        st = read_robot(&c, sec[SEC_ROBOT]);
+        st = read_robot(&c, sec[ENDLESS_IMAGE_SEC_ROBOT]);
     }
     if (st == ENDLESS_OK) {
-        st = read_buses(&c, sec[SEC_BUSES]);
+        st = read_buses(&c, sec[ENDLESS_IMAGE_SEC_BUSES]);
     }
     if (st == ENDLESS_OK) {
-        st = read_cables(&c, sec[SEC_CABLES]);
+        st = read_cables(&c, sec[ENDLESS_IMAGE_SEC_CABLES]);
     }
     if (st == ENDLESS_OK) {
-        st = read_control(&c, sec[SEC_CONTROL]);
+        st = read_control(&c, sec[ENDLESS_IMAGE_SEC_CONTROL]);
     }
     if (st == ENDLESS_OK) {
-        st = read_orientation(&c, sec[SEC_ORIENT]);
+        st = read_orientation(&c, sec[ENDLESS_IMAGE_SEC_ORIENT]);
     }
     if (st == ENDLESS_OK) {
         endless_model_fault_t mf;
@@ -679,9 +696,9 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
             } else {
                 copy_name(name, sizeof name, what);
             }
-            const uint32_t at = mf.cable >= 0 ? sec[SEC_CABLES].offset +
-                                                    (uint32_t)mf.cable * CABLE_SIZE
-                                              : sec[SEC_ROBOT].offset + 32u;
+            const uint32_t at = mf.cable >= 0 ? sec[ENDLESS_IMAGE_SEC_CABLES].offset +
+                                                    (uint32_t)mf.cable * ENDLESS_IMAGE_CABLE_SIZE
+                                              : sec[ENDLESS_IMAGE_SEC_ROBOT].offset + ENDLESS_IMAGE_ROBOT_CABLE_COUNT;
             (void)fail_at(&c, ENDLESS_IMAGE_E_MODEL, name, mf.cable, at);
             if (fault != NULL) {
                 fault->status = ms;
@@ -690,15 +707,271 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
         }
     }
     if (st == ENDLESS_OK) {
-        st = read_map(&c, sec[SEC_WS_MAP], "map.ws", &out->workspace);
+        st = read_map(&c, sec[ENDLESS_IMAGE_SEC_WS_MAP], "map.ws", &out->workspace);
     }
     if (st == ENDLESS_OK) {
-        st = read_map(&c, sec[SEC_IF_MAP], "map.if", &out->interference);
+        st = read_map(&c, sec[ENDLESS_IMAGE_SEC_IF_MAP], "map.if", &out->interference);
     }
     if (st == ENDLESS_OK) {
         out->version = version;
     }
     return st;
+}
+
+/* ---- writer ---------------------------------------------------------------------------- */
+
+static void wr_u16(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)(v & 0xFFu);
+    p[1] = (uint8_t)((v >> 8) & 0xFFu);
+}
+
+static void wr_u32(uint8_t *p, uint32_t v)
+{
+    for (uint32_t k = 0; k < 4u; k++) {
+        p[k] = (uint8_t)((v >> (8u * k)) & 0xFFu);
+    }
+}
+
+static void wr_f64(uint8_t *p, double d)
+{
+    uint64_t u;
+    memcpy(&u, &d, sizeof u);
+    for (uint32_t k = 0; k < 8u; k++) {
+        p[k] = (uint8_t)((u >> (8u * k)) & 0xFFu);
+    }
+}
+
+static void wr_f64s(uint8_t *p, const double *v, uint32_t n)
+{
+    for (uint32_t k = 0; k < n; k++) {
+        wr_f64(p + 8u * k, v[k]);
+    }
+}
+
+/* the name up to its NUL (at most cap bytes); the rest of the field stays zero */
+static void wr_name(uint8_t *p, const char *name, size_t cap)
+{
+    for (size_t k = 0; k < cap && name[k] != '\0'; k++) {
+        p[k] = (uint8_t)name[k];
+    }
+}
+
+static uint64_t align_up(uint64_t n)
+{
+    return (n + (ENDLESS_IMAGE_ALIGN - 1u)) / ENDLESS_IMAGE_ALIGN * ENDLESS_IMAGE_ALIGN;
+}
+
+static endless_status_t write_fault(endless_image_fault_t *fault, endless_image_error_t reason,
+                                    endless_status_t status, const char *field)
+{
+    if (fault != NULL) {
+        memset(fault, 0, sizeof *fault);
+        fault->reason = reason;
+        fault->status = status;
+        copy_name(fault->field, sizeof fault->field, field);
+        fault->cable = -1;
+    }
+    return status;
+}
+
+/* Section offsets (index = id) and the total size, in id order as `endless pack` writes. */
+static endless_status_t write_layout(const endless_image_t *img, uint64_t at[], uint64_t size[],
+                                     uint64_t *total, endless_image_fault_t *fault)
+{
+    if (img->model.m < ENDLESS_MIN_CABLES || img->model.m > ENDLESS_MAX_CABLES) {
+        return write_fault(fault, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, "robot.cable_count");
+    }
+    if (img->n_buses < 1u || img->n_buses > ENDLESS_IMAGE_MAX_BUSES) {
+        return write_fault(fault, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, "robot.bus_count");
+    }
+    const endless_image_map_t *ws = &img->workspace, *fr = &img->interference;
+    const double cells = (double)ws->nx * (double)ws->ny * (double)ws->nz;
+    if (ws->nx < 1u || ws->ny < 1u || ws->nz < 1u || cells > ENDLESS_IMAGE_MAX_CELLS) {
+        return write_fault(fault, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE, "map.ws.cells");
+    }
+    if (fr->nx != ws->nx || fr->ny != ws->ny || fr->nz != ws->nz) {
+        return write_fault(fault, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE, "map.if.cells (grids differ)");
+    }
+    const uint64_t map_bytes = ((uint64_t)ws->nx * ws->ny * ws->nz + 7u) / 8u;
+    size[0] = 0u;
+    size[ENDLESS_IMAGE_SEC_ROBOT] = ENDLESS_IMAGE_ROBOT_SIZE;
+    size[ENDLESS_IMAGE_SEC_CABLES] = (uint64_t)img->model.m * ENDLESS_IMAGE_CABLE_SIZE;
+    size[ENDLESS_IMAGE_SEC_BUSES] = (uint64_t)img->n_buses * ENDLESS_IMAGE_BUS_SIZE;
+    size[ENDLESS_IMAGE_SEC_CONTROL] = ENDLESS_IMAGE_CONTROL_SIZE;
+    size[ENDLESS_IMAGE_SEC_ORIENT] = ENDLESS_IMAGE_ORIENT_SIZE;
+    size[ENDLESS_IMAGE_SEC_WS_MAP] = ENDLESS_IMAGE_MAP_BITS + map_bytes;
+    size[ENDLESS_IMAGE_SEC_IF_MAP] = ENDLESS_IMAGE_MAP_BITS + map_bytes;
+    uint64_t end = ENDLESS_IMAGE_HDR_SIZE +
+                   (uint64_t)ENDLESS_IMAGE_N_SECTIONS * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
+    at[0] = 0u;
+    for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
+        at[id] = align_up(end);
+        end = at[id] + size[id];
+    }
+    *total = align_up(end) + ENDLESS_IMAGE_CRC_SIZE;
+    /* at most 2 maps of 250 MB: far below the u32 total_size, kept as a check */
+    if (*total > 0xFFFFFFFFu) {
+        return write_fault(fault, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE, "map.ws.cells");
+    }
+    return ENDLESS_OK;
+}
+
+endless_status_t endless_image_write_size(const endless_image_t *img, size_t *size)
+{
+    if (img == NULL || size == NULL) {
+        if (size != NULL) {
+            *size = 0;
+        }
+        return ENDLESS_E_ARG;
+    }
+    uint64_t at[ENDLESS_IMAGE_N_SECTIONS + 1u], sz[ENDLESS_IMAGE_N_SECTIONS + 1u], total = 0;
+    const endless_status_t st = write_layout(img, at, sz, &total, NULL);
+    *size = st == ENDLESS_OK ? (size_t)total : 0u;
+    return st;
+}
+
+static void write_map(uint8_t *p, const endless_image_map_t *m)
+{
+    const uint32_t n = (uint32_t)m->nx * m->ny * m->nz;
+    const uint32_t nbytes = (uint32_t)((n + 7ull) / 8u);
+    wr_f64s(p + ENDLESS_IMAGE_MAP_ORIGIN, m->origin_m, 3u);
+    wr_f64(p + ENDLESS_IMAGE_MAP_CELL, m->cell_m);
+    wr_u16(p + ENDLESS_IMAGE_MAP_NX, m->nx);
+    wr_u16(p + ENDLESS_IMAGE_MAP_NY, m->ny);
+    wr_u16(p + ENDLESS_IMAGE_MAP_NZ, m->nz);
+    wr_u32(p + ENDLESS_IMAGE_MAP_BYTES, nbytes);
+    memcpy(p + ENDLESS_IMAGE_MAP_BITS, m->bits, nbytes);
+}
+
+static void write_sections(const endless_image_t *img, uint8_t *buf, const uint64_t at[])
+{
+    uint8_t *p = buf + at[ENDLESS_IMAGE_SEC_ROBOT];
+    wr_name(p + ENDLESS_IMAGE_ROBOT_NAME, img->robot_name, ENDLESS_IMAGE_NAME_LEN);
+    p[ENDLESS_IMAGE_ROBOT_CABLE_COUNT] = img->model.m;
+    p[ENDLESS_IMAGE_ROBOT_BUS_COUNT] = img->n_buses;
+    wr_f64(p + ENDLESS_IMAGE_ROBOT_MASS, img->platform_mass_kg);
+    wr_f64s(p + ENDLESS_IMAGE_ROBOT_COM, img->platform_com_m, 3u);
+    wr_f64s(p + ENDLESS_IMAGE_ROBOT_WRENCH, img->wrench, 6u);
+    wr_f64s(p + ENDLESS_IMAGE_ROBOT_FRAME_MIN, img->frame_min_m, 3u);
+    wr_f64s(p + ENDLESS_IMAGE_ROBOT_FRAME_MAX, img->frame_max_m, 3u);
+    wr_f64(p + ENDLESS_IMAGE_ROBOT_CABLE_DIAMETER, img->cable_diameter_m);
+
+    for (uint32_t i = 0; i < img->model.m; i++) {
+        const endless_image_winch_t *w = &img->winch[i];
+        p = buf + at[ENDLESS_IMAGE_SEC_CABLES] + i * ENDLESS_IMAGE_CABLE_SIZE;
+        wr_f64s(p + ENDLESS_IMAGE_CABLE_BASE, img->model.base[i], 3u);
+        wr_f64s(p + ENDLESS_IMAGE_CABLE_PLATFORM, img->model.platform[i], 3u);
+        wr_f64(p + ENDLESS_IMAGE_CABLE_F_MIN, img->model.f_min[i]);
+        wr_f64(p + ENDLESS_IMAGE_CABLE_F_MAX, img->model.f_max[i]);
+        wr_f64(p + ENDLESS_IMAGE_CABLE_DRUM_RADIUS, w->drum_radius_m);
+        wr_f64(p + ENDLESS_IMAGE_CABLE_GEAR_RATIO, w->gear_ratio);
+        wr_f64(p + ENDLESS_IMAGE_CABLE_RATED_TORQUE, w->rated_torque_nm);
+        wr_f64(p + ENDLESS_IMAGE_CABLE_MAX_SPEED, w->max_speed_mps);
+        wr_f64(p + ENDLESS_IMAGE_CABLE_MAX_ACCEL, w->max_accel_mps2);
+        wr_u32(p + ENDLESS_IMAGE_CABLE_ENCODER, (uint32_t)w->encoder_counts_per_rev);
+        p[ENDLESS_IMAGE_CABLE_BUS] = w->bus;
+        p[ENDLESS_IMAGE_CABLE_NODE] = w->node;
+    }
+
+    for (uint32_t k = 0; k < img->n_buses; k++) {
+        const endless_image_bus_t *b = &img->buses[k];
+        p = buf + at[ENDLESS_IMAGE_SEC_BUSES] + k * ENDLESS_IMAGE_BUS_SIZE;
+        wr_name(p + ENDLESS_IMAGE_BUS_NAME, b->name, ENDLESS_IMAGE_BUS_NAME_LEN);
+        wr_u32(p + ENDLESS_IMAGE_BUS_BITRATE, b->bitrate);
+        p[ENDLESS_IMAGE_BUS_FD] = b->fd;
+    }
+
+    const endless_image_control_t *k = &img->control;
+    p = buf + at[ENDLESS_IMAGE_SEC_CONTROL];
+    wr_f64(p + ENDLESS_IMAGE_CONTROL_RATE, k->rate_hz);
+    wr_f64(p + ENDLESS_IMAGE_CONTROL_MAX_CABLE_SPEED, k->max_cable_speed_mps);
+    wr_f64(p + ENDLESS_IMAGE_CONTROL_TRACKING_TOL, k->tracking_tolerance_m);
+    wr_f64(p + ENDLESS_IMAGE_CONTROL_HEARTBEAT_TIMEOUT, k->heartbeat_timeout_ms);
+    wr_f64(p + ENDLESS_IMAGE_CONTROL_BUS_LOAD_LIMIT, k->bus_load_limit);
+
+    const endless_image_orientation_t *r = &img->orientation;
+    p = buf + at[ENDLESS_IMAGE_SEC_ORIENT];
+    wr_f64s(p + ENDLESS_IMAGE_ORIENT_MIN, r->min_rad, 3u);
+    wr_f64s(p + ENDLESS_IMAGE_ORIENT_MAX, r->max_rad, 3u);
+    for (uint32_t a = 0; a < 3u; a++) {
+        wr_u16(p + ENDLESS_IMAGE_ORIENT_N + 2u * a, r->n[a]);
+        p[ENDLESS_IMAGE_ORIENT_FULL_TURN + a] = r->full_turn[a];
+    }
+
+    write_map(buf + at[ENDLESS_IMAGE_SEC_WS_MAP], &img->workspace);
+    write_map(buf + at[ENDLESS_IMAGE_SEC_IF_MAP], &img->interference);
+}
+
+endless_status_t endless_image_write(const endless_image_t *img, uint8_t *buf, size_t cap,
+                                     size_t *len, endless_image_fault_t *fault)
+{
+    if (len != NULL) {
+        *len = 0;
+    }
+    if (img == NULL || buf == NULL || len == NULL) {
+        return write_fault(fault, ENDLESS_IMAGE_E_ARG, ENDLESS_E_ARG,
+                           img == NULL ? "img" : buf == NULL ? "buf" : "len");
+    }
+    if (img->workspace.bits == NULL || img->interference.bits == NULL) {
+        return write_fault(fault, ENDLESS_IMAGE_E_ARG, ENDLESS_E_ARG,
+                           img->workspace.bits == NULL ? "map.ws.bits" : "map.if.bits");
+    }
+    uint64_t at[ENDLESS_IMAGE_N_SECTIONS + 1u], sz[ENDLESS_IMAGE_N_SECTIONS + 1u], total = 0;
+    endless_status_t st = write_layout(img, at, sz, &total, fault);
+    if (st != ENDLESS_OK) {
+        return st;
+    }
+    if ((uint64_t)cap < total) {
+        *len = (size_t)total;
+        return write_fault(fault, ENDLESS_IMAGE_E_TRUNCATED, ENDLESS_E_OVERFLOW, "cap");
+    }
+    const uint32_t size = (uint32_t)total;
+    memset(buf, 0, size);
+    memcpy(buf + ENDLESS_IMAGE_HDR_MAGIC, ENDLESS_IMAGE_MAGIC, ENDLESS_IMAGE_MAGIC_LEN);
+    wr_u32(buf + ENDLESS_IMAGE_HDR_VERSION, ENDLESS_IMAGE_VERSION);
+    wr_u32(buf + ENDLESS_IMAGE_HDR_TOTAL_SIZE, size);
+    wr_u32(buf + ENDLESS_IMAGE_HDR_SECTION_COUNT, ENDLESS_IMAGE_N_SECTIONS);
+    for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
+        uint8_t *e = buf + ENDLESS_IMAGE_HDR_SIZE + (id - 1u) * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
+        wr_u32(e + ENDLESS_IMAGE_SEC_ID, id);
+        wr_u32(e + ENDLESS_IMAGE_SEC_OFFSET, (uint32_t)at[id]);
+        wr_u32(e + ENDLESS_IMAGE_SEC_SIZE, (uint32_t)sz[id]);
+    }
+    write_sections(img, buf, at);
+    wr_u32(buf + size - ENDLESS_IMAGE_CRC_SIZE,
+           endless_image_crc32(buf, size - ENDLESS_IMAGE_CRC_SIZE));
+
+    /* what the firmware would refuse is never handed out */
+    endless_image_t check;
+    st = endless_image_parse(buf, size, &check, fault);
+    if (st != ENDLESS_OK) {
+        memset(buf, 0, size);
+        return st;
+    }
+    *len = size;
+    return ENDLESS_OK;
+}
+
+endless_status_t endless_image_bits_from_cells(const uint8_t *cells, size_t n, uint8_t *bits,
+                                               size_t cap)
+{
+    if ((cells == NULL || bits == NULL) && n > 0u) {
+        return ENDLESS_E_ARG;
+    }
+    const size_t nbytes = n / 8u + (n % 8u != 0u ? 1u : 0u);
+    if (cap < nbytes) {
+        return ENDLESS_E_OVERFLOW;
+    }
+    if (nbytes > 0u) {
+        memset(bits, 0, nbytes);
+    }
+    for (size_t b = 0; b < n; b++) {
+        if (cells[b] != 0u) {
+            bits[b / 8u] = (uint8_t)(bits[b / 8u] | (1u << (b % 8u)));
+        }
+    }
+    return ENDLESS_OK;
 }
 
 /* ---- queries --------------------------------------------------------------------------- */

@@ -1,7 +1,9 @@
 // Robot images end to end: `endless pack` -> the C parser gives back the robot and the maps
 // the host library computes (every cell), the C queries agree with the host grids at every
 // cell centre and at random positions, the --c-array source compiles with the C compiler and
-// parses, and bad command lines exit 2 with one line and leave no file.
+// parses, bad command lines exit 2 with one line and leave no file, and the images of
+// tests/data/image/golden (written by the C++ writer the C writer replaced) come out again
+// byte for byte, from `endless pack` and from encode_image.
 #include <sys/wait.h>
 
 #include <Eigen/Core>
@@ -10,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -375,6 +378,50 @@ void test_cli_errors(const std::string &dir)
 
 } // namespace
 
+// tests/data/image/golden/cases.txt: IMAGE ROBOT GRID ORIENTATION per line
+void test_golden(const std::string &dir)
+{
+    const std::string gdir = k_src + "/tests/data/image/golden";
+    std::stringstream cases(slurp(gdir + "/cases.txt"));
+    std::string line;
+    int n = 0;
+    while (std::getline(cases, line)) {
+        if (line.empty() || line[0] == '#') {
+            continue;
+        }
+        std::stringstream ss(line);
+        std::string img, robot, grid, orient;
+        ss >> img >> robot >> grid >> orient;
+        const std::string golden = slurp(gdir + "/" + img);
+        CHECK_MSG(!golden.empty(), img + ": golden image readable");
+        // the whole chain: maps computed again, written by the C writer
+        const Run r = cli("pack '" + k_src + "/" + robot + "' --grid " + grid + " --orientation '" +
+                              orient + "' --quiet -o '" + dir + "/" + img + "'",
+                          dir);
+        CHECK_MSG(r.rc == 0, img + ": endless pack: " + r.err);
+        CHECK_MSG(slurp(dir + "/" + img) == golden, img + ": endless pack writes the golden bytes");
+        // encode_image alone, from the golden's own robot and maps (no workspace numerics)
+        const endless_image_t view = parse_image(golden, img);
+        ImageMaps maps;
+        maps.cell = view.workspace.cell_m;
+        maps.dims = Eigen::Vector3i(view.workspace.nx, view.workspace.ny, view.workspace.nz);
+        for (int k = 0; k < maps.dims.z(); k++) {
+            for (int j = 0; j < maps.dims.y(); j++) {
+                for (int i = 0; i < maps.dims.x(); i++) {
+                    maps.workspace.push_back(
+                        static_cast<unsigned char>(endless_image_map_bit(&view.workspace, i, j, k)));
+                    maps.free.push_back(static_cast<unsigned char>(
+                        endless_image_map_bit(&view.interference, i, j, k)));
+                }
+            }
+        }
+        CHECK_MSG(encode_image(image_robot(view), OrientationSet::parse(orient), maps) == golden,
+                  img + ": encode_image writes the golden bytes");
+        n++;
+    }
+    CHECK_MSG(n >= 4, "cases.txt names the shipped robots");
+}
+
 int main()
 {
     const std::string dir = endless::test::temp_dir("image");
@@ -382,6 +429,7 @@ int main()
     endless::test::run("c array", [&] { test_c_array(dir); });
     endless::test::run("orientations", [] { test_orientations(); });
     endless::test::run("cli errors", [&] { test_cli_errors(dir); });
+    endless::test::run("golden", [&] { test_golden(dir); });
     fs::remove_all(dir);
     return endless::test::finish();
 }

@@ -44,6 +44,8 @@ if(TARGET endless_image)
   add_executable(test_image test_image.c ${PROJECT_SOURCE_DIR}/tests/data/image/z12-small.c)
   target_link_libraries(test_image PRIVATE endless_image PkgConfig::CMOCKA m)
   endless_target_flags(test_image)
+  target_compile_definitions(test_image PRIVATE
+    ENDLESS_IMAGE_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/tests/data/image/golden")
   add_test(NAME unit.test_image COMMAND test_image)
   set_tests_properties(unit.test_image PROPERTIES LABELS "unit")
 endif()

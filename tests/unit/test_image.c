@@ -1,11 +1,14 @@
-/* Robot image parser (common/src/image.c, docs/robot-image.md) on a small golden image made
- * by `endless pack` (tests/data/image/regen.sh): round trip of the fields, every truncation,
- * every single-bit flip, each corruption with its own reason, and the map queries. */
+/* Robot image parser and writer (common/src/image.c, docs/robot-image.md) on a small golden
+ * image made by `endless pack` (tests/data/image/regen.sh): round trip of the fields, every
+ * truncation, every single-bit flip, each corruption with its own reason, and the map queries;
+ * the writer against the golden images of tests/data/image/golden (written by the C++ writer
+ * it replaced), read back by the parser, and its refusals. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -573,6 +576,294 @@ static void test_null_arguments(void **state)
     assert_string_equal(endless_image_error_str((endless_image_error_t)99), "unknown reason");
 }
 
+/* ---- writer ---------------------------------------------------------------------------- */
+
+#define GUARD 0xA5u
+#define N_GUARD 16u
+
+typedef struct {
+    uint8_t *bytes;
+    size_t len;
+} file_t;
+
+static file_t read_golden(const char *name)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/%s", ENDLESS_IMAGE_GOLDEN_DIR, name);
+    FILE *fp = fopen(path, "rb");
+    if (fp == NULL) {
+        fail_msg("cannot open %s", path);
+    }
+    file_t f = {malloc(1u << 20), 0};
+    assert_non_null(f.bytes);
+    f.len = fread(f.bytes, 1, 1u << 20, fp);
+    assert_true(feof(fp));
+    fclose(fp);
+    return f;
+}
+
+/* the image names of golden/cases.txt (first word of each line that is not a comment) */
+static size_t golden_names(char names[][64], size_t cap)
+{
+    char path[512], line[512];
+    snprintf(path, sizeof path, "%s/cases.txt", ENDLESS_IMAGE_GOLDEN_DIR);
+    FILE *fp = fopen(path, "r");
+    if (fp == NULL) {
+        fail_msg("cannot open %s", path);
+    }
+    size_t n = 0;
+    while (fgets(line, sizeof line, fp) != NULL && n < cap) {
+        if (line[0] != '#' && sscanf(line, "%63s", names[n]) == 1) {
+            n++;
+        }
+    }
+    fclose(fp);
+    return n;
+}
+
+/* write img into an exact-size heap buffer followed by guard bytes; returns the buffer */
+static uint8_t *write_guarded(const endless_image_t *img, size_t *len)
+{
+    size_t need = 0;
+    assert_int_equal(endless_image_write_size(img, &need), ENDLESS_OK);
+    uint8_t *out = malloc(need + N_GUARD);
+    assert_non_null(out);
+    memset(out, GUARD, need + N_GUARD);
+    endless_image_fault_t f;
+    const endless_status_t st = endless_image_write(img, out, need, len, &f);
+    if (st != ENDLESS_OK) {
+        fail_msg("write refused: %s: %s", endless_image_error_str(f.reason), f.field);
+    }
+    assert_int_equal(*len, need);
+    for (size_t k = 0; k < N_GUARD; k++) {
+        assert_int_equal(out[need + k], GUARD);
+    }
+    return out;
+}
+
+static void expect_same_bytes(const uint8_t *golden, size_t glen, const endless_image_t *img,
+                              const char *what)
+{
+    size_t len = 0;
+    uint8_t *out = write_guarded(img, &len);
+    if (len != glen) {
+        fail_msg("%s: %zu bytes written, golden %zu", what, len, glen);
+    }
+    for (size_t k = 0; k < len; k++) {
+        if (out[k] != golden[k]) {
+            fail_msg("%s: byte %zu is 0x%02x, golden 0x%02x", what, k, out[k], golden[k]);
+        }
+    }
+    free(out);
+}
+
+/* parse each golden image and write it again: the bytes must be the C++ writer's */
+static void test_write_golden_identical(void **state)
+{
+    (void)state;
+    char names[16][64];
+    const size_t n = golden_names(names, 16);
+    assert_true(n >= 4u);
+    for (size_t g = 0; g < n; g++) {
+        file_t f = read_golden(names[g]);
+        endless_image_t img;
+        endless_image_fault_t fault;
+        assert_int_equal(endless_image_parse(f.bytes, f.len, &img, &fault), ENDLESS_OK);
+        expect_same_bytes(f.bytes, f.len, &img, names[g]);
+        free(f.bytes);
+    }
+    endless_image_t img;
+    assert_int_equal(endless_image_parse(endless_test_image, endless_test_image_size, &img, NULL),
+                     ENDLESS_OK);
+    expect_same_bytes(endless_test_image, endless_test_image_size, &img, "z12-small");
+}
+
+/* every field the writer takes comes back from the parser */
+static void test_write_read_back(void **state)
+{
+    (void)state;
+    endless_image_t img, back;
+    assert_int_equal(endless_image_parse(endless_test_image, endless_test_image_size, &img, NULL),
+                     ENDLESS_OK);
+    memset(img.robot_name, 0, sizeof img.robot_name);
+    memcpy(img.robot_name, "read-back", 9);
+    img.platform_mass_kg = 2.5;
+    img.platform_com_m[2] = -0.125;
+    img.wrench[5] = 0.75;
+    img.cable_diameter_m = 0.006;
+    img.model.base[3][1] = -1.5;
+    img.model.platform[7][0] = 0.25;
+    img.model.f_min[5] = 2.0;
+    img.model.f_max[5] = 20.0;
+    img.winch[4].drum_radius_m = 0.04;
+    img.winch[4].gear_ratio = 7.0;
+    img.winch[4].rated_torque_nm = 1.25;
+    img.winch[4].max_speed_mps = 1.5;
+    img.winch[4].max_accel_mps2 = 3.0;
+    img.winch[4].encoder_counts_per_rev = 65536;
+    img.winch[4].node = 9;
+    memcpy(img.buses[1].name, "vcan7", 6);
+    img.buses[1].bitrate = 500000;
+    img.buses[1].fd = 1;
+    img.control.rate_hz = 250.0;
+    img.control.heartbeat_timeout_ms = 40.0;
+    img.control.bus_load_limit = 0.5;
+    img.orientation.n[2] = 12;
+    uint8_t bits[2][48];
+    for (int k = 0; k < 48; k++) {
+        bits[0][k] = (uint8_t)(37 * k + 11);
+        bits[1][k] = (uint8_t)~bits[0][k];
+    }
+    img.workspace.bits = bits[0];
+    img.interference.bits = bits[1];
+    size_t len = 0;
+    uint8_t *out = write_guarded(&img, &len);
+    assert_int_equal(len, endless_test_image_size);
+    assert_int_equal(endless_image_parse(out, len, &back, NULL), ENDLESS_OK);
+    assert_int_equal(back.version, ENDLESS_IMAGE_VERSION);
+    assert_string_equal(back.robot_name, "read-back");
+    assert_true(back.platform_mass_kg == 2.5 && back.platform_com_m[2] == -0.125);
+    assert_true(back.wrench[5] == 0.75 && back.cable_diameter_m == 0.006);
+    assert_true(back.model.base[3][1] == -1.5 && back.model.platform[7][0] == 0.25);
+    assert_true(back.model.f_min[5] == 2.0 && back.model.f_max[5] == 20.0);
+    assert_memory_equal(&back.winch[4], &img.winch[4], sizeof img.winch[4]);
+    assert_string_equal(back.buses[1].name, "vcan7");
+    assert_int_equal(back.buses[1].bitrate, 500000);
+    assert_int_equal(back.buses[1].fd, 1);
+    assert_memory_equal(&back.control, &img.control, sizeof img.control);
+    assert_memory_equal(&back.orientation, &img.orientation, sizeof img.orientation);
+    assert_memory_equal(back.workspace.bits, bits[0], 48);
+    assert_memory_equal(back.interference.bits, bits[1], 48);
+    assert_true(back.workspace.origin_m[1] == img.workspace.origin_m[1]);
+    free(out);
+}
+
+/* the writer refuses with the parser's reason and field, writes nothing, reports len 0 */
+static void write_case(const endless_image_t *img, endless_status_t status,
+                       endless_image_error_t reason, const char *field)
+{
+    uint8_t buf[4096];
+    memset(buf, GUARD, sizeof buf);
+    size_t len = 99;
+    endless_image_fault_t f;
+    const endless_status_t st = endless_image_write(img, buf, sizeof buf, &len, &f);
+    if (st != status || f.reason != reason || strcmp(f.field, field) != 0) {
+        fail_msg("expected %d / %s / %s, got %d / %s / %s", (int)status,
+                 endless_image_error_str(reason), field, (int)st, endless_image_error_str(f.reason),
+                 f.field);
+    }
+    assert_int_equal(len, 0);
+    for (size_t k = 0; k < sizeof buf; k++) {
+        /* untouched, or zeroed when the parser refused what was written */
+        assert_true(buf[k] == GUARD || buf[k] == 0u);
+    }
+}
+
+static void test_write_refusals(void **state)
+{
+    (void)state;
+    endless_image_t good;
+    assert_int_equal(endless_image_parse(endless_test_image, endless_test_image_size, &good, NULL),
+                     ENDLESS_OK);
+    endless_image_t img = good;
+    img.model.m = 6;
+    write_case(&img, ENDLESS_E_RANGE, ENDLESS_IMAGE_E_FIELD, "robot.cable_count");
+    img = good;
+    img.n_buses = ENDLESS_IMAGE_MAX_BUSES + 1;
+    write_case(&img, ENDLESS_E_RANGE, ENDLESS_IMAGE_E_FIELD, "robot.bus_count");
+    img = good;
+    img.workspace.nz = 0;
+    write_case(&img, ENDLESS_E_RANGE, ENDLESS_IMAGE_E_MAP, "map.ws.cells");
+    img = good;
+    img.interference.nx = 7;
+    write_case(&img, ENDLESS_E_RANGE, ENDLESS_IMAGE_E_MAP, "map.if.cells (grids differ)");
+    img = good;
+    img.workspace.bits = NULL;
+    write_case(&img, ENDLESS_E_ARG, ENDLESS_IMAGE_E_ARG, "map.ws.bits");
+    /* what only the parser knows: written, parsed, refused, zeroed */
+    img = good;
+    img.platform_mass_kg = NAN;
+    write_case(&img, ENDLESS_E_NONFINITE, ENDLESS_IMAGE_E_NONFINITE, "robot.platform_mass_kg");
+    img = good;
+    img.winch[2].node = 0;
+    write_case(&img, ENDLESS_E_RANGE, ENDLESS_IMAGE_E_FIELD, "cables[2].winch.node");
+    img = good;
+    memcpy(img.buses[0].name, "can 0", 6);
+    write_case(&img, ENDLESS_E_RANGE, ENDLESS_IMAGE_E_FIELD, "buses[0].name");
+    img = good;
+    img.workspace.origin_m[0] += 0.01;
+    write_case(&img, ENDLESS_E_RANGE, ENDLESS_IMAGE_E_MAP, "map.ws.origin_m");
+    img = good;
+    img.model.f_min[4] = 50.0;
+    write_case(&img, ENDLESS_E_RANGE, ENDLESS_IMAGE_E_MODEL, "cables[4] f_max");
+    img = good;
+    img.orientation.full_turn[0] = 1;
+    write_case(&img, ENDLESS_E_RANGE, ENDLESS_IMAGE_E_FIELD, "orientation.full_turn[0]");
+}
+
+static void test_write_arguments_and_capacity(void **state)
+{
+    (void)state;
+    endless_image_t img;
+    assert_int_equal(endless_image_parse(endless_test_image, endless_test_image_size, &img, NULL),
+                     ENDLESS_OK);
+    size_t need = 1;
+    assert_int_equal(endless_image_write_size(NULL, &need), ENDLESS_E_ARG);
+    assert_int_equal(need, 0);
+    assert_int_equal(endless_image_write_size(&img, NULL), ENDLESS_E_ARG);
+    assert_int_equal(endless_image_write_size(&img, &need), ENDLESS_OK);
+    assert_int_equal(need, endless_test_image_size);
+
+    uint8_t buf[4096];
+    size_t len = 0;
+    endless_image_fault_t f;
+    assert_int_equal(endless_image_write(NULL, buf, sizeof buf, &len, &f), ENDLESS_E_ARG);
+    assert_string_equal(f.field, "img");
+    assert_int_equal(endless_image_write(&img, NULL, sizeof buf, &len, &f), ENDLESS_E_ARG);
+    assert_string_equal(f.field, "buf");
+    assert_int_equal(endless_image_write(&img, buf, sizeof buf, NULL, &f), ENDLESS_E_ARG);
+    assert_string_equal(f.field, "len");
+    assert_int_equal(endless_image_write(&img, buf, sizeof buf, &len, NULL), ENDLESS_OK);
+
+    /* one byte short: nothing written, the size needed reported */
+    memset(buf, GUARD, sizeof buf);
+    assert_int_equal(endless_image_write(&img, buf, need - 1, &len, &f), ENDLESS_E_OVERFLOW);
+    assert_int_equal(len, need);
+    assert_int_equal(f.reason, ENDLESS_IMAGE_E_TRUNCATED);
+    assert_string_equal(f.field, "cap");
+    for (size_t k = 0; k < sizeof buf; k++) {
+        assert_int_equal(buf[k], GUARD);
+    }
+    /* a larger buffer: exactly need bytes written, the rest untouched */
+    assert_int_equal(endless_image_write(&img, buf, sizeof buf, &len, &f), ENDLESS_OK);
+    assert_int_equal(len, need);
+    assert_memory_equal(buf, endless_test_image, need);
+    for (size_t k = need; k < sizeof buf; k++) {
+        assert_int_equal(buf[k], GUARD);
+    }
+}
+
+static void test_bits_from_cells(void **state)
+{
+    (void)state;
+    uint8_t cells[13] = {1, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0, 2};
+    uint8_t bits[3] = {GUARD, GUARD, GUARD};
+    assert_int_equal(endless_image_bits_from_cells(cells, 13, bits, 2), ENDLESS_OK);
+    assert_int_equal(bits[0], 0x89u); /* cells 0, 3, 7 */
+    assert_int_equal(bits[1], 0x16u); /* cells 9, 10, 12; bits 13..15 zero */
+    assert_int_equal(bits[2], GUARD);
+    assert_int_equal(endless_image_bits_from_cells(cells, 13, bits, 1), ENDLESS_E_OVERFLOW);
+    assert_int_equal(bits[0], 0x89u);
+    assert_int_equal(endless_image_bits_from_cells(NULL, 13, bits, 2), ENDLESS_E_ARG);
+    assert_int_equal(endless_image_bits_from_cells(cells, 13, NULL, 2), ENDLESS_E_ARG);
+    assert_int_equal(endless_image_bits_from_cells(NULL, 0, NULL, 0), ENDLESS_OK);
+    /* the parser's reading of the same bits */
+    endless_image_map_t m = {{0, 0, 0}, 1.0, 13, 1, 1, bits};
+    for (uint32_t i = 0; i < 13; i++) {
+        assert_int_equal(endless_image_map_bit(&m, i, 0, 0), cells[i] != 0);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -593,6 +884,11 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_path_query, q_setup, q_teardown),
         cmocka_unit_test_setup_teardown(test_orientation_at, q_setup, q_teardown),
         cmocka_unit_test(test_null_arguments),
+        cmocka_unit_test(test_write_golden_identical),
+        cmocka_unit_test(test_write_read_back),
+        cmocka_unit_test(test_write_refusals),
+        cmocka_unit_test(test_write_arguments_and_capacity),
+        cmocka_unit_test(test_bits_from_cells),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

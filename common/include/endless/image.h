@@ -1,12 +1,14 @@
-/* Robot image: the one binary the firmware is configured from (written by `endless pack`).
+/* Robot image: the one binary the firmware is configured from (written by `endless pack`
+ * through endless_image_write).
  *
- * Layout, byte by byte: docs/robot-image.md. Little-endian; magic, format version, section
- * table, robot model, winches, buses, control parameters, the orientation set of the maps,
- * the workspace map and the interference map (bit grids over the frame box), CRC-32.
+ * Layout, byte by byte: endless/image_layout.h (meaning: docs/robot-image.md). Little-endian;
+ * magic, format version, section table, robot model, winches, buses, control parameters, the
+ * orientation set of the maps, the workspace map and the interference map (bit grids over
+ * the frame box), CRC-32.
  *
- * The parser uses no heap: the parsed view holds plain values copied out of the image, and
- * the map bit arrays point into the caller's buffer, which must outlive the view and stay
- * unchanged. Work is bounded by the image size (one CRC pass plus O(m^2) model checks).
+ * The parser and the writer use no heap: the parsed view holds plain values copied out of the
+ * image, and the map bit arrays point into the caller's buffer, which must outlive the view
+ * and stay unchanged. Work is bounded by the image size (one CRC pass plus O(m^2) model checks).
  * Start-up or host; never in the control loop (the queries below are loop-safe). */
 #ifndef ENDLESS_IMAGE_H
 #define ENDLESS_IMAGE_H
@@ -15,17 +17,13 @@
 #include <stdint.h>
 
 #include "endless/config.h"
+#include "endless/image_layout.h"
 #include "endless/model.h"
 #include "endless/status.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-#define ENDLESS_IMAGE_MAGIC "ENDLSIMG" /* 8 bytes, no terminator in the file */
-#define ENDLESS_IMAGE_VERSION 1u
-#define ENDLESS_IMAGE_MAX_BUSES 8
-#define ENDLESS_IMAGE_BUS_NAME_LEN 16 /* including the terminating NUL */
 
 /* Why an image was refused: one reason per check, so tests and messages can tell them apart. */
 typedef enum {
@@ -99,7 +97,7 @@ typedef struct {
 
 typedef struct {
     uint32_t version;
-    char robot_name[32];
+    char robot_name[ENDLESS_IMAGE_NAME_LEN];
     endless_model_f64_t model; /* anchors and force limits, validated */
     endless_image_winch_t winch[ENDLESS_MAX_CABLES];
     uint8_t n_buses;
@@ -123,6 +121,37 @@ typedef struct {
  * fault (may be NULL) says which check failed. On failure *out is zeroed. */
 endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_image_t *out,
                                      endless_image_fault_t *fault);
+
+/* Bytes endless_image_write needs for img: header, table, the seven sections (padded to
+ * ENDLESS_IMAGE_ALIGN) and the CRC, from img->model.m, img->n_buses and the workspace map's
+ * nx, ny, nz. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL), ENDLESS_E_RANGE (a cable count,
+ * bus count or map size the format cannot hold, or an interference map whose grid is not the
+ * workspace map's: *size = 0). O(1); anywhere. */
+endless_status_t endless_image_write_size(const endless_image_t *img, size_t *size);
+
+/* Serialise img into buf[0, cap) as `endless pack` does: the seven sections in id order, all
+ * reserved and padding bytes zero, the CRC last. Written: every field of img that the parser
+ * fills (robot_name and bus names up to their NUL), the maps' origin, cell, dimensions and
+ * bits ((nx ny nz + 7) / 8 bytes from map.bits, LSB first); img->version is not read (the
+ * writer writes ENDLESS_IMAGE_VERSION). The result is then parsed, so that an image the
+ * firmware would refuse is never handed out: the writer checks its input with the parser's
+ * own rules and names the field as endless_image_parse does.
+ * Returns ENDLESS_OK (*len = bytes written), ENDLESS_E_ARG (NULL img, buf, len or map bits),
+ * ENDLESS_E_RANGE (see endless_image_write_size), ENDLESS_E_OVERFLOW (cap smaller than
+ * endless_image_write_size: buf untouched, *len = the size needed), or any
+ * status of endless_image_parse on the result (buf[0, size) zeroed, *len = 0). On the other
+ * failures *len = 0 and buf is untouched. fault (may be NULL) names the field as the parser
+ * does (reason ENDLESS_IMAGE_E_ARG for NULL, E_TRUNCATED for a small cap).
+ * Stack: one endless_image_t for the check. O(size); host or start-up, not the control loop. */
+endless_status_t endless_image_write(const endless_image_t *img, uint8_t *buf, size_t cap,
+                                     size_t *len, endless_image_fault_t *fault);
+
+/* Pack one byte per cell (cells[b] != 0: bit b set, x fastest) into a map bit array of
+ * (n + 7) / 8 bytes, LSB first, unused bits of the last byte 0. Returns ENDLESS_OK,
+ * ENDLESS_E_ARG (NULL with n > 0), ENDLESS_E_OVERFLOW (cap < (n + 7) / 8: bits untouched).
+ * O(n); host or start-up. */
+endless_status_t endless_image_bits_from_cells(const uint8_t *cells, size_t n, uint8_t *bits,
+                                               size_t cap);
 
 /* Short name of a reason ("bad magic", "CRC mismatch", ...); never NULL. */
 const char *endless_image_error_str(endless_image_error_t reason);

@@ -1,6 +1,8 @@
-// Robot image writer (docs/robot-image.md) and the host's wrapper of the C parser.
+// The host's wrappers of the C robot image writer and parser (endless/image.h,
+// docs/robot-image.md).
 #include "endless/host/image.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -14,71 +16,29 @@ namespace {
 
 constexpr double k_pi = 3.14159265358979323846;
 
-class Writer {
-public:
-    std::string bytes;
-    void u8(unsigned v) { bytes.push_back(static_cast<char>(v & 0xFFu)); }
-    void u16(unsigned v)
-    {
-        u8(v);
-        u8(v >> 8);
-    }
-    void u32(uint32_t v)
-    {
-        for (int k = 0; k < 4; k++) {
-            u8(static_cast<unsigned>(v >> (8 * k)));
-        }
-    }
-    void f64(double d)
-    {
-        uint64_t u = 0;
-        std::memcpy(&u, &d, sizeof u);
-        for (int k = 0; k < 8; k++) {
-            u8(static_cast<unsigned>(u >> (8 * k)));
-        }
-    }
-    void name(const std::string &s, size_t cap)
-    {
-        for (size_t k = 0; k < cap; k++) {
-            u8(k < s.size() ? static_cast<unsigned char>(s[k]) : 0u);
-        }
-    }
-    void zeros(size_t n) { bytes.append(n, '\0'); }
-    void align8()
-    {
-        while (bytes.size() % 8 != 0) {
-            u8(0);
-        }
-    }
-    void put_u32_at(size_t at, uint32_t v)
-    {
-        for (int k = 0; k < 4; k++) {
-            bytes[at + static_cast<size_t>(k)] = static_cast<char>((v >> (8 * k)) & 0xFFu);
-        }
-    }
-};
-
-void write_map(Writer &w, const Robot &robot, const ImageMaps &maps,
-               const std::vector<unsigned char> &cells)
+// the C writer's map: origin at the centre of cell (0, 0, 0), bits packed from the cells
+void fill_map(endless_image_map_t &m, std::vector<uint8_t> &bits, const Robot &robot,
+              const ImageMaps &maps, const std::vector<unsigned char> &cells)
 {
     for (int a = 0; a < 3; a++) {
-        w.f64(robot.frame.min[a] + 0.5 * maps.cell);
+        m.origin_m[a] = robot.frame.min[a] + 0.5 * maps.cell;
     }
-    w.f64(maps.cell);
-    w.u16(static_cast<unsigned>(maps.dims.x()));
-    w.u16(static_cast<unsigned>(maps.dims.y()));
-    w.u16(static_cast<unsigned>(maps.dims.z()));
-    w.u16(0);
-    const size_t n = cells.size();
-    w.u32(static_cast<uint32_t>((n + 7) / 8));
-    w.u32(0);
-    std::string bits((n + 7) / 8, '\0');
-    for (size_t b = 0; b < n; b++) {
-        if (cells[b]) {
-            bits[b / 8] = static_cast<char>(static_cast<unsigned char>(bits[b / 8]) | (1u << (b % 8)));
-        }
+    m.cell_m = maps.cell;
+    m.nx = static_cast<uint16_t>(maps.dims.x());
+    m.ny = static_cast<uint16_t>(maps.dims.y());
+    m.nz = static_cast<uint16_t>(maps.dims.z());
+    bits.assign((cells.size() + 7) / 8, 0);
+    if (endless_image_bits_from_cells(cells.data(), cells.size(), bits.data(), bits.size()) !=
+        ENDLESS_OK) {
+        throw Error("maps: cannot pack the map bits");
     }
-    w.bytes += bits;
+    m.bits = bits.data();
+}
+
+void copy_name(char *dst, size_t cap, const std::string &s)
+{
+    std::memset(dst, 0, cap);
+    std::memcpy(dst, s.data(), std::min(s.size(), cap - 1));
 }
 
 } // namespace
@@ -178,124 +138,69 @@ std::string encode_image(const Robot &robot, const OrientationSet &set, const Im
     }
     (void)robot.model(); // throws InputError naming the cable
 
-    Writer w;
-    w.bytes.append(ENDLESS_IMAGE_MAGIC, 8);
-    w.u32(ENDLESS_IMAGE_VERSION);
-    w.u32(0); // total size, patched below
-    const uint32_t n_sections = 7;
-    w.u32(n_sections);
-    w.u32(0);
-    const size_t table = w.bytes.size();
-    w.zeros(16 * n_sections);
-    uint32_t id = 0;
-    auto begin = [&]() {
-        w.align8();
-        id++;
-        const size_t at = table + 16 * (id - 1);
-        w.put_u32_at(at, id);
-        w.put_u32_at(at + 4, static_cast<uint32_t>(w.bytes.size()));
-        return w.bytes.size();
-    };
-    auto end = [&](size_t start) {
-        w.put_u32_at(table + 16 * (id - 1) + 8, static_cast<uint32_t>(w.bytes.size() - start));
-    };
-
-    size_t s = begin(); // 1 robot
-    w.name(robot.name, 32);
-    w.u8(static_cast<unsigned>(robot.cables.size()));
-    w.u8(static_cast<unsigned>(robot.buses.size()));
-    w.zeros(6);
-    w.f64(robot.platform_mass_kg);
+    // the image's view of the robot, serialised by the C writer (endless_image_write)
+    endless_image_t img{};
+    copy_name(img.robot_name, sizeof img.robot_name, robot.name);
+    img.model.m = static_cast<uint8_t>(robot.cables.size());
+    for (size_t i = 0; i < robot.cables.size(); i++) {
+        const Cable &c = robot.cables[i];
+        for (int a = 0; a < 3; a++) {
+            img.model.base[i][a] = c.base[a];
+            img.model.platform[i][a] = c.platform[a];
+        }
+        img.model.f_min[i] = c.f_min;
+        img.model.f_max[i] = c.f_max;
+        endless_image_winch_t &w = img.winch[i];
+        w.bus = static_cast<uint8_t>(c.winch.bus);
+        w.node = static_cast<uint8_t>(c.winch.node);
+        w.drum_radius_m = c.winch.drum_radius_m;
+        w.gear_ratio = c.winch.gear_ratio;
+        w.encoder_counts_per_rev = static_cast<int32_t>(c.winch.encoder_counts_per_rev);
+        w.rated_torque_nm = c.winch.rated_torque_nm;
+        w.max_speed_mps = c.winch.max_speed_mps;
+        w.max_accel_mps2 = c.winch.max_accel_mps2;
+    }
+    img.n_buses = static_cast<uint8_t>(robot.buses.size());
+    for (size_t b = 0; b < robot.buses.size(); b++) {
+        copy_name(img.buses[b].name, sizeof img.buses[b].name, robot.buses[b].name);
+        img.buses[b].bitrate = static_cast<uint32_t>(robot.buses[b].bitrate);
+        img.buses[b].fd = robot.buses[b].fd ? 1 : 0;
+    }
+    img.control.rate_hz = robot.control.rate_hz;
+    img.control.max_cable_speed_mps = robot.control.max_cable_speed_mps;
+    img.control.tracking_tolerance_m = robot.control.tracking_tolerance_m;
+    img.control.heartbeat_timeout_ms = robot.control.heartbeat_timeout_ms;
+    img.control.bus_load_limit = robot.control.bus_load_limit;
+    img.platform_mass_kg = robot.platform_mass_kg;
     for (int a = 0; a < 3; a++) {
-        w.f64(robot.platform_com[a]);
+        img.platform_com_m[a] = robot.platform_com[a];
+        img.frame_min_m[a] = robot.frame.min[a];
+        img.frame_max_m[a] = robot.frame.max[a];
     }
     for (int a = 0; a < 6; a++) {
-        w.f64(robot.wrench[a]);
+        img.wrench[a] = robot.wrench[a];
     }
-    for (int a = 0; a < 3; a++) {
-        w.f64(robot.frame.min[a]);
-    }
-    for (int a = 0; a < 3; a++) {
-        w.f64(robot.frame.max[a]);
-    }
-    w.f64(robot.cable_diameter_m);
-    end(s);
+    img.cable_diameter_m = robot.cable_diameter_m;
+    img.orientation = orient;
+    std::vector<uint8_t> ws_bits, if_bits;
+    fill_map(img.workspace, ws_bits, robot, maps, maps.workspace);
+    fill_map(img.interference, if_bits, robot, maps, maps.free);
 
-    s = begin(); // 2 cables
-    for (const auto &c : robot.cables) {
-        for (int a = 0; a < 3; a++) {
-            w.f64(c.base[a]);
-        }
-        for (int a = 0; a < 3; a++) {
-            w.f64(c.platform[a]);
-        }
-        w.f64(c.f_min);
-        w.f64(c.f_max);
-        w.f64(c.winch.drum_radius_m);
-        w.f64(c.winch.gear_ratio);
-        w.f64(c.winch.rated_torque_nm);
-        w.f64(c.winch.max_speed_mps);
-        w.f64(c.winch.max_accel_mps2);
-        w.u32(static_cast<uint32_t>(c.winch.encoder_counts_per_rev));
-        w.u8(static_cast<unsigned>(c.winch.bus));
-        w.u8(static_cast<unsigned>(c.winch.node));
-        w.u16(0);
+    size_t size = 0;
+    if (endless_image_write_size(&img, &size) != ENDLESS_OK) {
+        throw InputError("maps: dimensions and cell counts do not match");
     }
-    end(s);
-
-    s = begin(); // 3 buses
-    for (const auto &b : robot.buses) {
-        w.name(b.name, ENDLESS_IMAGE_BUS_NAME_LEN);
-        w.u32(static_cast<uint32_t>(b.bitrate));
-        w.u8(b.fd ? 1 : 0);
-        w.zeros(3);
-    }
-    end(s);
-
-    s = begin(); // 4 control
-    w.f64(robot.control.rate_hz);
-    w.f64(robot.control.max_cable_speed_mps);
-    w.f64(robot.control.tracking_tolerance_m);
-    w.f64(robot.control.heartbeat_timeout_ms);
-    w.f64(robot.control.bus_load_limit);
-    end(s);
-
-    s = begin(); // 5 orientation set
-    for (int a = 0; a < 3; a++) {
-        w.f64(orient.min_rad[a]);
-    }
-    for (int a = 0; a < 3; a++) {
-        w.f64(orient.max_rad[a]);
-    }
-    for (int a = 0; a < 3; a++) {
-        w.u16(orient.n[a]);
-    }
-    for (int a = 0; a < 3; a++) {
-        w.u8(orient.full_turn[a]);
-    }
-    w.zeros(7);
-    end(s);
-
-    s = begin(); // 6 workspace map
-    write_map(w, robot, maps, maps.workspace);
-    end(s);
-    s = begin(); // 7 interference-free map
-    write_map(w, robot, maps, maps.free);
-    end(s);
-
-    w.align8();
-    w.put_u32_at(12, static_cast<uint32_t>(w.bytes.size() + 4));
-    w.u32(endless_image_crc32(reinterpret_cast<const uint8_t *>(w.bytes.data()), w.bytes.size()));
-
-    // what the firmware would refuse is never written
-    endless_image_t img;
+    std::string bytes(size, '\0');
+    size_t len = 0;
     endless_image_fault_t fault;
-    if (endless_image_parse(reinterpret_cast<const uint8_t *>(w.bytes.data()), w.bytes.size(), &img,
+    // what the firmware would refuse is never written (the C writer parses its result)
+    if (endless_image_write(&img, reinterpret_cast<uint8_t *>(&bytes[0]), bytes.size(), &len,
                             &fault) != ENDLESS_OK) {
         throw InputError(std::string("robot image refused by the parser: ") +
                          endless_image_error_str(fault.reason) + ": " + fault.field);
     }
-    return w.bytes;
+    bytes.resize(len);
+    return bytes;
 }
 
 PackResult pack_image(const Robot &robot, const PackSpec &spec)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Regenerate the small golden robot image of tests/unit/test_image.c (and the fuzz seed) from
-# robots/z12.json; run after a change of the format or of the robot file:
+# robots/z12.json, and the images of golden/cases.txt; run only after a change of the format
+# or of the robot files (the writer must reproduce them as they are):
 #   tests/data/image/regen.sh BUILD_DIR        (BUILD_DIR holds host/endless)
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -10,3 +11,7 @@ build=${1:?usage: regen.sh BUILD_DIR}
   -o "$here/z12-small.img" --c-array "$here/z12-small.c" --c-symbol endless_test_image
 mkdir -p "$root/tests/fuzz/corpus/image"
 cp "$here/z12-small.img" "$root/tests/fuzz/corpus/image/z12-small.img"
+grep -v '^#' "$here/golden/cases.txt" | while read -r img robot grid orient; do
+  "$build/host/endless" pack "$root/$robot" --grid "$grid" --orientation "$orient" --quiet \
+    -o "$here/golden/$img"
+done

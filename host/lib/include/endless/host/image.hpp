@@ -1,5 +1,5 @@
-// Robot images (docs/robot-image.md): the writer behind `endless pack` and a checked wrapper
-// of the C parser (endless/image.h) for the host tools. Host only.
+// Robot images (docs/robot-image.md): checked wrappers of the C writer and parser
+// (endless/image.h) for `endless pack`, `endless inspect` and the host tools. Host only.
 #pragma once
 
 #include <Eigen/Core>
@@ -33,9 +33,10 @@ struct ImageMaps {
 // buses, a bus name over 15 characters (InputError naming it).
 void check_image_limits(const Robot &robot);
 
-// Serialise an image. Throws InputError for what the format cannot hold (a name over 31
-// characters, more than ENDLESS_IMAGE_MAX_BUSES buses, a bus name over 15 characters, map
-// dimensions that are not the frame's grid), and Error when the C parser refuses the result.
+// Serialise an image with endless_image_write. Throws InputError for what the format cannot
+// hold (a name over 31 characters, more than ENDLESS_IMAGE_MAX_BUSES buses, a bus name over 15
+// characters, map dimensions that are not the frame's grid) and when the C parser refuses the
+// result ("robot image refused by the parser: REASON: FIELD").
 std::string encode_image(const Robot &robot, const OrientationSet &set, const ImageMaps &maps);
 
 struct PackSpec {

@@ -1,0 +1,131 @@
+/* Robot image layout, format version 1: the section ids, the sizes and the byte offset of
+ * every field. The one copy of the layout: the parser and the writer (common/src/image.c)
+ * use these names, docs/robot-image.md describes the meaning and points here.
+ *
+ * Little-endian; u8/u16/u32 unsigned, f64 IEEE 754 binary64, every f64 finite. Offsets of
+ * the header are from the start of the image, the others from the start of their section
+ * (or of the cable / bus entry). Every section starts at a multiple of ENDLESS_IMAGE_ALIGN;
+ * padding between and after sections is zero and covered by the CRC. "reserved" fields are
+ * zero. The valid range of each field (what endless_image_parse() accepts) is given after
+ * the type; units are SI unless the field name says otherwise.
+ *
+ *   [0, 24)                     header
+ *   [24, 24 + 16 section_count) section table
+ *   aligned                     the seven sections, in any order, not overlapping
+ *   [total_size - 4, total_size) CRC-32 of [0, total_size - 4) (endless_image_crc32) */
+#ifndef ENDLESS_IMAGE_LAYOUT_H
+#define ENDLESS_IMAGE_LAYOUT_H
+
+#define ENDLESS_IMAGE_MAGIC "ENDLSIMG" /* 8 bytes, no terminator in the file */
+#define ENDLESS_IMAGE_MAGIC_LEN 8u
+#define ENDLESS_IMAGE_VERSION 1u
+#define ENDLESS_IMAGE_ALIGN 8u
+#define ENDLESS_IMAGE_CRC_SIZE 4u
+
+/* ---- header ---------------------------------------------------------------------------- */
+#define ENDLESS_IMAGE_HDR_SIZE 24u
+#define ENDLESS_IMAGE_HDR_MAGIC 0u          /* u8[8]: ENDLESS_IMAGE_MAGIC */
+#define ENDLESS_IMAGE_HDR_VERSION 8u        /* u32: 1 .. ENDLESS_IMAGE_VERSION */
+#define ENDLESS_IMAGE_HDR_TOTAL_SIZE 12u    /* u32: the buffer length, >= 28 */
+#define ENDLESS_IMAGE_HDR_SECTION_COUNT 16u /* u32: 7 .. 16, the table inside the image */
+#define ENDLESS_IMAGE_HDR_RESERVED 20u      /* u32: 0 */
+
+/* ---- section table: section_count entries from ENDLESS_IMAGE_HDR_SIZE ------------------- */
+#define ENDLESS_IMAGE_SEC_ENTRY_SIZE 16u
+#define ENDLESS_IMAGE_MAX_SECTIONS 16u
+#define ENDLESS_IMAGE_SEC_ID 0u       /* u32: 1 .. ENDLESS_IMAGE_N_SECTIONS, each exactly once */
+#define ENDLESS_IMAGE_SEC_OFFSET 4u   /* u32: aligned, in [table end, total_size - 4) */
+#define ENDLESS_IMAGE_SEC_SIZE 8u     /* u32: the section's size below */
+#define ENDLESS_IMAGE_SEC_RESERVED 12u /* u32: 0 */
+
+/* Section ids (version 1 has exactly these; `endless pack` writes them in id order). */
+#define ENDLESS_IMAGE_SEC_ROBOT 1u   /* ENDLESS_IMAGE_ROBOT_SIZE bytes */
+#define ENDLESS_IMAGE_SEC_CABLES 2u  /* ENDLESS_IMAGE_CABLE_SIZE x cable_count */
+#define ENDLESS_IMAGE_SEC_BUSES 3u   /* ENDLESS_IMAGE_BUS_SIZE x bus_count */
+#define ENDLESS_IMAGE_SEC_CONTROL 4u /* ENDLESS_IMAGE_CONTROL_SIZE */
+#define ENDLESS_IMAGE_SEC_ORIENT 5u  /* ENDLESS_IMAGE_ORIENT_SIZE */
+#define ENDLESS_IMAGE_SEC_WS_MAP 6u  /* workspace map: ENDLESS_IMAGE_MAP_HDR_SIZE + bytes */
+#define ENDLESS_IMAGE_SEC_IF_MAP 7u  /* interference-free map: the same */
+#define ENDLESS_IMAGE_N_SECTIONS 7u
+
+/* ---- 1 robot --------------------------------------------------------------------------- */
+#define ENDLESS_IMAGE_ROBOT_SIZE 176u
+#define ENDLESS_IMAGE_NAME_LEN 32u /* robot name field, including the terminating NUL */
+/* u8[32]: 1 .. 31 printable ASCII characters, NUL-terminated, zero after the NUL */
+#define ENDLESS_IMAGE_ROBOT_NAME 0u
+#define ENDLESS_IMAGE_ROBOT_CABLE_COUNT 32u    /* u8: ENDLESS_MIN_CABLES .. ENDLESS_MAX_CABLES */
+#define ENDLESS_IMAGE_ROBOT_BUS_COUNT 33u      /* u8: 1 .. ENDLESS_IMAGE_MAX_BUSES */
+#define ENDLESS_IMAGE_ROBOT_RESERVED 34u       /* u8[6]: 0 */
+#define ENDLESS_IMAGE_ROBOT_MASS 40u           /* f64 platform_mass_kg: [0, 1e6] */
+#define ENDLESS_IMAGE_ROBOT_COM 48u            /* f64[3] platform_com_m, platform: |x| <= 1000 */
+#define ENDLESS_IMAGE_ROBOT_WRENCH 72u         /* f64[6] applied wrench [N, N m]: |x| <= 1e9 */
+#define ENDLESS_IMAGE_ROBOT_FRAME_MIN 120u     /* f64[3] frame_min_m, world: |x| <= 1000 */
+#define ENDLESS_IMAGE_ROBOT_FRAME_MAX 144u     /* f64[3] frame_max_m: |x| <= 1000, > min */
+#define ENDLESS_IMAGE_ROBOT_CABLE_DIAMETER 168u /* f64 cable_diameter_m: [0, 1] */
+
+/* ---- 2 cables: one entry per cable, cable 0 first ---------------------------------------- */
+#define ENDLESS_IMAGE_CABLE_SIZE 112u
+/* anchors and force limits: finite here, then endless_model_validate_f64 */
+#define ENDLESS_IMAGE_CABLE_BASE 0u         /* f64[3] base anchor a_i [m], world */
+#define ENDLESS_IMAGE_CABLE_PLATFORM 24u    /* f64[3] platform anchor b_i [m], platform */
+#define ENDLESS_IMAGE_CABLE_F_MIN 48u       /* f64 f_min [N] */
+#define ENDLESS_IMAGE_CABLE_F_MAX 56u       /* f64 f_max [N] */
+#define ENDLESS_IMAGE_CABLE_DRUM_RADIUS 64u /* f64 winch.drum_radius_m: (0, 10] */
+#define ENDLESS_IMAGE_CABLE_GEAR_RATIO 72u  /* f64 winch.gear_ratio (motor/drum rev): (0, 1e6] */
+#define ENDLESS_IMAGE_CABLE_RATED_TORQUE 80u /* f64 winch.rated_torque_nm: (0, 1e6] */
+#define ENDLESS_IMAGE_CABLE_MAX_SPEED 88u   /* f64 winch.max_speed_mps: (0, 100] */
+#define ENDLESS_IMAGE_CABLE_MAX_ACCEL 96u   /* f64 winch.max_accel_mps2: (0, 1e4] */
+#define ENDLESS_IMAGE_CABLE_ENCODER 104u    /* u32 winch.encoder_counts_per_rev: 1 .. 2^31 - 1 */
+#define ENDLESS_IMAGE_CABLE_BUS 108u        /* u8 winch.bus: < bus_count */
+#define ENDLESS_IMAGE_CABLE_NODE 109u       /* u8 winch.node: CANopen 1 .. 127, unique per bus */
+#define ENDLESS_IMAGE_CABLE_RESERVED 110u   /* u16: 0 */
+
+/* ---- 3 buses: one entry per bus ---------------------------------------------------------- */
+#define ENDLESS_IMAGE_BUS_SIZE 24u
+#define ENDLESS_IMAGE_MAX_BUSES 8
+#define ENDLESS_IMAGE_BUS_NAME_LEN 16 /* including the terminating NUL */
+/* u8[16]: a SocketCAN name, 1 .. 15 printable ASCII characters without space, '/', ':',
+ * NUL-terminated, zero after the NUL, unique */
+#define ENDLESS_IMAGE_BUS_NAME 0u
+#define ENDLESS_IMAGE_BUS_BITRATE 16u  /* u32 bit/s: 1 .. 2^31 - 1 */
+#define ENDLESS_IMAGE_BUS_FD 20u       /* u8: 0 classic CAN, 1 CAN FD */
+#define ENDLESS_IMAGE_BUS_RESERVED 21u /* u8[3]: 0 */
+
+/* ---- 4 control ------------------------------------------------------------------------- */
+#define ENDLESS_IMAGE_CONTROL_SIZE 40u
+#define ENDLESS_IMAGE_CONTROL_RATE 0u              /* f64 rate_hz: (0, 100000] */
+#define ENDLESS_IMAGE_CONTROL_MAX_CABLE_SPEED 8u   /* f64 max_cable_speed_mps: (0, 100] */
+#define ENDLESS_IMAGE_CONTROL_TRACKING_TOL 16u     /* f64 tracking_tolerance_m: (0, 10] */
+#define ENDLESS_IMAGE_CONTROL_HEARTBEAT_TIMEOUT 24u /* f64 heartbeat_timeout_ms: (0, 1e6] */
+#define ENDLESS_IMAGE_CONTROL_BUS_LOAD_LIMIT 32u   /* f64 fraction of the bitrate: (0, 1] */
+
+/* ---- 5 orientation set (roll, pitch, yaw per array) ------------------------------------- */
+#define ENDLESS_IMAGE_ORIENT_SIZE 64u
+#define ENDLESS_IMAGE_ORIENT_MIN 0u       /* f64[3] min_rad: |x| <= 4 pi */
+/* f64[3] max_rad: |x| <= 4 pi, >= min_rad; = min_rad when n = 1 and not a full turn */
+#define ENDLESS_IMAGE_ORIENT_MAX 24u
+#define ENDLESS_IMAGE_ORIENT_N 48u        /* u16[3] samples: >= 1, product <= 1e7 */
+/* u8[3] full_turn: 0 or 1; 1 requires max_rad - min_rad = 2 pi (within 1e-9) */
+#define ENDLESS_IMAGE_ORIENT_FULL_TURN 54u
+#define ENDLESS_IMAGE_ORIENT_RESERVED 57u /* u8[7]: 0 */
+
+/* ---- 6 workspace map, 7 interference-free map: a header, then the bits -------------------- */
+#define ENDLESS_IMAGE_MAP_HDR_SIZE 48u
+/* f64[3] origin_m, world: centre of cell (0, 0, 0) = frame_min_m + cell_m / 2 within
+ * 1e-9 (1 + |x|) */
+#define ENDLESS_IMAGE_MAP_ORIGIN 0u
+#define ENDLESS_IMAGE_MAP_CELL 24u /* f64 cell_m: [1e-4, 100] */
+/* u16 nx, ny, nz: floor((frame_max - frame_min) / cell_m + 1e-9) per axis, >= 1, product
+ * <= ENDLESS_IMAGE_MAX_CELLS; both maps have the same grid */
+#define ENDLESS_IMAGE_MAP_NX 32u
+#define ENDLESS_IMAGE_MAP_NY 34u
+#define ENDLESS_IMAGE_MAP_NZ 36u
+#define ENDLESS_IMAGE_MAP_RESERVED_16 38u /* u16: 0 */
+#define ENDLESS_IMAGE_MAP_BYTES 40u       /* u32: ceil(nx ny nz / 8); section size 48 + bytes */
+#define ENDLESS_IMAGE_MAP_RESERVED_32 44u /* u32: 0 */
+/* u8[bytes]: bit b = i + nx (j + ny k) is bit (b mod 8) of byte b / 8 (LSB first); the
+ * unused bits of the last byte are 0 */
+#define ENDLESS_IMAGE_MAP_BITS 48u
+#define ENDLESS_IMAGE_MAX_CELLS 2000000000.0
+
+#endif
