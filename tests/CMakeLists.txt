@@ -30,6 +30,13 @@ if(CMAKE_CROSSCOMPILING)
   return()
 endif()
 
+# Every C/C++ source and header as clang-format-16 writes it with .clang-format (braces on
+# every body: MISRA C:2012 15.6); scripts/format --fix rewrites them. The self-test checks
+# that the check refuses a brace-less if/for and that the fix compiles.
+add_test(NAME format COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/format --check)
+add_test(NAME format.self-test COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/format --self-test)
+set_tests_properties(format format.self-test PROPERTIES LABELS "format" TIMEOUT 300)
+
 # find_package(endless) from an installed tree works for another CMake project
 add_test(NAME install.find-package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(install.find-package PROPERTIES LABELS "install" TIMEOUT 120)

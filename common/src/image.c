@@ -19,8 +19,7 @@ typedef struct {
 
 static uint32_t rd_u32(const uint8_t *p)
 {
-    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
-           ((uint32_t)p[3] << 24);
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
 }
 
 static uint16_t rd_u16(const uint8_t *p)
@@ -174,10 +173,10 @@ uint32_t endless_image_crc32(const uint8_t *data, size_t n)
 {
     /* reflected polynomial 0xEDB88320, four bits per step: a 64-byte table instead of 1 KiB
      * (flash on the MCU) at about a quarter of the bitwise loop's time */
-    static const uint32_t nibble[16] = {
-        0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu, 0x76DC4190u, 0x6B6B51F4u,
-        0x4DB26158u, 0x5005713Cu, 0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu,
-        0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu};
+    static const uint32_t nibble[16] = {0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu,
+                                        0x76DC4190u, 0x6B6B51F4u, 0x4DB26158u, 0x5005713Cu,
+                                        0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu,
+                                        0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu};
     uint32_t crc = 0xFFFFFFFFu;
     if (data == NULL) {
         return 0u;
@@ -214,12 +213,13 @@ const char *endless_image_error_str(endless_image_error_t reason)
 static const char *section_name(uint32_t id)
 {
     static const char *const names[ENDLESS_IMAGE_N_SECTIONS + 1u] = {
-        "section", "section.robot", "section.cables", "section.buses", "section.control",
-        "section.orientation", "section.map.ws", "section.map.if"};
+        "section",         "section.robot",       "section.cables", "section.buses",
+        "section.control", "section.orientation", "section.map.ws", "section.map.if"};
     return id <= ENDLESS_IMAGE_N_SECTIONS ? names[id] : names[0];
 }
 
-static endless_status_t read_sections(ctx_t *c, uint32_t total, section_t sec[ENDLESS_IMAGE_N_SECTIONS + 1u])
+static endless_status_t read_sections(ctx_t *c, uint32_t total,
+                                      section_t sec[ENDLESS_IMAGE_N_SECTIONS + 1u])
 {
     const uint8_t *b = c->buf;
     const uint32_t count = rd_u32(b + ENDLESS_IMAGE_HDR_SECTION_COUNT);
@@ -256,14 +256,16 @@ static endless_status_t read_sections(ctx_t *c, uint32_t total, section_t sec[EN
                             at + ENDLESS_IMAGE_SEC_RESERVED);
         }
         if (off % 8u != 0u || off < table_end || off > data_end || size > data_end - off) {
-            return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, at + ENDLESS_IMAGE_SEC_OFFSET);
+            return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1,
+                           at + ENDLESS_IMAGE_SEC_OFFSET);
         }
         sec[id].offset = off;
         sec[id].size = size;
     }
     for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
         if (seen[id] == 0u) {
-            return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, ENDLESS_IMAGE_HDR_SECTION_COUNT);
+            return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1,
+                           ENDLESS_IMAGE_HDR_SECTION_COUNT);
         }
         for (uint32_t o = id + 1u; o <= ENDLESS_IMAGE_N_SECTIONS; o++) {
             const section_t a = sec[id], z = sec[o];
@@ -272,16 +274,20 @@ static endless_status_t read_sections(ctx_t *c, uint32_t total, section_t sec[EN
             }
         }
     }
-    static const uint32_t fixed[ENDLESS_IMAGE_N_SECTIONS + 1u] = {0, ENDLESS_IMAGE_ROBOT_SIZE, 0, 0, ENDLESS_IMAGE_CONTROL_SIZE,
-                                                       ENDLESS_IMAGE_ORIENT_SIZE, 0, 0};
+    static const uint32_t fixed[ENDLESS_IMAGE_N_SECTIONS + 1u] = {
+        0, ENDLESS_IMAGE_ROBOT_SIZE, 0, 0, ENDLESS_IMAGE_CONTROL_SIZE, ENDLESS_IMAGE_ORIENT_SIZE, 0,
+        0};
     for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
         if (fixed[id] != 0u && sec[id].size != fixed[id]) {
             return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, sec[id].offset);
         }
     }
-    if (sec[ENDLESS_IMAGE_SEC_WS_MAP].size < ENDLESS_IMAGE_MAP_HDR_SIZE || sec[ENDLESS_IMAGE_SEC_IF_MAP].size < ENDLESS_IMAGE_MAP_HDR_SIZE) {
+    if (sec[ENDLESS_IMAGE_SEC_WS_MAP].size < ENDLESS_IMAGE_MAP_HDR_SIZE ||
+        sec[ENDLESS_IMAGE_SEC_IF_MAP].size < ENDLESS_IMAGE_MAP_HDR_SIZE) {
         return fail_at(c, ENDLESS_IMAGE_E_SECTION,
-                       section_name(sec[ENDLESS_IMAGE_SEC_WS_MAP].size < ENDLESS_IMAGE_MAP_HDR_SIZE ? ENDLESS_IMAGE_SEC_WS_MAP : ENDLESS_IMAGE_SEC_IF_MAP),
+                       section_name(sec[ENDLESS_IMAGE_SEC_WS_MAP].size < ENDLESS_IMAGE_MAP_HDR_SIZE
+                                        ? ENDLESS_IMAGE_SEC_WS_MAP
+                                        : ENDLESS_IMAGE_SEC_IF_MAP),
                        -1, 0);
     }
     return ENDLESS_OK;
@@ -307,7 +313,8 @@ static endless_status_t read_robot(ctx_t *c, section_t s)
         return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.bus_count", -1,
                        s.offset + ENDLESS_IMAGE_ROBOT_BUS_COUNT);
     }
-    if (!zero_bytes(p + ENDLESS_IMAGE_ROBOT_RESERVED, ENDLESS_IMAGE_ROBOT_MASS - ENDLESS_IMAGE_ROBOT_RESERVED)) {
+    if (!zero_bytes(p + ENDLESS_IMAGE_ROBOT_RESERVED,
+                    ENDLESS_IMAGE_ROBOT_MASS - ENDLESS_IMAGE_ROBOT_RESERVED)) {
         return fail_at(c, ENDLESS_IMAGE_E_FIELD, "robot.reserved", -1,
                        s.offset + ENDLESS_IMAGE_ROBOT_RESERVED);
     }
@@ -315,8 +322,8 @@ static endless_status_t read_robot(ctx_t *c, section_t s)
     o->n_buses = nb;
     const double L = ENDLESS_MODEL_MAX_COORD_M;
     uint32_t at = s.offset + ENDLESS_IMAGE_ROBOT_MASS;
-    endless_status_t st = get_f64(c, at, 0.0, 1e6, "robot.platform_mass_kg", -1,
-                                  &o->platform_mass_kg);
+    endless_status_t st =
+        get_f64(c, at, 0.0, 1e6, "robot.platform_mass_kg", -1, &o->platform_mass_kg);
     at = s.offset + ENDLESS_IMAGE_ROBOT_COM;
     for (int k = 0; k < 3 && st == ENDLESS_OK; k++, at += 8) {
         st = get_f64_idx(c, at, -L, L, "robot.platform_com_m", k, "", -1, &o->platform_com_m[k]);
@@ -378,11 +385,12 @@ static endless_status_t read_cables(ctx_t *c, section_t s)
                                              ".winch.rated_torque_nm", ".winch.max_speed_mps",
                                              ".winch.max_accel_mps2"};
         static const double whi[5] = {10.0, 1e6, 1e6, 100.0, 1e4};
-        double *wv[5] = {&w->drum_radius_m, &w->gear_ratio, &w->rated_torque_nm,
-                         &w->max_speed_mps, &w->max_accel_mps2};
-        static const uint32_t woff[5] = {ENDLESS_IMAGE_CABLE_DRUM_RADIUS, ENDLESS_IMAGE_CABLE_GEAR_RATIO,
-                                         ENDLESS_IMAGE_CABLE_RATED_TORQUE, ENDLESS_IMAGE_CABLE_MAX_SPEED,
-                                         ENDLESS_IMAGE_CABLE_MAX_ACCEL};
+        double *wv[5] = {&w->drum_radius_m, &w->gear_ratio, &w->rated_torque_nm, &w->max_speed_mps,
+                         &w->max_accel_mps2};
+        static const uint32_t woff[5] = {
+            ENDLESS_IMAGE_CABLE_DRUM_RADIUS, ENDLESS_IMAGE_CABLE_GEAR_RATIO,
+            ENDLESS_IMAGE_CABLE_RATED_TORQUE, ENDLESS_IMAGE_CABLE_MAX_SPEED,
+            ENDLESS_IMAGE_CABLE_MAX_ACCEL};
         for (int k = 0; k < 5 && st == ENDLESS_OK; k++) {
             at = entry + woff[k];
             st = get_f64_idx(c, at, 0.0, whi[k], "cables", i, wname[k], i, wv[k]);
@@ -412,8 +420,8 @@ static endless_status_t read_cables(ctx_t *c, section_t s)
         }
         for (int j = 0; j < i; j++) {
             if (o->winch[j].bus == w->bus && o->winch[j].node == w->node) {
-                return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.node (duplicate)",
-                                i, entry + ENDLESS_IMAGE_CABLE_NODE);
+                return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".winch.node (duplicate)", i,
+                                entry + ENDLESS_IMAGE_CABLE_NODE);
             }
         }
         if (rd_u16(c->buf + entry + ENDLESS_IMAGE_CABLE_RESERVED) != 0u) {
@@ -437,7 +445,8 @@ static endless_status_t read_buses(ctx_t *c, section_t s)
             return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".name", -1, at);
         }
         for (int j = 0; j < k; j++) {
-            if (memcmp(o->buses[j].name, p + ENDLESS_IMAGE_BUS_NAME, ENDLESS_IMAGE_BUS_NAME_LEN) == 0) {
+            if (memcmp(o->buses[j].name, p + ENDLESS_IMAGE_BUS_NAME, ENDLESS_IMAGE_BUS_NAME_LEN) ==
+                0) {
                 return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".name (duplicate)", -1, at);
             }
         }
@@ -449,10 +458,12 @@ static endless_status_t read_buses(ctx_t *c, section_t s)
         }
         o->buses[k].bitrate = rate;
         if (p[ENDLESS_IMAGE_BUS_FD] > 1u) {
-            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".fd", -1, at + ENDLESS_IMAGE_BUS_FD);
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".fd", -1,
+                            at + ENDLESS_IMAGE_BUS_FD);
         }
         o->buses[k].fd = p[ENDLESS_IMAGE_BUS_FD];
-        if (!zero_bytes(p + ENDLESS_IMAGE_BUS_RESERVED, ENDLESS_IMAGE_BUS_SIZE - ENDLESS_IMAGE_BUS_RESERVED)) {
+        if (!zero_bytes(p + ENDLESS_IMAGE_BUS_RESERVED,
+                        ENDLESS_IMAGE_BUS_SIZE - ENDLESS_IMAGE_BUS_RESERVED)) {
             return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", k, ".reserved", -1,
                             at + ENDLESS_IMAGE_BUS_RESERVED);
         }
@@ -467,10 +478,10 @@ static endless_status_t read_control(ctx_t *c, section_t s)
                                         "control.tracking_tolerance_m",
                                         "control.heartbeat_timeout_ms", "control.bus_load_limit"};
     static const double hi[5] = {100000.0, 100.0, 10.0, 1e6, 1.0};
-    static const uint32_t off[5] = {ENDLESS_IMAGE_CONTROL_RATE, ENDLESS_IMAGE_CONTROL_MAX_CABLE_SPEED,
-                                    ENDLESS_IMAGE_CONTROL_TRACKING_TOL,
-                                    ENDLESS_IMAGE_CONTROL_HEARTBEAT_TIMEOUT,
-                                    ENDLESS_IMAGE_CONTROL_BUS_LOAD_LIMIT};
+    static const uint32_t off[5] = {
+        ENDLESS_IMAGE_CONTROL_RATE, ENDLESS_IMAGE_CONTROL_MAX_CABLE_SPEED,
+        ENDLESS_IMAGE_CONTROL_TRACKING_TOL, ENDLESS_IMAGE_CONTROL_HEARTBEAT_TIMEOUT,
+        ENDLESS_IMAGE_CONTROL_BUS_LOAD_LIMIT};
     double *v[5] = {&k->rate_hz, &k->max_cable_speed_mps, &k->tracking_tolerance_m,
                     &k->heartbeat_timeout_ms, &k->bus_load_limit};
     for (uint32_t j = 0; j < 5u; j++) {
@@ -514,13 +525,12 @@ static endless_status_t read_orientation(ctx_t *c, section_t s)
         if (r->n[a] < 1u) {
             return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "orientation.n", a, "", -1, at_n);
         }
-        if (r->full_turn[a] > 1u ||
-            (r->full_turn[a] == 1u &&
-             !(fabs(r->max_rad[a] - r->min_rad[a] - IMG_TWO_PI) <= 1e-9))) {
+        if (r->full_turn[a] > 1u || (r->full_turn[a] == 1u &&
+                                     !(fabs(r->max_rad[a] - r->min_rad[a] - IMG_TWO_PI) <= 1e-9))) {
             return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "orientation.full_turn", a, "", -1, at_ft);
         }
-        if (!(r->max_rad[a] >= r->min_rad[a]) || (r->n[a] == 1u && r->max_rad[a] != r->min_rad[a] &&
-                                                  r->full_turn[a] == 0u)) {
+        if (!(r->max_rad[a] >= r->min_rad[a]) ||
+            (r->n[a] == 1u && r->max_rad[a] != r->min_rad[a] && r->full_turn[a] == 0u)) {
             (void)axis;
             return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "orientation.max_rad", a, "", -1, at_max);
         }
@@ -530,7 +540,8 @@ static endless_status_t read_orientation(ctx_t *c, section_t s)
         return fail_at(c, ENDLESS_IMAGE_E_FIELD, "orientation.n (product > 1e7)", -1,
                        s.offset + ENDLESS_IMAGE_ORIENT_N);
     }
-    if (!zero_bytes(p + ENDLESS_IMAGE_ORIENT_RESERVED, ENDLESS_IMAGE_ORIENT_SIZE - ENDLESS_IMAGE_ORIENT_RESERVED)) {
+    if (!zero_bytes(p + ENDLESS_IMAGE_ORIENT_RESERVED,
+                    ENDLESS_IMAGE_ORIENT_SIZE - ENDLESS_IMAGE_ORIENT_RESERVED)) {
         return fail_at(c, ENDLESS_IMAGE_E_FIELD, "orientation.reserved", -1,
                        s.offset + ENDLESS_IMAGE_ORIENT_RESERVED);
     }
@@ -559,13 +570,15 @@ static endless_status_t read_map(ctx_t *c, section_t s, const char *pfx, endless
     const endless_image_t *o = c->out;
     char name[48];
 #define MAPNAME(suffix) map_field(name, sizeof name, pfx, suffix)
-    endless_status_t st = get_f64(c, s.offset + ENDLESS_IMAGE_MAP_CELL, 1e-4, 100.0, MAPNAME(".cell_m"), -1, &m->cell_m);
+    endless_status_t st = get_f64(c, s.offset + ENDLESS_IMAGE_MAP_CELL, 1e-4, 100.0,
+                                  MAPNAME(".cell_m"), -1, &m->cell_m);
     if (st != ENDLESS_OK) {
         return st;
     }
     for (int a = 0; a < 3; a++) {
-        st = get_f64(c, s.offset + ENDLESS_IMAGE_MAP_ORIGIN + 8u * (uint32_t)a, -ENDLESS_MODEL_MAX_COORD_M - 100.0,
-                     ENDLESS_MODEL_MAX_COORD_M + 100.0, MAPNAME(".origin_m"), -1, &m->origin_m[a]);
+        st = get_f64(c, s.offset + ENDLESS_IMAGE_MAP_ORIGIN + 8u * (uint32_t)a,
+                     -ENDLESS_MODEL_MAX_COORD_M - 100.0, ENDLESS_MODEL_MAX_COORD_M + 100.0,
+                     MAPNAME(".origin_m"), -1, &m->origin_m[a]);
         if (st != ENDLESS_OK) {
             return st;
         }
@@ -573,7 +586,8 @@ static endless_status_t read_map(ctx_t *c, section_t s, const char *pfx, endless
     m->nx = rd_u16(p + ENDLESS_IMAGE_MAP_NX);
     m->ny = rd_u16(p + ENDLESS_IMAGE_MAP_NY);
     m->nz = rd_u16(p + ENDLESS_IMAGE_MAP_NZ);
-    if (rd_u16(p + ENDLESS_IMAGE_MAP_RESERVED_16) != 0u || rd_u32(p + ENDLESS_IMAGE_MAP_RESERVED_32) != 0u) {
+    if (rd_u16(p + ENDLESS_IMAGE_MAP_RESERVED_16) != 0u ||
+        rd_u32(p + ENDLESS_IMAGE_MAP_RESERVED_32) != 0u) {
         return fail_at(c, ENDLESS_IMAGE_E_FIELD, MAPNAME(".reserved"), -1,
                        s.offset + ENDLESS_IMAGE_MAP_RESERVED_16);
     }
@@ -581,13 +595,13 @@ static endless_status_t read_map(ctx_t *c, section_t s, const char *pfx, endless
      * min + cell / 2 (host/lib/src/workspace.cpp) */
     const uint16_t dims[3] = {m->nx, m->ny, m->nz};
     static const char *const dname[3] = {".nx", ".ny", ".nz"};
-    static const uint32_t doff[3] = {ENDLESS_IMAGE_MAP_NX, ENDLESS_IMAGE_MAP_NY, ENDLESS_IMAGE_MAP_NZ};
+    static const uint32_t doff[3] = {ENDLESS_IMAGE_MAP_NX, ENDLESS_IMAGE_MAP_NY,
+                                     ENDLESS_IMAGE_MAP_NZ};
     for (int a = 0; a < 3; a++) {
         const double len = o->frame_max_m[a] - o->frame_min_m[a];
         const double want = floor(len / m->cell_m + 1e-9);
         if (dims[a] < 1u || (double)dims[a] != want) {
-            return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(dname[a]), -1,
-                           s.offset + doff[a]);
+            return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(dname[a]), -1, s.offset + doff[a]);
         }
         const double centre = o->frame_min_m[a] + 0.5 * m->cell_m;
         if (!(fabs(m->origin_m[a] - centre) <= 1e-9 * (1.0 + fabs(centre)))) {
@@ -597,12 +611,14 @@ static endless_status_t read_map(ctx_t *c, section_t s, const char *pfx, endless
     }
     const double cells = (double)m->nx * (double)m->ny * (double)m->nz;
     if (cells > ENDLESS_IMAGE_MAX_CELLS) {
-        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".cells"), -1, s.offset + ENDLESS_IMAGE_MAP_NX);
+        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".cells"), -1,
+                       s.offset + ENDLESS_IMAGE_MAP_NX);
     }
     const uint32_t ncell = (uint32_t)m->nx * (uint32_t)m->ny * (uint32_t)m->nz;
     const uint32_t nbytes = rd_u32(p + ENDLESS_IMAGE_MAP_BYTES);
     if (nbytes != (ncell + 7u) / 8u) {
-        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".bytes"), -1, s.offset + ENDLESS_IMAGE_MAP_BYTES);
+        return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".bytes"), -1,
+                       s.offset + ENDLESS_IMAGE_MAP_BYTES);
     }
     if (s.size != ENDLESS_IMAGE_MAP_BITS + nbytes) {
         return fail_at(c, ENDLESS_IMAGE_E_MAP, MAPNAME(".bytes (section size)"), -1,
@@ -647,7 +663,8 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
     }
     const uint32_t version = rd_u32(buf + ENDLESS_IMAGE_HDR_VERSION);
     if (version == 0u || version > ENDLESS_IMAGE_VERSION) {
-        return fail_at(&c, ENDLESS_IMAGE_E_VERSION, "header.version", -1, ENDLESS_IMAGE_HDR_VERSION);
+        return fail_at(&c, ENDLESS_IMAGE_E_VERSION, "header.version", -1,
+                       ENDLESS_IMAGE_HDR_VERSION);
     }
     const uint32_t total = rd_u32(buf + ENDLESS_IMAGE_HDR_TOTAL_SIZE);
     if ((size_t)total > len) {
@@ -698,7 +715,8 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
             }
             const uint32_t at = mf.cable >= 0 ? sec[ENDLESS_IMAGE_SEC_CABLES].offset +
                                                     (uint32_t)mf.cable * ENDLESS_IMAGE_CABLE_SIZE
-                                              : sec[ENDLESS_IMAGE_SEC_ROBOT].offset + ENDLESS_IMAGE_ROBOT_CABLE_COUNT;
+                                              : sec[ENDLESS_IMAGE_SEC_ROBOT].offset +
+                                                    ENDLESS_IMAGE_ROBOT_CABLE_COUNT;
             (void)fail_at(&c, ENDLESS_IMAGE_E_MODEL, name, mf.cable, at);
             if (fault != NULL) {
                 fault->status = ms;
@@ -791,7 +809,8 @@ static endless_status_t write_layout(const endless_image_t *img, uint64_t at[], 
         return write_fault(fault, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE, "map.ws.cells");
     }
     if (fr->nx != ws->nx || fr->ny != ws->ny || fr->nz != ws->nz) {
-        return write_fault(fault, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE, "map.if.cells (grids differ)");
+        return write_fault(fault, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE,
+                           "map.if.cells (grids differ)");
     }
     const uint64_t map_bytes = ((uint64_t)ws->nx * ws->ny * ws->nz + 7u) / 8u;
     size[0] = 0u;
@@ -802,8 +821,8 @@ static endless_status_t write_layout(const endless_image_t *img, uint64_t at[], 
     size[ENDLESS_IMAGE_SEC_ORIENT] = ENDLESS_IMAGE_ORIENT_SIZE;
     size[ENDLESS_IMAGE_SEC_WS_MAP] = ENDLESS_IMAGE_MAP_BITS + map_bytes;
     size[ENDLESS_IMAGE_SEC_IF_MAP] = ENDLESS_IMAGE_MAP_BITS + map_bytes;
-    uint64_t end = ENDLESS_IMAGE_HDR_SIZE +
-                   (uint64_t)ENDLESS_IMAGE_N_SECTIONS * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
+    uint64_t end =
+        ENDLESS_IMAGE_HDR_SIZE + (uint64_t)ENDLESS_IMAGE_N_SECTIONS * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
     at[0] = 0u;
     for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
         at[id] = align_up(end);
@@ -911,7 +930,9 @@ endless_status_t endless_image_write(const endless_image_t *img, uint8_t *buf, s
     }
     if (img == NULL || buf == NULL || len == NULL) {
         return write_fault(fault, ENDLESS_IMAGE_E_ARG, ENDLESS_E_ARG,
-                           img == NULL ? "img" : buf == NULL ? "buf" : "len");
+                           img == NULL   ? "img"
+                           : buf == NULL ? "buf"
+                                         : "len");
     }
     if (img->workspace.bits == NULL || img->interference.bits == NULL) {
         return write_fault(fault, ENDLESS_IMAGE_E_ARG, ENDLESS_E_ARG,

@@ -306,14 +306,14 @@ static void test_nonfinite_fields(void **state)
     /* cable 3: base x at 3 * 112 */
     f64_case(SEC_CABLES, 3 * 112, NAN, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE,
              "cables[3].base", 3);
-    f64_case(SEC_CABLES, 5 * 112 + 7 * 8, INFINITY, ENDLESS_IMAGE_E_NONFINITE,
-             ENDLESS_E_NONFINITE, "cables[5].f_max", 5);
+    f64_case(SEC_CABLES, 5 * 112 + 7 * 8, INFINITY, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE,
+             "cables[5].f_max", 5);
     f64_case(SEC_ROBOT, 40, NAN, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE,
              "robot.platform_mass_kg", -1);
-    f64_case(SEC_CONTROL, 0, NAN, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE,
-             "control.rate_hz", -1);
-    f64_case(SEC_WS_MAP, 24, NAN, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE,
-             "map.ws.cell_m", -1);
+    f64_case(SEC_CONTROL, 0, NAN, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE, "control.rate_hz",
+             -1);
+    f64_case(SEC_WS_MAP, 24, NAN, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE, "map.ws.cell_m",
+             -1);
     f64_case(SEC_ORIENT, 16, -INFINITY, ENDLESS_IMAGE_E_NONFINITE, ENDLESS_E_NONFINITE,
              "orientation.min_rad[2]", -1);
 }
@@ -322,8 +322,8 @@ static void test_field_ranges(void **state)
 {
     (void)state;
     f64_case(SEC_CONTROL, 0, -500.0, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, "control.rate_hz", -1);
-    f64_case(SEC_CONTROL, 32, 1.5, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE,
-             "control.bus_load_limit", -1);
+    f64_case(SEC_CONTROL, 32, 1.5, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, "control.bus_load_limit",
+             -1);
     f64_case(SEC_CABLES, 2 * 112 + 64, 0.0, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE,
              "cables[2].winch.drum_radius_m", 2);
     /* frame max below min */
@@ -505,26 +505,33 @@ static void test_path_query(void **state)
     }
     size_t bad = 99;
     endless_image_pos_t v = ENDLESS_IMAGE_POS_NOT_WORKSPACE;
-    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 6, &bad, &v), ENDLESS_OK);
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 6, &bad, &v),
+                     ENDLESS_OK);
     assert_int_equal(bad, 6);
     assert_int_equal(v, ENDLESS_IMAGE_POS_OK);
     at(img, 3.2, 3.2, 3.2, path[3]);
     at(img, 5.5, 2.5, 1.5, path[4]);
-    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 6, &bad, &v), ENDLESS_OK);
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 6, &bad, &v),
+                     ENDLESS_OK);
     assert_int_equal(bad, 3);
     assert_int_equal(v, ENDLESS_IMAGE_POS_NOT_WORKSPACE);
-    assert_int_equal(endless_image_check_path(img, (const double(*)[3])(path + 4), 2, &bad, &v), ENDLESS_OK);
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])(path + 4), 2, &bad, &v),
+                     ENDLESS_OK);
     assert_int_equal(bad, 0);
     assert_int_equal(v, ENDLESS_IMAGE_POS_INTERFERENCE);
     path[1][2] = NAN;
-    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 6, &bad, &v), ENDLESS_E_NONFINITE);
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 6, &bad, &v),
+                     ENDLESS_E_NONFINITE);
     assert_int_equal(bad, 1);
-    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 0, &bad, &v), ENDLESS_OK);
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 0, &bad, &v),
+                     ENDLESS_OK);
     assert_int_equal(bad, 0);
     assert_int_equal(endless_image_check_path(img, NULL, 0, &bad, &v), ENDLESS_OK);
     assert_int_equal(endless_image_check_path(img, NULL, 2, &bad, &v), ENDLESS_E_ARG);
-    assert_int_equal(endless_image_check_path(NULL, (const double(*)[3])path, 2, &bad, &v), ENDLESS_E_ARG);
-    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 2, NULL, &v), ENDLESS_E_ARG);
+    assert_int_equal(endless_image_check_path(NULL, (const double(*)[3])path, 2, &bad, &v),
+                     ENDLESS_E_ARG);
+    assert_int_equal(endless_image_check_path(img, (const double(*)[3])path, 2, NULL, &v),
+                     ENDLESS_E_ARG);
 }
 
 static void test_orientation_at(void **state)

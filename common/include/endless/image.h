@@ -28,17 +28,17 @@ extern "C" {
 /* Why an image was refused: one reason per check, so tests and messages can tell them apart. */
 typedef enum {
     ENDLESS_IMAGE_OK = 0,
-    ENDLESS_IMAGE_E_ARG,        /* NULL buffer/output */
-    ENDLESS_IMAGE_E_TRUNCATED,  /* buffer shorter than the header or than the declared size */
-    ENDLESS_IMAGE_E_MAGIC,      /* wrong magic */
-    ENDLESS_IMAGE_E_VERSION,    /* format version not supported (future or zero) */
-    ENDLESS_IMAGE_E_SIZE,       /* declared total size differs from the buffer length */
-    ENDLESS_IMAGE_E_CRC,        /* CRC-32 mismatch */
-    ENDLESS_IMAGE_E_SECTION,    /* section table: unknown/duplicate/missing id, out of bounds, overlap, misaligned */
-    ENDLESS_IMAGE_E_FIELD,      /* a field value out of its range (names the field) */
-    ENDLESS_IMAGE_E_NONFINITE,  /* NaN or infinity in a float field (names the field) */
-    ENDLESS_IMAGE_E_MODEL,      /* the model fails endless_model_validate_f64 */
-    ENDLESS_IMAGE_E_MAP         /* map dimensions or origin do not match the frame box / bit count */
+    ENDLESS_IMAGE_E_ARG,       /* NULL buffer/output */
+    ENDLESS_IMAGE_E_TRUNCATED, /* buffer shorter than the header or than the declared size */
+    ENDLESS_IMAGE_E_MAGIC,     /* wrong magic */
+    ENDLESS_IMAGE_E_VERSION,   /* format version not supported (future or zero) */
+    ENDLESS_IMAGE_E_SIZE,      /* declared total size differs from the buffer length */
+    ENDLESS_IMAGE_E_CRC,       /* CRC-32 mismatch */
+    ENDLESS_IMAGE_E_SECTION,   /* section table: bad id, bounds, overlap or alignment */
+    ENDLESS_IMAGE_E_FIELD,     /* a field value out of its range (names the field) */
+    ENDLESS_IMAGE_E_NONFINITE, /* NaN or infinity in a float field (names the field) */
+    ENDLESS_IMAGE_E_MODEL,     /* the model fails endless_model_validate_f64 */
+    ENDLESS_IMAGE_E_MAP        /* map dimensions or origin do not match the frame box / bit count */
 } endless_image_error_t;
 
 /* Where parsing failed: reason, status, a field name ("cables[3].winch.node", "map.ws.nx", ...),
@@ -52,20 +52,20 @@ typedef struct {
 } endless_image_fault_t;
 
 typedef struct {
-    uint8_t bus;                     /* index into endless_image_t.buses */
-    uint8_t node;                    /* CANopen node id 1..127, unique per bus */
-    double drum_radius_m;            /* > 0 */
-    double gear_ratio;               /* motor revolutions per drum revolution, > 0 */
-    int32_t encoder_counts_per_rev;  /* motor encoder, > 0 */
-    double rated_torque_nm;          /* motor rated torque (0x6076), > 0 */
-    double max_speed_mps;            /* cable speed limit of the winch, > 0 */
-    double max_accel_mps2;           /* > 0 */
+    uint8_t bus;                    /* index into endless_image_t.buses */
+    uint8_t node;                   /* CANopen node id 1..127, unique per bus */
+    double drum_radius_m;           /* > 0 */
+    double gear_ratio;              /* motor revolutions per drum revolution, > 0 */
+    int32_t encoder_counts_per_rev; /* motor encoder, > 0 */
+    double rated_torque_nm;         /* motor rated torque (0x6076), > 0 */
+    double max_speed_mps;           /* cable speed limit of the winch, > 0 */
+    double max_accel_mps2;          /* > 0 */
 } endless_image_winch_t;
 
 typedef struct {
     char name[ENDLESS_IMAGE_BUS_NAME_LEN]; /* NUL-terminated, e.g. "can0" */
-    uint32_t bitrate;                       /* nominal bit rate [bit/s] */
-    uint8_t fd;                             /* 1 when the bus runs CAN FD */
+    uint32_t bitrate;                      /* nominal bit rate [bit/s] */
+    uint8_t fd;                            /* 1 when the bus runs CAN FD */
 } endless_image_bus_t;
 
 typedef struct {
@@ -105,7 +105,7 @@ typedef struct {
     endless_image_control_t control;
     double platform_mass_kg;
     double platform_com_m[3];
-    double wrench[6];           /* applied wrench [N, N m] */
+    double wrench[6]; /* applied wrench [N, N m] */
     double frame_min_m[3];
     double frame_max_m[3];
     double cable_diameter_m;
@@ -161,10 +161,10 @@ uint32_t endless_image_crc32(const uint8_t *data, size_t n);
 
 /* Verdict of a position query. */
 typedef enum {
-    ENDLESS_IMAGE_POS_OK = 0,           /* inside both maps (conservative, docs/robot-image.md) */
-    ENDLESS_IMAGE_POS_OUTSIDE_FRAME,    /* outside the map grid */
-    ENDLESS_IMAGE_POS_NOT_WORKSPACE,    /* a cell it touches is not in the workspace map */
-    ENDLESS_IMAGE_POS_INTERFERENCE      /* a cell it touches is not interference-free */
+    ENDLESS_IMAGE_POS_OK = 0,        /* inside both maps (conservative, docs/robot-image.md) */
+    ENDLESS_IMAGE_POS_OUTSIDE_FRAME, /* outside the map grid */
+    ENDLESS_IMAGE_POS_NOT_WORKSPACE, /* a cell it touches is not in the workspace map */
+    ENDLESS_IMAGE_POS_INTERFERENCE   /* a cell it touches is not interference-free */
 } endless_image_pos_t;
 
 /* Is position p [m, world frame] in the workspace and interference-free maps, for every
@@ -177,7 +177,8 @@ endless_status_t endless_image_check_position(const endless_image_t *img, const 
  * ENDLESS_IMAGE_POS_OK, *first_bad = its index and *verdict its verdict; when all pass,
  * *first_bad = n and *verdict = OK. O(n). Start-up. ENDLESS_E_ARG, ENDLESS_E_NONFINITE. */
 endless_status_t endless_image_check_path(const endless_image_t *img, const double (*p_m)[3],
-                                          size_t n, size_t *first_bad, endless_image_pos_t *verdict);
+                                          size_t n, size_t *first_bad,
+                                          endless_image_pos_t *verdict);
 
 /* Bit (i, j, k) of a parsed map: 1 or 0; 0 for indices outside the grid or a NULL map.
  * O(1); control loop. */

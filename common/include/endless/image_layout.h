@@ -33,9 +33,9 @@
 /* ---- section table: section_count entries from ENDLESS_IMAGE_HDR_SIZE ------------------- */
 #define ENDLESS_IMAGE_SEC_ENTRY_SIZE 16u
 #define ENDLESS_IMAGE_MAX_SECTIONS 16u
-#define ENDLESS_IMAGE_SEC_ID 0u       /* u32: 1 .. ENDLESS_IMAGE_N_SECTIONS, each exactly once */
-#define ENDLESS_IMAGE_SEC_OFFSET 4u   /* u32: aligned, in [table end, total_size - 4) */
-#define ENDLESS_IMAGE_SEC_SIZE 8u     /* u32: the section's size below */
+#define ENDLESS_IMAGE_SEC_ID 0u        /* u32: 1 .. ENDLESS_IMAGE_N_SECTIONS, each exactly once */
+#define ENDLESS_IMAGE_SEC_OFFSET 4u    /* u32: aligned, in [table end, total_size - 4) */
+#define ENDLESS_IMAGE_SEC_SIZE 8u      /* u32: the section's size below */
 #define ENDLESS_IMAGE_SEC_RESERVED 12u /* u32: 0 */
 
 /* Section ids (version 1 has exactly these; `endless pack` writes them in id order). */
@@ -53,32 +53,32 @@
 #define ENDLESS_IMAGE_NAME_LEN 32u /* robot name field, including the terminating NUL */
 /* u8[32]: 1 .. 31 printable ASCII characters, NUL-terminated, zero after the NUL */
 #define ENDLESS_IMAGE_ROBOT_NAME 0u
-#define ENDLESS_IMAGE_ROBOT_CABLE_COUNT 32u    /* u8: ENDLESS_MIN_CABLES .. ENDLESS_MAX_CABLES */
-#define ENDLESS_IMAGE_ROBOT_BUS_COUNT 33u      /* u8: 1 .. ENDLESS_IMAGE_MAX_BUSES */
-#define ENDLESS_IMAGE_ROBOT_RESERVED 34u       /* u8[6]: 0 */
-#define ENDLESS_IMAGE_ROBOT_MASS 40u           /* f64 platform_mass_kg: [0, 1e6] */
-#define ENDLESS_IMAGE_ROBOT_COM 48u            /* f64[3] platform_com_m, platform: |x| <= 1000 */
-#define ENDLESS_IMAGE_ROBOT_WRENCH 72u         /* f64[6] applied wrench [N, N m]: |x| <= 1e9 */
-#define ENDLESS_IMAGE_ROBOT_FRAME_MIN 120u     /* f64[3] frame_min_m, world: |x| <= 1000 */
-#define ENDLESS_IMAGE_ROBOT_FRAME_MAX 144u     /* f64[3] frame_max_m: |x| <= 1000, > min */
+#define ENDLESS_IMAGE_ROBOT_CABLE_COUNT 32u     /* u8: ENDLESS_MIN_CABLES .. ENDLESS_MAX_CABLES */
+#define ENDLESS_IMAGE_ROBOT_BUS_COUNT 33u       /* u8: 1 .. ENDLESS_IMAGE_MAX_BUSES */
+#define ENDLESS_IMAGE_ROBOT_RESERVED 34u        /* u8[6]: 0 */
+#define ENDLESS_IMAGE_ROBOT_MASS 40u            /* f64 platform_mass_kg: [0, 1e6] */
+#define ENDLESS_IMAGE_ROBOT_COM 48u             /* f64[3] platform_com_m, platform: |x| <= 1000 */
+#define ENDLESS_IMAGE_ROBOT_WRENCH 72u          /* f64[6] applied wrench [N, N m]: |x| <= 1e9 */
+#define ENDLESS_IMAGE_ROBOT_FRAME_MIN 120u      /* f64[3] frame_min_m, world: |x| <= 1000 */
+#define ENDLESS_IMAGE_ROBOT_FRAME_MAX 144u      /* f64[3] frame_max_m: |x| <= 1000, > min */
 #define ENDLESS_IMAGE_ROBOT_CABLE_DIAMETER 168u /* f64 cable_diameter_m: [0, 1] */
 
 /* ---- 2 cables: one entry per cable, cable 0 first ---------------------------------------- */
 #define ENDLESS_IMAGE_CABLE_SIZE 112u
 /* anchors and force limits: finite here, then endless_model_validate_f64 */
-#define ENDLESS_IMAGE_CABLE_BASE 0u         /* f64[3] base anchor a_i [m], world */
-#define ENDLESS_IMAGE_CABLE_PLATFORM 24u    /* f64[3] platform anchor b_i [m], platform */
-#define ENDLESS_IMAGE_CABLE_F_MIN 48u       /* f64 f_min [N] */
-#define ENDLESS_IMAGE_CABLE_F_MAX 56u       /* f64 f_max [N] */
-#define ENDLESS_IMAGE_CABLE_DRUM_RADIUS 64u /* f64 winch.drum_radius_m: (0, 10] */
-#define ENDLESS_IMAGE_CABLE_GEAR_RATIO 72u  /* f64 winch.gear_ratio (motor/drum rev): (0, 1e6] */
+#define ENDLESS_IMAGE_CABLE_BASE 0u          /* f64[3] base anchor a_i [m], world */
+#define ENDLESS_IMAGE_CABLE_PLATFORM 24u     /* f64[3] platform anchor b_i [m], platform */
+#define ENDLESS_IMAGE_CABLE_F_MIN 48u        /* f64 f_min [N] */
+#define ENDLESS_IMAGE_CABLE_F_MAX 56u        /* f64 f_max [N] */
+#define ENDLESS_IMAGE_CABLE_DRUM_RADIUS 64u  /* f64 winch.drum_radius_m: (0, 10] */
+#define ENDLESS_IMAGE_CABLE_GEAR_RATIO 72u   /* f64 winch.gear_ratio (motor/drum rev): (0, 1e6] */
 #define ENDLESS_IMAGE_CABLE_RATED_TORQUE 80u /* f64 winch.rated_torque_nm: (0, 1e6] */
-#define ENDLESS_IMAGE_CABLE_MAX_SPEED 88u   /* f64 winch.max_speed_mps: (0, 100] */
-#define ENDLESS_IMAGE_CABLE_MAX_ACCEL 96u   /* f64 winch.max_accel_mps2: (0, 1e4] */
-#define ENDLESS_IMAGE_CABLE_ENCODER 104u    /* u32 winch.encoder_counts_per_rev: 1 .. 2^31 - 1 */
-#define ENDLESS_IMAGE_CABLE_BUS 108u        /* u8 winch.bus: < bus_count */
-#define ENDLESS_IMAGE_CABLE_NODE 109u       /* u8 winch.node: CANopen 1 .. 127, unique per bus */
-#define ENDLESS_IMAGE_CABLE_RESERVED 110u   /* u16: 0 */
+#define ENDLESS_IMAGE_CABLE_MAX_SPEED 88u    /* f64 winch.max_speed_mps: (0, 100] */
+#define ENDLESS_IMAGE_CABLE_MAX_ACCEL 96u    /* f64 winch.max_accel_mps2: (0, 1e4] */
+#define ENDLESS_IMAGE_CABLE_ENCODER 104u     /* u32 winch.encoder_counts_per_rev: 1 .. 2^31 - 1 */
+#define ENDLESS_IMAGE_CABLE_BUS 108u         /* u8 winch.bus: < bus_count */
+#define ENDLESS_IMAGE_CABLE_NODE 109u        /* u8 winch.node: CANopen 1 .. 127, unique per bus */
+#define ENDLESS_IMAGE_CABLE_RESERVED 110u    /* u16: 0 */
 
 /* ---- 3 buses: one entry per bus ---------------------------------------------------------- */
 #define ENDLESS_IMAGE_BUS_SIZE 24u
@@ -93,18 +93,18 @@
 
 /* ---- 4 control ------------------------------------------------------------------------- */
 #define ENDLESS_IMAGE_CONTROL_SIZE 40u
-#define ENDLESS_IMAGE_CONTROL_RATE 0u              /* f64 rate_hz: (0, 100000] */
-#define ENDLESS_IMAGE_CONTROL_MAX_CABLE_SPEED 8u   /* f64 max_cable_speed_mps: (0, 100] */
-#define ENDLESS_IMAGE_CONTROL_TRACKING_TOL 16u     /* f64 tracking_tolerance_m: (0, 10] */
+#define ENDLESS_IMAGE_CONTROL_RATE 0u               /* f64 rate_hz: (0, 100000] */
+#define ENDLESS_IMAGE_CONTROL_MAX_CABLE_SPEED 8u    /* f64 max_cable_speed_mps: (0, 100] */
+#define ENDLESS_IMAGE_CONTROL_TRACKING_TOL 16u      /* f64 tracking_tolerance_m: (0, 10] */
 #define ENDLESS_IMAGE_CONTROL_HEARTBEAT_TIMEOUT 24u /* f64 heartbeat_timeout_ms: (0, 1e6] */
-#define ENDLESS_IMAGE_CONTROL_BUS_LOAD_LIMIT 32u   /* f64 fraction of the bitrate: (0, 1] */
+#define ENDLESS_IMAGE_CONTROL_BUS_LOAD_LIMIT 32u    /* f64 fraction of the bitrate: (0, 1] */
 
 /* ---- 5 orientation set (roll, pitch, yaw per array) ------------------------------------- */
 #define ENDLESS_IMAGE_ORIENT_SIZE 64u
-#define ENDLESS_IMAGE_ORIENT_MIN 0u       /* f64[3] min_rad: |x| <= 4 pi */
+#define ENDLESS_IMAGE_ORIENT_MIN 0u /* f64[3] min_rad: |x| <= 4 pi */
 /* f64[3] max_rad: |x| <= 4 pi, >= min_rad; = min_rad when n = 1 and not a full turn */
 #define ENDLESS_IMAGE_ORIENT_MAX 24u
-#define ENDLESS_IMAGE_ORIENT_N 48u        /* u16[3] samples: >= 1, product <= 1e7 */
+#define ENDLESS_IMAGE_ORIENT_N 48u /* u16[3] samples: >= 1, product <= 1e7 */
 /* u8[3] full_turn: 0 or 1; 1 requires max_rad - min_rad = 2 pi (within 1e-9) */
 #define ENDLESS_IMAGE_ORIENT_FULL_TURN 54u
 #define ENDLESS_IMAGE_ORIENT_RESERVED 57u /* u8[7]: 0 */

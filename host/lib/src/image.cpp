@@ -10,9 +10,11 @@
 
 #include "endless/host/error.hpp"
 
-namespace endless {
+namespace endless
+{
 
-namespace {
+namespace
+{
 
 constexpr double k_pi = 3.14159265358979323846;
 
@@ -255,7 +257,8 @@ std::string image_c_array(const std::string &image, const std::string &symbol,
                     (ch >= '0' && ch <= '9') || ch == '_');
     }
     if (!ok) {
-        throw InputError("C symbol '" + symbol + "': expected a C identifier of at most 64 characters");
+        throw InputError("C symbol '" + symbol +
+                         "': expected a C identifier of at most 64 characters");
     }
     std::string out;
     out += "/* " + comment + " */\n";
@@ -312,7 +315,8 @@ Robot image_robot(const endless_image_t &img)
         r.cables.push_back(c);
     }
     r.platform_mass_kg = img.platform_mass_kg;
-    r.platform_com = Eigen::Vector3d(img.platform_com_m[0], img.platform_com_m[1], img.platform_com_m[2]);
+    r.platform_com =
+        Eigen::Vector3d(img.platform_com_m[0], img.platform_com_m[1], img.platform_com_m[2]);
     for (int k = 0; k < 6; k++) {
         r.wrench[k] = img.wrench[k];
     }

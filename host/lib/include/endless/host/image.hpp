@@ -12,7 +12,8 @@
 #include "endless/host/workspace.hpp"
 #include "endless/image.h"
 
-namespace endless {
+namespace endless
+{
 
 // The image's description of an orientation set (constant, rpy:, yaw:N as a full turn,
 // range:). Throws InputError when a count exceeds 65535 or the set cannot be described (the
