@@ -33,43 +33,67 @@ inline void check(bool ok, const char *file, int line, const std::string &msg)
         std::fprintf(stderr, "%s:%d: check failed: %s\n", file, line, msg.c_str());
     }
 }
-// The cases run() runs: every one, or those named by `--only A,B,...` (select_cases), so
-// that CMake can register a long test as several that CTest runs in parallel.
-inline std::vector<std::string> &selected_cases()
+// The cases run() runs: every one, those named by `--only A,B,...`, or all but those named by
+// `--except A,B,...` (select_cases), so that CMake can register a long test as several that
+// CTest runs in parallel (tests/analysis/CMakeLists.txt: the part `*` is `--except` the
+// others, so a new case always runs). `--list` prints the selected cases ("listed case: NAME")
+// instead of running them.
+struct Selection {
+    std::vector<std::string> only, except, seen;
+    bool list = false;
+};
+inline Selection &selection()
 {
-    static std::vector<std::string> names;
-    return names;
+    static Selection s;
+    return s;
 }
 inline long &cases_run()
 {
     static long n = 0;
     return n;
 }
-// Reads `--only A,B,...` from the command line; returns false (after a message) on anything else.
+// Reads `--only A,B,...`, `--except A,B,...` and `--list` from the command line; returns false
+// (after a message) on anything else or on both --only and --except.
 inline bool select_cases(int argc, char **argv)
 {
+    Selection &sel = selection();
     for (int i = 1; i < argc; i++) {
         const std::string a = argv[i];
-        if (a == "--only" && i + 1 < argc) {
+        if ((a == "--only" || a == "--except") && i + 1 < argc) {
             std::stringstream ss(argv[++i]);
             std::string n;
             while (std::getline(ss, n, ',')) {
                 if (!n.empty()) {
-                    selected_cases().push_back(n);
+                    (a == "--only" ? sel.only : sel.except).push_back(n);
                 }
             }
+        } else if (a == "--list") {
+            sel.list = true;
         } else {
-            std::fprintf(stderr, "usage: %s [--only CASE,...] (unexpected '%s')\n", argv[0], a.c_str());
+            std::fprintf(stderr, "usage: %s [--only CASE,... | --except CASE,...] [--list] (unexpected '%s')\n",
+                         argv[0], a.c_str());
             return false;
         }
+    }
+    if (!sel.only.empty() && !sel.except.empty()) {
+        std::fprintf(stderr, "%s: --only and --except exclude each other\n", argv[0]);
+        return false;
     }
     return true;
 }
 // run a named case (when selected), turning an unexpected exception into a failure
 inline void run(const char *name, const std::function<void()> &body)
 {
-    const auto &sel = selected_cases();
-    if (!sel.empty() && std::find(sel.begin(), sel.end(), std::string(name)) == sel.end()) {
+    Selection &sel = selection();
+    sel.seen.push_back(name);
+    auto named = [&](const std::vector<std::string> &v) {
+        return std::find(v.begin(), v.end(), std::string(name)) != v.end();
+    };
+    if ((!sel.only.empty() && !named(sel.only)) || named(sel.except)) {
+        return;
+    }
+    if (sel.list) {
+        std::printf("listed case: %s\n", name);
         return;
     }
     cases_run()++;
@@ -104,10 +128,15 @@ inline std::string temp_dir(const std::string &tag)
 inline int finish()
 {
     // a selection naming a case that does not exist must not pass by running nothing
-    if (!selected_cases().empty() && cases_run() != static_cast<long>(selected_cases().size())) {
-        counter().failed++;
-        std::fprintf(stderr, "--only named %zu cases, %ld of them exist\n", selected_cases().size(),
-                     cases_run());
+    const Selection &sel = selection();
+    for (const auto *names : {&sel.only, &sel.except}) {
+        for (const std::string &n : *names) {
+            if (std::find(sel.seen.begin(), sel.seen.end(), n) == sel.seen.end()) {
+                counter().failed++;
+                std::fprintf(stderr, "%s names case '%s', which does not exist\n",
+                             names == &sel.only ? "--only" : "--except", n.c_str());
+            }
+        }
     }
     std::printf("%ld passed, %ld failed\n", counter().passed, counter().failed);
     return counter().failed == 0 ? 0 : 1;

@@ -1,9 +1,9 @@
 # Cable-cable interference (regions, numeric check, maps, meshes) and `endless interference`.
 # The timed full run is a command, not a test: test_interference --bench (docs/interference.md).
 # Parts that CTest runs in parallel (the maps and the agreement of the two methods are the
-# long ones, minutes each in the sanitizer build).
+# long ones, minutes each in the sanitizer build); "regions" runs every other case.
 endless_analysis_test(test_interference interference SPLIT
-  "regions=segment_distance,arcs,crossing_pair,shared_anchors,parallel_pairs,free_box8,exports,cli"
+  "regions=*"
   "free-z12-hp02=free_z12_hp02"
   "free-z9=free_z9"
   "free-z12-hp03=free_z12_hp03"
