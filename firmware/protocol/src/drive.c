@@ -1,0 +1,563 @@
+/* The reference CiA 402 drive (drive.h). */
+#include "endless/protocol/drive.h"
+
+#include <math.h>
+#include <stddef.h>
+#include <string.h>
+
+static int is_operational(const endless_drive_t *d)
+{
+    return d->nmt == ENDLESS_CANOPEN_HB_OPERATIONAL;
+}
+
+static int is_ideal(const endless_drive_t *d)
+{
+    return d->cfg.lag_s == 0.0;
+}
+
+static void emit(endless_drive_t *d, endless_drive_tx_t *tx, const endless_can_frame_t *f)
+{
+    if (d->fault.silent) {
+        return;
+    }
+    if (tx->n >= tx->cap || tx->frame == NULL) {
+        ++d->stats.tx_dropped;
+        return;
+    }
+    tx->frame[tx->n] = *f;
+    ++tx->n;
+}
+
+endless_status_t endless_drive_config_default(endless_drive_config_t *cfg, uint8_t node)
+{
+    if (cfg == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    memset(cfg, 0, sizeof *cfg);
+    cfg->node = node;
+    cfg->quick_stop_option = 2u;
+    cfg->heartbeat_ms = 50u;
+    cfg->rated_torque_mnm = 2000u;
+    cfg->counts_per_m = 130379.7;
+    cfg->lag_s = 0.01;
+    cfg->max_speed_mps = 1.0;
+    cfg->max_accel_mps2 = 5.0;
+    cfg->torque_permille_per_m = 1.0e4;
+    return ENDLESS_OK;
+}
+
+static int positive(double v)
+{
+    return isfinite(v) && v > 0.0;
+}
+
+endless_status_t endless_drive_init(endless_drive_t *d, const endless_drive_config_t *cfg,
+                                    double pos_cnt)
+{
+    if (d == NULL || cfg == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    memset(d, 0, sizeof *d);
+    const int ideal = cfg->lag_s == 0.0;
+    if (cfg->node < ENDLESS_CANOPEN_NODE_MIN || cfg->node > ENDLESS_CANOPEN_NODE_MAX ||
+        (cfg->quick_stop_option != 2u && cfg->quick_stop_option != 6u) ||
+        !positive(cfg->counts_per_m) || !isfinite(cfg->lag_s) || cfg->lag_s < 0.0 ||
+        cfg->lag_s > 10.0 || (!ideal && !positive(cfg->max_speed_mps)) ||
+        (!ideal && !positive(cfg->max_accel_mps2)) || !isfinite(cfg->torque_permille_per_m) ||
+        cfg->torque_permille_per_m < 0.0 || !isfinite(pos_cnt) || pos_cnt < -2147483648.0 ||
+        pos_cnt > 2147483647.0) {
+        return ENDLESS_E_RANGE;
+    }
+    d->cfg = *cfg;
+    d->nmt = ENDLESS_CANOPEN_HB_BOOTUP;
+    d->cia = ENDLESS_CIA402_SWITCH_ON_DISABLED; /* NOT READY -> here is drive-internal */
+    d->interp_exp = -3;
+    d->heartbeat_ms = cfg->heartbeat_ms;
+    d->pos_cnt = pos_cnt;
+    d->target_cnt = (int32_t)lround(pos_cnt);
+    return ENDLESS_OK;
+}
+
+int32_t endless_drive_position_cnt(const endless_drive_t *d)
+{
+    const double p = d->pos_cnt;
+    if (p >= 2147483647.0) {
+        return INT32_MAX;
+    }
+    if (p <= -2147483648.0) {
+        return INT32_MIN;
+    }
+    return (int32_t)lround(p);
+}
+
+uint16_t endless_drive_statusword(const endless_drive_t *d)
+{
+    uint16_t sw = (uint16_t)(endless_cia402_statusword_of(d->cia) | ENDLESS_DRIVE_SW_REMOTE);
+    if (d->cia == ENDLESS_CIA402_OPERATION_ENABLED) {
+        const double cpm = d->cfg.counts_per_m;
+        if (fabs((double)d->target_cnt - d->pos_cnt) < 0.5 * cpm * 1e-3 &&
+            fabs(d->vel_cnt_s) < 1e-3 * cpm) {
+            sw |= ENDLESS_DRIVE_SW_TARGET_REACHED;
+        }
+        if (d->mode == ENDLESS_CANOPEN_MODE_CSP) {
+            sw |= ENDLESS_DRIVE_SW_FOLLOWING;
+        }
+    }
+    return sw;
+}
+
+int16_t endless_drive_torque_permille(const endless_drive_t *d)
+{
+    double t = 0.0;
+    if (d->cia == ENDLESS_CIA402_OPERATION_ENABLED || d->cia == ENDLESS_CIA402_QUICK_STOP_ACTIVE) {
+        t = (double)d->torque_offset_permille +
+            d->cfg.torque_permille_per_m * ((double)d->target_cnt - d->pos_cnt) / d->cfg.counts_per_m;
+    }
+    const double max = (double)ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX;
+    t = t < -max ? -max : (t > max ? max : t);
+    return (int16_t)lround(t);
+}
+
+static void heartbeat(endless_drive_t *d, uint8_t state, endless_drive_tx_t *tx)
+{
+    endless_can_frame_t f;
+    if (endless_canopen_encode_heartbeat(d->cfg.node, state, &f) == ENDLESS_OK) {
+        emit(d, tx, &f);
+    }
+}
+
+/* boot-up heartbeat, then pre-operational with the heartbeat period of the boot */
+static void boot(endless_drive_t *d, uint64_t t_us, endless_drive_tx_t *tx)
+{
+    d->booted = 1u;
+    d->heartbeat_ms = d->cfg.heartbeat_ms;
+    heartbeat(d, ENDLESS_CANOPEN_HB_BOOTUP, tx);
+    d->nmt = ENDLESS_CANOPEN_HB_PREOP;
+    d->next_heartbeat_us = t_us + (uint64_t)d->heartbeat_ms * 1000u;
+}
+
+static void application_reset(endless_drive_t *d)
+{
+    d->cia = ENDLESS_CIA402_SWITCH_ON_DISABLED;
+    d->cw = 0;
+    d->mode = 0;
+    d->interp_period = 0;
+    d->interp_exp = -3;
+    d->vel_cnt_s = 0.0;
+    d->target_cnt = endless_drive_position_cnt(d);
+    d->torque_offset_permille = 0;
+    d->error_register = 0;
+    d->emcy_code = 0;
+}
+
+endless_status_t endless_drive_reset(endless_drive_t *d, uint64_t t_us, endless_drive_tx_t *tx)
+{
+    if (d == NULL || tx == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    application_reset(d);
+    boot(d, t_us, tx);
+    return ENDLESS_OK;
+}
+
+static void send_emcy(endless_drive_t *d, uint16_t code, endless_drive_tx_t *tx)
+{
+    endless_canopen_emcy_t e;
+    memset(&e, 0, sizeof e);
+    e.error_code = code;
+    e.error_register = d->error_register;
+    endless_can_frame_t f;
+    if (endless_canopen_encode_emcy(d->cfg.node, &e, &f) == ENDLESS_OK) {
+        emit(d, tx, &f);
+    }
+}
+
+endless_status_t endless_drive_emcy(endless_drive_t *d, uint16_t code, endless_drive_tx_t *tx)
+{
+    if (d == NULL || tx == NULL || code == 0u) {
+        return ENDLESS_E_ARG;
+    }
+    d->emcy_code = code;
+    d->error_register = (uint8_t)(d->error_register | 0x01u);
+    d->cia = fabs(d->vel_cnt_s) > 0.0 ? ENDLESS_CIA402_FAULT_REACTION_ACTIVE : ENDLESS_CIA402_FAULT;
+    send_emcy(d, code, tx);
+    return ENDLESS_OK;
+}
+
+endless_status_t endless_drive_poll(endless_drive_t *d, uint64_t t_us, endless_drive_tx_t *tx)
+{
+    if (d == NULL || tx == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    if (!d->booted) {
+        boot(d, t_us, tx);
+    }
+    /* held-back TPDOs leave even if the drive fell silent since: they were on their way */
+    for (uint32_t k = 0; k < ENDLESS_DRIVE_LATE_MAX && d->late_n > 0u; ++k) {
+        const endless_drive_late_t *l = &d->late[d->late_head];
+        if (l->due_us > t_us) {
+            break;
+        }
+        endless_can_frame_t f;
+        if (endless_canopen_encode_tpdo1(d->cfg.node, &l->tpdo, d->cfg.fd, &f) == ENDLESS_OK) {
+            if (tx->n < tx->cap && tx->frame != NULL) {
+                tx->frame[tx->n++] = f;
+            } else {
+                ++d->stats.tx_dropped;
+            }
+        }
+        d->late_head = (d->late_head + 1u) % ENDLESS_DRIVE_LATE_MAX;
+        --d->late_n;
+    }
+    if (d->heartbeat_ms != 0u && t_us >= d->next_heartbeat_us) {
+        const uint64_t next = d->next_heartbeat_us + (uint64_t)d->heartbeat_ms * 1000u;
+        d->next_heartbeat_us = next > t_us ? next : t_us;
+        if (!d->fault.heartbeat_stop) {
+            heartbeat(d, d->nmt, tx);
+        }
+    }
+    return ENDLESS_OK;
+}
+
+uint64_t endless_drive_next_due_us(const endless_drive_t *d)
+{
+    if (d == NULL) {
+        return UINT64_MAX;
+    }
+    if (!d->booted) {
+        return 0;
+    }
+    uint64_t t = UINT64_MAX;
+    if (d->heartbeat_ms != 0u) {
+        t = d->next_heartbeat_us;
+    }
+    if (d->late_n > 0u && d->late[d->late_head].due_us < t) {
+        t = d->late[d->late_head].due_us;
+    }
+    return t;
+}
+
+static void on_nmt(endless_drive_t *d, uint8_t cmd, uint64_t t_us, endless_drive_tx_t *tx)
+{
+    switch (cmd) {
+    case ENDLESS_CANOPEN_NMT_START: d->nmt = ENDLESS_CANOPEN_HB_OPERATIONAL; break;
+    case ENDLESS_CANOPEN_NMT_STOP: d->nmt = ENDLESS_CANOPEN_HB_STOPPED; break;
+    case ENDLESS_CANOPEN_NMT_PREOP: d->nmt = ENDLESS_CANOPEN_HB_PREOP; break;
+    case ENDLESS_CANOPEN_NMT_RESET:
+        application_reset(d);
+        boot(d, t_us, tx);
+        break;
+    case ENDLESS_CANOPEN_NMT_RESET_COMM: boot(d, t_us, tx); break;
+    default: break;
+    }
+}
+
+/* ---- SDO server ----------------------------------------------------------------------- */
+
+typedef struct {
+    uint16_t index;
+    uint8_t sub;
+    uint8_t size;
+    uint8_t writable;
+} od_entry_t;
+
+static const od_entry_t k_od[ENDLESS_DRIVE_OD_SIZE] = {
+    {ENDLESS_DRIVE_OD_DEVICE_TYPE, 0, 4, 0},
+    {ENDLESS_DRIVE_OD_ERROR_REGISTER, 0, 1, 0},
+    {ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER, 0, 2, 1},
+    {ENDLESS_CANOPEN_OD_CONTROLWORD, 0, 2, 1},
+    {ENDLESS_CANOPEN_OD_STATUSWORD, 0, 2, 0},
+    {ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 1},
+    {ENDLESS_DRIVE_OD_MODE_DISPLAY, 0, 1, 0},
+    {ENDLESS_CANOPEN_OD_POSITION_ACTUAL, 0, 4, 0},
+    {ENDLESS_CANOPEN_OD_RATED_TORQUE, 0, 4, 0},
+    {ENDLESS_CANOPEN_OD_TORQUE_ACTUAL, 0, 2, 0},
+    {ENDLESS_CANOPEN_OD_TARGET_POSITION, 0, 4, 1},
+    {ENDLESS_CANOPEN_OD_TORQUE_OFFSET, 0, 2, 1},
+    {ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD, 1, 1, 1},
+    {ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD, 2, 1, 1},
+};
+
+static void controlword(endless_drive_t *d, uint16_t cw, endless_drive_tx_t *tx)
+{
+    if (d->fault.no_enable) {
+        return;
+    }
+    const endless_cia402_state_t before = d->cia;
+    d->cia = endless_cia402_next(d->cia, d->cw, cw);
+    if (before == ENDLESS_CIA402_FAULT && (d->cw & ENDLESS_CIA402_CW_FAULT_RESET) == 0u &&
+        (cw & ENDLESS_CIA402_CW_FAULT_RESET) != 0u) {
+        d->error_register = 0;
+        d->emcy_code = 0;
+        ++d->stats.fault_resets;
+        send_emcy(d, 0u, tx); /* "error reset / no error" */
+    }
+    d->cw = cw;
+}
+
+/* the value of a readable object (sub checked by the caller) */
+static uint32_t od_read(const endless_drive_t *d, uint16_t index, uint8_t sub)
+{
+    switch (index) {
+    case ENDLESS_DRIVE_OD_DEVICE_TYPE: return ENDLESS_DRIVE_DEVICE_TYPE;
+    case ENDLESS_DRIVE_OD_ERROR_REGISTER: return d->error_register;
+    case ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER: return d->heartbeat_ms;
+    case ENDLESS_CANOPEN_OD_CONTROLWORD: return d->cw;
+    case ENDLESS_CANOPEN_OD_STATUSWORD: return endless_drive_statusword(d);
+    case ENDLESS_CANOPEN_OD_MODE_OF_OPERATION:
+    case ENDLESS_DRIVE_OD_MODE_DISPLAY: return (uint8_t)d->mode;
+    case ENDLESS_CANOPEN_OD_POSITION_ACTUAL: return (uint32_t)endless_drive_position_cnt(d);
+    case ENDLESS_CANOPEN_OD_RATED_TORQUE: return d->cfg.rated_torque_mnm;
+    case ENDLESS_CANOPEN_OD_TORQUE_ACTUAL: return (uint16_t)endless_drive_torque_permille(d);
+    case ENDLESS_CANOPEN_OD_TARGET_POSITION: return (uint32_t)d->target_cnt;
+    case ENDLESS_CANOPEN_OD_TORQUE_OFFSET: return (uint16_t)d->torque_offset_permille;
+    default: return sub == 1u ? d->interp_period : (uint8_t)d->interp_exp; /* 0x60C2 */
+    }
+}
+
+/* a write of a writable object of the right size; returns the abort code or 0 */
+static uint32_t od_write(endless_drive_t *d, const endless_sdo_t *req, uint64_t t_us,
+                         endless_drive_tx_t *tx)
+{
+    const uint32_t v = req->value;
+    switch (req->index) {
+    case ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER:
+        d->heartbeat_ms = (uint16_t)v;
+        d->next_heartbeat_us = t_us + (uint64_t)d->heartbeat_ms * 1000u;
+        return 0;
+    case ENDLESS_CANOPEN_OD_CONTROLWORD: controlword(d, (uint16_t)v, tx); return 0;
+    case ENDLESS_CANOPEN_OD_MODE_OF_OPERATION: d->mode = (int8_t)(uint8_t)v; return 0;
+    case ENDLESS_CANOPEN_OD_TARGET_POSITION: d->target_cnt = (int32_t)v; return 0;
+    case ENDLESS_CANOPEN_OD_TORQUE_OFFSET: {
+        const int16_t t = (int16_t)(uint16_t)v;
+        if (t < -ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX || t > ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX) {
+            return ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE;
+        }
+        d->torque_offset_permille = t;
+        return 0;
+    }
+    default: /* 0x60C2 */
+        if (req->subindex == 1u) {
+            d->interp_period = (uint8_t)v;
+        } else {
+            d->interp_exp = (int8_t)(uint8_t)v;
+        }
+        return 0;
+    }
+}
+
+static endless_status_t on_sdo(endless_drive_t *d, const endless_can_frame_t *frame, uint64_t t_us,
+                               endless_drive_tx_t *tx)
+{
+    if (d->nmt != ENDLESS_CANOPEN_HB_PREOP && d->nmt != ENDLESS_CANOPEN_HB_OPERATIONAL) {
+        return ENDLESS_OK; /* stopped: SDO is off */
+    }
+    uint8_t node = 0, to_drive = 0;
+    endless_sdo_t req;
+    if (endless_canopen_decode_sdo(frame, &node, &to_drive, &req) != ENDLESS_OK || !to_drive) {
+        ++d->stats.bad_frames;
+        return ENDLESS_E_RANGE;
+    }
+    const int write = req.cmd == ENDLESS_SDO_DOWNLOAD_REQ;
+    if (write) {
+        ++d->stats.sdo_writes;
+    }
+    if (req.cmd == ENDLESS_SDO_ABORT || d->fault.ignore_sdo) {
+        return ENDLESS_OK; /* the client gave up, or the hook: nothing to answer */
+    }
+    endless_sdo_t rsp;
+    memset(&rsp, 0, sizeof rsp);
+    rsp.index = req.index;
+    rsp.subindex = req.subindex;
+    uint32_t abort_code = 0;
+    const od_entry_t *obj = NULL;
+    int index_known = 0;
+    for (uint32_t k = 0; k < ENDLESS_DRIVE_OD_SIZE; ++k) {
+        if (k_od[k].index == req.index) {
+            index_known = 1;
+            if (k_od[k].sub == req.subindex) {
+                obj = &k_od[k];
+            }
+        }
+    }
+    if (!write && req.cmd != ENDLESS_SDO_UPLOAD_REQ) {
+        abort_code = ENDLESS_CANOPEN_SDO_ABORT_COMMAND;
+    } else if (write && d->fault.abort_index != 0u && req.index == d->fault.abort_index) {
+        abort_code = d->fault.abort_code != 0u ? d->fault.abort_code
+                                               : ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE;
+    } else if (obj == NULL) {
+        abort_code = index_known ? ENDLESS_CANOPEN_SDO_ABORT_NO_SUBINDEX
+                                 : ENDLESS_CANOPEN_SDO_ABORT_NO_OBJECT;
+    } else if (write && !obj->writable) {
+        abort_code = ENDLESS_DRIVE_SDO_ABORT_READ_ONLY;
+    } else if (write && req.size != obj->size) {
+        abort_code = ENDLESS_CANOPEN_SDO_ABORT_LENGTH;
+    } else if (write) {
+        abort_code = od_write(d, &req, t_us, tx);
+        rsp.cmd = ENDLESS_SDO_DOWNLOAD_RSP;
+    } else {
+        const uint32_t v = od_read(d, req.index, req.subindex);
+        rsp.cmd = ENDLESS_SDO_UPLOAD_RSP;
+        rsp.size = obj->size;
+        rsp.value = obj->size == 4u ? v : (v & ((1u << (8u * obj->size)) - 1u));
+    }
+    if (abort_code != 0u) {
+        rsp.cmd = ENDLESS_SDO_ABORT;
+        rsp.size = 0;
+        rsp.value = abort_code;
+    }
+    endless_can_frame_t f;
+    if (endless_canopen_encode_sdo(d->cfg.node, 0, &rsp, &f) == ENDLESS_OK) {
+        emit(d, tx, &f);
+    }
+    return ENDLESS_OK;
+}
+
+/* ---- process data --------------------------------------------------------------------- */
+
+static endless_status_t on_rpdo(endless_drive_t *d, const endless_can_frame_t *frame,
+                                endless_drive_tx_t *tx)
+{
+    if (!is_operational(d)) {
+        return ENDLESS_OK;
+    }
+    uint8_t node = 0;
+    endless_canopen_rpdo1_t v;
+    if (endless_canopen_decode_rpdo1(frame, &node, &v) != ENDLESS_OK ||
+        v.torque_offset_permille < -ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX ||
+        v.torque_offset_permille > ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX) {
+        ++d->stats.rpdo_bad;
+        return ENDLESS_E_RANGE;
+    }
+    ++d->stats.rpdos;
+    controlword(d, v.controlword, tx);
+    if (d->cia == ENDLESS_CIA402_OPERATION_ENABLED && d->mode == ENDLESS_CANOPEN_MODE_CSP &&
+        !is_ideal(d)) {
+        const double step_limit = d->cfg.max_speed_mps * d->cfg.counts_per_m * 0.1;
+        if (fabs((double)v.target_pos_cnt - d->pos_cnt) > step_limit) {
+            ++d->stats.target_jumps;
+        }
+    }
+    d->target_cnt = v.target_pos_cnt;
+    d->torque_offset_permille = v.torque_offset_permille;
+    return ENDLESS_OK;
+}
+
+static double clampd(double v, double lo, double hi)
+{
+    return v < lo ? lo : (v > hi ? hi : v);
+}
+
+/* one CSP step of dt_s */
+static void step_motion(endless_drive_t *d, double dt_s)
+{
+    const int follow = d->cia == ENDLESS_CIA402_OPERATION_ENABLED &&
+                       d->mode == ENDLESS_CANOPEN_MODE_CSP && !d->fault.frozen;
+    if (is_ideal(d)) {
+        if (follow) {
+            d->pos_cnt = (double)d->target_cnt;
+        }
+        d->vel_cnt_s = 0.0;
+    } else {
+        const double vmax = d->cfg.max_speed_mps * d->cfg.counts_per_m;
+        const double amax = d->cfg.max_accel_mps2 * d->cfg.counts_per_m;
+        const double target = (double)d->target_cnt;
+        double v_want = 0.0;
+        if (follow) {
+            /* exact discretisation of the first-order lag toward the target */
+            const double next = target + (d->pos_cnt - target) * exp(-dt_s / d->cfg.lag_s);
+            v_want = (next - d->pos_cnt) / dt_s;
+            /* never faster than what can still stop at the target with amax (no overshoot) */
+            const double dist = fabs(target - d->pos_cnt);
+            const double h = 0.5 * amax * dt_s;
+            const double v_brake = -h + sqrt(h * h + 2.0 * amax * dist);
+            v_want = copysign(fmin(fabs(v_want), v_brake), v_want);
+        }
+        /* everything else brakes: quick stop, fault reaction, disabled states, frozen */
+        const double dv = clampd(v_want - d->vel_cnt_s, -amax * dt_s, amax * dt_s);
+        d->vel_cnt_s = clampd(d->vel_cnt_s + dv, -vmax, vmax);
+        d->pos_cnt += d->vel_cnt_s * dt_s;
+    }
+    const int stopped = fabs(d->vel_cnt_s) < 1e-9;
+    if (d->cia == ENDLESS_CIA402_QUICK_STOP_ACTIVE && stopped && d->cfg.quick_stop_option == 2u) {
+        d->cia = ENDLESS_CIA402_SWITCH_ON_DISABLED;
+    } else if (d->cia == ENDLESS_CIA402_FAULT_REACTION_ACTIVE && stopped) {
+        d->cia = ENDLESS_CIA402_FAULT;
+    }
+    if (d->cia != ENDLESS_CIA402_OPERATION_ENABLED && d->cia != ENDLESS_CIA402_QUICK_STOP_ACTIVE &&
+        d->cia != ENDLESS_CIA402_FAULT_REACTION_ACTIVE && stopped) {
+        d->vel_cnt_s = 0.0;
+    }
+}
+
+static void on_sync(endless_drive_t *d, uint64_t t_us, endless_drive_tx_t *tx)
+{
+    if (!is_operational(d)) {
+        return;
+    }
+    /* the step is the SYNC interval, bounded so that a stall does not teleport the winch */
+    double dt_s = 1e-3;
+    if (d->synced) {
+        dt_s = clampd((double)(t_us - d->last_sync_us) * 1e-6, 1e-4, 0.05);
+    }
+    d->synced = 1u;
+    d->last_sync_us = t_us;
+    step_motion(d, dt_s);
+    endless_canopen_tpdo1_t v;
+    v.statusword = endless_drive_statusword(d);
+    v.actual_pos_cnt = endless_drive_position_cnt(d);
+    v.torque_actual_permille = endless_drive_torque_permille(d);
+    if (d->fault.late_tpdo_us != 0u && !d->fault.silent) {
+        if (d->late_n >= ENDLESS_DRIVE_LATE_MAX) {
+            ++d->stats.late_dropped;
+            return;
+        }
+        endless_drive_late_t *l = &d->late[(d->late_head + d->late_n) % ENDLESS_DRIVE_LATE_MAX];
+        l->due_us = t_us + d->fault.late_tpdo_us;
+        l->tpdo = v;
+        ++d->late_n;
+        return;
+    }
+    endless_can_frame_t f;
+    if (endless_canopen_encode_tpdo1(d->cfg.node, &v, d->cfg.fd, &f) == ENDLESS_OK) {
+        emit(d, tx, &f);
+    }
+}
+
+endless_status_t endless_drive_receive(endless_drive_t *d, const endless_can_frame_t *frame,
+                                       uint64_t t_us, endless_drive_tx_t *tx)
+{
+    if (d == NULL || frame == NULL || tx == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    if (!d->booted) {
+        return ENDLESS_OK; /* not powered up yet */
+    }
+    endless_canopen_kind_t kind = ENDLESS_CANOPEN_KIND_UNKNOWN;
+    uint8_t node = 0;
+    if (endless_canopen_classify(frame, &kind, &node) != ENDLESS_OK) {
+        return ENDLESS_E_ARG;
+    }
+    if (d->fault.silent && kind != ENDLESS_CANOPEN_KIND_SYNC) {
+        return ENDLESS_OK; /* the hook hears nothing; the winch still moves at SYNC */
+    }
+    switch (kind) {
+    case ENDLESS_CANOPEN_KIND_NMT: {
+        uint8_t cmd = 0, target = 0;
+        if (endless_canopen_decode_nmt(frame, &cmd, &target) != ENDLESS_OK) {
+            ++d->stats.bad_frames;
+            return ENDLESS_E_RANGE;
+        }
+        if (target == 0u || target == d->cfg.node) {
+            on_nmt(d, cmd, t_us, tx);
+        }
+        return ENDLESS_OK;
+    }
+    case ENDLESS_CANOPEN_KIND_SYNC: on_sync(d, t_us, tx); return ENDLESS_OK;
+    case ENDLESS_CANOPEN_KIND_RPDO1:
+        return node == d->cfg.node ? on_rpdo(d, frame, tx) : ENDLESS_OK;
+    case ENDLESS_CANOPEN_KIND_SDO_RX:
+        return node == d->cfg.node ? on_sdo(d, frame, t_us, tx) : ENDLESS_OK;
+    default: return ENDLESS_OK; /* other drives' traffic, our own echo, error frames */
+    }
+}
