@@ -81,13 +81,48 @@ void fwh_map_set(fwh_t *h, const double p[3], int value)
         h->ws_bits[b / 8] = (uint8_t)(h->ws_bits[b / 8] & ~(1u << (b % 8)));
 }
 
-static void drive_tx(fwh_t *h, const fwh_drive_t *d, const endless_can_frame_t *f)
+/* the drive's frames become the next step's input */
+static void drive_out(fwh_t *h, const fwh_drive_t *d, const endless_can_frame_t *buf, uint32_t n)
 {
-    if (d->silent || h->n_rx >= FWH_MAX_RX)
-        return;
-    h->rx[h->n_rx].bus = d->bus;
-    h->rx[h->n_rx].frame = *f;
-    h->n_rx++;
+    for (uint32_t k = 0; k < n && h->n_rx < FWH_MAX_RX; k++) {
+        h->rx[h->n_rx].bus = d->bus;
+        h->rx[h->n_rx].frame = buf[k];
+        h->n_rx++;
+    }
+}
+
+/* the tests' writes (hooks, a forced state) into the drive */
+static void mirror_in(fwh_drive_t *d)
+{
+    d->drv.fault.silent = d->silent;
+    d->drv.fault.frozen = d->frozen;
+    d->drv.fault.ignore_sdo = d->ignore_sdo;
+    d->drv.fault.no_enable = d->no_enable;
+    d->drv.fault.abort_index = (uint16_t)d->abort_index;
+    d->drv.fault.abort_code = ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE;
+    d->drv.cia = d->cia;
+}
+
+/* the drive's state for the tests to read */
+static void mirror_out(fwh_drive_t *d)
+{
+    const endless_drive_t *v = &d->drv;
+    d->nmt = v->nmt;
+    d->cia = v->cia;
+    if (v->cw != d->cw) {
+        d->prev_cw = d->cw;
+        d->cw = v->cw;
+    }
+    d->target_cnt = v->target_cnt;
+    d->pos_cnt = endless_drive_position_cnt(v);
+    d->torque_permille = endless_drive_torque_permille(v);
+    d->hb_ms = v->heartbeat_ms;
+    d->mode = v->mode;
+    d->interp_v = v->interp_period;
+    d->interp_e = v->interp_exp;
+    d->hb_next_us = v->next_heartbeat_us;
+    d->sdo_writes = (int)v->stats.sdo_writes;
+    d->rpdos = (int)v->stats.rpdos;
 }
 
 int fwh_init(fwh_t *h)
@@ -102,17 +137,25 @@ int fwh_init(fwh_t *h)
     endless_pose_f64_t pose;
     endless_test_pose_f64(fwh_centre[0], fwh_centre[1], fwh_centre[2], 0, 0, 0, &pose);
     endless_ik_f64(&h->img.model, &pose, &data);
+    h->now_us = 1000000;
     for (int i = 0; i < h->img.model.m; i++) {
         fwh_drive_t *d = &h->drive[i];
         d->bus = h->img.winch[i].bus;
         d->node = h->img.winch[i].node;
-        d->nmt = ENDLESS_CANOPEN_HB_PREOP;
-        d->cia = ENDLESS_CIA402_SWITCH_ON_DISABLED;
-        const double cpm = 4096.0 * 10.0 / (2.0 * 3.14159265358979323846 * 0.05);
-        d->pos_cnt = (int32_t)lround(data.length[i] * cpm);
-        d->target_cnt = d->pos_cnt;
+        endless_drive_config_t c;
+        endless_drive_config_default(&c, d->node);
+        c.counts_per_m = 4096.0 * 10.0 / (2.0 * 3.14159265358979323846 * 0.05);
+        c.lag_s = 0.0;                /* ideal: the position is the target at each SYNC */
+        c.quick_stop_option = 6;      /* quick stop active until disable voltage */
+        c.heartbeat_ms = 0;           /* no heartbeat until the master configures one */
+        c.rated_torque_mnm = 500;
+        c.torque_permille_per_m = 0.0;
+        endless_drive_init(&d->drv, &c, (double)lround(data.length[i] * c.counts_per_m));
+        endless_can_frame_t boot[1];
+        endless_drive_tx_t tx = {boot, 1, 0};
+        endless_drive_poll(&d->drv, h->now_us, &tx); /* its boot-up went by before the test */
+        mirror_out(d);
     }
-    h->now_us = 1000000;
     return (int)st;
 }
 
@@ -124,115 +167,29 @@ static fwh_drive_t *find(fwh_t *h, uint8_t bus, uint8_t node)
     return NULL;
 }
 
-static void bootup(fwh_t *h, fwh_drive_t *d)
-{
-    endless_can_frame_t f;
-    d->nmt = ENDLESS_CANOPEN_HB_PREOP;
-    d->hb_ms = 0;
-    endless_canopen_encode_heartbeat(d->node, ENDLESS_CANOPEN_HB_BOOTUP, &f);
-    drive_tx(h, d, &f);
-}
-
 void fwh_reboot(fwh_t *h, int i)
 {
     fwh_drive_t *d = &h->drive[i];
-    d->cia = ENDLESS_CIA402_SWITCH_ON_DISABLED;
-    d->cw = d->prev_cw = 0;
-    d->mode = 0;
-    bootup(h, d);
+    mirror_in(d);
+    endless_can_frame_t buf[4];
+    endless_drive_tx_t tx = {buf, 4, 0};
+    endless_drive_reset(&d->drv, h->now_us, &tx);
+    drive_out(h, d, buf, tx.n);
+    mirror_out(d);
 }
 
-static void drive_sdo(fwh_t *h, fwh_drive_t *d, const endless_sdo_t *s)
-{
-    if (d->ignore_sdo || s->cmd != ENDLESS_SDO_DOWNLOAD_REQ)
-        return;
-    d->sdo_writes++;
-    endless_sdo_t r = *s;
-    endless_can_frame_t f;
-    if (s->index == d->abort_index && d->abort_index != 0u) {
-        r.cmd = ENDLESS_SDO_ABORT;
-        r.value = ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE;
-    } else {
-        r.cmd = ENDLESS_SDO_DOWNLOAD_RSP;
-        r.value = 0;
-        if (s->index == ENDLESS_CANOPEN_OD_MODE_OF_OPERATION)
-            d->mode = (int8_t)s->value;
-        else if (s->index == ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER)
-            d->hb_ms = (uint16_t)s->value;
-        else if (s->index == ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD && s->subindex == 1)
-            d->interp_v = (uint8_t)s->value;
-        else if (s->index == ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD && s->subindex == 2)
-            d->interp_e = (int8_t)(s->value > 127 ? (int)s->value - 256 : (int)s->value);
-    }
-    endless_canopen_encode_sdo(d->node, 0, &r, &f);
-    drive_tx(h, d, &f);
-}
-
-/* one frame from the firmware on a bus */
+/* one frame from the firmware on a bus, seen by every drive there */
 static void deliver(fwh_t *h, const endless_fw_frame_t *ff)
 {
-    endless_canopen_kind_t kind;
-    uint8_t node = 0;
-    endless_canopen_classify(&ff->frame, &kind, &node);
-    if (kind == ENDLESS_CANOPEN_KIND_NMT) {
-        uint8_t cmd = 0, target = 0;
-        if (endless_canopen_decode_nmt(&ff->frame, &cmd, &target) != ENDLESS_OK)
-            return;
-        for (int i = 0; i < h->img.model.m; i++) {
-            fwh_drive_t *d = &h->drive[i];
-            if (d->bus != ff->bus || (target != 0 && target != d->node))
-                continue;
-            if (cmd == ENDLESS_CANOPEN_NMT_RESET_COMM || cmd == ENDLESS_CANOPEN_NMT_RESET)
-                bootup(h, d);
-            else if (cmd == ENDLESS_CANOPEN_NMT_START)
-                d->nmt = ENDLESS_CANOPEN_HB_OPERATIONAL;
-            else if (cmd == ENDLESS_CANOPEN_NMT_PREOP)
-                d->nmt = ENDLESS_CANOPEN_HB_PREOP;
-            else if (cmd == ENDLESS_CANOPEN_NMT_STOP)
-                d->nmt = ENDLESS_CANOPEN_HB_STOPPED;
-        }
-        return;
-    }
-    if (kind == ENDLESS_CANOPEN_KIND_SDO_RX) {
-        fwh_drive_t *d = find(h, ff->bus, node);
-        endless_sdo_t s;
-        uint8_t n = 0, dir = 0;
-        if (d != NULL && endless_canopen_decode_sdo(&ff->frame, &n, &dir, &s) == ENDLESS_OK)
-            drive_sdo(h, d, &s);
-        return;
-    }
-    if (kind == ENDLESS_CANOPEN_KIND_RPDO1) {
-        fwh_drive_t *d = find(h, ff->bus, node);
-        endless_canopen_rpdo1_t v;
-        uint8_t n = 0;
-        if (d == NULL || endless_canopen_decode_rpdo1(&ff->frame, &n, &v) != ENDLESS_OK)
-            return;
-        if (d->nmt != ENDLESS_CANOPEN_HB_OPERATIONAL)
-            return;
-        d->rpdos++;
-        if (!d->no_enable) {
-            d->prev_cw = d->cw;
-            d->cw = v.controlword;
-            d->cia = endless_cia402_next(d->cia, d->prev_cw, d->cw);
-            if (d->cia == ENDLESS_CIA402_QUICK_STOP_ACTIVE)
-                d->cia = ENDLESS_CIA402_QUICK_STOP_ACTIVE; /* stays until disable voltage */
-        }
-        d->target_cnt = v.target_pos_cnt;
-        d->torque_permille = v.torque_offset_permille;
-        return;
-    }
-    if (kind == ENDLESS_CANOPEN_KIND_SYNC) {
-        for (int i = 0; i < h->img.model.m; i++) {
-            fwh_drive_t *d = &h->drive[i];
-            if (d->bus != ff->bus || d->nmt != ENDLESS_CANOPEN_HB_OPERATIONAL)
-                continue;
-            if (d->cia == ENDLESS_CIA402_OPERATION_ENABLED && !d->frozen)
-                d->pos_cnt = d->target_cnt;
-            endless_canopen_tpdo1_t t = {endless_cia402_statusword_of(d->cia), d->pos_cnt, d->torque_permille};
-            endless_can_frame_t f;
-            endless_canopen_encode_tpdo1(d->node, &t, 0, &f);
-            drive_tx(h, d, &f);
-        }
+    for (int i = 0; i < h->img.model.m; i++) {
+        fwh_drive_t *d = &h->drive[i];
+        if (d->bus != ff->bus)
+            continue;
+        endless_can_frame_t buf[4];
+        endless_drive_tx_t tx = {buf, 4, 0};
+        endless_drive_poll(&d->drv, h->now_us, &tx);
+        endless_drive_receive(&d->drv, &ff->frame, h->now_us, &tx);
+        drive_out(h, d, buf, tx.n);
     }
 }
 
@@ -275,6 +232,8 @@ void fwh_step(fwh_t *h, uint32_t commands)
         rx[n++] = h->inject[k];
     h->n_rx = 0;
     h->n_inject = 0;
+    for (int i = 0; i < h->img.model.m; i++)
+        mirror_in(&h->drive[i]);
     endless_fw_input_t in = {h->now_us, rx, n, commands, h->overruns};
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
@@ -289,16 +248,11 @@ void fwh_step(fwh_t *h, uint32_t commands)
     const uint64_t next = h->now_us + h->fw.period_us;
     for (int i = 0; i < h->img.model.m; i++) {
         fwh_drive_t *d = &h->drive[i];
-        if (d->hb_ms == 0u)
-            continue;
-        if (d->hb_next_us == 0u || d->hb_next_us < h->now_us)
-            d->hb_next_us = h->now_us;
-        if (d->hb_next_us < next) {
-            endless_can_frame_t f;
-            endless_canopen_encode_heartbeat(d->node, d->nmt, &f);
-            drive_tx(h, d, &f);
-            d->hb_next_us += (uint64_t)d->hb_ms * 1000u;
-        }
+        endless_can_frame_t buf[4];
+        endless_drive_tx_t tx = {buf, 4, 0};
+        endless_drive_poll(&d->drv, next - 1u, &tx);
+        drive_out(h, d, buf, tx.n);
+        mirror_out(d);
     }
     h->now_us = next;
 }

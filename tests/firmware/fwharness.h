@@ -1,22 +1,26 @@
-/* Test harness of the firmware core: a Z12 image filled in memory and simulated CiA 402
- * drives that answer the step's frames (the "mocked port": the step is pure, so a test feeds
- * it inputs and looks at its outputs). */
+/* Test harness of the firmware core: a Z12 image filled in memory and CiA 402 drives (the
+ * reference drive of the protocol library) that answer the step's frames (the "mocked port":
+ * the step is pure, so a test feeds it inputs and looks at its outputs). */
 #ifndef ENDLESS_FW_HARNESS_H
 #define ENDLESS_FW_HARNESS_H
 
 #include <stdint.h>
 
 #include "endless/protocol/canopen.h"
+#include "endless/protocol/drive.h"
 #include "endless/fw/step.h"
 #include "endless/image.h"
 
 #define FWH_MAX_RX 512
 #define FWH_MAP_N 40 /* cells per axis */
 
+/* One drive: the reference drive (endless/protocol/drive.h, ideal: lag 0, quick stop option
+ * 6, no heartbeat until configured) and a mirror of its state that the tests read and write.
+ * fwh_step copies the hook fields and cia into `drv` before the step and the rest back after. */
 typedef struct {
     uint8_t bus, node;
     uint8_t nmt;            /* heartbeat state byte */
-    endless_cia402_state_t cia;
+    endless_cia402_state_t cia; /* written by a test: forced into the drive at the next step */
     uint16_t cw, prev_cw;
     int32_t target_cnt;
     int32_t pos_cnt;
@@ -26,7 +30,7 @@ typedef struct {
     uint8_t interp_v;
     int8_t interp_e;
     uint64_t hb_next_us;
-    /* injected behaviour */
+    /* injected behaviour (endless_drive_faults_t) */
     uint8_t silent;         /* sends nothing at all (heartbeat lost) */
     uint8_t frozen;         /* stops following the target */
     uint8_t ignore_sdo;
@@ -34,6 +38,7 @@ typedef struct {
     uint8_t no_enable;      /* ignores the controlword */
     int sdo_writes;
     int rpdos;
+    endless_drive_t drv;
 } fwh_drive_t;
 
 typedef struct {
