@@ -1,6 +1,7 @@
 /* The loop-back CiA 402 drives of the emulated board run (firmware/port/mcu/loopback.h):
- * boot-up heartbeats, NMT, SDO confirmations and aborts, the CiA 402 enable sequence with
- * position actual = target, TPDO1 only on SYNC of the drive's bus and only when
+ * the routing around the reference drive (endless/protocol/drive.h, tested on its own in
+ * tests/firmware/test_drive.c) in its ideal configuration: boot-up heartbeats, NMT, SDO
+ * confirmations and aborts, the CiA 402 enable sequence in CSP with position actual = target, TPDO1 only on SYNC of the drive's bus and only when
  * operational, heartbeats at the 0x1017 period, reset communication, dropped answers,
  * argument refusals. Two buses: drives (bus 0, node 1), (bus 0, node 2), (bus 1, node 1). */
 #include <setjmp.h>
@@ -107,27 +108,28 @@ static void test_boot_and_nmt(void **state)
     /* not operational: RPDO ignored, SYNC unanswered */
     endless_fw_frame_t tx[2] = {rpdo(0, 1, ENDLESS_CIA402_CW_SHUTDOWN, 0, 0), sync_on(0)};
     assert_int_equal(step(2000, tx, 2), 0);
-    assert_int_equal(g_lb.drive[0].cia, ENDLESS_CIA402_SWITCH_ON_DISABLED);
+    assert_int_equal(g_lb.drive[0].drv.cia, ENDLESS_CIA402_SWITCH_ON_DISABLED);
 
     /* start on bus 0, all nodes: bus 1's drive stays pre-operational */
     tx[0] = nmt(0, ENDLESS_CANOPEN_NMT_START, 0);
     assert_int_equal(step(3000, tx, 1), 0);
-    assert_int_equal(g_lb.drive[0].nmt, ENDLESS_CANOPEN_HB_OPERATIONAL);
-    assert_int_equal(g_lb.drive[1].nmt, ENDLESS_CANOPEN_HB_OPERATIONAL);
-    assert_int_equal(g_lb.drive[2].nmt, ENDLESS_CANOPEN_HB_PREOP);
+    assert_int_equal(g_lb.drive[0].drv.nmt, ENDLESS_CANOPEN_HB_OPERATIONAL);
+    assert_int_equal(g_lb.drive[1].drv.nmt, ENDLESS_CANOPEN_HB_OPERATIONAL);
+    assert_int_equal(g_lb.drive[2].drv.nmt, ENDLESS_CANOPEN_HB_PREOP);
     /* stop node 2 only */
     tx[0] = nmt(0, ENDLESS_CANOPEN_NMT_STOP, 2);
     assert_int_equal(step(4000, tx, 1), 0);
-    assert_int_equal(g_lb.drive[0].nmt, ENDLESS_CANOPEN_HB_OPERATIONAL);
-    assert_int_equal(g_lb.drive[1].nmt, ENDLESS_CANOPEN_HB_STOPPED);
+    assert_int_equal(g_lb.drive[0].drv.nmt, ENDLESS_CANOPEN_HB_OPERATIONAL);
+    assert_int_equal(g_lb.drive[1].drv.nmt, ENDLESS_CANOPEN_HB_STOPPED);
     /* reset communication: boot-up again, heartbeat period forgotten */
-    g_lb.drive[0].hb_ms = 50;
+    g_lb.drive[0].drv.heartbeat_ms = 50;
+    g_lb.drive[0].drv.next_heartbeat_us = 1000000; /* not due in this test */
     tx[0] = nmt(0, ENDLESS_CANOPEN_NMT_RESET_COMM, 1);
     n = step(5000, tx, 1);
     assert_int_equal(n, 1);
     assert_int_equal(heartbeat_of(n, 0, 1), ENDLESS_CANOPEN_HB_BOOTUP);
-    assert_int_equal(g_lb.drive[0].nmt, ENDLESS_CANOPEN_HB_PREOP);
-    assert_int_equal(g_lb.drive[0].hb_ms, 0);
+    assert_int_equal(g_lb.drive[0].drv.nmt, ENDLESS_CANOPEN_HB_PREOP);
+    assert_int_equal(g_lb.drive[0].drv.heartbeat_ms, 0);
 }
 
 static void test_sdo(void **state)
@@ -149,8 +151,8 @@ static void test_sdo(void **state)
         assert_int_equal(r.index, i == 0 ? ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER : ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD);
         assert_int_equal(r.subindex, i == 0 ? 0 : 1);
     }
-    assert_int_equal(g_lb.drive[1].hb_ms, 50);
-    assert_int_equal(g_lb.drive[2].hb_ms, 0);
+    assert_int_equal(g_lb.drive[1].drv.heartbeat_ms, 50);
+    assert_int_equal(g_lb.drive[2].drv.heartbeat_ms, 0);
 
     /* heartbeats of node 2 every 50 ms with its NMT state, not before */
     assert_int_equal(heartbeat_of(step(40000, NULL, 0), 0, 2), -1);
@@ -159,9 +161,10 @@ static void test_sdo(void **state)
     assert_int_equal(heartbeat_of(step(60000, NULL, 0), 0, 2), -1);
     assert_int_equal(heartbeat_of(step(101000, NULL, 0), 0, 2), ENDLESS_CANOPEN_HB_PREOP);
 
-    /* a read is aborted (endless reads nothing); a request for an unknown node is ignored */
+    /* a read of an object the drive does not have is aborted; a request for an unknown
+     * node is ignored */
     endless_fw_frame_t up = {0, {0}};
-    endless_sdo_t q = {ENDLESS_SDO_UPLOAD_REQ, ENDLESS_CANOPEN_OD_STATUSWORD, 0, 0, 0};
+    endless_sdo_t q = {ENDLESS_SDO_UPLOAD_REQ, 0x2000, 0, 0, 0};
     assert_int_equal(endless_canopen_encode_sdo(1, 1, &q, &up.frame), ENDLESS_OK);
     tx[0] = up;
     tx[1] = sdo_write(0, 9, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8);
@@ -180,8 +183,9 @@ static void test_enable_and_follow(void **state)
     (void)state;
     setup_drives();
     (void)step(0, NULL, 0);
-    endless_fw_frame_t tx[4] = {nmt(0, ENDLESS_CANOPEN_NMT_START, 0), nmt(1, ENDLESS_CANOPEN_NMT_START, 0)};
-    (void)step(1000, tx, 2);
+    endless_fw_frame_t tx[4] = {nmt(0, ENDLESS_CANOPEN_NMT_START, 0), nmt(1, ENDLESS_CANOPEN_NMT_START, 0),
+                                sdo_write(0, 1, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, ENDLESS_CANOPEN_MODE_CSP)};
+    (void)step(1000, tx, 3);
     const uint16_t seq[3] = {ENDLESS_CIA402_CW_SHUTDOWN, ENDLESS_CIA402_CW_SWITCH_ON, ENDLESS_CIA402_CW_ENABLE_OPERATION};
     const endless_cia402_state_t want[3] = {ENDLESS_CIA402_READY_TO_SWITCH_ON, ENDLESS_CIA402_SWITCHED_ON,
                                             ENDLESS_CIA402_OPERATION_ENABLED};

@@ -1,4 +1,5 @@
-/* In-memory loop-back of CiA 402 drives (loopback.h). */
+/* In-memory loop-back of CiA 402 drives (loopback.h): routing only, the drives are the
+ * reference drive of the protocol library. */
 #include "loopback.h"
 
 #include <stddef.h>
@@ -7,134 +8,51 @@
 endless_status_t endless_mcu_loopback_init(endless_mcu_loopback_t *lb, const endless_fw_t *fw,
                                            const int32_t *pos_cnt)
 {
-    if (lb == NULL || fw == NULL || pos_cnt == NULL)
+    if (lb == NULL || fw == NULL || pos_cnt == NULL) {
         return ENDLESS_E_ARG;
+    }
     memset(lb, 0, sizeof *lb);
     lb->n = fw->m;
     for (uint8_t i = 0; i < lb->n; ++i) {
         endless_mcu_drive_t *d = &lb->drive[i];
+        endless_drive_config_t c;
+        (void)endless_drive_config_default(&c, fw->drive[i].node);
+        c.fd = fw->drive[i].fd;
+        if (fw->drive[i].winch.counts_per_m > 0.0) {
+            c.counts_per_m = fw->drive[i].winch.counts_per_m;
+        }
+        c.lag_s = 0.0; /* ideal */
+        c.quick_stop_option = 6u;
+        c.heartbeat_ms = 0u;
+        c.torque_permille_per_m = 0.0;
         d->bus = fw->drive[i].bus;
-        d->node = fw->drive[i].node;
-        d->fd = fw->drive[i].fd;
-        d->nmt = ENDLESS_CANOPEN_HB_PREOP;
-        d->boot_due = 1;
-        d->cia = ENDLESS_CIA402_SWITCH_ON_DISABLED; /* NOT READY -> here is drive-internal */
-        d->pos_cnt = pos_cnt[i];
+        const endless_status_t st = endless_drive_init(&d->drv, &c, (double)pos_cnt[i]);
+        if (st != ENDLESS_OK) {
+            return st;
+        }
     }
     return ENDLESS_OK;
 }
 
 typedef struct {
-    endless_mcu_loopback_t *lb;
     endless_fw_frame_t *rx;
     uint32_t cap;
     uint32_t n;
+    uint32_t dropped;
 } sink_t;
 
-static void put(sink_t *s, uint8_t bus, const endless_can_frame_t *f)
+/* a drive's answers into the caller's buffer (the drive's own buffer of 4 never fills: it
+ * sends at most one frame per call plus a boot-up or heartbeat) */
+static void put(sink_t *s, const endless_mcu_drive_t *d, const endless_drive_tx_t *dt)
 {
-    if (s->n >= s->cap) {
-        ++s->lb->dropped;
-        return;
-    }
-    s->rx[s->n].bus = bus;
-    s->rx[s->n].frame = *f;
-    ++s->n;
-}
-
-static void heartbeat(sink_t *s, endless_mcu_drive_t *d, uint8_t state, uint64_t now_us)
-{
-    endless_can_frame_t f;
-    if (endless_canopen_encode_heartbeat(d->node, state, &f) == ENDLESS_OK)
-        put(s, d->bus, &f);
-    d->hb_last_us = now_us;
-}
-
-static void on_nmt(sink_t *s, const endless_fw_frame_t *in, uint64_t now_us)
-{
-    uint8_t cmd = 0, node = 0;
-    if (endless_canopen_decode_nmt(&in->frame, &cmd, &node) != ENDLESS_OK)
-        return;
-    for (uint8_t i = 0; i < s->lb->n; ++i) {
-        endless_mcu_drive_t *d = &s->lb->drive[i];
-        if (d->bus != in->bus || (node != 0 && node != d->node))
+    for (uint32_t j = 0; j < dt->n; ++j) {
+        if (s->n >= s->cap) {
+            ++s->dropped;
             continue;
-        switch (cmd) {
-        case ENDLESS_CANOPEN_NMT_START: d->nmt = ENDLESS_CANOPEN_HB_OPERATIONAL; break;
-        case ENDLESS_CANOPEN_NMT_STOP: d->nmt = ENDLESS_CANOPEN_HB_STOPPED; break;
-        case ENDLESS_CANOPEN_NMT_PREOP: d->nmt = ENDLESS_CANOPEN_HB_PREOP; break;
-        default: /* reset node / reset communication: boot-up, then pre-operational */
-            d->nmt = ENDLESS_CANOPEN_HB_PREOP;
-            d->hb_ms = 0;
-            heartbeat(s, d, ENDLESS_CANOPEN_HB_BOOTUP, now_us);
-            break;
         }
-    }
-}
-
-static endless_mcu_drive_t *find(endless_mcu_loopback_t *lb, uint8_t bus, uint8_t node)
-{
-    for (uint8_t i = 0; i < lb->n; ++i) {
-        if (lb->drive[i].bus == bus && lb->drive[i].node == node)
-            return &lb->drive[i];
-    }
-    return NULL;
-}
-
-static void on_sdo(sink_t *s, const endless_fw_frame_t *in)
-{
-    uint8_t node = 0, to_drive = 0;
-    endless_sdo_t req;
-    if (endless_canopen_decode_sdo(&in->frame, &node, &to_drive, &req) != ENDLESS_OK || !to_drive)
-        return;
-    endless_mcu_drive_t *d = find(s->lb, in->bus, node);
-    if (d == NULL)
-        return;
-    endless_sdo_t rsp;
-    memset(&rsp, 0, sizeof rsp);
-    rsp.index = req.index;
-    rsp.subindex = req.subindex;
-    if (req.cmd == ENDLESS_SDO_DOWNLOAD_REQ) {
-        rsp.cmd = ENDLESS_SDO_DOWNLOAD_RSP;
-        if (req.index == ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER && req.subindex == 0)
-            d->hb_ms = (uint16_t)req.value;
-    } else {
-        rsp.cmd = ENDLESS_SDO_ABORT;
-        rsp.value = ENDLESS_CANOPEN_SDO_ABORT_NO_OBJECT;
-    }
-    endless_can_frame_t f;
-    if (endless_canopen_encode_sdo(node, 0, &rsp, &f) == ENDLESS_OK)
-        put(s, d->bus, &f);
-}
-
-static void on_rpdo(sink_t *s, const endless_fw_frame_t *in)
-{
-    uint8_t node = 0;
-    endless_canopen_rpdo1_t v;
-    if (endless_canopen_decode_rpdo1(&in->frame, &node, &v) != ENDLESS_OK)
-        return;
-    endless_mcu_drive_t *d = find(s->lb, in->bus, node);
-    if (d == NULL || d->nmt != ENDLESS_CANOPEN_HB_OPERATIONAL)
-        return;
-    d->cia = endless_cia402_next(d->cia, d->prev_cw, v.controlword);
-    d->prev_cw = v.controlword;
-    if (d->cia == ENDLESS_CIA402_OPERATION_ENABLED) {
-        d->pos_cnt = v.target_pos_cnt;
-        d->torque_permille = v.torque_offset_permille;
-    }
-}
-
-static void on_sync(sink_t *s, const endless_fw_frame_t *in)
-{
-    for (uint8_t i = 0; i < s->lb->n; ++i) {
-        endless_mcu_drive_t *d = &s->lb->drive[i];
-        if (d->bus != in->bus || d->nmt != ENDLESS_CANOPEN_HB_OPERATIONAL)
-            continue;
-        endless_canopen_tpdo1_t t = {endless_cia402_statusword_of(d->cia), d->pos_cnt,
-                                     d->torque_permille};
-        endless_can_frame_t f;
-        if (endless_canopen_encode_tpdo1(d->node, &t, d->fd, &f) == ENDLESS_OK)
-            put(s, d->bus, &f);
+        s->rx[s->n].bus = d->bus;
+        s->rx[s->n].frame = dt->frame[j];
+        ++s->n;
     }
 }
 
@@ -142,33 +60,32 @@ endless_status_t endless_mcu_loopback_step(endless_mcu_loopback_t *lb, uint64_t 
                                            const endless_fw_frame_t *tx, uint32_t n_tx,
                                            endless_fw_frame_t *rx, uint32_t cap, uint32_t *n_rx)
 {
-    if (lb == NULL || n_rx == NULL || (tx == NULL && n_tx > 0) || (rx == NULL && cap > 0))
+    if (lb == NULL || n_rx == NULL || (tx == NULL && n_tx > 0) || (rx == NULL && cap > 0)) {
         return ENDLESS_E_ARG;
-    sink_t s = {lb, rx, cap, 0};
-    for (uint8_t i = 0; i < lb->n; ++i) {
-        if (lb->drive[i].boot_due) {
-            lb->drive[i].boot_due = 0;
-            heartbeat(&s, &lb->drive[i], ENDLESS_CANOPEN_HB_BOOTUP, now_us);
-        }
     }
-    for (uint32_t k = 0; k < n_tx; ++k) {
-        endless_canopen_kind_t kind = ENDLESS_CANOPEN_KIND_UNKNOWN;
-        uint8_t node = 0;
-        if (endless_canopen_classify(&tx[k].frame, &kind, &node) != ENDLESS_OK)
-            continue;
-        switch (kind) {
-        case ENDLESS_CANOPEN_KIND_NMT: on_nmt(&s, &tx[k], now_us); break;
-        case ENDLESS_CANOPEN_KIND_SDO_RX: on_sdo(&s, &tx[k]); break;
-        case ENDLESS_CANOPEN_KIND_RPDO1: on_rpdo(&s, &tx[k]); break;
-        case ENDLESS_CANOPEN_KIND_SYNC: on_sync(&s, &tx[k]); break;
-        default: break;
-        }
-    }
+    sink_t s = {rx, cap, 0u, 0u};
+    /* time first (boot-up at the first step, heartbeats due), then the frames in order */
     for (uint8_t i = 0; i < lb->n; ++i) {
         endless_mcu_drive_t *d = &lb->drive[i];
-        if (d->hb_ms > 0 && now_us - d->hb_last_us >= (uint64_t)d->hb_ms * 1000u)
-            heartbeat(&s, d, d->nmt, now_us);
+        endless_can_frame_t out[4];
+        endless_drive_tx_t dt = {out, 4u, 0u};
+        (void)endless_drive_poll(&d->drv, now_us, &dt);
+        put(&s, d, &dt);
     }
-    *n_rx = s.n;
+    for (uint32_t k = 0; k < n_tx; ++k) {
+        for (uint8_t i = 0; i < lb->n; ++i) {
+            endless_mcu_drive_t *d = &lb->drive[i];
+            if (tx[k].bus != d->bus) {
+                continue;
+            }
+            endless_can_frame_t out[4];
+            endless_drive_tx_t dt = {out, 4u, 0u};
+            (void)endless_drive_receive(&d->drv, &tx[k].frame, now_us, &dt);
+            put(&s, d, &dt);
+        }
+    }
+    const uint32_t n = s.n, dropped = s.dropped;
+    lb->dropped += dropped;
+    *n_rx = n;
     return ENDLESS_OK;
 }
