@@ -28,15 +28,6 @@ namespace endless {
 
 namespace {
 
-// CiA 301 abort code for a write to a read-only object (not in the codec's short list)
-constexpr uint32_t k_abort_read_only = 0x06010002u;
-// CiA 402 statusword bits beyond the state pattern
-constexpr uint16_t k_sw_remote = 0x0200u;
-constexpr uint16_t k_sw_target_reached = 0x0400u;
-constexpr uint16_t k_sw_following = 0x1000u; // CSP: drive follows the command value
-// CiA 402 device type 0x1000: profile 402, servo drive
-constexpr uint32_t k_device_type = 0x00020192u;
-
 std::string hex(unsigned v, int width)
 {
     char buf[16];
@@ -89,6 +80,11 @@ double parse_real(const std::string &v, const std::string &what, double lo, doub
 bool is_node_fault(SimFaultKind k)
 {
     return k != SimFaultKind::garbage && k != SimFaultKind::error_frames;
+}
+
+uint64_t to_us(double t_s)
+{
+    return t_s <= 0.0 ? 0u : static_cast<uint64_t>(std::llround(t_s * 1e6));
 }
 
 endless_can_frame_t blank_frame(uint32_t id, uint8_t len)
@@ -249,7 +245,19 @@ WinchSim::WinchSim(WinchSimConfig config, double t0_s) : cfg_(std::move(config))
     for (const auto &dc : cfg_.drives) {
         Drive d;
         d.cfg = dc;
-        d.heartbeat_ms = cfg_.heartbeat_ms;
+        endless_drive_config_t c;
+        endless_drive_config_default(&c, dc.node);
+        c.counts_per_m = dc.counts_per_m;
+        c.max_speed_mps = dc.max_speed_mps;
+        c.max_accel_mps2 = dc.max_accel_mps2;
+        c.rated_torque_mnm = dc.rated_torque_mnm;
+        c.lag_s = cfg_.lag_s;
+        c.heartbeat_ms = cfg_.heartbeat_ms;
+        c.torque_permille_per_m = cfg_.torque_permille_per_m;
+        if (endless_drive_init(&d.c, &c, 0.0) != ENDLESS_OK) {
+            throw InputError("drive (bus " + std::to_string(dc.bus) + ", node " + std::to_string(dc.node) +
+                             "): the reference drive refuses its configuration");
+        }
         drives_.push_back(d);
     }
     for (const auto &f : cfg_.faults) {
@@ -266,8 +274,8 @@ WinchSim::WinchSim(WinchSimConfig config, double t0_s) : cfg_(std::move(config))
 void WinchSim::set_initial_position(size_t i, double pos_cnt)
 {
     Drive &d = drives_.at(i);
-    d.pos_cnt = pos_cnt;
-    d.target_cnt = static_cast<int32_t>(std::lround(pos_cnt));
+    d.c.pos_cnt = pos_cnt;
+    d.c.target_cnt = static_cast<int32_t>(std::lround(pos_cnt));
 }
 
 int WinchSim::find_drive(int bus, uint8_t node) const
@@ -292,9 +300,15 @@ const WinchSim::FaultState *WinchSim::active_node_fault(size_t drive, SimFaultKi
     return nullptr;
 }
 
-bool WinchSim::node_fault(size_t drive, SimFaultKind kind) const
+void WinchSim::apply_hooks()
 {
-    return active_node_fault(drive, kind) != nullptr;
+    for (size_t i = 0; i < drives_.size(); ++i) {
+        endless_drive_faults_t &h = drives_[i].c.fault;
+        h.silent = active_node_fault(i, SimFaultKind::silent) != nullptr;
+        h.heartbeat_stop = active_node_fault(i, SimFaultKind::heartbeat_stop) != nullptr;
+        const FaultState *late = active_node_fault(i, SimFaultKind::late_tpdo);
+        h.late_tpdo_us = late != nullptr ? static_cast<uint32_t>(std::llround(late->spec.delay_ms * 1e3)) : 0u;
+    }
 }
 
 void WinchSim::log(const std::string &line)
@@ -308,315 +322,42 @@ void WinchSim::send(int bus, const endless_can_frame_t &f)
     ++stats_.tx;
 }
 
-void WinchSim::send_from(size_t drive, const endless_can_frame_t &f)
+std::string WinchSim::who(size_t i) const
 {
-    if (!node_fault(drive, SimFaultKind::silent)) {
-        send(drives_[drive].cfg.bus, f);
-    }
+    const Drive &d = drives_[i];
+    return "bus " + cfg_.buses[static_cast<size_t>(d.cfg.bus)] + " node " + std::to_string(d.cfg.node);
 }
 
-void WinchSim::boot(size_t i, double t_s)
+endless_status_t WinchSim::with_drive(size_t i, const endless_can_frame_t *frame, double t_s)
 {
     Drive &d = drives_[i];
-    d.nmt = ENDLESS_CANOPEN_HB_BOOTUP;
-    endless_can_frame_t f;
-    if (endless_canopen_encode_heartbeat(d.cfg.node, ENDLESS_CANOPEN_HB_BOOTUP, &f) == ENDLESS_OK) {
-        send_from(i, f);
+    endless_can_frame_t buf[ENDLESS_DRIVE_LATE_MAX + 2];
+    endless_drive_tx_t tx{buf, ENDLESS_DRIVE_LATE_MAX + 2, 0};
+    const endless_drive_stats_t before = d.c.stats;
+    endless_status_t st = endless_drive_poll(&d.c, to_us(t_s), &tx);
+    if (frame != nullptr && st == ENDLESS_OK) {
+        st = endless_drive_receive(&d.c, frame, to_us(t_s), &tx);
     }
-    d.nmt = ENDLESS_CANOPEN_HB_PREOP;
-    d.booted = true;
-    d.next_heartbeat_s = t_s + d.heartbeat_ms * 1e-3;
-}
-
-uint16_t WinchSim::statusword(const Drive &d) const
-{
-    uint16_t sw = static_cast<uint16_t>(endless_cia402_statusword_of(d.state) | k_sw_remote);
-    if (d.state == ENDLESS_CIA402_OPERATION_ENABLED) {
-        if (std::fabs(d.target_cnt - d.pos_cnt) < 0.5 * d.cfg.counts_per_m * 1e-3 &&
-            std::fabs(d.vel_cnt_s) < 1e-3 * d.cfg.counts_per_m) {
-            sw |= k_sw_target_reached;
-        }
-        if (d.mode == ENDLESS_CANOPEN_MODE_CSP) {
-            sw |= k_sw_following;
-        }
+    for (uint32_t k = 0; k < tx.n; ++k) {
+        send(d.cfg.bus, buf[k]);
     }
-    return sw;
+    stats_.rpdo_bad += d.c.stats.rpdo_bad - before.rpdo_bad;
+    stats_.target_jumps += d.c.stats.target_jumps - before.target_jumps;
+    if (d.c.stats.fault_resets != before.fault_resets) {
+        log(who(i) + ": fault reset");
+    }
+    return st;
 }
 
 void WinchSim::enter_fault(size_t i, uint16_t code, const std::string &why)
 {
     Drive &d = drives_[i];
-    d.emcy_code = code;
-    d.error_register |= 0x01u;
-    const bool moving = std::fabs(d.vel_cnt_s) > 0.0;
-    d.state = moving ? ENDLESS_CIA402_FAULT_REACTION_ACTIVE : ENDLESS_CIA402_FAULT;
-    endless_canopen_emcy_t e{};
-    e.error_code = code;
-    e.error_register = d.error_register;
-    endless_can_frame_t f;
-    if (endless_canopen_encode_emcy(d.cfg.node, &e, &f) == ENDLESS_OK) {
-        send_from(i, f);
+    endless_can_frame_t buf[1];
+    endless_drive_tx_t tx{buf, 1, 0};
+    if (endless_drive_emcy(&d.c, code, &tx) == ENDLESS_OK && tx.n == 1) {
+        send(d.cfg.bus, buf[0]);
     }
-    log("bus " + cfg_.buses[static_cast<size_t>(d.cfg.bus)] + " node " + std::to_string(d.cfg.node) +
-        ": EMCY " + hex(code, 4) + ", fault (" + why + ")");
-}
-
-void WinchSim::on_nmt(int bus, const endless_can_frame_t &f, double t_s)
-{
-    uint8_t cmd = 0, node = 0;
-    if (endless_canopen_decode_nmt(&f, &cmd, &node) != ENDLESS_OK) {
-        ++stats_.unknown;
-        return;
-    }
-    for (size_t i = 0; i < drives_.size(); ++i) {
-        Drive &d = drives_[i];
-        if (d.cfg.bus != bus || (node != 0 && node != d.cfg.node) || node_fault(i, SimFaultKind::silent)) {
-            continue;
-        }
-        switch (cmd) {
-        case ENDLESS_CANOPEN_NMT_START:
-            d.nmt = ENDLESS_CANOPEN_HB_OPERATIONAL;
-            break;
-        case ENDLESS_CANOPEN_NMT_STOP:
-            d.nmt = ENDLESS_CANOPEN_HB_STOPPED;
-            break;
-        case ENDLESS_CANOPEN_NMT_PREOP:
-            d.nmt = ENDLESS_CANOPEN_HB_PREOP;
-            break;
-        case ENDLESS_CANOPEN_NMT_RESET:
-            // application reset: the drive's objects come back to their boot values
-            d.state = ENDLESS_CIA402_SWITCH_ON_DISABLED;
-            d.prev_cw = 0;
-            d.mode = 0;
-            d.vel_cnt_s = 0.0;
-            d.target_cnt = static_cast<int32_t>(std::lround(d.pos_cnt));
-            d.torque_offset = 0;
-            d.error_register = 0;
-            d.emcy_code = 0;
-            d.heartbeat_ms = cfg_.heartbeat_ms;
-            boot(i, t_s);
-            break;
-        case ENDLESS_CANOPEN_NMT_RESET_COMM:
-            boot(i, t_s);
-            break;
-        default:
-            break;
-        }
-    }
-}
-
-void WinchSim::on_sdo(size_t i, const endless_can_frame_t &f)
-{
-    Drive &d = drives_[i];
-    if (d.nmt != ENDLESS_CANOPEN_HB_PREOP && d.nmt != ENDLESS_CANOPEN_HB_OPERATIONAL) {
-        return; // stopped: SDO is off
-    }
-    uint8_t node = 0, to_drive = 0;
-    endless_sdo_t req{};
-    if (endless_canopen_decode_sdo(&f, &node, &to_drive, &req) != ENDLESS_OK || !to_drive) {
-        ++stats_.unknown;
-        return;
-    }
-    endless_sdo_t rsp{};
-    rsp.index = req.index;
-    rsp.subindex = req.subindex;
-    auto abort_with = [&](uint32_t code) {
-        rsp.cmd = ENDLESS_SDO_ABORT;
-        rsp.value = code;
-    };
-    auto answer = [&](uint8_t size, uint32_t value) {
-        rsp.cmd = ENDLESS_SDO_UPLOAD_RSP;
-        rsp.size = size;
-        rsp.value = size == 4 ? value : (value & ((1u << (8 * size)) - 1u));
-    };
-    const bool write = req.cmd == ENDLESS_SDO_DOWNLOAD_REQ;
-    if (req.cmd == ENDLESS_SDO_ABORT) {
-        return; // the client gave up: nothing to answer
-    }
-    if (!write && req.cmd != ENDLESS_SDO_UPLOAD_REQ) {
-        abort_with(ENDLESS_CANOPEN_SDO_ABORT_COMMAND);
-    } else {
-        // object table: (index, sub, size, writable)
-        struct Obj {
-            uint16_t index;
-            uint8_t sub;
-            uint8_t size;
-            bool writable;
-        };
-        static const Obj k_objects[] = {
-            {0x1000, 0, 4, false},
-            {0x1001, 0, 1, false},
-            {ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER, 0, 2, true},
-            {ENDLESS_CANOPEN_OD_CONTROLWORD, 0, 2, true},
-            {ENDLESS_CANOPEN_OD_STATUSWORD, 0, 2, false},
-            {ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, true},
-            {0x6061, 0, 1, false},
-            {ENDLESS_CANOPEN_OD_POSITION_ACTUAL, 0, 4, false},
-            {ENDLESS_CANOPEN_OD_RATED_TORQUE, 0, 4, false},
-            {ENDLESS_CANOPEN_OD_TORQUE_ACTUAL, 0, 2, false},
-            {ENDLESS_CANOPEN_OD_TARGET_POSITION, 0, 4, true},
-            {ENDLESS_CANOPEN_OD_TORQUE_OFFSET, 0, 2, true},
-            {ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD, 1, 1, true},
-            {ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD, 2, 1, true},
-        };
-        const Obj *obj = nullptr;
-        bool index_known = false;
-        for (const auto &o : k_objects) {
-            if (o.index == req.index) {
-                index_known = true;
-                if (o.sub == req.subindex) {
-                    obj = &o;
-                }
-            }
-        }
-        if (obj == nullptr) {
-            abort_with(index_known ? ENDLESS_CANOPEN_SDO_ABORT_NO_SUBINDEX : ENDLESS_CANOPEN_SDO_ABORT_NO_OBJECT);
-        } else if (write && !obj->writable) {
-            abort_with(k_abort_read_only);
-        } else if (write && req.size != obj->size) {
-            abort_with(ENDLESS_CANOPEN_SDO_ABORT_LENGTH);
-        } else if (write) {
-            const uint32_t v = req.value;
-            bool ok = true;
-            switch (req.index) {
-            case ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER:
-                d.heartbeat_ms = static_cast<uint16_t>(v);
-                d.next_heartbeat_s = t_now_s_ + d.heartbeat_ms * 1e-3;
-                break;
-            case ENDLESS_CANOPEN_OD_CONTROLWORD: {
-                const uint16_t cw = static_cast<uint16_t>(v);
-                d.state = endless_cia402_next(d.state, d.prev_cw, cw);
-                d.prev_cw = cw;
-                break;
-            }
-            case ENDLESS_CANOPEN_OD_MODE_OF_OPERATION:
-                d.mode = static_cast<int8_t>(v);
-                break;
-            case ENDLESS_CANOPEN_OD_TARGET_POSITION:
-                d.target_cnt = static_cast<int32_t>(v);
-                break;
-            case ENDLESS_CANOPEN_OD_TORQUE_OFFSET: {
-                const int16_t t = static_cast<int16_t>(v);
-                ok = t >= -ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX && t <= ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX;
-                if (ok) {
-                    d.torque_offset = t;
-                }
-                break;
-            }
-            case ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD:
-                if (req.subindex == 1) {
-                    d.interp_period = static_cast<uint8_t>(v);
-                } else {
-                    d.interp_exp = static_cast<int8_t>(v);
-                }
-                break;
-            default:
-                break;
-            }
-            if (ok) {
-                rsp.cmd = ENDLESS_SDO_DOWNLOAD_RSP;
-            } else {
-                abort_with(ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE);
-            }
-        } else {
-            switch (req.index) {
-            case 0x1000: answer(4, k_device_type); break;
-            case 0x1001: answer(1, d.error_register); break;
-            case ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER: answer(2, d.heartbeat_ms); break;
-            case ENDLESS_CANOPEN_OD_CONTROLWORD: answer(2, d.prev_cw); break;
-            case ENDLESS_CANOPEN_OD_STATUSWORD: answer(2, statusword(d)); break;
-            case ENDLESS_CANOPEN_OD_MODE_OF_OPERATION:
-            case 0x6061: answer(1, static_cast<uint8_t>(d.mode)); break;
-            case ENDLESS_CANOPEN_OD_POSITION_ACTUAL:
-                answer(4, static_cast<uint32_t>(static_cast<int32_t>(std::lround(d.pos_cnt))));
-                break;
-            case ENDLESS_CANOPEN_OD_RATED_TORQUE: answer(4, d.cfg.rated_torque_mnm); break;
-            case ENDLESS_CANOPEN_OD_TORQUE_ACTUAL: answer(2, 0); break;
-            case ENDLESS_CANOPEN_OD_TARGET_POSITION: answer(4, static_cast<uint32_t>(d.target_cnt)); break;
-            case ENDLESS_CANOPEN_OD_TORQUE_OFFSET:
-                answer(2, static_cast<uint16_t>(d.torque_offset));
-                break;
-            case ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD:
-                answer(1, req.subindex == 1 ? d.interp_period : static_cast<uint8_t>(d.interp_exp));
-                break;
-            default: abort_with(ENDLESS_CANOPEN_SDO_ABORT_NO_OBJECT); break;
-            }
-        }
-    }
-    endless_can_frame_t out;
-    if (endless_canopen_encode_sdo(d.cfg.node, 0, &rsp, &out) == ENDLESS_OK) {
-        send_from(i, out);
-    }
-}
-
-void WinchSim::on_rpdo(size_t i, const endless_can_frame_t &f)
-{
-    Drive &d = drives_[i];
-    if (d.nmt != ENDLESS_CANOPEN_HB_OPERATIONAL) {
-        return;
-    }
-    uint8_t node = 0;
-    endless_canopen_rpdo1_t v{};
-    if (endless_canopen_decode_rpdo1(&f, &node, &v) != ENDLESS_OK ||
-        v.torque_offset_permille < -ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX ||
-        v.torque_offset_permille > ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX) {
-        ++stats_.rpdo_bad;
-        return;
-    }
-    const endless_cia402_state_t before = d.state;
-    d.state = endless_cia402_next(d.state, d.prev_cw, v.controlword);
-    if ((d.prev_cw & 0x80u) == 0 && (v.controlword & 0x80u) != 0 && before == ENDLESS_CIA402_FAULT) {
-        // fault reset: the error is gone
-        d.error_register = 0;
-        d.emcy_code = 0;
-        endless_canopen_emcy_t e{};
-        endless_can_frame_t out;
-        if (endless_canopen_encode_emcy(d.cfg.node, &e, &out) == ENDLESS_OK) {
-            send_from(i, out);
-        }
-        log("bus " + cfg_.buses[static_cast<size_t>(d.cfg.bus)] + " node " + std::to_string(d.cfg.node) +
-            ": fault reset");
-    }
-    d.prev_cw = v.controlword;
-    if (d.state == ENDLESS_CIA402_OPERATION_ENABLED && d.mode == ENDLESS_CANOPEN_MODE_CSP) {
-        const double step_limit = d.cfg.max_speed_mps * d.cfg.counts_per_m * 0.1;
-        if (std::fabs(v.target_pos_cnt - d.pos_cnt) > step_limit) {
-            ++stats_.target_jumps;
-        }
-    }
-    d.target_cnt = v.target_pos_cnt;
-    d.torque_offset = v.torque_offset_permille;
-}
-
-void WinchSim::step_motion(Drive &d, double dt)
-{
-    const double vmax = d.cfg.max_speed_mps * d.cfg.counts_per_m;
-    const double amax = d.cfg.max_accel_mps2 * d.cfg.counts_per_m;
-    double v_want = 0.0;
-    if (d.state == ENDLESS_CIA402_OPERATION_ENABLED && d.mode == ENDLESS_CANOPEN_MODE_CSP) {
-        // exact discretisation of the first-order lag toward the target
-        const double next = d.target_cnt + (d.pos_cnt - d.target_cnt) * std::exp(-dt / cfg_.lag_s);
-        v_want = (next - d.pos_cnt) / dt;
-        // never faster than what can still stop at the target with amax (no overshoot):
-        const double dist = std::fabs(d.target_cnt - d.pos_cnt);
-        const double h = 0.5 * amax * dt;
-        const double v_brake = -h + std::sqrt(h * h + 2.0 * amax * dist);
-        v_want = std::copysign(std::min(std::fabs(v_want), v_brake), v_want);
-    }
-    // everything else brakes: quick stop, fault reaction, disabled states
-    const double dv = std::clamp(v_want - d.vel_cnt_s, -amax * dt, amax * dt);
-    d.vel_cnt_s = std::clamp(d.vel_cnt_s + dv, -vmax, vmax);
-    d.pos_cnt += d.vel_cnt_s * dt;
-    const bool stopped = std::fabs(d.vel_cnt_s) < 1e-9;
-    if (d.state == ENDLESS_CIA402_QUICK_STOP_ACTIVE && stopped) {
-        d.state = ENDLESS_CIA402_SWITCH_ON_DISABLED; // quick stop option code 2
-    } else if (d.state == ENDLESS_CIA402_FAULT_REACTION_ACTIVE && stopped) {
-        d.state = ENDLESS_CIA402_FAULT;
-    }
-    if (d.state != ENDLESS_CIA402_OPERATION_ENABLED && d.state != ENDLESS_CIA402_QUICK_STOP_ACTIVE &&
-        d.state != ENDLESS_CIA402_FAULT_REACTION_ACTIVE && stopped) {
-        d.vel_cnt_s = 0.0;
-    }
+    log(who(i) + ": EMCY " + hex(code, 4) + ", fault (" + why + ")");
 }
 
 void WinchSim::bus_noise(int bus)
@@ -700,9 +441,10 @@ void WinchSim::update_faults(int sync_bus, double t_s)
             log("fault '" + s.text + "' ends");
         }
     }
+    apply_hooks();
 }
 
-void WinchSim::on_sync(int bus, double t_s)
+void WinchSim::on_sync(int bus, const endless_can_frame_t &frame, double t_s)
 {
     ++stats_.syncs;
     if (first_sync_s_ < 0.0) {
@@ -711,32 +453,8 @@ void WinchSim::on_sync(int bus, double t_s)
     ++bus_syncs_[static_cast<size_t>(bus)];
     update_faults(bus, t_s);
     for (size_t i = 0; i < drives_.size(); ++i) {
-        Drive &d = drives_[i];
-        if (d.cfg.bus != bus || d.nmt != ENDLESS_CANOPEN_HB_OPERATIONAL) {
-            continue;
-        }
-        // the step is the SYNC interval, bounded so that a stall does not teleport the winch
-        const double dt = d.last_sync_s < 0.0 ? 1e-3 : std::clamp(t_s - d.last_sync_s, 1e-4, 0.05);
-        d.last_sync_s = t_s;
-        step_motion(d, dt);
-        endless_canopen_tpdo1_t v{};
-        v.statusword = statusword(d);
-        v.actual_pos_cnt = static_cast<int32_t>(std::lround(d.pos_cnt));
-        double torque = 0.0;
-        if (d.state == ENDLESS_CIA402_OPERATION_ENABLED || d.state == ENDLESS_CIA402_QUICK_STOP_ACTIVE) {
-            torque = d.torque_offset + cfg_.torque_permille_per_m * (d.target_cnt - d.pos_cnt) / d.cfg.counts_per_m;
-        }
-        v.torque_actual_permille = static_cast<int16_t>(std::lround(std::clamp(
-            torque, -double(ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX), double(ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX))));
-        endless_can_frame_t f;
-        if (endless_canopen_encode_tpdo1(d.cfg.node, &v, 0, &f) != ENDLESS_OK) {
-            continue;
-        }
-        const FaultState *late = active_node_fault(i, SimFaultKind::late_tpdo);
-        if (late != nullptr && !node_fault(i, SimFaultKind::silent)) {
-            delayed_.push_back(Delayed{t_s + late->spec.delay_ms * 1e-3, SimOutFrame{bus, f}});
-        } else {
-            send_from(i, f);
+        if (drives_[i].cfg.bus == bus) {
+            with_drive(i, &frame, t_s);
         }
     }
     bus_noise(bus);
@@ -756,11 +474,21 @@ void WinchSim::receive(int bus, const endless_can_frame_t &frame, double t_s)
         return;
     }
     switch (kind) {
-    case ENDLESS_CANOPEN_KIND_NMT:
-        on_nmt(bus, frame, t_s);
+    case ENDLESS_CANOPEN_KIND_NMT: {
+        bool bad = false;
+        for (size_t i = 0; i < drives_.size(); ++i) {
+            if (drives_[i].cfg.bus == bus) { // a silent drive's hook ignores it
+                bad = with_drive(i, &frame, t_now_s_) == ENDLESS_E_RANGE || bad;
+            }
+        }
+        uint8_t cmd = 0, target = 0;
+        if (bad || endless_canopen_decode_nmt(&frame, &cmd, &target) != ENDLESS_OK) {
+            ++stats_.unknown;
+        }
         return;
+    }
     case ENDLESS_CANOPEN_KIND_SYNC:
-        on_sync(bus, t_s);
+        on_sync(bus, frame, t_now_s_);
         return;
     case ENDLESS_CANOPEN_KIND_RPDO1:
     case ENDLESS_CANOPEN_KIND_SDO_RX: {
@@ -768,13 +496,9 @@ void WinchSim::receive(int bus, const endless_can_frame_t &frame, double t_s)
         if (i < 0) {
             return; // a node this simulator does not hold (another simulator may)
         }
-        if (node_fault(static_cast<size_t>(i), SimFaultKind::silent)) {
-            return;
-        }
-        if (kind == ENDLESS_CANOPEN_KIND_RPDO1) {
-            on_rpdo(static_cast<size_t>(i), frame);
-        } else {
-            on_sdo(static_cast<size_t>(i), frame);
+        const endless_status_t st = with_drive(static_cast<size_t>(i), &frame, t_now_s_);
+        if (st == ENDLESS_E_RANGE && kind == ENDLESS_CANOPEN_KIND_SDO_RX) {
+            ++stats_.unknown;
         }
         return;
     }
@@ -796,31 +520,12 @@ void WinchSim::poll(double t_s)
     if (!booted_) {
         booted_ = true;
         for (size_t i = 0; i < drives_.size(); ++i) {
-            boot(i, t_now_s_);
+            with_drive(i, nullptr, t_now_s_); // boot-up heartbeat
         }
     }
     update_faults(-1, t_now_s_);
-    while (!delayed_.empty() && delayed_.front().due_s <= t_now_s_) {
-        out_.push_back(delayed_.front().frame);
-        ++stats_.tx;
-        delayed_.pop_front();
-    }
     for (size_t i = 0; i < drives_.size(); ++i) {
-        Drive &d = drives_[i];
-        if (!d.booted || d.heartbeat_ms == 0) {
-            continue;
-        }
-        if (t_now_s_ + 1e-9 >= d.next_heartbeat_s) {
-            // a late poll sends one heartbeat, not a burst
-            d.next_heartbeat_s = std::max(d.next_heartbeat_s + d.heartbeat_ms * 1e-3, t_now_s_);
-            if (node_fault(i, SimFaultKind::heartbeat_stop)) {
-                continue;
-            }
-            endless_can_frame_t f;
-            if (endless_canopen_encode_heartbeat(d.cfg.node, d.nmt, &f) == ENDLESS_OK) {
-                send_from(i, f);
-            }
-        }
+        with_drive(i, nullptr, t_now_s_); // held-back TPDOs, heartbeats
     }
 }
 
@@ -830,12 +535,10 @@ double WinchSim::next_due_s() const
     if (!booted_) {
         return t_now_s_;
     }
-    if (!delayed_.empty()) {
-        t = delayed_.front().due_s;
-    }
     for (const auto &d : drives_) {
-        if (d.booted && d.heartbeat_ms != 0) {
-            t = std::min(t, d.next_heartbeat_s);
+        const uint64_t due = endless_drive_next_due_us(&d.c);
+        if (due != UINT64_MAX) {
+            t = std::min(t, static_cast<double>(due) * 1e-6);
         }
     }
     for (const auto &f : faults_) {

@@ -6,30 +6,21 @@
 // comes out of take_output() with its bus. The SocketCAN loop (run_winchsim) is a thin layer
 // on top; the unit tests (tests/host/test_winchsim.cpp) drive the class directly.
 //
-// What a simulated drive does:
-//   NMT      boot-up heartbeat, then pre-operational; start / stop / pre-op / reset node /
-//            reset communication (reset: the drive state machine restarts too)
-//   heartbeat producer with the period of 0x1017 (writable by SDO), state byte = NMT state
-//   SDO      expedited server for 0x1000, 0x1001, 0x1017, 0x6040, 0x6041, 0x6060, 0x6061,
-//            0x6064, 0x6076, 0x6077, 0x607A, 0x60B2, 0x60C2 sub 1/2 (pre-op and operational)
-//   RPDO1    (operational) controlword through the CiA 402 state machine, target position,
-//            torque offset
-//   SYNC     (operational) one CSP step: the position follows the target through a
-//            first-order lag, limited in speed and acceleration; then TPDO1 (statusword,
-//            position actual, torque actual = torque offset + a following-error term)
-//   faults   EMCY and fault reaction (decelerate, then FAULT); quick stop decelerates, then
-//            switch on disabled (quick stop option code 2); fault reset on the rising edge
-//            of controlword bit 7 sends the EMCY "error reset" (code 0x0000)
+// Each simulated drive is the reference CiA 402 drive of the protocol library
+// (endless/protocol/drive.h: NMT, heartbeat, SDO server, PDOs, the CSP lag model, EMCY, quick
+// stop) with lag_s, the heartbeat period and the torque gain of WinchSimConfig. WinchSim adds
+// the bus (routing by bus and node), the schedule of the injected faults (it sets the drive's
+// hooks while a fault is active) and the bus-level faults (garbage, error frames).
 //
 // Injected faults (--fault SPEC, parse_winchsim_fault): see the grammar there.
 #pragma once
 
 #include <cstdint>
-#include <deque>
 #include <string>
 #include <vector>
 
 #include "endless/protocol/canopen.h"
+#include "endless/protocol/drive.h"
 
 namespace endless {
 
@@ -135,33 +126,18 @@ public:
     const WinchSimStats &stats() const { return stats_; }
     size_t drive_count() const { return drives_.size(); }
     // Observers for tests and the CLI summary.
-    endless_cia402_state_t drive_state(size_t i) const { return drives_.at(i).state; }
-    uint8_t drive_nmt(size_t i) const { return drives_.at(i).nmt; }
-    double drive_position_cnt(size_t i) const { return drives_.at(i).pos_cnt; }
-    double drive_velocity_cnt_s(size_t i) const { return drives_.at(i).vel_cnt_s; }
-    int32_t drive_target_cnt(size_t i) const { return drives_.at(i).target_cnt; }
+    endless_cia402_state_t drive_state(size_t i) const { return drives_.at(i).c.cia; }
+    uint8_t drive_nmt(size_t i) const { return drives_.at(i).c.nmt; }
+    double drive_position_cnt(size_t i) const { return drives_.at(i).c.pos_cnt; }
+    double drive_velocity_cnt_s(size_t i) const { return drives_.at(i).c.vel_cnt_s; }
+    int32_t drive_target_cnt(size_t i) const { return drives_.at(i).c.target_cnt; }
     const SimDriveConfig &drive_config(size_t i) const { return drives_.at(i).cfg; }
     bool fault_active(size_t k) const { return faults_.at(k).active; }
 
 private:
     struct Drive {
         SimDriveConfig cfg;
-        uint8_t nmt = ENDLESS_CANOPEN_HB_BOOTUP; // heartbeat state byte
-        bool booted = false;
-        endless_cia402_state_t state = ENDLESS_CIA402_SWITCH_ON_DISABLED;
-        uint16_t prev_cw = 0;
-        uint16_t heartbeat_ms = 0;
-        double next_heartbeat_s = 0.0;
-        int8_t mode = 0;
-        uint8_t interp_period = 0;
-        int8_t interp_exp = -3;
-        int32_t target_cnt = 0;
-        int16_t torque_offset = 0;
-        double pos_cnt = 0.0;
-        double vel_cnt_s = 0.0;
-        double last_sync_s = -1.0;
-        uint8_t error_register = 0;
-        uint16_t emcy_code = 0;
+        endless_drive_t c{};
     };
     struct FaultState {
         SimFault spec;
@@ -169,33 +145,23 @@ private:
         bool active = false;
         double started_s = 0.0;
     };
-    struct Delayed {
-        double due_s;
-        SimOutFrame frame;
-    };
-
     int find_drive(int bus, uint8_t node) const;
-    bool node_fault(size_t drive, SimFaultKind kind) const;
     const FaultState *active_node_fault(size_t drive, SimFaultKind kind) const;
+    void apply_hooks();
     void send(int bus, const endless_can_frame_t &f);
-    void send_from(size_t drive, const endless_can_frame_t &f);
-    void boot(size_t drive, double t_s);
-    void on_nmt(int bus, const endless_can_frame_t &f, double t_s);
-    void on_sdo(size_t drive, const endless_can_frame_t &f);
-    void on_rpdo(size_t drive, const endless_can_frame_t &f);
-    void on_sync(int bus, double t_s);
-    void step_motion(Drive &d, double dt_s);
+    // poll drive i to t_s, then hand it frame (if not null); its frames go out on its bus
+    endless_status_t with_drive(size_t drive, const endless_can_frame_t *frame, double t_s);
+    void on_sync(int bus, const endless_can_frame_t &frame, double t_s);
     void enter_fault(size_t drive, uint16_t code, const std::string &why);
     void update_faults(int sync_bus, double t_s);
     void bus_noise(int bus);
-    uint16_t statusword(const Drive &d) const;
+    std::string who(size_t drive) const;
     void log(const std::string &line);
 
     WinchSimConfig cfg_;
     std::vector<Drive> drives_;
     std::vector<FaultState> faults_;
     std::vector<int64_t> bus_syncs_;
-    std::deque<Delayed> delayed_;
     std::vector<SimOutFrame> out_;
     std::vector<std::string> log_;
     WinchSimStats stats_;
