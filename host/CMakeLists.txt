@@ -13,6 +13,11 @@ endless_target_flags(endless_host)
 # The drive simulator (lib/src/winchsim.cpp, endless winchsim) speaks CAN through the
 # frame codec of the protocol library (endless::canopen, configured before host/).
 target_link_libraries(endless_host PUBLIC endless_canopen)
+# ... and the one SocketCAN adapter of the firmware's Linux port (never the firmware core)
+if(TARGET endless_fw_socketcan)
+  target_link_libraries(endless_host PRIVATE endless_fw_socketcan)
+  target_compile_definitions(endless_host PRIVATE ENDLESS_HOST_SOCKETCAN=1)
+endif()
 
 file(GLOB ENDLESS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cpp)
 add_executable(endless ${ENDLESS_CLI_SOURCES})

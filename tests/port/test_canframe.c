@@ -78,9 +78,18 @@ static void test_error_frames(void **state)
     assert_int_equal(ENDLESS_CAN_ERR_CRTL, CAN_ERR_CRTL);
     assert_int_equal(ENDLESS_CAN_ERR_PROT, CAN_ERR_PROT);
     assert_int_equal(ENDLESS_CAN_ERR_RESTARTED, CAN_ERR_RESTARTED);
-    /* the firmware never sends an error frame */
+    /* an error frame goes out as one (the simulator injects them), never as FD */
     struct canfd_frame out;
-    int fd = 0;
+    int fd = 1;
+    assert_int_equal(endless_port_frame_to_linux(&f, &out, &fd), ENDLESS_OK);
+    assert_int_equal(out.can_id, CAN_ERR_FLAG | CAN_ERR_BUSOFF | CAN_ERR_CRTL);
+    assert_int_equal(out.len, CAN_ERR_DLC);
+    assert_int_equal(out.data[1], CAN_ERR_CRTL_TX_PASSIVE);
+    assert_int_equal(fd, 0);
+    f.flags |= ENDLESS_CAN_FLAG_FD;
+    assert_int_equal(endless_port_frame_to_linux(&f, &out, &fd), ENDLESS_E_RANGE);
+    f.flags = ENDLESS_CAN_FLAG_ERR;
+    f.id = CAN_ERR_MASK + 1u;
     assert_int_equal(endless_port_frame_to_linux(&f, &out, &fd), ENDLESS_E_RANGE);
 }
 

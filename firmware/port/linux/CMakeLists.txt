@@ -1,18 +1,20 @@
 # The Linux port of the firmware: endless-fw (SocketCAN, clock_nanosleep loop, LCM publisher).
 #
-#   endless_fw_socketcan  raw CAN sockets (no dependency on the core: tests/hil/test_socketcan links it)
-#   endless_fw_port       everything of the port but main(): arguments, frame conversion, transmit
+#   endless_fw_socketcan  the one SocketCAN adapter: raw CAN sockets and frame conversion, no
+#                         dependency on the core (endless-fw, endless winchsim and
+#                         tests/hil/test_socketcan link it)
+#   endless_fw_port       everything of the port but main(): arguments, transmit
 #                         queue, SPSC ring, LCM publisher and telemetry copy (with ENDLESS_WITH_LCM)
 #   endless-fw            the executable
 find_package(Threads REQUIRED)
 
-add_library(endless_fw_socketcan STATIC socketcan.c)
+add_library(endless_fw_socketcan STATIC socketcan.c canframe.c)
 add_library(endless::fw_socketcan ALIAS endless_fw_socketcan)
 target_include_directories(endless_fw_socketcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(endless_fw_socketcan PUBLIC endless_base)
+target_link_libraries(endless_fw_socketcan PUBLIC endless_canopen endless_base)
 endless_target_flags(endless_fw_socketcan)
 
-add_library(endless_fw_port STATIC args.c canframe.c txq.c spsc.c supervise.c)
+add_library(endless_fw_port STATIC args.c txq.c spsc.c supervise.c)
 add_library(endless::fw_port ALIAS endless_fw_port)
 target_include_directories(endless_fw_port PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(endless_fw_port PUBLIC endless_fw_socketcan endless_fw_core Threads::Threads m)

@@ -43,11 +43,23 @@ endless_status_t endless_port_frame_to_linux(const endless_can_frame_t *in, stru
         return ENDLESS_E_ARG;
     }
     int is_fd = (in->flags & ENDLESS_CAN_FLAG_FD) != 0;
-    if ((in->flags & ENDLESS_CAN_FLAG_ERR) || in->id > CAN_SFF_MASK ||
-        in->len > (is_fd ? CANFD_MAX_DLEN : CAN_MAX_DLEN)) {
+    if (in->len > (is_fd ? CANFD_MAX_DLEN : CAN_MAX_DLEN)) {
         return ENDLESS_E_RANGE;
     }
     memset(out, 0, sizeof *out);
+    if (in->flags & ENDLESS_CAN_FLAG_ERR) {
+        if (is_fd || (in->flags & ENDLESS_CAN_FLAG_RTR) || in->id > CAN_ERR_MASK) {
+            return ENDLESS_E_RANGE;
+        }
+        out->can_id = CAN_ERR_FLAG | in->id;
+        out->len = in->len;
+        memcpy(out->data, in->data, in->len);
+        *fd = 0;
+        return ENDLESS_OK;
+    }
+    if (in->id > CAN_SFF_MASK) {
+        return ENDLESS_E_RANGE;
+    }
     out->can_id = in->id;
     if (in->flags & ENDLESS_CAN_FLAG_RTR) {
         if (is_fd) {

@@ -1,4 +1,5 @@
-/* Linux SocketCAN frames <-> the core's endless_can_frame_t (canopen.h). Pure; control loop. */
+/* Linux SocketCAN frames <-> the protocol library's endless_can_frame_t (canopen.h), part of
+ * the SocketCAN adapter (socketcan.h states the rules). Pure; control loop. */
 #ifndef ENDLESS_PORT_CANFRAME_H
 #define ENDLESS_PORT_CANFRAME_H
 
@@ -18,9 +19,12 @@ extern "C" {
  * uses, or a length beyond the frame type: *out untouched). */
 endless_status_t endless_port_frame_from_linux(const struct canfd_frame *in, int fd, endless_can_frame_t *out);
 
-/* A frame of the core into a Linux frame to send; *fd = 1 when it must go as a CAN FD frame.
- * ENDLESS_E_ARG (NULL), ENDLESS_E_RANGE (id beyond 11 bits, length beyond the frame type,
- * an error frame: the firmware never sends one). */
+/* A frame into a Linux frame to send; *fd = 1 when it must go as a CAN FD frame. An error
+ * frame (ENDLESS_CAN_FLAG_ERR, classic, id = error class bits) goes out as CAN_ERR_FLAG | id:
+ * the drive simulator injects them (vcan passes them; a real controller refuses them from
+ * user space); the firmware never makes one. ENDLESS_E_ARG (NULL), ENDLESS_E_RANGE (id beyond
+ * 11 bits or the error class bits, length beyond the frame type, an FD error or remote
+ * frame). */
 endless_status_t endless_port_frame_to_linux(const endless_can_frame_t *in, struct canfd_frame *out, int *fd);
 
 #ifdef __cplusplus

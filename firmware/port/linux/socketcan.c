@@ -70,9 +70,17 @@ endless_status_t endless_socketcan_open(endless_socketcan_t *s, const char *ifna
     }
     struct can_filter filters[ENDLESS_SOCKETCAN_MAX_FILTERS];
     size_t n_filters = 0;
-    endless_status_t st = endless_socketcan_filters(nodes, n, filters, ENDLESS_SOCKETCAN_MAX_FILTERS, &n_filters);
-    if (st != ENDLESS_OK) {
-        return st;
+    if (nodes == NULL && n == 0) {
+        /* every id; the flags in the mask keep extended-format and remote frames out */
+        filters[0].can_id = 0;
+        filters[0].can_mask = CAN_EFF_FLAG | CAN_RTR_FLAG;
+        n_filters = 1;
+    } else {
+        endless_status_t st =
+            endless_socketcan_filters(nodes, n, filters, ENDLESS_SOCKETCAN_MAX_FILTERS, &n_filters);
+        if (st != ENDLESS_OK) {
+            return st;
+        }
     }
     memcpy(s->name, ifname, strlen(ifname) + 1u);
 

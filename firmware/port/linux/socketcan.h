@@ -1,9 +1,17 @@
-/* SocketCAN raw sockets of endless-fw: one non-blocking socket per bus (Linux only).
+/* The one Linux SocketCAN adapter of endless: raw sockets, one non-blocking socket per bus,
+ * used by endless-fw (the master) and by `endless winchsim` (the drives). Linux only; it
+ * depends on the protocol library's frame type (canframe.h), never on the firmware core.
  *
- * Receive filters pass exactly what the master consumes from the drives of the bus
- * (TPDO1 0x180+node, EMCY 0x080+node, SDO response 0x580+node, heartbeat 0x700+node,
- * standard-format data frames only) plus every error frame (CAN_RAW_ERR_FILTER = CAN_ERR_MASK).
- * CAN FD frames are enabled (CAN_RAW_FD_FRAMES) when the interface MTU is CANFD_MTU.
+ * The rules, the same for both:
+ *   - only standard-format (11-bit) data frames and error frames reach the caller: the
+ *     kernel filters drop extended-format and remote frames (endless uses none), and
+ *     endless_port_frame_from_linux refuses an extended one that got through anyway;
+ *   - every error frame is received (CAN_RAW_ERR_FILTER = CAN_ERR_MASK);
+ *   - CAN FD is decided by the interface: CAN_RAW_FD_FRAMES is enabled when its MTU is
+ *     CANFD_MTU, and a frame is FD when it arrives with CANFD_MTU bytes;
+ *   - the master's filters pass exactly what it consumes from the drives of the bus (TPDO1
+ *     0x180+node, EMCY 0x080+node, SDO response 0x580+node, heartbeat 0x700+node); the drive
+ *     simulator opens without a node list and receives every standard data frame.
  * A send refused because the queue is full (ENOBUFS, or EAGAIN from the non-blocking socket)
  * is counted and reported as ENDLESS_E_BUS with *again = 1: the caller keeps the frame and
  * retries next cycle (endless_txq.h); it never blocks and never aborts.
@@ -65,9 +73,10 @@ typedef enum {
 endless_status_t endless_socketcan_filters(const uint8_t *nodes, size_t n, struct can_filter *filters,
                                            size_t cap, size_t *count);
 
-/* Open a raw CAN socket on interface ifname (e.g. "vcan0") for the drives nodes[0..n-1]:
- * non-blocking, close-on-exec, the filters above, all error frames, CAN FD frames when the
- * interface MTU is CANFD_MTU. want_fd = 1 (the bus is CAN FD in the robot image) on a
+/* Open a raw CAN socket on interface ifname (e.g. "vcan0") for the drives nodes[0..n-1]
+ * (the master), or with nodes = NULL and n = 0 for every standard data frame of the bus (the
+ * drive simulator): non-blocking, close-on-exec, the filters above, all error frames, CAN FD
+ * frames when the interface MTU is CANFD_MTU. want_fd = 1 (the bus is CAN FD in the robot image) on a
  * classic interface is refused. Start-up.
  * ENDLESS_E_ARG (NULL, empty or too long name, bad node list), ENDLESS_E_RANGE (node id),
  * ENDLESS_E_BUS (no such interface, not a CAN interface, socket/bind/setsockopt failed, or

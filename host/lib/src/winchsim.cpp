@@ -13,15 +13,12 @@
 
 #include "endless/host/error.hpp"
 
-#if defined(__linux__)
-#include <linux/can.h>
-#include <linux/can/raw.h>
-#include <net/if.h>
+#if defined(ENDLESS_HOST_SOCKETCAN)
 #include <poll.h>
-#include <sys/ioctl.h>
-#include <sys/socket.h>
 #include <time.h>
-#include <unistd.h>
+
+#include "canframe.h"
+#include "socketcan.h"
 #endif
 
 namespace endless {
@@ -567,7 +564,7 @@ std::vector<std::string> WinchSim::take_log()
 
 // ---- SocketCAN ------------------------------------------------------------------------------
 
-#if defined(__linux__)
+#if defined(ENDLESS_HOST_SOCKETCAN)
 
 namespace {
 
@@ -578,76 +575,26 @@ double monotonic_s()
     return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+// One bus: the SocketCAN adapter of the firmware's Linux port, without a node filter.
 struct Socket {
-    int fd = -1;
-    std::string name;
+    endless_socketcan_t s{};
     bool err_write_failed = false;
-    ~Socket()
-    {
-        if (fd >= 0) {
-            close(fd);
-        }
-    }
+    Socket() { s.fd = -1; }
+    Socket(const Socket &) = delete;
+    Socket &operator=(const Socket &) = delete;
+    ~Socket() { endless_socketcan_close(&s); }
 };
 
-void open_socket(Socket &s, const std::string &ifname)
+void open_socket(Socket &sock, const std::string &ifname)
 {
-    s.name = ifname;
-    s.fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
-    if (s.fd < 0) {
-        throw Error(ifname + ": cannot open a CAN socket: " + std::strerror(errno) +
-                    (errno == EAFNOSUPPORT ? " (this kernel has no SocketCAN: use the HIL VM, scripts/hil-vm)" : ""));
+    if (ifname.empty() || ifname.size() >= IFNAMSIZ) {
+        throw InputError("interface name '" + ifname + "' is empty or too long");
     }
-    if (ifname.size() >= IFNAMSIZ) {
-        throw InputError("interface name '" + ifname + "' is too long");
+    int err = 0;
+    if (endless_socketcan_open(&sock.s, ifname.c_str(), nullptr, 0, 0, &err) != ENDLESS_OK) {
+        throw Error(ifname + ": cannot open a CAN socket: " + std::strerror(err) +
+                    (err == EAFNOSUPPORT ? " (this kernel has no SocketCAN: use the HIL VM, scripts/hil-vm)" : ""));
     }
-    ifreq ifr{};
-    std::memcpy(ifr.ifr_name, ifname.c_str(), ifname.size() + 1);
-    if (ioctl(s.fd, SIOCGIFINDEX, &ifr) < 0) {
-        throw Error("interface " + ifname + ": " + std::strerror(errno));
-    }
-    const int on = 1;
-    setsockopt(s.fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on); // classic-only kernels: fine
-    const can_err_mask_t err_mask = CAN_ERR_MASK;
-    setsockopt(s.fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask);
-    sockaddr_can addr{};
-    addr.can_family = AF_CAN;
-    addr.can_ifindex = ifr.ifr_ifindex;
-    if (bind(s.fd, reinterpret_cast<sockaddr *>(&addr), sizeof addr) < 0) {
-        throw Error("bind " + ifname + ": " + std::strerror(errno));
-    }
-}
-
-bool to_endless(const canfd_frame &in, ssize_t n, endless_can_frame_t &out)
-{
-    std::memset(&out, 0, sizeof out);
-    if (n == static_cast<ssize_t>(CAN_MTU)) {
-        if (in.len > 8) {
-            return false;
-        }
-    } else if (n == static_cast<ssize_t>(CANFD_MTU)) {
-        if (in.len > ENDLESS_CAN_MAX_DLEN) {
-            return false;
-        }
-        out.flags |= ENDLESS_CAN_FLAG_FD;
-        if (in.flags & CANFD_BRS) {
-            out.flags |= ENDLESS_CAN_FLAG_BRS;
-        }
-    } else {
-        return false;
-    }
-    if (in.can_id & CAN_ERR_FLAG) {
-        out.flags |= ENDLESS_CAN_FLAG_ERR;
-        out.id = in.can_id & CAN_ERR_MASK;
-    } else {
-        if (in.can_id & CAN_RTR_FLAG) {
-            out.flags |= ENDLESS_CAN_FLAG_RTR;
-        }
-        out.id = in.can_id & ((in.can_id & CAN_EFF_FLAG) ? CAN_EFF_MASK : CAN_SFF_MASK);
-    }
-    out.len = in.len;
-    std::memcpy(out.data, in.data, in.len);
-    return true;
 }
 
 } // namespace
@@ -662,30 +609,22 @@ WinchSimStats run_winchsim(WinchSim &sim, const std::vector<std::string> &interf
     const double t0 = monotonic_s();
     std::vector<pollfd> pfds(socks.size());
     for (size_t b = 0; b < socks.size(); ++b) {
-        pfds[b] = pollfd{socks[b].fd, POLLIN, 0};
+        pfds[b] = pollfd{socks[b].s.fd, POLLIN, 0};
     }
     auto flush = [&]() {
         for (const auto &o : sim.take_output()) {
             Socket &s = socks[static_cast<size_t>(o.bus)];
             canfd_frame f{};
-            size_t mtu = CAN_MTU;
-            if (o.frame.flags & ENDLESS_CAN_FLAG_ERR) {
-                f.can_id = CAN_ERR_FLAG | (o.frame.id & CAN_ERR_MASK);
-            } else {
-                f.can_id = o.frame.id & CAN_SFF_MASK;
-                if (o.frame.flags & ENDLESS_CAN_FLAG_FD) {
-                    mtu = CANFD_MTU;
-                    f.flags = (o.frame.flags & ENDLESS_CAN_FLAG_BRS) ? CANFD_BRS : 0;
-                }
+            int fd = 0, again = 0;
+            if (endless_port_frame_to_linux(&o.frame, &f, &fd) != ENDLESS_OK) {
+                continue;
             }
-            f.len = o.frame.len;
-            std::memcpy(f.data, o.frame.data, o.frame.len);
-            if (write(s.fd, &f, mtu) != static_cast<ssize_t>(mtu)) {
-                if ((o.frame.flags & ENDLESS_CAN_FLAG_ERR) && !s.err_write_failed) {
+            if (endless_socketcan_send(&s.s, &f, fd, &again) != ENDLESS_OK) {
+                if ((o.frame.flags & ENDLESS_CAN_FLAG_ERR) && !again && !s.err_write_failed) {
                     s.err_write_failed = true;
                     if (!quiet) {
                         std::fprintf(stderr, "winchsim: %s does not take error frames from user space (%s): not injected\n",
-                                     s.name.c_str(), std::strerror(errno));
+                                     s.s.name, std::strerror(static_cast<int>(s.s.stats.last_errno)));
                     }
                 }
                 // ENOBUFS and friends: a drive whose frame got lost, as on a real bus
@@ -719,12 +658,13 @@ WinchSimStats run_winchsim(WinchSim &sim, const std::vector<std::string> &interf
             }
             for (int k = 0; k < 256; ++k) { // bounded drain per wake-up
                 canfd_frame in{};
-                const ssize_t got = read(socks[b].fd, &in, sizeof in);
-                if (got < 0) {
+                int fd = 0, got = 0;
+                const endless_status_t st = endless_socketcan_recv(&socks[b].s, &in, &fd, &got);
+                if (st != ENDLESS_OK || !got) {
                     break;
                 }
                 endless_can_frame_t f;
-                if (to_endless(in, got, f)) {
+                if (got && endless_port_frame_from_linux(&in, fd, &f) == ENDLESS_OK) {
                     sim.receive(static_cast<int>(b), f, monotonic_s());
                 }
                 flush();
@@ -740,7 +680,7 @@ WinchSimStats run_winchsim(WinchSim &sim, const std::vector<std::string> &interf
 
 WinchSimStats run_winchsim(WinchSim &, const std::vector<std::string> &, volatile int *, double, bool)
 {
-    throw Error("winchsim: SocketCAN needs Linux");
+    throw Error("winchsim: SocketCAN needs Linux (this build has no endless_fw_socketcan)");
 }
 
 #endif
