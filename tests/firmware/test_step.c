@@ -633,6 +633,80 @@ static void test_commands_ignored(void **state)
     free(h);
 }
 
+/* Issue 16, finding 14: the pre-check could be bypassed. A CSV whose last time is 1e19 s
+ * overflowed the sample count (about one sample was checked); a full turn in 1 ms and a CSV
+ * yawing 2 pi in 2 ms were accepted (the samples at 500 Hz do not see the motion between
+ * them). Now each is refused with its value, before any sample; a real turn still passes. */
+static void test_precheck_limits(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    endless_fw_event_t bad;
+    uint32_t n = 99;
+    endless_fw_waypoint_t wp[4];
+    endless_fw_traj_t t;
+
+    const char *forever = "0,0,0,1.2,0,0,0\n1e19,0,0,1.2,0,0,0\n";
+    assert_int_equal(endless_fw_traj_parse_csv(forever, strlen(forever), wp, 4, &t, NULL), ENDLESS_OK);
+    assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
+    assert_int_equal(bad.detail, ENDLESS_FW_DETAIL_REFUSED_DURATION);
+    assert_true(bad.value == 1e19 && bad.limit == 3600.0);
+    assert_non_null(strstr(fwh_text(&bad), "1e+19 s is longer than the 3600 s"));
+
+    endless_fw_traj_t fast;
+    assert_int_equal(endless_fw_traj_yaw_turn(fwh_centre, 0.001, 1.0, &fast), ENDLESS_OK);
+    assert_int_equal(endless_fw_check_trajectory(&h->fw, &fast, NULL, &bad, &n), ENDLESS_E_RANGE);
+    assert_int_equal(bad.detail, ENDLESS_FW_DETAIL_REFUSED_TURN_RATE);
+    /* 15/8 * 2 pi / 1 ms * 2 ms */
+    assert_true(fabs(bad.aux[1] - 15.0 / 8.0 * 2.0 * 3.14159265358979323846 * 2.0) < 1e-9);
+    assert_non_null(strstr(fwh_text(&bad), "faster than the loop can represent"));
+
+    const char *spin = "0,0,0,1.2,0,0,0\n0.002,0,0,1.2,0,0,6.283185307\n";
+    assert_int_equal(endless_fw_traj_parse_csv(spin, strlen(spin), wp, 4, &t, NULL), ENDLESS_OK);
+    assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
+    assert_int_equal(bad.detail, ENDLESS_FW_DETAIL_REFUSED_TURN_RATE);
+
+    /* a cable faster than 4 times its limit between samples: 1.2 m in 0.2 s along x (the
+     * Hermite segment's peak is 1.5 times the mean, 9 m/s against 0.5 m/s) */
+    const char *dash = "0,0,0,1.2,0,0,0\n0.2,1.2,0,1.2,0,0,0\n";
+    assert_int_equal(endless_fw_traj_parse_csv(dash, strlen(dash), wp, 4, &t, NULL), ENDLESS_OK);
+    assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
+    assert_int_equal(bad.detail, ENDLESS_FW_DETAIL_REFUSED_TOO_FAST);
+    assert_true(fabs(bad.aux[1] - 9.0) < 1e-9);
+
+    /* the same limits through START: refused in READY, nothing moved */
+    endless_fw_set_trajectory(&h->fw, &fast);
+    assert_true(fwh_ready(h));
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_event(h, ENDLESS_FW_EV_TRAJ_REFUSED) >= 0);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+
+    /* the rate bounds themselves, from the definitions */
+    double lin = -1.0, ang = -1.0;
+    endless_fw_traj_t turn;
+    endless_fw_traj_yaw_turn(fwh_centre, 40.0, 1.0, &turn);
+    assert_int_equal(endless_fw_traj_rate_bound(&turn, &lin, &ang), ENDLESS_OK);
+    assert_true(lin == 0.0 && fabs(ang - 15.0 / 8.0 * 2.0 * 3.14159265358979323846 / 40.0) < 1e-12);
+    /* the Hermite bound is not below any sampled speed */
+    const char *wave = "0,0,0,1.2,0,0,0\n1,0.3,0.1,1.3,0,0,0.5\n2,0,0.2,1.2,0,0,1.0\n3,0.1,0,1.1,0,0,0.2\n";
+    assert_int_equal(endless_fw_traj_parse_csv(wave, strlen(wave), wp, 4, &t, NULL), ENDLESS_OK);
+    assert_int_equal(endless_fw_traj_rate_bound(&t, &lin, &ang), ENDLESS_OK);
+    double vmax = 0.0, wmax = 0.0;
+    for (int k = 0; k < 3000; k++) {
+        double a[6], b[6];
+        endless_fw_traj_sample(&t, k * 1e-3, a);
+        endless_fw_traj_sample(&t, k * 1e-3 + 1e-6, b);
+        const double v = sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) +
+                              (b[2] - a[2]) * (b[2] - a[2])) / 1e-6;
+        vmax = fmax(vmax, v);
+        wmax = fmax(wmax, fabs(b[5] - a[5]) / 1e-6);
+    }
+    assert_true(vmax <= lin * (1.0 + 1e-4));
+    assert_true(wmax <= ang * (1.0 + 1e-4));
+    assert_true(vmax > 0.8 * lin); /* and not far above them */
+    free(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -652,6 +726,7 @@ int main(void)
         cmocka_unit_test(test_drive_reboot),
         cmocka_unit_test(test_fd_and_saturation),
         cmocka_unit_test(test_commands_ignored),
+        cmocka_unit_test(test_precheck_limits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -243,8 +243,12 @@ static endless_status_t plan_make(endless_fw_t *fw, const endless_fw_traj_t *tra
 static void check_begin(endless_fw_t *fw)
 {
     memset(&fw->motion.check, 0, sizeof fw->motion.check);
+    /* plan_limits bounded the duration: the count fits (max_plan_s <= 1e6 s, dt >= 10 us) */
     fw->motion.check.n = (uint32_t)ceil(fw->motion.plan.duration_s / fw->dt_s - 1e-9) + 1u;
 }
+
+#define ENDLESS_FW_MAX_TURN_PER_PERIOD_RAD 0.1 /* more cannot be sampled at the loop rate */
+#define ENDLESS_FW_MAX_SPEED_BOUND_RATIO 4.0   /* rate bound over the cable's speed limit */
 
 /* the refusal of sample idx at plan time t as an event into bad (may be NULL) */
 static void refuse(endless_fw_t *fw, endless_fw_event_t *bad, uint32_t idx, double t, int cable, uint8_t detail,
@@ -261,6 +265,64 @@ static void refuse(endless_fw_t *fw, endless_fw_event_t *bad, uint32_t idx, doub
     bad->value = t;
     bad->limit = limit;
     bad->aux[0] = (double)idx;
+}
+
+/* What the samples cannot show: a plan longer than the pre-check may cover (its sample count
+ * would overflow or take too long), and motion between two samples faster than the loop can
+ * represent, from the rates of the trajectory's and the approach's own definitions: a cable
+ * i moves at most lin + ang |b_i| (m/s). Above the cable's limit but within 4 times it, the
+ * sampled speed check decides (docs/safety: the bound is crude for rotations). 0 when refused
+ * (bad filled). */
+static int plan_limits(endless_fw_t *fw, const endless_fw_traj_t *traj, endless_fw_event_t *bad)
+{
+    const endless_fw_plan_t *plan = &fw->motion.plan;
+    if (!(plan->duration_s <= fw->params.max_plan_s)) {
+        refuse(fw, bad, 0, 0.0, -1, ENDLESS_FW_DETAIL_REFUSED_DURATION, fw->params.max_plan_s);
+        if (bad != NULL) {
+            bad->value = plan->duration_s;
+        }
+        return 0;
+    }
+    double lin = 0.0;
+    double ang = 0.0;
+    if (endless_fw_traj_rate_bound(traj, &lin, &ang) != ENDLESS_OK) {
+        refuse(fw, bad, 0, 0.0, -1, ENDLESS_FW_DETAIL_REFUSED_NONFINITE, 0.0);
+        return 0;
+    }
+    if (plan->has_approach) {
+        const endless_fw_approach_t *a = &plan->approach;
+        double dp = 0.0;
+        double dr = 0.0;
+        for (int k = 0; k < 3; k++) {
+            dp += (a->to[k] - a->from[k]) * (a->to[k] - a->from[k]);
+            dr += fabs(a->to[3 + k] - a->from[3 + k]);
+        }
+        /* the quintic's peak rate is 15/8 of the mean */
+        lin = fmax(lin, 15.0 / 8.0 * sqrt(dp) / a->duration_s);
+        ang = fmax(ang, 15.0 / 8.0 * dr / a->duration_s);
+    }
+    if (ang * fw->dt_s > ENDLESS_FW_MAX_TURN_PER_PERIOD_RAD) {
+        refuse(fw, bad, 0, 0.0, -1, ENDLESS_FW_DETAIL_REFUSED_TURN_RATE, ENDLESS_FW_MAX_TURN_PER_PERIOD_RAD);
+        if (bad != NULL) {
+            bad->aux[1] = ang * fw->dt_s;
+        }
+        return 0;
+    }
+    for (uint8_t i = 0; i < fw->m; i++) {
+        double b = 0.0;
+        for (int k = 0; k < 3; k++) {
+            b += fw->img->model.platform[i][k] * fw->img->model.platform[i][k];
+        }
+        const double bound = lin + ang * sqrt(b);
+        if (bound > ENDLESS_FW_MAX_SPEED_BOUND_RATIO * fw->motion.max_speed_mps[i]) {
+            refuse(fw, bad, 0, 0.0, i, ENDLESS_FW_DETAIL_REFUSED_TOO_FAST, fw->motion.max_speed_mps[i]);
+            if (bad != NULL) {
+                bad->aux[1] = bound;
+            }
+            return 0;
+        }
+    }
+    return 1;
 }
 
 /* one sample's checks after the maps: orientation, IK, winch range, speed, acceleration,
@@ -414,6 +476,11 @@ endless_status_t endless_fw_check_trajectory(endless_fw_t *fw, const endless_fw_
         return ENDLESS_E_RANGE;
     }
     fw->motion.traj = traj;
+    if (!plan_limits(fw, traj, bad)) {
+        fw->motion.plan = saved;
+        fw->motion.traj = saved_traj;
+        return ENDLESS_E_RANGE;
+    }
     check_begin(fw);
     int r = 0;
     while (r == 0) {
@@ -440,6 +507,11 @@ int fw_motion_start_plan(endless_fw_t *fw, endless_fw_output_t *out, double t_re
         v.detail = ENDLESS_FW_DETAIL_REFUSED_PLAN;
         v.arg = (int16_t)st;
         fw_push_event(fw, out, &v);
+        return 0;
+    }
+    endless_fw_event_t bad;
+    if (!plan_limits(fw, fw->motion.traj, &bad)) {
+        fw_push_event(fw, out, &bad);
         return 0;
     }
     if (fw->motion.plan.has_approach) {

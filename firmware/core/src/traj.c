@@ -255,6 +255,68 @@ endless_status_t endless_fw_traj_sample(const endless_fw_traj_t *traj, double t_
     return ENDLESS_OK;
 }
 
+/* max |a s^2 + b s + c| over s in [0, 1] */
+static double quad_abs_max(double a, double b, double c)
+{
+    double m = fmax(fabs(c), fabs(a + b + c));
+    if (a != 0.0) {
+        const double s = -b / (2.0 * a);
+        if (s > 0.0 && s < 1.0) {
+            m = fmax(m, fabs((a * s + b) * s + c));
+        }
+    }
+    return m;
+}
+
+endless_status_t endless_fw_traj_rate_bound(const endless_fw_traj_t *traj, double *lin_mps, double *ang_rad_s)
+{
+    if (traj == NULL || lin_mps == NULL || ang_rad_s == NULL)
+        return ENDLESS_E_ARG;
+    double lin = 0.0, ang = 0.0;
+    switch (traj->kind) {
+    case ENDLESS_FW_TRAJ_HOLD:
+        break;
+    case ENDLESS_FW_TRAJ_YAW_TURN:
+        ang = 15.0 / 8.0 * 2.0 * ENDLESS_PI * fabs(traj->turns) / traj->duration_s;
+        break;
+    case ENDLESS_FW_TRAJ_CSV: {
+        const endless_fw_waypoint_t *wp = traj->wp;
+        const uint32_t n = traj->n_wp;
+        if (wp == NULL || n < 2u)
+            return ENDLESS_E_ARG;
+        for (uint32_t k = 0; k + 1u < n; k++) {
+            const double h = wp[k + 1].t_s - wp[k].t_s;
+            if (!(h > 0.0))
+                return ENDLESS_E_ARG;
+            double l2 = 0.0, asum = 0.0;
+            for (int a = 0; a < 6; a++) {
+                /* dp/dt = (A s^2 + B s + C) with the Hermite basis' derivatives over h */
+                const double dp = wp[k + 1].pose[a] - wp[k].pose[a];
+                const double m0 = tangent(wp, n, k, a), m1 = tangent(wp, n, k + 1u, a);
+                const double A = (-6.0 * dp) / h + 3.0 * m0 + 3.0 * m1;
+                const double B = (6.0 * dp) / h - 4.0 * m0 - 2.0 * m1;
+                const double mx = quad_abs_max(A, B, m0);
+                if (a < 3)
+                    l2 += mx * mx;
+                else
+                    asum += mx;
+            }
+            lin = fmax(lin, sqrt(l2));
+            ang = fmax(ang, asum);
+        }
+        break;
+    }
+    case ENDLESS_FW_TRAJ_NONE:
+    default:
+        return ENDLESS_E_ARG;
+    }
+    if (!isfinite(lin) || !isfinite(ang))
+        return ENDLESS_E_NONFINITE;
+    *lin_mps = lin;
+    *ang_rad_s = ang;
+    return ENDLESS_OK;
+}
+
 endless_status_t endless_fw_approach_make(const double from[6], const double to[6], double speed_mps,
                                           double rate_rad_s, double min_s,
                                           endless_fw_approach_t *out)

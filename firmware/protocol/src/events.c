@@ -107,6 +107,14 @@ static const endless_fw_event_template_t k_templates[] = {
      SAMPLE "cable {cable} acceleration {aux1:%.3f} m/s^2 above {limit:%.3f}"},
     {ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_DETAIL_REFUSED_FORCES,
      SAMPLE "no force distribution ({arg:fdreason})"},
+    {ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_DETAIL_REFUSED_DURATION,
+     "a plan of {value:%.6g} s is longer than the {limit:%.6g} s a pre-check may cover"},
+    {ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_DETAIL_REFUSED_TOO_FAST,
+     "cable {cable} may move at up to {aux1:%.4g} m/s between samples, over 4 times its limit "
+     "{limit:%.4g} m/s: faster than the loop can represent"},
+    {ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_DETAIL_REFUSED_TURN_RATE,
+     "the platform may turn {aux1:%.4g} rad in one period (limit {limit:%.3g} rad): faster than the "
+     "loop can represent"},
     {ENDLESS_FW_EV_COMMAND_IGNORED, 0, "{value:command} ignored in {state}"},
     {ENDLESS_FW_EV_COMMAND_IGNORED, ENDLESS_FW_DETAIL_NO_TRAJECTORY, "start ignored: no trajectory set"},
     {ENDLESS_FW_EV_TORQUE_SATURATED, 0, "cable {cable}: torque offset saturated at {value:%.1f} N"},

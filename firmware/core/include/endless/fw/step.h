@@ -135,6 +135,8 @@ typedef struct {
     uint32_t error_window_ms;        /* ... within this window on one bus (1000) */
     uint32_t overruns_max;           /* repeated overruns: this many ... (5) */
     uint32_t overrun_window_cycles;  /* ... within this many cycles; 0: one second (0) */
+    double max_plan_s;               /* the longest plan the pre-check covers [s] (3600: 1.8 M
+                                        samples at 500 Hz, a few seconds of start-up check) */
     uint32_t check_samples_per_cycle;/* pre-check work per cycle in READY (100: about
                                         0.2 ms on a 2-core x86 host, docs/benchmarks.md) */
     uint32_t tracking_delay_cycles;  /* the tracking error compares the measured pose with the command

@@ -77,6 +77,15 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
  * Control loop: O(log n_wp). */
 endless_status_t endless_fw_traj_sample(const endless_fw_traj_t *traj, double t_s, double pose[6]);
 
+/* Upper bounds of the trajectory's speeds over its whole duration, from its definition (not
+ * from samples): *lin_mps >= |dp/dt| and *ang_rad_s >= |droll/dt| + |dpitch/dt| + |dyaw/dt|,
+ * which bounds the platform's angular speed. Hold: 0, 0. Yaw turn: the quintic's peak rate
+ * 15/8 * 2 pi |turns| / duration. CSV: per segment and axis the maximum of the Hermite
+ * derivative (a quadratic in the segment's parameter: its ends and its vertex); the linear
+ * bound is the root of the sum of the squared per-axis maxima. Returns ENDLESS_OK,
+ * ENDLESS_E_ARG (NULL, kind NONE, CSV without waypoints), ENDLESS_E_NONFINITE. O(n_wp). */
+endless_status_t endless_fw_traj_rate_bound(const endless_fw_traj_t *traj, double *lin_mps, double *ang_rad_s);
+
 /* A straight approach from pose `from` to pose `to`: position and roll/pitch/yaw interpolated
  * with a quintic profile; duration = max(|dp| / speed_mps, |drpy|_inf / rate_rad_s) * 15/8
  * (the quintic's peak speed is 15/8 of the mean), at least min_s. Returns ENDLESS_OK,

@@ -106,6 +106,9 @@ enum {
     ENDLESS_FW_DETAIL_REFUSED_SPEED = 8,       /* aux[1] = speed [m/s] */
     ENDLESS_FW_DETAIL_REFUSED_ACCEL = 9,       /* aux[1] = acceleration [m/s^2] */
     ENDLESS_FW_DETAIL_REFUSED_FORCES = 10,     /* arg = force-distribution reason */
+    ENDLESS_FW_DETAIL_REFUSED_DURATION = 11,   /* value = plan duration [s], limit = the most [s] */
+    ENDLESS_FW_DETAIL_REFUSED_TOO_FAST = 12,   /* aux[1] = cable speed bound [m/s], limit = its limit */
+    ENDLESS_FW_DETAIL_REFUSED_TURN_RATE = 13,  /* aux[1] = rotation bound per period [rad], limit */
     /* ENDLESS_FW_EV_COMMAND_IGNORED */
     ENDLESS_FW_DETAIL_NO_TRAJECTORY = 1,
     /* ENDLESS_FW_EV_NONFINITE */
