@@ -116,6 +116,8 @@ static void mirror_in(fwh_drive_t *d)
 {
     d->drv.fault.silent = d->silent;
     d->drv.fault.frozen = d->frozen;
+    d->drv.fault.late_tpdo_us = d->late_tpdo_us;
+    d->drv.fault.heartbeat_stop = d->hb_stop;
     d->drv.fault.ignore_sdo = d->ignore_sdo;
     d->drv.fault.no_enable = d->no_enable;
     d->drv.fault.abort_index = (uint16_t)d->abort_index;

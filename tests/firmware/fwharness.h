@@ -33,6 +33,8 @@ typedef struct {
     /* injected behaviour (endless_drive_faults_t) */
     uint8_t silent;         /* sends nothing at all (heartbeat lost) */
     uint8_t frozen;         /* stops following the target */
+    uint32_t late_tpdo_us;  /* every TPDO1 this late (the drive's late-TPDO hook) */
+    uint8_t hb_stop;        /* the heartbeat producer stops, the rest goes on */
     uint8_t ignore_sdo;
     uint32_t abort_index;   /* abort an SDO write to this index */
     uint8_t no_enable;      /* ignores the controlword */

@@ -199,8 +199,9 @@ static void test_heartbeat_timeout(void **state)
 {
     (void)state;
     fwh_t *h = ready();
-    /* the drive stops everything; its last heartbeat went out at hb_next - 50 ms */
-    h->drive[11].silent = 1;
+    /* the drive's heartbeat producer stops (its TPDOs go on, so this is the heartbeat
+     * monitor's alone); its last heartbeat went out at hb_next - 50 ms */
+    h->drive[11].hb_stop = 1;
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_HEARTBEAT_TIMEOUT, 200);
     assert_int_equal(ev->cable, 11);
     assert_true(ev->limit == 100.0);
@@ -210,6 +211,73 @@ static void test_heartbeat_timeout(void **state)
     const uint64_t detected = h->now_us - h->fw.period_us;
     assert_true(detected - last_hb > 100000u);
     assert_true(detected - last_hb <= 100000u + h->fw.period_us);
+    after_fault(h);
+}
+
+static void error_frame(fwh_t *h, uint8_t bus, uint32_t cls);
+
+/* Issue 16, finding 6: a drive's stale feedback was not detected. Cable 4's TPDO stopped
+ * (its heartbeats kept arriving) and the firmware stayed READY for 10 s, holding the pose
+ * from a length it no longer measured. Now: a fault within params.tpdo_max_age_cycles (10)
+ * cycles after the last TPDO, naming the drive; and a drive that goes silent altogether is
+ * caught the same way, long before its heartbeat times out. */
+static void test_stale_feedback(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    h->drive[3].late_tpdo_us = 20000000u; /* TPDOs held back for 20 s: none arrives */
+    const int64_t c0 = h->fw.cycle;
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_FEEDBACK_STALE, 20);
+    assert_int_equal(ev->cable, 3);
+    assert_true(ev->value == 11.0 && ev->limit == 10.0);
+    assert_true(h->fw.cycle - c0 <= 12);
+    assert_non_null(strstr(fwh_text(ev), "cable 4: no TPDO from node"));
+    after_fault(h);
+
+    h = ready();
+    h->drive[7].silent = 1;
+    ev = expect_fault(h, ENDLESS_FW_EV_FEEDBACK_STALE, 20);
+    assert_int_equal(ev->cable, 7);
+    after_fault(h);
+}
+
+/* Issue 16, finding 10: every error-frame class counted toward the storm (11 arbitration-lost
+ * frames in 220 ms gave fault 109) and every non-zero EMCY was a fault, warnings included.
+ * Now lost arbitration does not count and an EMCY with an empty error register is a warning
+ * event; a real error still faults. */
+static void test_error_classes(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    for (int k = 0; k < 11; k++) {
+        error_frame(h, 1, ENDLESS_CAN_ERR_LOSTARB);
+        for (int s = 0; s < 10; s++) { /* 20 ms apart: 11 within 220 ms */
+            fwh_step(h, 0);
+        }
+    }
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->out.telemetry.can_error_frames, 11);
+
+    /* an over-temperature warning with an empty error register: an event, still READY */
+    endless_canopen_emcy_t e;
+    memset(&e, 0, sizeof e);
+    e.error_code = 0x4210;
+    e.error_register = 0x00;
+    h->inject[0].bus = h->drive[5].bus;
+    endless_canopen_encode_emcy(h->drive[5].node, &e, &h->inject[0].frame);
+    h->n_inject = 1;
+    fwh_step(h, 0);
+    const int k = fwh_event(h, ENDLESS_FW_EV_EMCY_WARNING);
+    assert_true(k >= 0);
+    assert_int_equal(h->out.events[k].severity, ENDLESS_FW_SEV_WARNING);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+    /* the same code with the error register's generic bit: a fault */
+    e.error_register = 0x09;
+    h->inject[0].bus = h->drive[5].bus;
+    endless_canopen_encode_emcy(h->drive[5].node, &e, &h->inject[0].frame);
+    h->n_inject = 1;
+    fwh_step(h, 0);
+    expect_fault(h, ENDLESS_FW_EV_EMCY, 0);
     after_fault(h);
 }
 
@@ -383,6 +451,8 @@ int main(void)
         cmocka_unit_test(test_heartbeat_in_time_is_fine),
         cmocka_unit_test(test_bus_off),
         cmocka_unit_test(test_error_storm),
+        cmocka_unit_test(test_stale_feedback),
+        cmocka_unit_test(test_error_classes),
         cmocka_unit_test(test_overruns),
         cmocka_unit_test(test_rpdo_gate),
         cmocka_unit_test(test_garbage_frames),

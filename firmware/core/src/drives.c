@@ -435,6 +435,7 @@ void fw_drives_receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_f
             return;
         }
         d->tpdo_seen = 1;
+        d->tpdo_cycle = fw->cycle;
         d->statusword = v.statusword;
         const endless_cia402_state_t cs = endless_cia402_decode_statusword(v.statusword);
         if (cs != d->cia) {

@@ -30,6 +30,9 @@ int endless_fw_mon_error_frame(endless_fw_monitors_t *m, uint8_t bus, uint32_t e
         v->value = (double)err_class;
         return 1;
     }
+    if ((err_class & ~(uint32_t)(ENDLESS_CAN_ERR_LOSTARB | ENDLESS_CAN_ERR_RESTARTED)) == 0u) {
+        return 0;
+    }
     const uint64_t win = (uint64_t)window_ms * 1000u;
     if (m->err_window_count[bus] == 0u || now_us - m->err_window_start_us[bus] > win) {
         m->err_window_start_us[bus] = now_us;
@@ -53,10 +56,25 @@ int endless_fw_mon_emcy(const endless_fw_drives_t *d, int i, uint16_t code, uint
         endless_fw_verdict(v, ENDLESS_FW_EV_EMCY_CLEARED, d, i);
         return 0;
     }
-    endless_fw_verdict(v, ENDLESS_FW_EV_EMCY, d, i);
+    const int warning = (reg == 0u) || (code == 0x8140u);
+    endless_fw_verdict(v, warning ? ENDLESS_FW_EV_EMCY_WARNING : ENDLESS_FW_EV_EMCY, d, i);
     v->value = (double)code;
     v->limit = (double)reg;
-    return 1;
+    return warning ? 0 : 1;
+}
+
+int endless_fw_mon_feedback(const endless_fw_drives_t *d, int64_t cycle, uint32_t max_age, endless_fw_event_t *v)
+{
+    for (uint8_t i = 0; i < d->m; i++) {
+        const endless_fw_drive_t *dr = &d->drive[i];
+        if (dr->tpdo_seen && cycle - dr->tpdo_cycle > (int64_t)max_age) {
+            endless_fw_verdict(v, ENDLESS_FW_EV_FEEDBACK_STALE, d, i);
+            v->value = (double)(cycle - dr->tpdo_cycle);
+            v->limit = (double)max_age;
+            return 1;
+        }
+    }
+    return 0;
 }
 
 int endless_fw_mon_heartbeats(const endless_fw_drives_t *d, uint64_t now_us, double timeout_ms,

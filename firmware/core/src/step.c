@@ -29,6 +29,7 @@ void endless_fw_params_default(endless_fw_params_t *p)
     p->check_samples_per_cycle = 100;
     p->max_plan_s = 3600.0;
     p->tracking_delay_cycles = 1;
+    p->tpdo_max_age_cycles = 10;
     endless_fw_fk_opts_default(&p->fk);
 }
 
@@ -62,7 +63,8 @@ static int interp_period(uint32_t period_us, uint8_t *v, int8_t *e)
 
 static int params_ok(const endless_fw_params_t *p)
 {
-    return isfinite(p->rate_hz) && p->rate_hz >= 0.0 && p->max_plan_s > 0.0 && p->max_plan_s <= 1e6 && p->approach_speed_mps > 0.0 &&
+    return isfinite(p->rate_hz) && p->rate_hz >= 0.0 && p->max_plan_s > 0.0 && p->max_plan_s <= 1e6 &&
+           p->tpdo_max_age_cycles >= 1u && p->approach_speed_mps > 0.0 &&
            p->approach_rate_rad_s > 0.0 && p->stop_time_s > 0.0 && isfinite(p->stop_time_s) &&
            p->check_samples_per_cycle != 0u && p->sdo_timeout_ms != 0u && p->enable_timeout_ms != 0u &&
            p->boot_timeout_ms != 0u && p->overruns_max != 0u && p->overruns_max <= ENDLESS_FW_OVERRUN_RING &&

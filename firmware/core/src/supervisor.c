@@ -317,7 +317,8 @@ static void state_moving(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_
 {
     endless_fw_motion_t *mo = &fw->motion;
     endless_fw_event_t v;
-    if (endless_fw_mon_drives_enabled(&fw->drives, &v)) {
+    if (endless_fw_mon_drives_enabled(&fw->drives, &v) ||
+        endless_fw_mon_feedback(&fw->drives, fw->cycle, fw->params.tpdo_max_age_cycles, &v)) {
         fw_fault(fw, out, &v);
         return;
     }

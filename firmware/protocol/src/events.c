@@ -43,6 +43,7 @@ const char *endless_fw_event_str(endless_fw_event_code_t code)
     case ENDLESS_FW_EV_TORQUE_SATURATED: return "torque offset saturated";
     case ENDLESS_FW_EV_RX_DROPPED: return "received frames dropped";
     case ENDLESS_FW_EV_EMCY_CLEARED: return "emergency cleared";
+    case ENDLESS_FW_EV_EMCY_WARNING: return "emergency warning";
     case ENDLESS_FW_EV_FORCES_INFEASIBLE: return "force distribution infeasible";
     case ENDLESS_FW_EV_NONFINITE: return "non-finite value";
     case ENDLESS_FW_EV_OUTSIDE_MAPS: return "pose outside the maps";
@@ -62,6 +63,7 @@ const char *endless_fw_event_str(endless_fw_event_code_t code)
     case ENDLESS_FW_EV_FK: return "forward kinematics failed";
     case ENDLESS_FW_EV_IK: return "inverse kinematics failed";
     case ENDLESS_FW_EV_INIT_REFUSED: return "configuration refused";
+    case ENDLESS_FW_EV_FEEDBACK_STALE: return "stale feedback";
     }
     return "unknown";
 }
@@ -120,6 +122,8 @@ static const endless_fw_event_template_t k_templates[] = {
     {ENDLESS_FW_EV_TORQUE_SATURATED, 0, "cable {cable}: torque offset saturated at {value:%.1f} N"},
     {ENDLESS_FW_EV_RX_DROPPED, 0, "{value:%u} received frames over the per-step maximum dropped"},
     {ENDLESS_FW_EV_EMCY_CLEARED, 0, "cable {cable}: drive node {node} error reset"},
+    {ENDLESS_FW_EV_EMCY_WARNING, 0,
+     "cable {cable}: EMCY warning from node {node}, error code 0x{value:%04X}, register 0x{limit:%02X}"},
     {ENDLESS_FW_EV_FORCES_INFEASIBLE, 0,
      "no force distribution at ({aux0:%.3f}, {aux1:%.3f}, {aux2:%.3f}) m: {value:fdreason}"},
     {ENDLESS_FW_EV_NONFINITE, ENDLESS_FW_DETAIL_NF_POSE, "commanded pose not finite"},
@@ -167,6 +171,8 @@ static const endless_fw_event_template_t k_templates[] = {
      "cable {cable}: RPDO refused ({arg:status}): length {value:%.4g} m, force {aux0:%.4g} N"},
     {ENDLESS_FW_EV_FK, 0, "forward kinematics failed ({arg:status}, residual {value:%.3g} m)"},
     {ENDLESS_FW_EV_IK, 0, "inverse kinematics: {arg:status}"},
+    {ENDLESS_FW_EV_FEEDBACK_STALE, 0,
+     "cable {cable}: no TPDO from node {node} for {value:%u} cycles (limit {limit:%u})"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_ARGS, "no firmware state or image"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_PARAMS, "run parameters out of range"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_NO_MAPS,

@@ -35,6 +35,7 @@ typedef struct {
     uint64_t hb_last_us;
     uint8_t hb_monitored;           /* heartbeat timeout armed (after 0x1017 was confirmed) */
     uint8_t tpdo_seen;
+    int64_t tpdo_cycle;             /* the step's cycle that received the last TPDO1 */
     uint16_t statusword;
     endless_cia402_state_t cia;
     uint64_t cia_since_us;          /* when cia last changed (enable timeout) */

@@ -36,12 +36,19 @@ typedef struct {
 void endless_fw_verdict(endless_fw_event_t *v, int code, const endless_fw_drives_t *d, int cable);
 
 /* An error frame of class bits err_class on bus at now_us: bus-off is a verdict at once;
- * other classes count in the bus's window (more than max within window_ms: a verdict). */
+ * protocol, bus, acknowledge, transceiver, controller (warning/passive) and transmit-timeout
+ * errors count in the bus's window (more than max within window_ms: a verdict). Lost
+ * arbitration and a controller restart alone do not count: losing arbitration is how CAN
+ * shares a bus, not an error. */
 int endless_fw_mon_error_frame(endless_fw_monitors_t *m, uint8_t bus, uint32_t err_class,
                                uint64_t now_us, uint32_t max, uint32_t window_ms,
                                endless_fw_event_t *v);
 
-/* EMCY of drive i with error code and register: 1 (a verdict) for a non-zero code. */
+/* EMCY of drive i with error code and register (0x1001). 0 with v an information event for
+ * code 0 (error reset); 0 with v a warning event (ENDLESS_FW_EV_EMCY_WARNING) when the error
+ * register is empty, i.e. the drive reports an event but is not in error (CiA 301: bit 0,
+ * generic error, is set whenever an error is present), and for 0x8140 (recovered from
+ * bus-off); 1 (a fault verdict) otherwise. */
 int endless_fw_mon_emcy(const endless_fw_drives_t *d, int i, uint16_t code, uint8_t reg,
                         endless_fw_event_t *v);
 
@@ -57,6 +64,11 @@ int endless_fw_mon_overruns(endless_fw_monitors_t *m, int64_t cycle, uint64_t ov
 /* Every drive in operation enabled (while the platform is held): the first that reports
  * FAULT / fault reaction or left operation enabled. */
 int endless_fw_mon_drives_enabled(const endless_fw_drives_t *d, endless_fw_event_t *v);
+
+/* Feedback age: the first drive with a TPDO1 whose last one is more than max_age cycles
+ * old at this cycle (1, a verdict). Called while the drives are enabled and held. */
+int endless_fw_mon_feedback(const endless_fw_drives_t *d, int64_t cycle, uint32_t max_age,
+                            endless_fw_event_t *v);
 
 /* Forget the windows (fault reset). */
 void endless_fw_mon_reset(endless_fw_monitors_t *m);

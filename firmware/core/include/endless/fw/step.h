@@ -139,6 +139,8 @@ typedef struct {
                                         samples at 500 Hz, a few seconds of start-up check) */
     uint32_t check_samples_per_cycle;/* pre-check work per cycle in READY (100: about
                                         0.2 ms on a 2-core x86 host, docs/benchmarks.md) */
+    uint32_t tpdo_max_age_cycles;    /* stale feedback: an enabled drive whose last TPDO1 is
+                                        older than this many cycles is a fault (10) */
     uint32_t tracking_delay_cycles;  /* the tracking error compares the measured pose with the command
                                         sent this many cycles earlier, 0..ENDLESS_FW_TRACK_DELAY_MAX:
                                         a drive reports at SYNC k the position of cycle k's target,

@@ -65,6 +65,7 @@ typedef enum {
     ENDLESS_FW_EV_TORQUE_SATURATED = 22,
     ENDLESS_FW_EV_RX_DROPPED = 23,
     ENDLESS_FW_EV_EMCY_CLEARED = 24,
+    ENDLESS_FW_EV_EMCY_WARNING = 25, /* EMCY with an empty error register: the drive is not in error */
 
     ENDLESS_FW_EV_FORCES_INFEASIBLE = 100,
     ENDLESS_FW_EV_NONFINITE = 101,
@@ -84,7 +85,8 @@ typedef enum {
     ENDLESS_FW_EV_RPDO_REFUSED = 115,
     ENDLESS_FW_EV_FK = 116,
     ENDLESS_FW_EV_IK = 117,
-    ENDLESS_FW_EV_INIT_REFUSED = 118 /* endless_fw_init's reason (never emitted by the step) */
+    ENDLESS_FW_EV_INIT_REFUSED = 118, /* endless_fw_init's reason (never emitted by the step) */
+    ENDLESS_FW_EV_FEEDBACK_STALE = 119 /* an enabled drive's TPDO1 is older than the limit */
 } endless_fw_event_code_t;
 
 /* Short name of an event code ("tracking error", ...); never NULL. */
