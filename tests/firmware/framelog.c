@@ -166,6 +166,11 @@ int main(int argc, char **argv)
             step(&h, 0);
         }
         step(&h, ENDLESS_FW_CMD_FAULT_RESET);
+        /* START resumes once READY (since issue 16 finding 5 the reset alone does not) */
+        if (!until_state(&h, ST_READY, 2000)) {
+            return 1;
+        }
+        step(&h, ENDLESS_FW_CMD_START);
         if (!until_event(&h, 5 /* trajectory done */, 10000)) {
             return 1;
         }

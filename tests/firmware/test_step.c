@@ -492,8 +492,9 @@ static void test_quit_early(void **state)
     free(h);
 }
 
-/* a fault mid-trajectory, fault reset, re-enable, and the trajectory resumes where it stopped
- * after a checked approach, to its end */
+/* a fault mid-trajectory, fault reset, re-enable, READY without motion (issue 16, finding 5:
+ * the reset used to resume the trajectory by itself); START resumes it where it stopped after
+ * a checked approach, to its end */
 static void test_fault_reset_resume(void **state)
 {
     (void)state;
@@ -519,6 +520,14 @@ static void test_fault_reset_resume(void **state)
     fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
     assert_true(fwh_event(h, ENDLESS_FW_EV_FAULT_RESET) >= 0);
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_ENABLING);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_READY, 500));
+    const double yaw_held = h->out.telemetry.rpy_cmd_rad[2];
+    for (int s = 0; s < 500; s++) { /* 1 s: held, no motion without START */
+        fwh_step(h, 0);
+        assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+    }
+    assert_true(h->out.telemetry.rpy_cmd_rad[2] == yaw_held);
+    fwh_step(h, ENDLESS_FW_CMD_START);
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 500));
     assert_true(h->fw.motion.plan.t_resume_s == t_fault);
     assert_true(run_to_done(h, 8000));
@@ -537,6 +546,8 @@ static void test_fault_reset_resume(void **state)
     h->drive[0].cia = ENDLESS_CIA402_FAULT;
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_FAULT, 5));
     fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_READY, 500));
+    fwh_step(h, ENDLESS_FW_CMD_START);
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 500));
     assert_true(run_to_done(h, 2000));
     assert_true(fabs(h->out.telemetry.rpy_cmd_rad[2] - 2.0 * PI) < 1e-9);

@@ -126,10 +126,10 @@ static void test_fault_stops(void **state)
     endless_port_sup_t s;
     endless_port_sup_init(&s, 0, 0.0, 5.5);
     int64_t t = 0;
-    int fr = 1; /* a fault reset asked for before any fault is not consumed */
+    int fr = 1; /* a fault reset asked for before any fault is dropped (issue 16, finding 5) */
     bring_up(&s, &t);
     assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), 0);
-    assert_int_equal(fr, 1);
+    assert_int_equal(fr, 0);
     step_out(ENDLESS_FW_STATE_FAULT);
     add_event(ENDLESS_FW_EV_HEARTBEAT_TIMEOUT, ENDLESS_FW_SEV_FAULT, "heartbeat of node 3 on bus 1 lost");
     add_event(ENDLESS_FW_EV_STATE, ENDLESS_FW_SEV_INFO, "RUNNING -> FAULT");
@@ -175,12 +175,12 @@ static void test_hold_on_fault_and_resume(void **state)
     assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), 0);
     step_out(ENDLESS_FW_STATE_READY);
     endless_port_sup_after(&s, &out, t);
-    /* the fault came while RUNNING: the step resumes the trajectory itself, no START */
-    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), 0);
+    /* the fault came while RUNNING: START resumes it (the step never moves by itself) */
+    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), ENDLESS_FW_CMD_START);
     step_out(ENDLESS_FW_STATE_RUNNING);
     endless_port_sup_after(&s, &out, t);
-    /* interrupted again while RUNNING, then a second fault while re-enabling: the step still
-     * resumes by itself, no START */
+    /* interrupted again while RUNNING, then a second fault while re-enabling: one START
+     * once READY comes */
     step_out(ENDLESS_FW_STATE_FAULT);
     add_event(ENDLESS_FW_EV_EMCY, ENDLESS_FW_SEV_FAULT, "EMCY 0x5530 from node 4");
     endless_port_sup_after(&s, &out, t);
@@ -197,6 +197,7 @@ static void test_hold_on_fault_and_resume(void **state)
     endless_port_sup_after(&s, &out, t);
     step_out(ENDLESS_FW_STATE_READY);
     endless_port_sup_after(&s, &out, t);
+    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), ENDLESS_FW_CMD_START);
     assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), 0);
     assert_int_equal(s.exit_code, ENDLESS_SUP_EXIT_DONE);
     /* a signal in a held FAULT quits with the fault's exit code */
@@ -208,6 +209,32 @@ static void test_hold_on_fault_and_resume(void **state)
     assert_int_equal(endless_port_sup_after(&s, &out, t), 1);
     assert_int_equal(s.exit_code, ENDLESS_SUP_EXIT_FAULT);
     assert_string_equal(s.reason, "signal SIGINT");
+}
+
+/* Issue 16, finding 5: a SIGUSR1 sent at any time stayed latched and reset a later fault by
+ * itself (SIGUSR1 during RUNNING, fault at cycle 900, FAULT_RESET at cycle 901). Now a request
+ * outside FAULT is dropped: the later fault stays until a new SIGUSR1. */
+static void test_reset_not_latched(void **state)
+{
+    (void)state;
+    endless_port_sup_t s;
+    endless_port_sup_init(&s, 1, 0.0, 5.5);
+    int64_t t = 0;
+    int fr = 0;
+    bring_up(&s, &t);
+    fr = 1; /* SIGUSR1 while RUNNING */
+    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr) & ENDLESS_FW_CMD_FAULT_RESET, 0u);
+    assert_int_equal(fr, 0); /* dropped, not kept */
+    step_out(ENDLESS_FW_STATE_FAULT);
+    add_event(ENDLESS_FW_EV_TRACKING, ENDLESS_FW_SEV_FAULT, "tracking error 0.02 m");
+    endless_port_sup_after(&s, &out, t);
+    for (int i = 0; i < 10; ++i) {
+        assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), 0);
+        step_out(ENDLESS_FW_STATE_FAULT);
+        endless_port_sup_after(&s, &out, t);
+    }
+    fr = 1; /* a new SIGUSR1, in FAULT: now the reset */
+    assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), ENDLESS_FW_CMD_FAULT_RESET);
 }
 
 /* A fault before the trajectory ever ran (boot or enable): after the fault reset, READY gets
@@ -263,6 +290,7 @@ int main(void)
         cmocka_unit_test(test_signal_and_duration),
         cmocka_unit_test(test_fault_stops),
         cmocka_unit_test(test_hold_on_fault_and_resume),
+        cmocka_unit_test(test_reset_not_latched),
         cmocka_unit_test(test_fault_before_running),
         cmocka_unit_test(test_refused_and_stop_timeout),
     };

@@ -158,8 +158,9 @@ static void commands(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd)
     }
     if (cmd & ENDLESS_FW_CMD_START) {
         if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->motion.traj != NULL && fw->motion.est_valid) {
-            fw->motion.resume_valid = 0;
-            if (fw_motion_start_plan(fw, out, 0.0)) {
+            /* a trajectory a fault interrupted resumes where it stopped, else it starts */
+            const double t0 = fw->motion.resume_valid ? fw->motion.resume_t_s : 0.0;
+            if (fw_motion_start_plan(fw, out, t0)) {
                 fw_set_state(fw, out, ENDLESS_FW_STATE_CHECKING);
             }
         } else if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->motion.traj == NULL) {
@@ -281,11 +282,8 @@ static void state_enabling(endless_fw_t *fw, endless_fw_output_t *out, endless_f
     if (!all || !fw_motion_hold_measured(fw, out)) {
         return;
     }
+    /* never a motion by itself after enabling (also after a fault reset): START resumes */
     fw_set_state(fw, out, ENDLESS_FW_STATE_READY);
-    if (fw->motion.resume_valid && fw->motion.traj != NULL &&
-        fw_motion_start_plan(fw, out, fw->motion.resume_t_s)) {
-        fw_set_state(fw, out, ENDLESS_FW_STATE_CHECKING);
-    }
     if (fw_motion_control(fw, out)) {
         command_all(fw, r);
     }

@@ -41,9 +41,13 @@ uint32_t endless_port_sup_commands(endless_port_sup_t *s, int64_t elapsed_ns, in
         cmd |= ENDLESS_FW_CMD_START;
         s->start_pending = 0;
     }
-    if (!s->quit_sent && s->last_state == ENDLESS_FW_STATE_FAULT && fault_reset != NULL && *fault_reset) {
+    if (fault_reset != NULL && *fault_reset) {
+        /* an operator's request acts on the state it arrives in only: in FAULT a fault reset,
+         * elsewhere nothing (it is not kept for a later fault) */
+        if (!s->quit_sent && s->last_state == ENDLESS_FW_STATE_FAULT) {
+            cmd |= ENDLESS_FW_CMD_FAULT_RESET;
+        }
         *fault_reset = 0;
-        cmd |= ENDLESS_FW_CMD_FAULT_RESET;
     }
     return cmd;
 }
@@ -64,9 +68,6 @@ int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out
             quit(s, elapsed_ns);
         } else if (ev->severity == ENDLESS_FW_SEV_FAULT && !s->fault_seen) {
             s->fault_seen = 1;
-            /* kept until READY is entered again: a later fault while re-enabling does not clear it */
-            s->interrupted |=
-                s->last_state == ENDLESS_FW_STATE_RUNNING || s->last_state == ENDLESS_FW_STATE_STOPPING;
             char text[ENDLESS_FW_TEXT_LEN];
             (void)endless_fw_event_text(ev, s->bus_names, s->n_buses, text, sizeof text);
             snprintf(s->reason, sizeof s->reason, "fault: %.100s", text);
@@ -77,8 +78,7 @@ int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out
         }
     }
     if (!s->quit_sent && state == ENDLESS_FW_STATE_READY && s->last_state != ENDLESS_FW_STATE_READY) {
-        s->start_pending = !s->interrupted; /* an interrupted trajectory is resumed by the step */
-        s->interrupted = 0;
+        s->start_pending = 1; /* START: the trajectory, or the rest of one a fault interrupted */
     }
     if (!s->quit_sent && s->fault_seen && state != ENDLESS_FW_STATE_FAULT && state != ENDLESS_FW_STATE_INIT) {
         s->fault_seen = 0; /* recovered by a fault reset (hold_on_fault) */

@@ -3,9 +3,10 @@
  * step's output; tests feed it synthetic outputs.
  *
  * Rules:
- *   - START once on entering READY: after the first enable, and after a fault reset when the
- *     fault came before the trajectory ran (a trajectory interrupted while RUNNING is resumed
- *     by the step itself on entering READY: a START there would be ignored);
+ *   - START once on entering READY: after the first enable and after every fault reset (the
+ *     step never moves by itself; START resumes a trajectory a fault interrupted);
+ *   - FAULT_RESET only for a SIGUSR1 that arrives while the step is in FAULT (one arriving in
+ *     another state is dropped, never kept for a later fault);
  *   - QUIT (controlled stop: slow down, shut the drives down, NMT pre-operational) when
  *     SIGINT/SIGTERM arrived, the run lasted --duration, the trajectory is done, the START
  *     pre-check refused the trajectory, or a fault occurred (unless hold_on_fault: then stay
@@ -40,7 +41,6 @@ typedef struct {
     int quit_sent;
     int start_pending;
     int fault_seen;
-    int interrupted;       /* the fault came while RUNNING/STOPPING: the step resumes by itself */
     uint32_t next_cmd;     /* decided from a step's events, sent with the next step */
     int64_t quit_at_ns;
     endless_fw_state_t last_state;
@@ -53,7 +53,8 @@ void endless_port_sup_init(endless_port_sup_t *s, int hold_on_fault, double dura
 
 /* Commands for the next step. elapsed_ns: time since the loop started; signal: SIGINT or
  * SIGTERM number if one arrived (0 otherwise); *fault_reset: 1 when SIGUSR1 asked for a fault
- * reset (consumed: set to 0 when it is sent, i.e. in FAULT). Returns ENDLESS_FW_CMD_* bits. */
+ * reset: always consumed (set to 0), sent only in FAULT (a request outside FAULT is dropped,
+ * never kept for a later fault). Returns ENDLESS_FW_CMD_* bits. */
 uint32_t endless_port_sup_commands(endless_port_sup_t *s, int64_t elapsed_ns, int signal, int *fault_reset);
 
 /* After a step: look at its events and state. Returns 1 when the loop must end now (out->done,

@@ -5,9 +5,10 @@
  *             drive's boot-up heartbeat -> PREOP (boot timeout: FAULT)
  *   PREOP     the start-up SDO writes of every drive (drives.c), NMT start -> ENABLING
  *   ENABLING  controlword shutdown -> switch on -> enable operation per drive, targets = the
- *             actual positions -> READY, or CHECKING when a fault interrupted a trajectory
- *             (the plan resumes it after a checked approach from the measured pose)
- *   READY     holding the pose estimated from the measured lengths; START -> CHECKING
+ *             actual positions -> READY (never a motion by itself, also after a fault reset)
+ *   READY     holding the pose estimated from the measured lengths; START -> CHECKING of the
+ *             trajectory, or of its rest when a fault interrupted it (resumed where it
+ *             stopped, after a checked approach from the measured pose)
  *   CHECKING  holding, the pre-check of the plan runs (params.check_samples_per_cycle per
  *             cycle): accepted -> RUNNING, refused or STOP -> READY
  *   RUNNING   the plan: sample -> IK -> forces -> lengths; its end -> READY; STOP -> STOPPING
