@@ -283,6 +283,28 @@ static void test_refused_and_stop_timeout(void **state)
     assert_non_null(strstr(s.reason, "stop timeout"));
 }
 
+/* Issue 16, finding 9: an 800 ms stall while RUNNING stayed RUNNING, since one overrun was
+ * counted per late wake-up however many periods passed. Now each missed period counts: 400
+ * at 500 Hz, and the step's overrun monitor (5 within a second) faults on them. */
+static void test_missed_periods(void **state)
+{
+    (void)state;
+    const int64_t p = 2 * MS;
+    uint64_t n = 0;
+    /* on time: the next period, nothing counted */
+    assert_true(endless_port_next_deadline(10 * p, 10 * p + p / 2, p, &n) == 11 * p);
+    assert_true(endless_port_next_deadline(10 * p, 11 * p, p, &n) == 11 * p);
+    assert_int_equal(n, 0);
+    /* one period overrun by a little: one */
+    assert_true(endless_port_next_deadline(10 * p, 11 * p + 1, p, &n) == 12 * p);
+    assert_int_equal(n, 1);
+    /* a stall of 800 ms: 400 periods */
+    n = 0;
+    const int64_t d = endless_port_next_deadline(10 * p, 10 * p + 800 * MS, p, &n);
+    assert_int_equal(n, 400);
+    assert_true(d == 10 * p + 800 * MS + p);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -291,6 +313,7 @@ int main(void)
         cmocka_unit_test(test_fault_stops),
         cmocka_unit_test(test_hold_on_fault_and_resume),
         cmocka_unit_test(test_reset_not_latched),
+        cmocka_unit_test(test_missed_periods),
         cmocka_unit_test(test_fault_before_running),
         cmocka_unit_test(test_refused_and_stop_timeout),
     };

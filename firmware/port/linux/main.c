@@ -708,15 +708,8 @@ static int cycle(run_t *r)
         }
         return 1;
     }
-    /* overrun: the work ended after the next deadline; skip the missed periods */
-    const int64_t end = mono_ns();
-    r->deadline += r->period_ns;
-    if (end > r->deadline) {
-        ++r->overruns;
-        while (r->deadline <= end) {
-            r->deadline += r->period_ns;
-        }
-    }
+    /* overrun: the work ended after the next deadline; every missed period counts */
+    r->deadline = endless_port_next_deadline(r->deadline, mono_ns(), r->period_ns, &r->overruns);
     return 0;
 }
 

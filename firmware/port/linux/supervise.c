@@ -96,3 +96,15 @@ int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out
     }
     return 0;
 }
+
+int64_t endless_port_next_deadline(int64_t deadline_ns, int64_t end_ns, int64_t period_ns, uint64_t *overruns)
+{
+    int64_t next = deadline_ns + period_ns;
+    if (period_ns <= 0 || end_ns <= next) {
+        return next;
+    }
+    /* the periods that began before end_ns were missed */
+    const int64_t missed = (end_ns - next) / period_ns + 1;
+    *overruns += (uint64_t)missed;
+    return next + missed * period_ns;
+}

@@ -61,6 +61,13 @@ uint32_t endless_port_sup_commands(endless_port_sup_t *s, int64_t elapsed_ns, in
  * or the stop timeout: exit code 4), 0 to go on. */
 int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out, int64_t elapsed_ns);
 
+/* The loop's next deadline after a cycle whose work ended at end_ns (CLOCK_MONOTONIC):
+ * deadline + period, or, when the work overran it, the first deadline after end_ns. Every
+ * period skipped counts one overrun into *overruns (a stall of 800 ms at 500 Hz is 400
+ * overruns, which the step's overrun monitor faults on; one per late wake-up hid it).
+ * Returns the new deadline. Pure. */
+int64_t endless_port_next_deadline(int64_t deadline_ns, int64_t end_ns, int64_t period_ns, uint64_t *overruns);
+
 #ifdef __cplusplus
 }
 #endif
