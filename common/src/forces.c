@@ -1,4 +1,4 @@
-/* Closed-form and improved closed-form force distribution, and verification
+/* Closed-form, improved closed-form and nearest force distribution, and verification
  * (one source for every number format). */
 #include <stddef.h>
 
@@ -22,6 +22,7 @@ void ENDLESS_N(fd_opts_default)(ENDLESS_T(fd_opts) *opts)
     opts->residual_rel = SC_ONE >> 10;
     opts->rank_tol = SC_ONE >> 15;
 #endif
+    opts->max_iter = (uint8_t)ENDLESS_FD_NEAREST_DEFAULT_ITER;
 }
 
 static void info_reset(ENDLESS_T(fd_info) *info)
@@ -33,6 +34,8 @@ static void info_reset(ENDLESS_T(fd_info) *info)
     info->worst_cable = -1;
     info->residual = SC_ZERO;
     info->pivot_ratio = SC_ZERO;
+    info->iterations = 0;
+    info->row_shift = 0;
 }
 
 /* max_k |(A^T f + w)_k| in the accumulator (N or N m) */
@@ -373,5 +376,578 @@ endless_status_t ENDLESS_N(fd_verify)(const ENDLESS_T(model) *model,
     if (worst >= 0 || acc_fl != 0u || !(res <= acc_of(tol_residual))) {
         return ENDLESS_E_INFEASIBLE;
     }
+    return ENDLESS_OK;
+}
+
+/* ---- nearest: semi-smooth Newton on the dual of the projection (forces_t.h) ---- */
+
+/* Rounding margin of the separation test. Floating point: relative to the sums of absolute
+ * terms (f64: 1e-12, about 5000 ulp of the sums of at most 6 m + 6 products; f32: 1e-5,
+ * about 80 ulp). q16: every product is exact in the accumulator; each narrowed s_i and g_k
+ * is off by at most 1/2 LSB, and the scaled box is the model's rounded inwards by at most one
+ * LSB and its centre by 1/2 LSB more, so (m + 6) LSB plus 2 LSB per |s_i| bound the error. */
+#if defined(ENDLESS_FMT_F64)
+#define SEP_REL 1e-12
+#elif defined(ENDLESS_FMT_F32)
+#define SEP_REL 1e-5f
+#endif
+
+void ENDLESS_N(fd_warm_reset)(ENDLESS_T(fd_warm) *warm)
+{
+    if (warm == NULL) {
+        return;
+    }
+    for (int k = 0; k < 6; k++) {
+        warm->lambda[k] = SC_ZERO;
+    }
+    warm->row_shift = 0;
+    warm->valid = 0;
+}
+
+static uint32_t mask_all(uint8_t m) { return (m >= 32u) ? 0xFFFFFFFFu : ((1u << m) - 1u); }
+
+static int popcount32(uint32_t v)
+{
+    int n = 0;
+    for (; v != 0u; v &= v - 1u) {
+        n++;
+    }
+    return n;
+}
+
+/* Power-of-two row scaling of the pose: e > 0 scales the moment rows by 2^e, e < 0 the force
+ * rows by 2^-e, so that the largest entries of the two row groups are within a factor 2
+ * (|e| <= 15). Only exact scalings: q16 shifts left, never right. */
+/* weight of the clamped cables in the step when the free ones do not span */
+#define REG_EPS SC_C(0.00390625)
+
+/* A_s^T A_s over all cables into d->gram_all */
+static void gram_all(sc_flags_t *fl, ENDLESS_T(data) *d)
+{
+    for (int r = 0; r < 6; r++) {
+        for (int c = 0; c <= r; c++) {
+            acc_t s = acc_zero();
+            for (uint8_t i = 0; i < d->m; i++) {
+                s = acc_mac(fl, s, d->as[r][i], d->as[c][i]);
+            }
+            d->gram_all[6 * r + c] = s;
+            d->gram_all[6 * c + r] = s;
+        }
+    }
+}
+
+static int8_t row_shift_of(const ENDLESS_T(data) *d)
+{
+    sc_t nf = SC_ZERO;
+    sc_t nm = SC_ZERO;
+    for (int k = 0; k < 3; k++) {
+        for (uint8_t i = 0; i < d->m; i++) {
+            nf = sc_max(nf, sc_abs(d->at[k][i]));
+            nm = sc_max(nm, sc_abs(d->at[3 + k][i]));
+        }
+    }
+    if (nm <= SC_ZERO || nf <= SC_ZERO) {
+        return 0;
+    }
+    sc_flags_t ignored = 0;
+    int e = 0;
+    while (e < 15 && sc_ldexp(&ignored, nm, e + 1) <= nf) {
+        e++;
+    }
+    while (e > -15 && sc_ldexp(&ignored, nf, -e + 1) <= nm) {
+        e--;
+    }
+    return (int8_t)e;
+}
+
+/* G = sum over the cables of mask of a_i a_i^T (row-scaled A^T) */
+static void gram_mask(sc_flags_t *fl, ENDLESS_T(data) *d, uint32_t mask)
+{
+    for (int r = 0; r < 6; r++) {
+        for (int c = 0; c <= r; c++) {
+            acc_t s = acc_zero();
+            for (uint8_t i = 0; i < d->m; i++) {
+                if ((mask & (1u << i)) != 0u) {
+                    s = acc_mac(fl, s, d->as[r][i], d->as[c][i]);
+                }
+            }
+            d->gram[6 * r + c] = s;
+            d->gram[6 * c + r] = s;
+        }
+    }
+}
+
+/* G +- a_j a_j^T (exact in q16) */
+static void gram_toggle(sc_flags_t *fl, ENDLESS_T(data) *d, uint8_t j, int add)
+{
+    for (int r = 0; r < 6; r++) {
+        const sc_t a = add ? d->as[r][j] : sc_neg(d->as[r][j]);
+        for (int c = 0; c <= r; c++) {
+            acc_t s = acc_mac(fl, d->gram[6 * r + c], a, d->as[c][j]);
+            d->gram[6 * r + c] = s;
+            d->gram[6 * c + r] = s;
+        }
+    }
+}
+
+/* bring d->gram from the cables of *gmask to those of mask: rank-1 updates when few differ */
+static void gram_to(sc_flags_t *fl, ENDLESS_T(data) *d, uint32_t *gmask, int *gvalid, uint32_t mask)
+{
+    const uint32_t diff = *gmask ^ mask;
+    if (!*gvalid || popcount32(diff) > 4) {
+        gram_mask(fl, d, mask);
+    } else {
+        for (uint8_t j = 0; j < d->m; j++) {
+            if ((diff & (1u << j)) != 0u) {
+                gram_toggle(fl, d, j, (mask & (1u << j)) != 0u);
+            }
+        }
+    }
+    *gmask = mask;
+    *gvalid = 1;
+}
+
+/* f(lambda) = clip(f_m - A lambda) into d->fs, f_m - A lambda into d->zs; the cables strictly
+ * inside their bounds are free, the others at_max (upper bound) or at the lower bound */
+static void primal(sc_flags_t *fl, ENDLESS_T(data) *d, const sc_t lam[6], uint32_t *free_mask,
+                   uint32_t *at_max)
+{
+    uint32_t fr = 0;
+    uint32_t mx = 0;
+    for (uint8_t i = 0; i < d->m; i++) {
+        acc_t s = acc_of(d->fm_s[i]);
+        for (int k = 0; k < 6; k++) {
+            s = acc_mac(fl, s, sc_neg(d->as[k][i]), lam[k]);
+        }
+        const sc_t z = acc_get(fl, s);
+        d->zs[i] = z;
+        if (z <= d->lo_s[i]) {
+            d->fs[i] = d->lo_s[i];
+        } else if (z >= d->hi_s[i]) {
+            d->fs[i] = d->hi_s[i];
+            mx |= 1u << i;
+        } else {
+            d->fs[i] = z;
+            fr |= 1u << i;
+        }
+    }
+    *free_mask = fr;
+    *at_max = mx;
+}
+
+/* F = A_s^T fs + w_s (scaled rows) and max_k |F_k| */
+static acc_t dual_residual(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t ws[6], acc_t F[6])
+{
+    acc_t worst = acc_zero();
+    for (int k = 0; k < 6; k++) {
+        acc_t s = acc_of(ws[k]);
+        for (uint8_t i = 0; i < d->m; i++) {
+            s = acc_mac(fl, s, d->as[k][i], d->fs[i]);
+        }
+        F[k] = s;
+        const acc_t a = acc_abs(s);
+        if (!(a <= worst)) {
+            worst = a;
+        }
+    }
+    return worst;
+}
+
+/* 1 when direction c proves -w_s outside {A_s^T f : f in the scaled box}:
+ * |c^T g| - sum_i |c^T a_i| h_i > margin, g = A_s^T f_m + w_s, h_i the half band. */
+static int separates(const ENDLESS_T(data) *d, const sc_t c_in[6], const acc_t g[6],
+                     const acc_t gabs[6])
+{
+    sc_flags_t fl = 0; /* a saturation only weakens the test; it is repeated later */
+    sc_t cmax = SC_ZERO;
+    for (int k = 0; k < 6; k++) {
+        cmax = sc_max(cmax, sc_abs(c_in[k]));
+    }
+    if (!(cmax > SC_ZERO)) {
+        return 0;
+    }
+    /* normalise: the test is scale-free, and q16 keeps its bits */
+    int e = 0;
+    while (e > -30 && sc_ldexp(&fl, cmax, e) > SC_ONE) {
+        e--;
+    }
+    while (e < 30 && sc_ldexp(&fl, cmax, e + 1) <= SC_ONE) {
+        e++;
+    }
+    sc_t c[6];
+    for (int k = 0; k < 6; k++) {
+        c[k] = sc_ldexp(&fl, c_in[k], e);
+    }
+    acc_t off = acc_zero();
+    for (int k = 0; k < 6; k++) {
+        off = acc_mac(&fl, off, c[k], acc_get(&fl, g[k]));
+    }
+    acc_t support = acc_zero();
+#if defined(ENDLESS_FMT_Q16)
+    (void)gabs;
+    acc_t margin = acc_of((sc_t)(d->m + 6u));
+#else
+    acc_t margin_sum = acc_zero();
+    for (int k = 0; k < 6; k++) {
+        margin_sum = acc_mac(&fl, margin_sum, sc_abs(c[k]), acc_get(&fl, gabs[k]));
+    }
+#endif
+    for (uint8_t i = 0; i < d->m; i++) {
+        acc_t s = acc_zero();
+#if !defined(ENDLESS_FMT_Q16)
+        acc_t sabs = acc_zero();
+#endif
+        for (int k = 0; k < 6; k++) {
+            s = acc_mac(&fl, s, c[k], d->as[k][i]);
+#if !defined(ENDLESS_FMT_Q16)
+            sabs = acc_mac(&fl, sabs, sc_abs(c[k]), sc_abs(d->as[k][i]));
+#endif
+        }
+        const sc_t si = sc_abs(acc_get(&fl, s));
+        const sc_t h = sc_half(sc_sub(&fl, d->hi_s[i], d->lo_s[i]));
+        support = acc_mac(&fl, support, si, h);
+#if defined(ENDLESS_FMT_Q16)
+        margin = acc_mac(&fl, margin, si, (sc_t)2);
+#else
+        margin_sum = acc_mac(&fl, margin_sum, acc_get(&fl, sabs), h);
+#endif
+    }
+#if !defined(ENDLESS_FMT_Q16)
+    const acc_t margin = SEP_REL * margin_sum;
+#endif
+    if (fl != 0u) {
+        return 0;
+    }
+    return acc_sub(&fl, acc_sub(&fl, acc_abs(off), support), margin) > acc_zero() && fl == 0u;
+}
+
+/* D(t) = F(lambda + t d)^T d = sum_i clip(z_i - t p_i) p_i + w_s^T d: minus the derivative of
+ * the dual function along d, nonincreasing in t (the dual is convex) */
+static acc_t slope_at(sc_flags_t *fl, const ENDLESS_T(data) *d, acc_t c0, sc_t t)
+{
+    acc_t s = c0;
+    for (uint8_t i = 0; i < d->m; i++) {
+        sc_t z = sc_sub(fl, d->zs[i], sc_mul(fl, t, d->ps[i]));
+        if (z < d->lo_s[i]) {
+            z = d->lo_s[i];
+        } else if (z > d->hi_s[i]) {
+            z = d->hi_s[i];
+        }
+        s = acc_mac(fl, s, z, d->ps[i]);
+    }
+    return s;
+}
+
+/* Step length along the Newton direction dl: the minimiser of the dual along dl, that is the
+ * root of the nonincreasing D: 1 when D(1) ~ 0 or D(1) > 0 after a near-Newton step; else
+ * the root in a bracket (0, 1) or (2^(k-1), 2^k) by bisection, then linear interpolation in
+ * the last bracket (exact when it lies on one piece of the piecewise linear D). */
+static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) *d, const sc_t ws[6], const sc_t dl[6])
+{
+    acc_t c0 = acc_zero();
+    for (int k = 0; k < 6; k++) {
+        c0 = acc_mac(fl, c0, ws[k], dl[k]);
+    }
+    for (uint8_t i = 0; i < d->m; i++) {
+        acc_t s = acc_zero();
+        for (int k = 0; k < 6; k++) {
+            s = acc_mac(fl, s, d->as[k][i], dl[k]);
+        }
+        d->ps[i] = acc_get(fl, s);
+    }
+    sc_t hi = SC_ONE;
+    acc_t dhi = slope_at(fl, d, c0, hi);
+    sc_t lo = SC_ZERO;
+    acc_t dlo = slope_at(fl, d, c0, lo);
+    if (!(dlo > acc_zero())) {
+        return SC_ONE; /* not a descent direction in this precision: F is at rounding level */
+    }
+    if (dhi >= acc_zero()) {
+        /* the dual still decreases at t = 1. A Newton step whose active set is right ends
+         * near the minimum (D(1) ~ 0): take it. When D(1) is still above D(0) / 2 the step
+         * is far too short (a regularised step along directions the free cables do not
+         * span): double t while D stays positive, up to 2^ENDLESS_FD_NEAREST_EXPAND. */
+        if (dhi < acc_scale(fl, dlo, SC_C(0.5))) {
+            return SC_ONE;
+        }
+        unsigned k = 0;
+        for (; k < ENDLESS_FD_NEAREST_EXPAND; k++) {
+            sc_flags_t ef = 0;
+            const sc_t t2 = sc_add(&ef, hi, hi);
+            const acc_t d2 = slope_at(&ef, d, c0, t2);
+            if (ef != 0u) {
+                break; /* q16: the longer step leaves the format */
+            }
+            lo = hi;
+            dlo = dhi;
+            hi = t2;
+            dhi = d2;
+            if (d2 < acc_zero()) {
+                break;
+            }
+        }
+        if (dhi >= acc_zero()) {
+            return hi;
+        }
+    }
+    for (unsigned s = 0; s < ENDLESS_FD_NEAREST_LS_STEPS; s++) {
+        const sc_t mid = sc_half(sc_add(fl, lo, hi));
+        if (mid <= lo || mid >= hi) {
+            break; /* q16: the bracket is one LSB wide */
+        }
+        const acc_t dm = slope_at(fl, d, c0, mid);
+        if (dm >= acc_zero()) {
+            lo = mid;
+            dlo = dm;
+        } else {
+            hi = mid;
+            dhi = dm;
+        }
+    }
+    const sc_t r = acc_ratio(dlo, acc_sub(fl, dlo, dhi));
+    const sc_t t = sc_add(fl, lo, sc_mul(fl, sc_sub(fl, hi, lo), r));
+    return (t > SC_ZERO) ? t : hi;
+}
+
+/* max over force rows (k < 3) and moment rows of |A^T f + w| in newtons (unscaled) */
+static void residual_split(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t *w, const sc_t f[],
+                           acc_t *rf, acc_t *rm)
+{
+    *rf = acc_zero();
+    *rm = acc_zero();
+    for (int k = 0; k < 6; k++) {
+        acc_t s = (w != NULL) ? acc_of(w[k]) : acc_zero();
+        for (uint8_t i = 0; i < d->m; i++) {
+            s = acc_mac(fl, s, d->at[k][i], f[i]);
+        }
+        s = acc_abs(s);
+        acc_t *dst = (k < 3) ? rf : rm;
+        if (!(s <= *dst)) {
+            *dst = s;
+        }
+    }
+}
+
+endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
+                                       const sc_t w[6], const ENDLESS_T(fd_opts) *opts,
+                                       ENDLESS_T(fd_warm) *warm, sc_t f[],
+                                       ENDLESS_T(fd_info) *info)
+{
+    ENDLESS_T(fd_info) local_info;
+    ENDLESS_T(fd_opts) def;
+    if (info == NULL) {
+        info = &local_info;
+    }
+    if (opts == NULL) {
+        ENDLESS_N(fd_opts_default)(&def);
+        opts = &def;
+    }
+    info_reset(info);
+    sc_t ws[6];
+    endless_status_t st = prepare(model, data, w, f, ws);
+    if (st != ENDLESS_OK) {
+        info->reason = ENDLESS_FD_NUMERIC;
+        return st;
+    }
+    if (opts->max_iter < 1u || opts->max_iter > ENDLESS_FD_NEAREST_MAX_ITER) {
+        return ENDLESS_E_ARG;
+    }
+    ENDLESS_T(data) *d = data;
+    const uint8_t m = d->m;
+    sc_flags_t fl = 0;
+
+    /* row scaling of the pose: sh[k] is the exponent of row k */
+    const int8_t e = row_shift_of(d);
+    int sh[6];
+    for (int k = 0; k < 6; k++) {
+        sh[k] = (k < 3) ? ((e < 0) ? -e : 0) : ((e > 0) ? e : 0);
+        for (uint8_t i = 0; i < m; i++) {
+            d->as[k][i] = sc_ldexp(&fl, d->at[k][i], sh[k]);
+        }
+        ws[k] = sc_ldexp(&fl, ws[k], sh[k]);
+    }
+    info->row_shift = e;
+    /* g = A_s^T f_m + w_s (= F at lambda = 0) and its absolute sums for the rounding margin */
+    acc_t g[6];
+    acc_t gabs[6];
+    for (int k = 0; k < 6; k++) {
+        acc_t s = acc_of(ws[k]);
+        acc_t sa = acc_of(sc_abs(ws[k]));
+        for (uint8_t i = 0; i < m; i++) {
+            s = acc_mac(&fl, s, d->as[k][i], d->fm_s[i]);
+            sa = acc_mac(&fl, sa, sc_abs(d->as[k][i]), d->fm_s[i]);
+        }
+        g[k] = s;
+        gabs[k] = sa;
+    }
+    if (fl != 0u) {
+        info->reason = ENDLESS_FD_NUMERIC;
+        return ENDLESS_E_OVERFLOW;
+    }
+    sc_t lam[6] = {SC_ZERO, SC_ZERO, SC_ZERO, SC_ZERO, SC_ZERO, SC_ZERO};
+    if (warm != NULL && warm->valid != 0u) {
+        /* the multipliers of rows scaled by 2^sh_old, for rows scaled by 2^sh */
+        sc_flags_t wf = 0;
+        sc_t lw[6];
+        for (int k = 0; k < 6; k++) {
+            const int old = (k < 3) ? ((warm->row_shift < 0) ? -warm->row_shift : 0)
+                                    : ((warm->row_shift > 0) ? warm->row_shift : 0);
+            lw[k] = sc_isfinite(warm->lambda[k]) ? sc_ldexp(&wf, warm->lambda[k], old - sh[k])
+                                                 : SC_ZERO;
+        }
+        if (wf == 0u) {
+            for (int k = 0; k < 6; k++) {
+                lam[k] = lw[k];
+            }
+        }
+    }
+    const sc_t tol_s = sc_ldexp(&fl, opts->residual_rel, (e < 0) ? -e : 0);
+    const uint32_t all = mask_all(m);
+    uint32_t free_mask = 0;
+    uint32_t at_max = 0;
+    uint32_t gmask = 0;
+    int gvalid = 0;
+    int rank_known = 0;
+    int full_known = 0;
+    uint8_t it = 0;
+    uint8_t solves = 0;
+    for (;;) {
+        primal(&fl, d, lam, &free_mask, &at_max);
+        acc_t F[6];
+        const acc_t fmax = dual_residual(&fl, d, ws, F);
+        if (fl != 0u) {
+            info->reason = ENDLESS_FD_NUMERIC;
+            info->iterations = it;
+            info->solves = solves;
+            return ENDLESS_E_OVERFLOW;
+        }
+        info->iterations = it;
+        info->solves = solves;
+        info->clamped_mask = all & ~free_mask;
+        info->clamped = (uint8_t)popcount32(all & ~free_mask);
+        if (fmax <= acc_of(tol_s)) {
+            break;
+        }
+        if (it >= opts->max_iter) {
+            write_forces(&fl, model, d, all & ~free_mask, at_max, f);
+            info->reason = ENDLESS_FD_MAXITER;
+            return ENDLESS_E_INFEASIBLE;
+        }
+        if (it > 0u && separates(d, lam, g, gabs)) {
+            write_forces(&fl, model, d, all & ~free_mask, at_max, f);
+            info->reason = ENDLESS_FD_SEPARATED;
+            return ENDLESS_E_INFEASIBLE;
+        }
+        gram_to(&fl, d, &gmask, &gvalid, free_mask);
+        st = ENDLESS_N(chol6_factor)(6, d->gram, opts->rank_tol, &d->chol);
+        solves++;
+        info->pivot_ratio = d->chol.pivot_ratio;
+        if (st == ENDLESS_E_SINGULAR) {
+            if (free_mask == all) {
+                /* A^T A of every cable: rank(A^T) < 6 */
+                write_forces(&fl, model, d, all & ~free_mask, at_max, f);
+                info->reason = ENDLESS_FD_RANK;
+                info->solves = solves;
+                return ENDLESS_E_INFEASIBLE;
+            }
+            /* A_F^T A_F + eps A_C^T A_C: the clamped cables with a small weight (a smoothed
+             * clip), positive definite once rank(A^T) = 6 is known */
+            if (!full_known) {
+                gram_all(&fl, d);
+                st = ENDLESS_N(chol6_factor)(6, d->gram_all, opts->rank_tol, &d->chol);
+                solves++;
+                full_known = 1;
+                if (st == ENDLESS_E_SINGULAR) {
+                    write_forces(&fl, model, d, all & ~free_mask, at_max, f);
+                    info->reason = ENDLESS_FD_RANK;
+                    info->solves = solves;
+                    return ENDLESS_E_INFEASIBLE;
+                }
+                rank_known = (st == ENDLESS_OK);
+            }
+            acc_t greg[36];
+            for (int k = 0; k < 36; k++) {
+                const acc_t clamped_part = acc_sub(&fl, d->gram_all[k], d->gram[k]);
+                greg[k] = acc_add(&fl, d->gram[k], acc_scale(&fl, clamped_part, REG_EPS));
+            }
+            st = ENDLESS_N(chol6_factor)(6, greg, SC_ZERO, &d->chol);
+            solves++;
+        } else if (st == ENDLESS_OK) {
+            rank_known = 1; /* a subset of the cables spans: so do all */
+        }
+        if (st != ENDLESS_OK || fl != 0u) {
+            write_forces(&fl, model, d, all & ~free_mask, at_max, f);
+            info->reason = ENDLESS_FD_NUMERIC;
+            info->solves = solves;
+            return (st == ENDLESS_E_OVERFLOW || fl != 0u) ? ENDLESS_E_OVERFLOW : ENDLESS_E_INFEASIBLE;
+        }
+        sc_t rhs[6];
+        sc_t dl[6];
+        for (int k = 0; k < 6; k++) {
+            rhs[k] = acc_get(&fl, F[k]);
+        }
+        st = ENDLESS_N(chol6_solve)(&d->chol, rhs, dl);
+        if (st != ENDLESS_OK || fl != 0u) {
+            info->reason = ENDLESS_FD_NUMERIC;
+            info->solves = solves;
+            return ENDLESS_E_OVERFLOW;
+        }
+        if (it > 0u && separates(d, dl, g, gabs)) {
+            write_forces(&fl, model, d, all & ~free_mask, at_max, f);
+            info->reason = ENDLESS_FD_SEPARATED;
+            info->solves = solves;
+            return ENDLESS_E_INFEASIBLE;
+        }
+        const sc_t t = step_length(&fl, d, ws, dl);
+        for (int k = 0; k < 6; k++) {
+            lam[k] = sc_add(&fl, lam[k], (t == SC_ONE) ? dl[k] : sc_mul(&fl, t, dl[k]));
+        }
+        it++;
+    }
+    /* converged: rank(A^T) = 6 must be known (a regularised or warm path may not have shown it) */
+    if (!rank_known) {
+        gram_to(&fl, d, &gmask, &gvalid, all);
+        st = ENDLESS_N(chol6_factor)(6, d->gram, opts->rank_tol, &d->chol);
+        solves++;
+        info->solves = solves;
+        if (st == ENDLESS_E_SINGULAR) {
+            write_forces(&fl, model, d, all & ~free_mask, at_max, f);
+            info->reason = ENDLESS_FD_RANK;
+            return ENDLESS_E_INFEASIBLE;
+        }
+        if (st != ENDLESS_OK) {
+            info->reason = ENDLESS_FD_NUMERIC;
+            return ENDLESS_E_OVERFLOW;
+        }
+    }
+    sc_t fo[ENDLESS_MAX_CABLES];
+    write_forces(&fl, model, d, all & ~free_mask, at_max, fo);
+    acc_t rf;
+    acc_t rm;
+    residual_split(&fl, d, w, fo, &rf, &rm);
+    sc_flags_t report_fl = 0;
+    const sc_t tol_f = sc_ldexp(&report_fl, opts->residual_rel, (int)d->f_shift);
+    const sc_t tol_m = sc_ldexp(&report_fl, tol_f, -(int)e);
+    info->residual = acc_get(&report_fl, (rf > rm) ? rf : rm);
+    if (fl != 0u) {
+        info->reason = ENDLESS_FD_NUMERIC;
+        return ENDLESS_E_OVERFLOW;
+    }
+    for (uint8_t i = 0; i < m; i++) {
+        f[i] = fo[i];
+    }
+    if (!(rf <= acc_of(tol_f)) || !(rm <= acc_of(tol_m)) ||
+        ENDLESS_N(fd_verify)(model, d, w, fo, sc_max(tol_f, tol_m), NULL) != ENDLESS_OK) {
+        info->reason = ENDLESS_FD_RESIDUAL;
+        return ENDLESS_E_INFEASIBLE;
+    }
+    if (warm != NULL) {
+        for (int k = 0; k < 6; k++) {
+            warm->lambda[k] = lam[k];
+        }
+        warm->row_shift = e;
+        warm->valid = 1;
+    }
+    info->reason = ENDLESS_FD_OK;
     return ENDLESS_OK;
 }

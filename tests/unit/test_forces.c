@@ -1,4 +1,4 @@
-/* Closed-form and improved closed-form force distribution and verify, in the format named
+/* Closed-form, improved closed-form and nearest force distribution and verify, in the format named
  * by ENDLESS_FMT_*. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -278,12 +278,303 @@ static void test_huge_wrench(void **state)
 #endif
 }
 
+
+/* ---- nearest (semi-smooth Newton) ---- */
+
+#if defined(ENDLESS_FMT_F64)
+#define NEAR_FORCE_TOL 1e-9 /* agreement of two answers of the same problem [N] */
+#define NEAR_COLD_ITER 15   /* the goal for cold starts */
+#define NEAR_DIST_REL 1e-9  /* |f - f_m|^2 against ICF's: relative rounding */
+#elif defined(ENDLESS_FMT_F32)
+#define NEAR_FORCE_TOL 2e-3
+#define NEAR_COLD_ITER 20
+#define NEAR_DIST_REL 1e-3 /* equilibrium within 2e-5 2^s moves the optimum by that much */
+#else
+#define NEAR_FORCE_TOL 3e-2
+#define NEAR_COLD_ITER 30
+#define NEAR_DIST_REL 1e-2
+#endif
+
+static double dist2_mid(const tsc_t f[], int m)
+{
+    double s = 0.0;
+    for (int i = 0; i < m; i++) {
+        const double d = to_d(f[i]) - 0.5 * (to_d(model.f_min[i]) + to_d(model.f_max[i]));
+        s += d * d;
+    }
+    return s;
+}
+
+/* Where CF is feasible, nearest's cold first step is CF and it stops after it. Where ICF is
+ * feasible, nearest is too and its forces are no farther from f_m (ICF's are feasible, and
+ * nearest's are the nearest feasible ones): the variational inequality
+ * (f_icf - f_n)^T (f_n - f_m) >= 0 holds within rounding. Every accepted vector verifies. */
+static void test_nearest_random(void **state)
+{
+    (void)state;
+    const double fmaxes[] = {10.0, 100.0};
+    for (int fi_ = 0; fi_ < 2; fi_++) {
+        load_z12(fmaxes[fi_]);
+        endless_test_rng_t rng;
+        endless_test_rng_seed(&rng, 23u + (uint64_t)fi_);
+        int n_ok = 0, icf_ok = 0, cf_ok = 0, sep = 0, maxit = 0, rank = 0, other = 0;
+        int worst_it = 0;
+        long it_sum = 0;
+        double worst_vi = 0.0, worst_cf = 0.0;
+        for (int n = 0; n < 3000; n++) {
+            tpose_t p;
+            tpose_make(endless_test_rng_uniform(&rng, -1.5, 1.5),
+                       endless_test_rng_uniform(&rng, -1.5, 1.5),
+                       endless_test_rng_uniform(&rng, 0.3, 2.7), 0, 0,
+                       endless_test_rng_uniform(&rng, -PI, PI), &p);
+            tsc_t w[6] = {0, 0, 0, 0, 0, 0};
+            if (n % 2 == 1) {
+                for (int k = 0; k < 3; k++) {
+                    w[k] = from_d(0.1 * fmaxes[fi_] * endless_test_rng_uniform(&rng, -1, 1));
+                    w[3 + k] = from_d(0.02 * fmaxes[fi_] * endless_test_rng_uniform(&rng, -1, 1));
+                }
+            }
+            if (F(ik)(&model, &p, &data) != ENDLESS_OK) {
+                continue;
+            }
+            tsc_t fc[ENDLESS_MAX_CABLES], fi[ENDLESS_MAX_CABLES], fn[ENDLESS_MAX_CABLES + 1];
+            fn[12] = from_d(4321.0);
+            tinfo_t ic, ii, in;
+            const endless_status_t sc = F(fd_cf)(&model, &data, w, NULL, fc, &ic);
+            const endless_status_t si = F(fd_icf)(&model, &data, w, NULL, fi, &ii);
+            const endless_status_t sn = F(fd_nearest)(&model, &data, w, NULL, NULL, fn, &in);
+            assert_int_equal(to_d(fn[12]), 4321.0);
+            if (sn == ENDLESS_OK) {
+                n_ok++;
+                it_sum += in.iterations;
+                worst_it = (in.iterations > worst_it) ? in.iterations : worst_it;
+                /* the documented tolerance: residual_rel 2^s max(1, 2^-row_shift) */
+                topts_t o;
+                F(fd_opts_default)(&o);
+                const double tol = to_d(o.residual_rel) * ldexp(1.0, data.f_shift) *
+                                   ldexp(1.0, in.row_shift < 0 ? -in.row_shift : 0);
+                assert_int_equal(F(fd_verify)(&model, &data, w, fn, from_d(tol), NULL), ENDLESS_OK);
+            } else if (sn == ENDLESS_E_INFEASIBLE) {
+                sep += in.reason == ENDLESS_FD_SEPARATED;
+                maxit += in.reason == ENDLESS_FD_MAXITER;
+                rank += in.reason == ENDLESS_FD_RANK;
+                other += in.reason != ENDLESS_FD_SEPARATED && in.reason != ENDLESS_FD_MAXITER &&
+                         in.reason != ENDLESS_FD_RANK;
+            } else {
+                other++;
+            }
+            if (sc == ENDLESS_OK) {
+                cf_ok++;
+                if (sn != ENDLESS_OK) {
+                    fail_msg("pose %d: CF feasible, nearest status %d reason %s after %d steps", n,
+                             sn, endless_fd_reason_str(in.reason), in.iterations);
+                }
+                assert_int_equal(in.iterations, 1);
+                for (int i = 0; i < 12; i++) {
+                    const double d = fabs(to_d(fc[i]) - to_d(fn[i]));
+                    worst_cf = (d > worst_cf) ? d : worst_cf;
+                }
+            }
+            if (si == ENDLESS_OK) {
+                icf_ok++;
+                if (sn != ENDLESS_OK) {
+                    fail_msg("pose %d: ICF feasible, nearest status %d reason %s after %d steps", n,
+                             sn, endless_fd_reason_str(in.reason), in.iterations);
+                }
+                double vi = 0.0;
+                for (int i = 0; i < 12; i++) {
+                    const double mid = 0.5 * (to_d(model.f_min[i]) + to_d(model.f_max[i]));
+                    vi += (to_d(fi[i]) - to_d(fn[i])) * (to_d(fn[i]) - mid);
+                }
+                worst_vi = (vi < worst_vi) ? vi : worst_vi;
+                if (!(dist2_mid(fn, 12) <= dist2_mid(fi, 12) * (1.0 + NEAR_DIST_REL) + 12 * NEAR_FORCE_TOL * fmaxes[fi_])) {
+                    fail_msg("pose %d: |f_n - f_m|^2 %.6g > |f_icf - f_m|^2 %.6g (%d steps)", n,
+                             dist2_mid(fn, 12), dist2_mid(fi, 12), in.iterations);
+                }
+            }
+        }
+        print_message("[%s] nearest, Z12 f in [1, %g], 3000 poses: CF %d, ICF %d, nearest %d "
+                      "feasible; rejected: separated %d, cap %d, rank %d, other %d; steps mean "
+                      "%.2f, largest %d; |f - f_cf| <= %.2g where CF is feasible; worst "
+                      "(f_icf - f)^T (f - f_m) %.2g\n",
+                      FMT_NAME, fmaxes[fi_], cf_ok, icf_ok, n_ok, sep, maxit, rank, other,
+                      (double)it_sum / (n_ok > 0 ? n_ok : 1), worst_it, worst_cf, worst_vi);
+        assert_true(worst_cf <= NEAR_FORCE_TOL);
+        assert_true(worst_vi >= -NEAR_FORCE_TOL * fmaxes[fi_] * 12);
+        assert_true(worst_it <= NEAR_COLD_ITER);
+        assert_true(n_ok > icf_ok);
+        assert_int_equal(other, 0);
+    }
+}
+
+/* Along a turn at 0.01 deg steps through the yaw where ICF's forces jump 2.7 N: warm-started
+ * nearest gives the cold answer, in about one step per pose, and its forces move by little. */
+static void test_nearest_warm_turn(void **state)
+{
+    (void)state;
+    load_z12(10.0);
+    tfwarm_t warm;
+    F(fd_warm_reset)(&warm);
+    double worst_diff = 0.0, worst_jump = 0.0;
+    long steps = 0;
+    int n = 0;
+    tsc_t prev[ENDLESS_MAX_CABLES];
+    for (int k = 0; k <= 200; k++) {
+        const double yaw = (119.5 + 0.01 * k) * PI / 180.0;
+        tpose_t p;
+        tpose_make(1.0, -0.6, 1.8, 0, 0, yaw, &p);
+        assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+        tsc_t fw[ENDLESS_MAX_CABLES], fc[ENDLESS_MAX_CABLES];
+        tinfo_t iw, ic;
+        assert_int_equal(F(fd_nearest)(&model, &data, NULL, NULL, &warm, fw, &iw), ENDLESS_OK);
+        assert_int_equal(F(fd_nearest)(&model, &data, NULL, NULL, NULL, fc, &ic), ENDLESS_OK);
+        assert_int_equal(warm.valid, 1);
+        for (int i = 0; i < 12; i++) {
+            const double d = fabs(to_d(fw[i]) - to_d(fc[i]));
+            worst_diff = (d > worst_diff) ? d : worst_diff;
+            if (k > 0) {
+                const double j = fabs(to_d(fw[i]) - to_d(prev[i]));
+                worst_jump = (j > worst_jump) ? j : worst_jump;
+            }
+            prev[i] = fw[i];
+        }
+        if (k > 0) {
+            steps += iw.iterations;
+            n++;
+        }
+    }
+    print_message("[%s] warm turn 119.5..121.5 deg at 0.01 deg: mean %.2f steps, |warm - cold| "
+                  "<= %.2g N, largest force change between neighbours %.3g N\n",
+                  FMT_NAME, (double)steps / n, worst_diff, worst_jump);
+    assert_true(worst_diff <= NEAR_FORCE_TOL);
+    assert_true((double)steps / n <= 1.2);
+#if !defined(ENDLESS_FMT_Q16)
+    assert_true(worst_jump <= 0.01); /* the goal: 10 mN where ICF jumps 2.7 N */
+#else
+    assert_true(worst_jump <= 0.01 + 2 * NEAR_FORCE_TOL);
+#endif
+    /* a rejected pose keeps the warm start */
+    tsc_t saved = warm.lambda[0];
+    const tsc_t big[6] = {0, 0, from_d(1000.0), 0, 0, 0};
+    tsc_t f[ENDLESS_MAX_CABLES];
+    tinfo_t info;
+    const endless_status_t st = F(fd_nearest)(&model, &data, big, NULL, &warm, f, &info);
+    assert_true(st == ENDLESS_E_INFEASIBLE || st == ENDLESS_E_OVERFLOW);
+    assert_int_equal(warm.lambda[0], saved);
+    assert_int_equal(warm.valid, 1);
+    /* garbage in the warm start only costs steps */
+    for (int k = 0; k < 6; k++) {
+        warm.lambda[k] = from_d(k % 2 ? 3.0 : -2.0);
+    }
+    warm.row_shift = 3;
+    tsc_t fg[ENDLESS_MAX_CABLES], f0[ENDLESS_MAX_CABLES];
+    assert_int_equal(F(fd_nearest)(&model, &data, NULL, NULL, &warm, fg, &info), ENDLESS_OK);
+    assert_int_equal(F(fd_nearest)(&model, &data, NULL, NULL, NULL, f0, &info), ENDLESS_OK);
+    for (int i = 0; i < 12; i++) {
+        assert_true(fabs(to_d(fg[i]) - to_d(f0[i])) <= NEAR_FORCE_TOL);
+    }
+}
+
+/* Certified rejections: a wrench beyond what the cables can pull (separating direction) and
+ * a robot whose structure matrix has rank 5 everywhere (Z12 without cables 1-4). */
+static void test_nearest_infeasible(void **state)
+{
+    (void)state;
+    load_z12(10.0);
+    tpose_t p;
+    tpose_make(0, 0, 1.5, 0, 0, 0.3, &p);
+    assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+    const tsc_t big[6] = {0, 0, from_d(1000.0), 0, 0, 0};
+    tsc_t f[ENDLESS_MAX_CABLES];
+    tinfo_t info;
+    const endless_status_t st = F(fd_nearest)(&model, &data, big, NULL, NULL, f, &info);
+#if defined(ENDLESS_FMT_Q16)
+    /* q16: the dual variables of a wrench this far out leave the format first */
+    assert_true(st == ENDLESS_E_INFEASIBLE || st == ENDLESS_E_OVERFLOW);
+    if (st == ENDLESS_E_INFEASIBLE)
+#else
+    assert_int_equal(st, ENDLESS_E_INFEASIBLE);
+#endif
+    {
+        assert_int_equal(info.reason, ENDLESS_FD_SEPARATED);
+        for (int i = 0; i < 12; i++) {
+            assert_true(to_d(f[i]) >= 1.0 && to_d(f[i]) <= 10.0);
+        }
+    }
+    /* a wrench just outside: 2 N more along z than the largest the cables can hold */
+    tsc_t wz[6] = {0, 0, 0, 0, 0, 0};
+    {
+        double uz = 0.0;
+        for (int i = 0; i < 12; i++) {
+            uz += 10.0 * fabs(to_d(data.at[2][i]));
+        }
+        wz[2] = from_d(uz + 2.0);
+    }
+    assert_int_equal(F(fd_nearest)(&model, &data, wz, NULL, NULL, f, &info), ENDLESS_E_INFEASIBLE);
+    assert_int_equal(info.reason, ENDLESS_FD_SEPARATED);
+    endless_model_f64_t md;
+    endless_test_z12_paper(&md, 10.0);
+    for (int i = 0; i < 8; i++) {
+        for (int k = 0; k < 3; k++) {
+            md.base[i][k] = md.base[i + 4][k];
+            md.platform[i][k] = md.platform[i + 4][k];
+        }
+        md.f_min[i] = md.f_min[i + 4];
+        md.f_max[i] = md.f_max[i + 4];
+    }
+    md.m = 8;
+    tmodel_from(&md, &model);
+    assert_int_equal(F(data_init)(&model, &data, NULL), ENDLESS_OK);
+    tpose_make(0.1, -0.2, 1.2, 0, 0, 0.2, &p);
+    assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+    assert_int_equal(F(fd_nearest)(&model, &data, NULL, NULL, NULL, f, &info), ENDLESS_E_INFEASIBLE);
+    assert_int_equal(info.reason, ENDLESS_FD_RANK);
+}
+
+static void test_nearest_bad_input(void **state)
+{
+    (void)state;
+    load_z12(10.0);
+    tsc_t f[ENDLESS_MAX_CABLES];
+    for (int i = 0; i < 12; i++) {
+        f[i] = from_d(7.0);
+    }
+    assert_int_equal(F(fd_nearest)(&model, &data, NULL, NULL, NULL, f, NULL), ENDLESS_E_ARG);
+    tpose_t p;
+    tpose_make(0, 0, 1.5, 0, 0, 0, &p);
+    assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+    assert_int_equal(F(fd_nearest)(NULL, &data, NULL, NULL, NULL, f, NULL), ENDLESS_E_ARG);
+    assert_int_equal(F(fd_nearest)(&model, NULL, NULL, NULL, NULL, f, NULL), ENDLESS_E_ARG);
+    assert_int_equal(F(fd_nearest)(&model, &data, NULL, NULL, NULL, NULL, NULL), ENDLESS_E_ARG);
+    topts_t o;
+    F(fd_opts_default)(&o);
+    o.max_iter = 0;
+    assert_int_equal(F(fd_nearest)(&model, &data, NULL, &o, NULL, f, NULL), ENDLESS_E_ARG);
+    o.max_iter = ENDLESS_FD_NEAREST_MAX_ITER + 1u;
+    assert_int_equal(F(fd_nearest)(&model, &data, NULL, &o, NULL, f, NULL), ENDLESS_E_ARG);
+#if !defined(ENDLESS_FMT_Q16)
+    const tsc_t w[6] = {0, 0, (tsc_t)NAN, 0, 0, 0};
+    assert_int_equal(F(fd_nearest)(&model, &data, w, NULL, NULL, f, NULL), ENDLESS_E_NONFINITE);
+#endif
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(to_d(f[i]), 7.0);
+    }
+    /* a cap of one step: CF's step, enough at the centre; far out no verdict */
+    o.max_iter = 1;
+    tinfo_t info;
+    assert_int_equal(F(fd_nearest)(&model, &data, NULL, &o, NULL, f, &info), ENDLESS_OK);
+    assert_int_equal(info.iterations, 1);
+    assert_int_equal(info.solves, 1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fig3_full_turn), cmocka_unit_test(test_rank_deficient_z12),
         cmocka_unit_test(test_cf_and_icf_agree), cmocka_unit_test(test_verify),
         cmocka_unit_test(test_bad_input),      cmocka_unit_test(test_huge_wrench),
+        cmocka_unit_test(test_nearest_random), cmocka_unit_test(test_nearest_warm_turn),
+        cmocka_unit_test(test_nearest_infeasible), cmocka_unit_test(test_nearest_bad_input),
     };
     return cmocka_run_group_tests_name("forces_" FMT_NAME, tests, NULL, NULL);
 }

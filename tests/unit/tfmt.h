@@ -61,6 +61,7 @@ typedef ENDLESS_T(pose) tpose_t;
 typedef ENDLESS_T(data) tdata_t;
 typedef ENDLESS_T(fd_info) tinfo_t;
 typedef ENDLESS_T(fd_opts) topts_t;
+typedef ENDLESS_T(fd_warm) tfwarm_t;
 typedef ENDLESS_T(fd_check) tcheck_t;
 typedef ENDLESS_T(chol6) tchol_t;
 

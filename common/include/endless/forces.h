@@ -9,6 +9,10 @@
  * result exceeds its tolerance: a least-squares answer that satisfies the bounds but not
  * A^T f + w = 0 is never accepted. At most m - 6 + 1 solves.
  *
+ * Nearest (endless_fd_nearest_*): the force vector nearest to f_m that satisfies A^T f + w = 0
+ * and f_min <= f <= f_max (the projection Dykstra converges to), by a semi-smooth Newton
+ * method on the dual; see its declaration in detail/forces_t.h and docs/feasibility.md.
+ *
  * Internally forces are solved scaled by 2^-s with 2^s >= max f_max (data->f_shift), so that
  * in the q16 build sums over the cables stay far inside Q16.16; outputs are in newtons.
  * Scaled bounds are rounded inwards, so q16 results never leave [f_min, f_max]. */
@@ -33,8 +37,17 @@ typedef enum {
     ENDLESS_FD_TOO_FEW,  /* ICF: fewer than 6 free cables remain */
     ENDLESS_FD_RANK,     /* the (reduced) A^T A lost rank: rank check of the Cholesky factor */
     ENDLESS_FD_RESIDUAL, /* the result violates equilibrium beyond the residual tolerance */
-    ENDLESS_FD_NUMERIC   /* overflow or non-finite intermediate (status says which) */
+    ENDLESS_FD_NUMERIC,  /* overflow or non-finite intermediate (status says which) */
+    ENDLESS_FD_SEPARATED, /* nearest: a separating direction proves -w outside the wrench set */
+    ENDLESS_FD_MAXITER   /* nearest: no verdict within the iteration cap (a rejection) */
 } endless_fd_reason_t;
+
+/* fd_nearest: largest and default opts.max_iter, the bisection steps of its line search and
+ * its doublings of a step that is far too short (at most 2^12) */
+#define ENDLESS_FD_NEAREST_MAX_ITER 100u
+#define ENDLESS_FD_NEAREST_DEFAULT_ITER 30u
+#define ENDLESS_FD_NEAREST_LS_STEPS 24u
+#define ENDLESS_FD_NEAREST_EXPAND 12u
 
 /* Short name of a reason ("bounds", "rank", ...); never NULL. */
 const char *endless_fd_reason_str(endless_fd_reason_t reason);
