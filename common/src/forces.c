@@ -418,23 +418,69 @@ static int popcount32(uint32_t v)
 /* Power-of-two row scaling of the pose: e > 0 scales the moment rows by 2^e, e < 0 the force
  * rows by 2^-e, so that the largest entries of the two row groups are within a factor 2
  * (|e| <= 15). Only exact scalings: q16 shifts left, never right. */
-/* weight of the clamped cables in the step when the free ones do not span */
-#define REG_EPS SC_C(0.00390625)
-
-/* A_s^T A_s over all cables into d->gram_all */
-static void gram_all(sc_flags_t *fl, ENDLESS_T(data) *d)
+/* the cable outside mask nearest to its bound (by |z_i - bound|); mask != all */
+static int nearest_clamped(const ENDLESS_T(data) *d, uint32_t mask, uint32_t at_max)
 {
-    for (int r = 0; r < 6; r++) {
-        for (int c = 0; c <= r; c++) {
-            acc_t s = acc_zero();
-            for (uint8_t i = 0; i < d->m; i++) {
-                s = acc_mac(fl, s, d->as[r][i], d->as[c][i]);
-            }
-            d->gram_all[6 * r + c] = s;
-            d->gram_all[6 * c + r] = s;
+    int best = -1;
+    sc_t best_dist = SC_ZERO;
+    for (uint8_t i = 0; i < d->m; i++) {
+        if ((mask & (1u << i)) != 0u) {
+            continue;
+        }
+        sc_flags_t ignored = 0;
+        const sc_t dist = ((at_max & (1u << i)) != 0u) ? sc_sub(&ignored, d->zs[i], d->hi_s[i])
+                                                        : sc_sub(&ignored, d->lo_s[i], d->zs[i]);
+        if (best < 0 || dist < best_dist) {
+            best = (int)i;
+            best_dist = dist;
         }
     }
+    return best;
 }
+
+/* with the factor in d->chol: max_k |F_k| after the full step lambda + G^-1 F (data untouched);
+ * 0 when the step cannot be formed */
+static int trial_residual(const ENDLESS_T(data) *d, const sc_t ws[6], const sc_t lam[6],
+                          const acc_t F[6], acc_t *res)
+{
+    sc_flags_t fl = 0;
+    sc_t rhs[6];
+    sc_t l1[6];
+    for (int k = 0; k < 6; k++) {
+        rhs[k] = acc_get(&fl, F[k]);
+    }
+    if (ENDLESS_N(chol6_solve)(&d->chol, rhs, l1) != ENDLESS_OK) {
+        return 0;
+    }
+    for (int k = 0; k < 6; k++) {
+        l1[k] = sc_add(&fl, lam[k], l1[k]);
+    }
+    acc_t r[6];
+    for (int k = 0; k < 6; k++) {
+        r[k] = acc_of(ws[k]);
+    }
+    for (uint8_t i = 0; i < d->m; i++) {
+        acc_t s = acc_of(d->fm_s[i]);
+        for (int k = 0; k < 6; k++) {
+            s = acc_mac(&fl, s, sc_neg(d->as[k][i]), l1[k]);
+        }
+        sc_t z = acc_get(&fl, s);
+        z = (z < d->lo_s[i]) ? d->lo_s[i] : ((z > d->hi_s[i]) ? d->hi_s[i] : z);
+        for (int k = 0; k < 6; k++) {
+            r[k] = acc_mac(&fl, r[k], d->as[k][i], z);
+        }
+    }
+    acc_t worst = acc_zero();
+    for (int k = 0; k < 6; k++) {
+        const acc_t a = acc_abs(r[k]);
+        worst = (a > worst) ? a : worst;
+    }
+    *res = worst;
+    return fl == 0u;
+}
+
+/* counters of info saturate */
+static uint8_t sat_inc(uint8_t n) { return (n < 255u) ? (uint8_t)(n + 1u) : n; }
 
 static int8_t row_shift_of(const ENDLESS_T(data) *d)
 {
@@ -808,7 +854,6 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) *model, ENDLESS_T(
     uint32_t gmask = 0;
     int gvalid = 0;
     int rank_known = 0;
-    int full_known = 0;
     uint8_t it = 0;
     uint8_t solves = 0;
     for (;;) {
@@ -840,7 +885,7 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) *model, ENDLESS_T(
         }
         gram_to(&fl, d, &gmask, &gvalid, free_mask);
         st = ENDLESS_N(chol6_factor)(6, d->gram, opts->rank_tol, &d->chol);
-        solves++;
+        solves = sat_inc(solves);
         info->pivot_ratio = d->chol.pivot_ratio;
         if (st == ENDLESS_E_SINGULAR) {
             if (free_mask == all) {
@@ -850,28 +895,54 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) *model, ENDLESS_T(
                 info->solves = solves;
                 return ENDLESS_E_INFEASIBLE;
             }
-            /* A_F^T A_F + eps A_C^T A_C: the clamped cables with a small weight (a smoothed
-             * clip), positive definite once rank(A^T) = 6 is known */
-            if (!full_known) {
-                gram_all(&fl, d);
-                st = ENDLESS_N(chol6_factor)(6, d->gram_all, opts->rank_tol, &d->chol);
-                solves++;
-                full_known = 1;
-                if (st == ENDLESS_E_SINGULAR) {
-                    write_forces(&fl, model, d, all & ~free_mask, at_max, f);
-                    info->reason = ENDLESS_FD_RANK;
-                    info->solves = solves;
-                    return ENDLESS_E_INFEASIBLE;
+            /* the free cables do not span: add the clamped cables nearest to their bound
+             * (a step on the neighbouring piece of the dual, where they are free; at a
+             * degenerate solution these are the cables exactly at their bound) until the
+             * matrix passes the rank check. With every cable it passes unless rank(A^T) < 6. */
+            uint32_t newton = free_mask;
+            /* first the one cable whose step (on the piece where it is free) leaves the
+             * smallest residual: at a degenerate solution, the cable just inside its bound */
+            int consistent = 0;
+            int best = -1;
+            acc_t best_res = acc_zero();
+            for (uint8_t j1 = 0; j1 < m; j1++) {
+                if ((free_mask & (1u << j1)) != 0u) {
+                    continue;
                 }
-                rank_known = (st == ENDLESS_OK);
+                gram_to(&fl, d, &gmask, &gvalid, free_mask | (1u << j1));
+                st = ENDLESS_N(chol6_factor)(6, d->gram, opts->rank_tol, &d->chol);
+                solves = sat_inc(solves);
+                acc_t r1;
+                if (st == ENDLESS_OK && trial_residual(d, ws, lam, F, &r1) &&
+                    (best < 0 || r1 < best_res)) {
+                    best = (int)j1;
+                    best_res = r1;
+                }
             }
-            acc_t greg[36];
-            for (int k = 0; k < 36; k++) {
-                const acc_t clamped_part = acc_sub(&fl, d->gram_all[k], d->gram[k]);
-                greg[k] = acc_add(&fl, d->gram[k], acc_scale(&fl, clamped_part, REG_EPS));
+            if (best >= 0 && best_res < fmax) {
+                consistent = 1;
+                newton = free_mask | (1u << (uint32_t)best);
+                gram_to(&fl, d, &gmask, &gvalid, newton);
+                st = ENDLESS_N(chol6_factor)(6, d->gram, opts->rank_tol, &d->chol);
+                solves = sat_inc(solves);
+                consistent = (st == ENDLESS_OK);
             }
-            st = ENDLESS_N(chol6_factor)(6, greg, SC_ZERO, &d->chol);
-            solves++;
+            if (!consistent) {
+                st = ENDLESS_E_SINGULAR;
+            }
+            while (st == ENDLESS_E_SINGULAR && newton != all) {
+                newton |= 1u << (uint32_t)nearest_clamped(d, newton, at_max);
+                gram_to(&fl, d, &gmask, &gvalid, newton);
+                st = ENDLESS_N(chol6_factor)(6, d->gram, opts->rank_tol, &d->chol);
+                solves = sat_inc(solves);
+            }
+            if (st == ENDLESS_E_SINGULAR) {
+                write_forces(&fl, model, d, all & ~free_mask, at_max, f);
+                info->reason = ENDLESS_FD_RANK;
+                info->solves = solves;
+                return ENDLESS_E_INFEASIBLE;
+            }
+            rank_known = (st == ENDLESS_OK);
         } else if (st == ENDLESS_OK) {
             rank_known = 1; /* a subset of the cables spans: so do all */
         }
@@ -908,7 +979,7 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) *model, ENDLESS_T(
     if (!rank_known) {
         gram_to(&fl, d, &gmask, &gvalid, all);
         st = ENDLESS_N(chol6_factor)(6, d->gram, opts->rank_tol, &d->chol);
-        solves++;
+        solves = sat_inc(solves);
         info->solves = solves;
         if (st == ENDLESS_E_SINGULAR) {
             write_forces(&fl, model, d, all & ~free_mask, at_max, f);

@@ -36,7 +36,7 @@ const char k_usage[] =
     "  --at X,Y,Z           platform position [m] (required)\n"
     "  --orientation SPEC   constant | rpy:R,P,Y | yaw:N | range:roll=A:B:N,pitch=A:B:N,yaw=A:B:N\n"
     "                       (radians; default yaw:360, a full turn)\n"
-    "  --method M           cf | icf | dykstra | exact (default icf)\n"
+    "  --method M           cf | icf | dykstra | exact | nearest (default icf)\n"
     "  --fmin N, --fmax N   override every cable's force limits [N]\n"
     "  --wrench W           applied wrench fx,fy,fz,mx,my,mz [N, N m] (default: the robot's)\n"
     "  -o DIR               output directory (created if missing); files written atomically\n"

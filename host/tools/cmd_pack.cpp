@@ -23,7 +23,7 @@ namespace {
 const char k_pack_usage[] =
     "usage: endless pack ROBOT.json -o ROBOT.img [OPTIONS]\n"
     "\n"
-    "Compute the workspace map (ICF, every orientation of the set, the robot's wrench) and the\n"
+    "Compute the workspace map (every orientation of the set, the robot's wrench) and the\n"
     "interference-free map on the frame's grid and write the robot image the firmware reads\n"
     "(docs/robot-image.md). The image is checked with the C parser before it is written.\n"
     "\n"
@@ -31,6 +31,8 @@ const char k_pack_usage[] =
     "  --orientation SPEC   constant | rpy:R,P,Y | yaw:N | range:roll=A:B:N,pitch=A:B:N,yaw=A:B:N\n"
     "                       (radians; default yaw:360, a full turn)\n"
     "  --fmin N, --fmax N   override every cable's force limits [N]\n"
+    "  --method M           force distribution of the workspace map: cf | icf | dykstra |\n"
+    "                       exact | nearest (default nearest)\n"
     "  --anchor-zone L      contact zone excluded at a shared anchor [m] (default 0.1)\n"
     "  --threads N          worker threads (default 1)\n"
     "  -o FILE              the image (written atomically)\n"
@@ -113,7 +115,7 @@ int cmd_pack(const std::vector<std::string> &argv)
 {
     const Args args(argv,
                     {"grid", "orientation", "fmin", "fmax", "anchor-zone", "threads", "output",
-                     "c-array", "c-symbol"},
+                     "c-array", "c-symbol", "method"},
                     {"quiet", "help"});
     if (args.flag("help")) {
         std::fputs(k_pack_usage, stdout);
@@ -127,6 +129,7 @@ int cmd_pack(const std::vector<std::string> &argv)
     }
     spec.orientations = OrientationSet::parse(args.get_or("orientation", "yaw:360"));
     (void)image_orientation(spec.orientations);
+    spec.method = parse_method(args.get_or("method", "nearest"));
     spec.anchor_zone_m = args.number("anchor-zone", spec.anchor_zone_m);
     if (!(spec.anchor_zone_m > 0 && spec.anchor_zone_m <= 10)) {
         throw InputError("--anchor-zone: expected a length in (0, 10] m, found " +

@@ -35,7 +35,7 @@ const char k_usage[] =
     "                       (box default: the robot's frame)\n"
     "  --orientation SPEC   constant | rpy:R,P,Y | yaw:N | range:roll=A:B:N,pitch=A:B:N,yaw=A:B:N\n"
     "                       (radians; default yaw:360, a full turn)\n"
-    "  --method M           cf | icf | dykstra | exact (default icf)\n"
+    "  --method M           cf | icf | dykstra | exact | nearest (default icf)\n"
     "  --criterion C        total | inclusion (default total)\n"
     "  --fmin N, --fmax N   override every cable's force limits [N]\n"
     "  --wrench W           applied wrench fx,fy,fz,mx,my,mz [N, N m] (default: the robot's)\n"

@@ -1,4 +1,4 @@
-// Feasibility of a pose with each method: cf and icf through the C core, dykstra and exact
+// Feasibility of a pose with each method: cf, icf and nearest through the C core, dykstra and exact
 // (hyperplane shifting) here. Algorithms and tolerances: docs/feasibility.md.
 #include "endless/host/feasibility.hpp"
 
@@ -25,7 +25,8 @@ Method parse_method(const std::string &name)
     if (name == "icf") return Method::icf;
     if (name == "dykstra") return Method::dykstra;
     if (name == "exact") return Method::exact;
-    throw InputError("unknown method '" + name + "' (expected cf, icf, dykstra or exact)");
+    if (name == "nearest") return Method::nearest;
+    throw InputError("unknown method '" + name + "' (expected cf, icf, dykstra, exact or nearest)");
 }
 
 const char *method_name(Method m)
@@ -35,6 +36,7 @@ const char *method_name(Method m)
     case Method::icf: return "icf";
     case Method::dykstra: return "dykstra";
     case Method::exact: return "exact";
+    case Method::nearest: return "nearest";
     }
     return "?";
 }
@@ -101,6 +103,7 @@ struct PoseEvaluator::Impl {
     long nonconverged = 0;
     long hyperplane = 0;
     long without_forces = 0;
+    long unresolved = 0;
     int m = 0;
 
     // per-evaluator scratch, fixed size (no allocation per evaluation)
@@ -620,6 +623,24 @@ PoseResult PoseEvaluator::evaluate(const Eigen::Vector3d &r, const Eigen::Matrix
         }
         return res;
     }
+    case Method::nearest: {
+        // the host affords the largest cap: only degenerate poses need more than 30 steps
+        endless_fd_opts_f64_t opts;
+        endless_fd_opts_default_f64(&opts);
+        opts.max_iter = ENDLESS_FD_NEAREST_MAX_ITER;
+        endless_fd_info_f64_t info;
+        const endless_status_t st =
+            endless_fd_nearest_f64(&s.model, &s.data, w.data(), &opts, nullptr, f, &info);
+        res.iterations = info.iterations;
+        if (st == ENDLESS_OK) {
+            res.feasible = true;
+            res.forces = Eigen::Map<Eigen::VectorXd>(f, s.m);
+        } else if (info.reason == ENDLESS_FD_MAXITER) {
+            res.converged = false;
+            s.unresolved++;
+        }
+        return res;
+    }
     case Method::dykstra:
         s.factor();
         res.feasible = s.run_dykstra(w, s.dykstra.max_iterations, res);
@@ -697,6 +718,7 @@ long PoseEvaluator::evaluations() const { return impl_->evaluations; }
 long PoseEvaluator::dykstra_nonconverged() const { return impl_->nonconverged; }
 long PoseEvaluator::exact_hyperplane() const { return impl_->hyperplane; }
 long PoseEvaluator::exact_without_forces() const { return impl_->without_forces; }
+long PoseEvaluator::nearest_unresolved() const { return impl_->unresolved; }
 
 double capacity_margin(const Robot &robot, const Eigen::Vector3d &r, const Eigen::Matrix3d &R,
                        const Wrench &w)

@@ -302,7 +302,7 @@ PackResult pack_image(const Robot &robot, const PackSpec &spec)
 {
     PackResult res;
     WorkspaceSpec ws;
-    ws.method = Method::icf;
+    ws.method = spec.method;
     ws.orientations = spec.orientations;
     ws.criterion = Criterion::total;
     ws.wrenches = WrenchSet::single(robot.wrench);

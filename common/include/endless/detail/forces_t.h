@@ -18,7 +18,8 @@ void ENDLESS_N(fd_opts_default)(ENDLESS_T(fd_opts) *opts);
 /* What a distribution did. */
 typedef struct {
     endless_fd_reason_t reason;
-    uint8_t solves;         /* Cholesky solves made: CF/ICF <= m - 5, nearest <= 2 max_iter + 1 */
+    uint8_t solves;         /* Cholesky factorisations: CF/ICF <= m - 5; nearest: one per step,
+                             * more when cables are added (saturates at 255) */
     uint8_t iterations;     /* nearest: Newton steps taken (0 when the warm start already
                              * solves the pose, 1 when CF is feasible cold); CF/ICF: 0 */
     uint8_t clamped;        /* cables clamped to a bound (ICF) */
@@ -98,8 +99,9 @@ void ENDLESS_N(fd_warm_reset)(ENDLESS_T(fd_warm) *warm);
  * its bounds. From lambda = 0 the first step is exactly CF. Globalisation: lambda += t d with
  * the exact minimiser t of psi along d on (0, 1] (t = 1 whenever psi still decreases at 1),
  * which decreases psi at least as much as an Armijo search. When A_F^T A_F fails the rank
- * check the step uses A_F^T A_F + mu I (mu = rank_tol max_k G_kk + max_k |F_k|), still a
- * descent direction. The moment rows of A^T (and of w) are scaled per pose by a power of two
+ * check the clamped cables nearest to their bounds join the step's matrix one by one until it
+ * passes (at a degenerate solution those are the cables exactly at a bound); any positive
+ * definite matrix gives a descent direction. The moment rows of A^T (and of w) are scaled per pose by a power of two
  * (exact in every format; info->row_shift) so that the rank and residual tests mix N and
  * N m no more.
  *

@@ -21,7 +21,6 @@ typedef struct {
     ENDLESS_T(chol6) chol;
     ENDLESS_S fs[ENDLESS_MAX_CABLES];      /* scaled forces f / 2^s */
     ENDLESS_S as[6][ENDLESS_MAX_CABLES];   /* nearest: A^T with power-of-two row scaling */
-    ENDLESS_A gram_all[36];                /* nearest: A_s^T A_s over all cables */
     ENDLESS_S zs[ENDLESS_MAX_CABLES];      /* nearest: f_m - A lambda (scaled) */
     ENDLESS_S ps[ENDLESS_MAX_CABLES];      /* nearest: A dlambda, the line search direction */
     /* set by data_init: */

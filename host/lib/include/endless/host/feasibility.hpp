@@ -5,6 +5,10 @@
 //   dykstra  alternating projections onto {A^T f = -w} and the box [f_min, f_max], with
 //            Dykstra's correction terms; tolerance and iteration cap from DykstraOptions;
 //            non-convergence is a rejection and is counted
+//   nearest  the force vector nearest to the mid-range forces within the bounds and in
+//            equilibrium (C core, endless_fd_nearest_f64: semi-smooth Newton, cold start,
+//            infeasible only with a separating direction, a rank-deficient structure matrix
+//            or at the iteration cap, ENDLESS_FD_NEAREST_MAX_ITER here, which is counted)
 //   exact    hyperplane shifting (Bouchard et al.): the available wrench set
 //            {A^T f : f in box} is a zonotope; w is feasible iff -w lies inside it; the
 //            capacity margin is the signed distance of -w to its nearest facet (> 0 inside).
@@ -25,7 +29,7 @@
 
 namespace endless {
 
-enum class Method { cf, icf, dykstra, exact };
+enum class Method { cf, icf, dykstra, exact, nearest };
 Method parse_method(const std::string &name); // throws InputError
 const char *method_name(Method m);
 
@@ -60,7 +64,7 @@ struct PoseResult {
     Eigen::VectorXd forces; // the distribution found (for the last wrench tested), if any
     double margin = 0.0;    // exact: capacity margin [N or N m] if has_margin; others: 0
     bool has_margin = false; // exact: margin was computed (ICF failed, or margin_always)
-    int iterations = 0;     // dykstra: iterations used
+    int iterations = 0;     // dykstra: iterations used; nearest: Newton steps
     bool converged = true;  // dykstra
 };
 
@@ -95,6 +99,7 @@ public:
     long dykstra_nonconverged() const; // Method::dykstra evaluations that hit the cap
     long exact_hyperplane() const;     // exact: evaluations decided by the facets (ICF failed)
     long exact_without_forces() const; // exact: feasible, but Dykstra gave no force vector
+    long nearest_unresolved() const;   // nearest: evaluations that hit the iteration cap
 
 private:
     struct Impl;

@@ -42,6 +42,7 @@ struct PackSpec {
     OrientationSet orientations;
     double cell = 0.05;         // [m]
     double anchor_zone_m = 0.1; // interference: see InterferenceSpec
+    Method method = Method::nearest; // force distribution of the workspace map
     int threads = 1;
     bool progress = false;
 };
@@ -53,7 +54,8 @@ struct PackResult {
     double workspace_seconds = 0, interference_seconds = 0;
 };
 
-// The maps as the firmware needs them: grid_workspace with the ICF method (criterion total,
+// The maps as the firmware needs them: grid_workspace with spec.method (nearest by default:
+// exact up to the border; criterion total,
 // the robot's wrench, early exit) and numeric_interference_map with CellRule::cell (a cell
 // is free when no pair comes closer than the cable diameter anywhere in it, for the set's
 // orientations and the arcs between them); then encode_image. Throws as those do.
