@@ -29,7 +29,7 @@ endless_status_t ENDLESS_N(data_init)(const ENDLESS_T(model) *model, ENDLESS_T(d
     data->m = model->m;
     data->f_shift = s;
     /* scaled bounds, rounded inwards so that q16 results never leave [f_min, f_max]
-     * (validation keeps f_max - f_min >= 1e-3 N, so they stay ordered) */
+     * (they stay ordered: q16 validation keeps every band >= 4 LSB of 2^(s-16) N) */
     sc_flags_t fl = 0;
     for (uint8_t i = 0; i < model->m; i++) {
         data->lo_s[i] = sc_ldexp_ceil(model->f_min[i], -(int)s);

@@ -74,6 +74,26 @@ endless_status_t ENDLESS_N(model_validate)(const ENDLESS_T(model) *model,
             return fail(fault, ENDLESS_MODEL_FIELD_F_MAX, i, -1, ENDLESS_E_RANGE);
         }
     }
+#if defined(ENDLESS_FMT_Q16)
+    /* Q16.16 solves forces scaled by 2^-s (2^s >= max f_max, kinematics.c) and rounds the
+     * scaled bounds inwards by up to one LSB of 2^(s-16) N each: a band below 4 such LSB
+     * (2^(s-14) N, 2 N at s = 15) could come out empty or too narrow to solve in. */
+    {
+        sc_t fmax = SC_ZERO;
+        for (int i = 0; i < m; i++) {
+            fmax = sc_max(fmax, model->f_max[i]);
+        }
+        int s = 0;
+        while (s < 15 && sc_from_int((int32_t)1 << s) < fmax) {
+            s++;
+        }
+        for (int i = 0; i < m; i++) {
+            if ((int64_t)model->f_max[i] - model->f_min[i] < ((int64_t)1 << (s + 2))) {
+                return fail(fault, ENDLESS_MODEL_FIELD_F_MAX, i, -1, ENDLESS_E_RANGE);
+            }
+        }
+    }
+#endif
     for (int i = 0; i < m; i++) {
         for (int j = i + 1; j < m; j++) {
             if (same_point(model->base[i], model->base[j]) &&

@@ -58,7 +58,7 @@ struct HostMaps {
 HostMaps host_maps(const Robot &robot, const std::string &orient, double cell)
 {
     WorkspaceSpec ws;
-    ws.method = Method::icf;
+    ws.method = PackSpec{}.method;
     ws.orientations = OrientationSet::parse(orient);
     ws.wrenches = WrenchSet::single(robot.wrench);
     ws.threads = 2;

@@ -1,10 +1,13 @@
 /* Benchmark of the portable core: ns per pose for IK + structure matrix + force
- * distribution (CF and ICF), in every number format, for Z12 and an 8-cable robot.
+ * distribution (CF, ICF, nearest cold, nearest warm-started along turns), in every number
+ * format, for Z12 and an 8-cable robot; for nearest also the Newton steps per accepted pose.
  *
  *   endless-bench-core [--json] [--poses N] [--rounds R]
  *
  * Poses are spread uniformly over a box inside the frame with a random yaw (and a small tilt
- * for the 8-cable robot); the same poses are used for every format. Each round runs every
+ * for the 8-cable robot); the same poses are used for every format. nearest-warm runs on
+ * turns instead: from each random pose 100 poses 0.01 deg of yaw apart (a 1 kHz loop turning
+ * 10 deg/s), warm-started from the previous pose. Each round runs every
  * pose once; the figure reported is the median round (per pose), so that a disturbance of
  * the machine in one round does not move it. */
 #include <math.h>
@@ -24,6 +27,8 @@ typedef struct {
     const char *format;
     double ns_per_pose;
     double feasible;
+    double mean_steps; /* nearest: Newton steps per accepted pose; else -1 */
+    int max_steps;
 } result_t;
 
 typedef struct {
@@ -42,18 +47,24 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static void make_poses(int n, const double lo[3], const double hi[3], double tilt, uint64_t seed)
+static void make_poses(int n, const double lo[3], const double hi[3], double tilt, uint64_t seed,
+                       int turns)
 {
     endless_test_rng_t rng;
     endless_test_rng_seed(&rng, seed);
     for (int i = 0; i < n; i++) {
         pose_spec_t *s = &g_specs[i];
-        s->x = endless_test_rng_uniform(&rng, lo[0], hi[0]);
-        s->y = endless_test_rng_uniform(&rng, lo[1], hi[1]);
-        s->z = endless_test_rng_uniform(&rng, lo[2], hi[2]);
-        s->roll = endless_test_rng_uniform(&rng, -tilt, tilt);
-        s->pitch = endless_test_rng_uniform(&rng, -tilt, tilt);
-        s->yaw = endless_test_rng_uniform(&rng, -PI, PI);
+        if (turns && i % 100 != 0) {
+            *s = g_specs[i - 1];
+            s->yaw += 0.01 * PI / 180.0;
+        } else {
+            s->x = endless_test_rng_uniform(&rng, lo[0], hi[0]);
+            s->y = endless_test_rng_uniform(&rng, lo[1], hi[1]);
+            s->z = endless_test_rng_uniform(&rng, lo[2], hi[2]);
+            s->roll = endless_test_rng_uniform(&rng, -tilt, tilt);
+            s->pitch = endless_test_rng_uniform(&rng, -tilt, tilt);
+            s->yaw = endless_test_rng_uniform(&rng, -PI, PI);
+        }
         endless_test_pose_f64(s->x, s->y, s->z, s->roll, s->pitch, s->yaw, &g_p64[i]);
         endless_test_pose_to_f32(&g_p64[i], &g_p32[i]);
         (void)endless_rot_from_rpy_f32((float)s->roll, (float)s->pitch, (float)s->yaw, g_p32[i].R);
@@ -71,18 +82,19 @@ static int bench_robot(const char *name, const endless_model_f64_t *m64, const d
         fprintf(stderr, "endless-bench-core: %s does not fit Q16.16\n", name);
         exit(1);
     }
-    make_poses(n, lo, hi, tilt, 99);
     static const char *formats[3] = {"f64", "f32", "q16"};
-    static const char *methods[2] = {"cf", "icf"};
+    static const char *methods[BENCH_METHODS] = {"cf", "icf", "nearest", "nearest-warm"};
     int k = 0;
     double *samples = malloc(sizeof(double) * (size_t)rounds);
-    for (int method = 0; method < 2; method++) {
+    for (int method = 0; method < BENCH_METHODS; method++) {
+        make_poses(n, lo, hi, tilt, 99, method == BENCH_NEAREST_WARM);
         for (int fmt = 0; fmt < 3; fmt++) {
             int ok = 0;
+            endless_bench_steps_t st = {0, 0};
             for (int r = -1; r < rounds; r++) { /* round -1 warms the caches */
-                double t = fmt == 0 ? endless_bench_run_f64(m64, g_p64, method, n, &ok, &g_sink)
-                         : fmt == 1 ? endless_bench_run_f32(&m32, g_p32, method, n, &ok, &g_sink)
-                                    : endless_bench_run_q16(&m16, g_p16, method, n, &ok, &g_sink);
+                double t = fmt == 0 ? endless_bench_run_f64(m64, g_p64, method, n, &ok, &g_sink, &st)
+                         : fmt == 1 ? endless_bench_run_f32(&m32, g_p32, method, n, &ok, &g_sink, &st)
+                                    : endless_bench_run_q16(&m16, g_p16, method, n, &ok, &g_sink, &st);
                 if (r >= 0) {
                     samples[r] = t;
                 }
@@ -93,6 +105,8 @@ static int bench_robot(const char *name, const endless_model_f64_t *m64, const d
             out[k].format = formats[fmt];
             out[k].ns_per_pose = samples[rounds / 2];
             out[k].feasible = (double)ok / n;
+            out[k].mean_steps = method >= BENCH_NEAREST ? (double)st.steps / (ok > 0 ? ok : 1) : -1.0;
+            out[k].max_steps = st.max_steps;
             k++;
         }
     }
@@ -142,7 +156,7 @@ int main(int argc, char **argv)
             return 2;
         }
     }
-    result_t res[12];
+    result_t res[2 * 3 * BENCH_METHODS];
     int k = 0;
     endless_model_f64_t z12, cube8;
     endless_test_z12_paper(&z12, 10.0);
@@ -156,18 +170,28 @@ int main(int argc, char **argv)
                rounds);
         for (int i = 0; i < k; i++) {
             printf("  {\"robot\": \"%s\", \"method\": \"%s\", \"format\": \"%s\", "
-                   "\"ns_per_pose\": %.1f, \"feasible_fraction\": %.4f}%s\n",
+                   "\"ns_per_pose\": %.1f, \"feasible_fraction\": %.4f",
                    res[i].robot, res[i].method, res[i].format, res[i].ns_per_pose,
-                   res[i].feasible, i + 1 < k ? "," : "");
+                   res[i].feasible);
+            if (res[i].mean_steps >= 0) {
+                printf(", \"mean_steps\": %.3f, \"max_steps\": %d", res[i].mean_steps,
+                       res[i].max_steps);
+            }
+            printf("}%s\n", i + 1 < k ? "," : "");
         }
         printf("]}\n");
     } else {
         printf("IK + structure matrix + force distribution, %d poses, median of %d rounds\n", n,
                rounds);
-        printf("%-6s %-4s %-4s %12s %10s\n", "robot", "meth", "fmt", "ns/pose", "feasible");
+        printf("%-6s %-12s %-4s %12s %10s %11s %9s\n", "robot", "method", "fmt", "ns/pose",
+               "feasible", "mean steps", "max steps");
         for (int i = 0; i < k; i++) {
-            printf("%-6s %-4s %-4s %12.1f %9.1f%%\n", res[i].robot, res[i].method, res[i].format,
+            printf("%-6s %-12s %-4s %12.1f %9.1f%%", res[i].robot, res[i].method, res[i].format,
                    res[i].ns_per_pose, 100.0 * res[i].feasible);
+            if (res[i].mean_steps >= 0) {
+                printf(" %11.3f %9d", res[i].mean_steps, res[i].max_steps);
+            }
+            printf("\n");
         }
     }
     return g_sink == 12345.678 ? 3 : 0; /* keeps the results observable */

@@ -83,6 +83,22 @@ static void test_force_limits(void **state)
     m = z12();
     m.f_max[0] = m.f_min[0]; /* an empty band */
     expect_fault(&m, ENDLESS_E_RANGE, ENDLESS_MODEL_FIELD_F_MAX, 0, -1);
+    /* a 1.2 mN band on a robot whose largest f_max needs s = 15: empty after q16's inward
+     * rounding of the scaled bounds (1 LSB = 0.5 N there), refused by q16 only */
+    m = z12();
+    m.f_max[1] = from_d(20000.0);
+    m.f_min[4] = from_d(5.0);
+    m.f_max[4] = from_d(5.0012);
+#if defined(ENDLESS_FMT_Q16)
+    expect_fault(&m, ENDLESS_E_RANGE, ENDLESS_MODEL_FIELD_F_MAX, 4, -1);
+    m.f_max[4] = from_d(7.0); /* 4 LSB of 2^-1 N: the smallest band q16 accepts at s = 15 */
+    assert_int_equal(F(model_validate)(&m, NULL), ENDLESS_OK);
+    tdata_t d;
+    assert_int_equal(F(data_init)(&m, &d, NULL), ENDLESS_OK);
+    assert_true(d.lo_s[4] < d.hi_s[4]);
+#else
+    assert_int_equal(F(model_validate)(&m, NULL), ENDLESS_OK);
+#endif
 }
 
 static void test_anchors(void **state)

@@ -10,7 +10,9 @@ typedef struct {
 
 /* Validate a model: m in [ENDLESS_MIN_CABLES, ENDLESS_MAX_CABLES]; every coordinate finite
  * with |x| <= ENDLESS_MODEL_MAX_COORD_M; 0 <= f_min <= f_max <= ENDLESS_MODEL_MAX_FORCE_N,
- * f_max > 0; no two cables with both anchors coincident. fault (may be NULL) names the
+ * f_max > 0, f_max - f_min >= 1e-3 N (q16: also >= 2^(s-14) N with 2^s >= max f_max, so that
+ * the scaled bounds stay ordered: 2 N at f_max > 16384 N); no two cables with both anchors
+ * coincident. fault (may be NULL) names the
  * first failure. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL model, or m out of range),
  * ENDLESS_E_NONFINITE, ENDLESS_E_RANGE, ENDLESS_E_SINGULAR (duplicate cable).
  * Start-up or host; O(m^2). */
