@@ -940,6 +940,48 @@ void nearest_grid_case()
                     fmax, cells[0], secs[0], cells[1], secs[1], cells[2], secs[2], differ);
         CHECK(differ == 0);
         CHECK(cells[1] >= cells[2]);
+        // ICF's losses are not its rank threshold: the core's ICF over the same cells with
+        // rank_tol 1e-9 (default), 1e-12, 1e-15 and 0, and why it fails where nearest holds
+        Pose pose(robot);
+        const double tols[4] = {1e-9, 1e-12, 1e-15, 0.0};
+        for (double tol : tols) {
+            endless_fd_opts_f64_t o;
+            endless_fd_opts_default_f64(&o);
+            o.rank_tol = tol;
+            long icf_cells = 0, why[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+            const Box &b = robot.frame;
+            const Eigen::Vector3i n = ((b.max - b.min) / 0.2 + Eigen::Vector3d::Constant(1e-9))
+                                          .array().floor().cast<int>();
+            size_t idx = 0;
+            for (int iz = 0; iz < n.z(); iz++) {
+                for (int iy = 0; iy < n.y(); iy++) {
+                    for (int ix = 0; ix < n.x(); ix++, idx++) {
+                        const Eigen::Vector3d r = b.min + 0.2 * Eigen::Vector3d(ix + 0.5, iy + 0.5, iz + 0.5);
+                        bool ok = true;
+                        int reason = 0;
+                        for (int k = 0; k < 24 && ok; k++) {
+                            if (!pose.at(r, yaw(-M_PI + 2 * M_PI * k / 24.0))) {
+                                ok = false;
+                                break;
+                            }
+                            double f[ENDLESS_MAX_CABLES];
+                            endless_fd_info_f64_t info;
+                            if (endless_fd_icf_f64(&pose.model, &pose.data, nullptr, &o, f, &info) != ENDLESS_OK) {
+                                ok = false;
+                                reason = info.reason;
+                            }
+                        }
+                        icf_cells += ok;
+                        if (!ok && idx < grids[1].size() && grids[1][idx]) why[reason]++;
+                    }
+                }
+            }
+            std::printf("  core ICF, rank_tol %g: %ld cells; of nearest's cells it loses, first "
+                        "failure rank %ld, too few cables %ld, residual %ld\n",
+                        tol, icf_cells, why[ENDLESS_FD_RANK], why[ENDLESS_FD_TOO_FEW],
+                        why[ENDLESS_FD_RESIDUAL]);
+            CHECK(icf_cells < cells[1]);
+        }
     }
 }
 

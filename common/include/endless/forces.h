@@ -43,11 +43,11 @@ typedef enum {
 } endless_fd_reason_t;
 
 /* fd_nearest: largest and default opts.max_iter, the bisection steps of its line search and
- * its doublings of a step that is far too short (at most 2^12) */
+ * its doublings of a step that is far too short (at most 2^30) */
 #define ENDLESS_FD_NEAREST_MAX_ITER 100u
 #define ENDLESS_FD_NEAREST_DEFAULT_ITER 30u
 #define ENDLESS_FD_NEAREST_LS_STEPS 24u
-#define ENDLESS_FD_NEAREST_EXPAND 12u
+#define ENDLESS_FD_NEAREST_EXPAND 30u
 
 /* Short name of a reason ("bounds", "rank", ...); never NULL. */
 const char *endless_fd_reason_str(endless_fd_reason_t reason);

@@ -129,8 +129,10 @@ void ENDLESS_N(fd_warm_reset)(ENDLESS_T(fd_warm) *warm);
  *   ENDLESS_E_OVERFLOW    q16: an intermediate saturated (f untouched).
  * f untouched on errors other than ENDLESS_E_INFEASIBLE.
  * Control loop: at most opts->max_iter steps, each O(21 m) for the Gram matrix (rank-1
- * updates when few cables change), one or two 6x6 factorisations and O(m) per line search
- * trial (at most ENDLESS_FD_NEAREST_LS_STEPS + 2); no heap, no recursion. */
+ * updates when few cables change), one 6x6 factorisation (up to 2 m when the free cables do
+ * not span: every clamped cable is tried once, then added one by one) and O(m) per line
+ * search trial (at most ENDLESS_FD_NEAREST_LS_STEPS + ENDLESS_FD_NEAREST_EXPAND + 2); no heap,
+ * no recursion. Measured steps and times: docs/feasibility.md, docs/benchmarks.md. */
 endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
                                        const ENDLESS_S w[6], const ENDLESS_T(fd_opts) *opts,
                                        ENDLESS_T(fd_warm) *warm, ENDLESS_S f[],
