@@ -149,6 +149,8 @@ endless_status_t fw_motion_init(endless_fw_t *fw, endless_fw_event_t *why)
         return st;
     }
     endless_fw_r_fd_opts_default(&mo->fd_opts);
+    endless_fw_r_fd_warm_reset(&mo->fd_warm);
+    endless_fw_r_fd_warm_reset(&mo->chk_warm);
     fw->m = mo->model.m;
     for (uint8_t i = 0; i < fw->m; i++) {
         double bn = 0.0;
@@ -379,8 +381,8 @@ static int check_sample(endless_fw_t *fw, uint32_t idx, double t, const double p
     }
     endless_fw_real_t f[ENDLESS_MAX_CABLES];
     endless_fw_fd_info_t info;
-    st = endless_fw_r_fd_icf(&fw->motion.model, &fw->motion.chk_data, fw->motion.wrench, &fw->motion.fd_opts, f,
-                             &info);
+    st = endless_fw_r_fd_nearest(&fw->motion.model, &fw->motion.chk_data, fw->motion.wrench, &fw->motion.fd_opts,
+                                 &fw->motion.chk_warm, f, &info);
     if (st != ENDLESS_OK) {
         refuse(fw, bad, idx, t, -1, ENDLESS_FW_DETAIL_REFUSED_FORCES, 0.0);
         if (bad != NULL) {
@@ -703,7 +705,8 @@ int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
     endless_fw_real_t f[ENDLESS_MAX_CABLES];
     endless_fw_fd_info_t info;
     memset(&info, 0, sizeof info);
-    st = endless_fw_r_fd_icf(&mo->model, &mo->data, mo->wrench, &mo->fd_opts, f, &info);
+    st = endless_fw_r_fd_nearest(&mo->model, &mo->data, mo->wrench, &mo->fd_opts, &mo->fd_warm, f, &info);
+    mo->fd_iterations = info.iterations;
     if (st != ENDLESS_OK) {
         if (st == ENDLESS_E_NONFINITE) {
             fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_FORCES, -1);

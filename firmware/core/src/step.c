@@ -165,6 +165,7 @@ static void telemetry(const endless_fw_t *fw, endless_fw_telemetry_t *t)
         t->rpy_est_rad[k] = mo->pose_est[3 + k];
     }
     t->tracking_error_m = mo->tracking_error_m;
+    t->fd_iterations = (int8_t)mo->fd_iterations;
     double fmin = INFINITY;
     double fmax = 0.0;
     for (uint8_t i = 0; i < fw->m; i++) {

@@ -27,9 +27,11 @@ uint32_t endless_mcu_ticks(void)
  * glibc's sin, cos, atan2 within an ulp or two), which the ICF and FK iterations carry
  * into the results. */
 #if defined(ENDLESS_FW_F32)
-/* the f32 step: a float force of up to 10 N has an ulp of 1e-6 N; libm's ulp differences in
- * sinf/cosf pass through the ICF's solves in float (measured: 1.4e-6 N) */
-#define ENDLESS_MCU_FORCE_TOL 1e-4 /* N */
+/* the f32 step: newlib's and glibc's sinf/cosf differ by an ulp; the nearest forces'
+ * warm-started Newton steps then stop at different iterates, each within the solver's
+ * float tolerance (residual 1e-5 of the force scale): measured 3.5e-4 N for forces up to
+ * 7.5 N of a [1, 10] N band */
+#define ENDLESS_MCU_FORCE_TOL 1e-3 /* N */
 #else
 #define ENDLESS_MCU_FORCE_TOL 1e-6 /* N */
 #endif

@@ -51,7 +51,10 @@ typedef struct {
     endless_fw_data_t fk_data;    /* forward kinematics */
     endless_fw_data_t chk_data;   /* pre-check */
     endless_fw_fd_opts_t fd_opts;
-    endless_fw_real_t wrench[6];  /* the image's applied wrench */
+    endless_fw_fd_warm_t fd_warm;  /* the nearest forces' warm start along the commanded poses */
+    endless_fw_fd_warm_t chk_warm; /* ... along the pre-check's samples */
+    uint8_t fd_iterations;         /* Newton steps of the last commanded pose's forces */
+    endless_fw_real_t wrench[6];   /* the image's applied wrench */
     double b_max_m;               /* largest |b_i| (tracking error of orientation) */
     double max_speed_mps[ENDLESS_MAX_CABLES]; /* min(control limit, winch limit) */
 

@@ -30,6 +30,7 @@ typedef endless_pose_f32_t endless_fw_pose_t;
 typedef endless_fd_opts_f32_t endless_fw_fd_opts_t;
 typedef endless_fd_info_f32_t endless_fw_fd_info_t;
 typedef endless_chol6_f32_t endless_fw_chol6_t;
+typedef endless_fd_warm_f32_t endless_fw_fd_warm_t;
 #define ENDLESS_FW_FORMAT "f32"
 #define ENDLESS_FW_FK_TOL_M 1e-5 /* a float length of a few metres resolves about 0.3 um */
 
@@ -81,6 +82,17 @@ static inline endless_status_t endless_fw_r_fd_icf(const endless_fw_model_t *m, 
 {
     return endless_fd_icf_f32(m, d, w, o, f, info);
 }
+static inline endless_status_t endless_fw_r_fd_nearest(const endless_fw_model_t *m, endless_fw_data_t *d,
+                                                       const float w[6], const endless_fw_fd_opts_t *o,
+                                                       endless_fw_fd_warm_t *warm, float f[],
+                                                       endless_fw_fd_info_t *info)
+{
+    return endless_fd_nearest_f32(m, d, w, o, warm, f, info);
+}
+static inline void endless_fw_r_fd_warm_reset(endless_fw_fd_warm_t *warm)
+{
+    endless_fd_warm_reset_f32(warm);
+}
 static inline endless_status_t endless_fw_r_chol6_factor(uint8_t n, const float G[36], float tol,
                                                          endless_fw_chol6_t *c)
 {
@@ -101,6 +113,7 @@ typedef endless_pose_f64_t endless_fw_pose_t;
 typedef endless_fd_opts_f64_t endless_fw_fd_opts_t;
 typedef endless_fd_info_f64_t endless_fw_fd_info_t;
 typedef endless_chol6_f64_t endless_fw_chol6_t;
+typedef endless_fd_warm_f64_t endless_fw_fd_warm_t;
 #define ENDLESS_FW_FORMAT "f64"
 #define ENDLESS_FW_FK_TOL_M 1e-7
 
@@ -151,6 +164,17 @@ static inline endless_status_t endless_fw_r_fd_icf(const endless_fw_model_t *m, 
                                                    endless_fw_fd_info_t *info)
 {
     return endless_fd_icf_f64(m, d, w, o, f, info);
+}
+static inline endless_status_t endless_fw_r_fd_nearest(const endless_fw_model_t *m, endless_fw_data_t *d,
+                                                       const double w[6], const endless_fw_fd_opts_t *o,
+                                                       endless_fw_fd_warm_t *warm, double f[],
+                                                       endless_fw_fd_info_t *info)
+{
+    return endless_fd_nearest_f64(m, d, w, o, warm, f, info);
+}
+static inline void endless_fw_r_fd_warm_reset(endless_fw_fd_warm_t *warm)
+{
+    endless_fd_warm_reset_f64(warm);
 }
 static inline endless_status_t endless_fw_r_chol6_factor(uint8_t n, const double G[36], double tol,
                                                          endless_fw_chol6_t *c)

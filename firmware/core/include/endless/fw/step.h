@@ -92,7 +92,8 @@ typedef struct {
     float length_cmd_m[ENDLESS_MAX_CABLES];
     float length_meas_m[ENDLESS_MAX_CABLES];
     float cable_speed_mps[ENDLESS_MAX_CABLES];   /* commanded */
-    float force_n[ENDLESS_MAX_CABLES];           /* force distribution of the commanded pose */
+    float force_n[ENDLESS_MAX_CABLES];           /* nearest feasible forces of the commanded pose */
+    int8_t fd_iterations;               /* their Newton steps (warm-started from the last cycle) */
     float f_min_n;                      /* smallest f_min of the model [N] */
     float f_max_n;                      /* largest f_max of the model [N] */
     int32_t target_pos_cnt[ENDLESS_MAX_CABLES];  /* 0x607A sent */
