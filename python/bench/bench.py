@@ -7,7 +7,8 @@ overhead: endless.evaluate_many on N poses (Z12, positions x a yaw set, one thre
           conversion, results in C++ vectors); per method, the median of the rounds.
 gil:      the same work split between 2 Python threads (each evaluate_many with threads=1,
           so the GIL must be released for them to overlap) against one thread doing both
-          halves, and threads=2 inside one call.
+          halves, and threads=2 inside one call; CPU/wall of the process during the 2-thread
+          run (above 1 only when the threads overlap, whatever the load).
 """
 import argparse
 import json
@@ -30,10 +31,13 @@ def poses(n_poses, k):
         endless.OrientationSet(f"yaw:{k}")
 
 
-def timed(fn):
-    t0 = time.perf_counter()
+def timed(fn, cpu=None):
+    t0, c0 = time.perf_counter(), time.process_time()
     fn()
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    if cpu is not None:
+        cpu.append((time.process_time() - c0) / wall)
+    return wall
 
 
 def overhead(robot, pos, s, method, rounds):
@@ -49,7 +53,7 @@ def overhead(robot, pos, s, method, rounds):
 
 def gil(robot, pos, s, method, rounds):
     halves = np.array_split(pos, 2)
-    seq, par, inner = [], [], []
+    seq, par, inner, par_cpu = [], [], [], []
     for _ in range(rounds):
         seq.append(timed(lambda: [endless.evaluate_many(robot, h, s, method) for h in halves]))
 
@@ -61,12 +65,13 @@ def gil(robot, pos, s, method, rounds):
             for t in th:
                 t.join()
 
-        par.append(timed(two_threads))
+        par.append(timed(two_threads, par_cpu))
         inner.append(timed(lambda: endless.evaluate_many(robot, pos, s, method, threads=2)))
     a, b, c = (statistics.median(x) for x in (seq, par, inner))
     return {"method": method, "poses": len(pos) * len(s), "one_thread_s": a,
             "two_python_threads_s": b, "threads2_s": c, "speedup_python_threads": a / b,
-            "speedup_threads2": a / c}
+            "speedup_threads2": a / c,
+            "two_python_threads_cpu_per_wall": statistics.median(par_cpu)}
 
 
 def main():
@@ -89,7 +94,8 @@ def main():
     for r in out["gil"]:
         print(f"gil {r['method']} {r['poses']} poses: 1 thread {r['one_thread_s']:.3f} s, "
               f"2 Python threads {r['two_python_threads_s']:.3f} s "
-              f"(x{r['speedup_python_threads']:.2f}), threads=2 {r['threads2_s']:.3f} s "
+              f"(x{r['speedup_python_threads']:.2f}, CPU/wall "
+              f"{r['two_python_threads_cpu_per_wall']:.2f}), threads=2 {r['threads2_s']:.3f} s "
               f"(x{r['speedup_threads2']:.2f})")
 
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 
 #include "common.hpp"
 #include "endless/forces.h"
@@ -119,6 +120,22 @@ std::vector<Eigen::Matrix3d> rotations(const OrientationSet &s)
     return out;
 }
 
+// One pose's result into the arrays of evaluate_many at index q (m cables).
+inline void store(const PoseResult &res, size_t q, size_t m, bool *feas, bool *conv, int32_t *it,
+                  double *mg, double *f)
+{
+    feas[q] = res.feasible;
+    conv[q] = res.converged;
+    it[q] = res.iterations;
+    mg[q] = res.has_margin ? res.margin : k_nan;
+    double *fq = f + q * m;
+    if (res.forces.size() == static_cast<Eigen::Index>(m)) {
+        std::memcpy(fq, res.forces.data(), m * sizeof(double));
+    } else {
+        std::fill(fq, fq + m, k_nan);
+    }
+}
+
 Batch evaluate_many(const Robot &robot, const Positions &positions,
                     const std::optional<OrientationSet> &orientations, const std::string &method,
                     const std::optional<Vec6> &wrench, int threads, double dykstra_tol,
@@ -147,17 +164,7 @@ Batch evaluate_many(const Robot &robot, const Positions &positions,
         for (size_t q = begin; q < end; q++) {
             const size_t i = q / k;
             const Eigen::Vector3d r(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
-            const PoseResult res = ev.evaluate(r, Rs[q % k], w);
-            feas[q] = res.feasible;
-            conv[q] = res.converged;
-            it[q] = res.iterations;
-            mg[q] = res.has_margin ? res.margin : k_nan;
-            double *fq = f + q * m;
-            if (res.forces.size() == static_cast<Eigen::Index>(m)) {
-                std::memcpy(fq, res.forces.data(), m * sizeof(double));
-            } else {
-                std::fill(fq, fq + m, k_nan);
-            }
+            store(ev.evaluate(r, Rs[q % k], w), q, m, feas, conv, it, mg, f);
         }
     });
     return Batch{feasible.release(), forces.release(), margin.release(), iterations.release(),
@@ -176,23 +183,15 @@ double reference_loop(const Robot &robot, const Positions &positions,
     const double *p = positions.data();
     nb::gil_scoped_release release;
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<unsigned char> feas(n * k), conv(n * k);
+    std::unique_ptr<bool[]> feas(new bool[n * k]()), conv(new bool[n * k]());
     std::vector<double> f(n * k * m), mg(n * k);
     std::vector<int32_t> it(n * k);
     PoseEvaluator ev(robot, meth);
     for (size_t q = 0; q < n * k; q++) {
         const size_t i = q / k;
         const Eigen::Vector3d r(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
-        const PoseResult res = ev.evaluate(r, Rs[q % k], w);
-        feas[q] = res.feasible;
-        conv[q] = res.converged;
-        it[q] = res.iterations;
-        mg[q] = res.has_margin ? res.margin : k_nan;
-        if (res.forces.size() == static_cast<Eigen::Index>(m)) {
-            std::memcpy(&f[q * m], res.forces.data(), m * sizeof(double));
-        } else {
-            std::fill(&f[q * m], &f[q * m] + m, k_nan);
-        }
+        store(ev.evaluate(r, Rs[q % k], w), q, m, feas.get(), conv.get(), it.data(), mg.data(),
+              f.data());
     }
     const auto t1 = std::chrono::steady_clock::now();
     return std::chrono::duration<double>(t1 - t0).count();
