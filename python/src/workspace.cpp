@@ -1,4 +1,8 @@
 // Workspaces: hull and grid, results as arrays, meshes and volumes.
+#include <nanobind/stl/variant.h>
+
+#include <variant>
+
 #include "common.hpp"
 #include "endless/host/workspace.hpp"
 
@@ -7,6 +11,26 @@ namespace endless::py {
 namespace {
 
 using Tri = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
+// One wrench (6,), or a box of wrenches [lo, hi] (2, 6) as --wrench-box LO:HI of the CLI.
+using WrenchArg = std::optional<std::variant<Vec6, std::array<Vec6, 2>>>;
+
+WrenchSet wrench_set(const Robot &robot, const WrenchArg &w)
+{
+    if (!w || std::holds_alternative<Vec6>(*w)) {
+        return WrenchSet::single(
+            wrench_or(robot, w ? std::optional<Vec6>(std::get<Vec6>(*w)) : std::nullopt));
+    }
+    const auto &box = std::get<std::array<Vec6, 2>>(*w);
+    WrenchSet ws;
+    ws.lo = wrench_or(robot, box[0]);
+    ws.hi = wrench_or(robot, box[1]);
+    for (int k = 0; k < 6; k++) {
+        if (ws.lo[k] > ws.hi[k]) {
+            throw InputError("wrench-box: expected LO <= HI in every component");
+        }
+    }
+    return ws;
+}
 
 Tri triangles(const Mesh &mesh)
 {
@@ -19,7 +43,7 @@ Tri triangles(const Mesh &mesh)
 
 WorkspaceSpec workspace_spec(const Robot &robot, const OrientationSet &orientations,
                              const std::string &method, const std::string &criterion,
-                             const std::optional<Vec6> &wrench, int threads, double dykstra_tol,
+                             const WrenchArg &wrench, int threads, double dykstra_tol,
                              int dykstra_iter)
 {
     WorkspaceSpec spec;
@@ -29,7 +53,7 @@ WorkspaceSpec workspace_spec(const Robot &robot, const OrientationSet &orientati
     check_threads(threads);
     spec.threads = threads;
     spec.dykstra = dykstra_options(dykstra_tol, dykstra_iter);
-    spec.wrenches = WrenchSet::single(wrench_or(robot, wrench));
+    spec.wrenches = wrench_set(robot, wrench);
     { PoseEvaluator probe(robot, spec.method, spec.dykstra); } // as the CLI, before any work
     return spec;
 }
@@ -78,7 +102,7 @@ void bind_workspace(nb::module_ &m)
         "hull",
         [](const Robot &robot, const OrientationSet &orientations, const std::string &method,
            int depth, double tolerance, const Vec3 &center, double max_radius,
-           const std::string &criterion, const std::optional<Vec6> &wrench, int threads,
+           const std::string &criterion, const WrenchArg &wrench, int threads,
            double dykstra_tol, int dykstra_iter) {
             const WorkspaceSpec spec = workspace_spec(robot, orientations, method, criterion,
                                                       wrench, threads, dykstra_tol, dykstra_iter);
@@ -97,12 +121,14 @@ void bind_workspace(nb::module_ &m)
         nb::arg("dykstra_tol") = 1e-6, nb::arg("dykstra_iter") = 5000,
         "Hull method (`endless workspace --hull`): rays from `center` [m] through the vertices of "
         "a subdivided octahedron (depth: 4 * 4^depth + 2 vertices), the border found to "
-        "`tolerance` [m] along each, up to max_radius [m] (0: the frame box). GIL released.");
+        "`tolerance` [m] along each, up to max_radius [m] (0: the frame box). wrench: (6,) [N, N m], "
+        "or a box (2, 6) lo, hi whose vertices must all be feasible; None: the robot's. GIL "
+        "released.");
     m.def(
         "grid",
         [](const Robot &robot, const OrientationSet &orientations, const std::string &method,
            double cell, const std::optional<std::array<Vec3, 2>> &box, bool early_exit,
-           const std::string &criterion, const std::optional<Vec6> &wrench, int threads,
+           const std::string &criterion, const WrenchArg &wrench, int threads,
            double dykstra_tol, int dykstra_iter) {
             const WorkspaceSpec spec = workspace_spec(robot, orientations, method, criterion,
                                                       wrench, threads, dykstra_tol, dykstra_iter);
@@ -118,7 +144,8 @@ void bind_workspace(nb::module_ &m)
         nb::arg("criterion") = "total", nb::arg("wrench") = nb::none(), nb::arg("threads") = 1,
         nb::arg("dykstra_tol") = 1e-6, nb::arg("dykstra_iter") = 5000,
         "Grid (`endless workspace --grid`): every cell centre of `box` ((2, 3) [m], None: the "
-        "robot's frame) with cells of `cell` [m]; volume = cells in x cell^3. GIL released.");
+        "robot's frame) with cells of `cell` [m]; volume = cells in x cell^3. wrench as hull(). GIL "
+        "released.");
     m.def("unit_sphere_mesh", &unit_sphere_mesh, nb::arg("depth"),
           "The hull's start mesh: 4 * 4^depth + 2 vertices on the unit sphere.");
 }

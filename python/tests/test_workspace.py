@@ -127,3 +127,18 @@ def test_bad_workspace_input(root):
         endless.hull(robot, s, center=(5, 5, 5))
     with pytest.raises(endless.InputError):
         endless.hull(robot, s, method="dykstra", dykstra_tol=0)
+
+
+def test_wrench_box_as_the_cli(cli, tmp_path, root):
+    lo, hi = [-0.5, -0.5, -1.0, 0, 0, 0], [0.5, 0.5, 0, 0, 0, 0.05]
+    rep, _ = cli_workspace(cli, tmp_path, "--orientation", "yaw:12", "--method", "icf",
+                           "--grid", "0.25", "--wrench-box",
+                           ",".join(map(str, lo)) + ":" + ",".join(map(str, hi)))
+    robot = endless.Robot.load(str(root / Z12))
+    ws = endless.grid(robot, endless.OrientationSet("yaw:12"), "icf", cell=0.25,
+                      wrench=[lo, hi])
+    assert ws.volume_m3 == rep["volume_m3"] and ws.evaluations == rep["evaluations"]
+    single = endless.grid(robot, endless.OrientationSet("yaw:12"), "icf", cell=0.25)
+    assert ws.feasible_points < single.feasible_points
+    with pytest.raises(endless.InputError, match="LO <= HI"):
+        endless.grid(robot, endless.OrientationSet("yaw:12"), wrench=[hi, lo])
