@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <limits>
 #include <memory>
 
@@ -171,9 +172,17 @@ Batch evaluate_many(const Robot &robot, const Positions &positions,
                  converged.release()};
 }
 
+double thread_cpu_s()
+{
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 // The same loop as evaluate_many (single thread, no numpy, no argument conversion), timed
 // inside C++: the library's own time per call, for the overhead benchmark (python/bench).
-double reference_loop(const Robot &robot, const Positions &positions,
+// Returns (wall, CPU time of this thread) [s].
+std::pair<double, double> reference_loop(const Robot &robot, const Positions &positions,
                       const OrientationSet &orientations, const std::string &method)
 {
     const Method meth = parse_method(method);
@@ -183,6 +192,7 @@ double reference_loop(const Robot &robot, const Positions &positions,
     const double *p = positions.data();
     nb::gil_scoped_release release;
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu_s();
     std::unique_ptr<bool[]> feas(new bool[n * k]()), conv(new bool[n * k]());
     std::vector<double> f(n * k * m), mg(n * k);
     std::vector<int32_t> it(n * k);
@@ -193,8 +203,9 @@ double reference_loop(const Robot &robot, const Positions &positions,
         store(ev.evaluate(r, Rs[q % k], w), q, m, feas.get(), conv.get(), it.data(), mg.data(),
               f.data());
     }
+    const double c1 = thread_cpu_s();
     const auto t1 = std::chrono::steady_clock::now();
-    return std::chrono::duration<double>(t1 - t0).count();
+    return {std::chrono::duration<double>(t1 - t0).count(), c1 - c0};
 }
 
 const char k_units[] = " r: platform position [m]; rpy: roll, pitch, yaw [rad]; wrench: "
@@ -415,7 +426,7 @@ void bind_pose(nb::module_ &m)
     m.def("_reference_loop", &reference_loop, nb::arg("robot"), nb::arg("positions"),
           nb::arg("orientations"), nb::arg("method") = "icf",
           "Benchmark only: evaluate_many's loop in C++ alone (one thread, results in C++ "
-          "vectors), its wall time [s] measured inside C++.");
+          "vectors), its wall time and the thread's CPU time [s], measured inside C++.");
 }
 
 } // namespace endless::py
