@@ -160,3 +160,16 @@ def test_positions_checked_first(z12):
     a[:, 2] = 1.5
     assert endless.evaluate_many(z12, a[:, :3]).feasible.all()
     assert endless.evaluate_many(z12, np.array([[0, 0, 2]])).feasible.all()
+
+
+def test_lists_are_taken(z12):
+    s = endless.OrientationSet("yaw:4")
+    a = endless.evaluate_many(z12, [[0, 0, 1.5], [0.5, 0.2, 1.0]], s, "icf")
+    b = endless.evaluate_many(z12, np.array([[0, 0, 1.5], [0.5, 0.2, 1.0]]), s, "icf")
+    assert np.array_equal(a.forces, b.forces, equal_nan=True)
+    c = endless.margin_many(z12, positions=[[0, 0, 1.5]], orientations=s)
+    assert c.shape == (1, 4)
+    with pytest.raises(endless.InputError, match=r"positions: expected an \(N, 3\) array"):
+        endless.lengths_many(z12, [[0, 0]])
+    with pytest.raises(endless.InputError, match="points"):
+        endless.cable_clearance(z12, np.zeros(3), s)
