@@ -191,6 +191,9 @@ void bind_interference(nb::module_ &m)
         nb::arg("robot"), nb::arg("points"), nb::arg("orientations"), nb::arg("threads") = 1,
         "The closest two cables without a shared anchor come over positions (N, 3) [m] and the "
         "set's orientations.");
+    const char *region_doc = "Triangles of every pair's interference wedges (eq. 6-7) for each "
+                             "orientation (a set, or (K, 3, 3) rotation matrices), clipped to "
+                             "box ((2, 3) [m], None: the frame).";
     m.def(
         "region_mesh",
         [](const Robot &robot, const OrientationSet &orientations,
@@ -199,15 +202,28 @@ void bind_interference(nb::module_ &m)
             for (const auto &o : orientations.items) {
                 rots.push_back(o.R());
             }
-            Box b = box_of(box, "box");
-            if (!box) {
-                b = robot.frame;
-            }
-            return region_mesh(robot, rots, b);
+            return region_mesh(robot, rots, box ? box_of(box, "box") : robot.frame);
         },
-        nb::arg("robot"), nb::arg("orientations"), nb::arg("box") = nb::none(),
-        "Triangles of every pair's interference wedges (eq. 6-7) for each orientation, "
-        "clipped to box (None: the frame).");
+        nb::arg("robot"), nb::arg("orientations"), nb::arg("box") = nb::none(), region_doc);
+    m.def(
+        "region_mesh",
+        [](const Robot &robot,
+           nb::ndarray<const double, nb::shape<-1, 3, 3>, nb::c_contig, nb::device::cpu> rotations,
+           const std::optional<std::array<Vec3, 2>> &box) {
+            std::vector<Eigen::Matrix3d> rots(rotations.shape(0));
+            for (size_t k = 0; k < rots.size(); k++) {
+                for (int i = 0; i < 3; i++) {
+                    for (int j = 0; j < 3; j++) {
+                        rots[k](i, j) = rotations(k, i, j);
+                    }
+                }
+                if (!rots[k].allFinite()) {
+                    throw InputError("rotations[" + std::to_string(k) + "]: expected finite numbers");
+                }
+            }
+            return region_mesh(robot, rots, box ? box_of(box, "box") : robot.frame);
+        },
+        nb::arg("robot"), nb::arg("rotations"), nb::arg("box") = nb::none(), region_doc);
     m.def(
         "pack",
         [](const Robot &robot, const OrientationSet &orientations, double cell,

@@ -4,6 +4,7 @@
 #include <variant>
 
 #include "common.hpp"
+#include "endless/host/output.hpp"
 #include "endless/host/workspace.hpp"
 
 namespace endless::py {
@@ -68,7 +69,18 @@ void bind_workspace(nb::module_ &m)
         .def_prop_ro("triangles", &triangles, "(T, 3) vertex indices (int32).")
         .def_prop_ro("volume", &Mesh::volume, "Signed volume by the divergence theorem [m^3].")
         .def_prop_ro("bbox", [](const Mesh &mesh) { return box_rows(mesh.bbox()); },
-                     "(2, 3) bounding box [m].");
+                     "(2, 3) bounding box [m].")
+        .def(
+            "write_ply", [](const Mesh &mesh, const std::string &path) { write_ply(path, mesh); },
+            nb::arg("path"),
+             "ASCII PLY [m], as the CLI writes mesh.ply (atomically); Error on I/O failure.")
+        .def(
+            "write_stl",
+            [](const Mesh &mesh, const std::string &path, const std::string &name) {
+                write_stl(path, mesh, name);
+            },
+            nb::arg("path"), nb::arg("name") = "",
+             "Binary STL [m], as the CLI writes mesh.stl (atomically); Error on I/O failure.");
 
     nb::class_<WorkspaceResult>(m, "Workspace", "A total-orientation (or inclusion) workspace.")
         .def_ro("method_used", &WorkspaceResult::method_used, "'hull' or 'grid'.")

@@ -11,10 +11,15 @@ ROBOT = "robots/z12-interference.json"
 
 
 @pytest.fixture(scope="module")
-def report(cli, tmp_path_factory):
+def cli_out(cli, tmp_path_factory):
     out = tmp_path_factory.mktemp("intf")
     cli("interference", ROBOT, "--grid", "0.2", "--orientation", "yaw:24", "--quiet", "-o", out)
-    return read_json(out / "report.json")
+    return out
+
+
+@pytest.fixture(scope="module")
+def report(cli_out):
+    return read_json(cli_out / "report.json")
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +64,18 @@ def test_free_workspace_and_clearance(report, robot):
     assert fr.free_mesh.triangles.shape[1] == 3
 
 
-def test_region_mesh(robot):
+def test_region_mesh_is_the_cli_regions(robot, cli_out, tmp_path):
+    # The CLI draws the triangles at --region-yaw 36 angles about z over the map's box, its
+    # rotations made by Eigen's AngleAxis (whose R[2, 2] is (1 - cos) + cos, not 1).
+    yaw = -np.pi + 2 * np.pi * np.arange(36) / 36
+    c, s = np.cos(yaw), np.sin(yaw)
+    rots = np.zeros((36, 3, 3))
+    rots[:, 0, 0] = rots[:, 1, 1] = c
+    rots[:, 0, 1], rots[:, 1, 0] = -s, s
+    rots[:, 2, 2] = (1 - c) + c
+    mesh = endless.region_mesh(robot, rots, box=robot.frame)
+    mesh.write_ply(str(tmp_path / "regions.ply"))
+    assert (tmp_path / "regions.ply").read_bytes() == (cli_out / "regions.ply").read_bytes()
     mesh = endless.region_mesh(robot, endless.OrientationSet("yaw:4"))
     assert mesh.triangles.shape[0] > 0
     lo, hi = robot.frame

@@ -53,6 +53,10 @@ def test_hull_volumes_of_table_2(cli, tmp_path, root, reproduction):
         assert round(ws.volume_m3, 3) == doc_volume, (method, fmax)
         assert ws.method_used == "hull" and ws.mesh.vertices.shape == (258, 3)
         assert ws.mesh.volume == pytest.approx(ws.volume_m3, rel=1e-12)
+        ws.mesh.write_ply(str(tmp_path / "py.ply"))
+        ws.mesh.write_stl(str(tmp_path / "py.stl"), f"endless-z12 hull {method}")
+        assert (tmp_path / "py.ply").read_bytes() == (out / "mesh.ply").read_bytes()
+        assert (tmp_path / "py.stl").read_bytes() == (out / "mesh.stl").read_bytes()
         ply = (out / "mesh.ply").read_text().splitlines()
         start = ply.index("end_header") + 1
         verts = np.array([[float(x) for x in line.split()] for line in ply[start:start + 258]])
