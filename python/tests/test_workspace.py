@@ -146,3 +146,15 @@ def test_wrench_box_as_the_cli(cli, tmp_path, root):
     assert ws.feasible_points < single.feasible_points
     with pytest.raises(endless.InputError, match="LO <= HI"):
         endless.grid(robot, endless.OrientationSet("yaw:12"), wrench=[hi, lo])
+
+
+@pytest.mark.parametrize("criterion", ["total", "inclusion"])
+def test_criterion_as_the_cli(cli, tmp_path, root, criterion):
+    s = endless.OrientationSet("range:roll=-0.3:0.3:3,yaw=-3:3:4")
+    rep, _ = cli_workspace(cli, tmp_path, "--orientation", s.spec, "--method", "cf",
+                           "--grid", "0.25", "--criterion", criterion, "--threads", "2")
+    robot = endless.Robot.load(str(root / Z12))
+    ws = endless.grid(robot, s, "cf", cell=0.25, criterion=criterion, threads=2)
+    assert ws.volume_m3 == rep["volume_m3"] and ws.feasible_points == rep["feasible_points"]
+    inside = endless.in_workspace(robot, ws.points, s, "cf", criterion)
+    assert inside.all()
