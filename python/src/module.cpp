@@ -112,7 +112,7 @@ NB_MODULE(_endless, m)
     // The force distribution methods, in the CLI's spelling. The names are parsed by the host
     // library (endless::parse_method), so a method it gains is usable here by name at once;
     // this tuple only lists them.
-    m.attr("METHODS") = nb::make_tuple("cf", "icf", "dykstra", "exact");
+    m.attr("METHODS") = nb::make_tuple("cf", "icf", "dykstra", "exact", "nearest");
     py::bind_robot(m);
     py::bind_pose(m);
     py::bind_workspace(m);

@@ -282,7 +282,7 @@ void bind_pose(nb::module_ &m)
         nb::arg("wrench") = nb::none(), nb::arg("dykstra_tol") = 1e-6,
         nb::arg("dykstra_iter") = 5000, nb::arg("margin_always") = false,
         (std::string("Force distribution at a pose by `method` (one of METHODS: cf, icf, "
-                     "dykstra, exact), as `endless forces`. dykstra_tol [N], dykstra_iter: "
+                     "dykstra, exact, nearest), as `endless forces`. dykstra_tol [N], dykstra_iter: "
                      "Dykstra's stop rule; margin_always: exact computes the capacity margin "
                      "also when ICF succeeds.") +
          k_units)
