@@ -43,9 +43,12 @@
 extern "C" {
 #endif
 
-#define ENDLESS_FW_MAX_RX 256    /* received frames handled per step; more are counted, dropped */
-#define ENDLESS_FW_MAX_TX 96     /* frames one step may emit (all buses) */
-#define ENDLESS_FW_MAX_EVENTS 16 /* events one step may emit; more are counted in events_dropped */
+/* received frames handled per step; more are counted, dropped */
+#define ENDLESS_FW_MAX_RX 256
+/* frames one step may emit (all buses) */
+#define ENDLESS_FW_MAX_TX 96
+/* events one step may emit; more are counted in events_dropped */
+#define ENDLESS_FW_MAX_EVENTS 16
 #define ENDLESS_FW_TEXT_LEN 96   /* a buffer for endless_fw_event_text, including the NUL */
 
 /* Decoded CiA 402 state of a drive (telemetry drive_state): the values of

@@ -90,7 +90,8 @@ typedef struct {
 #define ENDLESS_CANOPEN_OD_TORQUE_ACTUAL 0x6077u      /* i16 [per mille of rated torque] */
 #define ENDLESS_CANOPEN_OD_TARGET_POSITION 0x607Au    /* i32 [counts] */
 #define ENDLESS_CANOPEN_OD_TORQUE_OFFSET 0x60B2u      /* i16 [per mille of rated torque] */
-#define ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD 0x60C2u /* sub 1 u8 value, sub 2 i8 exponent (s) */
+/* interpolation period: sub 1 u8 value, sub 2 i8 exponent (s) */
+#define ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD 0x60C2u
 #define ENDLESS_CANOPEN_MODE_CSP 8
 
 /* Controlword commands (CiA 402) */
