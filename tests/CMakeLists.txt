@@ -56,11 +56,15 @@ if(ENDLESS_ARM_NONE_EABI_GCC AND ENDLESS_QEMU_SYSTEM_ARM AND TARGET endless AND 
   set_tests_properties(mcu.m4f-control-step PROPERTIES LABELS "mcu" TIMEOUT 900)
 endif()
 
-# libFuzzer on the robot image parser (scripts/fuzz: its own clang tree in this build tree),
-# about 60 s; fails on any crash or sanitizer report. Label fuzz: the Release pass only.
+# libFuzzer on the robot image parser, the robot JSON loader and the trajectory CSV parser
+# (scripts/fuzz: its own clang tree in this build tree), about 60 s each; fails on any crash
+# or sanitizer report. Label fuzz: the Release pass only. The three share the tree, so they
+# run one after the other.
 find_program(ENDLESS_CLANG clang)
 if(ENDLESS_CLANG AND TARGET endless_image)
-  add_test(NAME fuzz.image COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz
-           --build-dir ${CMAKE_CURRENT_BINARY_DIR}/fuzz --time 60)
-  set_tests_properties(fuzz.image PROPERTIES LABELS "fuzz" TIMEOUT 600)
+  foreach(target image robot traj)
+    add_test(NAME fuzz.${target} COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz --target ${target}
+             --build-dir ${CMAKE_CURRENT_BINARY_DIR}/fuzz --time 60)
+    set_tests_properties(fuzz.${target} PROPERTIES LABELS "fuzz" TIMEOUT 600 RESOURCE_LOCK fuzz-tree)
+  endforeach()
 endif()

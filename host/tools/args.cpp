@@ -40,6 +40,11 @@ Args::Args(const std::vector<std::string> &argv, const std::vector<std::string> 
                     if (i + 1 >= argv.size()) {
                         throw InputError("--" + name + " needs a value");
                     }
+                    const std::string &next = argv[i + 1];
+                    if (next.size() > 2 && next.compare(0, 2, "--") == 0) {
+                        throw InputError("--" + name + " needs a value, found the option " +
+                                         short_value(next) + " (an empty value: --" + name + "=)");
+                    }
                     value = argv[++i];
                 }
                 if (values_.count(name) != 0) {
@@ -55,6 +60,9 @@ Args::Args(const std::vector<std::string> &argv, const std::vector<std::string> 
             }
             if (!contains(valued, "output")) {
                 throw InputError("unknown option -o (see --help)");
+            }
+            if (values_.count("output") != 0) {
+                throw InputError("-o given twice");
             }
             values_["output"] = argv[++i];
         } else if (a == "-h") {
@@ -98,9 +106,13 @@ int Args::integer(const std::string &name, int fallback) const
     }
     errno = 0;
     char *end = nullptr;
-    long n = std::strtol(v->c_str(), &end, 10);
-    if (v->empty() || *end != '\0' || errno != 0 || n < -1000000000L || n > 1000000000L) {
-        throw InputError("--" + name + ": expected an integer, found '" + *v + "'");
+    long long n = std::strtoll(v->c_str(), &end, 10);
+    if (v->empty() || *end != '\0') {
+        throw InputError("--" + name + ": expected an integer, found '" + short_value(*v) + "'");
+    }
+    if (errno == ERANGE || n < -1000000000LL || n > 1000000000LL) {
+        throw InputError("--" + name + ": " + short_value(*v) +
+                         " is out of range (an integer of at most 1e9 in magnitude)");
     }
     return static_cast<int>(n);
 }
@@ -131,6 +143,6 @@ std::vector<double> parse_list(const std::string &text, size_t n, const std::str
     return out;
 }
 
-bool progress_wanted(const Args &args) { return !args.flag("quiet") && isatty(2) != 0; }
+bool progress_wanted(const Args &args) { return !args.flag("quiet"); }
 
 } // namespace endless::cli

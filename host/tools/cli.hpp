@@ -46,17 +46,12 @@ std::vector<double> parse_numbers(const std::string &text, char sep, size_t n,
 // CELL or cell=CELL[,box=X0:Y0:Z0:X1:Y1:Z1], cell in [min_cell_m, 100] m
 GridSpec parse_grid(const std::string &text, double min_cell_m);
 Wrench parse_wrench(const std::string &text, const std::string &what); // six numbers
-// The nearest existing ancestor of dir must be a writable directory; checked before any
-// computation so that bad input never leaves a directory or a file behind.
-void check_output_dir(const std::string &dir);
-// -o DIR, required and checked
+// -o DIR, required; the directory itself is checked by OutputDir (outfile.hpp)
 std::string output_dir(const Args &args);
-// create DIR (after the computation) and return it with a trailing '/'; throws Error
-std::string make_output_dir(const std::string &dir);
 // load_robot, then --fmin / --fmax (when given) applied to every cable and validated
 Robot load_robot_with_limits(const Args &args, const std::string &path);
 
-// true when stderr is a terminal and --quiet was not given
+// progress on stderr unless --quiet: a bar on a terminal, else a line now and then (parallel.hpp)
 bool progress_wanted(const Args &args);
 
 using Command = int (*)(const std::vector<std::string> &argv);

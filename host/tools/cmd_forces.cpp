@@ -35,7 +35,8 @@ const char k_usage[] =
     "\n"
     "  --at X,Y,Z           platform position [m] (required)\n"
     "  --orientation SPEC   constant | rpy:R,P,Y | yaw:N | range:roll=A:B:N,pitch=A:B:N,yaw=A:B:N\n"
-    "                       (radians; default yaw:360, a full turn)\n"
+    "                       (angles 90deg, 1.5708rad or plain radians, within 4 pi;\n"
+    "                       default yaw:360, a full turn)\n"
     "  --method M           cf | icf | dykstra | exact (default icf)\n"
     "  --fmin N, --fmax N   override every cable's force limits [N]\n"
     "  --wrench W           applied wrench fx,fy,fz,mx,my,mz [N, N m] (default: the robot's)\n"
@@ -107,7 +108,13 @@ int cmd_forces(const std::vector<std::string> &argv)
     const Eigen::Vector3d r(p[0], p[1], p[2]);
     const Method method = parse_method(args.get_or("method", "icf"));
     const OrientationSet set = OrientationSet::parse(args.get_or("orientation", "yaw:360"));
+    if (set.items.size() > 1000000) {
+        throw InputError("--orientation " + short_value(set.spec) + ": " +
+                         std::to_string(set.items.size()) +
+                         " orientations, expected at most 1e6 for one position");
+    }
     const std::string out = output_dir(args);
+    OutputDir odir(out, "-o", {"forces.csv", "forces.svg", "forces.png"}, {args.positionals()[0]});
     Robot robot = load_robot_with_limits(args, args.positionals()[0]);
     Wrench w = robot.wrench;
     if (auto ws = args.get("wrench")) {
@@ -115,7 +122,7 @@ int cmd_forces(const std::vector<std::string> &argv)
     }
     const size_t m = robot.cables.size();
     const size_t n = set.items.size();
-    const bool progress = progress_wanted(args);
+    const bool progress = progress_wanted(args) && isatty(STDERR_FILENO) != 0; // a short run: the bar only
     const bool quiet = args.flag("quiet");
 
     PoseEvaluator ev(robot, method);
@@ -188,6 +195,11 @@ int cmd_forces(const std::vector<std::string> &argv)
     }
     const double deg = 180.0 / 3.14159265358979323846;
     auto xval = [&](size_t k) { return yaw_axis ? set.items[k].yaw * deg : static_cast<double>(k); };
+    // printed angles in the unit of the spec (plain numbers: radians), as the CSV's columns
+    auto where = [&](size_t k) {
+        return yaw_axis ? "yaw " + set.format_angle(set.items[k].yaw)
+                        : "orientation " + std::to_string(k);
+    };
 
     double band_lo = std::numeric_limits<double>::infinity(), band_hi = -band_lo;
     for (const auto &c : robot.cables) {
@@ -264,9 +276,13 @@ int cmd_forces(const std::vector<std::string> &argv)
         csv << "\n";
     }
 
-    const std::string dir = make_output_dir(out);
-    write_file_atomic(dir + "forces.csv", csv.str());
-    write_svg_and_png(dir + "forces", svg);
+    {
+        const std::string staged = odir.stage();
+        write_file_atomic(staged + "forces.csv", csv.str());
+        write_svg_and_png(staged + "forces", svg);
+        odir.commit();
+    }
+    const std::string dir = out + (out.back() == '/' ? "" : "/");
 
     if (!quiet) {
         std::printf("%s at (%s, %s, %s) m, %s (%zu orientations), method %s, f in [%s, %s] N\n",
@@ -279,12 +295,10 @@ int cmd_forces(const std::vector<std::string> &argv)
                         without_forces);
         }
         if (std::isfinite(fmin_all)) {
-            const char *unit = yaw_axis ? " deg" : "";
-            const char *what = yaw_axis ? "yaw" : "orientation";
-            std::printf("force: min %.4f N (f%zu, %s %s%s), max %.4f N (f%zu, %s %s%s); "
+            std::printf("force: min %.4f N (f%zu, %s), max %.4f N (f%zu, %s); "
                         "max residual %.2g\n",
-                        fmin_all, fmin_i + 1, what, g(xval(fmin_k), 6).c_str(), unit, fmax_all,
-                        fmax_i + 1, what, g(xval(fmax_k), 6).c_str(), unit, worst_residual);
+                        fmin_all, fmin_i + 1, where(fmin_k).c_str(), fmax_all, fmax_i + 1,
+                        where(fmax_k).c_str(), worst_residual);
             std::printf("per cable [N]:");
             for (size_t i = 0; i < m; i++) {
                 if (i % 4 == 0) {
@@ -302,9 +316,8 @@ int cmd_forces(const std::vector<std::string> &argv)
                     dir.c_str());
     }
     if (!infeasible.empty()) {
-        std::fprintf(stderr, "endless forces: not feasible at %zu of %zu orientations (first: %s %s%s)\n",
-                     infeasible.size(), n, yaw_axis ? "yaw" : "orientation",
-                     g(xval(infeasible[0]), 6).c_str(), yaw_axis ? " deg" : "");
+        std::fprintf(stderr, "endless forces: not feasible at %zu of %zu orientations (first: %s)\n",
+                     infeasible.size(), n, where(infeasible[0]).c_str());
         return 1;
     }
     return 0;

@@ -40,7 +40,8 @@ const char k_usage[] =
     "Fig. 5 (docs/interference.md).\n"
     "\n"
     "  --orientation SPEC   constant | rpy:R,P,Y | yaw:N | range:roll=A:B:N,pitch=A:B:N,yaw=A:B:N\n"
-    "                       (radians; default yaw:360, a full turn)\n"
+    "                       (angles 90deg, 1.5708rad or plain radians, within 4 pi;\n"
+    "                       default yaw:360, a full turn)\n"
     "  --grid SPEC          CELL (m) or cell=CELL[,box=X0:Y0:Z0:X1:Y1:Z1] (default 0.05, the "
     "frame)\n"
     "  --method M           force distribution of the workspace: cf | icf | dykstra | exact\n"
@@ -56,7 +57,8 @@ const char k_usage[] =
     "triangles),\n"
     "                       section-y0.json (region polygons in the plane y = 0),\n"
     "                       fig5-xz, fig5-xz-lateral, fig5-xy, regions (.svg and .png)\n"
-    "  --quiet              no progress bar and no summary\n"
+    "  --force              run a grid the estimate refuses (docs/output.md)\n"
+    "  --quiet              no progress and no summary\n"
     "  --help               this text\n"
     "\n"
     "Exit status: 0 ok, 2 bad input (one line on stderr, no file written), 1 other failure.\n";
@@ -193,7 +195,7 @@ int cmd_interference(const std::vector<std::string> &argv)
     const Args args(argv,
                     {"orientation", "grid", "method", "fmin", "fmax", "diameter", "anchor-zone",
                      "region-yaw", "threads", "output"},
-                    {"quiet", "help"});
+                    {"quiet", "help", "force"});
     if (args.flag("help")) {
         std::fputs(k_usage, stdout);
         return 0;
@@ -205,14 +207,7 @@ int cmd_interference(const std::vector<std::string> &argv)
     ispec.orientations = OrientationSet::parse(args.get_or("orientation", "yaw:360"));
     ispec.grid = parse_grid(args.get_or("grid", "0.05"), 1e-3);
     ispec.anchor_zone_m = args.number("anchor-zone", ispec.anchor_zone_m);
-    if (!(ispec.anchor_zone_m > 0 && ispec.anchor_zone_m <= 10)) {
-        throw InputError("--anchor-zone: expected a length in (0, 10] m, found " +
-                         *args.get("anchor-zone"));
-    }
     ispec.threads = args.integer("threads", 1);
-    if (ispec.threads < 1 || ispec.threads > 1024) {
-        throw InputError("--threads: expected 1 to 1024, found " + *args.get("threads"));
-    }
     const int region_yaw = args.integer("region-yaw", 36);
     if (region_yaw < 1 || region_yaw > 3600) {
         throw InputError("--region-yaw: expected 1 to 3600, found " + *args.get("region-yaw"));
@@ -222,39 +217,26 @@ int cmd_interference(const std::vector<std::string> &argv)
     wspec.orientations = ispec.orientations;
     wspec.threads = ispec.threads;
     const std::string out = output_dir(args);
+    OutputDir odir(out, "-o",
+                   {"report.json", "interference.stl", "interference.ply", "free.stl", "free.ply",
+                    "regions.stl", "regions.ply", "section-y0.json", "fig5-xz.svg", "fig5-xz.png",
+                    "fig5-xz-lateral.svg", "fig5-xz-lateral.png", "fig5-xy.svg", "fig5-xy.png",
+                    "regions.svg", "regions.png"},
+                   {args.positionals()[0]});
     Robot robot = load_robot_with_limits(args, args.positionals()[0]);
     if (args.get("diameter")) {
         robot.cable_diameter_m = args.number("diameter", 0);
-        if (!(robot.cable_diameter_m >= 0 && robot.cable_diameter_m < ispec.anchor_zone_m)) {
-            throw InputError("--diameter: expected a length in [0, anchor zone) m, found " +
-                             *args.get("diameter"));
-        }
-    }
-    if (!(robot.cable_diameter_m < ispec.anchor_zone_m)) {
-        throw InputError("--anchor-zone: expected more than the cable diameter (" +
-                         std::to_string(robot.cable_diameter_m) + " m)");
     }
     wspec.wrenches = WrenchSet::single(robot.wrench);
     GridSpec wgrid = ispec.grid;
     wgrid.early_exit = true;
-    { // the grid and the method must be usable before any work starts
+    { // the spec, the grid and the method must be usable before any work starts
+        check_spec(robot, ispec);
         PoseEvaluator probe(robot, wspec.method, wspec.dykstra);
         (void)probe;
-        (void)yaw_arcs(ispec.orientations);
-        const Box b = ispec.grid.box.min.isZero() && ispec.grid.box.max.isZero() ? robot.frame
-                                                                                 : ispec.grid.box;
-        double cells = 1;
-        for (int a = 0; a < 3; a++) {
-            const double c = std::floor((b.max[a] - b.min[a]) / ispec.grid.cell + 1e-9);
-            if (!(c >= 1)) {
-                throw InputError("--grid: the box is not at least one cell wide along each axis");
-            }
-            cells *= c;
-        }
-        if (cells > 2e8) {
-            throw InputError("--grid: " + std::to_string(static_cast<long long>(cells)) +
-                             " cells, expected at most 2e8 (choose a larger cell)");
-        }
+        // four interference maps and the workspace; five grids and the points per cell
+        refuse_huge_run(estimate_grid_run(robot, ispec.orientations, ispec.grid, 5, 5 + 2 * 24),
+                        args.flag("force"), "--grid");
     }
     const bool quiet = args.flag("quiet");
     ispec.progress = progress_wanted(args);
@@ -433,7 +415,7 @@ int cmd_interference(const std::vector<std::string> &argv)
                               {"polygons", sec}};
 
     // output
-    const std::string dir = make_output_dir(out);
+    const std::string dir = odir.stage();
     write_stl(dir + "interference.stl", fr.interference_mesh, robot.name + " interference map");
     write_ply(dir + "interference.ply", fr.interference_mesh);
     write_stl(dir + "free.stl", fr.free_mesh, robot.name + " interference-free workspace");
@@ -447,6 +429,7 @@ int cmd_interference(const std::vector<std::string> &argv)
     write_svg_and_png(dir + "regions", svg_regions);
     rep["timings"]["total_s"] = seconds_since(t_start);
     write_file_atomic(dir + "report.json", rep.dump(2) + "\n");
+    odir.commit();
 
     if (!quiet) {
         std::printf("%s: %zu pairs, %s: interference map %ld cells (%.3f m^3, conservative), "

@@ -11,6 +11,7 @@
 
 #include "cli.hpp"
 #include "endless/host/error.hpp"
+#include "endless/host/outfile.hpp"
 
 #ifdef ENDLESS_HAVE_MONITOR
 #include <lcm/lcm-cpp.hpp>
@@ -36,7 +37,8 @@ const char k_usage[] =
     "  --channel PREFIX channel prefix, as endless-fw --channel (default ENDLESS)\n"
     "  --log FILE       read an LCM log instead of subscribing\n"
     "  --csv FILE       every telemetry message as a CSV row in FILE, every event in\n"
-    "                   FILE less .csv plus -events.csv (written as .partial, renamed at the end)\n"
+    "                   FILE less .csv plus -events.csv (both staged and renamed at the end;\n"
+    "                   '-', a FIFO or a device: telemetry only, written through; docs/output.md)\n"
     "  --check SPEC     rate=HZ,duration=S[,min-fraction=0.95][,late-ms=100][,max-missing=0][,wait=10]:\n"
     "                   watch S seconds from the first telemetry message, print one summary\n"
     "                   line and exit 1 when too few messages arrived (fewer than\n"
@@ -107,6 +109,26 @@ int cmd_monitor(const std::vector<std::string> &argv)
     if (spec) {
         monitor.set_window(spec->duration_s);
     }
+    // the CSV targets are checked (and refused when one is the log) before anything is read
+    std::vector<OutputFile> csv_files;
+    if (auto csv = args.get("csv")) {
+        csv_files.emplace_back(*csv, "--csv");
+        if (csv_files[0].kind() == OutputFile::Kind::regular) {
+            csv_files.emplace_back(events_csv_path(*csv), "--csv (events)");
+        }
+        std::vector<FileRole> files;
+        if (log) {
+            files.push_back({"--log", *log, false});
+        }
+        for (const auto &f : csv_files) {
+            files.push_back({f.option(), f.path(), true});
+        }
+        refuse_same_files(files);
+    }
+    // CSV on standard output: no live view, the summary and the check line go to stderr
+    const bool csv_stdout =
+        !csv_files.empty() && csv_files[0].kind() == OutputFile::Kind::standard_output;
+    FILE *const report = csv_stdout ? stderr : stdout;
     std::unique_ptr<LcmLogReader> reader;
     if (log) {
         reader = std::make_unique<LcmLogReader>(*log); // InputError before any file is written
@@ -128,8 +150,10 @@ int cmd_monitor(const std::vector<std::string> &argv)
         }
         subscribe_monitor(*lcm, monitor);
     }
-    if (auto csv = args.get("csv")) {
-        monitor.open_csv(*csv, events_csv_path(*csv));
+    std::unique_ptr<StagedFiles> staged;
+    if (!csv_files.empty()) {
+        staged = std::make_unique<StagedFiles>(csv_files);
+        monitor.open_csv(staged->path(0), csv_files.size() > 1 ? staged->path(1) : "");
     }
 
     if (reader) {
@@ -140,7 +164,7 @@ int cmd_monitor(const std::vector<std::string> &argv)
     } else {
         std::signal(SIGINT, on_signal);
         std::signal(SIGTERM, on_signal);
-        const bool view = !quiet && isatty(STDOUT_FILENO) != 0;
+        const bool view = !quiet && !csv_stdout && isatty(STDOUT_FILENO) != 0;
         const int64_t start = now_utime();
         int64_t next_view = start;
         while (g_stop == 0 && !monitor.done()) {
@@ -167,25 +191,28 @@ int cmd_monitor(const std::vector<std::string> &argv)
         }
     }
     monitor.close_csv();
+    if (staged) {
+        staged->commit();
+    }
 
     const MonitorCounts &c = monitor.counts();
     if (spec) {
         const CheckResult r = monitor.check(*spec);
-        std::printf("%s\n", r.line.c_str());
+        std::fprintf(report, "%s\n", r.line.c_str());
         for (const auto &p : monitor.problems()) {
-            std::printf("  %s\n", p.c_str());
+            std::fprintf(report, "  %s\n", p.c_str());
         }
         return r.pass ? 0 : 1;
     }
     if (!quiet) {
-        std::printf("%lld telemetry messages, missing %lld in %lld gap(s), malformed %lld, late %lld, "
+        std::fprintf(report, "%lld telemetry messages, missing %lld in %lld gap(s), malformed %lld, late %lld, "
                     "out of order %lld, events %lld\n",
                     static_cast<long long>(c.telemetry), static_cast<long long>(c.missing),
                     static_cast<long long>(c.gaps), static_cast<long long>(c.malformed),
                     static_cast<long long>(c.late), static_cast<long long>(c.out_of_order),
                     static_cast<long long>(c.events));
         for (const auto &p : monitor.problems()) {
-            std::printf("  %s\n", p.c_str());
+            std::fprintf(report, "  %s\n", p.c_str());
         }
     }
     return 0;

@@ -1,13 +1,17 @@
 // endless pack / endless inspect: the robot image the firmware is configured from
 // (docs/robot-image.md).
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <string>
 #include <system_error>
 
@@ -29,14 +33,16 @@ const char k_pack_usage[] =
     "\n"
     "  --grid CELL          cell size [m] in [0.01, 10] (default 0.05); the maps cover the frame\n"
     "  --orientation SPEC   constant | rpy:R,P,Y | yaw:N | range:roll=A:B:N,pitch=A:B:N,yaw=A:B:N\n"
-    "                       (radians; default yaw:360, a full turn)\n"
+    "                       (angles 90deg, 1.5708rad or plain radians, within 4 pi;\n"
+    "                       default yaw:360, a full turn)\n"
     "  --fmin N, --fmax N   override every cable's force limits [N]\n"
     "  --anchor-zone L      contact zone excluded at a shared anchor [m] (default 0.1)\n"
     "  --threads N          worker threads (default 1)\n"
-    "  -o FILE              the image (written atomically)\n"
+    "  -o FILE              the image ('-': standard output; docs/output.md)\n"
     "  --c-array FILE       also a C source holding the image (for MCU builds)\n"
     "  --c-symbol NAME      its array name (default endless_robot_image)\n"
-    "  --quiet              no progress bar and no summary\n"
+    "  --force              run a grid the estimate refuses (docs/output.md)\n"
+    "  --quiet              no progress and no summary\n"
     "  --help               this text\n"
     "\n"
     "Exit status: 0 ok, 2 bad input (one line on stderr, no file written), 1 other failure.\n";
@@ -52,46 +58,112 @@ const char k_inspect_usage[] =
     "\n"
     "Exit status: 0 valid, 2 bad input or an image the parser refuses (one line), 1 other.\n";
 
-// FILE's directory must exist and be writable, FILE must not be a directory: checked before
-// the computation, so that bad input writes nothing.
-void check_output_file(const std::string &path, const std::string &option)
+// The largest image endless-fw reads (its MAX_IMAGE_BYTES); pack writes none larger.
+constexpr size_t k_max_image_bytes = 64u << 20;
+
+// Reads at most what the image's header declares (and never more than 64 MiB), so that
+// /dev/zero or a huge file is refused after its header, not after filling the memory.
+std::string read_image_file(const std::string &path)
 {
-    namespace fs = std::filesystem;
-    if (path.empty()) {
-        throw InputError(option + ": expected a file name");
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+        throw InputError(path + ": cannot open: " + std::strerror(errno));
     }
-    std::error_code ec;
-    if (fs::is_directory(path, ec)) {
-        throw InputError(option + " " + path + ": is a directory");
+    struct stat st;
+    if (::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode)) {
+        ::close(fd);
+        throw InputError(path + ": is a directory");
     }
-    fs::path dir = fs::path(path).parent_path();
-    if (dir.empty()) {
-        dir = ".";
+    std::string s;
+    size_t want = 24; // the header first
+    for (;;) {
+        while (s.size() < want) {
+            char buf[65536];
+            const ssize_t n = ::read(fd, buf, std::min(sizeof buf, want - s.size()));
+            if (n < 0 && errno == EINTR) {
+                continue;
+            }
+            if (n < 0) {
+                const int e = errno;
+                ::close(fd);
+                throw InputError(path + ": read error: " + std::strerror(e));
+            }
+            if (n == 0) {
+                break;
+            }
+            s.append(buf, static_cast<size_t>(n));
+        }
+        if (want != 24 || s.size() < 24 || s.compare(0, 8, ENDLESS_IMAGE_MAGIC, 8) != 0) {
+            break; // the parser names what is wrong with a short or foreign header
+        }
+        uint32_t total = 0;
+        for (int b = 3; b >= 0; b--) {
+            total = (total << 8) | static_cast<unsigned char>(s[12 + static_cast<size_t>(b)]);
+        }
+        if (total > k_max_image_bytes) {
+            ::close(fd);
+            throw InputError(path + ": the header declares " + std::to_string(total) +
+                             " bytes, more than the 64 MiB endless-fw reads");
+        }
+        want = std::max<size_t>(total, 24) + 1; // one more byte shows a longer file
     }
-    if (!fs::is_directory(dir, ec)) {
-        throw InputError(option + " " + path + ": " + dir.string() + " does not exist or is not a directory");
-    }
-    if (::access(dir.c_str(), W_OK | X_OK) != 0) {
-        throw InputError(option + " " + path + ": " + dir.string() + " is not writable");
+    ::close(fd);
+    return s;
+}
+
+void check_field(const std::string &src, const std::string &path, double v, double lo, double hi,
+                 bool above_lo)
+{
+    if (!(v <= hi && (above_lo ? v > lo : v >= lo))) {
+        throw InputError(src + ": " + path + ": " + short_value(v) + " is outside " +
+                         (above_lo ? "(" : "[") + short_value(lo) + ", " + short_value(hi) +
+                         "], the range a robot image holds (docs/robot-image.md)");
     }
 }
 
-std::string read_binary(const std::string &path)
+// The image's field ranges (common/src/image.c), by the robot file's JSON paths, so that a
+// robot the image cannot hold is refused before the maps are computed.
+void check_image_fields(const Robot &r, const std::string &src)
 {
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    if (fs::is_directory(path, ec)) {
-        throw InputError(path + ": is a directory");
+    check_field(src, "platform.mass_kg", r.platform_mass_kg, 0, 1e6, false);
+    for (int k = 0; k < 6; k++) {
+        check_field(src, "wrench[" + std::to_string(k) + "]", r.wrench[k], -1e9, 1e9, false);
     }
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        throw InputError(path + ": cannot open");
+    check_field(src, "cable_diameter_m", r.cable_diameter_m, 0, 1, false);
+    for (size_t i = 0; i < r.cables.size(); i++) {
+        const Winch &w = r.cables[i].winch;
+        const std::string p = "cables[" + std::to_string(i) + "].winch.";
+        check_field(src, p + "drum_radius_m", w.drum_radius_m, 0, 10, true);
+        check_field(src, p + "gear_ratio", w.gear_ratio, 0, 1e6, true);
+        check_field(src, p + "rated_torque_nm", w.rated_torque_nm, 0, 1e6, true);
+        check_field(src, p + "max_speed_mps", w.max_speed_mps, 0, 100, true);
+        check_field(src, p + "max_accel_mps2", w.max_accel_mps2, 0, 1e4, true);
     }
-    std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (in.bad()) {
-        throw InputError(path + ": read error");
+    const Control &c = r.control;
+    check_field(src, "control.rate_hz", c.rate_hz, 0, 1e5, true);
+    check_field(src, "control.max_cable_speed_mps", c.max_cable_speed_mps, 0, 100, true);
+    check_field(src, "control.tracking_tolerance_m", c.tracking_tolerance_m, 0, 10, true);
+    check_field(src, "control.heartbeat_timeout_ms", c.heartbeat_timeout_ms, 0, 1e6, true);
+    check_field(src, "control.bus_load_limit", c.bus_load_limit, 0, 1, true);
+}
+
+// The image describes a range axis by its ends, lowest first.
+void check_image_ranges(const OrientationSet &set)
+{
+    const char *axis[3] = {"roll", "pitch", "yaw"};
+    if (set.spec.compare(0, 6, "range:") != 0 || set.items.size() < 2) {
+        return;
     }
-    return s;
+    const Orientation &first = set.items.front(), &last = set.items.back();
+    const double lo[3] = {first.roll, first.pitch, first.yaw};
+    const double hi[3] = {last.roll, last.pitch, last.yaw};
+    for (int a = 0; a < 3; a++) {
+        if (hi[a] < lo[a]) {
+            throw InputError("--orientation " + short_value(set.spec) + ": " + axis[a] + " runs from " +
+                             set.format_angle(lo[a]) + " down to " + set.format_angle(hi[a]) +
+                             "; a robot image needs A <= B");
+        }
+    }
 }
 
 long set_bits(const endless_image_map_t &m)
@@ -114,7 +186,7 @@ int cmd_pack(const std::vector<std::string> &argv)
     const Args args(argv,
                     {"grid", "orientation", "fmin", "fmax", "anchor-zone", "threads", "output",
                      "c-array", "c-symbol"},
-                    {"quiet", "help"});
+                    {"quiet", "help", "force"});
     if (args.flag("help")) {
         std::fputs(k_pack_usage, stdout);
         return 0;
@@ -127,42 +199,60 @@ int cmd_pack(const std::vector<std::string> &argv)
     }
     spec.orientations = OrientationSet::parse(args.get_or("orientation", "yaw:360"));
     (void)image_orientation(spec.orientations);
+    check_image_ranges(spec.orientations);
     spec.anchor_zone_m = args.number("anchor-zone", spec.anchor_zone_m);
-    if (!(spec.anchor_zone_m > 0 && spec.anchor_zone_m <= 10)) {
-        throw InputError("--anchor-zone: expected a length in (0, 10] m, found " +
-                         *args.get("anchor-zone"));
-    }
     spec.threads = args.integer("threads", 1);
-    if (spec.threads < 1 || spec.threads > 1024) {
-        throw InputError("--threads: expected 1 to 1024, found " + *args.get("threads"));
-    }
     const auto out = args.get("output");
     if (!out) {
         throw InputError("expected -o FILE (the image)");
     }
-    check_output_file(*out, "-o");
+    const OutputFile image_out(*out, "-o");
     const auto c_out = args.get("c-array");
+    OutputFile c_file;
     if (c_out) {
-        check_output_file(*c_out, "--c-array");
-        if (*c_out == *out) {
-            throw InputError("--c-array: the same file as -o");
+        c_file = OutputFile(*c_out, "--c-array");
+    } else if (args.get("c-symbol")) {
+        throw InputError("--c-symbol names the array of --c-array, which was not given");
+    }
+    {
+        std::vector<FileRole> files = {{"the robot file", args.positionals()[0], false},
+                                       {"-o", *out, true}};
+        if (c_out) {
+            files.push_back({"--c-array", *c_out, true});
         }
+        refuse_same_files(files);
     }
     const std::string symbol = args.get_or("c-symbol", "endless_robot_image");
     (void)image_c_array("", symbol, ""); // a bad symbol is refused before the work
     const Robot robot = load_robot_with_limits(args, args.positionals()[0]);
+    // every check the image or the maps can fail, before any work
     check_image_limits(robot);
-    if (!(robot.cable_diameter_m < spec.anchor_zone_m)) {
-        throw InputError("--anchor-zone: expected more than the cable diameter (" +
-                         std::to_string(robot.cable_diameter_m) + " m)");
-    }
-    {   // the grid must fit the image's 16-bit dimensions before any work starts
-        for (int a = 0; a < 3; a++) {
+    check_image_fields(robot, args.positionals()[0]);
+    {
+        InterferenceSpec is;
+        is.orientations = spec.orientations;
+        is.grid.cell = spec.cell;
+        is.grid.box = robot.frame;
+        is.anchor_zone_m = spec.anchor_zone_m;
+        is.threads = spec.threads;
+        check_spec(robot, is);
+        double cells = 1;
+        for (int a = 0; a < 3; a++) { // the image's 16-bit dimensions
             const double c = std::floor((robot.frame.max[a] - robot.frame.min[a]) / spec.cell + 1e-9);
             if (!(c >= 1 && c <= 65535)) {
                 throw InputError("--grid: the frame must be 1 to 65535 cells along each axis");
             }
+            cells *= c;
         }
+        // two maps of a bit per cell, the rest of the image is a few kB
+        const double image_bytes = 2 * std::ceil(cells / 8) + 65536;
+        if (image_bytes > static_cast<double>(k_max_image_bytes)) {
+            throw InputError("--grid " + short_value(spec.cell) + ": an image of about " +
+                             short_value(image_bytes / (1 << 20)) +
+                             " MiB, more than the 64 MiB endless-fw reads (a larger cell)");
+        }
+        refuse_huge_run(estimate_grid_run(robot, spec.orientations, is.grid, 2, 8),
+                        args.flag("force"), "--grid");
     }
     spec.progress = progress_wanted(args);
 
@@ -178,15 +268,20 @@ int cmd_pack(const std::vector<std::string> &argv)
                                    args.get_or("grid", "0.05") + " m, orientation " +
                                    spec.orientations.spec + " (docs/robot-image.md)");
     }
-    write_file_atomic(*out, res.image);
+    image_out.write(res.image);
     if (c_out) {
-        write_file_atomic(*c_out, c_text);
+        c_file.write(c_text);
     }
+    // with an output on standard output the summary goes to stderr
+    FILE *const summary = image_out.kind() == OutputFile::Kind::standard_output ||
+                                  (c_out && c_file.kind() == OutputFile::Kind::standard_output)
+                              ? stderr
+                              : stdout;
     if (!args.flag("quiet")) {
         const double v = std::pow(spec.cell, 3);
         const Eigen::Vector3i &n = res.maps.dims;
         const size_t map_bytes = (res.maps.workspace.size() + 7) / 8;
-        std::printf("%s: %s, %zu bytes (2 maps of %zu bytes); grid %g m, %d x %d x %d = %zu cells; "
+        std::fprintf(summary, "%s: %s, %zu bytes (2 maps of %zu bytes); grid %g m, %d x %d x %d = %zu cells; "
                     "orientation %s (%zu); workspace %.3f m^3 (%ld cells), interference-free "
                     "%.3f m^3, both %.3f m^3; workspace %.1f s, interference %.1f s, total %.1f s\n",
                     robot.name.c_str(), out->c_str(), res.image.size(), map_bytes, spec.cell,
@@ -211,7 +306,7 @@ int cmd_inspect(const std::vector<std::string> &argv)
         throw InputError("--bench: expected 0 to 100000000 parses, found " + *args.get("bench"));
     }
     const std::string path = args.positionals()[0];
-    const std::string bytes = read_binary(path);
+    const std::string bytes = read_image_file(path);
     const endless_image_t img = parse_image(bytes, path);
 
     std::printf("%s: valid robot image, format version %u, %zu bytes, CRC-32 0x%08x\n",

@@ -6,6 +6,7 @@
 
 #include "cli.hpp"
 #include "endless/host/error.hpp"
+#include "endless/host/outfile.hpp"
 
 #ifdef ENDLESS_HAVE_MONITOR
 #include "endless/host/monitor.hpp"
@@ -39,6 +40,10 @@ int cmd_plot(const std::vector<std::string> &argv)
     }
     args.require_positionals(1, "input file");
     const std::string dir = output_dir(args);
+    OutputDir odir(dir, "-o",
+                   {"forces.svg", "forces.png", "tracking.svg", "tracking.png", "latency.svg",
+                    "latency.png"},
+                   {args.positionals()[0]});
 #ifndef ENDLESS_HAVE_MONITOR
     throw Error("this build has no LCM (configured with ENDLESS_WITH_LCM=OFF)");
 #else
@@ -47,8 +52,9 @@ int cmd_plot(const std::vector<std::string> &argv)
     const std::vector<telemetry_t> run = load_telemetry(path, ch.telemetry);
     const size_t slash = path.find_last_of('/');
     const std::string title = args.get_or("title", slash == std::string::npos ? path : path.substr(slash + 1));
-    const std::string out = make_output_dir(dir);
-    const auto written = write_telemetry_plots(run, out, title);
+    const auto written = write_telemetry_plots(run, odir.stage(), title);
+    odir.commit();
+    const std::string out = dir + (dir.back() == '/' ? "" : "/");
     if (!args.flag("quiet")) {
         std::printf("%zu telemetry messages plotted:", run.size());
         for (const auto &w : written) {

@@ -149,8 +149,8 @@ int cmd_reproduce(const std::vector<std::string> &argv)
     args.require_positionals(0, "no positional arguments");
     const std::string dir = args.get_or("output", "docs");
     const int threads = args.integer("threads", 2);
-    if (threads < 1 || threads > 256) {
-        throw InputError("--threads: expected 1 to 256, found " + std::to_string(threads));
+    if (threads < 1 || threads > 1024) {
+        throw InputError("--threads: expected 1 to 1024, found " + std::to_string(threads));
     }
     const bool quick = args.flag("quick");
     const bool quiet = args.flag("quiet");

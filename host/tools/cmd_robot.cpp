@@ -1,13 +1,12 @@
 // endless robot: write a robot description of the paper's families, or check one.
 #include <algorithm>
 #include <cstdio>
-#include <filesystem>
 #include <sstream>
 #include <string>
-#include <system_error>
 
 #include "cli.hpp"
 #include "endless/host/error.hpp"
+#include "endless/host/outfile.hpp"
 #include "endless/host/robot.hpp"
 #include "endless/model.h"
 
@@ -81,27 +80,6 @@ void forces(const Args &args, double &f_min, double &f_max)
     }
 }
 
-// An -o target whose directory is missing is bad input (exit 2), found before any work.
-void check_output(const std::string &path)
-{
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    if (path.empty()) {
-        throw InputError("-o: expected a file name, or '-' for standard output");
-    }
-    if (fs::is_directory(path, ec)) {
-        throw InputError("-o " + path + ": is a directory");
-    }
-    fs::path dir = fs::path(path).parent_path();
-    if (dir.empty()) {
-        dir = ".";
-    }
-    if (!fs::is_directory(dir, ec)) {
-        throw InputError("-o " + path + ": directory '" + dir.string() +
-                         (fs::exists(dir, ec) ? "' is not a directory" : "' does not exist"));
-    }
-}
-
 int check(const Args &args)
 {
     args.require_positionals(2, "check FILE");
@@ -159,6 +137,7 @@ int cmd_robot(const std::vector<std::string> &argv)
                          "' (expected z9, z12, cube8 or check)");
     }
     args.require_positionals(1, "one robot family");
+    const OutputFile out(args.get_or("output", "-"), "-o");
 
     double f_min = 0, f_max = 0;
     forces(args, f_min, f_max);
@@ -186,23 +165,11 @@ int cmd_robot(const std::vector<std::string> &argv)
         robot = family == "z9" ? make_z9(p) : make_z12(p);
     }
     if (auto name = args.get("name")) {
-        if (name->empty()) {
-            throw InputError("--name: expected a non-empty name");
-        }
+        check_robot_name(*name, "--name");
         robot.name = *name;
     }
 
-    const std::string out = args.get_or("output", "-");
-    if (out == "-") {
-        const std::string text = robot_to_json(robot);
-        if (std::fwrite(text.data(), 1, text.size(), stdout) != text.size() ||
-            std::fflush(stdout) != 0) {
-            throw Error("cannot write to standard output");
-        }
-        return 0;
-    }
-    check_output(out);
-    save_robot(robot, out);
+    out.write(robot_to_json(robot));
     return 0;
 }
 

@@ -14,6 +14,7 @@
 
 #include "cli.hpp"
 #include "endless/host/error.hpp"
+#include "endless/host/orientation.hpp"
 #include "endless/host/robot.hpp"
 #include "endless/host/winchsim.hpp"
 #include "endless/image.h"
@@ -249,7 +250,15 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
             start[k] = parse_number(parts[static_cast<size_t>(k)], "--start");
         }
         if (parts.size() == 4) {
-            yaw = parse_number(parts[3], "--start");
+            yaw = parse_angle(parts[3], "--start YAW", 4 * M_PI);
+        }
+        for (int k = 0; k < 3; ++k) {
+            if (!(start[k] >= src.frame_min[k] && start[k] <= src.frame_max[k])) {
+                throw InputError("--start " + short_value(*s) + ": " + "xyz"[k] + " = " +
+                                 short_value(start[k]) + " m is outside the frame [" +
+                                 short_value(src.frame_min[k]) + ", " +
+                                 short_value(src.frame_max[k]) + "] m");
+            }
         }
     }
     const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();

@@ -15,6 +15,7 @@
 #include "endless/host/output.hpp"
 #include "endless/host/robot.hpp"
 #include "endless/host/workspace.hpp"
+#include "endless/model.h"
 
 namespace endless::cli {
 
@@ -34,7 +35,8 @@ const char k_usage[] =
     "cell=CELL[,box=X0:Y0:Z0:X1:Y1:Z1]\n"
     "                       (box default: the robot's frame)\n"
     "  --orientation SPEC   constant | rpy:R,P,Y | yaw:N | range:roll=A:B:N,pitch=A:B:N,yaw=A:B:N\n"
-    "                       (radians; default yaw:360, a full turn)\n"
+    "                       (angles 90deg, 1.5708rad or plain radians, within 4 pi;\n"
+    "                       default yaw:360, a full turn)\n"
     "  --method M           cf | icf | dykstra | exact (default icf)\n"
     "  --criterion C        total | inclusion (default total)\n"
     "  --fmin N, --fmax N   override every cable's force limits [N]\n"
@@ -45,7 +47,9 @@ const char k_usage[] =
     "  --threads N          worker threads (default 1)\n"
     "  -o DIR               output directory (created if missing): report.json, mesh.stl,\n"
     "                       mesh.ply and, for a grid, points.csv; every file written atomically\n"
-    "  --quiet              no progress bar and no summary\n"
+    "  --force              run a grid the estimate refuses (over 1e10 pose evaluations\n"
+    "                       or 8 GiB; docs/output.md)\n"
+    "  --quiet              no progress and no summary\n"
     "  --help               this text\n"
     "\n"
     "Exit status: 0 ok, 2 bad input (one line on stderr, no file written), 1 other failure.\n";
@@ -100,9 +104,10 @@ HullSpec parse_hull(const std::string &text)
             h.center = vec3(parse_numbers(value, ':', 3, what + ": center"));
         } else {
             h.max_radius = parse_number(value, what + ": radius");
-            if (!(h.max_radius >= 0)) {
-                throw InputError(what + ": radius: expected a length >= 0 m, found '" + value +
-                                 "'");
+            if (!(h.max_radius >= 0 && h.max_radius <= ENDLESS_MODEL_MAX_COORD_M)) {
+                throw InputError(what + ": radius: expected a length in [0, " +
+                                 std::to_string(ENDLESS_MODEL_MAX_COORD_M) + "] m, found " +
+                                 short_value(value));
             }
         }
     }
@@ -116,7 +121,7 @@ int cmd_workspace(const std::vector<std::string> &argv)
     const Args args(argv,
                     {"orientation", "method", "fmin", "fmax", "hull", "grid", "criterion", "wrench",
                      "wrench-box", "dykstra-tol", "dykstra-iter", "threads", "output"},
-                    {"quiet", "help"});
+                    {"quiet", "help", "force"});
     if (args.flag("help")) {
         std::fputs(k_usage, stdout);
         return 0;
@@ -148,6 +153,12 @@ int cmd_workspace(const std::vector<std::string> &argv)
         throw InputError("--dykstra-iter: expected an integer >= 1, found " +
                          *args.get("dykstra-iter"));
     }
+    for (const char *opt : {"dykstra-tol", "dykstra-iter"}) {
+        if (args.get(opt) && spec.method != Method::dykstra) {
+            throw InputError(std::string("--") + opt + " applies to --method dykstra only, not " +
+                             method_name(spec.method));
+        }
+    }
     const bool hull = args.get("hull").has_value(), grid = args.get("grid").has_value();
     if (hull == grid) {
         throw InputError(hull ? "--hull and --grid exclude each other"
@@ -164,6 +175,8 @@ int cmd_workspace(const std::vector<std::string> &argv)
         throw InputError("--wrench and --wrench-box exclude each other");
     }
     const std::string out = output_dir(args);
+    OutputDir odir(out, "-o", {"report.json", "mesh.stl", "mesh.ply", "points.csv"},
+                   {args.positionals()[0]});
     Robot robot = load_robot_with_limits(args, args.positionals()[0]);
     spec.wrenches = WrenchSet::single(robot.wrench);
     if (auto w = args.get("wrench")) {
@@ -193,12 +206,16 @@ int cmd_workspace(const std::vector<std::string> &argv)
         PoseEvaluator probe(robot, spec.method, spec.dykstra);
         (void)probe;
     }
+    if (grid) { // a grid cell, a box vector and a point per cell, at most
+        refuse_huge_run(estimate_grid_run(robot, spec.orientations, gs, 1, 1 + 2 * 24),
+                        args.flag("force"), "--grid");
+    }
     spec.progress = progress_wanted(args);
 
     const WorkspaceResult res =
         hull ? hull_workspace(robot, spec, hs) : grid_workspace(robot, spec, gs);
 
-    const std::string dir = make_output_dir(out);
+    const std::string dir = odir.stage();
     write_stl(dir + "mesh.stl", res.mesh,
               robot.name + " " + res.method_used + " " + method_name(spec.method));
     write_ply(dir + "mesh.ply", res.mesh);
@@ -206,6 +223,7 @@ int cmd_workspace(const std::vector<std::string> &argv)
         write_points_csv(dir + "points.csv", res.points);
     }
     write_file_atomic(dir + "report.json", workspace_report_json(robot, spec, res));
+    odir.commit();
 
     if (!args.flag("quiet")) {
         std::printf("%s: %s workspace, %s, %s (%zu orientations): volume %.4f m^3",

@@ -2,7 +2,6 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <filesystem>
 #include <sstream>
 #include <unistd.h>
 
@@ -102,47 +101,13 @@ Wrench parse_wrench(const std::string &text, const std::string &what)
     return w;
 }
 
-void check_output_dir(const std::string &dir)
-{
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    fs::path probe = fs::absolute(fs::path(dir), ec);
-    if (ec) {
-        throw InputError("-o " + dir + ": " + ec.message());
-    }
-    while (!fs::exists(probe, ec)) {
-        if (!probe.has_parent_path() || probe.parent_path() == probe) {
-            break;
-        }
-        probe = probe.parent_path();
-    }
-    if (!fs::is_directory(probe, ec)) {
-        throw InputError("-o " + dir + ": " + probe.string() + " is not a directory");
-    }
-    if (::access(probe.c_str(), W_OK | X_OK) != 0) {
-        throw InputError("-o " + dir + ": " + probe.string() + " is not writable");
-    }
-}
-
 std::string output_dir(const Args &args)
 {
     const auto out = args.get("output");
     if (!out || out->empty()) {
         throw InputError("expected -o DIR (output directory)");
     }
-    check_output_dir(*out);
     return *out;
-}
-
-std::string make_output_dir(const std::string &dir)
-{
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec || !fs::is_directory(dir)) {
-        throw Error(dir + ": cannot create the output directory: " + ec.message());
-    }
-    return dir + "/";
 }
 
 Robot load_robot_with_limits(const Args &args, const std::string &path)

@@ -125,7 +125,15 @@ void test_round_trip(const std::string &dir)
     const Run r = cli("pack '" + robot_file + "' --grid 0.15 --orientation yaw:72 --threads 2 -o '" +
                           img_file + "'",
                       dir);
-    CHECK_MSG(r.rc == 0 && r.err.empty(), "pack exits 0: " + r.err);
+    // stderr not a terminal: at most progress lines ("grid: 42% (...)", docs/output.md)
+    bool only_progress = true;
+    for (size_t at = 0; at < r.err.size();) {
+        const size_t nl = r.err.find('\n', at);
+        const std::string line = r.err.substr(at, nl == std::string::npos ? std::string::npos : nl - at);
+        only_progress = only_progress && line.find("% (") != std::string::npos;
+        at = nl == std::string::npos ? r.err.size() : nl + 1;
+    }
+    CHECK_MSG(r.rc == 0 && only_progress, "pack exits 0: " + r.err);
     CHECK_MSG(r.out.find("bytes") != std::string::npos && r.out.find("16 x 16 x 16") != std::string::npos,
               "pack prints a summary: " + r.out);
     const std::string bytes = slurp(img_file);
@@ -350,10 +358,14 @@ void test_cli_errors(const std::string &dir)
         CHECK_MSG(fs::is_empty(bad), "no file left by '" + c.first + "'");
     }
     {   // a robot the format cannot hold is refused before the computation
-        Robot r = load_robot(robot);
-        r.name = std::string(40, 'z');
-        save_robot(r, dir + "/long-name.json");
-        expect_bad("pack '" + dir + "/long-name.json'" + o, "1 to 31 characters", dir, "pack");
+        // (save_robot refuses such a name, so the file is made by hand)
+        std::string text = robot_to_json(load_robot(robot));
+        const size_t at = text.find("\"name\": \"");
+        CHECK(at != std::string::npos);
+        text.insert(at + 9, std::string(40, 'z'));
+        write_file_atomic(dir + "/long-name.json", text);
+        expect_bad("pack '" + dir + "/long-name.json'" + o, "1 to 31 printable ASCII characters",
+                   dir, "pack");
         CHECK(fs::is_empty(bad));
         fs::remove(dir + "/long-name.json");
     }

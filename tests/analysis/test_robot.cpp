@@ -131,7 +131,7 @@ void test_round_trip()
 
     // every field away from its default, with values that need all 17 digits
     Robot r = endless::make_z12({});
-    r.name = "z12 \"odd\" name \xc3\xa9";
+    r.name = "z12 \"odd\" name \\ ~"; // printable ASCII only (issue 18: no \xc3\xa9)
     for (size_t i = 0; i < r.cables.size(); i++) {
         auto &c = r.cables[i];
         c.base += Eigen::Vector3d(0.1 + 0.2, 1.0 / 3.0, -1e-300);

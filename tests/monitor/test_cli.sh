@@ -28,7 +28,7 @@ expect_eq "$(awk -F, -v c="$col" -v k="$ccol" 'NR > 1 && $c != 0 { print $k ":" 
 expect_eq "$(awk -F, -v k="$ccol" 'NR > 1 { print $k }' "$t/gap.csv" | tr '\n' ' ' | cut -c1-40)" "0 10 20 30 40 50 60 70 80 90 100 110 120" "gap CSV: cycles in order"
 expect_eq "$(wc -l <"$t/gap-events.csv")" 2 "events CSV: header + 1 event"
 expect_in "$(tail -n 1 "$t/gap-events.csv")" ',700,7,1,4,3,1,4,101.5,100,"force of cable 4 above f_max"' "events CSV: the event"
-[ ! -e "$t/gap.csv.partial" ] && ok "no .partial left" || bad ".partial left"
+[ -z "$(ls -A "$t" | grep -e '\.partial' -e '\.tmp\.')" ] && ok "no staging left" || bad "staging left: $(ls "$t")"
 
 # the same with the gap and the malformed message allowed for: only the malformed one fails
 out=$("$cli" monitor --log "$t/gap.lcm" --check rate=100,duration=1,max-missing=3 --quiet); rc=$?
@@ -80,6 +80,7 @@ bad_input() { # expected-substring, args...
   expect_in "$err" "$want" "message: $*"
 }
 head -c 5000 "$t/ok.lcm" >"$t/trunc.lcm"
+: >"$t/empty.lcm"
 bad_input "endless monitor: --check: rate: expected a number, found 'abc'" monitor --log "$t/ok.lcm" --check rate=abc,duration=1
 bad_input "endless monitor: --check: unknown key 'dur'" monitor --log "$t/ok.lcm" --check rate=1,dur=1
 bad_input "endless monitor: $t/none.lcm: cannot open" monitor --log "$t/none.lcm" --csv "$t/none.csv"
@@ -97,6 +98,37 @@ bad_input "endless plot: $t/trunc.lcm: event at byte 4512" plot "$t/trunc.lcm" -
 for f in none.csv none.csv.partial trunc.csv trunc.csv.partial trunc-events.csv.partial p2 p3; do
   [ ! -e "$t/$f" ] && ok "nothing left: $f" || bad "left behind: $f"
 done
+
+# issue 18 (docs/output.md): a device or FIFO is written through, never replaced; `-` is
+# stdout; an output that is the input is refused; a failure leaves no staging behind
+if mknod "$t/null" c 1 3 2>/dev/null; then
+  "$cli" monitor --log "$t/ok.lcm" --csv "$t/null" --quiet; rc=$?
+  expect_eq "$rc" 0 "--csv DEVICE: exit 0"
+  [ -c "$t/null" ] && ok "--csv DEVICE: still a device" || bad "--csv DEVICE: replaced by a regular file"
+  [ ! -e "$t/null-events.csv" ] && ok "--csv DEVICE: no events file beside it" || bad "--csv DEVICE: events file"
+else
+  echo "skip: mknod (not root)"
+fi
+mkfifo "$t/fifo"
+cat "$t/fifo" >"$t/from-fifo.csv" &
+reader=$!
+"$cli" monitor --log "$t/ok.lcm" --csv "$t/fifo" --quiet; rc=$?
+wait "$reader"
+expect_eq "$rc" 0 "--csv FIFO: exit 0"
+[ -p "$t/fifo" ] && ok "--csv FIFO: still a FIFO" || bad "--csv FIFO: replaced"
+expect_eq "$(wc -l <"$t/from-fifo.csv")" 301 "--csv FIFO: the reader got header + 300 rows"
+out=$("$cli" monitor --log "$t/ok.lcm" --csv - 2>"$t/stderr"); rc=$?
+expect_eq "$rc" 0 "--csv -: exit 0"
+expect_eq "$(wc -l <<<"$out")" 301 "--csv -: the CSV on stdout"
+expect_in "$(cat "$t/stderr")" "300 telemetry messages" "--csv -: the summary on stderr"
+[ ! -e "$t/-" ] && ok "--csv -: no file named -" || bad "--csv -: a file named -"
+cp "$t/ok.lcm" "$t/keep.lcm"
+bad_input "endless monitor: --csv $t/keep.lcm: the same file as --log $t/keep.lcm" monitor --log "$t/keep.lcm" --csv "$t/keep.lcm"
+ln "$t/keep.lcm" "$t/hard.lcm"
+bad_input "the same file as --log" monitor --log "$t/keep.lcm" --csv "$t/hard.lcm"
+cmp -s "$t/ok.lcm" "$t/keep.lcm" && ok "the log is intact" || bad "the log was overwritten"
+bad_input "endless plot: $t/empty.lcm: empty file" plot "$t/empty.lcm" -o "$t/p4"
+[ -z "$(ls -A "$t" | grep -e '\.partial' -e '\.tmp\.')" ] && ok "no staging left at the end" || bad "staging left: $(ls "$t")"
 
 echo "test_cli: $fails failure(s)"
 [ "$fails" = 0 ]

@@ -36,6 +36,9 @@ expect 2 "^endless-fw: --rate: 'abc' is not a finite number" --image x.img --can
 expect 2 "^endless-fw: --decimation: 0 is not in" --image x.img --can vcan0 --decimation 0
 expect 2 "^endless-fw: --trajectory: field 2 of 'turn:0,zz,1'" --image x.img --can vcan0 --trajectory turn:0,zz,1
 expect 2 "^endless-fw: --image '$tmp/none.img': No such file or directory" --image "$tmp/none.img" --can vcan0
+# issue 18: a device is not "a directory", and a rate whose period cannot be expressed is refused
+expect 2 "^endless-fw: --image '/dev/zero': not a regular file" --image /dev/zero --can vcan0
+expect 2 "^endless-fw: --rate: 1e-300 Hz is not in \[1, 20000\]" --image x.img --can vcan0 --rate 1e-300
 printf 'not an image at all, just text\n' >"$tmp/garbage.img"
 expect 3 "^endless-fw: image '$tmp/garbage.img' refused: " --image "$tmp/garbage.img" --can vcan0
 
@@ -53,6 +56,9 @@ if [ -n "$endless" ] && [ -x "$endless" ]; then
     expect 3 "^endless-fw: bus load refused: bus [0-9] " --image "$tmp/z12.img" --can vcan0,vcan1,vcan2 --rate 5000
     expect 3 "^endless-fw: trajectory refused: " --image "$tmp/z12.img" --can vcan0,vcan1,vcan2 \
       --trajectory turn:0,0,25 --quiet
+    : >"$tmp/empty.csv" # issue 18: an empty file is at line 1, not line 0
+    expect 2 "^endless-fw: --trajectory '$tmp/empty.csv':1:1: line 1, column 1: fewer than 2 waypoints" \
+      --image "$tmp/z12.img" --can vcan0,vcan1,vcan2 --trajectory "$tmp/empty.csv"
     printf 't,x,y,z,roll,pitch,yaw\n0,0,0,1.5,0,0,0\n1,0,0,1.5,0,0,x\n' >"$tmp/bad.csv"
     expect 2 "^endless-fw: --trajectory '$tmp/bad.csv':3:" --image "$tmp/z12.img" --can vcan0,vcan1,vcan2 \
       --trajectory "$tmp/bad.csv"

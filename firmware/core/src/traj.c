@@ -173,7 +173,7 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
         pos = next;
     }
     if (n < 2u) {
-        csv_fail(err, line, 1, "fewer than 2 waypoints");
+        csv_fail(err, line > 0u ? line : 1u, 1, "fewer than 2 waypoints");
         return ENDLESS_E_RANGE;
     }
     memset(out, 0, sizeof *out);

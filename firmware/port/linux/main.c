@@ -153,7 +153,7 @@ static int read_file(const char *path, size_t max, uint8_t **buf, size_t *len)
     }
     if (!S_ISREG(st.st_mode)) {
         fclose(f);
-        return EISDIR;
+        return S_ISDIR(st.st_mode) ? EISDIR : ENOTSUP; /* ENOTSUP: not a regular file */
     }
     if ((uint64_t)st.st_size > max) {
         fclose(f);
@@ -276,7 +276,7 @@ int main(int argc, char **argv)
     size_t image_len = 0;
     int e = read_file(args.image_path, MAX_IMAGE_BYTES, &g_image_buf, &image_len);
     if (e != 0) {
-        say("--image '%s': %s", args.image_path, e == EFBIG ? "larger than 64 MiB" : strerror(e));
+        say("--image '%s': %s", args.image_path, e == EFBIG ? "larger than 64 MiB" : e == ENOTSUP ? "not a regular file" : strerror(e));
         return EXIT_USAGE;
     }
     endless_image_fault_t ifault;
@@ -346,7 +346,7 @@ int main(int argc, char **argv)
         size_t text_len = 0;
         e = read_file(args.traj_path, MAX_TRAJ_BYTES, &text, &text_len);
         if (e != 0) {
-            say("--trajectory '%s': %s", args.traj_path, e == EFBIG ? "larger than 8 MiB" : strerror(e));
+            say("--trajectory '%s': %s", args.traj_path, e == EFBIG ? "larger than 8 MiB" : e == ENOTSUP ? "not a regular file" : strerror(e));
             return EXIT_USAGE;
         }
         endless_fw_csv_error_t cerr;

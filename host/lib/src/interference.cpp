@@ -22,6 +22,7 @@
 #include <utility>
 
 #include "endless/host/error.hpp"
+#include "endless/host/parallel.hpp"
 
 namespace endless
 {
@@ -62,75 +63,6 @@ void check_pair(const Robot &robot, int i, int j)
 bool same_point(const V3 &a, const V3 &b)
 {
     return (a - b).cwiseAbs().maxCoeff() <= 1e-12;
-}
-
-// Work split into `units` pieces, pulled by `threads` workers; a progress bar on stderr
-// when asked; the first exception of a worker is rethrown.
-void run_units(int threads, bool progress, const char *label, long units,
-               const std::function<void(int worker, long unit)> &work)
-{
-    std::atomic<long> next{0}, done{0};
-    std::atomic<bool> stop{false};
-    std::exception_ptr error;
-    std::mutex mu;
-    auto body = [&](int t) {
-        try {
-            for (;;) {
-                const long u = next.fetch_add(1);
-                if (u >= units || stop) {
-                    break;
-                }
-                work(t, u);
-                done++;
-            }
-        } catch (...) {
-            std::lock_guard<std::mutex> lock(mu);
-            if (!error) {
-                error = std::current_exception();
-            }
-            stop = true;
-        }
-    };
-    if (threads <= 1 && !progress) {
-        body(0);
-    } else {
-        std::vector<std::thread> pool;
-        std::atomic<int> running{threads};
-        for (int t = 0; t < threads; t++) {
-            pool.emplace_back([&, t] {
-                body(t);
-                running--;
-            });
-        }
-        int shown = -1;
-        auto show = [&](bool final) {
-            const long d = done.load();
-            const int pct = units > 0 ? static_cast<int>(100 * d / units) : 100;
-            if (pct == shown && !final) {
-                return;
-            }
-            shown = pct;
-            const int width = 30, fill = pct * width / 100;
-            std::fprintf(stderr, "\r%s [%s%s] %3d%%%s", label,
-                         std::string(static_cast<size_t>(fill), '#').c_str(),
-                         std::string(static_cast<size_t>(width - fill), '.').c_str(), pct,
-                         final ? "\n" : "");
-            std::fflush(stderr);
-        };
-        while (progress && running.load() > 0) {
-            show(false);
-            std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        }
-        for (auto &th : pool) {
-            th.join();
-        }
-        if (progress) {
-            show(true);
-        }
-    }
-    if (error) {
-        std::rethrow_exception(error);
-    }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -256,8 +188,13 @@ inline double pair_distance(const PairData &p, size_t a, const V3 &r, double cs,
 
 // Does the distance drop below thr somewhere on [f0, f1] (values v0, v1 at the ends)? Branch
 // and bound on the Lipschitz bound min >= (v0 + v1 - L (f1 - f0)) / 2, resolved to 1e-9 m.
+// Bounded: yaw is periodic, so an interval is searched over at most one turn, and past
+// k_max_depth halvings (an interval of 2 pi / 2^48, far below the 1e-9 m resolution of any
+// robot the model accepts) the answer is the conservative "yes".
+constexpr int k_max_depth = 48;
+
 bool dips_below(const PairData &p, size_t a, const V3 &r, double f0, double v0, double f1,
-                double v1, double thr, Tally &tally)
+                double v1, double thr, Tally &tally, int depth = 0)
 {
     const double L = p.lphi[a];
     if (v0 < thr || v1 < thr) {
@@ -266,14 +203,21 @@ bool dips_below(const PairData &p, size_t a, const V3 &r, double f0, double v0, 
     if (thr <= 0) {
         return false; // a distance is never negative
     }
+    if (f1 - f0 > k_two_pi) {
+        f1 = f0 + k_two_pi; // the same pose as f0
+        v1 = v0;
+    }
     if (0.5 * (v0 + v1 - L * (f1 - f0)) >= thr || L * (f1 - f0) < 1e-9) {
         return false;
+    }
+    if (depth >= k_max_depth) {
+        return true;
     }
     const double fm = 0.5 * (f0 + f1);
     const double vm = pair_distance(p, a, r, std::cos(fm), std::sin(fm));
     tally.evaluations++;
-    return dips_below(p, a, r, f0, v0, fm, vm, thr, tally) ||
-           dips_below(p, a, r, fm, vm, f1, v1, thr, tally);
+    return dips_below(p, a, r, f0, v0, fm, vm, thr, tally, depth + 1) ||
+           dips_below(p, a, r, fm, vm, f1, v1, thr, tally, depth + 1);
 }
 
 // 1: every cell centre within rho of r is set by this pair; 0: none is; -1: undecided.
@@ -536,26 +480,6 @@ Grid make_grid(const Robot &robot, const GridSpec &g)
     return out;
 }
 
-void check_spec(const Robot &robot, const InterferenceSpec &spec)
-{
-    if (robot.cables.size() < 2) {
-        throw InputError("interference: expected a robot with at least 2 cables");
-    }
-    if (!(spec.anchor_zone_m > 0) || !std::isfinite(spec.anchor_zone_m)) {
-        throw InputError("anchor zone: expected a length > 0 m");
-    }
-    if (!(robot.cable_diameter_m >= 0) || !std::isfinite(robot.cable_diameter_m)) {
-        throw InputError("cable diameter: expected a length >= 0 m");
-    }
-    if (spec.threads < 1) {
-        throw InputError("threads: expected an integer >= 1, found " +
-                         std::to_string(spec.threads));
-    }
-    if (spec.orientations.items.empty()) {
-        throw InputError("interference: the orientation set is empty");
-    }
-}
-
 // Chunks of at most 16^3 cells, the units of parallel work
 struct Chunk {
     Eigen::Vector3i lo, hi;
@@ -771,6 +695,36 @@ void edt_line(const std::vector<double> &f, std::vector<double> &dst, std::vecto
 }
 
 } // namespace
+
+void check_spec(const Robot &robot, const InterferenceSpec &spec)
+{
+    if (robot.cables.size() < 2) {
+        throw InputError("interference: expected a robot with at least 2 cables");
+    }
+    if (!(spec.anchor_zone_m > 0 && spec.anchor_zone_m <= 10)) {
+        throw InputError("anchor zone (--anchor-zone): expected a length in (0, 10] m, found " +
+                         short_value(spec.anchor_zone_m));
+    }
+    if (!(robot.cable_diameter_m >= 0 && robot.cable_diameter_m < spec.anchor_zone_m)) {
+        throw InputError("cable diameter (cable_diameter_m or --diameter) " +
+                         short_value(robot.cable_diameter_m) +
+                         " m: expected a length in [0, anchor zone " +
+                         short_value(spec.anchor_zone_m) + " m)");
+    }
+    if (spec.threads < 1 || spec.threads > 1024) {
+        throw InputError("threads (--threads): expected 1 to 1024, found " +
+                         std::to_string(spec.threads));
+    }
+    if (spec.orientations.items.empty()) {
+        throw InputError("interference: the orientation set is empty");
+    }
+    (void)yaw_arcs(spec.orientations);
+    const Grid g = make_grid(robot, spec.grid);
+    if (g.cells > 200000000u) {
+        throw InputError("grid: " + std::to_string(g.cells) +
+                         " cells, expected at most 2e8 (choose a larger cell)");
+    }
+}
 
 // ---------------------------------------------------------------------------------------
 
@@ -1142,7 +1096,7 @@ InterferenceMap geometric_interference_map(const Robot &robot, const Interferenc
         (pairs[p].share == AnchorShare::none ? general : shared).push_back(p);
     }
     const double theta_c = asin1(robot.cable_diameter_m / spec.anchor_zone_m);
-    run_units(threads, spec.progress, "interference (geometric)", static_cast<long>(work.size()),
+    parallel_for(threads, spec.progress, "interference (geometric)", static_cast<long>(work.size()),
               [&](int t, long u) {
                   const Chunk &ch = work[static_cast<size_t>(u)];
                   auto &cnt = counts[static_cast<size_t>(t)];
@@ -1202,7 +1156,7 @@ InterferenceMap numeric_interference_map(const Robot &robot, const InterferenceS
     }
     const double m_cell = rule == CellRule::cell ? 0.5 * std::sqrt(3.0) * g.spec.cell : 0.0;
     const double theta_c = asin1(robot.cable_diameter_m / spec.anchor_zone_m);
-    run_units(threads, spec.progress, "interference (numeric)", static_cast<long>(work.size()),
+    parallel_for(threads, spec.progress, "interference (numeric)", static_cast<long>(work.size()),
               [&](int t, long u) {
                   const Chunk &ch = work[static_cast<size_t>(u)];
                   Octree oct{g,
@@ -1462,7 +1416,7 @@ CableClearance min_cable_clearance(const Robot &robot, const std::vector<Eigen::
     std::atomic<double> shared_best{k_inf};
     const long units = static_cast<long>(points.size());
     const int nt = std::max(1, std::min<int>(threads, static_cast<int>(std::max<long>(1, units))));
-    run_units(nt, false, "clearance", units, [&](int, long u) {
+    parallel_for(nt, false, "clearance", units, [&](int, long u) {
         const V3 &r = points[static_cast<size_t>(u)];
         long ev = 0;
         double b = shared_best.load();

@@ -1,7 +1,9 @@
 #include "endless/host/orientation.hpp"
 
 #include <Eigen/Geometry>
+#include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
@@ -27,15 +29,16 @@ namespace {
                      "range:roll=A:B:N,pitch=A:B:N,yaw=A:B:N)");
 }
 
-double number(const std::string &spec, const std::string &t)
+constexpr double k_pi = 3.14159265358979323846;
+constexpr double k_angle_limit = 4 * k_pi;
+
+double number(const std::string &spec, const std::string &t, bool *degrees)
 {
-    errno = 0;
-    char *end = nullptr;
-    double v = std::strtod(t.c_str(), &end);
-    if (t.empty() || *end != '\0' || errno != 0 || !std::isfinite(v)) {
-        bad(spec, "'" + t + "' is not a finite number");
+    try {
+        return parse_angle(t, "", k_angle_limit, degrees);
+    } catch (const InputError &e) {
+        bad(spec, std::string(e.what()).substr(2));
     }
-    return v;
 }
 
 long count(const std::string &spec, const std::string &t, long max)
@@ -63,13 +66,63 @@ std::vector<std::string> split(const std::string &s, char sep)
     return out;
 }
 
+std::string shorten(const std::string &t)
+{
+    return t.size() <= 24 ? t : t.substr(0, 20) + "...";
+}
+
 } // namespace
+
+double parse_angle(const std::string &text, const std::string &what, double limit_rad,
+                   bool *degrees)
+{
+    std::string t = text;
+    double scale = 1;
+    bool deg = false;
+    if (t.size() > 3 && t.compare(t.size() - 3, 3, "deg") == 0) {
+        t.resize(t.size() - 3);
+        scale = k_pi / 180;
+        deg = true;
+    } else if (t.size() > 3 && t.compare(t.size() - 3, 3, "rad") == 0) {
+        t.resize(t.size() - 3);
+    }
+    errno = 0;
+    char *end = nullptr;
+    const double v = std::strtod(t.c_str(), &end);
+    if (t.empty() || *end != '\0' || errno != 0 || !std::isfinite(v) || std::isspace(static_cast<unsigned char>(t[0]))) {
+        throw InputError(what + ": '" + shorten(text) +
+                         "' is not an angle (a finite number, plain = rad, or with deg / rad)");
+    }
+    const double rad = v * scale;
+    if (!(std::fabs(rad) <= limit_rad)) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "%s: angle %.6g %s is outside [-%.6g, %.6g] rad%s", what.c_str(), v,
+                      deg ? "deg" : "rad", limit_rad, limit_rad,
+                      deg ? "" : " (plain numbers are radians: write e.g. 90deg for degrees)");
+        throw InputError(buf);
+    }
+    if (degrees != nullptr && deg) {
+        *degrees = true;
+    }
+    return rad;
+}
+
+std::string OrientationSet::format_angle(double rad) const
+{
+    char buf[48];
+    if (degrees) {
+        std::snprintf(buf, sizeof buf, "%.6g deg", rad * 180 / k_pi);
+    } else {
+        std::snprintf(buf, sizeof buf, "%.6g rad", rad);
+    }
+    return buf;
+}
 
 OrientationSet OrientationSet::parse(const std::string &spec)
 {
     OrientationSet set;
     set.spec = spec;
-    const double pi = 3.14159265358979323846;
+    const double pi = k_pi;
     if (spec == "constant") {
         set.items.push_back({});
         return set;
@@ -92,7 +145,8 @@ OrientationSet OrientationSet::parse(const std::string &spec)
         if (v.size() != 3) {
             bad(spec, "rpy needs three angles");
         }
-        set.items.push_back({number(spec, v[0]), number(spec, v[1]), number(spec, v[2])});
+        const double r = number(spec, v[0], &set.degrees), p = number(spec, v[1], &set.degrees);
+        set.items.push_back({r, p, number(spec, v[2], &set.degrees)});
     } else if (kind == "range") {
         double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
         long n[3] = {1, 1, 1};
@@ -115,9 +169,12 @@ OrientationSet OrientationSet::parse(const std::string &spec)
             if (v.size() != 3) {
                 bad(spec, "'" + part + "' is not axis=A:B:N");
             }
-            lo[a] = number(spec, v[0]);
-            hi[a] = number(spec, v[1]);
+            lo[a] = number(spec, v[0], &set.degrees);
+            hi[a] = number(spec, v[1], &set.degrees);
             n[a] = count(spec, v[2], 100000);
+            if (!(std::fabs(hi[a] - lo[a]) <= k_angle_limit)) {
+                bad(spec, "axis '" + axis + "' spans more than 4 pi");
+            }
         }
         if (n[0] * n[1] * n[2] > 10000000) {
             bad(spec, "more than 10^7 orientations");

@@ -460,18 +460,51 @@ std::string svg_line_plot(const LinePlot &plot, int width, int height)
             pts.clear();
             count = 0;
         };
-        for (size_t i = 0; i < n; i++) {
-            if (!(std::isfinite(s.x[i]) && std::isfinite(s.y[i]))) {
-                flush();
-                continue;
-            }
+        auto add = [&](size_t i) {
             if (count > 0) {
                 pts += ' ';
             }
             pts += px(f.sx(s.x[i])) + "," + px(f.sy(s.y[i]));
             count++;
+        };
+        // More points than pixel columns: each column keeps its lowest and highest point (in
+        // order), which draws the same line; the SVG stays a few hundred kB whatever n is (a
+        // 100000-orientation run made a 16 MB file rsvg-convert could not read).
+        const bool thin = n > 4 * static_cast<size_t>(f.width);
+        long column = -1;
+        size_t lo_i = 0, hi_i = 0;
+        auto close_column = [&]() {
+            if (column >= 0) {
+                add(std::min(lo_i, hi_i));
+                if (hi_i != lo_i) {
+                    add(std::max(lo_i, hi_i));
+                }
+            }
+            column = -1;
+        };
+        for (size_t i = 0; i < n; i++) {
+            if (!(std::isfinite(s.x[i]) && std::isfinite(s.y[i]))) {
+                close_column();
+                flush();
+                continue;
+            }
             finite++;
+            if (!thin) {
+                add(i);
+                continue;
+            }
+            const long col = static_cast<long>(std::floor(f.sx(s.x[i])));
+            if (col != column) {
+                close_column();
+                column = col;
+                lo_i = hi_i = i;
+            } else if (s.y[i] < s.y[lo_i]) {
+                lo_i = i;
+            } else if (s.y[i] > s.y[hi_i]) {
+                hi_i = i;
+            }
         }
+        close_column();
         flush();
         if (finite <= 60) {
             o << "</g>\n<g fill=\"" << c << "\" stroke=\"#ffffff\" stroke-width=\"0.8\">\n";

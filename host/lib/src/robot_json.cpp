@@ -65,7 +65,7 @@ public:
         Frame &f = stack_.back();
         if (f.node->contains(k)) {
             error_path_ = f.path;
-            error_ = "duplicate field '" + k + "'";
+            error_ = "duplicate field '" + short_value(k) + "'";
             return false;
         }
         f.key = k;
@@ -137,7 +137,8 @@ private:
             f.node->push_back(Json());
             return {&f.node->back(), path};
         }
-        std::string path = f.path.empty() ? f.key : f.path + "." + f.key;
+        // keys are not checked yet: shown shortened and escaped
+        std::string path = f.path.empty() ? short_value(f.key) : f.path + "." + short_value(f.key);
         Json &slot = (*f.node)[f.key];
         return {&slot, path};
     }
@@ -265,7 +266,7 @@ public:
                 std::find(optional.begin(), optional.end(), k) != optional.end()) {
                 continue;
             }
-            std::string msg = "unknown field '" + k + "'";
+            std::string msg = "unknown field '" + short_value(k) + "'";
             std::string best;
             size_t best_d = 3;
             for (const auto *list : {&required, &optional}) {
@@ -455,6 +456,7 @@ Robot convert(const Checker &c, const Json &doc)
              {"wrench", "cable_diameter_m"});
     Robot r;
     r.name = c.string(doc["name"], "name", "a non-empty string");
+    check_robot_name(r.name, c.source() + ": name");
 
     // buses first: the winches refer to them
     const Json &buses = doc["buses"];
@@ -742,6 +744,18 @@ Robot load_robot(const std::string &path)
     }
     ::close(fd);
     return parse_robot(text, path);
+}
+
+void check_robot_name(const std::string &name, const std::string &what)
+{
+    bool ok = !name.empty() && name.size() <= 31;
+    for (char ch : name) {
+        ok = ok && ch >= 0x20 && ch <= 0x7e;
+    }
+    if (!ok) {
+        throw InputError(what + ": expected 1 to 31 printable ASCII characters, found '" +
+                         short_value(name) + "' (" + std::to_string(name.size()) + " bytes)");
+    }
 }
 
 std::string robot_to_json(const Robot &robot)

@@ -20,6 +20,7 @@
 #include <utility>
 
 #include "endless/host/error.hpp"
+#include "endless/host/parallel.hpp"
 
 namespace endless {
 
@@ -155,79 +156,6 @@ bool position_test(PoseEvaluator &ev, const Problem &pb, const Eigen::Vector3d &
         }
     }
     return total ? all : any;
-}
-
-// Runs work(thread_index) on `threads` threads; the calling thread draws the progress bar
-// (units_done / units_total) while waiting. The first exception of a worker stops the others
-// (they poll `stop`) and is rethrown here.
-template <class Work>
-void run_parallel(int threads, bool progress, const char *label, long units_total,
-                  const std::atomic<long> &units_done, std::atomic<bool> &stop, Work work)
-{
-    std::exception_ptr error;
-    std::mutex mu;
-    std::condition_variable cv;
-    int running = threads;
-    auto body = [&](int t) {
-        try {
-            work(t);
-        } catch (...) {
-            std::lock_guard<std::mutex> lock(mu);
-            if (!error) {
-                error = std::current_exception();
-            }
-            stop = true;
-        }
-        std::lock_guard<std::mutex> lock(mu);
-        running--;
-        cv.notify_all();
-    };
-    if (threads == 1 && !progress) {
-        body(0);
-    } else {
-        std::vector<std::thread> pool;
-        pool.reserve(static_cast<size_t>(threads));
-        for (int t = 0; t < threads; t++) {
-            pool.emplace_back(body, t);
-        }
-        int last_shown = -1;
-        auto show = [&](bool final) {
-            const long done = units_done.load();
-            const int pct = units_total > 0 ? static_cast<int>(100 * done / units_total) : 100;
-            if (pct == last_shown && !final) {
-                return;
-            }
-            last_shown = pct;
-            const int width = 30, fill = pct * width / 100;
-            std::fprintf(stderr, "\r%s [%s%s] %3d%% %ld/%ld%s", label,
-                         std::string(static_cast<size_t>(fill), '#').c_str(),
-                         std::string(static_cast<size_t>(width - fill), '.').c_str(), pct, done,
-                         units_total, final ? "\n" : "");
-            std::fflush(stderr);
-        };
-        {
-            std::unique_lock<std::mutex> lock(mu);
-            while (running > 0) {
-                cv.wait_for(lock, std::chrono::milliseconds(100));
-                if (progress && running > 0) {
-                    lock.unlock();
-                    show(false);
-                    lock.lock();
-                }
-            }
-        }
-        for (auto &th : pool) {
-            th.join();
-        }
-        if (progress && !error) {
-            show(true);
-        } else if (progress) {
-            std::fprintf(stderr, "\n");
-        }
-    }
-    if (error) {
-        std::rethrow_exception(error);
-    }
 }
 
 std::vector<PoseEvaluator> make_evaluators(const Robot &robot, const WorkspaceSpec &spec, int n)
@@ -477,6 +405,19 @@ WorkspaceResult hull_workspace(const Robot &robot, const WorkspaceSpec &spec, co
         throw InputError("hull centre " + fmt_point(hull.center) + " is outside the frame box " +
                          fmt_point(robot.frame.min) + " - " + fmt_point(robot.frame.max));
     }
+    {   // the step count of a ray, L / tol, must stay far from the integer range (a radius of
+        // 1e15 m at 1e-4 m overflowed a long and gave a volume of 0)
+        const double longest =
+            hull.max_radius > 0 ? hull.max_radius : (robot.frame.max - robot.frame.min).norm();
+        if (!(longest / hull.tolerance <= 1e12)) {
+            char buf[200];
+            std::snprintf(buf, sizeof buf,
+                          "hull: a ray of %.3g m at tol %.3g m is %.3g steps, expected at most 1e12 "
+                          "(a smaller radius or a larger tol)",
+                          longest, hull.tolerance, longest / hull.tolerance);
+            throw InputError(buf);
+        }
+    }
     const Mesh sphere = unit_sphere_mesh(hull.depth);
     const Problem pb(spec);
     const int nrays = static_cast<int>(sphere.vertices.size());
@@ -497,19 +438,14 @@ WorkspaceResult hull_workspace(const Robot &robot, const WorkspaceSpec &spec, co
 
     std::vector<double> radius(static_cast<size_t>(nrays), 0.0);
     std::vector<long> probes(static_cast<size_t>(nrays), 0);
-    std::atomic<int> next{0};
-    std::atomic<long> done{0};
-    std::atomic<bool> stop{false};
-    run_parallel(threads, spec.progress, "hull", nrays, done, stop, [&](int t) {
+    std::vector<int> hints(static_cast<size_t>(threads), -1); // per worker, across its rays
+    parallel_for(threads, spec.progress, "hull", nrays, [&](int t, long unit) {
+        const size_t i = static_cast<size_t>(unit);
         RaySearch rs{
             evs[static_cast<size_t>(t)], pb, hull.center, Eigen::Vector3d::Zero(), 0.0, {}, {}};
-        int hint = -1;
-        for (;;) {
-            const int i = next.fetch_add(1);
-            if (i >= nrays || stop) {
-                break;
-            }
-            rs.d = sphere.vertices[static_cast<size_t>(i)];
+        int &hint = hints[static_cast<size_t>(t)];
+        {
+            rs.d = sphere.vertices[i];
             const double L =
                 hull.max_radius > 0 ? hull.max_radius : ray_to_box(robot.frame, hull.center, rs.d);
             const long n = std::max(1L, static_cast<long>(std::ceil(L / hull.tolerance - 1e-9)));
@@ -518,9 +454,8 @@ WorkspaceResult hull_workspace(const Robot &robot, const WorkspaceSpec &spec, co
             if (L > 0) {
                 j = spec.criterion == Criterion::total ? rs.total(n) : rs.bisect(n, hint);
             }
-            radius[static_cast<size_t>(i)] = static_cast<double>(j) * rs.h;
-            probes[static_cast<size_t>(i)] = rs.distinct_probes();
-            done++;
+            radius[i] = static_cast<double>(j) * rs.h;
+            probes[i] = rs.distinct_probes();
         }
     });
 
@@ -658,17 +593,11 @@ WorkspaceResult grid_workspace(const Robot &robot, const WorkspaceSpec &spec, co
     res.threads = threads;
     res.grid.assign(static_cast<size_t>(cells), 0);
 
-    std::atomic<long> next{0};
-    std::atomic<long> done{0};
-    std::atomic<bool> stop{false};
-    run_parallel(threads, spec.progress, "grid", rows, done, stop, [&](int t) {
+    std::vector<int> hints(static_cast<size_t>(threads), -1); // per worker, across its rows
+    parallel_for(threads, spec.progress, "grid", rows, [&](int t, long row) {
         PoseEvaluator &ev = evs[static_cast<size_t>(t)];
-        int hint = -1;
-        for (;;) {
-            const long row = next.fetch_add(1);
-            if (row >= rows || stop) {
-                break;
-            }
+        int &hint = hints[static_cast<size_t>(t)];
+        {
             const int j = static_cast<int>(row % n.y()), k = static_cast<int>(row / n.y());
             const size_t base = static_cast<size_t>(row) * static_cast<size_t>(n.x());
             for (int i = 0; i < n.x(); i++) {
@@ -676,7 +605,6 @@ WorkspaceResult grid_workspace(const Robot &robot, const WorkspaceSpec &spec, co
                     gs.box.min + gs.cell * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
                 res.grid[base + static_cast<size_t>(i)] = position_test(ev, pb, r, hint) ? 1 : 0;
             }
-            done++;
         }
     });
 
@@ -701,6 +629,36 @@ WorkspaceResult grid_workspace(const Robot &robot, const WorkspaceSpec &spec, co
     res.seconds = sw.wall();
     res.cpu_seconds = sw.cpu();
     return res;
+}
+
+RunEstimate estimate_grid_run(const Robot &robot, const OrientationSet &set, const GridSpec &grid,
+                              double passes, double bytes_per_cell)
+{
+    const Box b = grid.box.min.isZero() && grid.box.max.isZero() ? robot.frame : grid.box;
+    RunEstimate e;
+    e.cells = 1;
+    for (int a = 0; a < 3; a++) {
+        e.cells *= std::max(1.0, std::floor((b.max[a] - b.min[a]) / grid.cell + 1e-9));
+    }
+    e.evaluations = e.cells * static_cast<double>(set.items.size()) * passes;
+    e.bytes = e.cells * bytes_per_cell;
+    e.seconds = e.evaluations * 1.2e-6; // ICF, one thread (docs/benchmarks.md)
+    return e;
+}
+
+void refuse_huge_run(const RunEstimate &e, bool force, const std::string &what)
+{
+    const double max_evaluations = 1e10, max_bytes = 8.0 * (1u << 30);
+    if (force || (e.evaluations <= max_evaluations && e.bytes <= max_bytes)) {
+        return;
+    }
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "%s: %.3g cells, up to %.3g pose evaluations (about %.3g h on one thread) and "
+                  "%.3g GB of memory; refused above 1e10 evaluations or 8 GiB: choose a larger "
+                  "cell or fewer orientations, or give --force",
+                  what.c_str(), e.cells, e.evaluations, e.seconds / 3600, e.bytes / 1e9);
+    throw InputError(buf);
 }
 
 } // namespace endless

@@ -94,16 +94,18 @@ std::string csv_quote(const std::string &s)
     return out + "\"";
 }
 
-FILE *open_partial(const std::string &path)
+// The CLI stages these files (outfile.hpp StagedFiles): written in place here, a FIFO or a
+// device included, and renamed by the caller when the run succeeded.
+FILE *open_csv_file(const std::string &path)
 {
-    FILE *f = std::fopen((path + ".partial").c_str(), "w");
+    FILE *f = std::fopen(path.c_str(), "w");
     if (f == nullptr) {
-        throw Error(path + ".partial: cannot create: " + std::strerror(errno));
+        throw Error(path + ": cannot create: " + std::strerror(errno));
     }
     return f;
 }
 
-void finish_partial(FILE *&f, const std::string &path, bool failed)
+void finish_csv_file(FILE *&f, const std::string &path, bool failed)
 {
     if (f == nullptr) {
         return;
@@ -112,10 +114,7 @@ void finish_partial(FILE *&f, const std::string &path, bool failed)
     const bool closed = std::fclose(f) == 0;
     f = nullptr;
     if (!ok || !closed) {
-        throw Error(path + ".partial: write failed");
-    }
-    if (std::rename((path + ".partial").c_str(), path.c_str()) != 0) {
-        throw Error(path + ": cannot rename " + path + ".partial: " + std::strerror(errno));
+        throw Error(path + ": write failed");
     }
 }
 
@@ -315,25 +314,23 @@ Monitor::Monitor(Channels channels, double late_ms) : ch_(std::move(channels)), 
 
 Monitor::~Monitor()
 {
-    // not closed by close_csv (an exception on the way): nothing half-written stays behind
+    // not closed by close_csv (an exception on the way): the caller removes the staged files
     if (csv_ != nullptr) {
         std::fclose(csv_);
-        std::remove((csv_path_ + ".partial").c_str());
     }
     if (ev_csv_ != nullptr) {
         std::fclose(ev_csv_);
-        std::remove((ev_csv_path_ + ".partial").c_str());
     }
 }
 
 void Monitor::open_csv(const std::string &path, const std::string &events_path)
 {
     if (!path.empty()) {
-        csv_ = open_partial(path);
+        csv_ = open_csv_file(path);
         csv_path_ = path;
     }
     if (!events_path.empty()) {
-        ev_csv_ = open_partial(events_path);
+        ev_csv_ = open_csv_file(events_path);
         ev_csv_path_ = events_path;
         if (std::fputs(event_csv_header().c_str(), ev_csv_) < 0) {
             csv_failed_ = true;
@@ -350,8 +347,8 @@ void Monitor::close_csv()
         }
     }
     const bool failed = csv_failed_;
-    finish_partial(csv_, csv_path_, failed);
-    finish_partial(ev_csv_, ev_csv_path_, failed);
+    finish_csv_file(csv_, csv_path_, failed);
+    finish_csv_file(ev_csv_, ev_csv_path_, failed);
 }
 
 void Monitor::set_window(double duration_s)
@@ -446,7 +443,7 @@ void Monitor::telemetry(int64_t recv_utime, const void *data, size_t size)
     }
     last_ = t;
     if (csv_failed_) {
-        throw Error(csv_path_ + ".partial: write failed");
+        throw Error(csv_path_ + ": write failed");
     }
 }
 
@@ -468,7 +465,7 @@ void Monitor::event(int64_t recv_utime, const void *data, size_t size)
         csv_failed_ = true;
     }
     if (csv_failed_) {
-        throw Error(ev_csv_path_ + ".partial: write failed");
+        throw Error(ev_csv_path_ + ": write failed");
     }
 }
 

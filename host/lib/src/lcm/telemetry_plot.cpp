@@ -1,7 +1,9 @@
 // Recorded runs for the plots: load_telemetry (LCM log or monitor CSV) and
 // write_telemetry_plots (monitor.hpp).
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -36,9 +38,12 @@ std::vector<telemetry_t> load_csv(const std::string &path)
 {
     std::ifstream in(path);
     if (!in) {
-        throw InputError(path + ": cannot open");
+        throw InputError(path + ": cannot open: " + std::strerror(errno));
     }
     std::string line;
+    if (in.peek() == std::ifstream::traits_type::eof()) {
+        throw InputError(path + ": empty file (neither an LCM log nor a telemetry CSV)");
+    }
     if (!std::getline(in, line) || line.rfind("recv_utime,", 0) != 0) {
         throw InputError(path + ": line 1: not a telemetry CSV of endless monitor (expected a header "
                                 "starting with recv_utime,)");

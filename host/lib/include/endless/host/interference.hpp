@@ -142,6 +142,11 @@ struct InterferenceSpec {
     bool progress = false;      // progress bar on stderr
 };
 
+// Every check a map computation can fail, run before any work: at least 2 cables, anchor
+// zone in (0, 10] m, cable diameter in [0, anchor zone), threads 1..1024, a non-empty
+// orientation set the arcs can describe, a grid of 1 to 2e8 cells. Throws InputError.
+void check_spec(const Robot &robot, const InterferenceSpec &spec);
+
 struct InterferenceMap {
     std::string method;              // "geometric", "numeric-centre", "numeric-cell"
     std::vector<unsigned char> grid; // 1 byte per cell, x fastest (as WorkspaceResult::grid)

@@ -76,9 +76,9 @@ public:
     Monitor(const Monitor &) = delete;
     Monitor &operator=(const Monitor &) = delete;
 
-    // Telemetry to `path`, events to `events_path` ("" = none). Written to PATH.partial
-    // and renamed into place by close_csv(); a monitor destroyed before close_csv() removes
-    // the .partial files. Throws Error naming the path.
+    // Telemetry to `path`, events to `events_path` ("" = none), written in place: the CLI
+    // passes staged paths (outfile.hpp StagedFiles) and renames them after close_csv().
+    // Throws Error naming the path.
     void open_csv(const std::string &path, const std::string &events_path);
     void close_csv(); // throws Error if a write failed
 

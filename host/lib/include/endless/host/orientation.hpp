@@ -7,7 +7,10 @@
 //                               reference grid of ../shared/reference/README.md)
 //   range:roll=A:B:N,pitch=A:B:N,yaw=A:B:N   every combination, each axis optional
 //                               (missing = 0), N >= 1 points from A to B inclusive (N = 1: A)
-// Angles in radians; a malformed spec throws InputError naming the spec and the problem.
+// Angles: `90deg`, `1.5708rad`, or a plain number in radians; each in [-4 pi, 4 pi] and a
+// range's span at most 4 pi (a larger one means nothing more, and a unit slip such as
+// rpy:0,0,90 is refused with a hint). A malformed spec throws InputError naming the spec and
+// the problem.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,7 +27,16 @@ struct Orientation {
 struct OrientationSet {
     std::string spec;
     std::vector<Orientation> items;
+    bool degrees = false; // the spec gave its angles in degrees: print them so
     static OrientationSet parse(const std::string &spec);
+    // an angle [rad] in the spec's unit: "90 deg" or "1.571 rad"
+    std::string format_angle(double rad) const;
 };
+
+// One angle with an optional unit (`90deg`, `1.5708rad`, plain = rad) -> radians; throws
+// InputError("WHAT: ...") for a malformed, non-finite or out-of-range (|a| > limit_rad) value.
+// `degrees` (optional) is set when the unit was deg.
+double parse_angle(const std::string &text, const std::string &what, double limit_rad,
+                   bool *degrees = nullptr);
 
 } // namespace endless

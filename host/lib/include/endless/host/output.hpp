@@ -1,15 +1,15 @@
-// Files the host tools write: every writer writes atomically (temporary file in the same
-// directory, then rename), and throws Error naming the path on failure.
+// Files the host tools write, each through the output layer (outfile.hpp); every writer
+// throws Error naming the path on failure.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "endless/host/outfile.hpp"
 #include "endless/host/workspace.hpp"
 
 namespace endless {
 
-void write_file_atomic(const std::string &path, const std::string &contents);
 void write_stl(const std::string &path, const Mesh &mesh, const std::string &name); // binary STL
 void write_ply(const std::string &path, const Mesh &mesh);                          // ASCII PLY
 void write_points_csv(const std::string &path, const std::vector<Eigen::Vector3d> &points);

@@ -87,6 +87,10 @@ struct Robot {
     void set_force_limits(double f_min, double f_max);
 };
 
+// A robot name is 1 to 31 printable ASCII characters (what a robot image holds); throws
+// InputError("WHAT: expected ..., found ...") with the name shortened and escaped.
+void check_robot_name(const std::string &name, const std::string &what);
+
 // Load and validate; throws InputError("PATH: JSON.PATH: expected ..., found ...").
 Robot load_robot(const std::string &path);
 // Parse from a string; `source` names it in messages.

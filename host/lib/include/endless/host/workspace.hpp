@@ -88,4 +88,17 @@ Mesh unit_sphere_mesh(int depth);
 WorkspaceResult hull_workspace(const Robot &robot, const WorkspaceSpec &spec, const HullSpec &hull);
 WorkspaceResult grid_workspace(const Robot &robot, const WorkspaceSpec &spec, const GridSpec &grid);
 
+// What a grid run costs at most, before it starts: cells of the grid (box default: the
+// frame), pose evaluations (cells x orientations x `passes`, an upper bound), memory
+// (`bytes_per_cell` per cell) and the time those evaluations take at the ICF rate measured
+// on this project's machine (docs/benchmarks.md). Overflow-safe (doubles throughout).
+struct RunEstimate {
+    double cells = 0, evaluations = 0, bytes = 0, seconds = 0;
+};
+RunEstimate estimate_grid_run(const Robot &robot, const OrientationSet &set, const GridSpec &grid,
+                              double passes, double bytes_per_cell);
+// Refuses (InputError starting with `what`, the estimate in the message) a run above 1e10
+// pose evaluations or 8 GiB of memory unless `force` (--force).
+void refuse_huge_run(const RunEstimate &e, bool force, const std::string &what);
+
 } // namespace endless
