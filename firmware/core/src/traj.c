@@ -100,7 +100,7 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
             continue;
         }
         if (first_content && ((text[s] >= 'a' && text[s] <= 'z') || (text[s] >= 'A' && text[s] <= 'Z')) &&
-            !(strncmp(text + s, "nan", 3) == 0 || strncmp(text + s, "inf", 3) == 0)) {
+            !(end - s >= 3u && (strncmp(text + s, "nan", 3) == 0 || strncmp(text + s, "inf", 3) == 0))) {
             first_content = 0; /* header */
             pos = next;
             continue;
