@@ -96,7 +96,9 @@ void f01_devices(const std::string &t)
     const std::string fifo = t + "/fifo";
     CHECK(::mkfifo(fifo.c_str(), 0666) == 0);
     const std::string got = t + "/from-fifo.json";
-    const int reader = std::system(("cat '" + fifo + "' >'" + got + "' &").c_str());
+    // bounded, and off the test's own stdout/stderr (CTest waits for whatever holds them)
+    const int reader = std::system(
+        ("timeout 60 cat '" + fifo + "' >'" + got + "' 2>/dev/null </dev/null &").c_str());
     CHECK(reader == 0);
     Run r = cli("robot z12 -o fifo", t);
     CHECK_MSG(r.rc == 0, "robot -o fifo: " + r.err);

@@ -110,7 +110,7 @@ else
   echo "skip: mknod (not root)"
 fi
 mkfifo "$t/fifo"
-cat "$t/fifo" >"$t/from-fifo.csv" &
+timeout 60 cat "$t/fifo" >"$t/from-fifo.csv" &
 reader=$!
 "$cli" monitor --log "$t/ok.lcm" --csv "$t/fifo" --quiet; rc=$?
 wait "$reader"
