@@ -268,7 +268,7 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
             if (!to_double(v, &d)) return bad(msg, msg_len, "--rate: '%s' is not a finite number", v);
             /* below 1 Hz the period (a few seconds at most in 0x60C2) cannot be expressed */
             if (!(d >= 1.0 && d <= ENDLESS_FWARGS_MAX_RATE_HZ))
-                return bad(msg, msg_len, "--rate: %.6g Hz is not in [1, %g]", d, ENDLESS_FWARGS_MAX_RATE_HZ);
+                return bad(msg, msg_len, "--rate: %s Hz is not in [1, %g]", v, ENDLESS_FWARGS_MAX_RATE_HZ);
             out->rate_hz = d;
         } else if (seen == &seen_lcm) {
             if (*v == '\0') return bad(msg, msg_len, "--lcm: empty URL (give a URL or 'off')");
