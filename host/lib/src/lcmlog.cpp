@@ -1,4 +1,6 @@
 // LCM log files: reader and writer of the event log format (lcmlog.hpp).
+#include <sys/stat.h>
+
 #include <cerrno>
 #include <cstring>
 #include <string>
@@ -36,6 +38,12 @@ LcmLogReader::LcmLogReader(const std::string &path) : path_(path)
     f_ = std::fopen(path.c_str(), "rb");
     if (f_ == nullptr) {
         throw InputError(path + ": cannot open: " + std::strerror(errno));
+    }
+    struct stat st;
+    if (::fstat(fileno(f_), &st) == 0 && S_ISDIR(st.st_mode)) {
+        std::fclose(f_);
+        f_ = nullptr;
+        throw InputError(path + ": is a directory");
     }
     if (std::fseek(f_, 0, SEEK_END) != 0) {
         std::fclose(f_);

@@ -1,5 +1,7 @@
 // Recorded runs for the plots: load_telemetry (LCM log or monitor CSV) and
 // write_telemetry_plots (monitor.hpp).
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -41,6 +43,10 @@ std::vector<telemetry_t> load_csv(const std::string &path)
         throw InputError(path + ": cannot open: " + std::strerror(errno));
     }
     std::string line;
+    struct stat st;
+    if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+        throw InputError(path + ": is a directory");
+    }
     if (in.peek() == std::ifstream::traits_type::eof()) {
         throw InputError(path + ": empty file (neither an LCM log nor a telemetry CSV)");
     }
