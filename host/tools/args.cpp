@@ -34,6 +34,9 @@ Args::Args(const std::vector<std::string> &argv, const std::vector<std::string> 
                 if (has_value) {
                     throw InputError("--" + name + " takes no value");
                 }
+                if (flags_.count(name) != 0) {
+                    throw InputError("--" + name + " given twice");
+                }
                 flags_[name] = true;
             } else if (contains(valued, name)) {
                 if (!has_value) {

@@ -189,6 +189,8 @@ void f11_stale_points(const std::string &t)
     CHECK_MSG(!fs::exists(t + "/d/points.csv"), "no stale points.csv after a hull run");
     // a repeated -o is refused like every other repeated option
     refused(cli("robot z12 -o a.json -o b.json", t), "-o given twice", "repeated -o");
+    refused(cli("workspace " + k_z12 + " --grid 0.5 --quiet --quiet -o d", t), "--quiet given twice",
+            "repeated flag");
     refused(cli("pack " + k_z12 + " -o a.img --c-symbol x" + k_pack_quick, t),
             "--c-symbol names the array of --c-array", "--c-symbol without --c-array");
 }
