@@ -111,7 +111,7 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
             continue;
         }
         if (first_content && ((text[s] >= 'a' && text[s] <= 'z') || (text[s] >= 'A' && text[s] <= 'Z')) &&
-            !(strncmp(text + s, "nan", 3) == 0 || strncmp(text + s, "inf", 3) == 0)) {
+            !(end - s >= 3u && (strncmp(text + s, "nan", 3) == 0 || strncmp(text + s, "inf", 3) == 0))) {
             first_content = 0; /* header */
             pos = next;
             continue;
@@ -185,7 +185,7 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
         pos = next;
     }
     if (n < 2u) {
-        csv_fail(err, line, 1, "fewer than 2 waypoints");
+        csv_fail(err, line > 0u ? line : 1u, 1, "fewer than 2 waypoints");
         return ENDLESS_E_RANGE;
     }
     memset(out, 0, sizeof *out);
