@@ -184,11 +184,134 @@ static void test_cube8(void **state)
     run_robot(&rc);
 }
 
+/* nearest in f32 and q16 against f64 on NEAR_POSES poses with wrenches, for Z12, cube8 and
+ * Z12 scaled by 10 (20 x 20 x 30 m frame, 3 m platform). Every pose where two formats both
+ * accept is compared: nearest is unique, so no same-clamped-set filter is needed. */
+#define NEAR_POSES 40000
+
+static void near_case(const char *name, const endless_model_f64_t *m64, const double lo[3],
+                      const double hi[3], double tilt, double wscale)
+{
+    endless_model_f32_t m32;
+    endless_model_q16_t m16;
+    endless_test_model_to_f32(m64, &m32);
+    assert_int_equal(endless_test_model_to_q16(m64, &m16), 0);
+    static endless_data_f64_t d64;
+    static endless_data_f32_t d32;
+    static endless_data_q16_t d16;
+    assert_int_equal(endless_data_init_f64(m64, &d64, NULL), ENDLESS_OK);
+    assert_int_equal(endless_data_init_f32(&m32, &d32, NULL), ENDLESS_OK);
+    assert_int_equal(endless_data_init_q16(&m16, &d16, NULL), ENDLESS_OK);
+    const int m = m64->m;
+    const double band = m64->f_max[0] - m64->f_min[0];
+    endless_test_rng_t rng;
+    endless_test_rng_seed(&rng, 77);
+    double e32 = 0.0, e16 = 0.0;
+    int both64 = 0, ok64 = 0, differ32 = 0, differ16 = 0, n = 0;
+    double worst_pose[6] = {0};
+    for (int k = 0; k < NEAR_POSES; k++) {
+        const double x = endless_test_rng_uniform(&rng, lo[0], hi[0]);
+        const double y = endless_test_rng_uniform(&rng, lo[1], hi[1]);
+        const double z = endless_test_rng_uniform(&rng, lo[2], hi[2]);
+        const double roll = endless_test_rng_uniform(&rng, -tilt, tilt);
+        const double pitch = endless_test_rng_uniform(&rng, -tilt, tilt);
+        const double yaw = endless_test_rng_uniform(&rng, -PI, PI);
+        double w[6];
+        for (int a = 0; a < 6; a++) {
+            w[a] = (k % 2) ? wscale * (a < 3 ? 0.1 : 0.02) * endless_test_rng_uniform(&rng, -1, 1) : 0.0;
+        }
+        endless_pose_f64_t p64;
+        endless_pose_f32_t p32;
+        endless_pose_q16_t p16;
+        endless_test_pose_f64(x, y, z, roll, pitch, yaw, &p64);
+        endless_test_pose_to_f32(&p64, &p32);
+        if (endless_test_pose_q16(x, y, z, roll, pitch, yaw, &p16) != 0) {
+            continue;
+        }
+        if (endless_ik_f64(m64, &p64, &d64) != ENDLESS_OK || endless_ik_f32(&m32, &p32, &d32) != ENDLESS_OK ||
+            endless_ik_q16(&m16, &p16, &d16) != ENDLESS_OK) {
+            continue;
+        }
+        float w32[6];
+        endless_q16_t w16[6];
+        for (int a = 0; a < 6; a++) {
+            w32[a] = (float)w[a];
+            assert_int_equal(endless_q16_from_f64(w[a], &w16[a]), ENDLESS_OK);
+        }
+        double f64[ENDLESS_MAX_CABLES + 1];
+        float f32[ENDLESS_MAX_CABLES + 1];
+        endless_q16_t f16[ENDLESS_MAX_CABLES + 1];
+        f64[m] = GUARD_F64;
+        f32[m] = GUARD_F32;
+        f16[m] = GUARD_Q16;
+        const int a64 = endless_fd_nearest_f64(m64, &d64, w, NULL, NULL, f64, NULL) == ENDLESS_OK;
+        const int a32 = endless_fd_nearest_f32(&m32, &d32, w32, NULL, NULL, f32, NULL) == ENDLESS_OK;
+        const int a16 = endless_fd_nearest_q16(&m16, &d16, w16, NULL, NULL, f16, NULL) == ENDLESS_OK;
+        assert_true(f64[m] == GUARD_F64 && f32[m] == GUARD_F32 && f16[m] == GUARD_Q16);
+        n++;
+        ok64 += a64;
+        differ32 += a64 != a32;
+        differ16 += a64 != a16;
+        if (a64 && a32 && a16) {
+            both64++;
+        }
+        for (int i = 0; i < m; i++) {
+            if (a64 && a32) {
+                e32 = fmax(e32, fabs((double)f32[i] - f64[i]) / band);
+            }
+            if (a64 && a16) {
+                const double e = fabs(endless_q16_to_f64(f16[i]) - f64[i]) / band;
+                if (e > e16) {
+                    e16 = e;
+                    const double wp[6] = {x, y, z, roll, pitch, yaw};
+                    for (int a = 0; a < 6; a++) {
+                        worst_pose[a] = wp[a];
+                    }
+                }
+            }
+        }
+    }
+    print_message("%-16s nearest, %d poses (half with wrenches): f64 accepts %d; worst force "
+                  "error / band f32 %.2e, q16 %.2e (at r = (%.4f, %.4f, %.4f), rpy = (%.4f, "
+                  "%.4f, %.4f)); decisions differ f32 %d, q16 %d\n",
+                  name, n, ok64, e32, e16, worst_pose[0], worst_pose[1], worst_pose[2],
+                  worst_pose[3], worst_pose[4], worst_pose[5], differ32, differ16);
+    assert_true(n >= NEAR_POSES * 9 / 10);
+    assert_true(both64 > n / 20);
+    /* no force bound asserted yet: where the feasible set is thin the optimum moves far
+     * within the formats' equilibrium tolerances (measured: docs/numerics.md) */
+    assert_true(differ32 <= n * DECISION_REL);
+    assert_true(differ16 <= n * DECISION_REL);
+}
+
+static void test_nearest_formats(void **state)
+{
+    (void)state;
+    endless_model_f64_t md;
+    const double zlo[3] = {-1.6, -1.6, 0.2}, zhi[3] = {1.6, 1.6, 2.8};
+    endless_test_z12_paper(&md, 100.0);
+    near_case("z12/100N/tilt", &md, zlo, zhi, 0.2, 100.0);
+    endless_test_cube8(&md, 100.0);
+    const double clo[3] = {-1.5, -1.5, 0.5}, chi[3] = {1.5, 1.5, 2.5};
+    near_case("cube8/100N", &md, clo, chi, 0.3, 100.0);
+    /* Z12 ten times larger: anchors x 10 (frame 40 x 40 x 30 m, platform radius 3 m) */
+    endless_test_z12_paper(&md, 1000.0);
+    for (int i = 0; i < md.m; i++) {
+        for (int k = 0; k < 3; k++) {
+            md.base[i][k] *= 10.0;
+            md.platform[i][k] *= 10.0;
+        }
+    }
+    const double blo[3] = {-16.0, -16.0, 2.0}, bhi[3] = {16.0, 16.0, 28.0};
+    near_case("z12x10/1000N", &md, blo, bhi, 0.2, 1000.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_z12),
         cmocka_unit_test(test_cube8),
+        cmocka_unit_test(test_nearest_formats),
     };
     return cmocka_run_group_tests_name("formats", tests, NULL, NULL);
 }
