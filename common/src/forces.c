@@ -228,6 +228,27 @@ static endless_status_t finish(sc_flags_t *fl, const ENDLESS_T(data) *d, const s
     return ENDLESS_OK;
 }
 
+/* Entry of every distribution: defaults for NULL opts / info, info reset, prepare() */
+static endless_status_t begin_call(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
+                                   const sc_t *w, const sc_t *f, const ENDLESS_T(fd_opts) **opts,
+                                   ENDLESS_T(fd_opts) *def, ENDLESS_T(fd_info) **info,
+                                   ENDLESS_T(fd_info) *local_info, sc_t ws[6])
+{
+    if (*info == NULL) {
+        *info = local_info;
+    }
+    if (*opts == NULL) {
+        ENDLESS_N(fd_opts_default)(def);
+        *opts = def;
+    }
+    info_reset(*info);
+    const endless_status_t st = prepare(model, data, w, f, ws);
+    if (st != ENDLESS_OK) {
+        (*info)->reason = ENDLESS_FD_NUMERIC;
+    }
+    return st;
+}
+
 /* CF (icf = 0) and ICF (icf = 1): the same solve; ICF clamps and solves again where CF stops */
 static endless_status_t distribute(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
                                    const sc_t w[6], const ENDLESS_T(fd_opts) *opts, sc_t f[],
@@ -235,18 +256,9 @@ static endless_status_t distribute(const ENDLESS_T(model) *model, ENDLESS_T(data
 {
     ENDLESS_T(fd_info) local_info;
     ENDLESS_T(fd_opts) def;
-    if (info == NULL) {
-        info = &local_info;
-    }
-    if (opts == NULL) {
-        ENDLESS_N(fd_opts_default)(&def);
-        opts = &def;
-    }
-    info_reset(info);
     sc_t ws[6];
-    endless_status_t st = prepare(model, data, w, f, ws);
+    endless_status_t st = begin_call(model, data, w, f, &opts, &def, &info, &local_info, ws);
     if (st != ENDLESS_OK) {
-        info->reason = ENDLESS_FD_NUMERIC;
         return st;
     }
     sc_flags_t fl = 0;
@@ -781,18 +793,9 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) *model, ENDLESS_T(
 {
     ENDLESS_T(fd_info) local_info;
     ENDLESS_T(fd_opts) def;
-    if (info == NULL) {
-        info = &local_info;
-    }
-    if (opts == NULL) {
-        ENDLESS_N(fd_opts_default)(&def);
-        opts = &def;
-    }
-    info_reset(info);
     sc_t ws[6];
-    endless_status_t st = prepare(model, data, w, f, ws);
+    endless_status_t st = begin_call(model, data, w, f, &opts, &def, &info, &local_info, ws);
     if (st != ENDLESS_OK) {
-        info->reason = ENDLESS_FD_NUMERIC;
         return st;
     }
     if (opts->max_iter < 1u || opts->max_iter > ENDLESS_FD_NEAREST_MAX_ITER) {
