@@ -227,9 +227,10 @@ void bind_interference(nb::module_ &m)
     m.def(
         "pack",
         [](const Robot &robot, const OrientationSet &orientations, double cell,
-           double anchor_zone_m, int threads) {
+           double anchor_zone_m, int threads, const std::string &method) {
             check_threads(threads);
             PackSpec spec;
+            spec.method = parse_method(method);
             spec.orientations = orientations;
             spec.cell = cell;
             spec.anchor_zone_m = anchor_zone_m;
@@ -240,9 +241,10 @@ void bind_interference(nb::module_ &m)
             return pack_image(robot, spec);
         },
         nb::arg("robot"), nb::arg("orientations"), nb::arg("cell") = 0.05,
-        nb::arg("anchor_zone_m") = 0.1, nb::arg("threads") = 1,
-        "The robot image the firmware reads (`endless pack`): ICF workspace and conservative "
-        "interference maps over the frame with cells of `cell` [m].");
+        nb::arg("anchor_zone_m") = 0.1, nb::arg("threads") = 1, nb::arg("method") = "nearest",
+        "The robot image the firmware reads (`endless pack`): the workspace map by `method` "
+        "(default nearest, exact; as `endless pack --method`) and the conservative interference "
+        "map over the frame with cells of `cell` [m].");
     m.def("inspect", &inspect, nb::arg("data"), nb::arg("source") = "<bytes>",
           "Parse and check a robot image (`endless inspect`); InputError('SOURCE: REASON: FIELD "
           "(byte OFFSET)') as the CLI.");

@@ -94,8 +94,12 @@ def test_pack_is_the_cli_image(cli, tmp_path, root):
     res = endless.pack(robot, endless.OrientationSet("yaw:24"), cell=0.2, threads=2)
     data = path.read_bytes()
     assert res.image == data
-    ws = endless.grid(robot, endless.OrientationSet("yaw:24"), "icf", cell=0.2)
-    assert np.array_equal(res.workspace, ws.grid) and res.workspace_cells == 998
+    # the map is the nearest forces' (exact): the reference's 1044 cells of
+    # ../shared/reference/README.md (ICF keeps 998)
+    ws = endless.grid(robot, endless.OrientationSet("yaw:24"), "nearest", cell=0.2)
+    assert np.array_equal(res.workspace, ws.grid) and res.workspace_cells == 1044
+    icf = endless.pack(robot, endless.OrientationSet("yaw:24"), cell=0.2, threads=2, method="icf")
+    assert icf.workspace_cells == 998
     img = endless.inspect(data, str(path))
     assert img.robot.to_json() == robot.to_json()
     assert np.array_equal(img.workspace, res.workspace) and np.array_equal(img.free, res.free)

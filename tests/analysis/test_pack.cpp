@@ -406,9 +406,10 @@ void test_golden(const std::string &dir)
         ss >> img >> robot >> grid >> orient;
         const std::string golden = slurp(gdir + "/" + img);
         CHECK_MSG(!golden.empty(), img + ": golden image readable");
-        // the whole chain: maps computed again, written by the C writer
+        // the whole chain: maps computed again, written by the C writer (--method icf: the
+        // goldens were packed when ICF made the workspace map; nearest is pack's default since)
         const Run r = cli("pack '" + k_src + "/" + robot + "' --grid " + grid + " --orientation '" +
-                              orient + "' --quiet -o '" + dir + "/" + img + "'",
+                              orient + "' --method icf --quiet -o '" + dir + "/" + img + "'",
                           dir);
         CHECK_MSG(r.rc == 0, img + ": endless pack: " + r.err);
         CHECK_MSG(slurp(dir + "/" + img) == golden, img + ": endless pack writes the golden bytes");

@@ -12,6 +12,6 @@ build=${1:?usage: regen.sh BUILD_DIR}
 mkdir -p "$root/tests/fuzz/corpus/image"
 cp "$here/z12-small.img" "$root/tests/fuzz/corpus/image/z12-small.img"
 grep -v '^#' "$here/golden/cases.txt" | while read -r img robot grid orient; do
-  "$build/host/endless" pack "$root/$robot" --grid "$grid" --orientation "$orient" --quiet \
+  "$build/host/endless" pack "$root/$robot" --grid "$grid" --orientation "$orient" --method icf --quiet \
     -o "$here/golden/$img"
 done
