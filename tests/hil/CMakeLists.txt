@@ -31,7 +31,10 @@ add_test(NAME host.winchsim-cli
 set_tests_properties(host.winchsim host.canlog-check host.winchsim-cli PROPERTIES LABELS "host" TIMEOUT 60)
 
 # The scenarios: one run of the harness (one VM boot for all of them), then one test per
-# scenario that passes only when that scenario's result file says so.
+# scenario that passes only when that scenario's result file says so. In the VM the guest's
+# time is instruction-counted (docs/hil.md, "Virtual time"): a VM test is not disturbed by
+# what else runs on the host, so none of them needs RUN_SERIAL; hil_vcan serialises the runs
+# that share this tree's harness work directory (and, natively, the vcan names).
 file(GLOB hil_scenario_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/*.sh)
 set(ENDLESS_HIL_SCENARIOS)
 foreach(f IN LISTS hil_scenario_files)
@@ -44,12 +47,20 @@ set(hil_out ${CMAKE_CURRENT_BINARY_DIR}/results)
 add_test(NAME hil.run
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run --build-dir ${PROJECT_BINARY_DIR} --out ${hil_out}
                       --no-build --fixture)
-set_tests_properties(hil.run PROPERTIES LABELS "hil" TIMEOUT 450 FIXTURES_SETUP hil_results RUN_SERIAL TRUE
+set_tests_properties(hil.run PROPERTIES LABELS "hil" TIMEOUT 3000 FIXTURES_SETUP hil_results
                      RESOURCE_LOCK hil_vcan)
 foreach(s IN LISTS ENDLESS_HIL_SCENARIOS)
   add_test(NAME hil.${s} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run --result ${hil_out} ${s})
   set_tests_properties(hil.${s} PROPERTIES LABELS "hil" TIMEOUT 30 FIXTURES_REQUIRED hil_results)
 endforeach()
+# the load test: the nominal scenario in the VM while two busy processes of the harness load
+# both host cores (bounded by the run's limit, ended by the harness); its exact counts and
+# its telemetry must equal those of hil.run's nominal scenario, message for message
+add_test(NAME hil.load
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run --build-dir ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/results-load
+                      --vm --no-build --only nominal --load 2 --same-as ${hil_out})
+set_tests_properties(hil.load PROPERTIES LABELS "hil" TIMEOUT 3000 FIXTURES_REQUIRED hil_results
+                     RESOURCE_LOCK hil_vcan)
 # the native path (vcan in this kernel, private network namespace): skipped with a message
 # where `ip link add type vcan` fails, as on a kernel without CAN
 add_test(NAME hil.native
@@ -60,13 +71,13 @@ set_tests_properties(hil.native PROPERTIES LABELS "hil" TIMEOUT 300 SKIP_RETURN_
 
 # The emulated arm64 board (scripts/hil-arm64, docs/hil.md): cross-builds the rig's programs
 # into its own tree inside this one, boots the arm64 QEMU VM and runs smoke and nominal there
-# (about 3 minutes here). Registered where the arm64 cross toolchain (scripts/install-deps
-# cross) and qemu-system-aarch64 are installed; RUN_SERIAL like hil.run (one TCG VM at a time).
+# Registered where the arm64 cross toolchain (scripts/install-deps cross) and
+# qemu-system-aarch64 are installed; its own tree, so it runs beside hil.run.
 find_program(ENDLESS_AARCH64_GXX aarch64-linux-gnu-g++)
 find_program(ENDLESS_QEMU_SYSTEM_AARCH64 qemu-system-aarch64)
 if(ENDLESS_AARCH64_GXX AND ENDLESS_QEMU_SYSTEM_AARCH64 AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME hil.arm64
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/hil-arm64 --build-dir ${CMAKE_CURRENT_BINARY_DIR}/arm64
                         --host-build-dir ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/results-arm64)
-  set_tests_properties(hil.arm64 PROPERTIES LABELS "hil;arm64" TIMEOUT 600 RUN_SERIAL TRUE)
+  set_tests_properties(hil.arm64 PROPERTIES LABELS "hil;arm64" TIMEOUT 3000)
 endif()

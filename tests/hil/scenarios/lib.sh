@@ -3,7 +3,7 @@
 # The runner (tests/hil/scenarios/run-all.sh) sets:
 #   HIL_DATA   robot files, images, trajectories      PATH   holds every program
 #   HIL_OUT    artifact root (one directory per scenario)
-#   HIL_RATE   control loop rate [Hz] the emulator sustains
+#   HIL_RATE   control loop rate [Hz] (the robot's own, 500 Hz for Z12)
 #   HIL_BUSES  the vcan interfaces, comma-separated (can0,can1,can2)
 # A scenario is a file NAME.sh defining `scenario` (run with its directory as $dir); it ends
 # with `pass "detail"` or `fail "what went wrong"`, which write $dir/result.
@@ -108,7 +108,8 @@ fw_rt() {
 
 # vcan hands a frame to the receivers through the backlog of the CPU that sent it: a sender
 # that migrates between CPUs can have its frames delivered out of order (an RPDO after the
-# SYNC that followed it), which no CAN controller does. The firmware runs pinned to CPU 0.
+# SYNC that followed it), which no CAN controller does. The firmware runs pinned to CPU 0
+# (natively; the VM under icount has one CPU, where this changes nothing).
 fw_cpu() {
   if taskset 1 true 2>/dev/null; then echo "taskset 1"; fi
 }
@@ -181,7 +182,7 @@ start_fw() {
   _traj=$1
   shift
   start_bg fw $(fw_cpu) endless-fw --image "$HIL_DATA/z12.img" --can "$HIL_BUSES" --trajectory "$_traj" \
-    --rate "$HIL_RATE" --decimation 10 --rt "$(fw_rt)" $HIL_FW_OPTS "$@"
+    --rate "$HIL_RATE" --decimation 10 --rt "$(fw_rt)" "$@"
 }
 
 # event_line CODE: the first event of that code in telemetry-events.csv (empty when none)
