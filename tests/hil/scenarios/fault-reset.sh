@@ -12,8 +12,8 @@ scenario() {
   n=0
   while [ "$(grep -c -- '-> RUNNING' "$dir/fw.log")" -lt 2 ]; do
     n=$((n + 1))
-    [ "$n" -le 200 ] || { stop_rig; fail "not RUNNING again within 20 s of the reset: $(tail -n 1 "$dir/fw.log")"; return; }
-    sleep 0.1
+    [ "$n" -le 40 ] || { stop_rig; fail "not RUNNING again within 20 s of the reset: $(tail -n 1 "$dir/fw.log")"; return; }
+    sleep "$hil_poll_s" # as wait_for (lib.sh): the loop goes through READY again
   done
   sleep 3
   kill -TERM "$fw_pid"

@@ -52,13 +52,18 @@ wait_exit() {
   return 0
 }
 
-# wait_for FILE PATTERN SECONDS: until an extended regular expression matches a line of FILE
+# wait_for FILE PATTERN SECONDS: until an extended regular expression matches a line of FILE.
+# Polls every 0.5 s: each poll forks and execs grep, about a million guest instructions of
+# kernel work in the VM, which can delay the firmware's loop by up to ~1.1 ms of guest time;
+# in READY (a step of ~800 us per cycle) that is an overrun, and at 10 polls a second the
+# firmware's limit (5 overruns within 1 s) faulted the scenario (docs/hil.md, "Virtual time")
+hil_poll_s=0.5
 wait_for() {
   _i=0
   while ! grep -Eq "$2" "$1" 2>/dev/null; do
     _i=$((_i + 1))
-    [ "$_i" -le $(($3 * 10)) ] || return 1
-    sleep 0.1
+    [ "$_i" -le $(($3 * 2)) ] || return 1
+    sleep "$hil_poll_s"
   done
   return 0
 }
