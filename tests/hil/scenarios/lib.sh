@@ -3,7 +3,7 @@
 # The runner (tests/hil/scenarios/run-all.sh) sets:
 #   HIL_DATA   robot files, images, trajectories      PATH   holds every program
 #   HIL_OUT    artifact root (one directory per scenario)
-#   HIL_RATE   control loop rate [Hz] the emulator sustains
+#   HIL_RATE   control loop rate [Hz] (the robot's own, 500 Hz for Z12)
 #   HIL_BUSES  the vcan interfaces, comma-separated (can0,can1,can2)
 # A scenario is a file NAME.sh defining `scenario` (run with its directory as $dir); it ends
 # with `pass "detail"` or `fail "what went wrong"`, which write $dir/result.
@@ -52,13 +52,18 @@ wait_exit() {
   return 0
 }
 
-# wait_for FILE PATTERN SECONDS: until an extended regular expression matches a line of FILE
+# wait_for FILE PATTERN SECONDS: until an extended regular expression matches a line of FILE.
+# Polls every 0.5 s: each poll forks and execs grep, about a million guest instructions of
+# kernel work in the VM, which can delay the firmware's loop by up to ~1.1 ms of guest time;
+# in READY (a step of ~800 us per cycle) that is an overrun, and at 10 polls a second the
+# firmware's limit (5 overruns within 1 s) faulted the scenario (docs/hil.md, "Virtual time")
+hil_poll_s=0.5
 wait_for() {
   _i=0
   while ! grep -Eq "$2" "$1" 2>/dev/null; do
     _i=$((_i + 1))
-    [ "$_i" -le $(($3 * 10)) ] || return 1
-    sleep 0.1
+    [ "$_i" -le $(($3 * 2)) ] || return 1
+    sleep "$hil_poll_s"
   done
   return 0
 }
@@ -108,7 +113,8 @@ fw_rt() {
 
 # vcan hands a frame to the receivers through the backlog of the CPU that sent it: a sender
 # that migrates between CPUs can have its frames delivered out of order (an RPDO after the
-# SYNC that followed it), which no CAN controller does. The firmware runs pinned to CPU 0.
+# SYNC that followed it), which no CAN controller does. The firmware runs pinned to CPU 0
+# (natively; the VM under icount has one CPU, where this changes nothing).
 fw_cpu() {
   if taskset 1 true 2>/dev/null; then echo "taskset 1"; fi
 }
@@ -181,7 +187,7 @@ start_fw() {
   _traj=$1
   shift
   start_bg fw $(fw_cpu) endless-fw --image "$HIL_DATA/z12.img" --can "$HIL_BUSES" --trajectory "$_traj" \
-    --rate "$HIL_RATE" --decimation 10 --rt "$(fw_rt)" $HIL_FW_OPTS "$@"
+    --rate "$HIL_RATE" --decimation 10 --rt "$(fw_rt)" "$@"
 }
 
 # event_line CODE: the first event of that code in telemetry-events.csv (empty when none)
