@@ -77,6 +77,10 @@ int main(int argc, char **argv)
     }
     const double duration = (double)cycles * 0.002;
     endless_fw_traj_t t;
+    /* the firmware's default pre-check budget, not the harness's (fwharness.c) */
+    endless_fw_params_t defaults;
+    endless_fw_params_default(&defaults);
+    h->fw.params.check_samples_per_cycle = defaults.check_samples_per_cycle;
     endless_fw_traj_yaw_turn(fwh_centre, duration, duration / 10.0, &t);
     endless_fw_set_trajectory(&h->fw, &t);
 

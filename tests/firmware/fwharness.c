@@ -152,6 +152,9 @@ int fwh_init(fwh_t *h)
     memset(h, 0, sizeof *h);
     fwh_image(h);
     endless_fw_params_default(&h->params);
+    /* the tests count cycles for 100 pre-check samples per cycle (the default is 25, for the
+     * real loop's budget; the harness's step has no period to keep) */
+    h->params.check_samples_per_cycle = 100;
     const endless_status_t st = endless_fw_init(&h->fw, &h->img, &h->params, NULL);
     /* drives: already powered, in pre-operational, at the lengths of the centre pose */
     endless_data_f64_t data;

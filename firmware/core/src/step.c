@@ -26,7 +26,7 @@ void endless_fw_params_default(endless_fw_params_t *p)
     p->error_window_ms = 1000;
     p->overruns_max = 5;
     p->overrun_window_cycles = 0;
-    p->check_samples_per_cycle = 100;
+    p->check_samples_per_cycle = 25;
     p->max_plan_s = 3600.0;
     p->tracking_delay_cycles = 1;
     p->tpdo_max_age_cycles = 10;

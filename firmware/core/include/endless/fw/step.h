@@ -141,8 +141,9 @@ typedef struct {
     uint32_t overrun_window_cycles;  /* ... within this many cycles; 0: one second (0) */
     double max_plan_s;               /* the longest plan the pre-check covers [s] (3600: 1.8 M
                                         samples at 500 Hz, a few seconds of start-up check) */
-    uint32_t check_samples_per_cycle;/* pre-check work per cycle in READY (100: about
-                                        0.2 ms on a 2-core x86 host, docs/benchmarks.md) */
+    uint32_t check_samples_per_cycle;/* pre-check work per cycle in CHECKING (25: about 55 us
+                                        on a 2-core x86 host, 0.4 ms in the HIL VM's virtual
+                                        time; 100 overran its 2 ms period: docs/benchmarks.md) */
     uint32_t tpdo_max_age_cycles;    /* stale feedback: an enabled drive whose last TPDO1 is
                                         older than this many cycles is a fault (10) */
     uint32_t tracking_delay_cycles;  /* the tracking error compares the measured pose with the command
