@@ -6,8 +6,7 @@
 
 #include "sc.h"
 
-
-void ENDLESS_N(fd_opts_default)(ENDLESS_T(fd_opts) *opts)
+void ENDLESS_N(fd_opts_default)(ENDLESS_T(fd_opts) * opts)
 {
     if (opts == NULL) {
         return;
@@ -25,7 +24,7 @@ void ENDLESS_N(fd_opts_default)(ENDLESS_T(fd_opts) *opts)
     opts->max_iter = (uint8_t)ENDLESS_FD_NEAREST_DEFAULT_ITER;
 }
 
-static void info_reset(ENDLESS_T(fd_info) *info)
+static void info_reset(ENDLESS_T(fd_info) * info)
 {
     info->reason = ENDLESS_FD_OK;
     info->solves = 0;
@@ -39,7 +38,7 @@ static void info_reset(ENDLESS_T(fd_info) *info)
 }
 
 /* max_k |(A^T f + w)_k| in the accumulator (N or N m) */
-static acc_t residual_acc(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t *w, const sc_t *f)
+static acc_t residual_acc(sc_flags_t *fl, const ENDLESS_T(data) * d, const sc_t *w, const sc_t *f)
 {
     acc_t worst = acc_zero();
     for (int k = 0; k < 6; k++) {
@@ -56,8 +55,8 @@ static acc_t residual_acc(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t *
 }
 
 /* Common entry checks; scales the wrench. Returns ENDLESS_OK or the error. */
-static endless_status_t prepare(const ENDLESS_T(model) *model, ENDLESS_T(data) *d,
-                                const sc_t *w, const sc_t *f, sc_t ws[6])
+static endless_status_t prepare(const ENDLESS_T(model) * model, ENDLESS_T(data) * d, const sc_t *w,
+                                const sc_t *f, sc_t ws[6])
 {
     if (model == NULL || d == NULL || f == NULL) {
         return ENDLESS_E_ARG;
@@ -78,7 +77,7 @@ static endless_status_t prepare(const ENDLESS_T(model) *model, ENDLESS_T(data) *
 }
 
 /* A^T A over all cables (lower triangle and its mirror); ICF removes cables by downdates */
-static void gram_build(sc_flags_t *fl, ENDLESS_T(data) *d)
+static void gram_build(sc_flags_t *fl, ENDLESS_T(data) * d)
 {
     for (int r = 0; r < 6; r++) {
         for (int c = 0; c <= r; c++) {
@@ -101,7 +100,7 @@ static void gram_build(sc_flags_t *fl, ENDLESS_T(data) *d)
 }
 
 /* remove cable j from A^T A (exact in q16, whose accumulator sums are exact) */
-static void gram_downdate(sc_flags_t *fl, ENDLESS_T(data) *d, uint8_t j)
+static void gram_downdate(sc_flags_t *fl, ENDLESS_T(data) * d, uint8_t j)
 {
     for (int r = 0; r < 6; r++) {
         for (int c = 0; c <= r; c++) {
@@ -114,7 +113,7 @@ static void gram_downdate(sc_flags_t *fl, ENDLESS_T(data) *d, uint8_t j)
 
 /* v = w_s + A^T f_m over all cables (accumulator, scaled): the right-hand side of the
  * first solve. ICF updates it as cables are clamped (vacc_clamp). */
-static void vacc_init(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t ws[6], acc_t v[6])
+static void vacc_init(sc_flags_t *fl, const ENDLESS_T(data) * d, const sc_t ws[6], acc_t v[6])
 {
     for (int k = 0; k < 6; k++) {
         acc_t s = acc_of(ws[k]);
@@ -126,7 +125,7 @@ static void vacc_init(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t ws[6]
 }
 
 /* cable j leaves the free set at force `bound`: its term moves from A_F^T f_m to the wrench */
-static void vacc_clamp(sc_flags_t *fl, const ENDLESS_T(data) *d, uint8_t j, sc_t bound, acc_t v[6])
+static void vacc_clamp(sc_flags_t *fl, const ENDLESS_T(data) * d, uint8_t j, sc_t bound, acc_t v[6])
 {
     for (int k = 0; k < 6; k++) {
         v[k] = acc_mac(fl, acc_mac(fl, v[k], d->at[k][j], bound), sc_neg(d->at[k][j]), d->fm_s[j]);
@@ -135,7 +134,7 @@ static void vacc_clamp(sc_flags_t *fl, const ENDLESS_T(data) *d, uint8_t j, sc_t
 
 /* One closed-form solve over the free cables: fs_i = fm_i - A_i (A_F^T A_F)^-1 v, where
  * v = w_s + (clamped forces) + A_F^T f_m is kept by the caller in the accumulator. */
-static endless_status_t solve_free(sc_flags_t *fl, ENDLESS_T(data) *d, const acc_t vacc[6],
+static endless_status_t solve_free(sc_flags_t *fl, ENDLESS_T(data) * d, const acc_t vacc[6],
                                    uint32_t clamped, sc_t rank_tol)
 {
     sc_t v[6];
@@ -164,7 +163,7 @@ static endless_status_t solve_free(sc_flags_t *fl, ENDLESS_T(data) *d, const acc
 }
 
 /* worst bound violation among the free cables (scaled); -1 if none */
-static int worst_violator(const ENDLESS_T(data) *d, uint32_t clamped, sc_t *excess_out)
+static int worst_violator(const ENDLESS_T(data) * d, uint32_t clamped, sc_t *excess_out)
 {
     int worst = -1;
     sc_t excess = SC_ZERO;
@@ -189,7 +188,7 @@ static int worst_violator(const ENDLESS_T(data) *d, uint32_t clamped, sc_t *exce
 }
 
 /* forces in newtons from the scaled iterate; clamped cables get their exact model bound */
-static void write_forces(sc_flags_t *fl, const ENDLESS_T(model) *model, const ENDLESS_T(data) *d,
+static void write_forces(sc_flags_t *fl, const ENDLESS_T(model) * model, const ENDLESS_T(data) * d,
                          uint32_t clamped, uint32_t at_max, sc_t f[])
 {
     for (uint8_t i = 0; i < d->m; i++) {
@@ -202,9 +201,9 @@ static void write_forces(sc_flags_t *fl, const ENDLESS_T(model) *model, const EN
 }
 
 /* shared tail: verify the residual of f, fill info, map to a status */
-static endless_status_t finish(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t *w,
-                               const sc_t f[], const ENDLESS_T(fd_opts) *o,
-                               ENDLESS_T(fd_info) *info)
+static endless_status_t finish(sc_flags_t *fl, const ENDLESS_T(data) * d, const sc_t *w,
+                               const sc_t f[], const ENDLESS_T(fd_opts) * o,
+                               ENDLESS_T(fd_info) * info)
 {
     sc_flags_t report_fl = 0;
     acc_t res = residual_acc(fl, d, w, f);
@@ -229,10 +228,10 @@ static endless_status_t finish(sc_flags_t *fl, const ENDLESS_T(data) *d, const s
 }
 
 /* Entry of every distribution: defaults for NULL opts / info, info reset, prepare() */
-static endless_status_t begin_call(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
-                                   const sc_t *w, const sc_t *f, const ENDLESS_T(fd_opts) **opts,
-                                   ENDLESS_T(fd_opts) *def, ENDLESS_T(fd_info) **info,
-                                   ENDLESS_T(fd_info) *local_info, sc_t ws[6])
+static endless_status_t begin_call(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
+                                   const sc_t *w, const sc_t *f, const ENDLESS_T(fd_opts) * *opts,
+                                   ENDLESS_T(fd_opts) * def, ENDLESS_T(fd_info) * *info,
+                                   ENDLESS_T(fd_info) * local_info, sc_t ws[6])
 {
     if (*info == NULL) {
         *info = local_info;
@@ -250,9 +249,9 @@ static endless_status_t begin_call(const ENDLESS_T(model) *model, ENDLESS_T(data
 }
 
 /* CF (icf = 0) and ICF (icf = 1): the same solve; ICF clamps and solves again where CF stops */
-static endless_status_t distribute(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
-                                   const sc_t w[6], const ENDLESS_T(fd_opts) *opts, sc_t f[],
-                                   ENDLESS_T(fd_info) *info, int icf)
+static endless_status_t distribute(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
+                                   const sc_t w[6], const ENDLESS_T(fd_opts) * opts, sc_t f[],
+                                   ENDLESS_T(fd_info) * info, int icf)
 {
     ENDLESS_T(fd_info) local_info;
     ENDLESS_T(fd_opts) def;
@@ -324,27 +323,25 @@ static endless_status_t distribute(const ENDLESS_T(model) *model, ENDLESS_T(data
     return ENDLESS_E_INFEASIBLE;
 }
 
-endless_status_t ENDLESS_N(fd_cf)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
-                                  const sc_t w[6], const ENDLESS_T(fd_opts) *opts, sc_t f[],
-                                  ENDLESS_T(fd_info) *info)
+endless_status_t ENDLESS_N(fd_cf)(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
+                                  const sc_t w[6], const ENDLESS_T(fd_opts) * opts, sc_t f[],
+                                  ENDLESS_T(fd_info) * info)
 {
     return distribute(model, data, w, opts, f, info, 0);
 }
 
-endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
-                                   const sc_t w[6], const ENDLESS_T(fd_opts) *opts, sc_t f[],
-                                   ENDLESS_T(fd_info) *info)
+endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
+                                   const sc_t w[6], const ENDLESS_T(fd_opts) * opts, sc_t f[],
+                                   ENDLESS_T(fd_info) * info)
 {
     return distribute(model, data, w, opts, f, info, 1);
 }
 
-endless_status_t ENDLESS_N(fd_verify)(const ENDLESS_T(model) *model,
-                                      const ENDLESS_T(data) *data, const sc_t w[6],
-                                      const sc_t f[], sc_t tol_residual,
-                                      ENDLESS_T(fd_check) *check)
+endless_status_t ENDLESS_N(fd_verify)(const ENDLESS_T(model) * model, const ENDLESS_T(data) * data,
+                                      const sc_t w[6], const sc_t f[], sc_t tol_residual,
+                                      ENDLESS_T(fd_check) * check)
 {
-    if (model == NULL || data == NULL || f == NULL || data->ik_valid == 0u ||
-        data->m != model->m) {
+    if (model == NULL || data == NULL || f == NULL || data->ik_valid == 0u || data->m != model->m) {
         return ENDLESS_E_ARG;
     }
     for (uint8_t i = 0; i < model->m; i++) {
@@ -404,7 +401,7 @@ endless_status_t ENDLESS_N(fd_verify)(const ENDLESS_T(model) *model,
 #define SEP_REL 1e-5f
 #endif
 
-void ENDLESS_N(fd_warm_reset)(ENDLESS_T(fd_warm) *warm)
+void ENDLESS_N(fd_warm_reset)(ENDLESS_T(fd_warm) * warm)
 {
     if (warm == NULL) {
         return;
@@ -416,7 +413,10 @@ void ENDLESS_N(fd_warm_reset)(ENDLESS_T(fd_warm) *warm)
     warm->valid = 0;
 }
 
-static uint32_t mask_all(uint8_t m) { return (m >= 32u) ? 0xFFFFFFFFu : ((1u << m) - 1u); }
+static uint32_t mask_all(uint8_t m)
+{
+    return (m >= 32u) ? 0xFFFFFFFFu : ((1u << m) - 1u);
+}
 
 static int popcount32(uint32_t v)
 {
@@ -431,7 +431,7 @@ static int popcount32(uint32_t v)
  * rows by 2^-e, so that the largest entries of the two row groups are within a factor 2
  * (|e| <= 15). Only exact scalings: q16 shifts left, never right. */
 /* the cable outside mask nearest to its bound (by |z_i - bound|); mask != all */
-static int nearest_clamped(const ENDLESS_T(data) *d, uint32_t mask, uint32_t at_max)
+static int nearest_clamped(const ENDLESS_T(data) * d, uint32_t mask, uint32_t at_max)
 {
     int best = -1;
     sc_t best_dist = SC_ZERO;
@@ -441,7 +441,7 @@ static int nearest_clamped(const ENDLESS_T(data) *d, uint32_t mask, uint32_t at_
         }
         sc_flags_t ignored = 0;
         const sc_t dist = ((at_max & (1u << i)) != 0u) ? sc_sub(&ignored, d->zs[i], d->hi_s[i])
-                                                        : sc_sub(&ignored, d->lo_s[i], d->zs[i]);
+                                                       : sc_sub(&ignored, d->lo_s[i], d->zs[i]);
         if (best < 0 || dist < best_dist) {
             best = (int)i;
             best_dist = dist;
@@ -452,7 +452,7 @@ static int nearest_clamped(const ENDLESS_T(data) *d, uint32_t mask, uint32_t at_
 
 /* with the factor in d->chol: max_k |F_k| after the full step lambda + G^-1 F (data untouched);
  * 0 when the step cannot be formed */
-static int trial_residual(const ENDLESS_T(data) *d, const sc_t ws[6], const sc_t lam[6],
+static int trial_residual(const ENDLESS_T(data) * d, const sc_t ws[6], const sc_t lam[6],
                           const acc_t F[6], acc_t *res)
 {
     sc_flags_t fl = 0;
@@ -492,9 +492,12 @@ static int trial_residual(const ENDLESS_T(data) *d, const sc_t ws[6], const sc_t
 }
 
 /* counters of info saturate */
-static uint8_t sat_inc(uint8_t n) { return (n < 255u) ? (uint8_t)(n + 1u) : n; }
+static uint8_t sat_inc(uint8_t n)
+{
+    return (n < 255u) ? (uint8_t)(n + 1u) : n;
+}
 
-static int8_t row_shift_of(const ENDLESS_T(data) *d)
+static int8_t row_shift_of(const ENDLESS_T(data) * d)
 {
     sc_t nf = SC_ZERO;
     sc_t nm = SC_ZERO;
@@ -519,7 +522,7 @@ static int8_t row_shift_of(const ENDLESS_T(data) *d)
 }
 
 /* G = sum over the cables of mask of a_i a_i^T (row-scaled A^T) */
-static void gram_mask(sc_flags_t *fl, ENDLESS_T(data) *d, uint32_t mask)
+static void gram_mask(sc_flags_t *fl, ENDLESS_T(data) * d, uint32_t mask)
 {
     for (int r = 0; r < 6; r++) {
         for (int c = 0; c <= r; c++) {
@@ -536,7 +539,7 @@ static void gram_mask(sc_flags_t *fl, ENDLESS_T(data) *d, uint32_t mask)
 }
 
 /* G +- a_j a_j^T (exact in q16) */
-static void gram_toggle(sc_flags_t *fl, ENDLESS_T(data) *d, uint8_t j, int add)
+static void gram_toggle(sc_flags_t *fl, ENDLESS_T(data) * d, uint8_t j, int add)
 {
     for (int r = 0; r < 6; r++) {
         const sc_t a = add ? d->as[r][j] : sc_neg(d->as[r][j]);
@@ -549,7 +552,8 @@ static void gram_toggle(sc_flags_t *fl, ENDLESS_T(data) *d, uint8_t j, int add)
 }
 
 /* bring d->gram from the cables of *gmask to those of mask: rank-1 updates when few differ */
-static void gram_to(sc_flags_t *fl, ENDLESS_T(data) *d, uint32_t *gmask, int *gvalid, uint32_t mask)
+static void gram_to(sc_flags_t *fl, ENDLESS_T(data) * d, uint32_t *gmask, int *gvalid,
+                    uint32_t mask)
 {
     const uint32_t diff = *gmask ^ mask;
     if (!*gvalid || popcount32(diff) > 4) {
@@ -567,7 +571,7 @@ static void gram_to(sc_flags_t *fl, ENDLESS_T(data) *d, uint32_t *gmask, int *gv
 
 /* f(lambda) = clip(f_m - A lambda) into d->fs, f_m - A lambda into d->zs; the cables strictly
  * inside their bounds are free, the others at_max (upper bound) or at the lower bound */
-static void primal(sc_flags_t *fl, ENDLESS_T(data) *d, const sc_t lam[6], uint32_t *free_mask,
+static void primal(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t lam[6], uint32_t *free_mask,
                    uint32_t *at_max)
 {
     uint32_t fr = 0;
@@ -594,7 +598,7 @@ static void primal(sc_flags_t *fl, ENDLESS_T(data) *d, const sc_t lam[6], uint32
 }
 
 /* F = A_s^T fs + w_s (scaled rows) and max_k |F_k| */
-static acc_t dual_residual(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t ws[6], acc_t F[6])
+static acc_t dual_residual(sc_flags_t *fl, const ENDLESS_T(data) * d, const sc_t ws[6], acc_t F[6])
 {
     acc_t worst = acc_zero();
     for (int k = 0; k < 6; k++) {
@@ -613,7 +617,7 @@ static acc_t dual_residual(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t 
 
 /* 1 when direction c proves -w_s outside {A_s^T f : f in the scaled box}:
  * |c^T g| - sum_i |c^T a_i| h_i > margin, g = A_s^T f_m + w_s, h_i the half band. */
-static int separates(const ENDLESS_T(data) *d, const sc_t c_in[6], const acc_t g[6],
+static int separates(const ENDLESS_T(data) * d, const sc_t c_in[6], const acc_t g[6],
                      const acc_t gabs[6])
 {
     sc_flags_t fl = 0; /* a saturation only weakens the test; it is repeated later */
@@ -681,7 +685,7 @@ static int separates(const ENDLESS_T(data) *d, const sc_t c_in[6], const acc_t g
 
 /* D(t) = F(lambda + t d)^T d = sum_i clip(z_i - t p_i) p_i + w_s^T d: minus the derivative of
  * the dual function along d, nonincreasing in t (the dual is convex) */
-static acc_t slope_at(sc_flags_t *fl, const ENDLESS_T(data) *d, acc_t c0, sc_t t)
+static acc_t slope_at(sc_flags_t *fl, const ENDLESS_T(data) * d, acc_t c0, sc_t t)
 {
     acc_t s = c0;
     for (uint8_t i = 0; i < d->m; i++) {
@@ -700,7 +704,7 @@ static acc_t slope_at(sc_flags_t *fl, const ENDLESS_T(data) *d, acc_t c0, sc_t t
  * root of the nonincreasing D: 1 when D(1) ~ 0 or D(1) > 0 after a near-Newton step; else
  * the root in a bracket (0, 1) or (2^(k-1), 2^k) by bisection, then linear interpolation in
  * the last bracket (exact when it lies on one piece of the piecewise linear D). */
-static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) *d, const sc_t ws[6], const sc_t dl[6])
+static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], const sc_t dl[6])
 {
     acc_t c0 = acc_zero();
     for (int k = 0; k < 6; k++) {
@@ -768,7 +772,7 @@ static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) *d, const sc_t ws[6], co
 }
 
 /* max over force rows (k < 3) and moment rows of |A^T f + w| in newtons (unscaled) */
-static void residual_split(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t *w, const sc_t f[],
+static void residual_split(sc_flags_t *fl, const ENDLESS_T(data) * d, const sc_t *w, const sc_t f[],
                            acc_t *rf, acc_t *rm)
 {
     *rf = acc_zero();
@@ -786,10 +790,10 @@ static void residual_split(sc_flags_t *fl, const ENDLESS_T(data) *d, const sc_t 
     }
 }
 
-endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
-                                       const sc_t w[6], const ENDLESS_T(fd_opts) *opts,
-                                       ENDLESS_T(fd_warm) *warm, sc_t f[],
-                                       ENDLESS_T(fd_info) *info)
+endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
+                                       const sc_t w[6], const ENDLESS_T(fd_opts) * opts,
+                                       ENDLESS_T(fd_warm) * warm, sc_t f[],
+                                       ENDLESS_T(fd_info) * info)
 {
     ENDLESS_T(fd_info) local_info;
     ENDLESS_T(fd_opts) def;
@@ -953,7 +957,8 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) *model, ENDLESS_T(
             write_forces(&fl, model, d, all & ~free_mask, at_max, f);
             info->reason = ENDLESS_FD_NUMERIC;
             info->solves = solves;
-            return (st == ENDLESS_E_OVERFLOW || fl != 0u) ? ENDLESS_E_OVERFLOW : ENDLESS_E_INFEASIBLE;
+            return (st == ENDLESS_E_OVERFLOW || fl != 0u) ? ENDLESS_E_OVERFLOW
+                                                          : ENDLESS_E_INFEASIBLE;
         }
         sc_t rhs[6];
         sc_t dl[6];

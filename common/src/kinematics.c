@@ -6,7 +6,7 @@
 
 #include "sc.h"
 
-endless_status_t ENDLESS_N(data_init)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
+endless_status_t ENDLESS_N(data_init)(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
                                       endless_model_fault_t *fault)
 {
     endless_status_t st = ENDLESS_N(model_validate)(model, fault);
@@ -39,8 +39,8 @@ endless_status_t ENDLESS_N(data_init)(const ENDLESS_T(model) *model, ENDLESS_T(d
     return ENDLESS_OK;
 }
 
-endless_status_t ENDLESS_N(ik)(const ENDLESS_T(model) *model, const ENDLESS_T(pose) *pose,
-                               ENDLESS_T(data) *data)
+endless_status_t ENDLESS_N(ik)(const ENDLESS_T(model) * model, const ENDLESS_T(pose) * pose,
+                               ENDLESS_T(data) * data)
 {
     if (model == NULL || pose == NULL || data == NULL) {
         return ENDLESS_E_ARG;

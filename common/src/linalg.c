@@ -147,21 +147,24 @@ endless_status_t ENDLESS_N(rot_to_quat)(const sc_t R[9], sc_t q[4])
         out[2] = sc_div(&fl, sc_sub(&fl, R[2], R[6]), s);
         out[3] = sc_div(&fl, sc_sub(&fl, R[3], R[1]), s);
     } else if (k == 1) {
-        big = sc_half(sc_sqrt(&fl, sc_sub(&fl, sc_sub(&fl, sc_add(&fl, SC_ONE, R[0]), R[4]), R[8])));
+        big =
+            sc_half(sc_sqrt(&fl, sc_sub(&fl, sc_sub(&fl, sc_add(&fl, SC_ONE, R[0]), R[4]), R[8])));
         s = sc_add(&fl, sc_add(&fl, big, big), sc_add(&fl, big, big));
         out[0] = sc_div(&fl, sc_sub(&fl, R[7], R[5]), s);
         out[1] = big;
         out[2] = sc_div(&fl, sc_add(&fl, R[1], R[3]), s);
         out[3] = sc_div(&fl, sc_add(&fl, R[2], R[6]), s);
     } else if (k == 2) {
-        big = sc_half(sc_sqrt(&fl, sc_sub(&fl, sc_sub(&fl, sc_add(&fl, SC_ONE, R[4]), R[0]), R[8])));
+        big =
+            sc_half(sc_sqrt(&fl, sc_sub(&fl, sc_sub(&fl, sc_add(&fl, SC_ONE, R[4]), R[0]), R[8])));
         s = sc_add(&fl, sc_add(&fl, big, big), sc_add(&fl, big, big));
         out[0] = sc_div(&fl, sc_sub(&fl, R[2], R[6]), s);
         out[1] = sc_div(&fl, sc_add(&fl, R[1], R[3]), s);
         out[2] = big;
         out[3] = sc_div(&fl, sc_add(&fl, R[5], R[7]), s);
     } else {
-        big = sc_half(sc_sqrt(&fl, sc_sub(&fl, sc_sub(&fl, sc_add(&fl, SC_ONE, R[8]), R[0]), R[4])));
+        big =
+            sc_half(sc_sqrt(&fl, sc_sub(&fl, sc_sub(&fl, sc_add(&fl, SC_ONE, R[8]), R[0]), R[4])));
         s = sc_add(&fl, sc_add(&fl, big, big), sc_add(&fl, big, big));
         out[0] = sc_div(&fl, sc_sub(&fl, R[3], R[1]), s);
         out[1] = sc_div(&fl, sc_add(&fl, R[2], R[6]), s);
@@ -179,7 +182,7 @@ endless_status_t ENDLESS_N(rot_to_quat)(const sc_t R[9], sc_t q[4])
 }
 
 endless_status_t ENDLESS_N(chol6_factor)(uint8_t n_in, const acc_t G[36], sc_t rank_tol,
-                                         ENDLESS_T(chol6) *c)
+                                         ENDLESS_T(chol6) * c)
 {
     if (G == NULL || c == NULL || n_in == 0u || n_in > 6u || !(rank_tol >= SC_ZERO)) {
         return ENDLESS_E_ARG;
@@ -235,7 +238,7 @@ endless_status_t ENDLESS_N(chol6_factor)(uint8_t n_in, const acc_t G[36], sc_t r
     return flags_status(fl);
 }
 
-endless_status_t ENDLESS_N(chol6_solve)(const ENDLESS_T(chol6) *c, const sc_t b[6], sc_t x[6])
+endless_status_t ENDLESS_N(chol6_solve)(const ENDLESS_T(chol6) * c, const sc_t b[6], sc_t x[6])
 {
     if (c == NULL || b == NULL || x == NULL || c->n == 0u || c->n > 6u) {
         return ENDLESS_E_ARG;

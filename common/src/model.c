@@ -5,9 +5,8 @@
 
 #include "sc.h"
 
-
-static endless_status_t fail(endless_model_fault_t *fault, endless_model_field_t field,
-                             int cable, int other, endless_status_t st)
+static endless_status_t fail(endless_model_fault_t *fault, endless_model_field_t field, int cable,
+                             int other, endless_status_t st)
 {
     if (fault != NULL) {
         fault->field = field;
@@ -37,7 +36,7 @@ static int same_point(const sc_t a[3], const sc_t b[3])
     return sc_abs(a[0] - b[0]) <= tol && sc_abs(a[1] - b[1]) <= tol && sc_abs(a[2] - b[2]) <= tol;
 }
 
-endless_status_t ENDLESS_N(model_validate)(const ENDLESS_T(model) *model,
+endless_status_t ENDLESS_N(model_validate)(const ENDLESS_T(model) * model,
                                            endless_model_fault_t *fault)
 {
     if (model == NULL) {

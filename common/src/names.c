@@ -26,7 +26,8 @@ const char *endless_fd_reason_str(endless_fd_reason_t reason)
     case ENDLESS_FD_RANK: return "structure matrix lost rank";
     case ENDLESS_FD_RESIDUAL: return "equilibrium residual above tolerance";
     case ENDLESS_FD_NUMERIC: return "numeric failure";
-    case ENDLESS_FD_SEPARATED: return "wrench outside the available wrench set (separating direction)";
+    case ENDLESS_FD_SEPARATED:
+        return "wrench outside the available wrench set (separating direction)";
     case ENDLESS_FD_MAXITER: return "no verdict within the iteration cap";
     default: return "unknown reason";
     }

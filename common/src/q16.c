@@ -9,7 +9,7 @@ static const int32_t k_atan_q30[30] = {
     4194283,   2097149,   1048576,   524288,    262144,   131072,   65536,    32768,
     16384,     8192,      4096,      2048,      1024,     512,      256,      128,
     64,        32,        16,        8,         4,        2};
-#define K_CORDIC_GAIN_INV_Q30 652032874  /* prod 1/sqrt(1 + 2^-2i), i = 0..29 */
+#define K_CORDIC_GAIN_INV_Q30 652032874 /* prod 1/sqrt(1 + 2^-2i), i = 0..29 */
 #define K_TWO_PI_Q30 6746518852LL
 #define K_PI_Q30 3373259426LL
 #define K_HALF_PI_Q30 1686629713LL
@@ -71,7 +71,10 @@ endless_q16_t endless_q16_sqrt_acc(endless_acc_q16_t v, uint8_t *domain_err, uin
     return (endless_q16_t)r;
 }
 
-static int32_t q30_to_q16(int64_t v) { return (int32_t)((v + 8192) >> 14); }
+static int32_t q30_to_q16(int64_t v)
+{
+    return (int32_t)((v + 8192) >> 14);
+}
 
 void endless_q16_sincos(endless_q16_t angle_rad, endless_q16_t *sin_out, endless_q16_t *cos_out)
 {

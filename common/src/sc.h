@@ -31,9 +31,18 @@ typedef uint32_t sc_flags_t;
 #error "compile with one of ENDLESS_FMT_F64, ENDLESS_FMT_F32, ENDLESS_FMT_Q16"
 #endif
 
-static inline sc_t sc_abs(sc_t a) { return (a < SC_ZERO) ? sc_neg(a) : a; }
-static inline sc_t sc_max(sc_t a, sc_t b) { return (a > b) ? a : b; }
-static inline sc_t sc_min(sc_t a, sc_t b) { return (a < b) ? a : b; }
+static inline sc_t sc_abs(sc_t a)
+{
+    return (a < SC_ZERO) ? sc_neg(a) : a;
+}
+static inline sc_t sc_max(sc_t a, sc_t b)
+{
+    return (a > b) ? a : b;
+}
+static inline sc_t sc_min(sc_t a, sc_t b)
+{
+    return (a < b) ? a : b;
+}
 
 /* dot product of two 3-vectors, accumulated then narrowed once */
 static inline sc_t sc_dot3(sc_flags_t *fl, const sc_t a[3], const sc_t b[3])

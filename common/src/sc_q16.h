@@ -20,12 +20,19 @@ typedef int64_t acc_t;
 _Static_assert((-3 >> 1) == -2, "arithmetic right shift of negative values is required");
 
 /* compile-time constant from a literal (folded by the compiler: no floating point at run time) */
-#define SC_C(x) ((sc_t)((x) * 65536.0 + (((x) >= 0) ? 0.5 : -0.5)))
+#define SC_C(x) ((sc_t)((x)*65536.0 + (((x) >= 0) ? 0.5 : -0.5)))
 #define SC_ZERO ((sc_t)0)
 #define SC_ONE ((sc_t)65536)
 
-static inline int sc_isfinite(sc_t a) { (void)a; return 1; }
-static inline sc_t sc_from_int(int32_t i) { return endless_q16_from_int(i); }
+static inline int sc_isfinite(sc_t a)
+{
+    (void)a;
+    return 1;
+}
+static inline sc_t sc_from_int(int32_t i)
+{
+    return endless_q16_from_int(i);
+}
 
 static inline sc_t sc_sat(sc_flags_t *fl, int64_t v)
 {
@@ -41,9 +48,18 @@ static inline sc_t sc_sat(sc_flags_t *fl, int64_t v)
 }
 
 /* -INT32_MIN saturates silently to INT32_MAX (1 LSB): values that large never reach it */
-static inline sc_t sc_neg(sc_t a) { return (a == INT32_MIN) ? INT32_MAX : -a; }
-static inline sc_t sc_add(sc_flags_t *fl, sc_t a, sc_t b) { return sc_sat(fl, (int64_t)a + b); }
-static inline sc_t sc_sub(sc_flags_t *fl, sc_t a, sc_t b) { return sc_sat(fl, (int64_t)a - b); }
+static inline sc_t sc_neg(sc_t a)
+{
+    return (a == INT32_MIN) ? INT32_MAX : -a;
+}
+static inline sc_t sc_add(sc_flags_t *fl, sc_t a, sc_t b)
+{
+    return sc_sat(fl, (int64_t)a + b);
+}
+static inline sc_t sc_sub(sc_flags_t *fl, sc_t a, sc_t b)
+{
+    return sc_sat(fl, (int64_t)a - b);
+}
 static inline sc_t sc_mul(sc_flags_t *fl, sc_t a, sc_t b)
 {
     return sc_sat(fl, ((int64_t)a * b + 32768) >> 16);
@@ -68,7 +84,10 @@ static inline sc_t sc_div(sc_flags_t *fl, sc_t a, sc_t b)
     }
     return sc_sat(fl, sc_div_round((int64_t)a * 65536, b));
 }
-static inline sc_t sc_half(sc_t a) { return (sc_t)((a + (a >= 0 ? 1 : 0)) / 2); }
+static inline sc_t sc_half(sc_t a)
+{
+    return (sc_t)((a + (a >= 0 ? 1 : 0)) / 2);
+}
 static inline sc_t sc_sqrt(sc_flags_t *fl, sc_t a)
 {
     uint8_t dom = 0;
@@ -78,8 +97,14 @@ static inline sc_t sc_sqrt(sc_flags_t *fl, sc_t a)
     }
     return r;
 }
-static inline void sc_sincos(sc_t a, sc_t *s, sc_t *c) { endless_q16_sincos(a, s, c); }
-static inline sc_t sc_atan2(sc_t y, sc_t x) { return endless_q16_atan2(y, x); }
+static inline void sc_sincos(sc_t a, sc_t *s, sc_t *c)
+{
+    endless_q16_sincos(a, s, c);
+}
+static inline sc_t sc_atan2(sc_t y, sc_t x)
+{
+    return endless_q16_atan2(y, x);
+}
 
 /* a * 2^e for e in [-31, 31]: left shifts saturate (SC_OVERFLOW), right shifts round to
  * nearest (sc_ldexp), towards -inf (floor) or towards +inf (ceil). */
@@ -130,8 +155,14 @@ static inline sc_t sc_mul_rcp(sc_flags_t *fl, sc_t a, rcp_t r)
 
 /* Accumulator: exact Q32.32 sums. acc_mac detects int64 overflow (never reached for the
  * magnitudes the model limits allow, but checked rather than assumed). */
-static inline acc_t acc_zero(void) { return 0; }
-static inline acc_t acc_of(sc_t a) { return (acc_t)a * 65536; }
+static inline acc_t acc_zero(void)
+{
+    return 0;
+}
+static inline acc_t acc_of(sc_t a)
+{
+    return (acc_t)a * 65536;
+}
 static inline acc_t acc_add(sc_flags_t *fl, acc_t s, acc_t a)
 {
     acc_t r;
@@ -196,7 +227,10 @@ static inline acc_t acc_scale(sc_flags_t *fl, acc_t s, sc_t k)
     }
     return acc_add(fl, r, (lo * k + 32768) >> 16);
 }
-static inline acc_t acc_abs(acc_t s) { return (s < 0) ? ((s == INT64_MIN) ? INT64_MAX : -s) : s; }
+static inline acc_t acc_abs(acc_t s)
+{
+    return (s < 0) ? ((s == INT64_MIN) ? INT64_MAX : -s) : s;
+}
 /* smallest squared cable length accepted by ik: (2^-15 m)^2 in Q32.32 */
 #define SC_LEN_MIN_SQ ((acc_t)4)
 /* a / b for b > 0 in Q16.16, for reporting ratios only (saturates silently) */
@@ -205,7 +239,8 @@ static inline sc_t acc_ratio(acc_t a, acc_t b)
     if (b <= 0) {
         return 0;
     }
-    for (int i = 0; i < 20 && (a > ((acc_t)1 << 46) || a < -((acc_t)1 << 46) || b > ((acc_t)1 << 46)); i++) {
+    for (int i = 0;
+         i < 20 && (a > ((acc_t)1 << 46) || a < -((acc_t)1 << 46) || b > ((acc_t)1 << 46)); i++) {
         a /= 2;
         b /= 2;
     }
@@ -246,22 +281,44 @@ static inline facc_t facc_msub(sc_flags_t *fl, facc_t s, fac_t a, fac_t b)
 }
 /* sqrt of a Q2.60 raw value is the Q1.30 raw root: the same integer square root as for the
  * Q32.32 -> Q16.16 case */
-static inline fac_t facc_sqrt(sc_flags_t *fl, facc_t d) { return acc_sqrt(fl, d); }
+static inline fac_t facc_sqrt(sc_flags_t *fl, facc_t d)
+{
+    return acc_sqrt(fl, d);
+}
 /* Q2.60 / Q1.30 = Q1.30: the same raw division as acc_div */
-static inline fac_t facc_div(sc_flags_t *fl, facc_t s, fac_t l) { return acc_div(fl, s, l); }
+static inline fac_t facc_div(sc_flags_t *fl, facc_t s, fac_t l)
+{
+    return acc_div(fl, s, l);
+}
 /* the "reciprocal" of a diagonal entry is the entry itself: q16 divides with exact rounding
  * (a Q1.30 reciprocal would cost accuracy where the pivots are small) */
-static inline fac_t facc_rcp(sc_flags_t *fl, fac_t l) { (void)fl; return l; }
-static inline fac_t facc_mul_rcp(sc_flags_t *fl, facc_t s, fac_t r) { return facc_div(fl, s, r); }
+static inline fac_t facc_rcp(sc_flags_t *fl, fac_t l)
+{
+    (void)fl;
+    return l;
+}
+static inline fac_t facc_mul_rcp(sc_flags_t *fl, facc_t s, fac_t r)
+{
+    return facc_div(fl, s, r);
+}
 static inline sc_t sacc_div(sc_flags_t *fl, sacc_t s, fac_t l);
-static inline sc_t sacc_mul_rcp(sc_flags_t *fl, sacc_t s, fac_t r) { return sacc_div(fl, s, r); }
-static inline sacc_t sacc_of(sc_t v) { return (sacc_t)v * ((sacc_t)1 << 30); }
+static inline sc_t sacc_mul_rcp(sc_flags_t *fl, sacc_t s, fac_t r)
+{
+    return sacc_div(fl, s, r);
+}
+static inline sacc_t sacc_of(sc_t v)
+{
+    return (sacc_t)v * ((sacc_t)1 << 30);
+}
 static inline sacc_t sacc_msub(sc_flags_t *fl, sacc_t s, fac_t l, sc_t z)
 {
     return acc_sub(fl, s, (int64_t)l * z);
 }
 /* Q17.46 / Q1.30 = Q16.16: the same raw division as acc_div */
-static inline sc_t sacc_div(sc_flags_t *fl, sacc_t s, fac_t l) { return acc_div(fl, s, l); }
+static inline sc_t sacc_div(sc_flags_t *fl, sacc_t s, fac_t l)
+{
+    return acc_div(fl, s, l);
+}
 #define SC_CHOL_SCALED 1
 /* even e with g / 2^e in [1/4, 1), for g > 0 in Q32.32 */
 static inline int acc_exp2_even(acc_t g)

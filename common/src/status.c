@@ -1,6 +1,5 @@
 #include "endless/status.h"
 
-
 const char *endless_status_str(endless_status_t status)
 {
     switch (status) {

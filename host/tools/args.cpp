@@ -8,7 +8,8 @@
 #include "cli.hpp"
 #include "endless/host/error.hpp"
 
-namespace endless::cli {
+namespace endless::cli
+{
 
 static bool contains(const std::vector<std::string> &v, const std::string &s)
 {
@@ -70,7 +71,8 @@ Args::Args(const std::vector<std::string> &argv, const std::vector<std::string> 
             values_["output"] = argv[++i];
         } else if (a == "-h") {
             flags_["help"] = true;
-        } else if (a.size() > 1 && a[0] == '-' && !(std::isdigit(static_cast<unsigned char>(a[1])) || a[1] == '.')) {
+        } else if (a.size() > 1 && a[0] == '-' &&
+                   !(std::isdigit(static_cast<unsigned char>(a[1])) || a[1] == '.')) {
             throw InputError("unknown option " + a + " (see --help)");
         } else {
             pos_.push_back(a);
@@ -78,7 +80,10 @@ Args::Args(const std::vector<std::string> &argv, const std::vector<std::string> 
     }
 }
 
-bool Args::flag(const std::string &name) const { return flags_.count(name) != 0; }
+bool Args::flag(const std::string &name) const
+{
+    return flags_.count(name) != 0;
+}
 
 std::optional<std::string> Args::get(const std::string &name) const
 {
@@ -146,6 +151,9 @@ std::vector<double> parse_list(const std::string &text, size_t n, const std::str
     return out;
 }
 
-bool progress_wanted(const Args &args) { return !args.flag("quiet"); }
+bool progress_wanted(const Args &args)
+{
+    return !args.flag("quiet");
+}
 
 } // namespace endless::cli

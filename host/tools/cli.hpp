@@ -11,24 +11,26 @@
 #include "endless/host/robot.hpp"
 #include "endless/host/workspace.hpp"
 
-namespace endless::cli {
+namespace endless::cli
+{
 
 // Minimal option parser: --name VALUE, --name=VALUE, --flag, and positionals.
-class Args {
-public:
+class Args
+{
+  public:
     // `valued`: options that take a value; `flags`: options without value.
     Args(const std::vector<std::string> &argv, const std::vector<std::string> &valued,
          const std::vector<std::string> &flags);
     bool flag(const std::string &name) const;
     std::optional<std::string> get(const std::string &name) const;
     std::string get_or(const std::string &name, const std::string &fallback) const;
-    double number(const std::string &name, double fallback) const;   // throws InputError
-    int integer(const std::string &name, int fallback) const;        // throws InputError
+    double number(const std::string &name, double fallback) const; // throws InputError
+    int integer(const std::string &name, int fallback) const;      // throws InputError
     const std::vector<std::string> &positionals() const { return pos_; }
     // exactly n positionals, else InputError("expected N ..., got ...")
     void require_positionals(size_t n, const std::string &what) const;
 
-private:
+  private:
     std::map<std::string, std::string> values_;
     std::map<std::string, bool> flags_;
     std::vector<std::string> pos_;
@@ -40,7 +42,7 @@ std::vector<double> parse_list(const std::string &text, size_t n, const std::str
 // Shared option parsing of the subcommands (options.cpp); every failure is an InputError
 // whose message starts with `what`.
 double parse_number(const std::string &text, const std::string &what); // finite
-std::vector<std::string> split(const std::string &text, char sep);    // keeps empty fields
+std::vector<std::string> split(const std::string &text, char sep);     // keeps empty fields
 std::vector<double> parse_numbers(const std::string &text, char sep, size_t n,
                                   const std::string &what);
 // CELL or cell=CELL[,box=X0:Y0:Z0:X1:Y1:Z1], cell in [min_cell_m, 100] m
@@ -67,10 +69,10 @@ int cmd_workspace(const std::vector<std::string> &argv);
 int cmd_forces(const std::vector<std::string> &argv);
 int cmd_reproduce(const std::vector<std::string> &argv);
 int cmd_interference(const std::vector<std::string> &argv);
-int cmd_monitor(const std::vector<std::string> &argv); // cmd_monitor.cpp
-int cmd_plot(const std::vector<std::string> &argv);    // cmd_plot.cpp
-int cmd_pack(const std::vector<std::string> &argv);    // cmd_pack.cpp
-int cmd_inspect(const std::vector<std::string> &argv); // cmd_pack.cpp
+int cmd_monitor(const std::vector<std::string> &argv);  // cmd_monitor.cpp
+int cmd_plot(const std::vector<std::string> &argv);     // cmd_plot.cpp
+int cmd_pack(const std::vector<std::string> &argv);     // cmd_pack.cpp
+int cmd_inspect(const std::vector<std::string> &argv);  // cmd_pack.cpp
 int cmd_winchsim(const std::vector<std::string> &argv); // cmd_winchsim.cpp
 
 } // namespace endless::cli

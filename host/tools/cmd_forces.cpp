@@ -21,9 +21,11 @@
 #include "endless/host/robot.hpp"
 #include "endless/kinematics.h"
 
-namespace endless::cli {
+namespace endless::cli
+{
 
-namespace {
+namespace
+{
 
 const char k_usage[] =
     "usage: endless forces ROBOT.json --at X,Y,Z -o DIR [OPTIONS]\n"
@@ -81,10 +83,11 @@ double residual_of(const endless_model_f64_t &model, endless_data_f64_t &data,
     if (f.size() != model.m || endless_ik_f64(&model, &pose, &data) != ENDLESS_OK) {
         return std::numeric_limits<double>::quiet_NaN();
     }
-    const endless_status_t st = endless_fd_verify_f64(
-        &model, &data, w.data(), f.data(), std::numeric_limits<double>::max(), &check);
-    return st == ENDLESS_OK || st == ENDLESS_E_INFEASIBLE ? check.residual
-                                                          : std::numeric_limits<double>::quiet_NaN();
+    const endless_status_t st = endless_fd_verify_f64(&model, &data, w.data(), f.data(),
+                                                      std::numeric_limits<double>::max(), &check);
+    return st == ENDLESS_OK || st == ENDLESS_E_INFEASIBLE
+               ? check.residual
+               : std::numeric_limits<double>::quiet_NaN();
 }
 
 } // namespace
@@ -122,7 +125,8 @@ int cmd_forces(const std::vector<std::string> &argv)
     }
     const size_t m = robot.cables.size();
     const size_t n = set.items.size();
-    const bool progress = progress_wanted(args) && isatty(STDERR_FILENO) != 0; // a short run: the bar only
+    const bool progress =
+        progress_wanted(args) && isatty(STDERR_FILENO) != 0; // a short run: the bar only
     const bool quiet = args.flag("quiet");
 
     PoseEvaluator ev(robot, method);
@@ -194,7 +198,9 @@ int cmd_forces(const std::vector<std::string> &argv)
         }
     }
     const double deg = 180.0 / 3.14159265358979323846;
-    auto xval = [&](size_t k) { return yaw_axis ? set.items[k].yaw * deg : static_cast<double>(k); };
+    auto xval = [&](size_t k) {
+        return yaw_axis ? set.items[k].yaw * deg : static_cast<double>(k);
+    };
     // printed angles in the unit of the spec (plain numbers: radians), as the CSV's columns
     auto where = [&](size_t k) {
         return yaw_axis ? "yaw " + set.format_angle(set.items[k].yaw)
@@ -208,7 +214,8 @@ int cmd_forces(const std::vector<std::string> &argv)
     }
     LinePlot plot;
     const bool full_turn = set.spec.compare(0, 4, "yaw:") == 0;
-    plot.title = robot.name + ": cable forces " + (full_turn ? "over a full turn" : "over the orientation set");
+    plot.title = robot.name + ": cable forces " +
+                 (full_turn ? "over a full turn" : "over the orientation set");
     {
         std::ostringstream s;
         s << "r = (" << g(r.x(), 6) << ", " << g(r.y(), 6) << ", " << g(r.z(), 6) << ") m,  "
@@ -223,7 +230,8 @@ int cmd_forces(const std::vector<std::string> &argv)
         }
         plot.subtitle = s.str();
     }
-    plot.xlabel = yaw_axis ? "yaw angle \xCF\x86 [\xC2\xB0]" : "orientation index (" + set.spec + ")";
+    plot.xlabel =
+        yaw_axis ? "yaw angle \xCF\x86 [\xC2\xB0]" : "orientation index (" + set.spec + ")";
     plot.ylabel = "cable force [N]";
     plot.band_lo = band_lo;
     plot.band_hi = band_hi;
@@ -316,7 +324,8 @@ int cmd_forces(const std::vector<std::string> &argv)
                     dir.c_str());
     }
     if (!infeasible.empty()) {
-        std::fprintf(stderr, "endless forces: not feasible at %zu of %zu orientations (first: %s)\n",
+        std::fprintf(stderr,
+                     "endless forces: not feasible at %zu of %zu orientations (first: %s)\n",
                      infeasible.size(), n, where(infeasible[0]).c_str());
         return 1;
     }

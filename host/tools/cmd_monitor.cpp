@@ -21,9 +21,11 @@
 #include "endless/host/monitor.hpp"
 #endif
 
-namespace endless::cli {
+namespace endless::cli
+{
 
-namespace {
+namespace
+{
 
 const char k_usage[] =
     "usage: endless monitor [--url URL] [--channel PREFIX] [--log FILE] [--csv FILE]\n"
@@ -39,7 +41,8 @@ const char k_usage[] =
     "  --csv FILE       every telemetry message as a CSV row in FILE, every event in\n"
     "                   FILE less .csv plus -events.csv (both staged and renamed at the end;\n"
     "                   '-', a FIFO or a device: telemetry only, written through; docs/output.md)\n"
-    "  --check SPEC     rate=HZ,duration=S[,min-fraction=0.95][,late-ms=100][,max-missing=0][,wait=10]:\n"
+    "  --check SPEC     "
+    "rate=HZ,duration=S[,min-fraction=0.95][,late-ms=100][,max-missing=0][,wait=10]:\n"
     "                   watch S seconds from the first telemetry message, print one summary\n"
     "                   line and exit 1 when too few messages arrived (fewer than\n"
     "                   min-fraction * HZ * S), more than max-missing were lost (cycle-counter\n"
@@ -53,7 +56,10 @@ const char k_usage[] =
 
 #ifdef ENDLESS_HAVE_MONITOR
 volatile std::sig_atomic_t g_stop = 0;
-extern "C" void on_signal(int) { g_stop = 1; }
+extern "C" void on_signal(int)
+{
+    g_stop = 1;
+}
 
 int64_t now_utime()
 {
@@ -64,8 +70,9 @@ int64_t now_utime()
 
 std::string events_csv_path(const std::string &csv)
 {
-    const std::string stem =
-        (csv.size() > 4 && csv.compare(csv.size() - 4, 4, ".csv") == 0) ? csv.substr(0, csv.size() - 4) : csv;
+    const std::string stem = (csv.size() > 4 && csv.compare(csv.size() - 4, 4, ".csv") == 0)
+                                 ? csv.substr(0, csv.size() - 4)
+                                 : csv;
     return stem + "-events.csv";
 }
 #endif
@@ -80,7 +87,8 @@ int cmd_monitor(const std::vector<std::string> &argv)
         return 0;
     }
     if (!args.positionals().empty()) {
-        throw InputError("unexpected argument '" + args.positionals()[0] + "' (options only, see --help)");
+        throw InputError("unexpected argument '" + args.positionals()[0] +
+                         "' (options only, see --help)");
     }
 #ifndef ENDLESS_HAVE_MONITOR
     throw Error("this build has no LCM (configured with ENDLESS_WITH_LCM=OFF)");
@@ -142,7 +150,9 @@ int cmd_monitor(const std::vector<std::string> &argv)
             known = known || url.rfind(p, 0) == 0;
         }
         if (!known) {
-            throw InputError("--url '" + url + "': unknown LCM provider (udpm://, memq://, file://, tcpq://, mpudpm://)");
+            throw InputError(
+                "--url '" + url +
+                "': unknown LCM provider (udpm://, memq://, file://, tcpq://, mpudpm://)");
         }
         lcm = std::make_unique<lcm::LCM>(url);
         if (!lcm->good()) {
@@ -172,12 +182,14 @@ int cmd_monitor(const std::vector<std::string> &argv)
             if (duration_s > 0 && now - start >= static_cast<int64_t>(duration_s * 1e6)) {
                 break;
             }
-            if (spec && monitor.counts().telemetry == 0 && now - start > static_cast<int64_t>(spec->wait_s * 1e6)) {
+            if (spec && monitor.counts().telemetry == 0 &&
+                now - start > static_cast<int64_t>(spec->wait_s * 1e6)) {
                 break;
             }
             // a window that ends with the stream (the publisher stopped) ends here too
             if (spec && monitor.counts().telemetry > 0 &&
-                now - monitor.counts().first_recv_utime > static_cast<int64_t>(spec->duration_s * 1e6) + 500000) {
+                now - monitor.counts().first_recv_utime >
+                    static_cast<int64_t>(spec->duration_s * 1e6) + 500000) {
                 break;
             }
             if (view && now >= next_view) {
@@ -205,12 +217,14 @@ int cmd_monitor(const std::vector<std::string> &argv)
         return r.pass ? 0 : 1;
     }
     if (!quiet) {
-        std::fprintf(report, "%lld telemetry messages, missing %lld in %lld gap(s), malformed %lld, late %lld, "
-                    "out of order %lld, events %lld\n",
-                    static_cast<long long>(c.telemetry), static_cast<long long>(c.missing),
-                    static_cast<long long>(c.gaps), static_cast<long long>(c.malformed),
-                    static_cast<long long>(c.late), static_cast<long long>(c.out_of_order),
-                    static_cast<long long>(c.events));
+        std::fprintf(
+            report,
+            "%lld telemetry messages, missing %lld in %lld gap(s), malformed %lld, late %lld, "
+            "out of order %lld, events %lld\n",
+            static_cast<long long>(c.telemetry), static_cast<long long>(c.missing),
+            static_cast<long long>(c.gaps), static_cast<long long>(c.malformed),
+            static_cast<long long>(c.late), static_cast<long long>(c.out_of_order),
+            static_cast<long long>(c.events));
         for (const auto &p : monitor.problems()) {
             std::fprintf(report, "  %s\n", p.c_str());
         }

@@ -20,9 +20,11 @@
 #include "endless/host/image.hpp"
 #include "endless/host/output.hpp"
 
-namespace endless::cli {
+namespace endless::cli
+{
 
-namespace {
+namespace
+{
 
 const char k_pack_usage[] =
     "usage: endless pack ROBOT.json -o ROBOT.img [OPTIONS]\n"
@@ -161,9 +163,9 @@ void check_image_ranges(const OrientationSet &set)
     const double hi[3] = {last.roll, last.pitch, last.yaw};
     for (int a = 0; a < 3; a++) {
         if (hi[a] < lo[a]) {
-            throw InputError("--orientation " + short_value(set.spec) + ": " + axis[a] + " runs from " +
-                             set.format_angle(lo[a]) + " down to " + set.format_angle(hi[a]) +
-                             "; a robot image needs A <= B");
+            throw InputError("--orientation " + short_value(set.spec) + ": " + axis[a] +
+                             " runs from " + set.format_angle(lo[a]) + " down to " +
+                             set.format_angle(hi[a]) + "; a robot image needs A <= B");
         }
     }
 }
@@ -197,7 +199,8 @@ int cmd_pack(const std::vector<std::string> &argv)
     PackSpec spec;
     spec.cell = args.number("grid", 0.05);
     if (!(spec.cell >= 0.01 && spec.cell <= 10)) {
-        throw InputError("--grid: expected a cell size in [0.01, 10] m, found " + *args.get("grid"));
+        throw InputError("--grid: expected a cell size in [0.01, 10] m, found " +
+                         *args.get("grid"));
     }
     spec.orientations = OrientationSet::parse(args.get_or("orientation", "yaw:360"));
     (void)image_orientation(spec.orientations);
@@ -241,7 +244,8 @@ int cmd_pack(const std::vector<std::string> &argv)
         check_spec(robot, is);
         double cells = 1;
         for (int a = 0; a < 3; a++) { // the image's 16-bit dimensions
-            const double c = std::floor((robot.frame.max[a] - robot.frame.min[a]) / spec.cell + 1e-9);
+            const double c =
+                std::floor((robot.frame.max[a] - robot.frame.min[a]) / spec.cell + 1e-9);
             if (!(c >= 1 && c <= 65535)) {
                 throw InputError("--grid: the frame must be 1 to 65535 cells along each axis");
             }
@@ -284,14 +288,16 @@ int cmd_pack(const std::vector<std::string> &argv)
         const double v = std::pow(spec.cell, 3);
         const Eigen::Vector3i &n = res.maps.dims;
         const size_t map_bytes = (res.maps.workspace.size() + 7) / 8;
-        std::fprintf(summary, "%s: %s, %zu bytes (2 maps of %zu bytes); grid %g m, %d x %d x %d = %zu cells; "
-                    "orientation %s (%zu); workspace %.3f m^3 (%ld cells), interference-free "
-                    "%.3f m^3, both %.3f m^3; workspace %.1f s, interference %.1f s, total %.1f s\n",
-                    robot.name.c_str(), out->c_str(), res.image.size(), map_bytes, spec.cell,
-                    n.x(), n.y(), n.z(), res.maps.workspace.size(), spec.orientations.spec.c_str(),
-                    spec.orientations.items.size(), res.workspace_cells * v, res.workspace_cells,
-                    res.free_cells * v, res.both_cells * v, res.workspace_seconds,
-                    res.interference_seconds, total_s);
+        std::fprintf(
+            summary,
+            "%s: %s, %zu bytes (2 maps of %zu bytes); grid %g m, %d x %d x %d = %zu cells; "
+            "orientation %s (%zu); workspace %.3f m^3 (%ld cells), interference-free "
+            "%.3f m^3, both %.3f m^3; workspace %.1f s, interference %.1f s, total %.1f s\n",
+            robot.name.c_str(), out->c_str(), res.image.size(), map_bytes, spec.cell, n.x(), n.y(),
+            n.z(), res.maps.workspace.size(), spec.orientations.spec.c_str(),
+            spec.orientations.items.size(), res.workspace_cells * v, res.workspace_cells,
+            res.free_cells * v, res.both_cells * v, res.workspace_seconds, res.interference_seconds,
+            total_s);
     }
     return 0;
 }
@@ -312,10 +318,10 @@ int cmd_inspect(const std::vector<std::string> &argv)
     const std::string bytes = read_image_file(path);
     const endless_image_t img = parse_image(bytes, path);
 
-    std::printf("%s: valid robot image, format version %u, %zu bytes, CRC-32 0x%08x\n",
-                path.c_str(), img.version, bytes.size(),
-                endless_image_crc32(reinterpret_cast<const uint8_t *>(bytes.data()),
-                                    bytes.size() - 4));
+    std::printf(
+        "%s: valid robot image, format version %u, %zu bytes, CRC-32 0x%08x\n", path.c_str(),
+        img.version, bytes.size(),
+        endless_image_crc32(reinterpret_cast<const uint8_t *>(bytes.data()), bytes.size() - 4));
     std::printf("robot %s: %d cables, %d buses, frame [%g, %g, %g] .. [%g, %g, %g] m, cable "
                 "diameter %g m, platform %g kg\n",
                 img.robot_name, img.model.m, img.n_buses, img.frame_min_m[0], img.frame_min_m[1],
@@ -370,7 +376,8 @@ int cmd_inspect(const std::vector<std::string> &argv)
             throw Error("bench: a parse failed");
         }
         std::printf("bench: %d parses of %zu bytes, %.1f us per parse (%.1f ns per byte)\n", bench,
-                    bytes.size(), 1e6 * s / bench, 1e9 * s / bench / static_cast<double>(bytes.size()));
+                    bytes.size(), 1e6 * s / bench,
+                    1e9 * s / bench / static_cast<double>(bytes.size()));
     }
     return 0;
 }

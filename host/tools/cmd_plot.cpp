@@ -12,9 +12,11 @@
 #include "endless/host/monitor.hpp"
 #endif
 
-namespace endless::cli {
+namespace endless::cli
+{
 
-namespace {
+namespace
+{
 const char k_usage[] =
     "usage: endless plot FILE -o DIR [--channel PREFIX] [--title TEXT] [--quiet]\n"
     "\n"
@@ -40,10 +42,10 @@ int cmd_plot(const std::vector<std::string> &argv)
     }
     args.require_positionals(1, "input file");
     const std::string dir = output_dir(args);
-    OutputDir odir(dir, "-o",
-                   {"forces.svg", "forces.png", "tracking.svg", "tracking.png", "latency.svg",
-                    "latency.png"},
-                   {args.positionals()[0]});
+    OutputDir odir(
+        dir, "-o",
+        {"forces.svg", "forces.png", "tracking.svg", "tracking.png", "latency.svg", "latency.png"},
+        {args.positionals()[0]});
 #ifndef ENDLESS_HAVE_MONITOR
     throw Error("this build has no LCM (configured with ENDLESS_WITH_LCM=OFF)");
 #else
@@ -51,7 +53,8 @@ int cmd_plot(const std::vector<std::string> &argv)
     const Channels ch = channels_for_prefix(args.get_or("channel", "ENDLESS"));
     const std::vector<telemetry_t> run = load_telemetry(path, ch.telemetry);
     const size_t slash = path.find_last_of('/');
-    const std::string title = args.get_or("title", slash == std::string::npos ? path : path.substr(slash + 1));
+    const std::string title =
+        args.get_or("title", slash == std::string::npos ? path : path.substr(slash + 1));
     const auto written = write_telemetry_plots(run, odir.stage(), title);
     odir.commit();
     const std::string out = dir + (dir.back() == '/' ? "" : "/");

@@ -20,9 +20,11 @@
 #include "endless/host/robot.hpp"
 #include "endless/host/workspace.hpp"
 
-namespace endless::cli {
+namespace endless::cli
+{
 
-namespace {
+namespace
+{
 
 const char *k_help =
     "usage: endless reproduce [-o DIR] [--threads N] [--quick] [--quiet]\n"
@@ -46,10 +48,10 @@ struct Published {
     double wirelib_s, wirelib_m3; // hull depth 3, 36 yaw angles
 };
 const Published k_published[] = {
-    {"cf", 10, 1.292, 0.889, 0.21, 0.429},       {"cf", 100, 1.338, 4.204, 0.15, 2.683},
-    {"icf", 10, 5.449, 7.168, 0.74, 7.654},      {"icf", 100, 5.162, 21.062, 0.53, 23.814},
-    {"dykstra", 10, 66.747, 7.250, 7.1, 7.822},  {"dykstra", 100, 76.062, 20.632, 7.7, 23.034},
-    {"exact", 10, NAN, NAN, NAN, NAN},           {"exact", 100, NAN, NAN, NAN, NAN},
+    {"cf", 10, 1.292, 0.889, 0.21, 0.429},      {"cf", 100, 1.338, 4.204, 0.15, 2.683},
+    {"icf", 10, 5.449, 7.168, 0.74, 7.654},     {"icf", 100, 5.162, 21.062, 0.53, 23.814},
+    {"dykstra", 10, 66.747, 7.250, 7.1, 7.822}, {"dykstra", 100, 76.062, 20.632, 7.7, 23.034},
+    {"exact", 10, NAN, NAN, NAN, NAN},          {"exact", 100, NAN, NAN, NAN, NAN},
 };
 struct GridRef {
     double fmax, cell;
@@ -201,8 +203,8 @@ int cmd_reproduce(const std::vector<std::string> &argv)
             hs.tolerance = 1e-4;
             hs.center = Eigen::Vector3d(0, 0, 1.5);
             const WorkspaceResult r = hull_workspace(robot, spec_for(m, 360, 1), hs);
-            deep_rows.push_back({method_name(m), 10.0, 4, 360, r.mesh.vertices.size(),
-                                 r.volume_m3, r.seconds, r.evaluations, 0});
+            deep_rows.push_back({method_name(m), 10.0, 4, 360, r.mesh.vertices.size(), r.volume_m3,
+                                 r.seconds, r.evaluations, 0});
         }
     }
 
@@ -233,22 +235,24 @@ int cmd_reproduce(const std::vector<std::string> &argv)
         }
         const std::string tmp = tmpl;
         save_robot(z12(10.0), tmp + "/z12.json");
-        const int rc = cmd_forces({tmp + "/z12.json", "--at", "0,0,1.5", "--orientation",
-                                   "yaw:360", "--method", "dykstra", "-o", tmp + "/forces",
-                                   "--quiet"});
+        const int rc = cmd_forces({tmp + "/z12.json", "--at", "0,0,1.5", "--orientation", "yaw:360",
+                                   "--method", "dykstra", "-o", tmp + "/forces", "--quiet"});
         if (rc != 0) {
             throw Error("Fig. 3: not every orientation of the turn was feasible");
         }
         for (const char *ext : {".svg", ".png"}) {
-            if (std::rename((tmp + "/forces/forces" + ext).c_str(), (fig + "fig3-forces" + ext).c_str()) != 0) {
+            if (std::rename((tmp + "/forces/forces" + ext).c_str(),
+                            (fig + "fig3-forces" + ext).c_str()) != 0) {
                 throw Error(fig + "fig3-forces" + ext + ": cannot move the plot into place");
             }
         }
         (void)std::system(("rm -rf '" + tmp + "'").c_str());
     }
-    write_svg_and_png(fig + "fig4-hull", svg_mesh_view(fig4, frame,
-        "Z12 total-orientation workspace (exact, f in [1, 10] N, yaw:" + std::to_string(nyaw) +
-        ", hull depth " + std::to_string(depth) + ")"));
+    write_svg_and_png(fig + "fig4-hull",
+                      svg_mesh_view(fig4, frame,
+                                    "Z12 total-orientation workspace (exact, f in [1, 10] N, yaw:" +
+                                        std::to_string(nyaw) + ", hull depth " +
+                                        std::to_string(depth) + ")"));
     // cross-sections: one-cell-thick grids through the hull centre
     for (int plane = 0; plane < 2; plane++) {
         const Robot robot = z12(10.0);
@@ -282,46 +286,65 @@ int cmd_reproduce(const std::vector<std::string> &argv)
 
     // 4. the document and the raw numbers
     nlohmann::json raw;
-    raw["settings"] = {{"quick", quick},       {"hull_depth", depth}, {"hull_yaw", nyaw},
-                       {"hull_tolerance_m", 1e-4}, {"hull_center_m", {0, 0, 1.5}},
-                       {"grid_cell_m", cell_ref},  {"grid_yaw", yaw_ref}, {"threads_grid", threads}};
+    raw["settings"] = {
+        {"quick", quick},           {"hull_depth", depth},          {"hull_yaw", nyaw},
+        {"hull_tolerance_m", 1e-4}, {"hull_center_m", {0, 0, 1.5}}, {"grid_cell_m", cell_ref},
+        {"grid_yaw", yaw_ref},      {"threads_grid", threads}};
     auto hull_json = [](const HullRow &h) {
-        return nlohmann::json{{"method", h.method},     {"f_max_N", h.fmax},   {"depth", h.depth},
-                              {"yaw", h.yaw},           {"vertices", h.vertices},
-                              {"volume_m3", h.volume},  {"seconds", h.seconds},
-                              {"evaluations", h.evaluations}, {"dykstra_nonconverged", h.nonconverged}};
+        return nlohmann::json{{"method", h.method},
+                              {"f_max_N", h.fmax},
+                              {"depth", h.depth},
+                              {"yaw", h.yaw},
+                              {"vertices", h.vertices},
+                              {"volume_m3", h.volume},
+                              {"seconds", h.seconds},
+                              {"evaluations", h.evaluations},
+                              {"dykstra_nonconverged", h.nonconverged}};
     };
-    for (const auto &h : hull_rows) raw["hull"].push_back(hull_json(h));
-    for (const auto &h : deep_rows) raw["hull_depth4"].push_back(hull_json(h));
+    for (const auto &h : hull_rows) {
+        raw["hull"].push_back(hull_json(h));
+    }
+    for (const auto &h : deep_rows) {
+        raw["hull_depth4"].push_back(hull_json(h));
+    }
     for (const auto &g : grid_rows) {
-        raw["grid"].push_back({{"method", g.method}, {"f_max_N", g.fmax}, {"cell_m", g.cell},
-                               {"yaw", g.yaw}, {"volume_m3", g.volume}, {"seconds", g.seconds},
+        raw["grid"].push_back({{"method", g.method},
+                               {"f_max_N", g.fmax},
+                               {"cell_m", g.cell},
+                               {"yaw", g.yaw},
+                               {"volume_m3", g.volume},
+                               {"seconds", g.seconds},
                                {"cells", g.cells}});
     }
     write_file_atomic(dir + "/reproduction.json", raw.dump(2) + "\n");
 
     auto hull_of = [&](const std::string &m, double fmax) -> const HullRow & {
         for (const auto &h : hull_rows) {
-            if (h.method == m && h.fmax == fmax) return h;
+            if (h.method == m && h.fmax == fmax) {
+                return h;
+            }
         }
         throw Error("internal: missing hull row");
     };
     auto grid_of = [&](const std::string &m, double fmax) -> const GridRow & {
         for (const auto &g : grid_rows) {
-            if (g.method == m && g.fmax == fmax) return g;
+            if (g.method == m && g.fmax == fmax) {
+                return g;
+            }
         }
         throw Error("internal: missing grid row");
     };
     std::ostringstream md;
     md << "# Reproduction of Pott & Miermeister, Table 2 and Figures 3-4\n\n"
-       << "Generated by `endless reproduce" << (quick ? " --quick" : "") << " -o " << dir
-       << "` (" << machine_line() << "). Do not edit by hand: run the command again.\n\n"
+       << "Generated by `endless reproduce" << (quick ? " --quick" : "") << " -o " << dir << "` ("
+       << machine_line() << "). Do not edit by hand: run the command again.\n\n"
        << "Robot: Endless Z12 with the paper's Table 1 (r_B 2, r_P 0.3, H_B 3, h_B 2, H_P 0.5, "
           "h_P 0.3 m; `robots/z12.json`), f in [1, f_max] N, applied wrench w = 0, orientation set "
           "a full yaw turn sampled at N equally spaced angles from -pi (`--orientation yaw:N`).\n\n"
        << "## Table 2: hull method\n\n"
        << "Our settings: hull depth " << depth << " (" << hull_rows.front().vertices
-       << " vertices), " << nyaw << " yaw angles, border accuracy 1e-4 m, centre (0, 0, 1.5) m, "
+       << " vertices), " << nyaw
+       << " yaw angles, border accuracy 1e-4 m, centre (0, 0, 1.5) m, "
           "one thread. WireLib (the paper's own library) was run with the same settings on a "
           "2-core machine of this kind (`../shared/reference/README.md`). The paper does not "
           "state its sampling, depth or centre, and ran on a 2015 PC.\n\n"
@@ -341,17 +364,20 @@ int cmd_reproduce(const std::vector<std::string> &argv)
               "in 5.5 s, advanced closed form 7.738 m³ in 24.2 s):\n\n"
            << "| method | endless: time [s] | endless: volume [m³] |\n|---|---|---|\n";
         for (const auto &h : deep_rows) {
-            md << "| " << h.method << " | " << num(h.seconds, 3) << " | " << num(h.volume, 3) << " |\n";
+            md << "| " << h.method << " | " << num(h.seconds, 3) << " | " << num(h.volume, 3)
+               << " |\n";
         }
     }
-    const double r_paper = 7.168 / 0.889, r_ours = hull_of("icf", 10).volume / hull_of("cf", 10).volume;
+    const double r_paper = 7.168 / 0.889,
+                 r_ours = hull_of("icf", 10).volume / hull_of("cf", 10).volume;
     md << "\nWhat must reproduce is the ordering and the ratios: CF ≪ ICF ≈ exact, CF and ICF "
           "times nearly independent of f_max, Dykstra an order of magnitude slower. "
        << "ICF / CF volume at f_max 10: paper " << num(r_paper, 1) << ", ours " << num(r_ours, 1)
        << " (WireLib with our settings " << num(7.654 / 0.429, 1) << ")"
        << "; at f_max 100: paper " << num(21.062 / 4.204, 1) << ", ours "
        << num(hull_of("icf", 100).volume / hull_of("cf", 100).volume, 1) << " (WireLib "
-       << num(23.814 / 2.683, 1) << "). The closed form is the method most sensitive to the "
+       << num(23.814 / 2.683, 1)
+       << "). The closed form is the method most sensitive to the "
           "orientation sampling, so the paper's unknown sampling moves its CF volume most. "
        << "ICF / CF time at f_max 10: paper " << num(5.449 / 1.292, 1) << ", ours "
        << num(hull_of("icf", 10).seconds / hull_of("cf", 10).seconds, 1) << ". "
@@ -359,10 +385,12 @@ int cmd_reproduce(const std::vector<std::string> &argv)
        << num(hull_of("dykstra", 10).seconds / hull_of("icf", 10).seconds, 1) << ".\n\n"
        << "## Exact volumes on a grid\n\n"
        << "Cell centres over the frame box [-2, 2] × [-2, 2] × [0, 3] m, cell " << num(cell_ref, 2)
-       << " m, " << yaw_ref << " yaw angles; a cell counts when every angle is feasible; volume = "
+       << " m, " << yaw_ref
+       << " yaw angles; a cell counts when every angle is feasible; volume = "
           "cells × cell³. Exact = hyperplane shifting (capacity margin ≥ 0), cross-checked "
           "against an LP in the tests. The reference column was computed with an LP per pose.\n\n"
-       << "| f_max [N] | method | reference [m³] | endless [m³] | cells | time [s] |\n|---|---|---|---|---|---|\n";
+       << "| f_max [N] | method | reference [m³] | endless [m³] | cells | time [s] "
+          "|\n|---|---|---|---|---|---|\n";
     for (const auto &ref : k_grid_ref) {
         const double refs[3] = {ref.exact, ref.icf, ref.cf};
         const char *names[3] = {"exact", "icf", "cf"};
@@ -387,7 +415,8 @@ int cmd_reproduce(const std::vector<std::string> &argv)
           "at h_P = 0.2 and 0.3) and the paper's claim that the interference region and the "
           "workspace are separate are in `interference.md`, made by `endless interference`.\n\n"
        << "## Where and why the numbers differ\n\n"
-       << "- **Absolute volumes.** The paper states neither the orientation sampling, the hull depth "
+       << "- **Absolute volumes.** The paper states neither the orientation sampling, the hull "
+          "depth "
           "nor the centre, so its volumes cannot be matched number for number. With the settings "
           "of the WireLib runs our closed form agrees with WireLib to three digits: it is the "
           "same mathematics, and it shows that the hull and sampling are the same too.\n"

@@ -10,9 +10,11 @@
 #include "endless/host/robot.hpp"
 #include "endless/model.h"
 
-namespace endless::cli {
+namespace endless::cli
+{
 
-namespace {
+namespace
+{
 
 const char k_usage[] =
     "usage: endless robot z9|z12 [GEOMETRY] [--fmin N] [--fmax N] [--name NAME] [-o FILE]\n"
@@ -64,7 +66,10 @@ void check_below(const char *low, double lo, const char *high, double hi)
     }
 }
 
-std::string option_name(const std::string &opt) { return opt == "output" ? "-o" : "--" + opt; }
+std::string option_name(const std::string &opt)
+{
+    return opt == "output" ? "-o" : "--" + opt;
+}
 
 void forces(const Args &args, double &f_min, double &f_max)
 {
@@ -75,8 +80,8 @@ void forces(const Args &args, double &f_min, double &f_max)
     }
     if (!(f_max >= f_min + 1e-3 && f_max <= ENDLESS_MODEL_MAX_FORCE_N)) {
         throw InputError("--fmax: expected a force in [fmin + 0.001, " +
-                         std::to_string(ENDLESS_MODEL_MAX_FORCE_N) + "] N with fmin = " +
-                         fmt(f_min) + ", found " + fmt(f_max));
+                         std::to_string(ENDLESS_MODEL_MAX_FORCE_N) +
+                         "] N with fmin = " + fmt(f_min) + ", found " + fmt(f_max));
     }
 }
 
@@ -95,15 +100,14 @@ int check(const Args &args)
     }
     std::ostringstream s;
     s << path << ": " << r.name << ", " << r.cables.size() << " cables on " << r.buses.size()
-      << (r.buses.size() == 1 ? " bus" : " buses") << ", frame [" << fmt(r.frame.min.x())
-      << ", " << fmt(r.frame.max.x()) << "] x [" << fmt(r.frame.min.y()) << ", "
-      << fmt(r.frame.max.y()) << "] x [" << fmt(r.frame.min.z()) << ", "
-      << fmt(r.frame.max.z()) << "] m, ";
+      << (r.buses.size() == 1 ? " bus" : " buses") << ", frame [" << fmt(r.frame.min.x()) << ", "
+      << fmt(r.frame.max.x()) << "] x [" << fmt(r.frame.min.y()) << ", " << fmt(r.frame.max.y())
+      << "] x [" << fmt(r.frame.min.z()) << ", " << fmt(r.frame.max.z()) << "] m, ";
     if (lo_min == hi_min && lo_max == hi_max) {
         s << "f in [" << fmt(lo_min) << ", " << fmt(lo_max) << "] N";
     } else {
-        s << "f_min in [" << fmt(lo_min) << ", " << fmt(hi_min) << "] N, f_max in ["
-          << fmt(lo_max) << ", " << fmt(hi_max) << "] N";
+        s << "f_min in [" << fmt(lo_min) << ", " << fmt(hi_min) << "] N, f_max in [" << fmt(lo_max)
+          << ", " << fmt(hi_max) << "] N";
     }
     std::printf("%s\n", s.str().c_str());
     return 0;
@@ -124,8 +128,8 @@ int cmd_robot(const std::vector<std::string> &argv)
     }
     const std::string family = args.positionals()[0];
     if (family == "check") {
-        for (const char *opt : {"rB", "rP", "HB", "hB", "HP", "hP", "fmin", "fmax", "name",
-                                "output"}) {
+        for (const char *opt :
+             {"rB", "rP", "HB", "hB", "HP", "hP", "fmin", "fmax", "name", "output"}) {
             if (args.get(opt)) {
                 throw InputError(option_name(opt) + " does not apply to check (see --help)");
             }

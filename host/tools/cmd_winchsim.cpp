@@ -19,9 +19,11 @@
 #include "endless/host/winchsim.hpp"
 #include "endless/image.h"
 
-namespace endless::cli {
+namespace endless::cli
+{
 
-namespace {
+namespace
+{
 
 const char k_usage[] =
     "usage: endless winchsim (--image ROBOT.img | --robot ROBOT.json) [OPTIONS]\n"
@@ -56,7 +58,10 @@ const char k_usage[] =
     "Exit status: 0 after a signal or --duration, 1 a socket failure, 2 bad input.\n";
 
 volatile int g_winchsim_stop = 0;
-extern "C" void winchsim_on_signal(int) { g_winchsim_stop = 1; }
+extern "C" void winchsim_on_signal(int)
+{
+    g_winchsim_stop = 1;
+}
 
 std::vector<uint8_t> read_all(const std::string &path)
 {
@@ -64,7 +69,8 @@ std::vector<uint8_t> read_all(const std::string &path)
     if (!in) {
         throw InputError(path + ": cannot open: " + std::strerror(errno));
     }
-    return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    return std::vector<uint8_t>(std::istreambuf_iterator<char>(in),
+                                std::istreambuf_iterator<char>());
 }
 
 // What the simulator needs of a robot, from an image or a robot file.
@@ -93,8 +99,8 @@ Source from_image(const std::string &path)
     const endless_status_t st = endless_image_parse(buf.data(), buf.size(), &img, &fault);
     if (st != ENDLESS_OK) {
         std::string where = fault.field[0] ? std::string(" in ") + fault.field : std::string();
-        throw InputError(path + ": robot image refused: " + endless_image_error_str(fault.reason) + where +
-                         " (byte " + std::to_string(fault.offset) + ")");
+        throw InputError(path + ": robot image refused: " + endless_image_error_str(fault.reason) +
+                         where + " (byte " + std::to_string(fault.offset) + ")");
     }
     Source s;
     for (unsigned b = 0; b < img.n_buses; ++b) {
@@ -102,11 +108,12 @@ Source from_image(const std::string &path)
     }
     for (unsigned i = 0; i < img.model.m; ++i) {
         const endless_image_winch_t &w = img.winch[i];
-        s.winches.push_back({w.bus, w.node, counts_per_m(w.encoder_counts_per_rev, w.gear_ratio, w.drum_radius_m),
-                             w.max_speed_mps, w.max_accel_mps2, w.rated_torque_nm,
-                             Eigen::Vector3d(img.model.base[i][0], img.model.base[i][1], img.model.base[i][2]),
-                             Eigen::Vector3d(img.model.platform[i][0], img.model.platform[i][1],
-                                             img.model.platform[i][2])});
+        s.winches.push_back(
+            {w.bus, w.node, counts_per_m(w.encoder_counts_per_rev, w.gear_ratio, w.drum_radius_m),
+             w.max_speed_mps, w.max_accel_mps2, w.rated_torque_nm,
+             Eigen::Vector3d(img.model.base[i][0], img.model.base[i][1], img.model.base[i][2]),
+             Eigen::Vector3d(img.model.platform[i][0], img.model.platform[i][1],
+                             img.model.platform[i][2])});
     }
     s.frame_min = Eigen::Vector3d(img.frame_min_m[0], img.frame_min_m[1], img.frame_min_m[2]);
     s.frame_max = Eigen::Vector3d(img.frame_max_m[0], img.frame_max_m[1], img.frame_max_m[2]);
@@ -122,8 +129,9 @@ Source from_robot(const std::string &path)
     }
     for (const auto &c : r.cables) {
         const Winch &w = c.winch;
-        s.winches.push_back({w.bus, w.node, counts_per_m(w.encoder_counts_per_rev, w.gear_ratio, w.drum_radius_m),
-                             w.max_speed_mps, w.max_accel_mps2, w.rated_torque_nm, c.base, c.platform});
+        s.winches.push_back(
+            {w.bus, w.node, counts_per_m(w.encoder_counts_per_rev, w.gear_ratio, w.drum_radius_m),
+             w.max_speed_mps, w.max_accel_mps2, w.rated_torque_nm, c.base, c.platform});
     }
     s.frame_min = r.frame.min;
     s.frame_max = r.frame.max;
@@ -143,8 +151,11 @@ std::set<int> parse_nodes(const std::string &text)
             lo = static_cast<int>(parse_number(part.substr(0, dash), what));
             hi = static_cast<int>(parse_number(part.substr(dash + 1), what));
         }
-        if (lo < 1 || hi > 127 || lo > hi || std::to_string(lo) + (dash == std::string::npos ? "" : "-" + std::to_string(hi)) != part) {
-            throw InputError(what + ": '" + part + "' is not a node id 1..127 or a range A-B of them");
+        if (lo < 1 || hi > 127 || lo > hi ||
+            std::to_string(lo) + (dash == std::string::npos ? "" : "-" + std::to_string(hi)) !=
+                part) {
+            throw InputError(what + ": '" + part +
+                             "' is not a node id 1..127 or a range A-B of them");
         }
         for (int n = lo; n <= hi; ++n) {
             out.insert(n);
@@ -172,8 +183,9 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
             argv.push_back(a);
         }
     }
-    const Args args(argv, {"image", "robot", "can", "nodes", "start", "lag-ms", "heartbeat-ms", "duration"},
-                    {"quiet", "help"});
+    const Args args(
+        argv, {"image", "robot", "can", "nodes", "start", "lag-ms", "heartbeat-ms", "duration"},
+        {"quiet", "help"});
     if (args.flag("help")) {
         std::fputs(k_usage, stdout);
         return 0;
@@ -193,14 +205,17 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
         const std::vector<std::string> items = split(*can, ',');
         const bool mapped = can->find('=') != std::string::npos;
         if (!mapped && items.size() > src.buses.size()) {
-            throw InputError("--can '" + *can + "': " + std::to_string(items.size()) + " interfaces for a robot with " +
-                             std::to_string(src.buses.size()) + " bus" + (src.buses.size() == 1 ? "" : "es"));
+            throw InputError("--can '" + *can + "': " + std::to_string(items.size()) +
+                             " interfaces for a robot with " + std::to_string(src.buses.size()) +
+                             " bus" + (src.buses.size() == 1 ? "" : "es"));
         }
         for (size_t k = 0; k < items.size(); ++k) {
             const std::string &item = items[k];
             const size_t eq = item.find('=');
             if (mapped && eq == std::string::npos) {
-                throw InputError("--can '" + *can + "': give every item as BUS=IFACE, or only interfaces in bus order");
+                throw InputError(
+                    "--can '" + *can +
+                    "': give every item as BUS=IFACE, or only interfaces in bus order");
             }
             int index = mapped ? -1 : static_cast<int>(k);
             const std::string bus = mapped ? item.substr(0, eq) : src.buses[k];
@@ -214,7 +229,8 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
                 for (const auto &b : src.buses) {
                     known += (known.empty() ? "" : ", ") + b;
                 }
-                throw InputError("--can '" + *can + "': the robot has no bus '" + bus + "' (it has " + known + ")");
+                throw InputError("--can '" + *can + "': the robot has no bus '" + bus +
+                                 "' (it has " + known + ")");
             }
             const std::string iface = mapped ? item.substr(eq + 1) : item;
             if (iface.empty() || iface.size() > 15) {
@@ -292,7 +308,8 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
             found = found || d.node == n;
         }
         if (!found) {
-            throw InputError("--nodes: the robot has no node " + std::to_string(n) + " on the simulated buses");
+            throw InputError("--nodes: the robot has no node " + std::to_string(n) +
+                             " on the simulated buses");
         }
     }
     if (cfg.drives.empty()) {
@@ -321,7 +338,8 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
     for (size_t i = 0; i < initial.size(); ++i) {
         sim.set_initial_position(i, initial[i]);
     }
-    struct sigaction sa {};
+    struct sigaction sa {
+    };
     sa.sa_handler = winchsim_on_signal;
     sigaction(SIGTERM, &sa, nullptr);
     sigaction(SIGINT, &sa, nullptr);
@@ -330,8 +348,8 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
         for (size_t b = 0; b < ifaces.size(); ++b) {
             list += (b ? ", " : "") + ifaces[b];
         }
-        std::fprintf(stderr, "winchsim: %zu drives on %s, %zu faults\n", cfg.drives.size(), list.c_str(),
-                     cfg.faults.size());
+        std::fprintf(stderr, "winchsim: %zu drives on %s, %zu faults\n", cfg.drives.size(),
+                     list.c_str(), cfg.faults.size());
     }
     const WinchSimStats st = run_winchsim(sim, ifaces, &g_winchsim_stop, duration, quiet);
     size_t enabled = 0, faulted = 0;
@@ -339,12 +357,13 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
         enabled += sim.drive_state(i) == ENDLESS_CIA402_OPERATION_ENABLED;
         faulted += sim.drive_state(i) == ENDLESS_CIA402_FAULT;
     }
-    std::printf("winchsim: rx %llu tx %llu sync %llu bad-rpdo %llu target-jumps %llu faults %llu; "
-                "drives %zu enabled %zu fault %zu\n",
-                static_cast<unsigned long long>(st.rx), static_cast<unsigned long long>(st.tx),
-                static_cast<unsigned long long>(st.syncs), static_cast<unsigned long long>(st.rpdo_bad),
-                static_cast<unsigned long long>(st.target_jumps), static_cast<unsigned long long>(st.faults_started),
-                sim.drive_count(), enabled, faulted);
+    std::printf(
+        "winchsim: rx %llu tx %llu sync %llu bad-rpdo %llu target-jumps %llu faults %llu; "
+        "drives %zu enabled %zu fault %zu\n",
+        static_cast<unsigned long long>(st.rx), static_cast<unsigned long long>(st.tx),
+        static_cast<unsigned long long>(st.syncs), static_cast<unsigned long long>(st.rpdo_bad),
+        static_cast<unsigned long long>(st.target_jumps),
+        static_cast<unsigned long long>(st.faults_started), sim.drive_count(), enabled, faulted);
     std::fflush(stdout);
     return 0;
 }

@@ -17,9 +17,11 @@
 #include "endless/host/workspace.hpp"
 #include "endless/model.h"
 
-namespace endless::cli {
+namespace endless::cli
+{
 
-namespace {
+namespace
+{
 
 const char k_usage[] =
     "usage: endless workspace ROBOT.json (--hull [SPEC] | --grid SPEC) -o DIR [OPTIONS]\n"

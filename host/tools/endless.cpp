@@ -8,7 +8,8 @@
 #include "cli.hpp"
 #include "endless/host/error.hpp"
 
-namespace {
+namespace
+{
 
 using endless::cli::CommandInfo;
 
@@ -19,25 +20,33 @@ const CommandInfo k_commands[] = {
      endless::cli::cmd_workspace},
     {"forces", "force distribution along a turn at one position (CSV and plot, paper Fig. 3)",
      endless::cli::cmd_forces},
-    {"interference", "cable-cable interference regions and maps, interference-free workspace (Fig. 5)",
+    {"interference",
+     "cable-cable interference regions and maps, interference-free workspace (Fig. 5)",
      endless::cli::cmd_interference},
     {"reproduce", "regenerate docs/reproduction.md: the paper's Table 2 and figures beside ours",
      endless::cli::cmd_reproduce},
-    {"monitor", "endless-fw's LCM telemetry: live view, CSV, stream check (--check), LCM logs (--log)",
+    {"monitor",
+     "endless-fw's LCM telemetry: live view, CSV, stream check (--check), LCM logs (--log)",
      endless::cli::cmd_monitor},
-    {"plot", "plots of a recorded run (LCM log or monitor CSV): forces, tracking error, loop latency",
+    {"plot",
+     "plots of a recorded run (LCM log or monitor CSV): forces, tracking error, loop latency",
      endless::cli::cmd_plot},
-    {"pack", "write the robot image the firmware reads: model, limits, buses, workspace and interference maps",
+    {"pack",
+     "write the robot image the firmware reads: model, limits, buses, workspace and interference "
+     "maps",
      endless::cli::cmd_pack},
     {"inspect", "verify a robot image with the firmware's parser and print what it holds",
      endless::cli::cmd_inspect},
-    {"winchsim", "simulated CiA 402 winch drives on SocketCAN (vcan) with fault injection, for HIL tests",
+    {"winchsim",
+     "simulated CiA 402 winch drives on SocketCAN (vcan) with fault injection, for HIL tests",
      endless::cli::cmd_winchsim},
 };
 
 void usage(FILE *to)
 {
-    std::fprintf(to, "usage: endless SUBCOMMAND [OPTIONS]   (endless SUBCOMMAND --help for its options)\n\n");
+    std::fprintf(
+        to,
+        "usage: endless SUBCOMMAND [OPTIONS]   (endless SUBCOMMAND --help for its options)\n\n");
     for (const auto &c : k_commands) {
         std::fprintf(to, "  %-10s %s\n", c.name, c.summary);
     }

@@ -8,7 +8,8 @@
 #include "cli.hpp"
 #include "endless/host/error.hpp"
 
-namespace endless::cli {
+namespace endless::cli
+{
 
 double parse_number(const std::string &text, const std::string &what)
 {

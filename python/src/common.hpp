@@ -27,7 +27,8 @@
 
 namespace nb = nanobind;
 
-namespace endless::py {
+namespace endless::py
+{
 
 using Vec3 = std::array<double, 3>;
 using Vec6 = std::array<double, 6>;
@@ -37,8 +38,9 @@ using RowsX3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 // A numpy array allocated (zeroed) while the GIL is held, filled without it, handed over by
 // release().
-template <class T> class Out {
-public:
+template <class T> class Out
+{
+  public:
     explicit Out(std::initializer_list<size_t> shape) : shape_(shape)
     {
         for (size_t s : shape_) {
@@ -59,7 +61,7 @@ public:
         return Array<T>(p, shape_.size(), shape_.data(), owner);
     }
 
-private:
+  private:
     std::vector<size_t> shape_;
     size_t n_ = 1;
     T *p_ = nullptr;

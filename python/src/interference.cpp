@@ -6,9 +6,11 @@
 #include "endless/host/image.hpp"
 #include "endless/host/interference.hpp"
 
-namespace endless::py {
+namespace endless::py
+{
 
-namespace {
+namespace
+{
 
 struct Image {
     nb::bytes data;
@@ -45,8 +47,8 @@ Image inspect(nb::bytes data, const std::string &source)
     std::memcpy(&crc, bytes.data() + bytes.size() - 4, 4);
     out.crc32 = crc;
     out.robot = image_robot(img);
-    const uint32_t n = static_cast<uint32_t>(img.orientation.n[0]) * img.orientation.n[1] *
-                       img.orientation.n[2];
+    const uint32_t n =
+        static_cast<uint32_t>(img.orientation.n[0]) * img.orientation.n[1] * img.orientation.n[2];
     out.orientations.resize(n, 3);
     for (uint32_t k = 0; k < n; k++) {
         double rpy[3];
@@ -80,20 +82,21 @@ void bind_interference(nb::module_ &m)
     nb::class_<InterferenceMap>(m, "InterferenceMap", "Cells where two cables interfere.")
         .def_ro("method", &InterferenceMap::method,
                 "'geometric', 'numeric-centre' or 'numeric-cell'.")
-        .def_prop_ro("grid", [](const InterferenceMap &r) { return grid_array(r.grid, r.dims); },
-                     nb::rv_policy::reference, "(nz, ny, nx) uint8, 1 = some pair interferes in the cell.")
-        .def_prop_ro("cell", [](const InterferenceMap &r) { return r.grid_spec.cell; },
-                     "Cell size [m].")
-        .def_prop_ro("box", [](const InterferenceMap &r) { return box_rows(r.grid_spec.box); },
-                     "(2, 3) the box the cells cover [m].")
+        .def_prop_ro(
+            "grid", [](const InterferenceMap &r) { return grid_array(r.grid, r.dims); },
+            nb::rv_policy::reference, "(nz, ny, nx) uint8, 1 = some pair interferes in the cell.")
+        .def_prop_ro(
+            "cell", [](const InterferenceMap &r) { return r.grid_spec.cell; }, "Cell size [m].")
+        .def_prop_ro(
+            "box", [](const InterferenceMap &r) { return box_rows(r.grid_spec.box); },
+            "(2, 3) the box the cells cover [m].")
         .def_ro("cells_set", &InterferenceMap::cells_set)
         .def_ro("volume_m3", &InterferenceMap::volume_m3, "[m^3]")
         .def_ro("pairs", &InterferenceMap::pairs, "Every pair checked (i < j, 0-based).")
         .def_ro("pair_cells", &InterferenceMap::pair_cells, "Cells where that pair interferes.")
         .def_ro("evaluations", &InterferenceMap::evaluations)
         .def_ro("seconds", &InterferenceMap::seconds, "Wall time [s].");
-    nb::class_<InterferenceFree>(m, "InterferenceFree",
-                                 "Workspace cells minus interference cells.")
+    nb::class_<InterferenceFree>(m, "InterferenceFree", "Workspace cells minus interference cells.")
         .def_ro("workspace_cells", &InterferenceFree::workspace_cells)
         .def_ro("interference_cells", &InterferenceFree::interference_cells)
         .def_ro("overlap_cells", &InterferenceFree::overlap_cells)
@@ -120,15 +123,18 @@ void bind_interference(nb::module_ &m)
         .def_ro("yaw", &CableClearance::yaw, "[rad]")
         .def_ro("evaluations", &CableClearance::evaluations);
     nb::class_<PackResult>(m, "PackResult", "A robot image and its maps.")
-        .def_prop_ro("image", [](const PackResult &r) { return nb::bytes(r.image.data(), r.image.size()); },
-                     "The image bytes (docs/robot-image.md).")
-        .def_prop_ro("workspace",
-                     [](const PackResult &r) { return grid_array(r.maps.workspace, r.maps.dims); },
-                     nb::rv_policy::reference, "(nz, ny, nx) uint8, 1 = in the total-orientation workspace.")
-        .def_prop_ro("free",
-                     [](const PackResult &r) { return grid_array(r.maps.free, r.maps.dims); },
-                     nb::rv_policy::reference, "(nz, ny, nx) uint8, 1 = free of interference.")
-        .def_prop_ro("cell", [](const PackResult &r) { return r.maps.cell; }, "[m]")
+        .def_prop_ro(
+            "image", [](const PackResult &r) { return nb::bytes(r.image.data(), r.image.size()); },
+            "The image bytes (docs/robot-image.md).")
+        .def_prop_ro(
+            "workspace",
+            [](const PackResult &r) { return grid_array(r.maps.workspace, r.maps.dims); },
+            nb::rv_policy::reference, "(nz, ny, nx) uint8, 1 = in the total-orientation workspace.")
+        .def_prop_ro(
+            "free", [](const PackResult &r) { return grid_array(r.maps.free, r.maps.dims); },
+            nb::rv_policy::reference, "(nz, ny, nx) uint8, 1 = free of interference.")
+        .def_prop_ro(
+            "cell", [](const PackResult &r) { return r.maps.cell; }, "[m]")
         .def_ro("workspace_cells", &PackResult::workspace_cells)
         .def_ro("free_cells", &PackResult::free_cells)
         .def_ro("both_cells", &PackResult::both_cells);
@@ -140,8 +146,10 @@ void bind_interference(nb::module_ &m)
         .def_ro("orientations", &Image::orientations, "(K, 3) roll, pitch, yaw [rad].")
         .def_ro("cell_m", &Image::cell_m)
         .def_ro("origin", &Image::origin, "(3,) centre of cell (0, 0, 0) [m].")
-        .def_ro("workspace", &Image::workspace, nb::rv_policy::reference, "(nz, ny, nx) uint8 workspace map.")
-        .def_ro("free", &Image::free, nb::rv_policy::reference, "(nz, ny, nx) uint8 interference-free map.");
+        .def_ro("workspace", &Image::workspace, nb::rv_policy::reference,
+                "(nz, ny, nx) uint8 workspace map.")
+        .def_ro("free", &Image::free, nb::rv_policy::reference,
+                "(nz, ny, nx) uint8 interference-free map.");
 
     m.def(
         "interference_map",
@@ -218,7 +226,8 @@ void bind_interference(nb::module_ &m)
                     }
                 }
                 if (!rots[k].allFinite()) {
-                    throw InputError("rotations[" + std::to_string(k) + "]: expected finite numbers");
+                    throw InputError("rotations[" + std::to_string(k) +
+                                     "]: expected finite numbers");
                 }
             }
             return region_mesh(robot, rots, box ? box_of(box, "box") : robot.frame);

@@ -3,7 +3,8 @@
 
 #include "common.hpp"
 
-namespace endless::py {
+namespace endless::py
+{
 
 Array<uint8_t> grid_array(const std::vector<unsigned char> &grid, const Eigen::Vector3i &dims)
 {
@@ -23,7 +24,10 @@ RowsX3 rows(const std::vector<Eigen::Vector3d> &points)
     return a;
 }
 
-Eigen::Vector3d vec(const Vec3 &v) { return {v[0], v[1], v[2]}; }
+Eigen::Vector3d vec(const Vec3 &v)
+{
+    return {v[0], v[1], v[2]};
+}
 
 Wrench wrench_or(const Robot &robot, const std::optional<Vec6> &w)
 {

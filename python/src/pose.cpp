@@ -12,16 +12,18 @@
 #include "endless/host/workspace.hpp"
 #include "endless/kinematics.h"
 
-namespace endless::py {
+namespace endless::py
+{
 
-namespace {
+namespace
+{
 
 constexpr double k_nan = std::numeric_limits<double>::quiet_NaN();
 
 struct Kinematics {
-    Eigen::VectorXd lengths;                                       // (m,) [m]
-    RowsX3 unit;                                                   // (m, 3)
-    Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor> at;  // (6, m)
+    Eigen::VectorXd lengths;                                      // (m,) [m]
+    RowsX3 unit;                                                  // (m, 3)
+    Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor> at; // (6, m)
 };
 
 struct Check {
@@ -60,8 +62,8 @@ struct Core {
         const endless_status_t st = endless_ik_f64(&model, &pose, &data);
         if (st != ENDLESS_OK) {
             std::ostringstream s;
-            s << "pose (" << r[0] << ", " << r[1] << ", " << r[2] << ") m, rpy (" << rpy[0]
-              << ", " << rpy[1] << ", " << rpy[2] << ") rad: " << endless_status_str(st);
+            s << "pose (" << r[0] << ", " << r[1] << ", " << r[2] << ") m, rpy (" << rpy[0] << ", "
+              << rpy[1] << ", " << rpy[2] << ") rad: " << endless_status_str(st);
             throw InputError(s.str());
         }
     }
@@ -151,7 +153,9 @@ Batch evaluate_many(const Robot &robot, const Positions &positions,
     OrientationSet fallback;
     const auto Rs = rotations(set_or_constant(orientations, fallback));
     const Wrench w = wrench_or(robot, wrench);
-    { PoseEvaluator probe(robot, meth, dyk, ex); } // options checked before any work
+    {
+        PoseEvaluator probe(robot, meth, dyk, ex);
+    } // options checked before any work
     const size_t n = positions.shape(0), k = Rs.size(), m = robot.cables.size();
     Out<bool> feasible({n, k}), converged({n, k});
     Out<double> forces({n, k, m}), margin({n, k});
@@ -183,7 +187,8 @@ double thread_cpu_s()
 // inside C++: the library's own time per call, for the overhead benchmark (python/bench).
 // Returns (wall, CPU time of this thread) [s].
 std::pair<double, double> reference_loop(const Robot &robot, const Positions &positions,
-                      const OrientationSet &orientations, const std::string &method)
+                                         const OrientationSet &orientations,
+                                         const std::string &method)
 {
     const Method meth = parse_method(method);
     const auto Rs = rotations(orientations);
@@ -217,8 +222,9 @@ void bind_pose(nb::module_ &m)
 {
     nb::class_<Kinematics>(m, "Kinematics", "Inverse kinematics at one pose.")
         .def_ro("lengths", &Kinematics::lengths, "(m,) cable lengths |l_i| [m].")
-        .def_ro("unit", &Kinematics::unit, "(m, 3) unit vectors u_i, platform anchor to base "
-                                           "anchor, world frame.")
+        .def_ro("unit", &Kinematics::unit,
+                "(m, 3) unit vectors u_i, platform anchor to base "
+                "anchor, world frame.")
         .def_ro("structure_matrix", &Kinematics::at,
                 "(6, m) structure matrix A^T: column i is [u_i; (R b_i) x u_i].");
     nb::class_<PoseResult>(m, "PoseResult", "A force distribution at one pose.")
@@ -246,25 +252,31 @@ void bind_pose(nb::module_ &m)
         .def_ro("residual", &Check::residual, "max_k |(A^T f + w)_k| [N or N m].")
         .def_ro("worst_excess", &Check::worst_excess,
                 "largest distance of a force outside its bounds [N], 0 if none.")
-        .def_ro("worst_cable", &Check::worst_cable, "cable of worst_excess (0-based), -1 if "
-                                                    "none.");
+        .def_ro("worst_cable", &Check::worst_cable,
+                "cable of worst_excess (0-based), -1 if "
+                "none.");
     nb::class_<Batch>(m, "Batch", "Force distributions at N positions x K orientations.")
         .def_ro("feasible", &Batch::feasible, nb::rv_policy::reference, "(N, K) bool.")
-        .def_ro("forces", &Batch::forces, nb::rv_policy::reference, "(N, K, m) cable forces [N]; NaN where no vector.")
-        .def_ro("margin", &Batch::margin, nb::rv_policy::reference, "(N, K) exact: capacity margin [N or N m]; NaN where "
-                                          "not computed.")
-        .def_ro("iterations", &Batch::iterations, nb::rv_policy::reference, "(N, K) dykstra iterations.")
-        .def_ro("converged", &Batch::converged, nb::rv_policy::reference, "(N, K) dykstra converged.");
+        .def_ro("forces", &Batch::forces, nb::rv_policy::reference,
+                "(N, K, m) cable forces [N]; NaN where no vector.")
+        .def_ro("margin", &Batch::margin, nb::rv_policy::reference,
+                "(N, K) exact: capacity margin [N or N m]; NaN where "
+                "not computed.")
+        .def_ro("iterations", &Batch::iterations, nb::rv_policy::reference,
+                "(N, K) dykstra iterations.")
+        .def_ro("converged", &Batch::converged, nb::rv_policy::reference,
+                "(N, K) dykstra converged.");
 
-    m.def("kinematics", &kinematics, nb::arg("robot"), nb::arg("r"),
-          nb::arg("rpy") = Vec3{0, 0, 0},
+    m.def("kinematics", &kinematics, nb::arg("robot"), nb::arg("r"), nb::arg("rpy") = Vec3{0, 0, 0},
           (std::string("Inverse kinematics and structure matrix at a pose; InputError when a "
                        "cable has zero length or the pose is not finite.") +
            k_units)
               .c_str());
     m.def(
         "structure_matrix",
-        [](const Robot &robot, const Vec3 &r, const Vec3 &rpy) { return kinematics(robot, r, rpy).at; },
+        [](const Robot &robot, const Vec3 &r, const Vec3 &rpy) {
+            return kinematics(robot, r, rpy).at;
+        },
         nb::arg("robot"), nb::arg("r"), nb::arg("rpy") = Vec3{0, 0, 0},
         (std::string("(6, m) structure matrix A^T at a pose.") + k_units).c_str());
     m.def(
@@ -274,17 +286,18 @@ void bind_pose(nb::module_ &m)
            bool margin_always) {
             ExactOptions ex;
             ex.margin_always = margin_always;
-            PoseEvaluator ev(robot, parse_method(method), dykstra_options(dykstra_tol, dykstra_iter),
-                             ex);
+            PoseEvaluator ev(robot, parse_method(method),
+                             dykstra_options(dykstra_tol, dykstra_iter), ex);
             return ev.evaluate(vec(r), rotation(rpy), wrench_or(robot, wrench));
         },
         nb::arg("robot"), nb::arg("r"), nb::arg("rpy") = Vec3{0, 0, 0}, nb::arg("method") = "icf",
         nb::arg("wrench") = nb::none(), nb::arg("dykstra_tol") = 1e-6,
         nb::arg("dykstra_iter") = 5000, nb::arg("margin_always") = false,
-        (std::string("Force distribution at a pose by `method` (one of METHODS: cf, icf, "
-                     "dykstra, exact, nearest), as `endless forces`. dykstra_tol [N], dykstra_iter: "
-                     "Dykstra's stop rule; margin_always: exact computes the capacity margin "
-                     "also when ICF succeeds.") +
+        (std::string(
+             "Force distribution at a pose by `method` (one of METHODS: cf, icf, "
+             "dykstra, exact, nearest), as `endless forces`. dykstra_tol [N], dykstra_iter: "
+             "Dykstra's stop rule; margin_always: exact computes the capacity margin "
+             "also when ICF succeeds.") +
          k_units)
             .c_str());
     m.def(
@@ -293,8 +306,8 @@ void bind_pose(nb::module_ &m)
            const std::optional<Vec6> &wrench, double tol) {
             Core c(robot);
             if (f.size() != c.model.m) {
-                throw InputError("f: expected " + std::to_string(c.model.m) + " forces [N], found " +
-                                 std::to_string(f.size()));
+                throw InputError("f: expected " + std::to_string(c.model.m) +
+                                 " forces [N], found " + std::to_string(f.size()));
             }
             c.ik(r, rpy);
             const Wrench w = wrench_or(robot, wrench);
@@ -378,7 +391,8 @@ void bind_pose(nb::module_ &m)
                     const size_t i = q / k;
                     const Orientation &ori = set.items[q % k];
                     try {
-                        c.ik({p[3 * i], p[3 * i + 1], p[3 * i + 2]}, {ori.roll, ori.pitch, ori.yaw});
+                        c.ik({p[3 * i], p[3 * i + 1], p[3 * i + 2]},
+                             {ori.roll, ori.pitch, ori.yaw});
                         std::copy(c.data.length, c.data.length + mc, o + q * mc);
                     } catch (const InputError &) {
                         std::fill(o + q * mc, o + (q + 1) * mc, k_nan);
@@ -404,7 +418,9 @@ void bind_pose(nb::module_ &m)
             spec.wrenches = WrenchSet::single(wrench_or(robot, wrench));
             check_threads(threads);
             check_positions(positions);
-            { PoseEvaluator probe(robot, spec.method, spec.dykstra); }
+            {
+                PoseEvaluator probe(robot, spec.method, spec.dykstra);
+            }
             const size_t n = positions.shape(0);
             Out<bool> out({n});
             bool *o = out.data();
@@ -418,9 +434,9 @@ void bind_pose(nb::module_ &m)
             });
             return out.release();
         },
-        nb::arg("robot"), nb::arg("positions"), nb::arg("orientations"),
-        nb::arg("method") = "icf", nb::arg("criterion") = "total", nb::arg("wrench") = nb::none(),
-        nb::arg("threads") = 1, nb::arg("dykstra_tol") = 1e-6, nb::arg("dykstra_iter") = 5000,
+        nb::arg("robot"), nb::arg("positions"), nb::arg("orientations"), nb::arg("method") = "icf",
+        nb::arg("criterion") = "total", nb::arg("wrench") = nb::none(), nb::arg("threads") = 1,
+        nb::arg("dykstra_tol") = 1e-6, nb::arg("dykstra_iter") = 5000,
         "(N,) bool: is each position (N, 3) [m] in the workspace (criterion 'total': every "
         "orientation feasible; 'inclusion': at least one)?");
     m.def("_reference_loop", &reference_loop, nb::arg("robot"), nb::arg("positions"),

@@ -5,9 +5,11 @@
 #include "common.hpp"
 #include "endless/model.h"
 
-namespace endless::py {
+namespace endless::py
+{
 
-namespace {
+namespace
+{
 
 std::string fmt(double v)
 {
@@ -30,8 +32,8 @@ double length(const char *name, double v)
 void check_below(const char *low, double lo, const char *high, double hi)
 {
     if (!(lo < hi)) {
-        throw InputError(std::string(low) + ": expected a height below " + high + " = " +
-                         fmt(hi) + " m, found " + fmt(lo));
+        throw InputError(std::string(low) + ": expected a height below " + high + " = " + fmt(hi) +
+                         " m, found " + fmt(lo));
     }
 }
 
@@ -42,8 +44,8 @@ void check_forces(double f_min, double f_max)
     }
     if (!(f_max >= f_min + 1e-3 && f_max <= ENDLESS_MODEL_MAX_FORCE_N)) {
         throw InputError("f_max: expected a force in [fmin + 0.001, " +
-                         std::to_string(ENDLESS_MODEL_MAX_FORCE_N) + "] N with fmin = " +
-                         fmt(f_min) + ", found " + fmt(f_max));
+                         std::to_string(ENDLESS_MODEL_MAX_FORCE_N) +
+                         "] N with fmin = " + fmt(f_min) + ", found " + fmt(f_max));
     }
 }
 
@@ -144,8 +146,9 @@ void bind_robot(nb::module_ &m)
             nb::arg("f_min") = 1.0, nb::arg("f_max") = 10.0, nb::arg("name") = nb::none(),
             "A classic 8-cable robot of crossed type (4 x 4 x 3 m frame, 0.2 m platform cube); "
             "force limits [N].")
-        .def("to_json", &robot_to_json, "The robot file's JSON text (round-trips through "
-                                        "from_json).")
+        .def("to_json", &robot_to_json,
+             "The robot file's JSON text (round-trips through "
+             "from_json).")
         .def("save", &save_robot, nb::arg("path"),
              "Write the robot file atomically (temporary file, then rename); Error on I/O "
              "failure.")
@@ -161,22 +164,28 @@ void bind_robot(nb::module_ &m)
             "A copy with every cable's limits set to [f_min, f_max] N, validated by the core "
             "(the CLI's --fmin/--fmax).")
         .def_rw("name", &Robot::name)
-        .def_prop_ro("m", [](const Robot &r) { return r.cables.size(); }, "Number of cables.")
-        .def_prop_ro("base", [](const Robot &r) { return anchors(r, true); },
-                     "(m, 3) base anchors a_i, world frame [m].")
-        .def_prop_ro("platform", [](const Robot &r) { return anchors(r, false); },
-                     "(m, 3) platform anchors b_i, platform frame [m].")
-        .def_prop_ro("f_min", [](const Robot &r) { return limits(r, true); },
-                     "(m,) minimum cable forces [N].")
-        .def_prop_ro("f_max", [](const Robot &r) { return limits(r, false); },
-                     "(m,) maximum cable forces [N].")
+        .def_prop_ro(
+            "m", [](const Robot &r) { return r.cables.size(); }, "Number of cables.")
+        .def_prop_ro(
+            "base", [](const Robot &r) { return anchors(r, true); },
+            "(m, 3) base anchors a_i, world frame [m].")
+        .def_prop_ro(
+            "platform", [](const Robot &r) { return anchors(r, false); },
+            "(m, 3) platform anchors b_i, platform frame [m].")
+        .def_prop_ro(
+            "f_min", [](const Robot &r) { return limits(r, true); },
+            "(m,) minimum cable forces [N].")
+        .def_prop_ro(
+            "f_max", [](const Robot &r) { return limits(r, false); },
+            "(m,) maximum cable forces [N].")
         .def_prop_rw(
             "wrench", [](const Robot &r) { return Eigen::VectorXd(r.wrench); },
             [](Robot &r, const Vec6 &w) { r.wrench = wrench_or(r, w); },
             "(6,) applied wrench: force [N] and torque about the platform origin [N m], world "
             "frame.")
-        .def_prop_ro("frame", [](const Robot &r) { return box_rows(r.frame); },
-                     "(2, 3) frame box: min and max corner [m].")
+        .def_prop_ro(
+            "frame", [](const Robot &r) { return box_rows(r.frame); },
+            "(2, 3) frame box: min and max corner [m].")
         .def_rw("cable_diameter_m", &Robot::cable_diameter_m, "Cable diameter [m].")
         .def_rw("platform_mass_kg", &Robot::platform_mass_kg, "Platform mass [kg].")
         .def("__repr__", [](const Robot &r) {
@@ -214,8 +223,9 @@ void bind_robot(nb::module_ &m)
                 return set;
             },
             nb::arg("rpy"), "From an (n, 3) float64 array of roll, pitch, yaw [rad].")
-        .def_ro("spec", &OrientationSet::spec, "The spec it was made from ('angles:N' for "
-                                                "arrays).")
+        .def_ro("spec", &OrientationSet::spec,
+                "The spec it was made from ('angles:N' for "
+                "arrays).")
         .def_prop_ro(
             "angles",
             [](const OrientationSet &s) {
@@ -235,7 +245,8 @@ void bind_robot(nb::module_ &m)
                     const Eigen::Matrix3d R = s.items[k].R();
                     for (int i = 0; i < 3; i++) {
                         for (int j = 0; j < 3; j++) {
-                            out.data()[9 * k + 3 * static_cast<size_t>(i) + static_cast<size_t>(j)] = R(i, j);
+                            out.data()[9 * k + 3 * static_cast<size_t>(i) +
+                                       static_cast<size_t>(j)] = R(i, j);
                         }
                     }
                 }

@@ -14,7 +14,8 @@
 #include <string>
 #include <vector>
 
-namespace endless::test {
+namespace endless::test
+{
 
 struct Counter {
     long passed = 0, failed = 0;
@@ -70,8 +71,10 @@ inline bool select_cases(int argc, char **argv)
         } else if (a == "--list") {
             sel.list = true;
         } else {
-            std::fprintf(stderr, "usage: %s [--only CASE,... | --except CASE,...] [--list] (unexpected '%s')\n",
-                         argv[0], a.c_str());
+            std::fprintf(
+                stderr,
+                "usage: %s [--only CASE,... | --except CASE,...] [--list] (unexpected '%s')\n",
+                argv[0], a.c_str());
             return false;
         }
     }
@@ -147,18 +150,18 @@ inline int finish()
 #define CHECK(cond) ::endless::test::check((cond), __FILE__, __LINE__, #cond)
 #define CHECK_MSG(cond, msg) ::endless::test::check((cond), __FILE__, __LINE__, (msg))
 // expect `expr` to throw an exception of type T whose message contains `needle`
-#define CHECK_THROWS(T, expr, needle)                                                          \
-    do {                                                                                       \
-        bool thrown_ = false;                                                                  \
-        std::string what_;                                                                     \
-        try {                                                                                  \
-            (void)(expr);                                                                      \
-        } catch (const T &e_) {                                                                \
-            thrown_ = true;                                                                    \
-            what_ = e_.what();                                                                 \
-        }                                                                                      \
-        ::endless::test::check(thrown_ && what_.find(needle) != std::string::npos, __FILE__,   \
-                               __LINE__,                                                       \
-                               std::string(#expr " should throw containing '") + (needle) +    \
-                                   "', got '" + what_ + "'");                                  \
+#define CHECK_THROWS(T, expr, needle)                                                              \
+    do {                                                                                           \
+        bool thrown_ = false;                                                                      \
+        std::string what_;                                                                         \
+        try {                                                                                      \
+            (void)(expr);                                                                          \
+        } catch (const T &e_) {                                                                    \
+            thrown_ = true;                                                                        \
+            what_ = e_.what();                                                                     \
+        }                                                                                          \
+        ::endless::test::check(thrown_ &&what_.find(needle) != std::string::npos, __FILE__,        \
+                               __LINE__,                                                           \
+                               std::string(#expr " should throw containing '") + (needle) +        \
+                                   "', got '" + what_ + "'");                                      \
     } while (0)

@@ -36,10 +36,11 @@
 using namespace endless;
 using Clock = std::chrono::steady_clock;
 
-namespace {
+namespace
+{
 
-constexpr double kBorder = 1e-7;  // |capacity margin| below this: a border pose, not judged
-constexpr double kLpTol = 1e-9;   // LP: feasible when the force margin t* >= -kLpTol [N]
+constexpr double kBorder = 1e-7; // |capacity margin| below this: a border pose, not judged
+constexpr double kLpTol = 1e-9;  // LP: feasible when the force margin t* >= -kLpTol [N]
 
 double seconds_since(Clock::time_point t0)
 {
@@ -80,7 +81,9 @@ struct Pose {
     // bounds exactly, |A^T f + w|_inf <= 1e-6
     bool verifies(const Eigen::VectorXd &f, const Wrench &w) const
     {
-        if (f.size() != model.m) return false;
+        if (f.size() != model.m) {
+            return false;
+        }
         return endless_fd_verify_f64(&model, &data, w.data(), f.data(), 1e-6, nullptr) ==
                ENDLESS_OK;
     }
@@ -88,8 +91,9 @@ struct Pose {
 
 // LP: maximise t subject to A^T f = -w, f_min + t <= f <= f_max - t. t* >= 0 iff -w is in
 // the available wrench set; its sign agrees with the capacity margin's (both 0 on the border).
-class Lp {
-public:
+class Lp
+{
+  public:
     explicit Lp(int m) : m_(m)
     {
         lp_ = glp_create_prob();
@@ -137,14 +141,18 @@ public:
         glp_set_col_bnds(lp_, m_ + 1, GLP_DB, -1e4, band);
         glp_std_basis(lp_);
         t = std::nan("");
-        if (glp_simplex(lp_, &parm_) != 0) return false;
+        if (glp_simplex(lp_, &parm_) != 0) {
+            return false;
+        }
         const int st = glp_get_status(lp_);
-        if (st != GLP_OPT) return false;
+        if (st != GLP_OPT) {
+            return false;
+        }
         t = glp_get_obj_val(lp_);
         return true;
     }
 
-private:
+  private:
     int m_;
     glp_prob *lp_;
     glp_smcp parm_;
@@ -161,7 +169,9 @@ double brute_margin(const Eigen::MatrixXd &AT, const Eigen::VectorXd &lo, const 
     std::vector<int> idx = {0, 1, 2, 3, 4};
     while (true) {
         Eigen::Matrix<double, 5, 6> S;
-        for (int k = 0; k < 5; k++) S.row(k) = AT.col(idx[k]).transpose();
+        for (int k = 0; k < 5; k++) {
+            S.row(k) = AT.col(idx[k]).transpose();
+        }
         Eigen::FullPivLU<Eigen::Matrix<double, 5, 6>> lu(S);
         lu.setThreshold(1e-10);
         if (lu.rank() == 5) {
@@ -171,10 +181,16 @@ double brute_margin(const Eigen::MatrixXd &AT, const Eigen::VectorXd &lo, const 
             best = std::min(best, s.cwiseAbs().dot(half) - std::fabs(c.dot(g)));
         }
         int k = 4;
-        while (k >= 0 && idx[k] == m - 5 + k) k--;
-        if (k < 0) break;
+        while (k >= 0 && idx[k] == m - 5 + k) {
+            k--;
+        }
+        if (k < 0) {
+            break;
+        }
         idx[k]++;
-        for (int j = k + 1; j < 5; j++) idx[j] = idx[j - 1] + 1;
+        for (int j = k + 1; j < 5; j++) {
+            idx[j] = idx[j - 1] + 1;
+        }
     }
     return best;
 }
@@ -230,7 +246,9 @@ void random_case(const char *name, const Robot &robot, int n, double tilt, uint6
     long printed = 0;
     for (int k = 0; k < n; k++) {
         Eigen::Vector3d r;
-        for (int a = 0; a < 3; a++) r[a] = bmin[a] + (bmax[a] - bmin[a]) * u01(rng);
+        for (int a = 0; a < 3; a++) {
+            r[a] = bmin[a] + (bmax[a] - bmin[a]) * u01(rng);
+        }
         Orientation o;
         o.yaw = -M_PI + 2 * M_PI * u01(rng);
         if (k % 2 == 1) {
@@ -240,10 +258,16 @@ void random_case(const char *name, const Robot &robot, int n, double tilt, uint6
         const Eigen::Matrix3d R = o.R();
         Wrench w = Wrench::Zero();
         if ((k / 2) % 2 == 1) {
-            for (int a = 0; a < 3; a++) w[a] = 0.15 * fmax * (2 * u01(rng) - 1);
-            for (int a = 3; a < 6; a++) w[a] = 0.03 * fmax * (2 * u01(rng) - 1);
+            for (int a = 0; a < 3; a++) {
+                w[a] = 0.15 * fmax * (2 * u01(rng) - 1);
+            }
+            for (int a = 3; a < 6; a++) {
+                w[a] = 0.03 * fmax * (2 * u01(rng) - 1);
+            }
         }
-        if (!pose.at(r, R)) continue; // a zero-length cable: not a useful sample
+        if (!pose.at(r, R)) {
+            continue; // a zero-length cable: not a useful sample
+        }
         cs.poses++;
 
         const PoseResult rcf = timed(cs.t_cf, [&] { return cf.evaluate(r, R, w); });
@@ -282,7 +306,9 @@ void random_case(const char *name, const Robot &robot, int n, double tilt, uint6
         cs.exact += rex.feasible;
         cs.dyk_nonconv += !rdyk.converged;
         (rdyk.feasible ? cs.dyk_iter_feasible : cs.dyk_iter_infeasible) += rdyk.iterations;
-        if (rdyk.converged) cs.dyk_max_iter = std::max<long>(cs.dyk_max_iter, rdyk.iterations);
+        if (rdyk.converged) {
+            cs.dyk_max_iter = std::max<long>(cs.dyk_max_iter, rdyk.iterations);
+        }
         if (rex.feasible && !rdyk.feasible) {
             cs.dyk_miss++;
             cs.dyk_miss_margin = std::max(cs.dyk_miss_margin, margin);
@@ -302,7 +328,8 @@ void random_case(const char *name, const Robot &robot, int n, double tilt, uint6
                   std::string(name) + ": Dykstra feasible, exact not");
         for (const PoseResult *pr : {&rcf, &ricf, &rdyk, &rex}) {
             if (pr->feasible && pr->forces.size() > 0) {
-                CHECK_MSG(pose.verifies(pr->forces, w), std::string(name) + ": forces do not verify");
+                CHECK_MSG(pose.verifies(pr->forces, w),
+                          std::string(name) + ": forces do not verify");
             }
             if (!pr->feasible) {
                 CHECK(pr->forces.size() == 0);
@@ -324,7 +351,8 @@ void random_case(const char *name, const Robot &robot, int n, double tilt, uint6
                 std::fprintf(stderr,
                              "%s: disagreement at r = (%.17g, %.17g, %.17g) rpy = (%.17g, %.17g, "
                              "%.17g): margin %.3g, exact %d, LP t* %.3g\n",
-                             name, r[0], r[1], r[2], o.roll, o.pitch, o.yaw, margin, rex.feasible, t);
+                             name, r[0], r[1], r[2], o.roll, o.pitch, o.yaw, margin, rex.feasible,
+                             t);
             }
         }
     }
@@ -343,12 +371,12 @@ void random_case(const char *name, const Robot &robot, int n, double tilt, uint6
     std::printf("%s: dykstra iterations: mean %.0f when feasible, %.0f when infeasible, largest "
                 "converged %ld; largest margin of a miss %.3g\n",
                 name, double(cs.dyk_iter_feasible) / double(std::max(1L, cs.dyk)),
-                double(cs.dyk_iter_infeasible) / double(std::max(1L, cs.poses - cs.dyk)), cs.dyk_max_iter,
-                cs.dyk_miss_margin);
+                double(cs.dyk_iter_infeasible) / double(std::max(1L, cs.poses - cs.dyk)),
+                cs.dyk_max_iter, cs.dyk_miss_margin);
     std::printf("%s: us per evaluation: cf %.2f, icf %.2f, dykstra %.1f, exact %.2f (when ICF "
                 "fails %.1f, %.1f without the force search), capacity_margin %.1f, GLPK LP %.1f\n",
-                name, cs.t_cf.us(), cs.t_icf.us(), cs.t_dyk.us(), cs.t_exact.us(), cs.t_exact_hp.us(),
-                cs.t_exact_nf.us(), cs.t_margin.us(), cs.t_lp.us());
+                name, cs.t_cf.us(), cs.t_icf.us(), cs.t_dyk.us(), cs.t_exact.us(),
+                cs.t_exact_hp.us(), cs.t_exact_nf.us(), cs.t_margin.us(), cs.t_lp.us());
 }
 
 Robot z12(double fmax)
@@ -390,8 +418,12 @@ void brute_force_case()
             o.roll = 0.2 * u(rng);
             const Eigen::Matrix3d R = o.R();
             Wrench w = Wrench::Zero();
-            if (k % 2) w << u(rng), u(rng), u(rng), 0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng);
-            if (!pose.at(r, R)) continue;
+            if (k % 2) {
+                w << u(rng), u(rng), u(rng), 0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng);
+            }
+            if (!pose.at(r, R)) {
+                continue;
+            }
             const double fast = ev.capacity_margin(r, R, w);
             const double ref = brute_margin(pose.AT(), lo, hi, w);
             const double err = std::fabs(fast - ref) / (1.0 + std::fabs(ref));
@@ -413,7 +445,8 @@ void wrench_box_case()
     PoseEvaluator ex(robot, Method::exact), icf(robot, Method::icf), dyk(robot, Method::dykstra);
     Pose pose(robot);
     Lp lp(12);
-    Eigen::VectorXd lo = Eigen::VectorXd::Constant(12, 1.0), hi = Eigen::VectorXd::Constant(12, 10.0);
+    Eigen::VectorXd lo = Eigen::VectorXd::Constant(12, 1.0),
+                    hi = Eigen::VectorXd::Constant(12, 10.0);
     WrenchSet box;
     box.lo << -0.5, -0.5, 0, 0, 0, 0;
     box.hi << 0.5, 0.5, 0, 0, 0, 0;
@@ -425,9 +458,13 @@ void wrench_box_case()
         const Eigen::Vector3d r(1.9 * u(rng), 1.9 * u(rng), 1.5 + 1.4 * u(rng));
         const Eigen::Matrix3d R = yaw(M_PI * u(rng));
         const PoseResult centre = ex.evaluate(r, R, WrenchSet::single(Wrench::Zero()));
-        if (!centre.feasible) continue;
+        if (!centre.feasible) {
+            continue;
+        }
         const PoseResult rb = ex.evaluate(r, R, box);
-        if (rb.feasible) continue;
+        if (rb.feasible) {
+            continue;
+        }
         found = true;
         std::printf("wrench box: centre feasible, box +-0.5 N infeasible at r = (%.3f, %.3f, %.3f) "
                     "(random pose %d), margin of the failing vertex %.3g\n",
@@ -453,7 +490,9 @@ void wrench_box_case()
     const PoseResult rb = exm.evaluate(r0, R, box);
     CHECK(rb.feasible && rb.has_margin && rb.margin > 0);
     double mn = 1e300;
-    for (const Wrench &w : box.vertices()) mn = std::min(mn, exm.capacity_margin(r0, R, w));
+    for (const Wrench &w : box.vertices()) {
+        mn = std::min(mn, exm.capacity_margin(r0, R, w));
+    }
     CHECK(std::fabs(mn - rb.margin) < 1e-12);
 }
 
@@ -487,7 +526,9 @@ void rank_case()
                        Eigen::VectorXd::Constant(12, c.fmax), Wrench::Zero(), t));
         CHECK(re.has_margin);
         CHECK(re.feasible == (t >= 0));
-        if (re.forces.size()) CHECK(pose.verifies(re.forces, Wrench::Zero()));
+        if (re.forces.size()) {
+            CHECK(pose.verifies(re.forces, Wrench::Zero()));
+        }
         const PoseResult rd = dyk.evaluate(r, R, Wrench::Zero());
         CHECK(!rd.feasible || re.feasible);
         std::printf("ICF rank-5 pose (f_max %g): exact %s, margin %.3g, LP t* %.3g, dykstra %s "
@@ -525,7 +566,8 @@ void hand_cases()
     PoseEvaluator dyk(robot, Method::dykstra);
     Pose pose(robot);
     Lp lp(12);
-    const Eigen::VectorXd lo = Eigen::VectorXd::Constant(12, 1.0), hi = Eigen::VectorXd::Constant(12, 10.0);
+    const Eigen::VectorXd lo = Eigen::VectorXd::Constant(12, 1.0),
+                          hi = Eigen::VectorXd::Constant(12, 10.0);
     const Eigen::Vector3d c(0, 0, 1.5);
     int ok = 0, dyk_ok = 0;
     for (int k = 0; k < 36; k++) {
@@ -547,7 +589,8 @@ void hand_cases()
     CHECK(lp.solve(pose.AT(), lo, hi, big, t) && t < -1.0);
     const PoseResult rb = ex.evaluate(c, R, big);
     CHECK(!rb.feasible && rb.has_margin && rb.margin < -1.0);
-    std::printf("hand case: 1000 N along z at (0, 0, 1.5): margin %.4g, LP t* %.4g\n", rb.margin, t);
+    std::printf("hand case: 1000 N along z at (0, 0, 1.5): margin %.4g, LP t* %.4g\n", rb.margin,
+                t);
 
     // inside point: for every unit direction d, h_Z(d) - d^T(-w) >= margin
     Wrench w;
@@ -561,7 +604,9 @@ void hand_cases()
     double tightest = 1e300;
     for (int k = 0; k < 20000; k++) {
         Eigen::Matrix<double, 6, 1> d;
-        for (int a = 0; a < 6; a++) d[a] = nd(rng);
+        for (int a = 0; a < 6; a++) {
+            d[a] = nd(rng);
+        }
         d.normalize();
         const double h = d.dot(AT * mid) + (AT.transpose() * d).cwiseAbs().dot(half);
         tightest = std::min(tightest, h - d.dot(-w));
@@ -572,7 +617,9 @@ void hand_cases()
     int inside = 0;
     for (int k = 0; k < 200; k++) {
         Wrench d;
-        for (int a = 0; a < 6; a++) d[a] = nd(rng);
+        for (int a = 0; a < 6; a++) {
+            d[a] = nd(rng);
+        }
         d.normalize();
         CHECK(lp.solve(AT, lo, hi, w + 0.99 * mg * d, t));
         inside += t >= 0;
@@ -593,7 +640,8 @@ void options_case()
     CHECK_THROWS(InputError, PoseEvaluator(robot, Method::dykstra, bad), "iteration");
     ExactOptions eo;
     eo.force_iterations = 0;
-    CHECK_THROWS(InputError, PoseEvaluator(robot, Method::exact, DykstraOptions{}, eo), "iteration");
+    CHECK_THROWS(InputError, PoseEvaluator(robot, Method::exact, DykstraOptions{}, eo),
+                 "iteration");
     // a cap of 1 iteration cannot converge away from the centre: reported and counted
     DykstraOptions one;
     one.max_iterations = 1;
@@ -628,7 +676,9 @@ RefDykstra reference_dykstra(const Pose &p, const Robot &robot, const Wrench &w,
     for (int a = 0; a < 6; a++) {
         for (int b = a; b < 6; b++) {
             double sum = 0.0;
-            for (int i = 0; i < m; i++) sum += AT(a, i) * AT(b, i);
+            for (int i = 0; i < m; i++) {
+                sum += AT(a, i) * AT(b, i);
+            }
             gram(a, b) = gram(b, a) = sum;
         }
     }
@@ -652,7 +702,9 @@ RefDykstra reference_dykstra(const Pose &p, const Robot &robot, const Wrench &w,
         double r[6], resid = 0.0;
         for (int a = 0; a < 6; a++) {
             double sum = w[a];
-            for (int i = 0; i < m; i++) sum += AT(a, i) * x[i];
+            for (int i = 0; i < m; i++) {
+                sum += AT(a, i) * x[i];
+            }
             r[a] = sum;
             resid = std::max(resid, std::fabs(sum));
         }
@@ -662,13 +714,17 @@ RefDykstra reference_dykstra(const Pose &p, const Robot &robot, const Wrench &w,
             out.feasible = p.verifies(out.forces, w);
             return out;
         }
-        if (it == cap) return out;
+        if (it == cap) {
+            return out;
+        }
         out.iterations = it + 1;
         for (int i = 0; i < m; i++) {
             d[i] = xt(0, i) * r[0];
         }
         for (int a = 1; a < 6; a++) {
-            for (int i = 0; i < m; i++) d[i] += xt(a, i) * r[a];
+            for (int i = 0; i < m; i++) {
+                d[i] += xt(a, i) * r[a];
+            }
         }
         if ((it & 7) == 7) {
             double off = 0.0, off_abs = 0.0, support = 0.0;
@@ -694,8 +750,9 @@ RefDykstra reference_dykstra(const Pose &p, const Robot &robot, const Wrench &w,
 }
 
 // The kernels, AVX (8 and 12 cables, on processors with AVX), portable fixed-size (8 and 12)
-// and general (here 9 and 10 cables), give bit-identical iterates to the plain loops: the same verdict, iteration count and forces on
-// random poses, feasible, infeasible and capped ones (so the speed-up changes no result).
+// and general (here 9 and 10 cables), give bit-identical iterates to the plain loops: the same
+// verdict, iteration count and forces on random poses, feasible, infeasible and capped ones (so the
+// speed-up changes no result).
 void kernel_case()
 {
     Robot z10 = z12(10);
@@ -703,8 +760,10 @@ void kernel_case()
     const struct {
         const char *name;
         Robot robot;
-    } robots[] = {{"z12 [1,10]", z12(10)},         {"z12 [1,100]", z12(100)},
-                  {"cube8 [1,10]", make_cube8(1, 10)}, {"z9", make_z9({})},
+    } robots[] = {{"z12 [1,10]", z12(10)},
+                  {"z12 [1,100]", z12(100)},
+                  {"cube8 [1,10]", make_cube8(1, 10)},
+                  {"z9", make_z9({})},
                   {"z12 without cables 11-12", z10}};
     std::mt19937_64 rng(17);
     std::uniform_real_distribution<double> u(-1, 1);
@@ -719,8 +778,12 @@ void kernel_case()
             const Eigen::Vector3d r(1.6 * u(rng), 1.6 * u(rng), 1.5 + 1.2 * u(rng));
             const Eigen::Matrix3d R = yaw(M_PI * u(rng));
             Wrench w = Wrench::Zero();
-            if (k % 2) w[2] = -5.0 * (1 + u(rng));
-            if (!p.at(r, R)) continue;
+            if (k % 2) {
+                w[2] = -5.0 * (1 + u(rng));
+            }
+            if (!p.at(r, R)) {
+                continue;
+            }
             const PoseResult got = dyk.evaluate(r, R, w);
             if (Eigen::FullPivLU<Eigen::MatrixXd>(p.AT()).rank() < 6) {
                 continue; // the library's rank test decides these, not the iteration
@@ -731,9 +794,9 @@ void kernel_case()
                       std::string(c.name) + ": kernel and plain loops differ at pose " +
                           std::to_string(k));
             if (got.feasible && ref.feasible) {
-                CHECK_MSG(got.forces == ref.forces,
-                          std::string(c.name) + ": forces not bit-identical at pose " +
-                              std::to_string(k));
+                CHECK_MSG(got.forces == ref.forces, std::string(c.name) +
+                                                        ": forces not bit-identical at pose " +
+                                                        std::to_string(k));
             }
             counts[ref.feasible ? 0 : ref.converged ? 1 : 2]++;
         }
@@ -758,30 +821,40 @@ void timing_case()
     while (poses.size() < 300) {
         const Eigen::Vector3d r(1.9 * u(rng), 1.9 * u(rng), 1.5 + 1.4 * u(rng));
         const Eigen::Matrix3d R = yaw(M_PI * u(rng));
-        if (!icf.evaluate(r, R, Wrench::Zero()).feasible) poses.emplace_back(r, R);
-    }
-    auto best = [&](const std::function<void(const Eigen::Vector3d &, const Eigen::Matrix3d &)> &f) {
-        double b = 1e300;
-        for (int round = 0; round < 5; round++) {
-            const auto t0 = Clock::now();
-            for (const auto &p : poses) f(p.first, p.second);
-            b = std::min(b, seconds_since(t0));
+        if (!icf.evaluate(r, R, Wrench::Zero()).feasible) {
+            poses.emplace_back(r, R);
         }
-        return 1e6 * b / double(poses.size());
-    };
+    }
+    auto best =
+        [&](const std::function<void(const Eigen::Vector3d &, const Eigen::Matrix3d &)> &f) {
+            double b = 1e300;
+            for (int round = 0; round < 5; round++) {
+                const auto t0 = Clock::now();
+                for (const auto &p : poses) {
+                    f(p.first, p.second);
+                }
+                b = std::min(b, seconds_since(t0));
+            }
+            return 1e6 * b / double(poses.size());
+        };
     volatile double sink = 0;
-    const double t_icf = best([&](auto &r, auto &R) { sink = sink + icf.evaluate(r, R, Wrench::Zero()).feasible; });
-    const double t_margin = best([&](auto &r, auto &R) { sink = sink + ex.capacity_margin(r, R, Wrench::Zero()); });
-    const double t_exnf = best([&](auto &r, auto &R) { sink = sink + exnf.evaluate(r, R, Wrench::Zero()).margin; });
-    const double t_ex = best([&](auto &r, auto &R) { sink = sink + ex.evaluate(r, R, Wrench::Zero()).margin; });
-    const double t_dyk = best([&](auto &r, auto &R) { sink = sink + dyk.evaluate(r, R, Wrench::Zero()).iterations; });
-    std::printf("timing, Z12 f in [1,100], 300 poses where ICF fails, best of 5 rounds, us per call: "
-                "icf %.2f, capacity_margin %.1f, exact %.1f (%.1f without the force search), "
-                "dykstra %.1f\n",
-                t_icf, t_margin, t_ex, t_exnf, t_dyk);
+    const double t_icf =
+        best([&](auto &r, auto &R) { sink = sink + icf.evaluate(r, R, Wrench::Zero()).feasible; });
+    const double t_margin =
+        best([&](auto &r, auto &R) { sink = sink + ex.capacity_margin(r, R, Wrench::Zero()); });
+    const double t_exnf =
+        best([&](auto &r, auto &R) { sink = sink + exnf.evaluate(r, R, Wrench::Zero()).margin; });
+    const double t_ex =
+        best([&](auto &r, auto &R) { sink = sink + ex.evaluate(r, R, Wrench::Zero()).margin; });
+    const double t_dyk = best(
+        [&](auto &r, auto &R) { sink = sink + dyk.evaluate(r, R, Wrench::Zero()).iterations; });
+    std::printf(
+        "timing, Z12 f in [1,100], 300 poses where ICF fails, best of 5 rounds, us per call: "
+        "icf %.2f, capacity_margin %.1f, exact %.1f (%.1f without the force search), "
+        "dykstra %.1f\n",
+        t_icf, t_margin, t_ex, t_exnf, t_dyk);
     CHECK(t_margin > 0);
 }
-
 
 // Random poses against GLPK: nearest feasible exactly when the LP is (|t*| >= 1e-6 N), every
 // force vector verifies; on every 16th feasible pose Dykstra run to a tight tolerance (1e-10 N
@@ -799,7 +872,9 @@ struct NearestCase {
 void nearest_lp_case(NearestCase c)
 {
     // ENDLESS_NEAREST_POSES=N scales every case to N poses (docs/feasibility.md: 100000)
-    if (const char *e = std::getenv("ENDLESS_NEAREST_POSES")) c.n = std::max(1, std::atoi(e));
+    if (const char *e = std::getenv("ENDLESS_NEAREST_POSES")) {
+        c.n = std::max(1, std::atoi(e));
+    }
     const Robot &robot = c.robot;
     PoseEvaluator near(robot, Method::nearest);
     DykstraOptions tight;
@@ -827,7 +902,9 @@ void nearest_lp_case(NearestCase c)
     Timer t_near, t_lp;
     for (int k = 0; k < c.n; k++) {
         Eigen::Vector3d r;
-        for (int a = 0; a < 3; a++) r[a] = bmin[a] + (bmax[a] - bmin[a]) * u01(rng);
+        for (int a = 0; a < 3; a++) {
+            r[a] = bmin[a] + (bmax[a] - bmin[a]) * u01(rng);
+        }
         Orientation o;
         o.yaw = -M_PI + 2 * M_PI * u01(rng);
         o.roll = c.tilt * (2 * u01(rng) - 1);
@@ -840,10 +917,16 @@ void nearest_lp_case(NearestCase c)
             w.tail<3>() = (R * Eigen::Vector3d(0, 0, -0.05)).cross(g);
         }
         if (k % 2 == 1) {
-            for (int a = 0; a < 3; a++) w[a] += 0.1 * fmax * (2 * u01(rng) - 1);
-            for (int a = 3; a < 6; a++) w[a] += 0.02 * fmax * (2 * u01(rng) - 1);
+            for (int a = 0; a < 3; a++) {
+                w[a] += 0.1 * fmax * (2 * u01(rng) - 1);
+            }
+            for (int a = 3; a < 6; a++) {
+                w[a] += 0.02 * fmax * (2 * u01(rng) - 1);
+            }
         }
-        if (!pose.at(r, R)) continue;
+        if (!pose.at(r, R)) {
+            continue;
+        }
         poses++;
         const PoseResult rn = timed(t_near, [&] { return near.evaluate(r, R, w); });
         double t = 0;
@@ -857,7 +940,8 @@ void nearest_lp_case(NearestCase c)
             feasible++;
             steps += rn.iterations;
             max_steps = std::max(max_steps, rn.iterations);
-            CHECK_MSG(pose.verifies(rn.forces, w), std::string(c.name) + ": nearest forces do not verify");
+            CHECK_MSG(pose.verifies(rn.forces, w),
+                      std::string(c.name) + ": nearest forces do not verify");
         } else {
             CHECK(rn.forces.size() == 0);
         }
@@ -876,7 +960,8 @@ void nearest_lp_case(NearestCase c)
                              "%s: nearest %s, LP t* %.3g at r = (%.17g, %.17g, %.17g) rpy = "
                              "(%.17g, %.17g, %.17g), w = (%g, %g, %g, %g, %g, %g), %d steps\n",
                              c.name, rn.feasible ? "feasible" : "infeasible", t, r[0], r[1], r[2],
-                             o.roll, o.pitch, o.yaw, w[0], w[1], w[2], w[3], w[4], w[5], rn.iterations);
+                             o.roll, o.pitch, o.yaw, w[0], w[1], w[2], w[3], w[4], w[5],
+                             rn.iterations);
             }
         }
         if (rn.feasible && feasible % 16 == 0) {
@@ -898,13 +983,14 @@ void nearest_lp_case(NearestCase c)
                 "Newton steps mean %.2f, largest %d; Dykstra (1e-10) compared on %ld poses, "
                 "largest difference %.2g N (%ld not converged); us per evaluation: nearest "
                 "%.2f, GLPK %.1f\n",
-                c.name, poses, lp_feasible, border, feasible, disagree, cap_feasible, unresolved, lp_fail,
-                double(steps) / double(std::max(1L, feasible)), max_steps, dyk_compared, worst_dyk,
-                dyk_capped, t_near.us(), t_lp.us());
+                c.name, poses, lp_feasible, border, feasible, disagree, cap_feasible, unresolved,
+                lp_fail, double(steps) / double(std::max(1L, feasible)), max_steps, dyk_compared,
+                worst_dyk, dyk_capped, t_near.us(), t_lp.us());
     // a verdict (forces, or a separating direction) that contradicts the LP is a defect; the
     // iteration cap on a feasible pose is the known limitation (docs/feasibility.md), counted
     CHECK_MSG(disagree == cap_feasible, std::string(c.name) + ": nearest and LP disagree");
-    CHECK_MSG(cap_feasible * 2000 <= poses, std::string(c.name) + ": too many feasible poses at the cap");
+    CHECK_MSG(cap_feasible * 2000 <= poses,
+              std::string(c.name) + ": too many feasible poses at the cap");
     CHECK_MSG(lp_fail == 0, std::string(c.name) + ": GLPK failed");
     CHECK(unresolved == near.nearest_unresolved());
     CHECK(max_steps <= int(ENDLESS_FD_NEAREST_MAX_ITER));
@@ -934,7 +1020,9 @@ void nearest_grid_case()
             secs[k] = r.seconds;
         }
         long differ = 0;
-        for (size_t i = 0; i < grids[0].size(); i++) differ += grids[0][i] != grids[1][i];
+        for (size_t i = 0; i < grids[0].size(); i++) {
+            differ += grids[0][i] != grids[1][i];
+        }
         std::printf("grid 0.2 m, yaw:24, Z12 f in [1, %g]: exact %ld cells (%.2f s), nearest %ld "
                     "(%.2f s), icf %ld (%.2f s); nearest and exact differ on %ld cells\n",
                     fmax, cells[0], secs[0], cells[1], secs[1], cells[2], secs[2], differ);
@@ -951,12 +1039,15 @@ void nearest_grid_case()
             long icf_cells = 0, why[8] = {0, 0, 0, 0, 0, 0, 0, 0};
             const Box &b = robot.frame;
             const Eigen::Vector3i n = ((b.max - b.min) / 0.2 + Eigen::Vector3d::Constant(1e-9))
-                                          .array().floor().cast<int>();
+                                          .array()
+                                          .floor()
+                                          .cast<int>();
             size_t idx = 0;
             for (int iz = 0; iz < n.z(); iz++) {
                 for (int iy = 0; iy < n.y(); iy++) {
                     for (int ix = 0; ix < n.x(); ix++, idx++) {
-                        const Eigen::Vector3d r = b.min + 0.2 * Eigen::Vector3d(ix + 0.5, iy + 0.5, iz + 0.5);
+                        const Eigen::Vector3d r =
+                            b.min + 0.2 * Eigen::Vector3d(ix + 0.5, iy + 0.5, iz + 0.5);
                         bool ok = true;
                         int reason = 0;
                         for (int k = 0; k < 24 && ok; k++) {
@@ -966,13 +1057,16 @@ void nearest_grid_case()
                             }
                             double f[ENDLESS_MAX_CABLES];
                             endless_fd_info_f64_t info;
-                            if (endless_fd_icf_f64(&pose.model, &pose.data, nullptr, &o, f, &info) != ENDLESS_OK) {
+                            if (endless_fd_icf_f64(&pose.model, &pose.data, nullptr, &o, f,
+                                                   &info) != ENDLESS_OK) {
                                 ok = false;
                                 reason = info.reason;
                             }
                         }
                         icf_cells += ok;
-                        if (!ok && idx < grids[1].size() && grids[1][idx]) why[reason]++;
+                        if (!ok && idx < grids[1].size() && grids[1][idx]) {
+                            why[reason]++;
+                        }
                     }
                 }
             }
@@ -999,13 +1093,15 @@ void nearest_continuity_case()
     Pose pose(robot);
     PoseEvaluator near(robot, Method::nearest);
     const double step = 0.01 * M_PI / 180.0;
-    auto turn = [&](const Eigen::Vector3d &r, double yaw0, int n, double &worst, double &worst_ratio,
-                    int &pairs) {
+    auto turn = [&](const Eigen::Vector3d &r, double yaw0, int n, double &worst,
+                    double &worst_ratio, int &pairs) {
         Eigen::VectorXd prev;
         Eigen::MatrixXd prevAT;
         for (int k = 0; k < n; k++) {
             const Eigen::Matrix3d R = yaw(yaw0 + k * step);
-            if (!pose.at(r, R)) return;
+            if (!pose.at(r, R)) {
+                return;
+            }
             const PoseResult res = near.evaluate(r, R, Wrench::Zero());
             if (!res.feasible) {
                 prev.resize(0);
@@ -1018,20 +1114,27 @@ void nearest_continuity_case()
                 std::vector<int> fr;
                 for (int i = 0; i < res.forces.size(); i++) {
                     if (res.forces[i] > robot.cables[i].f_min + 1e-9 &&
-                        res.forces[i] < robot.cables[i].f_max - 1e-9) fr.push_back(i);
+                        res.forces[i] < robot.cables[i].f_max - 1e-9) {
+                        fr.push_back(i);
+                    }
                 }
                 double bound = 1e300;
                 if (fr.size() >= 6) {
                     Eigen::MatrixXd AF(6, fr.size());
-                    for (size_t j = 0; j < fr.size(); j++) AF.col(j) = AT.col(fr[j]);
-                    const double smin = Eigen::JacobiSVD<Eigen::MatrixXd>(AF).singularValues().minCoeff();
+                    for (size_t j = 0; j < fr.size(); j++) {
+                        AF.col(j) = AT.col(fr[j]);
+                    }
+                    const double smin =
+                        Eigen::JacobiSVD<Eigen::MatrixXd>(AF).singularValues().minCoeff();
                     const double move = ((AT - prevAT) * prev).norm();
                     bound = 2.0 * move / smin + 1e-9;
                 }
                 worst = std::max(worst, df);
-                if (bound < 1e300) worst_ratio = std::max(worst_ratio, df / bound);
-                CHECK_MSG(df <= bound, "force change " + std::to_string(df) + " N above the bound " +
-                                           std::to_string(bound) + " N");
+                if (bound < 1e300) {
+                    worst_ratio = std::max(worst_ratio, df / bound);
+                }
+                CHECK_MSG(df <= bound, "force change " + std::to_string(df) +
+                                           " N above the bound " + std::to_string(bound) + " N");
                 pairs++;
             }
             prev = res.forces;
@@ -1042,7 +1145,8 @@ void nearest_continuity_case()
     int pairs = 0;
     turn(Eigen::Vector3d(1.0, -0.6, 1.8), 120.0 * M_PI / 180.0, 101, worst, ratio, pairs);
     std::printf("continuity at (1.0, -0.6, 1.8), yaw 120.00-121.00 deg at 0.01 deg: largest "
-                "force change %.3g N (%d pairs), largest change / bound %.3f\n", worst, pairs, ratio);
+                "force change %.3g N (%d pairs), largest change / bound %.3f\n",
+                worst, pairs, ratio);
     CHECK(worst <= 0.01);
     CHECK(pairs == 100);
     std::mt19937_64 rng(29);
@@ -1070,8 +1174,10 @@ int main(int argc, char **argv)
     const auto t0 = Clock::now();
     run("random_z12_10", [] { random_case("z12 f in [1,10]", z12(10), 5000, 0.2, 1); });
     run("random_z12_100", [] { random_case("z12 f in [1,100]", z12(100), 5000, 0.2, 2); });
-    run("random_cube8_10", [] { random_case("cube8 f in [1,10]", make_cube8(1, 10), 3000, 0.3, 3); });
-    run("random_cube8_100", [] { random_case("cube8 f in [1,100]", make_cube8(1, 100), 2000, 0.3, 4); });
+    run("random_cube8_10",
+        [] { random_case("cube8 f in [1,10]", make_cube8(1, 10), 3000, 0.3, 3); });
+    run("random_cube8_100",
+        [] { random_case("cube8 f in [1,100]", make_cube8(1, 100), 2000, 0.3, 4); });
     run("brute_force", brute_force_case);
     run("wrench_box", wrench_box_case);
     run("rank", rank_case);
@@ -1093,8 +1199,8 @@ int main(int argc, char **argv)
         nearest_lp_case({"nearest cube8 f in [1,100]", make_cube8(1, 100), 10000, 0.3, 0.0, 44});
     });
     run("nearest_tilted8", [] {
-        nearest_lp_case({"nearest cube8 tilted, 3 kg, f in [1,100]", make_cube8(1, 100), 20000,
-                         0.5, 3.0, 45});
+        nearest_lp_case(
+            {"nearest cube8 tilted, 3 kg, f in [1,100]", make_cube8(1, 100), 20000, 0.5, 3.0, 45});
     });
     run("nearest_grid", nearest_grid_case);
     run("nearest_continuity", nearest_continuity_case);

@@ -22,7 +22,8 @@
 namespace fs = std::filesystem;
 using endless::test::slurp;
 
-namespace {
+namespace
+{
 
 const std::string k_src = ENDLESS_SOURCE_DIR;
 const std::string k_z12 = k_src + "/robots/z12.json";
@@ -48,7 +49,10 @@ Run cli(const std::string &args, const std::string &dir, const std::string &pref
     return r;
 }
 
-bool one_line(const std::string &s) { return !s.empty() && s.find('\n') == s.size() - 1; }
+bool one_line(const std::string &s)
+{
+    return !s.empty() && s.find('\n') == s.size() - 1;
+}
 
 // exit 2, one line containing `needle`
 void refused(const Run &r, const std::string &needle, const std::string &what)
@@ -83,7 +87,8 @@ void f01_devices(const std::string &t)
     const bool have_dev = ::mknod(n.c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0;
     if (have_dev) {
         Run r = cli("robot z12 -o null", t);
-        struct stat st {};
+        struct stat st {
+        };
         CHECK_MSG(r.rc == 0, "robot -o device: " + r.err);
         CHECK(::stat(n.c_str(), &st) == 0 && S_ISCHR(st.st_mode));
         r = cli("pack " + k_z12 + " -o null" + k_pack_quick, t);
@@ -105,7 +110,8 @@ void f01_devices(const std::string &t)
     for (int k = 0; k < 200 && slurp(got).find("\n}") == std::string::npos; k++) {
         ::usleep(50000); // the reader writes after the writer closed: wait for it (no timing check)
     }
-    struct stat st {};
+    struct stat st {
+    };
     CHECK(::lstat(fifo.c_str(), &st) == 0 && S_ISFIFO(st.st_mode));
     const Run ref = cli("robot z12", t);
     CHECK_MSG(slurp(got) == ref.out, "the FIFO's reader got the robot file");
@@ -118,7 +124,8 @@ void f01_devices(const std::string &t)
     CHECK(slurp(t + "/real/z12.json") == ref.out);
     // `-` is standard output for pack as for robot
     r = cli("pack " + k_z12 + " -o -" + k_pack_quick, t);
-    CHECK_MSG(r.rc == 0 && r.out.compare(0, 4, "ENDL") == 0, "pack -o - writes the image to stdout");
+    CHECK_MSG(r.rc == 0 && r.out.compare(0, 4, "ENDL") == 0,
+              "pack -o - writes the image to stdout");
     CHECK(!fs::exists(t + "/-"));
     // anything else is refused before the work: a socket, a directory
     refused(cli("robot z12 -o real", t), "a directory", "robot -o DIR");
@@ -138,10 +145,10 @@ void f02_same_file(const std::string &t)
     refused(cli("pack in.json -o hard.json" + std::string(k_pack_quick), t), "the same file as",
             "pack -o HARDLINK-TO-INPUT");
     fs::create_directory(t + "/out");
-    refused(cli("pack in.json -o out/s2.img --c-array ./out/../out/s2.img" +
-                    std::string(k_pack_quick),
-                t),
-            "the same file as", "pack -o X --c-array X spelt differently");
+    refused(
+        cli("pack in.json -o out/s2.img --c-array ./out/../out/s2.img" + std::string(k_pack_quick),
+            t),
+        "the same file as", "pack -o X --c-array X spelt differently");
     CHECK(slurp(t + "/in.json") == before);
     CHECK(!fs::exists(t + "/x.img") && !fs::exists(t + "/out/s2.img"));
     // an input inside the output directory would be replaced with it
@@ -189,8 +196,8 @@ void f11_stale_points(const std::string &t)
     CHECK_MSG(!fs::exists(t + "/d/points.csv"), "no stale points.csv after a hull run");
     // a repeated -o is refused like every other repeated option
     refused(cli("robot z12 -o a.json -o b.json", t), "-o given twice", "repeated -o");
-    refused(cli("workspace " + k_z12 + " --grid 0.5 --quiet --quiet -o d", t), "--quiet given twice",
-            "repeated flag");
+    refused(cli("workspace " + k_z12 + " --grid 0.5 --quiet --quiet -o d", t),
+            "--quiet given twice", "repeated flag");
     refused(cli("pack " + k_z12 + " -o a.img --c-symbol x" + k_pack_quick, t),
             "--c-symbol names the array of --c-array", "--c-symbol without --c-array");
 }
@@ -206,7 +213,6 @@ void f09_refused_first(const std::string &t)
             "workspace -o /proc/x");
     (void)t0;
 }
-
 
 // a robot file like z12.json with one change (python-free: a text substitution)
 std::string z12_with(const std::string &t, const std::string &name, const std::string &from,
@@ -263,7 +269,8 @@ void f04_overflow(const std::string &t)
     endless::HullSpec h;
     h.depth = 1;
     h.max_radius = 1e15;
-    CHECK_THROWS(endless::InputError, endless::hull_workspace(robot, spec, h), "expected at most 1e12");
+    CHECK_THROWS(endless::InputError, endless::hull_workspace(robot, spec, h),
+                 "expected at most 1e12");
 }
 
 // 5: inspect reads what the header declares (at most 64 MiB), not the whole input
@@ -295,15 +302,17 @@ void f05_bounded_read(const std::string &t)
 // 6: an enormous grid is refused with its estimate unless --force
 void f06_huge_grid(const std::string &t)
 {
-    const Run r = cli("workspace " + k_z12 + " --grid 0.003 --orientation yaw:12 -o d", t, k_cpu_guard);
+    const Run r =
+        cli("workspace " + k_z12 + " --grid 0.003 --orientation yaw:12 -o d", t, k_cpu_guard);
     refused(r, "pose evaluations", "workspace --grid 0.003");
     CHECK_MSG(r.err.find("--force") != std::string::npos && r.err.find("GB") != std::string::npos,
               "the estimate and --force in: " + r.err);
     CHECK(!fs::exists(t + "/d"));
     refused(cli("pack " + k_z12 + " --grid 0.01 --orientation yaw:3000 -o x.img", t, k_cpu_guard),
             "give --force", "pack at 1 cm with 3000 yaw angles");
-    refused(cli("interference " + k_z12 + " --grid 0.01 --orientation yaw:360 -o d", t, k_cpu_guard),
-            "give --force", "interference at 1 cm");
+    refused(
+        cli("interference " + k_z12 + " --grid 0.01 --orientation yaw:360 -o d", t, k_cpu_guard),
+        "give --force", "interference at 1 cm");
 }
 
 // 7: forces with 100000 orientations writes a plot rsvg-convert reads (exit 0)
@@ -314,8 +323,10 @@ void f07_forces_many(const std::string &t)
     CHECK(fs::exists(t + "/d/forces.png") && fs::file_size(t + "/d/forces.png") > 0);
     CHECK_MSG(fs::exists(t + "/d/forces.svg") && fs::file_size(t + "/d/forces.svg") < 2000000,
               "the SVG stays small");
-    refused(cli("forces " + k_z12 + " --at 0,0,1.5 --orientation range:roll=0:1:1000,yaw=0:1:2000 -o e", t),
-            "at most 1e6", "forces with 2e6 orientations");
+    refused(
+        cli("forces " + k_z12 + " --at 0,0,1.5 --orientation range:roll=0:1:1000,yaw=0:1:2000 -o e",
+            t),
+        "at most 1e6", "forces with 2e6 orientations");
 }
 
 // 9: what the image cannot hold is refused before the maps, by JSON path, value and range
@@ -327,11 +338,15 @@ void f09_image_fields(const std::string &t)
     const Bad bad[] = {
         {"\"mass_kg\": 0.0", "\"mass_kg\": 2e6", "platform.mass_kg: 2e+06 is outside [0, 1e+06]"},
         {"\"wrench\": [0.0,", "\"wrench\": [2e9,", "wrench[0]: 2e+09 is outside"},
-        {"\"drum_radius_m\": 0.05", "\"drum_radius_m\": 11", "cables[0].winch.drum_radius_m: 11 is outside (0, 10]"},
+        {"\"drum_radius_m\": 0.05", "\"drum_radius_m\": 11",
+         "cables[0].winch.drum_radius_m: 11 is outside (0, 10]"},
         {"\"gear_ratio\": 10.0", "\"gear_ratio\": 2e6", "cables[0].winch.gear_ratio: 2e+06"},
-        {"\"rate_hz\": 500.0", "\"rate_hz\": 2e5", "control.rate_hz: 200000 is outside (0, 100000]"},
-        {"\"heartbeat_timeout_ms\": 100.0", "\"heartbeat_timeout_ms\": 2e6", "control.heartbeat_timeout_ms"},
-        {"\"name\": \"endless-z12\"", "\"name\": \"z\\u00e9\"", "name: expected 1 to 31 printable ASCII"},
+        {"\"rate_hz\": 500.0", "\"rate_hz\": 2e5",
+         "control.rate_hz: 200000 is outside (0, 100000]"},
+        {"\"heartbeat_timeout_ms\": 100.0", "\"heartbeat_timeout_ms\": 2e6",
+         "control.heartbeat_timeout_ms"},
+        {"\"name\": \"endless-z12\"", "\"name\": \"z\\u00e9\"",
+         "name: expected 1 to 31 printable ASCII"},
     };
     int k = 0;
     for (const auto &b : bad) {
@@ -347,16 +362,20 @@ void f09_image_fields(const std::string &t)
 void f10_names_values(const std::string &t)
 {
     refused(cli("robot check " + z12_with(t, "nul.json", "\"endless-z12\"", "\"a\\u0000b\""), t),
-            "name: expected 1 to 31 printable ASCII characters, found 'a\\x00b'", "a NUL in the name");
+            "name: expected 1 to 31 printable ASCII characters, found 'a\\x00b'",
+            "a NUL in the name");
     refused(cli("robot z12 --name 'a\nb'", t), "--name: expected 1 to 31 printable ASCII",
             "a newline in --name");
     const std::string long_name(10u << 20, 'n');
     write(t + "/long.json", slurp(k_z12).replace(slurp(k_z12).find("endless-z12"), 11, long_name));
     Run r = cli("robot check long.json", t);
     refused(r, "printable ASCII", "a 10 MB name");
-    CHECK_MSG(r.err.size() < 300, "the message stays short: " + std::to_string(r.err.size()) + " bytes");
-    r = cli("interference " + z12_with(t, "thick.json", "\"cable_diameter_m\": 0.004",
-                                        "\"cable_diameter_m\": 1e300") + " -o d",
+    CHECK_MSG(r.err.size() < 300,
+              "the message stays short: " + std::to_string(r.err.size()) + " bytes");
+    r = cli("interference " +
+                z12_with(t, "thick.json", "\"cable_diameter_m\": 0.004",
+                         "\"cable_diameter_m\": 1e300") +
+                " -o d",
             t, k_cpu_guard);
     refused(r, "1e+300", "a 1e300 m cable");
     CHECK_MSG(r.err.size() < 300 && r.err.find("--anchor-zone") == std::string::npos,
@@ -375,8 +394,10 @@ void f11_consistency(const std::string &t)
 // 12: messages that say what is wrong
 void f12_messages(const std::string &t)
 {
-    refused(cli("workspace " + k_z12 + " --grid 0.5 --method dykstra --dykstra-iter 99999999999 -o d", t),
-            "99999999999 is out of range", "--dykstra-iter 99999999999");
+    refused(
+        cli("workspace " + k_z12 + " --grid 0.5 --method dykstra --dykstra-iter 99999999999 -o d",
+            t),
+        "99999999999 is out of range", "--dykstra-iter 99999999999");
     refused(cli("workspace " + k_z12 + " --hull --orientation yaw:12 -o d", t),
             "--hull needs a value, found the option --orientation", "--hull followed by an option");
     write(t + "/empty.lcm", "");
@@ -396,7 +417,8 @@ void f13_units(const std::string &t)
     CHECK_MSG(r.rc == 0, "range in degrees: " + r.err);
     CHECK_MSG(r.out.find(" deg)") != std::string::npos, "printed in degrees: " + r.out);
     const std::string csv = slurp(t + "/d/forces.csv");
-    CHECK_MSG(csv.find(",1.5707963267948") != std::string::npos, "the CSV column is in rad: " + csv);
+    CHECK_MSG(csv.find(",1.5707963267948") != std::string::npos,
+              "the CSV column is in rad: " + csv);
     r = cli("forces " + k_z12 + " --at 0,0,1.5 --orientation yaw:4 -o e", t);
     CHECK_MSG(r.rc == 0 && r.out.find(" rad)") != std::string::npos &&
                   r.out.find(" deg") == std::string::npos,
@@ -418,13 +440,20 @@ int main(int argc, char **argv)
         void (*fn)(const std::string &);
     };
     const Case cases[] = {
-        {"f01_devices", f01_devices},     {"f02_same_file", f02_same_file},
-        {"f08_partial_output", f08_partial_output}, {"f09_refused_first", f09_refused_first},
-        {"f11_stale_points", f11_stale_points}, {"f03_hang", f03_hang},
-        {"f04_overflow", f04_overflow},         {"f05_bounded_read", f05_bounded_read},
-        {"f06_huge_grid", f06_huge_grid},       {"f07_forces_many", f07_forces_many},
-        {"f09_image_fields", f09_image_fields}, {"f10_names_values", f10_names_values},
-        {"f11_consistency", f11_consistency},   {"f12_messages", f12_messages},
+        {"f01_devices", f01_devices},
+        {"f02_same_file", f02_same_file},
+        {"f08_partial_output", f08_partial_output},
+        {"f09_refused_first", f09_refused_first},
+        {"f11_stale_points", f11_stale_points},
+        {"f03_hang", f03_hang},
+        {"f04_overflow", f04_overflow},
+        {"f05_bounded_read", f05_bounded_read},
+        {"f06_huge_grid", f06_huge_grid},
+        {"f07_forces_many", f07_forces_many},
+        {"f09_image_fields", f09_image_fields},
+        {"f10_names_values", f10_names_values},
+        {"f11_consistency", f11_consistency},
+        {"f12_messages", f12_messages},
         {"f13_units", f13_units},
     };
     for (const auto &c : cases) {

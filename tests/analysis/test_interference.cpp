@@ -621,7 +621,10 @@ void test_exports()
 // -- the CLI -----------------------------------------------------------------------------------
 
 using endless::test::slurp;
-std::string temp_dir() { return endless::test::temp_dir("intf"); }
+std::string temp_dir()
+{
+    return endless::test::temp_dir("intf");
+}
 
 int run_cli(const std::string &args, const std::string &err_file)
 {

@@ -29,7 +29,8 @@ namespace fs = std::filesystem;
 using endless::test::slurp;
 using namespace endless;
 
-namespace {
+namespace
+{
 
 const std::string k_src = ENDLESS_SOURCE_DIR;
 
@@ -111,8 +112,9 @@ endless_image_pos_t host_verdict(const HostMaps &h, const Eigen::Vector3d &origi
             }
         }
     }
-    return !ws ? ENDLESS_IMAGE_POS_NOT_WORKSPACE
-               : !fr ? ENDLESS_IMAGE_POS_INTERFERENCE : ENDLESS_IMAGE_POS_OK;
+    return !ws   ? ENDLESS_IMAGE_POS_NOT_WORKSPACE
+           : !fr ? ENDLESS_IMAGE_POS_INTERFERENCE
+                 : ENDLESS_IMAGE_POS_OK;
 }
 
 void test_round_trip(const std::string &dir)
@@ -125,19 +127,21 @@ void test_round_trip(const std::string &dir)
     const std::string robot_file = dir + "/zs.json";
     save_robot(robot, robot_file);
     const std::string img_file = dir + "/z12.img";
-    const Run r = cli("pack '" + robot_file + "' --grid 0.15 --orientation yaw:72 --threads 2 -o '" +
-                          img_file + "'",
+    const Run r = cli("pack '" + robot_file +
+                          "' --grid 0.15 --orientation yaw:72 --threads 2 -o '" + img_file + "'",
                       dir);
     // stderr not a terminal: at most progress lines ("grid: 42% (...)", docs/output.md)
     bool only_progress = true;
     for (size_t at = 0; at < r.err.size();) {
         const size_t nl = r.err.find('\n', at);
-        const std::string line = r.err.substr(at, nl == std::string::npos ? std::string::npos : nl - at);
+        const std::string line =
+            r.err.substr(at, nl == std::string::npos ? std::string::npos : nl - at);
         only_progress = only_progress && line.find("% (") != std::string::npos;
         at = nl == std::string::npos ? r.err.size() : nl + 1;
     }
     CHECK_MSG(r.rc == 0 && only_progress, "pack exits 0: " + r.err);
-    CHECK_MSG(r.out.find("bytes") != std::string::npos && r.out.find("16 x 16 x 16") != std::string::npos,
+    CHECK_MSG(r.out.find("bytes") != std::string::npos &&
+                  r.out.find("16 x 16 x 16") != std::string::npos,
               "pack prints a summary: " + r.out);
     const std::string bytes = slurp(img_file);
     const endless_image_t img = parse_image(bytes, img_file);
@@ -153,7 +157,8 @@ void test_round_trip(const std::string &dir)
             same_model = same_model && img.model.base[i][a] == m.base[i][a] &&
                          img.model.platform[i][a] == m.platform[i][a];
         }
-        same_model = same_model && img.model.f_min[i] == m.f_min[i] && img.model.f_max[i] == m.f_max[i];
+        same_model =
+            same_model && img.model.f_min[i] == m.f_min[i] && img.model.f_max[i] == m.f_max[i];
     }
     CHECK_MSG(same_model, "model equal bit for bit");
 
@@ -164,7 +169,8 @@ void test_round_trip(const std::string &dir)
     bool same_set = true;
     for (uint32_t k = 0; k < n; k++) {
         double rpy[3];
-        same_set = same_set && endless_image_orientation_at(&img.orientation, k, rpy) == ENDLESS_OK &&
+        same_set = same_set &&
+                   endless_image_orientation_at(&img.orientation, k, rpy) == ENDLESS_OK &&
                    rpy[0] == set.items[k].roll && rpy[1] == set.items[k].pitch &&
                    rpy[2] == set.items[k].yaw;
     }
@@ -246,8 +252,8 @@ void test_round_trip(const std::string &dir)
     endless_image_pos_t v;
     CHECK(endless_image_check_path(&img, reinterpret_cast<const double(*)[3]>(path.data()),
                                    path.size(), &first, &v) == ENDLESS_OK);
-    CHECK_MSG(first == want, "path: first bad sample " + std::to_string(first) + ", host " +
-                                 std::to_string(want));
+    CHECK_MSG(first == want,
+              "path: first bad sample " + std::to_string(first) + ", host " + std::to_string(want));
 
     // inspect verifies and prints
     const Run in = cli("inspect '" + img_file + "' --bench 10", dir);
@@ -270,22 +276,25 @@ void test_c_array(const std::string &dir)
     CHECK(img.model.f_max[3] == 50.0);
     // a program linking the generated source and the parser library, built by the C compiler
     const std::string main_c = dir + "/main.c";
-    write_file_atomic(main_c,
-                      "#include <stdio.h>\n#include \"endless/image.h\"\n"
-                      "extern const uint8_t cube8_image[];\nextern const size_t cube8_image_size;\n"
-                      "int main(void) {\n  endless_image_t img;\n  endless_image_fault_t f;\n"
-                      "  if (endless_image_parse(cube8_image, cube8_image_size, &img, &f) != ENDLESS_OK) {\n"
-                      "    printf(\"refused: %s\\n\", f.field);\n    return 1;\n  }\n"
-                      "  printf(\"%zu %08x %s %d\\n\", cube8_image_size,\n"
-                      "         (unsigned)endless_image_crc32(cube8_image, cube8_image_size), img.robot_name, img.model.m);\n"
-                      "  return 0;\n}\n");
+    write_file_atomic(
+        main_c,
+        "#include <stdio.h>\n#include \"endless/image.h\"\n"
+        "extern const uint8_t cube8_image[];\nextern const size_t cube8_image_size;\n"
+        "int main(void) {\n  endless_image_t img;\n  endless_image_fault_t f;\n"
+        "  if (endless_image_parse(cube8_image, cube8_image_size, &img, &f) != ENDLESS_OK) {\n"
+        "    printf(\"refused: %s\\n\", f.field);\n    return 1;\n  }\n"
+        "  printf(\"%zu %08x %s %d\\n\", cube8_image_size,\n"
+        "         (unsigned)endless_image_crc32(cube8_image, cube8_image_size), img.robot_name, "
+        "img.model.m);\n"
+        "  return 0;\n}\n");
     const std::string exe = dir + "/c8prog";
-    const std::string cc = std::string(ENDLESS_C_COMPILER) + " -std=c11 -Wall -Wextra -Werror -I'" +
-                           ENDLESS_INCLUDE_DIR + "' -DENDLESS_MAX_CABLES=" +
-                           std::to_string(ENDLESS_MAX_CABLES) + " '" + main_c + "' '" + c_file +
-                           "' '" + ENDLESS_IMAGE_LIB + "' '" + ENDLESS_CORE_F64_LIB + "' '" +
-                           ENDLESS_BASE_LIB + "' -lm -o '" + exe + "' 2>'" + dir + "/cc.err'";
-    CHECK_MSG(std::system(cc.c_str()) == 0, "the --c-array source compiles: " + slurp(dir + "/cc.err"));
+    const std::string cc =
+        std::string(ENDLESS_C_COMPILER) + " -std=c11 -Wall -Wextra -Werror -I'" +
+        ENDLESS_INCLUDE_DIR + "' -DENDLESS_MAX_CABLES=" + std::to_string(ENDLESS_MAX_CABLES) +
+        " '" + main_c + "' '" + c_file + "' '" + ENDLESS_IMAGE_LIB + "' '" + ENDLESS_CORE_F64_LIB +
+        "' '" + ENDLESS_BASE_LIB + "' -lm -o '" + exe + "' 2>'" + dir + "/cc.err'";
+    CHECK_MSG(std::system(cc.c_str()) == 0,
+              "the --c-array source compiles: " + slurp(dir + "/cc.err"));
     const std::string run = "'" + exe + "' >'" + dir + "/prog.out'";
     CHECK(std::system(run.c_str()) == 0);
     char want[128];
@@ -298,8 +307,8 @@ void test_c_array(const std::string &dir)
 
 void test_orientations()
 {
-    for (const char *spec : {"constant", "rpy:0.1,-0.2,0.3", "yaw:360", "yaw:1",
-                             "range:yaw=-1:1:5", "range:roll=-0.1:0.1:3,pitch=0.2:0.2:1,yaw=0:3:4"}) {
+    for (const char *spec : {"constant", "rpy:0.1,-0.2,0.3", "yaw:360", "yaw:1", "range:yaw=-1:1:5",
+                             "range:roll=-0.1:0.1:3,pitch=0.2:0.2:1,yaw=0:3:4"}) {
         const OrientationSet set = OrientationSet::parse(spec);
         const endless_image_orientation_t o = image_orientation(set);
         bool same = o.n[0] * o.n[1] * o.n[2] == set.items.size();
@@ -318,8 +327,8 @@ void expect_bad(const std::string &args, const std::string &needle, const std::s
                 const std::string &cmd)
 {
     const Run r = cli(args, dir);
-    const bool one_line = r.err.rfind("endless " + cmd + ": ", 0) == 0 &&
-                          r.err.find('\n') == r.err.size() - 1;
+    const bool one_line =
+        r.err.rfind("endless " + cmd + ": ", 0) == 0 && r.err.find('\n') == r.err.size() - 1;
     CHECK_MSG(r.rc == 2 && one_line && r.err.find(needle) != std::string::npos,
               "'" + args + "': exit " + std::to_string(r.rc) + ", stderr '" + r.err + "'");
 }
@@ -360,7 +369,7 @@ void test_cli_errors(const std::string &dir)
         expect_bad(c.first, c.second, dir, c.first.substr(0, c.first.find(' ')));
         CHECK_MSG(fs::is_empty(bad), "no file left by '" + c.first + "'");
     }
-    {   // a robot the format cannot hold is refused before the computation
+    { // a robot the format cannot hold is refused before the computation
         // (save_robot refuses such a name, so the file is made by hand)
         std::string text = robot_to_json(load_robot(robot));
         const size_t at = text.find("\"name\": \"");
@@ -379,7 +388,8 @@ void test_cli_errors(const std::string &dir)
     write_file_atomic(bad + "/flip.img", flipped);
     expect_bad("inspect '" + bad + "/flip.img'", "CRC mismatch: crc32", dir, "inspect");
     write_file_atomic(bad + "/cut.img", good.substr(0, good.size() - 1));
-    expect_bad("inspect '" + bad + "/cut.img'", "truncated image: header.total_size", dir, "inspect");
+    expect_bad("inspect '" + bad + "/cut.img'", "truncated image: header.total_size", dir,
+               "inspect");
     CHECK(cli("pack --help", dir).rc == 0);
     CHECK(cli("inspect --help", dir).rc == 0);
     for (const auto &e : fs::directory_iterator(dir)) {
@@ -421,8 +431,8 @@ void test_golden(const std::string &dir)
         for (int k = 0; k < maps.dims.z(); k++) {
             for (int j = 0; j < maps.dims.y(); j++) {
                 for (int i = 0; i < maps.dims.x(); i++) {
-                    maps.workspace.push_back(
-                        static_cast<unsigned char>(endless_image_map_bit(&view.workspace, i, j, k)));
+                    maps.workspace.push_back(static_cast<unsigned char>(
+                        endless_image_map_bit(&view.workspace, i, j, k)));
                     maps.free.push_back(static_cast<unsigned char>(
                         endless_image_map_bit(&view.interference, i, j, k)));
                 }

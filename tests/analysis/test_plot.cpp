@@ -21,7 +21,8 @@
 namespace fs = std::filesystem;
 using namespace endless;
 
-namespace {
+namespace
+{
 
 std::string g_tmp;
 
@@ -45,7 +46,8 @@ bool well_formed(const std::string &s, std::string &why)
         if (s[i] == '&') {
             const size_t semi = s.find(';', i);
             const std::string ent = semi == std::string::npos ? "" : s.substr(i, semi - i + 1);
-            if (ent != "&amp;" && ent != "&lt;" && ent != "&gt;" && ent != "&quot;" && ent != "&apos;") {
+            if (ent != "&amp;" && ent != "&lt;" && ent != "&gt;" && ent != "&quot;" &&
+                ent != "&apos;") {
                 why = "bad entity at " + std::to_string(i);
                 return false;
             }
@@ -104,7 +106,8 @@ bool well_formed(const std::string &s, std::string &why)
         }
         if (closing) {
             if (open.empty() || open.back() != name) {
-                why = "</" + name + "> closes " + (open.empty() ? "nothing" : "<" + open.back() + ">");
+                why = "</" + name + "> closes " +
+                      (open.empty() ? "nothing" : "<" + open.back() + ">");
                 return false;
             }
             open.pop_back();
@@ -131,11 +134,11 @@ bool well_formed(const std::string &s, std::string &why)
     return true;
 }
 
-#define CHECK_WELL_FORMED(svg)                                                                 \
-    do {                                                                                       \
-        std::string why_;                                                                      \
-        const bool ok_ = well_formed((svg), why_);                                             \
-        CHECK_MSG(ok_, "SVG not well formed: " + why_);                                        \
+#define CHECK_WELL_FORMED(svg)                                                                     \
+    do {                                                                                           \
+        std::string why_;                                                                          \
+        const bool ok_ = well_formed((svg), why_);                                                 \
+        CHECK_MSG(ok_, "SVG not well formed: " + why_);                                            \
     } while (0)
 
 std::string read(const std::string &path)
@@ -161,8 +164,9 @@ void check_png(const std::string &path, uint32_t width, uint32_t height)
     if (png.size() >= 24) {
         CHECK_MSG(png.compare(12, 4, "IHDR") == 0, path + ": no IHDR chunk");
         CHECK_MSG(be32(png, 16) == width && be32(png, 20) == height,
-                  path + ": " + std::to_string(be32(png, 16)) + " x " + std::to_string(be32(png, 20)) +
-                      " px, expected " + std::to_string(width) + " x " + std::to_string(height));
+                  path + ": " + std::to_string(be32(png, 16)) + " x " +
+                      std::to_string(be32(png, 20)) + " px, expected " + std::to_string(width) +
+                      " x " + std::to_string(height));
     }
 }
 
@@ -222,7 +226,8 @@ void test_line_plot()
     for (size_t k = 0; k < 3; k++) {
         CHECK(svg.find(std::string("stroke=\"") + plot_colour(k) + "\"") != std::string::npos);
     }
-    CHECK(std::string(plot_colour(0)) != plot_colour(1) && std::string(plot_colour(12)) == plot_colour(0));
+    CHECK(std::string(plot_colour(0)) != plot_colour(1) &&
+          std::string(plot_colour(12)) == plot_colour(0));
     for (size_t a = 0; a < 12; a++) {
         for (size_t b = a + 1; b < 12; b++) {
             CHECK(std::string(plot_colour(a)) != plot_colour(b));
@@ -235,13 +240,16 @@ void test_line_plot()
     Series s;
     s.label = "gappy";
     s.x = {0, 1, 2, 3, 4, 5};
-    s.y = {1, 2, std::numeric_limits<double>::quiet_NaN(), 3, std::numeric_limits<double>::infinity(), 4};
+    s.y = {
+        1, 2, std::numeric_limits<double>::quiet_NaN(), 3, std::numeric_limits<double>::infinity(),
+        4};
     q.series.push_back(s);
     q.marks = {2, 4};
     q.marks_label = "bad";
     const std::string svg2 = svg_line_plot(q);
     CHECK_WELL_FORMED(svg2);
-    CHECK_MSG(count(svg2, "<polyline") == 3, std::to_string(count(svg2, "<polyline")) + " polylines");
+    CHECK_MSG(count(svg2, "<polyline") == 3,
+              std::to_string(count(svg2, "<polyline")) + " polylines");
     CHECK(svg2.find("nan") == std::string::npos && svg2.find("inf") == std::string::npos);
     CHECK(svg2.find(">bad</text>") != std::string::npos);
     CHECK(count(svg2, "<circle") == 4); // few points: a dot each
@@ -282,9 +290,12 @@ void test_cell_map()
     CHECK(at != std::string::npos);
     if (at != std::string::npos) {
         double x, y, w, h;
-        CHECK(std::sscanf(svg.c_str() + at, "<clipPath id=\"map-area\"><rect x=\"%lf\" y=\"%lf\" width=\"%lf\" height=\"%lf\"",
-                          &x, &y, &w, &h) == 4 &&
-              std::fabs(w - 2 * h) < 0.05);
+        CHECK(
+            std::sscanf(
+                svg.c_str() + at,
+                "<clipPath id=\"map-area\"><rect x=\"%lf\" y=\"%lf\" width=\"%lf\" height=\"%lf\"",
+                &x, &y, &w, &h) == 4 &&
+            std::fabs(w - 2 * h) < 0.05);
     }
 }
 
@@ -297,7 +308,8 @@ void test_mesh_view()
         const std::string svg = svg_mesh_view(cube(flip), frame, "cube & frame");
         CHECK_WELL_FORMED(svg);
         // three faces face the viewer, two triangles each; either winding
-        CHECK_MSG(count(svg, "<polygon") == 6, std::to_string(count(svg, "<polygon")) + " polygons");
+        CHECK_MSG(count(svg, "<polygon") == 6,
+                  std::to_string(count(svg, "<polygon")) + " polygons");
         CHECK(svg.find("cube &amp; frame") != std::string::npos);
         CHECK(count(svg, "<line") >= 12 + 3); // frame edges and the triad
         CHECK(svg.find("x [m]") != std::string::npos && svg.find("z [m]") != std::string::npos);
@@ -328,10 +340,11 @@ void test_mesh_view()
     }
     const std::string pv = svg_mesh_view(two, Box{}, "two", 0, 0);
     std::vector<double> xs; // mean x of each polygon, in drawing order
-    for (size_t p = pv.find("<polygon points=\""); p != std::string::npos; p = pv.find("<polygon points=\"", p + 1)) {
+    for (size_t p = pv.find("<polygon points=\""); p != std::string::npos;
+         p = pv.find("<polygon points=\"", p + 1)) {
         double x[3], y[3];
-        if (std::sscanf(pv.c_str() + p, "<polygon points=\"%lf,%lf %lf,%lf %lf,%lf", &x[0], &y[0], &x[1],
-                        &y[1], &x[2], &y[2]) == 6) {
+        if (std::sscanf(pv.c_str() + p, "<polygon points=\"%lf,%lf %lf,%lf %lf,%lf", &x[0], &y[0],
+                        &x[1], &y[1], &x[2], &y[2]) == 6) {
             xs.push_back((x[0] + x[1] + x[2]) / 3);
         }
     }
@@ -365,7 +378,8 @@ void test_png()
     CHECK(!fs::exists(g_tmp + "/broken.png"));
     CHECK(no_temporaries(g_tmp));
     // an unwritable place: Error names the SVG
-    CHECK_THROWS(Error, write_svg_and_png(g_tmp + "/no/such/dir/x", svg_line_plot(p)), "/no/such/dir/x.svg");
+    CHECK_THROWS(Error, write_svg_and_png(g_tmp + "/no/such/dir/x", svg_line_plot(p)),
+                 "/no/such/dir/x.svg");
 
     // the mesh view renders too
     Box frame;
@@ -388,7 +402,8 @@ std::string quote(const std::string &s)
 int cli(const std::string &args, std::string *err = nullptr)
 {
     const std::string out = g_tmp + "/cli.out", errf = g_tmp + "/cli.err";
-    const std::string cmd = quote(ENDLESS_CLI) + " " + args + " >" + quote(out) + " 2>" + quote(errf);
+    const std::string cmd =
+        quote(ENDLESS_CLI) + " " + args + " >" + quote(out) + " 2>" + quote(errf);
     const int st = std::system(cmd.c_str());
     if (err) {
         *err = read(errf);
@@ -433,7 +448,9 @@ void test_cli_forces()
         return;
     }
     const std::string dir = g_tmp + "/fig3";
-    const int rc = cli("forces " + quote(robot) + " --at 0,0,1.5 --orientation yaw:360 -o " + quote(dir) + " --quiet", &err);
+    const int rc = cli("forces " + quote(robot) + " --at 0,0,1.5 --orientation yaw:360 -o " +
+                           quote(dir) + " --quiet",
+                       &err);
     CHECK_MSG(rc == 0, "exit " + std::to_string(rc) + ": " + err);
     const auto lines = split(read(dir + "/forces.csv"), '\n');
     CHECK_MSG(lines.size() == 361, std::to_string(lines.size()) + " CSV lines");
@@ -451,13 +468,15 @@ void test_cli_forces()
     for (size_t k = 1; k < lines.size(); k++) {
         const auto c = split(lines[k], ',');
         if (c.size() != 18) {
-            CHECK_MSG(false, "row " + std::to_string(k) + ": " + std::to_string(c.size()) + " columns");
+            CHECK_MSG(false,
+                      "row " + std::to_string(k) + ": " + std::to_string(c.size()) + " columns");
             continue;
         }
         const double yaw = std::atof(c[3].c_str());
-        const double expected = -3.14159265358979323846 + 2 * 3.14159265358979323846 * double(k - 1) / 360;
-        bool ok = c[0] == std::to_string(k - 1) && c[4] == "1" && std::fabs(yaw - expected) < 1e-12 &&
-                  std::atof(c[17].c_str()) <= 1e-6;
+        const double expected =
+            -3.14159265358979323846 + 2 * 3.14159265358979323846 * double(k - 1) / 360;
+        bool ok = c[0] == std::to_string(k - 1) && c[4] == "1" &&
+                  std::fabs(yaw - expected) < 1e-12 && std::atof(c[17].c_str()) <= 1e-6;
         for (int i = 5; i < 17; i++) {
             const double f = std::atof(c[size_t(i)].c_str());
             ok = ok && !c[size_t(i)].empty() && f >= 1.0 - 1e-9 && f <= 10.0 + 1e-9;
@@ -475,14 +494,17 @@ void test_cli_forces()
     CHECK(no_temporaries(dir));
 
     // the summary goes to stdout unless --quiet
-    CHECK(cli("forces " + quote(robot) + " --at 0,0,1.5 --orientation yaw:8 -o " + quote(dir)) == 0);
+    CHECK(cli("forces " + quote(robot) + " --at 0,0,1.5 --orientation yaw:8 -o " + quote(dir)) ==
+          0);
     const std::string summary = read(g_tmp + "/cli.out");
     CHECK_MSG(summary.find("feasible: 8 / 8") != std::string::npos, summary);
 
     // some orientations infeasible: exit 1, said on stderr, the files still written
     const std::string heavy = g_tmp + "/heavy";
-    CHECK(cli("forces " + quote(robot) + " --at 0,0,1.5 --orientation yaw:12 --wrench 0,0,-1000,0,0,0 -o " +
-              quote(heavy) + " --quiet", &err) == 1);
+    CHECK(cli("forces " + quote(robot) +
+                  " --at 0,0,1.5 --orientation yaw:12 --wrench 0,0,-1000,0,0,0 -o " + quote(heavy) +
+                  " --quiet",
+              &err) == 1);
     CHECK_MSG(err.find("not feasible at 12 of 12") != std::string::npos, err);
     const auto hl = split(read(heavy + "/forces.csv"), '\n');
     CHECK(hl.size() == 13 && hl.size() > 1 && hl[1].find(",0,,,,,,,,,,,,,") != std::string::npos);
@@ -491,17 +513,17 @@ void test_cli_forces()
     // bad input: exit 2, one line on stderr, no directory, no file
     const std::string r = quote(robot);
     const std::vector<std::string> bad = {
-        "forces " + r + " -o DIR",                                   // no --at
-        "forces " + r + " --at 0,0 -o DIR",                          // two coordinates
-        "forces " + r + " --at 0,0,x -o DIR",                        // not a number
-        "forces " + r + " --at 0,0,1.5",                             // no -o
-        "forces " + r + " --at 0,0,1.5 --method simplex -o DIR",     // unknown method
-        "forces " + r + " --at 0,0,1.5 --orientation yaw:0 -o DIR",  // empty set
-        "forces " + r + " --at 0,0,1.5 --fmin 5 --fmax 2 -o DIR",    // fmin > fmax
-        "forces " + r + " --at 0,0,1.5 --fmin -1 -o DIR",            // negative force
-        "forces " + r + " --at 0,0,1.5 --wrench 1,2,3 -o DIR",       // three components
-        "forces " + r + " --at 0,0,1.5 --bogus -o DIR",              // unknown option
-        "forces --at 0,0,1.5 -o DIR",                                // no robot
+        "forces " + r + " -o DIR",                                  // no --at
+        "forces " + r + " --at 0,0 -o DIR",                         // two coordinates
+        "forces " + r + " --at 0,0,x -o DIR",                       // not a number
+        "forces " + r + " --at 0,0,1.5",                            // no -o
+        "forces " + r + " --at 0,0,1.5 --method simplex -o DIR",    // unknown method
+        "forces " + r + " --at 0,0,1.5 --orientation yaw:0 -o DIR", // empty set
+        "forces " + r + " --at 0,0,1.5 --fmin 5 --fmax 2 -o DIR",   // fmin > fmax
+        "forces " + r + " --at 0,0,1.5 --fmin -1 -o DIR",           // negative force
+        "forces " + r + " --at 0,0,1.5 --wrench 1,2,3 -o DIR",      // three components
+        "forces " + r + " --at 0,0,1.5 --bogus -o DIR",             // unknown option
+        "forces --at 0,0,1.5 -o DIR",                               // no robot
         "forces " + quote(g_tmp + "/missing.json") + " --at 0,0,1.5 -o DIR",
         "forces " + r + " --at 0,0,1.5 -o " + quote(dir + "/forces.csv/DIR"), // under a file
     };
@@ -515,7 +537,8 @@ void test_cli_forces()
         }
         const int code = cli(cmd, &err);
         CHECK_MSG(code == 2, cmd + ": exit " + std::to_string(code) + ", " + err);
-        CHECK_MSG(err.find("endless forces: ") == 0 && count(err, "\n") == 1, cmd + ": stderr '" + err + "'");
+        CHECK_MSG(err.find("endless forces: ") == 0 && count(err, "\n") == 1,
+                  cmd + ": stderr '" + err + "'");
         CHECK_MSG(!fs::exists(out), cmd + ": left " + out + " behind");
         CHECK(!fs::exists(dir + "/forces.csv/DIR"));
     }

@@ -11,7 +11,8 @@
 
 #include "check.hpp"
 
-namespace {
+namespace
+{
 
 int run(const std::string &cmd)
 {
@@ -43,14 +44,17 @@ int main()
             CHECK_MSG(exists(out + "/" + f), std::string("missing ") + f);
         }
         const std::string md = slurp(out + "/reproduction.md");
-        for (const char *m : {"| cf | 10 |", "| icf | 100 |", "| dykstra | 10 |", "| exact | 100 |"}) {
+        for (const char *m :
+             {"| cf | 10 |", "| icf | 100 |", "| dykstra | 10 |", "| exact | 100 |"}) {
             CHECK_MSG(md.find(m) != std::string::npos, std::string("table row ") + m);
         }
         const auto j = nlohmann::json::parse(slurp(out + "/reproduction.json"));
         for (double fmax : {10.0, 100.0}) {
             double v[4] = {0, 0, 0, 0};
             for (const auto &h : j["hull"]) {
-                if (h["f_max_N"].get<double>() != fmax) continue;
+                if (h["f_max_N"].get<double>() != fmax) {
+                    continue;
+                }
                 const std::string m = h["method"];
                 const int k = m == "cf" ? 0 : m == "icf" ? 1 : m == "dykstra" ? 2 : 3;
                 v[k] = h["volume_m3"].get<double>();
@@ -60,7 +64,9 @@ int main()
             CHECK_MSG(v[2] <= v[3] * 1.02, "hull: Dykstra not above exact");
             double g[3] = {0, 0, 0};
             for (const auto &r : j["grid"]) {
-                if (r["f_max_N"].get<double>() != fmax) continue;
+                if (r["f_max_N"].get<double>() != fmax) {
+                    continue;
+                }
                 const std::string m = r["method"];
                 g[m == "cf" ? 0 : m == "icf" ? 1 : 2] = r["volume_m3"].get<double>();
             }

@@ -25,7 +25,8 @@ using endless::InputError;
 using endless::Robot;
 using Json = nlohmann::ordered_json;
 
-namespace {
+namespace
+{
 
 const std::string k_src = ENDLESS_SOURCE_DIR;
 const std::string k_cli = ENDLESS_CLI;
@@ -64,55 +65,110 @@ bool same(const Robot &a, const Robot &b, std::string &diff)
         diff = what;
         return false;
     };
-    if (a.name != b.name) return d("name");
-    if (a.cables.size() != b.cables.size()) return d("cables.size");
+    if (a.name != b.name) {
+        return d("name");
+    }
+    if (a.cables.size() != b.cables.size()) {
+        return d("cables.size");
+    }
     for (size_t i = 0; i < a.cables.size(); i++) {
         const auto &x = a.cables[i], &y = b.cables[i];
         const std::string p = "cables[" + std::to_string(i) + "]";
-        if (x.base != y.base) return d(p + ".base");
-        if (x.platform != y.platform) return d(p + ".platform");
-        if (x.f_min != y.f_min) return d(p + ".f_min");
-        if (x.f_max != y.f_max) return d(p + ".f_max");
+        if (x.base != y.base) {
+            return d(p + ".base");
+        }
+        if (x.platform != y.platform) {
+            return d(p + ".platform");
+        }
+        if (x.f_min != y.f_min) {
+            return d(p + ".f_min");
+        }
+        if (x.f_max != y.f_max) {
+            return d(p + ".f_max");
+        }
         const auto &u = x.winch, &v = y.winch;
-        if (u.bus != v.bus) return d(p + ".winch.bus");
-        if (u.node != v.node) return d(p + ".winch.node");
-        if (u.drum_radius_m != v.drum_radius_m) return d(p + ".winch.drum_radius_m");
-        if (u.gear_ratio != v.gear_ratio) return d(p + ".winch.gear_ratio");
-        if (u.encoder_counts_per_rev != v.encoder_counts_per_rev)
+        if (u.bus != v.bus) {
+            return d(p + ".winch.bus");
+        }
+        if (u.node != v.node) {
+            return d(p + ".winch.node");
+        }
+        if (u.drum_radius_m != v.drum_radius_m) {
+            return d(p + ".winch.drum_radius_m");
+        }
+        if (u.gear_ratio != v.gear_ratio) {
+            return d(p + ".winch.gear_ratio");
+        }
+        if (u.encoder_counts_per_rev != v.encoder_counts_per_rev) {
             return d(p + ".winch.encoder_counts_per_rev");
-        if (u.rated_torque_nm != v.rated_torque_nm) return d(p + ".winch.rated_torque_nm");
-        if (u.max_speed_mps != v.max_speed_mps) return d(p + ".winch.max_speed_mps");
-        if (u.max_accel_mps2 != v.max_accel_mps2) return d(p + ".winch.max_accel_mps2");
+        }
+        if (u.rated_torque_nm != v.rated_torque_nm) {
+            return d(p + ".winch.rated_torque_nm");
+        }
+        if (u.max_speed_mps != v.max_speed_mps) {
+            return d(p + ".winch.max_speed_mps");
+        }
+        if (u.max_accel_mps2 != v.max_accel_mps2) {
+            return d(p + ".winch.max_accel_mps2");
+        }
     }
-    if (a.platform_mass_kg != b.platform_mass_kg) return d("platform.mass_kg");
-    if (a.platform_com != b.platform_com) return d("platform.com");
-    if (a.wrench != b.wrench) return d("wrench");
-    if (a.frame.min != b.frame.min) return d("frame.min");
-    if (a.frame.max != b.frame.max) return d("frame.max");
-    if (a.cable_diameter_m != b.cable_diameter_m) return d("cable_diameter_m");
-    if (a.buses.size() != b.buses.size()) return d("buses.size");
+    if (a.platform_mass_kg != b.platform_mass_kg) {
+        return d("platform.mass_kg");
+    }
+    if (a.platform_com != b.platform_com) {
+        return d("platform.com");
+    }
+    if (a.wrench != b.wrench) {
+        return d("wrench");
+    }
+    if (a.frame.min != b.frame.min) {
+        return d("frame.min");
+    }
+    if (a.frame.max != b.frame.max) {
+        return d("frame.max");
+    }
+    if (a.cable_diameter_m != b.cable_diameter_m) {
+        return d("cable_diameter_m");
+    }
+    if (a.buses.size() != b.buses.size()) {
+        return d("buses.size");
+    }
     for (size_t k = 0; k < a.buses.size(); k++) {
         const std::string p = "buses[" + std::to_string(k) + "]";
-        if (a.buses[k].name != b.buses[k].name) return d(p + ".name");
-        if (a.buses[k].bitrate != b.buses[k].bitrate) return d(p + ".bitrate");
-        if (a.buses[k].fd != b.buses[k].fd) return d(p + ".fd");
+        if (a.buses[k].name != b.buses[k].name) {
+            return d(p + ".name");
+        }
+        if (a.buses[k].bitrate != b.buses[k].bitrate) {
+            return d(p + ".bitrate");
+        }
+        if (a.buses[k].fd != b.buses[k].fd) {
+            return d(p + ".fd");
+        }
     }
     const auto &c = a.control, &e = b.control;
-    if (c.rate_hz != e.rate_hz) return d("control.rate_hz");
-    if (c.max_cable_speed_mps != e.max_cable_speed_mps) return d("control.max_cable_speed_mps");
-    if (c.tracking_tolerance_m != e.tracking_tolerance_m)
+    if (c.rate_hz != e.rate_hz) {
+        return d("control.rate_hz");
+    }
+    if (c.max_cable_speed_mps != e.max_cable_speed_mps) {
+        return d("control.max_cable_speed_mps");
+    }
+    if (c.tracking_tolerance_m != e.tracking_tolerance_m) {
         return d("control.tracking_tolerance_m");
-    if (c.heartbeat_timeout_ms != e.heartbeat_timeout_ms)
+    }
+    if (c.heartbeat_timeout_ms != e.heartbeat_timeout_ms) {
         return d("control.heartbeat_timeout_ms");
-    if (c.bus_load_limit != e.bus_load_limit) return d("control.bus_load_limit");
+    }
+    if (c.bus_load_limit != e.bus_load_limit) {
+        return d("control.bus_load_limit");
+    }
     return true;
 }
 
-#define CHECK_SAME(a, b)                                                                       \
-    do {                                                                                       \
-        std::string diff_;                                                                     \
-        bool ok_ = same((a), (b), diff_);                                                      \
-        CHECK_MSG(ok_, std::string(#a " == " #b ": first difference in ") + diff_);            \
+#define CHECK_SAME(a, b)                                                                           \
+    do {                                                                                           \
+        std::string diff_;                                                                         \
+        bool ok_ = same((a), (b), diff_);                                                          \
+        CHECK_MSG(ok_, std::string(#a " == " #b ": first difference in ") + diff_);                \
     } while (0)
 
 void round_trip(const Robot &r)
@@ -208,7 +264,10 @@ void test_shipped()
 
 const std::string k_file = "robots/z12.json";
 
-Json z12_doc() { return Json::parse(endless::robot_to_json(endless::make_z12({}))); }
+Json z12_doc()
+{
+    return Json::parse(endless::robot_to_json(endless::make_z12({})));
+}
 
 std::string error_of(const std::string &text)
 {
@@ -230,8 +289,7 @@ void expect_error(const std::string &text, const std::string &expected, bool pre
     const std::string got = error_of(text);
     const bool ok = prefix ? got.compare(0, expected.size(), expected) == 0 : got == expected;
     endless::test::check(ok && got.find('\n') == std::string::npos, __FILE__, line,
-                         "expected '" + expected + (prefix ? "...'" : "'") + ", got '" + got +
-                             "'");
+                         "expected '" + expected + (prefix ? "...'" : "'") + ", got '" + got + "'");
 }
 
 template <class F> std::string mutate(F f)
@@ -253,7 +311,9 @@ void test_bad_input()
                      j["cables"][2]["fmin"] = 1;
                  }),
                  F + "cables[2]: unknown field 'fmin' (did you mean 'f_min'?)");
-    expect_error(mutate([](Json &j) { j["cables"][0]["base"] = {1.0, 2.0}; }),
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["base"] = {1.0, 2.0};
+                 }),
                  F + "cables[0].base: expected an array of 3 finite numbers, found an array of 2");
     expect_error("[1, 2]", F + "expected a JSON object at the top level, found array");
     expect_error("\"z12\"", F + "expected a JSON object at the top level, found string");
@@ -319,11 +379,10 @@ void test_bad_input()
     expect_error(mutate([](Json &j) { j["cables"][0]["winch"]["encoder_counts_per_rev"] = 40.5; }),
                  F + "cables[0].winch.encoder_counts_per_rev: expected an integer in "
                      "1..2147483647, found 40.5");
-    expect_error(mutate([](Json &j) {
-                     j["cables"][0]["winch"]["encoder_counts_per_rev"] = 2147483648u;
-                 }),
-                 F + "cables[0].winch.encoder_counts_per_rev: expected an integer in "
-                     "1..2147483647, found 2147483648");
+    expect_error(
+        mutate([](Json &j) { j["cables"][0]["winch"]["encoder_counts_per_rev"] = 2147483648u; }),
+        F + "cables[0].winch.encoder_counts_per_rev: expected an integer in "
+            "1..2147483647, found 2147483648");
 
     // node ids: 1..127, unique per bus (the same id on another bus is fine)
     expect_error(mutate([](Json &j) { j["cables"][0]["winch"]["node"] = 0; }),
@@ -363,7 +422,9 @@ void test_bad_input()
                  F + "frame.max[2]: expected a number > frame.min[2] = 0, found 0.0");
     expect_error(mutate([](Json &j) { j["frame"]["min"][0] = 3; }),
                  F + "frame.max[0]: expected a number > frame.min[0] = 3, found 2.0");
-    expect_error(mutate([](Json &j) { j["wrench"] = {0, 0, -9.81}; }),
+    expect_error(mutate([](Json &j) {
+                     j["wrench"] = {0, 0, -9.81};
+                 }),
                  F + "wrench: expected an array of 6 finite numbers, found an array of 3");
     expect_error(mutate([](Json &j) { j["control"]["bus_load_limit"] = 1.5; }),
                  F + "control.bus_load_limit: expected a number in (0, 1], found 1.5");
@@ -395,11 +456,15 @@ void test_bad_input()
 
     // cable count and geometry
     expect_error(mutate([](Json &j) {
-                     while (j["cables"].size() > 6) j["cables"].erase(j["cables"].size() - 1);
+                     while (j["cables"].size() > 6) {
+                         j["cables"].erase(j["cables"].size() - 1);
+                     }
                  }),
                  F + "cables: expected an array of 7 to 16 cables, found an array of 6");
     expect_error(mutate([](Json &j) {
-                     for (int k = 0; k < 5; k++) j["cables"].push_back(j["cables"][k]);
+                     for (int k = 0; k < 5; k++) {
+                         j["cables"].push_back(j["cables"][k]);
+                     }
                  }),
                  F + "cables: expected an array of 7 to 16 cables, found an array of 17");
     expect_error(mutate([](Json &j) { j["cables"] = Json::object(); }),
@@ -529,21 +594,22 @@ std::vector<std::string> tmp_files()
     return v;
 }
 
-void expect_bad_cli(const std::string &args, const std::string &needle,
-                    int line = __builtin_LINE())
+void expect_bad_cli(const std::string &args, const std::string &needle, int line = __builtin_LINE())
 {
     const std::string target = g_tmp + "/out.json";
     const auto before = tmp_files();
     const Run r = cli(args);
-    const bool one_line = !r.err.empty() && r.err.back() == '\n' &&
-                          r.err.find('\n') == r.err.size() - 1;
+    const bool one_line =
+        !r.err.empty() && r.err.back() == '\n' && r.err.find('\n') == r.err.size() - 1;
     endless::test::check(r.rc == 2, __FILE__, line,
                          "endless robot " + args + ": exit " + std::to_string(r.rc));
     endless::test::check(one_line && r.err.rfind("endless robot: ", 0) == 0 &&
                              r.err.find(needle) != std::string::npos,
                          __FILE__, line,
-                         "endless robot " + args + ": stderr '" + r.err + "' should be one line "
-                             "'endless robot: ...' containing '" + needle + "'");
+                         "endless robot " + args + ": stderr '" + r.err +
+                             "' should be one line "
+                             "'endless robot: ...' containing '" +
+                             needle + "'");
     endless::test::check(r.out.empty(), __FILE__, line, "endless robot " + args + ": no stdout");
     endless::test::check(!fs::exists(target) && tmp_files() == before, __FILE__, line,
                          "endless robot " + args + ": no output file and no leftovers");
@@ -578,7 +644,8 @@ void test_cli()
     // every option
     {
         const Run r = cli("z9 --rB 3 --rP 0.25 --HB 4 --hB 2.5 --HP 0.6 --hP 0.2 --fmin 2 "
-                          "--fmax 100 --name test-z9 -o '" + T + "'");
+                          "--fmax 100 --name test-z9 -o '" +
+                          T + "'");
         CHECK_MSG(r.rc == 0, r.err);
         endless::ZParams p{3, 0.25, 4, 2.5, 0.6, 0.2, 2, 100};
         Robot want = endless::make_z9(p);
@@ -595,7 +662,7 @@ void test_cli()
         const Run r = cli("check '" + k_src + "/robots/z12.json'");
         CHECK_MSG(r.rc == 0, r.err);
         CHECK_MSG(r.out == k_src + "/robots/z12.json: endless-z12, 12 cables on 3 buses, frame "
-                               "[-2, 2] x [-2, 2] x [0, 3] m, f in [1, 10] N\n",
+                                   "[-2, 2] x [-2, 2] x [0, 3] m, f in [1, 10] N\n",
                   r.out);
     }
     // help

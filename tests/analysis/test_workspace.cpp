@@ -28,7 +28,8 @@
 using namespace endless;
 namespace fs = std::filesystem;
 
-namespace {
+namespace
+{
 
 Robot z12(double f_max)
 {
@@ -447,7 +448,10 @@ void test_threads()
 // -- files -------------------------------------------------------------------------------------
 
 using endless::test::slurp;
-std::string temp_dir() { return endless::test::temp_dir("ws"); }
+std::string temp_dir()
+{
+    return endless::test::temp_dir("ws");
+}
 
 void test_outputs()
 {

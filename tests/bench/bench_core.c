@@ -92,9 +92,10 @@ static int bench_robot(const char *name, const endless_model_f64_t *m64, const d
             int ok = 0;
             endless_bench_steps_t st = {0, 0};
             for (int r = -1; r < rounds; r++) { /* round -1 warms the caches */
-                double t = fmt == 0 ? endless_bench_run_f64(m64, g_p64, method, n, &ok, &g_sink, &st)
-                         : fmt == 1 ? endless_bench_run_f32(&m32, g_p32, method, n, &ok, &g_sink, &st)
-                                    : endless_bench_run_q16(&m16, g_p16, method, n, &ok, &g_sink, &st);
+                double t =
+                    fmt == 0   ? endless_bench_run_f64(m64, g_p64, method, n, &ok, &g_sink, &st)
+                    : fmt == 1 ? endless_bench_run_f32(&m32, g_p32, method, n, &ok, &g_sink, &st)
+                               : endless_bench_run_q16(&m16, g_p16, method, n, &ok, &g_sink, &st);
                 if (r >= 0) {
                     samples[r] = t;
                 }
@@ -105,7 +106,8 @@ static int bench_robot(const char *name, const endless_model_f64_t *m64, const d
             out[k].format = formats[fmt];
             out[k].ns_per_pose = samples[rounds / 2];
             out[k].feasible = (double)ok / n;
-            out[k].mean_steps = method >= BENCH_NEAREST ? (double)st.steps / (ok > 0 ? ok : 1) : -1.0;
+            out[k].mean_steps =
+                method >= BENCH_NEAREST ? (double)st.steps / (ok > 0 ? ok : 1) : -1.0;
             out[k].max_steps = st.max_steps;
             k++;
         }
@@ -116,8 +118,10 @@ static int bench_robot(const char *name, const endless_model_f64_t *m64, const d
 
 static void usage(FILE *to)
 {
-    fprintf(to, "usage: endless-bench-core [--json] [--poses N (1..%d, default 20000)] "
-                "[--rounds R (1..1000, default 15)]\n", MAX_POSES);
+    fprintf(to,
+            "usage: endless-bench-core [--json] [--poses N (1..%d, default 20000)] "
+            "[--rounds R (1..1000, default 15)]\n",
+            MAX_POSES);
 }
 
 static int parse_int(const char *opt, const char *arg, int lo, int hi, int *out)
@@ -166,13 +170,12 @@ int main(int argc, char **argv)
     k += bench_robot("z12", &z12, zlo, zhi, 0.0, n, rounds, &res[k]);
     k += bench_robot("cube8", &cube8, clo, chi, 0.2, n, rounds, &res[k]);
     if (json) {
-        printf("{\"poses\": %d, \"rounds\": %d, \"statistic\": \"median round\", \"results\": [\n", n,
-               rounds);
+        printf("{\"poses\": %d, \"rounds\": %d, \"statistic\": \"median round\", \"results\": [\n",
+               n, rounds);
         for (int i = 0; i < k; i++) {
             printf("  {\"robot\": \"%s\", \"method\": \"%s\", \"format\": \"%s\", "
                    "\"ns_per_pose\": %.1f, \"feasible_fraction\": %.4f",
-                   res[i].robot, res[i].method, res[i].format, res[i].ns_per_pose,
-                   res[i].feasible);
+                   res[i].robot, res[i].method, res[i].format, res[i].ns_per_pose, res[i].feasible);
             if (res[i].mean_steps >= 0) {
                 printf(", \"mean_steps\": %.3f, \"max_steps\": %d", res[i].mean_steps,
                        res[i].max_steps);

@@ -13,9 +13,12 @@ typedef struct {
  * forces are summed into *sink so that nothing is optimised away; steps (may be NULL) gets
  * nearest's step counts */
 double endless_bench_run_f64(const endless_model_f64_t *m, const endless_pose_f64_t *poses,
-                             int method, int n, int *ok, double *sink, endless_bench_steps_t *steps);
+                             int method, int n, int *ok, double *sink,
+                             endless_bench_steps_t *steps);
 double endless_bench_run_f32(const endless_model_f32_t *m, const endless_pose_f32_t *poses,
-                             int method, int n, int *ok, double *sink, endless_bench_steps_t *steps);
+                             int method, int n, int *ok, double *sink,
+                             endless_bench_steps_t *steps);
 double endless_bench_run_q16(const endless_model_q16_t *m, const endless_pose_q16_t *poses,
-                             int method, int n, int *ok, double *sink, endless_bench_steps_t *steps);
+                             int method, int n, int *ok, double *sink,
+                             endless_bench_steps_t *steps);
 #endif

@@ -19,10 +19,12 @@ typedef struct {
 static void add(acc_t *a, uint64_t ns)
 {
     a->sum_ns += (double)ns;
-    if ((double)ns > a->max_ns)
+    if ((double)ns > a->max_ns) {
         a->max_ns = (double)ns;
-    if (a->n < a->cap)
+    }
+    if (a->n < a->cap) {
         a->v[a->n] = (double)ns;
+    }
     a->n++;
 }
 
@@ -47,8 +49,9 @@ static double p99_us(acc_t *a)
 static acc_t acc_new(long cap)
 {
     acc_t a = {0, 0, 0, calloc((size_t)cap, sizeof(double)), cap};
-    if (a.v == NULL)
+    if (a.v == NULL) {
         exit(1);
+    }
     return a;
 }
 
@@ -57,12 +60,14 @@ int main(int argc, char **argv)
     long cycles = 20000;
     int json = 0;
     for (int k = 1; k < argc; k++) {
-        if (strcmp(argv[k], "--cycles") == 0 && k + 1 < argc)
+        if (strcmp(argv[k], "--cycles") == 0 && k + 1 < argc) {
             cycles = strtol(argv[++k], NULL, 10);
-        else if (strcmp(argv[k], "--json") == 0)
+        } else if (strcmp(argv[k], "--json") == 0) {
             json = 1;
-        else {
-            fprintf(stderr, "endless-bench-fwstep: unknown argument '%s' (usage: [--cycles N] [--json])\n", argv[k]);
+        } else {
+            fprintf(stderr,
+                    "endless-bench-fwstep: unknown argument '%s' (usage: [--cycles N] [--json])\n",
+                    argv[k]);
             return 2;
         }
     }
@@ -99,7 +104,8 @@ int main(int argc, char **argv)
         add(&run, h->step_ns);
     }
     if (h->fw.sup.state != ENDLESS_FW_STATE_READY || h->bad_frames != 0) {
-        fprintf(stderr, "endless-bench-fwstep: the run did not end in READY (state %d)\n", h->fw.sup.state);
+        fprintf(stderr, "endless-bench-fwstep: the run did not end in READY (state %d)\n",
+                h->fw.sup.state);
         return 1;
     }
     /* the whole pre-check at once, as the port may do at start-up */
@@ -108,28 +114,35 @@ int main(int argc, char **argv)
     clock_gettime(CLOCK_MONOTONIC, &t0);
     const endless_status_t st = endless_fw_check_trajectory(&h->fw, &t, NULL, NULL, &n);
     clock_gettime(CLOCK_MONOTONIC, &t1);
-    const double check_s = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    const double check_s =
+        (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     if (st != ENDLESS_OK) {
         fprintf(stderr, "endless-bench-fwstep: pre-check refused the benchmark trajectory\n");
         return 1;
     }
-    const double hm = mean_us(&hold), h99 = p99_us(&hold), cm = mean_us(&check), c99 = p99_us(&check);
+    const double hm = mean_us(&hold), h99 = p99_us(&hold), cm = mean_us(&check),
+                 c99 = p99_us(&check);
     const double rm = mean_us(&run), r99 = p99_us(&run);
     const double per = check_s / (double)n * 1e6;
     if (json) {
-        printf("{\"hold_mean_us\": %.2f, \"hold_p99_us\": %.2f, \"hold_max_us\": %.2f, \"check_mean_us\": %.2f, "
-               "\"check_p99_us\": %.2f, \"check_max_us\": %.2f, \"run_mean_us\": %.2f, \"run_p99_us\": %.2f, "
+        printf("{\"hold_mean_us\": %.2f, \"hold_p99_us\": %.2f, \"hold_max_us\": %.2f, "
+               "\"check_mean_us\": %.2f, "
+               "\"check_p99_us\": %.2f, \"check_max_us\": %.2f, \"run_mean_us\": %.2f, "
+               "\"run_p99_us\": %.2f, "
                "\"run_max_us\": %.2f, \"run_cycles\": %ld, \"precheck_us_per_sample\": %.3f}\n",
-               hm, h99, hold.max_ns / 1e3, cm, c99, check.max_ns / 1e3, rm, r99, run.max_ns / 1e3, run.n, per);
+               hm, h99, hold.max_ns / 1e3, cm, c99, check.max_ns / 1e3, rm, r99, run.max_ns / 1e3,
+               run.n, per);
     } else {
         printf("endless_fw_step, Z12 (12 drives, 3 buses), simulated drives:\n");
-        printf("  READY hold          mean %8.2f us  p99 %8.2f us  max %8.2f us  (%ld cycles)\n", hm, h99,
-               hold.max_ns / 1e3, hold.n);
-        printf("  CHECKING (pre-check) mean %8.2f us  p99 %8.2f us  max %8.2f us  (%ld cycles, %u samples per cycle)\n",
+        printf("  READY hold          mean %8.2f us  p99 %8.2f us  max %8.2f us  (%ld cycles)\n",
+               hm, h99, hold.max_ns / 1e3, hold.n);
+        printf("  CHECKING (pre-check) mean %8.2f us  p99 %8.2f us  max %8.2f us  (%ld cycles, %u "
+               "samples per cycle)\n",
                cm, c99, check.max_ns / 1e3, check.n, h->fw.params.check_samples_per_cycle);
-        printf("  RUNNING             mean %8.2f us  p99 %8.2f us  max %8.2f us  (%ld cycles)\n", rm, r99,
-               run.max_ns / 1e3, run.n);
-        printf("endless_fw_check_trajectory: %u samples in %.3f s (%.3f us per sample)\n", n, check_s, per);
+        printf("  RUNNING             mean %8.2f us  p99 %8.2f us  max %8.2f us  (%ld cycles)\n",
+               rm, r99, run.max_ns / 1e3, run.n);
+        printf("endless_fw_check_trajectory: %u samples in %.3f s (%.3f us per sample)\n", n,
+               check_s, per);
     }
     free(hold.v);
     free(check.v);

@@ -7,7 +7,8 @@
  * same source builds against the old and the new core: the frame logs of the two must be
  * identical byte for byte (docs/architecture.md, "How the split was checked").
  *
- *   endless-fw-framelog [--telemetry] SCENARIO    nominal | stop | emcy-reset | heartbeat | quit-enabling
+ *   endless-fw-framelog [--telemetry] SCENARIO    nominal | stop | emcy-reset | heartbeat |
+ * quit-enabling
  *
  * --telemetry prints instead one line per cycle: "T cycle state target counts... forces..."
  * (the f32 build of the core is compared with the f64 build this way: fw.f32-vs-f64). */
@@ -37,8 +38,8 @@ static void dump(const fwh_t *h)
     }
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         const endless_fw_frame_t *f = &h->out.tx[k];
-        printf("F %lld %u %03X %u", (long long)h->out.telemetry.cycle, (unsigned)f->bus, (unsigned)f->frame.id,
-               (unsigned)f->frame.len);
+        printf("F %lld %u %03X %u", (long long)h->out.telemetry.cycle, (unsigned)f->bus,
+               (unsigned)f->frame.id, (unsigned)f->frame.len);
         for (uint8_t b = 0; b < f->frame.len; b++) {
             printf(" %02X", (unsigned)f->frame.data[b]);
         }
@@ -46,8 +47,8 @@ static void dump(const fwh_t *h)
     }
     for (uint32_t k = 0; k < h->out.n_events; k++) {
         const endless_fw_event_t *e = &h->out.events[k];
-        fprintf(stderr, "E %lld %d %d %.9g %.9g\n", (long long)e->cycle, (int)e->code, (int)e->cable, e->value,
-                e->limit);
+        fprintf(stderr, "E %lld %d %d %.9g %.9g\n", (long long)e->cycle, (int)e->code,
+                (int)e->cable, e->value, e->limit);
     }
 }
 
@@ -99,7 +100,8 @@ int main(int argc, char **argv)
         argc--;
     }
     if (argc != 2) {
-        fprintf(stderr, "usage: endless-fw-framelog [--telemetry] nominal|stop|emcy-reset|heartbeat|quit-enabling\n");
+        fprintf(stderr, "usage: endless-fw-framelog [--telemetry] "
+                        "nominal|stop|emcy-reset|heartbeat|quit-enabling\n");
         return 2;
     }
     const char *sc = argv[1];

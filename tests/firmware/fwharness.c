@@ -92,13 +92,15 @@ void fwh_map_set(fwh_t *h, const double p[3], int value)
 {
     const endless_image_map_t *m = &h->img.workspace;
     uint32_t idx[3];
-    for (int a = 0; a < 3; a++)
+    for (int a = 0; a < 3; a++) {
         idx[a] = (uint32_t)floor((p[a] - m->origin_m[a]) / m->cell_m + 0.5);
+    }
     const uint32_t b = idx[0] + FWH_MAP_N * (idx[1] + FWH_MAP_N * idx[2]);
-    if (value)
+    if (value) {
         h->ws_bits[b / 8] = (uint8_t)(h->ws_bits[b / 8] | (1u << (b % 8)));
-    else
+    } else {
         h->ws_bits[b / 8] = (uint8_t)(h->ws_bits[b / 8] & ~(1u << (b % 8)));
+    }
 }
 
 /* the drive's frames become the next step's input */
@@ -170,9 +172,9 @@ int fwh_init(fwh_t *h)
         endless_drive_config_t c;
         endless_drive_config_default(&c, d->node);
         c.counts_per_m = 4096.0 * 10.0 / (2.0 * 3.14159265358979323846 * 0.05);
-        c.lag_s = 0.0;                /* ideal: the position is the target at each SYNC */
-        c.quick_stop_option = 6;      /* quick stop active until disable voltage */
-        c.heartbeat_ms = 0;           /* no heartbeat until the master configures one */
+        c.lag_s = 0.0;           /* ideal: the position is the target at each SYNC */
+        c.quick_stop_option = 6; /* quick stop active until disable voltage */
+        c.heartbeat_ms = 0;      /* no heartbeat until the master configures one */
         c.rated_torque_mnm = 500;
         c.torque_permille_per_m = 0.0;
         endless_drive_init(&d->drv, &c, (double)lround(data.length[i] * c.counts_per_m));
@@ -186,9 +188,11 @@ int fwh_init(fwh_t *h)
 
 static fwh_drive_t *find(fwh_t *h, uint8_t bus, uint8_t node)
 {
-    for (int i = 0; i < h->img.model.m; i++)
-        if (h->drive[i].bus == bus && h->drive[i].node == node)
+    for (int i = 0; i < h->img.model.m; i++) {
+        if (h->drive[i].bus == bus && h->drive[i].node == node) {
             return &h->drive[i];
+        }
+    }
     return NULL;
 }
 
@@ -208,8 +212,9 @@ static void deliver(fwh_t *h, const endless_fw_frame_t *ff)
 {
     for (int i = 0; i < h->img.model.m; i++) {
         fwh_drive_t *d = &h->drive[i];
-        if (d->bus != ff->bus)
+        if (d->bus != ff->bus) {
             continue;
+        }
         endless_can_frame_t buf[4];
         endless_drive_tx_t tx = {buf, 4, 0};
         endless_drive_poll(&d->drv, h->now_us, &tx);
@@ -225,8 +230,9 @@ static void check_frames(fwh_t *h)
         endless_canopen_kind_t kind;
         uint8_t node = 0;
         endless_canopen_classify(f, &kind, &node);
-        if (kind != ENDLESS_CANOPEN_KIND_RPDO1)
+        if (kind != ENDLESS_CANOPEN_KIND_RPDO1) {
             continue;
+        }
         endless_canopen_rpdo1_t v;
         uint8_t n = 0;
         if (endless_canopen_decode_rpdo1(f, &n, &v) != ENDLESS_OK) {
@@ -237,13 +243,17 @@ static void check_frames(fwh_t *h)
         int idx = (int)(d - h->drive);
         const int32_t max_cnt = h->fw.drives.drive[idx].winch.max_cnt;
         if (v.target_pos_cnt < 0 || v.target_pos_cnt > max_cnt || v.torque_offset_permille > 1000 ||
-            v.torque_offset_permille < -1000)
+            v.torque_offset_permille < -1000) {
             h->bad_frames++;
-        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && v.controlword != ENDLESS_CIA402_CW_QUICK_STOP)
+        }
+        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT &&
+            v.controlword != ENDLESS_CIA402_CW_QUICK_STOP) {
             h->bad_frames++;
+        }
         /* a fault reaction holds the last target: no jump */
-        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && v.torque_offset_permille != 0)
+        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && v.torque_offset_permille != 0) {
             h->bad_frames++;
+        }
     }
 }
 
@@ -251,14 +261,17 @@ void fwh_step(fwh_t *h, uint32_t commands)
 {
     endless_fw_frame_t rx[FWH_MAX_RX + 16];
     uint32_t n = 0;
-    for (uint32_t k = 0; k < h->n_rx; k++)
+    for (uint32_t k = 0; k < h->n_rx; k++) {
         rx[n++] = h->rx[k];
-    for (uint32_t k = 0; k < h->n_inject; k++)
+    }
+    for (uint32_t k = 0; k < h->n_inject; k++) {
         rx[n++] = h->inject[k];
+    }
     h->n_rx = 0;
     h->n_inject = 0;
-    for (int i = 0; i < h->img.model.m; i++)
+    for (int i = 0; i < h->img.model.m; i++) {
         mirror_in(&h->drive[i]);
+    }
     endless_fw_input_t in = {h->now_us, rx, n, commands, h->overruns};
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
@@ -267,8 +280,9 @@ void fwh_step(fwh_t *h, uint32_t commands)
     h->step_ns = (uint64_t)((t1.tv_sec - t0.tv_sec) * 1000000000LL + (t1.tv_nsec - t0.tv_nsec));
     h->steps++;
     check_frames(h);
-    for (uint32_t k = 0; k < h->out.n_tx; k++)
+    for (uint32_t k = 0; k < h->out.n_tx; k++) {
         deliver(h, &h->out.tx[k]);
+    }
     /* heartbeats due before the next step */
     const uint64_t next = h->now_us + h->fw.period_us;
     for (int i = 0; i < h->img.model.m; i++) {
@@ -284,17 +298,20 @@ void fwh_step(fwh_t *h, uint32_t commands)
 
 int fwh_event(const fwh_t *h, int code)
 {
-    for (uint32_t k = 0; k < h->out.n_events; k++)
-        if (h->out.events[k].code == code)
+    for (uint32_t k = 0; k < h->out.n_events; k++) {
+        if (h->out.events[k].code == code) {
             return (int)k;
+        }
+    }
     return -1;
 }
 
 int fwh_run_until(fwh_t *h, endless_fw_state_t state, int max_steps)
 {
     for (int s = 0; s < max_steps; s++) {
-        if (h->fw.sup.state == state)
+        if (h->fw.sup.state == state) {
             return 1;
+        }
         fwh_step(h, 0);
     }
     return h->fw.sup.state == state;
@@ -305,8 +322,9 @@ int fwh_wait_event(fwh_t *h, int code, int max_steps)
     for (int s = 0; s < max_steps; s++) {
         fwh_step(h, 0);
         const int e = fwh_event(h, code);
-        if (e >= 0)
+        if (e >= 0) {
             return e;
+        }
     }
     return -1;
 }
@@ -322,8 +340,10 @@ int fwh_count_rpdo(const fwh_t *h, uint16_t cw)
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         endless_canopen_rpdo1_t v;
         uint8_t n = 0;
-        if (endless_canopen_decode_rpdo1(&h->out.tx[k].frame, &n, &v) == ENDLESS_OK && v.controlword == cw)
+        if (endless_canopen_decode_rpdo1(&h->out.tx[k].frame, &n, &v) == ENDLESS_OK &&
+            v.controlword == cw) {
             c++;
+        }
     }
     return c;
 }

@@ -19,25 +19,25 @@
  * fwh_step copies the hook fields and cia into `drv` before the step and the rest back after. */
 typedef struct {
     uint8_t bus, node;
-    uint8_t nmt;            /* heartbeat state byte */
+    uint8_t nmt;                /* heartbeat state byte */
     endless_cia402_state_t cia; /* written by a test: forced into the drive at the next step */
     uint16_t cw, prev_cw;
     int32_t target_cnt;
     int32_t pos_cnt;
     int16_t torque_permille;
-    uint16_t hb_ms;         /* producer time written by SDO */
+    uint16_t hb_ms; /* producer time written by SDO */
     int8_t mode;
     uint8_t interp_v;
     int8_t interp_e;
     uint64_t hb_next_us;
     /* injected behaviour (endless_drive_faults_t) */
-    uint8_t silent;         /* sends nothing at all (heartbeat lost) */
-    uint8_t frozen;         /* stops following the target */
-    uint32_t late_tpdo_us;  /* every TPDO1 this late (the drive's late-TPDO hook) */
-    uint8_t hb_stop;        /* the heartbeat producer stops, the rest goes on */
+    uint8_t silent;        /* sends nothing at all (heartbeat lost) */
+    uint8_t frozen;        /* stops following the target */
+    uint32_t late_tpdo_us; /* every TPDO1 this late (the drive's late-TPDO hook) */
+    uint8_t hb_stop;       /* the heartbeat producer stops, the rest goes on */
     uint8_t ignore_sdo;
-    uint32_t abort_index;   /* abort an SDO write to this index */
-    uint8_t no_enable;      /* ignores the controlword */
+    uint32_t abort_index; /* abort an SDO write to this index */
+    uint8_t no_enable;    /* ignores the controlword */
     int sdo_writes;
     int rpdos;
     endless_drive_t drv;
@@ -58,9 +58,9 @@ typedef struct {
     uint64_t now_us;
     uint64_t overruns;
     /* what the steps produced, summed since fwh_init */
-    int bad_frames;     /* RPDOs with an out-of-range value, or not quick stop in FAULT */
+    int bad_frames; /* RPDOs with an out-of-range value, or not quick stop in FAULT */
     int steps;
-    uint64_t step_ns;   /* CLOCK_MONOTONIC time of the last endless_fw_step call (benchmark) */
+    uint64_t step_ns; /* CLOCK_MONOTONIC time of the last endless_fw_step call (benchmark) */
 } fwh_t;
 
 /* Z12 of the paper (f in [1, 100] N, w = 0), 3 buses of 1 Mbit/s with 4 drives each, 500 Hz,

@@ -10,13 +10,15 @@
 
 #include "endless/protocol/canopen.h"
 
-static void expect_bytes(const endless_can_frame_t *f, uint32_t id, uint8_t len, const uint8_t *want)
+static void expect_bytes(const endless_can_frame_t *f, uint32_t id, uint8_t len,
+                         const uint8_t *want)
 {
     assert_int_equal(f->id, id);
     assert_int_equal(f->len, len);
     assert_memory_equal(f->data, want, len);
-    for (int k = len; k < ENDLESS_CAN_MAX_DLEN; k++)
+    for (int k = len; k < ENDLESS_CAN_MAX_DLEN; k++) {
         assert_int_equal(f->data[k], 0);
+    }
 }
 
 static void test_rpdo1(void **state)
@@ -101,7 +103,8 @@ static void test_nmt_sync_heartbeat_emcy(void **state)
     assert_int_equal(endless_canopen_encode_sync(0, &f), ENDLESS_OK);
     expect_bytes(&f, 0x080, 0, nmt);
 
-    assert_int_equal(endless_canopen_encode_heartbeat(3, ENDLESS_CANOPEN_HB_OPERATIONAL, &f), ENDLESS_OK);
+    assert_int_equal(endless_canopen_encode_heartbeat(3, ENDLESS_CANOPEN_HB_OPERATIONAL, &f),
+                     ENDLESS_OK);
     const uint8_t hb[1] = {0x05};
     expect_bytes(&f, 0x703, 1, hb);
     uint8_t s = 0;
@@ -195,13 +198,20 @@ static void test_classify(void **state)
         endless_canopen_kind_t kind;
         uint8_t node;
     } cases[] = {
-        {0x000, 0, ENDLESS_CANOPEN_KIND_NMT, 0},      {0x080, 0, ENDLESS_CANOPEN_KIND_SYNC, 0},
-        {0x081, 0, ENDLESS_CANOPEN_KIND_EMCY, 1},     {0x0FF, 0, ENDLESS_CANOPEN_KIND_EMCY, 127},
-        {0x180, 0, ENDLESS_CANOPEN_KIND_UNKNOWN, 0},  {0x18A, 0, ENDLESS_CANOPEN_KIND_TPDO1, 10},
-        {0x20A, 0, ENDLESS_CANOPEN_KIND_RPDO1, 10},   {0x58A, 0, ENDLESS_CANOPEN_KIND_SDO_TX, 10},
-        {0x60A, 0, ENDLESS_CANOPEN_KIND_SDO_RX, 10},  {0x70A, 0, ENDLESS_CANOPEN_KIND_HEARTBEAT, 10},
-        {0x280, 0, ENDLESS_CANOPEN_KIND_UNKNOWN, 0},  {0x18A, ENDLESS_CAN_FLAG_RTR, ENDLESS_CANOPEN_KIND_UNKNOWN, 0},
-        {0x040, ENDLESS_CAN_FLAG_ERR, ENDLESS_CANOPEN_KIND_ERROR, 0}, {0x800, 0, ENDLESS_CANOPEN_KIND_UNKNOWN, 0},
+        {0x000, 0, ENDLESS_CANOPEN_KIND_NMT, 0},
+        {0x080, 0, ENDLESS_CANOPEN_KIND_SYNC, 0},
+        {0x081, 0, ENDLESS_CANOPEN_KIND_EMCY, 1},
+        {0x0FF, 0, ENDLESS_CANOPEN_KIND_EMCY, 127},
+        {0x180, 0, ENDLESS_CANOPEN_KIND_UNKNOWN, 0},
+        {0x18A, 0, ENDLESS_CANOPEN_KIND_TPDO1, 10},
+        {0x20A, 0, ENDLESS_CANOPEN_KIND_RPDO1, 10},
+        {0x58A, 0, ENDLESS_CANOPEN_KIND_SDO_TX, 10},
+        {0x60A, 0, ENDLESS_CANOPEN_KIND_SDO_RX, 10},
+        {0x70A, 0, ENDLESS_CANOPEN_KIND_HEARTBEAT, 10},
+        {0x280, 0, ENDLESS_CANOPEN_KIND_UNKNOWN, 0},
+        {0x18A, ENDLESS_CAN_FLAG_RTR, ENDLESS_CANOPEN_KIND_UNKNOWN, 0},
+        {0x040, ENDLESS_CAN_FLAG_ERR, ENDLESS_CANOPEN_KIND_ERROR, 0},
+        {0x800, 0, ENDLESS_CANOPEN_KIND_UNKNOWN, 0},
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         endless_can_frame_t f;
@@ -228,12 +238,16 @@ static void test_statusword(void **state)
     assert_int_equal(endless_cia402_decode_statusword(0x0233), ENDLESS_CIA402_SWITCHED_ON);
     assert_int_equal(endless_cia402_decode_statusword(0x1637), ENDLESS_CIA402_OPERATION_ENABLED);
     assert_int_equal(endless_cia402_decode_statusword(0x0217), ENDLESS_CIA402_QUICK_STOP_ACTIVE);
-    assert_int_equal(endless_cia402_decode_statusword(0x021F), ENDLESS_CIA402_FAULT_REACTION_ACTIVE);
+    assert_int_equal(endless_cia402_decode_statusword(0x021F),
+                     ENDLESS_CIA402_FAULT_REACTION_ACTIVE);
     assert_int_equal(endless_cia402_decode_statusword(0x0218), ENDLESS_CIA402_FAULT);
     assert_int_equal(endless_cia402_decode_statusword(0x0208), ENDLESS_CIA402_FAULT);
     assert_int_equal(endless_cia402_decode_statusword(0x0001), ENDLESS_CIA402_UNKNOWN);
-    for (int s = ENDLESS_CIA402_NOT_READY; s <= ENDLESS_CIA402_FAULT; s++)
-        assert_int_equal(endless_cia402_decode_statusword(endless_cia402_statusword_of((endless_cia402_state_t)s)), s);
+    for (int s = ENDLESS_CIA402_NOT_READY; s <= ENDLESS_CIA402_FAULT; s++) {
+        assert_int_equal(endless_cia402_decode_statusword(
+                             endless_cia402_statusword_of((endless_cia402_state_t)s)),
+                         s);
+    }
 }
 
 static void test_transitions(void **state)
@@ -253,17 +267,21 @@ static void test_transitions(void **state)
     assert_int_equal(s, ENDLESS_CIA402_QUICK_STOP_ACTIVE);
     s = endless_cia402_next(s, 2, ENDLESS_CIA402_CW_DISABLE_VOLTAGE);
     assert_int_equal(s, ENDLESS_CIA402_SWITCH_ON_DISABLED);
-    assert_int_equal(endless_cia402_next(ENDLESS_CIA402_OPERATION_ENABLED, 15, ENDLESS_CIA402_CW_SHUTDOWN),
-                     ENDLESS_CIA402_READY_TO_SWITCH_ON);
-    assert_int_equal(endless_cia402_next(ENDLESS_CIA402_OPERATION_ENABLED, 15, ENDLESS_CIA402_CW_SWITCH_ON),
-                     ENDLESS_CIA402_SWITCHED_ON);
+    assert_int_equal(
+        endless_cia402_next(ENDLESS_CIA402_OPERATION_ENABLED, 15, ENDLESS_CIA402_CW_SHUTDOWN),
+        ENDLESS_CIA402_READY_TO_SWITCH_ON);
+    assert_int_equal(
+        endless_cia402_next(ENDLESS_CIA402_OPERATION_ENABLED, 15, ENDLESS_CIA402_CW_SWITCH_ON),
+        ENDLESS_CIA402_SWITCHED_ON);
     assert_int_equal(endless_cia402_next(ENDLESS_CIA402_SWITCHED_ON, 7, ENDLESS_CIA402_CW_SHUTDOWN),
                      ENDLESS_CIA402_READY_TO_SWITCH_ON);
     /* fault reset acts on the rising edge only */
     assert_int_equal(endless_cia402_next(ENDLESS_CIA402_FAULT, 0x80, 0x80), ENDLESS_CIA402_FAULT);
-    assert_int_equal(endless_cia402_next(ENDLESS_CIA402_FAULT, 0x02, 0x80), ENDLESS_CIA402_SWITCH_ON_DISABLED);
+    assert_int_equal(endless_cia402_next(ENDLESS_CIA402_FAULT, 0x02, 0x80),
+                     ENDLESS_CIA402_SWITCH_ON_DISABLED);
     assert_int_equal(endless_cia402_next(ENDLESS_CIA402_FAULT, 0x00, 0x0F), ENDLESS_CIA402_FAULT);
-    assert_string_equal(endless_cia402_state_str(ENDLESS_CIA402_OPERATION_ENABLED), "operation enabled");
+    assert_string_equal(endless_cia402_state_str(ENDLESS_CIA402_OPERATION_ENABLED),
+                        "operation enabled");
 }
 
 static void test_bits(void **state)
@@ -286,10 +304,14 @@ static void test_bits(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_rpdo1),      cmocka_unit_test(test_tpdo1),
-        cmocka_unit_test(test_nmt_sync_heartbeat_emcy), cmocka_unit_test(test_sdo),
-        cmocka_unit_test(test_classify),   cmocka_unit_test(test_statusword),
-        cmocka_unit_test(test_transitions), cmocka_unit_test(test_bits),
+        cmocka_unit_test(test_rpdo1),
+        cmocka_unit_test(test_tpdo1),
+        cmocka_unit_test(test_nmt_sync_heartbeat_emcy),
+        cmocka_unit_test(test_sdo),
+        cmocka_unit_test(test_classify),
+        cmocka_unit_test(test_statusword),
+        cmocka_unit_test(test_transitions),
+        cmocka_unit_test(test_bits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -118,7 +118,9 @@ static void enable(rig_t *r)
     clear(r);
     assert_int_equal(endless_drive_poll(&r->d, r->t_us, &r->tx), ENDLESS_OK);
     assert_int_equal(sdo(r, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1,
-                         ENDLESS_CANOPEN_MODE_CSP).cmd, ENDLESS_SDO_DOWNLOAD_RSP);
+                         ENDLESS_CANOPEN_MODE_CSP)
+                         .cmd,
+                     ENDLESS_SDO_DOWNLOAD_RSP);
     nmt(r, ENDLESS_CANOPEN_NMT_START, NODE);
     const int32_t p = endless_drive_position_cnt(&r->d);
     rpdo(r, ENDLESS_CIA402_CW_SHUTDOWN, p, 0);
@@ -214,8 +216,9 @@ static void test_nmt_heartbeat(void **state)
     nmt(&r, ENDLESS_CANOPEN_NMT_PREOP, NODE);
     assert_int_equal(r.d.nmt, ENDLESS_CANOPEN_HB_PREOP);
     /* heartbeat written by SDO (0 = off); reset communication brings back the boot value */
-    assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER, 0, 2, 0).cmd,
-                     ENDLESS_SDO_DOWNLOAD_RSP);
+    assert_int_equal(
+        sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER, 0, 2, 0).cmd,
+        ENDLESS_SDO_DOWNLOAD_RSP);
     assert_int_equal(endless_drive_next_due_us(&r.d), UINT64_MAX);
     nmt(&r, ENDLESS_CANOPEN_NMT_RESET_COMM, NODE);
     assert_int_equal(r.tx.n, 1);
@@ -273,11 +276,12 @@ static void test_sdo_server(void **state)
         uint16_t index;
         uint8_t sub, size;
         uint32_t value;
-    } w[] = {{0x1017, 0, 2, 20}, {0x6060, 0, 1, 8}, {0x607A, 0, 4, 0xFFFFFFF0u},
+    } w[] = {{0x1017, 0, 2, 20},      {0x6060, 0, 1, 8}, {0x607A, 0, 4, 0xFFFFFFF0u},
              {0x60B2, 0, 2, 0xFF38u}, {0x60C2, 1, 1, 2}, {0x60C2, 2, 1, 0xFCu}};
     for (size_t k = 0; k < sizeof w / sizeof w[0]; k++) {
-        assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, w[k].index, w[k].sub, w[k].size, w[k].value).cmd,
-                         ENDLESS_SDO_DOWNLOAD_RSP);
+        assert_int_equal(
+            sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, w[k].index, w[k].sub, w[k].size, w[k].value).cmd,
+            ENDLESS_SDO_DOWNLOAD_RSP);
         const endless_sdo_t a = sdo(&r, ENDLESS_SDO_UPLOAD_REQ, w[k].index, w[k].sub, 0, 0);
         assert_int_equal(a.cmd, ENDLESS_SDO_UPLOAD_RSP);
         assert_int_equal(a.size, w[k].size);
@@ -290,8 +294,9 @@ static void test_sdo_server(void **state)
     assert_int_equal(r.d.interp_exp, -4);
     assert_int_equal(r.d.stats.sdo_writes, 6);
     /* controlword by SDO runs the state machine */
-    assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x6040, 0, 2, ENDLESS_CIA402_CW_SHUTDOWN).cmd,
-                     ENDLESS_SDO_DOWNLOAD_RSP);
+    assert_int_equal(
+        sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x6040, 0, 2, ENDLESS_CIA402_CW_SHUTDOWN).cmd,
+        ENDLESS_SDO_DOWNLOAD_RSP);
     assert_int_equal(r.d.cia, ENDLESS_CIA402_READY_TO_SWITCH_ON);
     assert_int_equal(read_obj(&r, 0x6040, 0), ENDLESS_CIA402_CW_SHUTDOWN);
     /* aborts with the CiA 301 codes */
@@ -312,7 +317,8 @@ static void test_sdo_server(void **state)
         {ENDLESS_SDO_DOWNLOAD_REQ, 0x60B2, 0, 2, 1001, ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE},
     };
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
-        const endless_sdo_t a = sdo(&r, bad[k].cmd, bad[k].index, bad[k].sub, bad[k].size, bad[k].value);
+        const endless_sdo_t a =
+            sdo(&r, bad[k].cmd, bad[k].index, bad[k].sub, bad[k].size, bad[k].value);
         assert_int_equal(a.cmd, ENDLESS_SDO_ABORT);
         assert_int_equal(a.value, bad[k].code);
     }
@@ -349,8 +355,10 @@ static void test_state_machine(void **state)
     enable(&r);
     do_sync(&r);
     endless_canopen_tpdo1_t t = expect_tpdo(&r, 0);
-    assert_int_equal(endless_cia402_decode_statusword(t.statusword), ENDLESS_CIA402_OPERATION_ENABLED);
-    assert_int_equal(t.statusword & 0x1600, ENDLESS_DRIVE_SW_REMOTE | ENDLESS_DRIVE_SW_TARGET_REACHED |
+    assert_int_equal(endless_cia402_decode_statusword(t.statusword),
+                     ENDLESS_CIA402_OPERATION_ENABLED);
+    assert_int_equal(t.statusword & 0x1600, ENDLESS_DRIVE_SW_REMOTE |
+                                                ENDLESS_DRIVE_SW_TARGET_REACHED |
                                                 ENDLESS_DRIVE_SW_FOLLOWING);
     /* back down: disable voltage */
     rpdo(&r, ENDLESS_CIA402_CW_DISABLE_VOLTAGE, 1000, 0);
@@ -465,7 +473,8 @@ static void test_emcy_fault_reset(void **state)
     assert_true(r.d.pos_cnt < target); /* it braked, it did not go on to the target */
     do_sync(&r);
     assert_int_equal(endless_drive_torque_permille(&r.d), 0);
-    assert_int_equal(endless_cia402_decode_statusword(expect_tpdo(&r, 0).statusword), ENDLESS_CIA402_FAULT);
+    assert_int_equal(endless_cia402_decode_statusword(expect_tpdo(&r, 0).statusword),
+                     ENDLESS_CIA402_FAULT);
     /* fault reset on the rising edge of bit 7: EMCY 0x0000 */
     const int32_t p = endless_drive_position_cnt(&r.d);
     rpdo(&r, ENDLESS_CIA402_CW_FAULT_RESET, p, 0);
@@ -503,7 +512,7 @@ static void test_quick_stop(void **state)
         do_sync(&r);
     }
     assert_int_equal(r.d.cia, ENDLESS_CIA402_SWITCH_ON_DISABLED); /* option 2 */
-    assert_true(k > 1); /* it took a deceleration */
+    assert_true(k > 1);                                           /* it took a deceleration */
     /* option 6 stays in quick stop active */
     endless_drive_config_t c = r.d.cfg;
     c.quick_stop_option = 6;
@@ -578,7 +587,8 @@ static void test_hooks(void **state)
     a = sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x60C2, 2, 1, 0xFD);
     assert_int_equal(a.value, 0x08000020u);
     assert_int_equal(read_obj(&r, 0x60C2, 1), 0);
-    assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x6060, 0, 1, 8).cmd, ENDLESS_SDO_DOWNLOAD_RSP);
+    assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x6060, 0, 1, 8).cmd,
+                     ENDLESS_SDO_DOWNLOAD_RSP);
     r.d.fault.abort_index = 0;
     /* no enable: the controlword is ignored, the target still taken */
     r.d.fault.no_enable = 1;

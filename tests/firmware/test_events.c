@@ -73,7 +73,8 @@ static void test_every_code_has_a_text(void **state)
     for (int s = 0; s < ENDLESS_FW_STATE_COUNT; s++) {
         assert_string_not_equal(endless_fw_state_str((endless_fw_state_t)s), "unknown");
     }
-    assert_string_equal(endless_fw_state_str((endless_fw_state_t)ENDLESS_FW_STATE_COUNT), "unknown");
+    assert_string_equal(endless_fw_state_str((endless_fw_state_t)ENDLESS_FW_STATE_COUNT),
+                        "unknown");
 }
 
 static void test_texts(void **state)
@@ -88,7 +89,8 @@ static void test_texts(void **state)
     e.value = 0x06020000;
     e.limit = 0x60C2;
     e.aux[0] = 2;
-    assert_string_equal(text(&e), "cable 4: node 4 aborted SDO write 0x60C2:02 (abort code 0x06020000)");
+    assert_string_equal(text(&e),
+                        "cable 4: node 4 aborted SDO write 0x60C2:02 (abort code 0x06020000)");
 
     e = ev(ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_DETAIL_REFUSED_POSITION);
     e.aux[0] = 83;
@@ -96,7 +98,9 @@ static void test_texts(void **state)
     e.arg = 2;
     e.aux[1] = 1.262;
     e.aux[3] = 1.5;
-    assert_string_equal(text(&e), "sample 83 at t=3.320 s: position (1.262, 0.000, 1.500) m outside the workspace map");
+    assert_string_equal(
+        text(&e),
+        "sample 83 at t=3.320 s: position (1.262, 0.000, 1.500) m outside the workspace map");
 
     e = ev(ENDLESS_FW_EV_BUS_OFF, 0);
     e.bus = 2;

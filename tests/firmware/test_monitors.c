@@ -35,18 +35,25 @@ static void test_error_frames(void **state)
     assert_int_equal(v.bus, 2);
     /* a storm: more than 3 within 1000 ms */
     for (int k = 0; k < 3; k++) {
-        assert_int_equal(endless_fw_mon_error_frame(&m, 0, ENDLESS_CAN_ERR_PROT, 100000u * (uint64_t)k, 3, 1000, &v), 0);
+        assert_int_equal(endless_fw_mon_error_frame(&m, 0, ENDLESS_CAN_ERR_PROT,
+                                                    100000u * (uint64_t)k, 3, 1000, &v),
+                         0);
     }
-    assert_int_equal(endless_fw_mon_error_frame(&m, 0, ENDLESS_CAN_ERR_PROT, 400000u, 3, 1000, &v), 1);
+    assert_int_equal(endless_fw_mon_error_frame(&m, 0, ENDLESS_CAN_ERR_PROT, 400000u, 3, 1000, &v),
+                     1);
     assert_int_equal(v.code, ENDLESS_FW_EV_ERROR_FRAMES);
     assert_true(v.value == 4.0 && v.limit == 3.0 && v.aux[0] == 1000.0);
     /* spread out: the window starts again */
     memset(&m, 0, sizeof m);
     for (int k = 0; k < 20; k++) {
-        assert_int_equal(endless_fw_mon_error_frame(&m, 0, ENDLESS_CAN_ERR_PROT, 600000u * (uint64_t)k, 3, 1000, &v), 0);
+        assert_int_equal(endless_fw_mon_error_frame(&m, 0, ENDLESS_CAN_ERR_PROT,
+                                                    600000u * (uint64_t)k, 3, 1000, &v),
+                         0);
     }
     /* other buses do not count, a bus out of range is ignored */
-    assert_int_equal(endless_fw_mon_error_frame(&m, ENDLESS_IMAGE_MAX_BUSES, ENDLESS_CAN_ERR_BUSOFF, 0, 3, 1000, &v), 0);
+    assert_int_equal(endless_fw_mon_error_frame(&m, ENDLESS_IMAGE_MAX_BUSES, ENDLESS_CAN_ERR_BUSOFF,
+                                                0, 3, 1000, &v),
+                     0);
 }
 
 static void test_emcy(void **state)
@@ -128,8 +135,8 @@ static void test_drives_enabled(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_error_frames),  cmocka_unit_test(test_emcy),
-        cmocka_unit_test(test_heartbeats),    cmocka_unit_test(test_overruns),
+        cmocka_unit_test(test_error_frames),   cmocka_unit_test(test_emcy),
+        cmocka_unit_test(test_heartbeats),     cmocka_unit_test(test_overruns),
         cmocka_unit_test(test_drives_enabled),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

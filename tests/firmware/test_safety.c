@@ -22,8 +22,9 @@ static fwh_t *ready(void)
     assert_non_null(h);
     assert_int_equal(fwh_init(h), ENDLESS_OK);
     assert_true(fwh_ready(h));
-    for (int s = 0; s < 5; s++)
+    for (int s = 0; s < 5; s++) {
         fwh_step(h, 0);
+    }
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     return h;
 }
@@ -35,31 +36,37 @@ static fwh_t *running(void)
 {
     fwh_t *h = ready();
     const char csv[] = "0,0,0,1.2,0,0,0\n10,0.3,0,1.2,0,0,0.5\n";
-    assert_int_equal(endless_fw_traj_parse_csv(csv, strlen(csv), g_wp, 4, &g_traj, NULL), ENDLESS_OK);
+    assert_int_equal(endless_fw_traj_parse_csv(csv, strlen(csv), g_wp, 4, &g_traj, NULL),
+                     ENDLESS_OK);
     assert_int_equal(endless_fw_set_trajectory(&h->fw, &g_traj), ENDLESS_OK);
     fwh_step(h, ENDLESS_FW_CMD_START);
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
-    for (int s = 0; s < 500; s++)
+    for (int s = 0; s < 500; s++) {
         fwh_step(h, 0);
+    }
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_RUNNING);
     return h;
 }
 
 /* the step's output after the cause: the fault event, FAULT, quick stop to all 12 drives */
-static const endless_fw_event_t *expect_fault_n(fwh_t *h, int code, int max_steps, int n_quick_stops)
+static const endless_fw_event_t *expect_fault_n(fwh_t *h, int code, int max_steps,
+                                                int n_quick_stops)
 {
     int e = fwh_event(h, code);
     for (int s = 0; s < max_steps && e < 0; s++) {
         if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT) {
-            for (uint32_t k = 0; k < h->out.n_events; k++)
-                print_error("unexpected event %d: %s\n", h->out.events[k].code, fwh_text(&h->out.events[k]));
+            for (uint32_t k = 0; k < h->out.n_events; k++) {
+                print_error("unexpected event %d: %s\n", h->out.events[k].code,
+                            fwh_text(&h->out.events[k]));
+            }
             fail_msg("FAULT before event %d", code);
         }
         fwh_step(h, 0);
         e = fwh_event(h, code);
     }
-    if (e < 0)
+    if (e < 0) {
         fail_msg("no event %d (state %d)", code, h->fw.sup.state);
+    }
     const endless_fw_event_t *ev = &h->out.events[e];
     assert_int_equal(ev->severity, ENDLESS_FW_SEV_FAULT);
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
@@ -89,7 +96,8 @@ static void test_forces_infeasible(void **state)
 {
     (void)state;
     fwh_t *h = ready();
-    h->fw.motion.wrench[2] = -1e5; /* a load no distribution in [1, 100] N holds (the step's copy of the image's wrench) */
+    h->fw.motion.wrench[2] = -1e5; /* a load no distribution in [1, 100] N holds (the step's copy of
+                                      the image's wrench) */
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_FORCES_INFEASIBLE, 2);
     assert_non_null(strstr(fwh_text(ev), "no force distribution"));
     h->fw.motion.wrench[2] = 0.0;
@@ -285,8 +293,9 @@ static void test_heartbeat_in_time_is_fine(void **state)
 {
     (void)state;
     fwh_t *h = ready();
-    for (int s = 0; s < 1000; s++) /* 2 s of 50 ms heartbeats */
+    for (int s = 0; s < 1000; s++) { /* 2 s of 50 ms heartbeats */
         fwh_step(h, 0);
+    }
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     free(h);
 }
@@ -336,8 +345,9 @@ static void test_error_storm(void **state)
     h = ready();
     for (int k = 0; k < 30; k++) {
         error_frame(h, 0, ENDLESS_CAN_ERR_PROT);
-        for (int s = 0; s < 60; s++) /* 120 ms apart: at most 9 per second */
+        for (int s = 0; s < 60; s++) { /* 120 ms apart: at most 9 per second */
             fwh_step(h, 0);
+        }
     }
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     free(h);
@@ -350,14 +360,16 @@ static void test_overruns(void **state)
     /* an overrun now and then (one per 300 cycles) is tolerated */
     for (int k = 0; k < 10; k++) {
         h->overruns++;
-        for (int s = 0; s < 300; s++)
+        for (int s = 0; s < 300; s++) {
             fwh_step(h, 0);
+        }
     }
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     assert_int_equal(h->out.telemetry.overruns, 10);
     /* five within a second (500 cycles) are not: one more than a second after the last ... */
-    for (int s = 0; s < 600; s++)
+    for (int s = 0; s < 600; s++) {
         fwh_step(h, 0);
+    }
     for (int k = 0; k < 4; k++) {
         h->overruns++;
         fwh_step(h, 0);
@@ -399,23 +411,28 @@ static void test_garbage_frames(void **state)
             for (int k = 0; k < n && h->n_inject < 16; k++) {
                 endless_fw_frame_t *f = &h->inject[h->n_inject++];
                 memset(f, 0, sizeof *f);
-                f->bus = (uint8_t)endless_test_rng_uniform(&rng, 0.0, 4.0); /* bus 3 does not exist */
+                f->bus =
+                    (uint8_t)endless_test_rng_uniform(&rng, 0.0, 4.0); /* bus 3 does not exist */
                 const double pick = endless_test_rng_uniform(&rng, 0.0, 1.0);
-                if (pick < 0.5) /* an id of one of our nodes */
-                    f->frame.id = 0x080u + 0x080u * (uint32_t)endless_test_rng_uniform(&rng, 0.0, 14.0) +
+                if (pick < 0.5) { /* an id of one of our nodes */
+                    f->frame.id = 0x080u +
+                                  0x080u * (uint32_t)endless_test_rng_uniform(&rng, 0.0, 14.0) +
                                   (uint32_t)endless_test_rng_uniform(&rng, 9.0, 15.0);
-                else
+                } else {
                     f->frame.id = (uint32_t)endless_test_rng_uniform(&rng, 0.0, 4096.0);
+                }
                 f->frame.len = (uint8_t)endless_test_rng_uniform(&rng, 0.0, 65.0);
                 const double fl = endless_test_rng_uniform(&rng, 0.0, 1.0);
                 f->frame.flags = fl < 0.7 ? 0u : (uint8_t)endless_test_rng_uniform(&rng, 0.0, 16.0);
-                for (int b = 0; b < ENDLESS_CAN_MAX_DLEN; b++)
+                for (int b = 0; b < ENDLESS_CAN_MAX_DLEN; b++) {
                     f->frame.data[b] = (uint8_t)endless_test_rng_uniform(&rng, 0.0, 256.0);
+                }
             }
             fwh_step(h, 0);
             assert_true(h->out.n_tx <= ENDLESS_FW_MAX_TX);
-            if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT)
+            if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT) {
                 assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), 0);
+            }
         }
         assert_int_equal(h->bad_frames, 0);
         free(h);
@@ -424,8 +441,9 @@ static void test_garbage_frames(void **state)
     fwh_t *h = ready();
     endless_fw_frame_t *many = calloc(ENDLESS_FW_MAX_RX + 10, sizeof *many);
     assert_non_null(many);
-    for (int k = 0; k < ENDLESS_FW_MAX_RX + 10; k++)
+    for (int k = 0; k < ENDLESS_FW_MAX_RX + 10; k++) {
         many[k].frame.id = 0x7FF;
+    }
     endless_fw_input_t in = {h->now_us, many, ENDLESS_FW_MAX_RX + 10, 0, 0};
     assert_int_equal(endless_fw_step(&h->fw, &in, &h->out), ENDLESS_OK);
     const int e = fwh_event(h, ENDLESS_FW_EV_RX_DROPPED);

@@ -38,10 +38,12 @@ static void test_bus_budget(void **state)
         assert_true(fabs(b.bits_per_s[k] - (1135.0 * 500.0 + 4.0 * 65.0 * 20.0)) < 1e-6);
     }
     /* twelve drives on one bus at 1 kHz: 330 %, refused */
-    for (int i = 0; i < 12; i++)
+    for (int i = 0; i < 12; i++) {
         h->img.winch[i].bus = 0;
-    for (int i = 0; i < 12; i++)
+    }
+    for (int i = 0; i < 12; i++) {
         h->img.winch[i].node = (uint8_t)(1 + i);
+    }
     assert_int_equal(endless_fw_bus_budget(&h->img, 1000.0, 50, 0, &b), ENDLESS_E_BUS);
     assert_int_equal(b.worst_bus, 0);
     assert_true(fabs(b.load[0] - (3295.0 * 1000.0 + 12.0 * 65.0 * 20.0) / 1e6) < 1e-9);
@@ -90,17 +92,18 @@ static void test_startup_sequence(void **state)
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_PREOP);
     assert_true(fwh_event(h, ENDLESS_FW_EV_DRIVE_SEEN) >= 0);
     int sdo = 0;
-    for (uint32_t k = 0; k < h->out.n_tx; k++)
+    for (uint32_t k = 0; k < h->out.n_tx; k++) {
         if ((h->out.tx[k].frame.id & 0x780u) == 0x600u) {
             sdo++;
             const uint8_t want[8] = {0x2F, 0x60, 0x60, 0x00, 0x08, 0, 0, 0};
             assert_memory_equal(h->out.tx[k].frame.data, want, 8);
         }
+    }
     assert_int_equal(sdo, 12);
     assert_true(fwh_ready(h));
     for (int i = 0; i < 12; i++) {
         assert_int_equal(h->drive[i].mode, 8);
-        assert_int_equal(h->drive[i].hb_ms, 50); /* heartbeat_timeout_ms 100 / 2 */
+        assert_int_equal(h->drive[i].hb_ms, 50);   /* heartbeat_timeout_ms 100 / 2 */
         assert_int_equal(h->drive[i].interp_v, 2); /* 2 ms = 2 * 10^-3 s */
         assert_int_equal(h->drive[i].interp_e, -3);
         assert_int_equal(h->drive[i].sdo_writes, 4);
@@ -113,10 +116,11 @@ static void test_startup_sequence(void **state)
     int sync_seen[3] = {0, 0, 0};
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         const uint8_t b = h->out.tx[k].bus;
-        if (h->out.tx[k].frame.id == 0x080)
+        if (h->out.tx[k].frame.id == 0x080) {
             sync_seen[b]++;
-        else
+        } else {
             assert_int_equal(sync_seen[b], 0);
+        }
     }
     assert_true(sync_seen[0] == 1 && sync_seen[1] == 1 && sync_seen[2] == 1);
     /* the hold pose is the pose of the measured lengths */
@@ -145,8 +149,8 @@ static void test_enable_sequence(void **state)
             endless_canopen_rpdo1_t v;
             uint8_t node = 0;
             if (h->out.tx[k].bus == 0 &&
-                endless_canopen_decode_rpdo1(&h->out.tx[k].frame, &node, &v) == ENDLESS_OK && node == 10 &&
-                v.controlword != last && n < 8) {
+                endless_canopen_decode_rpdo1(&h->out.tx[k].frame, &node, &v) == ENDLESS_OK &&
+                node == 10 && v.controlword != last && n < 8) {
                 seen[n++] = v.controlword;
                 last = v.controlword;
                 /* the target during enabling is the drive's own position: no jump */
@@ -178,12 +182,16 @@ static void test_enable_from_fault_and_quick_stop(void **state)
         for (uint32_t k = 0; k < h->out.n_tx; k++) {
             endless_canopen_rpdo1_t v;
             uint8_t node = 0;
-            if (h->out.tx[k].bus != 0 || endless_canopen_decode_rpdo1(&h->out.tx[k].frame, &node, &v) != ENDLESS_OK)
+            if (h->out.tx[k].bus != 0 ||
+                endless_canopen_decode_rpdo1(&h->out.tx[k].frame, &node, &v) != ENDLESS_OK) {
                 continue;
-            if (node == 10 && (n0 == 0 || seen0[n0 - 1] != v.controlword) && n0 < 8)
+            }
+            if (node == 10 && (n0 == 0 || seen0[n0 - 1] != v.controlword) && n0 < 8) {
                 seen0[n0++] = v.controlword;
-            if (node == 11 && (n1 == 0 || seen1[n1 - 1] != v.controlword) && n1 < 8)
+            }
+            if (node == 11 && (n1 == 0 || seen1[n1 - 1] != v.controlword) && n1 < 8) {
                 seen1[n1++] = v.controlword;
+            }
         }
     }
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
@@ -245,10 +253,12 @@ static int run_to_done(fwh_t *h, int max_steps)
 {
     for (int s = 0; s < max_steps; s++) {
         fwh_step(h, 0);
-        if (fwh_event(h, ENDLESS_FW_EV_TRAJ_DONE) >= 0)
+        if (fwh_event(h, ENDLESS_FW_EV_TRAJ_DONE) >= 0) {
             return 1;
-        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT)
+        }
+        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT) {
             return 0;
+        }
     }
     return 0;
 }
@@ -296,8 +306,10 @@ static double turn_tracking_max(uint32_t delay)
     for (int s = 0; s < 6000 && !done; s++) {
         fwh_step(h, 0);
         assert_true(h->fw.sup.state != ENDLESS_FW_STATE_FAULT);
-        if (h->fw.sup.state == ENDLESS_FW_STATE_RUNNING && h->out.telemetry.tracking_error_m > worst)
+        if (h->fw.sup.state == ENDLESS_FW_STATE_RUNNING &&
+            h->out.telemetry.tracking_error_m > worst) {
             worst = h->out.telemetry.tracking_error_m;
+        }
         done = fwh_event(h, ENDLESS_FW_EV_TRAJ_DONE) >= 0;
     }
     assert_true(done);
@@ -352,7 +364,8 @@ static void test_precheck_refuses(void **state)
     fwh_t *h = h_new();
     endless_fw_waypoint_t wp[4];
     endless_fw_traj_t t;
-    assert_int_equal(endless_fw_traj_parse_csv(leaving, strlen(leaving), wp, 4, &t, NULL), ENDLESS_OK);
+    assert_int_equal(endless_fw_traj_parse_csv(leaving, strlen(leaving), wp, 4, &t, NULL),
+                     ENDLESS_OK);
     /* the first sample whose position leaves the map grid (x > 0.95 m) */
     uint32_t first = 0;
     for (uint32_t k = 0;; k++) {
@@ -366,8 +379,9 @@ static void test_precheck_refuses(void **state)
     endless_fw_event_t bad;
     uint32_t n = 0;
     assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
-    if (n != first)
+    if (n != first) {
         print_error("refused: %s\n", fwh_text(&bad));
+    }
     assert_int_equal(n, first);
     char want[32];
     snprintf(want, sizeof want, "sample %u at", (unsigned)first);
@@ -385,15 +399,17 @@ static void test_precheck_refuses(void **state)
     assert_non_null(strstr(fwh_text(&h->out.events[e]), want));
     assert_int_equal(h->out.events[e].severity, ENDLESS_FW_SEV_WARNING);
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
-    for (int s = 0; s < 10; s++)
+    for (int s = 0; s < 10; s++) {
         fwh_step(h, 0);
+    }
     assert_int_equal(h->drive[0].pos_cnt, before);
 
     /* a hole in the workspace map on the way */
     const double hole[3] = {0.5, 0.0, 1.2};
     fwh_map_set(h, hole, 0);
     const char inside[] = "0,0,0,1.2,0,0,0\n10,0.8,0,1.2,0,0,0\n";
-    assert_int_equal(endless_fw_traj_parse_csv(inside, strlen(inside), wp, 4, &t, NULL), ENDLESS_OK);
+    assert_int_equal(endless_fw_traj_parse_csv(inside, strlen(inside), wp, 4, &t, NULL),
+                     ENDLESS_OK);
     assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
     assert_non_null(strstr(fwh_text(&bad), "outside the workspace map"));
     fwh_map_set(h, hole, 1);
@@ -428,8 +444,9 @@ static void test_stop_and_quit(void **state)
     assert_true(fwh_ready(h));
     fwh_step(h, ENDLESS_FW_CMD_START);
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
-    for (int s = 0; s < 1000; s++)
+    for (int s = 0; s < 1000; s++) {
         fwh_step(h, 0);
+    }
     assert_int_equal(endless_fw_set_trajectory(&h->fw, NULL), ENDLESS_E_STATE);
     fwh_step(h, ENDLESS_FW_CMD_STOP);
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPING);
@@ -438,8 +455,9 @@ static void test_stop_and_quit(void **state)
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_READY, 300));
     const double yaw_held = h->out.telemetry.rpy_cmd_rad[2];
     assert_true(yaw_held > yaw_at_stop && yaw_held - yaw_at_stop < 0.5);
-    for (int s = 0; s < 10; s++)
+    for (int s = 0; s < 10; s++) {
         fwh_step(h, 0);
+    }
     assert_true(h->out.telemetry.rpy_cmd_rad[2] == yaw_held);
     fwh_step(h, ENDLESS_FW_CMD_QUIT);
     /* held still: QUITTING has nothing to slow down and hands over to SHUTDOWN at once */
@@ -465,15 +483,17 @@ static void test_quit_early(void **state)
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_ENABLING, 200));
     fwh_step(h, 0);
     fwh_step(h, ENDLESS_FW_CMD_QUIT);
-    assert_true(h->fw.sup.state == ENDLESS_FW_STATE_SHUTDOWN || h->fw.sup.state == ENDLESS_FW_STATE_STOPPED);
+    assert_true(h->fw.sup.state == ENDLESS_FW_STATE_SHUTDOWN ||
+                h->fw.sup.state == ENDLESS_FW_STATE_STOPPED);
     for (int s = 0; s < 50 && h->fw.sup.state != ENDLESS_FW_STATE_STOPPED; s++) {
         fwh_step(h, 0);
         assert_int_not_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
     }
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPED);
     assert_int_equal(h->out.done, 1);
-    for (int i = 0; i < 12; i++)
+    for (int i = 0; i < 12; i++) {
         assert_int_equal(h->drive[i].nmt, ENDLESS_CANOPEN_HB_PREOP);
+    }
     free(h);
 
     h = h_new();
@@ -484,9 +504,11 @@ static void test_quit_early(void **state)
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPED);
     assert_int_equal(h->out.done, 1);
     int preop = 0;
-    for (uint32_t k = 0; k < h->out.n_tx; k++)
-        if (h->out.tx[k].frame.id == 0 && h->out.tx[k].frame.data[0] == ENDLESS_CANOPEN_NMT_PREOP)
+    for (uint32_t k = 0; k < h->out.n_tx; k++) {
+        if (h->out.tx[k].frame.id == 0 && h->out.tx[k].frame.data[0] == ENDLESS_CANOPEN_NMT_PREOP) {
             preop++;
+        }
+    }
     assert_int_equal(preop, 3);
     assert_int_equal(h->bad_frames, 0);
     free(h);
@@ -505,8 +527,9 @@ static void test_fault_reset_resume(void **state)
     assert_true(fwh_ready(h));
     fwh_step(h, ENDLESS_FW_CMD_START);
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
-    for (int s = 0; s < 2000; s++)
+    for (int s = 0; s < 2000; s++) {
         fwh_step(h, 0);
+    }
     /* the drive of cable 3 reports a fault */
     h->drive[3].cia = ENDLESS_CIA402_FAULT;
     fwh_step(h, 0);
@@ -514,8 +537,9 @@ static void test_fault_reset_resume(void **state)
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
     const double t_fault = h->fw.motion.resume_t_s;
     assert_true(t_fault > 3.0 && t_fault < 5.0);
-    for (int s = 0; s < 20; s++)
+    for (int s = 0; s < 20; s++) {
         fwh_step(h, 0);
+    }
     assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_QUICK_STOP), 12);
     fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
     assert_true(fwh_event(h, ENDLESS_FW_EV_FAULT_RESET) >= 0);
@@ -541,8 +565,9 @@ static void test_fault_reset_resume(void **state)
     assert_true(fwh_ready(h));
     fwh_step(h, ENDLESS_FW_CMD_START);
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
-    while (h->fw.motion.t_traj_s < 9.9)
+    while (h->fw.motion.t_traj_s < 9.9) {
         fwh_step(h, 0);
+    }
     h->drive[0].cia = ENDLESS_CIA402_FAULT;
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_FAULT, 5));
     fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
@@ -569,16 +594,18 @@ static void test_drive_reboot(void **state)
     assert_true(e >= 0);
     assert_int_equal(h->out.events[e].cable, 6);
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
-    for (int s = 0; s < 100; s++) /* no heartbeats from it now: no second fault, no crash */
+    for (int s = 0; s < 100; s++) { /* no heartbeats from it now: no second fault, no crash */
         fwh_step(h, 0);
+    }
     fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_PREOP);
     assert_true(fwh_ready(h));
     assert_int_equal(h->drive[6].mode, 8);
     assert_int_equal(h->drive[6].sdo_writes, 8);
     assert_int_equal(h->drive[5].sdo_writes, 4);
-    for (int s = 0; s < 300; s++)
+    for (int s = 0; s < 300; s++) {
         fwh_step(h, 0);
+    }
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     assert_int_equal(h->bad_frames, 0);
     free(h);
@@ -591,36 +618,42 @@ static void test_fd_and_saturation(void **state)
     (void)state;
     fwh_t *h = h_new();
     h->img.buses[1].fd = 1;
-    for (int i = 0; i < 12; i++)
+    for (int i = 0; i < 12; i++) {
         h->img.winch[i].rated_torque_nm = 0.05; /* 100 per mille per N: saturates above 10 N */
+    }
     assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
     int saturated = 0;
     int after_ready = 0;
     for (int s = 0; s < 600 && after_ready < 20; s++) {
         fwh_step(h, 0);
-        if (h->fw.sup.state == ENDLESS_FW_STATE_READY)
+        if (h->fw.sup.state == ENDLESS_FW_STATE_READY) {
             after_ready++;
-        for (uint32_t k = 0; k < h->out.n_events; k++)
+        }
+        for (uint32_t k = 0; k < h->out.n_events; k++) {
             if (h->out.events[k].code == ENDLESS_FW_EV_TORQUE_SATURATED) {
                 saturated++;
                 assert_int_equal(h->out.events[k].severity, ENDLESS_FW_SEV_WARNING);
-                assert_true(h->out.events[k].value > 10.0 && fabs(h->out.events[k].limit - 10.0) < 1e-9);
+                assert_true(h->out.events[k].value > 10.0 &&
+                            fabs(h->out.events[k].limit - 10.0) < 1e-9);
             }
+        }
     }
     assert_true(saturated >= 1 && saturated <= 12); /* once per cable, not every cycle */
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     int fd = 0, classic = 0;
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         const endless_fw_frame_t *f = &h->out.tx[k];
-        if (f->bus == 1)
+        if (f->bus == 1) {
             fd += (f->frame.flags & ENDLESS_CAN_FLAG_FD) ? 1 : 0;
-        else
+        } else {
             classic += (f->frame.flags & ENDLESS_CAN_FLAG_FD) ? 0 : 1;
+        }
     }
-    assert_int_equal(fd, 5);       /* 4 RPDOs + SYNC */
+    assert_int_equal(fd, 5); /* 4 RPDOs + SYNC */
     assert_int_equal(classic, 10);
-    for (int i = 0; i < 12; i++)
+    for (int i = 0; i < 12; i++) {
         assert_true(h->out.telemetry.torque_offset_permille[i] <= 1000);
+    }
     assert_int_equal(h->bad_frames, 0);
     free(h);
 }
@@ -658,7 +691,8 @@ static void test_precheck_limits(void **state)
     endless_fw_traj_t t;
 
     const char *forever = "0,0,0,1.2,0,0,0\n1e19,0,0,1.2,0,0,0\n";
-    assert_int_equal(endless_fw_traj_parse_csv(forever, strlen(forever), wp, 4, &t, NULL), ENDLESS_OK);
+    assert_int_equal(endless_fw_traj_parse_csv(forever, strlen(forever), wp, 4, &t, NULL),
+                     ENDLESS_OK);
     assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n), ENDLESS_E_RANGE);
     assert_int_equal(bad.detail, ENDLESS_FW_DETAIL_REFUSED_DURATION);
     assert_true(bad.value == 1e19 && bad.limit == 3600.0);
@@ -699,7 +733,8 @@ static void test_precheck_limits(void **state)
     assert_int_equal(endless_fw_traj_rate_bound(&turn, &lin, &ang), ENDLESS_OK);
     assert_true(lin == 0.0 && fabs(ang - 15.0 / 8.0 * 2.0 * 3.14159265358979323846 / 40.0) < 1e-12);
     /* the Hermite bound is not below any sampled speed */
-    const char *wave = "0,0,0,1.2,0,0,0\n1,0.3,0.1,1.3,0,0,0.5\n2,0,0.2,1.2,0,0,1.0\n3,0.1,0,1.1,0,0,0.2\n";
+    const char *wave =
+        "0,0,0,1.2,0,0,0\n1,0.3,0.1,1.3,0,0,0.5\n2,0,0.2,1.2,0,0,1.0\n3,0.1,0,1.1,0,0,0.2\n";
     assert_int_equal(endless_fw_traj_parse_csv(wave, strlen(wave), wp, 4, &t, NULL), ENDLESS_OK);
     assert_int_equal(endless_fw_traj_rate_bound(&t, &lin, &ang), ENDLESS_OK);
     double vmax = 0.0, wmax = 0.0;
@@ -708,7 +743,8 @@ static void test_precheck_limits(void **state)
         endless_fw_traj_sample(&t, k * 1e-3, a);
         endless_fw_traj_sample(&t, k * 1e-3 + 1e-6, b);
         const double v = sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) +
-                              (b[2] - a[2]) * (b[2] - a[2])) / 1e-6;
+                              (b[2] - a[2]) * (b[2] - a[2])) /
+                         1e-6;
         vmax = fmax(vmax, v);
         wmax = fmax(wmax, fabs(b[5] - a[5]) / 1e-6);
     }

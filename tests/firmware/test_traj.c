@@ -59,13 +59,12 @@ static void test_approach(void **state)
     assert_int_equal(endless_fw_approach_make(a, b, 0.0, 0.2, 0.0, &ap), ENDLESS_E_RANGE);
 }
 
-static const char good[] =
-    "# a comment\n"
-    "t,x,y,z,roll,pitch,yaw\n"
-    "\n"
-    "1.0, 0, 0, 1.2, 0, 0, 0\n"
-    "2.0, 0.1, 0, 1.2, 0, 0, 0.5\r\n"
-    "  4.0,0.1,0.1,1.3,0.01,-0.01,1.0\n";
+static const char good[] = "# a comment\n"
+                           "t,x,y,z,roll,pitch,yaw\n"
+                           "\n"
+                           "1.0, 0, 0, 1.2, 0, 0, 0\n"
+                           "2.0, 0.1, 0, 1.2, 0, 0, 0.5\r\n"
+                           "  4.0,0.1,0.1,1.3,0.01,-0.01,1.0\n";
 
 static void test_csv_good(void **state)
 {
@@ -111,11 +110,12 @@ static void expect_error(const char *text, uint32_t line, uint32_t col, endless_
     endless_fw_csv_error_t err;
     memset(&err, 0, sizeof err);
     assert_int_equal(endless_fw_traj_parse_csv(text, strlen(text), wp, 4, &t, &err), st);
-    if (err.line != line || err.column != col)
+    if (err.line != line || err.column != col) {
         print_error("for \"%s\": %s\n", text, err.text);
+    }
     assert_int_equal(err.line, line);
     assert_int_equal(err.column, col);
-    assert_true(err.text[0] != '\0'); /* what was wrong; the port prefixes line and column */
+    assert_true(err.text[0] != '\0');      /* what was wrong; the port prefixes line and column */
     assert_int_equal(t.n_wp, 0x33333333u); /* untouched */
 }
 
@@ -138,8 +138,8 @@ static void test_csv_errors(void **state)
     /* one waypoint only */
     expect_error("0,0,0,1,0,0,0\n", 1, 1, ENDLESS_E_RANGE);
     /* more waypoints than storage (4) */
-    expect_error("0,0,0,1,0,0,0\n1,0,0,1,0,0,0\n2,0,0,1,0,0,0\n3,0,0,1,0,0,0\n4,0,0,1,0,0,0\n", 5, 1,
-                 ENDLESS_E_RANGE);
+    expect_error("0,0,0,1,0,0,0\n1,0,0,1,0,0,0\n2,0,0,1,0,0,0\n3,0,0,1,0,0,0\n4,0,0,1,0,0,0\n", 5,
+                 1, ENDLESS_E_RANGE);
     /* a header line after data is an error at column 1 */
     expect_error("0,0,0,1,0,0,0\nt,x,y,z,r,p,y\n", 2, 1, ENDLESS_E_RANGE);
 }

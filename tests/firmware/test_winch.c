@@ -85,8 +85,9 @@ static void test_gate(void **state)
     assert_int_equal(endless_fw_winch_init(&w, 5.0, 100.0, &c), ENDLESS_OK);
     endless_can_frame_t f;
     uint8_t sat = 0;
-    assert_int_equal(endless_fw_winch_rpdo(&c, 3, 0, ENDLESS_CIA402_CW_ENABLE_OPERATION, 1.0, 12.34, &f, &sat),
-                     ENDLESS_OK);
+    assert_int_equal(
+        endless_fw_winch_rpdo(&c, 3, 0, ENDLESS_CIA402_CW_ENABLE_OPERATION, 1.0, 12.34, &f, &sat),
+        ENDLESS_OK);
     /* 130380 = 0x0001FD4C, 123 = 0x007B */
     const uint8_t want[8] = {0x0F, 0x00, 0x4C, 0xFD, 0x01, 0x00, 0x7B, 0x00};
     assert_int_equal(f.id, 0x203);
@@ -96,25 +97,27 @@ static void test_gate(void **state)
     const double bad_len[] = {NAN, INFINITY, -INFINITY, -0.001, 5.001};
     for (size_t k = 0; k < sizeof bad_len / sizeof bad_len[0]; k++) {
         memset(&f, 0x5A, sizeof f);
-        const endless_status_t st = endless_fw_winch_rpdo(&c, 3, 0, ENDLESS_CIA402_CW_ENABLE_OPERATION,
-                                                          bad_len[k], 10.0, &f, &sat);
+        const endless_status_t st = endless_fw_winch_rpdo(
+            &c, 3, 0, ENDLESS_CIA402_CW_ENABLE_OPERATION, bad_len[k], 10.0, &f, &sat);
         assert_true(st == ENDLESS_E_NONFINITE || st == ENDLESS_E_RANGE);
         assert_int_equal(f.id, 0x5A5A5A5Au);
     }
     const double bad_f[] = {NAN, INFINITY, -1.0, 100.5};
     for (size_t k = 0; k < sizeof bad_f / sizeof bad_f[0]; k++) {
         memset(&f, 0x5A, sizeof f);
-        const endless_status_t st = endless_fw_winch_rpdo(&c, 3, 0, ENDLESS_CIA402_CW_ENABLE_OPERATION, 1.0,
-                                                          bad_f[k], &f, &sat);
+        const endless_status_t st = endless_fw_winch_rpdo(
+            &c, 3, 0, ENDLESS_CIA402_CW_ENABLE_OPERATION, 1.0, bad_f[k], &f, &sat);
         assert_true(st == ENDLESS_E_NONFINITE || st == ENDLESS_E_RANGE);
         assert_int_equal(f.id, 0x5A5A5A5Au);
     }
     assert_int_equal(endless_fw_winch_rpdo(&c, 3, 0, 0x001F, 1.0, 1.0, &f, &sat), ENDLESS_E_ARG);
-    assert_int_equal(endless_fw_winch_rpdo(&c, 0, 0, ENDLESS_CIA402_CW_QUICK_STOP, 1.0, 1.0, &f, &sat),
-                     ENDLESS_E_ARG);
+    assert_int_equal(
+        endless_fw_winch_rpdo(&c, 0, 0, ENDLESS_CIA402_CW_QUICK_STOP, 1.0, 1.0, &f, &sat),
+        ENDLESS_E_ARG);
     /* the largest force the gate lets through saturates at 1000 per mille */
-    assert_int_equal(endless_fw_winch_rpdo(&c, 3, 1, ENDLESS_CIA402_CW_QUICK_STOP, 0.0, 100.0, &f, &sat),
-                     ENDLESS_OK);
+    assert_int_equal(
+        endless_fw_winch_rpdo(&c, 3, 1, ENDLESS_CIA402_CW_QUICK_STOP, 0.0, 100.0, &f, &sat),
+        ENDLESS_OK);
     assert_int_equal(f.flags, ENDLESS_CAN_FLAG_FD);
     assert_int_equal(f.data[6] | (f.data[7] << 8), 1000);
 }

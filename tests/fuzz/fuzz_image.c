@@ -78,8 +78,8 @@ static void run(const uint8_t *data, size_t size)
     require(endless_image_check_path(&img, (const double(*)[3])path, 4, &bad, &v) == ENDLESS_OK);
     require(bad <= 4u && ((bad == 4u) == (v == ENDLESS_IMAGE_POS_OK)));
     double rpy[3];
-    const uint32_t n_orient = (uint32_t)img.orientation.n[0] * img.orientation.n[1] *
-                              img.orientation.n[2];
+    const uint32_t n_orient =
+        (uint32_t)img.orientation.n[0] * img.orientation.n[1] * img.orientation.n[2];
     require(endless_image_orientation_at(&img.orientation, 0, rpy) == ENDLESS_OK);
     require(endless_image_orientation_at(&img.orientation, n_orient - 1u, rpy) == ENDLESS_OK);
     require(isfinite(rpy[0]) && isfinite(rpy[1]) && isfinite(rpy[2]));

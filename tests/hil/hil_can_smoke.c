@@ -81,7 +81,8 @@ int main(int argc, char **argv)
     int a = open_bound(ifname);
     int b = a < 0 ? -1 : open_bound(ifname);
     int rc = 1;
-    if (a >= 0 && b >= 0 && send_recv(a, b, 0x123, ifname) == 0 && send_recv(b, a, 0x456, ifname) == 0) {
+    if (a >= 0 && b >= 0 && send_recv(a, b, 0x123, ifname) == 0 &&
+        send_recv(b, a, 0x456, ifname) == 0) {
         printf("can-smoke: ok %s\n", ifname);
         rc = 0;
     }

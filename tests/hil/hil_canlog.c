@@ -11,9 +11,10 @@
  * order (one socket each); frames of different interfaces are interleaved as read.
  * Error frames of every class are received (CAN_RAW_ERR_FILTER) and logged.
  * Prints "canlog: recording N interfaces" on stderr once every socket is bound (scenarios
- * wait for that line before starting what they record). Runs until SIGTERM or SIGINT, then flushes, prints "canlog: N frames" on stderr and exits
- * 0; exits 1 when an interface cannot be opened (one line naming it), 2 on a usage error.
- * Started before the programs whose traffic it records (tests/hil/scenarios). Linux only. */
+ * wait for that line before starting what they record). Runs until SIGTERM or SIGINT, then flushes,
+ * prints "canlog: N frames" on stderr and exits 0; exits 1 when an interface cannot be opened (one
+ * line naming it), 2 on a usage error. Started before the programs whose traffic it records
+ * (tests/hil/scenarios). Linux only. */
 #define _GNU_SOURCE
 #include <errno.h>
 #include <linux/can.h>
@@ -109,7 +110,8 @@ int main(int argc, char **argv)
         if (strcmp(argv[i], "-o") == 0 && i + 1 < argc) {
             path = argv[++i];
         } else if (argv[i][0] == '-') {
-            fprintf(stderr, "canlog: unknown option '%s' (usage: hil_canlog -o FILE IFACE...)\n", argv[i]);
+            fprintf(stderr, "canlog: unknown option '%s' (usage: hil_canlog -o FILE IFACE...)\n",
+                    argv[i]);
             return 2;
         } else if (n < MAX_IFACES) {
             names[n++] = argv[i];
@@ -141,7 +143,8 @@ int main(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
     sigaction(SIGINT, &sa, NULL);
     unsigned long long frames = 0;
-    fprintf(stderr, "canlog: recording %d interface%s\n", n, n == 1 ? "" : "s"); /* ready: the scenarios wait for it */
+    fprintf(stderr, "canlog: recording %d interface%s\n", n,
+            n == 1 ? "" : "s"); /* ready: the scenarios wait for it */
     while (!g_stop) {
         int r = poll(pfd, (nfds_t)n, 200);
         if (r < 0 && errno != EINTR) {

@@ -44,7 +44,8 @@
 
 #include "endless/protocol/canopen.h"
 
-namespace {
+namespace
+{
 
 struct Options {
     long long max_cnt = -1;
@@ -95,14 +96,21 @@ void problem(Result &r, const std::string &where, const std::string &what)
 
 int hexval(char c)
 {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    if (c >= '0' && c <= '9') {
+        return c - '0';
+    }
+    if (c >= 'a' && c <= 'f') {
+        return c - 'a' + 10;
+    }
+    if (c >= 'A' && c <= 'F') {
+        return c - 'A' + 10;
+    }
     return -1;
 }
 
 // "(T) IFACE ID#DATA" -> frame; false with a reason
-bool parse_line(const std::string &line, std::string &iface, endless_can_frame_t &f, std::string &why)
+bool parse_line(const std::string &line, std::string &iface, endless_can_frame_t &f,
+                std::string &why)
 {
     std::istringstream in(line);
     std::string ts, body;
@@ -187,48 +195,61 @@ void on_sync(Result &r, BusState &b, const Options &o, const std::string &where)
     ++b.syncs;
     if (b.cyclic) {
         if (b.cycle_rpdos == 0) {
-            problem(r, where, "SYNC without an RPDO since the previous SYNC (two SYNCs in one cycle)");
+            problem(r, where,
+                    "SYNC without an RPDO since the previous SYNC (two SYNCs in one cycle)");
         }
         if (o.nodes_per_bus > 0 && b.cycle_rpdos != o.nodes_per_bus) {
-            problem(r, where, "cycle with " + std::to_string(b.cycle_rpdos) + " RPDOs, expected " +
-                                  std::to_string(o.nodes_per_bus));
+            problem(r, where,
+                    "cycle with " + std::to_string(b.cycle_rpdos) + " RPDOs, expected " +
+                        std::to_string(o.nodes_per_bus));
         }
     }
     b.in_cycle.clear();
     b.cycle_rpdos = 0;
 }
 
-void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t &f, const std::string &where)
+void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t &f,
+             const std::string &where)
 {
     uint8_t node = 0;
     endless_canopen_rpdo1_t v{};
     if (endless_canopen_decode_rpdo1(&f, &node, &v) != ENDLESS_OK) {
-        problem(r, where, "RPDO1 " + hex(f.id, 3) + " does not decode (length " + std::to_string(f.len) + ")");
+        problem(r, where,
+                "RPDO1 " + hex(f.id, 3) + " does not decode (length " + std::to_string(f.len) +
+                    ")");
         return;
     }
     ++r.rpdo;
     b.cyclic = true;
     ++b.cycle_rpdos;
     if (!b.in_cycle.insert(node).second) {
-        problem(r, where, "node " + std::to_string(node) + " got two RPDOs in one cycle (an RPDO after its SYNC)");
+        problem(r, where,
+                "node " + std::to_string(node) +
+                    " got two RPDOs in one cycle (an RPDO after its SYNC)");
     }
     NodeState &n = b.nodes[node];
     ++n.rpdos;
     const uint16_t cw = v.controlword;
     if (!known_cw(cw)) {
-        problem(r, where, "node " + std::to_string(node) + ": controlword " + hex(cw, 4) + " is not a CiA 402 command endless sends");
+        problem(r, where,
+                "node " + std::to_string(node) + ": controlword " + hex(cw, 4) +
+                    " is not a CiA 402 command endless sends");
     } else if (n.cws.empty() || n.cws.back() != cw) {
         const uint16_t prev = n.cws.empty() ? 0xFFFFu : n.cws.back();
         if (cw == ENDLESS_CIA402_CW_ENABLE_OPERATION) {
             const bool ok = prev == ENDLESS_CIA402_CW_SWITCH_ON && n.cws.size() >= 2 &&
                             n.cws[n.cws.size() - 2] == ENDLESS_CIA402_CW_SHUTDOWN;
             if (!ok) {
-                problem(r, where, "node " + std::to_string(node) + ": enable operation 0x000F not preceded by 0x0006 -> 0x0007");
+                problem(r, where,
+                        "node " + std::to_string(node) +
+                            ": enable operation 0x000F not preceded by 0x0006 -> 0x0007");
             }
             n.enabled = true;
         } else if (cw == ENDLESS_CIA402_CW_SWITCH_ON && prev != ENDLESS_CIA402_CW_SHUTDOWN &&
                    prev != ENDLESS_CIA402_CW_ENABLE_OPERATION) {
-            problem(r, where, "node " + std::to_string(node) + ": switch on 0x0007 not after shutdown 0x0006");
+            problem(r, where,
+                    "node " + std::to_string(node) +
+                        ": switch on 0x0007 not after shutdown 0x0006");
         } else if (cw == ENDLESS_CIA402_CW_QUICK_STOP && n.enabled) {
             n.quick_stop_after_enable = true;
         }
@@ -236,23 +257,29 @@ void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t
     }
     if (v.torque_offset_permille < -ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX ||
         v.torque_offset_permille > ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX) {
-        problem(r, where, "node " + std::to_string(node) + ": torque offset " + std::to_string(v.torque_offset_permille) +
-                              " per mille out of [-1000, 1000]");
+        problem(r, where,
+                "node " + std::to_string(node) + ": torque offset " +
+                    std::to_string(v.torque_offset_permille) + " per mille out of [-1000, 1000]");
     }
     const int32_t t = v.target_pos_cnt;
     if (t < 0 || (o.max_cnt >= 0 && t > o.max_cnt)) {
-        problem(r, where, "node " + std::to_string(node) + ": target position " + std::to_string(t) + " counts out of [0, " +
-                              (o.max_cnt >= 0 ? std::to_string(o.max_cnt) : std::string("int32")) + "]");
+        problem(r, where,
+                "node " + std::to_string(node) + ": target position " + std::to_string(t) +
+                    " counts out of [0, " +
+                    (o.max_cnt >= 0 ? std::to_string(o.max_cnt) : std::string("int32")) + "]");
     }
     if (n.have_target) {
         const long long step = static_cast<long long>(t) - n.last_target;
         if (o.max_step_cnt >= 0 && (step > o.max_step_cnt || -step > o.max_step_cnt)) {
-            problem(r, where, "node " + std::to_string(node) + ": target jumps by " + std::to_string(step) +
-                                  " counts in one cycle (limit " + std::to_string(o.max_step_cnt) + ")");
+            problem(r, where,
+                    "node " + std::to_string(node) + ": target jumps by " + std::to_string(step) +
+                        " counts in one cycle (limit " + std::to_string(o.max_step_cnt) + ")");
         }
         if (o.no_motion && t != n.first_target) {
-            problem(r, where, "node " + std::to_string(node) + ": target moves (" + std::to_string(n.first_target) + " -> " +
-                                  std::to_string(t) + ") where no motion was expected");
+            problem(r, where,
+                    "node " + std::to_string(node) + ": target moves (" +
+                        std::to_string(n.first_target) + " -> " + std::to_string(t) +
+                        ") where no motion was expected");
         }
     } else {
         n.have_target = true;
@@ -260,7 +287,9 @@ void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t
     }
     n.last_target = t;
     if (o.no_motion && cw == ENDLESS_CIA402_CW_ENABLE_OPERATION) {
-        problem(r, where, "node " + std::to_string(node) + ": enable operation sent where no motion was expected");
+        problem(r, where,
+                "node " + std::to_string(node) +
+                    ": enable operation sent where no motion was expected");
     }
 }
 
@@ -287,18 +316,14 @@ Result check(std::istream &in, const std::string &name, const Options &o)
         uint8_t node = 0;
         endless_canopen_classify(&f, &kind, &node);
         switch (kind) {
-        case ENDLESS_CANOPEN_KIND_ERROR:
-            ++r.errors;
-            break;
+        case ENDLESS_CANOPEN_KIND_ERROR: ++r.errors; break;
         case ENDLESS_CANOPEN_KIND_SYNC:
             if (f.len != 0) {
                 problem(r, where, "SYNC with " + std::to_string(f.len) + " data bytes");
             }
             on_sync(r, b, o, where);
             break;
-        case ENDLESS_CANOPEN_KIND_RPDO1:
-            on_rpdo(r, b, o, f, where);
-            break;
+        case ENDLESS_CANOPEN_KIND_RPDO1: on_rpdo(r, b, o, f, where); break;
         case ENDLESS_CANOPEN_KIND_NMT: {
             uint8_t cmd = 0, nd = 0;
             if (endless_canopen_decode_nmt(&f, &cmd, &nd) != ENDLESS_OK) {
@@ -381,7 +406,9 @@ Result check(std::istream &in, const std::string &name, const Options &o)
             hi = std::max(hi, b.syncs);
         }
         if (b.syncs < o.min_cycles) {
-            problem(r, end, iface + ": " + std::to_string(b.syncs) + " SYNCs, expected at least " + std::to_string(o.min_cycles));
+            problem(r, end,
+                    iface + ": " + std::to_string(b.syncs) + " SYNCs, expected at least " +
+                        std::to_string(o.min_cycles));
         }
         for (auto &[node, n] : b.nodes) {
             const std::string who = iface + " node " + std::to_string(node);
@@ -389,8 +416,10 @@ Result check(std::istream &in, const std::string &name, const Options &o)
                 problem(r, end, who + " was never commanded enable operation 0x000F");
             }
             if (o.final_cw >= 0 && (n.cws.empty() || n.cws.back() != o.final_cw)) {
-                problem(r, end, who + ": last controlword " + (n.cws.empty() ? std::string("none") : hex(n.cws.back(), 4)) +
-                                    ", expected " + hex(static_cast<unsigned>(o.final_cw), 4));
+                problem(r, end,
+                        who + ": last controlword " +
+                            (n.cws.empty() ? std::string("none") : hex(n.cws.back(), 4)) +
+                            ", expected " + hex(static_cast<unsigned>(o.final_cw), 4));
             }
             if (o.no_quick_stop) {
                 for (uint16_t cw : n.cws) {
@@ -406,11 +435,15 @@ Result check(std::istream &in, const std::string &name, const Options &o)
         }
     }
     if (o.buses > 0 && sync_buses != o.buses) {
-        problem(r, end, std::to_string(sync_buses) + " buses carry SYNC, expected " + std::to_string(o.buses));
+        problem(r, end,
+                std::to_string(sync_buses) + " buses carry SYNC, expected " +
+                    std::to_string(o.buses));
     }
     if (hi - lo > 1) {
-        problem(r, end, "SYNC counts of the buses differ by " + std::to_string(hi - lo) + " (from " + std::to_string(lo) +
-                            " to " + std::to_string(hi) + "): not once per cycle per bus");
+        problem(r, end,
+                "SYNC counts of the buses differ by " + std::to_string(hi - lo) + " (from " +
+                    std::to_string(lo) + " to " + std::to_string(hi) +
+                    "): not once per cycle per bus");
     }
     return r;
 }
@@ -418,13 +451,15 @@ Result check(std::istream &in, const std::string &name, const Options &o)
 } // namespace
 
 #ifndef HIL_CANLOG_CHECK_NO_MAIN
-namespace {
+namespace
+{
 long long number(const char *opt, const char *v)
 {
     char *e = nullptr;
     const long long x = std::strtoll(v, &e, 0);
     if (e == v || *e != '\0' || x < 0) {
-        std::fprintf(stderr, "canlog-check: %s: expected a whole number >= 0, found '%s'\n", opt, v);
+        std::fprintf(stderr, "canlog-check: %s: expected a whole number >= 0, found '%s'\n", opt,
+                     v);
         std::exit(2);
     }
     return x;
@@ -445,21 +480,35 @@ int main(int argc, char **argv)
             }
             return argv[++i];
         };
-        if (a == "--max-cnt") o.max_cnt = number(argv[i], value());
-        else if (a == "--max-step-cnt") o.max_step_cnt = number(argv[i], value());
-        else if (a == "--nodes-per-bus") o.nodes_per_bus = static_cast<int>(number(argv[i], value()));
-        else if (a == "--buses") o.buses = static_cast<int>(number(argv[i], value()));
-        else if (a == "--min-cycles") o.min_cycles = number(argv[i], value());
-        else if (a == "--final-cw") o.final_cw = static_cast<int>(number(argv[i], value()));
-        else if (a == "--no-quick-stop") o.no_quick_stop = true;
-        else if (a == "--require-enabled") o.require_enabled = true;
-        else if (a == "--require-quick-stop") o.require_quick_stop = true;
-        else if (a == "--no-motion") o.no_motion = true;
-        else if (a == "--strict") o.strict = true;
-        else if (a == "--verbose") o.verbose = true;
-        else if (a == "--help" || a == "-h") {
-            std::printf("usage: hil_canlog_check [--max-cnt C] [--max-step-cnt S] [--nodes-per-bus N] [--buses N]\n"
-                        "       [--min-cycles N] [--require-enabled] [--require-quick-stop] [--no-motion] [--strict]\n"
+        if (a == "--max-cnt") {
+            o.max_cnt = number(argv[i], value());
+        } else if (a == "--max-step-cnt") {
+            o.max_step_cnt = number(argv[i], value());
+        } else if (a == "--nodes-per-bus") {
+            o.nodes_per_bus = static_cast<int>(number(argv[i], value()));
+        } else if (a == "--buses") {
+            o.buses = static_cast<int>(number(argv[i], value()));
+        } else if (a == "--min-cycles") {
+            o.min_cycles = number(argv[i], value());
+        } else if (a == "--final-cw") {
+            o.final_cw = static_cast<int>(number(argv[i], value()));
+        } else if (a == "--no-quick-stop") {
+            o.no_quick_stop = true;
+        } else if (a == "--require-enabled") {
+            o.require_enabled = true;
+        } else if (a == "--require-quick-stop") {
+            o.require_quick_stop = true;
+        } else if (a == "--no-motion") {
+            o.no_motion = true;
+        } else if (a == "--strict") {
+            o.strict = true;
+        } else if (a == "--verbose") {
+            o.verbose = true;
+        } else if (a == "--help" || a == "-h") {
+            std::printf("usage: hil_canlog_check [--max-cnt C] [--max-step-cnt S] [--nodes-per-bus "
+                        "N] [--buses N]\n"
+                        "       [--min-cycles N] [--require-enabled] [--require-quick-stop] "
+                        "[--no-motion] [--strict]\n"
                         "       [--final-cw CW] [--no-quick-stop]\n"
                         "       [--verbose] LOG\n");
             return 0;
@@ -493,7 +542,8 @@ int main(int argc, char **argv)
                 for (uint16_t cw : n.cws) {
                     seq += " " + hex(cw, 2);
                 }
-                std::printf("  %s node %u: %lld RPDOs, controlwords%s\n", iface.c_str(), node, n.rpdos, seq.c_str());
+                std::printf("  %s node %u: %lld RPDOs, controlwords%s\n", iface.c_str(), node,
+                            n.rpdos, seq.c_str());
             }
         }
     }
@@ -503,11 +553,15 @@ int main(int argc, char **argv)
             sync += (sync.empty() ? "" : " ") + iface + "=" + std::to_string(b.syncs);
         }
     }
-    std::printf("canlog-check: %s: %s: %lld frames, SYNC %s, RPDO %lld, TPDO %lld, EMCY %lld, heartbeat %lld, "
-                "SDO %lld, NMT %lld, error frames %lld, malformed drive frames %lld, unknown %lld\n",
-                path, r.problem_count ? ("FAILED, " + std::to_string(r.problem_count) + " problems").c_str() : "ok",
-                r.frames, sync.empty() ? "none" : sync.c_str(), r.rpdo, r.tpdo, r.emcy, r.heartbeat, r.sdo, r.nmt,
-                r.errors, r.malformed_drive, r.unknown);
+    std::printf(
+        "canlog-check: %s: %s: %lld frames, SYNC %s, RPDO %lld, TPDO %lld, EMCY %lld, heartbeat "
+        "%lld, "
+        "SDO %lld, NMT %lld, error frames %lld, malformed drive frames %lld, unknown %lld\n",
+        path,
+        r.problem_count ? ("FAILED, " + std::to_string(r.problem_count) + " problems").c_str()
+                        : "ok",
+        r.frames, sync.empty() ? "none" : sync.c_str(), r.rpdo, r.tpdo, r.emcy, r.heartbeat, r.sdo,
+        r.nmt, r.errors, r.malformed_drive, r.unknown);
     return r.problem_count ? 1 : 0;
 }
 #endif

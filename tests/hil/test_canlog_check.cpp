@@ -5,7 +5,8 @@
 
 #include "../analysis/check.hpp"
 
-namespace {
+namespace
+{
 
 std::string line(const std::string &iface, const endless_can_frame_t &f, double t)
 {
@@ -25,8 +26,12 @@ std::string line(const std::string &iface, const endless_can_frame_t &f, double 
 struct Log {
     std::string text;
     double t = 100.0;
-    void add(const std::string &iface, const endless_can_frame_t &f) { text += line(iface, f, t += 0.0001); }
-    void rpdo(const std::string &iface, uint8_t node, uint16_t cw, int32_t target, int16_t torque = 100)
+    void add(const std::string &iface, const endless_can_frame_t &f)
+    {
+        text += line(iface, f, t += 0.0001);
+    }
+    void rpdo(const std::string &iface, uint8_t node, uint16_t cw, int32_t target,
+              int16_t torque = 100)
     {
         endless_canopen_rpdo1_t v{cw, target, torque};
         endless_can_frame_t f{};
@@ -124,9 +129,11 @@ Options strict_all()
 void test_valid()
 {
     const Result r = run(nominal().text, strict_all());
-    CHECK_MSG(r.problem_count == 0, "nominal log passes: " + (r.problems.empty() ? std::string() : r.problems[0]));
+    CHECK_MSG(r.problem_count == 0,
+              "nominal log passes: " + (r.problems.empty() ? std::string() : r.problems[0]));
     CHECK_MSG(r.rpdo == 2 * 2 * 23 && r.tpdo == 2 * 2 * 23 && r.sdo == 2 && r.nmt == 2, "counts");
-    CHECK_MSG(r.buses.at("can0").syncs == 23 && r.buses.at("can1").syncs == 23, "23 cycles per bus");
+    CHECK_MSG(r.buses.at("can0").syncs == 23 && r.buses.at("can1").syncs == 23,
+              "23 cycles per bus");
 }
 
 void test_each_rule_fails()
@@ -167,7 +174,8 @@ void test_each_rule_fails()
     l.cycle(ENDLESS_CIA402_CW_QUICK_STOP, 1990);
     o.max_cnt = 1980;
     r = run(l.text, o);
-    CHECK_MSG(mentions(r, "target position 1990 counts out of [0, 1980]"), "target over --max-cnt found");
+    CHECK_MSG(mentions(r, "target position 1990 counts out of [0, 1980]"),
+              "target over --max-cnt found");
     o = strict_all();
 
     Options nm;
@@ -188,7 +196,8 @@ void test_each_rule_fails()
     l.rpdo("can0", 2, ENDLESS_CIA402_CW_QUICK_STOP, 1950);
     l.sync("can0");
     r = run(l.text, o);
-    CHECK_MSG(mentions(r, "SYNC counts of the buses differ by 2"), "one bus with two extra SYNCs found");
+    CHECK_MSG(mentions(r, "SYNC counts of the buses differ by 2"),
+              "one bus with two extra SYNCs found");
 
     l = nominal();
     l.rpdo("can0", 1, ENDLESS_CIA402_CW_QUICK_STOP, 1950);
@@ -209,7 +218,8 @@ void test_each_rule_fails()
     l = nominal();
     l.text += "(1.0) can0 2010203\n";
     r = run(l.text, Options{});
-    CHECK_MSG(mentions(r, "log:" + std::to_string(std::count(l.text.begin(), l.text.end(), '\n')) + ": unreadable"),
+    CHECK_MSG(mentions(r, "log:" + std::to_string(std::count(l.text.begin(), l.text.end(), '\n')) +
+                              ": unreadable"),
               "unreadable line found with its line number");
 
     l = nominal();
@@ -233,7 +243,8 @@ void test_each_rule_fails()
     fin.final_cw = ENDLESS_CIA402_CW_SHUTDOWN;
     fin.no_quick_stop = true;
     r = run(nominal().text, fin);
-    CHECK_MSG(mentions(r, "last controlword 0x0002, expected 0x0006") && mentions(r, "was commanded quick stop"),
+    CHECK_MSG(mentions(r, "last controlword 0x0002, expected 0x0006") &&
+                  mentions(r, "was commanded quick stop"),
               "--final-cw and --no-quick-stop");
     Log shut = nominal();
     shut.cycle(ENDLESS_CIA402_CW_SHUTDOWN, 1950);
@@ -262,7 +273,8 @@ void test_drive_garbage_and_errors()
     Options s;
     s.strict = true;
     r = run(l.text, s);
-    CHECK_MSG(mentions(r, "TPDO1 0x181 does not decode") && mentions(r, "0x555"), "--strict fails on them");
+    CHECK_MSG(mentions(r, "TPDO1 0x181 does not decode") && mentions(r, "0x555"),
+              "--strict fails on them");
 }
 
 } // namespace

@@ -34,13 +34,13 @@
 
 static int checks = 0, failures = 0;
 
-#define CHECK(cond)                                                                                 \
-    do {                                                                                            \
-        ++checks;                                                                                   \
-        if (!(cond)) {                                                                              \
-            ++failures;                                                                             \
-            printf("test_socketcan: FAIL: %s (line %d)\n", #cond, __LINE__);                        \
-        }                                                                                           \
+#define CHECK(cond)                                                                                \
+    do {                                                                                           \
+        ++checks;                                                                                  \
+        if (!(cond)) {                                                                             \
+            ++failures;                                                                            \
+            printf("test_socketcan: FAIL: %s (line %d)\n", #cond, __LINE__);                       \
+        }                                                                                          \
     } while (0)
 
 /* The drives' side: a raw socket without filters (receives everything, error frames too). */
@@ -129,12 +129,14 @@ int main(int argc, char **argv)
     const char *ifname = argc > 1 ? argv[1] : "vcan0";
     int probe = socket(PF_CAN, SOCK_RAW, CAN_RAW);
     if (probe < 0) {
-        printf("test_socketcan: SKIP: no CAN in this kernel (socket(PF_CAN): %s)\n", strerror(errno));
+        printf("test_socketcan: SKIP: no CAN in this kernel (socket(PF_CAN): %s)\n",
+               strerror(errno));
         return 77;
     }
     close(probe);
     if (if_nametoindex(ifname) == 0) {
-        printf("test_socketcan: SKIP: no interface %s (create it: ip link add %s type vcan && ip link set %s up)\n",
+        printf("test_socketcan: SKIP: no interface %s (create it: ip link add %s type vcan && ip "
+               "link set %s up)\n",
                ifname, ifname, ifname);
         return 77;
     }
@@ -174,12 +176,21 @@ int main(int argc, char **argv)
 
     /* ---- filters ---- */
     const canid_t sent[] = {
-        0x183, 0x185, 0x184,           /* TPDO1 of drives 3, 5 (socket a), 4 (socket c) */
-        0x703, 0x583, 0x083, 0x705,    /* heartbeat, SDO response, EMCY of drive 3; heartbeat of 5 */
-        0x080, 0x203, 0x603, 0x000,    /* SYNC, RPDO1, SDO request, NMT: the master's own: none pass */
-        0x186, 0x704,                  /* drive 6 (nobody's), heartbeat of 4 (socket c) */
-        0x183 | CAN_EFF_FLAG,          /* extended format */
-        0x183 | CAN_RTR_FLAG,          /* remote frame */
+        0x183,
+        0x185,
+        0x184, /* TPDO1 of drives 3, 5 (socket a), 4 (socket c) */
+        0x703,
+        0x583,
+        0x083,
+        0x705, /* heartbeat, SDO response, EMCY of drive 3; heartbeat of 5 */
+        0x080,
+        0x203,
+        0x603,
+        0x000, /* SYNC, RPDO1, SDO request, NMT: the master's own: none pass */
+        0x186,
+        0x704,                /* drive 6 (nobody's), heartbeat of 4 (socket c) */
+        0x183 | CAN_EFF_FLAG, /* extended format */
+        0x183 | CAN_RTR_FLAG, /* remote frame */
     };
     for (size_t i = 0; i < sizeof sent / sizeof sent[0]; ++i) {
         CHECK(peer_send(peer, sent[i], (sent[i] & CAN_RTR_FLAG) ? 0 : 8, (uint8_t)(16 * i)));
@@ -286,7 +297,8 @@ int main(int argc, char **argv)
         f.can_id = 0x205;
         f.len = 8;
         int again = 0;
-        CHECK(endless_socketcan_send(&a, &f, 1, &again) == ENDLESS_E_ARG); /* FD on a classic socket */
+        CHECK(endless_socketcan_send(&a, &f, 1, &again) ==
+              ENDLESS_E_ARG); /* FD on a classic socket */
         endless_socketcan_t d;
         CHECK(endless_socketcan_open(&d, ifname, nodes_c, 1, 1, &err) == ENDLESS_E_BUS);
         CHECK(err == 0 && d.fd == -1);
@@ -380,7 +392,8 @@ int main(int argc, char **argv)
                 CHECK(q2.n == 0 && q2.failed == 1);
                 ifr.ifr_flags = up_flags;
                 CHECK(ioctl(a.fd, SIOCSIFFLAGS, &ifr) == 0);
-                CHECK(endless_socketcan_send(&a, &f, 0, &again) == ENDLESS_OK); /* up again: sends */
+                CHECK(endless_socketcan_send(&a, &f, 0, &again) ==
+                      ENDLESS_OK); /* up again: sends */
             }
         }
     }
@@ -399,9 +412,11 @@ int main(int argc, char **argv)
     endless_socketcan_close(&a); /* idempotent */
     endless_socketcan_close(&c);
     close(peer);
-    printf("test_socketcan: %s %s: %d checks, %d failed; mtu %d (%s); ENOBUFS/EAGAIN provoked %llu times; "
+    printf("test_socketcan: %s %s: %d checks, %d failed; mtu %d (%s); ENOBUFS/EAGAIN provoked %llu "
+           "times; "
            "interface-down send %s\n",
-           failures ? "FAIL" : "PASS", ifname, checks, failures, a.mtu, fd_if ? "CAN FD" : "classic",
-           (unsigned long long)provoked, down_checked ? "checked" : "not checked (not root)");
+           failures ? "FAIL" : "PASS", ifname, checks, failures, a.mtu,
+           fd_if ? "CAN FD" : "classic", (unsigned long long)provoked,
+           down_checked ? "checked" : "not checked (not root)");
     return failures ? 1 : 0;
 }

@@ -13,7 +13,8 @@
 
 using namespace endless;
 
-namespace {
+namespace
+{
 
 WinchSimConfig two_drives()
 {
@@ -58,8 +59,8 @@ endless_can_frame_t rpdo(uint8_t node, uint16_t cw, int32_t target, int16_t torq
     return f;
 }
 
-endless_can_frame_t sdo(uint8_t node, endless_sdo_cmd_t cmd, uint16_t index, uint8_t sub, uint8_t size,
-                        uint32_t value)
+endless_can_frame_t sdo(uint8_t node, endless_sdo_cmd_t cmd, uint16_t index, uint8_t sub,
+                        uint8_t size, uint32_t value)
 {
     endless_sdo_t v{cmd, index, sub, size, value};
     endless_can_frame_t f;
@@ -86,7 +87,8 @@ struct Seen {
         for (const auto &o : frames) {
             uint8_t nd = 0;
             endless_canopen_tpdo1_t t;
-            if (o.bus == bus && endless_canopen_decode_tpdo1(&o.frame, &nd, &t) == ENDLESS_OK && nd == node) {
+            if (o.bus == bus && endless_canopen_decode_tpdo1(&o.frame, &nd, &t) == ENDLESS_OK &&
+                nd == node) {
                 v = t;
                 return true;
             }
@@ -118,9 +120,12 @@ void enable(WinchSim &s, double &t, int32_t target)
     s.receive(0, nmt(ENDLESS_CANOPEN_NMT_START, 0), t);
     s.receive(1, nmt(ENDLESS_CANOPEN_NMT_START, 0), t);
     for (uint8_t node = 1; node <= 2; ++node) {
-        s.receive(0, sdo(node, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8), t);
+        s.receive(
+            0, sdo(node, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8),
+            t);
     }
-    s.receive(1, sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8), t);
+    s.receive(1, sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8),
+              t);
     take(s);
     cycle(s, t, ENDLESS_CIA402_CW_SHUTDOWN, target);
     cycle(s, t, ENDLESS_CIA402_CW_SWITCH_ON, target);
@@ -135,8 +140,9 @@ void test_boot_and_heartbeat()
     CHECK_MSG(boot.count(ENDLESS_CANOPEN_KIND_HEARTBEAT) == 3, "one boot-up heartbeat per drive");
     for (const auto &o : boot.frames) {
         uint8_t node = 0, state = 0xFF;
-        CHECK_MSG(endless_canopen_decode_heartbeat(&o.frame, &node, &state) == ENDLESS_OK && state == ENDLESS_CANOPEN_HB_BOOTUP,
-              "boot-up state 0x00");
+        CHECK_MSG(endless_canopen_decode_heartbeat(&o.frame, &node, &state) == ENDLESS_OK &&
+                      state == ENDLESS_CANOPEN_HB_BOOTUP,
+                  "boot-up state 0x00");
     }
     s.poll(0.049);
     CHECK_MSG(take(s).frames.empty(), "nothing before the heartbeat period");
@@ -148,14 +154,17 @@ void test_boot_and_heartbeat()
     CHECK_MSG(state == ENDLESS_CANOPEN_HB_PREOP, "pre-operational after boot");
     CHECK_MSG(std::fabs(s.next_due_s() - 0.1) < 1e-9, "next heartbeat due at 100 ms");
     s.receive(0, nmt(ENDLESS_CANOPEN_NMT_START, 2), 0.06);
-    CHECK_MSG(s.drive_nmt(1) == ENDLESS_CANOPEN_HB_OPERATIONAL && s.drive_nmt(0) == ENDLESS_CANOPEN_HB_PREOP,
-          "NMT start of node 2 starts node 2 only");
+    CHECK_MSG(s.drive_nmt(1) == ENDLESS_CANOPEN_HB_OPERATIONAL &&
+                  s.drive_nmt(0) == ENDLESS_CANOPEN_HB_PREOP,
+              "NMT start of node 2 starts node 2 only");
     s.receive(0, nmt(ENDLESS_CANOPEN_NMT_START, 0), 0.07);
-    CHECK_MSG(s.drive_nmt(0) == ENDLESS_CANOPEN_HB_OPERATIONAL && s.drive_nmt(2) == ENDLESS_CANOPEN_HB_PREOP,
-          "NMT start all on bus 0 leaves bus 1 alone");
+    CHECK_MSG(s.drive_nmt(0) == ENDLESS_CANOPEN_HB_OPERATIONAL &&
+                  s.drive_nmt(2) == ENDLESS_CANOPEN_HB_PREOP,
+              "NMT start all on bus 0 leaves bus 1 alone");
     take(s);
     // SDO write of 0x1017 changes the period
-    s.receive(0, sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER, 0, 2, 20), 0.08);
+    s.receive(0, sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER, 0, 2, 20),
+              0.08);
     take(s);
     int beats = 0;
     for (double t = 0.081; t < 0.1805; t += 0.001) {
@@ -175,38 +184,46 @@ void test_sdo_server()
         Seen r = take(s);
         for (const auto &o : r.frames) {
             uint8_t node = 0, to_drive = 1;
-            if (endless_canopen_decode_sdo(&o.frame, &node, &to_drive, &rsp) == ENDLESS_OK && !to_drive && node == 1) {
+            if (endless_canopen_decode_sdo(&o.frame, &node, &to_drive, &rsp) == ENDLESS_OK &&
+                !to_drive && node == 1) {
                 return true;
             }
         }
         return false;
     };
     endless_sdo_t r{};
-    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8), r) &&
-              r.cmd == ENDLESS_SDO_DOWNLOAD_RSP,
-          "write 0x6060 = 8 confirmed");
-    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, 0x6061, 0, 0, 0), r) && r.cmd == ENDLESS_SDO_UPLOAD_RSP && r.value == 8,
-          "0x6061 shows mode 8");
+    CHECK_MSG(
+        ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8), r) &&
+            r.cmd == ENDLESS_SDO_DOWNLOAD_RSP,
+        "write 0x6060 = 8 confirmed");
+    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, 0x6061, 0, 0, 0), r) &&
+                  r.cmd == ENDLESS_SDO_UPLOAD_RSP && r.value == 8,
+              "0x6061 shows mode 8");
     CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, ENDLESS_CANOPEN_OD_STATUSWORD, 0, 0, 0), r) &&
-              endless_cia402_decode_statusword(static_cast<uint16_t>(r.value)) == ENDLESS_CIA402_SWITCH_ON_DISABLED,
-          "statusword after boot: switch on disabled");
-    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_STATUSWORD, 0, 2, 0), r) && r.cmd == ENDLESS_SDO_ABORT &&
-              r.value == 0x06010002u,
-          "statusword is read-only");
-    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, 0x2345, 0, 0, 0), r) && r.cmd == ENDLESS_SDO_ABORT &&
-              r.value == ENDLESS_CANOPEN_SDO_ABORT_NO_OBJECT,
-          "unknown object aborts");
-    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD, 3, 0, 0), r) &&
-              r.cmd == ENDLESS_SDO_ABORT && r.value == ENDLESS_CANOPEN_SDO_ABORT_NO_SUBINDEX,
-          "unknown subindex aborts");
-    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_TORQUE_OFFSET, 0, 2, 0xF000), r) &&
-              r.cmd == ENDLESS_SDO_ABORT && r.value == ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE,
-          "torque offset -4096 per mille refused");
-    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_TARGET_POSITION, 0, 2, 5), r) &&
-              r.cmd == ENDLESS_SDO_ABORT && r.value == ENDLESS_CANOPEN_SDO_ABORT_LENGTH,
-          "target position written with 2 bytes: length abort");
-    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, ENDLESS_CANOPEN_OD_RATED_TORQUE, 0, 0, 0), r) && r.value == 2000,
-          "rated torque 2000 mN m");
+                  endless_cia402_decode_statusword(static_cast<uint16_t>(r.value)) ==
+                      ENDLESS_CIA402_SWITCH_ON_DISABLED,
+              "statusword after boot: switch on disabled");
+    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_STATUSWORD, 0, 2, 0), r) &&
+                  r.cmd == ENDLESS_SDO_ABORT && r.value == 0x06010002u,
+              "statusword is read-only");
+    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, 0x2345, 0, 0, 0), r) &&
+                  r.cmd == ENDLESS_SDO_ABORT && r.value == ENDLESS_CANOPEN_SDO_ABORT_NO_OBJECT,
+              "unknown object aborts");
+    CHECK_MSG(
+        ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD, 3, 0, 0), r) &&
+            r.cmd == ENDLESS_SDO_ABORT && r.value == ENDLESS_CANOPEN_SDO_ABORT_NO_SUBINDEX,
+        "unknown subindex aborts");
+    CHECK_MSG(
+        ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_TORQUE_OFFSET, 0, 2, 0xF000), r) &&
+            r.cmd == ENDLESS_SDO_ABORT && r.value == ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE,
+        "torque offset -4096 per mille refused");
+    CHECK_MSG(
+        ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_TARGET_POSITION, 0, 2, 5), r) &&
+            r.cmd == ENDLESS_SDO_ABORT && r.value == ENDLESS_CANOPEN_SDO_ABORT_LENGTH,
+        "target position written with 2 bytes: length abort");
+    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, ENDLESS_CANOPEN_OD_RATED_TORQUE, 0, 0, 0), r) &&
+                  r.value == 2000,
+              "rated torque 2000 mN m");
 }
 
 void test_enable_and_follow()
@@ -217,22 +234,28 @@ void test_enable_and_follow()
     s.set_initial_position(0, 20000.0);
     // RPDOs before NMT start are ignored
     s.receive(0, rpdo(1, ENDLESS_CIA402_CW_SHUTDOWN, 20000), t);
-    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_SWITCH_ON_DISABLED, "RPDO ignored in pre-operational");
+    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_SWITCH_ON_DISABLED,
+              "RPDO ignored in pre-operational");
     s.receive(0, nmt(ENDLESS_CANOPEN_NMT_START, 0), t);
     s.receive(1, nmt(ENDLESS_CANOPEN_NMT_START, 0), t);
     for (uint8_t node = 1; node <= 2; ++node) {
-        s.receive(0, sdo(node, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8), t);
+        s.receive(
+            0, sdo(node, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8),
+            t);
     }
-    s.receive(1, sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8), t);
+    s.receive(1, sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8),
+              t);
     take(s);
-    const endless_cia402_state_t want[] = {ENDLESS_CIA402_READY_TO_SWITCH_ON, ENDLESS_CIA402_SWITCHED_ON,
+    const endless_cia402_state_t want[] = {ENDLESS_CIA402_READY_TO_SWITCH_ON,
+                                           ENDLESS_CIA402_SWITCHED_ON,
                                            ENDLESS_CIA402_OPERATION_ENABLED};
-    const uint16_t cws[] = {ENDLESS_CIA402_CW_SHUTDOWN, ENDLESS_CIA402_CW_SWITCH_ON, ENDLESS_CIA402_CW_ENABLE_OPERATION};
+    const uint16_t cws[] = {ENDLESS_CIA402_CW_SHUTDOWN, ENDLESS_CIA402_CW_SWITCH_ON,
+                            ENDLESS_CIA402_CW_ENABLE_OPERATION};
     for (int k = 0; k < 3; ++k) {
         Seen c = cycle(s, t, cws[k], 20000);
         endless_canopen_tpdo1_t v{};
         CHECK_MSG(c.tpdo(0, 1, v) && endless_cia402_decode_statusword(v.statusword) == want[k],
-              std::string("TPDO statusword after controlword step ") + std::to_string(k));
+                  std::string("TPDO statusword after controlword step ") + std::to_string(k));
         CHECK_MSG(c.count(ENDLESS_CANOPEN_KIND_TPDO1) == 3, "one TPDO per drive per SYNC");
     }
     endless_canopen_tpdo1_t v{};
@@ -257,7 +280,8 @@ void test_enable_and_follow()
     }
     const double lag = 21500.0 - s.drive_position_cnt(0);
     // measured right after a SYNC whose target moved on by v dt: lag about v (tau + dt)
-    CHECK_MSG(lag > 15.0 && lag < 25.0, "ramp lag near v (tau + dt) = 20 counts: " + std::to_string(lag));
+    CHECK_MSG(lag > 15.0 && lag < 25.0,
+              "ramp lag near v (tau + dt) = 20 counts: " + std::to_string(lag));
     // torque actual follows the offset
     t += 0.01;
     s.receive(0, rpdo(1, ENDLESS_CIA402_CW_ENABLE_OPERATION, 21500, 321), t);
@@ -266,28 +290,32 @@ void test_enable_and_follow()
     const bool got = c.tpdo(0, 1, v);
     // offset plus the following-error term (1e4 per mille per metre, about 10 counts here)
     const double expect = 321.0 + 1e4 * (21500.0 - s.drive_position_cnt(0)) / 10000.0;
-    CHECK_MSG(got && std::fabs(v.torque_actual_permille - expect) <= 1.0 && v.torque_actual_permille > 321,
+    CHECK_MSG(got && std::fabs(v.torque_actual_permille - expect) <= 1.0 &&
+                  v.torque_actual_permille > 321,
               "torque actual from the offset: " + std::to_string(v.torque_actual_permille));
     // a malformed RPDO changes nothing
     endless_can_frame_t bad = rpdo(1, ENDLESS_CIA402_CW_QUICK_STOP, 0);
     bad.len = 3;
     s.receive(0, bad, t);
     CHECK_MSG(s.stats().rpdo_bad == 1 && s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED &&
-              s.drive_target_cnt(0) == 21500,
-          "RPDO of length 3 counted and ignored");
+                  s.drive_target_cnt(0) == 21500,
+              "RPDO of length 3 counted and ignored");
     // quick stop: decelerate, then switch on disabled
     cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 23000);
     cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 23000);
     CHECK_MSG(std::fabs(s.drive_velocity_cnt_s(0)) > 100.0, "moving before the quick stop");
     c = cycle(s, t, ENDLESS_CIA402_CW_QUICK_STOP, 23000);
-    CHECK_MSG(c.tpdo(0, 1, v) && endless_cia402_decode_statusword(v.statusword) == ENDLESS_CIA402_QUICK_STOP_ACTIVE,
-          "quick stop active while decelerating");
+    CHECK_MSG(c.tpdo(0, 1, v) && endless_cia402_decode_statusword(v.statusword) ==
+                                     ENDLESS_CIA402_QUICK_STOP_ACTIVE,
+              "quick stop active while decelerating");
     for (int k = 0; k < 50; ++k) {
         cycle(s, t, ENDLESS_CIA402_CW_QUICK_STOP, 23000);
     }
-    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_SWITCH_ON_DISABLED && s.drive_velocity_cnt_s(0) == 0.0,
-          "stopped and switch on disabled after the quick stop");
-    CHECK_MSG(s.drive_position_cnt(0) < 23000.0 - 100.0, "stopped short of the target (it did not follow it)");
+    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_SWITCH_ON_DISABLED &&
+                  s.drive_velocity_cnt_s(0) == 0.0,
+              "stopped and switch on disabled after the quick stop");
+    CHECK_MSG(s.drive_position_cnt(0) < 23000.0 - 100.0,
+              "stopped short of the target (it did not follow it)");
 }
 
 void test_emcy_and_fault_reset()
@@ -305,8 +333,10 @@ void test_emcy_and_fault_reset()
             uint8_t node = 0;
             endless_canopen_emcy_t e{};
             if (endless_canopen_decode_emcy(&f.frame, &node, &e) == ENDLESS_OK) {
-                CHECK_MSG(!emcy_seen && k == 6 && node == 2 && e.error_code == 0x7500 && e.error_register != 0,
-                      "one EMCY 0x7500 from node 2 at the 10th SYNC (k " + std::to_string(k) + ")");
+                CHECK_MSG(!emcy_seen && k == 6 && node == 2 && e.error_code == 0x7500 &&
+                              e.error_register != 0,
+                          "one EMCY 0x7500 from node 2 at the 10th SYNC (k " + std::to_string(k) +
+                              ")");
                 emcy_seen = true;
             }
         }
@@ -321,22 +351,26 @@ void test_emcy_and_fault_reset()
     }
     CHECK_MSG(emcy_seen, "EMCY 0x7500 from node 2 at the 10th SYNC");
     CHECK_MSG(s.drive_state(1) == ENDLESS_CIA402_FAULT, "node 2 in fault");
-    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED && s.drive_state(2) == ENDLESS_CIA402_OPERATION_ENABLED,
-          "the other drives run on");
+    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED &&
+                  s.drive_state(2) == ENDLESS_CIA402_OPERATION_ENABLED,
+              "the other drives run on");
     endless_canopen_tpdo1_t v{};
     o = cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0);
-    CHECK_MSG(o.tpdo(0, 2, v) && endless_cia402_decode_statusword(v.statusword) == ENDLESS_CIA402_FAULT,
-          "statusword reports fault");
+    CHECK_MSG(o.tpdo(0, 2, v) &&
+                  endless_cia402_decode_statusword(v.statusword) == ENDLESS_CIA402_FAULT,
+              "statusword reports fault");
     // fault reset edge, then the enable sequence again
     o = cycle(s, t, ENDLESS_CIA402_CW_FAULT_RESET, 0);
     bool reset_emcy = false;
     for (const auto &f : o.frames) {
-        if (endless_canopen_decode_emcy(&f.frame, &node, &e) == ENDLESS_OK && node == 2 && e.error_code == 0) {
+        if (endless_canopen_decode_emcy(&f.frame, &node, &e) == ENDLESS_OK && node == 2 &&
+            e.error_code == 0) {
             reset_emcy = true;
         }
     }
     CHECK_MSG(reset_emcy, "EMCY error reset (0x0000) after the fault reset");
-    CHECK_MSG(s.drive_state(1) == ENDLESS_CIA402_SWITCH_ON_DISABLED, "fault reset -> switch on disabled");
+    CHECK_MSG(s.drive_state(1) == ENDLESS_CIA402_SWITCH_ON_DISABLED,
+              "fault reset -> switch on disabled");
     cycle(s, t, ENDLESS_CIA402_CW_SHUTDOWN, 0);
     cycle(s, t, ENDLESS_CIA402_CW_SWITCH_ON, 0);
     cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0);
@@ -359,16 +393,19 @@ void test_heartbeat_stop_and_silent()
         if (k >= 8) {
             hb_n1_b0 += o.count(ENDLESS_CANOPEN_KIND_HEARTBEAT, 0, 1);
             hb_n2_b0 += o.count(ENDLESS_CANOPEN_KIND_HEARTBEAT, 0, 2);
-            tpdo_b1 += o.count(ENDLESS_CANOPEN_KIND_TPDO1, 1) + o.count(ENDLESS_CANOPEN_KIND_HEARTBEAT, 1);
+            tpdo_b1 +=
+                o.count(ENDLESS_CANOPEN_KIND_TPDO1, 1) + o.count(ENDLESS_CANOPEN_KIND_HEARTBEAT, 1);
         }
     }
     CHECK_MSG(hb_n1_b0 == 0, "no heartbeat from bus 0 node 1 after at=0.1");
     CHECK_MSG(hb_n2_b0 >= 2, "bus 0 node 2 still beats");
     CHECK_MSG(tpdo_b1 == 0, "silent drive sends nothing");
-    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED, "heartbeat-stop leaves the drive running");
+    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED,
+              "heartbeat-stop leaves the drive running");
     int back = 0;
     for (int k = 0; k < 15; ++k) {
-        back += cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0).count(ENDLESS_CANOPEN_KIND_TPDO1, 1);
+        back +=
+            cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0).count(ENDLESS_CANOPEN_KIND_TPDO1, 1);
     }
     CHECK_MSG(back > 0, "silent for=0.2: the drive answers again");
     bool ended = false;
@@ -388,7 +425,7 @@ void test_late_tpdo_garbage_error_frames()
     double t = 0.0;
     s.poll(t);
     enable(s, t, 0);
-    cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0); // 4th
+    cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0);          // 4th
     Seen o = cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0); // 5th: faults start
     endless_canopen_tpdo1_t v{};
     CHECK_MSG(!o.tpdo(0, 2, v) && o.tpdo(0, 1, v), "node 2's TPDO held back, node 1's sent");
@@ -418,7 +455,8 @@ void test_late_tpdo_garbage_error_frames()
         }
         on_bus0 += f.bus == 0 && !valid;
     }
-    CHECK_MSG(garbage == 4, "4 garbage frames on bus 1, none decodes as drive traffic: " + std::to_string(garbage));
+    CHECK_MSG(garbage == 4, "4 garbage frames on bus 1, none decodes as drive traffic: " +
+                                std::to_string(garbage));
     CHECK_MSG(errors == 2, "2 error frames on bus 1");
     CHECK_MSG(on_bus0 == 0, "bus 0 clean");
 }
@@ -427,14 +465,24 @@ void test_fault_specs()
 {
     const std::vector<std::string> buses = {"can0", "can1"};
     SimFault f = parse_winchsim_fault("emcy:node=3,at=2.5", buses);
-    CHECK_MSG(f.kind == SimFaultKind::emcy && f.node == 3 && f.at_s == 2.5 && f.bus == -1 && f.code == 0x2310,
-          "emcy spec");
+    CHECK_MSG(f.kind == SimFaultKind::emcy && f.node == 3 && f.at_s == 2.5 && f.bus == -1 &&
+                  f.code == 0x2310,
+              "emcy spec");
     f = parse_winchsim_fault("garbage:bus=can1", buses);
     CHECK_MSG(f.bus == 1 && f.at_s == 0.0 && f.count == 2, "garbage on can1 from the first SYNC");
-    const char *bad[] = {"meteor:node=1", "emcy", "emcy:node=0", "emcy:node=128", "emcy:node=1,at=1,cycle=2",
-                         "emcy:node=1,for=2", "garbage:node=1", "late-tpdo:node=1,delay=-1",
-                         "silent:node=1,bus=can7", "emcy:node=1,at=nan", "emcy:node=1,node=2",
-                         "heartbeat-stop:node=1,code=5", "emcy:node=1,x"};
+    const char *bad[] = {"meteor:node=1",
+                         "emcy",
+                         "emcy:node=0",
+                         "emcy:node=128",
+                         "emcy:node=1,at=1,cycle=2",
+                         "emcy:node=1,for=2",
+                         "garbage:node=1",
+                         "late-tpdo:node=1,delay=-1",
+                         "silent:node=1,bus=can7",
+                         "emcy:node=1,at=nan",
+                         "emcy:node=1,node=2",
+                         "heartbeat-stop:node=1,code=5",
+                         "emcy:node=1,x"};
     for (const char *spec : bad) {
         bool threw = false;
         try {
@@ -474,8 +522,9 @@ void test_reset_node()
     s.receive(1, nmt(ENDLESS_CANOPEN_NMT_RESET, 1), t);
     Seen o = take(s);
     CHECK_MSG(o.count(ENDLESS_CANOPEN_KIND_HEARTBEAT, 1, 1) == 1, "boot-up after reset node");
-    CHECK_MSG(s.drive_state(2) == ENDLESS_CIA402_SWITCH_ON_DISABLED && s.drive_nmt(2) == ENDLESS_CANOPEN_HB_PREOP,
-          "reset node: pre-operational, switch on disabled");
+    CHECK_MSG(s.drive_state(2) == ENDLESS_CIA402_SWITCH_ON_DISABLED &&
+                  s.drive_nmt(2) == ENDLESS_CANOPEN_HB_PREOP,
+              "reset node: pre-operational, switch on disabled");
     CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED, "other bus untouched");
 }
 

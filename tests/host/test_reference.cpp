@@ -37,15 +37,16 @@
 #include "endless/model.h"
 #include "robots.h"
 
-namespace {
+namespace
+{
 
 constexpr double kPi = 3.14159265358979323846;
 
 // Tolerances. Forces are in newtons, residuals in N or N m; "* 2^s" is the core's force scale
 // (data.f_shift, 2^s >= max f_max), so that thresholds grow with the forces they judge.
-constexpr double kIkTol = 1e-12;          // lengths [m], unit vectors, A^T entries, R
-constexpr double kCfForceTol = 1e-8;      // CF forces, core vs reference [N], plus below
-constexpr double kIcfForceTol = 1e-7;     // ICF forces on poses both accept [N], plus below
+constexpr double kIkTol = 1e-12;      // lengths [m], unit vectors, A^T entries, R
+constexpr double kCfForceTol = 1e-8;  // CF forces, core vs reference [N], plus below
+constexpr double kIcfForceTol = 1e-7; // ICF forces on poses both accept [N], plus below
 // The core solves the normal equations (A^T A) y = v, whose forward error grows with the
 // square of kappa = sigma_max / sigma_min of the (reduced) A^T (about n eps kappa^2 for a
 // Cholesky solve, n = 6); the reference's SVD error only with kappa. Both force tolerances
@@ -54,10 +55,10 @@ constexpr double kIcfForceTol = 1e-7;     // ICF forces on poses both accept [N]
 // the term is below 3e-7 N.
 constexpr double kEps = 2.220446049250313e-16;
 constexpr double kCondCoef = 10.0;
-constexpr double kRankRatio = 1e-9;       // sigma_min / sigma_max below this: rank < 6
-constexpr double kResidualRel = 1e-9;     // reference ICF rejects |A^T f + w| > this * 2^s
-constexpr double kVerifyResidual = 1e-9;  // independent check of accepted results [N, N m]
-constexpr double kTieRel = 1e-9;          // violations closer than this * 2^s are a tie
+constexpr double kRankRatio = 1e-9;      // sigma_min / sigma_max below this: rank < 6
+constexpr double kResidualRel = 1e-9;    // reference ICF rejects |A^T f + w| > this * 2^s
+constexpr double kVerifyResidual = 1e-9; // independent check of accepted results [N, N m]
+constexpr double kTieRel = 1e-9;         // violations closer than this * 2^s are a tie
 // Borderline zones, where the core's tests and the reference's may differ without a bug.
 // Rank: the core rejects when a Cholesky pivot of A^T A is <= 1e-9 * max_i (A^T A)_ii. The
 // smallest pivot is >= lambda_min and max_i G_ii <= lambda_max, so a core rejection implies
@@ -66,11 +67,11 @@ constexpr double kTieRel = 1e-9;          // violations closer than this * 2^s a
 // must reject. Residual: the core accepts up to 1e-10 * 2^s, the reference up to 1e-9 * 2^s.
 constexpr double kRankGrayHi = 4e-5;
 constexpr double kCoreResidualRel = 1e-10;
-constexpr double kResidualGrayLo = 0.5 * kCoreResidualRel;  // * 2^s
-constexpr double kResidualGrayHi = 2.0 * kResidualRel;      // * 2^s
+constexpr double kResidualGrayLo = 0.5 * kCoreResidualRel; // * 2^s
+constexpr double kResidualGrayHi = 2.0 * kResidualRel;     // * 2^s
 constexpr double kMaxDisagreeShare = 0.005;
 constexpr int kMaxPrinted = 50;
-constexpr std::size_t kMaxOutcomes = 64;  // branches the reference ICF may follow per pose
+constexpr std::size_t kMaxOutcomes = 64; // branches the reference ICF may follow per pose
 
 // fixed capacities: no heap in the hot loop, and far less overhead in a Debug build
 constexpr int kMaxM = ENDLESS_MAX_CABLES;
@@ -115,8 +116,8 @@ struct Counter {
 struct Robot {
     std::string name;
     endless_model_f64_t model;
-    Mat3X base;      // a_i, world frame
-    Mat3X platform;  // b_i, platform frame
+    Mat3X base;     // a_i, world frame
+    Mat3X platform; // b_i, platform frame
     VecX f_min;
     VecX f_max;
     int m = 0;
@@ -154,7 +155,7 @@ Eigen::Matrix3d ref_rotation(double roll, double pitch, double yaw)
 struct RefIk {
     VecX length;
     Mat3X u;
-    Mat6X at;  // A^T, 6 x m
+    Mat6X at; // A^T, 6 x m
 };
 
 RefIk ref_ik(const Robot &rb, const Eigen::Vector3d &r, const Eigen::Matrix3d &R)
@@ -195,8 +196,8 @@ struct RefCf {
     double sigma_ratio = 0.0;
     bool rank_ok = false;
     VecX f;
-    double max_excess = 0.0;  // largest excess over all cables (<= 0: all in bounds)
-    int worst = -1;           // first cable with the largest positive excess
+    double max_excess = 0.0; // largest excess over all cables (<= 0: all in bounds)
+    int worst = -1;          // first cable with the largest positive excess
     double residual = 0.0;
     bool feasible = false;
 };
@@ -230,29 +231,29 @@ RefCf ref_cf(const Robot &rb, const Mat6X &at, const Vec6 &w, double scale, doub
 
 // Which near-tie a reference ICF branch took (bit set; 0 = the strict reading throughout).
 enum : unsigned {
-    kWhyTie = 1u,       // a different worst violator among violations within kTieRel * 2^s
-    kWhyBound = 2u,     // a force within kTieRel * 2^s of its bound, read the other way
-    kWhyRank = 4u,      // a singular value ratio between the two rank thresholds
-    kWhyResidual = 8u,  // a residual between the two residual thresholds
+    kWhyTie = 1u,      // a different worst violator among violations within kTieRel * 2^s
+    kWhyBound = 2u,    // a force within kTieRel * 2^s of its bound, read the other way
+    kWhyRank = 4u,     // a singular value ratio between the two rank thresholds
+    kWhyResidual = 8u, // a residual between the two residual thresholds
 };
 
 struct IcfOutcome {
     bool ok = false;
     endless_fd_reason_t reason = ENDLESS_FD_OK;
-    uint32_t mask = 0;  // clamped cables
+    uint32_t mask = 0; // clamped cables
     int solves = 0;
-    VecX f;  // meaningful when ok
+    VecX f; // meaningful when ok
     double residual = 0.0;
-    double ratio = 0.0;  // sigma_min / sigma_max of the last solve
+    double ratio = 0.0; // sigma_min / sigma_max of the last solve
     unsigned why = 0;
-    std::string note;  // the near-ties this branch took, in words
+    std::string note; // the near-ties this branch took, in words
 };
 
 struct IcfRun {
-    std::vector<IcfOutcome> outcomes;  // outcomes[0] is the strict (primary) reading
-    double first_ratio = 0.0;          // sigma_min / sigma_max of the full A^T
-    double min_ratio_solved = 1e300;   // over the primary path's solves that passed rank
-    double max_ratio_rejected = 0.0;   // primary path's rank rejection, if any
+    std::vector<IcfOutcome> outcomes; // outcomes[0] is the strict (primary) reading
+    double first_ratio = 0.0;         // sigma_min / sigma_max of the full A^T
+    double min_ratio_solved = 1e300;  // over the primary path's solves that passed rank
+    double max_ratio_rejected = 0.0;  // primary path's rank rejection, if any
     bool truncated = false;
 };
 
@@ -388,8 +389,8 @@ IcfRun ref_icf(const Robot &rb, const Mat6X &at, const Vec6 &w, double scale)
             o.note = note;
             o.ratio = ratio;
             const bool res_ok = o.residual <= kResidualRel * scale;
-            const bool res_gray = o.residual >= kResidualGrayLo * scale &&
-                                  o.residual <= kResidualGrayHi * scale;
+            const bool res_gray =
+                o.residual >= kResidualGrayLo * scale && o.residual <= kResidualGrayHi * scale;
             o.ok = res_ok;
             o.reason = res_ok ? ENDLESS_FD_OK : ENDLESS_FD_RESIDUAL;
             if (res_gray) {
@@ -440,13 +441,13 @@ struct Stats {
     long with_tilt = 0;
     long cf_core = 0, cf_ref = 0;
     long icf_core = 0, icf_ref = 0, icf_only = 0;
-    long icf_both = 0;  // poses whose ICF forces were compared
+    long icf_both = 0; // poses whose ICF forces were compared
     long rej_too_few = 0, rej_rank = 0, rej_residual = 0;
-    long dis_cf = 0;  // CF decision or worst cable on a borderline force
+    long dis_cf = 0; // CF decision or worst cable on a borderline force
     long dis_tie = 0, dis_bound = 0, dis_rank = 0, dis_residual = 0;
     double worst_ik = 0.0, worst_cf_df = 0.0, worst_icf_df = 0.0, worst_residual = 0.0;
-    double worst_cf_use = 0.0, worst_icf_use = 0.0;  // largest difference / its tolerance
-    long rank_off_ok = 0, rank_off_rejected = 0;  // ICF with rank_tol 0: accepted, by residual
+    double worst_cf_use = 0.0, worst_icf_use = 0.0; // largest difference / its tolerance
+    long rank_off_ok = 0, rank_off_rejected = 0;    // ICF with rank_tol 0: accepted, by residual
     double worst_rank_off_residual = 0.0;
     double min_ratio_solved = 1e300, max_ratio_rejected = 0.0;
     long disagreements() const { return dis_cf + dis_tie + dis_bound + dis_rank + dis_residual; }
@@ -564,8 +565,8 @@ std::string pose_str(const std::string &robot, long k, const PoseSample &p)
     return buf;
 }
 
-void compare_ik(Counter &c, Stats &s, const std::string &where, const Robot &rb,
-                const RefIk &ik, const Eigen::Matrix3d &R, const endless_pose_f64_t &pose,
+void compare_ik(Counter &c, Stats &s, const std::string &where, const Robot &rb, const RefIk &ik,
+                const Eigen::Matrix3d &R, const endless_pose_f64_t &pose,
                 const endless_data_f64_t &data)
 {
     double d_r = 0.0, d_len = 0.0, d_u = 0.0, d_at = 0.0;
@@ -589,9 +590,8 @@ void compare_ik(Counter &c, Stats &s, const std::string &where, const Robot &rb,
              d_r, d_len, d_u, d_at, kIkTol);
 }
 
-void compare_cf(Counter &c, Stats &s, const std::string &where, const Robot &rb,
-                const Mat6X &at, const Vec6 &w, const RefCf &cf, double scale,
-                endless_data_f64_t &data)
+void compare_cf(Counter &c, Stats &s, const std::string &where, const Robot &rb, const Mat6X &at,
+                const Vec6 &w, const RefCf &cf, double scale, endless_data_f64_t &data)
 {
     double f[ENDLESS_MAX_CABLES];
     endless_fd_info_f64_t info;
@@ -611,8 +611,8 @@ void compare_cf(Counter &c, Stats &s, const std::string &where, const Robot &rb,
     }
     if (rank_reject || residual_reject) {
         const bool agree = rank_reject ? !cf.rank_ok : (cf.rank_ok && cf.worst < 0 && !cf.feasible);
-        const bool border = rank_reject ? cf.sigma_ratio < kRankGrayHi
-                                        : cf.residual >= kResidualGrayLo * scale;
+        const bool border =
+            rank_reject ? cf.sigma_ratio < kRankGrayHi : cf.residual >= kResidualGrayLo * scale;
         if (!agree && border) {
             s.dis_cf++;
             std::printf("NOTE %s: near-tie disagreement, explained: CF core %s, reference %s "
@@ -638,8 +638,8 @@ void compare_cf(Counter &c, Stats &s, const std::string &where, const Robot &rb,
     s.worst_cf_df = std::max(s.worst_cf_df, df);
     s.worst_cf_use = std::max(s.worst_cf_use, df / tol);
     c.expect(df <= tol, where,
-             "CF forces differ from the reference by %.3g N (limit %.3g N at sigma ratio %.3g)",
-             df, tol, cf.sigma_ratio);
+             "CF forces differ from the reference by %.3g N (limit %.3g N at sigma ratio %.3g)", df,
+             tol, cf.sigma_ratio);
     const bool borderline = std::fabs(cf.max_excess) <= kTieRel * scale;
     const bool same_decision = core_ok == cf.feasible;
     if (!same_decision && borderline) {
@@ -656,16 +656,16 @@ void compare_cf(Counter &c, Stats &s, const std::string &where, const Robot &rb,
                  cf.worst >= 0 ? std::to_string(cf.worst + 1).c_str() : "");
     }
     if (bounds_reject && cf.worst >= 0) {
-        const bool tie = std::fabs(excess(rb, cf.f, info.worst_cable) - cf.max_excess) <=
-                         kTieRel * scale;
+        const bool tie =
+            std::fabs(excess(rb, cf.f, info.worst_cable) - cf.max_excess) <= kTieRel * scale;
         if (info.worst_cable != cf.worst && tie) {
             s.dis_cf++;
             std::printf("NOTE %s: near-tie disagreement, explained: CF worst cable core %d, "
                         "reference %d, excesses within %.0e N\n",
                         where.c_str(), info.worst_cable + 1, cf.worst + 1, kTieRel * scale);
         } else {
-            c.expect(info.worst_cable == cf.worst, where,
-                     "CF worst cable: core %d, reference %d", info.worst_cable + 1, cf.worst + 1);
+            c.expect(info.worst_cable == cf.worst, where, "CF worst cable: core %d, reference %d",
+                     info.worst_cable + 1, cf.worst + 1);
         }
     }
     if (core_ok) {
@@ -673,22 +673,20 @@ void compare_cf(Counter &c, Stats &s, const std::string &where, const Robot &rb,
     }
 }
 
-void compare_icf(Counter &c, Stats &s, const std::string &where, const Robot &rb,
-                 const Mat6X &at, const Vec6 &w, const IcfRun &run, double scale,
-                 endless_data_f64_t &data, bool cf_core_ok)
+void compare_icf(Counter &c, Stats &s, const std::string &where, const Robot &rb, const Mat6X &at,
+                 const Vec6 &w, const IcfRun &run, double scale, endless_data_f64_t &data,
+                 bool cf_core_ok)
 {
     double f[ENDLESS_MAX_CABLES];
     endless_fd_info_f64_t info;
-    const endless_status_t st =
-        endless_fd_icf_f64(&rb.model, &data, w.data(), nullptr, f, &info);
+    const endless_status_t st = endless_fd_icf_f64(&rb.model, &data, w.data(), nullptr, f, &info);
     const bool core_ok = st == ENDLESS_OK;
     if (!c.expect(core_ok || st == ENDLESS_E_INFEASIBLE, where, "ICF returned %d (%s, reason %s)",
                   st, endless_status_str(st), endless_fd_reason_str(info.reason))) {
         return;
     }
-    if (!c.expect(!run.truncated && !run.outcomes.empty() && run.outcomes.front().why == 0u,
-                  where, "reference ICF followed more than %zu near-tie branches",
-                  kMaxOutcomes)) {
+    if (!c.expect(!run.truncated && !run.outcomes.empty() && run.outcomes.front().why == 0u, where,
+                  "reference ICF followed more than %zu near-tie branches", kMaxOutcomes)) {
         return;
     }
     const IcfOutcome &ref = run.outcomes.front();
@@ -824,7 +822,7 @@ PoseSample sample_pose(endless_test_rng_t *rng, Stats &s)
     p.w.setZero();
     const double kind = endless_test_rng_uniform(rng, 0.0, 1.0);
     if (kind >= 0.5) {
-        p.w(2) = -9.81;  // a 1 kg platform
+        p.w(2) = -9.81; // a 1 kg platform
         if (kind >= 0.75) {
             for (int k = 3; k < 6; k++) {
                 p.w(k) = endless_test_rng_uniform(rng, -0.2, 0.2);
@@ -889,8 +887,8 @@ Stats run_robot(Counter &c, const Robot &rb, long poses, uint64_t seed)
     c.expect(s.icf_both > 0, rb.name, "no ICF forces were compared");
     const double share = s.poses > 0 ? static_cast<double>(s.disagreements()) / s.poses : 0.0;
     c.expect(share <= kMaxDisagreeShare, rb.name,
-             "%ld near-tie disagreements in %ld poses (%.2f %%, limit %.1f %%)",
-             s.disagreements(), s.poses, 100.0 * share, 100.0 * kMaxDisagreeShare);
+             "%ld near-tie disagreements in %ld poses (%.2f %%, limit %.1f %%)", s.disagreements(),
+             s.poses, 100.0 * share, 100.0 * kMaxDisagreeShare);
     return s;
 }
 
@@ -929,7 +927,7 @@ bool parse_count(const char *text, unsigned long long min, unsigned long long *o
     return true;
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char **argv)
 {

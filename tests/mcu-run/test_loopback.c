@@ -1,9 +1,10 @@
 /* The loop-back CiA 402 drives of the emulated board run (firmware/port/mcu/loopback.h):
  * the routing around the reference drive (endless/protocol/drive.h, tested on its own in
  * tests/firmware/test_drive.c) in its ideal configuration: boot-up heartbeats, NMT, SDO
- * confirmations and aborts, the CiA 402 enable sequence in CSP with position actual = target, TPDO1 only on SYNC of the drive's bus and only when
- * operational, heartbeats at the 0x1017 period, reset communication, dropped answers,
- * argument refusals. Two buses: drives (bus 0, node 1), (bus 0, node 2), (bus 1, node 1). */
+ * confirmations and aborts, the CiA 402 enable sequence in CSP with position actual = target, TPDO1
+ * only on SYNC of the drive's bus and only when operational, heartbeats at the 0x1017 period, reset
+ * communication, dropped answers, argument refusals. Two buses: drives (bus 0, node 1), (bus 0,
+ * node 2), (bus 1, node 1). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -54,7 +55,8 @@ static endless_fw_frame_t sync_on(uint8_t bus)
     return f;
 }
 
-static endless_fw_frame_t rpdo(uint8_t bus, uint8_t node, uint16_t cw, int32_t target, int16_t torque)
+static endless_fw_frame_t rpdo(uint8_t bus, uint8_t node, uint16_t cw, int32_t target,
+                               int16_t torque)
 {
     endless_fw_frame_t f = {bus, {0}};
     endless_canopen_rpdo1_t v = {cw, target, torque};
@@ -62,8 +64,8 @@ static endless_fw_frame_t rpdo(uint8_t bus, uint8_t node, uint16_t cw, int32_t t
     return f;
 }
 
-static endless_fw_frame_t sdo_write(uint8_t bus, uint8_t node, uint16_t index, uint8_t sub, uint8_t size,
-                                    uint32_t value)
+static endless_fw_frame_t sdo_write(uint8_t bus, uint8_t node, uint16_t index, uint8_t sub,
+                                    uint8_t size, uint32_t value)
 {
     endless_fw_frame_t f = {bus, {0}};
     endless_sdo_t s = {ENDLESS_SDO_DOWNLOAD_REQ, index, sub, size, value};
@@ -76,9 +78,11 @@ static int heartbeat_of(uint32_t n, uint8_t bus, uint8_t node)
 {
     for (uint32_t i = 0; i < n; ++i) {
         uint8_t nd = 0, st = 0;
-        if (g_rx[i].bus == bus && endless_canopen_decode_heartbeat(&g_rx[i].frame, &nd, &st) == ENDLESS_OK &&
-            nd == node)
+        if (g_rx[i].bus == bus &&
+            endless_canopen_decode_heartbeat(&g_rx[i].frame, &nd, &st) == ENDLESS_OK &&
+            nd == node) {
             return st;
+        }
     }
     return -1;
 }
@@ -88,8 +92,10 @@ static int tpdo_of(uint32_t n, uint8_t bus, uint8_t node, endless_canopen_tpdo1_
 {
     for (uint32_t i = 0; i < n; ++i) {
         uint8_t nd = 0;
-        if (g_rx[i].bus == bus && endless_canopen_decode_tpdo1(&g_rx[i].frame, &nd, t) == ENDLESS_OK && nd == node)
+        if (g_rx[i].bus == bus &&
+            endless_canopen_decode_tpdo1(&g_rx[i].frame, &nd, t) == ENDLESS_OK && nd == node) {
             return 1;
+        }
     }
     return 0;
 }
@@ -144,11 +150,13 @@ static void test_sdo(void **state)
     for (uint32_t i = 0; i < 2; ++i) {
         uint8_t node = 0, to_drive = 1;
         endless_sdo_t r;
-        assert_int_equal(endless_canopen_decode_sdo(&g_rx[i].frame, &node, &to_drive, &r), ENDLESS_OK);
+        assert_int_equal(endless_canopen_decode_sdo(&g_rx[i].frame, &node, &to_drive, &r),
+                         ENDLESS_OK);
         assert_int_equal(to_drive, 0);
         assert_int_equal(r.cmd, ENDLESS_SDO_DOWNLOAD_RSP);
         assert_int_equal(g_rx[i].bus, i == 0 ? 0 : 1);
-        assert_int_equal(r.index, i == 0 ? ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER : ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD);
+        assert_int_equal(r.index, i == 0 ? ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER
+                                         : ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD);
         assert_int_equal(r.subindex, i == 0 ? 0 : 1);
     }
     assert_int_equal(g_lb.drive[1].drv.heartbeat_ms, 50);
@@ -183,11 +191,14 @@ static void test_enable_and_follow(void **state)
     (void)state;
     setup_drives();
     (void)step(0, NULL, 0);
-    endless_fw_frame_t tx[4] = {nmt(0, ENDLESS_CANOPEN_NMT_START, 0), nmt(1, ENDLESS_CANOPEN_NMT_START, 0),
-                                sdo_write(0, 1, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, ENDLESS_CANOPEN_MODE_CSP)};
+    endless_fw_frame_t tx[4] = {
+        nmt(0, ENDLESS_CANOPEN_NMT_START, 0), nmt(1, ENDLESS_CANOPEN_NMT_START, 0),
+        sdo_write(0, 1, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, ENDLESS_CANOPEN_MODE_CSP)};
     (void)step(1000, tx, 3);
-    const uint16_t seq[3] = {ENDLESS_CIA402_CW_SHUTDOWN, ENDLESS_CIA402_CW_SWITCH_ON, ENDLESS_CIA402_CW_ENABLE_OPERATION};
-    const endless_cia402_state_t want[3] = {ENDLESS_CIA402_READY_TO_SWITCH_ON, ENDLESS_CIA402_SWITCHED_ON,
+    const uint16_t seq[3] = {ENDLESS_CIA402_CW_SHUTDOWN, ENDLESS_CIA402_CW_SWITCH_ON,
+                             ENDLESS_CIA402_CW_ENABLE_OPERATION};
+    const endless_cia402_state_t want[3] = {ENDLESS_CIA402_READY_TO_SWITCH_ON,
+                                            ENDLESS_CIA402_SWITCHED_ON,
                                             ENDLESS_CIA402_OPERATION_ENABLED};
     for (int k = 0; k < 3; ++k) {
         /* node 1 of bus 0 steps through the sequence with a target it must ignore until enabled */
@@ -201,7 +212,8 @@ static void test_enable_and_follow(void **state)
         assert_int_equal(t.torque_actual_permille, k < 2 ? 0 : 100);
         /* node 2 on the same bus answers the SYNC unchanged; bus 1's drive does not */
         assert_true(tpdo_of(n, 0, 2, &t));
-        assert_int_equal(endless_cia402_decode_statusword(t.statusword), ENDLESS_CIA402_SWITCH_ON_DISABLED);
+        assert_int_equal(endless_cia402_decode_statusword(t.statusword),
+                         ENDLESS_CIA402_SWITCH_ON_DISABLED);
         assert_int_equal(t.actual_pos_cnt, 2000);
         assert_false(tpdo_of(n, 1, 1, &t));
     }
@@ -219,7 +231,8 @@ static void test_enable_and_follow(void **state)
     tx[1] = sync_on(0);
     n = step(7000, tx, 2);
     assert_true(tpdo_of(n, 0, 1, &t));
-    assert_int_equal(endless_cia402_decode_statusword(t.statusword), ENDLESS_CIA402_QUICK_STOP_ACTIVE);
+    assert_int_equal(endless_cia402_decode_statusword(t.statusword),
+                     ENDLESS_CIA402_QUICK_STOP_ACTIVE);
     assert_int_equal(t.actual_pos_cnt, 5555);
 }
 

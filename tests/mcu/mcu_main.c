@@ -22,8 +22,8 @@
 typedef endless_q16_t mcu_s_t;
 typedef endless_acc_q16_t mcu_a_t;
 /* decimal literal -> Q16.16 (scalar) and Q32.32 (accumulator), rounded to nearest */
-#define MCU_S(x) ((endless_q16_t)((x) * 65536.0 + (((x) >= 0) ? 0.5 : -0.5)))
-#define MCU_A(x) ((endless_acc_q16_t)((x) * 4294967296.0 + (((x) >= 0) ? 0.5 : -0.5)))
+#define MCU_S(x) ((endless_q16_t)((x)*65536.0 + (((x) >= 0) ? 0.5 : -0.5)))
+#define MCU_A(x) ((endless_acc_q16_t)((x)*4294967296.0 + (((x) >= 0) ? 0.5 : -0.5)))
 #elif defined(ENDLESS_FMT_F32)
 #define ENDLESS_SFX _f32
 typedef endless_f32_t mcu_s_t;
@@ -45,7 +45,10 @@ typedef endless_acc_f64_t mcu_a_t;
 /* Endless Z12 (Pott & Miermeister, Table 1, with r_B = 2, r_P = 0.3 m): base anchors
  * on the corners (-2, 2), (2, 2), (2, -2), (-2, -2) of layers z = 3, 2, 0 m; platform anchors
  * (0.3, 0, 0.5), (0, 0, 0.3), (0, 0, 0) m per layer; f in [1, 10] N. */
-#define S3(x, y, z) {MCU_S(x), MCU_S(y), MCU_S(z)}
+#define S3(x, y, z)                                                                                \
+    {                                                                                              \
+        MCU_S(x), MCU_S(y), MCU_S(z)                                                               \
+    }
 static const ENDLESS_T(model) k_z12 = {
     .m = 12,
     .base = {S3(-2.0, 2.0, 3.0), S3(2.0, 2.0, 3.0), S3(2.0, -2.0, 3.0), S3(-2.0, -2.0, 3.0),
@@ -54,8 +57,8 @@ static const ENDLESS_T(model) k_z12 = {
     .platform = {S3(0.3, 0.0, 0.5), S3(0.3, 0.0, 0.5), S3(0.3, 0.0, 0.5), S3(0.3, 0.0, 0.5),
                  S3(0.0, 0.0, 0.3), S3(0.0, 0.0, 0.3), S3(0.0, 0.0, 0.3), S3(0.0, 0.0, 0.3),
                  S3(0.0, 0.0, 0.0), S3(0.0, 0.0, 0.0), S3(0.0, 0.0, 0.0), S3(0.0, 0.0, 0.0)},
-    .f_min = {MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0),
-              MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0)},
+    .f_min = {MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0),
+              MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0), MCU_S(1.0)},
     .f_max = {MCU_S(10.0), MCU_S(10.0), MCU_S(10.0), MCU_S(10.0), MCU_S(10.0), MCU_S(10.0),
               MCU_S(10.0), MCU_S(10.0), MCU_S(10.0), MCU_S(10.0), MCU_S(10.0), MCU_S(10.0)},
 };

@@ -26,11 +26,13 @@
 #include "endless/host/monitor.hpp"
 #include "sequence.hpp"
 
-namespace {
+namespace
+{
 
 int64_t wall_us()
 {
-    return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
+    return std::chrono::duration_cast<std::chrono::microseconds>(
+               std::chrono::system_clock::now().time_since_epoch())
         .count();
 }
 double thread_cpu_s()
@@ -77,11 +79,15 @@ int main(int argc, char **argv)
             return 2;
         }
         const char *v = argv[++i];
-        if (a == "--url") url = v;
-        else if (a == "--seconds") seconds = std::atof(v);
-        else if (a == "--rate") rate = std::atof(v);
-        else if (a == "--cables") cables = std::atoi(v);
-        else {
+        if (a == "--url") {
+            url = v;
+        } else if (a == "--seconds") {
+            seconds = std::atof(v);
+        } else if (a == "--rate") {
+            rate = std::atof(v);
+        } else if (a == "--cables") {
+            cables = std::atoi(v);
+        } else {
             std::fprintf(stderr, "bench_monitor: unknown option %s\n", a.c_str());
             return 2;
         }
@@ -106,8 +112,9 @@ int main(int argc, char **argv)
     Ctx ctx{&mon, {}};
     ctx.latency_us.reserve(static_cast<size_t>(count));
     sub.subscribeFunction("ENDLESS_TELEMETRY", &on_message, &ctx);
-    const std::string csv_path =
-        (std::filesystem::temp_directory_path() / ("bench-monitor-" + std::to_string(getpid()) + ".csv")).string();
+    const std::string csv_path = (std::filesystem::temp_directory_path() /
+                                  ("bench-monitor-" + std::to_string(getpid()) + ".csv"))
+                                     .string();
     if (csv) {
         mon.open_csv(csv_path, "");
     }
@@ -139,7 +146,8 @@ int main(int argc, char **argv)
     } else {
         lcm::LCM pub(url);
         if (!pub.good()) {
-            std::fprintf(stderr, "bench_monitor: cannot open LCM URL '%s' for publishing\n", url.c_str());
+            std::fprintf(stderr, "bench_monitor: cannot open LCM URL '%s' for publishing\n",
+                         url.c_str());
             return 1;
         }
         std::thread th([&] { publish_all(pub, false); });
@@ -156,7 +164,8 @@ int main(int argc, char **argv)
         }
         th.join();
     }
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double cpu = thread_cpu_s() - cpu0;
     if (csv) {
         mon.close_csv();
@@ -167,17 +176,26 @@ int main(int argc, char **argv)
     std::vector<int64_t> lat = ctx.latency_us;
     std::sort(lat.begin(), lat.end());
     auto pct = [&](double p) {
-        return lat.empty() ? 0.0 : static_cast<double>(lat[std::min(lat.size() - 1, static_cast<size_t>(p * static_cast<double>(lat.size())))]) / 1000.0;
+        return lat.empty()
+                   ? 0.0
+                   : static_cast<double>(
+                         lat[std::min(lat.size() - 1,
+                                      static_cast<size_t>(p * static_cast<double>(lat.size())))]) /
+                         1000.0;
     };
-    std::printf("bench_monitor: %s, %d cables, %.0f Hz for %.1f s, %zu-byte messages%s: sent %lld, received %lld, "
-                "missing %lld in %lld gap(s), malformed %lld, out of order %lld; latency p50 %.3f ms, p99 %.3f ms, "
+    std::printf("bench_monitor: %s, %d cables, %.0f Hz for %.1f s, %zu-byte messages%s: sent %lld, "
+                "received %lld, "
+                "missing %lld in %lld gap(s), malformed %lld, out of order %lld; latency p50 %.3f "
+                "ms, p99 %.3f ms, "
                 "max %.3f ms; receiving thread CPU %.1f %% of one core (%.1f us per message%s)\n",
-                url.c_str(), cables, rate, seconds, msg_bytes, csv ? ", CSV on" : "", static_cast<long long>(count),
-                static_cast<long long>(c.telemetry), static_cast<long long>(c.missing),
-                static_cast<long long>(c.gaps), static_cast<long long>(c.malformed),
-                static_cast<long long>(c.out_of_order), pct(0.5), pct(0.99), pct(1.0), 100.0 * cpu / wall,
+                url.c_str(), cables, rate, seconds, msg_bytes, csv ? ", CSV on" : "",
+                static_cast<long long>(count), static_cast<long long>(c.telemetry),
+                static_cast<long long>(c.missing), static_cast<long long>(c.gaps),
+                static_cast<long long>(c.malformed), static_cast<long long>(c.out_of_order),
+                pct(0.5), pct(0.99), pct(1.0), 100.0 * cpu / wall,
                 c.telemetry > 0 ? cpu / static_cast<double>(c.telemetry) * 1e6 : 0.0,
                 memq ? ", publisher included" : "");
-    const bool ok = c.telemetry == count && c.missing == 0 && c.malformed == 0 && c.out_of_order == 0;
+    const bool ok =
+        c.telemetry == count && c.missing == 0 && c.malformed == 0 && c.out_of_order == 0;
     return ok ? 0 : 1;
 }

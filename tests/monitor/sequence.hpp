@@ -10,12 +10,13 @@
 #include "endless/event_t.hpp"
 #include "endless/telemetry_t.hpp"
 
-namespace endless::test {
+namespace endless::test
+{
 
 struct SequenceSpec {
     int n_cables = 12;
-    int decimation = 10;      // cycles per message
-    double rate_hz = 100;     // messages per second
+    int decimation = 10;               // cycles per message
+    double rate_hz = 100;              // messages per second
     int64_t utime0 = 1700000000000000; // [us] utime of message 0
 };
 

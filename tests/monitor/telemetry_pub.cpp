@@ -21,14 +21,16 @@
 #include "endless/host/lcmlog.hpp"
 #include "sequence.hpp"
 
-namespace {
+namespace
+{
 
 long long number(const char *opt, const char *text)
 {
     char *end = nullptr;
     const long long v = std::strtoll(text, &end, 10);
     if (*text == '\0' || *end != '\0' || v < 0) {
-        std::fprintf(stderr, "telemetry_pub: %s: expected an integer >= 0, found '%s'\n", opt, text);
+        std::fprintf(stderr, "telemetry_pub: %s: expected an integer >= 0, found '%s'\n", opt,
+                     text);
         std::exit(2);
     }
     return v;
@@ -39,7 +41,8 @@ long long number(const char *opt, const char *text)
 int main(int argc, char **argv)
 {
     std::string url, log, prefix = "ENDLESS";
-    long long count = 100, gap_at = -1, gap_len = 0, malformed_after = -1, event_after = -1, delay_ms = 0;
+    long long count = 100, gap_at = -1, gap_len = 0, malformed_after = -1, event_after = -1,
+              delay_ms = 0;
     endless::test::SequenceSpec s;
     for (int i = 1; i < argc; i++) {
         const std::string a = argv[i];
@@ -48,25 +51,40 @@ int main(int argc, char **argv)
             return 2;
         }
         const char *v = argv[++i];
-        if (a == "--url") url = v;
-        else if (a == "--log") log = v;
-        else if (a == "--channel") prefix = v;
-        else if (a == "--count") count = number("--count", v);
-        else if (a == "--rate") s.rate_hz = static_cast<double>(number("--rate", v));
-        else if (a == "--decimation") s.decimation = static_cast<int>(number("--decimation", v));
-        else if (a == "--cables") s.n_cables = static_cast<int>(number("--cables", v));
-        else if (a == "--gap-at") gap_at = number("--gap-at", v);
-        else if (a == "--gap-len") gap_len = number("--gap-len", v);
-        else if (a == "--malformed-after") malformed_after = number("--malformed-after", v);
-        else if (a == "--event-after") event_after = number("--event-after", v);
-        else if (a == "--start-delay") delay_ms = number("--start-delay (ms)", v);
-        else {
+        if (a == "--url") {
+            url = v;
+        } else if (a == "--log") {
+            log = v;
+        } else if (a == "--channel") {
+            prefix = v;
+        } else if (a == "--count") {
+            count = number("--count", v);
+        } else if (a == "--rate") {
+            s.rate_hz = static_cast<double>(number("--rate", v));
+        } else if (a == "--decimation") {
+            s.decimation = static_cast<int>(number("--decimation", v));
+        } else if (a == "--cables") {
+            s.n_cables = static_cast<int>(number("--cables", v));
+        } else if (a == "--gap-at") {
+            gap_at = number("--gap-at", v);
+        } else if (a == "--gap-len") {
+            gap_len = number("--gap-len", v);
+        } else if (a == "--malformed-after") {
+            malformed_after = number("--malformed-after", v);
+        } else if (a == "--event-after") {
+            event_after = number("--event-after", v);
+        } else if (a == "--start-delay") {
+            delay_ms = number("--start-delay (ms)", v);
+        } else {
             std::fprintf(stderr, "telemetry_pub: unknown option %s\n", a.c_str());
             return 2;
         }
     }
-    if (url.empty() == log.empty() || s.rate_hz <= 0 || s.decimation < 1 || s.n_cables < 1 || s.n_cables > 16) {
-        std::fprintf(stderr, "telemetry_pub: give one of --url or --log; rate, decimation >= 1, cables 1..16\n");
+    if (url.empty() == log.empty() || s.rate_hz <= 0 || s.decimation < 1 || s.n_cables < 1 ||
+        s.n_cables > 16) {
+        std::fprintf(
+            stderr,
+            "telemetry_pub: give one of --url or --log; rate, decimation >= 1, cables 1..16\n");
         return 2;
     }
     const std::string tch = prefix + "_TELEMETRY", ech = prefix + "_EVENT";
@@ -99,8 +117,8 @@ int main(int argc, char **argv)
     };
     for (long long k = 0; k < count; k++) {
         if (lcm) {
-            std::this_thread::sleep_until(start + std::chrono::microseconds(
-                                                      static_cast<int64_t>(static_cast<double>(k) * 1e6 / s.rate_hz)));
+            std::this_thread::sleep_until(start + std::chrono::microseconds(static_cast<int64_t>(
+                                                      static_cast<double>(k) * 1e6 / s.rate_hz)));
         }
         const endless::telemetry_t t = endless::test::sequence_message(s, k);
         if (!(k >= gap_at && k < gap_at + gap_len)) {
@@ -110,7 +128,9 @@ int main(int argc, char **argv)
             send(tch, t.utime, endless::test::malformed_bytes(s));
         }
         if (k == event_after) {
-            send(ech, t.utime, endless::test::encode(endless::test::sequence_event(s, k, "force of cable 4 above f_max")));
+            send(ech, t.utime,
+                 endless::test::encode(
+                     endless::test::sequence_event(s, k, "force of cable 4 above f_max")));
         }
     }
     if (writer) {

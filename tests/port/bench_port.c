@@ -38,9 +38,12 @@ static int64_t *g_step_ns;
 static size_t g_step_n, g_step_cap;
 static int g_timing;
 
-endless_status_t __real_endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in, endless_fw_output_t *out);
-endless_status_t __wrap_endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in, endless_fw_output_t *out);
-endless_status_t __wrap_endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in, endless_fw_output_t *out)
+endless_status_t __real_endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in,
+                                        endless_fw_output_t *out);
+endless_status_t __wrap_endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in,
+                                        endless_fw_output_t *out);
+endless_status_t __wrap_endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in,
+                                        endless_fw_output_t *out)
 {
     const int64_t t0 = now_ns();
     endless_status_t st = __real_endless_fw_step(fw, in, out);
@@ -69,7 +72,8 @@ static void report(const char *what, int64_t *v, size_t n)
         sum += (double)v[i];
     }
     printf("%s: n=%zu mean=%.2f us median=%.2f us p99=%.2f us p99.9=%.2f us max=%.2f us\n", what, n,
-           sum / (double)n / 1e3, (double)v[n / 2] / 1e3, (double)v[(size_t)((double)n * 0.99)] / 1e3,
+           sum / (double)n / 1e3, (double)v[n / 2] / 1e3,
+           (double)v[(size_t)((double)n * 0.99)] / 1e3,
            (double)v[(size_t)((double)n * 0.999)] / 1e3, (double)v[n - 1] / 1e3);
 }
 
@@ -139,7 +143,8 @@ int main(int argc, char **argv)
     }
     g_timing = 0;
     printf("step: Z12 (m = %d, 3 buses, 500 Hz), RUNNING a yaw turn of %.0f s, %ld cycles, %s%s\n",
-           h->img.model.m, turn_s, ran, sched, h->fw.sup.state == ENDLESS_FW_STATE_RUNNING ? "" : " (left RUNNING early)");
+           h->img.model.m, turn_s, ran, sched,
+           h->fw.sup.state == ENDLESS_FW_STATE_RUNNING ? "" : " (left RUNNING early)");
     report("endless_fw_step", g_step_ns, g_step_n);
     free(h);
 
@@ -153,7 +158,8 @@ int main(int argc, char **argv)
         lat[i] = now_ns() - deadline;
         deadline += period;
     }
-    printf("wake-up: clock_nanosleep TIMER_ABSTIME at %g Hz, %s, %ld cycles\n", rate, sched, cycles);
+    printf("wake-up: clock_nanosleep TIMER_ABSTIME at %g Hz, %s, %ld cycles\n", rate, sched,
+           cycles);
     report("wake-up latency", lat, (size_t)cycles);
 
 #if ENDLESS_PORT_WITH_LCM
@@ -183,10 +189,12 @@ int main(int argc, char **argv)
     endless_pub_stop(&pub);
     endless_pub_stats_t s;
     endless_pub_stats(&pub, &s);
-    printf("publisher: endless_pub_telemetry at %g Hz (decimation 1), memq://, %ld messages: published %llu, "
+    printf("publisher: endless_pub_telemetry at %g Hz (decimation 1), memq://, %ld messages: "
+           "published %llu, "
            "dropped %llu, ring high water %llu of %d, longest lcm publish %.1f us\n",
-           rate, pushes, (unsigned long long)s.telemetry_published, (unsigned long long)s.telemetry_dropped,
-           (unsigned long long)s.telemetry_high_water, ENDLESS_PUB_TELEMETRY_SLOTS, (double)s.publish_max_ns / 1e3);
+           rate, pushes, (unsigned long long)s.telemetry_published,
+           (unsigned long long)s.telemetry_dropped, (unsigned long long)s.telemetry_high_water,
+           ENDLESS_PUB_TELEMETRY_SLOTS, (double)s.publish_max_ns / 1e3);
     report("endless_pub_telemetry (loop side)", lat, (size_t)pushes);
     lcm_destroy(lcm);
 #endif

@@ -12,14 +12,16 @@
 
 #define ARGV(...) ((char *const[]){"endless-fw", __VA_ARGS__, NULL})
 #define ARGC(...) ((int)(sizeof((char *const[]){"endless-fw", __VA_ARGS__}) / sizeof(char *)))
-#define PARSE(out, msg, ...) endless_fwargs_parse(ARGC(__VA_ARGS__), ARGV(__VA_ARGS__), (out), (msg), sizeof(msg))
+#define PARSE(out, msg, ...)                                                                       \
+    endless_fwargs_parse(ARGC(__VA_ARGS__), ARGV(__VA_ARGS__), (out), (msg), sizeof(msg))
 
 static void test_defaults(void **state)
 {
     (void)state;
     endless_fwargs_t a;
     char msg[256];
-    assert_int_equal(PARSE(&a, msg, "--image", "z12.img", "--can", "vcan0,vcan1,vcan2"), ENDLESS_OK);
+    assert_int_equal(PARSE(&a, msg, "--image", "z12.img", "--can", "vcan0,vcan1,vcan2"),
+                     ENDLESS_OK);
     assert_string_equal(msg, "");
     assert_string_equal(a.image_path, "z12.img");
     assert_int_equal(a.n_can, 3);
@@ -27,7 +29,8 @@ static void test_defaults(void **state)
     assert_string_equal(a.can[1], "vcan1");
     assert_string_equal(a.can[2], "vcan2");
     assert_int_equal(a.traj, ENDLESS_FWARGS_TRAJ_TURN);
-    assert_true(a.traj_position_m[0] == 0.0 && a.traj_position_m[1] == 0.0 && a.traj_position_m[2] == 1.5);
+    assert_true(a.traj_position_m[0] == 0.0 && a.traj_position_m[1] == 0.0 &&
+                a.traj_position_m[2] == 1.5);
     assert_true(a.traj_duration_s == ENDLESS_FWARGS_DEFAULT_TURN_S);
     assert_true(a.traj_turns == 1.0);
     assert_true(a.rate_hz == 0.0);
@@ -48,13 +51,15 @@ static void test_all_options(void **state)
     (void)state;
     endless_fwargs_t a;
     char msg[256];
-    assert_int_equal(PARSE(&a, msg, "--image=r.img", "--can", "can0", "--trajectory", "turn:0.1,-0.2,1.25,30,-2",
-                           "--rate", "500", "--lcm", "memq://", "--channel", "ROBOT_A", "--decimation=5", "--rt", "0",
-                           "--duration", "12.5", "--quiet", "--hold-on-fault", "--max-overruns", "20"),
+    assert_int_equal(PARSE(&a, msg, "--image=r.img", "--can", "can0", "--trajectory",
+                           "turn:0.1,-0.2,1.25,30,-2", "--rate", "500", "--lcm", "memq://",
+                           "--channel", "ROBOT_A", "--decimation=5", "--rt", "0", "--duration",
+                           "12.5", "--quiet", "--hold-on-fault", "--max-overruns", "20"),
                      ENDLESS_OK);
     assert_string_equal(a.image_path, "r.img");
     assert_int_equal(a.n_can, 1);
-    assert_true(a.traj_position_m[0] == 0.1 && a.traj_position_m[1] == -0.2 && a.traj_position_m[2] == 1.25);
+    assert_true(a.traj_position_m[0] == 0.1 && a.traj_position_m[1] == -0.2 &&
+                a.traj_position_m[2] == 1.25);
     assert_true(a.traj_duration_s == 30.0 && a.traj_turns == -2.0);
     assert_true(a.rate_hz == 500.0);
     assert_string_equal(a.lcm_url, "memq://");
@@ -72,21 +77,29 @@ static void test_trajectories(void **state)
     (void)state;
     endless_fwargs_t a;
     char msg[256];
-    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "turn:1,2,3"), ENDLESS_OK);
+    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "turn:1,2,3"),
+                     ENDLESS_OK);
     assert_int_equal(a.traj, ENDLESS_FWARGS_TRAJ_TURN);
-    assert_true(a.traj_position_m[2] == 3.0 && a.traj_duration_s == ENDLESS_FWARGS_DEFAULT_TURN_S && a.traj_turns == 1.0);
-    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "turn:1,2,3,7"), ENDLESS_OK);
+    assert_true(a.traj_position_m[2] == 3.0 && a.traj_duration_s == ENDLESS_FWARGS_DEFAULT_TURN_S &&
+                a.traj_turns == 1.0);
+    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "turn:1,2,3,7"),
+                     ENDLESS_OK);
     assert_true(a.traj_duration_s == 7.0 && a.traj_turns == 1.0);
-    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "hold"), ENDLESS_OK);
+    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "hold"),
+                     ENDLESS_OK);
     assert_int_equal(a.traj, ENDLESS_FWARGS_TRAJ_HOLD);
     assert_true(a.traj_position_m[2] == 1.5 && a.traj_duration_s == ENDLESS_FWARGS_DEFAULT_HOLD_S);
-    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "hold:0,0,2,3.5"), ENDLESS_OK);
+    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "hold:0,0,2,3.5"),
+                     ENDLESS_OK);
     assert_true(a.traj_position_m[2] == 2.0 && a.traj_duration_s == 3.5);
-    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "path/to/turns.csv"), ENDLESS_OK);
+    assert_int_equal(
+        PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "path/to/turns.csv"),
+        ENDLESS_OK);
     assert_int_equal(a.traj, ENDLESS_FWARGS_TRAJ_FILE);
     assert_string_equal(a.traj_path, "path/to/turns.csv");
     /* a name that only starts like a built-in is a file */
-    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "turnaround.csv"), ENDLESS_OK);
+    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--trajectory", "turnaround.csv"),
+                     ENDLESS_OK);
     assert_int_equal(a.traj, ENDLESS_FWARGS_TRAJ_FILE);
     assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--lcm", "off"), ENDLESS_OK);
     assert_int_equal(a.lcm_off, 1);
@@ -100,7 +113,10 @@ typedef struct {
     const char *want;
 } bad_case_t;
 
-#define BAD(want, ...) {ARGC(__VA_ARGS__), ARGV(__VA_ARGS__), want}
+#define BAD(want, ...)                                                                             \
+    {                                                                                              \
+        ARGC(__VA_ARGS__), ARGV(__VA_ARGS__), want                                                 \
+    }
 
 static void test_bad(void **state)
 {
@@ -116,37 +132,52 @@ static void test_bad(void **state)
         BAD("--can: interface 'vcan0' given twice", "--image", "x", "--can", "vcan0,vcan0"),
         BAD("longer than 15", "--image", "x", "--can", "averyveryverylongname"),
         BAD("--can: more than 8", "--image", "x", "--can", "a,b,c,d,e,f,g,h,i"),
-        BAD("--rate: 'fast' is not a finite number", "--image", "x", "--can", "c", "--rate", "fast"),
+        BAD("--rate: 'fast' is not a finite number", "--image", "x", "--can", "c", "--rate",
+            "fast"),
         BAD("--rate: 'nan' is not a finite number", "--image", "x", "--can", "c", "--rate", "nan"),
         BAD("--rate: -5 Hz is not in", "--image", "x", "--can", "c", "--rate", "-5"),
         BAD("--rate: 1e9 Hz is not in", "--image", "x", "--can", "c", "--rate", "1e9"),
         BAD("--rate: '100Hz'", "--image", "x", "--can", "c", "--rate", "100Hz"),
         BAD("--decimation: 0 is not in", "--image", "x", "--can", "c", "--decimation", "0"),
-        BAD("--decimation: '2.5' is not an integer", "--image", "x", "--can", "c", "--decimation", "2.5"),
+        BAD("--decimation: '2.5' is not an integer", "--image", "x", "--can", "c", "--decimation",
+            "2.5"),
         BAD("--rt: priority 100 is not in 0..99", "--image", "x", "--can", "c", "--rt", "100"),
-        BAD("--max-overruns: 33 is not in 1..32", "--image", "x", "--can", "c", "--max-overruns", "33"),
+        BAD("--max-overruns: 33 is not in 1..32", "--image", "x", "--can", "c", "--max-overruns",
+            "33"),
         BAD("--max-overruns: 'many'", "--image", "x", "--can", "c", "--max-overruns", "many"),
         BAD("--duration: 0 s is not in", "--image", "x", "--can", "c", "--duration", "0"),
         BAD("--duration: 'inf'", "--image", "x", "--can", "c", "--duration", "inf"),
         BAD("--lcm: 'localhost' is not a URL", "--image", "x", "--can", "c", "--lcm", "localhost"),
         BAD("--channel: ' ' in 'A B'", "--image", "x", "--can", "c", "--channel", "A B"),
-        BAD("--trajectory: turn needs X,Y,Z", "--image", "x", "--can", "c", "--trajectory", "turn:1,2"),
-        BAD("--trajectory: field 2 of 'turn:1,y,3'", "--image", "x", "--can", "c", "--trajectory", "turn:1,y,3"),
-        BAD("--trajectory: field 3 of 'turn:1,2,'", "--image", "x", "--can", "c", "--trajectory", "turn:1,2,"),
-        BAD("--trajectory: duration -1 s", "--image", "x", "--can", "c", "--trajectory", "turn:0,0,1,-1"),
-        BAD("--trajectory: turns 0", "--image", "x", "--can", "c", "--trajectory", "turn:0,0,1,10,0"),
-        BAD("--trajectory: turns 5000", "--image", "x", "--can", "c", "--trajectory", "turn:0,0,1,10,5000"),
-        BAD("--trajectory: turn takes at most 5", "--image", "x", "--can", "c", "--trajectory", "turn:0,0,1,10,1,2"),
-        BAD("--trajectory: hold takes at most 4", "--image", "x", "--can", "c", "--trajectory", "hold:0,0,1,10,1"),
-        BAD("--trajectory: field 1 of 'hold:nan,0,1'", "--image", "x", "--can", "c", "--trajectory", "hold:nan,0,1"),
+        BAD("--trajectory: turn needs X,Y,Z", "--image", "x", "--can", "c", "--trajectory",
+            "turn:1,2"),
+        BAD("--trajectory: field 2 of 'turn:1,y,3'", "--image", "x", "--can", "c", "--trajectory",
+            "turn:1,y,3"),
+        BAD("--trajectory: field 3 of 'turn:1,2,'", "--image", "x", "--can", "c", "--trajectory",
+            "turn:1,2,"),
+        BAD("--trajectory: duration -1 s", "--image", "x", "--can", "c", "--trajectory",
+            "turn:0,0,1,-1"),
+        BAD("--trajectory: turns 0", "--image", "x", "--can", "c", "--trajectory",
+            "turn:0,0,1,10,0"),
+        BAD("--trajectory: turns 5000", "--image", "x", "--can", "c", "--trajectory",
+            "turn:0,0,1,10,5000"),
+        BAD("--trajectory: turn takes at most 5", "--image", "x", "--can", "c", "--trajectory",
+            "turn:0,0,1,10,1,2"),
+        BAD("--trajectory: hold takes at most 4", "--image", "x", "--can", "c", "--trajectory",
+            "hold:0,0,1,10,1"),
+        BAD("--trajectory: field 1 of 'hold:nan,0,1'", "--image", "x", "--can", "c", "--trajectory",
+            "hold:nan,0,1"),
         BAD("--trajectory: empty value", "--image", "x", "--can", "c", "--trajectory", ""),
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         endless_fwargs_t a;
         char msg[256];
-        endless_status_t st = endless_fwargs_parse(cases[i].argc, cases[i].argv, &a, msg, sizeof msg);
-        if (st != ENDLESS_E_ARG || strstr(msg, cases[i].want) == NULL || strchr(msg, '\n') != NULL) {
-            print_error("case %zu: status %d, message '%s', wanted '%s'\n", i, (int)st, msg, cases[i].want);
+        endless_status_t st =
+            endless_fwargs_parse(cases[i].argc, cases[i].argv, &a, msg, sizeof msg);
+        if (st != ENDLESS_E_ARG || strstr(msg, cases[i].want) == NULL ||
+            strchr(msg, '\n') != NULL) {
+            print_error("case %zu: status %d, message '%s', wanted '%s'\n", i, (int)st, msg,
+                        cases[i].want);
             fail();
         }
     }
@@ -164,7 +195,8 @@ static void test_help_and_truncation(void **state)
     /* a tiny message buffer is still NUL-terminated */
     char small[8];
     memset(small, 'x', sizeof small);
-    assert_int_equal(endless_fwargs_parse(ARGC("--bogus-option"), ARGV("--bogus-option"), &a, small, sizeof small),
+    assert_int_equal(endless_fwargs_parse(ARGC("--bogus-option"), ARGV("--bogus-option"), &a, small,
+                                          sizeof small),
                      ENDLESS_E_ARG);
     assert_int_equal(small[sizeof small - 1], '\0');
     assert_int_equal(endless_fwargs_parse(1, ARGV("--x"), NULL, msg, sizeof msg), ENDLESS_E_ARG);

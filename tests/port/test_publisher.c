@@ -29,7 +29,8 @@ typedef struct {
     char ev_channel[64];
 } received_t;
 
-static void on_tel(const lcm_recv_buf_t *rbuf, const char *channel, const endless_telemetry_t *msg, void *user)
+static void on_tel(const lcm_recv_buf_t *rbuf, const char *channel, const endless_telemetry_t *msg,
+                   void *user)
 {
     (void)rbuf;
     received_t *r = user;
@@ -41,7 +42,8 @@ static void on_tel(const lcm_recv_buf_t *rbuf, const char *channel, const endles
     snprintf(r->tel_channel, sizeof r->tel_channel, "%s", channel);
 }
 
-static void on_ev(const lcm_recv_buf_t *rbuf, const char *channel, const endless_event_t *msg, void *user)
+static void on_ev(const lcm_recv_buf_t *rbuf, const char *channel, const endless_event_t *msg,
+                  void *user)
 {
     (void)rbuf;
     received_t *r = user;
@@ -102,7 +104,8 @@ static void run(const char *prefix, const char *ch_tel, const char *ch_ev)
     assert_int_equal(queued_ev, N_EV);
     endless_pub_stop(&pub); /* publishes what is queued, joins */
     endless_pub_stop(&pub); /* idempotent */
-    assert_int_equal(endless_pub_telemetry(&pub, &(endless_telemetry_t){0}), 0); /* not running: dropped */
+    assert_int_equal(endless_pub_telemetry(&pub, &(endless_telemetry_t){0}),
+                     0); /* not running: dropped */
 
     for (int k = 0; k < 1000 && (r.n_tel < N_TEL || r.n_ev < N_EV); ++k) {
         (void)lcm_handle_timeout(lcm, 10);
@@ -130,7 +133,8 @@ static void run(const char *prefix, const char *ch_tel, const char *ch_ev)
     assert_int_equal(s.events_dropped, 0);
     assert_int_equal(s.publish_errors, 0);
     assert_true(s.publish_max_ns > 0);
-    assert_true(s.telemetry_high_water >= 1 && s.telemetry_high_water <= ENDLESS_PUB_TELEMETRY_SLOTS);
+    assert_true(s.telemetry_high_water >= 1 &&
+                s.telemetry_high_water <= ENDLESS_PUB_TELEMETRY_SLOTS);
 
     endless_telemetry_t_unsubscribe(lcm, st);
     endless_event_t_unsubscribe(lcm, se);

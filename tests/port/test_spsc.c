@@ -105,8 +105,8 @@ static void test_two_threads(void **state)
     void *res = NULL;
     pthread_join(t, &res);
     const uint64_t *result = res;
-    assert_int_equal(result[1], 0);                  /* in order, never torn */
-    assert_int_equal(result[0], stored);             /* every stored element arrived once */
+    assert_int_equal(result[1], 0);      /* in order, never torn */
+    assert_int_equal(result[0], stored); /* every stored element arrived once */
     assert_int_equal(stored + atomic_load(&r.dropped), N_ELEMS); /* the rest was counted */
 }
 

@@ -51,8 +51,9 @@ static uint32_t bring_up(endless_port_sup_t *s, int64_t *t)
 {
     uint32_t seen = 0;
     int fr = 0;
-    const endless_fw_state_t path[] = {ENDLESS_FW_STATE_INIT, ENDLESS_FW_STATE_PREOP, ENDLESS_FW_STATE_ENABLING,
-                                       ENDLESS_FW_STATE_READY, ENDLESS_FW_STATE_READY, ENDLESS_FW_STATE_RUNNING};
+    const endless_fw_state_t path[] = {ENDLESS_FW_STATE_INIT,     ENDLESS_FW_STATE_PREOP,
+                                       ENDLESS_FW_STATE_ENABLING, ENDLESS_FW_STATE_READY,
+                                       ENDLESS_FW_STATE_READY,    ENDLESS_FW_STATE_RUNNING};
     for (size_t i = 0; i < sizeof path / sizeof path[0]; ++i) {
         seen |= endless_port_sup_commands(s, *t, 0, &fr);
         step_out(path[i]);
@@ -131,7 +132,8 @@ static void test_fault_stops(void **state)
     assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), 0);
     assert_int_equal(fr, 0);
     step_out(ENDLESS_FW_STATE_FAULT);
-    add_event(ENDLESS_FW_EV_HEARTBEAT_TIMEOUT, ENDLESS_FW_SEV_FAULT, "heartbeat of node 3 on bus 1 lost");
+    add_event(ENDLESS_FW_EV_HEARTBEAT_TIMEOUT, ENDLESS_FW_SEV_FAULT,
+              "heartbeat of node 3 on bus 1 lost");
     add_event(ENDLESS_FW_EV_STATE, ENDLESS_FW_SEV_INFO, "RUNNING -> FAULT");
     assert_int_equal(endless_port_sup_after(&s, &out, t), 0);
     assert_int_equal(s.exit_code, ENDLESS_SUP_EXIT_FAULT);
@@ -141,7 +143,9 @@ static void test_fault_stops(void **state)
     step_out(ENDLESS_FW_STATE_FAULT);
     add_event(ENDLESS_FW_EV_EMCY, ENDLESS_FW_SEV_FAULT, "a second fault");
     endless_port_sup_after(&s, &out, t);
-    assert_string_equal(s.reason, "fault: cable 3: no heartbeat from node 3 for 120.0 ms"); /* the first cause stays */
+    assert_string_equal(
+        s.reason,
+        "fault: cable 3: no heartbeat from node 3 for 120.0 ms"); /* the first cause stays */
     step_out(ENDLESS_FW_STATE_STOPPED);
     assert_int_equal(endless_port_sup_after(&s, &out, t), 1);
     assert_int_equal(s.exit_code, ENDLESS_SUP_EXIT_FAULT);
@@ -270,10 +274,13 @@ static void test_refused_and_stop_timeout(void **state)
     int fr = 0;
     bring_up(&s, &t);
     step_out(ENDLESS_FW_STATE_READY);
-    add_event(ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_SEV_WARNING, "sample 12 at t=0.024 s: cable 3 speed");
+    add_event(ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_SEV_WARNING,
+              "sample 12 at t=0.024 s: cable 3 speed");
     endless_port_sup_after(&s, &out, t);
     assert_int_equal(s.exit_code, ENDLESS_SUP_EXIT_REFUSED);
-    assert_string_equal(s.reason, "trajectory refused: sample 12 at t=0.024 s: cable 3 speed 0.6000 m/s above 0.5000 m/s");
+    assert_string_equal(
+        s.reason,
+        "trajectory refused: sample 12 at t=0.024 s: cable 3 speed 0.6000 m/s above 0.5000 m/s");
     assert_int_equal(endless_port_sup_commands(&s, t, 0, &fr), ENDLESS_FW_CMD_QUIT);
     /* STOPPED never comes: the loop ends 5.5 s after the QUIT with exit 4 */
     step_out(ENDLESS_FW_STATE_STOPPING);

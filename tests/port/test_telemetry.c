@@ -36,13 +36,14 @@ static void fill_core(endless_fw_telemetry_t *c, int m)
         c->actual_pos_cnt[i] = live ? -200000 - i : 99;
         c->torque_offset_permille[i] = (int16_t)(live ? 300 + i : 99);
         c->torque_actual_permille[i] = (int16_t)(live ? -400 - i : 99);
-        c->statusword[i] = (uint16_t)(live ? 0x8627u + (unsigned)i : 99u); /* bit 15 set: sign in int16 */
+        c->statusword[i] =
+            (uint16_t)(live ? 0x8627u + (unsigned)i : 99u); /* bit 15 set: sign in int16 */
         c->drive_state[i] = (int8_t)(live ? ENDLESS_CIA402_OPERATION_ENABLED : 99);
     }
     c->f_min_n = 1.0f;
     c->f_max_n = 100.0f;
     c->period_us = 1000;
-    c->overruns = 777;          /* the port's figures replace these */
+    c->overruns = 777; /* the port's figures replace these */
     c->can_tx_frames = 888;
     c->can_rx_frames = 999;
     c->can_error_frames = 111;
@@ -101,7 +102,8 @@ static void test_every_telemetry_field(void **state)
         assert_int_equal(o.actual_pos_cnt[i], live ? c.actual_pos_cnt[i] : 0);
         assert_int_equal(o.torque_offset_permille[i], live ? c.torque_offset_permille[i] : 0);
         assert_int_equal(o.torque_actual_permille[i], live ? c.torque_actual_permille[i] : 0);
-        assert_int_equal((uint16_t)o.statusword[i], live ? c.statusword[i] : 0); /* the bit pattern survives */
+        assert_int_equal((uint16_t)o.statusword[i],
+                         live ? c.statusword[i] : 0); /* the bit pattern survives */
         assert_int_equal(o.drive_state[i], live ? c.drive_state[i] : 0);
     }
     assert_true(o.f_min_n == 1.0f);

@@ -114,7 +114,7 @@ static void test_enobufs_retry_and_supersede(void **state)
     size_t sent = 0;
     assert_int_equal(endless_txq_flush(&q, mock_send, &m, &sent), ENDLESS_E_BUS);
     assert_int_equal(sent, 2);
-    assert_int_equal(q.n, 5); /* RPDO 1-4 and SYNC of cycle 1 wait */
+    assert_int_equal(q.n, 5);     /* RPDO 1-4 and SYNC of cycle 1 wait */
     assert_int_equal(m.calls, 3); /* stopped at the first refusal: no busy retry */
 
     /* cycle 2: its RPDOs and SYNC replace the stale ones; nothing of cycle 1 is sent */

@@ -12,8 +12,8 @@ static void set3(double v[3], double x, double y, double z)
     v[2] = z;
 }
 
-void endless_test_z12(endless_model_f64_t *m, double rB, double rP, double HB, double hB,
-                      double HP, double hP, double fmin, double fmax)
+void endless_test_z12(endless_model_f64_t *m, double rB, double rP, double HB, double hB, double HP,
+                      double hP, double fmin, double fmax)
 {
     memset(m, 0, sizeof *m);
     m->m = 12;
@@ -93,8 +93,8 @@ int endless_test_model_to_q16(const endless_model_f64_t *in, endless_model_q16_t
     return bad ? -1 : 0;
 }
 
-void endless_test_pose_f64(double x, double y, double z, double roll, double pitch,
-                           double yaw, endless_pose_f64_t *p)
+void endless_test_pose_f64(double x, double y, double z, double roll, double pitch, double yaw,
+                           endless_pose_f64_t *p)
 {
     set3(p->r, x, y, z);
     (void)endless_rot_from_rpy_f64(roll, pitch, yaw, p->R);

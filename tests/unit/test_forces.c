@@ -79,12 +79,9 @@ static void test_rank_deficient_z12(void **state)
     const struct {
         double fmax, x, y, z, yaw;
     } cases[] = {
-        {100.0, 0.51055916216965036, 0.80980339063425877, 0.24131672067273396,
-         0.24483686777572711},
-        {10.0, 0.66286409777668354, 0.18808399677764953, 0.50565494684369272,
-         -2.8847954032897816},
-        {100.0, 1.1832774337236205, -0.44487026941939489, 0.27207365376427073,
-         -1.6516100110559886},
+        {100.0, 0.51055916216965036, 0.80980339063425877, 0.24131672067273396, 0.24483686777572711},
+        {10.0, 0.66286409777668354, 0.18808399677764953, 0.50565494684369272, -2.8847954032897816},
+        {100.0, 1.1832774337236205, -0.44487026941939489, 0.27207365376427073, -1.6516100110559886},
     };
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
         load_z12(cases[c].fmax);
@@ -128,7 +125,8 @@ static void test_cf_and_icf_agree(void **state)
     int cf_ok = 0, icf_ok = 0, icf_only = 0, overflows = 0;
     for (int n = 0; n < 3000; n++) {
         tpose_t p;
-        tpose_make(endless_test_rng_uniform(&rng, -1.5, 1.5), endless_test_rng_uniform(&rng, -1.5, 1.5),
+        tpose_make(endless_test_rng_uniform(&rng, -1.5, 1.5),
+                   endless_test_rng_uniform(&rng, -1.5, 1.5),
                    endless_test_rng_uniform(&rng, 0.3, 2.7), 0, 0,
                    endless_test_rng_uniform(&rng, -PI, PI), &p);
         if (F(ik)(&model, &p, &data) != ENDLESS_OK) {
@@ -278,7 +276,6 @@ static void test_huge_wrench(void **state)
 #endif
 }
 
-
 /* ---- nearest (semi-smooth Newton) ---- */
 
 #if defined(ENDLESS_FMT_F64)
@@ -398,18 +395,20 @@ static void test_nearest_random(void **state)
                     vi += (to_d(fi[i]) - to_d(fn[i])) * (to_d(fn[i]) - mid);
                 }
                 worst_vi = (vi < worst_vi) ? vi : worst_vi;
-                if (!(dist2_mid(fn, 12) <= dist2_mid(fi, 12) * (1.0 + NEAR_DIST_REL) + 12 * NEAR_FORCE_TOL * fmaxes[fi_])) {
+                if (!(dist2_mid(fn, 12) <= dist2_mid(fi, 12) * (1.0 + NEAR_DIST_REL) +
+                                               12 * NEAR_FORCE_TOL * fmaxes[fi_])) {
                     fail_msg("pose %d: |f_n - f_m|^2 %.6g > |f_icf - f_m|^2 %.6g (%d steps)", n,
                              dist2_mid(fn, 12), dist2_mid(fi, 12), in.iterations);
                 }
             }
         }
-        print_message("[%s] nearest, Z12 f in [1, %g], 3000 poses: CF %d, ICF %d, nearest %d "
-                      "feasible; rejected: separated %d, cap %d, rank %d, overflow %d, other %d; steps mean "
-                      "%.2f, largest %d; |f - f_cf| <= %.2g where CF is feasible; worst "
-                      "(f_icf - f)^T (f - f_m) %.2g\n",
-                      FMT_NAME, fmaxes[fi_], cf_ok, icf_ok, n_ok, sep, maxit, rank, overflows, other,
-                      (double)it_sum / (n_ok > 0 ? n_ok : 1), worst_it, worst_cf, worst_vi);
+        print_message(
+            "[%s] nearest, Z12 f in [1, %g], 3000 poses: CF %d, ICF %d, nearest %d "
+            "feasible; rejected: separated %d, cap %d, rank %d, overflow %d, other %d; steps mean "
+            "%.2f, largest %d; |f - f_cf| <= %.2g where CF is feasible; worst "
+            "(f_icf - f)^T (f - f_m) %.2g\n",
+            FMT_NAME, fmaxes[fi_], cf_ok, icf_ok, n_ok, sep, maxit, rank, overflows, other,
+            (double)it_sum / (n_ok > 0 ? n_ok : 1), worst_it, worst_cf, worst_vi);
         assert_true(worst_cf <= NEAR_FORCE_TOL);
         assert_true(worst_vi >= -NEAR_VI * fmaxes[fi_] * fmaxes[fi_]);
         assert_true(worst_it <= NEAR_COLD_ITER);
@@ -544,7 +543,8 @@ static void test_nearest_infeasible(void **state)
     assert_int_equal(F(data_init)(&model, &data, NULL), ENDLESS_OK);
     tpose_make(0.1, -0.2, 1.2, 0, 0, 0.2, &p);
     assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
-    assert_int_equal(F(fd_nearest)(&model, &data, NULL, NULL, NULL, f, &info), ENDLESS_E_INFEASIBLE);
+    assert_int_equal(F(fd_nearest)(&model, &data, NULL, NULL, NULL, f, &info),
+                     ENDLESS_E_INFEASIBLE);
     assert_int_equal(info.reason, ENDLESS_FD_RANK);
 }
 
@@ -587,10 +587,10 @@ static void test_nearest_bad_input(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_fig3_full_turn), cmocka_unit_test(test_rank_deficient_z12),
-        cmocka_unit_test(test_cf_and_icf_agree), cmocka_unit_test(test_verify),
-        cmocka_unit_test(test_bad_input),      cmocka_unit_test(test_huge_wrench),
-        cmocka_unit_test(test_nearest_random), cmocka_unit_test(test_nearest_warm_turn),
+        cmocka_unit_test(test_fig3_full_turn),     cmocka_unit_test(test_rank_deficient_z12),
+        cmocka_unit_test(test_cf_and_icf_agree),   cmocka_unit_test(test_verify),
+        cmocka_unit_test(test_bad_input),          cmocka_unit_test(test_huge_wrench),
+        cmocka_unit_test(test_nearest_random),     cmocka_unit_test(test_nearest_warm_turn),
         cmocka_unit_test(test_nearest_infeasible), cmocka_unit_test(test_nearest_bad_input),
     };
     return cmocka_run_group_tests_name("forces_" FMT_NAME, tests, NULL, NULL);

@@ -41,10 +41,12 @@ typedef struct {
     int accepted, compared, differ;
 } stats_t;
 
-static void note_force_err(stats_t *s, double err) { s->force_err = fmax(s->force_err, err); }
+static void note_force_err(stats_t *s, double err)
+{
+    s->force_err = fmax(s->force_err, err);
+}
 
-static void run_case(const robot_case_t *rc, stats_t *s32, stats_t *s16, stats_t *c32,
-                     stats_t *c16)
+static void run_case(const robot_case_t *rc, stats_t *s32, stats_t *s16, stats_t *c32, stats_t *c16)
 {
     endless_model_f32_t m32;
     endless_model_q16_t m16;
@@ -79,7 +81,8 @@ static void run_case(const robot_case_t *rc, stats_t *s32, stats_t *s16, stats_t
         assert_int_equal(endless_ik_q16(&m16, &p16, &d16), ENDLESS_OK);
         for (int i = 0; i < m; i++) {
             s32->len_err = fmax(s32->len_err, fabs((double)d32.length[i] - d64.length[i]));
-            s16->len_err = fmax(s16->len_err, fabs(endless_q16_to_f64(d16.length[i]) - d64.length[i]));
+            s16->len_err =
+                fmax(s16->len_err, fabs(endless_q16_to_f64(d16.length[i]) - d64.length[i]));
         }
         for (int method = 0; method < 2; method++) {
             double f64[ENDLESS_MAX_CABLES + 1];
@@ -138,8 +141,8 @@ static void report_and_check(const char *robot, const char *method, const stats_
 {
     print_message("%-14s %-3s f32: force %.2e of band (%d compared), %d/%d differ | "
                   "q16: force %.2e of band (%d compared), %d/%d differ\n",
-                  robot, method, s32->force_err, s32->compared, s32->differ, POSES,
-                  s16->force_err, s16->compared, s16->differ, POSES);
+                  robot, method, s32->force_err, s32->compared, s32->differ, POSES, s16->force_err,
+                  s16->compared, s16->differ, POSES);
     assert_true(s32->len_err <= F32_LEN_ABS);
     assert_true(s16->len_err <= Q16_LEN_ABS);
     assert_true(s32->force_err <= F32_FORCE_REL);
@@ -218,7 +221,8 @@ static void near_case(const char *name, const endless_model_f64_t *m64, const do
         const double yaw = endless_test_rng_uniform(&rng, -PI, PI);
         double w[6];
         for (int a = 0; a < 6; a++) {
-            w[a] = (k % 2) ? wscale * (a < 3 ? 0.1 : 0.02) * endless_test_rng_uniform(&rng, -1, 1) : 0.0;
+            w[a] = (k % 2) ? wscale * (a < 3 ? 0.1 : 0.02) * endless_test_rng_uniform(&rng, -1, 1)
+                           : 0.0;
         }
         endless_pose_f64_t p64;
         endless_pose_f32_t p32;
@@ -228,7 +232,8 @@ static void near_case(const char *name, const endless_model_f64_t *m64, const do
         if (endless_test_pose_q16(x, y, z, roll, pitch, yaw, &p16) != 0) {
             continue;
         }
-        if (endless_ik_f64(m64, &p64, &d64) != ENDLESS_OK || endless_ik_f32(&m32, &p32, &d32) != ENDLESS_OK ||
+        if (endless_ik_f64(m64, &p64, &d64) != ENDLESS_OK ||
+            endless_ik_f32(&m32, &p32, &d32) != ENDLESS_OK ||
             endless_ik_q16(&m16, &p16, &d16) != ENDLESS_OK) {
             continue;
         }
@@ -245,8 +250,10 @@ static void near_case(const char *name, const endless_model_f64_t *m64, const do
         f32[m] = GUARD_F32;
         f16[m] = GUARD_Q16;
         const int a64 = endless_fd_nearest_f64(m64, &d64, w, NULL, NULL, f64, NULL) == ENDLESS_OK;
-        const int a32 = endless_fd_nearest_f32(&m32, &d32, w32, NULL, NULL, f32, NULL) == ENDLESS_OK;
-        const int a16 = endless_fd_nearest_q16(&m16, &d16, w16, NULL, NULL, f16, NULL) == ENDLESS_OK;
+        const int a32 =
+            endless_fd_nearest_f32(&m32, &d32, w32, NULL, NULL, f32, NULL) == ENDLESS_OK;
+        const int a16 =
+            endless_fd_nearest_q16(&m16, &d16, w16, NULL, NULL, f16, NULL) == ENDLESS_OK;
         assert_true(f64[m] == GUARD_F64 && f32[m] == GUARD_F32 && f16[m] == GUARD_Q16);
         n++;
         ok64 += a64;

@@ -140,8 +140,8 @@ static void test_quat_bad_input(void **state)
 /* G = M M^T + I for a fixed M: symmetric positive definite with known solution */
 static void make_spd(tacc_t G[36], double Gd[36])
 {
-    const double M[6][6] = {{2, 0.5, 0, 0.1, 0, 0.3}, {0, 1.5, 0.2, 0, 0.4, 0},
-                            {0.3, 0, 1.2, 0, 0, 0.2}, {0, 0.2, 0, 1.1, 0.1, 0},
+    const double M[6][6] = {{2, 0.5, 0, 0.1, 0, 0.3},   {0, 1.5, 0.2, 0, 0.4, 0},
+                            {0.3, 0, 1.2, 0, 0, 0.2},   {0, 0.2, 0, 1.1, 0.1, 0},
                             {0.1, 0, 0.3, 0, 0.9, 0.1}, {0, 0.1, 0, 0.2, 0, 0.8}};
     for (int i = 0; i < 6; i++) {
         for (int j = 0; j < 6; j++) {

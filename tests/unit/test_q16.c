@@ -10,7 +10,10 @@
 #include "endless/scalar.h"
 #include "robots.h"
 
-static double q(endless_q16_t v) { return endless_q16_to_f64(v); }
+static double q(endless_q16_t v)
+{
+    return endless_q16_to_f64(v);
+}
 
 static void test_conversions(void **state)
 {

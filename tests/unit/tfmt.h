@@ -17,9 +17,18 @@
 typedef double tsc_t;
 typedef double tacc_t;
 #define FMT_NAME "f64"
-static inline double to_d(tsc_t v) { return v; }
-static inline tsc_t from_d(double v) { return v; }
-static inline tacc_t acc_from_d(double v) { return v; }
+static inline double to_d(tsc_t v)
+{
+    return v;
+}
+static inline tsc_t from_d(double v)
+{
+    return v;
+}
+static inline tacc_t acc_from_d(double v)
+{
+    return v;
+}
 #define TOL_ANGLE 1e-12
 #define TOL_UNIT 1e-12
 #define TOL_LEN 1e-12
@@ -28,9 +37,18 @@ static inline tacc_t acc_from_d(double v) { return v; }
 typedef float tsc_t;
 typedef float tacc_t;
 #define FMT_NAME "f32"
-static inline double to_d(tsc_t v) { return (double)v; }
-static inline tsc_t from_d(double v) { return (float)v; }
-static inline tacc_t acc_from_d(double v) { return (float)v; }
+static inline double to_d(tsc_t v)
+{
+    return (double)v;
+}
+static inline tsc_t from_d(double v)
+{
+    return (float)v;
+}
+static inline tacc_t acc_from_d(double v)
+{
+    return (float)v;
+}
 #define TOL_ANGLE 2e-6
 #define TOL_UNIT 2e-6
 #define TOL_LEN 2e-6
@@ -39,14 +57,20 @@ static inline tacc_t acc_from_d(double v) { return (float)v; }
 typedef int32_t tsc_t;
 typedef int64_t tacc_t;
 #define FMT_NAME "q16"
-static inline double to_d(tsc_t v) { return endless_q16_to_f64(v); }
+static inline double to_d(tsc_t v)
+{
+    return endless_q16_to_f64(v);
+}
 static inline tsc_t from_d(double v)
 {
     endless_q16_t q;
     (void)endless_q16_from_f64(v, &q);
     return q;
 }
-static inline tacc_t acc_from_d(double v) { return (int64_t)llround(v * 4294967296.0); }
+static inline tacc_t acc_from_d(double v)
+{
+    return (int64_t)llround(v * 4294967296.0);
+}
 #define TOL_ANGLE 1e-4
 #define TOL_UNIT 1e-4
 #define TOL_LEN 1e-4
@@ -80,8 +104,8 @@ static inline void tmodel_from(const endless_model_f64_t *in, tmodel_t *out)
 }
 
 /* pose of this format: position converted, rotation computed by this format's core */
-static inline void tpose_make(double x, double y, double z, double roll, double pitch,
-                              double yaw, tpose_t *p)
+static inline void tpose_make(double x, double y, double z, double roll, double pitch, double yaw,
+                              tpose_t *p)
 {
     p->r[0] = from_d(x);
     p->r[1] = from_d(y);

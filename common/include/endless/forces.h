@@ -33,13 +33,13 @@ extern "C" {
 /* Why a distribution was rejected. */
 typedef enum {
     ENDLESS_FD_OK = 0,
-    ENDLESS_FD_BOUNDS,   /* CF: a force outside its bounds */
-    ENDLESS_FD_TOO_FEW,  /* ICF: fewer than 6 free cables remain */
-    ENDLESS_FD_RANK,     /* the (reduced) A^T A lost rank: rank check of the Cholesky factor */
-    ENDLESS_FD_RESIDUAL, /* the result violates equilibrium beyond the residual tolerance */
-    ENDLESS_FD_NUMERIC,  /* overflow or non-finite intermediate (status says which) */
+    ENDLESS_FD_BOUNDS,    /* CF: a force outside its bounds */
+    ENDLESS_FD_TOO_FEW,   /* ICF: fewer than 6 free cables remain */
+    ENDLESS_FD_RANK,      /* the (reduced) A^T A lost rank: rank check of the Cholesky factor */
+    ENDLESS_FD_RESIDUAL,  /* the result violates equilibrium beyond the residual tolerance */
+    ENDLESS_FD_NUMERIC,   /* overflow or non-finite intermediate (status says which) */
     ENDLESS_FD_SEPARATED, /* nearest: a separating direction proves -w outside the wrench set */
-    ENDLESS_FD_MAXITER   /* nearest: no verdict within the iteration cap (a rejection) */
+    ENDLESS_FD_MAXITER    /* nearest: no verdict within the iteration cap (a rejection) */
 } endless_fd_reason_t;
 
 /* fd_nearest: largest and default opts.max_iter, the bisection steps of its line search and

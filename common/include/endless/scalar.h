@@ -72,7 +72,10 @@ static inline int endless_q16_from_f64(double x, endless_q16_t *out)
     return 0;
 }
 
-static inline double endless_q16_to_f64(endless_q16_t q) { return (double)q / 65536.0; }
+static inline double endless_q16_to_f64(endless_q16_t q)
+{
+    return (double)q / 65536.0;
+}
 
 /* Square root of a Q16.16 value. x < 0 gives 0 and sets *domain_err to 1 (else untouched).
  * Exact to 1 LSB (round to nearest). Bounded: 32 iterations. Callable anywhere. */

@@ -9,10 +9,10 @@ extern "C" {
 /* Every function that can fail returns one of these; 0 is success, failures are negative. */
 typedef enum {
     ENDLESS_OK = 0,
-    ENDLESS_E_ARG = -1,        /* NULL pointer or a size out of its allowed range */
-    ENDLESS_E_RANGE = -2,      /* a value outside its documented range */
-    ENDLESS_E_NONFINITE = -3,  /* NaN or infinity in an input or a result */
-    ENDLESS_E_SINGULAR = -4,   /* rank loss: zero-length cable, singular or ill-conditioned matrix */
+    ENDLESS_E_ARG = -1,       /* NULL pointer or a size out of its allowed range */
+    ENDLESS_E_RANGE = -2,     /* a value outside its documented range */
+    ENDLESS_E_NONFINITE = -3, /* NaN or infinity in an input or a result */
+    ENDLESS_E_SINGULAR = -4,  /* rank loss: zero-length cable, singular or ill-conditioned matrix */
     ENDLESS_E_INFEASIBLE = -5, /* no force distribution within the bounds was found */
     ENDLESS_E_OVERFLOW = -6,   /* fixed-point overflow (the result saturated) */
     ENDLESS_E_CRC = -7,

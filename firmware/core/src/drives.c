@@ -80,8 +80,8 @@ void endless_fw_drives_forget_config(endless_fw_drive_t *d)
 
 /* ---- init -------------------------------------------------------------------------------- */
 
-static endless_status_t refuse_init(endless_fw_event_t *why, endless_status_t st, uint8_t detail, int cable,
-                                    double value, double limit)
+static endless_status_t refuse_init(endless_fw_event_t *why, endless_status_t st, uint8_t detail,
+                                    int cable, double value, double limit)
 {
     if (why != NULL) {
         memset(why, 0, sizeof *why);
@@ -157,11 +157,11 @@ endless_status_t fw_drives_init(endless_fw_t *fw, endless_fw_event_t *why)
     }
     const double rate = 1e6 / (double)fw->period_us;
     endless_fw_bus_budget_t bb;
-    const endless_status_t st =
-        endless_fw_bus_budget(img, rate, fw->params.heartbeat_producer_ms, fw->params.fd_data_bitrate, &bb);
+    const endless_status_t st = endless_fw_bus_budget(img, rate, fw->params.heartbeat_producer_ms,
+                                                      fw->params.fd_data_bitrate, &bb);
     if (st == ENDLESS_E_BUS) {
-        const endless_status_t r =
-            refuse_init(why, st, ENDLESS_FW_DETAIL_INIT_BUS_LOAD, -1, bb.load[bb.worst_bus], bb.limit);
+        const endless_status_t r = refuse_init(why, st, ENDLESS_FW_DETAIL_INIT_BUS_LOAD, -1,
+                                               bb.load[bb.worst_bus], bb.limit);
         if (why != NULL) {
             why->bus = bb.worst_bus;
             why->aux[0] = bb.load[bb.worst_bus] * 100.0;
@@ -177,11 +177,12 @@ endless_status_t fw_drives_init(endless_fw_t *fw, endless_fw_event_t *why)
 
 /* ---- bus budget -------------------------------------------------------------------------- */
 
-endless_status_t endless_fw_bus_budget(const endless_image_t *img, double rate_hz, uint16_t hb_producer_ms,
-                                       uint32_t fd_data_bps, endless_fw_bus_budget_t *out)
+endless_status_t endless_fw_bus_budget(const endless_image_t *img, double rate_hz,
+                                       uint16_t hb_producer_ms, uint32_t fd_data_bps,
+                                       endless_fw_bus_budget_t *out)
 {
-    if (img == NULL || out == NULL || !isfinite(rate_hz) || rate_hz <= 0.0 || hb_producer_ms == 0u ||
-        img->n_buses == 0u || img->n_buses > ENDLESS_IMAGE_MAX_BUSES) {
+    if (img == NULL || out == NULL || !isfinite(rate_hz) || rate_hz <= 0.0 ||
+        hb_producer_ms == 0u || img->n_buses == 0u || img->n_buses > ENDLESS_IMAGE_MAX_BUSES) {
         return ENDLESS_E_ARG;
     }
     memset(out, 0, sizeof *out);
@@ -209,8 +210,8 @@ endless_status_t endless_fw_bus_budget(const endless_image_t *img, double rate_h
                               (double)endless_canopen_fd_frame_ns(0, bus->bitrate, dbps);
             load = ns * 1e-9 * rate_hz + hb_bits / (double)bus->bitrate;
         } else {
-            const double bits =
-                2.0 * d * (double)endless_canopen_frame_bits(8) + (double)endless_canopen_frame_bits(0);
+            const double bits = 2.0 * d * (double)endless_canopen_frame_bits(8) +
+                                (double)endless_canopen_frame_bits(0);
             load = (bits * rate_hz + hb_bits) / (double)bus->bitrate;
         }
         out->load[b] = load;
@@ -346,7 +347,8 @@ int fw_drives_preop(endless_fw_t *fw, endless_fw_output_t *out)
             endless_fw_drive_t *d = &fw->drives.drive[i];
             if (d->operational == 0u) {
                 endless_can_frame_t f;
-                if (endless_canopen_encode_nmt(ENDLESS_CANOPEN_NMT_START, d->node, &f) == ENDLESS_OK) {
+                if (endless_canopen_encode_nmt(ENDLESS_CANOPEN_NMT_START, d->node, &f) ==
+                    ENDLESS_OK) {
                     fw_tx(fw, out, d->bus, &f);
                 }
                 d->operational = 1;
@@ -368,7 +370,8 @@ void fw_drives_nmt_all(endless_fw_t *fw, endless_fw_output_t *out, uint8_t cmd)
 
 /* ---- received frames --------------------------------------------------------------------- */
 
-static void receive_heartbeat(endless_fw_t *fw, endless_fw_output_t *out, int i, const endless_can_frame_t *f)
+static void receive_heartbeat(endless_fw_t *fw, endless_fw_output_t *out, int i,
+                              const endless_can_frame_t *f)
 {
     endless_fw_drive_t *d = &fw->drives.drive[i];
     uint8_t n = 0;
@@ -415,8 +418,9 @@ void fw_drives_receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_f
             return;
         }
         endless_fw_event_t v;
-        if (endless_fw_mon_error_frame(&fw->mon, rx->bus, f->id, fw->now_us, fw->params.error_frames_max,
-                                       fw->params.error_window_ms, &v)) {
+        if (endless_fw_mon_error_frame(&fw->mon, rx->bus, f->id, fw->now_us,
+                                       fw->params.error_frames_max, fw->params.error_window_ms,
+                                       &v)) {
             fw_fault(fw, out, &v);
         }
         return;
@@ -506,9 +510,8 @@ void fw_drives_emit(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_
             if (!r[i].send) {
                 continue;
             }
-            const endless_status_t st =
-                endless_fw_winch_rpdo(&d->winch, d->node, d->fd, r[i].cw, r[i].length_m, r[i].force_n, &f[i],
-                                      &sat[i]);
+            const endless_status_t st = endless_fw_winch_rpdo(
+                &d->winch, d->node, d->fd, r[i].cw, r[i].length_m, r[i].force_n, &f[i], &sat[i]);
             if (st == ENDLESS_OK) {
                 ok[i] = 1;
             } else if (refused < 0) {

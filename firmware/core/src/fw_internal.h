@@ -21,7 +21,8 @@ void fw_tx(endless_fw_t *fw, endless_fw_output_t *out, uint8_t bus, const endles
 
 /* The supervisor's part of one cycle: operator commands, the state's work, the per-drive
  * decisions into r, and the frames (RPDOs + SYNC, or NMT on entering STOPPED). */
-void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd, endless_fw_rpdo_plan_t r[]);
+void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd,
+                  endless_fw_rpdo_plan_t r[]);
 
 /* ---- drives.c ---- */
 

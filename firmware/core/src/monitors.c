@@ -18,8 +18,9 @@ void endless_fw_verdict(endless_fw_event_t *v, int code, const endless_fw_drives
     }
 }
 
-int endless_fw_mon_error_frame(endless_fw_monitors_t *m, uint8_t bus, uint32_t err_class, uint64_t now_us,
-                               uint32_t max, uint32_t window_ms, endless_fw_event_t *v)
+int endless_fw_mon_error_frame(endless_fw_monitors_t *m, uint8_t bus, uint32_t err_class,
+                               uint64_t now_us, uint32_t max, uint32_t window_ms,
+                               endless_fw_event_t *v)
 {
     if (bus >= ENDLESS_IMAGE_MAX_BUSES) {
         return 0;
@@ -50,7 +51,8 @@ int endless_fw_mon_error_frame(endless_fw_monitors_t *m, uint8_t bus, uint32_t e
     return 0;
 }
 
-int endless_fw_mon_emcy(const endless_fw_drives_t *d, int i, uint16_t code, uint8_t reg, endless_fw_event_t *v)
+int endless_fw_mon_emcy(const endless_fw_drives_t *d, int i, uint16_t code, uint8_t reg,
+                        endless_fw_event_t *v)
 {
     if (code == 0u) {
         endless_fw_verdict(v, ENDLESS_FW_EV_EMCY_CLEARED, d, i);
@@ -63,7 +65,8 @@ int endless_fw_mon_emcy(const endless_fw_drives_t *d, int i, uint16_t code, uint
     return warning ? 0 : 1;
 }
 
-int endless_fw_mon_feedback(const endless_fw_drives_t *d, int64_t cycle, uint32_t max_age, endless_fw_event_t *v)
+int endless_fw_mon_feedback(const endless_fw_drives_t *d, int64_t cycle, uint32_t max_age,
+                            endless_fw_event_t *v)
 {
     for (uint8_t i = 0; i < d->m; i++) {
         const endless_fw_drive_t *dr = &d->drive[i];
@@ -93,8 +96,8 @@ int endless_fw_mon_heartbeats(const endless_fw_drives_t *d, uint64_t now_us, dou
     return 0;
 }
 
-int endless_fw_mon_overruns(endless_fw_monitors_t *m, int64_t cycle, uint64_t overruns, uint32_t max,
-                            uint32_t window_cycles, endless_fw_event_t *v)
+int endless_fw_mon_overruns(endless_fw_monitors_t *m, int64_t cycle, uint64_t overruns,
+                            uint32_t max, uint32_t window_cycles, endless_fw_event_t *v)
 {
     int verdict = 0;
     if (m->overruns_seen && overruns > m->overruns_last) {
@@ -111,7 +114,8 @@ int endless_fw_mon_overruns(endless_fw_monitors_t *m, int64_t cycle, uint64_t ov
         }
         if (max >= 1u && max <= ENDLESS_FW_OVERRUN_RING && m->overrun_count >= max) {
             /* the max-th most recent overrun */
-            const uint32_t idx = (m->overrun_head + ENDLESS_FW_OVERRUN_RING - max) % ENDLESS_FW_OVERRUN_RING;
+            const uint32_t idx =
+                (m->overrun_head + ENDLESS_FW_OVERRUN_RING - max) % ENDLESS_FW_OVERRUN_RING;
             const int64_t span = cycle - m->overrun_cycle[idx];
             if (span < (int64_t)window_cycles) {
                 endless_fw_verdict(v, ENDLESS_FW_EV_OVERRUNS, NULL, -1);

@@ -102,8 +102,8 @@ static endless_status_t ik6(const endless_fw_t *fw, endless_fw_data_t *data, con
 #else
     const double yaw = p[5];
 #endif
-    endless_status_t st = endless_fw_r_rot_from_rpy((endless_fw_real_t)p[3], (endless_fw_real_t)p[4],
-                                                    (endless_fw_real_t)yaw, pose.R);
+    endless_status_t st = endless_fw_r_rot_from_rpy(
+        (endless_fw_real_t)p[3], (endless_fw_real_t)p[4], (endless_fw_real_t)yaw, pose.R);
     if (st != ENDLESS_OK) {
         return st;
     }
@@ -180,8 +180,9 @@ double endless_fw_plan_traj_time(const endless_fw_plan_t *plan, double t_s)
     return plan->t_resume_s + u;
 }
 
-endless_status_t endless_fw_plan_sample(const endless_fw_plan_t *plan, const endless_fw_traj_t *traj,
-                                        double t_s, double pose[6], double *t_traj_s)
+endless_status_t endless_fw_plan_sample(const endless_fw_plan_t *plan,
+                                        const endless_fw_traj_t *traj, double t_s, double pose[6],
+                                        double *t_traj_s)
 {
     if (plan->has_approach && t_s < plan->approach.duration_s) {
         *t_traj_s = plan->t_resume_s;
@@ -191,8 +192,9 @@ endless_status_t endless_fw_plan_sample(const endless_fw_plan_t *plan, const end
     return endless_fw_traj_sample(traj, *t_traj_s, pose);
 }
 
-static endless_status_t plan_make(endless_fw_t *fw, const endless_fw_traj_t *traj, const double from[6],
-                                  double t_resume, endless_fw_plan_t *plan, double *distance)
+static endless_status_t plan_make(endless_fw_t *fw, const endless_fw_traj_t *traj,
+                                  const double from[6], double t_resume, endless_fw_plan_t *plan,
+                                  double *distance)
 {
     memset(plan, 0, sizeof *plan);
     plan->t_resume_s = t_resume;
@@ -214,7 +216,8 @@ static endless_status_t plan_make(endless_fw_t *fw, const endless_fw_traj_t *tra
         for (uint8_t i = 1; i < fw->m; i++) {
             vmin = fmin(vmin, fw->motion.max_speed_mps[i]);
         }
-        if (*distance > fw->img->control.tracking_tolerance_m || *distance > 0.25 * vmin * fw->dt_s) {
+        if (*distance > fw->img->control.tracking_tolerance_m ||
+            *distance > 0.25 * vmin * fw->dt_s) {
             plan->has_approach = 1;
             /* a cable moves at most `distance`; the quintic's peak acceleration is
              * 10 / sqrt(3) distance / T^2, kept below the slowest winch's limit (10 % margin) */
@@ -224,8 +227,8 @@ static endless_status_t plan_make(endless_fw_t *fw, const endless_fw_traj_t *tra
             }
             const double t_acc = 1.1 * sqrt(5.7735026918962576 * *distance / amin);
             st = endless_fw_approach_make(from, first, fw->params.approach_speed_mps,
-                                          fw->params.approach_rate_rad_s, fmax(t_acc, 2.0 * fw->dt_s),
-                                          &plan->approach);
+                                          fw->params.approach_rate_rad_s,
+                                          fmax(t_acc, 2.0 * fw->dt_s), &plan->approach);
             if (st != ENDLESS_OK) {
                 return st;
             }
@@ -253,8 +256,8 @@ static void check_begin(endless_fw_t *fw)
 #define ENDLESS_FW_MAX_SPEED_BOUND_RATIO 4.0   /* rate bound over the cable's speed limit */
 
 /* the refusal of sample idx at plan time t as an event into bad (may be NULL) */
-static void refuse(endless_fw_t *fw, endless_fw_event_t *bad, uint32_t idx, double t, int cable, uint8_t detail,
-                   double limit)
+static void refuse(endless_fw_t *fw, endless_fw_event_t *bad, uint32_t idx, double t, int cable,
+                   uint8_t detail, double limit)
 {
     fw->motion.check.index = idx;
     if (bad == NULL) {
@@ -304,7 +307,8 @@ static int plan_limits(endless_fw_t *fw, const endless_fw_traj_t *traj, endless_
         ang = fmax(ang, 15.0 / 8.0 * dr / a->duration_s);
     }
     if (ang * fw->dt_s > ENDLESS_FW_MAX_TURN_PER_PERIOD_RAD) {
-        refuse(fw, bad, 0, 0.0, -1, ENDLESS_FW_DETAIL_REFUSED_TURN_RATE, ENDLESS_FW_MAX_TURN_PER_PERIOD_RAD);
+        refuse(fw, bad, 0, 0.0, -1, ENDLESS_FW_DETAIL_REFUSED_TURN_RATE,
+               ENDLESS_FW_MAX_TURN_PER_PERIOD_RAD);
         if (bad != NULL) {
             bad->aux[1] = ang * fw->dt_s;
         }
@@ -317,7 +321,8 @@ static int plan_limits(endless_fw_t *fw, const endless_fw_traj_t *traj, endless_
         }
         const double bound = lin + ang * sqrt(b);
         if (bound > ENDLESS_FW_MAX_SPEED_BOUND_RATIO * fw->motion.max_speed_mps[i]) {
-            refuse(fw, bad, 0, 0.0, i, ENDLESS_FW_DETAIL_REFUSED_TOO_FAST, fw->motion.max_speed_mps[i]);
+            refuse(fw, bad, 0, 0.0, i, ENDLESS_FW_DETAIL_REFUSED_TOO_FAST,
+                   fw->motion.max_speed_mps[i]);
             if (bad != NULL) {
                 bad->aux[1] = bound;
             }
@@ -329,7 +334,8 @@ static int plan_limits(endless_fw_t *fw, const endless_fw_traj_t *traj, endless_
 
 /* one sample's checks after the maps: orientation, IK, winch range, speed, acceleration,
  * forces; 0 when refused */
-static int check_sample(endless_fw_t *fw, uint32_t idx, double t, const double pose[6], endless_fw_event_t *bad)
+static int check_sample(endless_fw_t *fw, uint32_t idx, double t, const double pose[6],
+                        endless_fw_event_t *bad)
 {
     endless_fw_check_t *c = &fw->motion.check;
     int axis = 0;
@@ -353,7 +359,8 @@ static int check_sample(endless_fw_t *fw, uint32_t idx, double t, const double p
         const double l = (double)fw->motion.chk_data.length[i];
         int32_t cnt = 0;
         if (endless_fw_winch_counts(&fw->drives.drive[i].winch, l, &cnt) != ENDLESS_OK) {
-            refuse(fw, bad, idx, t, i, ENDLESS_FW_DETAIL_REFUSED_WINCH_RANGE, fw->drives.drive[i].winch.max_length_m);
+            refuse(fw, bad, idx, t, i, ENDLESS_FW_DETAIL_REFUSED_WINCH_RANGE,
+                   fw->drives.drive[i].winch.max_length_m);
             if (bad != NULL) {
                 bad->aux[1] = l;
             }
@@ -361,7 +368,8 @@ static int check_sample(endless_fw_t *fw, uint32_t idx, double t, const double p
         }
         const double v = (idx == 0) ? 0.0 : (l - c->len_prev[i]) / fw->dt_s;
         if (fabs(v) > fw->motion.max_speed_mps[i] * (1.0 + 1e-9)) {
-            refuse(fw, bad, idx, t, i, ENDLESS_FW_DETAIL_REFUSED_SPEED, fw->motion.max_speed_mps[i]);
+            refuse(fw, bad, idx, t, i, ENDLESS_FW_DETAIL_REFUSED_SPEED,
+                   fw->motion.max_speed_mps[i]);
             if (bad != NULL) {
                 bad->aux[1] = fabs(v);
             }
@@ -381,8 +389,8 @@ static int check_sample(endless_fw_t *fw, uint32_t idx, double t, const double p
     }
     endless_fw_real_t f[ENDLESS_MAX_CABLES];
     endless_fw_fd_info_t info;
-    st = endless_fw_r_fd_nearest(&fw->motion.model, &fw->motion.chk_data, fw->motion.wrench, &fw->motion.fd_opts,
-                                 &fw->motion.chk_warm, f, &info);
+    st = endless_fw_r_fd_nearest(&fw->motion.model, &fw->motion.chk_data, fw->motion.wrench,
+                                 &fw->motion.fd_opts, &fw->motion.chk_warm, f, &info);
     if (st != ENDLESS_OK) {
         refuse(fw, bad, idx, t, -1, ENDLESS_FW_DETAIL_REFUSED_FORCES, 0.0);
         if (bad != NULL) {
@@ -416,7 +424,8 @@ int fw_motion_check_run(endless_fw_t *fw, uint32_t max, endless_fw_event_t *bad)
             }
             times[k] = t;
             double tt = 0.0;
-            const endless_status_t st = endless_fw_plan_sample(&fw->motion.plan, traj, t, poses[k], &tt);
+            const endless_status_t st =
+                endless_fw_plan_sample(&fw->motion.plan, traj, t, poses[k], &tt);
             if (st != ENDLESS_OK || !finite6(poses[k])) {
                 refuse(fw, bad, c->index + k, t, -1, ENDLESS_FW_DETAIL_REFUSED_NONFINITE, 0.0);
                 return -1;
@@ -458,8 +467,9 @@ int fw_motion_check_run(endless_fw_t *fw, uint32_t max, endless_fw_event_t *bad)
     return (c->index >= c->n) ? 1 : 0;
 }
 
-endless_status_t endless_fw_check_trajectory(endless_fw_t *fw, const endless_fw_traj_t *traj, const double from[6],
-                                             endless_fw_event_t *bad, uint32_t *n_samples)
+endless_status_t endless_fw_check_trajectory(endless_fw_t *fw, const endless_fw_traj_t *traj,
+                                             const double from[6], endless_fw_event_t *bad,
+                                             uint32_t *n_samples)
 {
     if (fw == NULL || traj == NULL || fw->img == NULL || traj->kind == ENDLESS_FW_TRAJ_NONE ||
         fw->sup.state == ENDLESS_FW_STATE_CHECKING) {
@@ -502,7 +512,8 @@ int fw_motion_start_plan(endless_fw_t *fw, endless_fw_output_t *out, double t_re
     double from[6];
     memcpy(from, fw->motion.pose_est, sizeof from);
     clamp_orientation(fw->img, from);
-    const endless_status_t st = plan_make(fw, fw->motion.traj, from, t_resume_s, &fw->motion.plan, &dist);
+    const endless_status_t st =
+        plan_make(fw, fw->motion.traj, from, t_resume_s, &fw->motion.plan, &dist);
     if (st != ENDLESS_OK) {
         endless_fw_event_t v;
         endless_fw_verdict(&v, ENDLESS_FW_EV_TRAJ_REFUSED, &fw->drives, -1);
@@ -542,7 +553,8 @@ int fw_motion_estimate(endless_fw_t *fw, endless_fw_output_t *out, uint8_t max_i
     endless_fw_fk_info_t info = {0, 0.0};
     const endless_status_t st = endless_fw_fk(&mo->model, &mo->fk_data, len, pose, &o, &info);
     const double tol = fw->img->control.tracking_tolerance_m;
-    const int usable = (st == ENDLESS_OK || st == ENDLESS_E_TIMEOUT) && finite6(pose) && isfinite(info.residual_m);
+    const int usable =
+        (st == ENDLESS_OK || st == ENDLESS_E_TIMEOUT) && finite6(pose) && isfinite(info.residual_m);
     if (usable && (!strict || st == ENDLESS_OK || info.residual_m <= 0.1 * tol)) {
         memcpy(mo->pose_est, pose, sizeof pose);
         mo->est_valid = 1;
@@ -705,7 +717,8 @@ int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
     endless_fw_real_t f[ENDLESS_MAX_CABLES];
     endless_fw_fd_info_t info;
     memset(&info, 0, sizeof info);
-    st = endless_fw_r_fd_nearest(&mo->model, &mo->data, mo->wrench, &mo->fd_opts, &mo->fd_warm, f, &info);
+    st = endless_fw_r_fd_nearest(&mo->model, &mo->data, mo->wrench, &mo->fd_opts, &mo->fd_warm, f,
+                                 &info);
     mo->fd_iterations = info.iterations;
     if (st != ENDLESS_OK) {
         if (st == ENDLESS_E_NONFINITE) {

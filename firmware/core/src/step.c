@@ -35,7 +35,8 @@ void endless_fw_params_default(endless_fw_params_t *p)
 
 /* ---- init -------------------------------------------------------------------------------- */
 
-static endless_status_t refuse(endless_fw_event_t *why, endless_status_t st, uint8_t detail, double value)
+static endless_status_t refuse(endless_fw_event_t *why, endless_status_t st, uint8_t detail,
+                               double value)
 {
     if (why != NULL) {
         endless_fw_verdict(why, ENDLESS_FW_EV_INIT_REFUSED, NULL, -1);
@@ -63,17 +64,18 @@ static int interp_period(uint32_t period_us, uint8_t *v, int8_t *e)
 
 static int params_ok(const endless_fw_params_t *p)
 {
-    return isfinite(p->rate_hz) && p->rate_hz >= 0.0 && p->max_plan_s > 0.0 && p->max_plan_s <= 1e6 &&
-           p->tpdo_max_age_cycles >= 1u && p->approach_speed_mps > 0.0 &&
+    return isfinite(p->rate_hz) && p->rate_hz >= 0.0 && p->max_plan_s > 0.0 &&
+           p->max_plan_s <= 1e6 && p->tpdo_max_age_cycles >= 1u && p->approach_speed_mps > 0.0 &&
            p->approach_rate_rad_s > 0.0 && p->stop_time_s > 0.0 && isfinite(p->stop_time_s) &&
-           p->check_samples_per_cycle != 0u && p->sdo_timeout_ms != 0u && p->enable_timeout_ms != 0u &&
-           p->boot_timeout_ms != 0u && p->overruns_max != 0u && p->overruns_max <= ENDLESS_FW_OVERRUN_RING &&
-           p->error_window_ms != 0u && p->fk.max_iter != 0u && p->fk.max_iter <= 100u &&
+           p->check_samples_per_cycle != 0u && p->sdo_timeout_ms != 0u &&
+           p->enable_timeout_ms != 0u && p->boot_timeout_ms != 0u && p->overruns_max != 0u &&
+           p->overruns_max <= ENDLESS_FW_OVERRUN_RING && p->error_window_ms != 0u &&
+           p->fk.max_iter != 0u && p->fk.max_iter <= 100u &&
            p->tracking_delay_cycles <= ENDLESS_FW_TRACK_DELAY_MAX;
 }
 
-endless_status_t endless_fw_init(endless_fw_t *fw, const endless_image_t *img, const endless_fw_params_t *params,
-                                 endless_fw_event_t *why)
+endless_status_t endless_fw_init(endless_fw_t *fw, const endless_image_t *img,
+                                 const endless_fw_params_t *params, endless_fw_event_t *why)
 {
     if (fw == NULL || img == NULL) {
         return refuse(why, ENDLESS_E_ARG, ENDLESS_FW_DETAIL_INIT_ARGS, 0);
@@ -134,12 +136,12 @@ endless_status_t endless_fw_set_trajectory(endless_fw_t *fw, const endless_fw_tr
         return ENDLESS_E_ARG;
     }
     const endless_fw_state_t s = fw->sup.state;
-    if (s == ENDLESS_FW_STATE_RUNNING || s == ENDLESS_FW_STATE_STOPPING || s == ENDLESS_FW_STATE_QUITTING ||
-        s == ENDLESS_FW_STATE_CHECKING) {
+    if (s == ENDLESS_FW_STATE_RUNNING || s == ENDLESS_FW_STATE_STOPPING ||
+        s == ENDLESS_FW_STATE_QUITTING || s == ENDLESS_FW_STATE_CHECKING) {
         return ENDLESS_E_STATE;
     }
-    if (traj != NULL &&
-        (traj->kind == ENDLESS_FW_TRAJ_NONE || !isfinite(traj->duration_s) || traj->duration_s <= 0.0)) {
+    if (traj != NULL && (traj->kind == ENDLESS_FW_TRAJ_NONE || !isfinite(traj->duration_s) ||
+                         traj->duration_s <= 0.0)) {
         return ENDLESS_E_ARG;
     }
     fw->motion.traj = traj;
@@ -196,9 +198,11 @@ static void telemetry(const endless_fw_t *fw, endless_fw_telemetry_t *t)
     t->can_error_frames = fw->drives.error_frames;
 }
 
-endless_status_t endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in, endless_fw_output_t *out)
+endless_status_t endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in,
+                                 endless_fw_output_t *out)
 {
-    if (fw == NULL || in == NULL || out == NULL || fw->img == NULL || (in->rx == NULL && in->n_rx > 0u)) {
+    if (fw == NULL || in == NULL || out == NULL || fw->img == NULL ||
+        (in->rx == NULL && in->n_rx > 0u)) {
         return ENDLESS_E_ARG;
     }
     if (fw->cycle > 0 && in->now_us < fw->now_us) {
@@ -226,7 +230,8 @@ endless_status_t endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in,
         fw_push_event(fw, out, &v);
     }
     endless_fw_event_t v;
-    if (endless_fw_mon_heartbeats(&fw->drives, fw->now_us, fw->img->control.heartbeat_timeout_ms, &v)) {
+    if (endless_fw_mon_heartbeats(&fw->drives, fw->now_us, fw->img->control.heartbeat_timeout_ms,
+                                  &v)) {
         fw_fault(fw, out, &v);
     }
     if (endless_fw_mon_overruns(&fw->mon, fw->cycle, in->overruns, fw->params.overruns_max,

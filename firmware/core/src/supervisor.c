@@ -122,7 +122,8 @@ static void cmd_fault_reset(endless_fw_t *fw, endless_fw_output_t *out)
     /* a drive lost from NMT needs the whole start-up again */
     uint8_t lost = 0;
     for (uint8_t i = 0; i < fw->m; i++) {
-        if (fw->drives.drive[i].operational != 2u || fw->drives.drive[i].sdo_step < ENDLESS_FW_SDO_STEPS) {
+        if (fw->drives.drive[i].operational != 2u ||
+            fw->drives.drive[i].sdo_step < ENDLESS_FW_SDO_STEPS) {
             lost = 1;
         }
     }
@@ -157,7 +158,8 @@ static void commands(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd)
         }
     }
     if (cmd & ENDLESS_FW_CMD_START) {
-        if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->motion.traj != NULL && fw->motion.est_valid) {
+        if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->motion.traj != NULL &&
+            fw->motion.est_valid) {
             /* a trajectory a fault interrupted resumes where it stopped, else it starts */
             const double t0 = fw->motion.resume_valid ? fw->motion.resume_t_s : 0.0;
             if (fw_motion_start_plan(fw, out, t0)) {
@@ -207,9 +209,11 @@ static void state_preop(endless_fw_t *fw, endless_fw_output_t *out)
         fw_set_state(fw, out, ENDLESS_FW_STATE_ENABLING);
         return;
     }
-    if (fw->sup.state == ENDLESS_FW_STATE_PREOP && timed_out(fw, fw->sup.state_since_us, fw->params.boot_timeout_ms)) {
+    if (fw->sup.state == ENDLESS_FW_STATE_PREOP &&
+        timed_out(fw, fw->sup.state_since_us, fw->params.boot_timeout_ms)) {
         for (uint8_t i = 0; i < fw->m; i++) {
-            if (fw->drives.drive[i].sdo_step < ENDLESS_FW_SDO_STEPS || fw->drives.drive[i].operational != 2u) {
+            if (fw->drives.drive[i].sdo_step < ENDLESS_FW_SDO_STEPS ||
+                fw->drives.drive[i].operational != 2u) {
                 boot_timeout(fw, out, i, ENDLESS_FW_DETAIL_BOOT_NOT_OPERATIONAL);
                 return;
             }
@@ -340,7 +344,8 @@ static void state_moving(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_
                 mo->t_plan_s = mo->plan.duration_s;
             }
             double tt = 0.0;
-            const endless_status_t st = endless_fw_plan_sample(&mo->plan, mo->traj, mo->t_plan_s, mo->pose_cmd, &tt);
+            const endless_status_t st =
+                endless_fw_plan_sample(&mo->plan, mo->traj, mo->t_plan_s, mo->pose_cmd, &tt);
             if (st != ENDLESS_OK) {
                 endless_fw_verdict(&v, ENDLESS_FW_EV_NONFINITE, NULL, -1);
                 v.detail = ENDLESS_FW_DETAIL_NF_SAMPLE;
@@ -363,9 +368,12 @@ static void state_moving(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_
         fw_push_event(fw, out, &v);
         memcpy(mo->pose_hold, mo->pose_cmd, sizeof mo->pose_hold);
         fw_set_state(fw, out, ENDLESS_FW_STATE_READY);
-    } else if ((s == ENDLESS_FW_STATE_STOPPING || s == ENDLESS_FW_STATE_QUITTING) && mo->time_scale <= 0.0) {
+    } else if ((s == ENDLESS_FW_STATE_STOPPING || s == ENDLESS_FW_STATE_QUITTING) &&
+               mo->time_scale <= 0.0) {
         memcpy(mo->pose_hold, mo->pose_cmd, sizeof mo->pose_hold);
-        fw_set_state(fw, out, s == ENDLESS_FW_STATE_QUITTING ? ENDLESS_FW_STATE_SHUTDOWN : ENDLESS_FW_STATE_READY);
+        fw_set_state(fw, out,
+                     s == ENDLESS_FW_STATE_QUITTING ? ENDLESS_FW_STATE_SHUTDOWN
+                                                    : ENDLESS_FW_STATE_READY);
     }
 }
 
@@ -385,7 +393,8 @@ static void state_shutdown(endless_fw_t *fw, endless_fw_output_t *out, endless_f
 
 /* ---- one cycle ----------------------------------------------------------------------------- */
 
-void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd, endless_fw_rpdo_plan_t r[])
+void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd,
+                  endless_fw_rpdo_plan_t r[])
 {
     commands(fw, out, cmd);
     switch (fw->sup.state) {

@@ -9,30 +9,38 @@
 
 static int finite6(const double p[6])
 {
-    for (int i = 0; i < 6; i++)
-        if (!isfinite(p[i]))
+    for (int i = 0; i < 6; i++) {
+        if (!isfinite(p[i])) {
             return 0;
+        }
+    }
     return 1;
 }
 
 /* quintic 0 -> 1 with zero speed and acceleration at both ends */
 static double quintic(double tau)
 {
-    if (tau <= 0.0)
+    if (tau <= 0.0) {
         return 0.0;
-    if (tau >= 1.0)
+    }
+    if (tau >= 1.0) {
         return 1.0;
+    }
     return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
 }
 
-endless_status_t endless_fw_traj_hold(const double pose[6], double duration_s, endless_fw_traj_t *out)
+endless_status_t endless_fw_traj_hold(const double pose[6], double duration_s,
+                                      endless_fw_traj_t *out)
 {
-    if (pose == NULL || out == NULL)
+    if (pose == NULL || out == NULL) {
         return ENDLESS_E_ARG;
-    if (!finite6(pose) || !isfinite(duration_s))
+    }
+    if (!finite6(pose) || !isfinite(duration_s)) {
         return ENDLESS_E_NONFINITE;
-    if (duration_s <= 0.0)
+    }
+    if (duration_s <= 0.0) {
         return ENDLESS_E_RANGE;
+    }
     memset(out, 0, sizeof *out);
     out->kind = ENDLESS_FW_TRAJ_HOLD;
     out->duration_s = duration_s;
@@ -43,12 +51,15 @@ endless_status_t endless_fw_traj_hold(const double pose[6], double duration_s, e
 endless_status_t endless_fw_traj_yaw_turn(const double pose[6], double duration_s, double turns,
                                           endless_fw_traj_t *out)
 {
-    if (pose == NULL || out == NULL)
+    if (pose == NULL || out == NULL) {
         return ENDLESS_E_ARG;
-    if (!finite6(pose) || !isfinite(duration_s) || !isfinite(turns))
+    }
+    if (!finite6(pose) || !isfinite(duration_s) || !isfinite(turns)) {
         return ENDLESS_E_NONFINITE;
-    if (duration_s <= 0.0 || turns == 0.0 || fabs(turns) > 1000.0)
+    }
+    if (duration_s <= 0.0 || turns == 0.0 || fabs(turns) > 1000.0) {
         return ENDLESS_E_RANGE;
+    }
     memset(out, 0, sizeof *out);
     out->kind = ENDLESS_FW_TRAJ_YAW_TURN;
     out->duration_s = duration_s;
@@ -100,18 +111,22 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
     while (pos < len && text[pos] != '\0') {
         line++;
         size_t end = pos;
-        while (end < len && text[end] != '\0' && text[end] != '\n')
+        while (end < len && text[end] != '\0' && text[end] != '\n') {
             end++;
+        }
         size_t s = pos;
-        while (s < end && is_space(text[s]))
+        while (s < end && is_space(text[s])) {
             s++;
+        }
         const size_t next = (end < len && text[end] == '\n') ? end + 1 : end;
         if (s == end || text[s] == '#') {
             pos = next;
             continue;
         }
-        if (first_content && ((text[s] >= 'a' && text[s] <= 'z') || (text[s] >= 'A' && text[s] <= 'Z')) &&
-            !(end - s >= 3u && (strncmp(text + s, "nan", 3) == 0 || strncmp(text + s, "inf", 3) == 0))) {
+        if (first_content &&
+            ((text[s] >= 'a' && text[s] <= 'z') || (text[s] >= 'A' && text[s] <= 'Z')) &&
+            !(end - s >= 3u &&
+              (strncmp(text + s, "nan", 3) == 0 || strncmp(text + s, "inf", 3) == 0))) {
             first_content = 0; /* header */
             pos = next;
             continue;
@@ -124,16 +139,20 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
         double v[7];
         size_t p = pos;
         for (int f = 0; f < 7; f++) {
-            while (p < end && is_space(text[p]))
+            while (p < end && is_space(text[p])) {
                 p++;
+            }
             const uint32_t col = (uint32_t)(p - pos + 1);
             size_t q = p;
-            while (q < end && text[q] != ',' && !is_space(text[q]))
+            while (q < end && text[q] != ',' && !is_space(text[q])) {
                 q++;
+            }
             char buf[48];
             const size_t flen = q - p;
             if (flen == 0) {
-                csv_fail(err, line, col, f == 0 ? "empty field t" : "missing or empty field (want t,x,y,z,roll,pitch,yaw)");
+                csv_fail(err, line, col,
+                         f == 0 ? "empty field t"
+                                : "missing or empty field (want t,x,y,z,roll,pitch,yaw)");
                 return ENDLESS_E_RANGE;
             }
             if (flen >= sizeof buf) {
@@ -157,8 +176,9 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
             }
             v[f] = x;
             p = q;
-            while (p < end && is_space(text[p]))
+            while (p < end && is_space(text[p])) {
                 p++;
+            }
             if (f < 6) {
                 if (p >= end || text[p] != ',') {
                     csv_fail(err, line, (uint32_t)(p - pos + 1),
@@ -175,12 +195,14 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
             csv_fail(err, line, 1, "time not after the previous waypoint's");
             return ENDLESS_E_RANGE;
         }
-        if (n == 0)
+        if (n == 0) {
             t0 = v[0];
+        }
         t_prev = v[0];
         wp[n].t_s = v[0] - t0;
-        for (int k = 0; k < 6; k++)
+        for (int k = 0; k < 6; k++) {
             wp[n].pose[k] = v[k + 1];
+        }
         n++;
         pos = next;
     }
@@ -199,25 +221,27 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
 /* tangent at waypoint k (finite differences, zero at the ends) */
 static double tangent(const endless_fw_waypoint_t *wp, uint32_t n, uint32_t k, int axis)
 {
-    if (k == 0 || k + 1 >= n)
+    if (k == 0 || k + 1 >= n) {
         return 0.0;
+    }
     return (wp[k + 1].pose[axis] - wp[k - 1].pose[axis]) / (wp[k + 1].t_s - wp[k - 1].t_s);
 }
 
 endless_status_t endless_fw_traj_sample(const endless_fw_traj_t *traj, double t_s, double pose[6])
 {
-    if (traj == NULL || pose == NULL)
+    if (traj == NULL || pose == NULL) {
         return ENDLESS_E_ARG;
-    if (!isfinite(t_s))
+    }
+    if (!isfinite(t_s)) {
         return ENDLESS_E_NONFINITE;
+    }
     double t = t_s < 0.0 ? 0.0 : t_s;
-    if (t > traj->duration_s)
+    if (t > traj->duration_s) {
         t = traj->duration_s;
+    }
     double r[6];
     switch (traj->kind) {
-    case ENDLESS_FW_TRAJ_HOLD:
-        memcpy(r, traj->pose0, sizeof r);
-        break;
+    case ENDLESS_FW_TRAJ_HOLD: memcpy(r, traj->pose0, sizeof r); break;
     case ENDLESS_FW_TRAJ_YAW_TURN:
         memcpy(r, traj->pose0, sizeof r);
         r[5] += 2.0 * ENDLESS_PI * traj->turns * quintic(t / traj->duration_s);
@@ -225,32 +249,35 @@ endless_status_t endless_fw_traj_sample(const endless_fw_traj_t *traj, double t_
     case ENDLESS_FW_TRAJ_CSV: {
         const endless_fw_waypoint_t *wp = traj->wp;
         const uint32_t n = traj->n_wp;
-        if (wp == NULL || n < 2u)
+        if (wp == NULL || n < 2u) {
             return ENDLESS_E_ARG;
+        }
         uint32_t lo = 0, hi = n - 1u; /* wp[lo].t <= t <= wp[hi].t */
         while (hi - lo > 1u) {
             const uint32_t mid = lo + (hi - lo) / 2u;
-            if (wp[mid].t_s <= t)
+            if (wp[mid].t_s <= t) {
                 lo = mid;
-            else
+            } else {
                 hi = mid;
+            }
         }
         const double h = wp[hi].t_s - wp[lo].t_s;
         const double s = (h > 0.0) ? (t - wp[lo].t_s) / h : 0.0;
         const double s2 = s * s, s3 = s2 * s;
         const double h00 = 2.0 * s3 - 3.0 * s2 + 1.0, h10 = s3 - 2.0 * s2 + s;
         const double h01 = -2.0 * s3 + 3.0 * s2, h11 = s3 - s2;
-        for (int a = 0; a < 6; a++)
+        for (int a = 0; a < 6; a++) {
             r[a] = h00 * wp[lo].pose[a] + h10 * h * tangent(wp, n, lo, a) + h01 * wp[hi].pose[a] +
                    h11 * h * tangent(wp, n, hi, a);
+        }
         break;
     }
     case ENDLESS_FW_TRAJ_NONE:
-    default:
-        return ENDLESS_E_ARG;
+    default: return ENDLESS_E_ARG;
     }
-    if (!finite6(r))
+    if (!finite6(r)) {
         return ENDLESS_E_NONFINITE;
+    }
     memcpy(pose, r, sizeof r);
     return ENDLESS_OK;
 }
@@ -268,26 +295,29 @@ static double quad_abs_max(double a, double b, double c)
     return m;
 }
 
-endless_status_t endless_fw_traj_rate_bound(const endless_fw_traj_t *traj, double *lin_mps, double *ang_rad_s)
+endless_status_t endless_fw_traj_rate_bound(const endless_fw_traj_t *traj, double *lin_mps,
+                                            double *ang_rad_s)
 {
-    if (traj == NULL || lin_mps == NULL || ang_rad_s == NULL)
+    if (traj == NULL || lin_mps == NULL || ang_rad_s == NULL) {
         return ENDLESS_E_ARG;
+    }
     double lin = 0.0, ang = 0.0;
     switch (traj->kind) {
-    case ENDLESS_FW_TRAJ_HOLD:
-        break;
+    case ENDLESS_FW_TRAJ_HOLD: break;
     case ENDLESS_FW_TRAJ_YAW_TURN:
         ang = 15.0 / 8.0 * 2.0 * ENDLESS_PI * fabs(traj->turns) / traj->duration_s;
         break;
     case ENDLESS_FW_TRAJ_CSV: {
         const endless_fw_waypoint_t *wp = traj->wp;
         const uint32_t n = traj->n_wp;
-        if (wp == NULL || n < 2u)
+        if (wp == NULL || n < 2u) {
             return ENDLESS_E_ARG;
+        }
         for (uint32_t k = 0; k + 1u < n; k++) {
             const double h = wp[k + 1].t_s - wp[k].t_s;
-            if (!(h > 0.0))
+            if (!(h > 0.0)) {
                 return ENDLESS_E_ARG;
+            }
             double l2 = 0.0, asum = 0.0;
             for (int a = 0; a < 6; a++) {
                 /* dp/dt = (A s^2 + B s + C) with the Hermite basis' derivatives over h */
@@ -296,10 +326,11 @@ endless_status_t endless_fw_traj_rate_bound(const endless_fw_traj_t *traj, doubl
                 const double A = (-6.0 * dp) / h + 3.0 * m0 + 3.0 * m1;
                 const double B = (6.0 * dp) / h - 4.0 * m0 - 2.0 * m1;
                 const double mx = quad_abs_max(A, B, m0);
-                if (a < 3)
+                if (a < 3) {
                     l2 += mx * mx;
-                else
+                } else {
                     asum += mx;
+                }
             }
             lin = fmax(lin, sqrt(l2));
             ang = fmax(ang, asum);
@@ -307,53 +338,63 @@ endless_status_t endless_fw_traj_rate_bound(const endless_fw_traj_t *traj, doubl
         break;
     }
     case ENDLESS_FW_TRAJ_NONE:
-    default:
-        return ENDLESS_E_ARG;
+    default: return ENDLESS_E_ARG;
     }
-    if (!isfinite(lin) || !isfinite(ang))
+    if (!isfinite(lin) || !isfinite(ang)) {
         return ENDLESS_E_NONFINITE;
+    }
     *lin_mps = lin;
     *ang_rad_s = ang;
     return ENDLESS_OK;
 }
 
-endless_status_t endless_fw_approach_make(const double from[6], const double to[6], double speed_mps,
-                                          double rate_rad_s, double min_s,
+endless_status_t endless_fw_approach_make(const double from[6], const double to[6],
+                                          double speed_mps, double rate_rad_s, double min_s,
                                           endless_fw_approach_t *out)
 {
-    if (from == NULL || to == NULL || out == NULL)
+    if (from == NULL || to == NULL || out == NULL) {
         return ENDLESS_E_ARG;
+    }
     if (!finite6(from) || !finite6(to) || !isfinite(speed_mps) || !isfinite(rate_rad_s) ||
-        !isfinite(min_s))
+        !isfinite(min_s)) {
         return ENDLESS_E_NONFINITE;
-    if (speed_mps <= 0.0 || rate_rad_s <= 0.0 || min_s < 0.0)
+    }
+    if (speed_mps <= 0.0 || rate_rad_s <= 0.0 || min_s < 0.0) {
         return ENDLESS_E_RANGE;
+    }
     const double dx = to[0] - from[0], dy = to[1] - from[1], dz = to[2] - from[2];
     const double dp = sqrt(dx * dx + dy * dy + dz * dz);
     double da = 0.0;
-    for (int k = 3; k < 6; k++)
+    for (int k = 3; k < 6; k++) {
         da = fmax(da, fabs(to[k] - from[k]));
+    }
     double d = fmax(dp / speed_mps, da / rate_rad_s) * 15.0 / 8.0;
-    if (d < min_s)
+    if (d < min_s) {
         d = min_s;
+    }
     memcpy(out->from, from, sizeof out->from);
     memcpy(out->to, to, sizeof out->to);
     out->duration_s = d;
     return ENDLESS_OK;
 }
 
-endless_status_t endless_fw_approach_sample(const endless_fw_approach_t *a, double t_s, double pose[6])
+endless_status_t endless_fw_approach_sample(const endless_fw_approach_t *a, double t_s,
+                                            double pose[6])
 {
-    if (a == NULL || pose == NULL)
+    if (a == NULL || pose == NULL) {
         return ENDLESS_E_ARG;
-    if (!isfinite(t_s))
+    }
+    if (!isfinite(t_s)) {
         return ENDLESS_E_NONFINITE;
+    }
     const double s = (a->duration_s > 0.0) ? quintic(t_s / a->duration_s) : 1.0;
     double r[6];
-    for (int k = 0; k < 6; k++)
+    for (int k = 0; k < 6; k++) {
         r[k] = a->from[k] + (a->to[k] - a->from[k]) * s;
-    if (!finite6(r))
+    }
+    if (!finite6(r)) {
         return ENDLESS_E_NONFINITE;
+    }
     memcpy(pose, r, sizeof r);
     return ENDLESS_OK;
 }

@@ -8,19 +8,23 @@
 endless_status_t endless_fw_winch_init(const endless_image_winch_t *w, double max_length_m,
                                        double max_force_n, endless_fw_winch_t *out)
 {
-    if (w == NULL || out == NULL)
+    if (w == NULL || out == NULL) {
         return ENDLESS_E_ARG;
+    }
     if (!isfinite(w->drum_radius_m) || !isfinite(w->gear_ratio) || !isfinite(w->rated_torque_nm) ||
-        !isfinite(max_length_m) || !isfinite(max_force_n))
+        !isfinite(max_length_m) || !isfinite(max_force_n)) {
         return ENDLESS_E_NONFINITE;
+    }
     if (w->drum_radius_m <= 0.0 || w->gear_ratio <= 0.0 || w->rated_torque_nm <= 0.0 ||
-        w->encoder_counts_per_rev <= 0 || max_length_m <= 0.0 || max_force_n <= 0.0)
+        w->encoder_counts_per_rev <= 0 || max_length_m <= 0.0 || max_force_n <= 0.0) {
         return ENDLESS_E_RANGE;
-    const double cpm = (double)w->encoder_counts_per_rev * w->gear_ratio /
-                       (2.0 * ENDLESS_PI * w->drum_radius_m);
+    }
+    const double cpm =
+        (double)w->encoder_counts_per_rev * w->gear_ratio / (2.0 * ENDLESS_PI * w->drum_radius_m);
     const double max_cnt = round(max_length_m * cpm);
-    if (!isfinite(cpm) || !(max_cnt < 2147483647.0))
+    if (!isfinite(cpm) || !(max_cnt < 2147483647.0)) {
         return ENDLESS_E_RANGE;
+    }
     out->counts_per_m = cpm;
     out->permille_per_n = w->drum_radius_m / w->gear_ratio / w->rated_torque_nm * 1000.0;
     out->max_length_m = max_length_m;
@@ -31,23 +35,28 @@ endless_status_t endless_fw_winch_init(const endless_image_winch_t *w, double ma
 
 endless_status_t endless_fw_winch_counts(const endless_fw_winch_t *w, double length_m, int32_t *cnt)
 {
-    if (w == NULL || cnt == NULL)
+    if (w == NULL || cnt == NULL) {
         return ENDLESS_E_ARG;
-    if (!isfinite(length_m))
+    }
+    if (!isfinite(length_m)) {
         return ENDLESS_E_NONFINITE;
-    if (length_m < 0.0 || length_m > w->max_length_m)
+    }
+    if (length_m < 0.0 || length_m > w->max_length_m) {
         return ENDLESS_E_RANGE;
+    }
     const double c = round(length_m * w->counts_per_m);
-    if (!(c >= 0.0 && c <= (double)w->max_cnt))
+    if (!(c >= 0.0 && c <= (double)w->max_cnt)) {
         return ENDLESS_E_RANGE;
+    }
     *cnt = (int32_t)c;
     return ENDLESS_OK;
 }
 
 endless_status_t endless_fw_winch_length(const endless_fw_winch_t *w, int32_t cnt, double *length_m)
 {
-    if (w == NULL || length_m == NULL || !(w->counts_per_m > 0.0))
+    if (w == NULL || length_m == NULL || !(w->counts_per_m > 0.0)) {
         return ENDLESS_E_ARG;
+    }
     *length_m = (double)cnt / w->counts_per_m;
     return ENDLESS_OK;
 }
@@ -55,11 +64,13 @@ endless_status_t endless_fw_winch_length(const endless_fw_winch_t *w, int32_t cn
 endless_status_t endless_fw_winch_torque(const endless_fw_winch_t *w, double force_n,
                                          int16_t *permille, uint8_t *saturated)
 {
-    if (w == NULL || permille == NULL)
+    if (w == NULL || permille == NULL) {
         return ENDLESS_E_ARG;
+    }
     const double p = round(force_n * w->permille_per_n);
-    if (!isfinite(force_n) || !isfinite(p))
+    if (!isfinite(force_n) || !isfinite(p)) {
         return ENDLESS_E_NONFINITE;
+    }
     const double lim = (double)ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX;
     uint8_t sat = 0;
     double q = p;
@@ -71,8 +82,9 @@ endless_status_t endless_fw_winch_torque(const endless_fw_winch_t *w, double for
         sat = 1;
     }
     *permille = (int16_t)q;
-    if (saturated != NULL)
+    if (saturated != NULL) {
         *saturated = sat;
+    }
     return ENDLESS_OK;
 }
 
@@ -87,25 +99,32 @@ endless_status_t endless_fw_winch_rpdo(const endless_fw_winch_t *w, uint8_t node
                                        uint16_t cw, double length_m, double force_n,
                                        endless_can_frame_t *frame, uint8_t *saturated)
 {
-    if (w == NULL || frame == NULL || !cw_known(cw))
+    if (w == NULL || frame == NULL || !cw_known(cw)) {
         return ENDLESS_E_ARG;
-    if (!isfinite(force_n))
+    }
+    if (!isfinite(force_n)) {
         return ENDLESS_E_NONFINITE;
-    if (force_n < 0.0 || force_n > w->max_force_n)
+    }
+    if (force_n < 0.0 || force_n > w->max_force_n) {
         return ENDLESS_E_RANGE;
+    }
     endless_canopen_rpdo1_t v;
     endless_status_t st = endless_fw_winch_counts(w, length_m, &v.target_pos_cnt);
-    if (st != ENDLESS_OK)
+    if (st != ENDLESS_OK) {
         return st;
+    }
     uint8_t sat = 0;
     st = endless_fw_winch_torque(w, force_n, &v.torque_offset_permille, &sat);
-    if (st != ENDLESS_OK)
+    if (st != ENDLESS_OK) {
         return st;
+    }
     v.controlword = cw;
     st = endless_canopen_encode_rpdo1(node, &v, fd, frame);
-    if (st != ENDLESS_OK)
+    if (st != ENDLESS_OK) {
         return st;
-    if (saturated != NULL)
+    }
+    if (saturated != NULL) {
         *saturated = sat;
+    }
     return ENDLESS_OK;
 }

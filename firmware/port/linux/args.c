@@ -88,11 +88,12 @@ static endless_status_t parse_can(const char *v, endless_fwargs_t *out, char *ms
             return bad(msg, msg_len, "--can: empty interface name in '%s'", v);
         }
         if (n >= ENDLESS_FWARGS_IFNAME_LEN) {
-            return bad(msg, msg_len, "--can: interface name '%.*s' longer than %d characters", (int)n, p,
-                       ENDLESS_FWARGS_IFNAME_LEN - 1);
+            return bad(msg, msg_len, "--can: interface name '%.*s' longer than %d characters",
+                       (int)n, p, ENDLESS_FWARGS_IFNAME_LEN - 1);
         }
         if (out->n_can == ENDLESS_FWARGS_MAX_BUSES) {
-            return bad(msg, msg_len, "--can: more than %d interfaces in '%s'", ENDLESS_FWARGS_MAX_BUSES, v);
+            return bad(msg, msg_len, "--can: more than %d interfaces in '%s'",
+                       ENDLESS_FWARGS_MAX_BUSES, v);
         }
         for (size_t i = 0; i < n; ++i) {
             if (p[i] == '/' || p[i] == ' ' || p[i] == ':') {
@@ -142,17 +143,18 @@ static endless_status_t parse_traj(const char *v, endless_fwargs_t *out, char *m
         const char *comma = strchr(p, ',');
         size_t len = comma ? (size_t)(comma - p) : strlen(p);
         if (n == max_fields) {
-            return bad(msg, msg_len, "--trajectory: %s takes at most %d numbers (%s) in '%s'", name, max_fields,
-                       turn ? "X,Y,Z,DURATION_S,TURNS" : "X,Y,Z,DURATION_S", v);
+            return bad(msg, msg_len, "--trajectory: %s takes at most %d numbers (%s) in '%s'", name,
+                       max_fields, turn ? "X,Y,Z,DURATION_S,TURNS" : "X,Y,Z,DURATION_S", v);
         }
         if (len == 0 || len >= sizeof field) {
-            return bad(msg, msg_len, "--trajectory: field %d of '%s' is empty or too long", n + 1, v);
+            return bad(msg, msg_len, "--trajectory: field %d of '%s' is empty or too long", n + 1,
+                       v);
         }
         memcpy(field, p, len);
         field[len] = '\0';
         if (!to_double(field, &f[n])) {
-            return bad(msg, msg_len, "--trajectory: field %d of '%s' ('%s') is not a finite number", n + 1, v,
-                       field);
+            return bad(msg, msg_len, "--trajectory: field %d of '%s' ('%s') is not a finite number",
+                       n + 1, v, field);
         }
         ++n;
         if (comma == NULL) {
@@ -169,21 +171,23 @@ static endless_status_t parse_traj(const char *v, endless_fwargs_t *out, char *m
     out->traj_position_m[2] = f[2];
     if (n >= 4) {
         if (!(f[3] > 0.0 && f[3] <= 1e6)) {
-            return bad(msg, msg_len, "--trajectory: duration %g s in '%s' is not in (0, 1e6]", f[3], v);
+            return bad(msg, msg_len, "--trajectory: duration %g s in '%s' is not in (0, 1e6]", f[3],
+                       v);
         }
         out->traj_duration_s = f[3];
     }
     if (n == 5) {
         if (f[4] == 0.0 || fabs(f[4]) > 1000.0) {
-            return bad(msg, msg_len, "--trajectory: turns %g in '%s' must be non-zero, |turns| <= 1000", f[4], v);
+            return bad(msg, msg_len,
+                       "--trajectory: turns %g in '%s' must be non-zero, |turns| <= 1000", f[4], v);
         }
         out->traj_turns = f[4];
     }
     return ENDLESS_OK;
 }
 
-endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwargs_t *out, char *msg,
-                                      size_t msg_len)
+endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwargs_t *out,
+                                      char *msg, size_t msg_len)
 {
     if (msg != NULL && msg_len > 0) {
         msg[0] = '\0';
@@ -205,8 +209,8 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
             return ENDLESS_OK;
         }
     }
-    int seen_image = 0, seen_can = 0, seen_traj = 0, seen_rate = 0, seen_lcm = 0, seen_dec = 0, seen_rt = 0,
-        seen_dur = 0, seen_channel = 0, seen_overruns = 0;
+    int seen_image = 0, seen_can = 0, seen_traj = 0, seen_rate = 0, seen_lcm = 0, seen_dec = 0,
+        seen_rt = 0, seen_dur = 0, seen_channel = 0, seen_overruns = 0;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         if (strcmp(a, "--quiet") == 0) {
@@ -218,7 +222,8 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
             continue;
         }
         if (strncmp(a, "--", 2) != 0) {
-            return bad(msg, msg_len, "unexpected argument '%s' (options start with --; see --help)", a);
+            return bad(msg, msg_len, "unexpected argument '%s' (options start with --; see --help)",
+                       a);
         }
         char name[32];
         const char *eq = strchr(a, '=');
@@ -229,17 +234,29 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
         memcpy(name, a, nlen);
         name[nlen] = '\0';
         int *seen = NULL;
-        if (strcmp(name, "--image") == 0) seen = &seen_image;
-        else if (strcmp(name, "--can") == 0) seen = &seen_can;
-        else if (strcmp(name, "--trajectory") == 0) seen = &seen_traj;
-        else if (strcmp(name, "--rate") == 0) seen = &seen_rate;
-        else if (strcmp(name, "--lcm") == 0) seen = &seen_lcm;
-        else if (strcmp(name, "--decimation") == 0) seen = &seen_dec;
-        else if (strcmp(name, "--rt") == 0) seen = &seen_rt;
-        else if (strcmp(name, "--duration") == 0) seen = &seen_dur;
-        else if (strcmp(name, "--channel") == 0) seen = &seen_channel;
-        else if (strcmp(name, "--max-overruns") == 0) seen = &seen_overruns;
-        else return bad(msg, msg_len, "unknown option '%s' (see --help)", name);
+        if (strcmp(name, "--image") == 0) {
+            seen = &seen_image;
+        } else if (strcmp(name, "--can") == 0) {
+            seen = &seen_can;
+        } else if (strcmp(name, "--trajectory") == 0) {
+            seen = &seen_traj;
+        } else if (strcmp(name, "--rate") == 0) {
+            seen = &seen_rate;
+        } else if (strcmp(name, "--lcm") == 0) {
+            seen = &seen_lcm;
+        } else if (strcmp(name, "--decimation") == 0) {
+            seen = &seen_dec;
+        } else if (strcmp(name, "--rt") == 0) {
+            seen = &seen_rt;
+        } else if (strcmp(name, "--duration") == 0) {
+            seen = &seen_dur;
+        } else if (strcmp(name, "--channel") == 0) {
+            seen = &seen_channel;
+        } else if (strcmp(name, "--max-overruns") == 0) {
+            seen = &seen_overruns;
+        } else {
+            return bad(msg, msg_len, "unknown option '%s' (see --help)", name);
+        }
         if (*seen) {
             return bad(msg, msg_len, "%s given twice", name);
         }
@@ -256,51 +273,89 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
         double d = 0.0;
         long l = 0;
         if (seen == &seen_image) {
-            if (*v == '\0') return bad(msg, msg_len, "--image: empty file name");
+            if (*v == '\0') {
+                return bad(msg, msg_len, "--image: empty file name");
+            }
             out->image_path = v;
         } else if (seen == &seen_can) {
             endless_status_t st = parse_can(v, out, msg, msg_len);
-            if (st != ENDLESS_OK) return st;
+            if (st != ENDLESS_OK) {
+                return st;
+            }
         } else if (seen == &seen_traj) {
             endless_status_t st = parse_traj(v, out, msg, msg_len);
-            if (st != ENDLESS_OK) return st;
+            if (st != ENDLESS_OK) {
+                return st;
+            }
         } else if (seen == &seen_rate) {
-            if (!to_double(v, &d)) return bad(msg, msg_len, "--rate: '%s' is not a finite number", v);
+            if (!to_double(v, &d)) {
+                return bad(msg, msg_len, "--rate: '%s' is not a finite number", v);
+            }
             /* below 1 Hz the period (a few seconds at most in 0x60C2) cannot be expressed */
-            if (!(d >= 1.0 && d <= ENDLESS_FWARGS_MAX_RATE_HZ))
-                return bad(msg, msg_len, "--rate: %s Hz is not in [1, %g]", v, ENDLESS_FWARGS_MAX_RATE_HZ);
+            if (!(d >= 1.0 && d <= ENDLESS_FWARGS_MAX_RATE_HZ)) {
+                return bad(msg, msg_len, "--rate: %s Hz is not in [1, %g]", v,
+                           ENDLESS_FWARGS_MAX_RATE_HZ);
+            }
             out->rate_hz = d;
         } else if (seen == &seen_lcm) {
-            if (*v == '\0') return bad(msg, msg_len, "--lcm: empty URL (give a URL or 'off')");
-            if (strcmp(v, "off") == 0) out->lcm_off = 1;
-            else if (strstr(v, "://") == NULL)
-                return bad(msg, msg_len, "--lcm: '%s' is not a URL (provider://address?options) or 'off'", v);
-            else out->lcm_url = v;
+            if (*v == '\0') {
+                return bad(msg, msg_len, "--lcm: empty URL (give a URL or 'off')");
+            }
+            if (strcmp(v, "off") == 0) {
+                out->lcm_off = 1;
+            } else if (strstr(v, "://") == NULL) {
+                return bad(msg, msg_len,
+                           "--lcm: '%s' is not a URL (provider://address?options) or 'off'", v);
+            } else {
+                out->lcm_url = v;
+            }
         } else if (seen == &seen_dec) {
-            if (!to_long(v, &l)) return bad(msg, msg_len, "--decimation: '%s' is not an integer", v);
-            if (l < 1 || l > 1000000) return bad(msg, msg_len, "--decimation: %ld is not in 1..1000000", l);
+            if (!to_long(v, &l)) {
+                return bad(msg, msg_len, "--decimation: '%s' is not an integer", v);
+            }
+            if (l < 1 || l > 1000000) {
+                return bad(msg, msg_len, "--decimation: %ld is not in 1..1000000", l);
+            }
             out->decimation = (uint32_t)l;
         } else if (seen == &seen_rt) {
-            if (!to_long(v, &l)) return bad(msg, msg_len, "--rt: '%s' is not an integer", v);
-            if (l < 0 || l > 99) return bad(msg, msg_len, "--rt: priority %ld is not in 0..99", l);
+            if (!to_long(v, &l)) {
+                return bad(msg, msg_len, "--rt: '%s' is not an integer", v);
+            }
+            if (l < 0 || l > 99) {
+                return bad(msg, msg_len, "--rt: priority %ld is not in 0..99", l);
+            }
             out->rt_prio = (int)l;
         } else if (seen == &seen_overruns) {
-            if (!to_long(v, &l)) return bad(msg, msg_len, "--max-overruns: '%s' is not an integer", v);
-            if (l < 1 || l > 32) return bad(msg, msg_len, "--max-overruns: %ld is not in 1..32", l);
+            if (!to_long(v, &l)) {
+                return bad(msg, msg_len, "--max-overruns: '%s' is not an integer", v);
+            }
+            if (l < 1 || l > 32) {
+                return bad(msg, msg_len, "--max-overruns: %ld is not in 1..32", l);
+            }
             out->max_overruns = (uint32_t)l;
         } else if (seen == &seen_channel) {
             size_t n = strlen(v);
-            if (n == 0 || n > 48) return bad(msg, msg_len, "--channel: prefix '%s' must have 1..48 characters", v);
+            if (n == 0 || n > 48) {
+                return bad(msg, msg_len, "--channel: prefix '%s' must have 1..48 characters", v);
+            }
             for (size_t k = 0; k < n; ++k) {
                 char c = v[k];
-                if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
-                      c == '-' || c == '.' || c == '/'))
-                    return bad(msg, msg_len, "--channel: '%c' in '%s' is not a letter, digit, '_', '-', '.' or '/'", c, v);
+                if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+                      c == '_' || c == '-' || c == '.' || c == '/')) {
+                    return bad(
+                        msg, msg_len,
+                        "--channel: '%c' in '%s' is not a letter, digit, '_', '-', '.' or '/'", c,
+                        v);
+                }
             }
             out->channel = v;
         } else {
-            if (!to_double(v, &d)) return bad(msg, msg_len, "--duration: '%s' is not a finite number", v);
-            if (!(d > 0.0 && d <= 1e6)) return bad(msg, msg_len, "--duration: %s s is not in (0, 1e6]", v);
+            if (!to_double(v, &d)) {
+                return bad(msg, msg_len, "--duration: '%s' is not a finite number", v);
+            }
+            if (!(d > 0.0 && d <= 1e6)) {
+                return bad(msg, msg_len, "--duration: %s s is not in (0, 1e6]", v);
+            }
             out->duration_s = d;
         }
     }

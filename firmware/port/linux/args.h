@@ -32,25 +32,25 @@ typedef enum {
 } endless_fwargs_traj_t;
 
 typedef struct {
-    const char *image_path;                      /* --image, required */
+    const char *image_path;                                        /* --image, required */
     char can[ENDLESS_FWARGS_MAX_BUSES][ENDLESS_FWARGS_IFNAME_LEN]; /* --can, in bus order */
     uint32_t n_can;
-    endless_fwargs_traj_t traj;                  /* --trajectory, default turn */
-    double traj_position_m[3];                   /* turn / hold position, world frame */
-    double traj_duration_s;                      /* turn / hold duration */
-    double traj_turns;                           /* turn */
-    const char *traj_path;                       /* FILE */
-    double rate_hz;                              /* --rate; 0 = the image's control.rate_hz */
-    const char *lcm_url;                         /* --lcm; NULL = LCM's default, "off" -> lcm_off */
-    int lcm_off;                                 /* 1: no telemetry */
-    const char *channel;                         /* --channel: LCM channel prefix, default ENDLESS */
-    uint32_t decimation;                         /* --decimation, default 10 */
-    int rt_prio;                                 /* --rt, default 50; 0 = no SCHED_FIFO */
-    double duration_s;                           /* --duration; 0 = until the trajectory ends */
-    uint32_t max_overruns;                       /* --max-overruns: fault after N overruns in 1 s; 0 = core default (5) */
-    int hold_on_fault;                           /* --hold-on-fault: stay in FAULT, SIGUSR1 resets */
-    int quiet;                                   /* --quiet: no start-up lines, summary only */
-    int help;                                    /* --help: print usage, exit 0 */
+    endless_fwargs_traj_t traj; /* --trajectory, default turn */
+    double traj_position_m[3];  /* turn / hold position, world frame */
+    double traj_duration_s;     /* turn / hold duration */
+    double traj_turns;          /* turn */
+    const char *traj_path;      /* FILE */
+    double rate_hz;             /* --rate; 0 = the image's control.rate_hz */
+    const char *lcm_url;        /* --lcm; NULL = LCM's default, "off" -> lcm_off */
+    int lcm_off;                /* 1: no telemetry */
+    const char *channel;        /* --channel: LCM channel prefix, default ENDLESS */
+    uint32_t decimation;        /* --decimation, default 10 */
+    int rt_prio;                /* --rt, default 50; 0 = no SCHED_FIFO */
+    double duration_s;          /* --duration; 0 = until the trajectory ends */
+    uint32_t max_overruns; /* --max-overruns: fault after N overruns in 1 s; 0 = core default (5) */
+    int hold_on_fault;     /* --hold-on-fault: stay in FAULT, SIGUSR1 resets */
+    int quiet;             /* --quiet: no start-up lines, summary only */
+    int help;              /* --help: print usage, exit 0 */
 } endless_fwargs_t;
 
 #define ENDLESS_FWARGS_DEFAULT_DECIMATION 10u
@@ -60,15 +60,16 @@ typedef struct {
 #define ENDLESS_FWARGS_MAX_RATE_HZ 20000.0
 
 /* Parse argv[1..argc-1] into *out. Options take their value as the next argument or after
- * '=' (--rate=500). Ranges: --rate (0, 20000] Hz, --decimation 1..1000000, --rt 0..99, --max-overruns 1..32,
+ * '=' (--rate=500). Ranges: --rate (0, 20000] Hz, --decimation 1..1000000, --rt 0..99,
+ * --max-overruns 1..32,
  * --duration (0, 1e6] s, --channel 1..48 of
  * [A-Za-z0-9_./-], turn/hold numbers finite, durations (0, 1e6] s, turns non-zero with
  * |turns| <= 1000, at most 8 interfaces of 1..15 characters.
  * Returns ENDLESS_OK, or ENDLESS_E_ARG with one line in msg (capacity msg_len, always
  * NUL-terminated when msg_len > 0) naming the option and the value; with --help, ENDLESS_OK
  * and out->help = 1 (other options are not checked). Start-up. */
-endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwargs_t *out, char *msg,
-                                      size_t msg_len);
+endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwargs_t *out,
+                                      char *msg, size_t msg_len);
 
 /* The usage text (several lines, ends with a newline); never NULL. */
 const char *endless_fwargs_usage(void);

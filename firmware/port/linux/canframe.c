@@ -3,7 +3,8 @@
 
 #include <string.h>
 
-endless_status_t endless_port_frame_from_linux(const struct canfd_frame *in, int fd, endless_can_frame_t *out)
+endless_status_t endless_port_frame_from_linux(const struct canfd_frame *in, int fd,
+                                               endless_can_frame_t *out)
 {
     if (in == NULL || out == NULL) {
         return ENDLESS_E_ARG;
@@ -37,7 +38,8 @@ endless_status_t endless_port_frame_from_linux(const struct canfd_frame *in, int
     return ENDLESS_OK;
 }
 
-endless_status_t endless_port_frame_to_linux(const endless_can_frame_t *in, struct canfd_frame *out, int *fd)
+endless_status_t endless_port_frame_to_linux(const endless_can_frame_t *in, struct canfd_frame *out,
+                                             int *fd)
 {
     if (in == NULL || out == NULL || fd == NULL) {
         return ENDLESS_E_ARG;

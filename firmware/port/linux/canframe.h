@@ -17,7 +17,8 @@ extern "C" {
  * bytes; remote frames ENDLESS_CAN_FLAG_RTR; FD frames ENDLESS_CAN_FLAG_FD (and _BRS).
  * ENDLESS_E_ARG (NULL), ENDLESS_E_RANGE (an extended-format data frame, which endless never
  * uses, or a length beyond the frame type: *out untouched). */
-endless_status_t endless_port_frame_from_linux(const struct canfd_frame *in, int fd, endless_can_frame_t *out);
+endless_status_t endless_port_frame_from_linux(const struct canfd_frame *in, int fd,
+                                               endless_can_frame_t *out);
 
 /* A frame into a Linux frame to send; *fd = 1 when it must go as a CAN FD frame. An error
  * frame (ENDLESS_CAN_FLAG_ERR, classic, id = error class bits) goes out as CAN_ERR_FLAG | id:
@@ -25,7 +26,8 @@ endless_status_t endless_port_frame_from_linux(const struct canfd_frame *in, int
  * user space); the firmware never makes one. ENDLESS_E_ARG (NULL), ENDLESS_E_RANGE (id beyond
  * 11 bits or the error class bits, length beyond the frame type, an FD error or remote
  * frame). */
-endless_status_t endless_port_frame_to_linux(const endless_can_frame_t *in, struct canfd_frame *out, int *fd);
+endless_status_t endless_port_frame_to_linux(const endless_can_frame_t *in, struct canfd_frame *out,
+                                             int *fd);
 
 #ifdef __cplusplus
 }

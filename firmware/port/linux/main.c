@@ -189,7 +189,7 @@ static endless_status_t send_frame(void *ctx, const struct canfd_frame *frame, i
 #define LOG_SLOTS 256
 typedef struct {
     int64_t cycle;
-    int16_t code;   /* event code, 0 for a port line */
+    int16_t code; /* event code, 0 for a port line */
     int8_t severity;
     endless_fw_event_t ev; /* an event's numbers: the logger thread makes its text */
     char text[ENDLESS_FW_TEXT_LEN + 32];
@@ -244,7 +244,8 @@ static void log_event(const endless_fw_event_t *ev, int quiet)
     (void)endless_spsc_push(&g_log, &l);
 }
 
-static void log_port(int64_t cycle, int8_t severity, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void log_port(int64_t cycle, int8_t severity, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
 static void log_port(int64_t cycle, int8_t severity, const char *fmt, ...)
 {
     log_line_t l;
@@ -301,19 +302,22 @@ static int load_image(run_t *r)
     int e = read_file(r->args.image_path, MAX_IMAGE_BYTES, &g_image_buf, &image_len);
     if (e != 0) {
         say("--image '%s': %s", r->args.image_path,
-            e == EFBIG ? "larger than 64 MiB" : e == ENOTSUP ? "not a regular file" : strerror(e));
+            e == EFBIG     ? "larger than 64 MiB"
+            : e == ENOTSUP ? "not a regular file"
+                           : strerror(e));
         return EXIT_USAGE;
     }
     endless_image_fault_t ifault;
     endless_status_t st = endless_image_parse(g_image_buf, image_len, &g_img, &ifault);
     if (st != ENDLESS_OK) {
         if (ifault.cable >= 0) {
-            say("image '%s' refused: %s, field '%s' (cable %d) at byte %" PRIu32, r->args.image_path,
-                endless_image_error_str(ifault.reason), ifault.field[0] ? ifault.field : "-", ifault.cable,
-                ifault.offset);
+            say("image '%s' refused: %s, field '%s' (cable %d) at byte %" PRIu32,
+                r->args.image_path, endless_image_error_str(ifault.reason),
+                ifault.field[0] ? ifault.field : "-", ifault.cable, ifault.offset);
         } else {
             say("image '%s' refused: %s, field '%s' at byte %" PRIu32, r->args.image_path,
-                endless_image_error_str(ifault.reason), ifault.field[0] ? ifault.field : "-", ifault.offset);
+                endless_image_error_str(ifault.reason), ifault.field[0] ? ifault.field : "-",
+                ifault.offset);
         }
         return EXIT_REFUSED;
     }
@@ -343,17 +347,20 @@ static int configure(run_t *r)
         double h = g_img.control.heartbeat_timeout_ms / 2.0;
         hb_ms = (uint16_t)(h < 1.0 ? 1.0 : (h > 65535.0 ? 65535.0 : h));
     }
-    endless_status_t st = endless_fw_bus_budget(&g_img, r->rate_hz, hb_ms, r->params.fd_data_bitrate, &r->budget);
+    endless_status_t st =
+        endless_fw_bus_budget(&g_img, r->rate_hz, hb_ms, r->params.fd_data_bitrate, &r->budget);
     if (st == ENDLESS_E_BUS) {
         int b = r->budget.worst_bus;
-        say("bus load refused: bus %d (%s, %" PRIu32 " bit/s%s) with %u drives at %g Hz needs %.1f %% of "
+        say("bus load refused: bus %d (%s, %" PRIu32
+            " bit/s%s) with %u drives at %g Hz needs %.1f %% of "
             "the bus, limit %.1f %%",
-            b, g_img.buses[b].name, g_img.buses[b].bitrate, g_img.buses[b].fd ? ", FD" : "", r->budget.drives[b],
-            r->rate_hz, 100.0 * r->budget.load[b], 100.0 * r->budget.limit);
+            b, g_img.buses[b].name, g_img.buses[b].bitrate, g_img.buses[b].fd ? ", FD" : "",
+            r->budget.drives[b], r->rate_hz, 100.0 * r->budget.load[b], 100.0 * r->budget.limit);
         return EXIT_REFUSED;
     }
     if (st != ENDLESS_OK) {
-        say("bus budget of image '%s' at %g Hz: %s", r->args.image_path, r->rate_hz, endless_status_str(st));
+        say("bus budget of image '%s' at %g Hz: %s", r->args.image_path, r->rate_hz,
+            endless_status_str(st));
         return EXIT_REFUSED;
     }
     endless_fw_event_t why;
@@ -373,7 +380,8 @@ static int load_trajectory(run_t *r)
 {
     endless_status_t st = ENDLESS_OK;
     const endless_fwargs_t *a = &r->args;
-    const double pose0[6] = {a->traj_position_m[0], a->traj_position_m[1], a->traj_position_m[2], 0, 0, 0};
+    const double pose0[6] = {
+        a->traj_position_m[0], a->traj_position_m[1], a->traj_position_m[2], 0, 0, 0};
     if (a->traj == ENDLESS_FWARGS_TRAJ_TURN) {
         st = endless_fw_traj_yaw_turn(pose0, a->traj_duration_s, a->traj_turns, &r->traj);
     } else if (a->traj == ENDLESS_FWARGS_TRAJ_HOLD) {
@@ -384,16 +392,21 @@ static int load_trajectory(run_t *r)
         const int e = read_file(a->traj_path, MAX_TRAJ_BYTES, &text, &text_len);
         if (e != 0) {
             say("--trajectory '%s': %s", a->traj_path,
-                e == EFBIG ? "larger than 8 MiB" : e == ENOTSUP ? "not a regular file" : strerror(e));
+                e == EFBIG     ? "larger than 8 MiB"
+                : e == ENOTSUP ? "not a regular file"
+                               : strerror(e));
             return EXIT_USAGE;
         }
         endless_fw_csv_error_t cerr;
         memset(&cerr, 0, sizeof cerr);
-        st = endless_fw_traj_parse_csv((const char *)text, text_len, g_wp, MAX_WAYPOINTS, &r->traj, &cerr);
+        st = endless_fw_traj_parse_csv((const char *)text, text_len, g_wp, MAX_WAYPOINTS, &r->traj,
+                                       &cerr);
         free(text);
         if (st != ENDLESS_OK) {
-            say("--trajectory '%s':%" PRIu32 ":%" PRIu32 ": line %" PRIu32 ", column %" PRIu32 ": %s", a->traj_path,
-                cerr.line, cerr.column, cerr.line, cerr.column, cerr.text[0] ? cerr.text : endless_status_str(st));
+            say("--trajectory '%s':%" PRIu32 ":%" PRIu32 ": line %" PRIu32 ", column %" PRIu32
+                ": %s",
+                a->traj_path, cerr.line, cerr.column, cerr.line, cerr.column,
+                cerr.text[0] ? cerr.text : endless_status_str(st));
             return EXIT_USAGE;
         }
     }
@@ -434,11 +447,12 @@ static int open_can(run_t *r)
             say("image '%s': bus %u (%s) has no drive", r->args.image_path, b, g_img.buses[b].name);
             return EXIT_REFUSED;
         }
-        const endless_status_t st = endless_socketcan_open(&g_can[b], r->args.can[b], nodes, n, g_img.buses[b].fd, &err);
+        const endless_status_t st =
+            endless_socketcan_open(&g_can[b], r->args.can[b], nodes, n, g_img.buses[b].fd, &err);
         if (st != ENDLESS_OK) {
             if (err == 0 && st == ENDLESS_E_BUS) {
-                say("--can %s: bus %u is CAN FD in the image but the interface MTU is %d (classic)", r->args.can[b],
-                    b, g_can[b].mtu);
+                say("--can %s: bus %u is CAN FD in the image but the interface MTU is %d (classic)",
+                    r->args.can[b], b, g_can[b].mtu);
             } else {
                 say("--can %s: cannot open a raw CAN socket: %s", r->args.can[b],
                     err ? strerror(err) : endless_status_str(st));
@@ -450,9 +464,9 @@ static int open_can(run_t *r)
         }
         (void)endless_txq_init(&g_txq[b]);
         if (!r->args.quiet) {
-            say("bus %u: %s -> %s, %zu drive%s, %s bus (interface MTU %d), worst-case load %.1f %%", b,
-                g_img.buses[b].name, r->args.can[b], n, n == 1 ? "" : "s", g_img.buses[b].fd ? "CAN FD" : "classic",
-                g_can[b].mtu, 100.0 * r->budget.load[b]);
+            say("bus %u: %s -> %s, %zu drive%s, %s bus (interface MTU %d), worst-case load %.1f %%",
+                b, g_img.buses[b].name, r->args.can[b], n, n == 1 ? "" : "s",
+                g_img.buses[b].fd ? "CAN FD" : "classic", g_can[b].mtu, 100.0 * r->budget.load[b]);
         }
     }
     return 0;
@@ -466,7 +480,8 @@ static int start_lcm(run_t *r)
     if (!r->args.lcm_off) {
         r->lcm = lcm_create(r->args.lcm_url);
         if (r->lcm == NULL) {
-            say("--lcm %s: LCM could not be created", r->args.lcm_url ? r->args.lcm_url : "(default)");
+            say("--lcm %s: LCM could not be created",
+                r->args.lcm_url ? r->args.lcm_url : "(default)");
             for (uint32_t b = 0; b < r->args.n_can; ++b) {
                 endless_socketcan_close(&g_can[b]);
             }
@@ -513,8 +528,8 @@ static void realtime(const run_t *r)
         memset(&sp, 0, sizeof sp);
         sp.sched_priority = r->args.rt_prio;
         if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
-            say("warning: SCHED_FIFO priority %d: %s (running with normal scheduling)", r->args.rt_prio,
-                strerror(errno));
+            say("warning: SCHED_FIFO priority %d: %s (running with normal scheduling)",
+                r->args.rt_prio, strerror(errno));
         }
     }
 }
@@ -549,12 +564,13 @@ static int start_up(run_t *r)
     realtime(r);
     r->period_ns = (int64_t)llround(1e9 / r->rate_hz);
     if (!r->args.quiet) {
-        say("%s: %u cables, %u buses, %g Hz (period %" PRId64 " us), trajectory of %.3f s checked (%" PRIu32
-            " samples), decimation %" PRIu32,
-            g_img.robot_name, g_fw.m, g_img.n_buses, r->rate_hz, r->period_ns / 1000, r->traj.duration_s,
-            r->n_checked, r->args.decimation);
+        say("%s: %u cables, %u buses, %g Hz (period %" PRId64
+            " us), trajectory of %.3f s checked (%" PRIu32 " samples), decimation %" PRIu32,
+            g_img.robot_name, g_fw.m, g_img.n_buses, r->rate_hz, r->period_ns / 1000,
+            r->traj.duration_s, r->n_checked, r->args.decimation);
     }
-    endless_port_sup_init(&r->sup, r->args.hold_on_fault, r->args.duration_s, r->params.stop_time_s + STOP_GRACE_S);
+    endless_port_sup_init(&r->sup, r->args.hold_on_fault, r->args.duration_s,
+                          r->params.stop_time_s + STOP_GRACE_S);
     r->sup.bus_names = g_bus_names;
     r->sup.n_buses = g_img.n_buses;
     return 0;
@@ -580,8 +596,8 @@ static uint32_t drain_rx(run_t *r)
             if ((ek == ENDLESS_SOCKETCAN_ERR_BUSOFF || ek == ENDLESS_SOCKETCAN_ERR_PASSIVE) &&
                 r->err_warned[b] < (uint8_t)ek) {
                 r->err_warned[b] = (uint8_t)ek;
-                log_port((int64_t)r->cycles, ENDLESS_FW_SEV_WARNING, "bus %u (%s): %s", b, r->args.can[b],
-                         endless_socketcan_err_str(ek));
+                log_port((int64_t)r->cycles, ENDLESS_FW_SEV_WARNING, "bus %u (%s): %s", b,
+                         r->args.can[b], endless_socketcan_err_str(ek));
             }
             if (endless_port_frame_from_linux(&lf, fd, &g_rx[n_rx].frame) == ENDLESS_OK) {
                 g_rx[n_rx].bus = (uint8_t)b;
@@ -746,21 +762,23 @@ static int summary(run_t *r)
     }
     fprintf(stderr,
             "endless-fw: summary: cycles=%" PRIu64 " overruns=%" PRIu64 " latency_max_us=%" PRId64
-            " latency_mean_us=%.1f compute_max_us=%" PRId64 " tx_frames=%" PRIu64 " rx_frames=%" PRIu64
-            " error_frames=%" PRIu64 " enobufs=%" PRIu64 " tx_errors=%" PRIu64 " rx_full_cycles=%" PRIu64 " log_dropped=%" PRIu64
+            " latency_mean_us=%.1f compute_max_us=%" PRId64 " tx_frames=%" PRIu64
+            " rx_frames=%" PRIu64 " error_frames=%" PRIu64 " enobufs=%" PRIu64 " tx_errors=%" PRIu64
+            " rx_full_cycles=%" PRIu64 " log_dropped=%" PRIu64
 #if ENDLESS_PORT_WITH_LCM
-            " telemetry=%" PRIu64 " telemetry_dropped=%" PRIu64 " events=%" PRIu64 " events_dropped=%" PRIu64
-            " lcm_publish_max_us=%" PRId64
+            " telemetry=%" PRIu64 " telemetry_dropped=%" PRIu64 " events=%" PRIu64
+            " events_dropped=%" PRIu64 " lcm_publish_max_us=%" PRId64
 #endif
             " state=%s reason=\"%s\" exit=%d\n",
             r->cycles, r->overruns, r->lat_max / 1000,
-            r->cycles ? (double)r->lat_sum / (double)r->cycles / 1000.0 : 0.0, r->compute_max / 1000, tx, rx, errf,
-            enobufs, txerr, r->rx_pending_cycles, log_dropped,
+            r->cycles ? (double)r->lat_sum / (double)r->cycles / 1000.0 : 0.0,
+            r->compute_max / 1000, tx, rx, errf, enobufs, txerr, r->rx_pending_cycles, log_dropped,
 #if ENDLESS_PORT_WITH_LCM
             ps.telemetry_published, ps.telemetry_dropped, ps.events_published, ps.events_dropped,
             ps.publish_max_ns / 1000,
 #endif
-            endless_fw_state_str(r->sup.last_state), r->fail_reason ? r->fail_reason : r->sup.reason, exit_code);
+            endless_fw_state_str(r->sup.last_state),
+            r->fail_reason ? r->fail_reason : r->sup.reason, exit_code);
     return exit_code;
 }
 

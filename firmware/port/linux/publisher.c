@@ -73,7 +73,8 @@ static void drain(endless_pub_t *p)
 static void *run(void *arg)
 {
     endless_pub_t *p = arg;
-    const struct timespec poll = {(time_t)(p->poll_us / 1000000u), (long)(p->poll_us % 1000000u) * 1000L};
+    const struct timespec poll = {(time_t)(p->poll_us / 1000000u),
+                                  (long)(p->poll_us % 1000000u) * 1000L};
     for (;;) {
         const int stop = atomic_load(&p->stop);
         drain(p);
@@ -92,8 +93,8 @@ static int prefix_ok(const char *s)
     }
     for (size_t i = 0; i < n; ++i) {
         char c = s[i];
-        int ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
-                 c == '-' || c == '.' || c == '/';
+        int ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+                 c == '_' || c == '-' || c == '.' || c == '/';
         if (!ok) {
             return 0;
         }
@@ -101,7 +102,8 @@ static int prefix_ok(const char *s)
     return 1;
 }
 
-endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *prefix, uint32_t poll_us)
+endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *prefix,
+                                   uint32_t poll_us)
 {
     if (p == NULL || lcm == NULL || poll_us > 1000000u) {
         return ENDLESS_E_ARG;
@@ -117,8 +119,10 @@ endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *pre
     p->poll_us = poll_us ? poll_us : ENDLESS_PUB_POLL_US;
     (void)snprintf(p->ch_telemetry, sizeof p->ch_telemetry, "%s_TELEMETRY", prefix);
     (void)snprintf(p->ch_event, sizeof p->ch_event, "%s_EVENT", prefix);
-    if (endless_spsc_init(&p->tel, p->tel_buf, ENDLESS_PUB_TELEMETRY_SLOTS, sizeof p->tel_buf[0]) != ENDLESS_OK ||
-        endless_spsc_init(&p->ev, p->ev_buf, ENDLESS_PUB_EVENT_SLOTS, sizeof p->ev_buf[0]) != ENDLESS_OK) {
+    if (endless_spsc_init(&p->tel, p->tel_buf, ENDLESS_PUB_TELEMETRY_SLOTS, sizeof p->tel_buf[0]) !=
+            ENDLESS_OK ||
+        endless_spsc_init(&p->ev, p->ev_buf, ENDLESS_PUB_EVENT_SLOTS, sizeof p->ev_buf[0]) !=
+            ENDLESS_OK) {
         return ENDLESS_E_ARG;
     }
     atomic_init(&p->stop, 0);

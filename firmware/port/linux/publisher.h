@@ -10,8 +10,9 @@
  * woken: the loop
  * side is then a copy and two atomic operations, no system call (a semaphore post costs a
  * futex wake-up per message, about 7 us here: docs/benchmarks.md). Messages wait at most one
- * poll period; the rings must hold what arrives within one (64 telemetry slots). Loop side: endless_pub_telemetry, endless_pub_event (no lock, no allocation,
- * no system call). Start-up/shutdown: start, stop. */
+ * poll period; the rings must hold what arrives within one (64 telemetry slots). Loop side:
+ * endless_pub_telemetry, endless_pub_event (no lock, no allocation, no system call).
+ * Start-up/shutdown: start, stop. */
 #ifndef ENDLESS_PORT_PUBLISHER_H
 #define ENDLESS_PORT_PUBLISHER_H
 
@@ -39,14 +40,14 @@ extern "C" {
 
 /* An event as the loop hands it over: the fields of endless_event_t with the text inline. */
 typedef struct {
-    int64_t utime;     /* [us] CLOCK_REALTIME */
+    int64_t utime; /* [us] CLOCK_REALTIME */
     int64_t cycle;
     int16_t code;
-    int8_t severity;   /* 0 info, 1 warning, 2 fault */
+    int8_t severity; /* 0 info, 1 warning, 2 fault */
     int8_t state;
-    int16_t cable;     /* or -1 */
-    int8_t bus;        /* or -1 */
-    int8_t node;       /* or -1 */
+    int16_t cable; /* or -1 */
+    int8_t bus;    /* or -1 */
+    int8_t node;   /* or -1 */
     double value;
     double limit;
     char text[ENDLESS_PUB_TEXT_LEN]; /* NUL-terminated (truncated to fit) */
@@ -54,11 +55,11 @@ typedef struct {
 
 typedef struct {
     uint64_t telemetry_published;
-    uint64_t telemetry_dropped;   /* ring full */
+    uint64_t telemetry_dropped; /* ring full */
     uint64_t events_published;
     uint64_t events_dropped;
-    uint64_t publish_errors;      /* lcm publish returned non-zero */
-    int64_t publish_max_ns;       /* longest single lcm publish call */
+    uint64_t publish_errors; /* lcm publish returned non-zero */
+    int64_t publish_max_ns;  /* longest single lcm publish call */
     uint64_t telemetry_high_water;
     uint64_t events_high_water;
 } endless_pub_stats_t;
@@ -81,9 +82,11 @@ typedef struct {
 
 /* Start the publisher thread on lcm (owned by the caller, must outlive the publisher) with
  * channel prefix (NULL = "ENDLESS"; letters, digits, '_', '-', '.', '/' only, at most 48
- * characters), polling every poll_us (0 = ENDLESS_PUB_POLL_US; at most 1 s). Start-up. ENDLESS_E_ARG (NULL p or lcm, bad prefix), ENDLESS_E_STATE (the
- * thread could not be created; nothing is left running). */
-endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *prefix, uint32_t poll_us);
+ * characters), polling every poll_us (0 = ENDLESS_PUB_POLL_US; at most 1 s). Start-up.
+ * ENDLESS_E_ARG (NULL p or lcm, bad prefix), ENDLESS_E_STATE (the thread could not be created;
+ * nothing is left running). */
+endless_status_t endless_pub_start(endless_pub_t *p, lcm_t *lcm, const char *prefix,
+                                   uint32_t poll_us);
 
 /* Queue one telemetry message (copied). Returns 1 when queued, 0 when dropped (ring full or
  * not running). Control loop; never blocks. */

@@ -12,16 +12,17 @@
 #include <linux/can/raw.h>
 
 /* CANopen function codes (COB-ID = function + node) the master receives from a drive. */
-static const canid_t rx_functions[ENDLESS_SOCKETCAN_IDS_PER_NODE] = {0x180u, 0x080u, 0x580u, 0x700u};
+static const canid_t rx_functions[ENDLESS_SOCKETCAN_IDS_PER_NODE] = {0x180u, 0x080u, 0x580u,
+                                                                     0x700u};
 
-endless_status_t endless_socketcan_filters(const uint8_t *nodes, size_t n, struct can_filter *filters,
-                                           size_t cap, size_t *count)
+endless_status_t endless_socketcan_filters(const uint8_t *nodes, size_t n,
+                                           struct can_filter *filters, size_t cap, size_t *count)
 {
     if (count != NULL) {
         *count = 0;
     }
-    if (nodes == NULL || filters == NULL || count == NULL || n == 0 || n > ENDLESS_SOCKETCAN_MAX_NODES ||
-        cap < ENDLESS_SOCKETCAN_IDS_PER_NODE * n) {
+    if (nodes == NULL || filters == NULL || count == NULL || n == 0 ||
+        n > ENDLESS_SOCKETCAN_MAX_NODES || cap < ENDLESS_SOCKETCAN_IDS_PER_NODE * n) {
         return ENDLESS_E_ARG;
     }
     for (size_t i = 0; i < n; ++i) {
@@ -54,8 +55,8 @@ static endless_status_t fail(endless_socketcan_t *s, int *errno_out, int e)
     return ENDLESS_E_BUS;
 }
 
-endless_status_t endless_socketcan_open(endless_socketcan_t *s, const char *ifname, const uint8_t *nodes,
-                                        size_t n, int want_fd, int *errno_out)
+endless_status_t endless_socketcan_open(endless_socketcan_t *s, const char *ifname,
+                                        const uint8_t *nodes, size_t n, int want_fd, int *errno_out)
 {
     if (errno_out != NULL) {
         *errno_out = 0;
@@ -132,15 +133,19 @@ endless_status_t endless_socketcan_open(endless_socketcan_t *s, const char *ifna
 static int fd_len_valid(uint8_t len)
 {
     switch (len) {
-    case 12: case 16: case 20: case 24: case 32: case 48: case 64:
-        return 1;
-    default:
-        return len <= 8u;
+    case 12:
+    case 16:
+    case 20:
+    case 24:
+    case 32:
+    case 48:
+    case 64: return 1;
+    default: return len <= 8u;
     }
 }
 
-endless_status_t endless_socketcan_send(endless_socketcan_t *s, const struct canfd_frame *frame, int fd,
-                                        int *again)
+endless_status_t endless_socketcan_send(endless_socketcan_t *s, const struct canfd_frame *frame,
+                                        int fd, int *again)
 {
     if (again != NULL) {
         *again = 0;
@@ -176,7 +181,8 @@ endless_status_t endless_socketcan_send(endless_socketcan_t *s, const struct can
     return ENDLESS_E_BUS;
 }
 
-endless_status_t endless_socketcan_recv(endless_socketcan_t *s, struct canfd_frame *frame, int *fd, int *got)
+endless_status_t endless_socketcan_recv(endless_socketcan_t *s, struct canfd_frame *frame, int *fd,
+                                        int *got)
 {
     if (got != NULL) {
         *got = 0;

@@ -17,13 +17,13 @@ extern "C" {
 #endif
 
 typedef struct {
-    _Atomic size_t head;        /* next slot to write (producer) */
-    _Atomic size_t tail;        /* next slot to read (consumer) */
-    _Atomic uint64_t dropped;   /* pushes refused because the ring was full */
-    _Atomic size_t high_water;  /* most elements ever waiting */
-    size_t cap;                 /* slots, a power of two */
-    size_t elem_size;           /* bytes per element */
-    unsigned char *buf;         /* cap * elem_size bytes */
+    _Atomic size_t head;       /* next slot to write (producer) */
+    _Atomic size_t tail;       /* next slot to read (consumer) */
+    _Atomic uint64_t dropped;  /* pushes refused because the ring was full */
+    _Atomic size_t high_water; /* most elements ever waiting */
+    size_t cap;                /* slots, a power of two */
+    size_t elem_size;          /* bytes per element */
+    unsigned char *buf;        /* cap * elem_size bytes */
 } endless_spsc_t;
 
 /* Use buf (cap * elem_size bytes, cap a power of two >= 2, elem_size > 0) as an empty ring.

@@ -5,7 +5,8 @@
 #include <stdio.h>
 #include <string.h>
 
-void endless_port_sup_init(endless_port_sup_t *s, int hold_on_fault, double duration_s, double stop_limit_s)
+void endless_port_sup_init(endless_port_sup_t *s, int hold_on_fault, double duration_s,
+                           double stop_limit_s)
 {
     memset(s, 0, sizeof *s);
     s->hold_on_fault = hold_on_fault;
@@ -23,7 +24,8 @@ static void quit(endless_port_sup_t *s, int64_t now_ns)
     s->quit_at_ns = now_ns;
 }
 
-uint32_t endless_port_sup_commands(endless_port_sup_t *s, int64_t elapsed_ns, int signal, int *fault_reset)
+uint32_t endless_port_sup_commands(endless_port_sup_t *s, int64_t elapsed_ns, int signal,
+                                   int *fault_reset)
 {
     if (!s->quit_sent) {
         if (signal != 0) {
@@ -52,7 +54,8 @@ uint32_t endless_port_sup_commands(endless_port_sup_t *s, int64_t elapsed_ns, in
     return cmd;
 }
 
-int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out, int64_t elapsed_ns)
+int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out,
+                           int64_t elapsed_ns)
 {
     const endless_fw_state_t state = (endless_fw_state_t)out->telemetry.state;
     for (uint32_t i = 0; i < out->n_events && !s->quit_sent; ++i) {
@@ -77,10 +80,12 @@ int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out
             }
         }
     }
-    if (!s->quit_sent && state == ENDLESS_FW_STATE_READY && s->last_state != ENDLESS_FW_STATE_READY) {
+    if (!s->quit_sent && state == ENDLESS_FW_STATE_READY &&
+        s->last_state != ENDLESS_FW_STATE_READY) {
         s->start_pending = 1; /* START: the trajectory, or the rest of one a fault interrupted */
     }
-    if (!s->quit_sent && s->fault_seen && state != ENDLESS_FW_STATE_FAULT && state != ENDLESS_FW_STATE_INIT) {
+    if (!s->quit_sent && s->fault_seen && state != ENDLESS_FW_STATE_FAULT &&
+        state != ENDLESS_FW_STATE_INIT) {
         s->fault_seen = 0; /* recovered by a fault reset (hold_on_fault) */
         s->exit_code = ENDLESS_SUP_EXIT_DONE;
         snprintf(s->reason, sizeof s->reason, "completed");
@@ -90,14 +95,16 @@ int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out
         return 1;
     }
     if (s->quit_sent && (double)(elapsed_ns - s->quit_at_ns) * 1e-9 > s->stop_limit_s) {
-        snprintf(s->reason, sizeof s->reason, "stop timeout (state %s)", endless_fw_state_str(state));
+        snprintf(s->reason, sizeof s->reason, "stop timeout (state %s)",
+                 endless_fw_state_str(state));
         s->exit_code = ENDLESS_SUP_EXIT_FAULT;
         return 1;
     }
     return 0;
 }
 
-int64_t endless_port_next_deadline(int64_t deadline_ns, int64_t end_ns, int64_t period_ns, uint64_t *overruns)
+int64_t endless_port_next_deadline(int64_t deadline_ns, int64_t end_ns, int64_t period_ns,
+                                   uint64_t *overruns)
 {
     int64_t next = deadline_ns + period_ns;
     if (period_ns <= 0 || end_ns <= next) {

@@ -33,15 +33,15 @@ extern "C" {
 typedef struct {
     /* configuration */
     int hold_on_fault;
-    double duration_s;     /* 0: no limit */
-    double stop_limit_s;   /* QUIT -> STOPPED must take at most this */
+    double duration_s;            /* 0: no limit */
+    double stop_limit_s;          /* QUIT -> STOPPED must take at most this */
     const char *const *bus_names; /* the image's bus names for event texts (may be NULL) */
     uint8_t n_buses;
     /* state */
     int quit_sent;
     int start_pending;
     int fault_seen;
-    uint32_t next_cmd;     /* decided from a step's events, sent with the next step */
+    uint32_t next_cmd; /* decided from a step's events, sent with the next step */
     int64_t quit_at_ns;
     endless_fw_state_t last_state;
     int exit_code;
@@ -49,24 +49,28 @@ typedef struct {
 } endless_port_sup_t;
 
 /* Start state: INIT, exit 0, reason "completed". */
-void endless_port_sup_init(endless_port_sup_t *s, int hold_on_fault, double duration_s, double stop_limit_s);
+void endless_port_sup_init(endless_port_sup_t *s, int hold_on_fault, double duration_s,
+                           double stop_limit_s);
 
 /* Commands for the next step. elapsed_ns: time since the loop started; signal: SIGINT or
  * SIGTERM number if one arrived (0 otherwise); *fault_reset: 1 when SIGUSR1 asked for a fault
  * reset: always consumed (set to 0), sent only in FAULT (a request outside FAULT is dropped,
  * never kept for a later fault). Returns ENDLESS_FW_CMD_* bits. */
-uint32_t endless_port_sup_commands(endless_port_sup_t *s, int64_t elapsed_ns, int signal, int *fault_reset);
+uint32_t endless_port_sup_commands(endless_port_sup_t *s, int64_t elapsed_ns, int signal,
+                                   int *fault_reset);
 
 /* After a step: look at its events and state. Returns 1 when the loop must end now (out->done,
  * or the stop timeout: exit code 4), 0 to go on. */
-int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out, int64_t elapsed_ns);
+int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out,
+                           int64_t elapsed_ns);
 
 /* The loop's next deadline after a cycle whose work ended at end_ns (CLOCK_MONOTONIC):
  * deadline + period, or, when the work overran it, the first deadline after end_ns. Every
  * period skipped counts one overrun into *overruns (a stall of 800 ms at 500 Hz is 400
  * overruns, which the step's overrun monitor faults on; one per late wake-up hid it).
  * Returns the new deadline. Pure. */
-int64_t endless_port_next_deadline(int64_t deadline_ns, int64_t end_ns, int64_t period_ns, uint64_t *overruns);
+int64_t endless_port_next_deadline(int64_t deadline_ns, int64_t end_ns, int64_t period_ns,
+                                   uint64_t *overruns);
 
 #ifdef __cplusplus
 }

@@ -9,7 +9,8 @@
 _Static_assert(sizeof(((endless_telemetry_t *)0)->force_n) / sizeof(float) == LCM_CABLES,
                "endless_telemetry_t.lcm arrays hold 16 cables");
 
-endless_status_t endless_port_telemetry_copy(const endless_fw_telemetry_t *in, const endless_port_timing_t *t,
+endless_status_t endless_port_telemetry_copy(const endless_fw_telemetry_t *in,
+                                             const endless_port_timing_t *t,
                                              endless_telemetry_t *out)
 {
     if (in == NULL || t == NULL || out == NULL) {
@@ -62,7 +63,8 @@ endless_status_t endless_port_telemetry_copy(const endless_fw_telemetry_t *in, c
 }
 
 endless_status_t endless_port_event_copy(const endless_fw_event_t *in, const char *const *bus_names,
-                                         uint8_t n_buses, int64_t utime_us, endless_pub_event_t *out)
+                                         uint8_t n_buses, int64_t utime_us,
+                                         endless_pub_event_t *out)
 {
     if (in == NULL || out == NULL) {
         return ENDLESS_E_ARG;

@@ -64,7 +64,8 @@ endless_status_t endless_txq_push(endless_txq_t *q, const endless_txq_item_t *fr
     return st;
 }
 
-endless_status_t endless_txq_flush(endless_txq_t *q, endless_txq_send_fn send, void *ctx, size_t *sent)
+endless_status_t endless_txq_flush(endless_txq_t *q, endless_txq_send_fn send, void *ctx,
+                                   size_t *sent)
 {
     if (sent != NULL) {
         *sent = 0;

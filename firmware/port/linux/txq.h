@@ -39,7 +39,8 @@ typedef struct {
 
 /* Send one frame: ENDLESS_OK, or ENDLESS_E_BUS with *again = 1 (queue full, keep it) or 0
  * (failed, drop it). */
-typedef endless_status_t (*endless_txq_send_fn)(void *ctx, const struct canfd_frame *frame, int fd, int *again);
+typedef endless_status_t (*endless_txq_send_fn)(void *ctx, const struct canfd_frame *frame, int fd,
+                                                int *again);
 
 /* Empty queue, counters zero. ENDLESS_E_ARG (NULL). */
 endless_status_t endless_txq_init(endless_txq_t *q);
@@ -57,7 +58,8 @@ endless_status_t endless_txq_push(endless_txq_t *q, const endless_txq_item_t *fr
 /* Send from the front until the queue is empty or a send reports a full queue (the rest stays
  * for next cycle). *sent (may be NULL) = frames sent. ENDLESS_OK when the queue emptied,
  * ENDLESS_E_BUS when frames remain or one failed. ENDLESS_E_ARG (NULL q or send). */
-endless_status_t endless_txq_flush(endless_txq_t *q, endless_txq_send_fn send, void *ctx, size_t *sent);
+endless_status_t endless_txq_flush(endless_txq_t *q, endless_txq_send_fn send, void *ctx,
+                                   size_t *sent);
 
 #ifdef __cplusplus
 }

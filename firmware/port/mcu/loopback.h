@@ -32,7 +32,7 @@ typedef struct {
 typedef struct {
     uint8_t n;
     endless_mcu_drive_t drive[ENDLESS_MAX_CABLES];
-    uint32_t dropped;           /* answers that did not fit the caller's buffer, all steps */
+    uint32_t dropped; /* answers that did not fit the caller's buffer, all steps */
 } endless_mcu_loopback_t;
 
 /* One loop-back drive per drive of fw (its bus, node, FD flag and counts per metre, after

@@ -83,8 +83,9 @@ static void emit(void *ctx, const char *line)
 static uint32_t stack_used(void)
 {
     const uint32_t *p = _sstack;
-    while (p < _estack && *p == 0xDEADBEEFu)
+    while (p < _estack && *p == 0xDEADBEEFu) {
         ++p;
+    }
     return (uint32_t)((uintptr_t)_estack - (uintptr_t)p);
 }
 
@@ -102,8 +103,9 @@ static void emit_u32(const char *label, uint32_t v)
         digits[k++] = (char)('0' + v % 10u);
         v /= 10u;
     } while (v > 0u && k < 11);
-    while (k > 0)
+    while (k > 0) {
         buf[n++] = digits[--k];
+    }
     buf[n] = '\0';
     emit(NULL, buf);
 }
@@ -118,8 +120,9 @@ int main(void)
     emit_u32("S calibration instructions 2000000 ticks ", cal_ticks);
     emit_u32("S stack bytes used ", stack_used());
     emit_u32("S heap bytes used ", (uint32_t)((char *)sbrk(0) - _sheap));
-    const uint32_t reason = (st == ENDLESS_OK && lines > 0) ? ADP_STOPPED_APPLICATION_EXIT
-                                                            : ADP_STOPPED_RUNTIME_ERROR;
-    for (;;)
+    const uint32_t reason =
+        (st == ENDLESS_OK && lines > 0) ? ADP_STOPPED_APPLICATION_EXIT : ADP_STOPPED_RUNTIME_ERROR;
+    for (;;) {
         (void)semihosting(SEMIHOSTING_SYS_EXIT, (const void *)(uintptr_t)reason);
+    }
 }

@@ -35,7 +35,7 @@ uint32_t endless_mcu_ticks(void)
 #else
 #define ENDLESS_MCU_FORCE_TOL 1e-6 /* N */
 #endif
-#define ENDLESS_MCU_POSE_TOL 1e-9  /* m, rad */
+#define ENDLESS_MCU_POSE_TOL 1e-9 /* m, rad */
 #define MAX_LINES 8192
 
 typedef struct {
@@ -46,8 +46,9 @@ typedef struct {
 static void collect(void *ctx, const char *line)
 {
     lines_t *l = ctx;
-    if (l->n >= MAX_LINES)
+    if (l->n >= MAX_LINES) {
         return;
+    }
     l->line[l->n] = malloc(strlen(line) + 1);
     if (l->line[l->n] == NULL) {
         fprintf(stderr, "endless-mcu-ref: out of memory\n");
@@ -74,17 +75,20 @@ static unsigned char *slurp(const char *path, size_t *len)
     unsigned char *buf = malloc(cap);
     while (buf != NULL) {
         n += fread(buf + n, 1, cap - n, f);
-        if (n < cap)
+        if (n < cap) {
             break;
+        }
         cap *= 2;
         unsigned char *nb = realloc(buf, cap);
-        if (nb == NULL)
+        if (nb == NULL) {
             free(buf);
+        }
         buf = nb;
     }
     fclose(f);
-    if (buf == NULL)
+    if (buf == NULL) {
         fprintf(stderr, "endless-mcu-ref: out of memory reading '%s'\n", path);
+    }
     *len = n;
     return buf;
 }
@@ -100,16 +104,18 @@ typedef struct {
 static int parse_t(const char *s, tline_t *t)
 {
     char *end;
-    if (s[0] != 'T' || s[1] != ' ')
+    if (s[0] != 'T' || s[1] != ' ') {
         return -1;
+    }
     t->cycle = strtol(s + 2, &end, 10);
     t->state = (int)strtol(end, &end, 10);
     t->n = 0;
     while (*end == ' ' && t->n < (int)(sizeof t->v / sizeof t->v[0])) {
         char *e2;
         unsigned long long bits = strtoull(end + 1, &e2, 16);
-        if (e2 - (end + 1) != 16)
+        if (e2 - (end + 1) != 16) {
             return -1;
+        }
         memcpy(&t->v[t->n], &bits, sizeof(double));
         ++t->n;
         end = e2;
@@ -121,35 +127,40 @@ static int compare(const lines_t *host, const char *path)
 {
     size_t len = 0;
     unsigned char *text = slurp(path, &len);
-    if (text == NULL)
+    if (text == NULL) {
         return 2;
+    }
     lines_t mcu = {calloc(MAX_LINES, sizeof(char *)), 0};
     /* the MCU's lines: T, E and D lines only (QEMU may add its own) */
     char *p = (char *)text, *stop = (char *)text + len;
     while (p < stop && mcu.n < MAX_LINES) {
         char *nl = memchr(p, '\n', (size_t)(stop - p));
         size_t l = nl ? (size_t)(nl - p) : (size_t)(stop - p);
-        if (l > 0 && p[l - 1] == '\r')
+        if (l > 0 && p[l - 1] == '\r') {
             --l;
+        }
         if (l >= 2 && (p[0] == 'T' || p[0] == 'E' || p[0] == 'D') && p[1] == ' ') {
             p[l] = '\0';
             mcu.line[mcu.n++] = p;
         }
         p += (nl ? (size_t)(nl - p) + 1 : l);
-        if (!nl)
+        if (!nl) {
             break;
+        }
     }
     double df_max = 0.0, dp_max = 0.0, f_abs_max = 0.0;
     size_t n_t = 0, n_e = 0;
     int bad = 0;
     if (mcu.n != host->n) {
-        fprintf(stderr, "endless-mcu-ref: %s has %zu lines, the host run %zu\n", path, mcu.n, host->n);
+        fprintf(stderr, "endless-mcu-ref: %s has %zu lines, the host run %zu\n", path, mcu.n,
+                host->n);
         bad = 1;
     }
     for (size_t i = 0; i < mcu.n && i < host->n && !bad; ++i) {
         const char *a = mcu.line[i], *b = host->line[i];
         if (a[0] != b[0]) {
-            fprintf(stderr, "endless-mcu-ref: line %zu: MCU '%.40s' where the host has '%.40s'\n", i + 1, a, b);
+            fprintf(stderr, "endless-mcu-ref: line %zu: MCU '%.40s' where the host has '%.40s'\n",
+                    i + 1, a, b);
             bad = 1;
         } else if (a[0] == 'T') {
             tline_t ta, tb;
@@ -159,7 +170,9 @@ static int compare(const lines_t *host, const char *path)
                 break;
             }
             if (ta.cycle != tb.cycle || ta.state != tb.state || ta.n != tb.n) {
-                fprintf(stderr, "endless-mcu-ref: line %zu: MCU cycle %ld state %d with %d values, host cycle %ld state %d with %d\n",
+                fprintf(stderr,
+                        "endless-mcu-ref: line %zu: MCU cycle %ld state %d with %d values, host "
+                        "cycle %ld state %d with %d\n",
                         i + 1, ta.cycle, ta.state, ta.n, tb.cycle, tb.state, tb.n);
                 bad = 1;
                 break;
@@ -168,12 +181,15 @@ static int compare(const lines_t *host, const char *path)
             for (int k = 0; k < ta.n; ++k) {
                 const double d = fabs(ta.v[k] - tb.v[k]);
                 if (!(d == d)) {
-                    fprintf(stderr, "endless-mcu-ref: cycle %ld: value %d is not a number\n", ta.cycle, k);
+                    fprintf(stderr, "endless-mcu-ref: cycle %ld: value %d is not a number\n",
+                            ta.cycle, k);
                     bad = 1;
                 } else if (k < 5) {
                     dp_max = fmax(dp_max, d);
                     if (d > ENDLESS_MCU_POSE_TOL && !bad) {
-                        fprintf(stderr, "endless-mcu-ref: cycle %ld: pose value %d differs by %.3g (bound %.1g)\n",
+                        fprintf(stderr,
+                                "endless-mcu-ref: cycle %ld: pose value %d differs by %.3g (bound "
+                                "%.1g)\n",
                                 ta.cycle, k, d, ENDLESS_MCU_POSE_TOL);
                         bad = 1;
                     }
@@ -181,7 +197,9 @@ static int compare(const lines_t *host, const char *path)
                     df_max = fmax(df_max, d);
                     f_abs_max = fmax(f_abs_max, fabs(tb.v[k]));
                     if (d > ENDLESS_MCU_FORCE_TOL && !bad) {
-                        fprintf(stderr, "endless-mcu-ref: cycle %ld: force of cable %d: MCU %.9f N, host %.9f N (bound %.1g N)\n",
+                        fprintf(stderr,
+                                "endless-mcu-ref: cycle %ld: force of cable %d: MCU %.9f N, host "
+                                "%.9f N (bound %.1g N)\n",
                                 ta.cycle, k - 5, ta.v[k], tb.v[k], ENDLESS_MCU_FORCE_TOL);
                         bad = 1;
                     }
@@ -196,7 +214,8 @@ static int compare(const lines_t *host, const char *path)
                 sscanf(a, "E %ld %d", &ca, &codea);
                 sscanf(b, "E %ld %d", &cb, &codeb);
                 if (ca != cb || codea != codeb) {
-                    fprintf(stderr, "endless-mcu-ref: line %zu: MCU event '%.60s', host '%.60s'\n", i + 1, a, b);
+                    fprintf(stderr, "endless-mcu-ref: line %zu: MCU event '%.60s', host '%.60s'\n",
+                            i + 1, a, b);
                     bad = 1;
                 }
             } else if (strcmp(a, b) != 0) {
@@ -209,7 +228,8 @@ static int compare(const lines_t *host, const char *path)
         fprintf(stderr, "endless-mcu-ref: %s holds no force line\n", path);
         bad = 1;
     }
-    printf("compared %zu force lines and %zu events: max |df| = %.3g N (bound %.1g N, forces up to %.3f N), "
+    printf("compared %zu force lines and %zu events: max |df| = %.3g N (bound %.1g N, forces up to "
+           "%.3f N), "
            "max |dpose| = %.3g (bound %.1g)\n",
            n_t, n_e, df_max, ENDLESS_MCU_FORCE_TOL, f_abs_max, dp_max, ENDLESS_MCU_POSE_TOL);
     free(mcu.line);
@@ -229,7 +249,10 @@ int main(int argc, char **argv)
             puts("usage: endless-mcu-ref --image ROBOT.img [--compare MCU_OUTPUT]");
             return 0;
         } else {
-            fprintf(stderr, "endless-mcu-ref: unknown or incomplete argument '%s' (usage: --image ROBOT.img [--compare FILE])\n", argv[i]);
+            fprintf(stderr,
+                    "endless-mcu-ref: unknown or incomplete argument '%s' (usage: --image "
+                    "ROBOT.img [--compare FILE])\n",
+                    argv[i]);
             return 2;
         }
     }
@@ -239,23 +262,27 @@ int main(int argc, char **argv)
     }
     size_t len = 0;
     unsigned char *buf = slurp(image, &len);
-    if (buf == NULL)
+    if (buf == NULL) {
         return 2;
+    }
     lines_t host = {calloc(MAX_LINES, sizeof(char *)), 0};
     uint32_t n_force = 0;
     endless_status_t st = endless_mcu_run(buf, len, cmp ? collect : print_line, &host, &n_force);
     int rc = 0;
     if (st != ENDLESS_OK) {
         fprintf(stderr, "endless-mcu-ref: the host run failed: %s\n", endless_status_str(st));
-        for (size_t i = 0; i < host.n; ++i)
-            if (host.line[i][0] != 'T')
+        for (size_t i = 0; i < host.n; ++i) {
+            if (host.line[i][0] != 'T') {
                 fprintf(stderr, "  %s\n", host.line[i]);
+            }
+        }
         rc = 1;
     } else if (cmp != NULL) {
         rc = compare(&host, cmp);
     }
-    for (size_t i = 0; i < host.n; ++i)
+    for (size_t i = 0; i < host.n; ++i) {
         free(host.line[i]);
+    }
     free(host.line);
     free(buf);
     return rc;

@@ -67,11 +67,13 @@ static void put_hex(size_t *pos, double v)
     static const char k_digits[] = "0123456789abcdef";
     uint64_t bits;
     memcpy(&bits, &v, sizeof bits);
-    if (*pos + 18 >= sizeof g_line)
+    if (*pos + 18 >= sizeof g_line) {
         return;
+    }
     g_line[(*pos)++] = ' ';
-    for (int s = 60; s >= 0; s -= 4)
+    for (int s = 60; s >= 0; s -= 4) {
         g_line[(*pos)++] = k_digits[(bits >> s) & 0xFu];
+    }
     g_line[*pos] = '\0';
 }
 
@@ -96,8 +98,9 @@ static void emit_events(endless_mcu_emit_fn emit, void *ctx, const endless_fw_ou
 endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_emit_fn emit,
                                  void *ctx, uint32_t *force_lines)
 {
-    if (image == NULL || emit == NULL)
+    if (image == NULL || emit == NULL) {
         return ENDLESS_E_ARG;
+    }
     endless_image_fault_t err;
     endless_status_t st = endless_image_parse(image, len, &g_img, &err);
     if (st != ENDLESS_OK) {
@@ -126,10 +129,12 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
     const double pose0[6] = ENDLESS_MCU_POSE;
     endless_fw_traj_t traj;
     st = endless_fw_traj_yaw_turn(pose0, ENDLESS_MCU_DURATION_S, ENDLESS_MCU_TURNS, &traj);
-    if (st == ENDLESS_OK)
+    if (st == ENDLESS_OK) {
         st = endless_fw_set_trajectory(&g_fw, &traj);
-    if (st != ENDLESS_OK)
+    }
+    if (st != ENDLESS_OK) {
         return st;
+    }
 
     /* the drives stand at the cable lengths of the start pose */
     endless_pose_f64_t pose;
@@ -137,17 +142,22 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
     pose.r[1] = pose0[1];
     pose.r[2] = pose0[2];
     st = endless_rot_from_rpy_f64(pose0[3], pose0[4], pose0[5], pose.R);
-    if (st == ENDLESS_OK)
+    if (st == ENDLESS_OK) {
         st = endless_data_init_f64(&g_img.model, &g_data, NULL);
-    if (st == ENDLESS_OK)
+    }
+    if (st == ENDLESS_OK) {
         st = endless_ik_f64(&g_img.model, &pose, &g_data);
+    }
     int32_t cnt[ENDLESS_MAX_CABLES] = {0};
-    for (uint8_t i = 0; st == ENDLESS_OK && i < g_fw.m; ++i)
+    for (uint8_t i = 0; st == ENDLESS_OK && i < g_fw.m; ++i) {
         st = endless_fw_winch_counts(&g_fw.drives.drive[i].winch, g_data.length[i], &cnt[i]);
-    if (st == ENDLESS_OK)
+    }
+    if (st == ENDLESS_OK) {
         st = endless_mcu_loopback_init(&g_lb, &g_fw, cnt);
-    if (st != ENDLESS_OK)
+    }
+    if (st != ENDLESS_OK) {
         return st;
+    }
 
     uint32_t n_rx = 0, lines = 0, cmd = 0;
     uint8_t quit_sent = 0, failed = 0;
@@ -162,8 +172,9 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
         const uint32_t t0 = endless_mcu_ticks();
         st = endless_fw_step(&g_fw, &in, &g_out);
         const uint32_t ticks = endless_mcu_ticks() - t0;
-        if (st != ENDLESS_OK)
+        if (st != ENDLESS_OK) {
             return st;
+        }
         if (g_out.telemetry.state == ENDLESS_FW_STATE_RUNNING && last == ENDLESS_FW_STATE_RUNNING) {
             /* a RUNNING step that began in RUNNING: sample, IK, forces, FK, RPDOs */
             n_run++;
@@ -176,36 +187,42 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
             if (ev->code == ENDLESS_FW_EV_TRAJ_DONE) {
                 cmd = ENDLESS_FW_CMD_QUIT;
                 quit_sent = 1;
-            } else if (ev->code == ENDLESS_FW_EV_TRAJ_REFUSED || ev->severity == ENDLESS_FW_SEV_FAULT) {
+            } else if (ev->code == ENDLESS_FW_EV_TRAJ_REFUSED ||
+                       ev->severity == ENDLESS_FW_SEV_FAULT) {
                 cmd = ENDLESS_FW_CMD_QUIT;
                 quit_sent = 1;
                 failed = 1;
             }
         }
         const endless_fw_state_t state = (endless_fw_state_t)g_out.telemetry.state;
-        if (!quit_sent && state == ENDLESS_FW_STATE_READY && last != ENDLESS_FW_STATE_READY)
+        if (!quit_sent && state == ENDLESS_FW_STATE_READY && last != ENDLESS_FW_STATE_READY) {
             cmd = ENDLESS_FW_CMD_START;
+        }
         const endless_fw_telemetry_t *tm = &g_out.telemetry;
         if (state == ENDLESS_FW_STATE_RUNNING && (uint64_t)tm->cycle % ENDLESS_MCU_EVERY == 0) {
             size_t pos = line_start("T");
             put_int(&pos, (long)tm->cycle);
             put_int(&pos, (long)state);
             put_hex(&pos, tm->t_traj_s);
-            for (int k = 0; k < 3; ++k)
+            for (int k = 0; k < 3; ++k) {
                 put_hex(&pos, tm->position_cmd_m[k]);
+            }
             put_hex(&pos, tm->rpy_cmd_rad[2]);
-            for (int8_t i = 0; i < tm->n_cables; ++i)
+            for (int8_t i = 0; i < tm->n_cables; ++i) {
                 put_hex(&pos, (double)tm->force_n[i]);
+            }
             emit(ctx, g_line);
             ++lines;
         }
         last = state;
-        if (g_out.done)
+        if (g_out.done) {
             break;
+        }
         st = endless_mcu_loopback_step(&g_lb, now_us + g_fw.period_us, g_out.tx, g_out.n_tx, g_rx,
                                        ENDLESS_MCU_RX_CAP, &n_rx);
-        if (st != ENDLESS_OK)
+        if (st != ENDLESS_OK) {
             return st;
+        }
     }
     if (sum_ticks > 0u) {
         size_t p = line_start("S running steps");
@@ -223,7 +240,8 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
     put_int(&pos, (long)lines);
     put_int(&pos, (long)g_lb.dropped);
     emit(ctx, g_line);
-    if (force_lines != NULL)
+    if (force_lines != NULL) {
         *force_lines = lines;
+    }
     return (failed || !g_out.done || g_lb.dropped > 0) ? ENDLESS_E_STATE : ENDLESS_OK;
 }

@@ -28,7 +28,10 @@
 extern "C" {
 #endif
 
-#define ENDLESS_MCU_POSE {0.0, 0.0, 1.5, 0.0, 0.0, 0.0}
+#define ENDLESS_MCU_POSE                                                                           \
+    {                                                                                              \
+        0.0, 0.0, 1.5, 0.0, 0.0, 0.0                                                               \
+    }
 #define ENDLESS_MCU_TURNS 0.1
 #define ENDLESS_MCU_DURATION_S 2.0
 #define ENDLESS_MCU_EVERY 10u

@@ -68,17 +68,15 @@ typedef struct {
 __attribute__((section(".isr_vector"), used)) static const vector_table_t k_vectors = {
     _estack,
     {
-        Reset_Handler,   /* 1 reset */
-        default_handler, /* 2 NMI */
-        default_handler, /* 3 HardFault */
-        default_handler, /* 4 MemManage */
-        default_handler, /* 5 BusFault */
-        default_handler, /* 6 UsageFault */
-        NULL, NULL, NULL, NULL,
-        default_handler, /* 11 SVCall */
-        default_handler, /* 12 DebugMonitor */
-        NULL,
-        default_handler, /* 14 PendSV */
-        default_handler, /* 15 SysTick */
+        Reset_Handler,                           /* 1 reset */
+        default_handler,                         /* 2 NMI */
+        default_handler,                         /* 3 HardFault */
+        default_handler,                         /* 4 MemManage */
+        default_handler,                         /* 5 BusFault */
+        default_handler,                         /* 6 UsageFault */
+        NULL, NULL, NULL, NULL, default_handler, /* 11 SVCall */
+        default_handler,                         /* 12 DebugMonitor */
+        NULL, default_handler,                   /* 14 PendSV */
+        default_handler,                         /* 15 SysTick */
     },
 };

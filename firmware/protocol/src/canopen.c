@@ -64,10 +64,12 @@ static void frame_clear(endless_can_frame_t *f, uint32_t id, uint8_t len, uint8_
 /* a data frame (not error, not RTR) with this base id for some node, of exactly len bytes */
 static int data_frame(const endless_can_frame_t *f, uint32_t base, uint8_t len, uint8_t *node)
 {
-    if ((f->flags & (ENDLESS_CAN_FLAG_ERR | ENDLESS_CAN_FLAG_RTR)) != 0u || f->len != len)
+    if ((f->flags & (ENDLESS_CAN_FLAG_ERR | ENDLESS_CAN_FLAG_RTR)) != 0u || f->len != len) {
         return 0;
-    if (f->id <= base || f->id > base + ENDLESS_CANOPEN_NODE_MAX)
+    }
+    if (f->id <= base || f->id > base + ENDLESS_CANOPEN_NODE_MAX) {
         return 0;
+    }
     *node = (uint8_t)(f->id - base);
     return 1;
 }
@@ -75,16 +77,18 @@ static int data_frame(const endless_can_frame_t *f, uint32_t base, uint8_t len, 
 endless_status_t endless_canopen_classify(const endless_can_frame_t *frame,
                                           endless_canopen_kind_t *kind, uint8_t *node)
 {
-    if (frame == NULL || kind == NULL || node == NULL)
+    if (frame == NULL || kind == NULL || node == NULL) {
         return ENDLESS_E_ARG;
+    }
     *node = 0;
     if ((frame->flags & ENDLESS_CAN_FLAG_ERR) != 0u) {
         *kind = ENDLESS_CANOPEN_KIND_ERROR;
         return ENDLESS_OK;
     }
     *kind = ENDLESS_CANOPEN_KIND_UNKNOWN;
-    if ((frame->flags & ENDLESS_CAN_FLAG_RTR) != 0u || frame->id > 0x7FFu)
+    if ((frame->flags & ENDLESS_CAN_FLAG_RTR) != 0u || frame->id > 0x7FFu) {
         return ENDLESS_OK;
+    }
     const uint32_t id = frame->id;
     if (id == ENDLESS_CANOPEN_ID_NMT) {
         *kind = ENDLESS_CANOPEN_KIND_NMT;
@@ -135,11 +139,13 @@ const char *endless_canopen_kind_str(endless_canopen_kind_t kind)
 endless_status_t endless_canopen_encode_rpdo1(uint8_t node, const endless_canopen_rpdo1_t *v,
                                               uint8_t fd, endless_can_frame_t *frame)
 {
-    if (v == NULL || frame == NULL || !node_ok(node))
+    if (v == NULL || frame == NULL || !node_ok(node)) {
         return ENDLESS_E_ARG;
+    }
     if (v->torque_offset_permille > ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX ||
-        v->torque_offset_permille < -ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX)
+        v->torque_offset_permille < -ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX) {
         return ENDLESS_E_RANGE;
+    }
     frame_clear(frame, ENDLESS_CANOPEN_ID_RPDO1 + node, 8, fd);
     put_u16(frame->data, v->controlword);
     put_u32(frame->data + 2, u32_of(v->target_pos_cnt));
@@ -150,11 +156,13 @@ endless_status_t endless_canopen_encode_rpdo1(uint8_t node, const endless_canope
 endless_status_t endless_canopen_decode_rpdo1(const endless_can_frame_t *frame, uint8_t *node,
                                               endless_canopen_rpdo1_t *v)
 {
-    if (frame == NULL || node == NULL || v == NULL)
+    if (frame == NULL || node == NULL || v == NULL) {
         return ENDLESS_E_ARG;
+    }
     uint8_t n = 0;
-    if (!data_frame(frame, ENDLESS_CANOPEN_ID_RPDO1, 8, &n))
+    if (!data_frame(frame, ENDLESS_CANOPEN_ID_RPDO1, 8, &n)) {
         return ENDLESS_E_RANGE;
+    }
     *node = n;
     v->controlword = get_u16(frame->data);
     v->target_pos_cnt = s32_of(get_u32(frame->data + 2));
@@ -165,8 +173,9 @@ endless_status_t endless_canopen_decode_rpdo1(const endless_can_frame_t *frame, 
 endless_status_t endless_canopen_encode_tpdo1(uint8_t node, const endless_canopen_tpdo1_t *v,
                                               uint8_t fd, endless_can_frame_t *frame)
 {
-    if (v == NULL || frame == NULL || !node_ok(node))
+    if (v == NULL || frame == NULL || !node_ok(node)) {
         return ENDLESS_E_ARG;
+    }
     frame_clear(frame, ENDLESS_CANOPEN_ID_TPDO1 + node, 8, fd);
     put_u16(frame->data, v->statusword);
     put_u32(frame->data + 2, u32_of(v->actual_pos_cnt));
@@ -177,11 +186,13 @@ endless_status_t endless_canopen_encode_tpdo1(uint8_t node, const endless_canope
 endless_status_t endless_canopen_decode_tpdo1(const endless_can_frame_t *frame, uint8_t *node,
                                               endless_canopen_tpdo1_t *v)
 {
-    if (frame == NULL || node == NULL || v == NULL)
+    if (frame == NULL || node == NULL || v == NULL) {
         return ENDLESS_E_ARG;
+    }
     uint8_t n = 0;
-    if (!data_frame(frame, ENDLESS_CANOPEN_ID_TPDO1, 8, &n))
+    if (!data_frame(frame, ENDLESS_CANOPEN_ID_TPDO1, 8, &n)) {
         return ENDLESS_E_RANGE;
+    }
     *node = n;
     v->statusword = get_u16(frame->data);
     v->actual_pos_cnt = s32_of(get_u32(frame->data + 2));
@@ -198,8 +209,9 @@ static int nmt_cmd_ok(uint8_t cmd)
 
 endless_status_t endless_canopen_encode_nmt(uint8_t cmd, uint8_t node, endless_can_frame_t *frame)
 {
-    if (frame == NULL || node > ENDLESS_CANOPEN_NODE_MAX || !nmt_cmd_ok(cmd))
+    if (frame == NULL || node > ENDLESS_CANOPEN_NODE_MAX || !nmt_cmd_ok(cmd)) {
         return ENDLESS_E_ARG;
+    }
     frame_clear(frame, ENDLESS_CANOPEN_ID_NMT, 2, 0);
     frame->data[0] = cmd;
     frame->data[1] = node;
@@ -209,12 +221,14 @@ endless_status_t endless_canopen_encode_nmt(uint8_t cmd, uint8_t node, endless_c
 endless_status_t endless_canopen_decode_nmt(const endless_can_frame_t *frame, uint8_t *cmd,
                                             uint8_t *node)
 {
-    if (frame == NULL || cmd == NULL || node == NULL)
+    if (frame == NULL || cmd == NULL || node == NULL) {
         return ENDLESS_E_ARG;
+    }
     if ((frame->flags & (ENDLESS_CAN_FLAG_ERR | ENDLESS_CAN_FLAG_RTR)) != 0u ||
         frame->id != ENDLESS_CANOPEN_ID_NMT || frame->len != 2 || !nmt_cmd_ok(frame->data[0]) ||
-        frame->data[1] > ENDLESS_CANOPEN_NODE_MAX)
+        frame->data[1] > ENDLESS_CANOPEN_NODE_MAX) {
         return ENDLESS_E_RANGE;
+    }
     *cmd = frame->data[0];
     *node = frame->data[1];
     return ENDLESS_OK;
@@ -222,8 +236,9 @@ endless_status_t endless_canopen_decode_nmt(const endless_can_frame_t *frame, ui
 
 endless_status_t endless_canopen_encode_sync(uint8_t fd, endless_can_frame_t *frame)
 {
-    if (frame == NULL)
+    if (frame == NULL) {
         return ENDLESS_E_ARG;
+    }
     frame_clear(frame, ENDLESS_CANOPEN_ID_SYNC, 0, fd);
     return ENDLESS_OK;
 }
@@ -237,8 +252,9 @@ static int hb_state_ok(uint8_t s)
 endless_status_t endless_canopen_encode_heartbeat(uint8_t node, uint8_t state,
                                                   endless_can_frame_t *frame)
 {
-    if (frame == NULL || !node_ok(node) || !hb_state_ok(state))
+    if (frame == NULL || !node_ok(node) || !hb_state_ok(state)) {
         return ENDLESS_E_ARG;
+    }
     frame_clear(frame, ENDLESS_CANOPEN_ID_HEARTBEAT + node, 1, 0);
     frame->data[0] = state;
     return ENDLESS_OK;
@@ -247,11 +263,13 @@ endless_status_t endless_canopen_encode_heartbeat(uint8_t node, uint8_t state,
 endless_status_t endless_canopen_decode_heartbeat(const endless_can_frame_t *frame, uint8_t *node,
                                                   uint8_t *state)
 {
-    if (frame == NULL || node == NULL || state == NULL)
+    if (frame == NULL || node == NULL || state == NULL) {
         return ENDLESS_E_ARG;
+    }
     uint8_t n = 0;
-    if (!data_frame(frame, ENDLESS_CANOPEN_ID_HEARTBEAT, 1, &n))
+    if (!data_frame(frame, ENDLESS_CANOPEN_ID_HEARTBEAT, 1, &n)) {
         return ENDLESS_E_RANGE;
+    }
     *node = n;
     *state = (uint8_t)(frame->data[0] & 0x7Fu);
     return ENDLESS_OK;
@@ -260,8 +278,9 @@ endless_status_t endless_canopen_decode_heartbeat(const endless_can_frame_t *fra
 endless_status_t endless_canopen_encode_emcy(uint8_t node, const endless_canopen_emcy_t *v,
                                              endless_can_frame_t *frame)
 {
-    if (v == NULL || frame == NULL || !node_ok(node))
+    if (v == NULL || frame == NULL || !node_ok(node)) {
         return ENDLESS_E_ARG;
+    }
     frame_clear(frame, ENDLESS_CANOPEN_ID_EMCY + node, 8, 0);
     put_u16(frame->data, v->error_code);
     frame->data[2] = v->error_register;
@@ -272,11 +291,13 @@ endless_status_t endless_canopen_encode_emcy(uint8_t node, const endless_canopen
 endless_status_t endless_canopen_decode_emcy(const endless_can_frame_t *frame, uint8_t *node,
                                              endless_canopen_emcy_t *v)
 {
-    if (frame == NULL || node == NULL || v == NULL)
+    if (frame == NULL || node == NULL || v == NULL) {
         return ENDLESS_E_ARG;
+    }
     uint8_t n = 0;
-    if (!data_frame(frame, ENDLESS_CANOPEN_ID_EMCY, 8, &n))
+    if (!data_frame(frame, ENDLESS_CANOPEN_ID_EMCY, 8, &n)) {
         return ENDLESS_E_RANGE;
+    }
     *node = n;
     v->error_code = get_u16(frame->data);
     v->error_register = frame->data[2];
@@ -290,39 +311,44 @@ endless_status_t endless_canopen_decode_emcy(const endless_can_frame_t *frame, u
 endless_status_t endless_canopen_encode_sdo(uint8_t node, uint8_t to_drive, const endless_sdo_t *v,
                                             endless_can_frame_t *frame)
 {
-    if (v == NULL || frame == NULL || !node_ok(node))
+    if (v == NULL || frame == NULL || !node_ok(node)) {
         return ENDLESS_E_ARG;
+    }
     uint8_t cmd = 0;
     uint32_t value = 0;
     switch (v->cmd) {
     case ENDLESS_SDO_DOWNLOAD_REQ:
     case ENDLESS_SDO_UPLOAD_RSP:
-        if ((v->cmd == ENDLESS_SDO_DOWNLOAD_REQ) != (to_drive != 0u))
+        if ((v->cmd == ENDLESS_SDO_DOWNLOAD_REQ) != (to_drive != 0u)) {
             return ENDLESS_E_ARG;
-        if (v->size < 1u || v->size > 4u)
+        }
+        if (v->size < 1u || v->size > 4u) {
             return ENDLESS_E_ARG;
-        if (v->size < 4u && (v->value >> (8u * v->size)) != 0u)
+        }
+        if (v->size < 4u && (v->value >> (8u * v->size)) != 0u) {
             return ENDLESS_E_ARG;
+        }
         cmd = (uint8_t)((v->cmd == ENDLESS_SDO_DOWNLOAD_REQ ? 0x23u : 0x43u) |
                         (uint8_t)((4u - v->size) << 2));
         value = v->value;
         break;
     case ENDLESS_SDO_DOWNLOAD_RSP:
-        if (to_drive)
+        if (to_drive) {
             return ENDLESS_E_ARG;
+        }
         cmd = 0x60u;
         break;
     case ENDLESS_SDO_UPLOAD_REQ:
-        if (!to_drive)
+        if (!to_drive) {
             return ENDLESS_E_ARG;
+        }
         cmd = 0x40u;
         break;
     case ENDLESS_SDO_ABORT:
         cmd = 0x80u;
         value = v->value;
         break;
-    default:
-        return ENDLESS_E_ARG;
+    default: return ENDLESS_E_ARG;
     }
     frame_clear(frame, (to_drive ? ENDLESS_CANOPEN_ID_SDO_RX : ENDLESS_CANOPEN_ID_SDO_TX) + node, 8,
                 0);
@@ -336,14 +362,16 @@ endless_status_t endless_canopen_encode_sdo(uint8_t node, uint8_t to_drive, cons
 endless_status_t endless_canopen_decode_sdo(const endless_can_frame_t *frame, uint8_t *node,
                                             uint8_t *to_drive, endless_sdo_t *v)
 {
-    if (frame == NULL || node == NULL || v == NULL)
+    if (frame == NULL || node == NULL || v == NULL) {
         return ENDLESS_E_ARG;
+    }
     uint8_t n = 0;
     uint8_t dir = 0;
-    if (data_frame(frame, ENDLESS_CANOPEN_ID_SDO_RX, 8, &n))
+    if (data_frame(frame, ENDLESS_CANOPEN_ID_SDO_RX, 8, &n)) {
         dir = 1;
-    else if (!data_frame(frame, ENDLESS_CANOPEN_ID_SDO_TX, 8, &n))
+    } else if (!data_frame(frame, ENDLESS_CANOPEN_ID_SDO_TX, 8, &n)) {
         return ENDLESS_E_RANGE;
+    }
     const uint8_t c = frame->data[0];
     endless_sdo_t r;
     memset(&r, 0, sizeof r);
@@ -369,8 +397,9 @@ endless_status_t endless_canopen_decode_sdo(const endless_can_frame_t *frame, ui
         r.value = (r.size == 4u) ? raw : (raw & ((1u << (8u * r.size)) - 1u));
     }
     *node = n;
-    if (to_drive != NULL)
+    if (to_drive != NULL) {
         *to_drive = dir;
+    }
     *v = r;
     return ENDLESS_OK;
 }
@@ -379,22 +408,30 @@ endless_cia402_state_t endless_cia402_decode_statusword(uint16_t sw)
 {
     const uint16_t m4f = (uint16_t)(sw & 0x4Fu);
     const uint16_t m6f = (uint16_t)(sw & 0x6Fu);
-    if (m4f == 0x00u)
+    if (m4f == 0x00u) {
         return ENDLESS_CIA402_NOT_READY;
-    if (m4f == 0x40u)
+    }
+    if (m4f == 0x40u) {
         return ENDLESS_CIA402_SWITCH_ON_DISABLED;
-    if (m6f == 0x21u)
+    }
+    if (m6f == 0x21u) {
         return ENDLESS_CIA402_READY_TO_SWITCH_ON;
-    if (m6f == 0x23u)
+    }
+    if (m6f == 0x23u) {
         return ENDLESS_CIA402_SWITCHED_ON;
-    if (m6f == 0x27u)
+    }
+    if (m6f == 0x27u) {
         return ENDLESS_CIA402_OPERATION_ENABLED;
-    if (m6f == 0x07u)
+    }
+    if (m6f == 0x07u) {
         return ENDLESS_CIA402_QUICK_STOP_ACTIVE;
-    if (m4f == 0x0Fu)
+    }
+    if (m4f == 0x0Fu) {
         return ENDLESS_CIA402_FAULT_REACTION_ACTIVE;
-    if (m4f == 0x08u)
+    }
+    if (m4f == 0x08u) {
         return ENDLESS_CIA402_FAULT;
+    }
     return ENDLESS_CIA402_UNKNOWN;
 }
 
@@ -423,53 +460,63 @@ static int cw_is(uint16_t cw, uint16_t mask, uint16_t val)
 endless_cia402_state_t endless_cia402_next(endless_cia402_state_t state, uint16_t prev_cw,
                                            uint16_t cw)
 {
-    const int disable_voltage = cw_is(cw, 0x0082u, 0x0000u);          /* xxxx xx0x, bit7 0 */
-    const int quick_stop = cw_is(cw, 0x0086u, 0x0002u);               /* x01x */
-    const int shutdown = cw_is(cw, 0x0087u, 0x0006u);                 /* x110 */
-    const int switch_on = cw_is(cw, 0x008Fu, 0x0007u);                /* 0111 */
-    const int enable_op = cw_is(cw, 0x008Fu, 0x000Fu);                /* 1111 */
+    const int disable_voltage = cw_is(cw, 0x0082u, 0x0000u); /* xxxx xx0x, bit7 0 */
+    const int quick_stop = cw_is(cw, 0x0086u, 0x0002u);      /* x01x */
+    const int shutdown = cw_is(cw, 0x0087u, 0x0006u);        /* x110 */
+    const int switch_on = cw_is(cw, 0x008Fu, 0x0007u);       /* 0111 */
+    const int enable_op = cw_is(cw, 0x008Fu, 0x000Fu);       /* 1111 */
     const int reset_edge = (cw & 0x0080u) != 0u && (prev_cw & 0x0080u) == 0u;
     switch (state) {
     case ENDLESS_CIA402_SWITCH_ON_DISABLED:
         return shutdown ? ENDLESS_CIA402_READY_TO_SWITCH_ON : state;
     case ENDLESS_CIA402_READY_TO_SWITCH_ON:
-        if (disable_voltage || quick_stop)
+        if (disable_voltage || quick_stop) {
             return ENDLESS_CIA402_SWITCH_ON_DISABLED;
-        if (switch_on)
+        }
+        if (switch_on) {
             return ENDLESS_CIA402_SWITCHED_ON;
-        if (enable_op) /* 3 then 4 in one go, as drives allow */
+        }
+        if (enable_op) { /* 3 then 4 in one go, as drives allow */
             return ENDLESS_CIA402_OPERATION_ENABLED;
+        }
         return state;
     case ENDLESS_CIA402_SWITCHED_ON:
-        if (disable_voltage || quick_stop)
+        if (disable_voltage || quick_stop) {
             return ENDLESS_CIA402_SWITCH_ON_DISABLED;
-        if (shutdown)
+        }
+        if (shutdown) {
             return ENDLESS_CIA402_READY_TO_SWITCH_ON;
-        if (enable_op)
+        }
+        if (enable_op) {
             return ENDLESS_CIA402_OPERATION_ENABLED;
+        }
         return state;
     case ENDLESS_CIA402_OPERATION_ENABLED:
-        if (disable_voltage)
+        if (disable_voltage) {
             return ENDLESS_CIA402_SWITCH_ON_DISABLED;
-        if (quick_stop)
+        }
+        if (quick_stop) {
             return ENDLESS_CIA402_QUICK_STOP_ACTIVE;
-        if (shutdown)
+        }
+        if (shutdown) {
             return ENDLESS_CIA402_READY_TO_SWITCH_ON;
-        if (switch_on)
+        }
+        if (switch_on) {
             return ENDLESS_CIA402_SWITCHED_ON;
+        }
         return state;
     case ENDLESS_CIA402_QUICK_STOP_ACTIVE:
-        if (disable_voltage)
+        if (disable_voltage) {
             return ENDLESS_CIA402_SWITCH_ON_DISABLED;
-        if (enable_op)
+        }
+        if (enable_op) {
             return ENDLESS_CIA402_OPERATION_ENABLED;
+        }
         return state;
-    case ENDLESS_CIA402_FAULT:
-        return reset_edge ? ENDLESS_CIA402_SWITCH_ON_DISABLED : state;
+    case ENDLESS_CIA402_FAULT: return reset_edge ? ENDLESS_CIA402_SWITCH_ON_DISABLED : state;
     case ENDLESS_CIA402_NOT_READY:
     case ENDLESS_CIA402_FAULT_REACTION_ACTIVE:
-    case ENDLESS_CIA402_UNKNOWN:
-        break;
+    case ENDLESS_CIA402_UNKNOWN: break;
     }
     return state;
 }
@@ -492,8 +539,9 @@ const char *endless_cia402_state_str(endless_cia402_state_t state)
 
 uint32_t endless_canopen_frame_bits(uint8_t len)
 {
-    if (len > 8u)
+    if (len > 8u) {
         return 0;
+    }
     const uint32_t n = len;
     return 44u + 8u * n + (34u + 8u * n - 1u) / 4u + 3u;
 }
@@ -512,8 +560,9 @@ static int fd_len_ok(uint8_t len)
 
 uint64_t endless_canopen_fd_frame_ns(uint8_t len, uint32_t nominal_bps, uint32_t data_bps)
 {
-    if (!fd_len_ok(len) || nominal_bps == 0u || data_bps == 0u)
+    if (!fd_len_ok(len) || nominal_bps == 0u || data_bps == 0u) {
         return 0;
+    }
     const uint64_t nominal_bits = 17u + 4u + 13u;
     const uint64_t crc = (len <= 16u) ? 17u : 21u;
     const uint64_t dyn = 5u + 8u * (uint64_t)len;

@@ -110,8 +110,9 @@ int16_t endless_drive_torque_permille(const endless_drive_t *d)
 {
     double t = 0.0;
     if (d->cia == ENDLESS_CIA402_OPERATION_ENABLED || d->cia == ENDLESS_CIA402_QUICK_STOP_ACTIVE) {
-        t = (double)d->torque_offset_permille +
-            d->cfg.torque_permille_per_m * ((double)d->target_cnt - d->pos_cnt) / d->cfg.counts_per_m;
+        t = (double)d->torque_offset_permille + d->cfg.torque_permille_per_m *
+                                                    ((double)d->target_cnt - d->pos_cnt) /
+                                                    d->cfg.counts_per_m;
     }
     const double max = (double)ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX;
     t = t < -max ? -max : (t > max ? max : t);
@@ -383,8 +384,8 @@ static endless_status_t on_sdo(endless_drive_t *d, const endless_can_frame_t *fr
     if (!write && req.cmd != ENDLESS_SDO_UPLOAD_REQ) {
         abort_code = ENDLESS_CANOPEN_SDO_ABORT_COMMAND;
     } else if (write && d->fault.abort_index != 0u && req.index == d->fault.abort_index) {
-        abort_code = d->fault.abort_code != 0u ? d->fault.abort_code
-                                               : ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE;
+        abort_code =
+            d->fault.abort_code != 0u ? d->fault.abort_code : ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE;
     } else if (obj == NULL) {
         abort_code = index_known ? ENDLESS_CANOPEN_SDO_ABORT_NO_SUBINDEX
                                  : ENDLESS_CANOPEN_SDO_ABORT_NO_OBJECT;

@@ -115,15 +115,18 @@ static const endless_fw_event_template_t k_templates[] = {
      "cable {cable} may move at up to {aux1:%.4g} m/s between samples, over 4 times its limit "
      "{limit:%.4g} m/s: faster than the loop can represent"},
     {ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_DETAIL_REFUSED_TURN_RATE,
-     "the platform may turn {aux1:%.4g} rad in one period (limit {limit:%.3g} rad): faster than the "
+     "the platform may turn {aux1:%.4g} rad in one period (limit {limit:%.3g} rad): faster than "
+     "the "
      "loop can represent"},
     {ENDLESS_FW_EV_COMMAND_IGNORED, 0, "{value:command} ignored in {state}"},
-    {ENDLESS_FW_EV_COMMAND_IGNORED, ENDLESS_FW_DETAIL_NO_TRAJECTORY, "start ignored: no trajectory set"},
+    {ENDLESS_FW_EV_COMMAND_IGNORED, ENDLESS_FW_DETAIL_NO_TRAJECTORY,
+     "start ignored: no trajectory set"},
     {ENDLESS_FW_EV_TORQUE_SATURATED, 0, "cable {cable}: torque offset saturated at {value:%.1f} N"},
     {ENDLESS_FW_EV_RX_DROPPED, 0, "{value:%u} received frames over the per-step maximum dropped"},
     {ENDLESS_FW_EV_EMCY_CLEARED, 0, "cable {cable}: drive node {node} error reset"},
     {ENDLESS_FW_EV_EMCY_WARNING, 0,
-     "cable {cable}: EMCY warning from node {node}, error code 0x{value:%04X}, register 0x{limit:%02X}"},
+     "cable {cable}: EMCY warning from node {node}, error code 0x{value:%04X}, register "
+     "0x{limit:%02X}"},
     {ENDLESS_FW_EV_FORCES_INFEASIBLE, 0,
      "no force distribution at ({aux0:%.3f}, {aux1:%.3f}, {aux2:%.3f}) m: {value:fdreason}"},
     {ENDLESS_FW_EV_NONFINITE, ENDLESS_FW_DETAIL_NF_POSE, "commanded pose not finite"},
@@ -164,7 +167,8 @@ static const endless_fw_event_template_t k_templates[] = {
      "cable {cable}: node {node} stuck in \"{arg:cia}\" for {limit:%u} ms"},
     {ENDLESS_FW_EV_ENABLE_TIMEOUT, ENDLESS_FW_DETAIL_ENABLE_NO_TPDO,
      "cable {cable}: no TPDO from node {node} within {limit:%u} ms"},
-    {ENDLESS_FW_EV_BOOT_TIMEOUT, 0, "cable {cable}: no heartbeat from node {node} within {limit:%u} ms"},
+    {ENDLESS_FW_EV_BOOT_TIMEOUT, 0,
+     "cable {cable}: no heartbeat from node {node} within {limit:%u} ms"},
     {ENDLESS_FW_EV_BOOT_TIMEOUT, ENDLESS_FW_DETAIL_BOOT_NOT_OPERATIONAL,
      "cable {cable}: node {node} not configured and operational within {limit:%u} ms"},
     {ENDLESS_FW_EV_RPDO_REFUSED, 0,
@@ -181,7 +185,8 @@ static const endless_fw_event_template_t k_templates[] = {
      "control rate {value:%.3f} Hz out of (0, 100000]"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_PERIOD,
      "period {value:%u} us not expressible as 0x60C2 (v * 10^e s, v 1..255)"},
-    {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_CONTROL, "image control limits out of range"},
+    {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_CONTROL,
+     "image control limits out of range"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_MODEL, "model refused: {arg:modelfield}"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_BUS_COUNT, "bus count {value:%u}"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_NODE,
@@ -194,7 +199,8 @@ static const endless_fw_event_template_t k_templates[] = {
      "cable {cable}: winch speed/accel limits"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_BUS_LOAD,
      "bus {bus} ({busname}) worst-case load {aux0:%.0f} % above the limit {aux1:%.0f} %"},
-    {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_BUS_PARAMS, "bus budget: bad bus parameters"},
+    {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_BUS_PARAMS,
+     "bus budget: bad bus parameters"},
 };
 
 const endless_fw_event_template_t *endless_fw_event_templates(size_t *n)
@@ -267,8 +273,9 @@ static const char *command_name(long c)
 }
 
 /* one placeholder: name[:fmt] */
-static void field(sink_t *s, const endless_fw_event_t *e, const char *const *bus_names, uint8_t n_buses,
-                  const char *name, size_t name_len, const char *fmt, size_t fmt_len)
+static void field(sink_t *s, const endless_fw_event_t *e, const char *const *bus_names,
+                  uint8_t n_buses, const char *name, size_t name_len, const char *fmt,
+                  size_t fmt_len)
 {
     char nm[16];
     char fm[16];
@@ -294,8 +301,9 @@ static void field(sink_t *s, const endless_fw_event_t *e, const char *const *bus
     }
     if (strcmp(nm, "busname") == 0) {
         const int b = e->bus;
-        puts_(s, (bus_names != NULL && b >= 0 && b < (int)n_buses && bus_names[b] != NULL) ? bus_names[b]
-                                                                                         : "?");
+        puts_(s, (bus_names != NULL && b >= 0 && b < (int)n_buses && bus_names[b] != NULL)
+                     ? bus_names[b]
+                     : "?");
         return;
     }
     if (strcmp(nm, "state") == 0) {
@@ -313,8 +321,8 @@ static void field(sink_t *s, const endless_fw_event_t *e, const char *const *bus
         v = e->limit;
     } else if (strcmp(nm, "arg") == 0) {
         v = (double)e->arg;
-    } else if (strncmp(nm, "aux", 3) == 0 && nm[3] >= '0' && nm[3] < (char)('0' + ENDLESS_FW_EVENT_AUX) &&
-               nm[4] == '\0') {
+    } else if (strncmp(nm, "aux", 3) == 0 && nm[3] >= '0' &&
+               nm[3] < (char)('0' + ENDLESS_FW_EVENT_AUX) && nm[4] == '\0') {
         v = e->aux[nm[3] - '0'];
     } else {
         puts_(s, "{?}");
@@ -372,8 +380,8 @@ static void field(sink_t *s, const endless_fw_event_t *e, const char *const *bus
     puts_(s, tmp);
 }
 
-size_t endless_fw_event_text(const endless_fw_event_t *e, const char *const *bus_names, uint8_t n_buses,
-                             char *buf, size_t size)
+size_t endless_fw_event_text(const endless_fw_event_t *e, const char *const *bus_names,
+                             uint8_t n_buses, char *buf, size_t size)
 {
     sink_t s = {buf, size, 0};
     if (e == NULL) {

@@ -17,15 +17,26 @@
 #include "endless/forces.h"
 #include "endless/host/error.hpp"
 
-namespace endless {
+namespace endless
+{
 
 Method parse_method(const std::string &name)
 {
-    if (name == "cf") return Method::cf;
-    if (name == "icf") return Method::icf;
-    if (name == "dykstra") return Method::dykstra;
-    if (name == "exact") return Method::exact;
-    if (name == "nearest") return Method::nearest;
+    if (name == "cf") {
+        return Method::cf;
+    }
+    if (name == "icf") {
+        return Method::icf;
+    }
+    if (name == "dykstra") {
+        return Method::dykstra;
+    }
+    if (name == "exact") {
+        return Method::exact;
+    }
+    if (name == "nearest") {
+        return Method::nearest;
+    }
     throw InputError("unknown method '" + name + "' (expected cf, icf, dykstra, exact or nearest)");
 }
 
@@ -72,7 +83,8 @@ std::vector<Wrench> WrenchSet::vertices() const
     return out;
 }
 
-namespace {
+namespace
+{
 
 constexpr int kMax = ENDLESS_MAX_CABLES;
 // Equilibrium tolerance of every accepted force vector [N or N m] (feasibility.hpp).
@@ -112,7 +124,7 @@ struct PoseEvaluator::Impl {
     Mat6 gram;
     Eigen::LLT<Mat6> llt;
     bool full_rank = false;
-    double xt[6][kMax];       // (A^T A)^-1 A^T: projection onto {A^T f = -w} is f - xt^T r
+    double xt[6][kMax]; // (A^T A)^-1 A^T: projection onto {A^T f = -w} is f - xt^T r
     // hyperplane shifting: coordinates of the columns and of the centre offset in the
     // orthogonal complement of the first L chosen columns (6 - L rows), L = 0..3
     double P0[6][kMax], P1[5][kMax], P2[4][kMax], P3[3][kMax];
@@ -127,7 +139,8 @@ struct PoseEvaluator::Impl {
     double hyperplane_margin(const Wrench &w);
 };
 
-namespace {
+namespace
+{
 
 // Householder reflection that maps column idx of `in` (k rows) onto the first axis; the
 // other k - 1 rows of the reflected columns (and of g) are the coordinates in the orthogonal
@@ -187,12 +200,10 @@ enum class AvxEnd { converged, separated, cap };
 // rows 6 and 7 zero; X: the rows of (A^T A)^-1 A^T; w8: w, then two zeros. On return x
 // holds the last box iterate and *iterations the iterations done.
 template <int M>
-__attribute__((target("avx"))) AvxEnd dykstra_avx(const double (&A)[M][8], const double (&X)[6][kMax],
-                                                  const double *lo, const double *hi,
-                                                  const double *mid, const double *half,
-                                                  const double (&w8)[8], double tolerance,
-                                                  int max_iterations, double (&x)[kMax],
-                                                  int *iterations)
+__attribute__((target("avx"))) AvxEnd
+dykstra_avx(const double (&A)[M][8], const double (&X)[6][kMax], const double *lo, const double *hi,
+            const double *mid, const double *half, const double (&w8)[8], double tolerance,
+            int max_iterations, double (&x)[kMax], int *iterations)
 {
     constexpr int B = M / 4;
     static_assert(M % 4 == 0, "blocks of four cables");
@@ -420,8 +431,8 @@ bool PoseEvaluator::Impl::dykstra_kernel(const Wrench &w, int max_iterations, Po
     using MatA = Eigen::Matrix<double, 6, N, Eigen::ColMajor, 6, NMax>;
     using MatX = Eigen::Matrix<double, N, 6, Eigen::ColMajor, NMax, 6>;
     const int n = M > 0 ? M : m;
-    MatA A(6, n);  // A^T
-    MatX X(n, 6);  // ((A^T A)^-1 A^T)^T
+    MatA A(6, n); // A^T
+    MatX X(n, 6); // ((A^T A)^-1 A^T)^T
     VecM lo_v(n), hi_v(n), mid_v(n), half_v(n), x(n), q(n), d(n);
     for (int i = 0; i < n; i++) {
         for (int a = 0; a < 6; a++) {
@@ -528,11 +539,17 @@ double PoseEvaluator::Impl::hyperplane_margin(const Wrench &w)
     }
     double best = std::numeric_limits<double>::infinity();
     for (int i1 = 0; i1 + 5 <= m; i1++) {
-        if (!reflect<6>(P0, g0, m, i1, colnorm[i1], P1, g1)) continue;
+        if (!reflect<6>(P0, g0, m, i1, colnorm[i1], P1, g1)) {
+            continue;
+        }
         for (int i2 = i1 + 1; i2 + 4 <= m; i2++) {
-            if (!reflect<5>(P1, g1, m, i2, colnorm[i2], P2, g2)) continue;
+            if (!reflect<5>(P1, g1, m, i2, colnorm[i2], P2, g2)) {
+                continue;
+            }
             for (int i3 = i2 + 1; i3 + 3 <= m; i3++) {
-                if (!reflect<4>(P2, g2, m, i3, colnorm[i3], P3, g3)) continue;
+                if (!reflect<4>(P2, g2, m, i3, colnorm[i3], P3, g3)) {
+                    continue;
+                }
                 for (int j = i3 + 1; j + 2 <= m; j++) {
                     const double pj0 = P3[0][j], pj1 = P3[1][j], pj2 = P3[2][j];
                     for (int l = j + 1; l < m; l++) {
@@ -540,10 +557,13 @@ double PoseEvaluator::Impl::hyperplane_margin(const Wrench &w)
                         const double c1 = pj2 * P3[0][l] - pj0 * P3[2][l];
                         const double c2 = pj0 * P3[1][l] - pj1 * P3[0][l];
                         const double nc = std::sqrt(c0 * c0 + c1 * c1 + c2 * c2);
-                        if (!(nc > kSpanTol * colnorm[j] * colnorm[l])) continue;
+                        if (!(nc > kSpanTol * colnorm[j] * colnorm[l])) {
+                            continue;
+                        }
                         double support = 0.0;
                         for (int i = 0; i < m; i++) {
-                            support += std::fabs(c0 * P3[0][i] + c1 * P3[1][i] + c2 * P3[2][i]) * half[i];
+                            support +=
+                                std::fabs(c0 * P3[0][i] + c1 * P3[1][i] + c2 * P3[2][i]) * half[i];
                         }
                         const double off = std::fabs(c0 * g3[0] + c1 * g3[1] + c2 * g3[2]);
                         best = std::min(best, (support - off) / nc);
@@ -714,11 +734,26 @@ double PoseEvaluator::capacity_margin(const Eigen::Vector3d &r, const Eigen::Mat
     return s.hyperplane_margin(w);
 }
 
-long PoseEvaluator::evaluations() const { return impl_->evaluations; }
-long PoseEvaluator::dykstra_nonconverged() const { return impl_->nonconverged; }
-long PoseEvaluator::exact_hyperplane() const { return impl_->hyperplane; }
-long PoseEvaluator::exact_without_forces() const { return impl_->without_forces; }
-long PoseEvaluator::nearest_unresolved() const { return impl_->unresolved; }
+long PoseEvaluator::evaluations() const
+{
+    return impl_->evaluations;
+}
+long PoseEvaluator::dykstra_nonconverged() const
+{
+    return impl_->nonconverged;
+}
+long PoseEvaluator::exact_hyperplane() const
+{
+    return impl_->hyperplane;
+}
+long PoseEvaluator::exact_without_forces() const
+{
+    return impl_->without_forces;
+}
+long PoseEvaluator::nearest_unresolved() const
+{
+    return impl_->unresolved;
+}
 
 double capacity_margin(const Robot &robot, const Eigen::Vector3d &r, const Eigen::Matrix3d &R,
                        const Wrench &w)

@@ -1064,8 +1064,8 @@ bool pair_interferes(const Robot &robot, int i, int j, const Eigen::Vector3d &r,
 }
 
 // sum the per-thread cell counts of each pair into pair_cells; returns the evaluations
-static long merge_counts(const std::vector<std::vector<long>> &counts, const std::vector<Tally> &tallies,
-                  std::vector<long> &pair_cells)
+static long merge_counts(const std::vector<std::vector<long>> &counts,
+                         const std::vector<Tally> &tallies, std::vector<long> &pair_cells)
 {
     pair_cells.assign(counts.empty() ? 0 : counts[0].size(), 0);
     long evals = 0;
@@ -1096,37 +1096,37 @@ InterferenceMap geometric_interference_map(const Robot &robot, const Interferenc
         (pairs[p].share == AnchorShare::none ? general : shared).push_back(p);
     }
     const double theta_c = asin1(robot.cable_diameter_m / spec.anchor_zone_m);
-    parallel_for(threads, spec.progress, "interference (geometric)", static_cast<long>(work.size()),
-              [&](int t, long u) {
-                  const Chunk &ch = work[static_cast<size_t>(u)];
-                  auto &cnt = counts[static_cast<size_t>(t)];
-                  Tally &tally = tallies[static_cast<size_t>(t)];
-                  for (int k = ch.lo.z(); k < ch.hi.z(); k++) {
-                      for (int j = ch.lo.y(); j < ch.hi.y(); j++) {
-                          for (int i = ch.lo.x(); i < ch.hi.x(); i++) {
-                              const V3 r = g.centre(i, j, k);
-                              bool any = false;
-                              for (size_t p : general) {
-                                  for (size_t a = 0; a < arcs.size(); a++) {
-                                      tally.evaluations++;
-                                      if (GeoTest{pairs[p], a, arcs[a]}.contains(r, nullptr)) {
-                                          cnt[p]++;
-                                          any = true;
-                                          break;
-                                      }
-                                  }
-                              }
-                              if (any) {
-                                  grid[g.index(i, j, k)] = 1;
-                              }
-                          }
-                      }
-                  }
-                  Octree oct{
-                      g,    pairs, arcs, robot.cable_diameter_m, 0.0, theta_c, spec.anchor_zone_m,
-                      grid, cnt,   tally};
-                  oct.run(ch.lo, ch.hi, shared);
-              });
+    parallel_for(
+        threads, spec.progress, "interference (geometric)", static_cast<long>(work.size()),
+        [&](int t, long u) {
+            const Chunk &ch = work[static_cast<size_t>(u)];
+            auto &cnt = counts[static_cast<size_t>(t)];
+            Tally &tally = tallies[static_cast<size_t>(t)];
+            for (int k = ch.lo.z(); k < ch.hi.z(); k++) {
+                for (int j = ch.lo.y(); j < ch.hi.y(); j++) {
+                    for (int i = ch.lo.x(); i < ch.hi.x(); i++) {
+                        const V3 r = g.centre(i, j, k);
+                        bool any = false;
+                        for (size_t p : general) {
+                            for (size_t a = 0; a < arcs.size(); a++) {
+                                tally.evaluations++;
+                                if (GeoTest{pairs[p], a, arcs[a]}.contains(r, nullptr)) {
+                                    cnt[p]++;
+                                    any = true;
+                                    break;
+                                }
+                            }
+                        }
+                        if (any) {
+                            grid[g.index(i, j, k)] = 1;
+                        }
+                    }
+                }
+            }
+            Octree oct{g,    pairs, arcs, robot.cable_diameter_m, 0.0, theta_c, spec.anchor_zone_m,
+                       grid, cnt,   tally};
+            oct.run(ch.lo, ch.hi, shared);
+        });
     std::vector<long> pair_cells;
     const long evals = merge_counts(counts, tallies, pair_cells);
     return finish_map("geometric", g, pairs, std::move(grid), pair_cells, evals, threads, sw);
@@ -1157,20 +1157,20 @@ InterferenceMap numeric_interference_map(const Robot &robot, const InterferenceS
     const double m_cell = rule == CellRule::cell ? 0.5 * std::sqrt(3.0) * g.spec.cell : 0.0;
     const double theta_c = asin1(robot.cable_diameter_m / spec.anchor_zone_m);
     parallel_for(threads, spec.progress, "interference (numeric)", static_cast<long>(work.size()),
-              [&](int t, long u) {
-                  const Chunk &ch = work[static_cast<size_t>(u)];
-                  Octree oct{g,
-                             pairs,
-                             arcs,
-                             robot.cable_diameter_m,
-                             m_cell,
-                             theta_c,
-                             spec.anchor_zone_m,
-                             grid,
-                             counts[static_cast<size_t>(t)],
-                             tallies[static_cast<size_t>(t)]};
-                  oct.run(ch.lo, ch.hi, all);
-              });
+                 [&](int t, long u) {
+                     const Chunk &ch = work[static_cast<size_t>(u)];
+                     Octree oct{g,
+                                pairs,
+                                arcs,
+                                robot.cable_diameter_m,
+                                m_cell,
+                                theta_c,
+                                spec.anchor_zone_m,
+                                grid,
+                                counts[static_cast<size_t>(t)],
+                                tallies[static_cast<size_t>(t)]};
+                     oct.run(ch.lo, ch.hi, all);
+                 });
     std::vector<long> pair_cells;
     const long evals = merge_counts(counts, tallies, pair_cells);
     return finish_map(rule == CellRule::cell ? "numeric-cell" : "numeric-centre", g, pairs,

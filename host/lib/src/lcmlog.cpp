@@ -8,9 +8,11 @@
 #include "endless/host/error.hpp"
 #include "endless/host/lcmlog.hpp"
 
-namespace endless {
+namespace endless
+{
 
-namespace {
+namespace
+{
 
 uint64_t be(const uint8_t *p, int n)
 {
@@ -85,8 +87,8 @@ bool LcmLogReader::next(LcmLogEvent &ev)
     const auto chan_len = static_cast<int32_t>(be(h + 20, 4));
     const auto data_len = static_cast<int32_t>(be(h + 24, 4));
     if (chan_len <= 0 || chan_len > k_max_channel) {
-        throw InputError(where + "channel length " + std::to_string(chan_len) +
-                         " outside 1.." + std::to_string(k_max_channel));
+        throw InputError(where + "channel length " + std::to_string(chan_len) + " outside 1.." +
+                         std::to_string(k_max_channel));
     }
     if (data_len < 0) {
         throw InputError(where + "negative data length " + std::to_string(data_len));
@@ -128,7 +130,8 @@ void LcmLogWriter::write(int64_t utime, const std::string &channel, const void *
     if (f_ == nullptr) {
         throw Error(path_ + ": write after close");
     }
-    if (channel.empty() || channel.size() > static_cast<size_t>(k_max_channel) || size > 0x7FFFFFFFu) {
+    if (channel.empty() || channel.size() > static_cast<size_t>(k_max_channel) ||
+        size > 0x7FFFFFFFu) {
         throw Error(path_ + ": event channel or data size out of range");
     }
     std::string h;

@@ -10,7 +10,8 @@
 
 #include "endless/host/error.hpp"
 
-namespace endless {
+namespace endless
+{
 
 Eigen::Matrix3d Orientation::R() const
 {
@@ -20,7 +21,8 @@ Eigen::Matrix3d Orientation::R() const
         .toRotationMatrix();
 }
 
-namespace {
+namespace
+{
 
 [[noreturn]] void bad(const std::string &spec, const std::string &why)
 {
@@ -89,15 +91,16 @@ double parse_angle(const std::string &text, const std::string &what, double limi
     errno = 0;
     char *end = nullptr;
     const double v = std::strtod(t.c_str(), &end);
-    if (t.empty() || *end != '\0' || errno != 0 || !std::isfinite(v) || std::isspace(static_cast<unsigned char>(t[0]))) {
+    if (t.empty() || *end != '\0' || errno != 0 || !std::isfinite(v) ||
+        std::isspace(static_cast<unsigned char>(t[0]))) {
         throw InputError(what + ": '" + shorten(text) +
                          "' is not an angle (a finite number, plain = rad, or with deg / rad)");
     }
     const double rad = v * scale;
     if (!(std::fabs(rad) <= limit_rad)) {
         char buf[160];
-        std::snprintf(buf, sizeof buf, "%s: angle %.6g %s is outside [-%.6g, %.6g] rad%s", what.c_str(), v,
-                      deg ? "deg" : "rad", limit_rad, limit_rad,
+        std::snprintf(buf, sizeof buf, "%s: angle %.6g %s is outside [-%.6g, %.6g] rad%s",
+                      what.c_str(), v, deg ? "deg" : "rad", limit_rad, limit_rad,
                       deg ? "" : " (plain numbers are radians: write e.g. 90deg for degrees)");
         throw InputError(buf);
     }
@@ -180,8 +183,9 @@ OrientationSet OrientationSet::parse(const std::string &spec)
             bad(spec, "more than 10^7 orientations");
         }
         auto at = [&](int a, long i) {
-            return n[a] == 1 ? lo[a] : lo[a] + (hi[a] - lo[a]) * static_cast<double>(i) /
-                                                   static_cast<double>(n[a] - 1);
+            return n[a] == 1 ? lo[a]
+                             : lo[a] + (hi[a] - lo[a]) * static_cast<double>(i) /
+                                           static_cast<double>(n[a] - 1);
         };
         for (long i = 0; i < n[0]; i++) {
             for (long j = 0; j < n[1]; j++) {

@@ -17,13 +17,18 @@
 
 #include "endless/host/error.hpp"
 
-namespace endless {
+namespace endless
+{
 
 namespace fs = std::filesystem;
 
-namespace {
+namespace
+{
 
-std::string errno_text(int e) { return std::strerror(e); }
+std::string errno_text(int e)
+{
+    return std::strerror(e);
+}
 
 std::string dir_of(const std::string &path)
 {
@@ -153,7 +158,10 @@ void write_atomic_to(const std::string &target, const struct stat *old, const st
 
 const char *kind_name(mode_t m)
 {
-    return S_ISDIR(m) ? "is a directory" : S_ISBLK(m) ? "is a block device" : S_ISSOCK(m) ? "is a socket" : "is not a regular file";
+    return S_ISDIR(m)    ? "is a directory"
+           : S_ISBLK(m)  ? "is a block device"
+           : S_ISSOCK(m) ? "is a socket"
+                         : "is not a regular file";
 }
 
 // A temporary file can be created (and renamed) in `dir`: tried, not guessed from the mode
@@ -231,7 +239,9 @@ OutputFile::OutputFile(const std::string &path, const std::string &option)
     struct stat st;
     if (::stat(target_.c_str(), &st) != 0) {
         if (errno != ENOENT) {
-            throw InputError(what + ": " + (errno == ENOTDIR ? "a parent is not a directory" : errno_text(errno)));
+            throw InputError(
+                what + ": " +
+                (errno == ENOTDIR ? "a parent is not a directory" : errno_text(errno)));
         }
         probe_dir(dir_of(target_), what);
         kind_ = Kind::regular;
@@ -255,9 +265,7 @@ void OutputFile::write(const std::string &contents) const
         std::fflush(stdout);
         write_all(STDOUT_FILENO, contents, "standard output");
         break;
-    case Kind::stream:
-        write_through(target_, contents, path_);
-        break;
+    case Kind::stream: write_through(target_, contents, path_); break;
     case Kind::regular: {
         struct stat st;
         const bool exists = ::stat(target_.c_str(), &st) == 0 && S_ISREG(st.st_mode);
@@ -347,7 +355,9 @@ OutputDir::OutputDir(const std::string &dir, const std::string &option,
         }
     } else {
         if (errno != ENOENT) {
-            throw InputError(what + ": " + (errno == ENOTDIR ? "a parent is not a directory" : errno_text(errno)));
+            throw InputError(
+                what + ": " +
+                (errno == ENOTDIR ? "a parent is not a directory" : errno_text(errno)));
         }
         real_ = fs::weakly_canonical(abs, ec).string();
         if (ec) {
@@ -403,7 +413,8 @@ void OutputDir::commit()
             known = known || k == n;
         }
         if (!known) { // the next run would refuse this directory
-            throw Error(dir_ + ": internal: '" + n + "' is not among the names this command writes");
+            throw Error(dir_ + ": internal: '" + n +
+                        "' is not among the names this command writes");
         }
     }
     struct stat st;
@@ -413,7 +424,8 @@ void OutputDir::commit()
         }
     } else {
         // swap the two in one step where the file system can, else two renames
-        if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, real_.c_str(), RENAME_EXCHANGE) != 0) {
+        if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, real_.c_str(), RENAME_EXCHANGE) !=
+            0) {
             const std::string old = staging_ + ".old";
             if (std::rename(real_.c_str(), old.c_str()) != 0) {
                 throw Error(dir_ + ": cannot move the old directory aside: " + errno_text(errno));

@@ -12,9 +12,11 @@
 
 #include "endless/host/error.hpp"
 
-namespace endless {
+namespace endless
+{
 
-namespace {
+namespace
+{
 
 void put_u32(std::string &out, uint32_t v)
 {

@@ -13,9 +13,11 @@
 #include <thread>
 #include <vector>
 
-namespace endless {
+namespace endless
+{
 
-namespace {
+namespace
+{
 
 using Clock = std::chrono::steady_clock;
 
@@ -36,8 +38,9 @@ std::string duration_text(double s)
     return buf;
 }
 
-class Reporter {
-public:
+class Reporter
+{
+  public:
     Reporter(const char *label, long units)
         : label_(label), units_(units), tty_(::isatty(STDERR_FILENO) != 0), t0_(Clock::now()),
           last_line_(t0_)
@@ -59,7 +62,8 @@ public:
             std::fprintf(stderr, "\r%s [%s%s] %3d%% %ld/%ld, %s %s   %s", label_,
                          std::string(static_cast<size_t>(fill), '#').c_str(),
                          std::string(static_cast<size_t>(width - fill), '.').c_str(), pct, done,
-                         units_, final ? duration_text(elapsed).c_str() : duration_text(left).c_str(),
+                         units_,
+                         final ? duration_text(elapsed).c_str() : duration_text(left).c_str(),
                          final ? "taken" : "left", final ? "\n" : "");
         } else {
             // a log, a pipe, CI: a line now and then, none for a short run
@@ -79,7 +83,7 @@ public:
         }
     }
 
-private:
+  private:
     const char *label_;
     long units_;
     bool tty_;

@@ -22,15 +22,17 @@
 
 extern char **environ;
 
-namespace endless {
+namespace endless
+{
 
-namespace {
+namespace
+{
 
 // ColorBrewer "Paired" (12 classes, qualitative), with class 11's pale yellow (#ffff99),
 // invisible as a line on white, replaced by a darker gold.
-constexpr std::array<const char *, 12> k_palette = {
-    "#1f78b4", "#e31a1c", "#33a02c", "#ff7f00", "#6a3d9a", "#b15928",
-    "#a6cee3", "#fb9a99", "#b2df8a", "#fdbf6f", "#cab2d6", "#d4b82a"};
+constexpr std::array<const char *, 12> k_palette = {"#1f78b4", "#e31a1c", "#33a02c", "#ff7f00",
+                                                    "#6a3d9a", "#b15928", "#a6cee3", "#fb9a99",
+                                                    "#b2df8a", "#fdbf6f", "#cab2d6", "#d4b82a"};
 
 const char *k_font = "DejaVu Sans, Helvetica, Arial, sans-serif";
 const char *k_ink = "#222222";
@@ -83,29 +85,30 @@ std::string px(double v)
 
 // Rough advance width of sans-serif text (DejaVu Sans averages ~0.58 em): only used to size
 // the legend, so an overestimate is harmless.
-double text_width(const std::string &s, double size) { return 0.6 * size * static_cast<double>(s.size()); }
+double text_width(const std::string &s, double size)
+{
+    return 0.6 * size * static_cast<double>(s.size());
+}
 
 void text(std::ostringstream &o, double x, double y, const std::string &s, double size,
           const char *anchor = "start", const char *colour = k_ink, const char *extra = "")
 {
     o << "<text x=\"" << px(x) << "\" y=\"" << px(y) << "\" font-size=\"" << px(size)
-      << "\" text-anchor=\"" << anchor << "\" fill=\"" << colour << "\"" << extra << ">"
-      << esc(s) << "</text>\n";
+      << "\" text-anchor=\"" << anchor << "\" fill=\"" << colour << "\"" << extra << ">" << esc(s)
+      << "</text>\n";
 }
 
 void begin_svg(std::ostringstream &o, int width, int height, const std::string &title)
 {
     o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\""
-      << height << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\""
-      << k_font << "\">\n"
+      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+      << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"" << k_font << "\">\n"
       << "<title>" << esc(title) << "</title>\n"
       << "<rect x=\"0\" y=\"0\" width=\"" << width << "\" height=\"" << height
       << "\" fill=\"#ffffff\"/>\n";
 }
 
-void titles(std::ostringstream &o, int width, const std::string &title,
-            const std::string &subtitle)
+void titles(std::ostringstream &o, int width, const std::string &title, const std::string &subtitle)
 {
     if (!title.empty()) {
         text(o, width / 2.0, 30, title, 18, "middle", k_ink, " font-weight=\"bold\"");
@@ -251,7 +254,7 @@ std::string format_number(double v)
 // A legend column: entries drawn by `swatch(o, x, y)` next to their text.
 struct LegendEntry {
     std::string label;
-    std::string kind;   // "line", "band", "mark", "cell"
+    std::string kind; // "line", "band", "mark", "cell"
     std::string colour;
 };
 
@@ -292,7 +295,8 @@ void legend(std::ostringstream &o, double x, double y, double max_height,
     if (entries.empty()) {
         return;
     }
-    const double row = std::min(20.0, std::max(12.0, (max_height - 16) / static_cast<double>(entries.size())));
+    const double row =
+        std::min(20.0, std::max(12.0, (max_height - 16) / static_cast<double>(entries.size())));
     const double w = legend_width(entries);
     const double h = row * static_cast<double>(entries.size()) + 12;
     o << "<g>\n<rect x=\"" << px(x) << "\" y=\"" << px(y) << "\" width=\"" << px(w)
@@ -328,7 +332,10 @@ void legend_row(std::ostringstream &o, double cx, double y, const std::vector<Le
 
 } // namespace
 
-const char *plot_colour(size_t index) { return k_palette[index % k_palette.size()]; }
+const char *plot_colour(size_t index)
+{
+    return k_palette[index % k_palette.size()];
+}
 
 std::string svg_line_plot(const LinePlot &plot, int width, int height)
 {
@@ -353,8 +360,8 @@ std::string svg_line_plot(const LinePlot &plot, int width, int height)
             x1 = std::max(x1, m);
         }
     }
-    const bool band = std::isfinite(plot.band_lo) && std::isfinite(plot.band_hi) &&
-                      plot.band_lo < plot.band_hi;
+    const bool band =
+        std::isfinite(plot.band_lo) && std::isfinite(plot.band_hi) && plot.band_lo < plot.band_hi;
     if (band) {
         y0 = std::min(y0, plot.band_lo);
         y1 = std::max(y1, plot.band_hi);
@@ -379,13 +386,14 @@ std::string svg_line_plot(const LinePlot &plot, int width, int height)
         entries.push_back({plot.series[k].label, "line", plot_colour(k)});
     }
     if (band) {
-        entries.push_back({plot.band_label.empty()
-                               ? "[" + format_number(plot.band_lo) + ", " + format_number(plot.band_hi) + "]"
-                               : plot.band_label,
+        entries.push_back({plot.band_label.empty() ? "[" + format_number(plot.band_lo) + ", " +
+                                                         format_number(plot.band_hi) + "]"
+                                                   : plot.band_label,
                            "band", "#e3f2e6"});
     }
     if (!plot.marks.empty()) {
-        entries.push_back({plot.marks_label.empty() ? "marked" : plot.marks_label, "mark", "#d62728"});
+        entries.push_back(
+            {plot.marks_label.empty() ? "marked" : plot.marks_label, "mark", "#d62728"});
     }
 
     Frame f;
@@ -639,8 +647,8 @@ std::string svg_mesh_view(const Mesh &mesh, const Box &frame, const std::string 
 
     // extent: frame box corners and mesh vertices
     std::vector<Eigen::Vector3d> corners;
-    const bool has_frame = frame.min.allFinite() && frame.max.allFinite() &&
-                           (frame.max - frame.min).minCoeff() > 0;
+    const bool has_frame =
+        frame.min.allFinite() && frame.max.allFinite() && (frame.max - frame.min).minCoeff() > 0;
     if (has_frame) {
         for (int k = 0; k < 8; k++) {
             corners.emplace_back((k & 1) ? frame.max.x() : frame.min.x(),
@@ -757,7 +765,8 @@ std::string svg_mesh_view(const Mesh &mesh, const Box &frame, const std::string 
           << "\" y2=\"" << px(sy(b)) << "\" " << style << "/>\n";
     };
     auto behind = [&](const std::pair<int, int> &e) {
-        const Eigen::Vector3d mid = (corners[static_cast<size_t>(e.first)] + corners[static_cast<size_t>(e.second)]) / 2;
+        const Eigen::Vector3d mid =
+            (corners[static_cast<size_t>(e.first)] + corners[static_cast<size_t>(e.second)]) / 2;
         return (mid - centre).dot(d) < -1e-9 * (frame.max - frame.min).norm();
     };
     for (const auto &e : edges) {
@@ -839,8 +848,10 @@ std::string svg_mesh_view(const Mesh &mesh, const Box &frame, const std::string 
                 const std::string s = tick_label(val, t.decimals);
                 const double hw = text_width(s, 11) / 2, hh = 6;
                 reach = std::max(reach, hw * std::fabs(out.x()) + hh * std::fabs(out.y()));
-                const double cx = tx + (10 + hw * std::fabs(out.x()) + hh * std::fabs(out.y())) * out.x();
-                const double cy = ty + (10 + hw * std::fabs(out.x()) + hh * std::fabs(out.y())) * out.y();
+                const double cx =
+                    tx + (10 + hw * std::fabs(out.x()) + hh * std::fabs(out.y())) * out.x();
+                const double cy =
+                    ty + (10 + hw * std::fabs(out.x()) + hh * std::fabs(out.y())) * out.y();
                 o << "<line x1=\"" << px(tx) << "\" y1=\"" << px(ty) << "\" x2=\""
                   << px(tx + 5 * out.x()) << "\" y2=\"" << px(ty + 5 * out.y())
                   << "\" stroke=\"#555555\"/>\n";
@@ -850,7 +861,8 @@ std::string svg_mesh_view(const Mesh &mesh, const Box &frame, const std::string 
             }
             const std::string name = std::string(names[axis]) + " [m]";
             const double hw = text_width(name, 13) / 2, hh = 7;
-            const double dist = 10 + 2 * reach + 8 + hw * std::fabs(out.x()) + hh * std::fabs(out.y());
+            const double dist =
+                10 + 2 * reach + 8 + hw * std::fabs(out.x()) + hh * std::fabs(out.y());
             const double cx = sx(mid) + dist * out.x(), cy = sy(mid) + dist * out.y();
             place(cx, cy, name, 13);
             text(o, cx, cy + 5, name, 13, "middle", k_ink, " font-style=\"italic\"");
@@ -866,7 +878,8 @@ std::string svg_mesh_view(const Mesh &mesh, const Box &frame, const std::string 
         e[axis] = 1;
         const double ex = tx + tl * e.dot(u), ey = ty - tl * e.dot(v);
         o << "<line x1=\"" << px(tx) << "\" y1=\"" << px(ty) << "\" x2=\"" << px(ex) << "\" y2=\""
-          << px(ey) << "\" stroke=\"" << tcol[axis] << "\" stroke-width=\"2\" stroke-linecap=\"round\"/>\n";
+          << px(ey) << "\" stroke=\"" << tcol[axis]
+          << "\" stroke-width=\"2\" stroke-linecap=\"round\"/>\n";
         text(o, tx + (tl + 9) * e.dot(u), ty - (tl + 9) * e.dot(v) + 4, tname[axis], 12, "middle",
              tcol[axis], " font-weight=\"bold\"");
     }
@@ -900,7 +913,8 @@ void write_svg_and_png(const std::string &path_without_extension, const std::str
     posix_spawn_file_actions_addclose(&actions, err_pipe[0]);
     posix_spawn_file_actions_addclose(&actions, err_pipe[1]);
     std::string prog = "rsvg-convert", opt = "-o";
-    char *args[] = {prog.data(), opt.data(), tmp.data(), const_cast<char *>(svg_path.c_str()), nullptr};
+    char *args[] = {prog.data(), opt.data(), tmp.data(), const_cast<char *>(svg_path.c_str()),
+                    nullptr};
     pid_t pid = 0;
     const int rc = posix_spawnp(&pid, "rsvg-convert", &actions, nullptr, args, environ);
     posix_spawn_file_actions_destroy(&actions);
@@ -931,7 +945,8 @@ void write_svg_and_png(const std::string &path_without_extension, const std::str
             break;
         }
     }
-    struct stat st {};
+    struct stat st {
+    };
     const bool ran = status != -1 && WIFEXITED(status) && WEXITSTATUS(status) == 0;
     if (!ran || ::stat(tmp.c_str(), &st) != 0 || st.st_size < 8) {
         ::unlink(tmp.c_str());

@@ -7,7 +7,8 @@
 
 #include "endless/host/error.hpp"
 
-namespace endless {
+namespace endless
+{
 
 double Box::volume() const
 {
@@ -48,8 +49,7 @@ endless_model_f64_t Robot::model() const
             if (fault.field == ENDLESS_MODEL_FIELD_DUPLICATE) {
                 s << ": same base and platform anchors as cables[" << fault.other << "]";
             } else {
-                s << "." << endless_model_field_str(fault.field) << ": "
-                  << endless_status_str(st);
+                s << "." << endless_model_field_str(fault.field) << ": " << endless_status_str(st);
                 if (fault.field == ENDLESS_MODEL_FIELD_F_MAX) {
                     s << " (expected f_min + 0.001 <= f_max <= " << ENDLESS_MODEL_MAX_FORCE_N
                       << " N)";
@@ -74,7 +74,8 @@ void Robot::set_force_limits(double f_min, double f_max)
     }
 }
 
-namespace {
+namespace
+{
 
 void assign_buses(Robot &r)
 {
@@ -153,8 +154,8 @@ Robot make_layers(const std::string &name, const std::vector<Eigen::Vector2d> &c
 Robot make_z9(const ZParams &p)
 {
     const double s = std::sqrt(3.0) / 2.0;
-    return make_layers("endless-z9",
-                       {{-p.rB / 2, s * p.rB}, {p.rB, 0.0}, {-p.rB / 2, -s * p.rB}}, p);
+    return make_layers("endless-z9", {{-p.rB / 2, s * p.rB}, {p.rB, 0.0}, {-p.rB / 2, -s * p.rB}},
+                       p);
 }
 
 Robot make_z12(const ZParams &p)

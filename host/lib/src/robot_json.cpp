@@ -27,9 +27,11 @@
 #include "endless/host/output.hpp"
 #include "endless/host/robot.hpp"
 
-namespace endless {
+namespace endless
+{
 
-namespace {
+namespace
+{
 
 using Json = nlohmann::ordered_json;
 
@@ -44,8 +46,9 @@ constexpr double k_min_band_n = 1e-3; // f_max - f_min, as the core requires (mo
 // ---------------------------------------------------------------------------------------
 // Parsing: SAX handler building an ordered DOM
 
-class Builder : public nlohmann::json_sax<Json> {
-public:
+class Builder : public nlohmann::json_sax<Json>
+{
+  public:
     explicit Builder(Json &root) : root_(root) {}
 
     bool null() override { return value(Json(nullptr)); }
@@ -112,7 +115,7 @@ public:
         return s.str();
     }
 
-private:
+  private:
     struct Frame {
         Json *node;
         std::string path;
@@ -238,8 +241,9 @@ size_t edit_distance(const std::string &a, const std::string &b)
     return row[b.size()];
 }
 
-class Checker {
-public:
+class Checker
+{
+  public:
     explicit Checker(std::string source) : source_(std::move(source)) {}
 
     [[noreturn]] void fail(const std::string &path, const std::string &msg) const
@@ -359,8 +363,8 @@ public:
         return v.get<bool>();
     }
     // n finite numbers with |x| <= limit
-    std::vector<double> numbers(const Json &v, const std::string &path, size_t n,
-                                double limit, const std::string &unit) const
+    std::vector<double> numbers(const Json &v, const std::string &path, size_t n, double limit,
+                                const std::string &unit) const
     {
         std::string what = "an array of " + std::to_string(n) + " finite numbers";
         if (!v.is_array()) {
@@ -388,7 +392,7 @@ public:
 
     const std::string &source() const { return source_; }
 
-private:
+  private:
     std::string source_;
 };
 
@@ -399,12 +403,11 @@ Winch parse_winch(const Checker &c, const Json &v, const std::string &path, size
               "rated_torque_nm", "max_speed_mps", "max_accel_mps2"});
     Winch w;
     const std::string bus_range = nbus == 1 ? "0" : "0.." + std::to_string(nbus - 1);
-    w.bus = static_cast<int>(c.integer(v["bus"], path + ".bus", 0,
-                                       static_cast<long long>(nbus) - 1,
-                                       "a bus index in " + bus_range + " (buses[] has " +
-                                           std::to_string(nbus) + ")"));
-    w.node = static_cast<int>(c.integer(v["node"], path + ".node", 1, 127,
-                                        "a CANopen node id, an integer in 1..127"));
+    w.bus = static_cast<int>(
+        c.integer(v["bus"], path + ".bus", 0, static_cast<long long>(nbus) - 1,
+                  "a bus index in " + bus_range + " (buses[] has " + std::to_string(nbus) + ")"));
+    w.node = static_cast<int>(
+        c.integer(v["node"], path + ".node", 1, 127, "a CANopen node id, an integer in 1..127"));
     w.drum_radius_m = c.positive(v["drum_radius_m"], path + ".drum_radius_m");
     w.gear_ratio = c.positive(v["gear_ratio"], path + ".gear_ratio");
     w.encoder_counts_per_rev = static_cast<int32_t>(
@@ -448,11 +451,10 @@ bool valid_bus_name(const std::string &s)
 Robot convert(const Checker &c, const Json &doc)
 {
     if (!doc.is_object()) {
-        c.fail("", std::string("expected a JSON object at the top level, found ") +
-                       doc.type_name());
+        c.fail("",
+               std::string("expected a JSON object at the top level, found ") + doc.type_name());
     }
-    c.object(doc, "", "a JSON object",
-             {"name", "cables", "platform", "frame", "buses", "control"},
+    c.object(doc, "", "a JSON object", {"name", "cables", "platform", "frame", "buses", "control"},
              {"wrench", "cable_diameter_m"});
     Robot r;
     r.name = c.string(doc["name"], "name", "a non-empty string");
@@ -504,11 +506,10 @@ Robot convert(const Checker &c, const Json &doc)
         for (size_t o = 0; o < i; o++) {
             const Winch &w = r.cables[o].winch;
             if (w.bus == cable.winch.bus && w.node == cable.winch.node) {
-                c.fail(p + ".winch.node",
-                       "expected a node id not yet used on bus " +
-                           std::to_string(w.bus) + " ('" + r.buses[w.bus].name +
-                           "'), found " + std::to_string(w.node) + " (also cables[" +
-                           std::to_string(o) + "])");
+                c.fail(p + ".winch.node", "expected a node id not yet used on bus " +
+                                              std::to_string(w.bus) + " ('" + r.buses[w.bus].name +
+                                              "'), found " + std::to_string(w.node) +
+                                              " (also cables[" + std::to_string(o) + "])");
             }
         }
         r.cables.push_back(cable);
@@ -533,9 +534,9 @@ Robot convert(const Checker &c, const Json &doc)
     for (int k = 0; k < 3; k++) {
         if (!(r.frame.max[k] > r.frame.min[k])) {
             const std::string p = "frame.max[" + std::to_string(k) + "]";
-            c.expected(p, "a number > frame.min[" + std::to_string(k) + "] = " +
-                              fmt_bound(r.frame.min[k]),
-                       frame["max"][k]);
+            c.expected(
+                p, "a number > frame.min[" + std::to_string(k) + "] = " + fmt_bound(r.frame.min[k]),
+                frame["max"][k]);
         }
     }
 

@@ -4,7 +4,8 @@
 #include <chrono>
 #include <ctime>
 
-namespace endless::detail {
+namespace endless::detail
+{
 
 inline double cpu_now()
 {

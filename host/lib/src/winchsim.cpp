@@ -21,9 +21,11 @@
 #include "socketcan.h"
 #endif
 
-namespace endless {
+namespace endless
+{
 
-namespace {
+namespace
+{
 
 std::string hex(unsigned v, int width)
 {
@@ -116,8 +118,9 @@ SimFault parse_winchsim_fault(const std::string &spec, const std::vector<std::st
     } else if (kind == "error-frames") {
         f.kind = SimFaultKind::error_frames;
     } else {
-        throw InputError(what + ": unknown fault '" + kind +
-                         "' (expected heartbeat-stop, emcy, silent, late-tpdo, garbage or error-frames)");
+        throw InputError(
+            what + ": unknown fault '" + kind +
+            "' (expected heartbeat-stop, emcy, silent, late-tpdo, garbage or error-frames)");
     }
     bool have_at = false, have_cycle = false;
     std::set<std::string> seen;
@@ -135,14 +138,16 @@ SimFault parse_winchsim_fault(const std::string &spec, const std::vector<std::st
                 throw InputError(kw + " given twice");
             }
             if (key == "node") {
-                f.node = static_cast<int>(parse_int(val, kw, ENDLESS_CANOPEN_NODE_MIN, ENDLESS_CANOPEN_NODE_MAX));
+                f.node = static_cast<int>(
+                    parse_int(val, kw, ENDLESS_CANOPEN_NODE_MIN, ENDLESS_CANOPEN_NODE_MAX));
             } else if (key == "bus") {
                 auto it = std::find(bus_names.begin(), bus_names.end(), val);
                 if (it != bus_names.end()) {
                     f.bus = static_cast<int>(it - bus_names.begin());
                 } else {
-                    f.bus = static_cast<int>(parse_int(val, kw + " (a bus index or name)", 0,
-                                                       static_cast<long long>(bus_names.size()) - 1));
+                    f.bus =
+                        static_cast<int>(parse_int(val, kw + " (a bus index or name)", 0,
+                                                   static_cast<long long>(bus_names.size()) - 1));
                 }
             } else if (key == "at") {
                 f.at_s = parse_real(val, kw, 0.0, 1e6);
@@ -201,8 +206,8 @@ void validate_winchsim_config(const WinchSimConfig &c)
     std::set<std::pair<int, int>> ids;
     for (size_t i = 0; i < c.drives.size(); ++i) {
         const auto &d = c.drives[i];
-        const std::string w = "drive " + std::to_string(i) + " (bus " +
-                              std::to_string(d.bus) + ", node " + std::to_string(d.node) + ")";
+        const std::string w = "drive " + std::to_string(i) + " (bus " + std::to_string(d.bus) +
+                              ", node " + std::to_string(d.node) + ")";
         if (d.bus < 0 || d.bus >= static_cast<int>(c.buses.size())) {
             throw InputError(w + ": bus index out of range");
         }
@@ -214,7 +219,8 @@ void validate_winchsim_config(const WinchSimConfig &c)
         }
         for (double v : {d.counts_per_m, d.max_speed_mps, d.max_accel_mps2}) {
             if (!(v > 0.0) || !std::isfinite(v)) {
-                throw InputError(w + ": counts per metre, speed and acceleration limits must be finite and > 0");
+                throw InputError(
+                    w + ": counts per metre, speed and acceleration limits must be finite and > 0");
             }
         }
     }
@@ -229,8 +235,9 @@ void validate_winchsim_config(const WinchSimConfig &c)
                 found = found || (d.node == f.node && (f.bus < 0 || d.bus == f.bus));
             }
             if (!found) {
-                throw InputError(w + ": no simulated drive has node " + std::to_string(f.node) +
-                                 (f.bus >= 0 ? " on bus " + c.buses[static_cast<size_t>(f.bus)] : ""));
+                throw InputError(
+                    w + ": no simulated drive has node " + std::to_string(f.node) +
+                    (f.bus >= 0 ? " on bus " + c.buses[static_cast<size_t>(f.bus)] : ""));
             }
         }
     }
@@ -252,7 +259,8 @@ WinchSim::WinchSim(WinchSimConfig config, double t0_s) : cfg_(std::move(config))
         c.heartbeat_ms = cfg_.heartbeat_ms;
         c.torque_permille_per_m = cfg_.torque_permille_per_m;
         if (endless_drive_init(&d.c, &c, 0.0) != ENDLESS_OK) {
-            throw InputError("drive (bus " + std::to_string(dc.bus) + ", node " + std::to_string(dc.node) +
+            throw InputError("drive (bus " + std::to_string(dc.bus) + ", node " +
+                             std::to_string(dc.node) +
                              "): the reference drive refuses its configuration");
         }
         drives_.push_back(d);
@@ -304,7 +312,8 @@ void WinchSim::apply_hooks()
         h.silent = active_node_fault(i, SimFaultKind::silent) != nullptr;
         h.heartbeat_stop = active_node_fault(i, SimFaultKind::heartbeat_stop) != nullptr;
         const FaultState *late = active_node_fault(i, SimFaultKind::late_tpdo);
-        h.late_tpdo_us = late != nullptr ? static_cast<uint32_t>(std::llround(late->spec.delay_ms * 1e3)) : 0u;
+        h.late_tpdo_us =
+            late != nullptr ? static_cast<uint32_t>(std::llround(late->spec.delay_ms * 1e3)) : 0u;
     }
 }
 
@@ -322,7 +331,8 @@ void WinchSim::send(int bus, const endless_can_frame_t &f)
 std::string WinchSim::who(size_t i) const
 {
     const Drive &d = drives_[i];
-    return "bus " + cfg_.buses[static_cast<size_t>(d.cfg.bus)] + " node " + std::to_string(d.cfg.node);
+    return "bus " + cfg_.buses[static_cast<size_t>(d.cfg.bus)] + " node " +
+           std::to_string(d.cfg.node);
 }
 
 endless_status_t WinchSim::with_drive(size_t i, const endless_can_frame_t *frame, double t_s)
@@ -378,7 +388,8 @@ void WinchSim::bus_noise(int bus)
                 // half: ids no drive or master of endless uses; half: drive ids with a
                 // wrong length (a truncated TPDO, an empty heartbeat, a short EMCY)
                 if ((r >> 4) & 1u) {
-                    static const uint32_t k_unused[] = {0x07Fu, 0x100u, 0x2FFu, 0x3A5u, 0x47Eu, 0x555u, 0x6FFu, 0x7EFu};
+                    static const uint32_t k_unused[] = {0x07Fu, 0x100u, 0x2FFu, 0x3A5u,
+                                                        0x47Eu, 0x555u, 0x6FFu, 0x7EFu};
                     f.id = k_unused[(r >> 8) % 8];
                     f.len = static_cast<uint8_t>((r >> 12) % 9);
                 } else {
@@ -388,11 +399,21 @@ void WinchSim::bus_noise(int bus)
                             on_bus.push_back(i);
                         }
                     }
-                    const uint8_t node = on_bus.empty() ? 1 : drives_[on_bus[(r >> 8) % on_bus.size()]].cfg.node;
+                    const uint8_t node =
+                        on_bus.empty() ? 1 : drives_[on_bus[(r >> 8) % on_bus.size()]].cfg.node;
                     switch ((r >> 12) % 3) {
-                    case 0: f.id = ENDLESS_CANOPEN_ID_TPDO1 + node; f.len = 3; break;
-                    case 1: f.id = ENDLESS_CANOPEN_ID_HEARTBEAT + node; f.len = 0; break;
-                    default: f.id = ENDLESS_CANOPEN_ID_EMCY + node; f.len = 2; break;
+                    case 0:
+                        f.id = ENDLESS_CANOPEN_ID_TPDO1 + node;
+                        f.len = 3;
+                        break;
+                    case 1:
+                        f.id = ENDLESS_CANOPEN_ID_HEARTBEAT + node;
+                        f.len = 0;
+                        break;
+                    default:
+                        f.id = ENDLESS_CANOPEN_ID_EMCY + node;
+                        f.len = 2;
+                        break;
                     }
                 }
                 for (uint8_t b = 0; b < f.len; ++b) {
@@ -427,7 +448,8 @@ void WinchSim::update_faults(int sync_bus, double t_s)
             log("fault '" + s.text + "' starts");
             if (s.kind == SimFaultKind::emcy) {
                 for (size_t i = 0; i < drives_.size(); ++i) {
-                    if (drives_[i].cfg.node == s.node && (s.bus < 0 || drives_[i].cfg.bus == s.bus)) {
+                    if (drives_[i].cfg.node == s.node &&
+                        (s.bus < 0 || drives_[i].cfg.bus == s.bus)) {
                         enter_fault(i, s.code, "injected");
                     }
                 }
@@ -484,9 +506,7 @@ void WinchSim::receive(int bus, const endless_can_frame_t &frame, double t_s)
         }
         return;
     }
-    case ENDLESS_CANOPEN_KIND_SYNC:
-        on_sync(bus, frame, t_now_s_);
-        return;
+    case ENDLESS_CANOPEN_KIND_SYNC: on_sync(bus, frame, t_now_s_); return;
     case ENDLESS_CANOPEN_KIND_RPDO1:
     case ENDLESS_CANOPEN_KIND_SDO_RX: {
         const int i = find_drive(bus, node);
@@ -505,9 +525,7 @@ void WinchSim::receive(int bus, const endless_can_frame_t &frame, double t_s)
     case ENDLESS_CANOPEN_KIND_EMCY:
     case ENDLESS_CANOPEN_KIND_ERROR:
         return; // other drives' traffic (or our own echo): nothing for a drive to do
-    default:
-        ++stats_.unknown;
-        return;
+    default: ++stats_.unknown; return;
     }
 }
 
@@ -566,7 +584,8 @@ std::vector<std::string> WinchSim::take_log()
 
 #if defined(ENDLESS_HOST_SOCKETCAN)
 
-namespace {
+namespace
+{
 
 double monotonic_s()
 {
@@ -593,7 +612,9 @@ void open_socket(Socket &sock, const std::string &ifname)
     int err = 0;
     if (endless_socketcan_open(&sock.s, ifname.c_str(), nullptr, 0, 0, &err) != ENDLESS_OK) {
         throw Error(ifname + ": cannot open a CAN socket: " + std::strerror(err) +
-                    (err == EAFNOSUPPORT ? " (this kernel has no SocketCAN: use the HIL VM, scripts/hil-vm)" : ""));
+                    (err == EAFNOSUPPORT
+                         ? " (this kernel has no SocketCAN: use the HIL VM, scripts/hil-vm)"
+                         : ""));
     }
 }
 
@@ -623,8 +644,11 @@ WinchSimStats run_winchsim(WinchSim &sim, const std::vector<std::string> &interf
                 if ((o.frame.flags & ENDLESS_CAN_FLAG_ERR) && !again && !s.err_write_failed) {
                     s.err_write_failed = true;
                     if (!quiet) {
-                        std::fprintf(stderr, "winchsim: %s does not take error frames from user space (%s): not injected\n",
-                                     s.s.name, std::strerror(static_cast<int>(s.s.stats.last_errno)));
+                        std::fprintf(stderr,
+                                     "winchsim: %s does not take error frames from user space "
+                                     "(%s): not injected\n",
+                                     s.s.name,
+                                     std::strerror(static_cast<int>(s.s.stats.last_errno)));
                     }
                 }
                 // ENOBUFS and friends: a drive whose frame got lost, as on a real bus
@@ -678,7 +702,8 @@ WinchSimStats run_winchsim(WinchSim &sim, const std::vector<std::string> &interf
 
 #else
 
-WinchSimStats run_winchsim(WinchSim &, const std::vector<std::string> &, volatile int *, double, bool)
+WinchSimStats run_winchsim(WinchSim &, const std::vector<std::string> &, volatile int *, double,
+                           bool)
 {
     throw Error("winchsim: SocketCAN needs Linux (this build has no endless_fw_socketcan)");
 }

@@ -22,7 +22,8 @@
 #include "endless/host/error.hpp"
 #include "endless/host/parallel.hpp"
 
-namespace endless {
+namespace endless
+{
 
 double Mesh::volume() const
 {
@@ -51,7 +52,8 @@ Box Mesh::bbox() const
     return b;
 }
 
-namespace {
+namespace
+{
 
 using detail::Stopwatch;
 
@@ -405,16 +407,17 @@ WorkspaceResult hull_workspace(const Robot &robot, const WorkspaceSpec &spec, co
         throw InputError("hull centre " + fmt_point(hull.center) + " is outside the frame box " +
                          fmt_point(robot.frame.min) + " - " + fmt_point(robot.frame.max));
     }
-    {   // the step count of a ray, L / tol, must stay far from the integer range (a radius of
+    { // the step count of a ray, L / tol, must stay far from the integer range (a radius of
         // 1e15 m at 1e-4 m overflowed a long and gave a volume of 0)
         const double longest =
             hull.max_radius > 0 ? hull.max_radius : (robot.frame.max - robot.frame.min).norm();
         if (!(longest / hull.tolerance <= 1e12)) {
             char buf[200];
-            std::snprintf(buf, sizeof buf,
-                          "hull: a ray of %.3g m at tol %.3g m is %.3g steps, expected at most 1e12 "
-                          "(a smaller radius or a larger tol)",
-                          longest, hull.tolerance, longest / hull.tolerance);
+            std::snprintf(
+                buf, sizeof buf,
+                "hull: a ray of %.3g m at tol %.3g m is %.3g steps, expected at most 1e12 "
+                "(a smaller radius or a larger tol)",
+                longest, hull.tolerance, longest / hull.tolerance);
             throw InputError(buf);
         }
     }
@@ -474,7 +477,8 @@ WorkspaceResult hull_workspace(const Robot &robot, const WorkspaceSpec &spec, co
     return res;
 }
 
-namespace {
+namespace
+{
 
 // Faces of the in-cells that border an out-cell or the grid's edge, as two triangles each,
 // counter-clockwise from outside; corners shared through a hash of their grid index.

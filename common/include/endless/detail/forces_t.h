@@ -13,22 +13,22 @@ typedef struct {
 /* Defaults: residual_rel 1e-10 (f64), 2e-5 (f32), 2^-10 (q16); rank_tol 1e-9 (f64),
  * 1e-5 (f32), 2^-15 (q16); max_iter ENDLESS_FD_NEAREST_DEFAULT_ITER. See docs/numerics.md
  * for how they were chosen. */
-void ENDLESS_N(fd_opts_default)(ENDLESS_T(fd_opts) *opts);
+void ENDLESS_N(fd_opts_default)(ENDLESS_T(fd_opts) * opts);
 
 /* What a distribution did. */
 typedef struct {
     endless_fd_reason_t reason;
-    uint8_t solves;         /* Cholesky factorisations: CF/ICF <= m - 5; nearest: one per step,
-                             * more when cables are added (saturates at 255) */
-    uint8_t iterations;     /* nearest: Newton steps taken (0 when the warm start already
-                             * solves the pose, 1 when CF is feasible cold); CF/ICF: 0 */
-    uint8_t clamped;        /* cables clamped to a bound (ICF) */
-    uint32_t clamped_mask;  /* bit i: cable i clamped */
-    int16_t worst_cable;    /* CF/ICF failure on bounds: the worst violator; else -1 */
-    int8_t row_shift;       /* nearest: moment rows scaled by 2^row_shift (< 0: force rows
-                             * by 2^-row_shift) for the solve and the residual test */
-    ENDLESS_S residual;     /* max_k |(A^T f + w)_k| of the result [N or N m] */
-    ENDLESS_S pivot_ratio;  /* of the last factorisation */
+    uint8_t solves;        /* Cholesky factorisations: CF/ICF <= m - 5; nearest: one per step,
+                            * more when cables are added (saturates at 255) */
+    uint8_t iterations;    /* nearest: Newton steps taken (0 when the warm start already
+                            * solves the pose, 1 when CF is feasible cold); CF/ICF: 0 */
+    uint8_t clamped;       /* cables clamped to a bound (ICF) */
+    uint32_t clamped_mask; /* bit i: cable i clamped */
+    int16_t worst_cable;   /* CF/ICF failure on bounds: the worst violator; else -1 */
+    int8_t row_shift;      /* nearest: moment rows scaled by 2^row_shift (< 0: force rows
+                            * by 2^-row_shift) for the solve and the residual test */
+    ENDLESS_S residual;    /* max_k |(A^T f + w)_k| of the result [N or N m] */
+    ENDLESS_S pivot_ratio; /* of the last factorisation */
 } ENDLESS_T(fd_info);
 
 /* Closed-form distribution at the pose of the last ik. w: applied wrench (6, world frame,
@@ -38,9 +38,9 @@ typedef struct {
  * (NULL, ik not done), ENDLESS_E_NONFINITE (w), ENDLESS_E_SINGULAR (A^T A rank loss),
  * ENDLESS_E_OVERFLOW (q16). f untouched on errors other than ENDLESS_E_INFEASIBLE.
  * Control loop: one 6x6 factorisation, O(36 m). */
-endless_status_t ENDLESS_N(fd_cf)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
-                                  const ENDLESS_S w[6], const ENDLESS_T(fd_opts) *opts,
-                                  ENDLESS_S f[], ENDLESS_T(fd_info) *info);
+endless_status_t ENDLESS_N(fd_cf)(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
+                                  const ENDLESS_S w[6], const ENDLESS_T(fd_opts) * opts,
+                                  ENDLESS_S f[], ENDLESS_T(fd_info) * info);
 
 /* Improved closed-form distribution; arguments as fd_cf. Returns ENDLESS_OK (every f_i in
  * [f_min_i, f_max_i], residual within tolerance), ENDLESS_E_INFEASIBLE (info->reason: too
@@ -48,9 +48,9 @@ endless_status_t ENDLESS_N(fd_cf)(const ENDLESS_T(model) *model, ENDLESS_T(data)
  * distribution), ENDLESS_E_ARG, ENDLESS_E_NONFINITE, ENDLESS_E_OVERFLOW (q16).
  * f untouched on errors other than ENDLESS_E_INFEASIBLE.
  * Control loop: at most m - 5 factorisations (rank-1 downdates of A^T A in between). */
-endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
-                                   const ENDLESS_S w[6], const ENDLESS_T(fd_opts) *opts,
-                                   ENDLESS_S f[], ENDLESS_T(fd_info) *info);
+endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
+                                   const ENDLESS_S w[6], const ENDLESS_T(fd_opts) * opts,
+                                   ENDLESS_S f[], ENDLESS_T(fd_info) * info);
 
 /* Result of verify. */
 typedef struct {
@@ -64,10 +64,9 @@ typedef struct {
  * Returns ENDLESS_OK, ENDLESS_E_INFEASIBLE (bounds or residual), ENDLESS_E_ARG,
  * ENDLESS_E_NONFINITE (f or w); check (may be NULL) is filled on OK and INFEASIBLE.
  * Any context: O(6 m). */
-endless_status_t ENDLESS_N(fd_verify)(const ENDLESS_T(model) *model,
-                                      const ENDLESS_T(data) *data, const ENDLESS_S w[6],
-                                      const ENDLESS_S f[], ENDLESS_S tol_residual,
-                                      ENDLESS_T(fd_check) *check);
+endless_status_t ENDLESS_N(fd_verify)(const ENDLESS_T(model) * model, const ENDLESS_T(data) * data,
+                                      const ENDLESS_S w[6], const ENDLESS_S f[],
+                                      ENDLESS_S tol_residual, ENDLESS_T(fd_check) * check);
 
 /* Warm start of fd_nearest: the caller's, one per trajectory (or per thread on the host).
  * Holds the dual variables of the last accepted pose; fd_nearest reads it when valid != 0 and
@@ -83,7 +82,7 @@ typedef struct {
 
 /* Start the next fd_nearest cold (lambda = 0: its first step is then exactly CF).
  * NULL is ignored. Any context. */
-void ENDLESS_N(fd_warm_reset)(ENDLESS_T(fd_warm) *warm);
+void ENDLESS_N(fd_warm_reset)(ENDLESS_T(fd_warm) * warm);
 
 /* Nearest feasible force distribution at the pose of the last ik:
  *   f = argmin ||f - f_m||  subject to  A^T f + w = 0,  f_min <= f <= f_max  [N],
@@ -101,9 +100,9 @@ void ENDLESS_N(fd_warm_reset)(ENDLESS_T(fd_warm) *warm);
  * which decreases psi at least as much as an Armijo search. When A_F^T A_F fails the rank
  * check the clamped cables nearest to their bounds join the step's matrix one by one until it
  * passes (at a degenerate solution those are the cables exactly at a bound); any positive
- * definite matrix gives a descent direction. The moment rows of A^T (and of w) are scaled per pose by a power of two
- * (exact in every format; info->row_shift) so that the rank and residual tests mix N and
- * N m no more.
+ * definite matrix gives a descent direction. The moment rows of A^T (and of w) are scaled per pose
+ * by a power of two (exact in every format; info->row_shift) so that the rank and residual tests
+ * mix N and N m no more.
  *
  * Accepts when max_k |F_k| <= residual_rel 2^s on the force rows and
  * residual_rel 2^s 2^-row_shift on the moment rows (a tolerance that scales with the moment
@@ -133,7 +132,7 @@ void ENDLESS_N(fd_warm_reset)(ENDLESS_T(fd_warm) *warm);
  * not span: every clamped cable is tried once, then added one by one) and O(m) per line
  * search trial (at most ENDLESS_FD_NEAREST_LS_STEPS + ENDLESS_FD_NEAREST_EXPAND + 2); no heap,
  * no recursion. Measured steps and times: docs/feasibility.md, docs/benchmarks.md. */
-endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
-                                       const ENDLESS_S w[6], const ENDLESS_T(fd_opts) *opts,
-                                       ENDLESS_T(fd_warm) *warm, ENDLESS_S f[],
-                                       ENDLESS_T(fd_info) *info);
+endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
+                                       const ENDLESS_S w[6], const ENDLESS_T(fd_opts) * opts,
+                                       ENDLESS_T(fd_warm) * warm, ENDLESS_S f[],
+                                       ENDLESS_T(fd_info) * info);

@@ -12,28 +12,28 @@ typedef struct {
     uint8_t f_shift; /* force scale 2^f_shift >= max f_max (forces are solved as f / 2^s) */
     uint8_t ik_valid;
     /* after ik: */
-    ENDLESS_S length[ENDLESS_MAX_CABLES];  /* |l_i| [m] */
-    ENDLESS_S u[ENDLESS_MAX_CABLES][3];    /* unit vectors, world frame */
-    ENDLESS_S rb[ENDLESS_MAX_CABLES][3];   /* R b_i, world frame [m] */
-    ENDLESS_S at[6][ENDLESS_MAX_CABLES];   /* structure matrix A^T, row-major 6 x m */
+    ENDLESS_S length[ENDLESS_MAX_CABLES]; /* |l_i| [m] */
+    ENDLESS_S u[ENDLESS_MAX_CABLES][3];   /* unit vectors, world frame */
+    ENDLESS_S rb[ENDLESS_MAX_CABLES][3];  /* R b_i, world frame [m] */
+    ENDLESS_S at[6][ENDLESS_MAX_CABLES];  /* structure matrix A^T, row-major 6 x m */
     /* scratch of the force distribution (forces.h): */
-    ENDLESS_A gram[36];                    /* A_F^T A_F over the free cables */
+    ENDLESS_A gram[36]; /* A_F^T A_F over the free cables */
     ENDLESS_T(chol6) chol;
-    ENDLESS_S fs[ENDLESS_MAX_CABLES];      /* scaled forces f / 2^s */
-    ENDLESS_S as[6][ENDLESS_MAX_CABLES];   /* nearest: A^T with power-of-two row scaling */
-    ENDLESS_S zs[ENDLESS_MAX_CABLES];      /* nearest: f_m - A lambda (scaled) */
-    ENDLESS_S ps[ENDLESS_MAX_CABLES];      /* nearest: A dlambda, the line search direction */
+    ENDLESS_S fs[ENDLESS_MAX_CABLES];    /* scaled forces f / 2^s */
+    ENDLESS_S as[6][ENDLESS_MAX_CABLES]; /* nearest: A^T with power-of-two row scaling */
+    ENDLESS_S zs[ENDLESS_MAX_CABLES];    /* nearest: f_m - A lambda (scaled) */
+    ENDLESS_S ps[ENDLESS_MAX_CABLES];    /* nearest: A dlambda, the line search direction */
     /* set by data_init: */
-    ENDLESS_S lo_s[ENDLESS_MAX_CABLES];    /* scaled bounds f / 2^s, rounded inwards */
+    ENDLESS_S lo_s[ENDLESS_MAX_CABLES]; /* scaled bounds f / 2^s, rounded inwards */
     ENDLESS_S hi_s[ENDLESS_MAX_CABLES];
-    ENDLESS_S fm_s[ENDLESS_MAX_CABLES];    /* scaled mid-range force */
+    ENDLESS_S fm_s[ENDLESS_MAX_CABLES]; /* scaled mid-range force */
 } ENDLESS_T(data);
 
 /* Prepare data for a model: validates the model (see model_validate, fault may be NULL)
- * and computes the force scale and the scaled force bounds. Returns the statuses of model_validate and ENDLESS_E_ARG
- * (data NULL); data is zeroed except m and f_shift on success, untouched on error.
- * Start-up or host. */
-endless_status_t ENDLESS_N(data_init)(const ENDLESS_T(model) *model, ENDLESS_T(data) *data,
+ * and computes the force scale and the scaled force bounds. Returns the statuses of model_validate
+ * and ENDLESS_E_ARG (data NULL); data is zeroed except m and f_shift on success, untouched on
+ * error. Start-up or host. */
+endless_status_t ENDLESS_N(data_init)(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
                                       endless_model_fault_t *fault);
 
 /* Inverse kinematics and structure matrix at a pose: fills length, u, rb, at.
@@ -43,5 +43,5 @@ endless_status_t ENDLESS_N(data_init)(const ENDLESS_T(model) *model, ENDLESS_T(d
  * on its base anchor; |l| below 1e-6 m, 2^-15 m in q16), ENDLESS_E_OVERFLOW (q16).
  * On error data->ik_valid is 0 and the per-pose fields are unspecified.
  * Control loop: O(m), no branches on data beyond the checks. */
-endless_status_t ENDLESS_N(ik)(const ENDLESS_T(model) *model, const ENDLESS_T(pose) *pose,
-                               ENDLESS_T(data) *data);
+endless_status_t ENDLESS_N(ik)(const ENDLESS_T(model) * model, const ENDLESS_T(pose) * pose,
+                               ENDLESS_T(data) * data);

@@ -26,10 +26,10 @@ endless_status_t ENDLESS_N(rot_to_quat)(const ENDLESS_S R[9], ENDLESS_S q[4]);
  * Q1.30. The solve undoes the scaling. */
 typedef struct {
     uint8_t n;
-    int8_t e;                 /* scaling exponent (even) */
-    ENDLESS_L l[6][6];        /* lower triangle of L; q16: Q1.30 */
-    ENDLESS_L l_rcp[6];       /* 1 / L_kk (q16: L_kk itself, the q16 build divides exactly) */
-    ENDLESS_S pivot_ratio;    /* smallest pivot / largest diagonal entry of G */
+    int8_t e;              /* scaling exponent (even) */
+    ENDLESS_L l[6][6];     /* lower triangle of L; q16: Q1.30 */
+    ENDLESS_L l_rcp[6];    /* 1 / L_kk (q16: L_kk itself, the q16 build divides exactly) */
+    ENDLESS_S pivot_ratio; /* smallest pivot / largest diagonal entry of G */
 } ENDLESS_T(chol6);
 
 /* Factor the symmetric matrix G (row-major n x n in an array of 36 with stride 6; only the
@@ -39,9 +39,9 @@ typedef struct {
  * ENDLESS_E_SINGULAR (rank loss: c->pivot_ratio then holds the ratio found and l is
  * incomplete), ENDLESS_E_OVERFLOW (q16). Bounded: n^3/6 multiply-adds. Any context. */
 endless_status_t ENDLESS_N(chol6_factor)(uint8_t n, const ENDLESS_A G[36], ENDLESS_S rank_tol,
-                                         ENDLESS_T(chol6) *c);
+                                         ENDLESS_T(chol6) * c);
 
 /* Solve L L^T x = b with a factor from chol6_factor; x may alias b. Returns ENDLESS_E_ARG,
  * ENDLESS_E_OVERFLOW (q16: the solution saturated). x untouched on ENDLESS_E_ARG. */
-endless_status_t ENDLESS_N(chol6_solve)(const ENDLESS_T(chol6) *c, const ENDLESS_S b[6],
+endless_status_t ENDLESS_N(chol6_solve)(const ENDLESS_T(chol6) * c, const ENDLESS_S b[6],
                                         ENDLESS_S x[6]);

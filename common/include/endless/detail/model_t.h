@@ -16,5 +16,5 @@ typedef struct {
  * first failure. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL model, or m out of range),
  * ENDLESS_E_NONFINITE, ENDLESS_E_RANGE, ENDLESS_E_SINGULAR (duplicate cable).
  * Start-up or host; O(m^2). */
-endless_status_t ENDLESS_N(model_validate)(const ENDLESS_T(model) *model,
+endless_status_t ENDLESS_N(model_validate)(const ENDLESS_T(model) * model,
                                            endless_model_fault_t *fault);

@@ -17,14 +17,17 @@
 #include "endless/protocol/canopen.h"
 #include "endless/protocol/events.h"
 
-namespace endless {
+namespace endless
+{
 
-namespace {
+namespace
+{
 
 // "RUNNING (4)": the names of the protocol library (endless/protocol/events.h)
 std::string state_name(int state)
 {
-    return std::string(endless_fw_state_str(static_cast<endless_fw_state_t>(state))) + " (" + std::to_string(state) + ")";
+    return std::string(endless_fw_state_str(static_cast<endless_fw_state_t>(state))) + " (" +
+           std::to_string(state) + ")";
 }
 std::string drive_name(int state)
 {
@@ -32,7 +35,8 @@ std::string drive_name(int state)
 }
 std::string event_name(int code)
 {
-    return std::string(endless_fw_event_str(static_cast<endless_fw_event_code_t>(code))) + " (" + std::to_string(code) + ")";
+    return std::string(endless_fw_event_str(static_cast<endless_fw_event_code_t>(code))) + " (" +
+           std::to_string(code) + ")";
 }
 
 constexpr size_t k_max_problems = 20;
@@ -109,14 +113,16 @@ void finish_csv_file(FILE *&f, const std::string &path, bool failed)
 Channels channels_for_prefix(const std::string &prefix)
 {
     for (char c : prefix) {
-        const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
-                        c == '_' || c == '.' || c == '/' || c == '-';
+        const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') ||
+                        (c >= '0' && c <= '9') || c == '_' || c == '.' || c == '/' || c == '-';
         if (!ok) {
-            throw InputError("--channel: '" + prefix + "': only letters, digits and _ . / - allowed");
+            throw InputError("--channel: '" + prefix +
+                             "': only letters, digits and _ . / - allowed");
         }
     }
     if (prefix.empty()) {
-        throw InputError("--channel: expected a non-empty prefix (channels are PREFIX_TELEMETRY, PREFIX_EVENT)");
+        throw InputError(
+            "--channel: expected a non-empty prefix (channels are PREFIX_TELEMETRY, PREFIX_EVENT)");
     }
     if (prefix.size() + 10 > 63) {
         throw InputError("--channel: '" + prefix + "': too long (channels are at most 63 bytes)");
@@ -141,8 +147,9 @@ CheckSpec parse_check_spec(const std::string &text)
         start = comma + 1;
         const size_t eq = item.find('=');
         if (eq == std::string::npos) {
-            throw InputError("--check: '" + item +
-                             "': expected KEY=VALUE (rate, min-fraction, duration, late-ms, max-missing, wait)");
+            throw InputError(
+                "--check: '" + item +
+                "': expected KEY=VALUE (rate, min-fraction, duration, late-ms, max-missing, wait)");
         }
         const std::string key = item.substr(0, eq), val = item.substr(eq + 1);
         char *end = nullptr;
@@ -204,7 +211,8 @@ std::string decode_telemetry(const void *data, size_t size, telemetry_t &t)
                " bytes as endless.telemetry_t (wrong type fingerprint or truncated)";
     }
     if (t.n_cables < 1 || t.n_cables > k_array_cables) {
-        return "n_cables " + std::to_string(t.n_cables) + " outside 1.." + std::to_string(k_array_cables);
+        return "n_cables " + std::to_string(t.n_cables) + " outside 1.." +
+               std::to_string(k_array_cables);
     }
     if (t.decimation < 1) {
         return "decimation " + std::to_string(t.decimation) + " < 1";
@@ -287,9 +295,10 @@ std::string event_csv_header()
 std::string event_csv_row(int64_t recv_utime, const event_t &e)
 {
     char buf[256];
-    std::snprintf(buf, sizeof buf, "%" PRId64 ",%" PRId64 ",%" PRId64 ",%d,%d,%d,%d,%d,%d,%.17g,%.17g,",
-                  recv_utime, e.utime, e.cycle, e.code, e.severity, e.state, e.cable, e.bus, e.node,
-                  e.value, e.limit);
+    std::snprintf(buf, sizeof buf,
+                  "%" PRId64 ",%" PRId64 ",%" PRId64 ",%d,%d,%d,%d,%d,%d,%.17g,%.17g,", recv_utime,
+                  e.utime, e.cycle, e.code, e.severity, e.state, e.cable, e.bus, e.node, e.value,
+                  e.limit);
     return buf + csv_quote(e.text) + '\n';
 }
 
@@ -354,7 +363,8 @@ void Monitor::handle(int64_t recv_utime, const std::string &channel, const void 
     if (done_) {
         return;
     }
-    if (window_us_ > 0 && counts_.telemetry > 0 && recv_utime - counts_.first_recv_utime > window_us_) {
+    if (window_us_ > 0 && counts_.telemetry > 0 &&
+        recv_utime - counts_.first_recv_utime > window_us_) {
         done_ = true;
         return;
     }
@@ -382,8 +392,9 @@ void Monitor::telemetry(int64_t recv_utime, const void *data, size_t size)
         }
     } else if (t.n_cables != n_cables_) {
         counts_.malformed++;
-        problem("malformed telemetry of cycle " + std::to_string(t.cycle) + ": n_cables changed from " +
-                std::to_string(n_cables_) + " to " + std::to_string(t.n_cables));
+        problem("malformed telemetry of cycle " + std::to_string(t.cycle) +
+                ": n_cables changed from " + std::to_string(n_cables_) + " to " +
+                std::to_string(t.n_cables));
         return;
     }
     int64_t missing_before = 0;
@@ -420,7 +431,8 @@ void Monitor::telemetry(int64_t recv_utime, const void *data, size_t size)
     counts_.last_recv_utime = recv_utime;
     counts_.telemetry++;
     if (csv_ != nullptr &&
-        std::fputs(telemetry_csv_row(recv_utime, t, n_cables_, missing_before, late).c_str(), csv_) < 0) {
+        std::fputs(telemetry_csv_row(recv_utime, t, n_cables_, missing_before, late).c_str(),
+                   csv_) < 0) {
         csv_failed_ = true;
     }
     rate_window_.emplace_back(recv_utime, t.cycle);
@@ -479,7 +491,8 @@ CheckResult Monitor::check(const CheckSpec &spec) const
         fails.push_back("out of order");
     }
     const double span_s = static_cast<double>(c.last_recv_utime - c.first_recv_utime) / 1e6;
-    const double rate = (c.telemetry > 1 && span_s > 0) ? static_cast<double>(c.telemetry - 1) / span_s : 0;
+    const double rate =
+        (c.telemetry > 1 && span_s > 0) ? static_cast<double>(c.telemetry - 1) / span_s : 0;
     CheckResult r;
     r.pass = fails.empty();
     std::string head = r.pass ? "check PASS: " : "check FAIL (";
@@ -491,11 +504,13 @@ CheckResult Monitor::check(const CheckSpec &spec) const
     }
     char buf[512];
     std::snprintf(buf, sizeof buf,
-                  "%" PRId64 " telemetry messages in %.3f s (%.2f Hz; expected %.0f at %g Hz: fraction %.3f, "
-                  "min %g), missing %" PRId64 " in %" PRId64 " gap(s) (allowed %" PRId64 "), malformed %" PRId64
-                  ", late %" PRId64 " (> %g ms; max latency %.3f ms), out of order %" PRId64 ", events %" PRId64,
-                  c.telemetry, span_s, rate, expected, spec.rate_hz, fraction, spec.min_fraction, c.missing,
-                  c.gaps, spec.max_missing, c.malformed, c.late, spec.late_ms,
+                  "%" PRId64
+                  " telemetry messages in %.3f s (%.2f Hz; expected %.0f at %g Hz: fraction %.3f, "
+                  "min %g), missing %" PRId64 " in %" PRId64 " gap(s) (allowed %" PRId64
+                  "), malformed %" PRId64 ", late %" PRId64
+                  " (> %g ms; max latency %.3f ms), out of order %" PRId64 ", events %" PRId64,
+                  c.telemetry, span_s, rate, expected, spec.rate_hz, fraction, spec.min_fraction,
+                  c.missing, c.gaps, spec.max_missing, c.malformed, c.late, spec.late_ms,
                   static_cast<double>(c.latency_max_us) / 1000.0, c.out_of_order, c.events);
     r.line = head + buf;
     return r;
@@ -512,51 +527,63 @@ std::string Monitor::live_view(int64_t now_utime) const
         const telemetry_t &t = *last_;
         double msg_rate = 0, cycle_rate = 0;
         if (rate_window_.size() >= 2) {
-            const double dt = static_cast<double>(rate_window_.back().first - rate_window_.front().first) / 1e6;
+            const double dt =
+                static_cast<double>(rate_window_.back().first - rate_window_.front().first) / 1e6;
             if (dt > 0) {
                 msg_rate = static_cast<double>(rate_window_.size() - 1) / dt;
-                cycle_rate = static_cast<double>(rate_window_.back().second - rate_window_.front().second) / dt;
+                cycle_rate =
+                    static_cast<double>(rate_window_.back().second - rate_window_.front().second) /
+                    dt;
             }
         }
         const double age_s = static_cast<double>(now_utime - c.last_recv_utime) / 1e6;
         std::snprintf(buf, sizeof buf,
-                      "state %s   cycle %" PRId64 "   t %.3f s   %.1f msg/s, %.1f cycles/s (decimation %d)%s\n",
-                      state_name(t.state).c_str(), t.cycle, t.t_traj_s, msg_rate, cycle_rate, t.decimation,
-                      age_s > 1.0 ? "   NO TELEMETRY FOR > 1 s" : "");
+                      "state %s   cycle %" PRId64
+                      "   t %.3f s   %.1f msg/s, %.1f cycles/s (decimation %d)%s\n",
+                      state_name(t.state).c_str(), t.cycle, t.t_traj_s, msg_rate, cycle_rate,
+                      t.decimation, age_s > 1.0 ? "   NO TELEMETRY FOR > 1 s" : "");
         v += buf;
         std::snprintf(buf, sizeof buf,
-                      "loop  period %d us   wake latency %d us (max %d)   compute %d us (max %d)   overruns %" PRId64
-                      "\n",
-                      t.period_us, t.wake_latency_us, t.wake_latency_max_us, t.compute_us, t.compute_max_us,
-                      t.overruns);
+                      "loop  period %d us   wake latency %d us (max %d)   compute %d us (max %d)   "
+                      "overruns %" PRId64 "\n",
+                      t.period_us, t.wake_latency_us, t.wake_latency_max_us, t.compute_us,
+                      t.compute_max_us, t.overruns);
         v += buf;
         std::snprintf(buf, sizeof buf,
-                      "CAN   tx %" PRId64 "   rx %" PRId64 "   error frames %" PRId64 "   ENOBUFS %" PRId64
-                      "   buses %d\n",
-                      t.can_tx_frames, t.can_rx_frames, t.can_error_frames, t.can_tx_enobufs, t.n_buses);
+                      "CAN   tx %" PRId64 "   rx %" PRId64 "   error frames %" PRId64
+                      "   ENOBUFS %" PRId64 "   buses %d\n",
+                      t.can_tx_frames, t.can_rx_frames, t.can_error_frames, t.can_tx_enobufs,
+                      t.n_buses);
+        v += buf;
+        std::snprintf(
+            buf, sizeof buf,
+            "pose  cmd (%.4f, %.4f, %.4f) m (%.2f, %.2f, %.2f) deg   est (%.4f, %.4f, %.4f) m   "
+            "tracking error %.2f mm\n",
+            t.position_cmd_m[0], t.position_cmd_m[1], t.position_cmd_m[2],
+            t.rpy_cmd_rad[0] * 57.29577951308232, t.rpy_cmd_rad[1] * 57.29577951308232,
+            t.rpy_cmd_rad[2] * 57.29577951308232, t.position_est_m[0], t.position_est_m[1],
+            t.position_est_m[2], t.tracking_error_m * 1e3);
         v += buf;
         std::snprintf(buf, sizeof buf,
-                      "pose  cmd (%.4f, %.4f, %.4f) m (%.2f, %.2f, %.2f) deg   est (%.4f, %.4f, %.4f) m   "
-                      "tracking error %.2f mm\n",
-                      t.position_cmd_m[0], t.position_cmd_m[1], t.position_cmd_m[2], t.rpy_cmd_rad[0] * 57.29577951308232,
-                      t.rpy_cmd_rad[1] * 57.29577951308232, t.rpy_cmd_rad[2] * 57.29577951308232,
-                      t.position_est_m[0], t.position_est_m[1], t.position_est_m[2], t.tracking_error_m * 1e3);
-        v += buf;
-        std::snprintf(buf, sizeof buf, "\ncable  length cmd [m]  meas [m]  speed [m/s]  force [N] (%.1f..%.1f)  statusword  drive\n",
+                      "\ncable  length cmd [m]  meas [m]  speed [m/s]  force [N] (%.1f..%.1f)  "
+                      "statusword  drive\n",
                       static_cast<double>(t.f_min_n), static_cast<double>(t.f_max_n));
         v += buf;
         for (int i = 0; i < t.n_cables; i++) {
             const bool out = t.force_n[i] < t.f_min_n || t.force_n[i] > t.f_max_n;
-            std::snprintf(buf, sizeof buf, "%5d  %14.4f  %8.4f  %11.4f  %9.2f%s  0x%04X      ", i + 1,
-                          static_cast<double>(t.length_cmd_m[i]), static_cast<double>(t.length_meas_m[i]),
-                          static_cast<double>(t.cable_speed_mps[i]), static_cast<double>(t.force_n[i]),
-                          out ? " OUT OF BAND" : "", static_cast<unsigned>(static_cast<uint16_t>(t.statusword[i])));
+            std::snprintf(buf, sizeof buf, "%5d  %14.4f  %8.4f  %11.4f  %9.2f%s  0x%04X      ",
+                          i + 1, static_cast<double>(t.length_cmd_m[i]),
+                          static_cast<double>(t.length_meas_m[i]),
+                          static_cast<double>(t.cable_speed_mps[i]),
+                          static_cast<double>(t.force_n[i]), out ? " OUT OF BAND" : "",
+                          static_cast<unsigned>(static_cast<uint16_t>(t.statusword[i])));
             v += buf + drive_name(t.drive_state[i]) + "\n";
         }
     }
     std::snprintf(buf, sizeof buf,
-                  "\nmessages %" PRId64 "   missing %" PRId64 " in %" PRId64 " gap(s)   malformed %" PRId64
-                  "   late %" PRId64 "   out of order %" PRId64 "   events %" PRId64 "\n",
+                  "\nmessages %" PRId64 "   missing %" PRId64 " in %" PRId64
+                  " gap(s)   malformed %" PRId64 "   late %" PRId64 "   out of order %" PRId64
+                  "   events %" PRId64 "\n",
                   c.telemetry, c.missing, c.gaps, c.malformed, c.late, c.out_of_order, c.events);
     v += buf;
     if (!events_.empty()) {
@@ -577,7 +604,8 @@ std::string Monitor::live_view(int64_t now_utime) const
 // ---------------------------------------------------------------------------------------
 // LCM subscription
 
-namespace {
+namespace
+{
 void on_message(const lcm::ReceiveBuffer *rbuf, const std::string &channel, Monitor *m)
 {
     m->handle(rbuf->recv_utime, channel, rbuf->data, rbuf->data_size);

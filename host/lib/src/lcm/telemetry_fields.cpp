@@ -9,16 +9,21 @@
 
 #include "telemetry_fields.hpp"
 
-namespace endless {
+namespace endless
+{
 
-namespace {
+namespace
+{
 
 const char *const k_xyz[] = {"x", "y", "z"};
 const char *const k_rpy[] = {"roll", "pitch", "yaw"};
 constexpr int k_per_cable = -1; // count placeholder for per-cable fields
 
-#define ENDLESS_FIELD(name, kind, count, suffix)                                                     \
-    TelemetryField { #name, TelemetryField::kind, offsetof(telemetry_t, name), count, suffix }
+#define ENDLESS_FIELD(name, kind, count, suffix)                                                   \
+    TelemetryField                                                                                 \
+    {                                                                                              \
+        #name, TelemetryField::kind, offsetof(telemetry_t, name), count, suffix                    \
+    }
 
 template <typename T> T *at(telemetry_t &t, size_t offset, int k)
 {
@@ -37,7 +42,8 @@ template <typename T> bool parse_int(const std::string &s, T *out)
     char *end = nullptr;
     errno = 0;
     const long long v = std::strtoll(s.c_str(), &end, 10);
-    if (*end != '\0' || errno != 0 || v < std::numeric_limits<T>::min() || v > std::numeric_limits<T>::max()) {
+    if (*end != '\0' || errno != 0 || v < std::numeric_limits<T>::min() ||
+        v > std::numeric_limits<T>::max()) {
         return false;
     }
     *out = static_cast<T>(v);
@@ -65,7 +71,9 @@ std::string TelemetryField::format(const telemetry_t &t, int k) const
     case I16: return std::to_string(*at<int16_t>(t, offset, k));
     case I32: return std::to_string(*at<int32_t>(t, offset, k));
     case I64: return std::to_string(*at<int64_t>(t, offset, k));
-    case F32: std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(*at<float>(t, offset, k))); return buf;
+    case F32:
+        std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(*at<float>(t, offset, k)));
+        return buf;
     case F64: std::snprintf(buf, sizeof buf, "%.17g", *at<double>(t, offset, k)); return buf;
     }
     return "";

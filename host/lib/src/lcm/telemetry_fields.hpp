@@ -9,14 +9,15 @@
 
 #include "endless/telemetry_t.hpp"
 
-namespace endless {
+namespace endless
+{
 
 struct TelemetryField {
     enum Kind { I8, I16, I32, I64, F32, F64 };
     const char *name;
     Kind kind;
-    size_t offset;            // of the field (first element) in telemetry_t
-    int count;                // elements written: 1, 3 (suffixes) or 1 per cable
+    size_t offset;             // of the field (first element) in telemetry_t
+    int count;                 // elements written: 1, 3 (suffixes) or 1 per cable
     const char *const *suffix; // count 3: "x","y","z" or "roll","pitch","yaw"; else null
 
     // column name of element k (per-cable fields: cable k + 1)

@@ -17,9 +17,11 @@
 #include "endless/host/plot.hpp"
 #include "telemetry_fields.hpp"
 
-namespace endless {
+namespace endless
+{
 
-namespace {
+namespace
+{
 
 std::vector<std::string> split_csv_line(const std::string &line)
 {
@@ -51,8 +53,9 @@ std::vector<telemetry_t> load_csv(const std::string &path)
         throw InputError(path + ": empty file (neither an LCM log nor a telemetry CSV)");
     }
     if (!std::getline(in, line) || line.rfind("recv_utime,", 0) != 0) {
-        throw InputError(path + ": line 1: not a telemetry CSV of endless monitor (expected a header "
-                                "starting with recv_utime,)");
+        throw InputError(path +
+                         ": line 1: not a telemetry CSV of endless monitor (expected a header "
+                         "starting with recv_utime,)");
     }
     if (!line.empty() && line.back() == '\r') {
         line.pop_back();
@@ -102,20 +105,22 @@ std::vector<telemetry_t> load_csv(const std::string &path)
         }
         const std::vector<std::string> cells = split_csv_line(line);
         if (cells.size() != header.size()) {
-            throw InputError(path + ": line " + std::to_string(lineno) + ": " + std::to_string(cells.size()) +
-                             " fields, the header has " + std::to_string(header.size()));
+            throw InputError(path + ": line " + std::to_string(lineno) + ": " +
+                             std::to_string(cells.size()) + " fields, the header has " +
+                             std::to_string(header.size()));
         }
         telemetry_t t{};
         for (const auto &b : bound) {
             if (!b.f->parse(t, b.k, cells[b.column])) {
-                throw InputError(path + ": line " + std::to_string(lineno) + ": " + b.f->column(b.k) +
-                                 ": not a valid value: '" + cells[b.column] + "'");
+                throw InputError(path + ": line " + std::to_string(lineno) + ": " +
+                                 b.f->column(b.k) + ": not a valid value: '" + cells[b.column] +
+                                 "'");
             }
         }
         if (t.n_cables != n_cables) {
             throw InputError(path + ": line " + std::to_string(lineno) + ": n_cables " +
-                             std::to_string(t.n_cables) + " but the header has " + std::to_string(n_cables) +
-                             " cables");
+                             std::to_string(t.n_cables) + " but the header has " +
+                             std::to_string(n_cables) + " cables");
         }
         run.push_back(t);
     }
@@ -161,13 +166,14 @@ std::vector<telemetry_t> load_telemetry(const std::string &path, const std::stri
 {
     std::vector<telemetry_t> run = is_lcm_log(path) ? load_log(path, channel) : load_csv(path);
     if (run.empty()) {
-        throw InputError(path + ": no telemetry" + (is_lcm_log(path) ? " on channel " + channel : ""));
+        throw InputError(path + ": no telemetry" +
+                         (is_lcm_log(path) ? " on channel " + channel : ""));
     }
     return run;
 }
 
-std::vector<std::string> write_telemetry_plots(const std::vector<telemetry_t> &run, const std::string &dir,
-                                               const std::string &title)
+std::vector<std::string> write_telemetry_plots(const std::vector<telemetry_t> &run,
+                                               const std::string &dir, const std::string &title)
 {
     if (run.empty()) {
         throw InputError("no telemetry to plot");
@@ -214,7 +220,8 @@ std::vector<std::string> write_telemetry_plots(const std::vector<telemetry_t> &r
     }
     tracking.series.push_back(std::move(te));
     char sub[64];
-    std::snprintf(sub, sizeof sub, "max %.2f mm, last %.2f mm", te_max, run.back().tracking_error_m * 1e3);
+    std::snprintf(sub, sizeof sub, "max %.2f mm, last %.2f mm", te_max,
+                  run.back().tracking_error_m * 1e3);
     tracking.subtitle = sub;
     write_svg_and_png(dir + "tracking", svg_line_plot(tracking, 1000, 400));
     written.push_back("tracking");
@@ -239,7 +246,8 @@ std::vector<std::string> write_telemetry_plots(const std::vector<telemetry_t> &r
     hist.title = title + ": loop wake-up latency";
     hist.xlabel = "wake-up latency [us] (bin " + std::to_string(static_cast<long>(bin)) + " us)";
     hist.ylabel = "messages";
-    hist.subtitle = "max " + std::to_string(lat_max) + " us over " + std::to_string(run.size()) + " messages";
+    hist.subtitle =
+        "max " + std::to_string(lat_max) + " us over " + std::to_string(run.size()) + " messages";
     Series h;
     h.label = "count";
     for (size_t b = 0; b < nbins; b++) {

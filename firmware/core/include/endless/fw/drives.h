@@ -33,24 +33,24 @@ typedef struct {
     uint8_t hb_seen;
     uint8_t hb_state;
     uint64_t hb_last_us;
-    uint8_t hb_monitored;           /* heartbeat timeout armed (after 0x1017 was confirmed) */
+    uint8_t hb_monitored; /* heartbeat timeout armed (after 0x1017 was confirmed) */
     uint8_t tpdo_seen;
-    int64_t tpdo_cycle;             /* the step's cycle that received the last TPDO1 */
+    int64_t tpdo_cycle; /* the step's cycle that received the last TPDO1 */
     uint16_t statusword;
     endless_cia402_state_t cia;
-    uint64_t cia_since_us;          /* when cia last changed (enable timeout) */
+    uint64_t cia_since_us; /* when cia last changed (enable timeout) */
     int32_t actual_pos_cnt;
     int16_t torque_actual_permille;
     /* start-up configuration */
-    uint8_t sdo_step;               /* next SDO write, 0..ENDLESS_FW_SDO_STEPS */
+    uint8_t sdo_step; /* next SDO write, 0..ENDLESS_FW_SDO_STEPS */
     uint8_t sdo_pending;
     uint8_t sdo_tries;
     uint64_t sdo_sent_us;
-    uint8_t operational;            /* 0 not started, 1 NMT start sent, 2 operational */
+    uint8_t operational; /* 0 not started, 1 NMT start sent, 2 operational */
     /* sent */
-    uint8_t sent;                   /* an RPDO was sent: target_pos_cnt is valid */
-    uint16_t cw;                    /* last controlword */
-    uint64_t cw_since_us;           /* when the controlword last changed */
+    uint8_t sent;         /* an RPDO was sent: target_pos_cnt is valid */
+    uint16_t cw;          /* last controlword */
+    uint64_t cw_since_us; /* when the controlword last changed */
     int32_t target_pos_cnt;
     int16_t torque_offset_permille;
     uint8_t saturated;
@@ -68,10 +68,10 @@ typedef struct {
 typedef struct {
     endless_fw_drive_t drive[ENDLESS_MAX_CABLES];
     uint8_t m;
-    uint8_t interp_value;   /* 0x60C2: period = interp_value * 10^interp_exp s */
+    uint8_t interp_value; /* 0x60C2: period = interp_value * 10^interp_exp s */
     int8_t interp_exp;
-    int64_t tx_frames;      /* frames emitted since init, all buses */
-    int64_t rx_frames;      /* frames received since init (error frames included) */
+    int64_t tx_frames; /* frames emitted since init, all buses */
+    int64_t rx_frames; /* frames received since init (error frames included) */
     int64_t error_frames;
 } endless_fw_drives_t;
 

@@ -21,9 +21,9 @@ extern "C" {
 #endif
 
 typedef struct {
-    uint8_t max_iter;  /* iterations, 1..100 (default 10) */
-    double tol_m;      /* converged when max_i |residual_i| <= tol_m (default 1e-7 m; 1e-5 m in f32) */
-    double lambda0;    /* initial damping, relative to diag(J^T J) (default 1e-3) */
+    uint8_t max_iter; /* iterations, 1..100 (default 10) */
+    double tol_m;   /* converged when max_i |residual_i| <= tol_m (default 1e-7 m; 1e-5 m in f32) */
+    double lambda0; /* initial damping, relative to diag(J^T J) (default 1e-3) */
 } endless_fw_fk_opts_t;
 
 typedef struct {

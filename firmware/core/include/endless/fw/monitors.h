@@ -29,7 +29,7 @@ typedef struct {
     int64_t overrun_cycle[ENDLESS_FW_OVERRUN_RING]; /* ring of the cycles with new overruns */
     uint32_t overrun_head;
     uint32_t overrun_count;
-    uint64_t overruns;      /* the port's count, as last passed in */
+    uint64_t overruns; /* the port's count, as last passed in */
 } endless_fw_monitors_t;
 
 /* A fresh verdict of code for cable (-1: none); bus and node from the drive. */
@@ -58,8 +58,8 @@ int endless_fw_mon_heartbeats(const endless_fw_drives_t *d, uint64_t now_us, dou
 
 /* Repeated overruns: the port's cumulative count at this cycle; max overruns within
  * window_cycles is a verdict. */
-int endless_fw_mon_overruns(endless_fw_monitors_t *m, int64_t cycle, uint64_t overruns, uint32_t max,
-                            uint32_t window_cycles, endless_fw_event_t *v);
+int endless_fw_mon_overruns(endless_fw_monitors_t *m, int64_t cycle, uint64_t overruns,
+                            uint32_t max, uint32_t window_cycles, endless_fw_event_t *v);
 
 /* Every drive in operation enabled (while the platform is held): the first that reports
  * FAULT / fault reaction or left operation enabled. */

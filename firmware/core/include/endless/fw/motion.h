@@ -30,8 +30,8 @@ extern "C" {
 
 /* The pre-check in progress (samples of a plan: approach then trajectory). */
 typedef struct {
-    uint32_t index;       /* next sample */
-    uint32_t n;           /* samples in total */
+    uint32_t index; /* next sample */
+    uint32_t n;     /* samples in total */
     double len_prev[ENDLESS_MAX_CABLES];
     double speed_prev[ENDLESS_MAX_CABLES];
 } endless_fw_check_t;
@@ -40,41 +40,41 @@ typedef struct {
 typedef struct {
     uint8_t has_approach;
     endless_fw_approach_t approach;
-    double t_resume_s;    /* trajectory time where the plan joins it */
-    double ramp_s;        /* > 0 when resuming: the trajectory's time rate ramps 0 -> 1 in ramp_s */
-    double duration_s;    /* approach + (trajectory duration - t_resume_s) */
+    double t_resume_s; /* trajectory time where the plan joins it */
+    double ramp_s;     /* > 0 when resuming: the trajectory's time rate ramps 0 -> 1 in ramp_s */
+    double duration_s; /* approach + (trajectory duration - t_resume_s) */
 } endless_fw_plan_t;
 
 typedef struct {
-    endless_fw_model_t model;     /* the image's model in the step's format (real.h) */
-    endless_fw_data_t data;       /* IK + force distribution of the commanded pose */
-    endless_fw_data_t fk_data;    /* forward kinematics */
-    endless_fw_data_t chk_data;   /* pre-check */
+    endless_fw_model_t model;   /* the image's model in the step's format (real.h) */
+    endless_fw_data_t data;     /* IK + force distribution of the commanded pose */
+    endless_fw_data_t fk_data;  /* forward kinematics */
+    endless_fw_data_t chk_data; /* pre-check */
     endless_fw_fd_opts_t fd_opts;
     endless_fw_fd_warm_t fd_warm;  /* the nearest forces' warm start along the commanded poses */
     endless_fw_fd_warm_t chk_warm; /* ... along the pre-check's samples */
     uint8_t fd_iterations;         /* Newton steps of the last commanded pose's forces */
     endless_fw_real_t wrench[6];   /* the image's applied wrench */
-    double b_max_m;               /* largest |b_i| (tracking error of orientation) */
+    double b_max_m;                /* largest |b_i| (tracking error of orientation) */
     double max_speed_mps[ENDLESS_MAX_CABLES]; /* min(control limit, winch limit) */
 
     const endless_fw_traj_t *traj;
     endless_fw_plan_t plan;
     endless_fw_check_t check;
-    uint8_t resume_valid;         /* a trajectory was interrupted at resume_t_s (plan data:
-                                     the supervisor's guard after a fault reset) */
+    uint8_t resume_valid; /* a trajectory was interrupted at resume_t_s (plan data:
+                             the supervisor's guard after a fault reset) */
     double resume_t_s;
-    double t_plan_s;              /* time along the plan */
-    double time_scale;            /* 1 while running, ramps to 0 in STOPPING / QUITTING */
+    double t_plan_s;   /* time along the plan */
+    double time_scale; /* 1 while running, ramps to 0 in STOPPING / QUITTING */
 
-    double pose_cmd[6];           /* commanded pose */
-    double pose_hold[6];          /* READY / STOPPING hold pose */
-    double pose_est[6];           /* FK estimate (warm start) */
+    double pose_cmd[6];                                  /* commanded pose */
+    double pose_hold[6];                                 /* READY / STOPPING hold pose */
+    double pose_est[6];                                  /* FK estimate (warm start) */
     double pose_sent[ENDLESS_FW_TRACK_DELAY_MAX + 1][6]; /* ring of the last commands sent */
-    uint32_t pose_sent_head;      /* next slot */
-    uint32_t pose_sent_n;         /* valid entries, 0 after every (re)start of motion */
+    uint32_t pose_sent_head;                             /* next slot */
+    uint32_t pose_sent_n; /* valid entries, 0 after every (re)start of motion */
     uint8_t est_valid;
-    double fk_residual_m;         /* residual of the last estimate (0 when converged) */
+    double fk_residual_m; /* residual of the last estimate (0 when converged) */
     double len_cmd[ENDLESS_MAX_CABLES];
     double len_prev[ENDLESS_MAX_CABLES];
     uint8_t len_prev_valid;
@@ -91,8 +91,9 @@ double endless_fw_plan_traj_time(const endless_fw_plan_t *plan, double t_s);
 
 /* Pose of the plan at plan time t_s and the trajectory time there. Returns the status of
  * the approach or trajectory sample. */
-endless_status_t endless_fw_plan_sample(const endless_fw_plan_t *plan, const endless_fw_traj_t *traj,
-                                        double t_s, double pose[6], double *t_traj_s);
+endless_status_t endless_fw_plan_sample(const endless_fw_plan_t *plan,
+                                        const endless_fw_traj_t *traj, double t_s, double pose[6],
+                                        double *t_traj_s);
 
 #ifdef __cplusplus
 }

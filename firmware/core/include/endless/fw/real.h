@@ -54,13 +54,13 @@ static inline float endless_fw_r_fmax(float a, float b)
 {
     return fmaxf(a, b);
 }
-static inline endless_status_t endless_fw_r_data_init(const endless_fw_model_t *m, endless_fw_data_t *d,
-                                                      endless_model_fault_t *f)
+static inline endless_status_t
+endless_fw_r_data_init(const endless_fw_model_t *m, endless_fw_data_t *d, endless_model_fault_t *f)
 {
     return endless_data_init_f32(m, d, f);
 }
-static inline endless_status_t endless_fw_r_ik(const endless_fw_model_t *m, const endless_fw_pose_t *p,
-                                               endless_fw_data_t *d)
+static inline endless_status_t endless_fw_r_ik(const endless_fw_model_t *m,
+                                               const endless_fw_pose_t *p, endless_fw_data_t *d)
 {
     return endless_ik_f32(m, p, d);
 }
@@ -68,7 +68,8 @@ static inline endless_status_t endless_fw_r_rot_from_rpy(float r, float p, float
 {
     return endless_rot_from_rpy_f32(r, p, y, R);
 }
-static inline endless_status_t endless_fw_r_rot_to_rpy(const float R[9], float *r, float *p, float *y)
+static inline endless_status_t endless_fw_r_rot_to_rpy(const float R[9], float *r, float *p,
+                                                       float *y)
 {
     return endless_rot_to_rpy_f32(R, r, p, y);
 }
@@ -76,14 +77,16 @@ static inline void endless_fw_r_fd_opts_default(endless_fw_fd_opts_t *o)
 {
     endless_fd_opts_default_f32(o);
 }
-static inline endless_status_t endless_fw_r_fd_icf(const endless_fw_model_t *m, endless_fw_data_t *d,
-                                                   const float w[6], const endless_fw_fd_opts_t *o, float f[],
+static inline endless_status_t endless_fw_r_fd_icf(const endless_fw_model_t *m,
+                                                   endless_fw_data_t *d, const float w[6],
+                                                   const endless_fw_fd_opts_t *o, float f[],
                                                    endless_fw_fd_info_t *info)
 {
     return endless_fd_icf_f32(m, d, w, o, f, info);
 }
-static inline endless_status_t endless_fw_r_fd_nearest(const endless_fw_model_t *m, endless_fw_data_t *d,
-                                                       const float w[6], const endless_fw_fd_opts_t *o,
+static inline endless_status_t endless_fw_r_fd_nearest(const endless_fw_model_t *m,
+                                                       endless_fw_data_t *d, const float w[6],
+                                                       const endless_fw_fd_opts_t *o,
                                                        endless_fw_fd_warm_t *warm, float f[],
                                                        endless_fw_fd_info_t *info)
 {
@@ -98,8 +101,8 @@ static inline endless_status_t endless_fw_r_chol6_factor(uint8_t n, const float 
 {
     return endless_chol6_factor_f32(n, G, tol, c);
 }
-static inline endless_status_t endless_fw_r_chol6_solve(const endless_fw_chol6_t *c, const float b[6],
-                                                        float x[6])
+static inline endless_status_t endless_fw_r_chol6_solve(const endless_fw_chol6_t *c,
+                                                        const float b[6], float x[6])
 {
     return endless_chol6_solve_f32(c, b, x);
 }
@@ -137,13 +140,13 @@ static inline double endless_fw_r_fmax(double a, double b)
 {
     return fmax(a, b);
 }
-static inline endless_status_t endless_fw_r_data_init(const endless_fw_model_t *m, endless_fw_data_t *d,
-                                                      endless_model_fault_t *f)
+static inline endless_status_t
+endless_fw_r_data_init(const endless_fw_model_t *m, endless_fw_data_t *d, endless_model_fault_t *f)
 {
     return endless_data_init_f64(m, d, f);
 }
-static inline endless_status_t endless_fw_r_ik(const endless_fw_model_t *m, const endless_fw_pose_t *p,
-                                               endless_fw_data_t *d)
+static inline endless_status_t endless_fw_r_ik(const endless_fw_model_t *m,
+                                               const endless_fw_pose_t *p, endless_fw_data_t *d)
 {
     return endless_ik_f64(m, p, d);
 }
@@ -151,7 +154,8 @@ static inline endless_status_t endless_fw_r_rot_from_rpy(double r, double p, dou
 {
     return endless_rot_from_rpy_f64(r, p, y, R);
 }
-static inline endless_status_t endless_fw_r_rot_to_rpy(const double R[9], double *r, double *p, double *y)
+static inline endless_status_t endless_fw_r_rot_to_rpy(const double R[9], double *r, double *p,
+                                                       double *y)
 {
     return endless_rot_to_rpy_f64(R, r, p, y);
 }
@@ -159,14 +163,16 @@ static inline void endless_fw_r_fd_opts_default(endless_fw_fd_opts_t *o)
 {
     endless_fd_opts_default_f64(o);
 }
-static inline endless_status_t endless_fw_r_fd_icf(const endless_fw_model_t *m, endless_fw_data_t *d,
-                                                   const double w[6], const endless_fw_fd_opts_t *o, double f[],
+static inline endless_status_t endless_fw_r_fd_icf(const endless_fw_model_t *m,
+                                                   endless_fw_data_t *d, const double w[6],
+                                                   const endless_fw_fd_opts_t *o, double f[],
                                                    endless_fw_fd_info_t *info)
 {
     return endless_fd_icf_f64(m, d, w, o, f, info);
 }
-static inline endless_status_t endless_fw_r_fd_nearest(const endless_fw_model_t *m, endless_fw_data_t *d,
-                                                       const double w[6], const endless_fw_fd_opts_t *o,
+static inline endless_status_t endless_fw_r_fd_nearest(const endless_fw_model_t *m,
+                                                       endless_fw_data_t *d, const double w[6],
+                                                       const endless_fw_fd_opts_t *o,
                                                        endless_fw_fd_warm_t *warm, double f[],
                                                        endless_fw_fd_info_t *info)
 {
@@ -181,8 +187,8 @@ static inline endless_status_t endless_fw_r_chol6_factor(uint8_t n, const double
 {
     return endless_chol6_factor_f64(n, G, tol, c);
 }
-static inline endless_status_t endless_fw_r_chol6_solve(const endless_fw_chol6_t *c, const double b[6],
-                                                        double x[6])
+static inline endless_status_t endless_fw_r_chol6_solve(const endless_fw_chol6_t *c,
+                                                        const double b[6], double x[6])
 {
     return endless_chol6_solve_f64(c, b, x);
 }
@@ -190,7 +196,8 @@ static inline endless_status_t endless_fw_r_chol6_solve(const endless_fw_chol6_t
 #endif
 
 /* The image's double model in the step's format (the f64 build copies it). */
-static inline void endless_fw_r_model_from_f64(const endless_model_f64_t *in, endless_fw_model_t *out)
+static inline void endless_fw_r_model_from_f64(const endless_model_f64_t *in,
+                                               endless_fw_model_t *out)
 {
     out->m = in->m;
     for (int i = 0; i < ENDLESS_MAX_CABLES; i++) {

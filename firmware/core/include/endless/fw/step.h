@@ -49,7 +49,7 @@ extern "C" {
 #define ENDLESS_FW_MAX_TX 96
 /* events one step may emit; more are counted in events_dropped */
 #define ENDLESS_FW_MAX_EVENTS 16
-#define ENDLESS_FW_TEXT_LEN 96   /* a buffer for endless_fw_event_text, including the NUL */
+#define ENDLESS_FW_TEXT_LEN 96 /* a buffer for endless_fw_event_text, including the NUL */
 
 /* Decoded CiA 402 state of a drive (telemetry drive_state): the values of
  * endless_cia402_state_t (canopen.h). */
@@ -70,11 +70,11 @@ typedef struct {
 #define ENDLESS_FW_CMD_QUIT 0x8u        /* any state: stop, shut the drives down, STOPPED */
 
 typedef struct {
-    uint64_t now_us;                /* monotonic time [us]; must not decrease */
-    const endless_fw_frame_t *rx;   /* frames received since the last step, in order */
+    uint64_t now_us;              /* monotonic time [us]; must not decrease */
+    const endless_fw_frame_t *rx; /* frames received since the last step, in order */
     uint32_t n_rx;
-    uint32_t commands;              /* ENDLESS_FW_CMD_* */
-    uint64_t overruns;              /* the port's overrun count since start (cumulative) */
+    uint32_t commands; /* ENDLESS_FW_CMD_* */
+    uint64_t overruns; /* the port's overrun count since start (cumulative) */
 } endless_fw_input_t;
 
 /* Telemetry snapshot (mirrors common/lcmtypes/endless_telemetry_t.lcm; the port adds
@@ -82,33 +82,33 @@ typedef struct {
  * Arrays hold n_cables meaningful entries, the rest zero. */
 typedef struct {
     int64_t cycle;
-    int8_t state;                       /* endless_fw_state_t */
+    int8_t state; /* endless_fw_state_t */
     int8_t n_cables;
     int8_t n_buses;
-    double t_traj_s;                    /* time along the trajectory [s] */
+    double t_traj_s; /* time along the trajectory [s] */
     double position_cmd_m[3];
-    double rpy_cmd_rad[3];              /* yaw unwrapped */
-    double position_est_m[3];           /* forward kinematics of the measured lengths */
+    double rpy_cmd_rad[3];    /* yaw unwrapped */
+    double position_est_m[3]; /* forward kinematics of the measured lengths */
     double rpy_est_rad[3];
-    double tracking_error_m;            /* |p_cmd - p_est| + b_max * angle(R_cmd^T R_est)
-                                           + the FK residual max_i |l_i(p_est) - l_meas_i| */
+    double tracking_error_m; /* |p_cmd - p_est| + b_max * angle(R_cmd^T R_est)
+                                + the FK residual max_i |l_i(p_est) - l_meas_i| */
     float length_cmd_m[ENDLESS_MAX_CABLES];
     float length_meas_m[ENDLESS_MAX_CABLES];
-    float cable_speed_mps[ENDLESS_MAX_CABLES];   /* commanded */
-    float force_n[ENDLESS_MAX_CABLES];           /* nearest feasible forces of the commanded pose */
-    int8_t fd_iterations;               /* their Newton steps (warm-started from the last cycle) */
-    float f_min_n;                      /* smallest f_min of the model [N] */
-    float f_max_n;                      /* largest f_max of the model [N] */
-    int32_t target_pos_cnt[ENDLESS_MAX_CABLES];  /* 0x607A sent */
-    int32_t actual_pos_cnt[ENDLESS_MAX_CABLES];  /* 0x6064 received */
+    float cable_speed_mps[ENDLESS_MAX_CABLES]; /* commanded */
+    float force_n[ENDLESS_MAX_CABLES];         /* nearest feasible forces of the commanded pose */
+    int8_t fd_iterations; /* their Newton steps (warm-started from the last cycle) */
+    float f_min_n;        /* smallest f_min of the model [N] */
+    float f_max_n;        /* largest f_max of the model [N] */
+    int32_t target_pos_cnt[ENDLESS_MAX_CABLES];         /* 0x607A sent */
+    int32_t actual_pos_cnt[ENDLESS_MAX_CABLES];         /* 0x6064 received */
     int16_t torque_offset_permille[ENDLESS_MAX_CABLES]; /* 0x60B2 sent */
     int16_t torque_actual_permille[ENDLESS_MAX_CABLES]; /* 0x6077 received */
-    uint16_t statusword[ENDLESS_MAX_CABLES];     /* 0x6041 received */
-    int8_t drive_state[ENDLESS_MAX_CABLES];      /* endless_fw_drive_state_t */
-    int32_t period_us;                  /* nominal period */
-    int64_t overruns;                   /* as passed in */
-    int64_t can_tx_frames;              /* frames emitted by the step since init, all buses */
-    int64_t can_rx_frames;              /* frames passed in since init (error frames included) */
+    uint16_t statusword[ENDLESS_MAX_CABLES];            /* 0x6041 received */
+    int8_t drive_state[ENDLESS_MAX_CABLES];             /* endless_fw_drive_state_t */
+    int32_t period_us;                                  /* nominal period */
+    int64_t overruns;                                   /* as passed in */
+    int64_t can_tx_frames; /* frames emitted by the step since init, all buses */
+    int64_t can_rx_frames; /* frames passed in since init (error frames included) */
     int64_t can_error_frames;
 } endless_fw_telemetry_t;
 
@@ -126,31 +126,32 @@ typedef struct {
 
 /* Run parameters (the image holds the robot; these are the run's). */
 typedef struct {
-    double rate_hz;                  /* 0: the image's control.rate_hz */
-    uint32_t fd_data_bitrate;        /* CAN FD data phase [bit/s]; 0: the nominal bit rate */
-    uint16_t heartbeat_producer_ms;  /* written to 0x1017; 0: heartbeat_timeout_ms / 2 (>= 1) */
-    uint32_t boot_timeout_ms;        /* INIT/PREOP: heartbeats, SDO answers, operational (5000) */
-    uint32_t sdo_timeout_ms;         /* per SDO write; one retry, then fault (100) */
-    uint32_t enable_timeout_ms;      /* per CiA 402 transition (1000) */
-    double approach_speed_mps;       /* approach: platform speed (0.05) */
-    double approach_rate_rad_s;      /* approach: angular rate (0.2) */
-    double stop_time_s;              /* STOPPING: time to slow the trajectory to zero (0.5) */
-    uint32_t error_frames_max;       /* error-frame storm: more than this ... (10) */
-    uint32_t error_window_ms;        /* ... within this window on one bus (1000) */
-    uint32_t overruns_max;           /* repeated overruns: this many ... (5) */
-    uint32_t overrun_window_cycles;  /* ... within this many cycles; 0: one second (0) */
-    double max_plan_s;               /* the longest plan the pre-check covers [s] (3600: 1.8 M
-                                        samples at 500 Hz, a few seconds of start-up check) */
-    uint32_t check_samples_per_cycle;/* pre-check work per cycle in CHECKING (25: about 55 us
-                                        on a 2-core x86 host, 0.4 ms in the HIL VM's virtual
-                                        time; 100 overran its 2 ms period: docs/benchmarks.md) */
-    uint32_t tpdo_max_age_cycles;    /* stale feedback: an enabled drive whose last TPDO1 is
-                                        older than this many cycles is a fault (10) */
-    uint32_t tracking_delay_cycles;  /* the tracking error compares the measured pose with the command
-                                        sent this many cycles earlier, 0..ENDLESS_FW_TRACK_DELAY_MAX:
-                                        a drive reports at SYNC k the position of cycle k's target,
-                                        which the step of cycle k + 1 reads (1) */
-    endless_fw_fk_opts_t fk;         /* forward kinematics (fk.h defaults) */
+    double rate_hz;                   /* 0: the image's control.rate_hz */
+    uint32_t fd_data_bitrate;         /* CAN FD data phase [bit/s]; 0: the nominal bit rate */
+    uint16_t heartbeat_producer_ms;   /* written to 0x1017; 0: heartbeat_timeout_ms / 2 (>= 1) */
+    uint32_t boot_timeout_ms;         /* INIT/PREOP: heartbeats, SDO answers, operational (5000) */
+    uint32_t sdo_timeout_ms;          /* per SDO write; one retry, then fault (100) */
+    uint32_t enable_timeout_ms;       /* per CiA 402 transition (1000) */
+    double approach_speed_mps;        /* approach: platform speed (0.05) */
+    double approach_rate_rad_s;       /* approach: angular rate (0.2) */
+    double stop_time_s;               /* STOPPING: time to slow the trajectory to zero (0.5) */
+    uint32_t error_frames_max;        /* error-frame storm: more than this ... (10) */
+    uint32_t error_window_ms;         /* ... within this window on one bus (1000) */
+    uint32_t overruns_max;            /* repeated overruns: this many ... (5) */
+    uint32_t overrun_window_cycles;   /* ... within this many cycles; 0: one second (0) */
+    double max_plan_s;                /* the longest plan the pre-check covers [s] (3600: 1.8 M
+                                         samples at 500 Hz, a few seconds of start-up check) */
+    uint32_t check_samples_per_cycle; /* pre-check work per cycle in CHECKING (25: about 55 us
+                                         on a 2-core x86 host, 0.4 ms in the HIL VM's virtual
+                                         time; 100 overran its 2 ms period: docs/benchmarks.md) */
+    uint32_t tpdo_max_age_cycles;     /* stale feedback: an enabled drive whose last TPDO1 is
+                                         older than this many cycles is a fault (10) */
+    uint32_t
+        tracking_delay_cycles; /* the tracking error compares the measured pose with the command
+                                  sent this many cycles earlier, 0..ENDLESS_FW_TRACK_DELAY_MAX:
+                                  a drive reports at SYNC k the position of cycle k's target,
+                                  which the step of cycle k + 1 reads (1) */
+    endless_fw_fk_opts_t fk;   /* forward kinematics (fk.h defaults) */
 } endless_fw_params_t;
 
 /* Fill the defaults given above. */
@@ -183,11 +184,11 @@ endless_status_t endless_fw_bus_budget(const endless_image_t *img, double rate_h
 struct endless_fw {
     const endless_image_t *img;
     endless_fw_params_t params;
-    uint8_t m;                    /* cables (= drives) */
+    uint8_t m; /* cables (= drives) */
     uint32_t period_us;
     double dt_s;
     uint64_t now_us;
-    int64_t cycle;                /* steps since init */
+    int64_t cycle; /* steps since init */
     endless_fw_drives_t drives;
     endless_fw_motion_t motion;
     endless_fw_monitors_t mon;
@@ -206,8 +207,9 @@ endless_status_t endless_fw_init(endless_fw_t *fw, const endless_image_t *img,
                                  const endless_fw_params_t *params, endless_fw_event_t *why);
 
 /* Set the trajectory START runs (traj must outlive its use; NULL clears it). Allowed in every
- * state except CHECKING, RUNNING, STOPPING and QUITTING (ENDLESS_E_STATE). Returns ENDLESS_OK, ENDLESS_E_ARG
- * (kind NONE, duration not finite or <= 0), ENDLESS_E_STATE. Start-up or between steps. */
+ * state except CHECKING, RUNNING, STOPPING and QUITTING (ENDLESS_E_STATE). Returns ENDLESS_OK,
+ * ENDLESS_E_ARG (kind NONE, duration not finite or <= 0), ENDLESS_E_STATE. Start-up or between
+ * steps. */
 endless_status_t endless_fw_set_trajectory(endless_fw_t *fw, const endless_fw_traj_t *traj);
 
 /* Check a whole trajectory as START will, from the pose `from` (the measured pose; NULL: the

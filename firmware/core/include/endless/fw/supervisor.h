@@ -34,8 +34,8 @@ extern "C" {
 
 typedef struct {
     endless_fw_state_t state;
-    uint64_t state_since_us;  /* when the state was entered */
-    int64_t state_cycle;      /* the cycle in which it was entered */
+    uint64_t state_since_us; /* when the state was entered */
+    int64_t state_cycle;     /* the cycle in which it was entered */
 } endless_fw_supervisor_t;
 
 #ifdef __cplusplus

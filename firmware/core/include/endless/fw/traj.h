@@ -84,7 +84,8 @@ endless_status_t endless_fw_traj_sample(const endless_fw_traj_t *traj, double t_
  * derivative (a quadratic in the segment's parameter: its ends and its vertex); the linear
  * bound is the root of the sum of the squared per-axis maxima. Returns ENDLESS_OK,
  * ENDLESS_E_ARG (NULL, kind NONE, CSV without waypoints), ENDLESS_E_NONFINITE. O(n_wp). */
-endless_status_t endless_fw_traj_rate_bound(const endless_fw_traj_t *traj, double *lin_mps, double *ang_rad_s);
+endless_status_t endless_fw_traj_rate_bound(const endless_fw_traj_t *traj, double *lin_mps,
+                                            double *ang_rad_s);
 
 /* A straight approach from pose `from` to pose `to`: position and roll/pitch/yaw interpolated
  * with a quintic profile; duration = max(|dp| / speed_mps, |drpy|_inf / rate_rad_s) * 15/8
@@ -96,8 +97,8 @@ typedef struct {
     double duration_s;
 } endless_fw_approach_t;
 
-endless_status_t endless_fw_approach_make(const double from[6], const double to[6], double speed_mps,
-                                          double rate_rad_s, double min_s,
+endless_status_t endless_fw_approach_make(const double from[6], const double to[6],
+                                          double speed_mps, double rate_rad_s, double min_s,
                                           endless_fw_approach_t *out);
 /* Pose of an approach at t_s (clamped). Returns ENDLESS_OK, ENDLESS_E_ARG, ENDLESS_E_NONFINITE. */
 endless_status_t endless_fw_approach_sample(const endless_fw_approach_t *a, double t_s,

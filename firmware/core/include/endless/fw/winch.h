@@ -25,11 +25,11 @@ extern "C" {
 #endif
 
 typedef struct {
-    double counts_per_m;    /* > 0 */
-    double permille_per_n;  /* drum_radius / gear_ratio / rated_torque * 1000 */
-    double max_length_m;    /* longest cable length the gate lets through */
-    double max_force_n;     /* largest force the gate lets through (f_max of the cable) */
-    int32_t max_cnt;        /* round(max_length_m * counts_per_m) */
+    double counts_per_m;   /* > 0 */
+    double permille_per_n; /* drum_radius / gear_ratio / rated_torque * 1000 */
+    double max_length_m;   /* longest cable length the gate lets through */
+    double max_force_n;    /* largest force the gate lets through (f_max of the cable) */
+    int32_t max_cnt;       /* round(max_length_m * counts_per_m) */
 } endless_fw_winch_t;
 
 /* From an image winch, the cable's longest possible length [m] (> 0) and f_max [N] (> 0).
@@ -44,7 +44,8 @@ endless_status_t endless_fw_winch_counts(const endless_fw_winch_t *w, double len
                                          int32_t *cnt);
 
 /* Position counts -> cable length [m]. Returns ENDLESS_OK, ENDLESS_E_ARG. Control loop. */
-endless_status_t endless_fw_winch_length(const endless_fw_winch_t *w, int32_t cnt, double *length_m);
+endless_status_t endless_fw_winch_length(const endless_fw_winch_t *w, int32_t cnt,
+                                         double *length_m);
 
 /* Force [N] -> torque offset [per mille], saturated to [-1000, 1000]; *saturated (may be
  * NULL) = 1 when it was. Returns ENDLESS_OK, ENDLESS_E_ARG, ENDLESS_E_NONFINITE (*permille

@@ -242,15 +242,15 @@ endless_status_t endless_canopen_decode_sdo(const endless_can_frame_t *frame, ui
 /* ---- CiA 402 state machine ------------------------------------------------------------ */
 
 typedef enum {
-    ENDLESS_CIA402_UNKNOWN = 0,            /* no statusword yet, or a pattern of no state */
-    ENDLESS_CIA402_NOT_READY,              /* xxxx xxxx x0xx 0000 (mask 0x4F = 0x00) */
-    ENDLESS_CIA402_SWITCH_ON_DISABLED,     /* mask 0x4F = 0x40 */
-    ENDLESS_CIA402_READY_TO_SWITCH_ON,     /* mask 0x6F = 0x21 */
-    ENDLESS_CIA402_SWITCHED_ON,            /* mask 0x6F = 0x23 */
-    ENDLESS_CIA402_OPERATION_ENABLED,      /* mask 0x6F = 0x27 */
-    ENDLESS_CIA402_QUICK_STOP_ACTIVE,      /* mask 0x6F = 0x07 */
-    ENDLESS_CIA402_FAULT_REACTION_ACTIVE,  /* mask 0x4F = 0x0F */
-    ENDLESS_CIA402_FAULT                   /* mask 0x4F = 0x08 */
+    ENDLESS_CIA402_UNKNOWN = 0,           /* no statusword yet, or a pattern of no state */
+    ENDLESS_CIA402_NOT_READY,             /* xxxx xxxx x0xx 0000 (mask 0x4F = 0x00) */
+    ENDLESS_CIA402_SWITCH_ON_DISABLED,    /* mask 0x4F = 0x40 */
+    ENDLESS_CIA402_READY_TO_SWITCH_ON,    /* mask 0x6F = 0x21 */
+    ENDLESS_CIA402_SWITCHED_ON,           /* mask 0x6F = 0x23 */
+    ENDLESS_CIA402_OPERATION_ENABLED,     /* mask 0x6F = 0x27 */
+    ENDLESS_CIA402_QUICK_STOP_ACTIVE,     /* mask 0x6F = 0x07 */
+    ENDLESS_CIA402_FAULT_REACTION_ACTIVE, /* mask 0x4F = 0x0F */
+    ENDLESS_CIA402_FAULT                  /* mask 0x4F = 0x08 */
 } endless_cia402_state_t;
 
 /* The drive state a statusword reports (masks 0x4F / 0x6F). Any context. */

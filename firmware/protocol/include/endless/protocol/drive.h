@@ -48,9 +48,9 @@ extern "C" {
 /* objects of the dictionary (endless_drive_receive walks them once per SDO request) */
 #define ENDLESS_DRIVE_OD_SIZE 14u
 
-#define ENDLESS_DRIVE_OD_DEVICE_TYPE 0x1000u       /* u32, 0x00020192: CiA 402 servo drive */
-#define ENDLESS_DRIVE_OD_ERROR_REGISTER 0x1001u    /* u8 */
-#define ENDLESS_DRIVE_OD_MODE_DISPLAY 0x6061u      /* i8 */
+#define ENDLESS_DRIVE_OD_DEVICE_TYPE 0x1000u    /* u32, 0x00020192: CiA 402 servo drive */
+#define ENDLESS_DRIVE_OD_ERROR_REGISTER 0x1001u /* u8 */
+#define ENDLESS_DRIVE_OD_MODE_DISPLAY 0x6061u   /* i8 */
 #define ENDLESS_DRIVE_DEVICE_TYPE 0x00020192u
 #define ENDLESS_DRIVE_SDO_ABORT_READ_ONLY 0x06010002u
 
@@ -117,22 +117,22 @@ typedef struct {
     endless_drive_config_t cfg;
     endless_drive_faults_t fault;
     endless_drive_stats_t stats;
-    uint8_t booted;               /* 0 until the first poll (the boot-up heartbeat) */
-    uint8_t nmt;                  /* heartbeat state byte, ENDLESS_CANOPEN_HB_* */
+    uint8_t booted; /* 0 until the first poll (the boot-up heartbeat) */
+    uint8_t nmt;    /* heartbeat state byte, ENDLESS_CANOPEN_HB_* */
     endless_cia402_state_t cia;
-    uint16_t cw;                  /* the last controlword (for the fault reset edge) */
-    int8_t mode;                  /* 0x6060 */
-    uint8_t interp_period;        /* 0x60C2 sub 1 */
-    int8_t interp_exp;            /* 0x60C2 sub 2 */
-    uint16_t heartbeat_ms;        /* 0x1017 */
+    uint16_t cw;           /* the last controlword (for the fault reset edge) */
+    int8_t mode;           /* 0x6060 */
+    uint8_t interp_period; /* 0x60C2 sub 1 */
+    int8_t interp_exp;     /* 0x60C2 sub 2 */
+    uint16_t heartbeat_ms; /* 0x1017 */
     uint64_t next_heartbeat_us;
-    int32_t target_cnt;           /* 0x607A */
+    int32_t target_cnt;             /* 0x607A */
     int16_t torque_offset_permille; /* 0x60B2 */
-    uint8_t error_register;       /* 0x1001 */
-    uint16_t emcy_code;           /* the error code of the last EMCY, 0 after a reset */
-    double pos_cnt;               /* position [counts] */
-    double vel_cnt_s;             /* velocity [counts/s] */
-    uint8_t synced;               /* a SYNC was seen (last_sync_us valid) */
+    uint8_t error_register;         /* 0x1001 */
+    uint16_t emcy_code;             /* the error code of the last EMCY, 0 after a reset */
+    double pos_cnt;                 /* position [counts] */
+    double vel_cnt_s;               /* velocity [counts/s] */
+    uint8_t synced;                 /* a SYNC was seen (last_sync_us valid) */
     uint64_t last_sync_us;
     endless_drive_late_t late[ENDLESS_DRIVE_LATE_MAX]; /* held-back TPDOs, a ring */
     uint32_t late_head, late_n;

@@ -65,7 +65,8 @@ typedef enum {
     ENDLESS_FW_EV_TORQUE_SATURATED = 22,
     ENDLESS_FW_EV_RX_DROPPED = 23,
     ENDLESS_FW_EV_EMCY_CLEARED = 24,
-    ENDLESS_FW_EV_EMCY_WARNING = 25, /* EMCY with an empty error register: the drive is not in error */
+    ENDLESS_FW_EV_EMCY_WARNING =
+        25, /* EMCY with an empty error register: the drive is not in error */
 
     ENDLESS_FW_EV_FORCES_INFEASIBLE = 100,
     ENDLESS_FW_EV_NONFINITE = 101,
@@ -85,7 +86,7 @@ typedef enum {
     ENDLESS_FW_EV_RPDO_REFUSED = 115,
     ENDLESS_FW_EV_FK = 116,
     ENDLESS_FW_EV_IK = 117,
-    ENDLESS_FW_EV_INIT_REFUSED = 118, /* endless_fw_init's reason (never emitted by the step) */
+    ENDLESS_FW_EV_INIT_REFUSED = 118,  /* endless_fw_init's reason (never emitted by the step) */
     ENDLESS_FW_EV_FEEDBACK_STALE = 119 /* an enabled drive's TPDO1 is older than the limit */
 } endless_fw_event_code_t;
 
@@ -98,7 +99,7 @@ endless_fw_severity_t endless_fw_event_severity(endless_fw_event_code_t code);
 /* Sub-reasons (endless_fw_event_t.detail), per code; 0 is each code's plain case. */
 enum {
     /* ENDLESS_FW_EV_TRAJ_REFUSED */
-    ENDLESS_FW_DETAIL_REFUSED_PLAN = 1,        /* arg = status */
+    ENDLESS_FW_DETAIL_REFUSED_PLAN = 1, /* arg = status */
     ENDLESS_FW_DETAIL_REFUSED_NONFINITE = 2,
     ENDLESS_FW_DETAIL_REFUSED_MAP_CHECK = 3,   /* arg = status */
     ENDLESS_FW_DETAIL_REFUSED_POSITION = 4,    /* aux[1..3] = position [m], arg = map verdict */
@@ -109,8 +110,9 @@ enum {
     ENDLESS_FW_DETAIL_REFUSED_ACCEL = 9,       /* aux[1] = acceleration [m/s^2] */
     ENDLESS_FW_DETAIL_REFUSED_FORCES = 10,     /* arg = force-distribution reason */
     ENDLESS_FW_DETAIL_REFUSED_DURATION = 11,   /* value = plan duration [s], limit = the most [s] */
-    ENDLESS_FW_DETAIL_REFUSED_TOO_FAST = 12,   /* aux[1] = cable speed bound [m/s], limit = its limit */
-    ENDLESS_FW_DETAIL_REFUSED_TURN_RATE = 13,  /* aux[1] = rotation bound per period [rad], limit */
+    ENDLESS_FW_DETAIL_REFUSED_TOO_FAST =
+        12, /* aux[1] = cable speed bound [m/s], limit = its limit */
+    ENDLESS_FW_DETAIL_REFUSED_TURN_RATE = 13, /* aux[1] = rotation bound per period [rad], limit */
     /* ENDLESS_FW_EV_COMMAND_IGNORED */
     ENDLESS_FW_DETAIL_NO_TRAJECTORY = 1,
     /* ENDLESS_FW_EV_NONFINITE */
@@ -136,16 +138,16 @@ enum {
     ENDLESS_FW_DETAIL_INIT_ARGS = 1,
     ENDLESS_FW_DETAIL_INIT_PARAMS = 2,
     ENDLESS_FW_DETAIL_INIT_NO_MAPS = 3,
-    ENDLESS_FW_DETAIL_INIT_RATE = 4,       /* value = rate [Hz] */
-    ENDLESS_FW_DETAIL_INIT_PERIOD = 5,     /* value = period [us] */
+    ENDLESS_FW_DETAIL_INIT_RATE = 4,   /* value = rate [Hz] */
+    ENDLESS_FW_DETAIL_INIT_PERIOD = 5, /* value = period [us] */
     ENDLESS_FW_DETAIL_INIT_CONTROL = 6,
-    ENDLESS_FW_DETAIL_INIT_MODEL = 7,      /* arg = model field */
-    ENDLESS_FW_DETAIL_INIT_BUS_COUNT = 8,  /* value = buses */
-    ENDLESS_FW_DETAIL_INIT_NODE = 9,       /* aux[0] = bus, value = node */
-    ENDLESS_FW_DETAIL_INIT_SHARED = 10,    /* aux[0] = other cable index, aux[1] = bus, value = node */
+    ENDLESS_FW_DETAIL_INIT_MODEL = 7,     /* arg = model field */
+    ENDLESS_FW_DETAIL_INIT_BUS_COUNT = 8, /* value = buses */
+    ENDLESS_FW_DETAIL_INIT_NODE = 9,      /* aux[0] = bus, value = node */
+    ENDLESS_FW_DETAIL_INIT_SHARED = 10, /* aux[0] = other cable index, aux[1] = bus, value = node */
     ENDLESS_FW_DETAIL_INIT_WINCH = 11,
     ENDLESS_FW_DETAIL_INIT_WINCH_LIMITS = 12,
-    ENDLESS_FW_DETAIL_INIT_BUS_LOAD = 13,  /* bus, value = load, limit = limit (fractions) */
+    ENDLESS_FW_DETAIL_INIT_BUS_LOAD = 13, /* bus, value = load, limit = limit (fractions) */
     ENDLESS_FW_DETAIL_INIT_BUS_PARAMS = 14
 };
 
@@ -155,14 +157,14 @@ enum {
  * adds). */
 typedef struct {
     int64_t cycle;
-    int16_t code;     /* endless_fw_event_code_t */
-    int8_t severity;  /* endless_fw_severity_t */
-    int8_t state;     /* firmware state after the event */
-    int16_t cable;    /* cable index 0.., or -1 */
-    int8_t bus;       /* bus index, or -1 */
-    int8_t node;      /* CANopen node id, or -1 */
-    uint8_t detail;   /* ENDLESS_FW_DETAIL_* of the code, 0: the plain case */
-    int16_t arg;      /* a small enumerated argument (a status, a state, an axis, ...) */
+    int16_t code;    /* endless_fw_event_code_t */
+    int8_t severity; /* endless_fw_severity_t */
+    int8_t state;    /* firmware state after the event */
+    int16_t cable;   /* cable index 0.., or -1 */
+    int8_t bus;      /* bus index, or -1 */
+    int8_t node;     /* CANopen node id, or -1 */
+    uint8_t detail;  /* ENDLESS_FW_DETAIL_* of the code, 0: the plain case */
+    int16_t arg;     /* a small enumerated argument (a status, a state, an axis, ...) */
     double value;
     double limit;
     double aux[ENDLESS_FW_EVENT_AUX];

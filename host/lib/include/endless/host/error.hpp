@@ -7,16 +7,19 @@
 #include <stdexcept>
 #include <string>
 
-namespace endless {
+namespace endless
+{
 
-class Error : public std::runtime_error {
-public:
+class Error : public std::runtime_error
+{
+  public:
     explicit Error(const std::string &what) : std::runtime_error(what) {}
 };
 
 // Bad input (files, options, specs): the CLI exits with code 2.
-class InputError : public Error {
-public:
+class InputError : public Error
+{
+  public:
     explicit InputError(const std::string &what) : Error(what) {}
 };
 

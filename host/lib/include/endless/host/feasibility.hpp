@@ -27,7 +27,8 @@
 
 #include "endless/host/robot.hpp"
 
-namespace endless {
+namespace endless
+{
 
 enum class Method { cf, icf, dykstra, exact, nearest };
 Method parse_method(const std::string &name); // throws InputError
@@ -61,16 +62,17 @@ struct WrenchSet {
 
 struct PoseResult {
     bool feasible = false;
-    Eigen::VectorXd forces; // the distribution found (for the last wrench tested), if any
-    double margin = 0.0;    // exact: capacity margin [N or N m] if has_margin; others: 0
+    Eigen::VectorXd forces;  // the distribution found (for the last wrench tested), if any
+    double margin = 0.0;     // exact: capacity margin [N or N m] if has_margin; others: 0
     bool has_margin = false; // exact: margin was computed (ICF failed, or margin_always)
-    int iterations = 0;     // dykstra: iterations used; nearest: Newton steps
-    bool converged = true;  // dykstra
+    int iterations = 0;      // dykstra: iterations used; nearest: Newton steps
+    bool converged = true;   // dykstra
 };
 
 // One per thread: holds the C core's data and the method's scratch.
-class PoseEvaluator {
-public:
+class PoseEvaluator
+{
+  public:
     // Throws InputError for options out of range (Dykstra tolerance > 0, max_iterations >= 1,
     // force_iterations >= 1).
     PoseEvaluator(const Robot &robot, Method method, const DykstraOptions &dykstra = {});
@@ -101,7 +103,7 @@ public:
     long exact_without_forces() const; // exact: feasible, but Dykstra gave no force vector
     long nearest_unresolved() const;   // nearest: evaluations that hit the iteration cap
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

@@ -42,8 +42,8 @@ std::string encode_image(const Robot &robot, const OrientationSet &set, const Im
 
 struct PackSpec {
     OrientationSet orientations;
-    double cell = 0.05;         // [m]
-    double anchor_zone_m = 0.1; // interference: see InterferenceSpec
+    double cell = 0.05;              // [m]
+    double anchor_zone_m = 0.1;      // interference: see InterferenceSpec
     Method method = Method::nearest; // force distribution of the workspace map
     int threads = 1;
     bool progress = false;

@@ -11,7 +11,8 @@
 #include <string>
 #include <vector>
 
-namespace endless {
+namespace endless
+{
 
 constexpr uint32_t k_lcm_log_sync = 0xEDA1DA01u;
 
@@ -25,8 +26,9 @@ struct LcmLogEvent {
 // Sequential reader. The constructor throws InputError naming the path when the file
 // cannot be opened or does not start with the sync word; next() throws InputError naming
 // the path, the byte offset and what was wrong for a corrupt or truncated event.
-class LcmLogReader {
-public:
+class LcmLogReader
+{
+  public:
     explicit LcmLogReader(const std::string &path);
     ~LcmLogReader();
     LcmLogReader(const LcmLogReader &) = delete;
@@ -34,7 +36,7 @@ public:
     // the next event into `ev`; false at the clean end of the file
     bool next(LcmLogEvent &ev);
 
-private:
+  private:
     std::string path_;
     FILE *f_ = nullptr;
     uint64_t offset_ = 0, size_ = 0;
@@ -43,8 +45,9 @@ private:
 // Writer (tests, and tools that produce logs lcm-logplayer can replay). The constructor
 // throws Error naming the path when it cannot be created; write() throws Error on a
 // failed write. Events are numbered from 0 in the order written.
-class LcmLogWriter {
-public:
+class LcmLogWriter
+{
+  public:
     explicit LcmLogWriter(const std::string &path);
     ~LcmLogWriter();
     LcmLogWriter(const LcmLogWriter &) = delete;
@@ -52,7 +55,7 @@ public:
     void write(int64_t utime, const std::string &channel, const void *data, size_t size);
     void close(); // flush and close; throws Error if the flush fails
 
-private:
+  private:
     std::string path_;
     FILE *f_ = nullptr;
     int64_t number_ = 0;

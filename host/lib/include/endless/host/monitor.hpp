@@ -15,11 +15,13 @@
 #include "endless/event_t.hpp"
 #include "endless/telemetry_t.hpp"
 
-namespace lcm {
+namespace lcm
+{
 class LCM;
 }
 
-namespace endless {
+namespace endless
+{
 
 // Channel names: PREFIX_TELEMETRY and PREFIX_EVENT (default prefix ENDLESS), as endless-fw's
 // --channel PREFIX publishes them.
@@ -33,12 +35,12 @@ Channels channels_for_prefix(const std::string &prefix);
 
 // --check rate=HZ[,min-fraction=F][,duration=S][,late-ms=MS][,max-missing=N][,wait=S]
 struct CheckSpec {
-    double rate_hz = 0;        // expected telemetry message rate (loop rate / decimation)
+    double rate_hz = 0;         // expected telemetry message rate (loop rate / decimation)
     double min_fraction = 0.95; // received >= min_fraction * rate_hz * duration_s
-    double duration_s = 0;     // window, from the first telemetry message received
-    double late_ms = 100;      // a message is late when received more than this after its utime
-    int64_t max_missing = 0;   // messages allowed lost in cycle-counter gaps
-    double wait_s = 10;        // live: give up when no telemetry arrives within this
+    double duration_s = 0;      // window, from the first telemetry message received
+    double late_ms = 100;       // a message is late when received more than this after its utime
+    int64_t max_missing = 0;    // messages allowed lost in cycle-counter gaps
+    double wait_s = 10;         // live: give up when no telemetry arrives within this
 };
 // Throws InputError naming the key and what was expected (rate and duration required, > 0;
 // min-fraction in (0, 1]; late-ms > 0; max-missing >= 0; wait >= 0).
@@ -51,12 +53,12 @@ std::string decode_telemetry(const void *data, size_t size, telemetry_t &out);
 std::string decode_event(const void *data, size_t size, event_t &out);
 
 struct MonitorCounts {
-    int64_t telemetry = 0;  // well-formed telemetry messages in the window
-    int64_t events = 0;     // well-formed events
-    int64_t missing = 0;    // messages lost, from cycle-counter gaps
-    int64_t gaps = 0;       // number of gaps
-    int64_t malformed = 0;  // undecodable or invalid messages (telemetry or event)
-    int64_t late = 0;       // telemetry received more than late_ms after its utime
+    int64_t telemetry = 0;    // well-formed telemetry messages in the window
+    int64_t events = 0;       // well-formed events
+    int64_t missing = 0;      // messages lost, from cycle-counter gaps
+    int64_t gaps = 0;         // number of gaps
+    int64_t malformed = 0;    // undecodable or invalid messages (telemetry or event)
+    int64_t late = 0;         // telemetry received more than late_ms after its utime
     int64_t out_of_order = 0; // cycle not after the previous message's
     int64_t first_recv_utime = 0, last_recv_utime = 0; // [us] of the telemetry counted
     int64_t latency_max_us = 0; // max receive time - utime over the telemetry counted
@@ -69,8 +71,9 @@ struct CheckResult {
 
 // Feed messages with handle(); the monitor keeps counts, the last telemetry message, the
 // last events and the first problems, and writes CSV rows when CSV output is open.
-class Monitor {
-public:
+class Monitor
+{
+  public:
     explicit Monitor(Channels channels = {}, double late_ms = 100);
     ~Monitor();
     Monitor(const Monitor &) = delete;
@@ -103,7 +106,7 @@ public:
     // The live view (plain text with a final newline; the CLI clears the screen first).
     std::string live_view(int64_t now_utime) const;
 
-private:
+  private:
     void problem(const std::string &what);
     void telemetry(int64_t recv_utime, const void *data, size_t size);
     void event(int64_t recv_utime, const void *data, size_t size);

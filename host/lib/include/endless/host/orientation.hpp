@@ -17,7 +17,8 @@
 #include <string>
 #include <vector>
 
-namespace endless {
+namespace endless
+{
 
 struct Orientation {
     double roll = 0, pitch = 0, yaw = 0;

@@ -18,7 +18,8 @@
 #include <string>
 #include <vector>
 
-namespace endless {
+namespace endless
+{
 
 // Writes `contents` to `path` by the rules above (symlink followed, device or FIFO written
 // through, otherwise atomically). Throws Error naming the path; refuses a directory or other
@@ -26,8 +27,9 @@ namespace endless {
 void write_file_atomic(const std::string &path, const std::string &contents);
 
 // One output file of a command, checked when constructed (before any work).
-class OutputFile {
-public:
+class OutputFile
+{
+  public:
     enum class Kind { standard_output, regular, stream };
     OutputFile() = default;
     // `option` names it in messages ("-o", "--c-array"). Throws InputError when the target
@@ -41,7 +43,7 @@ public:
     // the file written: symlinks resolved ("" for standard output)
     const std::string &target() const { return target_; }
 
-private:
+  private:
     std::string path_, option_, target_;
     Kind kind_ = Kind::standard_output;
 };
@@ -59,8 +61,9 @@ void refuse_same_files(const std::vector<FileRole> &files);
 
 // A directory of outputs. Construct before the work (checks it), stage() after the work,
 // write the files into the staging path, then commit().
-class OutputDir {
-public:
+class OutputDir
+{
+  public:
     // `names`: every file the command may write there. An existing DIR (a symlink to one is
     // followed) may hold only those names, since it is replaced as a whole; its parent must
     // be writable; a missing DIR's nearest existing ancestor must be a writable directory.
@@ -78,7 +81,7 @@ public:
     // Refuses a file name staged() would not know (a programming error in the caller).
     void check_name(const std::string &name) const;
 
-private:
+  private:
     std::string dir_, option_, real_, staging_;
     std::vector<std::string> names_;
     bool committed_ = false;
@@ -86,8 +89,9 @@ private:
 
 // Several output files beside each other (`endless monitor --csv` and its events file):
 // staged in a directory beside the first, renamed into place together at commit().
-class StagedFiles {
-public:
+class StagedFiles
+{
+  public:
     explicit StagedFiles(const std::vector<OutputFile> &files);
     StagedFiles(const StagedFiles &) = delete;
     StagedFiles &operator=(const StagedFiles &) = delete;
@@ -97,7 +101,7 @@ public:
     const std::string &path(size_t k) const { return staged_[k]; }
     void commit();
 
-private:
+  private:
     std::vector<OutputFile> files_;
     std::vector<std::string> staged_;
     std::string dir_;

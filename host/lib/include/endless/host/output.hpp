@@ -8,7 +8,8 @@
 #include "endless/host/outfile.hpp"
 #include "endless/host/workspace.hpp"
 
-namespace endless {
+namespace endless
+{
 
 void write_stl(const std::string &path, const Mesh &mesh, const std::string &name); // binary STL
 void write_ply(const std::string &path, const Mesh &mesh);                          // ASCII PLY

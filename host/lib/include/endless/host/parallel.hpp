@@ -4,7 +4,8 @@
 
 #include <functional>
 
-namespace endless {
+namespace endless
+{
 
 // Runs work(worker, unit) for every unit in [0, units) on `threads` workers (worker in
 // [0, threads)), units taken in order from a shared counter. With `progress` the calling

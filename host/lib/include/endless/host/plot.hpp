@@ -12,7 +12,8 @@
 
 #include "endless/host/workspace.hpp"
 
-namespace endless {
+namespace endless
+{
 
 struct Series {
     std::string label;
@@ -43,9 +44,9 @@ struct CellLayer {
 };
 struct CellMap {
     std::string title, xlabel, ylabel;
-    double cell = 0.05; // cell edge [m], > 0
+    double cell = 0.05;                            // cell edge [m], > 0
     double xmin = 0, xmax = 1, ymin = 0, ymax = 1; // extent [m], drawn as a frame
-    std::vector<CellLayer> layers; // drawn in order (later layers on top)
+    std::vector<CellLayer> layers;                 // drawn in order (later layers on top)
 };
 // Equal aspect (1 m is as long on both axes); legend lists each layer and its cell count.
 std::string svg_cell_map(const CellMap &map, int width = 700, int height = 600);

@@ -25,7 +25,8 @@
 
 #include "endless/model.h"
 
-namespace endless {
+namespace endless
+{
 
 struct Winch {
     int bus = 0;  // index into Robot::buses

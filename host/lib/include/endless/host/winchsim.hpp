@@ -22,15 +22,16 @@
 #include "endless/protocol/canopen.h"
 #include "endless/protocol/drive.h"
 
-namespace endless {
+namespace endless
+{
 
 // One simulated drive: where it sits and how its winch moves.
 struct SimDriveConfig {
-    int bus = 0;                    // index into WinchSimConfig::buses
-    uint8_t node = 1;               // CANopen node id 1..127, unique per bus
-    double counts_per_m = 130379.7; // encoder counts per metre of cable (gear * cpr / (2 pi r))
-    double max_speed_mps = 1.0;     // cable speed limit, > 0
-    double max_accel_mps2 = 5.0;    // > 0
+    int bus = 0;                      // index into WinchSimConfig::buses
+    uint8_t node = 1;                 // CANopen node id 1..127, unique per bus
+    double counts_per_m = 130379.7;   // encoder counts per metre of cable (gear * cpr / (2 pi r))
+    double max_speed_mps = 1.0;       // cable speed limit, > 0
+    double max_accel_mps2 = 5.0;      // > 0
     uint32_t rated_torque_mnm = 2000; // 0x6076 [mN m]
 };
 
@@ -49,11 +50,11 @@ enum class SimFaultKind {
 // bus; it lasts `for_s` seconds (< 0: for ever). emcy happens once when it starts.
 struct SimFault {
     SimFaultKind kind = SimFaultKind::emcy;
-    int bus = -1;          // bus index; -1 = every bus (node faults: the node's buses)
-    int node = 0;          // node id, 0 for the bus faults (garbage, error_frames)
-    double at_s = -1.0;    // trigger time, or < 0 when cycle is used
-    int64_t cycle = -1;    // trigger cycle, or < 0 when at_s is used
-    double for_s = -1.0;   // duration [s], < 0 = for ever
+    int bus = -1;           // bus index; -1 = every bus (node faults: the node's buses)
+    int node = 0;           // node id, 0 for the bus faults (garbage, error_frames)
+    double at_s = -1.0;     // trigger time, or < 0 when cycle is used
+    int64_t cycle = -1;     // trigger cycle, or < 0 when at_s is used
+    double for_s = -1.0;    // duration [s], < 0 = for ever
     uint16_t code = 0x2310; // EMCY error code (0x2310: continuous over-current)
     double delay_ms = 0.0;  // late_tpdo
     int count = 2;          // garbage / error_frames per SYNC
@@ -62,10 +63,10 @@ struct SimFault {
 };
 
 struct WinchSimConfig {
-    std::vector<std::string> buses;    // interface names, by bus index
+    std::vector<std::string> buses; // interface names, by bus index
     std::vector<SimDriveConfig> drives;
-    double lag_s = 0.01;               // first-order lag of the position loop, > 0
-    uint16_t heartbeat_ms = 50;        // 0x1017 at boot (0 = no heartbeat until written)
+    double lag_s = 0.01;                  // first-order lag of the position loop, > 0
+    uint16_t heartbeat_ms = 50;           // 0x1017 at boot (0 = no heartbeat until written)
     double torque_permille_per_m = 1.0e4; // following-error part of torque actual
     std::vector<SimFault> faults;
 };
@@ -91,18 +92,19 @@ struct SimOutFrame {
 
 // Counters of one run (reported by the CLI at exit).
 struct WinchSimStats {
-    uint64_t rx = 0;               // frames received
-    uint64_t tx = 0;               // frames sent
-    uint64_t syncs = 0;            // SYNC frames received (all buses)
-    uint64_t rpdo_bad = 0;         // RPDO1 frames of a wrong length or with a torque offset out of range
-    uint64_t unknown = 0;          // frames of ids the drives do not use
+    uint64_t rx = 0;       // frames received
+    uint64_t tx = 0;       // frames sent
+    uint64_t syncs = 0;    // SYNC frames received (all buses)
+    uint64_t rpdo_bad = 0; // RPDO1 frames of a wrong length or with a torque offset out of range
+    uint64_t unknown = 0;  // frames of ids the drives do not use
     uint64_t faults_started = 0;
-    uint64_t target_jumps = 0;     // RPDOs whose target differed from the drive's position by
-                                   // more than 2 cycles at the speed limit while enabled
+    uint64_t target_jumps = 0; // RPDOs whose target differed from the drive's position by
+                               // more than 2 cycles at the speed limit while enabled
 };
 
-class WinchSim {
-public:
+class WinchSim
+{
+  public:
     // Throws InputError (validate_winchsim_config). t0_s: the start time (boot-up heartbeats
     // are sent at the first poll).
     explicit WinchSim(WinchSimConfig config, double t0_s = 0.0);
@@ -134,7 +136,7 @@ public:
     const SimDriveConfig &drive_config(size_t i) const { return drives_.at(i).cfg; }
     bool fault_active(size_t k) const { return faults_.at(k).active; }
 
-private:
+  private:
     struct Drive {
         SimDriveConfig cfg;
         endless_drive_t c{};

@@ -10,7 +10,8 @@
 #include "endless/host/orientation.hpp"
 #include "endless/host/robot.hpp"
 
-namespace endless {
+namespace endless
+{
 
 enum class Criterion { total, inclusion }; // every orientation feasible / at least one
 
@@ -26,38 +27,38 @@ struct WorkspaceSpec {
     DykstraOptions dykstra;
     OrientationSet orientations;
     Criterion criterion = Criterion::total;
-    WrenchSet wrenches;      // as given (default zero); the CLI uses the robot's wrench
-    int threads = 1;         // >= 1
-    bool progress = false;   // progress bar on stderr
+    WrenchSet wrenches;    // as given (default zero); the CLI uses the robot's wrench
+    int threads = 1;       // >= 1
+    bool progress = false; // progress bar on stderr
 };
 
 struct HullSpec {
-    int depth = 3;                       // subdivided octahedron: 4 * 4^depth + 2 vertices (3: 258, 4: 1026)
-    double tolerance = 1e-4;             // bisection accuracy along each ray [m]
-    Eigen::Vector3d center{0, 0, 1.5};   // must be inside the workspace
-    double max_radius = 0;               // 0: up to the frame box
+    int depth = 3;           // subdivided octahedron: 4 * 4^depth + 2 vertices (3: 258, 4: 1026)
+    double tolerance = 1e-4; // bisection accuracy along each ray [m]
+    Eigen::Vector3d center{0, 0, 1.5}; // must be inside the workspace
+    double max_radius = 0;             // 0: up to the frame box
 };
 
 struct GridSpec {
-    double cell = 0.05;    // [m]; cell centres min + (i + 1/2) cell
-    Box box;               // default (all zero): the robot's frame
+    double cell = 0.05; // [m]; cell centres min + (i + 1/2) cell
+    Box box;            // default (all zero): the robot's frame
     bool early_exit = true;
 };
 
 struct WorkspaceResult {
-    std::string method_used;     // "hull" or "grid"
+    std::string method_used; // "hull" or "grid"
     double volume_m3 = 0;
     Box bbox;
-    long poses_tested = 0;       // positions evaluated
-    long evaluations = 0;        // pose x orientation x wrench evaluations
-    long feasible_points = 0;    // grid: cells in; hull: vertices
+    long poses_tested = 0;    // positions evaluated
+    long evaluations = 0;     // pose x orientation x wrench evaluations
+    long feasible_points = 0; // grid: cells in; hull: vertices
     long dykstra_nonconverged = 0;
-    double seconds = 0;          // wall time
+    double seconds = 0; // wall time
     double cpu_seconds = 0;
     int threads = 1;
-    Mesh mesh;                                   // hull: the star-shaped mesh; grid: boundary faces of the in-cells
-    std::vector<Eigen::Vector3d> points;         // grid: centres of the cells in the workspace
-    std::vector<unsigned char> grid;             // grid: 1 byte per cell, x fastest
+    Mesh mesh; // hull: the star-shaped mesh; grid: boundary faces of the in-cells
+    std::vector<Eigen::Vector3d> points; // grid: centres of the cells in the workspace
+    std::vector<unsigned char> grid;     // grid: 1 byte per cell, x fastest
     Eigen::Vector3i grid_dims = Eigen::Vector3i::Zero();
     GridSpec grid_spec;
     HullSpec hull_spec;
@@ -77,8 +78,8 @@ Mesh unit_sphere_mesh(int depth);
 // along each ray the border is searched on radii j * h, h = L / ceil(L / tolerance) <= tolerance,
 // L = hull.max_radius, or (max_radius = 0) the distance from the centre to the frame box
 // along the ray. Every vertex of the result is a tested position of the workspace, and the
-// next radius outwards is not (for the binding orientation) unless the ray ended at L. Volume of the
-// star-shaped mesh by the divergence theorem. Throws InputError for bad settings, a centre
+// next radius outwards is not (for the binding orientation) unless the ray ended at L. Volume of
+// the star-shaped mesh by the divergence theorem. Throws InputError for bad settings, a centre
 // outside the frame box (max_radius = 0), or a centre that is not in the workspace.
 // Grid: every cell centre min + (i + 1/2) cell of grid.box (default the robot's frame) is
 // tested; volume = cells in x cell^3; mesh = boundary faces of the in-cells. The result does
