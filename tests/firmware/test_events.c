@@ -102,6 +102,14 @@ static void test_texts(void **state)
         text(&e),
         "sample 83 at t=3.320 s: position (1.262, 0.000, 1.500) m outside the workspace map");
 
+    /* a small angle keeps its digits (issue 18, finding 12: 0.0002 rad read "0.0000 rad") */
+    e = ev(ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_DETAIL_REFUSED_ORIENTATION);
+    e.aux[0] = 7;
+    e.value = 0.014;
+    e.arg = 0;
+    e.aux[1] = 2e-05;
+    assert_string_equal(text(&e), "sample 7 at t=0.014 s: roll 2e-05 rad outside the maps' orientation set");
+
     e = ev(ENDLESS_FW_EV_BUS_OFF, 0);
     e.bus = 2;
     assert_string_equal(text(&e), "bus 2 (can2) is bus-off");
