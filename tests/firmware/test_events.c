@@ -108,7 +108,8 @@ static void test_texts(void **state)
     e.value = 0.014;
     e.arg = 0;
     e.aux[1] = 2e-05;
-    assert_string_equal(text(&e), "sample 7 at t=0.014 s: roll 2e-05 rad outside the maps' orientation set");
+    assert_string_equal(text(&e),
+                        "sample 7 at t=0.014 s: roll 2e-05 rad outside the maps' orientation set");
 
     e = ev(ENDLESS_FW_EV_BUS_OFF, 0);
     e.bus = 2;
