@@ -6,7 +6,7 @@ add_subdirectory(protocol) # endless::canopen, linked by the host too
 # core is built): the same sources in single precision (ENDLESS_FW_F32, endless/fw/real.h),
 # for boards with a single-precision FPU. Both parse the image in double (endless::image).
 set(ENDLESS_FW_CORE_SOURCES
-  core/src/winch.c core/src/traj.c core/src/fk.c core/src/drives.c core/src/motion.c
+  core/src/winch.c core/src/traj.c core/src/fk.c core/src/drives.c core/src/motion.c core/src/plan.c
   core/src/monitors.c core/src/supervisor.c core/src/step.c)
 add_library(endless_fw_core STATIC ${ENDLESS_FW_CORE_SOURCES})
 add_library(endless::fw_core ALIAS endless_fw_core)

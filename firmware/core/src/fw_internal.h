@@ -37,7 +37,19 @@ void fw_drives_fault_reaction(const endless_fw_t *fw, endless_fw_rpdo_plan_t r[]
 /* The RPDOs of r through the gate, then SYNC on every bus. */
 void fw_drives_emit(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[]);
 
-/* ---- motion.c ---- */
+/* ---- motion.c: helpers shared with plan.c ---- */
+
+int fw_finite6(const double p[6]);
+/* |p_a - p_b| + b_max * angle(R_a^T R_b) */
+double fw_pose_distance(const endless_fw_t *fw, const double a[6], const double b[6]);
+/* roll/pitch/yaw inside the image's orientation set; axis = the first outside */
+int fw_orientation_ok(const endless_image_t *img, const double pose[6], int *axis);
+/* the nearest pose whose roll/pitch/yaw lie in the set */
+void fw_clamp_orientation(const endless_image_t *img, double pose[6]);
+/* IK at x, y, z, roll, pitch, yaw in the step's format */
+endless_status_t fw_ik6(const endless_fw_t *fw, endless_fw_data_t *data, const double p[6]);
+
+/* ---- motion.c and plan.c ---- */
 
 endless_status_t fw_motion_init(endless_fw_t *fw, endless_fw_event_t *why);
 /* IK, forces and the monitors at motion.pose_cmd: len_cmd, speed_cmd, force; 0 on fault. */
