@@ -140,6 +140,10 @@ int main(void)
     g_text = (uintptr_t)endless_fd_reason_str(info.reason);
     g_status[k++] = ENDLESS_N(fd_icf)(&k_z12, &s_data, NULL, &opts, f, &info);
     sink(f, k_z12.m);
+    static ENDLESS_T(fd_warm) s_warm;
+    ENDLESS_N(fd_warm_reset)(&s_warm);
+    g_status[k++] = ENDLESS_N(fd_nearest)(&k_z12, &s_data, NULL, &opts, &s_warm, f, &info);
+    sink(f, k_z12.m);
     g_status[k++] = ENDLESS_N(fd_verify)(&k_z12, &s_data, NULL, f, k_tol_residual, &check);
     sink(&check.residual, 1);
 
