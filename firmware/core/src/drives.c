@@ -128,11 +128,7 @@ endless_status_t fw_drives_init(endless_fw_t *fw, endless_fw_event_t *why)
                 return st;
             }
         }
-        double bn = 0.0;
-        for (int k = 0; k < 3; k++) {
-            bn += img->model.platform[i][k] * img->model.platform[i][k];
-        }
-        bn = sqrt(bn);
+        const double bn = fw->motion.b_norm_m[i]; /* fw_motion_init ran first */
         double lmax = 0.0;
         for (int c = 0; c < 8; c++) {
             double s = 0.0;

@@ -159,6 +159,7 @@ endless_status_t fw_motion_init(endless_fw_t *fw, endless_fw_event_t *why)
             bn += fw->img->model.platform[i][k] * fw->img->model.platform[i][k];
         }
         bn = sqrt(bn);
+        mo->b_norm_m[i] = bn;
         if (bn > mo->b_max_m) {
             mo->b_max_m = bn;
         }

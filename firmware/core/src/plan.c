@@ -156,11 +156,7 @@ static int plan_limits(endless_fw_t *fw, const endless_fw_traj_t *traj, endless_
         return 0;
     }
     for (uint8_t i = 0; i < fw->m; i++) {
-        double b = 0.0;
-        for (int k = 0; k < 3; k++) {
-            b += fw->img->model.platform[i][k] * fw->img->model.platform[i][k];
-        }
-        const double bound = lin + ang * sqrt(b);
+        const double bound = lin + ang * fw->motion.b_norm_m[i];
         if (bound > ENDLESS_FW_MAX_SPEED_BOUND_RATIO * fw->motion.max_speed_mps[i]) {
             refuse(fw, bad, 0, 0.0, i, ENDLESS_FW_DETAIL_REFUSED_TOO_FAST,
                    fw->motion.max_speed_mps[i]);

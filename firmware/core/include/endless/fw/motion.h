@@ -55,7 +55,8 @@ typedef struct {
     endless_fw_fd_warm_t chk_warm; /* ... along the pre-check's samples */
     uint8_t fd_iterations;         /* Newton steps of the last commanded pose's forces */
     endless_fw_real_t wrench[6];   /* the image's applied wrench */
-    double b_max_m;                /* largest |b_i| (tracking error of orientation) */
+    double b_norm_m[ENDLESS_MAX_CABLES];      /* |b_i|, the platform anchors' distances [m] */
+    double b_max_m;                           /* largest |b_i| (tracking error of orientation) */
     double max_speed_mps[ENDLESS_MAX_CABLES]; /* min(control limit, winch limit) */
 
     const endless_fw_traj_t *traj;
