@@ -89,7 +89,7 @@ static endless_status_t plan_make(endless_fw_t *fw, const endless_fw_traj_t *tra
 static void check_begin(endless_fw_t *fw)
 {
     memset(&fw->motion.check, 0, sizeof fw->motion.check);
-    /* plan_limits bounded the duration: the count fits (max_plan_s <= 1e6 s, dt >= 10 us) */
+    /* plan_limits bounded the duration: duration / dt < 4e9, the count fits a uint32_t */
     fw->motion.check.n = (uint32_t)ceil(fw->motion.plan.duration_s / fw->dt_s - 1e-9) + 1u;
 }
 
@@ -122,7 +122,9 @@ static void refuse(endless_fw_t *fw, endless_fw_event_t *bad, uint32_t idx, doub
 static int plan_limits(endless_fw_t *fw, const endless_fw_traj_t *traj, endless_fw_event_t *bad)
 {
     const endless_fw_plan_t *plan = &fw->motion.plan;
-    if (!(plan->duration_s <= fw->params.max_plan_s)) {
+    /* the sample count is a uint32_t: 1e6 s (the largest max_plan_s) at a 100 kHz loop would
+     * not fit, so the period bounds it too */
+    if (!(plan->duration_s <= fw->params.max_plan_s) || !(plan->duration_s / fw->dt_s < 4.0e9)) {
         refuse(fw, bad, 0, 0.0, -1, ENDLESS_FW_DETAIL_REFUSED_DURATION, fw->params.max_plan_s);
         if (bad != NULL) {
             bad->value = plan->duration_s;
