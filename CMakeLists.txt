@@ -38,7 +38,7 @@ endif()
 if(TARGET endless_image)
   add_subdirectory(firmware) # endless::fw_core (portable), endless-fw (port/linux)
 endif()
-# host tools cross-build for Linux targets (the emulated arm64 board of tests/hil: winchsim,
+# host tools cross-build for Linux targets (the emulated arm64 board of tests/system/hil: winchsim,
 # monitor); the arm64 preset keeps them off
 if(ENDLESS_BUILD_HOST AND NOT ENDLESS_BARE_METAL)
   set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME host)
@@ -50,7 +50,7 @@ if(ENDLESS_BUILD_PYTHON AND NOT ENDLESS_BARE_METAL)
 endif()
 if(ENDLESS_BUILD_TESTS AND ENDLESS_BARE_METAL)
   # bare-metal link programs of the core (scripts/mcu-check)
-  add_subdirectory(tests/mcu)
+  add_subdirectory(tests/firmware/port/mcu/link)
 endif()
 if(ENDLESS_BUILD_TESTS AND NOT ENDLESS_BARE_METAL)
   enable_testing()

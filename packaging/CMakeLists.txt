@@ -9,7 +9,7 @@
 #                                  (find_package(endless))
 # The top level puts every install() without a COMPONENT into one of these
 # (CMAKE_INSTALL_DEFAULT_COMPONENT_NAME per subdirectory). A cross build (preset arm64)
-# makes arm64 packages; tests/packaging checks the contents (dpkg -c) and the unit
+# makes arm64 packages; tests/system/packaging checks the contents (dpkg -c) and the unit
 # (systemd-analyze verify).
 if(TARGET endless-fw)
   install(FILES endless-fw.service DESTINATION /lib/systemd/system COMPONENT fw)

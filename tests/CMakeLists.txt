@@ -2,27 +2,18 @@ add_library(endless_test_support STATIC support/robots.c)
 target_include_directories(endless_test_support PUBLIC support)
 target_link_libraries(endless_test_support PUBLIC endless_core_f64 endless_core_f32 endless_core_q16)
 endless_target_flags(endless_test_support)
-add_subdirectory(unit)
-add_subdirectory(host)
+# The tree mirrors the source tree: common/, firmware/{core,protocol,port/...}, host/..., and
+# system/ for what runs the built programs together (HIL, packaging, install, fuzzing)
+add_subdirectory(common) # common/: CMocka per module and format, the Eigen reference, the image parser
 add_subdirectory(bench)
 if(TARGET endless_fw_core)
-  add_subdirectory(firmware) # firmware/core: CMocka tests on a mocked port
-endif()
-if(TARGET endless_fw_port)
-  add_subdirectory(port) # firmware/port/linux: unit tests, endless-fw CLI, SocketCAN on vcan
+  add_subdirectory(firmware)
 endif()
 if(TARGET endless_host)
-  add_subdirectory(analysis) # needs the host library (ENDLESS_BUILD_HOST)
-  add_subdirectory(hil)      # winchsim, frame logs, the vcan scenarios (natively or in the VM)
+  add_subdirectory(host)       # needs the host library (ENDLESS_BUILD_HOST)
+  add_subdirectory(system/hil) # winchsim, frame logs, the vcan scenarios (natively or in the VM)
 endif()
-if(TARGET endless_monitor)
-  add_subdirectory(monitor) # endless monitor / plot: needs LCM (ENDLESS_WITH_LCM)
-endif()
-
-add_subdirectory(packaging) # cpack -G DEB, dpkg -c, systemd-analyze verify; scripts/flash --dry-run
-if(TARGET endless_fw_core)
-  add_subdirectory(mcu-run) # the loop-back drives of the emulated Cortex-M4F run
-endif()
+add_subdirectory(system/packaging) # cpack -G DEB, dpkg -c, systemd-analyze verify; scripts/flash --dry-run
 
 # The rest builds and runs host programs: not in a cross build (preset arm64), whose tests
 # run in qemu-aarch64-static
@@ -38,7 +29,7 @@ add_test(NAME format.self-test COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/format
 set_tests_properties(format format.self-test PROPERTIES LABELS "format" TIMEOUT 300)
 
 # find_package(endless) from an installed tree works for another CMake project
-add_test(NAME install.find-package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${PROJECT_BINARY_DIR})
+add_test(NAME install.find-package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system/install/run.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(install.find-package PROPERTIES LABELS "install" TIMEOUT 120)
 
 # Cortex-M builds of the core (scripts/mcu-check, docs/mcu.md): the Cortex-M0 q16 build must

@@ -5,7 +5,7 @@ foreach(fmt IN ITEMS f64 f32 q16)
   add_library(endless_bench_loop_${fmt} OBJECT bench_loop.c)
   target_compile_definitions(endless_bench_loop_${fmt} PRIVATE ENDLESS_FMT_${FMT})
   target_include_directories(endless_bench_loop_${fmt} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
-                             ${PROJECT_SOURCE_DIR}/tests/unit)
+                             ${PROJECT_SOURCE_DIR}/tests/common)
   target_link_libraries(endless_bench_loop_${fmt} PRIVATE endless_test_support)
   endless_target_flags(endless_bench_loop_${fmt})
   list(APPEND bench_loops $<TARGET_OBJECTS:endless_bench_loop_${fmt}>)

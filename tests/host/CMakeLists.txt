@@ -1,9 +1,5 @@
-# Host tests (C++17): the f64 core against an independent Eigen double reference.
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-
-add_executable(test_reference test_reference.cpp)
-target_compile_features(test_reference PRIVATE cxx_std_17)
-target_link_libraries(test_reference PRIVATE endless_test_support Eigen3::Eigen)
-endless_target_flags(test_reference)
-add_test(NAME host.reference COMMAND test_reference)
-set_tests_properties(host.reference PROPERTIES LABELS "host")
+# host/: the analysis tools and their library (needs ENDLESS_BUILD_HOST), the monitor (needs LCM)
+add_subdirectory(analysis) # robot files, feasibility, workspace, interference, pack, plot, reproduce, bad input
+if(TARGET endless_monitor)
+  add_subdirectory(monitor) # endless monitor / plot: needs LCM (ENDLESS_WITH_LCM)
+endif()

@@ -2,7 +2,7 @@
 #
 #   endless_fw_socketcan  the one SocketCAN adapter: raw CAN sockets and frame conversion, no
 #                         dependency on the core (endless-fw, endless winchsim and
-#                         tests/hil/test_socketcan link it)
+#                         tests/system/hil/test_socketcan link it)
 #   endless_fw_port       everything of the port but main(): arguments, transmit
 #                         queue, SPSC ring, LCM publisher and telemetry copy (with ENDLESS_WITH_LCM)
 #   endless-fw            the executable

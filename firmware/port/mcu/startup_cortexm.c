@@ -7,7 +7,7 @@
  *   ENDLESS_STARTUP_PAINT_STACK  paint the stack below the current frame with 0xDEADBEEF,
  *                                from _sstack, for a high-water mark (main_mps2.c)
  * Used by the emulated board run (mps2-an386.ld, both options) and the link programs of
- * tests/mcu (mcu.ld, neither: they are linked and measured, not run). */
+ * tests/firmware/port/mcu/link (mcu.ld, neither: they are linked and measured, not run). */
 #include <stddef.h>
 #include <stdint.h>
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate the small golden robot image of tests/unit/test_image.c (and the fuzz seed) from
+# Regenerate the small golden robot image of tests/common/test_image.c (and the fuzz seed) from
 # robots/z12.json, and the images of golden/cases.txt; run only after a change of the format
 # or of the robot files (the writer must reproduce them as they are):
 #   tests/data/image/regen.sh BUILD_DIR        (BUILD_DIR holds host/endless)
@@ -9,8 +9,8 @@ root=$(cd "$here/../../.." && pwd)
 build=${1:?usage: regen.sh BUILD_DIR}
 "$build/host/endless" pack "$root/robots/z12.json" --grid 0.5 --orientation yaw:36 --quiet \
   -o "$here/z12-small.img" --c-array "$here/z12-small.c" --c-symbol endless_test_image
-mkdir -p "$root/tests/fuzz/corpus/image"
-cp "$here/z12-small.img" "$root/tests/fuzz/corpus/image/z12-small.img"
+mkdir -p "$root/tests/system/fuzz/corpus/image"
+cp "$here/z12-small.img" "$root/tests/system/fuzz/corpus/image/z12-small.img"
 grep -v '^#' "$here/golden/cases.txt" | while read -r img robot grid orient; do
   "$build/host/endless" pack "$root/$robot" --grid "$grid" --orientation "$orient" --method icf --quiet \
     -o "$here/golden/$img"

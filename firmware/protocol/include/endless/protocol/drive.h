@@ -4,7 +4,7 @@
  * endless_drive_receive with the time they arrived, time advances through endless_drive_poll,
  * and every frame the drive sends is appended to the caller's endless_drive_tx_t. Caller-owned
  * state, no heap, no OS calls, every loop bounded by a constant of this header. Used by the
- * firmware tests (tests/firmware/fwharness.c), the emulated board run
+ * firmware tests (tests/firmware/core/fwharness.c), the emulated board run
  * (firmware/port/mcu/loopback.c) and the drive simulator (`endless winchsim`, WinchSim).
  *
  * What the drive does:

@@ -1,5 +1,5 @@
 // Winch-drive simulator: CiA 402 drives as CANopen slaves (the drive side of
-// docs/can-protocol.md), used by `endless winchsim` and the HIL scenarios (tests/hil/).
+// docs/can-protocol.md), used by `endless winchsim` and the HIL scenarios (tests/system/hil/).
 //
 // WinchSim is the protocol and motion logic without sockets: frames go in through receive()
 // with the time they arrived, time advances through poll(), and every frame the drives send

@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# endless-fw start-up refusals (no CAN needed: everything here is refused before a socket is
+# opened, except the last case, which needs an interface this machine lacks):
+# each bad input gets exit code 2 (usage/input) or 3 (refused configuration) and exactly one
+# line on stderr that names what was wrong; nothing on stdout.
+#   cli.sh ENDLESS_FW [ENDLESS]     (ENDLESS: the host CLI, to pack a valid Z12 image)
+set -u
+fw=$1
+endless=${2:-}
+src=$(cd "$(dirname "$0")/../../../.." && pwd)
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+
+# expect CODE PATTERN ARGS...: exit code CODE, one stderr line matching PATTERN (grep -E)
+expect() {
+  local code=$1 pattern=$2
+  shift 2
+  "$fw" "$@" >"$tmp/out" 2>"$tmp/err"
+  local rc=$?
+  local lines
+  lines=$(wc -l <"$tmp/err")
+  if [ "$rc" -ne "$code" ] || [ "$lines" -ne 1 ] || ! grep -Eq -- "$pattern" "$tmp/err" || [ -s "$tmp/out" ]; then
+    echo "FAIL: endless-fw $* -> exit $rc (want $code), $lines stderr line(s), want /$pattern/:"
+    sed 's/^/  | /' "$tmp/err"
+    fails=$((fails + 1))
+  else
+    echo "ok: endless-fw $* -> $rc: $(cat "$tmp/err")"
+  fi
+}
+
+expect 2 "^endless-fw: --image is required" --can vcan0
+expect 2 "^endless-fw: --can is required" --image x.img
+expect 2 "^endless-fw: unknown option '--sped'" --image x.img --can vcan0 --sped 3
+expect 2 "^endless-fw: --rate: 'abc' is not a finite number" --image x.img --can vcan0 --rate abc
+expect 2 "^endless-fw: --decimation: 0 is not in" --image x.img --can vcan0 --decimation 0
+expect 2 "^endless-fw: --trajectory: field 2 of 'turn:0,zz,1'" --image x.img --can vcan0 --trajectory turn:0,zz,1
+expect 2 "^endless-fw: --image '$tmp/none.img': No such file or directory" --image "$tmp/none.img" --can vcan0
+# issue 18: a device is not "a directory", and a rate whose period cannot be expressed is refused
+expect 2 "^endless-fw: --image '/dev/zero': not a regular file" --image /dev/zero --can vcan0
+expect 2 "^endless-fw: --rate: 1e-300 Hz is not in \[1, 20000\]" --image x.img --can vcan0 --rate 1e-300
+printf 'not an image at all, just text\n' >"$tmp/garbage.img"
+expect 3 "^endless-fw: image '$tmp/garbage.img' refused: " --image "$tmp/garbage.img" --can vcan0
+
+"$fw" --help >"$tmp/help" 2>&1 && grep -q "exit codes" "$tmp/help" || { echo "FAIL: --help"; fails=$((fails + 1)); }
+
+if [ -n "$endless" ] && [ -x "$endless" ]; then
+  if "$endless" pack "$src/robots/z12.json" -o "$tmp/z12.img" --grid 0.15 --quiet >"$tmp/pack.log" 2>&1; then
+    cp "$tmp/z12.img" "$tmp/flip.img"
+    # one flipped byte in the middle: the CRC refuses it
+    size=$(stat -c %s "$tmp/flip.img")
+    printf '\xff' | dd of="$tmp/flip.img" bs=1 seek=$((size / 2)) conv=notrunc status=none
+    expect 3 "^endless-fw: image '$tmp/flip.img' refused: " --image "$tmp/flip.img" --can vcan0,vcan1,vcan2
+    expect 2 "^endless-fw: --can: 1 interface given, image '$tmp/z12.img' \(.*\) has 3 buses" \
+      --image "$tmp/z12.img" --can vcan0
+    expect 3 "^endless-fw: bus load refused: bus [0-9] " --image "$tmp/z12.img" --can vcan0,vcan1,vcan2 --rate 5000
+    expect 3 "^endless-fw: trajectory refused: " --image "$tmp/z12.img" --can vcan0,vcan1,vcan2 \
+      --trajectory turn:0,0,25 --quiet
+    : >"$tmp/empty.csv" # issue 18: an empty file is at line 1, not line 0
+    expect 2 "^endless-fw: --trajectory '$tmp/empty.csv':1:1: line 1, column 1: fewer than 2 waypoints" \
+      --image "$tmp/z12.img" --can vcan0,vcan1,vcan2 --trajectory "$tmp/empty.csv"
+    printf 't,x,y,z,roll,pitch,yaw\n0,0,0,1.5,0,0,0\n1,0,0,1.5,0,0,x\n' >"$tmp/bad.csv"
+    expect 2 "^endless-fw: --trajectory '$tmp/bad.csv':3:" --image "$tmp/z12.img" --can vcan0,vcan1,vcan2 \
+      --trajectory "$tmp/bad.csv"
+    # a valid configuration gets as far as the sockets; this machine has no CAN (exit 5)
+    if ! ip link show vcan0 >/dev/null 2>&1; then
+      expect 5 "^endless-fw: --can vcan0: cannot open a raw CAN socket: " --image "$tmp/z12.img" \
+        --can vcan0,vcan1,vcan2 --quiet --lcm off
+    fi
+  else
+    echo "FAIL: endless pack z12.json:"; sed 's/^/  | /' "$tmp/pack.log"
+    fails=$((fails + 1))
+  fi
+else
+  echo "note: no endless CLI: the image cases were not run"
+fi
+
+[ "$fails" -eq 0 ] && echo "cli.sh: PASS" || echo "cli.sh: $fails FAILED"
+[ "$fails" -eq 0 ]

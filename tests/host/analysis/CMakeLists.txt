@@ -1,0 +1,77 @@
+# Tests of the host analysis library and the `endless` CLI (C++).
+# endless_analysis_test(NAME [LABELS ...] [SPLIT PART=CASE,CASE... ...]): tests/host/analysis/NAME.cpp,
+# test "analysis.NAME"; with SPLIT one test "analysis.NAME.PART" per part, each running the
+# named cases (`NAME --only CASE,...`, check.hpp), so that CTest runs a long test's parts in
+# parallel. The part written PART=* runs every case no other part names (`--except ...`);
+# without one a part "rest" is added, so a case missing from the lists still runs. A case in
+# two parts stops the configuration; a part naming a missing case fails (check.hpp), and
+# "analysis.NAME.parts" checks that the parts' selections together are every case once
+# (split/check-parts.cmake, from the program's own `--list`).
+function(endless_analysis_test name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "SPLIT")
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE endless_host)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE ENDLESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             ENDLESS_CLI="$<TARGET_FILE:endless>")
+  add_dependencies(${name} endless)
+  endless_target_flags(${name})
+  set(labels "analysis;${arg_UNPARSED_ARGUMENTS}")
+  if(NOT arg_SPLIT)
+    add_test(NAME analysis.${name} COMMAND ${name})
+    set_tests_properties(analysis.${name} PROPERTIES LABELS "${labels}" TIMEOUT 600)
+    return()
+  endif()
+  set(named "")
+  set(rest_part "")
+  foreach(part IN LISTS arg_SPLIT)
+    string(REPLACE "=" ";" kv "${part}")
+    list(GET kv 0 pname)
+    list(GET kv 1 cases)
+    if(cases STREQUAL "*")
+      if(rest_part)
+        message(FATAL_ERROR "endless_analysis_test(${name}): two parts are '*' (${rest_part}, ${pname})")
+      endif()
+      set(rest_part ${pname})
+    else()
+      string(REPLACE "," ";" clist "${cases}")
+      foreach(c IN LISTS clist)
+        if(c IN_LIST named)
+          message(FATAL_ERROR "endless_analysis_test(${name}): case '${c}' is in two SPLIT parts")
+        endif()
+        list(APPEND named ${c})
+      endforeach()
+    endif()
+  endforeach()
+  if(NOT rest_part)
+    set(rest_part rest)
+    list(APPEND arg_SPLIT "rest=*")
+  endif()
+  string(REPLACE ";" "," named_csv "${named}")
+  set(part_args "")
+  foreach(part IN LISTS arg_SPLIT)
+    string(REPLACE "=" ";" kv "${part}")
+    list(GET kv 0 pname)
+    list(GET kv 1 cases)
+    if(cases STREQUAL "*")
+      set(sel --except ${named_csv})
+    else()
+      set(sel --only ${cases})
+    endif()
+    add_test(NAME analysis.${name}.${pname} COMMAND ${name} ${sel})
+    set_tests_properties(analysis.${name}.${pname} PROPERTIES LABELS "${labels}" TIMEOUT 600)
+    string(REPLACE ";" ":" sel_arg "${sel}")
+    list(APPEND part_args "${pname}:${sel_arg}")
+  endforeach()
+  string(REPLACE ";" "|" part_args "${part_args}")
+  add_test(NAME analysis.${name}.parts
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${name}> "-DPARTS=${part_args}"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/split/check-parts.cmake)
+  set_tests_properties(analysis.${name}.parts PROPERTIES LABELS "${labels}" TIMEOUT 60)
+endfunction()
+
+# each helper's tests are listed in its own file, included here
+file(GLOB ENDLESS_ANALYSIS_TEST_LISTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(list IN LISTS ENDLESS_ANALYSIS_TEST_LISTS)
+  include(${list})
+endforeach()

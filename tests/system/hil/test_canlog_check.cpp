@@ -1,0 +1,288 @@
+// The frame-log checker (hil_canlog_check.cpp) on logs made here: a valid master's traffic
+// passes, and each rule it enforces fails on a log that breaks exactly that rule.
+#define HIL_CANLOG_CHECK_NO_MAIN
+#include "hil_canlog_check.cpp"
+
+#include "../../host/analysis/check.hpp"
+
+namespace
+{
+
+std::string line(const std::string &iface, const endless_can_frame_t &f, double t)
+{
+    char buf[300];
+    int n = std::snprintf(buf, sizeof buf, "(%.6f) %s ", t, iface.c_str());
+    if (f.flags & ENDLESS_CAN_FLAG_ERR) {
+        n += std::snprintf(buf + n, sizeof buf - n, "%08X#", 0x20000000u | f.id);
+    } else {
+        n += std::snprintf(buf + n, sizeof buf - n, "%03X#", f.id);
+    }
+    for (int i = 0; i < f.len; ++i) {
+        n += std::snprintf(buf + n, sizeof buf - n, "%02X", f.data[i]);
+    }
+    return std::string(buf) + "\n";
+}
+
+struct Log {
+    std::string text;
+    double t = 100.0;
+    void add(const std::string &iface, const endless_can_frame_t &f)
+    {
+        text += line(iface, f, t += 0.0001);
+    }
+    void rpdo(const std::string &iface, uint8_t node, uint16_t cw, int32_t target,
+              int16_t torque = 100)
+    {
+        endless_canopen_rpdo1_t v{cw, target, torque};
+        endless_can_frame_t f{};
+        if (endless_canopen_encode_rpdo1(node, &v, 0, &f) != ENDLESS_OK) {
+            // what the codec refuses to make (a bad torque offset): the bytes by hand
+            v.torque_offset_permille = 0;
+            endless_canopen_encode_rpdo1(node, &v, 0, &f);
+            f.data[6] = static_cast<uint8_t>(static_cast<uint16_t>(torque) & 0xFFu);
+            f.data[7] = static_cast<uint8_t>(static_cast<uint16_t>(torque) >> 8);
+        }
+        add(iface, f);
+    }
+    void sync(const std::string &iface)
+    {
+        endless_can_frame_t f;
+        endless_canopen_encode_sync(0, &f);
+        add(iface, f);
+    }
+    void tpdo(const std::string &iface, uint8_t node, uint16_t sw, int32_t pos)
+    {
+        endless_canopen_tpdo1_t v{sw, pos, 0};
+        endless_can_frame_t f;
+        endless_canopen_encode_tpdo1(node, &v, 0, &f);
+        add(iface, f);
+    }
+    // one cycle on both buses, nodes 1 and 2
+    void cycle(uint16_t cw, int32_t target)
+    {
+        for (const char *b : {"can0", "can1"}) {
+            rpdo(b, 1, cw, target);
+            rpdo(b, 2, cw, target);
+            sync(b);
+            tpdo(b, 1, 0x0237, target);
+            tpdo(b, 2, 0x0237, target);
+        }
+    }
+};
+
+// the traffic of a master that starts, enables, moves and quick-stops
+Log nominal()
+{
+    Log l;
+    endless_can_frame_t f;
+    for (const char *b : {"can0", "can1"}) {
+        endless_canopen_encode_nmt(ENDLESS_CANOPEN_NMT_START, 0, &f);
+        l.add(b, f);
+        endless_sdo_t s{ENDLESS_SDO_DOWNLOAD_REQ, 0x6060, 0, 1, 8};
+        endless_canopen_encode_sdo(1, 1, &s, &f);
+        l.add(b, f);
+        s.cmd = ENDLESS_SDO_DOWNLOAD_RSP;
+        endless_canopen_encode_sdo(1, 0, &s, &f);
+        l.add(b, f);
+        endless_canopen_encode_heartbeat(1, ENDLESS_CANOPEN_HB_OPERATIONAL, &f);
+        l.add(b, f);
+    }
+    l.cycle(ENDLESS_CIA402_CW_SHUTDOWN, 1000);
+    l.cycle(ENDLESS_CIA402_CW_SWITCH_ON, 1000);
+    for (int k = 0; k < 20; ++k) {
+        l.cycle(ENDLESS_CIA402_CW_ENABLE_OPERATION, 1000 + 50 * k);
+    }
+    l.cycle(ENDLESS_CIA402_CW_QUICK_STOP, 1950);
+    return l;
+}
+
+Result run(const std::string &text, const Options &o)
+{
+    std::istringstream in(text);
+    return check(in, "log", o);
+}
+
+bool mentions(const Result &r, const std::string &needle)
+{
+    for (const auto &p : r.problems) {
+        if (p.find(needle) != std::string::npos) {
+            return true;
+        }
+    }
+    return false;
+}
+
+Options strict_all()
+{
+    Options o;
+    o.max_cnt = 5000;
+    o.max_step_cnt = 60;
+    o.nodes_per_bus = 2;
+    o.buses = 2;
+    o.require_enabled = true;
+    o.require_quick_stop = true;
+    o.min_cycles = 20;
+    o.strict = true;
+    return o;
+}
+
+void test_valid()
+{
+    const Result r = run(nominal().text, strict_all());
+    CHECK_MSG(r.problem_count == 0,
+              "nominal log passes: " + (r.problems.empty() ? std::string() : r.problems[0]));
+    CHECK_MSG(r.rpdo == 2 * 2 * 23 && r.tpdo == 2 * 2 * 23 && r.sdo == 2 && r.nmt == 2, "counts");
+    CHECK_MSG(r.buses.at("can0").syncs == 23 && r.buses.at("can1").syncs == 23,
+              "23 cycles per bus");
+}
+
+void test_each_rule_fails()
+{
+    Options o = strict_all();
+    Log l = nominal();
+    l.sync("can0");
+    Result r = run(l.text, o);
+    CHECK_MSG(mentions(r, "two SYNCs in one cycle"), "double SYNC found");
+
+    l = nominal();
+    l.rpdo("can1", 1, ENDLESS_CIA402_CW_QUICK_STOP, 1950);
+    l.rpdo("can1", 1, ENDLESS_CIA402_CW_QUICK_STOP, 1950);
+    l.sync("can1");
+    r = run(l.text, o);
+    CHECK_MSG(mentions(r, "two RPDOs in one cycle"), "RPDO after its SYNC found");
+
+    Log e;
+    e.cycle(ENDLESS_CIA402_CW_SHUTDOWN, 1000);
+    e.cycle(ENDLESS_CIA402_CW_ENABLE_OPERATION, 1000);
+    r = run(e.text, Options{});
+    CHECK_MSG(mentions(r, "not preceded by 0x0006 -> 0x0007"), "0x06 -> 0x0F without 0x07 found");
+    Log e2;
+    e2.cycle(ENDLESS_CIA402_CW_SWITCH_ON, 1000);
+    r = run(e2.text, Options{});
+    CHECK_MSG(mentions(r, "switch on 0x0007 not after shutdown"), "0x07 first found");
+
+    l = nominal();
+    l.cycle(ENDLESS_CIA402_CW_QUICK_STOP, 1950 + 61);
+    r = run(l.text, o);
+    CHECK_MSG(mentions(r, "target jumps by 61"), "a 61-count step over the limit found");
+
+    l = nominal();
+    l.cycle(ENDLESS_CIA402_CW_QUICK_STOP, -5);
+    r = run(l.text, Options{});
+    CHECK_MSG(mentions(r, "target position -5"), "negative target found");
+    l = nominal();
+    l.cycle(ENDLESS_CIA402_CW_QUICK_STOP, 1990);
+    o.max_cnt = 1980;
+    r = run(l.text, o);
+    CHECK_MSG(mentions(r, "target position 1990 counts out of [0, 1980]"),
+              "target over --max-cnt found");
+    o = strict_all();
+
+    Options nm;
+    nm.no_motion = true;
+    r = run(nominal().text, nm);
+    CHECK_MSG(mentions(r, "where no motion was expected"), "motion found under --no-motion");
+    Log still;
+    still.cycle(ENDLESS_CIA402_CW_SHUTDOWN, 1000);
+    still.cycle(ENDLESS_CIA402_CW_SWITCH_ON, 1000);
+    r = run(still.text, nm);
+    CHECK_MSG(r.problem_count == 0, "no motion: a still log passes");
+
+    l = nominal();
+    l.rpdo("can0", 1, ENDLESS_CIA402_CW_QUICK_STOP, 1950);
+    l.rpdo("can0", 2, ENDLESS_CIA402_CW_QUICK_STOP, 1950);
+    l.sync("can0");
+    l.rpdo("can0", 1, ENDLESS_CIA402_CW_QUICK_STOP, 1950);
+    l.rpdo("can0", 2, ENDLESS_CIA402_CW_QUICK_STOP, 1950);
+    l.sync("can0");
+    r = run(l.text, o);
+    CHECK_MSG(mentions(r, "SYNC counts of the buses differ by 2"),
+              "one bus with two extra SYNCs found");
+
+    l = nominal();
+    l.rpdo("can0", 1, ENDLESS_CIA402_CW_QUICK_STOP, 1950);
+    l.sync("can0");
+    r = run(l.text, o);
+    CHECK_MSG(mentions(r, "cycle with 1 RPDOs, expected 2"), "a cycle missing a node found");
+
+    l = nominal();
+    l.rpdo("can0", 1, 0x001F, 1950);
+    r = run(l.text, Options{});
+    CHECK_MSG(mentions(r, "controlword 0x001F"), "unknown controlword found");
+
+    l = nominal();
+    l.rpdo("can0", 1, ENDLESS_CIA402_CW_QUICK_STOP, 1950, 1001);
+    r = run(l.text, Options{});
+    CHECK_MSG(mentions(r, "torque offset 1001"), "torque offset over 1000 found");
+
+    l = nominal();
+    l.text += "(1.0) can0 2010203\n";
+    r = run(l.text, Options{});
+    CHECK_MSG(mentions(r, "log:" + std::to_string(std::count(l.text.begin(), l.text.end(), '\n')) +
+                              ": unreadable"),
+              "unreadable line found with its line number");
+
+    l = nominal();
+    l.text += "(1.0) can0 201#0F00\n";
+    r = run(l.text, Options{});
+    CHECK_MSG(mentions(r, "RPDO1 0x201 does not decode (length 2)"), "short RPDO found");
+
+    Options req = strict_all();
+    Log partial;
+    partial.cycle(ENDLESS_CIA402_CW_SHUTDOWN, 1000);
+    partial.cycle(ENDLESS_CIA402_CW_SWITCH_ON, 1000);
+    r = run(partial.text, req);
+    CHECK_MSG(mentions(r, "never commanded enable operation"), "--require-enabled");
+    CHECK_MSG(mentions(r, "2 SYNCs, expected at least 20"), "--min-cycles");
+    Log noqs = nominal();
+    noqs.text = noqs.text.substr(0, noqs.text.rfind("can0 201#0200")); // drop the quick stop cycle
+    noqs.text = noqs.text.substr(0, noqs.text.rfind('\n') + 1);
+    r = run(noqs.text, req);
+    CHECK_MSG(mentions(r, "never commanded quick stop"), "--require-quick-stop");
+    Options fin;
+    fin.final_cw = ENDLESS_CIA402_CW_SHUTDOWN;
+    fin.no_quick_stop = true;
+    r = run(nominal().text, fin);
+    CHECK_MSG(mentions(r, "last controlword 0x0002, expected 0x0006") &&
+                  mentions(r, "was commanded quick stop"),
+              "--final-cw and --no-quick-stop");
+    Log shut = nominal();
+    shut.cycle(ENDLESS_CIA402_CW_SHUTDOWN, 1950);
+    fin.no_quick_stop = false;
+    r = run(shut.text, fin);
+    CHECK_MSG(r.problem_count == 0, "--final-cw 0x06 passes after a shutdown");
+}
+
+void test_drive_garbage_and_errors()
+{
+    Log l = nominal();
+    endless_can_frame_t f{};
+    f.id = ENDLESS_CANOPEN_ID_TPDO1 + 1;
+    f.len = 3;
+    l.add("can1", f);
+    f.id = 0x555;
+    f.len = 2;
+    l.add("can1", f);
+    f.flags = ENDLESS_CAN_FLAG_ERR;
+    f.id = ENDLESS_CAN_ERR_PROT;
+    f.len = 8;
+    l.add("can1", f);
+    Result r = run(l.text, Options{});
+    CHECK_MSG(r.problem_count == 0 && r.malformed_drive == 1 && r.unknown == 1 && r.errors == 1,
+              "garbage from drives counted, not a failure by default");
+    Options s;
+    s.strict = true;
+    r = run(l.text, s);
+    CHECK_MSG(mentions(r, "TPDO1 0x181 does not decode") && mentions(r, "0x555"),
+              "--strict fails on them");
+}
+
+} // namespace
+
+int main()
+{
+    endless::test::run("valid log", test_valid);
+    endless::test::run("each rule", test_each_rule_fails);
+    endless::test::run("garbage", test_drive_garbage_and_errors);
+    return endless::test::finish();
+}

@@ -1,0 +1,544 @@
+// The drive simulator without sockets: frames in through WinchSim::receive, out through
+// take_output (host/lib winchsim.hpp). Every frame is made and read with the firmware's
+// codec (endless/protocol/canopen.h), so the two sides agree on the bytes.
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "../../host/analysis/check.hpp"
+#include "endless/protocol/canopen.h"
+#include "endless/host/error.hpp"
+#include "endless/host/winchsim.hpp"
+
+using namespace endless;
+
+namespace
+{
+
+WinchSimConfig two_drives()
+{
+    WinchSimConfig c;
+    c.buses = {"vcan0", "vcan1"};
+    SimDriveConfig a;
+    a.bus = 0;
+    a.node = 1;
+    a.counts_per_m = 10000.0;
+    a.max_speed_mps = 0.5;
+    a.max_accel_mps2 = 2.0;
+    SimDriveConfig b = a;
+    b.node = 2;
+    SimDriveConfig d = a;
+    d.bus = 1;
+    d.node = 1;
+    c.drives = {a, b, d};
+    c.lag_s = 0.01;
+    c.heartbeat_ms = 50;
+    return c;
+}
+
+endless_can_frame_t nmt(uint8_t cmd, uint8_t node)
+{
+    endless_can_frame_t f;
+    endless_canopen_encode_nmt(cmd, node, &f);
+    return f;
+}
+
+endless_can_frame_t sync_frame()
+{
+    endless_can_frame_t f;
+    endless_canopen_encode_sync(0, &f);
+    return f;
+}
+
+endless_can_frame_t rpdo(uint8_t node, uint16_t cw, int32_t target, int16_t torque = 0)
+{
+    endless_canopen_rpdo1_t v{cw, target, torque};
+    endless_can_frame_t f;
+    endless_canopen_encode_rpdo1(node, &v, 0, &f);
+    return f;
+}
+
+endless_can_frame_t sdo(uint8_t node, endless_sdo_cmd_t cmd, uint16_t index, uint8_t sub,
+                        uint8_t size, uint32_t value)
+{
+    endless_sdo_t v{cmd, index, sub, size, value};
+    endless_can_frame_t f;
+    endless_canopen_encode_sdo(node, 1, &v, &f);
+    return f;
+}
+
+struct Seen {
+    std::vector<SimOutFrame> frames;
+    int count(endless_canopen_kind_t kind, int bus = -1, int node = -1) const
+    {
+        int n = 0;
+        for (const auto &o : frames) {
+            endless_canopen_kind_t k;
+            uint8_t nd = 0;
+            endless_canopen_classify(&o.frame, &k, &nd);
+            n += k == kind && (bus < 0 || o.bus == bus) && (node < 0 || nd == node);
+        }
+        return n;
+    }
+    // the TPDO1 of (bus, node) in this batch; false when there is none
+    bool tpdo(int bus, int node, endless_canopen_tpdo1_t &v) const
+    {
+        for (const auto &o : frames) {
+            uint8_t nd = 0;
+            endless_canopen_tpdo1_t t;
+            if (o.bus == bus && endless_canopen_decode_tpdo1(&o.frame, &nd, &t) == ENDLESS_OK &&
+                nd == node) {
+                v = t;
+                return true;
+            }
+        }
+        return false;
+    }
+};
+
+Seen take(WinchSim &s)
+{
+    return Seen{s.take_output()};
+}
+
+// one control cycle of a master on bus 0 and 1: RPDOs to every node, then SYNC
+Seen cycle(WinchSim &s, double &t, uint16_t cw, int32_t target, double dt = 0.01)
+{
+    t += dt;
+    for (int bus = 0; bus < 2; ++bus) {
+        for (uint8_t node = 1; node <= (bus == 0 ? 2 : 1); ++node) {
+            s.receive(bus, rpdo(node, cw, target), t);
+        }
+        s.receive(bus, sync_frame(), t);
+    }
+    return take(s);
+}
+
+void enable(WinchSim &s, double &t, int32_t target)
+{
+    s.receive(0, nmt(ENDLESS_CANOPEN_NMT_START, 0), t);
+    s.receive(1, nmt(ENDLESS_CANOPEN_NMT_START, 0), t);
+    for (uint8_t node = 1; node <= 2; ++node) {
+        s.receive(
+            0, sdo(node, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8),
+            t);
+    }
+    s.receive(1, sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8),
+              t);
+    take(s);
+    cycle(s, t, ENDLESS_CIA402_CW_SHUTDOWN, target);
+    cycle(s, t, ENDLESS_CIA402_CW_SWITCH_ON, target);
+    cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, target);
+}
+
+void test_boot_and_heartbeat()
+{
+    WinchSim s(two_drives());
+    s.poll(0.0);
+    Seen boot = take(s);
+    CHECK_MSG(boot.count(ENDLESS_CANOPEN_KIND_HEARTBEAT) == 3, "one boot-up heartbeat per drive");
+    for (const auto &o : boot.frames) {
+        uint8_t node = 0, state = 0xFF;
+        CHECK_MSG(endless_canopen_decode_heartbeat(&o.frame, &node, &state) == ENDLESS_OK &&
+                      state == ENDLESS_CANOPEN_HB_BOOTUP,
+                  "boot-up state 0x00");
+    }
+    s.poll(0.049);
+    CHECK_MSG(take(s).frames.empty(), "nothing before the heartbeat period");
+    s.poll(0.050);
+    Seen hb = take(s);
+    CHECK_MSG(hb.count(ENDLESS_CANOPEN_KIND_HEARTBEAT) == 3, "heartbeat after 50 ms");
+    uint8_t node = 0, state = 0;
+    endless_canopen_decode_heartbeat(&hb.frames[0].frame, &node, &state);
+    CHECK_MSG(state == ENDLESS_CANOPEN_HB_PREOP, "pre-operational after boot");
+    CHECK_MSG(std::fabs(s.next_due_s() - 0.1) < 1e-9, "next heartbeat due at 100 ms");
+    s.receive(0, nmt(ENDLESS_CANOPEN_NMT_START, 2), 0.06);
+    CHECK_MSG(s.drive_nmt(1) == ENDLESS_CANOPEN_HB_OPERATIONAL &&
+                  s.drive_nmt(0) == ENDLESS_CANOPEN_HB_PREOP,
+              "NMT start of node 2 starts node 2 only");
+    s.receive(0, nmt(ENDLESS_CANOPEN_NMT_START, 0), 0.07);
+    CHECK_MSG(s.drive_nmt(0) == ENDLESS_CANOPEN_HB_OPERATIONAL &&
+                  s.drive_nmt(2) == ENDLESS_CANOPEN_HB_PREOP,
+              "NMT start all on bus 0 leaves bus 1 alone");
+    take(s);
+    // SDO write of 0x1017 changes the period
+    s.receive(0, sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER, 0, 2, 20),
+              0.08);
+    take(s);
+    int beats = 0;
+    for (double t = 0.081; t < 0.1805; t += 0.001) {
+        s.poll(t);
+        beats += take(s).count(ENDLESS_CANOPEN_KIND_HEARTBEAT, 0, 1);
+    }
+    CHECK_MSG(beats == 5, "20 ms heartbeat: 5 in 100 ms, got " + std::to_string(beats));
+}
+
+void test_sdo_server()
+{
+    WinchSim s(two_drives());
+    s.poll(0.0);
+    take(s);
+    auto ask = [&](const endless_can_frame_t &f, endless_sdo_t &rsp) {
+        s.receive(0, f, 0.01);
+        Seen r = take(s);
+        for (const auto &o : r.frames) {
+            uint8_t node = 0, to_drive = 1;
+            if (endless_canopen_decode_sdo(&o.frame, &node, &to_drive, &rsp) == ENDLESS_OK &&
+                !to_drive && node == 1) {
+                return true;
+            }
+        }
+        return false;
+    };
+    endless_sdo_t r{};
+    CHECK_MSG(
+        ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8), r) &&
+            r.cmd == ENDLESS_SDO_DOWNLOAD_RSP,
+        "write 0x6060 = 8 confirmed");
+    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, 0x6061, 0, 0, 0), r) &&
+                  r.cmd == ENDLESS_SDO_UPLOAD_RSP && r.value == 8,
+              "0x6061 shows mode 8");
+    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, ENDLESS_CANOPEN_OD_STATUSWORD, 0, 0, 0), r) &&
+                  endless_cia402_decode_statusword(static_cast<uint16_t>(r.value)) ==
+                      ENDLESS_CIA402_SWITCH_ON_DISABLED,
+              "statusword after boot: switch on disabled");
+    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_STATUSWORD, 0, 2, 0), r) &&
+                  r.cmd == ENDLESS_SDO_ABORT && r.value == 0x06010002u,
+              "statusword is read-only");
+    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, 0x2345, 0, 0, 0), r) &&
+                  r.cmd == ENDLESS_SDO_ABORT && r.value == ENDLESS_CANOPEN_SDO_ABORT_NO_OBJECT,
+              "unknown object aborts");
+    CHECK_MSG(
+        ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD, 3, 0, 0), r) &&
+            r.cmd == ENDLESS_SDO_ABORT && r.value == ENDLESS_CANOPEN_SDO_ABORT_NO_SUBINDEX,
+        "unknown subindex aborts");
+    CHECK_MSG(
+        ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_TORQUE_OFFSET, 0, 2, 0xF000), r) &&
+            r.cmd == ENDLESS_SDO_ABORT && r.value == ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE,
+        "torque offset -4096 per mille refused");
+    CHECK_MSG(
+        ask(sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_TARGET_POSITION, 0, 2, 5), r) &&
+            r.cmd == ENDLESS_SDO_ABORT && r.value == ENDLESS_CANOPEN_SDO_ABORT_LENGTH,
+        "target position written with 2 bytes: length abort");
+    CHECK_MSG(ask(sdo(1, ENDLESS_SDO_UPLOAD_REQ, ENDLESS_CANOPEN_OD_RATED_TORQUE, 0, 0, 0), r) &&
+                  r.value == 2000,
+              "rated torque 2000 mN m");
+}
+
+void test_enable_and_follow()
+{
+    WinchSim s(two_drives());
+    double t = 0.0;
+    s.poll(t);
+    s.set_initial_position(0, 20000.0);
+    // RPDOs before NMT start are ignored
+    s.receive(0, rpdo(1, ENDLESS_CIA402_CW_SHUTDOWN, 20000), t);
+    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_SWITCH_ON_DISABLED,
+              "RPDO ignored in pre-operational");
+    s.receive(0, nmt(ENDLESS_CANOPEN_NMT_START, 0), t);
+    s.receive(1, nmt(ENDLESS_CANOPEN_NMT_START, 0), t);
+    for (uint8_t node = 1; node <= 2; ++node) {
+        s.receive(
+            0, sdo(node, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8),
+            t);
+    }
+    s.receive(1, sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8),
+              t);
+    take(s);
+    const endless_cia402_state_t want[] = {ENDLESS_CIA402_READY_TO_SWITCH_ON,
+                                           ENDLESS_CIA402_SWITCHED_ON,
+                                           ENDLESS_CIA402_OPERATION_ENABLED};
+    const uint16_t cws[] = {ENDLESS_CIA402_CW_SHUTDOWN, ENDLESS_CIA402_CW_SWITCH_ON,
+                            ENDLESS_CIA402_CW_ENABLE_OPERATION};
+    for (int k = 0; k < 3; ++k) {
+        Seen c = cycle(s, t, cws[k], 20000);
+        endless_canopen_tpdo1_t v{};
+        CHECK_MSG(c.tpdo(0, 1, v) && endless_cia402_decode_statusword(v.statusword) == want[k],
+                  std::string("TPDO statusword after controlword step ") + std::to_string(k));
+        CHECK_MSG(c.count(ENDLESS_CANOPEN_KIND_TPDO1) == 3, "one TPDO per drive per SYNC");
+    }
+    endless_canopen_tpdo1_t v{};
+    Seen c = cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 20000);
+    CHECK_MSG(c.tpdo(0, 1, v) && v.actual_pos_cnt == 20000, "holds the start position");
+    // a 0.1 m step: speed 0.5 m/s = 5000 cnt/s, accel 2 m/s^2 = 20000 cnt/s^2
+    double vmax_seen = 0.0, prev_v = 0.0, amax_seen = 0.0;
+    for (int k = 0; k < 100; ++k) {
+        cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 21000);
+        const double vel = s.drive_velocity_cnt_s(0);
+        vmax_seen = std::max(vmax_seen, std::fabs(vel));
+        amax_seen = std::max(amax_seen, std::fabs(vel - prev_v) / 0.01);
+        prev_v = vel;
+    }
+    CHECK_MSG(vmax_seen <= 5000.0 + 1e-6, "speed limit kept: " + std::to_string(vmax_seen));
+    CHECK_MSG(vmax_seen > 4000.0, "the step is fast enough to reach the speed limit");
+    CHECK_MSG(amax_seen <= 20000.0 + 1e-6, "acceleration limit kept: " + std::to_string(amax_seen));
+    CHECK_MSG(std::fabs(s.drive_position_cnt(0) - 21000.0) < 1.0, "reaches the target");
+    // first-order lag: a slow ramp is followed with a lag of about v * tau
+    for (int k = 1; k <= 50; ++k) {
+        cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 21000 + 10 * k); // 1000 cnt/s
+    }
+    const double lag = 21500.0 - s.drive_position_cnt(0);
+    // measured right after a SYNC whose target moved on by v dt: lag about v (tau + dt)
+    CHECK_MSG(lag > 15.0 && lag < 25.0,
+              "ramp lag near v (tau + dt) = 20 counts: " + std::to_string(lag));
+    // torque actual follows the offset
+    t += 0.01;
+    s.receive(0, rpdo(1, ENDLESS_CIA402_CW_ENABLE_OPERATION, 21500, 321), t);
+    s.receive(0, sync_frame(), t);
+    c = take(s);
+    const bool got = c.tpdo(0, 1, v);
+    // offset plus the following-error term (1e4 per mille per metre, about 10 counts here)
+    const double expect = 321.0 + 1e4 * (21500.0 - s.drive_position_cnt(0)) / 10000.0;
+    CHECK_MSG(got && std::fabs(v.torque_actual_permille - expect) <= 1.0 &&
+                  v.torque_actual_permille > 321,
+              "torque actual from the offset: " + std::to_string(v.torque_actual_permille));
+    // a malformed RPDO changes nothing
+    endless_can_frame_t bad = rpdo(1, ENDLESS_CIA402_CW_QUICK_STOP, 0);
+    bad.len = 3;
+    s.receive(0, bad, t);
+    CHECK_MSG(s.stats().rpdo_bad == 1 && s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED &&
+                  s.drive_target_cnt(0) == 21500,
+              "RPDO of length 3 counted and ignored");
+    // quick stop: decelerate, then switch on disabled
+    cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 23000);
+    cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 23000);
+    CHECK_MSG(std::fabs(s.drive_velocity_cnt_s(0)) > 100.0, "moving before the quick stop");
+    c = cycle(s, t, ENDLESS_CIA402_CW_QUICK_STOP, 23000);
+    CHECK_MSG(c.tpdo(0, 1, v) && endless_cia402_decode_statusword(v.statusword) ==
+                                     ENDLESS_CIA402_QUICK_STOP_ACTIVE,
+              "quick stop active while decelerating");
+    for (int k = 0; k < 50; ++k) {
+        cycle(s, t, ENDLESS_CIA402_CW_QUICK_STOP, 23000);
+    }
+    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_SWITCH_ON_DISABLED &&
+                  s.drive_velocity_cnt_s(0) == 0.0,
+              "stopped and switch on disabled after the quick stop");
+    CHECK_MSG(s.drive_position_cnt(0) < 23000.0 - 100.0,
+              "stopped short of the target (it did not follow it)");
+}
+
+void test_emcy_and_fault_reset()
+{
+    WinchSimConfig c = two_drives();
+    c.faults.push_back(parse_winchsim_fault("emcy:node=2,bus=vcan0,cycle=10,code=0x7500", c.buses));
+    WinchSim s(c);
+    double t = 0.0;
+    s.poll(t);
+    enable(s, t, 0); // 3 cycles
+    bool emcy_seen = false;
+    for (int k = 0; k < 6; ++k) {
+        Seen o = cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0);
+        for (const auto &f : o.frames) {
+            uint8_t node = 0;
+            endless_canopen_emcy_t e{};
+            if (endless_canopen_decode_emcy(&f.frame, &node, &e) == ENDLESS_OK) {
+                CHECK_MSG(!emcy_seen && k == 6 && node == 2 && e.error_code == 0x7500 &&
+                              e.error_register != 0,
+                          "one EMCY 0x7500 from node 2 at the 10th SYNC (k " + std::to_string(k) +
+                              ")");
+                emcy_seen = true;
+            }
+        }
+    }
+    Seen o = cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0); // 10th SYNC
+    endless_canopen_emcy_t e{};
+    uint8_t node = 0;
+    for (const auto &f : o.frames) {
+        if (endless_canopen_decode_emcy(&f.frame, &node, &e) == ENDLESS_OK) {
+            emcy_seen = node == 2 && e.error_code == 0x7500;
+        }
+    }
+    CHECK_MSG(emcy_seen, "EMCY 0x7500 from node 2 at the 10th SYNC");
+    CHECK_MSG(s.drive_state(1) == ENDLESS_CIA402_FAULT, "node 2 in fault");
+    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED &&
+                  s.drive_state(2) == ENDLESS_CIA402_OPERATION_ENABLED,
+              "the other drives run on");
+    endless_canopen_tpdo1_t v{};
+    o = cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0);
+    CHECK_MSG(o.tpdo(0, 2, v) &&
+                  endless_cia402_decode_statusword(v.statusword) == ENDLESS_CIA402_FAULT,
+              "statusword reports fault");
+    // fault reset edge, then the enable sequence again
+    o = cycle(s, t, ENDLESS_CIA402_CW_FAULT_RESET, 0);
+    bool reset_emcy = false;
+    for (const auto &f : o.frames) {
+        if (endless_canopen_decode_emcy(&f.frame, &node, &e) == ENDLESS_OK && node == 2 &&
+            e.error_code == 0) {
+            reset_emcy = true;
+        }
+    }
+    CHECK_MSG(reset_emcy, "EMCY error reset (0x0000) after the fault reset");
+    CHECK_MSG(s.drive_state(1) == ENDLESS_CIA402_SWITCH_ON_DISABLED,
+              "fault reset -> switch on disabled");
+    cycle(s, t, ENDLESS_CIA402_CW_SHUTDOWN, 0);
+    cycle(s, t, ENDLESS_CIA402_CW_SWITCH_ON, 0);
+    cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0);
+    CHECK_MSG(s.drive_state(1) == ENDLESS_CIA402_OPERATION_ENABLED, "re-enabled after the reset");
+    CHECK_MSG(s.stats().faults_started == 1, "the fault happened once");
+}
+
+void test_heartbeat_stop_and_silent()
+{
+    WinchSimConfig c = two_drives();
+    c.faults.push_back(parse_winchsim_fault("heartbeat-stop:node=1,bus=0,at=0.1", c.buses));
+    c.faults.push_back(parse_winchsim_fault("silent:node=1,bus=1,at=0.1,for=0.2", c.buses));
+    WinchSim s(c);
+    double t = 0.0;
+    s.poll(t);
+    enable(s, t, 0);
+    int hb_n1_b0 = 0, hb_n2_b0 = 0, tpdo_b1 = 0;
+    for (int k = 0; k < 20; ++k) { // 0.2 s after the fault start
+        Seen o = cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0);
+        if (k >= 8) {
+            hb_n1_b0 += o.count(ENDLESS_CANOPEN_KIND_HEARTBEAT, 0, 1);
+            hb_n2_b0 += o.count(ENDLESS_CANOPEN_KIND_HEARTBEAT, 0, 2);
+            tpdo_b1 +=
+                o.count(ENDLESS_CANOPEN_KIND_TPDO1, 1) + o.count(ENDLESS_CANOPEN_KIND_HEARTBEAT, 1);
+        }
+    }
+    CHECK_MSG(hb_n1_b0 == 0, "no heartbeat from bus 0 node 1 after at=0.1");
+    CHECK_MSG(hb_n2_b0 >= 2, "bus 0 node 2 still beats");
+    CHECK_MSG(tpdo_b1 == 0, "silent drive sends nothing");
+    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED,
+              "heartbeat-stop leaves the drive running");
+    int back = 0;
+    for (int k = 0; k < 15; ++k) {
+        back +=
+            cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0).count(ENDLESS_CANOPEN_KIND_TPDO1, 1);
+    }
+    CHECK_MSG(back > 0, "silent for=0.2: the drive answers again");
+    bool ended = false;
+    for (const auto &l : s.take_log()) {
+        ended = ended || l.find("ends") != std::string::npos;
+    }
+    CHECK_MSG(ended, "the log says when the fault ends");
+}
+
+void test_late_tpdo_garbage_error_frames()
+{
+    WinchSimConfig c = two_drives();
+    c.faults.push_back(parse_winchsim_fault("late-tpdo:node=2,delay=15,cycle=5", c.buses));
+    c.faults.push_back(parse_winchsim_fault("garbage:bus=1,count=4,seed=7,cycle=5", c.buses));
+    c.faults.push_back(parse_winchsim_fault("error-frames:bus=vcan1,count=2,cycle=5", c.buses));
+    WinchSim s(c);
+    double t = 0.0;
+    s.poll(t);
+    enable(s, t, 0);
+    cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0);          // 4th
+    Seen o = cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 0); // 5th: faults start
+    endless_canopen_tpdo1_t v{};
+    CHECK_MSG(!o.tpdo(0, 2, v) && o.tpdo(0, 1, v), "node 2's TPDO held back, node 1's sent");
+    s.poll(t + 0.010);
+    CHECK_MSG(!take(s).tpdo(0, 2, v), "not yet after 10 ms");
+    CHECK_MSG(std::fabs(s.next_due_s() - (t + 0.015)) < 1e-9, "next due: the delayed TPDO");
+    s.poll(t + 0.015);
+    CHECK_MSG(take(s).tpdo(0, 2, v), "sent 15 ms after its SYNC");
+    int garbage = 0, errors = 0, on_bus0 = 0;
+    for (const auto &f : o.frames) {
+        endless_canopen_kind_t kind;
+        uint8_t node = 0;
+        endless_canopen_classify(&f.frame, &kind, &node);
+        if (f.frame.flags & ENDLESS_CAN_FLAG_ERR) {
+            ++errors;
+            on_bus0 += f.bus == 0;
+            continue;
+        }
+        endless_canopen_tpdo1_t t1;
+        endless_canopen_emcy_t e;
+        uint8_t st = 0;
+        const bool valid = endless_canopen_decode_tpdo1(&f.frame, &node, &t1) == ENDLESS_OK ||
+                           endless_canopen_decode_emcy(&f.frame, &node, &e) == ENDLESS_OK ||
+                           endless_canopen_decode_heartbeat(&f.frame, &node, &st) == ENDLESS_OK;
+        if (f.bus == 1 && (!valid || kind == ENDLESS_CANOPEN_KIND_UNKNOWN)) {
+            ++garbage;
+        }
+        on_bus0 += f.bus == 0 && !valid;
+    }
+    CHECK_MSG(garbage == 4, "4 garbage frames on bus 1, none decodes as drive traffic: " +
+                                std::to_string(garbage));
+    CHECK_MSG(errors == 2, "2 error frames on bus 1");
+    CHECK_MSG(on_bus0 == 0, "bus 0 clean");
+}
+
+void test_fault_specs()
+{
+    const std::vector<std::string> buses = {"can0", "can1"};
+    SimFault f = parse_winchsim_fault("emcy:node=3,at=2.5", buses);
+    CHECK_MSG(f.kind == SimFaultKind::emcy && f.node == 3 && f.at_s == 2.5 && f.bus == -1 &&
+                  f.code == 0x2310,
+              "emcy spec");
+    f = parse_winchsim_fault("garbage:bus=can1", buses);
+    CHECK_MSG(f.bus == 1 && f.at_s == 0.0 && f.count == 2, "garbage on can1 from the first SYNC");
+    const char *bad[] = {"meteor:node=1",
+                         "emcy",
+                         "emcy:node=0",
+                         "emcy:node=128",
+                         "emcy:node=1,at=1,cycle=2",
+                         "emcy:node=1,for=2",
+                         "garbage:node=1",
+                         "late-tpdo:node=1,delay=-1",
+                         "silent:node=1,bus=can7",
+                         "emcy:node=1,at=nan",
+                         "emcy:node=1,node=2",
+                         "heartbeat-stop:node=1,code=5",
+                         "emcy:node=1,x"};
+    for (const char *spec : bad) {
+        bool threw = false;
+        try {
+            parse_winchsim_fault(spec, buses);
+        } catch (const InputError &e) {
+            threw = std::string(e.what()).find(spec) != std::string::npos;
+        }
+        CHECK_MSG(threw, std::string("refused, naming the spec: ") + spec);
+    }
+    WinchSimConfig c = two_drives();
+    c.drives[1].node = 1; // duplicate on bus 0
+    bool threw = false;
+    try {
+        WinchSim s(c);
+    } catch (const InputError &) {
+        threw = true;
+    }
+    CHECK_MSG(threw, "duplicate node on a bus refused");
+    c = two_drives();
+    c.faults.push_back(parse_winchsim_fault("emcy:node=9", c.buses));
+    threw = false;
+    try {
+        WinchSim s(c);
+    } catch (const InputError &e) {
+        threw = std::string(e.what()).find("node 9") != std::string::npos;
+    }
+    CHECK_MSG(threw, "fault on a node nobody simulates refused");
+}
+
+void test_reset_node()
+{
+    WinchSim s(two_drives());
+    double t = 0.0;
+    s.poll(t);
+    enable(s, t, 0);
+    CHECK_MSG(s.drive_state(2) == ENDLESS_CIA402_OPERATION_ENABLED, "enabled");
+    s.receive(1, nmt(ENDLESS_CANOPEN_NMT_RESET, 1), t);
+    Seen o = take(s);
+    CHECK_MSG(o.count(ENDLESS_CANOPEN_KIND_HEARTBEAT, 1, 1) == 1, "boot-up after reset node");
+    CHECK_MSG(s.drive_state(2) == ENDLESS_CIA402_SWITCH_ON_DISABLED &&
+                  s.drive_nmt(2) == ENDLESS_CANOPEN_HB_PREOP,
+              "reset node: pre-operational, switch on disabled");
+    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED, "other bus untouched");
+}
+
+} // namespace
+
+int main()
+{
+    endless::test::run("boot and heartbeat", test_boot_and_heartbeat);
+    endless::test::run("SDO server", test_sdo_server);
+    endless::test::run("enable and follow", test_enable_and_follow);
+    endless::test::run("EMCY and fault reset", test_emcy_and_fault_reset);
+    endless::test::run("heartbeat stop, silent", test_heartbeat_stop_and_silent);
+    endless::test::run("late TPDO, garbage, error frames", test_late_tpdo_garbage_error_frames);
+    endless::test::run("fault specs", test_fault_specs);
+    endless::test::run("reset node", test_reset_node);
+    return endless::test::finish();
+}
