@@ -314,7 +314,7 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
                 return bad(msg, msg_len, "--decimation: '%s' is not an integer", v);
             }
             if (l < 1 || l > 1000000) {
-                return bad(msg, msg_len, "--decimation: %ld is not in 1..1000000", l);
+                return bad(msg, msg_len, "--decimation: %s is not in 1..1000000", v);
             }
             out->decimation = (uint32_t)l;
         } else if (seen == &seen_rt) {
@@ -322,7 +322,7 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
                 return bad(msg, msg_len, "--rt: '%s' is not an integer", v);
             }
             if (l < 0 || l > 99) {
-                return bad(msg, msg_len, "--rt: priority %ld is not in 0..99", l);
+                return bad(msg, msg_len, "--rt: priority %s is not in 0..99", v);
             }
             out->rt_prio = (int)l;
         } else if (seen == &seen_overruns) {
@@ -330,7 +330,7 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
                 return bad(msg, msg_len, "--max-overruns: '%s' is not an integer", v);
             }
             if (l < 1 || l > 32) {
-                return bad(msg, msg_len, "--max-overruns: %ld is not in 1..32", l);
+                return bad(msg, msg_len, "--max-overruns: %s is not in 1..32", v);
             }
             out->max_overruns = (uint32_t)l;
         } else if (seen == &seen_channel) {

@@ -206,8 +206,10 @@ std::string describe(const Json &v)
     switch (v.type()) {
     case Json::value_t::null: return "null";
     case Json::value_t::boolean: return v.get<bool>() ? "true" : "false";
-    case Json::value_t::number_float: // as written: "1.0" where an integer is expected
     case Json::value_t::number_integer:
+        // the lexer reads a non-negative integer as unsigned, so a signed 0 was written "-0"
+        return v.get<long long>() == 0 ? "-0" : v.dump();
+    case Json::value_t::number_float: // as written: "1.0" where an integer is expected
     case Json::value_t::number_unsigned: return v.dump();
     case Json::value_t::string: {
         std::string s = v.get<std::string>();

@@ -376,6 +376,12 @@ void test_bad_input()
                  F + "platform.mass_kg: expected a number >= 0, found -0.5");
     expect_error(mutate([](Json &j) { j["cables"][0]["winch"]["gear_ratio"] = 0; }),
                  F + "cables[0].winch.gear_ratio: expected a number > 0, found 0");
+    {
+        // a "-0" keeps its sign in the message (issue 18: it was shown as 0)
+        std::string t = mutate([](Json &j) { j["cables"][0]["winch"]["gear_ratio"] = 12345; });
+        t.replace(t.find("12345"), 5, "-0");
+        expect_error(t, F + "cables[0].winch.gear_ratio: expected a number > 0, found -0");
+    }
     expect_error(mutate([](Json &j) { j["cables"][0]["winch"]["encoder_counts_per_rev"] = 40.5; }),
                  F + "cables[0].winch.encoder_counts_per_rev: expected an integer in "
                      "1..2147483647, found 40.5");

@@ -144,6 +144,10 @@ static void test_bad(void **state)
         BAD("--rt: priority 100 is not in 0..99", "--image", "x", "--can", "c", "--rt", "100"),
         BAD("--max-overruns: 33 is not in 1..32", "--image", "x", "--can", "c", "--max-overruns",
             "33"),
+        /* the value as given, sign included (issue 18: -0 was shown as 0) */
+        BAD("--max-overruns: -0 is not in 1..32", "--image", "x", "--can", "c", "--max-overruns",
+            "-0"),
+        BAD("--decimation: -0 is not in", "--image", "x", "--can", "c", "--decimation", "-0"),
         BAD("--max-overruns: 'many'", "--image", "x", "--can", "c", "--max-overruns", "many"),
         BAD("--duration: 0 s is not in", "--image", "x", "--can", "c", "--duration", "0"),
         BAD("--duration: 'inf'", "--image", "x", "--can", "c", "--duration", "inf"),
