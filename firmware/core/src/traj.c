@@ -95,6 +95,81 @@ static int is_space(char c)
     return c == ' ' || c == '\t' || c == '\r';
 }
 
+/* The unit of one header field [b, e): the text inside a trailing [..] or (..), else after
+ * the last '_' or ' ' (none: no unit). Returns 1 and sets *scale to the factor to radians
+ * for "rad" (or no unit) and "deg", 0 for anything else (*u, *ulen: the unit text). */
+static int header_angle_unit(const char *b, const char *e, double *scale, const char **u,
+                             size_t *ulen)
+{
+    while (e > b && is_space(e[-1])) {
+        e--;
+    }
+    const char *ub = e;
+    const char *ue = e;
+    if (e > b && (e[-1] == ']' || e[-1] == ')')) {
+        const char open = (e[-1] == ']') ? '[' : '(';
+        ue = e - 1;
+        ub = ue;
+        while (ub > b && ub[-1] != open) {
+            ub--;
+        }
+        if (ub == b) {
+            ub = ue; /* no opening bracket: no unit */
+        }
+    } else {
+        while (ub > b && ub[-1] != '_' && ub[-1] != ' ') {
+            ub--;
+        }
+        if (ub == b) {
+            ub = ue; /* a bare name: no unit */
+        }
+    }
+    *u = ub;
+    *ulen = (size_t)(ue - ub);
+    if (*ulen == 0u || (*ulen == 3u && strncmp(ub, "rad", 3) == 0)) {
+        *scale = 1.0;
+        return 1;
+    }
+    if (*ulen == 3u && strncmp(ub, "deg", 3) == 0) {
+        *scale = ENDLESS_PI / 180.0;
+        return 1;
+    }
+    return 0;
+}
+
+/* A header line [s, end): the angle units of its fields 5..7 (roll, pitch, yaw) into
+ * scale[3]. Returns 0 and fills err for an angle column with another unit. */
+static int parse_header(const char *line_start, const char *s, const char *end, uint32_t line,
+                        double scale[3], endless_fw_csv_error_t *err)
+{
+    const char *b = s;
+    for (int f = 0; f < 7 && b <= end; f++) {
+        const char *e = b;
+        while (e < end && *e != ',') {
+            e++;
+        }
+        if (f >= 4) {
+            const char *u = NULL;
+            size_t ulen = 0;
+            if (!header_angle_unit(b, e, &scale[f - 4], &u, &ulen)) {
+                char what[80] = "unknown angle unit '";
+                str_append(what, sizeof what, u, ulen < 16u ? ulen : 16u);
+                str_append(what, sizeof what, "' (want deg or rad, or none for rad)", 40);
+                csv_fail(err, line, (uint32_t)(u - line_start + 1), what);
+                return 0;
+            }
+        }
+        if (e >= end) {
+            break;
+        }
+        b = e + 1;
+        while (b < end && is_space(*b)) {
+            b++;
+        }
+    }
+    return 1;
+}
+
 endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless_fw_waypoint_t *wp,
                                            uint32_t cap, endless_fw_traj_t *out,
                                            endless_fw_csv_error_t *err)
@@ -107,6 +182,7 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
     uint32_t line = 0;
     double t0 = 0.0, t_prev = 0.0;
     uint8_t first_content = 1;
+    double angle_scale[3] = {1.0, 1.0, 1.0}; /* to rad: from the header's units */
     size_t pos = 0;
     while (pos < len && text[pos] != '\0') {
         line++;
@@ -127,7 +203,10 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
             ((text[s] >= 'a' && text[s] <= 'z') || (text[s] >= 'A' && text[s] <= 'Z')) &&
             !(end - s >= 3u &&
               (strncmp(text + s, "nan", 3) == 0 || strncmp(text + s, "inf", 3) == 0))) {
-            first_content = 0; /* header */
+            first_content = 0; /* header: its angle columns may name deg or rad */
+            if (!parse_header(text + pos, text + s, text + end, line, angle_scale, err)) {
+                return ENDLESS_E_RANGE;
+            }
             pos = next;
             continue;
         }
@@ -201,7 +280,7 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
         t_prev = v[0];
         wp[n].t_s = v[0] - t0;
         for (int k = 0; k < 6; k++) {
-            wp[n].pose[k] = v[k + 1];
+            wp[n].pose[k] = (k < 3) ? v[k + 1] : v[k + 1] * angle_scale[k - 3];
         }
         n++;
         pos = next;

@@ -142,15 +142,51 @@ static void test_csv_errors(void **state)
                  1, ENDLESS_E_RANGE);
     /* a header line after data is an error at column 1 */
     expect_error("0,0,0,1,0,0,0\nt,x,y,z,r,p,y\n", 2, 1, ENDLESS_E_RANGE);
+    /* an angle column of the header with a unit that is not deg or rad: at the unit */
+    expect_error("t,x,y,z,roll,pitch,yaw_grad\n0,0,0,1,0,0,0\n1,0,0,1,0,0,0\n", 1, 24,
+                 ENDLESS_E_RANGE);
+    expect_error("t [s],x,y,z,roll [turn],pitch,yaw\n0,0,0,1,0,0,0\n1,0,0,1,0,0,0\n", 1, 19,
+                 ENDLESS_E_RANGE);
+}
+
+/* the header names the angle unit per column (issue 18: angles with units) */
+static void test_csv_units(void **state)
+{
+    (void)state;
+    const char *deg[] = {
+        "t_s,x_m,y_m,z_m,roll_deg,pitch_deg,yaw_deg\n0,0,0,1,0,0,0\n1,0,0,1,1,-2,90\n",
+        "t [s], x [m], y [m], z [m], roll [deg], pitch [deg], yaw [deg]\n0,0,0,1,0,0,0\n"
+        "1,0,0,1,1,-2,90\n",
+        "t,x,y,z,roll(deg),pitch(deg),yaw(deg)\n0,0,0,1,0,0,0\n1,0,0,1,1,-2,90\n",
+    };
+    const double d2r = 3.14159265358979323846 / 180.0;
+    for (size_t k = 0; k < sizeof deg / sizeof deg[0]; k++) {
+        endless_fw_waypoint_t wp[4];
+        endless_fw_traj_t t;
+        endless_fw_csv_error_t err;
+        assert_int_equal(endless_fw_traj_parse_csv(deg[k], strlen(deg[k]), wp, 4, &t, &err),
+                         ENDLESS_OK);
+        assert_true(fabs(wp[1].pose[3] - 1.0 * d2r) < 1e-15);
+        assert_true(fabs(wp[1].pose[4] + 2.0 * d2r) < 1e-15);
+        assert_true(fabs(wp[1].pose[5] - 90.0 * d2r) < 1e-15);
+        assert_true(wp[1].pose[2] == 1.0); /* lengths are not scaled */
+    }
+    /* rad, or no unit, and units mixed per column */
+    const char mixed[] = "t,x,y,z,roll_rad,pitch,yaw_deg\n0,0,0,1,0,0,0\n1,0,0,1,0.5,0.25,180\n";
+    endless_fw_waypoint_t wp[4];
+    endless_fw_traj_t t;
+    endless_fw_csv_error_t err;
+    assert_int_equal(endless_fw_traj_parse_csv(mixed, strlen(mixed), wp, 4, &t, &err), ENDLESS_OK);
+    assert_true(wp[1].pose[3] == 0.5 && wp[1].pose[4] == 0.25);
+    assert_true(fabs(wp[1].pose[5] - 3.14159265358979323846) < 1e-15);
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_hold_and_turn),
-        cmocka_unit_test(test_approach),
-        cmocka_unit_test(test_csv_good),
-        cmocka_unit_test(test_csv_errors),
+        cmocka_unit_test(test_hold_and_turn), cmocka_unit_test(test_approach),
+        cmocka_unit_test(test_csv_good),      cmocka_unit_test(test_csv_errors),
+        cmocka_unit_test(test_csv_units),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

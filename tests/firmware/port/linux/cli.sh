@@ -62,6 +62,9 @@ if [ -n "$endless" ] && [ -x "$endless" ]; then
     printf 't,x,y,z,roll,pitch,yaw\n0,0,0,1.5,0,0,0\n1,0,0,1.5,0,0,x\n' >"$tmp/bad.csv"
     expect 2 "^endless-fw: --trajectory '$tmp/bad.csv':3:" --image "$tmp/z12.img" --can vcan0,vcan1,vcan2 \
       --trajectory "$tmp/bad.csv"
+    printf 't,x,y,z,roll,pitch,yaw [grad]\n0,0,0,1.5,0,0,0\n1,0,0,1.5,0,0,1\n' >"$tmp/grad.csv" # issue 18: units
+    expect 2 "^endless-fw: --trajectory '$tmp/grad.csv':1:25: .*unknown angle unit 'grad'" --image "$tmp/z12.img" \
+      --can vcan0,vcan1,vcan2 --trajectory "$tmp/grad.csv"
     # a valid configuration gets as far as the sockets; this machine has no CAN (exit 5)
     if ! ip link show vcan0 >/dev/null 2>&1; then
       expect 5 "^endless-fw: --can vcan0: cannot open a raw CAN socket: " --image "$tmp/z12.img" \

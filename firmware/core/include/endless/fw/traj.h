@@ -62,9 +62,11 @@ typedef struct {
 /* Parse a CSV trajectory: one waypoint per line "t,x,y,z,roll,pitch,yaw" (s, m, rad),
  * separated by commas (spaces/tabs around fields allowed); blank lines and lines starting
  * with '#' are skipped; the first non-blank line may be a header whose first field starts
- * with a letter. Times strictly increasing, at least 2 waypoints, at most cap; the times are
- * shifted so that the first is 0. text need not be NUL-terminated (len bytes are read; a NUL
- * ends it early). On success out->kind = CSV, out->wp = wp. Returns ENDLESS_OK, ENDLESS_E_ARG
+ * with a letter. The header's roll, pitch and yaw fields may name their unit, "deg" or "rad",
+ * after '_' or ' ' or in [] or () (yaw_deg, "yaw [deg]"; no unit: rad); any other unit
+ * there is refused at its column. Times strictly increasing, at least 2 waypoints, at most cap; the
+ * times are shifted so that the first is 0. text need not be NUL-terminated (len bytes are read; a
+ * NUL ends it early). On success out->kind = CSV, out->wp = wp. Returns ENDLESS_OK, ENDLESS_E_ARG
  * (NULL), ENDLESS_E_RANGE (syntax, count, times: err says line, column and what),
  * ENDLESS_E_NONFINITE (nan/inf field). out untouched on error; wp may be partly written.
  * Start-up; O(len). */
