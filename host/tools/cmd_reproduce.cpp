@@ -1,6 +1,7 @@
 // endless reproduce: regenerates docs/reproduction.md: the paper's Table 2 and figures beside
 // ours, with every setting stated and the reference figures of ../shared/reference/README.md.
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -96,9 +97,10 @@ void make_dir(const std::string &dir)
     }
 }
 
-WorkspaceSpec spec_for(Method m, int nyaw, int threads)
+WorkspaceSpec spec_for(Method m, int nyaw, int threads, bool progress)
 {
     WorkspaceSpec s;
+    s.progress = progress; // the bar (terminal) or a line every 10 s of parallel_for
     s.method = m;
     s.orientations = OrientationSet::parse("yaw:" + std::to_string(nyaw));
     s.wrenches = WrenchSet::single(Wrench::Zero());
@@ -166,9 +168,17 @@ int cmd_reproduce(const std::vector<std::string> &argv)
     if (::stat(dir.c_str(), &st_dir) == 0 && !S_ISDIR(st_dir.st_mode)) {
         throw InputError(dir + ": exists and is not a directory");
     }
+    // progress: each step numbered of all, with the time since the start; the long steps
+    // also show the bar (or periodic line) of their workspace run
+    const int steps = 2 * 4 + (quick ? 0 : 2) + 2 * 3 + 1 + 2 * 3;
+    int step = 0;
+    const auto t_start = std::chrono::steady_clock::now();
     auto say = [&](const std::string &s) {
+        step++;
         if (!quiet) {
-            std::fprintf(stderr, "reproduce: %s\n", s.c_str());
+            const double t =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+            std::fprintf(stderr, "reproduce: [%d/%d, %.0f s] %s\n", step, steps, t, s.c_str());
         }
     };
 
@@ -185,7 +195,7 @@ int cmd_reproduce(const std::vector<std::string> &argv)
             hs.depth = depth;
             hs.tolerance = 1e-4;
             hs.center = Eigen::Vector3d(0, 0, 1.5);
-            const WorkspaceResult r = hull_workspace(robot, spec_for(m, nyaw, 1), hs);
+            const WorkspaceResult r = hull_workspace(robot, spec_for(m, nyaw, 1, !quiet), hs);
             hull_rows.push_back({method_name(m), fmax, depth, nyaw, r.mesh.vertices.size(),
                                  r.volume_m3, r.seconds, r.evaluations, r.dykstra_nonconverged});
             if (m == Method::exact && fmax == 10.0) {
@@ -202,7 +212,7 @@ int cmd_reproduce(const std::vector<std::string> &argv)
             hs.depth = 4;
             hs.tolerance = 1e-4;
             hs.center = Eigen::Vector3d(0, 0, 1.5);
-            const WorkspaceResult r = hull_workspace(robot, spec_for(m, 360, 1), hs);
+            const WorkspaceResult r = hull_workspace(robot, spec_for(m, 360, 1, !quiet), hs);
             deep_rows.push_back({method_name(m), 10.0, 4, 360, r.mesh.vertices.size(), r.volume_m3,
                                  r.seconds, r.evaluations, 0});
         }
@@ -216,7 +226,8 @@ int cmd_reproduce(const std::vector<std::string> &argv)
             say(std::string("grid ") + method_name(m) + ", f_max " + num(fmax, 0) + " N");
             GridSpec gs;
             gs.cell = cell_ref;
-            const WorkspaceResult r = grid_workspace(robot, spec_for(m, yaw_ref, threads), gs);
+            const WorkspaceResult r =
+                grid_workspace(robot, spec_for(m, yaw_ref, threads, !quiet), gs);
             grid_rows.push_back({method_name(m), fmax, cell_ref, yaw_ref, r.volume_m3, r.seconds,
                                  r.feasible_points});
         }
@@ -278,7 +289,8 @@ int cmd_reproduce(const std::vector<std::string> &argv)
         const Method ms[3] = {Method::exact, Method::icf, Method::cf};
         for (int k = 0; k < 3; k++) {
             say(std::string(plane == 0 ? "xz" : "xy") + " section, " + method_name(ms[k]));
-            const WorkspaceResult r = grid_workspace(robot, spec_for(ms[k], yaw_map, threads), gs);
+            const WorkspaceResult r =
+                grid_workspace(robot, spec_for(ms[k], yaw_map, threads, !quiet), gs);
             map.layers.push_back(slice_layer(r, a, b, method_name(ms[k]), colour[k]));
         }
         write_svg_and_png(fig + (plane == 0 ? "section-xz" : "section-xy"), svg_cell_map(map));
@@ -442,6 +454,10 @@ int cmd_reproduce(const std::vector<std::string> &argv)
           "WireLib's (`docs/benchmarks.md`). Dykstra converges slowly near the border; its "
           "iteration cap (5000) turns some feasible poses into non-converged rejections, counted "
           "in `reproduction.json`.\n";
+    if (step != steps) { // the count above must follow the steps (analysis.test_reproduce)
+        throw Error("reproduce: " + std::to_string(step) + " steps ran, " + std::to_string(steps) +
+                    " announced");
+    }
     write_file_atomic(dir + "/reproduction.md", md.str());
     if (!quiet) {
         std::printf("wrote %s/reproduction.md, %s/reproduction.json and %s/figures/\n", dir.c_str(),

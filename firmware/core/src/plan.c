@@ -7,6 +7,9 @@
 #include "endless/fw/motion.h"
 #include "fw_internal.h"
 
+/* samples between two progress calls of the start-up check (a few ms of work) */
+#define CHECK_PROGRESS_CHUNK 4096u
+
 /* ---- plans ------------------------------------------------------------------------------- */
 
 double endless_fw_plan_traj_time(const endless_fw_plan_t *plan, double t_s)
@@ -310,6 +313,13 @@ endless_status_t endless_fw_check_trajectory(endless_fw_t *fw, const endless_fw_
                                              const double from[6], endless_fw_event_t *bad,
                                              uint32_t *n_samples)
 {
+    return endless_fw_check_trajectory_progress(fw, traj, from, bad, n_samples, NULL, NULL);
+}
+
+endless_status_t endless_fw_check_trajectory_progress(
+    endless_fw_t *fw, const endless_fw_traj_t *traj, const double from[6], endless_fw_event_t *bad,
+    uint32_t *n_samples, endless_fw_check_progress_fn progress, void *ctx)
+{
     if (fw == NULL || traj == NULL || fw->img == NULL || traj->kind == ENDLESS_FW_TRAJ_NONE ||
         fw->sup.state == ENDLESS_FW_STATE_CHECKING) {
         return ENDLESS_E_ARG;
@@ -335,7 +345,10 @@ endless_status_t endless_fw_check_trajectory(endless_fw_t *fw, const endless_fw_
     check_begin(fw);
     int r = 0;
     while (r == 0) {
-        r = fw_motion_check_run(fw, 0xFFFFFFFFu, bad);
+        r = fw_motion_check_run(fw, (progress != NULL) ? CHECK_PROGRESS_CHUNK : 0xFFFFFFFFu, bad);
+        if (r == 0 && progress != NULL) {
+            progress(ctx, fw->motion.check.index, fw->motion.check.n);
+        }
     }
     if (n_samples != NULL) {
         *n_samples = (r > 0) ? fw->motion.check.n : fw->motion.check.index;

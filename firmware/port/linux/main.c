@@ -376,6 +376,38 @@ static int configure(run_t *r)
 }
 
 /* the trajectory of --trajectory, checked whole before anything moves; 0 or an exit code */
+
+/* Progress of a long start-up check on stderr (docs/output.md): nothing for the first
+ * second; then on a terminal one line rewritten in place, otherwise a line every 5 s. */
+typedef struct {
+    double t0, last;
+    int tty, shown;
+} check_progress_t;
+
+static double mono_s(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void check_progress(void *ctx, uint32_t done, uint32_t total)
+{
+    check_progress_t *p = ctx;
+    const double now = mono_s();
+    if (now - p->t0 < 1.0 || (!p->tty && p->shown && now - p->last < 5.0) || total == 0u) {
+        return;
+    }
+    const double f = (double)done / (double)total;
+    const double left = (f > 0.0) ? (now - p->t0) * (1.0 - f) / f : 0.0;
+    fprintf(stderr,
+            "%sendless-fw: checking the trajectory: %.0f%% (%" PRIu32 "/%" PRIu32
+            " samples), %.0f s left%s",
+            p->tty ? "\r" : "", 100.0 * f, done, total, left, p->tty ? "\x1b[K" : "\n");
+    p->last = now;
+    p->shown = 1;
+}
+
 static int load_trajectory(run_t *r)
 {
     endless_status_t st = ENDLESS_OK;
@@ -416,7 +448,12 @@ static int load_trajectory(run_t *r)
     }
     endless_fw_event_t bad;
     memset(&bad, 0, sizeof bad);
-    st = endless_fw_check_trajectory(&g_fw, &r->traj, NULL, &bad, &r->n_checked);
+    check_progress_t prog = {mono_s(), 0.0, isatty(STDERR_FILENO) != 0, 0};
+    st = endless_fw_check_trajectory_progress(&g_fw, &r->traj, NULL, &bad, &r->n_checked,
+                                              r->args.quiet ? NULL : check_progress, &prog);
+    if (prog.shown && prog.tty) {
+        fputc('\n', stderr);
+    }
     if (st != ENDLESS_OK) {
         char text[ENDLESS_FW_TEXT_LEN];
         (void)endless_fw_event_text(&bad, g_bus_names, g_img.n_buses, text, sizeof text);

@@ -8,7 +8,11 @@
 
 #include <cmocka.h>
 
+#include <stdlib.h>
+
+#include "endless/fw/step.h"
 #include "endless/fw/traj.h"
+#include "fwharness.h"
 
 #define PI 3.14159265358979323846
 
@@ -181,12 +185,54 @@ static void test_csv_units(void **state)
     assert_true(fabs(wp[1].pose[5] - 3.14159265358979323846) < 1e-15);
 }
 
+/* the start-up check reports its progress: done grows to below total, total is the sample
+ * count, and the verdict and count are those of the check without progress */
+typedef struct {
+    uint32_t calls, last_done, total;
+    int monotonic;
+} progress_log_t;
+
+static void log_progress(void *ctx, uint32_t done, uint32_t total)
+{
+    progress_log_t *p = ctx;
+    if (done <= p->last_done && p->calls > 0u) {
+        p->monotonic = 0;
+    }
+    p->calls++;
+    p->last_done = done;
+    p->total = total;
+}
+
+static void test_check_progress(void **state)
+{
+    (void)state;
+    fwh_t *h = calloc(1, sizeof *h);
+    assert_non_null(h);
+    assert_int_equal(fwh_init(h), ENDLESS_OK);
+    endless_fw_traj_t t;
+    assert_int_equal(endless_fw_traj_yaw_turn(fwh_centre, 40.0, 1.0, &t), ENDLESS_OK);
+    uint32_t n_plain = 0, n_prog = 0;
+    endless_fw_event_t bad;
+    assert_int_equal(endless_fw_check_trajectory(&h->fw, &t, NULL, &bad, &n_plain), ENDLESS_OK);
+    progress_log_t log = {0, 0, 0, 1};
+    assert_int_equal(
+        endless_fw_check_trajectory_progress(&h->fw, &t, NULL, &bad, &n_prog, log_progress, &log),
+        ENDLESS_OK);
+    assert_int_equal(n_prog, n_plain);
+    assert_true(n_plain > 20000u);             /* 40 s at 500 Hz */
+    assert_true(log.calls >= n_plain / 8192u); /* every few thousand samples */
+    assert_true(log.monotonic);
+    assert_int_equal(log.total, n_plain);
+    assert_true(log.last_done < log.total);
+    free(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_hold_and_turn), cmocka_unit_test(test_approach),
         cmocka_unit_test(test_csv_good),      cmocka_unit_test(test_csv_errors),
-        cmocka_unit_test(test_csv_units),
+        cmocka_unit_test(test_csv_units),     cmocka_unit_test(test_check_progress),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

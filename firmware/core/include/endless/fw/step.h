@@ -226,6 +226,14 @@ endless_status_t endless_fw_check_trajectory(endless_fw_t *fw, const endless_fw_
                                              const double from[6], endless_fw_event_t *bad,
                                              uint32_t *n_samples);
 
+/* The same check, calling progress(ctx, done, total) every few thousand samples while it
+ * runs (not after the last), so that a port can show how far a long check has come.
+ * progress NULL: as endless_fw_check_trajectory. */
+typedef void (*endless_fw_check_progress_fn)(void *ctx, uint32_t done, uint32_t total);
+endless_status_t endless_fw_check_trajectory_progress(
+    endless_fw_t *fw, const endless_fw_traj_t *traj, const double from[6], endless_fw_event_t *bad,
+    uint32_t *n_samples, endless_fw_check_progress_fn progress, void *ctx);
+
 /* One control cycle. out is fully rewritten (frames, events, telemetry). Returns ENDLESS_OK,
  * ENDLESS_E_ARG (NULL, rx NULL with n_rx > 0, time going backwards: nothing is sent).
  * A fault is not an error of the call: it is an event and the FAULT state.
