@@ -246,3 +246,35 @@ endless_status_t endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in,
     out->done = (fw->sup.state == ENDLESS_FW_STATE_STOPPED) ? 1u : 0u;
     return ENDLESS_OK;
 }
+
+endless_status_t endless_fw_final_stop(endless_fw_t *fw, endless_fw_output_t *out)
+{
+    if (fw == NULL || out == NULL || fw->img == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    out->n_tx = 0;
+    out->n_events = 0;
+    out->events_dropped = 0;
+    out->done = 0;
+    endless_fw_rpdo_plan_t r[ENDLESS_MAX_CABLES];
+    memset(r, 0, sizeof r);
+    fw_drives_fault_reaction(fw, r);
+    uint8_t any = 0;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        const endless_fw_drive_t *d = &fw->drives.drive[i];
+        endless_can_frame_t f;
+        uint8_t sat = 0;
+        if (r[i].send && endless_fw_winch_rpdo(&d->winch, d->node, d->fd, r[i].cw, r[i].length_m,
+                                               0.0, &f, &sat) == ENDLESS_OK) {
+            fw_tx(fw, out, d->bus, &f);
+            any = 1;
+        }
+    }
+    for (uint8_t b = 0; any && b < fw->img->n_buses; b++) {
+        endless_can_frame_t sync;
+        if (endless_canopen_encode_sync(fw->img->buses[b].fd ? 1u : 0u, &sync) == ENDLESS_OK) {
+            fw_tx(fw, out, b, &sync);
+        }
+    }
+    return ENDLESS_OK;
+}

@@ -10,7 +10,8 @@
 
 static const char usage[] =
     "usage: endless-fw --image FILE --can IF[,IF...] [--trajectory SPEC] [--rate HZ]\n"
-    "                  [--lcm URL|off] [--channel PREFIX] [--decimation N] [--rt PRIO]\n"
+    "                  [--lcm URL|off] [--channel PREFIX] [--decimation N]\n"
+    "                  [--rt LOOP[,PUB[,LOG]]] [--cpu LOOP[,PUB[,LOG]]] [--allow-non-rt]\n"
     "                  [--duration S] [--max-overruns N] [--hold-on-fault] [--quiet]\n"
     "  --image FILE       robot image written by `endless pack` (the only configuration)\n"
     "  --can IF,...       one SocketCAN interface per bus of the image, in its bus order\n"
@@ -22,7 +23,12 @@ static const char usage[] =
     "  --lcm URL|off      LCM provider (default: LCM's default URL); off: no telemetry\n"
     "  --channel PREFIX   LCM channels PREFIX_TELEMETRY and PREFIX_EVENT (default ENDLESS)\n"
     "  --decimation N     publish telemetry every N cycles (default 10); events always\n"
-    "  --rt PRIO          SCHED_FIFO priority 1..99 (default 50), 0: normal scheduling\n"
+    "  --rt LOOP[,PUB[,LOG]]  SCHED_FIFO priorities 1..99 of the loop (default 80, above\n"
+    "                     PREEMPT_RT's IRQ threads at 50), the telemetry publisher and the\n"
+    "                     logger (default 0: normal scheduling; each below the loop's)\n"
+    "  --cpu LOOP[,PUB[,LOG]]  the CPU each of those threads runs on (- or absent: any)\n"
+    "  --allow-non-rt     run even if memory cannot be locked or SCHED_FIFO is refused\n"
+    "                     (a warning each); needed for --rt 0 (normal scheduling)\n"
     "  --duration S       controlled stop after S seconds (default: end of the trajectory)\n"
     "  --max-overruns N   fault after N loop overruns within one second (1..32, default 5)\n"
     "  --hold-on-fault    on a fault stay in FAULT (drives quick-stopped) until SIGUSR1\n"
@@ -187,6 +193,46 @@ static endless_status_t parse_traj(const char *v, endless_fwargs_t *out, char *m
     return ENDLESS_OK;
 }
 
+/* LOOP[,PUB[,LOG]]: up to three integers in lo..hi, '-' or an absent field for "not given"
+ * (-1 for --cpu, 0 for --rt); the loop's field is required */
+static endless_status_t parse_threads(const char *v, const char *opt, long lo, long hi, int out[3],
+                                      char *msg, size_t msg_len)
+{
+    static const char *const who[3] = {"loop", "publisher", "logger"};
+    const int none = (lo == 0 && hi == 99) ? 0 : -1;
+    out[0] = out[1] = out[2] = none;
+    const char *p = v;
+    for (int k = 0; k < 3; k++) {
+        const char *e = strchr(p, ',');
+        const size_t n = (e != NULL) ? (size_t)(e - p) : strlen(p);
+        char buf[24];
+        if (n >= sizeof buf) {
+            return bad(msg, msg_len, "%s: the %s's value '%.24s...' is too long", opt, who[k], p);
+        }
+        memcpy(buf, p, n);
+        buf[n] = '\0';
+        long l = 0;
+        if (n == 0 || strcmp(buf, "-") == 0) {
+            if (k == 0 && (n == 0 || none == 0)) {
+                return bad(msg, msg_len, "%s: empty value for the loop in '%s'", opt, v);
+            }
+        } else if (!to_long(buf, &l)) {
+            return bad(msg, msg_len, "%s: the %s's '%s' is not an integer", opt, who[k], buf);
+        } else if (l < lo || l > hi) {
+            return bad(msg, msg_len, "%s: the %s's %s is not in %ld..%ld", opt, who[k], buf, lo,
+                       hi);
+        } else {
+            out[k] = (int)l;
+        }
+        if (e == NULL) {
+            return ENDLESS_OK;
+        }
+        p = e + 1;
+    }
+    return bad(msg, msg_len, "%s: more than three values in '%s' (loop, publisher, logger)", opt,
+               v);
+}
+
 endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwargs_t *out,
                                       char *msg, size_t msg_len)
 {
@@ -203,6 +249,10 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
     out->traj_turns = 1.0;
     out->decimation = ENDLESS_FWARGS_DEFAULT_DECIMATION;
     out->rt_prio = ENDLESS_FWARGS_DEFAULT_RT_PRIO;
+    out->rt_prio_thread[0] = ENDLESS_FWARGS_DEFAULT_RT_PRIO;
+    for (int k = 0; k < 3; k++) {
+        out->cpu[k] = -1;
+    }
 
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
@@ -211,7 +261,7 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
         }
     }
     int seen_image = 0, seen_can = 0, seen_traj = 0, seen_rate = 0, seen_lcm = 0, seen_dec = 0,
-        seen_rt = 0, seen_dur = 0, seen_channel = 0, seen_overruns = 0;
+        seen_rt = 0, seen_cpu = 0, seen_dur = 0, seen_channel = 0, seen_overruns = 0;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         if (strcmp(a, "--quiet") == 0) {
@@ -220,6 +270,10 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
         }
         if (strcmp(a, "--hold-on-fault") == 0) {
             out->hold_on_fault = 1;
+            continue;
+        }
+        if (strcmp(a, "--allow-non-rt") == 0) {
+            out->allow_non_rt = 1;
             continue;
         }
         if (strncmp(a, "--", 2) != 0) {
@@ -249,6 +303,8 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
             seen = &seen_dec;
         } else if (strcmp(name, "--rt") == 0) {
             seen = &seen_rt;
+        } else if (strcmp(name, "--cpu") == 0) {
+            seen = &seen_cpu;
         } else if (strcmp(name, "--duration") == 0) {
             seen = &seen_dur;
         } else if (strcmp(name, "--channel") == 0) {
@@ -319,13 +375,24 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
             }
             out->decimation = (uint32_t)l;
         } else if (seen == &seen_rt) {
-            if (!to_long(v, &l)) {
-                return bad(msg, msg_len, "--rt: '%s' is not an integer", v);
+            endless_status_t st =
+                parse_threads(v, "--rt", 0, 99, out->rt_prio_thread, msg, msg_len);
+            if (st != ENDLESS_OK) {
+                return st;
             }
-            if (l < 0 || l > 99) {
-                return bad(msg, msg_len, "--rt: priority %s is not in 0..99", v);
+            out->rt_prio = out->rt_prio_thread[0];
+            for (int k = 1; k < 3; k++) {
+                if (out->rt_prio_thread[k] > 0 && out->rt_prio_thread[k] >= out->rt_prio) {
+                    return bad(
+                        msg, msg_len, "--rt: the %s's priority %d is not below the loop's %d",
+                        k == 1 ? "publisher" : "logger", out->rt_prio_thread[k], out->rt_prio);
+                }
             }
-            out->rt_prio = (int)l;
+        } else if (seen == &seen_cpu) {
+            endless_status_t st = parse_threads(v, "--cpu", 0, 1023, out->cpu, msg, msg_len);
+            if (st != ENDLESS_OK) {
+                return st;
+            }
         } else if (seen == &seen_overruns) {
             if (!to_long(v, &l)) {
                 return bad(msg, msg_len, "--max-overruns: '%s' is not an integer", v);
@@ -365,6 +432,11 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
     }
     if (!seen_can) {
         return bad(msg, msg_len, "--can is required (see --help)");
+    }
+    if (out->rt_prio == 0 && !out->allow_non_rt) {
+        return bad(msg, msg_len,
+                   "--rt 0 (normal scheduling) needs --allow-non-rt: the loop would not be "
+                   "real-time");
     }
     return ENDLESS_OK;
 }

@@ -1,7 +1,8 @@
 /* Command line of endless-fw (firmware/README.md, "Linux port"):
  *
  *   endless-fw --image FILE --can IF[,IF...] [--trajectory SPEC] [--rate HZ] [--lcm URL|off]
- *              [--channel PREFIX] [--decimation N] [--rt PRIO] [--duration S]
+ *              [--channel PREFIX] [--decimation N] [--rt LOOP[,PUB[,LOG]]]
+ *              [--cpu LOOP[,PUB[,LOG]]] [--allow-non-rt] [--duration S]
  *              [--max-overruns N] [--hold-on-fault] [--quiet]
  *
  * SPEC: turn[:X,Y,Z[,DURATION_S[,TURNS]]]   full yaw turn(s) at (X, Y, Z) [m]; default
@@ -45,7 +46,10 @@ typedef struct {
     int lcm_off;                /* 1: no telemetry */
     const char *channel;        /* --channel: LCM channel prefix, default ENDLESS */
     uint32_t decimation;        /* --decimation, default 10 */
-    int rt_prio;                /* --rt, default 50; 0 = no SCHED_FIFO */
+    int rt_prio;                /* --rt's first value: the loop's, default 80; 0 = no SCHED_FIFO */
+    int rt_prio_thread[3];      /* --rt LOOP,PUB,LOG: 0 = normal scheduling (PUB, LOG default) */
+    int cpu[3];                 /* --cpu LOOP,PUB,LOG: -1 = not pinned (default) */
+    int allow_non_rt;           /* --allow-non-rt: warn (not refuse) without mlockall/SCHED_FIFO */
     double duration_s;          /* --duration; 0 = until the trajectory ends */
     uint32_t max_overruns; /* --max-overruns: fault after N overruns in 1 s; 0 = core default (5) */
     int hold_on_fault;     /* --hold-on-fault: stay in FAULT, SIGUSR1 resets */
@@ -54,13 +58,14 @@ typedef struct {
 } endless_fwargs_t;
 
 #define ENDLESS_FWARGS_DEFAULT_DECIMATION 10u
-#define ENDLESS_FWARGS_DEFAULT_RT_PRIO 50
+#define ENDLESS_FWARGS_DEFAULT_RT_PRIO 80
 #define ENDLESS_FWARGS_DEFAULT_TURN_S 20.0
 #define ENDLESS_FWARGS_DEFAULT_HOLD_S 10.0
 #define ENDLESS_FWARGS_MAX_RATE_HZ 20000.0
 
 /* Parse argv[1..argc-1] into *out. Options take their value as the next argument or after
- * '=' (--rate=500). Ranges: --rate (0, 20000] Hz, --decimation 1..1000000, --rt 0..99,
+ * '=' (--rate=500). Ranges: --rate (0, 20000] Hz, --decimation 1..1000000, --rt 0..99 each
+ * (publisher and logger below the loop; 0 for the loop only with --allow-non-rt), --cpu 0..1023,
  * --max-overruns 1..32,
  * --duration (0, 1e6] s, --channel 1..48 of
  * [A-Za-z0-9_./-], turn/hold numbers finite, durations (0, 1e6] s, turns non-zero with

@@ -541,8 +541,31 @@ static int start_lcm(run_t *r)
     return 0;
 }
 
-/* signals, locked memory, real-time scheduling */
-static void realtime(const run_t *r)
+/* one thread's SCHED_FIFO priority (prio > 0) and CPU (cpu >= 0); 0 or an errno */
+static int thread_rt(pthread_t t, int prio, int cpu)
+{
+    if (cpu >= 0) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET((size_t)cpu, &set);
+        const int e = pthread_setaffinity_np(t, sizeof set, &set);
+        if (e != 0) {
+            return e;
+        }
+    }
+    if (prio > 0) {
+        struct sched_param sp;
+        memset(&sp, 0, sizeof sp);
+        sp.sched_priority = prio;
+        return pthread_setschedparam(t, SCHED_FIFO, &sp);
+    }
+    return 0;
+}
+
+/* signals, locked memory, real-time scheduling and CPUs of the loop (this thread), the
+ * publisher and the logger; 0, or EXIT_SYSTEM when one cannot be had and --allow-non-rt
+ * was not given (then each failure is a warning) */
+static int realtime(run_t *r)
 {
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
@@ -555,20 +578,43 @@ static void realtime(const run_t *r)
     sa.sa_handler = SIG_IGN;
     (void)sigaction(SIGPIPE, &sa, NULL);
 
+    const int allow = r->args.allow_non_rt;
     if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-        say("warning: mlockall: %s (page faults may delay the loop)", strerror(errno));
+        say("%smlockall: %s (page faults would delay the loop)%s", allow ? "warning: " : "",
+            strerror(errno), allow ? "" : "; --allow-non-rt runs anyway");
+        if (!allow) {
+            return EXIT_SYSTEM;
+        }
     } else {
         prefault_stack();
     }
-    if (r->args.rt_prio > 0) {
-        struct sched_param sp;
-        memset(&sp, 0, sizeof sp);
-        sp.sched_priority = r->args.rt_prio;
-        if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
-            say("warning: SCHED_FIFO priority %d: %s (running with normal scheduling)",
-                r->args.rt_prio, strerror(errno));
+    static const char *const who[3] = {"loop", "publisher", "logger"};
+    for (int k = 0; k < 3; k++) {
+        const int prio = r->args.rt_prio_thread[k];
+        const int cpu = r->args.cpu[k];
+        pthread_t t = pthread_self();
+        if (k == 1) {
+#if ENDLESS_PORT_WITH_LCM
+            if (r->lcm == NULL) {
+                continue;
+            }
+            t = g_pub.thread;
+#else
+            continue;
+#endif
+        } else if (k == 2) {
+            t = r->log_thread;
+        }
+        const int e = thread_rt(t, prio, cpu);
+        if (e != 0) {
+            say("%sthe %s thread: SCHED_FIFO %d, CPU %d: %s%s", allow ? "warning: " : "", who[k],
+                prio, cpu, strerror(e), allow ? "" : "; --allow-non-rt runs anyway");
+            if (!allow) {
+                return EXIT_SYSTEM;
+            }
         }
     }
+    return 0;
 }
 
 /* everything before the first cycle; 0 or an exit code */
@@ -598,7 +644,10 @@ static int start_up(run_t *r)
     if (rc != 0) {
         return rc;
     }
-    realtime(r);
+    rc = realtime(r);
+    if (rc != 0) {
+        return rc;
+    }
     r->period_ns = (int64_t)llround(1e9 / r->rate_hz);
     if (!r->args.quiet) {
         say("%s: %u cables, %u buses, %g Hz (period %" PRId64
@@ -713,6 +762,15 @@ static void publish(const run_t *r, int64_t utime, int64_t lat, int64_t compute)
 #endif
 }
 
+/* the exit without another step: a quick stop to every drive (endless_fw_final_stop) */
+static void final_stop(run_t *r)
+{
+    if (endless_fw_final_stop(&g_fw, &g_out) == ENDLESS_OK) {
+        send_tx(r);
+        say("sent a quick stop to every drive before exiting");
+    }
+}
+
 /* one period: wait, receive, step, send, publish; 1 when the loop ends */
 static int cycle(run_t *r)
 {
@@ -724,6 +782,7 @@ static int cycle(run_t *r)
         say("clock_nanosleep: %s", strerror(rc));
         r->fail_code = EXIT_SYSTEM;
         r->fail_reason = "clock failure";
+        final_stop(r);
         return 1;
     }
     const int64_t woke = mono_ns();
@@ -753,6 +812,7 @@ static int cycle(run_t *r)
         say("control step refused its input: %s", endless_status_str(st));
         r->fail_code = EXIT_FAULT;
         r->fail_reason = "step error";
+        final_stop(r);
         return 1;
     }
     send_tx(r);

@@ -39,6 +39,10 @@ static void test_defaults(void **state)
     assert_null(a.channel);
     assert_int_equal(a.decimation, ENDLESS_FWARGS_DEFAULT_DECIMATION);
     assert_int_equal(a.rt_prio, ENDLESS_FWARGS_DEFAULT_RT_PRIO);
+    assert_int_equal(a.rt_prio, 80); /* above PREEMPT_RT's IRQ threads (50) */
+    assert_true(a.rt_prio_thread[1] == 0 && a.rt_prio_thread[2] == 0);
+    assert_true(a.cpu[0] == -1 && a.cpu[1] == -1 && a.cpu[2] == -1);
+    assert_int_equal(a.allow_non_rt, 0);
     assert_true(a.duration_s == 0.0);
     assert_int_equal(a.quiet, 0);
     assert_int_equal(a.hold_on_fault, 0);
@@ -54,7 +58,8 @@ static void test_all_options(void **state)
     assert_int_equal(PARSE(&a, msg, "--image=r.img", "--can", "can0", "--trajectory",
                            "turn:0.1,-0.2,1.25,30,-2", "--rate", "500", "--lcm", "memq://",
                            "--channel", "ROBOT_A", "--decimation=5", "--rt", "0", "--duration",
-                           "12.5", "--quiet", "--hold-on-fault", "--max-overruns", "20"),
+                           "12.5", "--quiet", "--hold-on-fault", "--max-overruns", "20",
+                           "--allow-non-rt", "--cpu", "1,-,0"),
                      ENDLESS_OK);
     assert_string_equal(a.image_path, "r.img");
     assert_int_equal(a.n_can, 1);
@@ -70,6 +75,16 @@ static void test_all_options(void **state)
     assert_int_equal(a.quiet, 1);
     assert_int_equal(a.hold_on_fault, 1);
     assert_int_equal(a.max_overruns, 20);
+    assert_int_equal(a.allow_non_rt, 1);
+    assert_true(a.cpu[0] == 1 && a.cpu[1] == -1 && a.cpu[2] == 0);
+    /* priorities of the three threads (issue 16, finding 13) */
+    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--rt", "90,20,10"), ENDLESS_OK);
+    assert_true(a.rt_prio == 90 && a.rt_prio_thread[0] == 90 && a.rt_prio_thread[1] == 20 &&
+                a.rt_prio_thread[2] == 10);
+    assert_int_equal(a.allow_non_rt, 0);
+    assert_true(a.cpu[0] == -1 && a.cpu[1] == -1 && a.cpu[2] == -1);
+    assert_int_equal(PARSE(&a, msg, "--image", "x", "--can", "c", "--rt", "70,-,5"), ENDLESS_OK);
+    assert_true(a.rt_prio == 70 && a.rt_prio_thread[1] == 0 && a.rt_prio_thread[2] == 5);
 }
 
 static void test_trajectories(void **state)
@@ -141,7 +156,18 @@ static void test_bad(void **state)
         BAD("--decimation: 0 is not in", "--image", "x", "--can", "c", "--decimation", "0"),
         BAD("--decimation: '2.5' is not an integer", "--image", "x", "--can", "c", "--decimation",
             "2.5"),
-        BAD("--rt: priority 100 is not in 0..99", "--image", "x", "--can", "c", "--rt", "100"),
+        BAD("--rt: the loop's 100 is not in 0..99", "--image", "x", "--can", "c", "--rt", "100"),
+        BAD("--rt 0 (normal scheduling) needs --allow-non-rt", "--image", "x", "--can", "c", "--rt",
+            "0"),
+        BAD("--rt: the publisher's priority 80 is not below the loop's 80", "--image", "x", "--can",
+            "c", "--rt", "80,80"),
+        BAD("--rt: the logger's 'x' is not an integer", "--image", "x", "--can", "c", "--rt",
+            "80,1,x"),
+        BAD("--rt: empty value for the loop", "--image", "x", "--can", "c", "--rt", "-,1"),
+        BAD("--rt: more than three values", "--image", "x", "--can", "c", "--rt", "9,1,1,1"),
+        BAD("--cpu: the publisher's 1024 is not in 0..1023", "--image", "x", "--can", "c", "--cpu",
+            "0,1024"),
+        BAD("--cpu given twice", "--image", "x", "--can", "c", "--cpu", "0", "--cpu", "1"),
         BAD("--max-overruns: 33 is not in 1..32", "--image", "x", "--can", "c", "--max-overruns",
             "33"),
         /* the value as given, sign included (issue 18: -0 was shown as 0) */

@@ -3,7 +3,7 @@
 # endless winchsim refuses the same image (exit 2, the same reason).
 scenario() {
   start_canlog
-  endless-fw --image "$HIL_DATA/corrupt.img" --can "$HIL_BUSES" --rate "$HIL_RATE" --rt 0 >"$dir/fw.log" 2>&1
+  endless-fw --image "$HIL_DATA/corrupt.img" --can "$HIL_BUSES" --rate "$HIL_RATE" --rt 0 --allow-non-rt >"$dir/fw.log" 2>&1
   fw_rc=$?
   endless winchsim --image "$HIL_DATA/corrupt.img" --duration 1 >"$dir/winchsim.log" 2>&1
   sim_rc=$?

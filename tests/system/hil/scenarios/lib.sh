@@ -106,9 +106,10 @@ start_rig() {
   sleep 0.5
 }
 
-# the firmware's --rt: SCHED_FIFO 50 where permitted, else normal scheduling
+# the firmware's --rt: SCHED_FIFO 80 (its default) where permitted, else normal scheduling,
+# which endless-fw refuses without --allow-non-rt
 fw_rt() {
-  if chrt -f 50 true 2>/dev/null; then echo 50; else echo 0; fi
+  if chrt -f 80 true 2>/dev/null; then echo "--rt 80"; else echo "--rt 0 --allow-non-rt"; fi
 }
 
 # vcan hands a frame to the receivers through the backlog of the CPU that sent it: a sender
@@ -187,7 +188,7 @@ start_fw() {
   _traj=$1
   shift
   start_bg fw $(fw_cpu) endless-fw --image "$HIL_DATA/z12.img" --can "$HIL_BUSES" --trajectory "$_traj" \
-    --rate "$HIL_RATE" --decimation 10 --rt "$(fw_rt)" "$@"
+    --rate "$HIL_RATE" --decimation 10 $(fw_rt) "$@"
 }
 
 # event_line CODE: the first event of that code in telemetry-events.csv (empty when none)

@@ -234,6 +234,14 @@ endless_status_t endless_fw_check_trajectory_progress(
     endless_fw_t *fw, const endless_fw_traj_t *traj, const double from[6], endless_fw_event_t *bad,
     uint32_t *n_samples, endless_fw_check_progress_fn progress, void *ctx);
 
+/* The last frames before the port exits without another step (the step refused its input,
+ * the clock failed): the drive-level fault reaction, a quick stop to every drive that was
+ * commanded or has reported (its last target, or its actual position, zero feed-forward),
+ * then SYNC on every bus so that synchronous drives take it. Changes no state but the frame
+ * counters; out's frames and events are rewritten (no events). Returns ENDLESS_OK,
+ * ENDLESS_E_ARG (NULL, no image). */
+endless_status_t endless_fw_final_stop(endless_fw_t *fw, endless_fw_output_t *out);
+
 /* One control cycle. out is fully rewritten (frames, events, telemetry). Returns ENDLESS_OK,
  * ENDLESS_E_ARG (NULL, rx NULL with n_rx > 0, time going backwards: nothing is sent).
  * A fault is not an error of the call: it is an event and the FAULT state.
