@@ -366,8 +366,15 @@ void fw_drives_nmt_all(endless_fw_t *fw, endless_fw_output_t *out, uint8_t cmd)
 
 /* ---- received frames --------------------------------------------------------------------- */
 
+/* when a frame arrived: the port's receive stamp, or now when it has none or one from the
+ * future */
+static uint64_t rx_time(const endless_fw_t *fw, uint64_t rx_us)
+{
+    return (rx_us != 0u && rx_us <= fw->now_us) ? rx_us : fw->now_us;
+}
+
 static void receive_heartbeat(endless_fw_t *fw, endless_fw_output_t *out, int i,
-                              const endless_can_frame_t *f)
+                              const endless_can_frame_t *f, uint64_t rx_us)
 {
     endless_fw_drive_t *d = &fw->drives.drive[i];
     uint8_t n = 0;
@@ -375,7 +382,13 @@ static void receive_heartbeat(endless_fw_t *fw, endless_fw_output_t *out, int i,
     if (endless_canopen_decode_heartbeat(f, &n, &s) != ENDLESS_OK) {
         return;
     }
-    d->hb_last_us = fw->now_us;
+    /* when it arrived (the port's receive stamp), so that a heartbeat that waited in the
+     * socket through a stall of the loop does not count as fresh; never later than now and
+     * never earlier than the last one */
+    const uint64_t at = rx_time(fw, rx_us);
+    if (!d->hb_seen || at > d->hb_last_us) {
+        d->hb_last_us = at;
+    }
     if (!d->hb_seen) {
         d->hb_seen = 1;
         endless_fw_event_t v;
@@ -414,7 +427,7 @@ void fw_drives_receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_f
             return;
         }
         endless_fw_event_t v;
-        if (endless_fw_mon_error_frame(&fw->mon, rx->bus, f->id, fw->now_us,
+        if (endless_fw_mon_error_frame(&fw->mon, rx->bus, f->id, rx_time(fw, rx->rx_us),
                                        fw->params.error_frames_max, fw->params.error_window_ms,
                                        &v)) {
             fw_fault(fw, out, &v);
@@ -427,7 +440,7 @@ void fw_drives_receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_f
     }
     endless_fw_drive_t *d = &fw->drives.drive[i];
     switch (kind) {
-    case ENDLESS_CANOPEN_KIND_HEARTBEAT: receive_heartbeat(fw, out, i, f); break;
+    case ENDLESS_CANOPEN_KIND_HEARTBEAT: receive_heartbeat(fw, out, i, f, rx->rx_us); break;
     case ENDLESS_CANOPEN_KIND_TPDO1: {
         endless_canopen_tpdo1_t v;
         uint8_t n = 0;

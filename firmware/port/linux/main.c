@@ -124,6 +124,13 @@ static int64_t real_us(void)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
+static int64_t real_ns(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
 #if ENDLESS_PORT_WITH_LCM
 static int32_t sat_us(int64_t ns)
 {
@@ -284,7 +291,8 @@ typedef struct {
     int64_t compute_max;
     int64_t lat_sum;
     uint64_t rx_pending_cycles;
-    int fail_code; /* a system or step failure overrides the supervisor's exit code */
+    int64_t last_drain_ns; /* monotonic start of the last drain that emptied every socket */
+    int fail_code;         /* a system or step failure overrides the supervisor's exit code */
     const char *fail_reason;
     uint8_t err_warned[ENDLESS_IMAGE_MAX_BUSES];
 } run_t;
@@ -664,9 +672,27 @@ static int start_up(run_t *r)
 
 /* ---- one cycle ---- */
 
-/* drain the sockets, one frame per bus in turn so that no bus starves the others */
+/* a kernel receive time (CLOCK_REALTIME) as the step's monotonic microseconds: never before
+ * the last drain that emptied the sockets (every frame read now arrived after it), so that a
+ * step of the real-time clock cannot make a fresh heartbeat look old; 0: no stamp */
+static uint64_t rx_stamp_us(const run_t *r, int64_t rx_real_ns, int64_t mono_minus_real_ns)
+{
+    if (rx_real_ns <= 0) {
+        return 0;
+    }
+    int64_t t = rx_real_ns + mono_minus_real_ns;
+    if (t < r->last_drain_ns) {
+        t = r->last_drain_ns;
+    }
+    return (t > 0) ? (uint64_t)(t / 1000) : 0u;
+}
+
+/* drain the sockets, one frame per bus in turn so that no bus starves the others; each frame
+ * carries its kernel receive time (heartbeats that waited through a stall are not fresh) */
 static uint32_t drain_rx(run_t *r)
 {
+    const int64_t drain_ns = mono_ns();
+    const int64_t mono_minus_real = drain_ns - real_ns();
     uint32_t n_rx = 0;
     int more = 1;
     while (more && n_rx < ENDLESS_FW_MAX_RX) {
@@ -674,7 +700,9 @@ static uint32_t drain_rx(run_t *r)
         for (uint32_t b = 0; b < r->args.n_can && n_rx < ENDLESS_FW_MAX_RX; ++b) {
             struct canfd_frame lf;
             int fd = 0, got = 0;
-            if (endless_socketcan_recv(&g_can[b], &lf, &fd, &got) != ENDLESS_OK || !got) {
+            int64_t rx_real = 0;
+            if (endless_socketcan_recv_at(&g_can[b], &lf, &fd, &got, &rx_real) != ENDLESS_OK ||
+                !got) {
                 continue;
             }
             more = 1;
@@ -687,12 +715,15 @@ static uint32_t drain_rx(run_t *r)
             }
             if (endless_port_frame_from_linux(&lf, fd, &g_rx[n_rx].frame) == ENDLESS_OK) {
                 g_rx[n_rx].bus = (uint8_t)b;
+                g_rx[n_rx].rx_us = rx_stamp_us(r, rx_real, mono_minus_real);
                 ++n_rx;
             }
         }
     }
     if (n_rx == ENDLESS_FW_MAX_RX) {
         ++r->rx_pending_cycles; /* the rest waits in the socket for the next cycle */
+    } else {
+        r->last_drain_ns = drain_ns;
     }
     return n_rx;
 }

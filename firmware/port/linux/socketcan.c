@@ -6,6 +6,7 @@
 #include <string.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <linux/can/error.h>
@@ -116,6 +117,12 @@ endless_status_t endless_socketcan_open(endless_socketcan_t *s, const char *ifna
                    (socklen_t)(n_filters * sizeof filters[0])) < 0) {
         return fail(s, errno_out, errno);
     }
+    {
+        /* the kernel's receive time of every frame (CLOCK_REALTIME), for
+         * endless_socketcan_recv_at; a socket without it still works (no stamps) */
+        int on = 1;
+        s->stamps = (setsockopt(s->fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) == 0) ? 1 : 0;
+    }
     can_err_mask_t err_mask = CAN_ERR_MASK;
     if (setsockopt(s->fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) {
         return fail(s, errno_out, errno);
@@ -184,13 +191,43 @@ endless_status_t endless_socketcan_send(endless_socketcan_t *s, const struct can
 endless_status_t endless_socketcan_recv(endless_socketcan_t *s, struct canfd_frame *frame, int *fd,
                                         int *got)
 {
+    return endless_socketcan_recv_at(s, frame, fd, got, NULL);
+}
+
+endless_status_t endless_socketcan_recv_at(endless_socketcan_t *s, struct canfd_frame *frame,
+                                           int *fd, int *got, int64_t *rx_realtime_ns)
+{
     if (got != NULL) {
         *got = 0;
+    }
+    if (rx_realtime_ns != NULL) {
+        *rx_realtime_ns = 0;
     }
     if (s == NULL || frame == NULL || fd == NULL || got == NULL || s->fd < 0) {
         return ENDLESS_E_ARG;
     }
-    ssize_t r = recv(s->fd, frame, sizeof *frame, MSG_DONTWAIT);
+    struct iovec iov = {frame, sizeof *frame};
+    union {
+        struct cmsghdr align;
+        char buf[CMSG_SPACE(sizeof(struct timespec))];
+    } ctl;
+    struct msghdr mh;
+    memset(&mh, 0, sizeof mh);
+    mh.msg_iov = &iov;
+    mh.msg_iovlen = 1;
+    mh.msg_control = ctl.buf;
+    mh.msg_controllen = sizeof ctl.buf;
+    ssize_t r = recvmsg(s->fd, &mh, MSG_DONTWAIT);
+    if (r >= 0 && rx_realtime_ns != NULL) {
+        for (struct cmsghdr *c = CMSG_FIRSTHDR(&mh); c != NULL; c = CMSG_NXTHDR(&mh, c)) {
+            if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS &&
+                c->cmsg_len >= CMSG_LEN(sizeof(struct timespec))) {
+                struct timespec ts;
+                memcpy(&ts, CMSG_DATA(c), sizeof ts);
+                *rx_realtime_ns = (int64_t)ts.tv_sec * 1000000000 + (int64_t)ts.tv_nsec;
+            }
+        }
+    }
     if (r < 0) {
         if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) {
             return ENDLESS_OK;

@@ -53,6 +53,7 @@ typedef struct {
     char name[IFNAMSIZ];
     int mtu;           /* CAN_MTU (16) or CANFD_MTU (72) */
     uint8_t fd_frames; /* 1: CAN_RAW_FD_FRAMES enabled (MTU is CANFD_MTU) */
+    uint8_t stamps;    /* 1: SO_TIMESTAMPNS enabled (receive times) */
     endless_socketcan_stats_t stats;
 } endless_socketcan_t;
 
@@ -100,6 +101,12 @@ endless_status_t endless_socketcan_send(endless_socketcan_t *s, const struct can
  * a bad size: counted in rx_bad, *got = 0). */
 endless_status_t endless_socketcan_recv(endless_socketcan_t *s, struct canfd_frame *frame, int *fd,
                                         int *got);
+
+/* The same, and *rx_realtime_ns (may be NULL) = the kernel's receive time of the frame
+ * (SO_TIMESTAMPNS, CLOCK_REALTIME [ns]), 0 when the socket has no stamps (s->stamps = 0) or
+ * nothing was received. Control loop; never blocks. */
+endless_status_t endless_socketcan_recv_at(endless_socketcan_t *s, struct canfd_frame *frame,
+                                           int *fd, int *got, int64_t *rx_realtime_ns);
 
 /* Classify a received frame: NONE for data frames, else the worst condition an error frame
  * reports (bus off > passive > warning > other). Pure; control loop. */

@@ -61,6 +61,10 @@ typedef endless_cia402_state_t endless_fw_drive_state_t;
 typedef struct {
     uint8_t bus;
     endless_can_frame_t frame;
+    /* received frames: monotonic time [us] (the clock of now_us) at which the port received
+     * it, e.g. from the kernel's receive timestamp; 0 = not stamped (taken as now_us). The
+     * heartbeat consumer uses it. Ignored in frames to send. */
+    uint64_t rx_us;
 } endless_fw_frame_t;
 
 /* endless_fw_input_t.commands (bit set) */

@@ -43,14 +43,14 @@ static uint32_t step(uint64_t now_us, const endless_fw_frame_t *tx, uint32_t n_t
 
 static endless_fw_frame_t nmt(uint8_t bus, uint8_t cmd, uint8_t node)
 {
-    endless_fw_frame_t f = {bus, {0}};
+    endless_fw_frame_t f = {bus, {0}, 0};
     assert_int_equal(endless_canopen_encode_nmt(cmd, node, &f.frame), ENDLESS_OK);
     return f;
 }
 
 static endless_fw_frame_t sync_on(uint8_t bus)
 {
-    endless_fw_frame_t f = {bus, {0}};
+    endless_fw_frame_t f = {bus, {0}, 0};
     assert_int_equal(endless_canopen_encode_sync(0, &f.frame), ENDLESS_OK);
     return f;
 }
@@ -58,7 +58,7 @@ static endless_fw_frame_t sync_on(uint8_t bus)
 static endless_fw_frame_t rpdo(uint8_t bus, uint8_t node, uint16_t cw, int32_t target,
                                int16_t torque)
 {
-    endless_fw_frame_t f = {bus, {0}};
+    endless_fw_frame_t f = {bus, {0}, 0};
     endless_canopen_rpdo1_t v = {cw, target, torque};
     assert_int_equal(endless_canopen_encode_rpdo1(node, &v, 0, &f.frame), ENDLESS_OK);
     return f;
@@ -67,7 +67,7 @@ static endless_fw_frame_t rpdo(uint8_t bus, uint8_t node, uint16_t cw, int32_t t
 static endless_fw_frame_t sdo_write(uint8_t bus, uint8_t node, uint16_t index, uint8_t sub,
                                     uint8_t size, uint32_t value)
 {
-    endless_fw_frame_t f = {bus, {0}};
+    endless_fw_frame_t f = {bus, {0}, 0};
     endless_sdo_t s = {ENDLESS_SDO_DOWNLOAD_REQ, index, sub, size, value};
     assert_int_equal(endless_canopen_encode_sdo(node, 1, &s, &f.frame), ENDLESS_OK);
     return f;
@@ -171,7 +171,7 @@ static void test_sdo(void **state)
 
     /* a read of an object the drive does not have is aborted; a request for an unknown
      * node is ignored */
-    endless_fw_frame_t up = {0, {0}};
+    endless_fw_frame_t up = {0, {0}, 0};
     endless_sdo_t q = {ENDLESS_SDO_UPLOAD_REQ, 0x2000, 0, 0, 0};
     assert_int_equal(endless_canopen_encode_sdo(1, 1, &q, &up.frame), ENDLESS_OK);
     tx[0] = up;
