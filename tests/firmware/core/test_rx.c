@@ -25,20 +25,25 @@ static fwh_t *ready(void)
     return h;
 }
 
+/* a heartbeat of drive i for the next step, received at rx_us (0: not stamped) */
+static void inject_heartbeat(fwh_t *h, int i, uint64_t rx_us)
+{
+    endless_fw_frame_t *f = &h->inject[h->n_inject++];
+    memset(f, 0, sizeof *f);
+    f->bus = h->drive[i].bus;
+    assert_int_equal(endless_canopen_encode_heartbeat(h->drive[i].node,
+                                                      ENDLESS_CANOPEN_HB_OPERATIONAL, &f->frame),
+                     ENDLESS_OK);
+    f->rx_us = rx_us;
+}
+
 /* the heartbeats that every other drive sent during the stall, the last 20 ms before its end */
 static void others_alive(fwh_t *h, int dead)
 {
     for (int i = 0; i < h->img.model.m; i++) {
-        if (i == dead) {
-            continue;
+        if (i != dead) {
+            inject_heartbeat(h, i, h->now_us - 20000u);
         }
-        endless_fw_frame_t *f = &h->inject[h->n_inject++];
-        memset(f, 0, sizeof *f);
-        f->bus = h->drive[i].bus;
-        assert_int_equal(endless_canopen_encode_heartbeat(
-                             h->drive[i].node, ENDLESS_CANOPEN_HB_OPERATIONAL, &f->frame),
-                         ENDLESS_OK);
-        f->rx_us = h->now_us - 20000u;
     }
 }
 
@@ -53,13 +58,7 @@ static void test_stale_heartbeat_after_stall(void **state)
     const uint64_t stall_start = h->now_us;
     h->now_us += 300000u;
     others_alive(h, 11);
-    endless_fw_frame_t *f = &h->inject[h->n_inject++];
-    memset(f, 0, sizeof *f);
-    f->bus = h->drive[11].bus;
-    assert_int_equal(endless_canopen_encode_heartbeat(h->drive[11].node,
-                                                      ENDLESS_CANOPEN_HB_OPERATIONAL, &f->frame),
-                     ENDLESS_OK);
-    f->rx_us = stall_start + 1000u;
+    inject_heartbeat(h, 11, stall_start + 1000u);
     fwh_step(h, 0);
     const int e = fwh_event(h, ENDLESS_FW_EV_HEARTBEAT_TIMEOUT);
     assert_true(e >= 0);
@@ -77,12 +76,7 @@ static void test_unstamped_is_now(void **state)
     h->drive[11].silent = 1;
     h->now_us += 300000u;
     others_alive(h, 11);
-    endless_fw_frame_t *f = &h->inject[h->n_inject++];
-    memset(f, 0, sizeof *f);
-    f->bus = h->drive[11].bus;
-    assert_int_equal(endless_canopen_encode_heartbeat(h->drive[11].node,
-                                                      ENDLESS_CANOPEN_HB_OPERATIONAL, &f->frame),
-                     ENDLESS_OK);
+    inject_heartbeat(h, 11, 0);
     fwh_step(h, 0);
     assert_int_equal(fwh_event(h, ENDLESS_FW_EV_HEARTBEAT_TIMEOUT), -1);
     /* a stamp from the future is not believed either: taken as now */
