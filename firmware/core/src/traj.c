@@ -294,6 +294,11 @@ endless_status_t endless_fw_traj_parse_csv(const char *text, size_t len, endless
     out->wp = wp;
     out->n_wp = n;
     out->duration_s = wp[n - 1].t_s;
+    for (int k = 0; k < 3; k++) {
+        if (angle_scale[k] != 1.0) {
+            out->angle_deg |= (uint8_t)(1u << k);
+        }
+    }
     return ENDLESS_OK;
 }
 

@@ -385,6 +385,26 @@ static int configure(run_t *r)
 
 /* the trajectory of --trajectory, checked whole before anything moves; 0 or an exit code */
 
+/* the angle of a refusal again in degrees when the CSV's header gave that angle in degrees
+ * (the core's texts say rad); "" otherwise */
+static const char *in_user_unit(const endless_fw_traj_t *t, const endless_fw_event_t *bad)
+{
+    static char buf[64];
+    const double d = 180.0 / 3.14159265358979323846;
+    buf[0] = '\0';
+    if (bad->code != ENDLESS_FW_EV_TRAJ_REFUSED) {
+        return buf;
+    }
+    if (bad->detail == ENDLESS_FW_DETAIL_REFUSED_ORIENTATION && bad->arg >= 0 && bad->arg < 3 &&
+        (t->angle_deg & (1u << bad->arg)) != 0u) {
+        (void)snprintf(buf, sizeof buf, " (%.4g deg, as the trajectory gives it)", bad->aux[1] * d);
+    } else if (bad->detail == ENDLESS_FW_DETAIL_REFUSED_TURN_RATE && t->angle_deg != 0u) {
+        (void)snprintf(buf, sizeof buf, " (%.4g deg in one period, limit %.3g deg)",
+                       bad->aux[1] * d, bad->limit * d);
+    }
+    return buf;
+}
+
 /* Progress of a long start-up check on stderr (docs/output.md): nothing for the first
  * second; then on a terminal one line rewritten in place, otherwise a line every 5 s. */
 typedef struct {
@@ -465,7 +485,8 @@ static int load_trajectory(run_t *r)
     if (st != ENDLESS_OK) {
         char text[ENDLESS_FW_TEXT_LEN];
         (void)endless_fw_event_text(&bad, g_bus_names, g_img.n_buses, text, sizeof text);
-        say("trajectory refused: %s", bad.code != 0 ? text : endless_status_str(st));
+        say("trajectory refused: %s%s", bad.code != 0 ? text : endless_status_str(st),
+            in_user_unit(&r->traj, &bad));
         return EXIT_REFUSED;
     }
     st = endless_fw_set_trajectory(&g_fw, &r->traj);

@@ -65,6 +65,10 @@ if [ -n "$endless" ] && [ -x "$endless" ]; then
     printf 't,x,y,z,roll,pitch,yaw [grad]\n0,0,0,1.5,0,0,0\n1,0,0,1.5,0,0,1\n' >"$tmp/grad.csv" # issue 18: units
     expect 2 "^endless-fw: --trajectory '$tmp/grad.csv':1:25: .*unknown angle unit 'grad'" --image "$tmp/z12.img" \
       --can vcan0,vcan1,vcan2 --trajectory "$tmp/grad.csv"
+    # a refusal names the angle again in the unit of the CSV's header, and is not cut short
+    printf 't,x,y,z,roll_deg,pitch_deg,yaw_deg\n0,0,0,1.5,0,0,0\n0.002,0,0,1.5,0,0,360\n' >"$tmp/spin.csv"
+    expect 3 "^endless-fw: trajectory refused: .*faster than the loop can represent \\(540 deg in one period, limit 5\\.73 deg\\)$" \
+      --image "$tmp/z12.img" --can vcan0,vcan1,vcan2 --trajectory "$tmp/spin.csv"
     # a valid configuration gets as far as the sockets; this machine has no CAN (exit 5)
     if ! ip link show vcan0 >/dev/null 2>&1; then
       expect 5 "^endless-fw: --can vcan0: cannot open a raw CAN socket: " --image "$tmp/z12.img" \

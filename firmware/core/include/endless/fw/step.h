@@ -49,7 +49,7 @@ extern "C" {
 #define ENDLESS_FW_MAX_TX 96
 /* events one step may emit; more are counted in events_dropped */
 #define ENDLESS_FW_MAX_EVENTS 16
-#define ENDLESS_FW_TEXT_LEN 96 /* a buffer for endless_fw_event_text, including the NUL */
+#define ENDLESS_FW_TEXT_LEN 160 /* a buffer for endless_fw_event_text, including the NUL */
 
 /* Decoded CiA 402 state of a drive (telemetry drive_state): the values of
  * endless_cia402_state_t (canopen.h). */

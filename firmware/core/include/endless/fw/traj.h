@@ -38,6 +38,9 @@ typedef struct {
     double turns;                    /* YAW_TURN, may be negative */
     const endless_fw_waypoint_t *wp; /* CSV: caller storage, t_s shifted so wp[0].t_s = 0 */
     uint32_t n_wp;
+    /* CSV: bit k (0 roll, 1 pitch, 2 yaw) set when the header gave that angle in degrees
+     * (the poses are radians; a port prints the angle back in the user's unit) */
+    uint8_t angle_deg;
 } endless_fw_traj_t;
 
 /* Hold pose for duration_s (> 0). Returns ENDLESS_OK, ENDLESS_E_ARG (NULL),
