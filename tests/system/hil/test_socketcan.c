@@ -174,30 +174,6 @@ int main(int argc, char **argv)
         CHECK((t1.tv_sec - t0.tv_sec) * 1000000000L + (t1.tv_nsec - t0.tv_nsec) < 100000000L);
     }
 
-    /* ---- receive times: the kernel's stamp of the frame, between the send and the read
-     * on the real-time clock (issue 16, finding 9b: the port stamps frames as received) ---- */
-    {
-        CHECK(a.stamps == 1);
-        struct timespec r0, r1;
-        clock_gettime(CLOCK_REALTIME, &r0);
-        CHECK(peer_send(peer, 0x183, 8, 0x42) == 1);
-        struct timespec ts = {0, 20 * 1000 * 1000};
-        nanosleep(&ts, NULL);
-        struct canfd_frame f;
-        int fd = 0, got = 0;
-        int64_t rx_ns = 0;
-        CHECK(endless_socketcan_recv_at(&a, &f, &fd, &got, &rx_ns) == ENDLESS_OK);
-        clock_gettime(CLOCK_REALTIME, &r1);
-        CHECK(got == 1 && f.can_id == 0x183);
-        const int64_t t0 = (int64_t)r0.tv_sec * 1000000000 + r0.tv_nsec;
-        const int64_t t1 = (int64_t)r1.tv_sec * 1000000000 + r1.tv_nsec;
-        CHECK(rx_ns >= t0 && rx_ns <= t1);
-        got = 1;
-        rx_ns = 1;
-        CHECK(endless_socketcan_recv_at(&a, &f, &fd, &got, &rx_ns) == ENDLESS_OK);
-        CHECK(got == 0 && rx_ns == 0); /* nothing waiting: no stamp */
-    }
-
     /* ---- filters ---- */
     const canid_t sent[] = {
         0x183,
@@ -430,6 +406,33 @@ int main(int argc, char **argv)
         CHECK(endless_socketcan_open(&m, ifname, nodes_a, 0, 0, &err) == ENDLESS_E_ARG);
         const uint8_t bad_node[] = {0};
         CHECK(endless_socketcan_open(&m, ifname, bad_node, 1, 0, &err) == ENDLESS_E_RANGE);
+    }
+
+    /* ---- receive times: the kernel's stamp of the frame, between the send and the read
+     * on the real-time clock (issue 16, finding 9b: the port stamps frames as received) ---- */
+    {
+        endless_socketcan_t e; /* its own socket: the counts of a are checked above */
+        CHECK(endless_socketcan_open(&e, ifname, nodes_a, 2, 0, &err) == ENDLESS_OK);
+        CHECK(e.stamps == 1);
+        struct timespec r0, r1;
+        clock_gettime(CLOCK_REALTIME, &r0);
+        CHECK(peer_send(peer, 0x183, 8, 0x42) == 1);
+        struct timespec ts = {0, 20 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+        struct canfd_frame f;
+        int fd = 0, got = 0;
+        int64_t rx_ns = 0;
+        CHECK(endless_socketcan_recv_at(&e, &f, &fd, &got, &rx_ns) == ENDLESS_OK);
+        clock_gettime(CLOCK_REALTIME, &r1);
+        CHECK(got == 1 && f.can_id == 0x183);
+        const int64_t t0 = (int64_t)r0.tv_sec * 1000000000 + r0.tv_nsec;
+        const int64_t t1 = (int64_t)r1.tv_sec * 1000000000 + r1.tv_nsec;
+        CHECK(rx_ns >= t0 && rx_ns <= t1);
+        got = 1;
+        rx_ns = 1;
+        CHECK(endless_socketcan_recv_at(&e, &f, &fd, &got, &rx_ns) == ENDLESS_OK);
+        CHECK(got == 0 && rx_ns == 0); /* nothing waiting: no stamp */
+        endless_socketcan_close(&e);
     }
 
     endless_socketcan_close(&a);
