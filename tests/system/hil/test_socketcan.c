@@ -414,9 +414,11 @@ int main(int argc, char **argv)
         endless_socketcan_t e; /* its own socket: the counts of a are checked above */
         CHECK(endless_socketcan_open(&e, ifname, nodes_a, 2, 0, &err) == ENDLESS_OK);
         CHECK(e.stamps == 1);
+        const int p2 = open_peer(ifname, fd_if); /* a fresh sender after the interface's down/up */
+        CHECK(p2 >= 0);
         struct timespec r0, r1;
         clock_gettime(CLOCK_REALTIME, &r0);
-        CHECK(peer_send(peer, 0x183, 8, 0x42) == 1);
+        CHECK(peer_send(p2, 0x183, 8, 0x42) == 1);
         struct timespec ts = {0, 20 * 1000 * 1000};
         nanosleep(&ts, NULL);
         struct canfd_frame f;
@@ -433,6 +435,7 @@ int main(int argc, char **argv)
         CHECK(endless_socketcan_recv_at(&e, &f, &fd, &got, &rx_ns) == ENDLESS_OK);
         CHECK(got == 0 && rx_ns == 0); /* nothing waiting: no stamp */
         endless_socketcan_close(&e);
+        close(p2);
     }
 
     endless_socketcan_close(&a);
