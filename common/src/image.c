@@ -213,17 +213,19 @@ const char *endless_image_error_str(endless_image_error_t reason)
 static const char *section_name(uint32_t id)
 {
     static const char *const names[ENDLESS_IMAGE_N_SECTIONS + 1u] = {
-        "section",         "section.robot",       "section.cables", "section.buses",
-        "section.control", "section.orientation", "section.map.ws", "section.map.if"};
+        "section",        "section.robot",   "section.cables",
+        "section.buses",  "section.control", "section.orientation",
+        "section.map.ws", "section.map.if",  "section.drives"};
     return id <= ENDLESS_IMAGE_N_SECTIONS ? names[id] : names[0];
 }
 
-static endless_status_t read_sections(ctx_t *c, uint32_t total,
+static endless_status_t read_sections(ctx_t *c, uint32_t total, uint32_t version,
                                       section_t sec[ENDLESS_IMAGE_N_SECTIONS + 1u])
 {
+    const uint32_t max_id = version >= 2u ? ENDLESS_IMAGE_N_SECTIONS : ENDLESS_IMAGE_N_REQUIRED;
     const uint8_t *b = c->buf;
     const uint32_t count = rd_u32(b + ENDLESS_IMAGE_HDR_SECTION_COUNT);
-    if (count < ENDLESS_IMAGE_N_SECTIONS || count > ENDLESS_IMAGE_MAX_SECTIONS) {
+    if (count < ENDLESS_IMAGE_N_REQUIRED || count > ENDLESS_IMAGE_MAX_SECTIONS) {
         return fail_at(c, ENDLESS_IMAGE_E_SECTION, "header.section_count", -1,
                        ENDLESS_IMAGE_HDR_SECTION_COUNT);
     }
@@ -243,7 +245,7 @@ static endless_status_t read_sections(ctx_t *c, uint32_t total,
         const uint32_t id = rd_u32(b + at + ENDLESS_IMAGE_SEC_ID);
         const uint32_t off = rd_u32(b + at + ENDLESS_IMAGE_SEC_OFFSET);
         const uint32_t size = rd_u32(b + at + ENDLESS_IMAGE_SEC_SIZE);
-        if (id < 1u || id > ENDLESS_IMAGE_N_SECTIONS) {
+        if (id < 1u || id > max_id) {
             return fail_idx(c, ENDLESS_IMAGE_E_SECTION, "sections", (int)k, ".id", -1, at);
         }
         if (seen[id] != 0u) {
@@ -263,20 +265,26 @@ static endless_status_t read_sections(ctx_t *c, uint32_t total,
         sec[id].size = size;
     }
     for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
-        if (seen[id] == 0u) {
+        if (seen[id] == 0u && id <= ENDLESS_IMAGE_N_REQUIRED) {
             return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1,
                            ENDLESS_IMAGE_HDR_SECTION_COUNT);
         }
-        for (uint32_t o = id + 1u; o <= ENDLESS_IMAGE_N_SECTIONS; o++) {
+        for (uint32_t o = id + 1u; o <= ENDLESS_IMAGE_N_SECTIONS && seen[id] != 0u; o++) {
             const section_t a = sec[id], z = sec[o];
-            if (a.offset < z.offset + z.size && z.offset < a.offset + a.size) {
+            if (seen[o] != 0u && a.offset < z.offset + z.size && z.offset < a.offset + a.size) {
                 return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(o), -1, 0);
             }
         }
     }
-    static const uint32_t fixed[ENDLESS_IMAGE_N_SECTIONS + 1u] = {
-        0, ENDLESS_IMAGE_ROBOT_SIZE, 0, 0, ENDLESS_IMAGE_CONTROL_SIZE, ENDLESS_IMAGE_ORIENT_SIZE, 0,
-        0};
+    static const uint32_t fixed[ENDLESS_IMAGE_N_SECTIONS + 1u] = {0,
+                                                                  ENDLESS_IMAGE_ROBOT_SIZE,
+                                                                  0,
+                                                                  0,
+                                                                  ENDLESS_IMAGE_CONTROL_SIZE,
+                                                                  ENDLESS_IMAGE_ORIENT_SIZE,
+                                                                  0,
+                                                                  0,
+                                                                  0};
     for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
         if (fixed[id] != 0u && sec[id].size != fixed[id]) {
             return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, sec[id].offset);
@@ -633,6 +641,130 @@ static endless_status_t read_map(ctx_t *c, section_t s, const char *pfx, endless
     return ENDLESS_OK;
 }
 
+/* ---- 8 drives ---------------------------------------------------------------------------- */
+
+static int pdo_object(uint16_t index)
+{
+    return index >= 0x1400u && index <= 0x1BFFu;
+}
+
+static endless_status_t read_drive(ctx_t *c, uint32_t entry, int i, endless_image_drive_t *d)
+{
+    const uint8_t *p = c->buf + entry;
+    d->vendor_id = rd_u32(p + ENDLESS_IMAGE_DRIVE_VENDOR);
+    d->product_code = rd_u32(p + ENDLESS_IMAGE_DRIVE_PRODUCT);
+    d->revision = rd_u32(p + ENDLESS_IMAGE_DRIVE_REVISION);
+    d->serial = rd_u32(p + ENDLESS_IMAGE_DRIVE_SERIAL);
+    d->id_check = p[ENDLESS_IMAGE_DRIVE_ID_CHECK];
+    const uint8_t idc = d->id_check;
+    const uint8_t both = ENDLESS_IMAGE_ID_VENDOR | ENDLESS_IMAGE_ID_PRODUCT;
+    if (idc > 15u || (idc != 0u && (idc & both) != both)) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, ".id_check", i,
+                        entry + ENDLESS_IMAGE_DRIVE_ID_CHECK);
+    }
+    static const char *const idname[4] = {".vendor_id", ".product_code", ".revision", ".serial"};
+    const uint32_t idv[4] = {d->vendor_id, d->product_code, d->revision, d->serial};
+    for (uint32_t k = 0; k < 4u; k++) {
+        if ((idc & (1u << k)) == 0u && idv[k] != 0u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, idname[k], i, entry + 4u * k);
+        }
+    }
+    d->polarity = p[ENDLESS_IMAGE_DRIVE_POLARITY];
+    if (d->polarity > 3u) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, ".polarity", i,
+                        entry + ENDLESS_IMAGE_DRIVE_POLARITY);
+    }
+    d->rpdo_type = p[ENDLESS_IMAGE_DRIVE_RPDO_TYPE];
+    d->tpdo_type = p[ENDLESS_IMAGE_DRIVE_TPDO_TYPE];
+    if (d->rpdo_type > 240u) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, ".rpdo_transmission_type", i,
+                        entry + ENDLESS_IMAGE_DRIVE_RPDO_TYPE);
+    }
+    if (d->tpdo_type > 240u) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, ".tpdo_transmission_type", i,
+                        entry + ENDLESS_IMAGE_DRIVE_TPDO_TYPE);
+    }
+    d->n_sdo = p[ENDLESS_IMAGE_DRIVE_SDO_COUNT];
+    if (d->n_sdo > ENDLESS_IMAGE_DRIVE_MAX_SDO) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, ".sdo_count", i,
+                        entry + ENDLESS_IMAGE_DRIVE_SDO_COUNT);
+    }
+    if (!zero_bytes(p + ENDLESS_IMAGE_DRIVE_RESERVED_8, 3u) ||
+        rd_u32(p + ENDLESS_IMAGE_DRIVE_RESERVED_32) != 0u) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, ".reserved", i,
+                        entry + ENDLESS_IMAGE_DRIVE_RESERVED_8);
+    }
+    d->home_cnt = (int32_t)rd_u32(p + ENDLESS_IMAGE_DRIVE_HOME);
+    if (d->home_cnt > (1 << 30) || d->home_cnt < -(1 << 30)) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, ".home_cnt", i,
+                        entry + ENDLESS_IMAGE_DRIVE_HOME);
+    }
+    for (uint32_t k = 0; k < ENDLESS_IMAGE_DRIVE_MAX_SDO; k++) {
+        const uint32_t at = entry + ENDLESS_IMAGE_DRIVE_SDO + k * ENDLESS_IMAGE_DRIVE_SDO_SIZE;
+        endless_image_sdo_t *w = &d->sdo[k];
+        w->index = rd_u16(c->buf + at);
+        w->subindex = c->buf[at + 2u];
+        w->size = c->buf[at + 3u];
+        w->value = rd_u32(c->buf + at + 4u);
+        if (k >= d->n_sdo) {
+            if (!zero_bytes(c->buf + at, ENDLESS_IMAGE_DRIVE_SDO_SIZE)) {
+                return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, ".sdo (unused entry)", i,
+                                at);
+            }
+            continue;
+        }
+        if (w->index < 0x1000u || pdo_object(w->index)) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, ".sdo.index", i, at);
+        }
+        if (w->size != 1u && w->size != 2u && w->size != 4u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, ".sdo.size", i, at + 3u);
+        }
+        if (w->size < 4u && (w->value >> (8u * w->size)) != 0u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "drives", i, ".sdo.value", i, at + 4u);
+        }
+    }
+    return ENDLESS_OK;
+}
+
+static endless_status_t read_drives(ctx_t *c, section_t s)
+{
+    endless_image_t *o = c->out;
+    if (s.offset == 0u) {
+        return ENDLESS_OK; /* absent: the defaults */
+    }
+    if (s.size != ENDLESS_IMAGE_DRIVES_HDR_SIZE + (uint32_t)o->model.m * ENDLESS_IMAGE_DRIVE_SIZE) {
+        return fail_at(c, ENDLESS_IMAGE_E_SECTION, "section.drives", -1, s.offset);
+    }
+    for (int b = 0; b < ENDLESS_IMAGE_MAX_BUSES; b++) {
+        const uint32_t at = s.offset + ENDLESS_IMAGE_DRIVES_FD_DATA_BITRATE + 4u * (uint32_t)b;
+        const uint32_t r = rd_u32(c->buf + at);
+        if (b >= o->n_buses) {
+            if (r != 0u) {
+                return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", b, ".fd_data_bitrate", -1, at);
+            }
+            continue;
+        }
+        if (r != 0u && (!o->buses[b].fd || r < o->buses[b].bitrate || r > 0x7FFFFFFFu)) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "buses", b, ".fd_data_bitrate", -1, at);
+        }
+        o->buses[b].fd_data_bitrate = r;
+    }
+    if (!zero_bytes(c->buf + s.offset + ENDLESS_IMAGE_DRIVES_RESERVED,
+                    ENDLESS_IMAGE_DRIVES_HDR_SIZE - ENDLESS_IMAGE_DRIVES_RESERVED)) {
+        return fail_at(c, ENDLESS_IMAGE_E_FIELD, "drives.reserved", -1,
+                       s.offset + ENDLESS_IMAGE_DRIVES_RESERVED);
+    }
+    for (int i = 0; i < o->model.m; i++) {
+        const uint32_t entry =
+            s.offset + ENDLESS_IMAGE_DRIVES_HDR_SIZE + (uint32_t)i * ENDLESS_IMAGE_DRIVE_SIZE;
+        const endless_status_t st = read_drive(c, entry, i, &o->drive[i]);
+        if (st != ENDLESS_OK) {
+            return st;
+        }
+    }
+    return ENDLESS_OK;
+}
+
 /* ---- parse ----------------------------------------------------------------------------- */
 
 endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_image_t *out,
@@ -680,7 +812,7 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
         return fail_at(&c, ENDLESS_IMAGE_E_CRC, "crc32", -1, total - ENDLESS_IMAGE_CRC_SIZE);
     }
     section_t sec[ENDLESS_IMAGE_N_SECTIONS + 1u];
-    endless_status_t st = read_sections(&c, total, sec);
+    endless_status_t st = read_sections(&c, total, version, sec);
     if (st == ENDLESS_OK) {
         st = read_robot(&c, sec[ENDLESS_IMAGE_SEC_ROBOT]);
     }
@@ -729,6 +861,9 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
     }
     if (st == ENDLESS_OK) {
         st = read_map(&c, sec[ENDLESS_IMAGE_SEC_IF_MAP], "map.if", &out->interference);
+    }
+    if (st == ENDLESS_OK) {
+        st = read_drives(&c, sec[ENDLESS_IMAGE_SEC_DRIVES]);
     }
     if (st == ENDLESS_OK) {
         out->version = version;
@@ -821,6 +956,8 @@ static endless_status_t write_layout(const endless_image_t *img, uint64_t at[], 
     size[ENDLESS_IMAGE_SEC_ORIENT] = ENDLESS_IMAGE_ORIENT_SIZE;
     size[ENDLESS_IMAGE_SEC_WS_MAP] = ENDLESS_IMAGE_MAP_BITS + map_bytes;
     size[ENDLESS_IMAGE_SEC_IF_MAP] = ENDLESS_IMAGE_MAP_BITS + map_bytes;
+    size[ENDLESS_IMAGE_SEC_DRIVES] =
+        ENDLESS_IMAGE_DRIVES_HDR_SIZE + (uint64_t)img->model.m * ENDLESS_IMAGE_DRIVE_SIZE;
     uint64_t end =
         ENDLESS_IMAGE_HDR_SIZE + (uint64_t)ENDLESS_IMAGE_N_SECTIONS * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
     at[0] = 0u;
@@ -861,6 +998,34 @@ static void write_map(uint8_t *p, const endless_image_map_t *m)
     wr_u16(p + ENDLESS_IMAGE_MAP_NZ, m->nz);
     wr_u32(p + ENDLESS_IMAGE_MAP_BYTES, nbytes);
     memcpy(p + ENDLESS_IMAGE_MAP_BITS, m->bits, nbytes);
+}
+
+static void write_drives(const endless_image_t *img, uint8_t *p)
+{
+    for (uint32_t b = 0; b < img->n_buses; b++) {
+        wr_u32(p + ENDLESS_IMAGE_DRIVES_FD_DATA_BITRATE + 4u * b, img->buses[b].fd_data_bitrate);
+    }
+    for (uint32_t i = 0; i < img->model.m; i++) {
+        const endless_image_drive_t *d = &img->drive[i];
+        uint8_t *e = p + ENDLESS_IMAGE_DRIVES_HDR_SIZE + i * ENDLESS_IMAGE_DRIVE_SIZE;
+        wr_u32(e + ENDLESS_IMAGE_DRIVE_VENDOR, d->vendor_id);
+        wr_u32(e + ENDLESS_IMAGE_DRIVE_PRODUCT, d->product_code);
+        wr_u32(e + ENDLESS_IMAGE_DRIVE_REVISION, d->revision);
+        wr_u32(e + ENDLESS_IMAGE_DRIVE_SERIAL, d->serial);
+        e[ENDLESS_IMAGE_DRIVE_ID_CHECK] = d->id_check;
+        e[ENDLESS_IMAGE_DRIVE_POLARITY] = d->polarity;
+        e[ENDLESS_IMAGE_DRIVE_RPDO_TYPE] = d->rpdo_type;
+        e[ENDLESS_IMAGE_DRIVE_TPDO_TYPE] = d->tpdo_type;
+        e[ENDLESS_IMAGE_DRIVE_SDO_COUNT] = d->n_sdo;
+        wr_u32(e + ENDLESS_IMAGE_DRIVE_HOME, (uint32_t)d->home_cnt);
+        for (uint32_t k = 0; k < d->n_sdo && k < ENDLESS_IMAGE_DRIVE_MAX_SDO; k++) {
+            uint8_t *w = e + ENDLESS_IMAGE_DRIVE_SDO + k * ENDLESS_IMAGE_DRIVE_SDO_SIZE;
+            wr_u16(w, d->sdo[k].index);
+            w[2] = d->sdo[k].subindex;
+            w[3] = d->sdo[k].size;
+            wr_u32(w + 4u, d->sdo[k].value);
+        }
+    }
 }
 
 static void write_sections(const endless_image_t *img, uint8_t *buf, const uint64_t at[])
@@ -920,6 +1085,7 @@ static void write_sections(const endless_image_t *img, uint8_t *buf, const uint6
 
     write_map(buf + at[ENDLESS_IMAGE_SEC_WS_MAP], &img->workspace);
     write_map(buf + at[ENDLESS_IMAGE_SEC_IF_MAP], &img->interference);
+    write_drives(img, buf + at[ENDLESS_IMAGE_SEC_DRIVES]);
 }
 
 endless_status_t endless_image_write(const endless_image_t *img, uint8_t *buf, size_t cap,

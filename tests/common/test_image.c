@@ -123,7 +123,7 @@ static void test_golden_parses(void **state)
     assert_int_equal(endless_image_parse(endless_test_image, endless_test_image_size, &img, &f),
                      ENDLESS_OK);
     assert_int_equal(f.reason, ENDLESS_IMAGE_OK);
-    assert_int_equal(img.version, 1);
+    assert_int_equal(img.version, ENDLESS_IMAGE_VERSION);
     assert_string_equal(img.robot_name, "endless-z12");
     assert_int_equal(img.model.m, 12);
     assert_int_equal(img.n_buses, 3);
@@ -243,6 +243,91 @@ static void section_case(uint32_t id, uint32_t at, uint32_t value, endless_image
     fix_crc(b, len);
     expect_reject(b, len, reason, ENDLESS_E_RANGE, field);
     free(b);
+}
+
+/* section 8: a byte of drive 0 (or of the section header) set to v is refused as field */
+static void drive_case(uint32_t at, uint8_t v, const char *field)
+{
+    const size_t len = endless_test_image_size;
+    uint8_t *b = copy_image(len);
+    b[sec_offset(b, ENDLESS_IMAGE_SEC_DRIVES) + at] = v;
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, field);
+    free(b);
+}
+
+static void test_drives_section(void **state)
+{
+    (void)state;
+    const size_t len = endless_test_image_size;
+    uint8_t *b = copy_image(len);
+    endless_image_t img;
+    /* a profile that uses every field parses back as written */
+    const uint32_t d1 = sec_offset(b, ENDLESS_IMAGE_SEC_DRIVES) + ENDLESS_IMAGE_DRIVES_HDR_SIZE +
+                        ENDLESS_IMAGE_DRIVE_SIZE;
+    wr32(b + d1 + ENDLESS_IMAGE_DRIVE_VENDOR, 0x454E44u);
+    wr32(b + d1 + ENDLESS_IMAGE_DRIVE_PRODUCT, 0x402u);
+    wr32(b + d1 + ENDLESS_IMAGE_DRIVE_SERIAL, 0x1002u);
+    b[d1 + ENDLESS_IMAGE_DRIVE_ID_CHECK] = 1u | 2u | 8u;
+    b[d1 + ENDLESS_IMAGE_DRIVE_POLARITY] = 3u;
+    b[d1 + ENDLESS_IMAGE_DRIVE_TPDO_TYPE] = 2u;
+    b[d1 + ENDLESS_IMAGE_DRIVE_SDO_COUNT] = 1u;
+    wr32(b + d1 + ENDLESS_IMAGE_DRIVE_HOME, (uint32_t)-1000);
+    b[d1 + ENDLESS_IMAGE_DRIVE_SDO] = 0x10;
+    b[d1 + ENDLESS_IMAGE_DRIVE_SDO + 1u] = 0x20;
+    b[d1 + ENDLESS_IMAGE_DRIVE_SDO + 2u] = 3u;
+    b[d1 + ENDLESS_IMAGE_DRIVE_SDO + 3u] = 2u;
+    wr32(b + d1 + ENDLESS_IMAGE_DRIVE_SDO + 4u, 0xBEEFu);
+    wr32(b + sec_offset(b, ENDLESS_IMAGE_SEC_DRIVES) + 4u, 5000000u); /* bus 1 is not FD */
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, "buses[1].fd_data_bitrate");
+    wr32(b + sec_offset(b, ENDLESS_IMAGE_SEC_DRIVES) + 4u, 0u);
+    fix_crc(b, len);
+    assert_int_equal(endless_image_parse(b, len, &img, NULL), ENDLESS_OK);
+    assert_int_equal(img.drive[1].vendor_id, 0x454E44u);
+    assert_int_equal(img.drive[1].serial, 0x1002u);
+    assert_int_equal(img.drive[1].id_check, 11);
+    assert_int_equal(img.drive[1].polarity, 3);
+    assert_int_equal(img.drive[1].tpdo_type, 2);
+    assert_int_equal(img.drive[1].home_cnt, -1000);
+    assert_int_equal(img.drive[1].n_sdo, 1);
+    assert_int_equal(img.drive[1].sdo[0].index, 0x2010u);
+    assert_int_equal(img.drive[1].sdo[0].subindex, 3u);
+    assert_int_equal(img.drive[1].sdo[0].value, 0xBEEFu);
+    assert_int_equal(img.drive[0].id_check, 0);
+    /* a version 1 image has no section 8: the same bytes as version 1 are refused for it, and
+     * without it the profiles are the defaults */
+    wr32(b + 8, 1u);
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_SECTION, ENDLESS_E_RANGE, NULL);
+    const uint32_t e8 = sec_entry(b, ENDLESS_IMAGE_SEC_DRIVES);
+    const uint32_t last = 24u + 16u * (rd32(b + 16) - 1u);
+    memcpy(b + e8, b + last, 16); /* move the last entry into 8's place, drop one */
+    memset(b + last, 0, 16);
+    wr32(b + 16, rd32(b + 16) - 1u);
+    fix_crc(b, len);
+    assert_int_equal(endless_image_parse(b, len, &img, NULL), ENDLESS_OK);
+    assert_int_equal(img.version, 1u);
+    assert_int_equal(img.drive[1].id_check, 0);
+    assert_int_equal(img.buses[0].fd_data_bitrate, 0u);
+    free(b);
+    drive_case(ENDLESS_IMAGE_DRIVES_HDR_SIZE + ENDLESS_IMAGE_DRIVE_ID_CHECK, 1u,
+               "drives[0].id_check");
+    drive_case(ENDLESS_IMAGE_DRIVES_HDR_SIZE + ENDLESS_IMAGE_DRIVE_VENDOR, 1u,
+               "drives[0].vendor_id");
+    drive_case(ENDLESS_IMAGE_DRIVES_HDR_SIZE + ENDLESS_IMAGE_DRIVE_POLARITY, 4u,
+               "drives[0].polarity");
+    drive_case(ENDLESS_IMAGE_DRIVES_HDR_SIZE + ENDLESS_IMAGE_DRIVE_TPDO_TYPE, 241u,
+               "drives[0].tpdo_transmission_type");
+    drive_case(ENDLESS_IMAGE_DRIVES_HDR_SIZE + ENDLESS_IMAGE_DRIVE_SDO_COUNT, 9u,
+               "drives[0].sdo_count");
+    drive_case(ENDLESS_IMAGE_DRIVES_HDR_SIZE + ENDLESS_IMAGE_DRIVE_SDO_COUNT, 1u,
+               "drives[0].sdo.index");
+    drive_case(ENDLESS_IMAGE_DRIVES_HDR_SIZE + ENDLESS_IMAGE_DRIVE_SDO, 1u,
+               "drives[0].sdo (unused entry)");
+    drive_case(ENDLESS_IMAGE_DRIVES_HDR_SIZE + ENDLESS_IMAGE_DRIVE_RESERVED_8, 1u,
+               "drives[0].reserved");
+    drive_case(ENDLESS_IMAGE_DRIVES_RESERVED, 1u, "drives.reserved");
 }
 
 static void test_section_table(void **state)
@@ -896,6 +981,7 @@ int main(void)
         cmocka_unit_test(test_write_refusals),
         cmocka_unit_test(test_write_arguments_and_capacity),
         cmocka_unit_test(test_bits_from_cells),
+        cmocka_unit_test(test_drives_section),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

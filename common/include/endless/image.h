@@ -66,7 +66,42 @@ typedef struct {
     char name[ENDLESS_IMAGE_BUS_NAME_LEN]; /* NUL-terminated, e.g. "can0" */
     uint32_t bitrate;                      /* nominal bit rate [bit/s] */
     uint8_t fd;                            /* 1 when the bus runs CAN FD */
+    uint32_t fd_data_bitrate;              /* section 8: FD data phase [bit/s], 0 = nominal */
 } endless_image_bus_t;
+
+/* One extra SDO write of a drive profile (section 8). */
+typedef struct {
+    uint16_t index;
+    uint8_t subindex;
+    uint8_t size; /* 1, 2 or 4 bytes */
+    uint32_t value;
+} endless_image_sdo_t;
+
+/* The drive profile of one cable (section 8; defaults when the section is absent). */
+typedef struct {
+    uint32_t vendor_id; /* 0x1018:01 .. :04 expected, compared where id_check says */
+    uint32_t product_code;
+    uint32_t revision;
+    uint32_t serial;
+    uint8_t id_check;  /* ENDLESS_IMAGE_ID_* bits */
+    uint8_t polarity;  /* ENDLESS_IMAGE_REVERSE_* bits; 0: counts and torque grow paying out */
+    uint8_t rpdo_type; /* RPDO1 transmission type 1..240, 0 = 1 */
+    uint8_t tpdo_type; /* TPDO1 transmission type 1..240, 0 = 1 */
+    uint8_t n_sdo;     /* extra SDO writes, 0..ENDLESS_IMAGE_DRIVE_MAX_SDO */
+    int32_t home_cnt;  /* the drive's count at zero cable length */
+    endless_image_sdo_t sdo[ENDLESS_IMAGE_DRIVE_MAX_SDO];
+} endless_image_drive_t;
+
+#define ENDLESS_IMAGE_ID_VENDOR 1u
+#define ENDLESS_IMAGE_ID_PRODUCT 2u
+#define ENDLESS_IMAGE_ID_REVISION 4u
+#define ENDLESS_IMAGE_ID_SERIAL 8u
+#define ENDLESS_IMAGE_REVERSE_POSITION 1u
+#define ENDLESS_IMAGE_REVERSE_TORQUE 2u
+
+/* A zeroed endless_image_drive_t is the profile of a drive without section 8: no identity
+ * check, counts and torque growing as the cable pays out, home 0, transmission types 1, no
+ * extra SDO. */
 
 typedef struct {
     double rate_hz;              /* control loop rate */
@@ -100,6 +135,7 @@ typedef struct {
     char robot_name[ENDLESS_IMAGE_NAME_LEN];
     endless_model_f64_t model; /* anchors and force limits, validated */
     endless_image_winch_t winch[ENDLESS_MAX_CABLES];
+    endless_image_drive_t drive[ENDLESS_MAX_CABLES]; /* section 8, or the defaults */
     uint8_t n_buses;
     endless_image_bus_t buses[ENDLESS_IMAGE_MAX_BUSES];
     endless_image_control_t control;
@@ -122,14 +158,14 @@ typedef struct {
 endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_image_t *out,
                                      endless_image_fault_t *fault);
 
-/* Bytes endless_image_write needs for img: header, table, the seven sections (padded to
+/* Bytes endless_image_write needs for img: header, table, the eight sections (padded to
  * ENDLESS_IMAGE_ALIGN) and the CRC, from img->model.m, img->n_buses and the workspace map's
  * nx, ny, nz. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL), ENDLESS_E_RANGE (a cable count,
  * bus count or map size the format cannot hold, or an interference map whose grid is not the
  * workspace map's: *size = 0). O(1); anywhere. */
 endless_status_t endless_image_write_size(const endless_image_t *img, size_t *size);
 
-/* Serialise img into buf[0, cap) as `endless pack` does: the seven sections in id order, all
+/* Serialise img into buf[0, cap) as `endless pack` does: the eight sections in id order, all
  * reserved and padding bytes zero, the CRC last. Written: every field of img that the parser
  * fills (robot_name and bus names up to their NUL), the maps' origin, cell, dimensions and
  * bits ((nx ny nz + 7) / 8 bytes from map.bits, LSB first); img->version is not read (the

@@ -1,4 +1,5 @@
-/* Robot image layout, format version 1: the section ids, the sizes and the byte offset of
+/* Robot image layout, format version 2 (version 1 images, without the optional sections,
+ * still parse): the section ids, the sizes and the byte offset of
  * every field. The one copy of the layout: the parser and the writer (common/src/image.c)
  * use these names, docs/robot-image.md describes the meaning and points here.
  *
@@ -11,14 +12,15 @@
  *
  *   [0, 24)                     header
  *   [24, 24 + 16 section_count) section table
- *   aligned                     the seven sections, in any order, not overlapping
+ *   aligned                     the sections, in any order, not overlapping: 1..7 required,
+ *                               8.. optional (version 2; absent = the defaults)
  *   [total_size - 4, total_size) CRC-32 of [0, total_size - 4) (endless_image_crc32) */
 #ifndef ENDLESS_IMAGE_LAYOUT_H
 #define ENDLESS_IMAGE_LAYOUT_H
 
 #define ENDLESS_IMAGE_MAGIC "ENDLSIMG" /* 8 bytes, no terminator in the file */
 #define ENDLESS_IMAGE_MAGIC_LEN 8u
-#define ENDLESS_IMAGE_VERSION 1u
+#define ENDLESS_IMAGE_VERSION 2u
 #define ENDLESS_IMAGE_ALIGN 8u
 #define ENDLESS_IMAGE_CRC_SIZE 4u
 
@@ -33,12 +35,14 @@
 /* ---- section table: section_count entries from ENDLESS_IMAGE_HDR_SIZE ------------------- */
 #define ENDLESS_IMAGE_SEC_ENTRY_SIZE 16u
 #define ENDLESS_IMAGE_MAX_SECTIONS 16u
-#define ENDLESS_IMAGE_SEC_ID 0u        /* u32: 1 .. ENDLESS_IMAGE_N_SECTIONS, each exactly once */
+/* u32: 1 .. ENDLESS_IMAGE_N_SECTIONS (version 1: .. ENDLESS_IMAGE_N_REQUIRED), each at most
+ * once, 1 .. ENDLESS_IMAGE_N_REQUIRED exactly once */
+#define ENDLESS_IMAGE_SEC_ID 0u
 #define ENDLESS_IMAGE_SEC_OFFSET 4u    /* u32: aligned, in [table end, total_size - 4) */
 #define ENDLESS_IMAGE_SEC_SIZE 8u      /* u32: the section's size below */
 #define ENDLESS_IMAGE_SEC_RESERVED 12u /* u32: 0 */
 
-/* Section ids (version 1 has exactly these; `endless pack` writes them in id order). */
+/* Section ids (`endless pack` writes them in id order; version 1 has exactly 1..7). */
 #define ENDLESS_IMAGE_SEC_ROBOT 1u   /* ENDLESS_IMAGE_ROBOT_SIZE bytes */
 #define ENDLESS_IMAGE_SEC_CABLES 2u  /* ENDLESS_IMAGE_CABLE_SIZE x cable_count */
 #define ENDLESS_IMAGE_SEC_BUSES 3u   /* ENDLESS_IMAGE_BUS_SIZE x bus_count */
@@ -46,7 +50,10 @@
 #define ENDLESS_IMAGE_SEC_ORIENT 5u  /* ENDLESS_IMAGE_ORIENT_SIZE */
 #define ENDLESS_IMAGE_SEC_WS_MAP 6u  /* workspace map: ENDLESS_IMAGE_MAP_HDR_SIZE + bytes */
 #define ENDLESS_IMAGE_SEC_IF_MAP 7u  /* interference-free map: the same */
-#define ENDLESS_IMAGE_N_SECTIONS 7u
+#define ENDLESS_IMAGE_SEC_DRIVES                                                                   \
+    8u /* optional: ENDLESS_IMAGE_DRIVES_HDR_SIZE + DRIVE_SIZE x cables */
+#define ENDLESS_IMAGE_N_REQUIRED 7u /* ids 1..7: in every image */
+#define ENDLESS_IMAGE_N_SECTIONS 8u /* the largest id this parser knows */
 
 /* ---- 1 robot --------------------------------------------------------------------------- */
 #define ENDLESS_IMAGE_ROBOT_SIZE 176u
@@ -127,5 +134,42 @@
  * unused bits of the last byte are 0 */
 #define ENDLESS_IMAGE_MAP_BITS 48u
 #define ENDLESS_IMAGE_MAX_CELLS 2000000000.0
+
+/* ---- 8 drives (optional): per-bus CAN FD data bit rate, then one drive profile per cable ---- */
+/* Absent: every field zero, which is each field's default (fd_data_bitrate = the nominal rate,
+ * no identity check, transmission types 1, polarities as documented, home 0, no extra SDO). */
+#define ENDLESS_IMAGE_DRIVES_HDR_SIZE 40u
+/* u32[ENDLESS_IMAGE_MAX_BUSES] data-phase bit rate [bit/s] per bus: 0 (= nominal) or, on an
+ * FD bus, nominal .. 2^31 - 1; 0 on a classic bus */
+#define ENDLESS_IMAGE_DRIVES_FD_DATA_BITRATE 0u
+#define ENDLESS_IMAGE_DRIVES_RESERVED 32u /* u8[8]: 0 */
+#define ENDLESS_IMAGE_DRIVE_SIZE 96u
+#define ENDLESS_IMAGE_DRIVE_MAX_SDO 8u
+/* u32 expected 0x1018:01 vendor id, :02 product code, :03 revision, :04 serial number; a field
+ * whose bit in DRIVE_ID_CHECK is 0 is not compared and is 0 */
+#define ENDLESS_IMAGE_DRIVE_VENDOR 0u
+#define ENDLESS_IMAGE_DRIVE_PRODUCT 4u
+#define ENDLESS_IMAGE_DRIVE_REVISION 8u
+#define ENDLESS_IMAGE_DRIVE_SERIAL 12u
+/* u8: bit 0 vendor, 1 product, 2 revision, 3 serial; 0 or 3 + any of bits 2, 3 (the vendor and
+ * product code together) */
+#define ENDLESS_IMAGE_DRIVE_ID_CHECK 16u
+/* u8 polarity: bit 0 set = counts grow as the cable reels in (default: as it pays out), bit 1
+ * set = positive torque reels in (default: pays out); other bits 0 */
+#define ENDLESS_IMAGE_DRIVE_POLARITY 17u
+/* u8 RPDO1 transmission type: 0 (= the default, 1) .. 240 (synchronous: applied at the next
+ * SYNC); u8 TPDO1 transmission type: 0 (= the default, 1) .. 240 (sent after every n-th SYNC) */
+#define ENDLESS_IMAGE_DRIVE_RPDO_TYPE 18u
+#define ENDLESS_IMAGE_DRIVE_TPDO_TYPE 19u
+#define ENDLESS_IMAGE_DRIVE_SDO_COUNT 20u  /* u8: 0 .. ENDLESS_IMAGE_DRIVE_MAX_SDO */
+#define ENDLESS_IMAGE_DRIVE_RESERVED_8 21u /* u8[3]: 0 */
+/* i32 home_cnt: the count the drive reports at zero cable length; |x| <= 2^30 */
+#define ENDLESS_IMAGE_DRIVE_HOME 24u
+#define ENDLESS_IMAGE_DRIVE_RESERVED_32 28u /* u32: 0 */
+/* extra SDO writes, 8 bytes each, sent in order after the start-up writes: u16 index
+ * (0x1000 .. 0xFFFF, not a PDO object 0x1400 .. 0x1BFF), u8 subindex, u8 size (1, 2 or 4),
+ * u32 value (< 2^(8 size)); unused entries zero */
+#define ENDLESS_IMAGE_DRIVE_SDO 32u
+#define ENDLESS_IMAGE_DRIVE_SDO_SIZE 8u
 
 #endif

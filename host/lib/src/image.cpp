@@ -161,12 +161,44 @@ std::string encode_image(const Robot &robot, const OrientationSet &set, const Im
         w.rated_torque_nm = c.winch.rated_torque_nm;
         w.max_speed_mps = c.winch.max_speed_mps;
         w.max_accel_mps2 = c.winch.max_accel_mps2;
+        const DriveProfile &dp = c.winch.drive;
+        endless_image_drive_t &d = img.drive[i];
+        if (dp.check_identity) {
+            d.id_check = ENDLESS_IMAGE_ID_VENDOR | ENDLESS_IMAGE_ID_PRODUCT;
+            d.vendor_id = dp.vendor_id;
+            d.product_code = dp.product_code;
+            if (dp.check_revision) {
+                d.id_check |= ENDLESS_IMAGE_ID_REVISION;
+                d.revision = dp.revision;
+            }
+            if (dp.check_serial) {
+                d.id_check |= ENDLESS_IMAGE_ID_SERIAL;
+                d.serial = dp.serial;
+            }
+        }
+        d.polarity =
+            static_cast<uint8_t>((dp.reverse_position ? ENDLESS_IMAGE_REVERSE_POSITION : 0u) |
+                                 (dp.reverse_torque ? ENDLESS_IMAGE_REVERSE_TORQUE : 0u));
+        d.rpdo_type = static_cast<uint8_t>(dp.rpdo_type);
+        d.tpdo_type = static_cast<uint8_t>(dp.tpdo_type);
+        d.home_cnt = dp.home_cnt;
+        if (dp.sdo.size() > ENDLESS_IMAGE_DRIVE_MAX_SDO) {
+            throw InputError("cables[" + std::to_string(i) +
+                             "].winch.drive.sdo: a robot image holds at most " +
+                             std::to_string(ENDLESS_IMAGE_DRIVE_MAX_SDO) + " SDO writes, found " +
+                             std::to_string(dp.sdo.size()));
+        }
+        d.n_sdo = static_cast<uint8_t>(dp.sdo.size());
+        for (size_t k = 0; k < dp.sdo.size(); k++) {
+            d.sdo[k] = {dp.sdo[k].index, dp.sdo[k].subindex, dp.sdo[k].size, dp.sdo[k].value};
+        }
     }
     img.n_buses = static_cast<uint8_t>(robot.buses.size());
     for (size_t b = 0; b < robot.buses.size(); b++) {
         copy_name(img.buses[b].name, sizeof img.buses[b].name, robot.buses[b].name);
         img.buses[b].bitrate = static_cast<uint32_t>(robot.buses[b].bitrate);
         img.buses[b].fd = robot.buses[b].fd ? 1 : 0;
+        img.buses[b].fd_data_bitrate = static_cast<uint32_t>(robot.buses[b].fd_data_bitrate);
     }
     img.control.rate_hz = robot.control.rate_hz;
     img.control.max_cable_speed_mps = robot.control.max_cable_speed_mps;
@@ -312,6 +344,23 @@ Robot image_robot(const endless_image_t &img)
         c.winch.rated_torque_nm = w.rated_torque_nm;
         c.winch.max_speed_mps = w.max_speed_mps;
         c.winch.max_accel_mps2 = w.max_accel_mps2;
+        const endless_image_drive_t &d = img.drive[i];
+        DriveProfile &dp = c.winch.drive;
+        dp.check_identity = (d.id_check & ENDLESS_IMAGE_ID_VENDOR) != 0;
+        dp.vendor_id = d.vendor_id;
+        dp.product_code = d.product_code;
+        dp.check_revision = (d.id_check & ENDLESS_IMAGE_ID_REVISION) != 0;
+        dp.revision = d.revision;
+        dp.check_serial = (d.id_check & ENDLESS_IMAGE_ID_SERIAL) != 0;
+        dp.serial = d.serial;
+        dp.reverse_position = (d.polarity & ENDLESS_IMAGE_REVERSE_POSITION) != 0;
+        dp.reverse_torque = (d.polarity & ENDLESS_IMAGE_REVERSE_TORQUE) != 0;
+        dp.rpdo_type = d.rpdo_type == 0 ? 1 : d.rpdo_type;
+        dp.tpdo_type = d.tpdo_type == 0 ? 1 : d.tpdo_type;
+        dp.home_cnt = d.home_cnt;
+        for (uint8_t k = 0; k < d.n_sdo; k++) {
+            dp.sdo.push_back({d.sdo[k].index, d.sdo[k].subindex, d.sdo[k].size, d.sdo[k].value});
+        }
         r.cables.push_back(c);
     }
     r.platform_mass_kg = img.platform_mass_kg;
@@ -328,6 +377,7 @@ Robot image_robot(const endless_image_t &img)
         bus.name = img.buses[b].name;
         bus.bitrate = static_cast<int>(img.buses[b].bitrate);
         bus.fd = img.buses[b].fd != 0;
+        bus.fd_data_bitrate = static_cast<int>(img.buses[b].fd_data_bitrate);
         r.buses.push_back(bus);
     }
     r.control.rate_hz = img.control.rate_hz;

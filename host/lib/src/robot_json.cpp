@@ -26,6 +26,7 @@
 #include "endless/host/error.hpp"
 #include "endless/host/output.hpp"
 #include "endless/host/robot.hpp"
+#include "endless/image_layout.h"
 
 namespace endless
 {
@@ -396,11 +397,176 @@ class Checker
     std::string source_;
 };
 
+// An integer in lo..hi written as a JSON integer or as a "0x..." string (CANopen objects and
+// identities are usually given in hex).
+long long id_integer(const Checker &c, const Json &v, const std::string &path, long long lo,
+                     long long hi, const std::string &what)
+{
+    if (v.is_string()) {
+        const std::string &t = v.get_ref<const std::string &>();
+        if (t.size() > 2 && t.size() <= 10 && t[0] == '0' && (t[1] == 'x' || t[1] == 'X') &&
+            t.find_first_not_of("0123456789abcdefABCDEF", 2) == std::string::npos) {
+            const long long x = std::stoll(t.substr(2), nullptr, 16);
+            if (x >= lo && x <= hi) {
+                return x;
+            }
+        }
+        c.expected(path, what, v);
+    }
+    return c.integer(v, path, lo, hi, what);
+}
+
+const char *k_pay_out = "paying_out";
+const char *k_reel_in = "reeling_in";
+
+bool direction(const Checker &c, const Json &v, const std::string &path)
+{
+    if (v.is_string() && v.get_ref<const std::string &>() == k_pay_out) {
+        return false;
+    }
+    if (v.is_string() && v.get_ref<const std::string &>() == k_reel_in) {
+        return true;
+    }
+    c.expected(path, std::string("\"") + k_pay_out + "\" or \"" + k_reel_in + "\"", v);
+}
+
+DriveProfile parse_drive(const Checker &c, const Json &v, const std::string &path)
+{
+    c.object(v, path, "a drive object", {},
+             {"identity", "position_grows", "torque_positive", "rpdo_transmission_type",
+              "tpdo_transmission_type", "home_cnt", "sdo"});
+    DriveProfile d;
+    const long long u32 = 0xFFFFFFFFll;
+    const std::string u32what = "an integer in 0..4294967295 (or a \"0x...\" string)";
+    if (v.contains("identity")) {
+        const Json &id = v["identity"];
+        const std::string p = path + ".identity";
+        c.object(id, p, "an identity object", {"vendor_id", "product_code"},
+                 {"revision", "serial"});
+        d.check_identity = true;
+        d.vendor_id = static_cast<uint32_t>(
+            id_integer(c, id["vendor_id"], p + ".vendor_id", 0, u32, u32what));
+        d.product_code = static_cast<uint32_t>(
+            id_integer(c, id["product_code"], p + ".product_code", 0, u32, u32what));
+        if (id.contains("revision")) {
+            d.check_revision = true;
+            d.revision = static_cast<uint32_t>(
+                id_integer(c, id["revision"], p + ".revision", 0, u32, u32what));
+        }
+        if (id.contains("serial")) {
+            d.check_serial = true;
+            d.serial =
+                static_cast<uint32_t>(id_integer(c, id["serial"], p + ".serial", 0, u32, u32what));
+        }
+    }
+    if (v.contains("position_grows")) {
+        d.reverse_position = direction(c, v["position_grows"], path + ".position_grows");
+    }
+    if (v.contains("torque_positive")) {
+        d.reverse_torque = direction(c, v["torque_positive"], path + ".torque_positive");
+    }
+    if (v.contains("rpdo_transmission_type")) {
+        d.rpdo_type = static_cast<int>(c.integer(v["rpdo_transmission_type"],
+                                                 path + ".rpdo_transmission_type", 1, 240,
+                                                 "a synchronous transmission type, 1..240"));
+    }
+    if (v.contains("tpdo_transmission_type")) {
+        d.tpdo_type = static_cast<int>(c.integer(v["tpdo_transmission_type"],
+                                                 path + ".tpdo_transmission_type", 1, 240,
+                                                 "a synchronous transmission type, 1..240"));
+    }
+    if (v.contains("home_cnt")) {
+        d.home_cnt =
+            static_cast<int32_t>(c.integer(v["home_cnt"], path + ".home_cnt", -(1ll << 30),
+                                           1ll << 30, "an integer in -1073741824..1073741824"));
+    }
+    if (v.contains("sdo")) {
+        const Json &list = v["sdo"];
+        const std::string p = path + ".sdo";
+        if (!list.is_array() || list.size() > ENDLESS_IMAGE_DRIVE_MAX_SDO) {
+            c.expected(p,
+                       "an array of at most " + std::to_string(ENDLESS_IMAGE_DRIVE_MAX_SDO) +
+                           " SDO writes",
+                       list);
+        }
+        for (size_t k = 0; k < list.size(); k++) {
+            const std::string q = p + "[" + std::to_string(k) + "]";
+            const Json &w = list[k];
+            c.object(w, q, "an SDO write object", {"index", "subindex", "size", "value"});
+            DriveSdo s;
+            s.index = static_cast<uint16_t>(
+                id_integer(c, w["index"], q + ".index", 0x1000, 0xFFFF,
+                           "an object index in 0x1000..0xFFFF, not a PDO object 0x1400..0x1BFF"));
+            if (s.index >= 0x1400 && s.index <= 0x1BFF) {
+                c.expected(q + ".index",
+                           "an object index in 0x1000..0xFFFF, not a PDO object 0x1400..0x1BFF "
+                           "(the start-up configures the PDOs)",
+                           w["index"]);
+            }
+            s.subindex = static_cast<uint8_t>(
+                id_integer(c, w["subindex"], q + ".subindex", 0, 255, "a subindex in 0..255"));
+            const long long size = c.integer(w["size"], q + ".size", 1, 4, "1, 2 or 4 (bytes)");
+            if (size == 3) {
+                c.expected(q + ".size", "1, 2 or 4 (bytes)", w["size"]);
+            }
+            s.size = static_cast<uint8_t>(size);
+            const long long top = (1ll << (8 * size)) - 1;
+            s.value = static_cast<uint32_t>(
+                id_integer(c, w["value"], q + ".value", 0, top,
+                           "an unsigned value of " + std::to_string(size) + " bytes, 0.." +
+                               std::to_string(top) + " (or a \"0x...\" string)"));
+            d.sdo.push_back(s);
+        }
+    }
+    return d;
+}
+
+Json drive_to_json(const DriveProfile &d)
+{
+    Json j = Json::object();
+    auto hex = [](uint32_t v, int digits) {
+        char buf[16];
+        std::snprintf(buf, sizeof buf, "0x%0*X", digits, v);
+        return std::string(buf);
+    };
+    if (d.check_identity) {
+        Json id = Json::object();
+        id["vendor_id"] = hex(d.vendor_id, 8);
+        id["product_code"] = hex(d.product_code, 8);
+        if (d.check_revision) {
+            id["revision"] = hex(d.revision, 8);
+        }
+        if (d.check_serial) {
+            id["serial"] = hex(d.serial, 8);
+        }
+        j["identity"] = id;
+    }
+    j["position_grows"] = d.reverse_position ? k_reel_in : k_pay_out;
+    j["torque_positive"] = d.reverse_torque ? k_reel_in : k_pay_out;
+    j["rpdo_transmission_type"] = d.rpdo_type;
+    j["tpdo_transmission_type"] = d.tpdo_type;
+    j["home_cnt"] = d.home_cnt;
+    if (!d.sdo.empty()) {
+        Json list = Json::array();
+        for (const auto &s : d.sdo) {
+            Json w = Json::object();
+            w["index"] = hex(s.index, 4);
+            w["subindex"] = s.subindex;
+            w["size"] = s.size;
+            w["value"] = hex(s.value, 2 * s.size);
+            list.push_back(w);
+        }
+        j["sdo"] = list;
+    }
+    return j;
+}
+
 Winch parse_winch(const Checker &c, const Json &v, const std::string &path, size_t nbus)
 {
     c.object(v, path, "a winch object",
              {"bus", "node", "drum_radius_m", "gear_ratio", "encoder_counts_per_rev",
-              "rated_torque_nm", "max_speed_mps", "max_accel_mps2"});
+              "rated_torque_nm", "max_speed_mps", "max_accel_mps2"},
+             {"drive"});
     Winch w;
     const std::string bus_range = nbus == 1 ? "0" : "0.." + std::to_string(nbus - 1);
     w.bus = static_cast<int>(
@@ -416,6 +582,9 @@ Winch parse_winch(const Checker &c, const Json &v, const std::string &path, size
     w.rated_torque_nm = c.positive(v["rated_torque_nm"], path + ".rated_torque_nm");
     w.max_speed_mps = c.positive(v["max_speed_mps"], path + ".max_speed_mps");
     w.max_accel_mps2 = c.positive(v["max_accel_mps2"], path + ".max_accel_mps2");
+    if (v.contains("drive")) {
+        w.drive = parse_drive(c, v["drive"], path + ".drive");
+    }
     return w;
 }
 
@@ -468,7 +637,7 @@ Robot convert(const Checker &c, const Json &doc)
     for (size_t b = 0; b < buses.size(); b++) {
         const std::string p = "buses[" + std::to_string(b) + "]";
         const Json &v = buses[b];
-        c.object(v, p, "a bus object", {"name", "bitrate", "fd"});
+        c.object(v, p, "a bus object", {"name", "bitrate", "fd"}, {"fd_data_bitrate"});
         CanBus bus;
         bus.name = c.string(v["name"], p + ".name", "a network interface name");
         if (!valid_bus_name(bus.name)) {
@@ -487,6 +656,16 @@ Robot convert(const Checker &c, const Json &doc)
                                                  std::numeric_limits<int>::max(),
                                                  "a bitrate in bit/s, an integer > 0"));
         bus.fd = c.boolean(v["fd"], p + ".fd");
+        if (v.contains("fd_data_bitrate")) {
+            const std::string what = "a data bitrate in bit/s >= bitrate (" +
+                                     std::to_string(bus.bitrate) + ") on a bus with \"fd\": true";
+            bus.fd_data_bitrate =
+                static_cast<int>(c.integer(v["fd_data_bitrate"], p + ".fd_data_bitrate",
+                                           bus.bitrate, std::numeric_limits<int>::max(), what));
+            if (!bus.fd) {
+                c.expected(p + ".fd_data_bitrate", what, v["fd_data_bitrate"]);
+            }
+        }
         r.buses.push_back(bus);
     }
 
@@ -621,6 +800,9 @@ Json to_json(const Robot &r)
         jw["rated_torque_nm"] = num(w.rated_torque_nm, p + ".winch.rated_torque_nm");
         jw["max_speed_mps"] = num(w.max_speed_mps, p + ".winch.max_speed_mps");
         jw["max_accel_mps2"] = num(w.max_accel_mps2, p + ".winch.max_accel_mps2");
+        if (!w.drive.is_default()) {
+            jw["drive"] = drive_to_json(w.drive);
+        }
         jc["winch"] = jw;
         cables.push_back(jc);
     }
@@ -641,6 +823,9 @@ Json to_json(const Robot &r)
         jb["name"] = b.name;
         jb["bitrate"] = b.bitrate;
         jb["fd"] = b.fd;
+        if (b.fd_data_bitrate != 0) {
+            jb["fd_data_bitrate"] = b.fd_data_bitrate;
+        }
         buses.push_back(jb);
     }
     doc["buses"] = buses;
@@ -745,6 +930,17 @@ Robot load_robot(const std::string &path)
     }
     ::close(fd);
     return parse_robot(text, path);
+}
+
+bool DriveProfile::is_default() const
+{
+    const DriveProfile d;
+    return check_identity == d.check_identity && vendor_id == d.vendor_id &&
+           product_code == d.product_code && check_revision == d.check_revision &&
+           revision == d.revision && check_serial == d.check_serial && serial == d.serial &&
+           reverse_position == d.reverse_position && reverse_torque == d.reverse_torque &&
+           rpdo_type == d.rpdo_type && tpdo_type == d.tpdo_type && home_cnt == d.home_cnt &&
+           sdo == d.sdo;
 }
 
 void check_robot_name(const std::string &name, const std::string &what)

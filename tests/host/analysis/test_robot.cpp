@@ -720,6 +720,72 @@ void test_cli()
 
 } // namespace
 
+// the drive profile and the FD data bitrate: defaults, a full profile round-trips, bad values
+void test_drive_profile()
+{
+    const std::string F = k_file + ": ";
+    const endless::Robot plain = endless::parse_robot(z12_doc().dump(2), k_file);
+    endless::test::check(plain.cables[0].winch.drive.is_default(), __FILE__, __LINE__,
+                         "no \"drive\": the default profile");
+    const std::string full = mutate([](Json &j) {
+        j["buses"][0]["fd"] = true;
+        j["buses"][0]["fd_data_bitrate"] = 5000000;
+        j["cables"][1]["winch"]["drive"] = {
+            {"identity",
+             {{"vendor_id", "0x00454E44"}, {"product_code", 1026}, {"serial", "0x1002"}}},
+            {"position_grows", "reeling_in"},
+            {"tpdo_transmission_type", 2},
+            {"home_cnt", -1000},
+            {"sdo", {{{"index", "0x2010"}, {"subindex", 3}, {"size", 2}, {"value", 48879}}}}};
+    });
+    const endless::Robot r = endless::parse_robot(full, k_file);
+    const endless::DriveProfile &d = r.cables[1].winch.drive;
+    endless::test::check(d.check_identity && d.vendor_id == 0x454E44u && d.product_code == 0x402u &&
+                             d.check_serial && d.serial == 0x1002u && !d.check_revision &&
+                             d.reverse_position && !d.reverse_torque && d.tpdo_type == 2 &&
+                             d.home_cnt == -1000 && d.sdo.size() == 1 && d.sdo[0].index == 0x2010 &&
+                             d.sdo[0].value == 0xBEEFu && r.buses[0].fd_data_bitrate == 5000000,
+                         __FILE__, __LINE__, "the profile as written");
+    const endless::Robot back = endless::parse_robot(endless::robot_to_json(r), k_file);
+    endless::test::check(
+        back.cables[1].winch.drive.sdo == d.sdo && back.cables[1].winch.drive.serial == d.serial &&
+            back.cables[1].winch.drive.reverse_position &&
+            back.buses[0].fd_data_bitrate == 5000000 && back.cables[0].winch.drive.is_default(),
+        __FILE__, __LINE__, "the profile round-trips");
+    expect_error(mutate([](Json &j) {
+                     j["cables"][2]["winch"]["drive"] = {{"position_grows", "up"}};
+                 }),
+                 F + "cables[2].winch.drive.position_grows: expected \"paying_out\" or "
+                     "\"reeling_in\", found string \"up\"");
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["drive"] = {{"identity", {{"vendor_id", 1}}}};
+                 }),
+                 F + "cables[0].winch.drive.identity: missing field 'product_code'");
+    expect_error(
+        mutate([](Json &j) {
+            j["cables"][0]["winch"]["drive"] = {
+                {"sdo", {{{"index", "0x1600"}, {"subindex", 1}, {"size", 4}, {"value", 0}}}}};
+        }),
+        F + "cables[0].winch.drive.sdo[0].index: expected an object index in 0x1000..0xFFFF, "
+            "not a PDO object 0x1400..0x1BFF (the start-up configures the PDOs), found "
+            "string \"0x1600\"");
+    expect_error(
+        mutate([](Json &j) {
+            j["cables"][0]["winch"]["drive"] = {
+                {"sdo", {{{"index", "0x2000"}, {"subindex", 0}, {"size", 1}, {"value", 256}}}}};
+        }),
+        F + "cables[0].winch.drive.sdo[0].value: expected an unsigned value of 1 bytes, "
+            "0..255 (or a \"0x...\" string), found 256");
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["drive"] = {{"tpdo_transmission_type", 255}};
+                 }),
+                 F + "cables[0].winch.drive.tpdo_transmission_type: expected a synchronous "
+                     "transmission type, 1..240, found 255");
+    expect_error(mutate([](Json &j) { j["buses"][0]["fd_data_bitrate"] = 5000000; }),
+                 F + "buses[0].fd_data_bitrate: expected a data bitrate in bit/s >= bitrate "
+                     "(1000000) on a bus with \"fd\": true, found 5000000");
+}
+
 int main()
 {
     std::string tmpl = (fs::temp_directory_path() / "endless-test-robot-XXXXXX").string();
@@ -731,6 +797,7 @@ int main()
     endless::test::run("round trip", test_round_trip);
     endless::test::run("shipped robots", test_shipped);
     endless::test::run("bad input", test_bad_input);
+    endless::test::run("drive profile", test_drive_profile);
     endless::test::run("corruption", test_corruption);
     endless::test::run("files and writer", test_files_and_writer);
     endless::test::run("cli", test_cli);

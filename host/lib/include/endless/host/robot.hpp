@@ -4,12 +4,15 @@
 //   { "name": str, "cables": [ { "base": [x,y,z], "platform": [x,y,z], "f_min": N, "f_max": N,
 //       "winch": { "bus": int, "node": 1..127, "drum_radius_m": >0, "gear_ratio": >0,
 //                  "encoder_counts_per_rev": int>0, "rated_torque_nm": >0,
-//                  "max_speed_mps": >0, "max_accel_mps2": >0 } }, ... ],
+//                  "max_speed_mps": >0, "max_accel_mps2": >0,
+//                  "drive": { ... }  (optional: the drive profile, docs/robot-format.md) } }, ...
+//                  ],
 //     "platform": { "mass_kg": >=0, "com": [x,y,z] },
 //     "wrench": [fx,fy,fz,mx,my,mz]            (optional, default zero: the paper's choice)
 //     "frame": { "min": [x,y,z], "max": [x,y,z] },
 //     "cable_diameter_m": >=0                  (optional, default 0.004)
-//     "buses": [ { "name": str, "bitrate": int, "fd": bool } ],
+//     "buses": [ { "name": str, "bitrate": int, "fd": bool,
+//                  "fd_data_bitrate": int (optional, FD buses, >= bitrate) } ],
 //     "control": { "rate_hz": >0, "max_cable_speed_mps": >0, "tracking_tolerance_m": >0,
 //                  "heartbeat_timeout_ms": >0, "bus_load_limit": (0,1] } }
 // Every field is required unless marked optional; unknown fields are errors. Geometry is
@@ -28,6 +31,37 @@
 namespace endless
 {
 
+// One extra SDO write of a drive profile (a vendor object).
+struct DriveSdo {
+    uint16_t index = 0;
+    uint8_t subindex = 0;
+    uint8_t size = 4; // bytes: 1, 2 or 4
+    uint32_t value = 0;
+    bool operator==(const DriveSdo &o) const
+    {
+        return index == o.index && subindex == o.subindex && size == o.size && value == o.value;
+    }
+};
+
+// The drive of a winch as the firmware's start-up configures and checks it (image section 8).
+// The default (every field as constructed) is what a robot file without "drive" gets.
+struct DriveProfile {
+    bool check_identity = false; // vendor id and product code compared with 0x1018:01/02
+    uint32_t vendor_id = 0;
+    uint32_t product_code = 0;
+    bool check_revision = false; // 0x1018:03
+    uint32_t revision = 0;
+    bool check_serial = false; // 0x1018:04
+    uint32_t serial = 0;
+    bool reverse_position = false; // counts grow as the cable reels in
+    bool reverse_torque = false;   // positive torque reels the cable in
+    int rpdo_type = 1;             // RPDO1 transmission type 1..240
+    int tpdo_type = 1;             // TPDO1 transmission type 1..240
+    int32_t home_cnt = 0;          // the drive's count at zero cable length
+    std::vector<DriveSdo> sdo;     // at most 8, written after the start-up objects
+    bool is_default() const;
+};
+
 struct Winch {
     int bus = 0;  // index into Robot::buses
     int node = 1; // CANopen node id 1..127, unique per bus
@@ -37,6 +71,7 @@ struct Winch {
     double rated_torque_nm = 2.0;
     double max_speed_mps = 1.0;
     double max_accel_mps2 = 5.0;
+    DriveProfile drive;
 };
 
 struct Cable {
@@ -51,6 +86,7 @@ struct CanBus {
     std::string name = "can0";
     int bitrate = 1000000;
     bool fd = false;
+    int fd_data_bitrate = 0; // FD data phase [bit/s]; 0 = the nominal bitrate
 };
 
 struct Control {
