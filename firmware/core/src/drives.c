@@ -72,6 +72,7 @@ void endless_fw_drives_hold_actual(const endless_fw_drives_t *d, uint8_t i, uint
 void endless_fw_drives_forget_config(endless_fw_drive_t *d)
 {
     d->operational = 0;
+    d->configured = 0;
     d->sdo_step = 0;
     d->sdo_pending = 0;
     d->sdo_tries = 0;
@@ -146,10 +147,25 @@ endless_status_t fw_drives_init(endless_fw_t *fw, endless_fw_event_t *why)
         if (!(w->max_speed_mps > 0.0) || !(w->max_accel_mps2 > 0.0)) {
             return refuse_init(why, ENDLESS_E_RANGE, ENDLESS_FW_DETAIL_INIT_WINCH_LIMITS, i, 0, 0);
         }
+        if (endless_fw_winch_set_profile(&d->winch, &img->drive[i]) != ENDLESS_OK) {
+            return refuse_init(why, ENDLESS_E_RANGE, ENDLESS_FW_DETAIL_INIT_HOME, i,
+                               img->drive[i].home_cnt, 0);
+        }
         d->bus = w->bus;
         d->node = w->node;
         d->fd = img->buses[w->bus].fd ? 1u : 0u;
         d->cia = ENDLESS_CIA402_UNKNOWN;
+    }
+    ds->master_node = fw->params.master_node != 0u ? fw->params.master_node : 127u;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (ds->drive[i].node == ds->master_node || ds->master_node > 127u) {
+            const endless_status_t st = refuse_init(
+                why, ENDLESS_E_RANGE, ENDLESS_FW_DETAIL_INIT_MASTER_NODE, -1, ds->master_node, 127);
+            if (why != NULL) {
+                why->aux[0] = ds->drive[i].bus;
+            }
+            return st;
+        }
     }
     const double rate = 1e6 / (double)fw->period_us;
     endless_fw_bus_budget_t bb;
@@ -223,35 +239,304 @@ endless_status_t endless_fw_bus_budget(const endless_image_t *img, double rate_h
     return result;
 }
 
-/* ---- start-up configuration ------------------------------------------------------------- */
+/* ---- start-up: the probe before any reset (INIT) ------------------------------------------- */
 
-static void sdo_request(const endless_fw_t *fw, uint8_t step, endless_sdo_t *s)
+static void send_sdo(endless_fw_t *fw, endless_fw_output_t *out, const endless_fw_drive_t *d,
+                     const endless_sdo_t *s)
 {
-    memset(s, 0, sizeof *s);
-    s->cmd = ENDLESS_SDO_DOWNLOAD_REQ;
-    switch (step) {
-    case 0:
-        s->index = ENDLESS_CANOPEN_OD_MODE_OF_OPERATION;
-        s->size = 1;
-        s->value = ENDLESS_CANOPEN_MODE_CSP;
-        break;
-    case 1:
-        s->index = ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER;
-        s->size = 2;
-        s->value = fw->params.heartbeat_producer_ms;
-        break;
-    case 2:
-        s->index = ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD;
-        s->subindex = 1;
-        s->size = 1;
-        s->value = fw->drives.interp_value;
-        break;
-    default:
-        s->index = ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD;
-        s->subindex = 2;
-        s->size = 1;
-        s->value = (uint8_t)(fw->drives.interp_exp + 256);
-        break;
+    endless_can_frame_t f;
+    if (endless_canopen_encode_sdo(d->node, 1, s, &f) == ENDLESS_OK) {
+        fw_tx(fw, out, d->bus, &f);
+    }
+}
+
+/* CiA 301: a client that gives up a transfer tells the server (abort 0x05040000) */
+static void send_sdo_timeout_abort(endless_fw_t *fw, endless_fw_output_t *out,
+                                   const endless_fw_drive_t *d, uint16_t index, uint8_t sub)
+{
+    endless_sdo_t a;
+    memset(&a, 0, sizeof a);
+    a.cmd = ENDLESS_SDO_ABORT;
+    a.index = index;
+    a.subindex = sub;
+    a.value = ENDLESS_CANOPEN_SDO_ABORT_TIMEOUT;
+    send_sdo(fw, out, d, &a);
+}
+
+static void send_nmt(endless_fw_t *fw, endless_fw_output_t *out, const endless_fw_drive_t *d,
+                     uint8_t cmd)
+{
+    endless_can_frame_t f;
+    if (endless_canopen_encode_nmt(cmd, d->node, &f) == ENDLESS_OK) {
+        fw_tx(fw, out, d->bus, &f);
+    }
+}
+
+static void ask_statusword(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_drive_t *d)
+{
+    endless_sdo_t s;
+    memset(&s, 0, sizeof s);
+    s.cmd = ENDLESS_SDO_UPLOAD_REQ;
+    s.index = ENDLESS_CANOPEN_OD_STATUSWORD;
+    send_sdo(fw, out, d, &s);
+    d->probe_sent_us = fw->now_us;
+}
+
+/* a drive whose power stage is on: resetting its communication could trigger its
+ * communication-loss reaction with a load on the cable */
+static int cia_powered(endless_cia402_state_t s)
+{
+    return s == ENDLESS_CIA402_SWITCHED_ON || s == ENDLESS_CIA402_OPERATION_ENABLED ||
+           s == ENDLESS_CIA402_QUICK_STOP_ACTIVE || s == ENDLESS_CIA402_FAULT_REACTION_ACTIVE;
+}
+
+static void probed(endless_fw_t *fw, endless_fw_output_t *out, int i, uint8_t detail)
+{
+    endless_fw_drive_t *d = &fw->drives.drive[i];
+    endless_fw_event_t v;
+    endless_fw_verdict(&v, ENDLESS_FW_EV_DRIVE_PROBED, &fw->drives, i);
+    v.detail = detail;
+    v.value = (double)d->statusword;
+    v.arg = (int16_t)d->cia;
+    fw_push_event(fw, out, &v);
+    if (detail == ENDLESS_FW_DETAIL_PROBE_KEPT) {
+        /* out of operational (no reset: the drive keeps its state and holds its target) */
+        d->kept_enabled = 1;
+        send_nmt(fw, out, d, ENDLESS_CANOPEN_NMT_PREOP);
+        d->probe = ENDLESS_FW_PROBE_DONE;
+    } else {
+        d->kept_enabled = 0;
+        send_nmt(fw, out, d, ENDLESS_CANOPEN_NMT_RESET_COMM);
+        d->probe = ENDLESS_FW_PROBE_BOOT;
+    }
+}
+
+static void probe_answer(endless_fw_t *fw, endless_fw_output_t *out, int i, const endless_sdo_t *s)
+{
+    endless_fw_drive_t *d = &fw->drives.drive[i];
+    if ((d->probe != ENDLESS_FW_PROBE_WAIT && d->probe != ENDLESS_FW_PROBE_WAIT2) ||
+        s->index != ENDLESS_CANOPEN_OD_STATUSWORD || s->subindex != 0u) {
+        return;
+    }
+    if (s->cmd == ENDLESS_SDO_UPLOAD_RSP) {
+        d->statusword = (uint16_t)s->value;
+        d->cia = endless_cia402_decode_statusword(d->statusword);
+        d->cia_since_us = fw->now_us;
+        probed(fw, out, i, cia_powered(d->cia) ? ENDLESS_FW_DETAIL_PROBE_KEPT : 0u);
+    } else if (s->cmd == ENDLESS_SDO_ABORT) {
+        probed(fw, out, i, 0u); /* no statusword: not a drive to keep (0x1000 decides later) */
+    }
+}
+
+int fw_drives_probe(endless_fw_t *fw, endless_fw_output_t *out)
+{
+    const uint64_t tmo = (uint64_t)fw->params.sdo_timeout_ms * 1000u;
+    uint8_t all = 1;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        endless_fw_drive_t *d = &fw->drives.drive[i];
+        switch (d->probe) {
+        case ENDLESS_FW_PROBE_ASK:
+            ask_statusword(fw, out, d);
+            d->probe = ENDLESS_FW_PROBE_WAIT;
+            break;
+        case ENDLESS_FW_PROBE_WAIT:
+            if (fw->now_us - d->probe_sent_us > tmo) {
+                /* a stopped node answers no SDO: to pre-operational (no reset), ask again */
+                send_sdo_timeout_abort(fw, out, d, ENDLESS_CANOPEN_OD_STATUSWORD, 0);
+                send_nmt(fw, out, d, ENDLESS_CANOPEN_NMT_PREOP);
+                ask_statusword(fw, out, d);
+                d->probe = ENDLESS_FW_PROBE_WAIT2;
+            }
+            break;
+        case ENDLESS_FW_PROBE_WAIT2:
+            if (fw->now_us - d->probe_sent_us > tmo) {
+                send_sdo_timeout_abort(fw, out, d, ENDLESS_CANOPEN_OD_STATUSWORD, 0);
+                probed(fw, out, i, ENDLESS_FW_DETAIL_PROBE_SILENT);
+            }
+            break;
+        default: break;
+        }
+        if (d->probe != ENDLESS_FW_PROBE_DONE) {
+            all = 0;
+        }
+    }
+    return all;
+}
+
+/* ---- start-up configuration (PREOP) ------------------------------------------------------- */
+
+/* what the answer of a start-up transfer is checked against */
+enum {
+    CHECK_NONE = 0,   /* a download: confirmed */
+    CHECK_DEVICE = 1, /* upload: low word = 402 */
+    CHECK_ID = 2,     /* upload: = expect when the profile compares it, else recorded */
+    CHECK_MODES = 3,  /* upload: bits of mask set */
+    CHECK_EQUAL = 4   /* upload: = expect (a read-back) */
+};
+
+typedef struct {
+    endless_sdo_t req;
+    uint8_t check;
+    uint8_t compare; /* CHECK_ID: the profile compares this field */
+    uint32_t expect;
+} startup_step_t;
+
+static void step_down(startup_step_t *t, uint16_t index, uint8_t sub, uint8_t size, uint32_t v)
+{
+    memset(t, 0, sizeof *t);
+    t->req.cmd = ENDLESS_SDO_DOWNLOAD_REQ;
+    t->req.index = index;
+    t->req.subindex = sub;
+    t->req.size = size;
+    t->req.value = size == 4u ? v : (v & ((1u << (8u * size)) - 1u));
+}
+
+static void step_up(startup_step_t *t, uint16_t index, uint8_t sub, uint8_t check, uint32_t expect)
+{
+    memset(t, 0, sizeof *t);
+    t->req.cmd = ENDLESS_SDO_UPLOAD_REQ;
+    t->req.index = index;
+    t->req.subindex = sub;
+    t->check = check;
+    t->expect = expect;
+}
+
+void fw_drives_stop_objects(const endless_fw_t *fw, uint8_t i, endless_fw_stop_objects_t *o)
+{
+    /* the one place of the drives' own stop: the quick-stop ramp on every drive, at the
+     * winch's acceleration limit; option 6 holds the platform (power on) once stopped */
+    const endless_fw_drive_t *d = &fw->drives.drive[i];
+    o->quick_stop_option = 6;
+    o->abort_connection = 3; /* heartbeat of the master lost: quick stop */
+    const double a = fw->img->winch[i].max_accel_mps2 * d->winch.counts_per_m;
+    o->quick_stop_decel_cnt_s2 = a >= 4294967295.0 ? 4294967295u : (uint32_t)lround(a);
+}
+
+/* the software position limits (0x607D) from the range of cable lengths in the frame box */
+static void position_limits(const endless_fw_t *fw, uint8_t i, int32_t lim[2])
+{
+    const endless_image_t *img = fw->img;
+    double d2 = 0.0;
+    for (int k = 0; k < 3; k++) {
+        const double a = img->model.base[i][k];
+        const double c = a < img->frame_min_m[k]   ? img->frame_min_m[k]
+                         : a > img->frame_max_m[k] ? img->frame_max_m[k]
+                                                   : a;
+        d2 += (a - c) * (a - c);
+    }
+    const endless_fw_winch_t *w = &fw->drives.drive[i].winch;
+    const double lo = fmax(0.0, sqrt(d2) - fw->motion.b_norm_m[i]);
+    int32_t a = 0, b = 0;
+    (void)endless_fw_winch_counts(w, lo, &a);
+    (void)endless_fw_winch_counts(w, w->max_length_m, &b);
+    lim[0] = a < b ? a : b;
+    lim[1] = a < b ? b : a;
+}
+
+static uint8_t drive_steps(const endless_fw_t *fw, uint8_t i)
+{
+    return (uint8_t)(ENDLESS_FW_SDO_STEPS + fw->img->drive[i].n_sdo);
+}
+
+/* the k-th start-up transfer of drive i (docs/can-protocol.md "Start-up sequence") */
+static void startup_step(const endless_fw_t *fw, uint8_t i, uint8_t k, startup_step_t *t)
+{
+    const endless_fw_drive_t *d = &fw->drives.drive[i];
+    const endless_image_drive_t *p = &fw->img->drive[i];
+    static const uint32_t rmap[ENDLESS_CANOPEN_PDO1_ENTRIES] = {
+        ENDLESS_CANOPEN_RPDO1_MAP_0, ENDLESS_CANOPEN_RPDO1_MAP_1, ENDLESS_CANOPEN_RPDO1_MAP_2};
+    static const uint32_t tmap[ENDLESS_CANOPEN_PDO1_ENTRIES] = {
+        ENDLESS_CANOPEN_TPDO1_MAP_0, ENDLESS_CANOPEN_TPDO1_MAP_1, ENDLESS_CANOPEN_TPDO1_MAP_2};
+    if (k == 0u) {
+        step_up(t, 0x1000u, 0, CHECK_DEVICE, ENDLESS_CANOPEN_DEVICE_PROFILE_402);
+        return;
+    }
+    if (k <= 4u) {
+        static const uint32_t bit[4] = {ENDLESS_IMAGE_ID_VENDOR, ENDLESS_IMAGE_ID_PRODUCT,
+                                        ENDLESS_IMAGE_ID_REVISION, ENDLESS_IMAGE_ID_SERIAL};
+        const uint32_t want[4] = {p->vendor_id, p->product_code, p->revision, p->serial};
+        step_up(t, ENDLESS_CANOPEN_OD_IDENTITY, k, CHECK_ID, want[k - 1u]);
+        t->compare = (p->id_check & bit[k - 1u]) != 0u ? 1u : 0u;
+        return;
+    }
+    if (k == 5u) {
+        step_up(t, ENDLESS_CANOPEN_OD_SUPPORTED_MODES, 0, CHECK_MODES,
+                ENDLESS_CANOPEN_MODES_CSP_BIT);
+        return;
+    }
+    if (k < 30u) {
+        /* 6..17 RPDO1, 18..29 TPDO1: disable, count 0, entries, count, type, enable; then
+         * the mapping read back */
+        const int tx = k >= 18u;
+        const uint8_t j = (uint8_t)(k - (tx ? 18u : 6u));
+        const uint16_t map = tx ? ENDLESS_CANOPEN_OD_TPDO1_MAP : ENDLESS_CANOPEN_OD_RPDO1_MAP;
+        const uint32_t *e = tx ? tmap : rmap;
+        const uint8_t type = tx ? p->tpdo_type : p->rpdo_type;
+        const uint8_t n = (uint8_t)ENDLESS_CANOPEN_PDO1_ENTRIES;
+        if (j < ENDLESS_CANOPEN_PDO1_CONFIG_STEPS) {
+            memset(t, 0, sizeof *t);
+            (void)endless_canopen_pdo1_config(d->node, tx, type, j, &t->req);
+            return;
+        }
+        switch (j) {
+        case 8: step_up(t, map, 0, CHECK_EQUAL, n); return;
+        default: step_up(t, map, (uint8_t)(j - 8u), CHECK_EQUAL, e[j - 9u]); return;
+        }
+    }
+    endless_fw_stop_objects_t so;
+    fw_drives_stop_objects(fw, i, &so);
+    int32_t lim[2];
+    switch (k) {
+    case 30: step_down(t, ENDLESS_CANOPEN_OD_CYCLE_PERIOD, 0, 4, fw->period_us); return;
+    case 31: {
+        const double hb = fw->img->control.heartbeat_timeout_ms;
+        const uint32_t ms = hb >= 65535.0 ? 65535u : (uint32_t)ceil(hb);
+        step_down(t, ENDLESS_CANOPEN_OD_CONSUMER_HEARTBEAT, 1, 4,
+                  ((uint32_t)fw->drives.master_node << 16) | ms);
+        return;
+    }
+    case 32:
+        step_down(t, ENDLESS_CANOPEN_OD_ABORT_CONNECTION, 0, 2,
+                  (uint16_t)(int16_t)so.abort_connection);
+        return;
+    case 33:
+        step_down(t, ENDLESS_CANOPEN_OD_QUICK_STOP_OPTION, 0, 2,
+                  (uint16_t)(int16_t)so.quick_stop_option);
+        return;
+    case 34:
+        step_down(t, ENDLESS_CANOPEN_OD_QUICK_STOP_DECEL, 0, 4, so.quick_stop_decel_cnt_s2);
+        return;
+    case 35: {
+        /* the torque that holds f_max: the drive's own force limit, independent of ours */
+        const double pm = ceil(fw->img->model.f_max[i] * d->winch.permille_per_n);
+        step_down(t, ENDLESS_CANOPEN_OD_MAX_TORQUE, 0, 2,
+                  pm >= 65535.0 ? 65535u : (uint32_t)(pm < 1.0 ? 1.0 : pm));
+        return;
+    }
+    case 36:
+    case 37:
+        position_limits(fw, i, lim);
+        step_down(t, ENDLESS_CANOPEN_OD_SW_POSITION_LIMIT, (uint8_t)(k - 35u), 4,
+                  (uint32_t)lim[k - 36u]);
+        return;
+    case 38:
+        step_down(t, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, ENDLESS_CANOPEN_MODE_CSP);
+        return;
+    case 39:
+        step_down(t, ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER, 0, 2, fw->params.heartbeat_producer_ms);
+        return;
+    case 40:
+        step_down(t, ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD, 1, 1, fw->drives.interp_value);
+        return;
+    case 41:
+        step_down(t, ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD, 2, 1,
+                  (uint8_t)(fw->drives.interp_exp + 256));
+        return;
+    default: {
+        const endless_image_sdo_t *x = &p->sdo[k - ENDLESS_FW_SDO_STEPS];
+        step_down(t, x->index, x->subindex, x->size, x->value);
+        return;
+    }
     }
 }
 
@@ -263,37 +548,91 @@ static void sdo_verdict(const endless_fw_t *fw, int i, const endless_sdo_t *want
     v->value = abort_code;
     v->limit = (double)want->index;
     v->aux[0] = (double)want->subindex;
+    v->aux[1] = want->cmd == ENDLESS_SDO_UPLOAD_REQ ? 1.0 : 0.0;
+}
+
+/* the mismatch fault of an upload; 0 when the value is what the step expects */
+static int mismatch(endless_fw_t *fw, endless_fw_output_t *out, int i, const startup_step_t *t,
+                    uint32_t found)
+{
+    uint8_t detail = 0;
+    double expect = (double)t->expect;
+    switch (t->check) {
+    case CHECK_DEVICE:
+        if ((found & 0xFFFFu) != t->expect) {
+            detail = ENDLESS_FW_DETAIL_MISMATCH_DEVICE_TYPE;
+        }
+        break;
+    case CHECK_ID:
+        fw->drives.drive[i].identity[t->req.subindex - 1u] = found;
+        if (t->compare && found != t->expect) {
+            detail = ENDLESS_FW_DETAIL_MISMATCH_IDENTITY;
+        }
+        break;
+    case CHECK_MODES:
+        if ((found & t->expect) != t->expect) {
+            detail = ENDLESS_FW_DETAIL_MISMATCH_MODES;
+        }
+        break;
+    case CHECK_EQUAL:
+        if (found != t->expect) {
+            detail = ENDLESS_FW_DETAIL_MISMATCH_READBACK;
+        }
+        break;
+    default: break;
+    }
+    if (detail == 0u) {
+        return 0;
+    }
+    endless_fw_event_t v;
+    endless_fw_verdict(&v, ENDLESS_FW_EV_DRIVE_MISMATCH, &fw->drives, i);
+    v.detail = detail;
+    v.value = (double)found;
+    v.limit = expect;
+    v.aux[0] = (double)t->req.index;
+    v.aux[1] = (double)t->req.subindex;
+    fw_fault(fw, out, &v);
+    return 1;
 }
 
 static void sdo_answer(endless_fw_t *fw, endless_fw_output_t *out, int i, const endless_sdo_t *s)
 {
     endless_fw_drive_t *d = &fw->drives.drive[i];
-    if (!d->sdo_pending || d->sdo_step >= ENDLESS_FW_SDO_STEPS) {
+    if (d->probe != ENDLESS_FW_PROBE_DONE) {
+        probe_answer(fw, out, i, s);
         return;
     }
-    endless_sdo_t want;
-    sdo_request(fw, d->sdo_step, &want);
-    if (s->index != want.index || s->subindex != want.subindex) {
+    if (!d->sdo_pending || d->sdo_step >= drive_steps(fw, (uint8_t)i)) {
+        return;
+    }
+    startup_step_t t;
+    startup_step(fw, (uint8_t)i, d->sdo_step, &t);
+    if (s->index != t.req.index || s->subindex != t.req.subindex) {
         return;
     }
     if (s->cmd == ENDLESS_SDO_ABORT) {
         d->sdo_pending = 0;
         endless_fw_event_t v;
-        sdo_verdict(fw, i, &want, 0, (double)s->value, &v);
+        sdo_verdict(fw, i, &t.req, 0, (double)s->value, &v);
         fw_fault(fw, out, &v);
         return;
     }
-    if (s->cmd != ENDLESS_SDO_DOWNLOAD_RSP) {
+    const int upload = t.req.cmd == ENDLESS_SDO_UPLOAD_REQ;
+    if (s->cmd != (upload ? ENDLESS_SDO_UPLOAD_RSP : ENDLESS_SDO_DOWNLOAD_RSP)) {
         return;
     }
     d->sdo_pending = 0;
     d->sdo_tries = 0;
-    if (want.index == ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER) {
+    if (upload && mismatch(fw, out, i, &t, s->value)) {
+        return;
+    }
+    if (t.req.index == ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER) {
         d->hb_monitored = 1;
         d->hb_last_us = fw->now_us;
     }
     d->sdo_step++;
-    if (d->sdo_step == ENDLESS_FW_SDO_STEPS) {
+    if (d->sdo_step == drive_steps(fw, (uint8_t)i)) {
+        d->configured = 1;
         endless_fw_event_t v;
         endless_fw_verdict(&v, ENDLESS_FW_EV_DRIVE_CONFIGURED, &fw->drives, i);
         v.aux[0] = (double)fw->params.heartbeat_producer_ms;
@@ -308,30 +647,26 @@ int fw_drives_preop(endless_fw_t *fw, endless_fw_output_t *out)
     uint8_t all_operational = 1;
     for (uint8_t i = 0; i < fw->m; i++) {
         endless_fw_drive_t *d = &fw->drives.drive[i];
-        if (d->sdo_step < ENDLESS_FW_SDO_STEPS) {
+        if (!d->configured) {
             all_configured = 0;
+            startup_step_t t;
+            startup_step(fw, i, d->sdo_step, &t);
             const uint64_t tmo = (uint64_t)fw->params.sdo_timeout_ms * 1000u;
             if (d->sdo_pending && fw->now_us - d->sdo_sent_us > tmo) {
+                send_sdo_timeout_abort(fw, out, d, t.req.index, t.req.subindex);
                 if (d->sdo_tries >= 2u) {
-                    endless_sdo_t want;
-                    sdo_request(fw, d->sdo_step, &want);
                     endless_fw_event_t v;
-                    sdo_verdict(fw, i, &want, ENDLESS_FW_DETAIL_SDO_TIMEOUT, 0.0, &v);
+                    sdo_verdict(fw, i, &t.req, ENDLESS_FW_DETAIL_SDO_TIMEOUT, 0.0, &v);
                     fw_fault(fw, out, &v);
                     return 0;
                 }
                 d->sdo_pending = 0;
             }
             if (!d->sdo_pending) {
-                endless_sdo_t s;
-                endless_can_frame_t f;
-                sdo_request(fw, d->sdo_step, &s);
-                if (endless_canopen_encode_sdo(d->node, 1, &s, &f) == ENDLESS_OK) {
-                    fw_tx(fw, out, d->bus, &f);
-                    d->sdo_pending = 1;
-                    d->sdo_sent_us = fw->now_us;
-                    d->sdo_tries++;
-                }
+                send_sdo(fw, out, d, &t.req);
+                d->sdo_pending = 1;
+                d->sdo_sent_us = fw->now_us;
+                d->sdo_tries++;
             }
         }
         if (d->operational != 2u) {
@@ -342,16 +677,37 @@ int fw_drives_preop(endless_fw_t *fw, endless_fw_output_t *out)
         for (uint8_t i = 0; i < fw->m; i++) {
             endless_fw_drive_t *d = &fw->drives.drive[i];
             if (d->operational == 0u) {
-                endless_can_frame_t f;
-                if (endless_canopen_encode_nmt(ENDLESS_CANOPEN_NMT_START, d->node, &f) ==
-                    ENDLESS_OK) {
-                    fw_tx(fw, out, d->bus, &f);
-                }
+                send_nmt(fw, out, d, ENDLESS_CANOPEN_NMT_START);
                 d->operational = 1;
             }
         }
     }
     return (all_configured && all_operational) ? 1 : 0;
+}
+
+void fw_drives_master_heartbeat(endless_fw_t *fw, endless_fw_output_t *out)
+{
+    endless_fw_drives_t *ds = &fw->drives;
+    if (fw->now_us < ds->master_hb_next_us && ds->master_hb_next_us != 0u) {
+        return;
+    }
+    const uint64_t period = (uint64_t)fw->params.heartbeat_producer_ms * 1000u;
+    ds->master_hb_next_us =
+        (ds->master_hb_next_us == 0u ? fw->now_us : ds->master_hb_next_us) + period;
+    if (ds->master_hb_next_us <= fw->now_us) {
+        ds->master_hb_next_us = fw->now_us + period; /* after a stall: one, not a burst */
+    }
+    const endless_fw_state_t s = fw->sup.state;
+    const uint8_t state =
+        (s == ENDLESS_FW_STATE_INIT || s == ENDLESS_FW_STATE_PREOP || s == ENDLESS_FW_STATE_STOPPED)
+            ? ENDLESS_CANOPEN_HB_PREOP
+            : ENDLESS_CANOPEN_HB_OPERATIONAL;
+    for (uint8_t b = 0; b < fw->img->n_buses; b++) {
+        endless_can_frame_t f;
+        if (endless_canopen_encode_heartbeat(ds->master_node, state, &f) == ENDLESS_OK) {
+            fw_tx(fw, out, b, &f);
+        }
+    }
 }
 
 void fw_drives_nmt_all(endless_fw_t *fw, endless_fw_output_t *out, uint8_t cmd)
@@ -384,6 +740,9 @@ static void receive_heartbeat(endless_fw_t *fw, endless_fw_output_t *out, int i,
         fw_push_event(fw, out, &v);
     }
     d->hb_state = s;
+    if (d->probe == ENDLESS_FW_PROBE_BOOT && s == ENDLESS_CANOPEN_HB_BOOTUP) {
+        d->probe = ENDLESS_FW_PROBE_DONE; /* its reset communication is through */
+    }
     if (d->operational == 1u && s == ENDLESS_CANOPEN_HB_OPERATIONAL) {
         d->operational = 2;
     }

@@ -28,8 +28,20 @@ void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd,
 
 endless_status_t fw_drives_init(endless_fw_t *fw, endless_fw_event_t *why);
 void fw_drives_receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_fw_output_t *out);
-/* The start-up SDO writes and NMT start; 1 when every drive is configured and operational. */
+/* The probe of every drive before anything is reset (statusword by SDO; NMT reset
+ * communication only for a drive that is not powered); 1 when every drive is through. */
+int fw_drives_probe(endless_fw_t *fw, endless_fw_output_t *out);
+/* The start-up SDO transfers and NMT start; 1 when every drive is configured and operational. */
 int fw_drives_preop(endless_fw_t *fw, endless_fw_output_t *out);
+/* The master's own heartbeat (0x700 + master node) on every bus when it is due. */
+void fw_drives_master_heartbeat(endless_fw_t *fw, endless_fw_output_t *out);
+/* The drives' own stop objects (0x605A, 0x6007, 0x6085) for drive i: the one place. */
+typedef struct {
+    int16_t quick_stop_option;
+    int16_t abort_connection;
+    uint32_t quick_stop_decel_cnt_s2;
+} endless_fw_stop_objects_t;
+void fw_drives_stop_objects(const endless_fw_t *fw, uint8_t i, endless_fw_stop_objects_t *o);
 /* NMT cmd to all nodes on every bus. */
 void fw_drives_nmt_all(endless_fw_t *fw, endless_fw_output_t *out, uint8_t cmd);
 /* The fault reaction of every drive into r. */

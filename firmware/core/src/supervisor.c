@@ -122,8 +122,7 @@ static void cmd_fault_reset(endless_fw_t *fw, endless_fw_output_t *out)
     /* a drive lost from NMT needs the whole start-up again */
     uint8_t lost = 0;
     for (uint8_t i = 0; i < fw->m; i++) {
-        if (fw->drives.drive[i].operational != 2u ||
-            fw->drives.drive[i].sdo_step < ENDLESS_FW_SDO_STEPS) {
+        if (fw->drives.drive[i].operational != 2u || !fw->drives.drive[i].configured) {
             lost = 1;
         }
     }
@@ -212,8 +211,7 @@ static void state_preop(endless_fw_t *fw, endless_fw_output_t *out)
     if (fw->sup.state == ENDLESS_FW_STATE_PREOP &&
         timed_out(fw, fw->sup.state_since_us, fw->params.boot_timeout_ms)) {
         for (uint8_t i = 0; i < fw->m; i++) {
-            if (fw->drives.drive[i].sdo_step < ENDLESS_FW_SDO_STEPS ||
-                fw->drives.drive[i].operational != 2u) {
+            if (!fw->drives.drive[i].configured || fw->drives.drive[i].operational != 2u) {
                 boot_timeout(fw, out, i, ENDLESS_FW_DETAIL_BOOT_NOT_OPERATIONAL);
                 return;
             }
@@ -223,22 +221,14 @@ static void state_preop(endless_fw_t *fw, endless_fw_output_t *out)
 
 static void state_init(endless_fw_t *fw, endless_fw_output_t *out)
 {
-    if (fw->cycle == 1) {
-        /* every drive answers with its boot-up message, also one that booted before us */
-        fw_drives_nmt_all(fw, out, ENDLESS_CANOPEN_NMT_RESET_COMM);
-    }
-    uint8_t all = 1;
-    for (uint8_t i = 0; i < fw->m; i++) {
-        if (!fw->drives.drive[i].hb_seen) {
-            all = 0;
-        }
-    }
-    if (all) {
+    /* each drive's state is read before anything is reset; only a drive whose power stage
+     * is off gets NMT reset communication (docs/can-protocol.md) */
+    if (fw_drives_probe(fw, out)) {
         fw_set_state(fw, out, ENDLESS_FW_STATE_PREOP);
         state_preop(fw, out);
     } else if (timed_out(fw, fw->sup.state_since_us, fw->params.boot_timeout_ms)) {
         for (uint8_t i = 0; i < fw->m; i++) {
-            if (!fw->drives.drive[i].hb_seen) {
+            if (fw->drives.drive[i].probe != ENDLESS_FW_PROBE_DONE) {
                 boot_timeout(fw, out, i, 0);
                 break;
             }
@@ -397,6 +387,7 @@ void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd,
                   endless_fw_rpdo_plan_t r[])
 {
     commands(fw, out, cmd);
+    fw_drives_master_heartbeat(fw, out);
     switch (fw->sup.state) {
     case ENDLESS_FW_STATE_INIT: state_init(fw, out); break;
     case ENDLESS_FW_STATE_PREOP: state_preop(fw, out); break;

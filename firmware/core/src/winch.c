@@ -30,6 +30,26 @@ endless_status_t endless_fw_winch_init(const endless_image_winch_t *w, double ma
     out->max_length_m = max_length_m;
     out->max_force_n = max_force_n;
     out->max_cnt = (int32_t)max_cnt;
+    out->pos_sign = 1;
+    out->torque_sign = 1;
+    out->home_cnt = 0;
+    return ENDLESS_OK;
+}
+
+endless_status_t endless_fw_winch_set_profile(endless_fw_winch_t *w, const endless_image_drive_t *d)
+{
+    if (w == NULL || d == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    const int64_t far = (int64_t)d->home_cnt + ((d->polarity & ENDLESS_IMAGE_REVERSE_POSITION) != 0u
+                                                    ? -(int64_t)w->max_cnt
+                                                    : (int64_t)w->max_cnt);
+    if (far > INT32_MAX || far < INT32_MIN) {
+        return ENDLESS_E_RANGE;
+    }
+    w->pos_sign = (d->polarity & ENDLESS_IMAGE_REVERSE_POSITION) != 0u ? -1 : 1;
+    w->torque_sign = (d->polarity & ENDLESS_IMAGE_REVERSE_TORQUE) != 0u ? -1 : 1;
+    w->home_cnt = d->home_cnt;
     return ENDLESS_OK;
 }
 
@@ -48,7 +68,7 @@ endless_status_t endless_fw_winch_counts(const endless_fw_winch_t *w, double len
     if (!(c >= 0.0 && c <= (double)w->max_cnt)) {
         return ENDLESS_E_RANGE;
     }
-    *cnt = (int32_t)c;
+    *cnt = (int32_t)((int64_t)w->home_cnt + (int64_t)w->pos_sign * (int64_t)c);
     return ENDLESS_OK;
 }
 
@@ -57,7 +77,7 @@ endless_status_t endless_fw_winch_length(const endless_fw_winch_t *w, int32_t cn
     if (w == NULL || length_m == NULL || !(w->counts_per_m > 0.0)) {
         return ENDLESS_E_ARG;
     }
-    *length_m = (double)cnt / w->counts_per_m;
+    *length_m = (double)w->pos_sign * ((double)cnt - (double)w->home_cnt) / w->counts_per_m;
     return ENDLESS_OK;
 }
 
@@ -81,7 +101,7 @@ endless_status_t endless_fw_winch_torque(const endless_fw_winch_t *w, double for
         q = -lim;
         sat = 1;
     }
-    *permille = (int16_t)q;
+    *permille = (int16_t)(w->torque_sign < 0 ? -q : q);
     if (saturated != NULL) {
         *saturated = sat;
     }

@@ -572,3 +572,58 @@ uint64_t endless_canopen_fd_frame_ns(uint8_t len, uint32_t nominal_bps, uint32_t
     const uint64_t t_dat = (data_bits * 1000000000u + data_bps - 1u) / data_bps;
     return t_nom + t_dat;
 }
+
+endless_status_t endless_canopen_pdo1_config(uint8_t node, int tpdo, uint8_t type, uint8_t k,
+                                             endless_sdo_t *s)
+{
+    if (s == NULL || node < ENDLESS_CANOPEN_NODE_MIN || node > ENDLESS_CANOPEN_NODE_MAX ||
+        k >= ENDLESS_CANOPEN_PDO1_CONFIG_STEPS) {
+        return ENDLESS_E_ARG;
+    }
+    static const uint32_t rmap[ENDLESS_CANOPEN_PDO1_ENTRIES] = {
+        ENDLESS_CANOPEN_RPDO1_MAP_0, ENDLESS_CANOPEN_RPDO1_MAP_1, ENDLESS_CANOPEN_RPDO1_MAP_2};
+    static const uint32_t tmap[ENDLESS_CANOPEN_PDO1_ENTRIES] = {
+        ENDLESS_CANOPEN_TPDO1_MAP_0, ENDLESS_CANOPEN_TPDO1_MAP_1, ENDLESS_CANOPEN_TPDO1_MAP_2};
+    const uint16_t comm = tpdo ? ENDLESS_CANOPEN_OD_TPDO1_COMM : ENDLESS_CANOPEN_OD_RPDO1_COMM;
+    const uint16_t map = tpdo ? ENDLESS_CANOPEN_OD_TPDO1_MAP : ENDLESS_CANOPEN_OD_RPDO1_MAP;
+    const uint32_t cob = (tpdo ? 0x180u : 0x200u) + node;
+    const uint32_t *e = tpdo ? tmap : rmap;
+    memset(s, 0, sizeof *s);
+    s->cmd = ENDLESS_SDO_DOWNLOAD_REQ;
+    s->size = 4;
+    switch (k) {
+    case 0:
+        s->index = comm;
+        s->subindex = 1;
+        s->value = cob | ENDLESS_CANOPEN_PDO_NOT_VALID;
+        break;
+    case 1:
+        s->index = map;
+        s->size = 1;
+        break;
+    case 2:
+    case 3:
+    case 4:
+        s->index = map;
+        s->subindex = (uint8_t)(k - 1u);
+        s->value = e[k - 2u];
+        break;
+    case 5:
+        s->index = map;
+        s->size = 1;
+        s->value = ENDLESS_CANOPEN_PDO1_ENTRIES;
+        break;
+    case 6:
+        s->index = comm;
+        s->subindex = 2;
+        s->size = 1;
+        s->value = type == 0u ? 1u : type;
+        break;
+    default:
+        s->index = comm;
+        s->subindex = 1;
+        s->value = cob;
+        break;
+    }
+    return ENDLESS_OK;
+}

@@ -38,6 +38,7 @@ const char *endless_fw_event_str(endless_fw_event_code_t code)
     case ENDLESS_FW_EV_TRAJ_DONE: return "trajectory done";
     case ENDLESS_FW_EV_APPROACH: return "approach";
     case ENDLESS_FW_EV_FAULT_RESET: return "fault reset";
+    case ENDLESS_FW_EV_DRIVE_PROBED: return "drive probed";
     case ENDLESS_FW_EV_TRAJ_REFUSED: return "trajectory refused";
     case ENDLESS_FW_EV_COMMAND_IGNORED: return "command ignored";
     case ENDLESS_FW_EV_TORQUE_SATURATED: return "torque offset saturated";
@@ -64,6 +65,7 @@ const char *endless_fw_event_str(endless_fw_event_code_t code)
     case ENDLESS_FW_EV_IK: return "inverse kinematics failed";
     case ENDLESS_FW_EV_INIT_REFUSED: return "configuration refused";
     case ENDLESS_FW_EV_FEEDBACK_STALE: return "stale feedback";
+    case ENDLESS_FW_EV_DRIVE_MISMATCH: return "drive mismatch";
     }
     return "unknown";
 }
@@ -90,6 +92,14 @@ static const endless_fw_event_template_t k_templates[] = {
     {ENDLESS_FW_EV_APPROACH, 0,
      "approach of {aux0:%.3f} s prepended: measured pose {value:%.4f} m from the first sample"},
     {ENDLESS_FW_EV_FAULT_RESET, 0, "fault reset"},
+    {ENDLESS_FW_EV_DRIVE_PROBED, 0,
+     "cable {cable}: node {node} found \"{arg:cia}\" (statusword 0x{value:%04X}): reset "
+     "communication"},
+    {ENDLESS_FW_EV_DRIVE_PROBED, ENDLESS_FW_DETAIL_PROBE_KEPT,
+     "cable {cable}: node {node} found \"{arg:cia}\" (statusword 0x{value:%04X}): left "
+     "enabled, not reset"},
+    {ENDLESS_FW_EV_DRIVE_PROBED, ENDLESS_FW_DETAIL_PROBE_SILENT,
+     "cable {cable}: node {node} answered no SDO: reset communication"},
     {ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_DETAIL_REFUSED_PLAN,
      "cannot plan the trajectory ({arg:status})"},
     {ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_DETAIL_REFUSED_NONFINITE, SAMPLE "pose not finite"},
@@ -156,10 +166,21 @@ static const endless_fw_event_template_t k_templates[] = {
     {ENDLESS_FW_EV_OVERRUNS, 0,
      "{value:%u} loop overruns within {aux0:%d} cycles (limit: {limit:%u} per {aux1:%u} cycles)"},
     {ENDLESS_FW_EV_SDO, 0,
-     "cable {cable}: node {node} aborted SDO write 0x{limit:%04X}:{aux0:%02X} (abort code "
+     "cable {cable}: node {node} aborted SDO transfer 0x{limit:%04X}:{aux0:%02X} (abort code "
      "0x{value:%08X})"},
     {ENDLESS_FW_EV_SDO, ENDLESS_FW_DETAIL_SDO_TIMEOUT,
-     "cable {cable}: node {node} did not answer SDO write 0x{limit:%04X}:{aux0:%02X}"},
+     "cable {cable}: node {node} did not answer SDO transfer 0x{limit:%04X}:{aux0:%02X}"},
+    {ENDLESS_FW_EV_DRIVE_MISMATCH, ENDLESS_FW_DETAIL_MISMATCH_DEVICE_TYPE,
+     "cable {cable}: node {node} is not a CiA 402 drive (0x1000 = 0x{value:%08X}, expected "
+     "profile {limit:%u} in the low word)"},
+    {ENDLESS_FW_EV_DRIVE_MISMATCH, ENDLESS_FW_DETAIL_MISMATCH_IDENTITY,
+     "cable {cable}: node {node} is another drive: 0x1018:{aux1:%02X} = 0x{value:%08X}, "
+     "expected 0x{limit:%08X}"},
+    {ENDLESS_FW_EV_DRIVE_MISMATCH, ENDLESS_FW_DETAIL_MISMATCH_MODES,
+     "cable {cable}: node {node} does not support CSP (0x6502 = 0x{value:%08X})"},
+    {ENDLESS_FW_EV_DRIVE_MISMATCH, ENDLESS_FW_DETAIL_MISMATCH_READBACK,
+     "cable {cable}: node {node} read back 0x{aux0:%04X}:{aux1:%02X} = 0x{value:%08X}, "
+     "written 0x{limit:%08X}"},
     {ENDLESS_FW_EV_DRIVE_STATE, 0, "cable {cable}: node {node} left operation enabled ({arg:cia})"},
     {ENDLESS_FW_EV_DRIVE_STATE, ENDLESS_FW_DETAIL_DRIVE_NMT,
      "cable {cable}: drive node {node} left operational (heartbeat state 0x{value:%02X})"},
@@ -201,6 +222,10 @@ static const endless_fw_event_template_t k_templates[] = {
      "bus {bus} ({busname}) worst-case load {aux0:%.0f} % above the limit {aux1:%.0f} %"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_BUS_PARAMS,
      "bus budget: bad bus parameters"},
+    {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_MASTER_NODE,
+     "master node {value:%u} is also a drive's node on bus {aux0:%u}"},
+    {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_HOME,
+     "cable {cable}: home count and cable range do not fit 32-bit counts"},
 };
 
 const endless_fw_event_template_t *endless_fw_event_templates(size_t *n)

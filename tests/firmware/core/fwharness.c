@@ -186,6 +186,30 @@ int fwh_init(fwh_t *h)
     return (int)st;
 }
 
+int fwh_restart(fwh_t *h)
+{
+    memset(&h->out, 0, sizeof h->out);
+    h->n_inject = 0;
+    return (int)endless_fw_init(&h->fw, &h->img, &h->params, NULL);
+}
+
+void fwh_drives_idle(fwh_t *h, uint64_t us)
+{
+    const uint64_t end = h->now_us + us;
+    while (h->now_us < end) {
+        h->now_us += 1000u;
+        for (int i = 0; i < h->img.model.m; i++) {
+            fwh_drive_t *d = &h->drive[i];
+            mirror_in(d);
+            endless_can_frame_t buf[4];
+            endless_drive_tx_t tx = {buf, 4, 0};
+            endless_drive_poll(&d->drv, h->now_us, &tx);
+            mirror_out(d);
+        }
+    }
+    h->n_rx = 0; /* nobody listened */
+}
+
 static fwh_drive_t *find(fwh_t *h, uint8_t bus, uint8_t node)
 {
     for (int i = 0; i < h->img.model.m; i++) {

@@ -85,6 +85,13 @@ void fwh_map_set(fwh_t *h, const double p[3], int value);
 /* Power-cycle drive i: boot-up heartbeat, pre-operational, switch on disabled, no heartbeat
  * producer time until configured again. */
 void fwh_reboot(fwh_t *h, int i);
+/* A new run of the firmware (endless_fw_init again) on the drives as they are: the restart
+ * after a crash. Returns the init status. */
+int fwh_restart(fwh_t *h);
+/* Time passes (us) for the drives alone: no firmware step, nobody reads their frames. */
+void fwh_drives_idle(fwh_t *h, uint64_t us);
+/* SDO downloads of a drive's start-up without the profile's extra writes */
+#define FWH_STARTUP_WRITES 28
 /* The text of an event (endless_fw_event_text with the bus names of the last fwh_image);
  * one of 4 rotating buffers, so that a few may be used in one expression. */
 const char *fwh_text(const endless_fw_event_t *e);

@@ -80,33 +80,79 @@ static void test_startup_sequence(void **state)
     fwh_t *h = h_new();
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_INIT);
     fwh_step(h, 0);
-    /* NMT reset communication to all nodes of every bus */
-    assert_int_equal(h->out.n_tx, 3);
+    /* nothing is reset before each drive's state is known: the master's heartbeat on every
+     * bus, then the statusword of every drive by SDO (upload 0x6041) */
+    assert_int_equal(h->out.n_tx, 3 + 12);
     for (uint32_t k = 0; k < 3; k++) {
-        assert_int_equal(h->out.tx[k].bus, k);
-        assert_int_equal(h->out.tx[k].frame.id, 0);
-        assert_int_equal(h->out.tx[k].frame.data[0], 0x82);
-        assert_int_equal(h->out.tx[k].frame.data[1], 0);
+        assert_int_equal(h->out.tx[k].frame.id, 0x77F);
+        assert_int_equal(h->out.tx[k].frame.len, 1);
+        assert_int_equal(h->out.tx[k].frame.data[0], ENDLESS_CANOPEN_HB_PREOP);
     }
-    fwh_step(h, 0); /* boot-ups arrive: PREOP, first SDO write to every drive */
+    for (uint32_t k = 3; k < 15; k++) {
+        const uint8_t want[8] = {0x40, 0x41, 0x60, 0x00, 0, 0, 0, 0};
+        assert_int_equal(h->out.tx[k].frame.id & 0x780u, 0x600u);
+        assert_memory_equal(h->out.tx[k].frame.data, want, 8);
+    }
+    fwh_step(h, 0); /* switch on disabled: reset communication of that node only */
+    int resets = 0;
+    for (uint32_t k = 0; k < h->out.n_tx; k++) {
+        const endless_can_frame_t *f = &h->out.tx[k].frame;
+        if (f->id == 0) {
+            assert_int_equal(f->data[0], 0x82);
+            assert_true(f->data[1] != 0); /* one node, never all */
+            resets++;
+        }
+    }
+    assert_int_equal(resets, 12);
+    assert_int_equal(fwh_event(h, ENDLESS_FW_EV_DRIVE_PROBED) >= 0, 1);
+    fwh_step(h, 0); /* boot-ups arrive: PREOP, first transfer to every drive: 0x1000 */
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_PREOP);
     assert_true(fwh_event(h, ENDLESS_FW_EV_DRIVE_SEEN) >= 0);
     int sdo = 0;
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         if ((h->out.tx[k].frame.id & 0x780u) == 0x600u) {
             sdo++;
-            const uint8_t want[8] = {0x2F, 0x60, 0x60, 0x00, 0x08, 0, 0, 0};
+            const uint8_t want[8] = {0x40, 0x00, 0x10, 0x00, 0, 0, 0, 0};
             assert_memory_equal(h->out.tx[k].frame.data, want, 8);
         }
     }
     assert_int_equal(sdo, 12);
     assert_true(fwh_ready(h));
     for (int i = 0; i < 12; i++) {
+        /* the objects of docs/can-protocol.md "Start-up sequence", as the drive holds them */
+        const endless_drive_od_t *o = &h->drive[i].drv.od;
+        const uint8_t node = h->drive[i].node;
+        assert_int_equal(o->rpdo.cob_id, 0x200u + node);
+        assert_int_equal(o->rpdo.type, 1);
+        assert_int_equal(o->rpdo.n, 3);
+        assert_int_equal(o->rpdo.map[0], 0x60400010u);
+        assert_int_equal(o->rpdo.map[1], 0x607A0020u);
+        assert_int_equal(o->rpdo.map[2], 0x60B20010u);
+        assert_int_equal(o->tpdo.cob_id, 0x180u + node);
+        assert_int_equal(o->tpdo.type, 1);
+        assert_int_equal(o->tpdo.n, 3);
+        assert_int_equal(o->tpdo.map[0], 0x60410010u);
+        assert_int_equal(o->tpdo.map[1], 0x60640020u);
+        assert_int_equal(o->tpdo.map[2], 0x60770010u);
+        assert_int_equal(o->cycle_period_us, 2000u);
+        assert_int_equal(o->consumer_hb, (127u << 16) | 100u); /* master 127, timeout 100 ms */
+        assert_int_equal(o->abort_connection, 3);
+        assert_int_equal(h->drive[i].drv.cfg.quick_stop_option, 6);
+        /* 5 m/s^2 x 130 380 counts/m; f_max 100 N x 0.05 m / 10 / 0.5 N m x 1000 = 1000 per mille
+         */
+        assert_int_equal(o->quick_stop_decel, 651899u);
+        assert_int_equal(o->max_torque_permille, 1000u);
+        assert_true(o->sw_limit_cnt[0] >= 0 && o->sw_limit_cnt[0] < o->sw_limit_cnt[1]);
+        assert_true(o->sw_limit_cnt[0] <= h->drive[i].pos_cnt &&
+                    h->drive[i].pos_cnt <= o->sw_limit_cnt[1]);
+    }
+    assert_true(fwh_ready(h));
+    for (int i = 0; i < 12; i++) {
         assert_int_equal(h->drive[i].mode, 8);
         assert_int_equal(h->drive[i].hb_ms, 50);   /* heartbeat_timeout_ms 100 / 2 */
         assert_int_equal(h->drive[i].interp_v, 2); /* 2 ms = 2 * 10^-3 s */
         assert_int_equal(h->drive[i].interp_e, -3);
-        assert_int_equal(h->drive[i].sdo_writes, 4);
+        assert_int_equal(h->drive[i].sdo_writes, FWH_STARTUP_WRITES);
         assert_int_equal(h->drive[i].nmt, ENDLESS_CANOPEN_HB_OPERATIONAL);
         assert_int_equal(h->drive[i].cia, ENDLESS_CIA402_OPERATION_ENABLED);
     }
@@ -601,8 +647,8 @@ static void test_drive_reboot(void **state)
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_PREOP);
     assert_true(fwh_ready(h));
     assert_int_equal(h->drive[6].mode, 8);
-    assert_int_equal(h->drive[6].sdo_writes, 8);
-    assert_int_equal(h->drive[5].sdo_writes, 4);
+    assert_int_equal(h->drive[6].sdo_writes, 2 * FWH_STARTUP_WRITES);
+    assert_int_equal(h->drive[5].sdo_writes, FWH_STARTUP_WRITES);
     for (int s = 0; s < 300; s++) {
         fwh_step(h, 0);
     }

@@ -53,8 +53,29 @@ static void nmt(rig_t *r, uint8_t cmd, uint8_t node)
     rx(r, &f);
 }
 
+static endless_sdo_t sdo(rig_t *r, endless_sdo_cmd_t cmd, uint16_t index, uint8_t sub, uint8_t size,
+                         uint32_t value);
+
+/* endless's PDO1 layout written the CiA 301 way (what the firmware's start-up does), when the
+ * drive is operational and still has its factory mapping */
+static void endless_pdos(rig_t *r)
+{
+    if (r->d.nmt != ENDLESS_CANOPEN_HB_OPERATIONAL || r->d.od.rpdo.n == 3u) {
+        return;
+    }
+    for (int tx = 0; tx < 2; tx++) {
+        for (uint8_t k = 0; k < ENDLESS_CANOPEN_PDO1_CONFIG_STEPS; k++) {
+            endless_sdo_t w;
+            assert_int_equal(endless_canopen_pdo1_config(NODE, tx, 1, k, &w), ENDLESS_OK);
+            assert_int_equal(sdo(r, w.cmd, w.index, w.subindex, w.size, w.value).cmd,
+                             ENDLESS_SDO_DOWNLOAD_RSP);
+        }
+    }
+}
+
 static void do_sync(rig_t *r)
 {
+    endless_pdos(r);
     endless_can_frame_t f;
     assert_int_equal(endless_canopen_encode_sync(0, &f), ENDLESS_OK);
     rx(r, &f);
@@ -62,6 +83,7 @@ static void do_sync(rig_t *r)
 
 static void rpdo(rig_t *r, uint16_t cw, int32_t target, int16_t torque)
 {
+    endless_pdos(r);
     endless_canopen_rpdo1_t v = {cw, target, torque};
     endless_can_frame_t f;
     assert_int_equal(endless_canopen_encode_rpdo1(NODE, &v, 0, &f), ENDLESS_OK);
@@ -307,7 +329,8 @@ static void test_sdo_server(void **state)
         uint32_t value, code;
     } bad[] = {
         {ENDLESS_SDO_UPLOAD_REQ, 0x2000, 0, 0, 0, ENDLESS_CANOPEN_SDO_ABORT_NO_OBJECT},
-        {ENDLESS_SDO_DOWNLOAD_REQ, 0x6502, 0, 4, 1, ENDLESS_CANOPEN_SDO_ABORT_NO_OBJECT},
+        {ENDLESS_SDO_DOWNLOAD_REQ, 0x6503, 0, 4, 1, ENDLESS_CANOPEN_SDO_ABORT_NO_OBJECT},
+        {ENDLESS_SDO_DOWNLOAD_REQ, 0x6502, 0, 4, 1, ENDLESS_DRIVE_SDO_ABORT_READ_ONLY},
         {ENDLESS_SDO_UPLOAD_REQ, 0x60C2, 3, 0, 0, ENDLESS_CANOPEN_SDO_ABORT_NO_SUBINDEX},
         {ENDLESS_SDO_UPLOAD_REQ, 0x1017, 1, 0, 0, ENDLESS_CANOPEN_SDO_ABORT_NO_SUBINDEX},
         {ENDLESS_SDO_DOWNLOAD_REQ, 0x6041, 0, 2, 0, ENDLESS_DRIVE_SDO_ABORT_READ_ONLY},

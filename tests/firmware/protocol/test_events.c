@@ -90,7 +90,7 @@ static void test_texts(void **state)
     e.limit = 0x60C2;
     e.aux[0] = 2;
     assert_string_equal(text(&e),
-                        "cable 4: node 4 aborted SDO write 0x60C2:02 (abort code 0x06020000)");
+                        "cable 4: node 4 aborted SDO transfer 0x60C2:02 (abort code 0x06020000)");
 
     e = ev(ENDLESS_FW_EV_TRAJ_REFUSED, ENDLESS_FW_DETAIL_REFUSED_POSITION);
     e.aux[0] = 83;

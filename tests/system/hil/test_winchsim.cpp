@@ -115,6 +115,19 @@ Seen cycle(WinchSim &s, double &t, uint16_t cw, int32_t target, double dt = 0.01
     return take(s);
 }
 
+// endless's PDO1 layout, written as the firmware's start-up does (the drive's factory mapping
+// differs)
+void map_pdos(WinchSim &s, int bus, uint8_t node, double t)
+{
+    for (int tx = 0; tx < 2; ++tx) {
+        for (uint8_t k = 0; k < ENDLESS_CANOPEN_PDO1_CONFIG_STEPS; ++k) {
+            endless_sdo_t w;
+            (void)endless_canopen_pdo1_config(node, tx, 1, k, &w);
+            s.receive(bus, sdo(node, w.cmd, w.index, w.subindex, w.size, w.value), t);
+        }
+    }
+}
+
 void enable(WinchSim &s, double &t, int32_t target)
 {
     s.receive(0, nmt(ENDLESS_CANOPEN_NMT_START, 0), t);
@@ -126,6 +139,9 @@ void enable(WinchSim &s, double &t, int32_t target)
     }
     s.receive(1, sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8),
               t);
+    map_pdos(s, 0, 1, t);
+    map_pdos(s, 0, 2, t);
+    map_pdos(s, 1, 1, t);
     take(s);
     cycle(s, t, ENDLESS_CIA402_CW_SHUTDOWN, target);
     cycle(s, t, ENDLESS_CIA402_CW_SWITCH_ON, target);
@@ -245,6 +261,9 @@ void test_enable_and_follow()
     }
     s.receive(1, sdo(1, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8),
               t);
+    map_pdos(s, 0, 1, t);
+    map_pdos(s, 0, 2, t);
+    map_pdos(s, 1, 1, t);
     take(s);
     const endless_cia402_state_t want[] = {ENDLESS_CIA402_READY_TO_SWITCH_ON,
                                            ENDLESS_CIA402_SWITCHED_ON,

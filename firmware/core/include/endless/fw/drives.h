@@ -21,7 +21,18 @@
 extern "C" {
 #endif
 
-#define ENDLESS_FW_SDO_STEPS 4u /* start-up SDO writes per drive (drives.c: sdo_request) */
+/* start-up SDO transfers per drive without the profile's extra writes (drives.c:
+ * startup_step; the sequence is docs/can-protocol.md "Start-up sequence") */
+#define ENDLESS_FW_SDO_STEPS 42u
+
+/* the probe of a drive before anything is reset (INIT) */
+enum {
+    ENDLESS_FW_PROBE_ASK = 0,   /* statusword upload to send */
+    ENDLESS_FW_PROBE_WAIT = 1,  /* ... sent, waiting */
+    ENDLESS_FW_PROBE_WAIT2 = 2, /* no answer: NMT pre-operational sent, asked again */
+    ENDLESS_FW_PROBE_BOOT = 3,  /* NMT reset communication sent: waiting for its boot-up */
+    ENDLESS_FW_PROBE_DONE = 4   /* booted again, or found enabled and kept (not reset) */
+};
 
 /* What the master knows of one drive (one per cable). */
 typedef struct {
@@ -41,8 +52,13 @@ typedef struct {
     uint64_t cia_since_us; /* when cia last changed (enable timeout) */
     int32_t actual_pos_cnt;
     int16_t torque_actual_permille;
-    /* start-up configuration */
-    uint8_t sdo_step; /* next SDO write, 0..ENDLESS_FW_SDO_STEPS */
+    /* start-up: probe and configuration */
+    uint8_t probe;        /* ENDLESS_FW_PROBE_* */
+    uint8_t kept_enabled; /* found enabled at start: never reset, configured as it is */
+    uint64_t probe_sent_us;
+    uint8_t configured;   /* every start-up transfer confirmed */
+    uint32_t identity[4]; /* 0x1018:01..04 as read */
+    uint8_t sdo_step;     /* next start-up transfer, 0..the drive's count (drives.c) */
     uint8_t sdo_pending;
     uint8_t sdo_tries;
     uint64_t sdo_sent_us;
@@ -73,6 +89,8 @@ typedef struct {
     int64_t tx_frames; /* frames emitted since init, all buses */
     int64_t rx_frames; /* frames received since init (error frames included) */
     int64_t error_frames;
+    uint8_t master_node;        /* the master's heartbeat id 0x700 + this */
+    uint64_t master_hb_next_us; /* when the master's next heartbeat is due */
 } endless_fw_drives_t;
 
 /* Index of the drive at (bus, node), or -1. */

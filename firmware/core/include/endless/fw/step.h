@@ -128,7 +128,10 @@ typedef struct {
 typedef struct {
     double rate_hz;                   /* 0: the image's control.rate_hz */
     uint32_t fd_data_bitrate;         /* CAN FD data phase [bit/s]; 0: the nominal bit rate */
-    uint16_t heartbeat_producer_ms;   /* written to 0x1017; 0: heartbeat_timeout_ms / 2 (>= 1) */
+    uint16_t heartbeat_producer_ms;   /* written to 0x1017; 0: heartbeat_timeout_ms / 2 (>= 1);
+                                         also the period of the master's own heartbeat */
+    uint8_t master_node;              /* the master's node id (heartbeat 0x700 + id, consumed
+                                         through 0x1016 by every drive); 0: 127 */
     uint32_t boot_timeout_ms;         /* INIT/PREOP: heartbeats, SDO answers, operational (5000) */
     uint32_t sdo_timeout_ms;          /* per SDO write; one retry, then fault (100) */
     uint32_t enable_timeout_ms;       /* per CiA 402 transition (1000) */

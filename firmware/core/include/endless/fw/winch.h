@@ -30,7 +30,16 @@ typedef struct {
     double max_length_m;   /* longest cable length the gate lets through */
     double max_force_n;    /* largest force the gate lets through (f_max of the cable) */
     int32_t max_cnt;       /* round(max_length_m * counts_per_m) */
+    int8_t pos_sign;       /* drive profile: +1 counts grow paying out, -1 reeling in */
+    int8_t torque_sign;    /* +1 positive torque pays out, -1 reels in */
+    int32_t home_cnt;      /* the drive's count at zero cable length */
 } endless_fw_winch_t;
+
+/* The drive profile's polarities and home count (endless_fw_winch_init sets +1, +1, 0).
+ * Returns ENDLESS_OK, ENDLESS_E_ARG (NULL), ENDLESS_E_RANGE (home_cnt +- max_cnt does not fit
+ * an int32: w untouched). Start-up. */
+endless_status_t endless_fw_winch_set_profile(endless_fw_winch_t *w,
+                                              const endless_image_drive_t *d);
 
 /* From an image winch, the cable's longest possible length [m] (> 0) and f_max [N] (> 0).
  * Returns ENDLESS_OK, ENDLESS_E_ARG (NULL), ENDLESS_E_NONFINITE, ENDLESS_E_RANGE (a parameter

@@ -81,15 +81,44 @@ typedef struct {
 #define ENDLESS_CANOPEN_HB_PREOP 0x7Fu
 
 /* Object dictionary entries used by endless */
+#define ENDLESS_CANOPEN_OD_CYCLE_PERIOD 0x1006u       /* u32 communication cycle [us] */
+#define ENDLESS_CANOPEN_OD_CONSUMER_HEARTBEAT 0x1016u /* sub 1: u32 node << 16 | time [ms] */
 #define ENDLESS_CANOPEN_OD_HEARTBEAT_PRODUCER 0x1017u /* u16 [ms], sub 0 */
-#define ENDLESS_CANOPEN_OD_CONTROLWORD 0x6040u        /* u16 */
-#define ENDLESS_CANOPEN_OD_STATUSWORD 0x6041u         /* u16 */
-#define ENDLESS_CANOPEN_OD_MODE_OF_OPERATION 0x6060u  /* i8, sub 0; 8 = CSP */
-#define ENDLESS_CANOPEN_OD_POSITION_ACTUAL 0x6064u    /* i32 [counts] */
-#define ENDLESS_CANOPEN_OD_RATED_TORQUE 0x6076u       /* u32 [mN m] */
-#define ENDLESS_CANOPEN_OD_TORQUE_ACTUAL 0x6077u      /* i16 [per mille of rated torque] */
-#define ENDLESS_CANOPEN_OD_TARGET_POSITION 0x607Au    /* i32 [counts] */
-#define ENDLESS_CANOPEN_OD_TORQUE_OFFSET 0x60B2u      /* i16 [per mille of rated torque] */
+#define ENDLESS_CANOPEN_OD_IDENTITY 0x1018u /* sub 1..4: u32 vendor, product, revision, serial */
+#define ENDLESS_CANOPEN_OD_RPDO1_COMM                                                              \
+    0x1400u /* sub 1 u32 COB-ID (bit 31: not valid), sub 2 u8 type */
+#define ENDLESS_CANOPEN_OD_RPDO1_MAP 0x1600u /* sub 0 u8 count, sub 1..8 u32 entries */
+#define ENDLESS_CANOPEN_OD_TPDO1_COMM 0x1800u
+#define ENDLESS_CANOPEN_OD_TPDO1_MAP 0x1A00u
+#define ENDLESS_CANOPEN_PDO_NOT_VALID 0x80000000u    /* COB-ID bit 31 */
+#define ENDLESS_CANOPEN_OD_ABORT_CONNECTION 0x6007u  /* i16: 0 none, 1 fault, 2 disable, 3 QS */
+#define ENDLESS_CANOPEN_OD_QUICK_STOP_OPTION 0x605Au /* i16 */
+#define ENDLESS_CANOPEN_OD_MAX_TORQUE 0x6072u        /* u16 [per mille of rated torque] */
+#define ENDLESS_CANOPEN_OD_SW_POSITION_LIMIT 0x607Du /* sub 1 min, 2 max: i32 [counts] */
+#define ENDLESS_CANOPEN_OD_QUICK_STOP_DECEL 0x6085u  /* u32 [counts/s^2] */
+#define ENDLESS_CANOPEN_OD_SUPPORTED_MODES 0x6502u   /* u32, bit 7 = CSP */
+#define ENDLESS_CANOPEN_MODES_CSP_BIT 0x80u
+#define ENDLESS_CANOPEN_DEVICE_PROFILE_402 402u /* 0x1000 low 16 bits */
+/* The PDO1 layout of the codec (RPDO1 and TPDO1 below) as CiA 301 mapping entries
+ * (index << 16 | subindex << 8 | bits), the order on the wire. */
+#define ENDLESS_CANOPEN_PDO1_ENTRIES 3u
+#define ENDLESS_CANOPEN_RPDO1_MAP_0 0x60400010u
+#define ENDLESS_CANOPEN_RPDO1_MAP_1 0x607A0020u
+#define ENDLESS_CANOPEN_RPDO1_MAP_2 0x60B20010u
+#define ENDLESS_CANOPEN_TPDO1_MAP_0 0x60410010u
+#define ENDLESS_CANOPEN_TPDO1_MAP_1 0x60640020u
+#define ENDLESS_CANOPEN_TPDO1_MAP_2 0x60770010u
+#define ENDLESS_CANOPEN_PDO1_CONFIG_STEPS                                                          \
+    8u                                         /* SDO writes per PDO (endless_canopen_pdo1_config) \
+                                                */
+#define ENDLESS_CANOPEN_OD_CONTROLWORD 0x6040u /* u16 */
+#define ENDLESS_CANOPEN_OD_STATUSWORD 0x6041u  /* u16 */
+#define ENDLESS_CANOPEN_OD_MODE_OF_OPERATION 0x6060u /* i8, sub 0; 8 = CSP */
+#define ENDLESS_CANOPEN_OD_POSITION_ACTUAL 0x6064u   /* i32 [counts] */
+#define ENDLESS_CANOPEN_OD_RATED_TORQUE 0x6076u      /* u32 [mN m] */
+#define ENDLESS_CANOPEN_OD_TORQUE_ACTUAL 0x6077u     /* i16 [per mille of rated torque] */
+#define ENDLESS_CANOPEN_OD_TARGET_POSITION 0x607Au   /* i32 [counts] */
+#define ENDLESS_CANOPEN_OD_TORQUE_OFFSET 0x60B2u     /* i16 [per mille of rated torque] */
 /* interpolation period: sub 1 u8 value, sub 2 i8 exponent (s) */
 #define ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD 0x60C2u
 #define ENDLESS_CANOPEN_MODE_CSP 8
@@ -111,6 +140,10 @@ typedef struct {
 #define ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE 0x06090030u
 #define ENDLESS_CANOPEN_SDO_ABORT_LENGTH 0x06070010u
 #define ENDLESS_CANOPEN_SDO_ABORT_COMMAND 0x05040001u
+#define ENDLESS_CANOPEN_SDO_ABORT_TIMEOUT 0x05040000u /* SDO protocol timed out */
+#define ENDLESS_CANOPEN_SDO_ABORT_NOT_MAPPABLE 0x06040041u
+#define ENDLESS_CANOPEN_SDO_ABORT_PDO_LENGTH 0x06040042u
+#define ENDLESS_CANOPEN_SDO_ABORT_STATE 0x08000022u
 
 /* ---- classification ------------------------------------------------------------------- */
 
@@ -225,6 +258,14 @@ typedef struct {
     uint8_t size;
     uint32_t value;
 } endless_sdo_t;
+
+/* The k-th (0..ENDLESS_CANOPEN_PDO1_CONFIG_STEPS - 1) SDO write that gives node's RPDO1
+ * (tpdo 0) or TPDO1 (tpdo 1) the layout of this codec, in the CiA 301 order: COB-ID with bit
+ * 31 set (disable), mapping count 0, the three entries, count 3, transmission type, COB-ID
+ * without bit 31 (enable). type: 1..240, 0 = 1. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL,
+ * node, k). Start-up and tests. */
+endless_status_t endless_canopen_pdo1_config(uint8_t node, int tpdo, uint8_t type, uint8_t k,
+                                             endless_sdo_t *s);
 
 /* Encode an SDO message for node: requests (DOWNLOAD_REQ, UPLOAD_REQ, and ABORT from the
  * master) on 0x600 + node when to_drive is 1, responses (DOWNLOAD_RSP, UPLOAD_RSP, ABORT

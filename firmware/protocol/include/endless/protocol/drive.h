@@ -14,14 +14,30 @@
  *              heartbeat period back to its boot value, CiA 301); both send a boot-up again
  *   heartbeat  producer with the period of 0x1017 (writable by SDO), state byte = NMT state
  *   SDO        expedited server (pre-operational and operational) over the object dictionary
- *              0x1000, 0x1001, 0x1017, 0x6040, 0x6041, 0x6060, 0x6061, 0x6064, 0x6076,
- *              0x6077, 0x607A, 0x60B2, 0x60C2 sub 1/2; aborts with the CiA 301 codes: no
- *              object 0x06020000, no subindex 0x06090011, read only 0x06010002, length
- *              0x06070010, value range 0x06090030
- *   RPDO1      (operational) controlword through endless_cia402_next, target position,
- *              torque offset; a fault reset (rising edge of bit 7 in FAULT) sends EMCY 0x0000
- *   SYNC       (operational) one CSP step, then TPDO1 (statusword, position actual, torque
- *              actual = torque offset + torque_permille_per_m x following error [m])
+ *              0x1000, 0x1001, 0x1006, 0x1016 sub 0/1, 0x1017, 0x1018 sub 0..4, 0x1400 sub
+ *              0..2, 0x1600 sub 0..8, 0x1800 sub 0..2, 0x1A00 sub 0..8, 0x6007, 0x6040,
+ *              0x6041, 0x605A, 0x6060, 0x6061, 0x6064, 0x6072, 0x6076, 0x6077, 0x607A, 0x607D
+ *              sub 0..2, 0x6085, 0x60B2, 0x60C2 sub 1/2, 0x6502; aborts with the CiA 301
+ *              codes: no object 0x06020000, no subindex 0x06090011, read only 0x06010002,
+ *              length 0x06070010, value range 0x06090030, not mappable 0x06040041, PDO
+ *              too long 0x06040042, device state 0x08000022 (a PDO's mapping or COB-ID
+ *              changed while the PDO is valid, an entry while its count is not 0)
+ *   PDO        RPDO1 and TPDO1 with the mapping of 0x1600 / 0x1A00 (CiA 301: bit 31 of the
+ *              COB-ID 0x1400:01 / 0x1800:01 disables). Factory mapping (not endless's):
+ *              RPDO1 = 0x6040 only, TPDO1 = 0x6041 only, TPDO type 255 (sent when its data
+ *              changes). An RPDO1 whose length is not the mapping's is not processed
+ *              (EMCY 0x8210). Reset communication restores the factory communication
+ *              objects (0x1006, 0x1016, 0x1017, 0x1400..0x1A00), reset node also 0x6000..
+ *   heartbeat consumer  0x1016:01 = node << 16 | time [ms]: once that node's heartbeat was
+ *              heard, a gap longer than the time is a heartbeat event: EMCY 0x8130 (error
+ *              register bit 4) and, in OPERATION ENABLED, the reaction of 0x6007 (1 fault,
+ *              2 disable voltage, 3 quick stop)
+ *   RPDO1      (operational) the mapped objects: controlword through endless_cia402_next,
+ *              target position, torque offset; a fault reset (rising edge of bit 7 in FAULT)
+ *              sends EMCY 0x0000
+ *   SYNC       (operational) one CSP step, then TPDO1 after every n-th SYNC (type n 1..240;
+ *              statusword, position actual, torque actual = torque offset +
+ *              torque_permille_per_m x following error [m] as mapped)
  *   CSP        first-order lag toward the target (exact discretisation over the SYNC
  *              interval, bounded to [0.1, 50] ms), speed and acceleration limited, never
  *              faster than it can still stop at the target; lag_s = 0: ideal, the position
@@ -45,13 +61,22 @@ extern "C" {
 
 /* TPDOs the late-TPDO hook can hold back at once (more are dropped: stats.late_dropped) */
 #define ENDLESS_DRIVE_LATE_MAX 32u
-/* objects of the dictionary (endless_drive_receive walks them once per SDO request) */
-#define ENDLESS_DRIVE_OD_SIZE 14u
+/* entries of the dictionary (endless_drive_receive walks them once per SDO request; an entry
+ * is one index with a range of subindices) */
+#define ENDLESS_DRIVE_OD_SIZE 35u
+#define ENDLESS_DRIVE_PDO_MAP_MAX 8u /* mapping entries per PDO */
 
 #define ENDLESS_DRIVE_OD_DEVICE_TYPE 0x1000u    /* u32, 0x00020192: CiA 402 servo drive */
 #define ENDLESS_DRIVE_OD_ERROR_REGISTER 0x1001u /* u8 */
 #define ENDLESS_DRIVE_OD_MODE_DISPLAY 0x6061u   /* i8 */
 #define ENDLESS_DRIVE_DEVICE_TYPE 0x00020192u
+#define ENDLESS_DRIVE_VENDOR_ID 0x00454E44u /* the reference drive's 0x1018:01 */
+#define ENDLESS_DRIVE_PRODUCT_CODE 0x00000402u
+#define ENDLESS_DRIVE_REVISION 0x00020000u
+#define ENDLESS_DRIVE_SERIAL_BASE 0x00001000u     /* serial number = base + node by default */
+#define ENDLESS_DRIVE_SUPPORTED_MODES 0x000003A5u /* 0x6502: pp, pv, hm, csp, csv, cst */
+#define ENDLESS_DRIVE_EMCY_PDO_LENGTH 0x8210u
+#define ENDLESS_DRIVE_EMCY_HEARTBEAT 0x8130u
 #define ENDLESS_DRIVE_SDO_ABORT_READ_ONLY 0x06010002u
 
 /* statusword bits beyond the state pattern (CiA 402) */
@@ -70,20 +95,25 @@ typedef struct {
     double max_speed_mps;         /* cable speed limit [m/s], > 0 (ignored when ideal) */
     double max_accel_mps2;        /* [m/s^2], > 0 (ignored when ideal) */
     double torque_permille_per_m; /* following-error part of torque actual, >= 0 */
+    uint32_t serial;              /* 0x1018:04; 0 = ENDLESS_DRIVE_SERIAL_BASE + node */
 } endless_drive_config_t;
 
 /* Injected misbehaviour; all 0 = a correct drive. The caller sets and clears them at any
  * time between calls. */
 typedef struct {
-    uint8_t silent;         /* hears nothing and sends nothing (TPDO, heartbeat, SDO, EMCY);
-                               the winch moves on */
-    uint8_t heartbeat_stop; /* the heartbeat producer stops; everything else as usual */
-    uint8_t frozen;         /* the winch stops following the target (brakes to a stand) */
-    uint8_t ignore_sdo;     /* SDO requests get no answer */
-    uint8_t no_enable;      /* the controlword is ignored: the CiA 402 state does not move */
-    uint16_t abort_index;   /* SDO writes to this index are aborted (0 = none) ... */
-    uint32_t abort_code;    /* ... with this code (0: value range, 0x06090030) */
-    uint32_t late_tpdo_us;  /* every TPDO1 leaves this long after its SYNC (0 = on time) */
+    uint8_t silent;              /* hears nothing and sends nothing (TPDO, heartbeat, SDO, EMCY);
+                                    the winch moves on */
+    uint8_t heartbeat_stop;      /* the heartbeat producer stops; everything else as usual */
+    uint8_t frozen;              /* the winch stops following the target (brakes to a stand) */
+    uint8_t ignore_sdo;          /* SDO requests get no answer */
+    uint8_t no_enable;           /* the controlword is ignored: the CiA 402 state does not move */
+    uint16_t abort_index;        /* SDO writes to this index are aborted (0 = none) ... */
+    uint32_t abort_code;         /* ... with this code (0: value range, 0x06090030) */
+    uint32_t late_tpdo_us;       /* every TPDO1 leaves this long after its SYNC (0 = on time) */
+    uint8_t wrong_identity;      /* 0x1018 reports another product code and serial number */
+    uint8_t bad_readback;        /* mapping entries read back (0x1600/0x1A00 sub 1..8) with the
+                                    subindex off by one, as a drive that ignored the write */
+    uint16_t abort_upload_index; /* SDO reads of this index are aborted with abort_code */
 } endless_drive_faults_t;
 
 /* Counters since endless_drive_init. */
@@ -108,8 +138,37 @@ typedef struct {
 
 typedef struct {
     uint64_t due_us;
-    endless_canopen_tpdo1_t tpdo;
+    endless_can_frame_t frame; /* the TPDO1 as it was built at its SYNC */
 } endless_drive_late_t;
+
+/* One PDO: communication parameter (COB-ID with bit 31 = not valid, transmission type) and
+ * mapping (count, entries index << 16 | sub << 8 | bits). */
+typedef struct {
+    uint32_t cob_id;
+    uint8_t type;
+    uint8_t n;
+    uint32_t map[ENDLESS_DRIVE_PDO_MAP_MAX];
+} endless_drive_pdo_t;
+
+/* The communication and drive objects the start-up configures (their values; defaults at
+ * reset communication / reset node). */
+typedef struct {
+    endless_drive_pdo_t rpdo;     /* 0x1400 / 0x1600 */
+    endless_drive_pdo_t tpdo;     /* 0x1800 / 0x1A00 */
+    uint32_t cycle_period_us;     /* 0x1006 */
+    uint32_t consumer_hb;         /* 0x1016:01 node << 16 | ms; 0 = off */
+    int16_t abort_connection;     /* 0x6007 */
+    uint32_t quick_stop_decel;    /* 0x6085 [counts/s^2] */
+    uint16_t max_torque_permille; /* 0x6072 */
+    int32_t sw_limit_cnt[2];      /* 0x607D:01 min, :02 max */
+    uint8_t sync_count;           /* SYNCs since the last synchronous TPDO */
+    uint8_t tpdo_last[8];         /* event-driven TPDO: the data last sent */
+    uint8_t tpdo_last_len;        /* 0: nothing sent yet */
+    uint8_t master_seen;          /* the consumed heartbeat was heard */
+    uint8_t master_lost;          /* its heartbeat event happened (until heard again) */
+    uint8_t qs_option_boot;       /* cfg.quick_stop_option at init: 0x605A after reset node */
+    uint64_t master_last_us;
+} endless_drive_od_t;
 
 /* The drive's state. Read any field; write only `fault` (and, in tests, `cia` to force a
  * state). */
@@ -136,6 +195,7 @@ typedef struct {
     uint64_t last_sync_us;
     endless_drive_late_t late[ENDLESS_DRIVE_LATE_MAX]; /* held-back TPDOs, a ring */
     uint32_t late_head, late_n;
+    endless_drive_od_t od; /* the configurable objects (PDOs, heartbeat consumer, limits) */
 } endless_drive_t;
 
 /* WinchSim's drive: node, classic frames, quick stop option 2, heartbeat 50 ms, 2000 mN m,

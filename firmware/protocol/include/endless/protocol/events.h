@@ -23,7 +23,7 @@ extern "C" {
 /* The supervisor's states (firmware/core/include/endless/fw/supervisor.h says what each
  * does). The values are the telemetry's `state` and never change meaning. */
 typedef enum {
-    ENDLESS_FW_STATE_INIT = 0,     /* NMT reset communication, waiting for every boot-up */
+    ENDLESS_FW_STATE_INIT = 0,     /* probe every drive, reset the ones not enabled, boot-ups */
     ENDLESS_FW_STATE_PREOP = 1,    /* SDO configuration of every drive, NMT start */
     ENDLESS_FW_STATE_ENABLING = 2, /* CiA 402 enable sequence of every drive */
     ENDLESS_FW_STATE_READY = 3,    /* enabled, holding the measured pose */
@@ -60,6 +60,7 @@ typedef enum {
     ENDLESS_FW_EV_TRAJ_DONE = 5,
     ENDLESS_FW_EV_APPROACH = 6,
     ENDLESS_FW_EV_FAULT_RESET = 7,
+    ENDLESS_FW_EV_DRIVE_PROBED = 8, /* a drive's state before anything was reset (INIT) */
     ENDLESS_FW_EV_TRAJ_REFUSED = 20,
     ENDLESS_FW_EV_COMMAND_IGNORED = 21,
     ENDLESS_FW_EV_TORQUE_SATURATED = 22,
@@ -86,8 +87,9 @@ typedef enum {
     ENDLESS_FW_EV_RPDO_REFUSED = 115,
     ENDLESS_FW_EV_FK = 116,
     ENDLESS_FW_EV_IK = 117,
-    ENDLESS_FW_EV_INIT_REFUSED = 118,  /* endless_fw_init's reason (never emitted by the step) */
-    ENDLESS_FW_EV_FEEDBACK_STALE = 119 /* an enabled drive's TPDO1 is older than the limit */
+    ENDLESS_FW_EV_INIT_REFUSED = 118,   /* endless_fw_init's reason (never emitted by the step) */
+    ENDLESS_FW_EV_FEEDBACK_STALE = 119, /* an enabled drive's TPDO1 is older than the limit */
+    ENDLESS_FW_EV_DRIVE_MISMATCH = 125  /* start-up: a drive's object differs from the expected */
 } endless_fw_event_code_t;
 
 /* Short name of an event code ("tracking error", ...); never NULL. */
@@ -126,8 +128,18 @@ enum {
     ENDLESS_FW_DETAIL_NF_SAMPLE = 8, /* value = plan time [s], arg = status */
     /* ENDLESS_FW_EV_OUTSIDE_MAPS */
     ENDLESS_FW_DETAIL_MAPS_ORIENTATION = 1, /* value = angle [rad], arg = axis */
-    /* ENDLESS_FW_EV_SDO */
+    /* ENDLESS_FW_EV_SDO: value = abort code, limit = index, aux[0] = subindex, aux[1] = 1
+     * for an upload */
     ENDLESS_FW_DETAIL_SDO_TIMEOUT = 1,
+    /* ENDLESS_FW_EV_DRIVE_PROBED: value = statusword, arg = CiA 402 state */
+    ENDLESS_FW_DETAIL_PROBE_KEPT = 1,   /* enabled: not reset, configured as it is */
+    ENDLESS_FW_DETAIL_PROBE_SILENT = 2, /* no SDO answer: reset communication */
+    /* ENDLESS_FW_EV_DRIVE_MISMATCH: value = found, limit = expected, aux[0] = index,
+     * aux[1] = subindex */
+    ENDLESS_FW_DETAIL_MISMATCH_DEVICE_TYPE = 1, /* 0x1000 low word not 402 */
+    ENDLESS_FW_DETAIL_MISMATCH_IDENTITY = 2,    /* 0x1018: another or a swapped drive */
+    ENDLESS_FW_DETAIL_MISMATCH_MODES = 3,       /* 0x6502 without CSP (bit 7) */
+    ENDLESS_FW_DETAIL_MISMATCH_READBACK = 4,    /* a PDO object read back differs */
     /* ENDLESS_FW_EV_DRIVE_STATE */
     ENDLESS_FW_DETAIL_DRIVE_NMT = 1,
     /* ENDLESS_FW_EV_ENABLE_TIMEOUT */
@@ -148,7 +160,9 @@ enum {
     ENDLESS_FW_DETAIL_INIT_WINCH = 11,
     ENDLESS_FW_DETAIL_INIT_WINCH_LIMITS = 12,
     ENDLESS_FW_DETAIL_INIT_BUS_LOAD = 13, /* bus, value = load, limit = limit (fractions) */
-    ENDLESS_FW_DETAIL_INIT_BUS_PARAMS = 14
+    ENDLESS_FW_DETAIL_INIT_BUS_PARAMS = 14,
+    ENDLESS_FW_DETAIL_INIT_MASTER_NODE = 15, /* value = master node, aux[0] = bus */
+    ENDLESS_FW_DETAIL_INIT_HOME = 16         /* cable: home count + range beyond int32 */
 };
 
 #define ENDLESS_FW_EVENT_AUX 4

@@ -73,6 +73,24 @@ static endless_fw_frame_t sdo_write(uint8_t bus, uint8_t node, uint16_t index, u
     return f;
 }
 
+/* endless's PDO1 layout into the three drives, as the firmware's start-up writes it (their
+ * factory mapping differs) */
+static void map_pdos(uint64_t t_us)
+{
+    for (int tx = 0; tx < 2; ++tx) {
+        for (uint8_t k = 0; k < ENDLESS_CANOPEN_PDO1_CONFIG_STEPS; ++k) {
+            endless_fw_frame_t f[3];
+            for (int i = 0; i < 3; ++i) {
+                const uint8_t bus = g_fw.drives.drive[i].bus, node = g_fw.drives.drive[i].node;
+                endless_sdo_t w;
+                assert_int_equal(endless_canopen_pdo1_config(node, tx, 1, k, &w), ENDLESS_OK);
+                f[i] = sdo_write(bus, node, w.index, w.subindex, w.size, w.value);
+            }
+            (void)step(t_us, f, 3);
+        }
+    }
+}
+
 /* the heartbeat state of (bus, node) among the answers, or -1 */
 static int heartbeat_of(uint32_t n, uint8_t bus, uint8_t node)
 {
@@ -195,6 +213,7 @@ static void test_enable_and_follow(void **state)
         nmt(0, ENDLESS_CANOPEN_NMT_START, 0), nmt(1, ENDLESS_CANOPEN_NMT_START, 0),
         sdo_write(0, 1, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, ENDLESS_CANOPEN_MODE_CSP)};
     (void)step(1000, tx, 3);
+    map_pdos(1001);
     const uint16_t seq[3] = {ENDLESS_CIA402_CW_SHUTDOWN, ENDLESS_CIA402_CW_SWITCH_ON,
                              ENDLESS_CIA402_CW_ENABLE_OPERATION};
     const endless_cia402_state_t want[3] = {ENDLESS_CIA402_READY_TO_SWITCH_ON,
