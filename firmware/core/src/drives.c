@@ -189,6 +189,26 @@ endless_status_t fw_drives_init(endless_fw_t *fw, endless_fw_event_t *why)
 
 /* ---- bus budget -------------------------------------------------------------------------- */
 
+uint32_t endless_fw_data_bitrate(const endless_image_bus_t *bus, uint32_t fd_data_bps)
+{
+    if (bus == NULL || !bus->fd) {
+        return bus != NULL ? bus->bitrate : 0u;
+    }
+    if (bus->fd_data_bitrate != 0u) {
+        return bus->fd_data_bitrate;
+    }
+    return fd_data_bps != 0u ? fd_data_bps : bus->bitrate;
+}
+
+/* bit-rate switch on the FD frames of a bus that has a data bit rate above the nominal one */
+static uint8_t bus_brs(const endless_fw_t *fw, uint8_t b)
+{
+    const endless_image_bus_t *bus = &fw->img->buses[b];
+    return bus->fd && endless_fw_data_bitrate(bus, fw->params.fd_data_bitrate) > bus->bitrate
+               ? ENDLESS_CAN_FLAG_BRS
+               : 0u;
+}
+
 endless_status_t endless_fw_bus_budget(const endless_image_t *img, double rate_hz,
                                        uint16_t hb_producer_ms, uint32_t fd_data_bps,
                                        endless_fw_bus_budget_t *out)
@@ -217,7 +237,7 @@ endless_status_t endless_fw_bus_budget(const endless_image_t *img, double rate_h
         const double hb_bits = d * (double)endless_canopen_frame_bits(1) * hb_per_s;
         double load = 0.0;
         if (bus->fd) {
-            const uint32_t dbps = fd_data_bps ? fd_data_bps : bus->bitrate;
+            const uint32_t dbps = endless_fw_data_bitrate(bus, fd_data_bps);
             const double ns = 2.0 * d * (double)endless_canopen_fd_frame_ns(8, bus->bitrate, dbps) +
                               (double)endless_canopen_fd_frame_ns(0, bus->bitrate, dbps);
             load = ns * 1e-9 * rate_hz + hb_bits / (double)bus->bitrate;
@@ -911,6 +931,7 @@ void fw_drives_emit(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_
         d->target_pos_cnt = v.target_pos_cnt;
         d->torque_offset_permille = v.torque_offset_permille;
         d->sent = 1;
+        f[i].flags = (uint8_t)(f[i].flags | bus_brs(fw, d->bus));
         fw_tx(fw, out, d->bus, &f[i]);
     }
     if (!any_op && fw->sup.state != ENDLESS_FW_STATE_ENABLING) {
@@ -919,6 +940,7 @@ void fw_drives_emit(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_
     for (uint8_t b = 0; b < fw->img->n_buses; b++) {
         endless_can_frame_t sync;
         if (endless_canopen_encode_sync(fw->img->buses[b].fd ? 1u : 0u, &sync) == ENDLESS_OK) {
+            sync.flags = (uint8_t)(sync.flags | bus_brs(fw, b));
             fw_tx(fw, out, b, &sync);
         }
     }

@@ -295,6 +295,40 @@ static void test_polarity_and_home(void **state)
     free(h);
 }
 
+/* CAN FD: the bit-rate switch on the FD frames of a bus with a data bit rate (image section 8) */
+static void test_fd_brs(void **state)
+{
+    (void)state;
+    fwh_t *h = calloc(1, sizeof *h);
+    assert_non_null(h);
+    assert_int_equal(fwh_init(h), ENDLESS_OK);
+    h->img.buses[0].fd = 1;
+    h->img.buses[0].fd_data_bitrate = 5000000;
+    h->img.buses[1].fd = 1; /* FD without a data rate: no switch */
+    assert_int_equal(fwh_restart(h), ENDLESS_OK);
+    assert_int_equal(endless_fw_data_bitrate(&h->img.buses[0], 2000000), 5000000u);
+    assert_int_equal(endless_fw_data_bitrate(&h->img.buses[1], 2000000), 2000000u);
+    assert_int_equal(endless_fw_data_bitrate(&h->img.buses[1], 0), 1000000u);
+    assert_int_equal(endless_fw_data_bitrate(&h->img.buses[2], 2000000), 1000000u);
+    assert_true(fwh_ready(h));
+    fwh_step(h, 0);
+    int seen[3] = {0, 0, 0};
+    for (uint32_t k = 0; k < h->out.n_tx; k++) {
+        const endless_can_frame_t *f = &h->out.tx[k].frame;
+        const uint8_t b = h->out.tx[k].bus;
+        if ((f->id & 0x780u) != 0x200u && f->id != 0x080u) {
+            continue;
+        }
+        seen[b]++;
+        const uint8_t want = b == 0   ? (ENDLESS_CAN_FLAG_FD | ENDLESS_CAN_FLAG_BRS)
+                             : b == 1 ? ENDLESS_CAN_FLAG_FD
+                                      : 0u;
+        assert_int_equal(f->flags, want);
+    }
+    assert_true(seen[0] == 5 && seen[1] == 5 && seen[2] == 5);
+    free(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -306,6 +340,7 @@ int main(void)
         cmocka_unit_test(test_master_heartbeat),
         cmocka_unit_test(test_master_node_refused),
         cmocka_unit_test(test_polarity_and_home),
+        cmocka_unit_test(test_fd_brs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

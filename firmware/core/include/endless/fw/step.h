@@ -127,7 +127,8 @@ typedef struct {
 /* Run parameters (the image holds the robot; these are the run's). */
 typedef struct {
     double rate_hz;                   /* 0: the image's control.rate_hz */
-    uint32_t fd_data_bitrate;         /* CAN FD data phase [bit/s]; 0: the nominal bit rate */
+    uint32_t fd_data_bitrate;         /* CAN FD data phase [bit/s] of every FD bus whose image
+                                         entry has none; 0: the nominal bit rate */
     uint16_t heartbeat_producer_ms;   /* written to 0x1017; 0: heartbeat_timeout_ms / 2 (>= 1);
                                          also the period of the master's own heartbeat */
     uint8_t master_node;              /* the master's node id (heartbeat 0x700 + id, consumed
@@ -170,6 +171,12 @@ typedef struct {
     int8_t worst_bus;                           /* index of the largest load */
     double limit;                               /* control.bus_load_limit */
 } endless_fw_bus_budget_t;
+
+/* The data-phase bit rate of a bus [bit/s]: the image's fd_data_bitrate of the bus (section
+ * 8), else fd_data_bps (the run's), else the nominal rate; a classic bus: its nominal rate.
+ * 0 for NULL. Frames of an FD bus whose data rate is above the nominal one carry the
+ * bit-rate switch (ENDLESS_CAN_FLAG_BRS). O(1); anywhere. */
+uint32_t endless_fw_data_bitrate(const endless_image_bus_t *bus, uint32_t fd_data_bps);
 
 /* Worst-case load of every bus at rate_hz: per cycle one RPDO1 and one TPDO1 (8 bytes) per
  * drive on the bus and one SYNC, plus each drive's heartbeat (1 byte) every hb_producer_ms.

@@ -1,9 +1,10 @@
 /* The supervisor of the control step: the state machine.
  *
  * Every mode is a state (endless_fw_state_t, endless/protocol/events.h); what each does:
- *   INIT      first cycle: NMT reset communication on every bus; then waits for every
- *             drive's boot-up heartbeat -> PREOP (boot timeout: FAULT)
- *   PREOP     the start-up SDO writes of every drive (drives.c), NMT start -> ENABLING
+ *   INIT      the probe: every drive's statusword by SDO before anything is reset; NMT reset
+ *             communication per node only for a drive whose power stage is off, then its
+ *             boot-up -> PREOP (boot timeout: FAULT)
+ *   PREOP     the start-up SDO transfers of every drive (drives.c), NMT start -> ENABLING
  *   ENABLING  controlword shutdown -> switch on -> enable operation per drive, targets = the
  *             actual positions -> READY (never a motion by itself, also after a fault reset)
  *   READY     holding the pose estimated from the measured lengths; START -> CHECKING of the
