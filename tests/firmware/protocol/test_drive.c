@@ -665,15 +665,162 @@ static void test_late_tpdo(void **state)
     assert_int_equal(r.d.stats.tx_dropped, 1);
 }
 
+/* the object dictionary side: factory PDO mapping that is not endless's, the CiA 301 rules of
+ * the mapping, identity, 0x6502, the heartbeat consumer with the 0x6007 reaction, resets */
+static void test_pdo_mapping(void **state)
+{
+    (void)state;
+    rig_t r;
+    rig_init(&r, 0.0);
+    clear(&r);
+    endless_drive_poll(&r.d, 0, &r.tx);
+    /* factory: RPDO1 = controlword only, TPDO1 = statusword only, type 255 */
+    assert_int_equal(read_obj(&r, 0x1600, 0), 1);
+    assert_int_equal(read_obj(&r, 0x1600, 1), 0x60400010u);
+    assert_int_equal(read_obj(&r, 0x1A00, 0), 1);
+    assert_int_equal(read_obj(&r, 0x1A00, 1), 0x60410010u);
+    assert_int_equal(read_obj(&r, 0x1800, 2), 255);
+    assert_int_equal(read_obj(&r, 0x1400, 1), 0x200u + NODE);
+    assert_int_equal(read_obj(&r, 0x1018, 1), ENDLESS_DRIVE_VENDOR_ID);
+    assert_int_equal(read_obj(&r, 0x1018, 4), ENDLESS_DRIVE_SERIAL_BASE + NODE);
+    assert_int_equal(read_obj(&r, 0x6502, 0) & 0x80u, 0x80u);
+    nmt(&r, ENDLESS_CANOPEN_NMT_START, NODE);
+    /* endless's 8-byte RPDO1 against the factory mapping: not processed, EMCY 0x8210 */
+    endless_canopen_rpdo1_t v = {ENDLESS_CIA402_CW_SHUTDOWN, 0, 0};
+    endless_can_frame_t f;
+    endless_canopen_encode_rpdo1(NODE, &v, 0, &f);
+    clear(&r);
+    assert_int_equal(endless_drive_receive(&r.d, &f, r.t_us, &r.tx), ENDLESS_E_RANGE);
+    assert_int_equal(r.d.stats.rpdo_bad, 1);
+    assert_int_equal(r.d.cia, ENDLESS_CIA402_SWITCH_ON_DISABLED);
+    assert_int_equal(r.tx.n, 1);
+    endless_canopen_emcy_t e;
+    uint8_t n = 0;
+    assert_int_equal(endless_canopen_decode_emcy(&r.buf[0], &n, &e), ENDLESS_OK);
+    assert_int_equal(e.error_code, ENDLESS_DRIVE_EMCY_PDO_LENGTH);
+    /* the factory RPDO1 (2 bytes) works; the event-driven TPDO1 of 2 bytes follows */
+    f.len = 2;
+    f.data[0] = ENDLESS_CIA402_CW_SHUTDOWN;
+    f.data[1] = 0;
+    rx(&r, &f);
+    assert_int_equal(r.d.cia, ENDLESS_CIA402_READY_TO_SWITCH_ON);
+    assert_int_equal(r.tx.n, 1);
+    assert_int_equal(r.buf[0].id, 0x180u + NODE);
+    assert_int_equal(r.buf[0].len, 2);
+    /* CiA 301 rules: no mapping change while the PDO is valid, no entry while the count is not
+     * 0, only mappable objects, at most 64 bits */
+    endless_sdo_t a = sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x1600, 0, 1, 0);
+    assert_true(a.cmd == ENDLESS_SDO_ABORT && a.value == ENDLESS_CANOPEN_SDO_ABORT_STATE);
+    a = sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x1400, 1, 4, 0x80000200u + NODE);
+    assert_int_equal(a.cmd, ENDLESS_SDO_DOWNLOAD_RSP);
+    a = sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x1600, 1, 4, 0x607A0020u);
+    assert_true(a.cmd == ENDLESS_SDO_ABORT && a.value == ENDLESS_CANOPEN_SDO_ABORT_STATE);
+    assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x1600, 0, 1, 0).cmd,
+                     ENDLESS_SDO_DOWNLOAD_RSP);
+    assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x1600, 1, 4, 0x60410010u).cmd,
+                     ENDLESS_SDO_DOWNLOAD_RSP);
+    a = sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x1600, 0, 1, 1); /* statusword into an RPDO */
+    assert_true(a.cmd == ENDLESS_SDO_ABORT && a.value == ENDLESS_CANOPEN_SDO_ABORT_NOT_MAPPABLE);
+    for (uint8_t k = 1; k <= 3; k++) {
+        assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x1600, k, 4, 0x607A0020u).cmd,
+                         ENDLESS_SDO_DOWNLOAD_RSP);
+    }
+    a = sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x1600, 0, 1, 3); /* 96 bits */
+    assert_true(a.cmd == ENDLESS_SDO_ABORT && a.value == ENDLESS_CANOPEN_SDO_ABORT_PDO_LENGTH);
+    a = sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x1400, 1, 4, 0x205u + NODE); /* another node's id */
+    assert_true(a.cmd == ENDLESS_SDO_ABORT && a.value == ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE);
+    /* endless's layout, written the CiA 301 way: the 8-byte RPDO1 and TPDO1 every SYNC */
+    endless_pdos(&r);
+    assert_int_equal(read_obj(&r, 0x1600, 3), 0x60B20010u);
+    assert_int_equal(read_obj(&r, 0x1800, 2), 1);
+    do_sync(&r);
+    (void)expect_tpdo(&r, 0);
+    /* TPDO type 2: after every second SYNC */
+    assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x1800, 2, 1, 2).cmd,
+                     ENDLESS_SDO_DOWNLOAD_RSP);
+    int tpdos = 0;
+    for (int k = 0; k < 6; k++) {
+        do_sync(&r);
+        tpdos += (int)r.tx.n;
+    }
+    assert_int_equal(tpdos, 3);
+    /* the hooks: another identity, a read-back that differs */
+    r.d.fault.wrong_identity = 1;
+    assert_int_equal(read_obj(&r, 0x1018, 2), ENDLESS_DRIVE_PRODUCT_CODE + 1u);
+    r.d.fault.bad_readback = 1;
+    assert_int_equal(read_obj(&r, 0x1600, 1), 0x60400110u);
+    r.d.fault.abort_upload_index = 0x1018;
+    a = sdo(&r, ENDLESS_SDO_UPLOAD_REQ, 0x1018, 1, 0, 0);
+    assert_true(a.cmd == ENDLESS_SDO_ABORT && a.value == ENDLESS_CANOPEN_SDO_ABORT_VALUE_RANGE);
+    memset(&r.d.fault, 0, sizeof r.d.fault);
+    /* reset communication: the factory communication objects again */
+    nmt(&r, ENDLESS_CANOPEN_NMT_RESET_COMM, NODE);
+    assert_int_equal(read_obj(&r, 0x1600, 0), 1);
+    assert_int_equal(read_obj(&r, 0x1800, 2), 255);
+}
+
+static void test_heartbeat_consumer(void **state)
+{
+    (void)state;
+    for (int option = 1; option <= 3; option++) {
+        rig_t r;
+        rig_init(&r, 0.0);
+        enable(&r);
+        assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x6007, 0, 2, (uint32_t)option).cmd,
+                         ENDLESS_SDO_DOWNLOAD_RSP);
+        assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, 0x1016, 1, 4, (127u << 16) | 100u).cmd,
+                         ENDLESS_SDO_DOWNLOAD_RSP);
+        endless_can_frame_t hb;
+        assert_int_equal(endless_canopen_encode_heartbeat(127, ENDLESS_CANOPEN_HB_OPERATIONAL, &hb),
+                         ENDLESS_OK);
+        /* not armed before the first heartbeat; then each one resets the consumer */
+        r.t_us += 500000;
+        clear(&r);
+        endless_drive_poll(&r.d, r.t_us, &r.tx);
+        assert_int_equal(r.d.cia, ENDLESS_CIA402_OPERATION_ENABLED);
+        for (int k = 0; k < 5; k++) {
+            rx(&r, &hb);
+            r.t_us += 90000;
+            clear(&r);
+            endless_drive_poll(&r.d, r.t_us, &r.tx);
+            assert_int_equal(r.d.cia, ENDLESS_CIA402_OPERATION_ENABLED);
+        }
+        r.t_us += 20000; /* 110 ms since the last one */
+        clear(&r);
+        endless_drive_poll(&r.d, r.t_us, &r.tx);
+        const endless_cia402_state_t want[4] = {ENDLESS_CIA402_UNKNOWN, ENDLESS_CIA402_FAULT,
+                                                ENDLESS_CIA402_SWITCH_ON_DISABLED,
+                                                ENDLESS_CIA402_QUICK_STOP_ACTIVE};
+        assert_int_equal(r.d.cia, want[option]);
+        assert_true((r.d.error_register & 0x10u) != 0u);
+        int emcy = 0;
+        for (uint32_t k = 0; k < r.tx.n; k++) {
+            endless_canopen_emcy_t e;
+            uint8_t n = 0;
+            if (endless_canopen_decode_emcy(&r.buf[k], &n, &e) == ENDLESS_OK &&
+                e.error_code == ENDLESS_DRIVE_EMCY_HEARTBEAT) {
+                emcy++;
+            }
+        }
+        assert_int_equal(emcy, 1);
+        /* once per loss */
+        r.t_us += 200000;
+        clear(&r);
+        endless_drive_poll(&r.d, r.t_us, &r.tx);
+        assert_int_equal(r.tx.n, 1); /* only its own heartbeat */
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_init_checks),   cmocka_unit_test(test_nmt_heartbeat),
-        cmocka_unit_test(test_reset_node),    cmocka_unit_test(test_sdo_server),
-        cmocka_unit_test(test_state_machine), cmocka_unit_test(test_csp_ideal),
-        cmocka_unit_test(test_csp_limits),    cmocka_unit_test(test_emcy_fault_reset),
-        cmocka_unit_test(test_quick_stop),    cmocka_unit_test(test_hooks),
-        cmocka_unit_test(test_late_tpdo),
+        cmocka_unit_test(test_init_checks),        cmocka_unit_test(test_nmt_heartbeat),
+        cmocka_unit_test(test_reset_node),         cmocka_unit_test(test_sdo_server),
+        cmocka_unit_test(test_state_machine),      cmocka_unit_test(test_csp_ideal),
+        cmocka_unit_test(test_csp_limits),         cmocka_unit_test(test_emcy_fault_reset),
+        cmocka_unit_test(test_quick_stop),         cmocka_unit_test(test_hooks),
+        cmocka_unit_test(test_late_tpdo),          cmocka_unit_test(test_pdo_mapping),
+        cmocka_unit_test(test_heartbeat_consumer),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
