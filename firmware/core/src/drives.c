@@ -234,7 +234,8 @@ endless_status_t endless_fw_bus_budget(const endless_image_t *img, double rate_h
             return ENDLESS_E_ARG;
         }
         const double d = (double)out->drives[b];
-        const double hb_bits = d * (double)endless_canopen_frame_bits(1) * hb_per_s;
+        /* the drives' heartbeats and the master's own (one per bus) */
+        const double hb_bits = (d + 1.0) * (double)endless_canopen_frame_bits(1) * hb_per_s;
         double load = 0.0;
         if (bus->fd) {
             const uint32_t dbps = endless_fw_data_bitrate(bus, fd_data_bps);

@@ -30,12 +30,13 @@ static void test_bus_budget(void **state)
     fwh_t *h = calloc(1, sizeof *h);
     fwh_image(h);
     endless_fw_bus_budget_t b;
-    /* 4 drives per bus at 500 Hz: (4 * 2 * 135 + 55) * 500 + 4 * 65 * 20 (heartbeat 50 ms) */
+    /* 4 drives per bus at 500 Hz: (4 * 2 * 135 + 55) * 500 + (4 + 1) * 65 * 20 (heartbeats of
+     * the drives and the master, 50 ms) */
     assert_int_equal(endless_fw_bus_budget(&h->img, 500.0, 50, 0, &b), ENDLESS_OK);
     assert_int_equal(b.n_buses, 3);
     for (int k = 0; k < 3; k++) {
         assert_int_equal(b.drives[k], 4);
-        assert_true(fabs(b.bits_per_s[k] - (1135.0 * 500.0 + 4.0 * 65.0 * 20.0)) < 1e-6);
+        assert_true(fabs(b.bits_per_s[k] - (1135.0 * 500.0 + 5.0 * 65.0 * 20.0)) < 1e-6);
     }
     /* twelve drives on one bus at 1 kHz: 330 %, refused */
     for (int i = 0; i < 12; i++) {
@@ -46,7 +47,7 @@ static void test_bus_budget(void **state)
     }
     assert_int_equal(endless_fw_bus_budget(&h->img, 1000.0, 50, 0, &b), ENDLESS_E_BUS);
     assert_int_equal(b.worst_bus, 0);
-    assert_true(fabs(b.load[0] - (3295.0 * 1000.0 + 12.0 * 65.0 * 20.0) / 1e6) < 1e-9);
+    assert_true(fabs(b.load[0] - (3295.0 * 1000.0 + 13.0 * 65.0 * 20.0) / 1e6) < 1e-9);
     endless_fw_event_t why;
     /* refusals of init, each with its reason */
     h->img.control.rate_hz = 300.0; /* 3333 us: not v * 10^e s with v in 1..255 */
@@ -69,8 +70,8 @@ static void test_bus_budget(void **state)
     assert_int_equal(endless_fw_bus_budget(&h->img, 1000.0, 50, 5000000, &b), ENDLESS_E_BUS);
     assert_true(b.load[0] > 1.0); /* arbitration at 1 Mbit/s still dominates: 12 * 2 * 56.6 us */
     assert_int_equal(endless_fw_bus_budget(&h->img, 250.0, 50, 5000000, &b), ENDLESS_OK);
-    /* (24 * 56.6 us + 40.6 us) * 250 + 12 * 65 * 20 bit/s of heartbeats (docs/can-protocol.md) */
-    assert_true(fabs(b.load[0] - ((24.0 * 56600e-9 + 40600e-9) * 250.0 + 15600.0 / 1e6)) < 1e-12);
+    /* (24 * 56.6 us + 40.6 us) * 250 + 13 * 65 * 20 bit/s of heartbeats (docs/can-protocol.md) */
+    assert_true(fabs(b.load[0] - ((24.0 * 56600e-9 + 40600e-9) * 250.0 + 16900.0 / 1e6)) < 1e-12);
     free(h);
 }
 
