@@ -11,7 +11,8 @@
 static const char usage[] =
     "usage: endless-fw --image FILE --can IF[,IF...] [--trajectory SPEC] [--rate HZ]\n"
     "                  [--lcm URL|off] [--channel PREFIX] [--decimation N] [--rt PRIO]\n"
-    "                  [--duration S] [--max-overruns N] [--hold-on-fault] [--quiet]\n"
+    "                  [--duration S] [--max-overruns N] [--master-node N] [--hold-on-fault]\n"
+    "                  [--quiet]\n"
     "  --image FILE       robot image written by `endless pack` (the only configuration)\n"
     "  --can IF,...       one SocketCAN interface per bus of the image, in its bus order\n"
     "  --trajectory SPEC  turn[:X,Y,Z[,DURATION_S[,TURNS]]]  (default turn:0,0,1.5,20,1)\n"
@@ -24,6 +25,8 @@ static const char usage[] =
     "  --rt PRIO          SCHED_FIFO priority 1..99 (default 50), 0: normal scheduling\n"
     "  --duration S       controlled stop after S seconds (default: end of the trajectory)\n"
     "  --max-overruns N   fault after N loop overruns within one second (1..32, default 5)\n"
+    "  --master-node N    the master's CANopen node id, heartbeat 0x700 + N (1..127,\n"
+    "                     default 127; not a drive's node)\n"
     "  --hold-on-fault    on a fault stay in FAULT (drives quick-stopped) until SIGUSR1\n"
     "                     (fault reset, re-enable, resume) or SIGINT/SIGTERM; default: stop\n"
     "  --quiet            only warnings, errors and the summary line\n"
@@ -210,7 +213,7 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
         }
     }
     int seen_image = 0, seen_can = 0, seen_traj = 0, seen_rate = 0, seen_lcm = 0, seen_dec = 0,
-        seen_rt = 0, seen_dur = 0, seen_channel = 0, seen_overruns = 0;
+        seen_rt = 0, seen_dur = 0, seen_channel = 0, seen_overruns = 0, seen_master = 0;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         if (strcmp(a, "--quiet") == 0) {
@@ -254,6 +257,8 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
             seen = &seen_channel;
         } else if (strcmp(name, "--max-overruns") == 0) {
             seen = &seen_overruns;
+        } else if (strcmp(name, "--master-node") == 0) {
+            seen = &seen_master;
         } else {
             return bad(msg, msg_len, "unknown option '%s' (see --help)", name);
         }
@@ -333,6 +338,14 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
                 return bad(msg, msg_len, "--max-overruns: %ld is not in 1..32", l);
             }
             out->max_overruns = (uint32_t)l;
+        } else if (seen == &seen_master) {
+            if (!to_long(v, &l)) {
+                return bad(msg, msg_len, "--master-node: '%s' is not an integer", v);
+            }
+            if (l < 1 || l > 127) {
+                return bad(msg, msg_len, "--master-node: %ld is not a node id in 1..127", l);
+            }
+            out->master_node = (uint8_t)l;
         } else if (seen == &seen_channel) {
             size_t n = strlen(v);
             if (n == 0 || n > 48) {

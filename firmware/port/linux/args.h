@@ -48,6 +48,7 @@ typedef struct {
     int rt_prio;                /* --rt, default 50; 0 = no SCHED_FIFO */
     double duration_s;          /* --duration; 0 = until the trajectory ends */
     uint32_t max_overruns; /* --max-overruns: fault after N overruns in 1 s; 0 = core default (5) */
+    uint8_t master_node;   /* --master-node: 1..127; 0 = core default (127) */
     int hold_on_fault;     /* --hold-on-fault: stay in FAULT, SIGUSR1 resets */
     int quiet;             /* --quiet: no start-up lines, summary only */
     int help;              /* --help: print usage, exit 0 */

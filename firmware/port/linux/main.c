@@ -341,6 +341,7 @@ static int configure(run_t *r)
     if (r->args.max_overruns > 0) {
         r->params.overruns_max = r->args.max_overruns;
     }
+    r->params.master_node = r->args.master_node;
     r->rate_hz = r->args.rate_hz > 0.0 ? r->args.rate_hz : g_img.control.rate_hz;
     uint16_t hb_ms = r->params.heartbeat_producer_ms;
     if (hb_ms == 0) {

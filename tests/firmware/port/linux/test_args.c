@@ -43,6 +43,7 @@ static void test_defaults(void **state)
     assert_int_equal(a.quiet, 0);
     assert_int_equal(a.hold_on_fault, 0);
     assert_int_equal(a.max_overruns, 0);
+    assert_int_equal(a.master_node, 0);
     assert_int_equal(a.help, 0);
 }
 
@@ -54,7 +55,8 @@ static void test_all_options(void **state)
     assert_int_equal(PARSE(&a, msg, "--image=r.img", "--can", "can0", "--trajectory",
                            "turn:0.1,-0.2,1.25,30,-2", "--rate", "500", "--lcm", "memq://",
                            "--channel", "ROBOT_A", "--decimation=5", "--rt", "0", "--duration",
-                           "12.5", "--quiet", "--hold-on-fault", "--max-overruns", "20"),
+                           "12.5", "--quiet", "--hold-on-fault", "--max-overruns", "20",
+                           "--master-node", "100"),
                      ENDLESS_OK);
     assert_string_equal(a.image_path, "r.img");
     assert_int_equal(a.n_can, 1);
@@ -70,6 +72,7 @@ static void test_all_options(void **state)
     assert_int_equal(a.quiet, 1);
     assert_int_equal(a.hold_on_fault, 1);
     assert_int_equal(a.max_overruns, 20);
+    assert_int_equal(a.master_node, 100);
 }
 
 static void test_trajectories(void **state)
@@ -145,6 +148,10 @@ static void test_bad(void **state)
         BAD("--max-overruns: 33 is not in 1..32", "--image", "x", "--can", "c", "--max-overruns",
             "33"),
         BAD("--max-overruns: 'many'", "--image", "x", "--can", "c", "--max-overruns", "many"),
+        BAD("--master-node: 128 is not a node id in 1..127", "--image", "x", "--can", "c",
+            "--master-node", "128"),
+        BAD("--master-node: 0 is not a node id in 1..127", "--image", "x", "--can", "c",
+            "--master-node", "0"),
         BAD("--duration: 0 s is not in", "--image", "x", "--can", "c", "--duration", "0"),
         BAD("--duration: 'inf'", "--image", "x", "--can", "c", "--duration", "inf"),
         BAD("--lcm: 'localhost' is not a URL", "--image", "x", "--can", "c", "--lcm", "localhost"),
