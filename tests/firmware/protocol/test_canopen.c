@@ -301,6 +301,40 @@ static void test_bits(void **state)
     assert_int_equal(endless_canopen_fd_frame_ns(8, 0, 1000000), 0);
 }
 
+/* the PDO1 configuration of the start-up, byte by byte (docs/can-protocol.md steps 6-13) */
+static void test_pdo1_config(void **state)
+{
+    (void)state;
+    static const uint8_t want[8][8] = {
+        {0x23, 0x00, 0x14, 0x01, 0x05, 0x02, 0x00, 0x80}, /* 0x1400:01 = 0x80000205 */
+        {0x2F, 0x00, 0x16, 0x00, 0x00, 0x00, 0x00, 0x00}, /* 0x1600:00 = 0 */
+        {0x23, 0x00, 0x16, 0x01, 0x10, 0x00, 0x40, 0x60}, /* 0x6040, 16 bits */
+        {0x23, 0x00, 0x16, 0x02, 0x20, 0x00, 0x7A, 0x60}, /* 0x607A, 32 bits */
+        {0x23, 0x00, 0x16, 0x03, 0x10, 0x00, 0xB2, 0x60}, /* 0x60B2, 16 bits */
+        {0x2F, 0x00, 0x16, 0x00, 0x03, 0x00, 0x00, 0x00}, /* count 3 */
+        {0x2F, 0x00, 0x14, 0x02, 0x01, 0x00, 0x00, 0x00}, /* type 1 */
+        {0x23, 0x00, 0x14, 0x01, 0x05, 0x02, 0x00, 0x00}, /* 0x205: valid */
+    };
+    for (uint8_t k = 0; k < ENDLESS_CANOPEN_PDO1_CONFIG_STEPS; k++) {
+        endless_sdo_t s;
+        endless_can_frame_t f;
+        assert_int_equal(endless_canopen_pdo1_config(5, 0, 0, k, &s), ENDLESS_OK);
+        assert_int_equal(endless_canopen_encode_sdo(5, 1, &s, &f), ENDLESS_OK);
+        assert_int_equal(f.id, 0x605);
+        assert_memory_equal(f.data, want[k], 8);
+    }
+    endless_sdo_t s;
+    assert_int_equal(endless_canopen_pdo1_config(5, 1, 7, 6, &s), ENDLESS_OK);
+    assert_true(s.index == 0x1800 && s.subindex == 2 && s.value == 7);
+    assert_int_equal(endless_canopen_pdo1_config(5, 1, 1, 3, &s), ENDLESS_OK);
+    assert_true(s.index == 0x1A00 && s.subindex == 2 && s.value == 0x60640020u);
+    assert_int_equal(endless_canopen_pdo1_config(5, 1, 1, 0, &s), ENDLESS_OK);
+    assert_int_equal(s.value, 0x80000185u);
+    assert_int_equal(endless_canopen_pdo1_config(5, 0, 1, 8, &s), ENDLESS_E_ARG);
+    assert_int_equal(endless_canopen_pdo1_config(0, 0, 1, 0, &s), ENDLESS_E_ARG);
+    assert_int_equal(endless_canopen_pdo1_config(5, 0, 1, 0, NULL), ENDLESS_E_ARG);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -312,6 +346,7 @@ int main(void)
         cmocka_unit_test(test_statusword),
         cmocka_unit_test(test_transitions),
         cmocka_unit_test(test_bits),
+        cmocka_unit_test(test_pdo1_config),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
