@@ -67,7 +67,9 @@ endless_status_t endless_fw_winch_torque(const endless_fw_winch_t *w, double for
     if (w == NULL || permille == NULL) {
         return ENDLESS_E_ARG;
     }
-    const double p = round(force_n * w->permille_per_n);
+    /* CiA 402: positive counts are a longer cable, so the torque that holds a pulling cable
+     * (it would pay the cable out) is negative */
+    const double p = -round(force_n * w->permille_per_n);
     if (!isfinite(force_n) || !isfinite(p)) {
         return ENDLESS_E_NONFINITE;
     }

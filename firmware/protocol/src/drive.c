@@ -64,8 +64,8 @@ endless_status_t endless_drive_init(endless_drive_t *d, const endless_drive_conf
         !positive(cfg->counts_per_m) || !isfinite(cfg->lag_s) || cfg->lag_s < 0.0 ||
         cfg->lag_s > 10.0 || (!ideal && !positive(cfg->max_speed_mps)) ||
         (!ideal && !positive(cfg->max_accel_mps2)) || !isfinite(cfg->torque_permille_per_m) ||
-        cfg->torque_permille_per_m < 0.0 || !isfinite(pos_cnt) || pos_cnt < -2147483648.0 ||
-        pos_cnt > 2147483647.0) {
+        cfg->torque_permille_per_m < 0.0 || cfg->brake_mode > ENDLESS_DRIVE_BRAKE_OUTPUT ||
+        !isfinite(pos_cnt) || pos_cnt < -2147483648.0 || pos_cnt > 2147483647.0) {
         return ENDLESS_E_RANGE;
     }
     d->cfg = *cfg;
@@ -75,6 +75,9 @@ endless_status_t endless_drive_init(endless_drive_t *d, const endless_drive_conf
     d->heartbeat_ms = cfg->heartbeat_ms;
     d->pos_cnt = pos_cnt;
     d->target_cnt = (int32_t)lround(pos_cnt);
+    d->prev_target = d->target_cnt;
+    d->brake_applied = 1u; /* powered up with the power stage off: the brake holds */
+    d->brake_closed = 1u;
     return ENDLESS_OK;
 }
 
@@ -149,6 +152,7 @@ static void application_reset(endless_drive_t *d)
     d->torque_offset_permille = 0;
     d->error_register = 0;
     d->emcy_code = 0;
+    d->digital_out = 0;
 }
 
 endless_status_t endless_drive_reset(endless_drive_t *d, uint64_t t_us, endless_drive_tx_t *tx)
@@ -277,6 +281,7 @@ static const od_entry_t k_od[ENDLESS_DRIVE_OD_SIZE] = {
     {ENDLESS_CANOPEN_OD_TORQUE_OFFSET, 0, 2, 1},
     {ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD, 1, 1, 1},
     {ENDLESS_CANOPEN_OD_INTERPOLATION_PERIOD, 2, 1, 1},
+    {ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS, 1, 4, 1},
 };
 
 static void controlword(endless_drive_t *d, uint16_t cw, endless_drive_tx_t *tx)
@@ -312,6 +317,7 @@ static uint32_t od_read(const endless_drive_t *d, uint16_t index, uint8_t sub)
     case ENDLESS_CANOPEN_OD_TORQUE_ACTUAL: return (uint16_t)endless_drive_torque_permille(d);
     case ENDLESS_CANOPEN_OD_TARGET_POSITION: return (uint32_t)d->target_cnt;
     case ENDLESS_CANOPEN_OD_TORQUE_OFFSET: return (uint16_t)d->torque_offset_permille;
+    case ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS: return d->digital_out;
     default: return sub == 1u ? d->interp_period : (uint8_t)d->interp_exp; /* 0x60C2 */
     }
 }
@@ -337,6 +343,7 @@ static uint32_t od_write(endless_drive_t *d, const endless_sdo_t *req, uint64_t 
         d->torque_offset_permille = t;
         return 0;
     }
+    case ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS: d->digital_out = v; return 0;
     default: /* 0x60C2 */
         if (req->subindex == 1u) {
             d->interp_period = (uint8_t)v;
@@ -449,12 +456,66 @@ static double clampd(double v, double lo, double hi)
     return v < lo ? lo : (v > hi ? hi : v);
 }
 
+static int powered(const endless_drive_t *d)
+{
+    return d->cia == ENDLESS_CIA402_OPERATION_ENABLED ||
+           d->cia == ENDLESS_CIA402_QUICK_STOP_ACTIVE ||
+           d->cia == ENDLESS_CIA402_FAULT_REACTION_ACTIVE;
+}
+
+int endless_drive_brake_closed(const endless_drive_t *d)
+{
+    return d != NULL && d->brake_closed != 0u;
+}
+
+/* the brake command of brake_mode and the brake's own engage / release time */
+static void brake_update(endless_drive_t *d, uint64_t t_us)
+{
+    uint8_t applied = 0;
+    switch (d->cfg.brake_mode) {
+    case ENDLESS_DRIVE_BRAKE_CONTROLWORD: applied = (d->cw & ENDLESS_DRIVE_CW_BRAKE) != 0u; break;
+    case ENDLESS_DRIVE_BRAKE_OUTPUT:
+        applied = (d->digital_out & ENDLESS_DRIVE_DO_BRAKE) != 0u;
+        break;
+    default: applied = !powered(d); break;
+    }
+    if (applied != d->brake_applied) {
+        d->brake_applied = applied;
+        d->brake_cmd_us = t_us;
+    }
+    const uint64_t wait_us =
+        (uint64_t)(applied ? d->cfg.brake_engage_ms : d->cfg.brake_release_ms) * 1000u;
+    if (t_us - d->brake_cmd_us >= wait_us) {
+        d->brake_closed = applied;
+    }
+}
+
+/* the position the loop settles at: the target, moved by the torque the feed-forward leaves
+ * unbalanced against the cable's load, over the loop's stiffness */
+static double settle_target(const endless_drive_t *d)
+{
+    const double k = d->cfg.torque_permille_per_m / d->cfg.counts_per_m; /* per mille / count */
+    const double unbalanced = (double)d->torque_offset_permille + d->load_permille;
+    return (double)d->target_cnt + (k > 0.0 ? unbalanced / k : 0.0);
+}
+
 /* one CSP step of dt_s */
 static void step_motion(endless_drive_t *d, double dt_s)
 {
     const int follow = d->cia == ENDLESS_CIA402_OPERATION_ENABLED &&
                        d->mode == ENDLESS_CANOPEN_MODE_CSP && !d->fault.frozen;
-    if (is_ideal(d)) {
+    if (d->cia == ENDLESS_CIA402_OPERATION_ENABLED && d->target_cnt != d->prev_target &&
+        (d->brake_applied || d->brake_closed)) {
+        ++d->stats.moved_braked;
+    }
+    /* CSP interpolation: the target's own speed since the last SYNC, when it was followed */
+    const double v_target =
+        (follow && d->followed) ? (double)(d->target_cnt - d->prev_target) / dt_s : 0.0;
+    d->prev_target = d->target_cnt;
+    d->followed = (uint8_t)follow;
+    if (d->brake_closed) {
+        d->vel_cnt_s = 0.0; /* the brake holds the drum */
+    } else if (is_ideal(d)) {
         if (follow) {
             d->pos_cnt = (double)d->target_cnt;
         }
@@ -462,19 +523,28 @@ static void step_motion(endless_drive_t *d, double dt_s)
     } else {
         const double vmax = d->cfg.max_speed_mps * d->cfg.counts_per_m;
         const double amax = d->cfg.max_accel_mps2 * d->cfg.counts_per_m;
-        const double target = (double)d->target_cnt;
+        const double target = settle_target(d);
         double v_want = 0.0;
         if (follow) {
-            /* exact discretisation of the first-order lag toward the target */
-            const double next = target + (d->pos_cnt - target) * exp(-dt_s / d->cfg.lag_s);
+            /* the reference runs from the last target to this one over the interval (CSP
+             * interpolation, velocity feed-forward) and the first-order lag takes out the
+             * error it started with: exact over the interval */
+            const double from = target - v_target * dt_s;
+            const double next = target - (from - d->pos_cnt) * exp(-dt_s / d->cfg.lag_s);
             v_want = (next - d->pos_cnt) / dt_s;
-            /* never faster than what can still stop at the target with amax (no overshoot) */
-            const double dist = fabs(target - d->pos_cnt);
-            const double h = 0.5 * amax * dt_s;
-            const double v_brake = -h + sqrt(h * h + 2.0 * amax * dist);
-            v_want = copysign(fmin(fabs(v_want), v_brake), v_want);
+            if (v_target == 0.0) {
+                /* a target at rest: never faster than what can still stop there with amax */
+                const double dist = fabs(target - d->pos_cnt);
+                const double h = 0.5 * amax * dt_s;
+                const double v_brake = -h + sqrt(h * h + 2.0 * amax * dist);
+                v_want = copysign(fmin(fabs(v_want), v_brake), v_want);
+            }
+        } else if (!powered(d) && d->load_permille > 0.0) {
+            /* no torque and an open brake: the load pulls the cable out */
+            v_want = vmax;
+            ++d->stats.unbraked_off;
         }
-        /* everything else brakes: quick stop, fault reaction, disabled states, frozen */
+        /* everything else brakes: quick stop, fault reaction, frozen */
         const double dv = clampd(v_want - d->vel_cnt_s, -amax * dt_s, amax * dt_s);
         d->vel_cnt_s = clampd(d->vel_cnt_s + dv, -vmax, vmax);
         d->pos_cnt += d->vel_cnt_s * dt_s;
@@ -485,8 +555,7 @@ static void step_motion(endless_drive_t *d, double dt_s)
     } else if (d->cia == ENDLESS_CIA402_FAULT_REACTION_ACTIVE && stopped) {
         d->cia = ENDLESS_CIA402_FAULT;
     }
-    if (d->cia != ENDLESS_CIA402_OPERATION_ENABLED && d->cia != ENDLESS_CIA402_QUICK_STOP_ACTIVE &&
-        d->cia != ENDLESS_CIA402_FAULT_REACTION_ACTIVE && stopped) {
+    if (!powered(d) && stopped) {
         d->vel_cnt_s = 0.0;
     }
 }
@@ -503,6 +572,7 @@ static void on_sync(endless_drive_t *d, uint64_t t_us, endless_drive_tx_t *tx)
     }
     d->synced = 1u;
     d->last_sync_us = t_us;
+    brake_update(d, t_us);
     step_motion(d, dt_s);
     endless_canopen_tpdo1_t v;
     v.statusword = endless_drive_statusword(d);

@@ -341,6 +341,9 @@ endless_status_t WinchSim::with_drive(size_t i, const endless_can_frame_t *frame
     endless_can_frame_t buf[ENDLESS_DRIVE_LATE_MAX + 2];
     endless_drive_tx_t tx{buf, ENDLESS_DRIVE_LATE_MAX + 2, 0};
     const endless_drive_stats_t before = d.c.stats;
+    // the cable carries the force the master's feed-forward asks for, and a cable only pulls:
+    // a feed-forward of the wrong sign leaves a following error (drive.h, "load")
+    d.c.load_permille = std::fabs(static_cast<double>(d.c.torque_offset_permille));
     endless_status_t st = endless_drive_poll(&d.c, to_us(t_s), &tx);
     if (frame != nullptr && st == ENDLESS_OK) {
         st = endless_drive_receive(&d.c, frame, to_us(t_s), &tx);

@@ -113,9 +113,19 @@ static void drive_out(fwh_t *h, const fwh_drive_t *d, const endless_can_frame_t 
     }
 }
 
-/* the tests' writes (hooks, a forced state) into the drive */
-static void mirror_in(fwh_drive_t *d)
+/* the cable's load on the motor: load_n, or the force the firmware distributed this cycle */
+static void set_load(const fwh_t *h, fwh_drive_t *d)
 {
+    const int i = (int)(d - h->drive);
+    const double f =
+        d->load_given ? d->load_n : (h->fw.motion.force_valid ? h->fw.motion.force[i] : 0.0);
+    d->drv.load_permille = f * h->fw.drives.drive[i].winch.permille_per_n;
+}
+
+/* the tests' writes (hooks, a forced state) into the drive */
+static void mirror_in(const fwh_t *h, fwh_drive_t *d)
+{
+    set_load(h, d);
     d->drv.fault.silent = d->silent;
     d->drv.fault.frozen = d->frozen;
     d->drv.fault.late_tpdo_us = d->late_tpdo_us;
@@ -172,11 +182,13 @@ int fwh_init(fwh_t *h)
         endless_drive_config_t c;
         endless_drive_config_default(&c, d->node);
         c.counts_per_m = 4096.0 * 10.0 / (2.0 * 3.14159265358979323846 * 0.05);
-        c.lag_s = 0.0;           /* ideal: the position is the target at each SYNC */
+        c.lag_s = FWH_LAG_S;
+        c.max_speed_mps = h->img.winch[i].max_speed_mps;
+        c.max_accel_mps2 = h->img.winch[i].max_accel_mps2;
         c.quick_stop_option = 6; /* quick stop active until disable voltage */
         c.heartbeat_ms = 0;      /* no heartbeat until the master configures one */
         c.rated_torque_mnm = 500;
-        c.torque_permille_per_m = 0.0;
+        c.torque_permille_per_m = FWH_STIFFNESS;
         endless_drive_init(&d->drv, &c, (double)lround(data.length[i] * c.counts_per_m));
         endless_can_frame_t boot[1];
         endless_drive_tx_t tx = {boot, 1, 0};
@@ -184,6 +196,13 @@ int fwh_init(fwh_t *h)
         mirror_out(d);
     }
     return (int)st;
+}
+
+void fwh_ideal(fwh_t *h)
+{
+    for (int i = 0; i < h->img.model.m; i++) {
+        h->drive[i].drv.cfg.lag_s = 0.0;
+    }
 }
 
 static fwh_drive_t *find(fwh_t *h, uint8_t bus, uint8_t node)
@@ -199,7 +218,7 @@ static fwh_drive_t *find(fwh_t *h, uint8_t bus, uint8_t node)
 void fwh_reboot(fwh_t *h, int i)
 {
     fwh_drive_t *d = &h->drive[i];
-    mirror_in(d);
+    mirror_in(h, d);
     endless_can_frame_t buf[4];
     endless_drive_tx_t tx = {buf, 4, 0};
     endless_drive_reset(&d->drv, h->now_us, &tx);
@@ -270,7 +289,7 @@ void fwh_step(fwh_t *h, uint32_t commands)
     h->n_rx = 0;
     h->n_inject = 0;
     for (int i = 0; i < h->img.model.m; i++) {
-        mirror_in(&h->drive[i]);
+        mirror_in(h, &h->drive[i]);
     }
     endless_fw_input_t in = {h->now_us, rx, n, commands, h->overruns};
     struct timespec t0, t1;
@@ -280,6 +299,9 @@ void fwh_step(fwh_t *h, uint32_t commands)
     h->step_ns = (uint64_t)((t1.tv_sec - t0.tv_sec) * 1000000000LL + (t1.tv_nsec - t0.tv_nsec));
     h->steps++;
     check_frames(h);
+    for (int i = 0; i < h->img.model.m; i++) {
+        set_load(h, &h->drive[i]); /* the platform at this cycle's forces */
+    }
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         deliver(h, &h->out.tx[k]);
     }

@@ -14,9 +14,14 @@
 #define FWH_MAX_RX 512
 #define FWH_MAP_N 40 /* cells per axis */
 
-/* One drive: the reference drive (endless/protocol/drive.h, ideal: lag 0, quick stop option
- * 6, no heartbeat until configured) and a mirror of its state that the tests read and write.
- * fwh_step copies the hook fields and cia into `drv` before the step and the rest back after. */
+/* One drive: the reference drive (endless/protocol/drive.h: a position loop of lag FWH_LAG_S and
+ * stiffness FWH_STIFFNESS, the winch's speed and acceleration limits, quick stop option 6, no
+ * heartbeat until configured) and a mirror of its state that the tests read and write.
+ * fwh_step copies the hook fields, cia and the cable load into `drv` before the step and the
+ * rest back after. The cable load: load_n when load_given, else the force of the firmware's
+ * last distribution (the platform in equilibrium at the commanded forces), 0 before one. */
+#define FWH_LAG_S 0.002     /* position loop lag [s] */
+#define FWH_STIFFNESS 2.0e5 /* position loop stiffness [per mille per m] */
 typedef struct {
     uint8_t bus, node;
     uint8_t nmt;                /* heartbeat state byte */
@@ -40,6 +45,8 @@ typedef struct {
     uint8_t no_enable;    /* ignores the controlword */
     int sdo_writes;
     int rpdos;
+    uint8_t load_given; /* 1: the cable load is load_n, else the firmware's last forces */
+    double load_n;      /* [N] */
     endless_drive_t drv;
 } fwh_drive_t;
 
@@ -70,6 +77,8 @@ void fwh_image(fwh_t *h);
 int fwh_init(fwh_t *h);
 /* One step with commands; drives answer (their frames are the next step's input). */
 void fwh_step(fwh_t *h, uint32_t commands);
+/* Every drive ideal from now on (lag 0: the position is the target at each SYNC, no limits). */
+void fwh_ideal(fwh_t *h);
 /* Step until the state is reached or max steps pass; returns 1 when reached. */
 int fwh_run_until(fwh_t *h, endless_fw_state_t state, int max_steps);
 /* From init to READY (drives boot, configure, enable). Returns 1 when reached. */

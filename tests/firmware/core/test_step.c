@@ -521,6 +521,9 @@ static void test_fault_reset_resume(void **state)
 {
     (void)state;
     fwh_t *h = h_new();
+    /* ideal drives: the quick stop of a drive fault leaves realistic drives' lengths up to 3 mm
+     * apart from any pose, more than the first estimate after the reset accepts */
+    fwh_ideal(h);
     endless_fw_traj_t t;
     endless_fw_traj_yaw_turn(fwh_centre, 10.0, 1.0, &t);
     endless_fw_set_trajectory(&h->fw, &t);
@@ -620,6 +623,8 @@ static void test_fd_and_saturation(void **state)
     h->img.buses[1].fd = 1;
     for (int i = 0; i < 12; i++) {
         h->img.winch[i].rated_torque_nm = 0.05; /* 100 per mille per N: saturates above 10 N */
+        h->drive[i].load_given = 1; /* a load the motor can hold (a saturated feed-forward */
+        h->drive[i].load_n = 9.0;   /* against more would let the cable pay out) */
     }
     assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
     int saturated = 0;
@@ -754,10 +759,37 @@ static void test_precheck_limits(void **state)
     free(h);
 }
 
+/* issue 15 item 3: the feed-forward has the CiA 402 sign (positive counts = longer cable, the
+ * holding torque of a cable pulling with f is -f r / g). The harness's drives have a position
+ * loop of finite stiffness and carry the distributed forces as their cable load: with the
+ * right sign each settles on its target and reports a torque actual of the offset's sign;
+ * the old +f r / g paid every cable out by 2 f r / (g stiffness) (about 240 counts here) and
+ * the torque actual had the sign opposite to the offset. */
+static void test_feedforward_sign_at_drive(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    assert_true(fwh_ready(h));
+    for (int s = 0; s < 100; s++) {
+        fwh_step(h, 0);
+    }
+    const endless_fw_telemetry_t *t = &h->out.telemetry;
+    for (int i = 0; i < 12; i++) {
+        const fwh_drive_t *d = &h->drive[i];
+        assert_true(h->fw.motion.force[i] > 1.0);
+        assert_true(t->torque_offset_permille[i] < 0);
+        assert_true(d->torque_permille < 0);
+        assert_true(abs(d->torque_permille - t->torque_offset_permille[i]) <= 2);
+        assert_true(abs(d->pos_cnt - d->target_cnt) <= 2); /* no following error */
+    }
+    free(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bus_budget),
+        cmocka_unit_test(test_feedforward_sign_at_drive),
         cmocka_unit_test(test_startup_sequence),
         cmocka_unit_test(test_enable_sequence),
         cmocka_unit_test(test_enable_from_fault_and_quick_stop),

@@ -41,17 +41,18 @@ static void test_convention(void **state)
     double l = 0.0;
     assert_int_equal(endless_fw_winch_length(&c, 130380, &l), ENDLESS_OK);
     assert_true(fabs(l - 1.0) < 1.0 / c.counts_per_m);
-    /* torque: f * r / gear / rated * 1000 = 10 per mille per N */
+    /* torque: -f * r / gear / rated * 1000 = -10 per mille per N (CiA 402: positive counts are
+     * a longer cable, the holding torque of a pulling cable reels in) */
     int16_t p = 0;
     uint8_t sat = 9;
     assert_int_equal(endless_fw_winch_torque(&c, 12.34, &p, &sat), ENDLESS_OK);
-    assert_int_equal(p, 123);
+    assert_int_equal(p, -123);
     assert_int_equal(sat, 0);
     assert_int_equal(endless_fw_winch_torque(&c, 150.0, &p, &sat), ENDLESS_OK);
-    assert_int_equal(p, 1000);
+    assert_int_equal(p, -1000);
     assert_int_equal(sat, 1);
     assert_int_equal(endless_fw_winch_torque(&c, -150.0, &p, &sat), ENDLESS_OK);
-    assert_int_equal(p, -1000);
+    assert_int_equal(p, 1000);
     assert_int_equal(sat, 1);
     p = 7;
     assert_int_equal(endless_fw_winch_torque(&c, NAN, &p, &sat), ENDLESS_E_NONFINITE);
@@ -88,8 +89,8 @@ static void test_gate(void **state)
     assert_int_equal(
         endless_fw_winch_rpdo(&c, 3, 0, ENDLESS_CIA402_CW_ENABLE_OPERATION, 1.0, 12.34, &f, &sat),
         ENDLESS_OK);
-    /* 130380 = 0x0001FD4C, 123 = 0x007B */
-    const uint8_t want[8] = {0x0F, 0x00, 0x4C, 0xFD, 0x01, 0x00, 0x7B, 0x00};
+    /* 130380 = 0x0001FD4C, -123 = 0xFF85 */
+    const uint8_t want[8] = {0x0F, 0x00, 0x4C, 0xFD, 0x01, 0x00, 0x85, 0xFF};
     assert_int_equal(f.id, 0x203);
     assert_int_equal(f.len, 8);
     assert_memory_equal(f.data, want, 8);
@@ -114,12 +115,12 @@ static void test_gate(void **state)
     assert_int_equal(
         endless_fw_winch_rpdo(&c, 0, 0, ENDLESS_CIA402_CW_QUICK_STOP, 1.0, 1.0, &f, &sat),
         ENDLESS_E_ARG);
-    /* the largest force the gate lets through saturates at 1000 per mille */
+    /* the largest force the gate lets through saturates at -1000 per mille */
     assert_int_equal(
         endless_fw_winch_rpdo(&c, 3, 1, ENDLESS_CIA402_CW_QUICK_STOP, 0.0, 100.0, &f, &sat),
         ENDLESS_OK);
     assert_int_equal(f.flags, ENDLESS_CAN_FLAG_FD);
-    assert_int_equal(f.data[6] | (f.data[7] << 8), 1000);
+    assert_int_equal((int16_t)(uint16_t)(f.data[6] | (f.data[7] << 8)), -1000);
 }
 
 int main(void)

@@ -5,6 +5,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <math.h>
 #include <string.h>
 
@@ -642,6 +643,118 @@ static void test_late_tpdo(void **state)
     assert_int_equal(r.d.stats.tx_dropped, 1);
 }
 
+/* sync_for: n SYNCs 2 ms apart */
+static void sync_for(rig_t *r, int n)
+{
+    for (int k = 0; k < n; k++) {
+        r->t_us += 2000u;
+        do_sync(r);
+    }
+}
+
+/* issue 15 item 3: the position loop has a finite stiffness, the cable a load (> 0 pulls the
+ * cable out, toward more counts). The holding feed-forward -load leaves no following error and
+ * a torque actual of -load; the wrong sign (+load, what winch.c sent before) leaves a
+ * following error of 2 load / stiffness and a torque actual of the sign opposite to the
+ * offset. */
+static void test_feedforward_sign(void **state)
+{
+    (void)state;
+    const double k_per_m = 2.0e5;
+    const double load = 300.0;
+    for (int sign = -1; sign <= 1; sign += 2) {
+        rig_t r;
+        memset(&r, 0, sizeof r);
+        endless_drive_config_t c;
+        assert_int_equal(endless_drive_config_default(&c, NODE), ENDLESS_OK);
+        c.lag_s = 0.004;
+        c.heartbeat_ms = 0;
+        c.torque_permille_per_m = k_per_m;
+        assert_int_equal(endless_drive_init(&r.d, &c, 100000.0), ENDLESS_OK);
+        clear(&r);
+        r.d.load_permille = load;
+        enable(&r);
+        for (int n = 0; n < 200; n++) { /* 0.4 s: settled */
+            rpdo(&r, ENDLESS_CIA402_CW_ENABLE_OPERATION, 100000, (int16_t)(sign * (int)load));
+            r.t_us += 2000u;
+            do_sync(&r);
+        }
+        const endless_canopen_tpdo1_t v = expect_tpdo(&r, 0);
+        const double err_m = (double)(v.actual_pos_cnt - 100000) / CPM;
+        if (sign < 0) {
+            assert_true(fabs(err_m) < 2.0 / CPM);
+            assert_true(abs(v.torque_actual_permille + (int)load) <= 2);
+        } else {
+            /* the cable paid out by 2 load / stiffness = 3 mm, torque actual still -load */
+            assert_true(fabs(err_m - 2.0 * load / k_per_m) < 2.0 / CPM);
+            assert_true(v.torque_actual_permille < 0);
+            assert_true(abs(v.torque_actual_permille + (int)load) <= 2);
+        }
+    }
+}
+
+/* the brake: applied (by the drive with the power stage off, by controlword bit 14, or by
+ * 0x60FE:1 bit 0) it holds after its engage time; a winch with the power off and an open
+ * brake runs out under its load */
+static void test_brake(void **state)
+{
+    (void)state;
+    for (uint8_t mode = 0; mode <= ENDLESS_DRIVE_BRAKE_OUTPUT; mode++) {
+        rig_t r;
+        memset(&r, 0, sizeof r);
+        endless_drive_config_t c;
+        assert_int_equal(endless_drive_config_default(&c, NODE), ENDLESS_OK);
+        c.torque_permille_per_m = 2.0e5;
+        c.brake_mode = mode;
+        c.heartbeat_ms = 0;
+        c.brake_engage_ms = 20;
+        c.brake_release_ms = 10;
+        assert_int_equal(endless_drive_init(&r.d, &c, 100000.0), ENDLESS_OK);
+        clear(&r);
+        r.d.load_permille = 300.0;
+        assert_true(endless_drive_brake_closed(&r.d)); /* powered up held */
+        enable(&r);
+        const uint16_t brake_cw =
+            mode == ENDLESS_DRIVE_BRAKE_CONTROLWORD ? ENDLESS_DRIVE_CW_BRAKE : 0u;
+        if (mode == ENDLESS_DRIVE_BRAKE_OUTPUT) {
+            assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS, 1,
+                                 4, ENDLESS_DRIVE_DO_BRAKE)
+                                 .cmd,
+                             ENDLESS_SDO_DOWNLOAD_RSP);
+            assert_int_equal(read_obj(&r, ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS, 1),
+                             ENDLESS_DRIVE_DO_BRAKE);
+            r.t_us += 2000u;
+            do_sync(&r);
+            assert_true(endless_drive_brake_closed(&r.d)); /* still applied by its output */
+            assert_int_equal(
+                sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS, 1, 4, 0).cmd,
+                ENDLESS_SDO_DOWNLOAD_RSP);
+        }
+        rpdo(&r, ENDLESS_CIA402_CW_ENABLE_OPERATION, 100000, -300);
+        sync_for(&r, 10); /* 20 ms: released after 10 */
+        assert_false(endless_drive_brake_closed(&r.d));
+        const uint32_t moved_before = r.d.stats.moved_braked;
+        /* apply, then power off at once: the brake is not closed yet, the winch runs out */
+        if (mode == ENDLESS_DRIVE_BRAKE_OUTPUT) {
+            assert_int_equal(sdo(&r, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS, 1,
+                                 4, ENDLESS_DRIVE_DO_BRAKE)
+                                 .cmd,
+                             ENDLESS_SDO_DOWNLOAD_RSP);
+        }
+        rpdo(&r, (uint16_t)(ENDLESS_CIA402_CW_SHUTDOWN | brake_cw), 100000, 0);
+        const double p0 = r.d.pos_cnt;
+        sync_for(&r, 5); /* 10 ms of the 20 ms engage time */
+        assert_true(r.d.stats.unbraked_off > 0u);
+        assert_true(r.d.pos_cnt > p0 + 1.0);
+        sync_for(&r, 10);
+        assert_true(endless_drive_brake_closed(&r.d));
+        const double p1 = r.d.pos_cnt;
+        sync_for(&r, 10);
+        assert_true(r.d.pos_cnt == p1); /* held */
+        assert_int_equal(r.d.stats.moved_braked, moved_before);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -650,7 +763,8 @@ int main(void)
         cmocka_unit_test(test_state_machine), cmocka_unit_test(test_csp_ideal),
         cmocka_unit_test(test_csp_limits),    cmocka_unit_test(test_emcy_fault_reset),
         cmocka_unit_test(test_quick_stop),    cmocka_unit_test(test_hooks),
-        cmocka_unit_test(test_late_tpdo),
+        cmocka_unit_test(test_late_tpdo),     cmocka_unit_test(test_feedforward_sign),
+        cmocka_unit_test(test_brake),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -274,24 +274,24 @@ void test_enable_and_follow()
     CHECK_MSG(vmax_seen > 4000.0, "the step is fast enough to reach the speed limit");
     CHECK_MSG(amax_seen <= 20000.0 + 1e-6, "acceleration limit kept: " + std::to_string(amax_seen));
     CHECK_MSG(std::fabs(s.drive_position_cnt(0) - 21000.0) < 1.0, "reaches the target");
-    // first-order lag: a slow ramp is followed with a lag of about v * tau
+    // CSP interpolation with velocity feed-forward: a slow ramp is followed without lag (the
+    // first-order lag acts on the error only, which the ramp's start left)
     for (int k = 1; k <= 50; ++k) {
         cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 21000 + 10 * k); // 1000 cnt/s
     }
     const double lag = 21500.0 - s.drive_position_cnt(0);
-    // measured right after a SYNC whose target moved on by v dt: lag about v (tau + dt)
-    CHECK_MSG(lag > 15.0 && lag < 25.0,
-              "ramp lag near v (tau + dt) = 20 counts: " + std::to_string(lag));
-    // torque actual follows the offset
+    CHECK_MSG(std::fabs(lag) < 2.0, "ramp followed without lag: " + std::to_string(lag));
+    // torque actual: offset plus stiffness x following error; with no cable load the offset
+    // drives the winch out past the target (position loop of finite stiffness)
     t += 0.01;
     s.receive(0, rpdo(1, ENDLESS_CIA402_CW_ENABLE_OPERATION, 21500, 321), t);
     s.receive(0, sync_frame(), t);
     c = take(s);
     const bool got = c.tpdo(0, 1, v);
-    // offset plus the following-error term (1e4 per mille per metre, about 10 counts here)
+    // 1e4 per mille per metre at 10000 counts/m: 1 per mille per count
     const double expect = 321.0 + 1e4 * (21500.0 - s.drive_position_cnt(0)) / 10000.0;
     CHECK_MSG(got && std::fabs(v.torque_actual_permille - expect) <= 1.0 &&
-                  v.torque_actual_permille > 321,
+                  s.drive_position_cnt(0) > 21500.0 && v.torque_actual_permille < 321,
               "torque actual from the offset: " + std::to_string(v.torque_actual_permille));
     // a malformed RPDO changes nothing
     endless_can_frame_t bad = rpdo(1, ENDLESS_CIA402_CW_QUICK_STOP, 0);

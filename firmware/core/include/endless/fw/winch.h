@@ -3,10 +3,12 @@
  * Convention (docs/can-protocol.md):
  *   counts_per_m     = encoder_counts_per_rev * gear_ratio / (2 pi drum_radius)
  *   position [counts] = round(cable length [m] * counts_per_m)      (0x607A, 0x6064)
- *   torque offset [per mille] = round(f * drum_radius / gear_ratio / rated_torque * 1000),
+ *   torque offset [per mille] = -round(f * drum_radius / gear_ratio / rated_torque * 1000),
  *                               saturated to [-1000, 1000]          (0x60B2)
  * so the drive's position is the cable length itself (the drive is homed so that count 0 is
- * a cable of zero length) and the torque offset is the motor torque that holds force f.
+ * a cable of zero length) and the torque offset is the motor torque that holds force f: with
+ * the CiA 402 sign, positive counts = longer cable, a cable pulling with f > 0 needs a
+ * negative (reeling-in) torque.
  *
  * Every RPDO the firmware sends is made by endless_fw_winch_rpdo, which refuses a
  * non-finite or out-of-range length or force and an unknown controlword: no such value can
@@ -47,9 +49,9 @@ endless_status_t endless_fw_winch_counts(const endless_fw_winch_t *w, double len
 endless_status_t endless_fw_winch_length(const endless_fw_winch_t *w, int32_t cnt,
                                          double *length_m);
 
-/* Force [N] -> torque offset [per mille], saturated to [-1000, 1000]; *saturated (may be
- * NULL) = 1 when it was. Returns ENDLESS_OK, ENDLESS_E_ARG, ENDLESS_E_NONFINITE (*permille
- * untouched). Control loop. */
+/* Force [N] -> torque offset [per mille] (the holding torque, -f r / g), saturated to [-1000,
+ * 1000]; *saturated (may be NULL) = 1 when it was. Returns ENDLESS_OK, ENDLESS_E_ARG,
+ * ENDLESS_E_NONFINITE (*permille untouched). Control loop. */
 endless_status_t endless_fw_winch_torque(const endless_fw_winch_t *w, double force_n,
                                          int16_t *permille, uint8_t *saturated);
 

@@ -15,17 +15,29 @@
  *   heartbeat  producer with the period of 0x1017 (writable by SDO), state byte = NMT state
  *   SDO        expedited server (pre-operational and operational) over the object dictionary
  *              0x1000, 0x1001, 0x1017, 0x6040, 0x6041, 0x6060, 0x6061, 0x6064, 0x6076,
- *              0x6077, 0x607A, 0x60B2, 0x60C2 sub 1/2; aborts with the CiA 301 codes: no
- *              object 0x06020000, no subindex 0x06090011, read only 0x06010002, length
- *              0x06070010, value range 0x06090030
- *   RPDO1      (operational) controlword through endless_cia402_next, target position,
- *              torque offset; a fault reset (rising edge of bit 7 in FAULT) sends EMCY 0x0000
- *   SYNC       (operational) one CSP step, then TPDO1 (statusword, position actual, torque
- *              actual = torque offset + torque_permille_per_m x following error [m])
- *   CSP        first-order lag toward the target (exact discretisation over the SYNC
- *              interval, bounded to [0.1, 50] ms), speed and acceleration limited, never
- *              faster than it can still stop at the target; lag_s = 0: ideal, the position
- *              actual is the target at each SYNC, no limits
+ *              0x6077, 0x607A, 0x60B2, 0x60C2 sub 1/2, 0x60FE sub 1; aborts with the CiA 301 codes:
+ * no object 0x06020000, no subindex 0x06090011, read only 0x06010002, length 0x06070010, value
+ * range 0x06090030 RPDO1      (operational) controlword through endless_cia402_next, target
+ * position, torque offset; a fault reset (rising edge of bit 7 in FAULT) sends EMCY 0x0000 SYNC
+ * (operational) one CSP step, then TPDO1 (statusword, position actual, torque actual = torque
+ * offset + torque_permille_per_m x following error [m]) CSP        first-order lag toward the
+ * target (exact discretisation over the SYNC interval, bounded to [0.1, 50] ms) plus the target's
+ * own speed between SYNCs (velocity feed-forward), speed and acceleration limited; toward a target
+ * at rest never faster than it can still stop there; lag_s = 0: ideal, the position actual is the
+ * target at each SYNC, no limits load       (motion model, not ideal) the position loop has the
+ * finite stiffness torque_permille_per_m: the motor torque is torque offset + stiffness x following
+ *              error, and the winch settles where it balances the cable's load (load_permille,
+ *              set by the caller: the torque the cable puts on the motor, > 0 pulls the cable
+ *              out, the CiA 402 direction of longer cable). A feed-forward of the holding
+ *              torque -load leaves no following error; any other leaves (offset + load) /
+ *              stiffness, and torque actual is -load in both cases once settled
+ *   brake      brake_mode: automatic (applied whenever the power stage is off), by the
+ *              controlword bit ENDLESS_DRIVE_CW_BRAKE, or by bit 0 of 0x60FE sub 1 (CiA 402
+ *              "set brake"); it holds after brake_engage_ms and lets go after
+ *              brake_release_ms. A held winch does not move; a winch with the power stage off
+ *              and the brake open runs out under its load (the platform drops). Counted:
+ *              stats.moved_braked (motion commanded against a closed brake),
+ *              stats.unbraked_off (SYNCs with the power off, the brake open and a load)
  *   faults     endless_drive_emcy: EMCY, fault reaction (decelerate), FAULT; quick stop
  *              decelerates, then SWITCH ON DISABLED (quick stop option 2) or stays in QUICK
  *              STOP ACTIVE (option 6)
@@ -46,7 +58,7 @@ extern "C" {
 /* TPDOs the late-TPDO hook can hold back at once (more are dropped: stats.late_dropped) */
 #define ENDLESS_DRIVE_LATE_MAX 32u
 /* objects of the dictionary (endless_drive_receive walks them once per SDO request) */
-#define ENDLESS_DRIVE_OD_SIZE 14u
+#define ENDLESS_DRIVE_OD_SIZE 15u
 
 #define ENDLESS_DRIVE_OD_DEVICE_TYPE 0x1000u    /* u32, 0x00020192: CiA 402 servo drive */
 #define ENDLESS_DRIVE_OD_ERROR_REGISTER 0x1001u /* u8 */
@@ -58,6 +70,15 @@ extern "C" {
 #define ENDLESS_DRIVE_SW_REMOTE 0x0200u
 #define ENDLESS_DRIVE_SW_TARGET_REACHED 0x0400u
 #define ENDLESS_DRIVE_SW_FOLLOWING 0x1000u /* CSP: the drive follows the command value */
+/* controlword bit 14 (manufacturer specific in CiA 402): apply the brake (brake_mode 1) */
+#define ENDLESS_DRIVE_CW_BRAKE 0x4000u
+/* 0x60FE sub 1 bit 0 (CiA 402 digital outputs, "set brake"): apply the brake (brake_mode 2) */
+#define ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS 0x60FEu
+#define ENDLESS_DRIVE_DO_BRAKE 0x00000001u
+/* brake_mode */
+#define ENDLESS_DRIVE_BRAKE_AUTO 0u        /* applied whenever the power stage is off */
+#define ENDLESS_DRIVE_BRAKE_CONTROLWORD 1u /* applied while controlword bit 14 is set */
+#define ENDLESS_DRIVE_BRAKE_OUTPUT 2u      /* applied while 0x60FE:1 bit 0 is set */
 
 typedef struct {
     uint8_t node;                 /* CANopen node id 1..127 */
@@ -69,7 +90,11 @@ typedef struct {
     double lag_s;                 /* first-order lag of the position loop [s], 0..10; 0 = ideal */
     double max_speed_mps;         /* cable speed limit [m/s], > 0 (ignored when ideal) */
     double max_accel_mps2;        /* [m/s^2], > 0 (ignored when ideal) */
-    double torque_permille_per_m; /* following-error part of torque actual, >= 0 */
+    double torque_permille_per_m; /* position loop stiffness: per mille per metre of following
+                                     error (torque actual and the settling under load), >= 0 */
+    uint8_t brake_mode;           /* ENDLESS_DRIVE_BRAKE_* */
+    uint16_t brake_engage_ms;     /* from the command to a holding brake */
+    uint16_t brake_release_ms;    /* from the command to an open brake */
 } endless_drive_config_t;
 
 /* Injected misbehaviour; all 0 = a correct drive. The caller sets and clears them at any
@@ -97,6 +122,9 @@ typedef struct {
     uint32_t fault_resets; /* FAULT left by a fault reset */
     uint32_t tx_dropped;   /* frames that did not fit the caller's endless_drive_tx_t */
     uint32_t late_dropped; /* TPDOs the late-TPDO hook could not hold */
+    uint32_t moved_braked; /* SYNCs in OPERATION ENABLED whose target moved against a
+                              closed (or closing) brake */
+    uint32_t unbraked_off; /* SYNCs with the power stage off, the brake open and a load */
 } endless_drive_stats_t;
 
 /* Where a call appends the frames the drive sends: frame[n..cap-1] are free. */
@@ -111,8 +139,8 @@ typedef struct {
     endless_canopen_tpdo1_t tpdo;
 } endless_drive_late_t;
 
-/* The drive's state. Read any field; write only `fault` (and, in tests, `cia` to force a
- * state). */
+/* The drive's state. Read any field; write only `fault` and `load_permille` (and, in tests,
+ * `cia` to force a state). */
 typedef struct {
     endless_drive_config_t cfg;
     endless_drive_faults_t fault;
@@ -136,6 +164,13 @@ typedef struct {
     uint64_t last_sync_us;
     endless_drive_late_t late[ENDLESS_DRIVE_LATE_MAX]; /* held-back TPDOs, a ring */
     uint32_t late_head, late_n;
+    double load_permille;  /* the cable's torque on the motor (caller-set, > 0 pulls out) */
+    uint32_t digital_out;  /* 0x60FE sub 1 */
+    uint8_t brake_applied; /* the brake command now (from brake_mode) */
+    uint8_t brake_closed;  /* 1: the brake holds (brake_engage_ms after it was applied) */
+    uint64_t brake_cmd_us; /* when brake_applied last changed */
+    int32_t prev_target;   /* the target at the previous SYNC */
+    uint8_t followed;      /* the drive followed the target at the previous SYNC */
 } endless_drive_t;
 
 /* WinchSim's drive: node, classic frames, quick stop option 2, heartbeat 50 ms, 2000 mN m,
@@ -178,9 +213,11 @@ endless_status_t endless_drive_emcy(endless_drive_t *d, uint16_t code, endless_d
 uint16_t endless_drive_statusword(const endless_drive_t *d);
 
 /* Torque actual [per mille of rated torque] now: in OPERATION ENABLED and QUICK STOP ACTIVE
- * the torque offset plus the following-error term, else 0; clamped to +-1000. */
+ * the torque offset plus stiffness x following error, else 0; clamped to +-1000. */
 int16_t endless_drive_torque_permille(const endless_drive_t *d);
 
+/* 1 when the brake holds the winch now. */
+int endless_drive_brake_closed(const endless_drive_t *d);
 /* Position actual [counts], rounded and saturated to int32. */
 int32_t endless_drive_position_cnt(const endless_drive_t *d);
 

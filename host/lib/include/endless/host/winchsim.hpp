@@ -67,7 +67,7 @@ struct WinchSimConfig {
     std::vector<SimDriveConfig> drives;
     double lag_s = 0.01;                  // first-order lag of the position loop, > 0
     uint16_t heartbeat_ms = 50;           // 0x1017 at boot (0 = no heartbeat until written)
-    double torque_permille_per_m = 1.0e4; // following-error part of torque actual
+    double torque_permille_per_m = 1.0e4; // position loop stiffness (torque per following error)
     std::vector<SimFault> faults;
 };
 
