@@ -61,6 +61,13 @@ int fw_motion_estimate(endless_fw_t *fw, endless_fw_output_t *out, uint8_t max_i
 int fw_motion_start_plan(endless_fw_t *fw, endless_fw_output_t *out, double t_resume_s);
 /* Pre-check up to max samples: 0 more remain, 1 all passed, -1 refused (bad filled). */
 int fw_motion_check_run(endless_fw_t *fw, uint32_t max, endless_fw_event_t *bad);
+/* Records the pose whose RPDOs this cycle sends (the coordinated stop starts from it). */
+void fw_motion_sent(endless_fw_t *fw);
+/* Begins a coordinated stop from the last poses sent; 0 when there is none to stop from. */
+int fw_motion_stop_begin(endless_fw_t *fw);
+/* One cycle of the coordinated stop: its pose, IK, speed check, forces into len_cmd / force;
+ * 0 when it cannot be commanded (why filled: the verdict that leaves only a quick stop). */
+int fw_motion_stop_cycle(endless_fw_t *fw, endless_fw_event_t *why);
 /* The hold pose from a fresh strict estimate (first estimate seeded); 0 on fault. */
 int fw_motion_hold_measured(endless_fw_t *fw, endless_fw_output_t *out);
 

@@ -225,6 +225,7 @@ int fw_motion_hold_measured(endless_fw_t *fw, endless_fw_output_t *out)
     memcpy(mo->pose_cmd, mo->pose_hold, sizeof mo->pose_cmd);
     mo->len_prev_valid = 0;
     mo->pose_sent_n = 0;
+    mo->stop.n_sent = 0;
     mo->time_scale = 1.0;
     return 1;
 }
@@ -374,4 +375,115 @@ int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
     memcpy(mo->len_prev, mo->len_cmd, sizeof mo->len_prev);
     mo->len_prev_valid = 1;
     return track(fw, out);
+}
+
+/* ---- the coordinated stop ---------------------------------------------------------------- */
+
+void fw_motion_sent(endless_fw_t *fw)
+{
+    endless_fw_stop_t *st = &fw->motion.stop;
+    memcpy(st->pose_prev, st->pose_last, sizeof st->pose_prev);
+    memcpy(st->pose_last, fw->motion.pose_cmd, sizeof st->pose_last);
+    if (st->n_sent < 2u) {
+        st->n_sent++;
+    }
+}
+
+int fw_motion_stop_begin(endless_fw_t *fw)
+{
+    endless_fw_motion_t *mo = &fw->motion;
+    endless_fw_stop_t *st = &mo->stop;
+    if (st->n_sent == 0u || !mo->force_valid) {
+        return 0;
+    }
+    memcpy(st->pose, st->pose_last, sizeof st->pose);
+    for (int k = 0; k < 6; k++) {
+        st->vel[k] = st->n_sent >= 2u ? (st->pose_last[k] - st->pose_prev[k]) / fw->dt_s : 0.0;
+    }
+    /* the cable speeds of the last cycle, each brought to zero at half its winch's
+     * acceleration limit (the other half for the path's curvature) */
+    double len_last[ENDLESS_MAX_CABLES];
+    double len_prev[ENDLESS_MAX_CABLES];
+    st->duration_s = fw->dt_s;
+    mo->len_prev_valid = 0;
+    if (st->n_sent >= 2u && fw_ik6(fw, &mo->chk_data, st->pose_last) == ENDLESS_OK) {
+        for (uint8_t i = 0; i < fw->m; i++) {
+            len_last[i] = (double)mo->chk_data.length[i];
+        }
+        if (fw_ik6(fw, &mo->chk_data, st->pose_prev) == ENDLESS_OK) {
+            for (uint8_t i = 0; i < fw->m; i++) {
+                len_prev[i] = (double)mo->chk_data.length[i];
+                const double v = fabs(len_last[i] - len_prev[i]) / fw->dt_s;
+                mo->len_prev[i] = len_last[i]; /* the speed check starts from what was sent */
+                const double a = 0.5 * fw->img->winch[i].max_accel_mps2;
+                if (isfinite(v) && a > 0.0 && v / a > st->duration_s) {
+                    st->duration_s = v / a;
+                }
+            }
+            mo->len_prev_valid = 1;
+        }
+    }
+    st->t_s = 0.0;
+    return 1;
+}
+
+int fw_motion_stop_cycle(endless_fw_t *fw, endless_fw_event_t *why)
+{
+    endless_fw_motion_t *mo = &fw->motion;
+    endless_fw_stop_t *st = &mo->stop;
+    /* the speed ramps down linearly: the step of this cycle is the mean speed over it */
+    const double t0 = st->t_s;
+    const double t1 = t0 + fw->dt_s;
+    const double T = st->duration_s;
+    const double a0 = t0 < T ? t0 - 0.5 * t0 * t0 / T : 0.5 * T;
+    const double a1 = t1 < T ? t1 - 0.5 * t1 * t1 / T : 0.5 * T;
+    for (int k = 0; k < 6; k++) {
+        st->pose[k] += st->vel[k] * (a1 - a0);
+    }
+    st->t_s = t1;
+    memcpy(mo->pose_cmd, st->pose, sizeof mo->pose_cmd);
+    if (!fw_finite6(st->pose)) {
+        endless_fw_verdict(why, ENDLESS_FW_EV_NONFINITE, &fw->drives, -1);
+        why->detail = ENDLESS_FW_DETAIL_NF_POSE;
+        return 0;
+    }
+    endless_status_t s = fw_ik6(fw, &mo->data, st->pose);
+    if (s != ENDLESS_OK) {
+        endless_fw_verdict(why, ENDLESS_FW_EV_IK, &fw->drives, -1);
+        why->arg = (int16_t)s;
+        return 0;
+    }
+    for (uint8_t i = 0; i < fw->m; i++) {
+        const double l = (double)mo->data.length[i];
+        const double v = mo->len_prev_valid ? (l - mo->len_prev[i]) / fw->dt_s : 0.0;
+        if (!isfinite(l) || fabs(v) > mo->max_speed_mps[i] * (1.0 + 1e-9)) {
+            endless_fw_verdict(why, ENDLESS_FW_EV_CABLE_SPEED, &fw->drives, i);
+            why->value = fabs(v);
+            why->limit = mo->max_speed_mps[i];
+            return 0;
+        }
+        mo->len_cmd[i] = l;
+        mo->speed_cmd[i] = v;
+    }
+    endless_fw_real_t f[ENDLESS_MAX_CABLES];
+    endless_fw_fd_info_t info;
+    memset(&info, 0, sizeof info);
+    s = endless_fw_r_fd_nearest(&mo->model, &mo->data, mo->wrench, &mo->fd_opts, &mo->fd_warm, f,
+                                &info);
+    if (s != ENDLESS_OK) {
+        endless_fw_verdict(why, ENDLESS_FW_EV_FORCES_INFEASIBLE, &fw->drives, info.worst_cable);
+        why->value = (double)info.reason;
+        return 0;
+    }
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (!isfinite(f[i])) {
+            endless_fw_verdict(why, ENDLESS_FW_EV_NONFINITE, &fw->drives, i);
+            why->detail = ENDLESS_FW_DETAIL_NF_FORCE;
+            return 0;
+        }
+        mo->force[i] = (double)f[i];
+    }
+    memcpy(mo->len_prev, mo->len_cmd, sizeof mo->len_prev);
+    mo->len_prev_valid = 1;
+    return 1;
 }

@@ -35,9 +35,34 @@ void fw_set_state(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_state_t
     fw_push_event(fw, out, &v);
 }
 
+/* Faults after which every drive can still be commanded (docs/safety.md): the monitors of
+ * motion, the maps, a stale drive's feedback, the loop's timing, one bus's errors. */
+static int commandable(int code)
+{
+    switch (code) {
+    case ENDLESS_FW_EV_TRACKING:
+    case ENDLESS_FW_EV_OUTSIDE_MAPS:
+    case ENDLESS_FW_EV_CABLE_SPEED:
+    case ENDLESS_FW_EV_FORCES_INFEASIBLE:
+    case ENDLESS_FW_EV_FK:
+    case ENDLESS_FW_EV_FEEDBACK_STALE:
+    case ENDLESS_FW_EV_OVERRUNS:
+    case ENDLESS_FW_EV_BUS_OFF:
+    case ENDLESS_FW_EV_ERROR_FRAMES: return 1;
+    default: return 0;
+    }
+}
+
 void fw_fault(endless_fw_t *fw, endless_fw_output_t *out, const endless_fw_event_t *v)
 {
     const endless_fw_state_t s = fw->sup.state;
+    if (s == ENDLESS_FW_STATE_FAULT && fw->sup.reaction == ENDLESS_FW_REACTION_COORDINATED &&
+        !commandable(v->code)) {
+        /* a drive or its communication lost during the coordinated stop: quick stop */
+        fw->sup.reaction = ENDLESS_FW_REACTION_QUICK_STOP;
+        fw_push_event(fw, out, v);
+        return;
+    }
     if (s == ENDLESS_FW_STATE_FAULT || s == ENDLESS_FW_STATE_STOPPED) {
         return;
     }
@@ -46,6 +71,12 @@ void fw_fault(endless_fw_t *fw, endless_fw_output_t *out, const endless_fw_event
         mo->resume_valid = 1;
         mo->resume_t_s = mo->t_traj_s;
     }
+    const int holding = s == ENDLESS_FW_STATE_READY || s == ENDLESS_FW_STATE_CHECKING ||
+                        s == ENDLESS_FW_STATE_RUNNING || s == ENDLESS_FW_STATE_STOPPING ||
+                        s == ENDLESS_FW_STATE_QUITTING;
+    fw->sup.reaction = (holding && commandable(v->code) && fw_motion_stop_begin(fw))
+                           ? ENDLESS_FW_REACTION_COORDINATED
+                           : ENDLESS_FW_REACTION_QUICK_STOP;
     fw->sup.state = ENDLESS_FW_STATE_FAULT;
     fw->sup.state_since_us = fw->now_us;
     fw->sup.state_cycle = fw->cycle;
@@ -247,8 +278,9 @@ static void state_init(endless_fw_t *fw, endless_fw_output_t *out)
 }
 
 /* the plan-commanded lengths and forces of every drive */
-static void command_all(const endless_fw_t *fw, endless_fw_rpdo_plan_t r[])
+static void command_all(endless_fw_t *fw, endless_fw_rpdo_plan_t r[])
 {
+    fw_motion_sent(fw);
     for (uint8_t i = 0; i < fw->m; i++) {
         r[i].send = 1;
         r[i].cw = ENDLESS_CIA402_CW_ENABLE_OPERATION;
@@ -391,6 +423,24 @@ static void state_shutdown(endless_fw_t *fw, endless_fw_output_t *out, endless_f
     }
 }
 
+/* FAULT: the coordinated stop while every drive follows it, else the quick stop */
+static void state_fault(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[])
+{
+    if (fw->sup.reaction == ENDLESS_FW_REACTION_COORDINATED) {
+        endless_fw_event_t v;
+        if (endless_fw_mon_drives_enabled(&fw->drives, &v) || !fw_motion_stop_cycle(fw, &v)) {
+            /* a drive left OPERATION ENABLED, or the stop's pose cannot be commanded: the
+             * drives stop on their own */
+            fw->sup.reaction = ENDLESS_FW_REACTION_QUICK_STOP;
+            fw_push_event(fw, out, &v);
+        } else {
+            command_all(fw, r);
+            return;
+        }
+    }
+    fw_drives_fault_reaction(fw, r);
+}
+
 /* ---- one cycle ----------------------------------------------------------------------------- */
 
 void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd,
@@ -418,7 +468,7 @@ void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd,
         return;
     }
     if (fw->sup.state == ENDLESS_FW_STATE_FAULT) {
-        fw_drives_fault_reaction(fw, r);
+        state_fault(fw, out, r);
     }
     fw_drives_emit(fw, out, r);
 }

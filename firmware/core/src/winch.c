@@ -130,3 +130,21 @@ endless_status_t endless_fw_winch_rpdo(const endless_fw_winch_t *w, uint8_t node
     }
     return ENDLESS_OK;
 }
+
+endless_status_t endless_fw_winch_quick_stop(const endless_fw_winch_t *w, double max_accel_mps2,
+                                             uint16_t *option, uint32_t *decel_cnt_s2)
+{
+    if (w == NULL || option == NULL || decel_cnt_s2 == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    if (!isfinite(max_accel_mps2)) {
+        return ENDLESS_E_NONFINITE;
+    }
+    const double d = round(max_accel_mps2 * w->counts_per_m);
+    if (!(max_accel_mps2 > 0.0) || !(d >= 1.0 && d <= 4294967295.0)) {
+        return ENDLESS_E_RANGE;
+    }
+    *option = ENDLESS_FW_QUICK_STOP_OPTION;
+    *decel_cnt_s2 = (uint32_t)d;
+    return ENDLESS_OK;
+}

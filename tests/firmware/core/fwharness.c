@@ -244,6 +244,8 @@ static void deliver(fwh_t *h, const endless_fw_frame_t *ff)
 
 static void check_frames(fwh_t *h)
 {
+    int32_t targets[ENDLESS_MAX_CABLES] = {0};
+    int n_targets = 0;
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         const endless_can_frame_t *f = &h->out.tx[k].frame;
         endless_canopen_kind_t kind;
@@ -265,15 +267,62 @@ static void check_frames(fwh_t *h)
             v.torque_offset_permille < -1000) {
             h->bad_frames++;
         }
-        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT &&
+        const int coordinated = h->fw.sup.state == ENDLESS_FW_STATE_FAULT &&
+                                h->fw.sup.reaction == ENDLESS_FW_REACTION_COORDINATED;
+        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && !coordinated &&
             v.controlword != ENDLESS_CIA402_CW_QUICK_STOP) {
             h->bad_frames++;
         }
-        /* a fault reaction holds the last target: no jump */
-        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && v.torque_offset_permille != 0) {
+        if (coordinated && v.controlword != ENDLESS_CIA402_CW_ENABLE_OPERATION) {
             h->bad_frames++;
         }
+        /* a fault reaction holds the last target: no jump */
+        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && !coordinated &&
+            v.torque_offset_permille != 0) {
+            h->bad_frames++;
+        }
+        targets[idx] = v.target_pos_cnt;
+        n_targets++;
     }
+    if (h->fw.sup.state != ENDLESS_FW_STATE_FAULT ||
+        h->fw.sup.reaction != ENDLESS_FW_REACTION_COORDINATED) {
+        h->last_target_valid = n_targets == h->img.model.m;
+        if (h->last_target_valid) {
+            for (int i = 0; i < h->img.model.m; i++) {
+                const double sp = (double)(targets[i] - h->last_target[i]);
+                h->last_speed[i] = sp;
+                h->last_target[i] = targets[i];
+            }
+        }
+        return;
+    }
+    /* a coordinated stop: every target is the IK of the stop's one pose */
+    h->stop_cycles++;
+    endless_data_f64_t data;
+    endless_data_init_f64(&h->img.model, &data, NULL);
+    endless_pose_f64_t pose;
+    const double *p = h->fw.motion.stop.pose;
+    endless_test_pose_f64(p[0], p[1], p[2], p[3], p[4], p[5], &pose);
+    endless_ik_f64(&h->img.model, &pose, &data);
+    const double dt = (double)h->fw.period_us * 1e-6;
+    for (int i = 0; i < h->img.model.m; i++) {
+        const double cpm = h->fw.drives.drive[i].winch.counts_per_m;
+        const double err = fabs((double)targets[i] / cpm - data.length[i]);
+        if (err > h->stop_ik_err_max_m) {
+            h->stop_ik_err_max_m = err;
+        }
+        if (h->last_target_valid) {
+            const double step = (double)(targets[i] - h->last_target[i]);
+            const double vmax = h->fw.motion.max_speed_mps[i] * cpm * dt + 1.0;
+            const double amax = h->img.winch[i].max_accel_mps2 * cpm * dt * dt + 2.0;
+            if (fabs(step) > vmax || fabs(step - h->last_speed[i]) > amax) {
+                h->stop_limit_bad++;
+            }
+            h->last_speed[i] = step;
+        }
+        h->last_target[i] = targets[i];
+    }
+    h->last_target_valid = 1;
 }
 
 void fwh_step(fwh_t *h, uint32_t commands)

@@ -65,7 +65,16 @@ typedef struct {
     uint64_t now_us;
     uint64_t overruns;
     /* what the steps produced, summed since fwh_init */
-    int bad_frames; /* RPDOs with an out-of-range value, or not quick stop in FAULT */
+    int bad_frames; /* RPDOs with an out-of-range value, or in FAULT neither the quick stop
+                       nor (coordinated stop) enable operation */
+    /* the frame checks of every coordinated stop (issue 16): each cycle's targets against the
+     * IK of the stop's pose, and the targets' steps against the winches' limits */
+    int stop_cycles;          /* cycles of coordinated stops seen */
+    double stop_ik_err_max_m; /* largest |target length - IK(pose)| over them */
+    int stop_limit_bad;       /* steps over the speed limit, or speed changes over accel */
+    int32_t last_target[ENDLESS_MAX_CABLES];
+    double last_speed[ENDLESS_MAX_CABLES];
+    int last_target_valid;
     int steps;
     uint64_t step_ns; /* CLOCK_MONOTONIC time of the last endless_fw_step call (benchmark) */
 } fwh_t;

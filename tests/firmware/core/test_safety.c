@@ -48,7 +48,8 @@ static fwh_t *running(void)
     return h;
 }
 
-/* the step's output after the cause: the fault event, FAULT, quick stop to all 12 drives */
+/* the step's output after the cause: the fault event, FAULT, and the reaction's RPDOs to all n
+ * drives: quick stop, or enable operation for a coordinated stop (docs/safety.md) */
 static const endless_fw_event_t *expect_fault_n(fwh_t *h, int code, int max_steps,
                                                 int n_quick_stops)
 {
@@ -72,8 +73,13 @@ static const endless_fw_event_t *expect_fault_n(fwh_t *h, int code, int max_step
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
     assert_int_equal(h->out.telemetry.state, ENDLESS_FW_STATE_FAULT);
     assert_true(strlen(fwh_text(ev)) > 10);
-    assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_QUICK_STOP), n_quick_stops);
-    assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), 0);
+    if (h->fw.sup.reaction == ENDLESS_FW_REACTION_COORDINATED) {
+        assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), n_quick_stops);
+        assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_QUICK_STOP), 0);
+    } else {
+        assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_QUICK_STOP), n_quick_stops);
+        assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), 0);
+    }
     return ev;
 }
 
@@ -82,14 +88,38 @@ static const endless_fw_event_t *expect_fault(fwh_t *h, int code, int max_steps)
     return expect_fault_n(h, code, max_steps, 12);
 }
 
+/* FAULT stays; a coordinated stop (issue 16 finding 1) keeps every cycle's targets within
+ * 0.1 mm of the IK of its one pose and its steps within the winches' speed and acceleration
+ * limits, then stands still with the drives enabled */
 static void after_fault(fwh_t *h)
 {
-    for (int s = 0; s < 50; s++) {
+    int32_t held[ENDLESS_MAX_CABLES] = {0};
+    for (int s = 0; s < 300; s++) {
         fwh_step(h, 0);
         assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
+        if (s == 290) {
+            for (int i = 0; i < 12; i++) {
+                held[i] = h->drive[i].target_cnt;
+            }
+        }
     }
     assert_int_equal(h->bad_frames, 0);
+    if (h->fw.sup.reaction == ENDLESS_FW_REACTION_COORDINATED) {
+        assert_true(h->stop_cycles >= 300);
+        assert_true(h->stop_ik_err_max_m < 1e-4);
+        assert_int_equal(h->stop_limit_bad, 0);
+        for (int i = 0; i < 12; i++) {
+            assert_int_equal(h->drive[i].target_cnt, held[i]);
+            assert_int_equal(h->drive[i].cia, ENDLESS_CIA402_OPERATION_ENABLED);
+        }
+    }
     free(h);
+}
+
+/* which fault gets which reaction (docs/safety.md): the reaction of the fault in h */
+static void expect_reaction(const fwh_t *h, endless_fw_reaction_t want)
+{
+    assert_int_equal(h->fw.sup.reaction, want);
 }
 
 static void test_forces_infeasible(void **state)
@@ -110,6 +140,7 @@ static void test_nonfinite(void **state)
     fwh_t *h = running();
     g_wp[1].pose[0] = NAN; /* the trajectory storage goes bad under the loop */
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_NONFINITE, 2);
+    expect_reaction(h, ENDLESS_FW_REACTION_QUICK_STOP);
     assert_int_equal(ev->state, ENDLESS_FW_STATE_FAULT);
     after_fault(h);
 }
@@ -121,6 +152,7 @@ static void test_outside_maps(void **state)
     const double p[3] = {0.0, 0.0, 1.2};
     fwh_map_set(h, p, 0);
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_OUTSIDE_MAPS, 2);
+    expect_reaction(h, ENDLESS_FW_REACTION_COORDINATED);
     assert_true(ev->value == (double)ENDLESS_IMAGE_POS_NOT_WORKSPACE);
     assert_non_null(strstr(fwh_text(ev), "outside the workspace map"));
     after_fault(h);
@@ -145,6 +177,7 @@ static void test_tracking(void **state)
     fwh_t *h = running();
     h->drive[2].frozen = 1; /* the winch stops following */
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_TRACKING, 5000);
+    expect_reaction(h, ENDLESS_FW_REACTION_COORDINATED);
     assert_true(ev->value > 0.01 && ev->limit == 0.01);
     after_fault(h);
 }
@@ -155,6 +188,7 @@ static void test_drive_fault(void **state)
     fwh_t *h = running();
     h->drive[9].cia = ENDLESS_CIA402_FAULT_REACTION_ACTIVE;
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_DRIVE_FAULT, 3);
+    expect_reaction(h, ENDLESS_FW_REACTION_QUICK_STOP);
     assert_int_equal(ev->cable, 9);
     /* the event carries the statusword the drive reported: fault reaction active while its
      * winch decelerates, FAULT once it stands still */
@@ -169,6 +203,7 @@ static void test_drive_left_enabled(void **state)
     fwh_t *h = ready();
     h->drive[1].cia = ENDLESS_CIA402_SWITCH_ON_DISABLED;
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_DRIVE_STATE, 3);
+    expect_reaction(h, ENDLESS_FW_REACTION_QUICK_STOP);
     assert_int_equal(ev->cable, 1);
     after_fault(h);
 }
@@ -183,6 +218,7 @@ static void test_emcy(void **state)
     h->n_inject = 1;
     fwh_step(h, 0);
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_EMCY, 0);
+    expect_reaction(h, ENDLESS_FW_REACTION_QUICK_STOP);
     assert_int_equal(ev->cable, 8);
     assert_true(ev->value == (double)0x2310);
     assert_non_null(strstr(fwh_text(ev), "0x2310"));
@@ -211,6 +247,7 @@ static void test_heartbeat_timeout(void **state)
      * monitor's alone); its last heartbeat went out at hb_next - 50 ms */
     h->drive[11].hb_stop = 1;
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_HEARTBEAT_TIMEOUT, 200);
+    expect_reaction(h, ENDLESS_FW_REACTION_QUICK_STOP);
     assert_int_equal(ev->cable, 11);
     assert_true(ev->limit == 100.0);
     /* detected within its configured time: in the first step more than the timeout after the
@@ -236,6 +273,7 @@ static void test_stale_feedback(void **state)
     h->drive[3].late_tpdo_us = 20000000u; /* TPDOs held back for 20 s: none arrives */
     const int64_t c0 = h->fw.cycle;
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_FEEDBACK_STALE, 20);
+    expect_reaction(h, ENDLESS_FW_REACTION_COORDINATED);
     assert_int_equal(ev->cable, 3);
     assert_true(ev->value == 11.0 && ev->limit == 10.0);
     assert_true(h->fw.cycle - c0 <= 12);
@@ -245,6 +283,7 @@ static void test_stale_feedback(void **state)
     h = ready();
     h->drive[7].silent = 1;
     ev = expect_fault(h, ENDLESS_FW_EV_FEEDBACK_STALE, 20);
+    expect_reaction(h, ENDLESS_FW_REACTION_COORDINATED);
     assert_int_equal(ev->cable, 7);
     after_fault(h);
 }
@@ -286,6 +325,7 @@ static void test_error_classes(void **state)
     h->n_inject = 1;
     fwh_step(h, 0);
     expect_fault(h, ENDLESS_FW_EV_EMCY, 0);
+    expect_reaction(h, ENDLESS_FW_REACTION_QUICK_STOP);
     after_fault(h);
 }
 
@@ -317,6 +357,7 @@ static void test_bus_off(void **state)
     error_frame(h, 1, ENDLESS_CAN_ERR_BUSOFF);
     fwh_step(h, 0);
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_BUS_OFF, 0);
+    expect_reaction(h, ENDLESS_FW_REACTION_COORDINATED);
     assert_int_equal(ev->bus, 1);
     assert_non_null(strstr(fwh_text(ev), "can1"));
     after_fault(h);
@@ -337,6 +378,7 @@ static void test_error_storm(void **state)
     error_frame(h, 2, ENDLESS_CAN_ERR_PROT);
     fwh_step(h, 0);
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_ERROR_FRAMES, 0);
+    expect_reaction(h, ENDLESS_FW_REACTION_COORDINATED);
     assert_int_equal(ev->bus, 2);
     assert_true(ev->value == 11.0 && ev->limit == 10.0);
     after_fault(h);
@@ -379,6 +421,7 @@ static void test_overruns(void **state)
     h->overruns++;
     fwh_step(h, 0);
     const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_OVERRUNS, 0);
+    expect_reaction(h, ENDLESS_FW_REACTION_COORDINATED);
     assert_true(ev->limit == 5.0);
     after_fault(h);
 }
@@ -390,6 +433,7 @@ static void test_rpdo_gate(void **state)
     /* a length the gate must refuse (the winch range shrinks under the running loop) */
     h->fw.drives.drive[4].winch.max_length_m = 0.5;
     const endless_fw_event_t *ev = expect_fault_n(h, ENDLESS_FW_EV_RPDO_REFUSED, 2, 11);
+    expect_reaction(h, ENDLESS_FW_REACTION_QUICK_STOP);
     assert_int_equal(ev->cable, 4);
     /* the other drives got their quick stop in the same step; drive 4's last target is now out
      * of its range too, so it gets nothing rather than a refused value */
@@ -430,7 +474,8 @@ static void test_garbage_frames(void **state)
             }
             fwh_step(h, 0);
             assert_true(h->out.n_tx <= ENDLESS_FW_MAX_TX);
-            if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT) {
+            if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT &&
+                h->fw.sup.reaction == ENDLESS_FW_REACTION_QUICK_STOP) {
                 assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), 0);
             }
         }

@@ -123,9 +123,32 @@ static void test_gate(void **state)
     assert_int_equal((int16_t)(uint16_t)(f.data[6] | (f.data[7] << 8)), -1000);
 }
 
+/* 0x605A and 0x6085 for the start-up: option 6, the winch's acceleration in counts/s^2 */
+static void test_quick_stop_objects(void **state)
+{
+    (void)state;
+    endless_image_winch_t w;
+    memset(&w, 0, sizeof w);
+    w.drum_radius_m = 0.05;
+    w.gear_ratio = 10.0;
+    w.encoder_counts_per_rev = 4096;
+    w.rated_torque_nm = 0.5;
+    endless_fw_winch_t c;
+    assert_int_equal(endless_fw_winch_init(&w, 5.0, 100.0, &c), ENDLESS_OK);
+    uint16_t opt = 0;
+    uint32_t dec = 0;
+    assert_int_equal(endless_fw_winch_quick_stop(&c, 5.0, &opt, &dec), ENDLESS_OK);
+    assert_int_equal(opt, 6);
+    assert_int_equal(dec, (uint32_t)round(5.0 * c.counts_per_m));
+    assert_int_equal(endless_fw_winch_quick_stop(&c, 0.0, &opt, &dec), ENDLESS_E_RANGE);
+    assert_int_equal(endless_fw_winch_quick_stop(&c, NAN, &opt, &dec), ENDLESS_E_NONFINITE);
+    assert_int_equal(endless_fw_winch_quick_stop(&c, 5.0, NULL, &dec), ENDLESS_E_ARG);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_quick_stop_objects),
         cmocka_unit_test(test_convention),
         cmocka_unit_test(test_init_refusals),
         cmocka_unit_test(test_gate),

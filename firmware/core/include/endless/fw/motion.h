@@ -45,6 +45,18 @@ typedef struct {
     double duration_s; /* approach + (trajectory duration - t_resume_s) */
 } endless_fw_plan_t;
 
+/* The coordinated stop: from the last pose sent, its velocity ramps linearly to zero in
+ * duration_s, then the pose holds (docs/safety.md). */
+typedef struct {
+    double pose_last[6]; /* the pose of the last RPDOs sent from a plan or hold */
+    double pose_prev[6]; /* ... of the cycle before */
+    uint8_t n_sent;      /* poses sent since the last (re)start, saturating at 2 */
+    double pose[6];      /* the stop's pose now */
+    double vel[6];       /* its initial velocity [per s] */
+    double duration_s;   /* from the initial cable speeds at half the winch accelerations */
+    double t_s;          /* time since the stop began */
+} endless_fw_stop_t;
+
 typedef struct {
     endless_fw_model_t model;   /* the image's model in the step's format (real.h) */
     endless_fw_data_t data;     /* IK + force distribution of the commanded pose */
@@ -84,6 +96,7 @@ typedef struct {
     uint8_t force_valid;
     double tracking_error_m;
     double t_traj_s;
+    endless_fw_stop_t stop;
 } endless_fw_motion_t;
 
 /* Trajectory time along a plan at plan time t_s (after the approach; a resumed trajectory

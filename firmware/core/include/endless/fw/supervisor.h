@@ -32,10 +32,18 @@
 extern "C" {
 #endif
 
+/* How FAULT stops the robot (docs/safety.md): a coordinated stop in platform space while the
+ * drives can still be commanded, a drive-level quick stop where there is no choice. */
+typedef enum {
+    ENDLESS_FW_REACTION_QUICK_STOP = 0, /* quick stop on every drive, last target, no force */
+    ENDLESS_FW_REACTION_COORDINATED = 1 /* the platform decelerates along its path and holds */
+} endless_fw_reaction_t;
+
 typedef struct {
     endless_fw_state_t state;
-    uint64_t state_since_us; /* when the state was entered */
-    int64_t state_cycle;     /* the cycle in which it was entered */
+    endless_fw_reaction_t reaction; /* FAULT's reaction (valid in FAULT) */
+    uint64_t state_since_us;        /* when the state was entered */
+    int64_t state_cycle;            /* the cycle in which it was entered */
 } endless_fw_supervisor_t;
 
 #ifdef __cplusplus

@@ -65,6 +65,18 @@ endless_status_t endless_fw_winch_rpdo(const endless_fw_winch_t *w, uint8_t node
                                        uint16_t cw, double length_m, double force_n,
                                        endless_can_frame_t *frame, uint8_t *saturated);
 
+/* 0x605A quick stop option code: 6, decelerate on the quick stop ramp and stay in QUICK STOP
+ * ACTIVE (the power stage stays on and holds the cable; docs/safety.md) */
+#define ENDLESS_FW_QUICK_STOP_OPTION 6u
+
+/* The drive-level quick stop objects the start-up writes to each drive: *option for 0x605A and
+ * *decel_cnt_s2 for 0x6085 (quick stop deceleration [counts/s^2]) = round(max_accel_mps2 x
+ * counts_per_m), the winch's acceleration limit, so that every drive brakes at its winch's
+ * limit. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL), ENDLESS_E_NONFINITE, ENDLESS_E_RANGE
+ * (max_accel_mps2 <= 0 or the deceleration outside [1, 2^32 - 1]). Start-up. */
+endless_status_t endless_fw_winch_quick_stop(const endless_fw_winch_t *w, double max_accel_mps2,
+                                             uint16_t *option, uint32_t *decel_cnt_s2);
+
 #ifdef __cplusplus
 }
 #endif
