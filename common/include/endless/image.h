@@ -95,6 +95,17 @@ typedef struct {
     const uint8_t *bits; /* into the caller's image buffer; (nx*ny*nz + 7) / 8 bytes */
 } endless_image_map_t;
 
+/* ---- section 9 SAFETY (engineer stops): per-cable brake. An image without the section
+ * gets the default of zeros: the drive manages its own brake (ENDLESS_IMAGE_BRAKE_DRIVE). */
+#define ENDLESS_IMAGE_BRAKE_DRIVE 0u       /* the drive applies its brake itself at power-off */
+#define ENDLESS_IMAGE_BRAKE_CONTROLWORD 1u /* applied while controlword bit 14 is set */
+#define ENDLESS_IMAGE_BRAKE_OUTPUT 2u      /* applied while 0x60FE sub 1 bit 0 is set */
+typedef struct {
+    uint8_t mode;        /* ENDLESS_IMAGE_BRAKE_* */
+    uint16_t engage_ms;  /* from the command to a holding brake */
+    uint16_t release_ms; /* from the command to an open brake */
+} endless_image_brake_t;
+
 typedef struct {
     uint32_t version;
     char robot_name[ENDLESS_IMAGE_NAME_LEN];
@@ -112,6 +123,7 @@ typedef struct {
     endless_image_orientation_t orientation;
     endless_image_map_t workspace;    /* bit set: the cell is in the total-orientation workspace */
     endless_image_map_t interference; /* bit set: the cell is free of cable-cable interference */
+    endless_image_brake_t brake[ENDLESS_MAX_CABLES]; /* section 9 SAFETY (zeros without it) */
 } endless_image_t;
 
 /* Parse and validate an image. buf/len: the whole image (the view points into buf).

@@ -31,7 +31,9 @@ uint16_t endless_fw_drives_enable_cw(const endless_fw_drive_t *d, uint64_t now_u
         }
         return d->cw;
     case ENDLESS_CIA402_FAULT_REACTION_ACTIVE: return ENDLESS_CIA402_CW_DISABLE_VOLTAGE;
-    case ENDLESS_CIA402_QUICK_STOP_ACTIVE: return ENDLESS_CIA402_CW_DISABLE_VOLTAGE;
+    /* back to OPERATION ENABLED directly (CiA 402 transition 16): the power stage stays on and
+     * holds the winch, never a power-off without the brake (issue 16 finding 3) */
+    case ENDLESS_CIA402_QUICK_STOP_ACTIVE: return ENDLESS_CIA402_CW_ENABLE_OPERATION;
     case ENDLESS_CIA402_READY_TO_SWITCH_ON: return ENDLESS_CIA402_CW_SWITCH_ON;
     case ENDLESS_CIA402_SWITCHED_ON:
     case ENDLESS_CIA402_OPERATION_ENABLED: return ENDLESS_CIA402_CW_ENABLE_OPERATION;

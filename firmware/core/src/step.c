@@ -127,6 +127,7 @@ endless_status_t endless_fw_init(endless_fw_t *fw, const endless_image_t *img,
         fw->motion.max_speed_mps[i] = fmin(ctl->max_cable_speed_mps, img->winch[i].max_speed_mps);
     }
     fw->sup.state = ENDLESS_FW_STATE_INIT;
+    fw->sup.brake_applied = 1u; /* the brakes hold until every drive is enabled */
     return ENDLESS_OK;
 }
 

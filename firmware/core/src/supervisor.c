@@ -124,9 +124,13 @@ static void cmd_quit(endless_fw_t *fw, endless_fw_output_t *out)
         fw->motion.time_scale = 0.0;
         fw_set_state(fw, out, ENDLESS_FW_STATE_SHUTDOWN);
         break;
+    case ENDLESS_FW_STATE_FAULT:
+        /* the default end of a fault: hold (the fault's reaction goes on), brake, switch off */
+        fw->sup.end_from_fault = 1;
+        fw_set_state(fw, out, ENDLESS_FW_STATE_SHUTDOWN);
+        break;
     case ENDLESS_FW_STATE_INIT:
-    case ENDLESS_FW_STATE_PREOP:
-    case ENDLESS_FW_STATE_FAULT: fw_set_state(fw, out, ENDLESS_FW_STATE_STOPPED); break;
+    case ENDLESS_FW_STATE_PREOP: fw_set_state(fw, out, ENDLESS_FW_STATE_STOPPED); break;
     case ENDLESS_FW_STATE_QUITTING:
     case ENDLESS_FW_STATE_SHUTDOWN:
     case ENDLESS_FW_STATE_STOPPED: break;
@@ -289,6 +293,88 @@ static void command_all(endless_fw_t *fw, endless_fw_rpdo_plan_t r[])
     }
 }
 
+/* ---- brakes and the end of a run ----------------------------------------------------------- */
+
+static int any_brake(const endless_fw_t *fw)
+{
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (fw->img->brake[i].mode != ENDLESS_IMAGE_BRAKE_DRIVE) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* the longest engage (applied) or release time of the brakes, in us */
+static uint64_t brake_wait_us(const endless_fw_t *fw, uint8_t applied)
+{
+    uint32_t ms = 0;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        const endless_image_brake_t *b = &fw->img->brake[i];
+        const uint32_t t = applied ? b->engage_ms : b->release_ms;
+        if (b->mode != ENDLESS_IMAGE_BRAKE_DRIVE && t > ms) {
+            ms = t;
+        }
+    }
+    return (uint64_t)ms * 1000u;
+}
+
+/* the brake command: controlword bit 14 rides on the RPDOs (brake_cw); 0x60FE:1 is written
+ * once per change by an expedited SDO */
+static void brake_command(endless_fw_t *fw, endless_fw_output_t *out, uint8_t applied)
+{
+    if (fw->sup.brake_applied == applied) {
+        return;
+    }
+    fw->sup.brake_applied = applied;
+    fw->sup.brake_since_us = fw->now_us;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (fw->img->brake[i].mode != ENDLESS_IMAGE_BRAKE_OUTPUT) {
+            continue;
+        }
+        endless_sdo_t sdo;
+        memset(&sdo, 0, sizeof sdo);
+        sdo.cmd = ENDLESS_SDO_DOWNLOAD_REQ;
+        sdo.index = ENDLESS_CANOPEN_OD_DIGITAL_OUTPUTS;
+        sdo.subindex = 1;
+        sdo.size = 4;
+        sdo.value = applied ? ENDLESS_CANOPEN_DO_BRAKE : 0u;
+        endless_can_frame_t f;
+        if (endless_canopen_encode_sdo(fw->img->winch[i].node, 1, &sdo, &f) == ENDLESS_OK) {
+            fw_tx(fw, out, fw->img->winch[i].bus, &f);
+        }
+    }
+}
+
+/* the brake bit on every RPDO of a cable whose brake the controlword commands */
+static void brake_cw(const endless_fw_t *fw, endless_fw_rpdo_plan_t r[])
+{
+    if (!fw->sup.brake_applied) {
+        return;
+    }
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (fw->img->brake[i].mode == ENDLESS_IMAGE_BRAKE_CONTROLWORD) {
+            r[i].cw = (uint16_t)(r[i].cw | ENDLESS_CIA402_CW_BRAKE);
+        }
+    }
+}
+
+/* every winch moved at most one count since the last cycle, for ENDLESS_FW_STANDSTILL_CYCLES */
+static int standstill(endless_fw_t *fw)
+{
+    uint8_t still = 1;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        const int32_t a = fw->drives.drive[i].actual_pos_cnt;
+        const int64_t d = (int64_t)a - (int64_t)fw->sup.last_actual[i];
+        if (d > 1 || d < -1) {
+            still = 0;
+        }
+        fw->sup.last_actual[i] = a;
+    }
+    fw->sup.still_cycles = still ? fw->sup.still_cycles + 1u : 0u;
+    return fw->sup.still_cycles >= ENDLESS_FW_STANDSTILL_CYCLES;
+}
+
 static void state_enabling(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[])
 {
     uint8_t all = 1;
@@ -315,7 +401,17 @@ static void state_enabling(endless_fw_t *fw, endless_fw_output_t *out, endless_f
             }
         }
     }
-    if (!all || !fw_motion_hold_measured(fw, out)) {
+    if (!all) {
+        return;
+    }
+    if (any_brake(fw)) {
+        /* released only once every drive holds its winch, and READY once they are open */
+        brake_command(fw, out, 0);
+        if (fw->now_us - fw->sup.brake_since_us < brake_wait_us(fw, 0)) {
+            return;
+        }
+    }
+    if (!fw_motion_hold_measured(fw, out)) {
         return;
     }
     /* never a motion by itself after enabling (also after a fault reset): START resumes */
@@ -409,16 +505,54 @@ static void state_moving(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_
     }
 }
 
+static void state_fault(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[]);
+
+/* SHUTDOWN (QUIT, the end of a fault): hold until every winch stands still (no exit while a
+ * drive moves), apply the brakes and wait their engage time, then switch off: shutdown, or
+ * disable voltage for a drive in QUICK STOP ACTIVE; STOPPED when all are off */
 static void state_shutdown(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[])
 {
+    endless_fw_supervisor_t *sup = &fw->sup;
+    endless_fw_event_t why;
+    if (sup->end_phase < 2u) {
+        if (sup->end_from_fault) {
+            state_fault(fw, out, r);
+        } else if (fw->motion.force_valid && endless_fw_drives_all_tpdo(&fw->drives) &&
+                   endless_fw_mon_drives_enabled(&fw->drives, &why) == 0) {
+            command_all(fw, r); /* the held pose of QUITTING */
+        } else {
+            for (uint8_t i = 0; i < fw->m; i++) {
+                const endless_fw_drive_t *d = &fw->drives.drive[i];
+                endless_fw_drives_hold_actual(&fw->drives, i,
+                                              d->sent ? d->cw : ENDLESS_CIA402_CW_SHUTDOWN, &r[i]);
+            }
+        }
+        const int still = standstill(fw);
+        if (sup->end_phase == 0u && still) {
+            brake_command(fw, out, 1);
+            sup->end_phase = 1;
+        }
+        if (sup->end_phase == 1u && fw->now_us - sup->brake_since_us >= brake_wait_us(fw, 1)) {
+            sup->end_phase = 2;
+        }
+        if (sup->end_phase < 2u) {
+            return;
+        }
+    }
     uint8_t all = 1;
     for (uint8_t i = 0; i < fw->m; i++) {
-        endless_fw_drives_hold_actual(&fw->drives, i, ENDLESS_CIA402_CW_SHUTDOWN, &r[i]);
-        if (fw->drives.drive[i].cia != ENDLESS_CIA402_READY_TO_SWITCH_ON) {
+        const endless_cia402_state_t c = fw->drives.drive[i].cia;
+        const uint16_t cw = (c == ENDLESS_CIA402_QUICK_STOP_ACTIVE || c == ENDLESS_CIA402_FAULT ||
+                             c == ENDLESS_CIA402_FAULT_REACTION_ACTIVE)
+                                ? ENDLESS_CIA402_CW_DISABLE_VOLTAGE
+                                : ENDLESS_CIA402_CW_SHUTDOWN;
+        endless_fw_drives_hold_actual(&fw->drives, i, cw, &r[i]);
+        if (c != ENDLESS_CIA402_READY_TO_SWITCH_ON && c != ENDLESS_CIA402_SWITCH_ON_DISABLED &&
+            c != ENDLESS_CIA402_FAULT) {
             all = 0;
         }
     }
-    if (all || timed_out(fw, fw->sup.state_since_us, fw->params.enable_timeout_ms)) {
+    if (all || timed_out(fw, sup->state_since_us, fw->params.enable_timeout_ms)) {
         fw_set_state(fw, out, ENDLESS_FW_STATE_STOPPED);
     }
 }
@@ -470,5 +604,6 @@ void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd,
     if (fw->sup.state == ENDLESS_FW_STATE_FAULT) {
         state_fault(fw, out, r);
     }
+    brake_cw(fw, r);
     fw_drives_emit(fw, out, r);
 }

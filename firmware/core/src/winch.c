@@ -90,8 +90,9 @@ endless_status_t endless_fw_winch_torque(const endless_fw_winch_t *w, double for
     return ENDLESS_OK;
 }
 
-static int cw_known(uint16_t cw)
+static int cw_known(uint16_t cw_brake)
 {
+    const uint16_t cw = (uint16_t)(cw_brake & ~ENDLESS_CIA402_CW_BRAKE);
     return cw == ENDLESS_CIA402_CW_DISABLE_VOLTAGE || cw == ENDLESS_CIA402_CW_SHUTDOWN ||
            cw == ENDLESS_CIA402_CW_SWITCH_ON || cw == ENDLESS_CIA402_CW_ENABLE_OPERATION ||
            cw == ENDLESS_CIA402_CW_QUICK_STOP || cw == ENDLESS_CIA402_CW_FAULT_RESET;

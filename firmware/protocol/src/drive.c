@@ -539,8 +539,10 @@ static void step_motion(endless_drive_t *d, double dt_s)
                 const double v_brake = -h + sqrt(h * h + 2.0 * amax * dist);
                 v_want = copysign(fmin(fabs(v_want), v_brake), v_want);
             }
-        } else if (!powered(d) && d->load_permille > 0.0) {
-            /* no torque and an open brake: the load pulls the cable out */
+        } else if (!powered(d) && d->load_permille > 0.0 &&
+                   d->cfg.brake_mode != ENDLESS_DRIVE_BRAKE_AUTO) {
+            /* no torque and an open brake: the load pulls the cable out (a drive that
+             * manages its brake keeps the torque until the brake holds) */
             v_want = vmax;
             ++d->stats.unbraked_off;
         }

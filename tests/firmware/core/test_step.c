@@ -168,7 +168,8 @@ static void test_enable_sequence(void **state)
 }
 
 /* a drive that starts in FAULT gets a fault reset (rising edge of bit 7), then the sequence;
- * one in QUICK STOP ACTIVE gets disable voltage first */
+ * one in QUICK STOP ACTIVE goes back to OPERATION ENABLED directly (transition 16: its power
+ * stage never switches off, issue 16 finding 3; it used to get disable voltage first) */
 static void test_enable_from_fault_and_quick_stop(void **state)
 {
     (void)state;
@@ -199,9 +200,8 @@ static void test_enable_from_fault_and_quick_stop(void **state)
     assert_int_equal(seen0[0], ENDLESS_CIA402_CW_FAULT_RESET);
     assert_int_equal(seen0[1], ENDLESS_CIA402_CW_SHUTDOWN);
     assert_int_equal(seen0[3], ENDLESS_CIA402_CW_ENABLE_OPERATION);
-    assert_int_equal(n1, 4);
-    assert_int_equal(seen1[0], ENDLESS_CIA402_CW_DISABLE_VOLTAGE);
-    assert_int_equal(seen1[1], ENDLESS_CIA402_CW_SHUTDOWN);
+    assert_int_equal(n1, 1);
+    assert_int_equal(seen1[0], ENDLESS_CIA402_CW_ENABLE_OPERATION);
     free(h);
 }
 
@@ -500,9 +500,24 @@ static void test_quit_early(void **state)
     assert_true(fwh_ready(h));
     h->drive[0].cia = ENDLESS_CIA402_FAULT;
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_FAULT, 5));
+    /* the default end of a fault (issue 16 finding 2): the quick stop goes on until every winch
+     * stands still, then the drives are switched off (disable voltage from QUICK STOP
+     * ACTIVE), and only then STOPPED with NMT pre-operational */
     fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_SHUTDOWN);
+    int steps = 0;
+    while (h->fw.sup.state != ENDLESS_FW_STATE_STOPPED && steps < 200) {
+        assert_int_equal(h->out.done, 0);
+        fwh_step(h, 0);
+        steps++;
+    }
+    assert_true(steps >= (int)ENDLESS_FW_STANDSTILL_CYCLES);
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPED);
     assert_int_equal(h->out.done, 1);
+    for (int i = 1; i < 12; i++) {
+        assert_int_equal(h->drive[i].cw, ENDLESS_CIA402_CW_DISABLE_VOLTAGE);
+        assert_int_equal(h->drive[i].drv.vel_cnt_s, 0.0);
+    }
     int preop = 0;
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         if (h->out.tx[k].frame.id == 0 && h->out.tx[k].frame.data[0] == ENDLESS_CANOPEN_NMT_PREOP) {
@@ -785,11 +800,135 @@ static void test_feedforward_sign_at_drive(void **state)
     free(h);
 }
 
+/* brakes commanded by controlword bit 14 (engage 40 ms, release 20 ms) on every cable, the
+ * same brakes in the harness's drives */
+static fwh_t *h_braked(void)
+{
+    fwh_t *h = h_new();
+    for (int i = 0; i < 12; i++) {
+        h->img.brake[i].mode = ENDLESS_IMAGE_BRAKE_CONTROLWORD;
+        h->img.brake[i].engage_ms = 40;
+        h->img.brake[i].release_ms = 20;
+        h->drive[i].drv.cfg.brake_mode = ENDLESS_DRIVE_BRAKE_CONTROLWORD;
+        h->drive[i].drv.cfg.brake_engage_ms = 40;
+        h->drive[i].drv.cfg.brake_release_ms = 20;
+    }
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
+    return h;
+}
+
+static int brake_bits(const fwh_t *h)
+{
+    int n = 0;
+    for (uint32_t k = 0; k < h->out.n_tx; k++) {
+        endless_canopen_rpdo1_t v;
+        uint8_t node = 0;
+        if (endless_canopen_decode_rpdo1(&h->out.tx[k].frame, &node, &v) == ENDLESS_OK &&
+            (v.controlword & ENDLESS_CIA402_CW_BRAKE) != 0u) {
+            n++;
+        }
+    }
+    return n;
+}
+
+/* the end of a run (QUIT) and the default end of a fault hold the platform, apply the brakes,
+ * wait their engage time, and only then switch off; STOPPED only then (issue 16 findings 2,
+ * 3). Before, QUIT sent shutdown at once: with these drives every winch ran out with its
+ * brake still open (stats.unbraked_off) */
+static void end_with_brakes(fwh_t *h)
+{
+    int first_brake = -1, first_off = -1;
+    for (int s = 0; s < 1000 && h->fw.sup.state != ENDLESS_FW_STATE_STOPPED; s++) {
+        fwh_step(h, 0);
+        const int b = brake_bits(h);
+        if (first_brake < 0 && b > 0) {
+            assert_int_equal(b, 12);
+            first_brake = s;
+        }
+        if (first_off < 0 &&
+            (fwh_count_rpdo(h, ENDLESS_CIA402_CW_SHUTDOWN | ENDLESS_CIA402_CW_BRAKE) > 0 ||
+             fwh_count_rpdo(h, ENDLESS_CIA402_CW_SHUTDOWN) > 0 ||
+             fwh_count_rpdo(h, ENDLESS_CIA402_CW_DISABLE_VOLTAGE) > 0)) {
+            first_off = s;
+        }
+    }
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPED);
+    assert_true(first_brake >= 0 && first_off > first_brake);
+    assert_true((first_off - first_brake) * 2 >= 40); /* the engage time, 2 ms cycles */
+    assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_SHUTDOWN), 0); /* never unbraked */
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(h->drive[i].drv.stats.unbraked_off, 0);
+        assert_true(endless_drive_brake_closed(&h->drive[i].drv));
+        assert_int_equal(h->drive[i].drv.vel_cnt_s, 0.0);
+    }
+    assert_int_equal(h->bad_frames, 0);
+}
+
+static void test_brakes_end_of_run(void **state)
+{
+    (void)state;
+    fwh_t *h = h_braked();
+    /* enable with the brakes applied, release only once every drive is enabled, READY after
+     * the release time; nothing moved against a closed brake */
+    int released_at = -1, enabled_at = -1;
+    for (int s = 0; s < 500 && h->fw.sup.state != ENDLESS_FW_STATE_READY; s++) {
+        fwh_step(h, 0);
+        int en = 0;
+        for (int i = 0; i < 12; i++) {
+            en += h->drive[i].cia == ENDLESS_CIA402_OPERATION_ENABLED;
+        }
+        if (enabled_at < 0 && en == 12) {
+            enabled_at = s;
+        }
+        if (released_at < 0 && fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION) == 12 &&
+            brake_bits(h) == 0) {
+            released_at = s;
+        }
+    }
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+    assert_true(enabled_at >= 0 && released_at > enabled_at);
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(h->drive[i].drv.stats.moved_braked, 0);
+        assert_false(endless_drive_brake_closed(&h->drive[i].drv));
+    }
+    /* QUIT mid-turn */
+    endless_fw_traj_t t;
+    assert_int_equal(endless_fw_traj_yaw_turn(fwh_centre, 10.0, 1.0, &t), ENDLESS_OK);
+    assert_int_equal(endless_fw_set_trajectory(&h->fw, &t), ENDLESS_OK);
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
+    for (int s = 0; s < 500; s++) {
+        fwh_step(h, 0);
+    }
+    fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    end_with_brakes(h);
+    free(h);
+
+    /* the default end of a fault: the coordinated stop holds, then the same sequence */
+    h = h_braked();
+    assert_true(fwh_ready(h));
+    endless_fw_set_trajectory(&h->fw, &t);
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
+    for (int s = 0; s < 500; s++) {
+        fwh_step(h, 0);
+    }
+    h->overruns += 1000; /* a stall: fault 110, coordinated stop */
+    fwh_step(h, 0);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
+    assert_int_equal(h->fw.sup.reaction, ENDLESS_FW_REACTION_COORDINATED);
+    fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_SHUTDOWN);
+    end_with_brakes(h);
+    free(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bus_budget),
         cmocka_unit_test(test_feedforward_sign_at_drive),
+        cmocka_unit_test(test_brakes_end_of_run),
         cmocka_unit_test(test_startup_sequence),
         cmocka_unit_test(test_enable_sequence),
         cmocka_unit_test(test_enable_from_fault_and_quick_stop),

@@ -699,7 +699,8 @@ static void test_feedforward_sign(void **state)
 static void test_brake(void **state)
 {
     (void)state;
-    for (uint8_t mode = 0; mode <= ENDLESS_DRIVE_BRAKE_OUTPUT; mode++) {
+    for (uint8_t mode = ENDLESS_DRIVE_BRAKE_CONTROLWORD; mode <= ENDLESS_DRIVE_BRAKE_OUTPUT;
+         mode++) {
         rig_t r;
         memset(&r, 0, sizeof r);
         endless_drive_config_t c;

@@ -1,7 +1,9 @@
 # bus-garbage: during a turn, can2 carries frames endless does not use and drive frames of
 # the wrong length (from 2 s to 6 s), then error frames (from 7 s). Documented reaction
 # (docs/telemetry.md): garbage is counted and ignored, the loop keeps running; more than
-# 10 error frames in 1 s on a bus is fault 109 (error-frame storm): quick stop, exit 4.
+# 10 error frames in 1 s on a bus is fault 109 (error-frame storm): a coordinated stop in
+# platform space (docs/safety.md: the drives can still be commanded), then the default end
+# of a fault: hold, brake, shutdown (0x06) to every drive, no quick stop, exit 4.
 # Asserts: no fault while only garbage is on the bus; then either still running (a kernel
 # that drops user-space error frames) or fault 109/108 naming bus 2; in every case the
 # frame log of the master is valid (no bad value ever sent).
@@ -31,6 +33,6 @@ scenario() {
   [ "$errors" -gt 0 ] || { fail "fault $code without an error frame on the bus: $first"; return; }
   [ "$(event_field "$first" 8)" = 2 ] || { fail "fault $code names bus $(event_field "$first" 8), expected 2"; return; }
   [ "$fw_rc" = 4 ] || { fail "endless-fw exited $fw_rc after fault $code, expected 4"; return; }
-  canlog_check --require-quick-stop --nodes-per-bus 4 --buses 3 || { fail "no quick stop to every drive: $(head -n 1 "$dir/canlog-check.txt")"; return; }
-  pass "$garbage garbage frames ignored; $errors error frames on can2 -> fault $code on bus 2, quick stop to every drive"
+  canlog_check --no-quick-stop --final-cw 0x06 --nodes-per-bus 4 --buses 3 || { fail "not a coordinated stop ending in shutdown: $(head -n 1 "$dir/canlog-check.txt")"; return; }
+  pass "$garbage garbage frames ignored; $errors error frames on can2 -> fault $code on bus 2, coordinated stop, every drive shut down"
 }

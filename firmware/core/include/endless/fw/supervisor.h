@@ -26,6 +26,8 @@
 
 #include <stdint.h>
 
+#include "endless/config.h"
+
 #include "endless/protocol/events.h"
 
 #ifdef __cplusplus
@@ -39,11 +41,22 @@ typedef enum {
     ENDLESS_FW_REACTION_COORDINATED = 1 /* the platform decelerates along its path and holds */
 } endless_fw_reaction_t;
 
+/* SHUTDOWN: cycles every winch must stand still (at most 1 count per cycle) before braking */
+#define ENDLESS_FW_STANDSTILL_CYCLES 5u
+
 typedef struct {
     endless_fw_state_t state;
     endless_fw_reaction_t reaction; /* FAULT's reaction (valid in FAULT) */
-    uint64_t state_since_us;        /* when the state was entered */
-    int64_t state_cycle;            /* the cycle in which it was entered */
+    /* the brakes (image section 9) and the end of a run (SHUTDOWN: hold until every winch
+     * stands still, apply the brakes, wait their engage time, then switch off) */
+    uint8_t brake_applied;   /* the brake command of every braked cable now */
+    uint64_t brake_since_us; /* when it last changed */
+    uint8_t end_from_fault;  /* SHUTDOWN came from FAULT: its reaction goes on while holding */
+    uint8_t end_phase;       /* 0 hold to standstill, 1 braking, 2 switching off */
+    uint32_t still_cycles;   /* cycles every winch moved at most 1 count */
+    int32_t last_actual[ENDLESS_MAX_CABLES];
+    uint64_t state_since_us; /* when the state was entered */
+    int64_t state_cycle;     /* the cycle in which it was entered */
 } endless_fw_supervisor_t;
 
 #ifdef __cplusplus

@@ -56,11 +56,11 @@ endless_status_t endless_fw_winch_torque(const endless_fw_winch_t *w, double for
                                          int16_t *permille, uint8_t *saturated);
 
 /* The RPDO gate: RPDO1 for node with controlword cw (one of the ENDLESS_CIA402_CW_*
- * commands), the target of cable length length_m [m] and the feed-forward of force_n [N]
- * (in [0, max_force_n]; the torque saturates as in endless_fw_winch_torque, *saturated may
- * be NULL). fd sets the FD flag. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL, bad node, unknown
- * controlword), ENDLESS_E_NONFINITE, ENDLESS_E_RANGE (length or force out of range);
- * frame untouched on error (nothing to send). Control loop. */
+ * commands, with or without ENDLESS_CIA402_CW_BRAKE), the target of cable length length_m [m] and
+ * the feed-forward of force_n [N] (in [0, max_force_n]; the torque saturates as in
+ * endless_fw_winch_torque, *saturated may be NULL). fd sets the FD flag. Returns ENDLESS_OK,
+ * ENDLESS_E_ARG (NULL, bad node, unknown controlword), ENDLESS_E_NONFINITE, ENDLESS_E_RANGE (length
+ * or force out of range); frame untouched on error (nothing to send). Control loop. */
 endless_status_t endless_fw_winch_rpdo(const endless_fw_winch_t *w, uint8_t node, uint8_t fd,
                                        uint16_t cw, double length_m, double force_n,
                                        endless_can_frame_t *frame, uint8_t *saturated);

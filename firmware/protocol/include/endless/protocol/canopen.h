@@ -101,6 +101,12 @@ typedef struct {
 #define ENDLESS_CIA402_CW_ENABLE_OPERATION 0x000Fu
 #define ENDLESS_CIA402_CW_QUICK_STOP 0x0002u
 #define ENDLESS_CIA402_CW_FAULT_RESET 0x0080u /* acts on the rising edge of bit 7 */
+/* bit 14 (manufacturer specific in CiA 402), ours: apply the brake (a drive whose brake is
+ * commanded by the controlword; docs/safety.md) */
+#define ENDLESS_CIA402_CW_BRAKE 0x4000u
+/* 0x60FE digital outputs, sub 1 physical outputs u32: bit 0 "set brake" (CiA 402) */
+#define ENDLESS_CANOPEN_OD_DIGITAL_OUTPUTS 0x60FEu
+#define ENDLESS_CANOPEN_DO_BRAKE 0x00000001u
 
 /* Torque offset / actual range [per mille of rated torque] */
 #define ENDLESS_CANOPEN_TORQUE_PERMILLE_MAX 1000

@@ -34,14 +34,14 @@
  *   brake      brake_mode: automatic (applied whenever the power stage is off), by the
  *              controlword bit ENDLESS_DRIVE_CW_BRAKE, or by bit 0 of 0x60FE sub 1 (CiA 402
  *              "set brake"); it holds after brake_engage_ms and lets go after
- *              brake_release_ms. A held winch does not move; a winch with the power stage off
- *              and the brake open runs out under its load (the platform drops). Counted:
- *              stats.moved_braked (motion commanded against a closed brake),
- *              stats.unbraked_off (SYNCs with the power off, the brake open and a load)
- *   faults     endless_drive_emcy: EMCY, fault reaction (decelerate), FAULT; quick stop
- *              decelerates, then SWITCH ON DISABLED (quick stop option 2) or stays in QUICK
- *              STOP ACTIVE (option 6)
- *   hooks      endless_drive_faults_t: injected misbehaviour for tests and the simulator
+ *              brake_release_ms. A held winch does not move; with the brake commanded by the
+ *              master, a winch with the power stage off and the brake open runs out under its
+ *              load (the platform drops); an automatic brake keeps the torque until it holds.
+ * Counted: stats.moved_braked (motion commanded against a closed brake), stats.unbraked_off (SYNCs
+ * with the power off, the brake open and a load) faults     endless_drive_emcy: EMCY, fault
+ * reaction (decelerate), FAULT; quick stop decelerates, then SWITCH ON DISABLED (quick stop option
+ * 2) or stays in QUICK STOP ACTIVE (option 6) hooks      endless_drive_faults_t: injected
+ * misbehaviour for tests and the simulator
  */
 #ifndef ENDLESS_PROTOCOL_DRIVE_H
 #define ENDLESS_PROTOCOL_DRIVE_H
@@ -71,10 +71,10 @@ extern "C" {
 #define ENDLESS_DRIVE_SW_TARGET_REACHED 0x0400u
 #define ENDLESS_DRIVE_SW_FOLLOWING 0x1000u /* CSP: the drive follows the command value */
 /* controlword bit 14 (manufacturer specific in CiA 402): apply the brake (brake_mode 1) */
-#define ENDLESS_DRIVE_CW_BRAKE 0x4000u
+#define ENDLESS_DRIVE_CW_BRAKE ENDLESS_CIA402_CW_BRAKE
 /* 0x60FE sub 1 bit 0 (CiA 402 digital outputs, "set brake"): apply the brake (brake_mode 2) */
-#define ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS 0x60FEu
-#define ENDLESS_DRIVE_DO_BRAKE 0x00000001u
+#define ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS ENDLESS_CANOPEN_OD_DIGITAL_OUTPUTS
+#define ENDLESS_DRIVE_DO_BRAKE ENDLESS_CANOPEN_DO_BRAKE
 /* brake_mode */
 #define ENDLESS_DRIVE_BRAKE_AUTO 0u        /* applied whenever the power stage is off */
 #define ENDLESS_DRIVE_BRAKE_CONTROLWORD 1u /* applied while controlword bit 14 is set */
