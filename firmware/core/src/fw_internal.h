@@ -68,6 +68,8 @@ int fw_motion_stop_begin(endless_fw_t *fw);
 /* One cycle of the coordinated stop: its pose, IK, speed check, forces into len_cmd / force;
  * 0 when it cannot be commanded (why filled: the verdict that leaves only a quick stop). */
 int fw_motion_stop_cycle(endless_fw_t *fw, endless_fw_event_t *why);
+/* READY / CHECKING: pose_cmd = the hold pose, or this cycle's pose of the settling toward it. */
+void fw_motion_hold_pose(endless_fw_t *fw);
 /* The hold pose from a fresh strict estimate (first estimate seeded); 0 on fault. */
 int fw_motion_hold_measured(endless_fw_t *fw, endless_fw_output_t *out);
 

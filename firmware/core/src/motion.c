@@ -222,12 +222,53 @@ int fw_motion_hold_measured(endless_fw_t *fw, endless_fw_output_t *out)
     }
     memcpy(mo->pose_hold, mo->pose_est, sizeof mo->pose_hold);
     fw_clamp_orientation(fw->img, mo->pose_hold);
-    memcpy(mo->pose_cmd, mo->pose_hold, sizeof mo->pose_cmd);
-    mo->len_prev_valid = 0;
+    /* the first command is the measured pose; the speed check compares it with the actual
+     * lengths (issue 16 finding 4: a tilted platform used to get the clamped pose at once) */
+    memcpy(mo->pose_cmd, mo->pose_est, sizeof mo->pose_cmd);
+    endless_fw_drives_lengths(&fw->drives, mo->len_prev);
+    mo->len_prev_valid = 1;
+    mo->settling = 0;
+    if (fw_ik6(fw, &mo->chk_data, mo->pose_hold) == ENDLESS_OK) {
+        double far = 0.0;
+        for (uint8_t i = 0; i < fw->m; i++) {
+            const double t = fabs((double)mo->chk_data.length[i] - mo->len_prev[i]) /
+                             (0.5 * mo->max_speed_mps[i]);
+            far = t > far ? t : far;
+        }
+        if (!(far > fw->dt_s)) {
+            /* within one cycle at half the speed limit: the hold pose at once */
+            memcpy(mo->pose_cmd, mo->pose_hold, sizeof mo->pose_cmd);
+        } else if (isfinite(far)) {
+            /* smoothstep: its peak speed is 1.5 x the mean */
+            mo->settling = 1;
+            memcpy(mo->settle_from, mo->pose_est, sizeof mo->settle_from);
+            mo->settle_t_s = 0.0;
+            mo->settle_T_s = 1.5 * far;
+        }
+    }
     mo->pose_sent_n = 0;
     mo->stop.n_sent = 0;
     mo->time_scale = 1.0;
     return 1;
+}
+
+void fw_motion_hold_pose(endless_fw_t *fw)
+{
+    endless_fw_motion_t *mo = &fw->motion;
+    if (!mo->settling) {
+        memcpy(mo->pose_cmd, mo->pose_hold, sizeof mo->pose_cmd);
+        return;
+    }
+    mo->settle_t_s += fw->dt_s;
+    double u = mo->settle_t_s / mo->settle_T_s;
+    if (u >= 1.0) {
+        u = 1.0;
+        mo->settling = 0;
+    }
+    const double w = u * u * (3.0 - 2.0 * u);
+    for (int k = 0; k < 6; k++) {
+        mo->pose_cmd[k] = mo->settle_from[k] + w * (mo->pose_hold[k] - mo->settle_from[k]);
+    }
 }
 
 /* the checks of the commanded pose before IK; 0 on fault */
@@ -238,7 +279,8 @@ static int check_command(endless_fw_t *fw, endless_fw_output_t *out, const doubl
         return 0;
     }
     int axis = 0;
-    if (!fw_orientation_ok(fw->img, p, &axis)) {
+    /* settling: the platform is where it was measured, on its way into the set */
+    if (!fw->motion.settling && !fw_orientation_ok(fw->img, p, &axis)) {
         endless_fw_event_t v;
         endless_fw_verdict(&v, ENDLESS_FW_EV_OUTSIDE_MAPS, &fw->drives, -1);
         v.detail = ENDLESS_FW_DETAIL_MAPS_ORIENTATION;

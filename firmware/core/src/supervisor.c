@@ -149,6 +149,7 @@ static void cmd_fault_reset(endless_fw_t *fw, endless_fw_output_t *out)
     for (uint8_t i = 0; i < fw->m; i++) {
         fw->drives.drive[i].cia_since_us = fw->now_us;
         fw->drives.drive[i].saturated = 0;
+        fw->drives.drive[i].hold_latched = 0;
     }
     endless_fw_mon_reset(&fw->mon);
     fw->motion.time_scale = 1.0;
@@ -194,7 +195,7 @@ static void commands(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd)
     }
     if (cmd & ENDLESS_FW_CMD_START) {
         if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->motion.traj != NULL &&
-            fw->motion.est_valid) {
+            fw->motion.est_valid && !fw->motion.settling) {
             /* a trajectory a fault interrupted resumes where it stopped, else it starts */
             const double t0 = fw->motion.resume_valid ? fw->motion.resume_t_s : 0.0;
             if (fw_motion_start_plan(fw, out, t0)) {
@@ -240,6 +241,7 @@ static void state_preop(endless_fw_t *fw, endless_fw_output_t *out)
     if (fw_drives_preop(fw, out)) {
         for (uint8_t i = 0; i < fw->m; i++) {
             fw->drives.drive[i].cia_since_us = fw->now_us;
+            fw->drives.drive[i].hold_latched = 0;
         }
         fw_set_state(fw, out, ENDLESS_FW_STATE_ENABLING);
         return;
@@ -392,7 +394,14 @@ static void state_enabling(endless_fw_t *fw, endless_fw_output_t *out, endless_f
         if (cw != d->cw) {
             d->cw_since_us = fw->now_us;
         }
+        /* the target is latched once: an enabled winch under load holds it while slower
+         * drives finish (it used to follow the actual position every cycle, a damper) */
+        if (!d->hold_latched) {
+            d->hold_latched = 1;
+            d->hold_cnt = d->actual_pos_cnt;
+        }
         endless_fw_drives_hold_actual(&fw->drives, i, cw, &r[i]);
+        (void)endless_fw_winch_length(&d->winch, d->hold_cnt, &r[i].length_m);
         if (d->cia != ENDLESS_CIA402_OPERATION_ENABLED) {
             all = 0;
             if (timed_out(fw, d->cia_since_us, fw->params.enable_timeout_ms)) {
@@ -457,7 +466,7 @@ static void state_moving(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_
     }
     endless_fw_state_t s = fw->sup.state;
     if (s == ENDLESS_FW_STATE_READY || s == ENDLESS_FW_STATE_CHECKING) {
-        memcpy(mo->pose_cmd, mo->pose_hold, sizeof mo->pose_cmd);
+        fw_motion_hold_pose(fw);
     } else {
         const int slowing = (s == ENDLESS_FW_STATE_STOPPING || s == ENDLESS_FW_STATE_QUITTING);
         if (slowing && mo->time_scale > 0.0) {

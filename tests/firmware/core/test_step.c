@@ -13,6 +13,7 @@
 #include <cmocka.h>
 
 #include "fwharness.h"
+#include "robots.h"
 
 #define PI 3.14159265358979323846
 
@@ -923,12 +924,96 @@ static void test_brakes_end_of_run(void **state)
     free(h);
 }
 
+/* issue 16 finding 4 (the probe): the platform tilted by 0.86 deg about x at the centre; the
+ * orientation set has no roll, so the hold pose is the measured one without its tilt. The
+ * first command used to be the IK of that hold pose: a 5.15 mm target step in one 2 ms
+ * cycle. Now the first command is the measured pose, every step (also the first, against the
+ * actual position) stays within the speed limit, and the platform settles into the set. */
+static void test_start_from_measured_pose(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    const double roll = 0.86 * 3.14159265358979323846 / 180.0;
+    endless_data_f64_t data;
+    endless_data_init_f64(&h->img.model, &data, NULL);
+    endless_pose_f64_t pose;
+    endless_test_pose_f64(fwh_centre[0], fwh_centre[1], fwh_centre[2], roll, 0, 0, &pose);
+    endless_ik_f64(&h->img.model, &pose, &data);
+    for (int i = 0; i < 12; i++) {
+        const double cnt = (double)lround(data.length[i] * h->drive[i].drv.cfg.counts_per_m);
+        h->drive[i].drv.pos_cnt = cnt;
+        h->drive[i].drv.target_cnt = (int32_t)cnt;
+        h->drive[i].drv.prev_target = (int32_t)cnt;
+    }
+    int32_t last[12] = {0};
+    int have_last = 0;
+    double worst_step_m = 0.0;
+    int settled = 0;
+    for (int s = 0; s < 1500 && !settled; s++) {
+        fwh_step(h, 0);
+        assert_int_not_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
+        if (h->fw.sup.state != ENDLESS_FW_STATE_READY) {
+            continue;
+        }
+        for (int i = 0; i < 12; i++) {
+            const double cpm = h->drive[i].drv.cfg.counts_per_m;
+            /* the first step against the actual position, then against the last target */
+            const int32_t from = have_last ? last[i] : h->fw.drives.drive[i].actual_pos_cnt;
+            const double step = fabs((double)(h->drive[i].target_cnt - from)) / cpm;
+            worst_step_m = step > worst_step_m ? step : worst_step_m;
+            last[i] = h->drive[i].target_cnt;
+        }
+        have_last = 1;
+        settled = !h->fw.motion.settling && fabs(h->out.telemetry.rpy_cmd_rad[0]) < 1e-12;
+    }
+    print_message("tilted start: largest target step %.3f mm per cycle\n", worst_step_m * 1e3);
+    assert_true(settled);
+    assert_true(worst_step_m <= 0.5 * 0.002 + 2e-5); /* 0.5 m/s x 2 ms, plus a count */
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
+/* issue 16 finding 8: while enabling, the target is latched once per drive; an enabled winch
+ * under load holds it while a slower drive finishes (it used to be the actual position every
+ * cycle: the winch paid out under its load as through a damper) */
+static void test_enable_latch(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    h->drive[0].load_given = 1;
+    h->drive[0].load_n = 10.0; /* no feed-forward while enabling: the loop stiffness holds */
+    h->drive[7].no_enable = 1; /* a slow drive */
+    int32_t first = -1;
+    int changed = 0;
+    for (int s = 0; s < 600; s++) {
+        fwh_step(h, 0);
+        if (s == 400) {
+            h->drive[7].no_enable = 0;
+        }
+        if (h->fw.sup.state == ENDLESS_FW_STATE_ENABLING &&
+            h->drive[0].cia == ENDLESS_CIA402_OPERATION_ENABLED) {
+            if (first < 0) {
+                first = h->drive[0].target_cnt;
+            } else if (h->drive[0].target_cnt != first) {
+                changed++;
+            }
+        }
+    }
+    assert_true(first >= 0);
+    assert_int_equal(changed, 0);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bus_budget),
         cmocka_unit_test(test_feedforward_sign_at_drive),
         cmocka_unit_test(test_brakes_end_of_run),
+        cmocka_unit_test(test_start_from_measured_pose),
+        cmocka_unit_test(test_enable_latch),
         cmocka_unit_test(test_startup_sequence),
         cmocka_unit_test(test_enable_sequence),
         cmocka_unit_test(test_enable_from_fault_and_quick_stop),

@@ -54,6 +54,9 @@ typedef struct {
     int32_t target_pos_cnt;
     int16_t torque_offset_permille;
     uint8_t saturated;
+    /* enabling: the target latched once, at the drive's first command (issue 16 finding 8) */
+    uint8_t hold_latched;
+    int32_t hold_cnt;
 } endless_fw_drive_t;
 
 /* The supervisor's decision for one drive in one cycle. */

@@ -97,6 +97,12 @@ typedef struct {
     double tracking_error_m;
     double t_traj_s;
     endless_fw_stop_t stop;
+    /* after enable: from the measured pose to the hold pose (the measured pose with its
+     * orientation brought into the set) with cable speeds at most half the limit */
+    uint8_t settling;
+    double settle_from[6];
+    double settle_t_s;
+    double settle_T_s;
 } endless_fw_motion_t;
 
 /* Trajectory time along a plan at plan time t_s (after the approach; a resumed trajectory
