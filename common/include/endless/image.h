@@ -105,6 +105,14 @@ typedef struct {
     uint16_t engage_ms;  /* from the command to a holding brake */
     uint16_t release_ms; /* from the command to an open brake */
 } endless_image_brake_t;
+/* the measured-force monitor of a cable (section 9 SAFETY); given 0: the defaults, a slack
+ * margin of f_min / 2, an overload margin of f_max / 5, a 20 ms filter */
+typedef struct {
+    uint8_t given;
+    double slack_margin_n;    /* slack below f_min - slack_margin_n, >= 0 */
+    double overload_margin_n; /* overload above f_max + overload_margin_n, >= 0 */
+    double filter_ms;         /* first-order low-pass of the measured force, > 0 */
+} endless_image_force_monitor_t;
 
 typedef struct {
     uint32_t version;
@@ -124,6 +132,7 @@ typedef struct {
     endless_image_map_t workspace;    /* bit set: the cell is in the total-orientation workspace */
     endless_image_map_t interference; /* bit set: the cell is free of cable-cable interference */
     endless_image_brake_t brake[ENDLESS_MAX_CABLES]; /* section 9 SAFETY (zeros without it) */
+    endless_image_force_monitor_t force_monitor[ENDLESS_MAX_CABLES]; /* section 9 SAFETY */
 } endless_image_t;
 
 /* Parse and validate an image. buf/len: the whole image (the view points into buf).

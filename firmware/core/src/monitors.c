@@ -153,6 +153,67 @@ int endless_fw_mon_drives_enabled(const endless_fw_drives_t *d, endless_fw_event
     return 0;
 }
 
+/* the monitor's limits of cable i: [lo, hi] and the filter time */
+static void force_limits(const endless_image_t *img, int i, double *lo, double *hi, double *tau_s)
+{
+    const endless_image_force_monitor_t *fm = &img->force_monitor[i];
+    const double fmin = img->model.f_min[i];
+    const double fmax = img->model.f_max[i];
+    if (fm->given) {
+        *lo = fmin - fm->slack_margin_n;
+        *hi = fmax + fm->overload_margin_n;
+        *tau_s = fm->filter_ms * 1e-3;
+    } else {
+        *lo = 0.5 * fmin;
+        *hi = 1.2 * fmax;
+        *tau_s = 0.02;
+    }
+}
+
+int endless_fw_mon_forces(endless_fw_monitors_t *m, const endless_fw_drives_t *d,
+                          const endless_image_t *img, double dt_s, uint32_t delay,
+                          endless_fw_event_t *v)
+{
+    double tau_max = 0.0;
+    for (uint8_t i = 0; i < d->m; i++) {
+        double lo = 0.0, hi = 0.0, tau = 0.0;
+        force_limits(img, i, &lo, &hi, &tau);
+        tau_max = tau > tau_max ? tau : tau_max;
+        const double ppn = d->drive[i].winch.permille_per_n;
+        const double f = -(double)d->drive[i].torque_actual_permille / ppn;
+        if (m->force_samples == 0u) {
+            m->force_filt_n[i] = f;
+        } else {
+            m->force_filt_n[i] += (f - m->force_filt_n[i]) * (1.0 - exp(-dt_s / tau));
+        }
+    }
+    if (m->force_samples < UINT32_MAX) {
+        m->force_samples++;
+    }
+    const double settle = 5.0 * tau_max / dt_s + (double)delay;
+    if ((double)m->force_samples <= settle) {
+        return 0;
+    }
+    for (uint8_t i = 0; i < d->m; i++) {
+        double lo = 0.0, hi = 0.0, tau = 0.0;
+        force_limits(img, i, &lo, &hi, &tau);
+        const double f = m->force_filt_n[i];
+        if (f < lo || f > hi) {
+            endless_fw_verdict(v, ENDLESS_FW_EV_FORCE_MEASURED, d, i);
+            v->detail = f > hi ? (uint8_t)ENDLESS_FW_DETAIL_FORCE_OVERLOAD : 0u;
+            v->value = f;
+            v->limit = f > hi ? hi : lo;
+            return 1;
+        }
+    }
+    return 0;
+}
+
+void endless_fw_mon_forces_restart(endless_fw_monitors_t *m)
+{
+    m->force_samples = 0;
+}
+
 void endless_fw_mon_reset(endless_fw_monitors_t *m)
 {
     memset(m->err_window_count, 0, sizeof m->err_window_count);

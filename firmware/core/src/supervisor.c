@@ -48,6 +48,7 @@ static int commandable(int code)
     case ENDLESS_FW_EV_FEEDBACK_STALE:
     case ENDLESS_FW_EV_OVERRUNS:
     case ENDLESS_FW_EV_BUS_OFF:
+    case ENDLESS_FW_EV_FORCE_MEASURED:
     case ENDLESS_FW_EV_ERROR_FRAMES: return 1;
     default: return 0;
     }
@@ -425,6 +426,7 @@ static void state_enabling(endless_fw_t *fw, endless_fw_output_t *out, endless_f
     }
     /* never a motion by itself after enabling (also after a fault reset): START resumes */
     fw_set_state(fw, out, ENDLESS_FW_STATE_READY);
+    endless_fw_mon_forces_restart(&fw->mon);
     if (fw_motion_control(fw, out)) {
         command_all(fw, r);
     }
@@ -457,7 +459,9 @@ static void state_moving(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_
     endless_fw_motion_t *mo = &fw->motion;
     endless_fw_event_t v;
     if (endless_fw_mon_drives_enabled(&fw->drives, &v) ||
-        endless_fw_mon_feedback(&fw->drives, fw->cycle, fw->params.tpdo_max_age_cycles, &v)) {
+        endless_fw_mon_feedback(&fw->drives, fw->cycle, fw->params.tpdo_max_age_cycles, &v) ||
+        endless_fw_mon_forces(&fw->mon, &fw->drives, fw->img, fw->dt_s,
+                              fw->params.tracking_delay_cycles + 2u, &v)) {
         fw_fault(fw, out, &v);
         return;
     }

@@ -64,6 +64,7 @@ const char *endless_fw_event_str(endless_fw_event_code_t code)
     case ENDLESS_FW_EV_IK: return "inverse kinematics failed";
     case ENDLESS_FW_EV_INIT_REFUSED: return "configuration refused";
     case ENDLESS_FW_EV_FEEDBACK_STALE: return "stale feedback";
+    case ENDLESS_FW_EV_FORCE_MEASURED: return "measured cable force";
     }
     return "unknown";
 }
@@ -177,6 +178,11 @@ static const endless_fw_event_template_t k_templates[] = {
     {ENDLESS_FW_EV_IK, 0, "inverse kinematics: {arg:status}"},
     {ENDLESS_FW_EV_FEEDBACK_STALE, 0,
      "cable {cable}: no TPDO from node {node} for {value:%u} cycles (limit {limit:%u})"},
+    {ENDLESS_FW_EV_FORCE_MEASURED, 0,
+     "cable {cable}: slack, measured force {value:%.3g} N below {limit:%.3g} N (node {node})"},
+    {ENDLESS_FW_EV_FORCE_MEASURED, ENDLESS_FW_DETAIL_FORCE_OVERLOAD,
+     "cable {cable}: overload, measured force {value:%.3g} N above {limit:%.3g} N (node "
+     "{node})"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_ARGS, "no firmware state or image"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_PARAMS, "run parameters out of range"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_NO_MAPS,

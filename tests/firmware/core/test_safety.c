@@ -498,6 +498,54 @@ static void test_garbage_frames(void **state)
     free(h);
 }
 
+/* issue 16 finding 7: the measured-force monitor. Torque actual (0x6077) was reported only;
+ * a slack or overloaded cable went unnoticed while the commanded forces were fine. Now: the
+ * cable's force from its torque actual, filtered; below f_min - slack margin or above
+ * f_max + overload margin is fault 120, and a coordinated stop. */
+static void test_force_monitor(void **state)
+{
+    (void)state;
+    /* slack: cable 5 carries nothing (its drive reports no torque) */
+    fwh_t *h = running();
+    h->drive[5].load_given = 1;
+    h->drive[5].load_n = 0.0;
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_FORCE_MEASURED, 200);
+    expect_reaction(h, ENDLESS_FW_REACTION_COORDINATED);
+    assert_int_equal(ev->cable, 5);
+    assert_int_equal(ev->detail, 0);
+    assert_true(ev->value < ev->limit && fabs(ev->limit - 0.5) < 1e-9); /* f_min / 2 */
+    assert_non_null(strstr(fwh_text(ev), "slack"));
+    after_fault(h);
+
+    /* overload, with the margins of the robot file: 150 N on cable 2 (f_max 100 N, margin 10
+     * N); a rated torque of 1 N m measures up to 200 N */
+    h = calloc(1, sizeof *h);
+    assert_non_null(h);
+    assert_int_equal(fwh_init(h), ENDLESS_OK);
+    for (int i = 0; i < 12; i++) {
+        h->img.winch[i].rated_torque_nm = 1.0;
+        h->img.force_monitor[i].given = 1;
+        h->img.force_monitor[i].slack_margin_n = 0.5;
+        h->img.force_monitor[i].overload_margin_n = 10.0;
+        h->img.force_monitor[i].filter_ms = 10.0;
+    }
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
+    assert_true(fwh_ready(h));
+    for (int s = 0; s < 100; s++) {
+        fwh_step(h, 0);
+    }
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+    h->drive[2].load_given = 1;
+    h->drive[2].load_n = 150.0;
+    ev = expect_fault(h, ENDLESS_FW_EV_FORCE_MEASURED, 200);
+    expect_reaction(h, ENDLESS_FW_REACTION_COORDINATED);
+    assert_int_equal(ev->cable, 2);
+    assert_int_equal(ev->detail, ENDLESS_FW_DETAIL_FORCE_OVERLOAD);
+    assert_true(ev->value > 110.0 && fabs(ev->limit - 110.0) < 1e-9);
+    assert_non_null(strstr(fwh_text(ev), "overload"));
+    after_fault(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -515,6 +563,7 @@ int main(void)
         cmocka_unit_test(test_bus_off),
         cmocka_unit_test(test_error_storm),
         cmocka_unit_test(test_stale_feedback),
+        cmocka_unit_test(test_force_monitor),
         cmocka_unit_test(test_error_classes),
         cmocka_unit_test(test_overruns),
         cmocka_unit_test(test_rpdo_gate),

@@ -30,6 +30,9 @@ typedef struct {
     uint32_t overrun_head;
     uint32_t overrun_count;
     uint64_t overruns; /* the port's count, as last passed in */
+    /* the measured-force monitor: each cable's force from torque actual, low-pass filtered */
+    double force_filt_n[ENDLESS_MAX_CABLES];
+    uint32_t force_samples; /* samples since the filter started (verdicts after the settling) */
 } endless_fw_monitors_t;
 
 /* A fresh verdict of code for cable (-1: none); bus and node from the drive. */
@@ -70,6 +73,17 @@ int endless_fw_mon_drives_enabled(const endless_fw_drives_t *d, endless_fw_event
 int endless_fw_mon_feedback(const endless_fw_drives_t *d, int64_t cycle, uint32_t max_age,
                             endless_fw_event_t *v);
 
+/* The measured-force monitor, one sample per cycle while the platform is held: each cable's
+ * force from its torque actual (0x6077, f = -torque / permille_per_n, the CiA 402 sign of
+ * winch.h), low-pass filtered with the cable's filter time; after 5 filter times plus
+ * `delay` cycles (the torque of the first commands reaching the drives), a filtered force
+ * below f_min - slack margin or above f_max + overload margin is a verdict (detail 1:
+ * overload). Limits and filter from img->force_monitor (defaults when not given). */
+int endless_fw_mon_forces(endless_fw_monitors_t *m, const endless_fw_drives_t *d,
+                          const endless_image_t *img, double dt_s, uint32_t delay,
+                          endless_fw_event_t *v);
+/* Start the measured-force filter again (entering READY from ENABLING). */
+void endless_fw_mon_forces_restart(endless_fw_monitors_t *m);
 /* Forget the windows (fault reset). */
 void endless_fw_mon_reset(endless_fw_monitors_t *m);
 

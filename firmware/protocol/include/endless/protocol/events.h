@@ -86,8 +86,9 @@ typedef enum {
     ENDLESS_FW_EV_RPDO_REFUSED = 115,
     ENDLESS_FW_EV_FK = 116,
     ENDLESS_FW_EV_IK = 117,
-    ENDLESS_FW_EV_INIT_REFUSED = 118,  /* endless_fw_init's reason (never emitted by the step) */
-    ENDLESS_FW_EV_FEEDBACK_STALE = 119 /* an enabled drive's TPDO1 is older than the limit */
+    ENDLESS_FW_EV_INIT_REFUSED = 118,   /* endless_fw_init's reason (never emitted by the step) */
+    ENDLESS_FW_EV_FEEDBACK_STALE = 119, /* an enabled drive's TPDO1 is older than the limit */
+    ENDLESS_FW_EV_FORCE_MEASURED = 120  /* a cable's force from torque actual: slack / overload */
 } endless_fw_event_code_t;
 
 /* Short name of an event code ("tracking error", ...); never NULL. */
@@ -148,7 +149,8 @@ enum {
     ENDLESS_FW_DETAIL_INIT_WINCH = 11,
     ENDLESS_FW_DETAIL_INIT_WINCH_LIMITS = 12,
     ENDLESS_FW_DETAIL_INIT_BUS_LOAD = 13, /* bus, value = load, limit = limit (fractions) */
-    ENDLESS_FW_DETAIL_INIT_BUS_PARAMS = 14
+    ENDLESS_FW_DETAIL_INIT_BUS_PARAMS = 14,
+    ENDLESS_FW_DETAIL_FORCE_OVERLOAD = 1 /* 120: above the overload limit (0: slack) */
 };
 
 #define ENDLESS_FW_EVENT_AUX 4
