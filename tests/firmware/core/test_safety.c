@@ -546,6 +546,36 @@ static void test_force_monitor(void **state)
     after_fault(h);
 }
 
+/* issue 16 finding 1 at speed: a stall (fault 110) mid-way through a fast yaw turn (a full
+ * turn in 7 s). Before, every drive got a quick stop on its own ramp; now the platform
+ * decelerates along its path within the winches' limits, every cycle the IK of one pose,
+ * and holds with the drives enabled (after_fault's frame checks) */
+static void test_coordinated_stop_at_speed(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    endless_fw_traj_t t;
+    assert_int_equal(endless_fw_traj_yaw_turn(fwh_centre, 7.0, 1.0, &t), ENDLESS_OK);
+    assert_int_equal(endless_fw_set_trajectory(&h->fw, &t), ENDLESS_OK);
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
+    for (int s = 0; s < 1000; s++) {
+        fwh_step(h, 0);
+    }
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_RUNNING);
+    double vmax = 0.0;
+    for (int i = 0; i < 12; i++) {
+        vmax = fmax(vmax, fabs(h->fw.motion.speed_cmd[i]));
+    }
+    h->overruns += 1000;
+    expect_fault(h, ENDLESS_FW_EV_OVERRUNS, 2);
+    expect_reaction(h, ENDLESS_FW_REACTION_COORDINATED);
+    print_message("stop from %.3f m/s cable speed in %.3f s\n", vmax, h->fw.motion.stop.duration_s);
+    assert_true(vmax > 0.05);
+    assert_true(h->fw.motion.stop.duration_s > 0.01);
+    after_fault(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -564,6 +594,7 @@ int main(void)
         cmocka_unit_test(test_error_storm),
         cmocka_unit_test(test_stale_feedback),
         cmocka_unit_test(test_force_monitor),
+        cmocka_unit_test(test_coordinated_stop_at_speed),
         cmocka_unit_test(test_error_classes),
         cmocka_unit_test(test_overruns),
         cmocka_unit_test(test_rpdo_gate),
