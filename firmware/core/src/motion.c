@@ -349,38 +349,40 @@ static int track(endless_fw_t *fw, endless_fw_output_t *out)
     return 1;
 }
 
-int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
+static void verdict_nonfinite(const endless_fw_t *fw, endless_fw_event_t *v, uint8_t detail,
+                              int cable)
+{
+    endless_fw_verdict(v, ENDLESS_FW_EV_NONFINITE, &fw->drives, cable);
+    v->detail = detail;
+}
+
+/* IK at pose p into mo->data, its lengths into len_cmd / speed_cmd (the speed against
+ * len_prev), the force distribution into force; 0 with the verdict in why. The one path of
+ * every commanded pose: the plan's, the hold's and the coordinated stop's. */
+static int lengths_forces(endless_fw_t *fw, const double p[6], endless_fw_event_t *why)
 {
     endless_fw_motion_t *mo = &fw->motion;
-    const double *p = mo->pose_cmd;
-    if (!check_command(fw, out, p)) {
-        return 0;
-    }
     endless_status_t st = fw_ik6(fw, &mo->data, p);
     if (st != ENDLESS_OK) {
         if (st == ENDLESS_E_NONFINITE) {
-            fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_IK, -1);
+            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_IK, -1);
         } else {
-            endless_fw_event_t v;
-            endless_fw_verdict(&v, ENDLESS_FW_EV_IK, &fw->drives, -1);
-            v.arg = (int16_t)st;
-            fw_fault(fw, out, &v);
+            endless_fw_verdict(why, ENDLESS_FW_EV_IK, &fw->drives, -1);
+            why->arg = (int16_t)st;
         }
         return 0;
     }
     for (uint8_t i = 0; i < fw->m; i++) {
         const double l = (double)mo->data.length[i];
         if (!isfinite(l)) {
-            fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_LENGTH, i);
+            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_LENGTH, i);
             return 0;
         }
         const double v = mo->len_prev_valid ? (l - mo->len_prev[i]) / fw->dt_s : 0.0;
         if (fabs(v) > mo->max_speed_mps[i] * (1.0 + 1e-9)) {
-            endless_fw_event_t e;
-            endless_fw_verdict(&e, ENDLESS_FW_EV_CABLE_SPEED, &fw->drives, i);
-            e.value = fabs(v);
-            e.limit = mo->max_speed_mps[i];
-            fw_fault(fw, out, &e);
+            endless_fw_verdict(why, ENDLESS_FW_EV_CABLE_SPEED, &fw->drives, i);
+            why->value = fabs(v);
+            why->limit = mo->max_speed_mps[i];
             return 0;
         }
         mo->len_cmd[i] = l;
@@ -394,21 +396,19 @@ int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
     mo->fd_iterations = info.iterations;
     if (st != ENDLESS_OK) {
         if (st == ENDLESS_E_NONFINITE) {
-            fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_FORCES, -1);
+            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_FORCES, -1);
         } else {
-            endless_fw_event_t v;
-            endless_fw_verdict(&v, ENDLESS_FW_EV_FORCES_INFEASIBLE, &fw->drives, info.worst_cable);
-            v.value = (double)info.reason;
-            v.aux[0] = p[0];
-            v.aux[1] = p[1];
-            v.aux[2] = p[2];
-            fw_fault(fw, out, &v);
+            endless_fw_verdict(why, ENDLESS_FW_EV_FORCES_INFEASIBLE, &fw->drives, info.worst_cable);
+            why->value = (double)info.reason;
+            why->aux[0] = p[0];
+            why->aux[1] = p[1];
+            why->aux[2] = p[2];
         }
         return 0;
     }
     for (uint8_t i = 0; i < fw->m; i++) {
         if (!isfinite(f[i])) {
-            fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_FORCE, i);
+            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_FORCE, i);
             return 0;
         }
         mo->force[i] = (double)f[i];
@@ -416,6 +416,20 @@ int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
     mo->force_valid = 1;
     memcpy(mo->len_prev, mo->len_cmd, sizeof mo->len_prev);
     mo->len_prev_valid = 1;
+    return 1;
+}
+
+int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
+{
+    const double *p = fw->motion.pose_cmd;
+    if (!check_command(fw, out, p)) {
+        return 0;
+    }
+    endless_fw_event_t v;
+    if (!lengths_forces(fw, p, &v)) {
+        fw_fault(fw, out, &v);
+        return 0;
+    }
     return track(fw, out);
 }
 
@@ -489,43 +503,5 @@ int fw_motion_stop_cycle(endless_fw_t *fw, endless_fw_event_t *why)
         why->detail = ENDLESS_FW_DETAIL_NF_POSE;
         return 0;
     }
-    endless_status_t s = fw_ik6(fw, &mo->data, st->pose);
-    if (s != ENDLESS_OK) {
-        endless_fw_verdict(why, ENDLESS_FW_EV_IK, &fw->drives, -1);
-        why->arg = (int16_t)s;
-        return 0;
-    }
-    for (uint8_t i = 0; i < fw->m; i++) {
-        const double l = (double)mo->data.length[i];
-        const double v = mo->len_prev_valid ? (l - mo->len_prev[i]) / fw->dt_s : 0.0;
-        if (!isfinite(l) || fabs(v) > mo->max_speed_mps[i] * (1.0 + 1e-9)) {
-            endless_fw_verdict(why, ENDLESS_FW_EV_CABLE_SPEED, &fw->drives, i);
-            why->value = fabs(v);
-            why->limit = mo->max_speed_mps[i];
-            return 0;
-        }
-        mo->len_cmd[i] = l;
-        mo->speed_cmd[i] = v;
-    }
-    endless_fw_real_t f[ENDLESS_MAX_CABLES];
-    endless_fw_fd_info_t info;
-    memset(&info, 0, sizeof info);
-    s = endless_fw_r_fd_nearest(&mo->model, &mo->data, mo->wrench, &mo->fd_opts, &mo->fd_warm, f,
-                                &info);
-    if (s != ENDLESS_OK) {
-        endless_fw_verdict(why, ENDLESS_FW_EV_FORCES_INFEASIBLE, &fw->drives, info.worst_cable);
-        why->value = (double)info.reason;
-        return 0;
-    }
-    for (uint8_t i = 0; i < fw->m; i++) {
-        if (!isfinite(f[i])) {
-            endless_fw_verdict(why, ENDLESS_FW_EV_NONFINITE, &fw->drives, i);
-            why->detail = ENDLESS_FW_DETAIL_NF_FORCE;
-            return 0;
-        }
-        mo->force[i] = (double)f[i];
-    }
-    memcpy(mo->len_prev, mo->len_cmd, sizeof mo->len_prev);
-    mo->len_prev_valid = 1;
-    return 1;
+    return lengths_forces(fw, st->pose, why);
 }
