@@ -267,6 +267,7 @@ static void check_frames(fwh_t *h)
             v.torque_offset_permille < -1000) {
             h->bad_frames++;
         }
+        v.controlword = (uint16_t)(v.controlword & ~ENDLESS_CIA402_CW_BRAKE); /* brake bit aside */
         const int coordinated = h->fw.sup.state == ENDLESS_FW_STATE_FAULT &&
                                 h->fw.sup.reaction == ENDLESS_FW_REACTION_COORDINATED;
         if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && !coordinated &&

@@ -573,7 +573,20 @@ static void test_coordinated_stop_at_speed(void **state)
     print_message("stop from %.3f m/s cable speed in %.3f s\n", vmax, h->fw.motion.stop.duration_s);
     assert_true(vmax > 0.05);
     assert_true(h->fw.motion.stop.duration_s > 0.01);
-    after_fault(h);
+    for (int s = 0; s < 200; s++) {
+        fwh_step(h, 0);
+    }
+    /* a fault reset from the held stop: the drives never left OPERATION ENABLED, READY at the
+     * measured pose without a jump (no fault), then START resumes */
+    fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_READY, 100));
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(h->drive[i].cia, ENDLESS_CIA402_OPERATION_ENABLED);
+    }
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 200));
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
 }
 
 int main(void)
