@@ -1006,12 +1006,50 @@ static void test_enable_latch(void **state)
     free(h);
 }
 
+/* the same with brakes on a digital output (0x60FE:1 bit 0, written by SDO): released only
+ * after enable, applied before the switch-off at QUIT, no winch ran out */
+static void test_brakes_digital_output(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    for (int i = 0; i < 12; i++) {
+        h->img.brake[i].mode = ENDLESS_IMAGE_BRAKE_OUTPUT;
+        h->img.brake[i].engage_ms = 40;
+        h->img.brake[i].release_ms = 20;
+        h->drive[i].drv.cfg.brake_mode = ENDLESS_DRIVE_BRAKE_OUTPUT;
+        h->drive[i].drv.cfg.brake_engage_ms = 40;
+        h->drive[i].drv.cfg.brake_release_ms = 20;
+        h->drive[i].drv.digital_out = ENDLESS_DRIVE_DO_BRAKE; /* applied at power-up */
+    }
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
+    assert_true(fwh_ready(h));
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(h->drive[i].drv.digital_out, 0u);
+        assert_false(endless_drive_brake_closed(&h->drive[i].drv));
+        assert_int_equal(h->drive[i].drv.stats.moved_braked, 0);
+    }
+    for (int s = 0; s < 50; s++) {
+        fwh_step(h, 0);
+    }
+    fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_STOPPED, 500));
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(h->drive[i].drv.digital_out, ENDLESS_DRIVE_DO_BRAKE);
+        assert_true(endless_drive_brake_closed(&h->drive[i].drv));
+        assert_int_equal(h->drive[i].drv.stats.unbraked_off, 0);
+        assert_int_not_equal(h->drive[i].cia, ENDLESS_CIA402_OPERATION_ENABLED);
+    }
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bus_budget),
         cmocka_unit_test(test_feedforward_sign_at_drive),
         cmocka_unit_test(test_brakes_end_of_run),
+        cmocka_unit_test(test_brakes_digital_output),
         cmocka_unit_test(test_start_from_measured_pose),
         cmocka_unit_test(test_enable_latch),
         cmocka_unit_test(test_startup_sequence),
