@@ -222,11 +222,53 @@ int fw_motion_hold_measured(endless_fw_t *fw, endless_fw_output_t *out)
     }
     memcpy(mo->pose_hold, mo->pose_est, sizeof mo->pose_hold);
     fw_clamp_orientation(fw->img, mo->pose_hold);
-    memcpy(mo->pose_cmd, mo->pose_hold, sizeof mo->pose_cmd);
-    mo->len_prev_valid = 0;
+    /* the first command is the measured pose; the speed check compares it with the actual
+     * lengths (issue 16 finding 4: a tilted platform used to get the clamped pose at once) */
+    memcpy(mo->pose_cmd, mo->pose_est, sizeof mo->pose_cmd);
+    endless_fw_drives_lengths(&fw->drives, mo->len_prev);
+    mo->len_prev_valid = 1;
+    mo->settling = 0;
+    if (fw_ik6(fw, &mo->chk_data, mo->pose_hold) == ENDLESS_OK) {
+        double far = 0.0;
+        for (uint8_t i = 0; i < fw->m; i++) {
+            const double t = fabs((double)mo->chk_data.length[i] - mo->len_prev[i]) /
+                             (0.5 * mo->max_speed_mps[i]);
+            far = t > far ? t : far;
+        }
+        if (!(far > fw->dt_s)) {
+            /* within one cycle at half the speed limit: the hold pose at once */
+            memcpy(mo->pose_cmd, mo->pose_hold, sizeof mo->pose_cmd);
+        } else if (isfinite(far)) {
+            /* smoothstep: its peak speed is 1.5 x the mean */
+            mo->settling = 1;
+            memcpy(mo->settle_from, mo->pose_est, sizeof mo->settle_from);
+            mo->settle_t_s = 0.0;
+            mo->settle_T_s = 1.5 * far;
+        }
+    }
     mo->pose_sent_n = 0;
+    mo->stop.n_sent = 0;
     mo->time_scale = 1.0;
     return 1;
+}
+
+void fw_motion_hold_pose(endless_fw_t *fw)
+{
+    endless_fw_motion_t *mo = &fw->motion;
+    if (!mo->settling) {
+        memcpy(mo->pose_cmd, mo->pose_hold, sizeof mo->pose_cmd);
+        return;
+    }
+    mo->settle_t_s += fw->dt_s;
+    double u = mo->settle_t_s / mo->settle_T_s;
+    if (u >= 1.0) {
+        u = 1.0;
+        mo->settling = 0;
+    }
+    const double w = u * u * (3.0 - 2.0 * u);
+    for (int k = 0; k < 6; k++) {
+        mo->pose_cmd[k] = mo->settle_from[k] + w * (mo->pose_hold[k] - mo->settle_from[k]);
+    }
 }
 
 /* the checks of the commanded pose before IK; 0 on fault */
@@ -237,7 +279,8 @@ static int check_command(endless_fw_t *fw, endless_fw_output_t *out, const doubl
         return 0;
     }
     int axis = 0;
-    if (!fw_orientation_ok(fw->img, p, &axis)) {
+    /* settling: the platform is where it was measured, on its way into the set */
+    if (!fw->motion.settling && !fw_orientation_ok(fw->img, p, &axis)) {
         endless_fw_event_t v;
         endless_fw_verdict(&v, ENDLESS_FW_EV_OUTSIDE_MAPS, &fw->drives, -1);
         v.detail = ENDLESS_FW_DETAIL_MAPS_ORIENTATION;
@@ -306,38 +349,40 @@ static int track(endless_fw_t *fw, endless_fw_output_t *out)
     return 1;
 }
 
-int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
+static void verdict_nonfinite(const endless_fw_t *fw, endless_fw_event_t *v, uint8_t detail,
+                              int cable)
+{
+    endless_fw_verdict(v, ENDLESS_FW_EV_NONFINITE, &fw->drives, cable);
+    v->detail = detail;
+}
+
+/* IK at pose p into mo->data, its lengths into len_cmd / speed_cmd (the speed against
+ * len_prev), the force distribution into force; 0 with the verdict in why. The one path of
+ * every commanded pose: the plan's, the hold's and the coordinated stop's. */
+static int lengths_forces(endless_fw_t *fw, const double p[6], endless_fw_event_t *why)
 {
     endless_fw_motion_t *mo = &fw->motion;
-    const double *p = mo->pose_cmd;
-    if (!check_command(fw, out, p)) {
-        return 0;
-    }
     endless_status_t st = fw_ik6(fw, &mo->data, p);
     if (st != ENDLESS_OK) {
         if (st == ENDLESS_E_NONFINITE) {
-            fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_IK, -1);
+            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_IK, -1);
         } else {
-            endless_fw_event_t v;
-            endless_fw_verdict(&v, ENDLESS_FW_EV_IK, &fw->drives, -1);
-            v.arg = (int16_t)st;
-            fw_fault(fw, out, &v);
+            endless_fw_verdict(why, ENDLESS_FW_EV_IK, &fw->drives, -1);
+            why->arg = (int16_t)st;
         }
         return 0;
     }
     for (uint8_t i = 0; i < fw->m; i++) {
         const double l = (double)mo->data.length[i];
         if (!isfinite(l)) {
-            fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_LENGTH, i);
+            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_LENGTH, i);
             return 0;
         }
         const double v = mo->len_prev_valid ? (l - mo->len_prev[i]) / fw->dt_s : 0.0;
         if (fabs(v) > mo->max_speed_mps[i] * (1.0 + 1e-9)) {
-            endless_fw_event_t e;
-            endless_fw_verdict(&e, ENDLESS_FW_EV_CABLE_SPEED, &fw->drives, i);
-            e.value = fabs(v);
-            e.limit = mo->max_speed_mps[i];
-            fw_fault(fw, out, &e);
+            endless_fw_verdict(why, ENDLESS_FW_EV_CABLE_SPEED, &fw->drives, i);
+            why->value = fabs(v);
+            why->limit = mo->max_speed_mps[i];
             return 0;
         }
         mo->len_cmd[i] = l;
@@ -351,21 +396,19 @@ int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
     mo->fd_iterations = info.iterations;
     if (st != ENDLESS_OK) {
         if (st == ENDLESS_E_NONFINITE) {
-            fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_FORCES, -1);
+            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_FORCES, -1);
         } else {
-            endless_fw_event_t v;
-            endless_fw_verdict(&v, ENDLESS_FW_EV_FORCES_INFEASIBLE, &fw->drives, info.worst_cable);
-            v.value = (double)info.reason;
-            v.aux[0] = p[0];
-            v.aux[1] = p[1];
-            v.aux[2] = p[2];
-            fw_fault(fw, out, &v);
+            endless_fw_verdict(why, ENDLESS_FW_EV_FORCES_INFEASIBLE, &fw->drives, info.worst_cable);
+            why->value = (double)info.reason;
+            why->aux[0] = p[0];
+            why->aux[1] = p[1];
+            why->aux[2] = p[2];
         }
         return 0;
     }
     for (uint8_t i = 0; i < fw->m; i++) {
         if (!isfinite(f[i])) {
-            fault_nonfinite(fw, out, ENDLESS_FW_DETAIL_NF_FORCE, i);
+            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_FORCE, i);
             return 0;
         }
         mo->force[i] = (double)f[i];
@@ -373,5 +416,92 @@ int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
     mo->force_valid = 1;
     memcpy(mo->len_prev, mo->len_cmd, sizeof mo->len_prev);
     mo->len_prev_valid = 1;
+    return 1;
+}
+
+int fw_motion_control(endless_fw_t *fw, endless_fw_output_t *out)
+{
+    const double *p = fw->motion.pose_cmd;
+    if (!check_command(fw, out, p)) {
+        return 0;
+    }
+    endless_fw_event_t v;
+    if (!lengths_forces(fw, p, &v)) {
+        fw_fault(fw, out, &v);
+        return 0;
+    }
     return track(fw, out);
+}
+
+/* ---- the coordinated stop ---------------------------------------------------------------- */
+
+void fw_motion_sent(endless_fw_t *fw)
+{
+    endless_fw_stop_t *st = &fw->motion.stop;
+    memcpy(st->pose_prev, st->pose_last, sizeof st->pose_prev);
+    memcpy(st->pose_last, fw->motion.pose_cmd, sizeof st->pose_last);
+    if (st->n_sent < 2u) {
+        st->n_sent++;
+    }
+}
+
+int fw_motion_stop_begin(endless_fw_t *fw)
+{
+    endless_fw_motion_t *mo = &fw->motion;
+    endless_fw_stop_t *st = &mo->stop;
+    if (st->n_sent == 0u || !mo->force_valid) {
+        return 0;
+    }
+    memcpy(st->pose, st->pose_last, sizeof st->pose);
+    for (int k = 0; k < 6; k++) {
+        st->vel[k] = st->n_sent >= 2u ? (st->pose_last[k] - st->pose_prev[k]) / fw->dt_s : 0.0;
+    }
+    /* the cable speeds of the last cycle, each brought to zero at half its winch's
+     * acceleration limit (the other half for the path's curvature) */
+    double len_last[ENDLESS_MAX_CABLES];
+    double len_prev[ENDLESS_MAX_CABLES];
+    st->duration_s = fw->dt_s;
+    mo->len_prev_valid = 0;
+    if (st->n_sent >= 2u && fw_ik6(fw, &mo->chk_data, st->pose_last) == ENDLESS_OK) {
+        for (uint8_t i = 0; i < fw->m; i++) {
+            len_last[i] = (double)mo->chk_data.length[i];
+        }
+        if (fw_ik6(fw, &mo->chk_data, st->pose_prev) == ENDLESS_OK) {
+            for (uint8_t i = 0; i < fw->m; i++) {
+                len_prev[i] = (double)mo->chk_data.length[i];
+                const double v = fabs(len_last[i] - len_prev[i]) / fw->dt_s;
+                mo->len_prev[i] = len_last[i]; /* the speed check starts from what was sent */
+                const double a = 0.5 * fw->img->winch[i].max_accel_mps2;
+                if (isfinite(v) && a > 0.0 && v / a > st->duration_s) {
+                    st->duration_s = v / a;
+                }
+            }
+            mo->len_prev_valid = 1;
+        }
+    }
+    st->t_s = 0.0;
+    return 1;
+}
+
+int fw_motion_stop_cycle(endless_fw_t *fw, endless_fw_event_t *why)
+{
+    endless_fw_motion_t *mo = &fw->motion;
+    endless_fw_stop_t *st = &mo->stop;
+    /* the speed ramps down linearly: the step of this cycle is the mean speed over it */
+    const double t0 = st->t_s;
+    const double t1 = t0 + fw->dt_s;
+    const double T = st->duration_s;
+    const double a0 = t0 < T ? t0 - 0.5 * t0 * t0 / T : 0.5 * T;
+    const double a1 = t1 < T ? t1 - 0.5 * t1 * t1 / T : 0.5 * T;
+    for (int k = 0; k < 6; k++) {
+        st->pose[k] += st->vel[k] * (a1 - a0);
+    }
+    st->t_s = t1;
+    memcpy(mo->pose_cmd, st->pose, sizeof mo->pose_cmd);
+    if (!fw_finite6(st->pose)) {
+        endless_fw_verdict(why, ENDLESS_FW_EV_NONFINITE, &fw->drives, -1);
+        why->detail = ENDLESS_FW_DETAIL_NF_POSE;
+        return 0;
+    }
+    return lengths_forces(fw, st->pose, why);
 }

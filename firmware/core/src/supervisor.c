@@ -35,9 +35,35 @@ void fw_set_state(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_state_t
     fw_push_event(fw, out, &v);
 }
 
+/* Faults after which every drive can still be commanded (docs/safety.md): the monitors of
+ * motion, the maps, a stale drive's feedback, the loop's timing, one bus's errors. */
+static int commandable(int code)
+{
+    switch (code) {
+    case ENDLESS_FW_EV_TRACKING:
+    case ENDLESS_FW_EV_OUTSIDE_MAPS:
+    case ENDLESS_FW_EV_CABLE_SPEED:
+    case ENDLESS_FW_EV_FORCES_INFEASIBLE:
+    case ENDLESS_FW_EV_FK:
+    case ENDLESS_FW_EV_FEEDBACK_STALE:
+    case ENDLESS_FW_EV_OVERRUNS:
+    case ENDLESS_FW_EV_BUS_OFF:
+    case ENDLESS_FW_EV_FORCE_MEASURED:
+    case ENDLESS_FW_EV_ERROR_FRAMES: return 1;
+    default: return 0;
+    }
+}
+
 void fw_fault(endless_fw_t *fw, endless_fw_output_t *out, const endless_fw_event_t *v)
 {
     const endless_fw_state_t s = fw->sup.state;
+    if (s == ENDLESS_FW_STATE_FAULT && fw->sup.reaction == ENDLESS_FW_REACTION_COORDINATED &&
+        !commandable(v->code)) {
+        /* a drive or its communication lost during the coordinated stop: quick stop */
+        fw->sup.reaction = ENDLESS_FW_REACTION_QUICK_STOP;
+        fw_push_event(fw, out, v);
+        return;
+    }
     if (s == ENDLESS_FW_STATE_FAULT || s == ENDLESS_FW_STATE_STOPPED) {
         return;
     }
@@ -46,6 +72,12 @@ void fw_fault(endless_fw_t *fw, endless_fw_output_t *out, const endless_fw_event
         mo->resume_valid = 1;
         mo->resume_t_s = mo->t_traj_s;
     }
+    const int holding = s == ENDLESS_FW_STATE_READY || s == ENDLESS_FW_STATE_CHECKING ||
+                        s == ENDLESS_FW_STATE_RUNNING || s == ENDLESS_FW_STATE_STOPPING ||
+                        s == ENDLESS_FW_STATE_QUITTING;
+    fw->sup.reaction = (holding && commandable(v->code) && fw_motion_stop_begin(fw))
+                           ? ENDLESS_FW_REACTION_COORDINATED
+                           : ENDLESS_FW_REACTION_QUICK_STOP;
     fw->sup.state = ENDLESS_FW_STATE_FAULT;
     fw->sup.state_since_us = fw->now_us;
     fw->sup.state_cycle = fw->cycle;
@@ -93,9 +125,13 @@ static void cmd_quit(endless_fw_t *fw, endless_fw_output_t *out)
         fw->motion.time_scale = 0.0;
         fw_set_state(fw, out, ENDLESS_FW_STATE_SHUTDOWN);
         break;
+    case ENDLESS_FW_STATE_FAULT:
+        /* the default end of a fault: hold (the fault's reaction goes on), brake, switch off */
+        fw->sup.end_from_fault = 1;
+        fw_set_state(fw, out, ENDLESS_FW_STATE_SHUTDOWN);
+        break;
     case ENDLESS_FW_STATE_INIT:
-    case ENDLESS_FW_STATE_PREOP:
-    case ENDLESS_FW_STATE_FAULT: fw_set_state(fw, out, ENDLESS_FW_STATE_STOPPED); break;
+    case ENDLESS_FW_STATE_PREOP: fw_set_state(fw, out, ENDLESS_FW_STATE_STOPPED); break;
     case ENDLESS_FW_STATE_QUITTING:
     case ENDLESS_FW_STATE_SHUTDOWN:
     case ENDLESS_FW_STATE_STOPPED: break;
@@ -114,6 +150,7 @@ static void cmd_fault_reset(endless_fw_t *fw, endless_fw_output_t *out)
     for (uint8_t i = 0; i < fw->m; i++) {
         fw->drives.drive[i].cia_since_us = fw->now_us;
         fw->drives.drive[i].saturated = 0;
+        fw->drives.drive[i].hold_latched = 0;
     }
     endless_fw_mon_reset(&fw->mon);
     fw->motion.time_scale = 1.0;
@@ -158,7 +195,7 @@ static void commands(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd)
     }
     if (cmd & ENDLESS_FW_CMD_START) {
         if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->motion.traj != NULL &&
-            fw->motion.est_valid) {
+            fw->motion.est_valid && !fw->motion.settling) {
             /* a trajectory a fault interrupted resumes where it stopped, else it starts */
             const double t0 = fw->motion.resume_valid ? fw->motion.resume_t_s : 0.0;
             if (fw_motion_start_plan(fw, out, t0)) {
@@ -204,6 +241,7 @@ static void state_preop(endless_fw_t *fw, endless_fw_output_t *out)
     if (fw_drives_preop(fw, out)) {
         for (uint8_t i = 0; i < fw->m; i++) {
             fw->drives.drive[i].cia_since_us = fw->now_us;
+            fw->drives.drive[i].hold_latched = 0;
         }
         fw_set_state(fw, out, ENDLESS_FW_STATE_ENABLING);
         return;
@@ -237,14 +275,97 @@ static void state_init(endless_fw_t *fw, endless_fw_output_t *out)
 }
 
 /* the plan-commanded lengths and forces of every drive */
-static void command_all(const endless_fw_t *fw, endless_fw_rpdo_plan_t r[])
+static void command_all(endless_fw_t *fw, endless_fw_rpdo_plan_t r[])
 {
+    fw_motion_sent(fw);
     for (uint8_t i = 0; i < fw->m; i++) {
         r[i].send = 1;
         r[i].cw = ENDLESS_CIA402_CW_ENABLE_OPERATION;
         r[i].length_m = fw->motion.len_cmd[i];
         r[i].force_n = fw->motion.force[i];
     }
+}
+
+/* ---- brakes and the end of a run ----------------------------------------------------------- */
+
+static int any_brake(const endless_fw_t *fw)
+{
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (fw->img->brake[i].mode != ENDLESS_IMAGE_BRAKE_DRIVE) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* the longest engage (applied) or release time of the brakes, in us */
+static uint64_t brake_wait_us(const endless_fw_t *fw, uint8_t applied)
+{
+    uint32_t ms = 0;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        const endless_image_brake_t *b = &fw->img->brake[i];
+        const uint32_t t = applied ? b->engage_ms : b->release_ms;
+        if (b->mode != ENDLESS_IMAGE_BRAKE_DRIVE && t > ms) {
+            ms = t;
+        }
+    }
+    return (uint64_t)ms * 1000u;
+}
+
+/* the brake command: controlword bit 14 rides on the RPDOs (brake_cw); 0x60FE:1 is written
+ * once per change by an expedited SDO */
+static void brake_command(endless_fw_t *fw, endless_fw_output_t *out, uint8_t applied)
+{
+    if (fw->sup.brake_applied == applied) {
+        return;
+    }
+    fw->sup.brake_applied = applied;
+    fw->sup.brake_since_us = fw->now_us;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (fw->img->brake[i].mode != ENDLESS_IMAGE_BRAKE_OUTPUT) {
+            continue;
+        }
+        endless_sdo_t sdo;
+        memset(&sdo, 0, sizeof sdo);
+        sdo.cmd = ENDLESS_SDO_DOWNLOAD_REQ;
+        sdo.index = ENDLESS_CANOPEN_OD_DIGITAL_OUTPUTS;
+        sdo.subindex = 1;
+        sdo.size = 4;
+        sdo.value = applied ? ENDLESS_CANOPEN_DO_BRAKE : 0u;
+        endless_can_frame_t f;
+        if (endless_canopen_encode_sdo(fw->img->winch[i].node, 1, &sdo, &f) == ENDLESS_OK) {
+            fw_tx(fw, out, fw->img->winch[i].bus, &f);
+        }
+    }
+}
+
+/* the brake bit on every RPDO of a cable whose brake the controlword commands */
+static void brake_cw(const endless_fw_t *fw, endless_fw_rpdo_plan_t r[])
+{
+    if (!fw->sup.brake_applied) {
+        return;
+    }
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (fw->img->brake[i].mode == ENDLESS_IMAGE_BRAKE_CONTROLWORD) {
+            r[i].cw = (uint16_t)(r[i].cw | ENDLESS_CIA402_CW_BRAKE);
+        }
+    }
+}
+
+/* every winch moved at most one count since the last cycle, for ENDLESS_FW_STANDSTILL_CYCLES */
+static int standstill(endless_fw_t *fw)
+{
+    uint8_t still = 1;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        const int32_t a = fw->drives.drive[i].actual_pos_cnt;
+        const int64_t d = (int64_t)a - (int64_t)fw->sup.last_actual[i];
+        if (d > 1 || d < -1) {
+            still = 0;
+        }
+        fw->sup.last_actual[i] = a;
+    }
+    fw->sup.still_cycles = still ? fw->sup.still_cycles + 1u : 0u;
+    return fw->sup.still_cycles >= ENDLESS_FW_STANDSTILL_CYCLES;
 }
 
 static void state_enabling(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[])
@@ -264,7 +385,14 @@ static void state_enabling(endless_fw_t *fw, endless_fw_output_t *out, endless_f
         if (cw != d->cw) {
             d->cw_since_us = fw->now_us;
         }
+        /* the target is latched once: an enabled winch under load holds it while slower
+         * drives finish (it used to follow the actual position every cycle, a damper) */
+        if (!d->hold_latched) {
+            d->hold_latched = 1;
+            d->hold_cnt = d->actual_pos_cnt;
+        }
         endless_fw_drives_hold_actual(&fw->drives, i, cw, &r[i]);
+        (void)endless_fw_winch_length(&d->winch, d->hold_cnt, &r[i].length_m);
         if (d->cia != ENDLESS_CIA402_OPERATION_ENABLED) {
             all = 0;
             if (timed_out(fw, d->cia_since_us, fw->params.enable_timeout_ms)) {
@@ -273,11 +401,22 @@ static void state_enabling(endless_fw_t *fw, endless_fw_output_t *out, endless_f
             }
         }
     }
-    if (!all || !fw_motion_hold_measured(fw, out)) {
+    if (!all) {
+        return;
+    }
+    if (any_brake(fw)) {
+        /* released only once every drive holds its winch, and READY once they are open */
+        brake_command(fw, out, 0);
+        if (fw->now_us - fw->sup.brake_since_us < brake_wait_us(fw, 0)) {
+            return;
+        }
+    }
+    if (!fw_motion_hold_measured(fw, out)) {
         return;
     }
     /* never a motion by itself after enabling (also after a fault reset): START resumes */
     fw_set_state(fw, out, ENDLESS_FW_STATE_READY);
+    endless_fw_mon_forces_restart(&fw->mon);
     if (fw_motion_control(fw, out)) {
         command_all(fw, r);
     }
@@ -310,7 +449,9 @@ static void state_moving(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_
     endless_fw_motion_t *mo = &fw->motion;
     endless_fw_event_t v;
     if (endless_fw_mon_drives_enabled(&fw->drives, &v) ||
-        endless_fw_mon_feedback(&fw->drives, fw->cycle, fw->params.tpdo_max_age_cycles, &v)) {
+        endless_fw_mon_feedback(&fw->drives, fw->cycle, fw->params.tpdo_max_age_cycles, &v) ||
+        endless_fw_mon_forces(&fw->mon, &fw->drives, fw->img, fw->dt_s,
+                              fw->params.tracking_delay_cycles + 2u, &v)) {
         fw_fault(fw, out, &v);
         return;
     }
@@ -319,7 +460,7 @@ static void state_moving(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_
     }
     endless_fw_state_t s = fw->sup.state;
     if (s == ENDLESS_FW_STATE_READY || s == ENDLESS_FW_STATE_CHECKING) {
-        memcpy(mo->pose_cmd, mo->pose_hold, sizeof mo->pose_cmd);
+        fw_motion_hold_pose(fw);
     } else {
         const int slowing = (s == ENDLESS_FW_STATE_STOPPING || s == ENDLESS_FW_STATE_QUITTING);
         if (slowing && mo->time_scale > 0.0) {
@@ -367,18 +508,74 @@ static void state_moving(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_
     }
 }
 
+static void state_fault(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[]);
+
+/* SHUTDOWN (QUIT, the end of a fault): hold until every winch stands still (no exit while a
+ * drive moves), apply the brakes and wait their engage time, then switch off: shutdown, or
+ * disable voltage for a drive in QUICK STOP ACTIVE; STOPPED when all are off */
 static void state_shutdown(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[])
 {
+    endless_fw_supervisor_t *sup = &fw->sup;
+    endless_fw_event_t why;
+    if (sup->end_phase < 2u) {
+        if (sup->end_from_fault) {
+            state_fault(fw, out, r);
+        } else if (fw->motion.force_valid && endless_fw_drives_all_tpdo(&fw->drives) &&
+                   endless_fw_mon_drives_enabled(&fw->drives, &why) == 0) {
+            command_all(fw, r); /* the held pose of QUITTING */
+        } else {
+            for (uint8_t i = 0; i < fw->m; i++) {
+                const endless_fw_drive_t *d = &fw->drives.drive[i];
+                endless_fw_drives_hold_actual(&fw->drives, i,
+                                              d->sent ? d->cw : ENDLESS_CIA402_CW_SHUTDOWN, &r[i]);
+            }
+        }
+        const int still = standstill(fw);
+        if (sup->end_phase == 0u && still) {
+            brake_command(fw, out, 1);
+            sup->end_phase = 1;
+        }
+        if (sup->end_phase == 1u && fw->now_us - sup->brake_since_us >= brake_wait_us(fw, 1)) {
+            sup->end_phase = 2;
+        }
+        if (sup->end_phase < 2u) {
+            return;
+        }
+    }
     uint8_t all = 1;
     for (uint8_t i = 0; i < fw->m; i++) {
-        endless_fw_drives_hold_actual(&fw->drives, i, ENDLESS_CIA402_CW_SHUTDOWN, &r[i]);
-        if (fw->drives.drive[i].cia != ENDLESS_CIA402_READY_TO_SWITCH_ON) {
+        const endless_cia402_state_t c = fw->drives.drive[i].cia;
+        const uint16_t cw = (c == ENDLESS_CIA402_QUICK_STOP_ACTIVE || c == ENDLESS_CIA402_FAULT ||
+                             c == ENDLESS_CIA402_FAULT_REACTION_ACTIVE)
+                                ? ENDLESS_CIA402_CW_DISABLE_VOLTAGE
+                                : ENDLESS_CIA402_CW_SHUTDOWN;
+        endless_fw_drives_hold_actual(&fw->drives, i, cw, &r[i]);
+        if (c != ENDLESS_CIA402_READY_TO_SWITCH_ON && c != ENDLESS_CIA402_SWITCH_ON_DISABLED &&
+            c != ENDLESS_CIA402_FAULT) {
             all = 0;
         }
     }
-    if (all || timed_out(fw, fw->sup.state_since_us, fw->params.enable_timeout_ms)) {
+    if (all || timed_out(fw, sup->state_since_us, fw->params.enable_timeout_ms)) {
         fw_set_state(fw, out, ENDLESS_FW_STATE_STOPPED);
     }
+}
+
+/* FAULT: the coordinated stop while every drive follows it, else the quick stop */
+static void state_fault(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[])
+{
+    if (fw->sup.reaction == ENDLESS_FW_REACTION_COORDINATED) {
+        endless_fw_event_t v;
+        if (endless_fw_mon_drives_enabled(&fw->drives, &v) || !fw_motion_stop_cycle(fw, &v)) {
+            /* a drive left OPERATION ENABLED, or the stop's pose cannot be commanded: the
+             * drives stop on their own */
+            fw->sup.reaction = ENDLESS_FW_REACTION_QUICK_STOP;
+            fw_push_event(fw, out, &v);
+        } else {
+            command_all(fw, r);
+            return;
+        }
+    }
+    fw_drives_fault_reaction(fw, r);
 }
 
 /* ---- one cycle ----------------------------------------------------------------------------- */
@@ -409,7 +606,8 @@ void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd,
         return;
     }
     if (fw->sup.state == ENDLESS_FW_STATE_FAULT) {
-        fw_drives_fault_reaction(fw, r);
+        state_fault(fw, out, r);
     }
+    brake_cw(fw, r);
     fw_drives_emit(fw, out, r);
 }

@@ -87,7 +87,9 @@ endless_status_t endless_fw_winch_torque(const endless_fw_winch_t *w, double for
     if (w == NULL || permille == NULL) {
         return ENDLESS_E_ARG;
     }
-    const double p = round(force_n * w->permille_per_n);
+    /* CiA 402: positive counts are a longer cable, so the torque that holds a pulling cable
+     * (it would pay the cable out) is negative */
+    const double p = -round(force_n * w->permille_per_n);
     if (!isfinite(force_n) || !isfinite(p)) {
         return ENDLESS_E_NONFINITE;
     }
@@ -108,8 +110,9 @@ endless_status_t endless_fw_winch_torque(const endless_fw_winch_t *w, double for
     return ENDLESS_OK;
 }
 
-static int cw_known(uint16_t cw)
+static int cw_known(uint16_t cw_brake)
 {
+    const uint16_t cw = (uint16_t)(cw_brake & ~ENDLESS_CIA402_CW_BRAKE);
     return cw == ENDLESS_CIA402_CW_DISABLE_VOLTAGE || cw == ENDLESS_CIA402_CW_SHUTDOWN ||
            cw == ENDLESS_CIA402_CW_SWITCH_ON || cw == ENDLESS_CIA402_CW_ENABLE_OPERATION ||
            cw == ENDLESS_CIA402_CW_QUICK_STOP || cw == ENDLESS_CIA402_CW_FAULT_RESET;
@@ -146,5 +149,23 @@ endless_status_t endless_fw_winch_rpdo(const endless_fw_winch_t *w, uint8_t node
     if (saturated != NULL) {
         *saturated = sat;
     }
+    return ENDLESS_OK;
+}
+
+endless_status_t endless_fw_winch_quick_stop(const endless_fw_winch_t *w, double max_accel_mps2,
+                                             uint16_t *option, uint32_t *decel_cnt_s2)
+{
+    if (w == NULL || option == NULL || decel_cnt_s2 == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    if (!isfinite(max_accel_mps2)) {
+        return ENDLESS_E_NONFINITE;
+    }
+    const double d = round(max_accel_mps2 * w->counts_per_m);
+    if (!(max_accel_mps2 > 0.0) || !(d >= 1.0 && d <= 4294967295.0)) {
+        return ENDLESS_E_RANGE;
+    }
+    *option = ENDLESS_FW_QUICK_STOP_OPTION;
+    *decel_cnt_s2 = (uint32_t)d;
     return ENDLESS_OK;
 }

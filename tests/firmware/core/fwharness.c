@@ -113,9 +113,23 @@ static void drive_out(fwh_t *h, const fwh_drive_t *d, const endless_can_frame_t 
     }
 }
 
-/* the tests' writes (hooks, a forced state) into the drive */
-static void mirror_in(fwh_drive_t *d)
+/* the cable's load on the motor: load_n, or the force the firmware distributed this cycle;
+ * without one (a master that restarted, nothing distributed yet) the cable keeps its last
+ * tension: the platform still hangs in it */
+static void set_load(const fwh_t *h, fwh_drive_t *d)
 {
+    const int i = (int)(d - h->drive);
+    if (!d->load_given && !h->fw.motion.force_valid) {
+        return;
+    }
+    const double f = d->load_given ? d->load_n : h->fw.motion.force[i];
+    d->drv.load_permille = f * h->fw.drives.drive[i].winch.permille_per_n;
+}
+
+/* the tests' writes (hooks, a forced state) into the drive */
+static void mirror_in(const fwh_t *h, fwh_drive_t *d)
+{
+    set_load(h, d);
     d->drv.fault.silent = d->silent;
     d->drv.fault.frozen = d->frozen;
     d->drv.fault.late_tpdo_us = d->late_tpdo_us;
@@ -172,11 +186,13 @@ int fwh_init(fwh_t *h)
         endless_drive_config_t c;
         endless_drive_config_default(&c, d->node);
         c.counts_per_m = 4096.0 * 10.0 / (2.0 * 3.14159265358979323846 * 0.05);
-        c.lag_s = 0.0;           /* ideal: the position is the target at each SYNC */
+        c.lag_s = FWH_LAG_S;
+        c.max_speed_mps = h->img.winch[i].max_speed_mps;
+        c.max_accel_mps2 = h->img.winch[i].max_accel_mps2;
         c.quick_stop_option = 6; /* quick stop active until disable voltage */
         c.heartbeat_ms = 0;      /* no heartbeat until the master configures one */
         c.rated_torque_mnm = 500;
-        c.torque_permille_per_m = 0.0;
+        c.torque_permille_per_m = FWH_STIFFNESS;
         endless_drive_init(&d->drv, &c, (double)lround(data.length[i] * c.counts_per_m));
         endless_can_frame_t boot[1];
         endless_drive_tx_t tx = {boot, 1, 0};
@@ -200,7 +216,7 @@ void fwh_drives_idle(fwh_t *h, uint64_t us)
         h->now_us += 1000u;
         for (int i = 0; i < h->img.model.m; i++) {
             fwh_drive_t *d = &h->drive[i];
-            mirror_in(d);
+            mirror_in(h, d);
             endless_can_frame_t buf[4];
             endless_drive_tx_t tx = {buf, 4, 0};
             endless_drive_poll(&d->drv, h->now_us, &tx);
@@ -208,6 +224,13 @@ void fwh_drives_idle(fwh_t *h, uint64_t us)
         }
     }
     h->n_rx = 0; /* nobody listened */
+}
+
+void fwh_ideal(fwh_t *h)
+{
+    for (int i = 0; i < h->img.model.m; i++) {
+        h->drive[i].drv.cfg.lag_s = 0.0;
+    }
 }
 
 static fwh_drive_t *find(fwh_t *h, uint8_t bus, uint8_t node)
@@ -223,7 +246,7 @@ static fwh_drive_t *find(fwh_t *h, uint8_t bus, uint8_t node)
 void fwh_reboot(fwh_t *h, int i)
 {
     fwh_drive_t *d = &h->drive[i];
-    mirror_in(d);
+    mirror_in(h, d);
     endless_can_frame_t buf[4];
     endless_drive_tx_t tx = {buf, 4, 0};
     endless_drive_reset(&d->drv, h->now_us, &tx);
@@ -249,6 +272,8 @@ static void deliver(fwh_t *h, const endless_fw_frame_t *ff)
 
 static void check_frames(fwh_t *h)
 {
+    int32_t targets[ENDLESS_MAX_CABLES] = {0};
+    int n_targets = 0;
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         const endless_can_frame_t *f = &h->out.tx[k].frame;
         endless_canopen_kind_t kind;
@@ -270,15 +295,63 @@ static void check_frames(fwh_t *h)
             v.torque_offset_permille < -1000) {
             h->bad_frames++;
         }
-        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT &&
+        v.controlword = (uint16_t)(v.controlword & ~ENDLESS_CIA402_CW_BRAKE); /* brake bit aside */
+        const int coordinated = h->fw.sup.state == ENDLESS_FW_STATE_FAULT &&
+                                h->fw.sup.reaction == ENDLESS_FW_REACTION_COORDINATED;
+        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && !coordinated &&
             v.controlword != ENDLESS_CIA402_CW_QUICK_STOP) {
             h->bad_frames++;
         }
-        /* a fault reaction holds the last target: no jump */
-        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && v.torque_offset_permille != 0) {
+        if (coordinated && v.controlword != ENDLESS_CIA402_CW_ENABLE_OPERATION) {
             h->bad_frames++;
         }
+        /* a fault reaction holds the last target: no jump */
+        if (h->fw.sup.state == ENDLESS_FW_STATE_FAULT && !coordinated &&
+            v.torque_offset_permille != 0) {
+            h->bad_frames++;
+        }
+        targets[idx] = v.target_pos_cnt;
+        n_targets++;
     }
+    if (h->fw.sup.state != ENDLESS_FW_STATE_FAULT ||
+        h->fw.sup.reaction != ENDLESS_FW_REACTION_COORDINATED) {
+        h->last_target_valid = n_targets == h->img.model.m;
+        if (h->last_target_valid) {
+            for (int i = 0; i < h->img.model.m; i++) {
+                const double sp = (double)(targets[i] - h->last_target[i]);
+                h->last_speed[i] = sp;
+                h->last_target[i] = targets[i];
+            }
+        }
+        return;
+    }
+    /* a coordinated stop: every target is the IK of the stop's one pose */
+    h->stop_cycles++;
+    endless_data_f64_t data;
+    endless_data_init_f64(&h->img.model, &data, NULL);
+    endless_pose_f64_t pose;
+    const double *p = h->fw.motion.stop.pose;
+    endless_test_pose_f64(p[0], p[1], p[2], p[3], p[4], p[5], &pose);
+    endless_ik_f64(&h->img.model, &pose, &data);
+    const double dt = (double)h->fw.period_us * 1e-6;
+    for (int i = 0; i < h->img.model.m; i++) {
+        const double cpm = h->fw.drives.drive[i].winch.counts_per_m;
+        const double err = fabs((double)targets[i] / cpm - data.length[i]);
+        if (err > h->stop_ik_err_max_m) {
+            h->stop_ik_err_max_m = err;
+        }
+        if (h->last_target_valid) {
+            const double step = (double)(targets[i] - h->last_target[i]);
+            const double vmax = h->fw.motion.max_speed_mps[i] * cpm * dt + 1.0;
+            const double amax = h->img.winch[i].max_accel_mps2 * cpm * dt * dt + 2.0;
+            if (fabs(step) > vmax || fabs(step - h->last_speed[i]) > amax) {
+                h->stop_limit_bad++;
+            }
+            h->last_speed[i] = step;
+        }
+        h->last_target[i] = targets[i];
+    }
+    h->last_target_valid = 1;
 }
 
 void fwh_step(fwh_t *h, uint32_t commands)
@@ -294,7 +367,7 @@ void fwh_step(fwh_t *h, uint32_t commands)
     h->n_rx = 0;
     h->n_inject = 0;
     for (int i = 0; i < h->img.model.m; i++) {
-        mirror_in(&h->drive[i]);
+        mirror_in(h, &h->drive[i]);
     }
     endless_fw_input_t in = {h->now_us, rx, n, commands, h->overruns};
     struct timespec t0, t1;
@@ -304,6 +377,9 @@ void fwh_step(fwh_t *h, uint32_t commands)
     h->step_ns = (uint64_t)((t1.tv_sec - t0.tv_sec) * 1000000000LL + (t1.tv_nsec - t0.tv_nsec));
     h->steps++;
     check_frames(h);
+    for (int i = 0; i < h->img.model.m; i++) {
+        set_load(h, &h->drive[i]); /* the platform at this cycle's forces */
+    }
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         deliver(h, &h->out.tx[k]);
     }

@@ -14,9 +14,14 @@
 #define FWH_MAX_RX 512
 #define FWH_MAP_N 40 /* cells per axis */
 
-/* One drive: the reference drive (endless/protocol/drive.h, ideal: lag 0, quick stop option
- * 6, no heartbeat until configured) and a mirror of its state that the tests read and write.
- * fwh_step copies the hook fields and cia into `drv` before the step and the rest back after. */
+/* One drive: the reference drive (endless/protocol/drive.h: a position loop of lag FWH_LAG_S and
+ * stiffness FWH_STIFFNESS, the winch's speed and acceleration limits, quick stop option 6, no
+ * heartbeat until configured) and a mirror of its state that the tests read and write.
+ * fwh_step copies the hook fields, cia and the cable load into `drv` before the step and the
+ * rest back after. The cable load: load_n when load_given, else the force of the firmware's
+ * last distribution (the platform in equilibrium at the commanded forces), 0 before one. */
+#define FWH_LAG_S 0.002     /* position loop lag [s] */
+#define FWH_STIFFNESS 2.0e5 /* position loop stiffness [per mille per m] */
 typedef struct {
     uint8_t bus, node;
     uint8_t nmt;                /* heartbeat state byte */
@@ -40,6 +45,8 @@ typedef struct {
     uint8_t no_enable;    /* ignores the controlword */
     int sdo_writes;
     int rpdos;
+    uint8_t load_given; /* 1: the cable load is load_n, else the firmware's last forces */
+    double load_n;      /* [N] */
     endless_drive_t drv;
 } fwh_drive_t;
 
@@ -58,7 +65,16 @@ typedef struct {
     uint64_t now_us;
     uint64_t overruns;
     /* what the steps produced, summed since fwh_init */
-    int bad_frames; /* RPDOs with an out-of-range value, or not quick stop in FAULT */
+    int bad_frames; /* RPDOs with an out-of-range value, or in FAULT neither the quick stop
+                       nor (coordinated stop) enable operation */
+    /* the frame checks of every coordinated stop (issue 16): each cycle's targets against the
+     * IK of the stop's pose, and the targets' steps against the winches' limits */
+    int stop_cycles;          /* cycles of coordinated stops seen */
+    double stop_ik_err_max_m; /* largest |target length - IK(pose)| over them */
+    int stop_limit_bad;       /* steps over the speed limit, or speed changes over accel */
+    int32_t last_target[ENDLESS_MAX_CABLES];
+    double last_speed[ENDLESS_MAX_CABLES];
+    int last_target_valid;
     int steps;
     uint64_t step_ns; /* CLOCK_MONOTONIC time of the last endless_fw_step call (benchmark) */
 } fwh_t;
@@ -70,6 +86,8 @@ void fwh_image(fwh_t *h);
 int fwh_init(fwh_t *h);
 /* One step with commands; drives answer (their frames are the next step's input). */
 void fwh_step(fwh_t *h, uint32_t commands);
+/* Every drive ideal from now on (lag 0: the position is the target at each SYNC, no limits). */
+void fwh_ideal(fwh_t *h);
 /* Step until the state is reached or max steps pass; returns 1 when reached. */
 int fwh_run_until(fwh_t *h, endless_fw_state_t state, int max_steps);
 /* From init to READY (drives boot, configure, enable). Returns 1 when reached. */

@@ -13,6 +13,7 @@
 #include <cmocka.h>
 
 #include "fwharness.h"
+#include "robots.h"
 
 #define PI 3.14159265358979323846
 
@@ -215,7 +216,8 @@ static void test_enable_sequence(void **state)
 }
 
 /* a drive that starts in FAULT gets a fault reset (rising edge of bit 7), then the sequence;
- * one in QUICK STOP ACTIVE gets disable voltage first */
+ * one in QUICK STOP ACTIVE goes back to OPERATION ENABLED directly (transition 16: its power
+ * stage never switches off, issue 16 finding 3; it used to get disable voltage first) */
 static void test_enable_from_fault_and_quick_stop(void **state)
 {
     (void)state;
@@ -246,9 +248,8 @@ static void test_enable_from_fault_and_quick_stop(void **state)
     assert_int_equal(seen0[0], ENDLESS_CIA402_CW_FAULT_RESET);
     assert_int_equal(seen0[1], ENDLESS_CIA402_CW_SHUTDOWN);
     assert_int_equal(seen0[3], ENDLESS_CIA402_CW_ENABLE_OPERATION);
-    assert_int_equal(n1, 4);
-    assert_int_equal(seen1[0], ENDLESS_CIA402_CW_DISABLE_VOLTAGE);
-    assert_int_equal(seen1[1], ENDLESS_CIA402_CW_SHUTDOWN);
+    assert_int_equal(n1, 1);
+    assert_int_equal(seen1[0], ENDLESS_CIA402_CW_ENABLE_OPERATION);
     free(h);
 }
 
@@ -547,9 +548,24 @@ static void test_quit_early(void **state)
     assert_true(fwh_ready(h));
     h->drive[0].cia = ENDLESS_CIA402_FAULT;
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_FAULT, 5));
+    /* the default end of a fault (issue 16 finding 2): the quick stop goes on until every winch
+     * stands still, then the drives are switched off (disable voltage from QUICK STOP
+     * ACTIVE), and only then STOPPED with NMT pre-operational */
     fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_SHUTDOWN);
+    int steps = 0;
+    while (h->fw.sup.state != ENDLESS_FW_STATE_STOPPED && steps < 200) {
+        assert_int_equal(h->out.done, 0);
+        fwh_step(h, 0);
+        steps++;
+    }
+    assert_true(steps >= (int)ENDLESS_FW_STANDSTILL_CYCLES);
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPED);
     assert_int_equal(h->out.done, 1);
+    for (int i = 1; i < 12; i++) {
+        assert_int_equal(h->drive[i].cw, ENDLESS_CIA402_CW_DISABLE_VOLTAGE);
+        assert_int_equal(h->drive[i].drv.vel_cnt_s, 0.0);
+    }
     int preop = 0;
     for (uint32_t k = 0; k < h->out.n_tx; k++) {
         if (h->out.tx[k].frame.id == 0 && h->out.tx[k].frame.data[0] == ENDLESS_CANOPEN_NMT_PREOP) {
@@ -568,6 +584,9 @@ static void test_fault_reset_resume(void **state)
 {
     (void)state;
     fwh_t *h = h_new();
+    /* ideal drives: the quick stop of a drive fault leaves realistic drives' lengths up to 3 mm
+     * apart from any pose, more than the first estimate after the reset accepts */
+    fwh_ideal(h);
     endless_fw_traj_t t;
     endless_fw_traj_yaw_turn(fwh_centre, 10.0, 1.0, &t);
     endless_fw_set_trajectory(&h->fw, &t);
@@ -667,6 +686,8 @@ static void test_fd_and_saturation(void **state)
     h->img.buses[1].fd = 1;
     for (int i = 0; i < 12; i++) {
         h->img.winch[i].rated_torque_nm = 0.05; /* 100 per mille per N: saturates above 10 N */
+        h->drive[i].load_given = 1; /* a load the motor can hold (a saturated feed-forward */
+        h->drive[i].load_n = 9.0;   /* against more would let the cable pay out) */
     }
     assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
     int saturated = 0;
@@ -801,10 +822,283 @@ static void test_precheck_limits(void **state)
     free(h);
 }
 
+/* issue 15 item 3: the feed-forward has the CiA 402 sign (positive counts = longer cable, the
+ * holding torque of a cable pulling with f is -f r / g). The harness's drives have a position
+ * loop of finite stiffness and carry the distributed forces as their cable load: with the
+ * right sign each settles on its target and reports a torque actual of the offset's sign;
+ * the old +f r / g paid every cable out by 2 f r / (g stiffness) (about 240 counts here) and
+ * the torque actual had the sign opposite to the offset. */
+static void test_feedforward_sign_at_drive(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    assert_true(fwh_ready(h));
+    for (int s = 0; s < 100; s++) {
+        fwh_step(h, 0);
+    }
+    const endless_fw_telemetry_t *t = &h->out.telemetry;
+    for (int i = 0; i < 12; i++) {
+        const fwh_drive_t *d = &h->drive[i];
+        assert_true(h->fw.motion.force[i] > 1.0);
+        assert_true(t->torque_offset_permille[i] < 0);
+        assert_true(d->torque_permille < 0);
+        assert_true(abs(d->torque_permille - t->torque_offset_permille[i]) <= 2);
+        assert_true(abs(d->pos_cnt - d->target_cnt) <= 2); /* no following error */
+    }
+    free(h);
+}
+
+/* brakes commanded by controlword bit 14 (engage 40 ms, release 20 ms) on every cable, the
+ * same brakes in the harness's drives */
+static fwh_t *h_braked(void)
+{
+    fwh_t *h = h_new();
+    for (int i = 0; i < 12; i++) {
+        h->img.brake[i].mode = ENDLESS_IMAGE_BRAKE_CONTROLWORD;
+        h->img.brake[i].engage_ms = 40;
+        h->img.brake[i].release_ms = 20;
+        h->drive[i].drv.cfg.brake_mode = ENDLESS_DRIVE_BRAKE_CONTROLWORD;
+        h->drive[i].drv.cfg.brake_engage_ms = 40;
+        h->drive[i].drv.cfg.brake_release_ms = 20;
+    }
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
+    return h;
+}
+
+static int brake_bits(const fwh_t *h)
+{
+    int n = 0;
+    for (uint32_t k = 0; k < h->out.n_tx; k++) {
+        endless_canopen_rpdo1_t v;
+        uint8_t node = 0;
+        if (endless_canopen_decode_rpdo1(&h->out.tx[k].frame, &node, &v) == ENDLESS_OK &&
+            (v.controlword & ENDLESS_CIA402_CW_BRAKE) != 0u) {
+            n++;
+        }
+    }
+    return n;
+}
+
+/* the end of a run (QUIT) and the default end of a fault hold the platform, apply the brakes,
+ * wait their engage time, and only then switch off; STOPPED only then (issue 16 findings 2,
+ * 3). Before, QUIT sent shutdown at once: with these drives every winch ran out with its
+ * brake still open (stats.unbraked_off) */
+static void end_with_brakes(fwh_t *h)
+{
+    int first_brake = -1, first_off = -1;
+    for (int s = 0; s < 1000 && h->fw.sup.state != ENDLESS_FW_STATE_STOPPED; s++) {
+        fwh_step(h, 0);
+        const int b = brake_bits(h);
+        if (first_brake < 0 && b > 0) {
+            assert_int_equal(b, 12);
+            first_brake = s;
+        }
+        if (first_off < 0 &&
+            (fwh_count_rpdo(h, ENDLESS_CIA402_CW_SHUTDOWN | ENDLESS_CIA402_CW_BRAKE) > 0 ||
+             fwh_count_rpdo(h, ENDLESS_CIA402_CW_SHUTDOWN) > 0 ||
+             fwh_count_rpdo(h, ENDLESS_CIA402_CW_DISABLE_VOLTAGE) > 0)) {
+            first_off = s;
+        }
+    }
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPED);
+    assert_true(first_brake >= 0 && first_off > first_brake);
+    assert_true((first_off - first_brake) * 2 >= 40); /* the engage time, 2 ms cycles */
+    assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_SHUTDOWN), 0); /* never unbraked */
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(h->drive[i].drv.stats.unbraked_off, 0);
+        assert_true(endless_drive_brake_closed(&h->drive[i].drv));
+        assert_int_equal(h->drive[i].drv.vel_cnt_s, 0.0);
+    }
+    assert_int_equal(h->bad_frames, 0);
+}
+
+static void test_brakes_end_of_run(void **state)
+{
+    (void)state;
+    fwh_t *h = h_braked();
+    /* enable with the brakes applied, release only once every drive is enabled, READY after
+     * the release time; nothing moved against a closed brake */
+    int released_at = -1, enabled_at = -1;
+    for (int s = 0; s < 500 && h->fw.sup.state != ENDLESS_FW_STATE_READY; s++) {
+        fwh_step(h, 0);
+        int en = 0;
+        for (int i = 0; i < 12; i++) {
+            en += h->drive[i].cia == ENDLESS_CIA402_OPERATION_ENABLED;
+        }
+        if (enabled_at < 0 && en == 12) {
+            enabled_at = s;
+        }
+        if (released_at < 0 && fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION) == 12 &&
+            brake_bits(h) == 0) {
+            released_at = s;
+        }
+    }
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+    assert_true(enabled_at >= 0 && released_at > enabled_at);
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(h->drive[i].drv.stats.moved_braked, 0);
+        assert_false(endless_drive_brake_closed(&h->drive[i].drv));
+    }
+    /* QUIT mid-turn */
+    endless_fw_traj_t t;
+    assert_int_equal(endless_fw_traj_yaw_turn(fwh_centre, 10.0, 1.0, &t), ENDLESS_OK);
+    assert_int_equal(endless_fw_set_trajectory(&h->fw, &t), ENDLESS_OK);
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
+    for (int s = 0; s < 500; s++) {
+        fwh_step(h, 0);
+    }
+    fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    end_with_brakes(h);
+    free(h);
+
+    /* the default end of a fault: the coordinated stop holds, then the same sequence */
+    h = h_braked();
+    assert_true(fwh_ready(h));
+    endless_fw_set_trajectory(&h->fw, &t);
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
+    for (int s = 0; s < 500; s++) {
+        fwh_step(h, 0);
+    }
+    h->overruns += 1000; /* a stall: fault 110, coordinated stop */
+    fwh_step(h, 0);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
+    assert_int_equal(h->fw.sup.reaction, ENDLESS_FW_REACTION_COORDINATED);
+    fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_SHUTDOWN);
+    end_with_brakes(h);
+    free(h);
+}
+
+/* issue 16 finding 4 (the probe): the platform tilted by 0.86 deg about x at the centre; the
+ * orientation set has no roll, so the hold pose is the measured one without its tilt. The
+ * first command used to be the IK of that hold pose: a 5.15 mm target step in one 2 ms
+ * cycle. Now the first command is the measured pose, every step (also the first, against the
+ * actual position) stays within the speed limit, and the platform settles into the set. */
+static void test_start_from_measured_pose(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    const double roll = 0.86 * 3.14159265358979323846 / 180.0;
+    endless_data_f64_t data;
+    endless_data_init_f64(&h->img.model, &data, NULL);
+    endless_pose_f64_t pose;
+    endless_test_pose_f64(fwh_centre[0], fwh_centre[1], fwh_centre[2], roll, 0, 0, &pose);
+    endless_ik_f64(&h->img.model, &pose, &data);
+    for (int i = 0; i < 12; i++) {
+        const double cnt = (double)lround(data.length[i] * h->drive[i].drv.cfg.counts_per_m);
+        h->drive[i].drv.pos_cnt = cnt;
+        h->drive[i].drv.target_cnt = (int32_t)cnt;
+        h->drive[i].drv.prev_target = (int32_t)cnt;
+    }
+    int32_t last[12] = {0};
+    int have_last = 0;
+    double worst_step_m = 0.0;
+    int settled = 0;
+    for (int s = 0; s < 1500 && !settled; s++) {
+        fwh_step(h, 0);
+        assert_int_not_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
+        if (h->fw.sup.state != ENDLESS_FW_STATE_READY) {
+            continue;
+        }
+        for (int i = 0; i < 12; i++) {
+            const double cpm = h->drive[i].drv.cfg.counts_per_m;
+            /* the first step against the actual position, then against the last target */
+            const int32_t from = have_last ? last[i] : h->fw.drives.drive[i].actual_pos_cnt;
+            const double step = fabs((double)(h->drive[i].target_cnt - from)) / cpm;
+            worst_step_m = step > worst_step_m ? step : worst_step_m;
+            last[i] = h->drive[i].target_cnt;
+        }
+        have_last = 1;
+        settled = !h->fw.motion.settling && fabs(h->out.telemetry.rpy_cmd_rad[0]) < 1e-12;
+    }
+    print_message("tilted start: largest target step %.3f mm per cycle\n", worst_step_m * 1e3);
+    assert_true(settled);
+    assert_true(worst_step_m <= 0.5 * 0.002 + 2e-5); /* 0.5 m/s x 2 ms, plus a count */
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
+/* issue 16 finding 8: while enabling, the target is latched once per drive; an enabled winch
+ * under load holds it while a slower drive finishes (it used to be the actual position every
+ * cycle: the winch paid out under its load as through a damper) */
+static void test_enable_latch(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    h->drive[0].load_given = 1;
+    h->drive[0].load_n = 10.0; /* no feed-forward while enabling: the loop stiffness holds */
+    h->drive[7].no_enable = 1; /* a slow drive */
+    int32_t first = -1;
+    int changed = 0;
+    for (int s = 0; s < 600; s++) {
+        fwh_step(h, 0);
+        if (s == 400) {
+            h->drive[7].no_enable = 0;
+        }
+        if (h->fw.sup.state == ENDLESS_FW_STATE_ENABLING &&
+            h->drive[0].cia == ENDLESS_CIA402_OPERATION_ENABLED) {
+            if (first < 0) {
+                first = h->drive[0].target_cnt;
+            } else if (h->drive[0].target_cnt != first) {
+                changed++;
+            }
+        }
+    }
+    assert_true(first >= 0);
+    assert_int_equal(changed, 0);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
+/* the same with brakes on a digital output (0x60FE:1 bit 0, written by SDO): released only
+ * after enable, applied before the switch-off at QUIT, no winch ran out */
+static void test_brakes_digital_output(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    for (int i = 0; i < 12; i++) {
+        h->img.brake[i].mode = ENDLESS_IMAGE_BRAKE_OUTPUT;
+        h->img.brake[i].engage_ms = 40;
+        h->img.brake[i].release_ms = 20;
+        h->drive[i].drv.cfg.brake_mode = ENDLESS_DRIVE_BRAKE_OUTPUT;
+        h->drive[i].drv.cfg.brake_engage_ms = 40;
+        h->drive[i].drv.cfg.brake_release_ms = 20;
+        h->drive[i].drv.digital_out = ENDLESS_DRIVE_DO_BRAKE; /* applied at power-up */
+    }
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
+    assert_true(fwh_ready(h));
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(h->drive[i].drv.digital_out, 0u);
+        assert_false(endless_drive_brake_closed(&h->drive[i].drv));
+        assert_int_equal(h->drive[i].drv.stats.moved_braked, 0);
+    }
+    for (int s = 0; s < 50; s++) {
+        fwh_step(h, 0);
+    }
+    fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_STOPPED, 500));
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(h->drive[i].drv.digital_out, ENDLESS_DRIVE_DO_BRAKE);
+        assert_true(endless_drive_brake_closed(&h->drive[i].drv));
+        assert_int_equal(h->drive[i].drv.stats.unbraked_off, 0);
+        assert_int_not_equal(h->drive[i].cia, ENDLESS_CIA402_OPERATION_ENABLED);
+    }
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bus_budget),
+        cmocka_unit_test(test_feedforward_sign_at_drive),
+        cmocka_unit_test(test_brakes_end_of_run),
+        cmocka_unit_test(test_brakes_digital_output),
+        cmocka_unit_test(test_start_from_measured_pose),
+        cmocka_unit_test(test_enable_latch),
         cmocka_unit_test(test_startup_sequence),
         cmocka_unit_test(test_enable_sequence),
         cmocka_unit_test(test_enable_from_fault_and_quick_stop),

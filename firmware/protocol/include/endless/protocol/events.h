@@ -89,6 +89,7 @@ typedef enum {
     ENDLESS_FW_EV_IK = 117,
     ENDLESS_FW_EV_INIT_REFUSED = 118,   /* endless_fw_init's reason (never emitted by the step) */
     ENDLESS_FW_EV_FEEDBACK_STALE = 119, /* an enabled drive's TPDO1 is older than the limit */
+    ENDLESS_FW_EV_FORCE_MEASURED = 120, /* a cable's force from torque actual: slack / overload */
     ENDLESS_FW_EV_DRIVE_MISMATCH = 125  /* start-up: a drive's object differs from the expected */
 } endless_fw_event_code_t;
 
@@ -162,7 +163,8 @@ enum {
     ENDLESS_FW_DETAIL_INIT_BUS_LOAD = 13, /* bus, value = load, limit = limit (fractions) */
     ENDLESS_FW_DETAIL_INIT_BUS_PARAMS = 14,
     ENDLESS_FW_DETAIL_INIT_MASTER_NODE = 15, /* value = master node, aux[0] = bus */
-    ENDLESS_FW_DETAIL_INIT_HOME = 16         /* cable: home count + range beyond int32 */
+    ENDLESS_FW_DETAIL_INIT_HOME = 16,        /* cable: home count + range beyond int32 */
+    ENDLESS_FW_DETAIL_FORCE_OVERLOAD = 1     /* 120: above the overload limit (0: slack) */
 };
 
 #define ENDLESS_FW_EVENT_AUX 4
