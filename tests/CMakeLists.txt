@@ -12,6 +12,7 @@ endif()
 if(TARGET endless_host)
   add_subdirectory(host)       # needs the host library (ENDLESS_BUILD_HOST)
   add_subdirectory(system/hil) # winchsim, frame logs, the vcan scenarios (natively or in the VM)
+  add_subdirectory(system/interop) # tshark and the Python canopen library against our CANopen
 endif()
 add_subdirectory(system/packaging) # cpack -G DEB, dpkg -c, systemd-analyze verify; scripts/flash --dry-run
 
