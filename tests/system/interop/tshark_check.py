@@ -16,7 +16,8 @@ into DIR/frames.pcapng (kept). Asserted, per bus:
     SYNC interval is P ms (frame-log program: stamps are cycle x P);
   - heartbeats: each producer's period is the one written to its 0x1017 by SDO (decoded by
     tshark) or given by --heartbeat-ms; after the node's NMT start, every interval between two
-    heartbeats within half a period of it, and the state operational (0x05) in each;
+    heartbeats within half a period of it, and the state operational (0x05) in each until the
+    next NMT command;
     --require-heartbeats: every PDO node produces them.
 Exit 0 when all hold, 1 with one line per failure, 2 on bad input.
 """
@@ -133,6 +134,7 @@ def check_bus(o, bus, fr):
     sdo = {}         # node -> [(idx, sub, frame index, data)]
     start = {}       # node -> frame index of its first NMT start
     first_rpdo = {}  # node -> frame index
+    leave = {}       # node -> frame index of the first other NMT command after a start
     syncs, rpdo_at = [], []
     for k, r in enumerate(fr):
         fc = num(r["canopen.function_code"])
@@ -144,6 +146,8 @@ def check_bus(o, bus, fr):
         elif fc == FC_NMT and num(r["canopen.nmt_ctrl.cd"]) == 1:
             target = num(r["canopen.nmt_ctrl.node_id"])
             start.setdefault(target, k)
+        elif fc == FC_NMT and start:
+            leave.setdefault(num(r["canopen.nmt_ctrl.node_id"]), k)
         elif fc == FC_RPDO1:
             first_rpdo.setdefault(node, k)
             rpdo_at.append((k, node))
@@ -223,7 +227,10 @@ def check_bus(o, bus, fr):
             continue
         gaps = [1e3 * (t1 - t0) for (_, t0, _), (_, t1, _) in zip(after, after[1:])]
         off = [g for g in gaps if abs(g - ms) > ms / 2]
-        states = {st for _, _, st in after[1:]}
+        # operational from the first heartbeat after the start to the next NMT command
+        end = min(leave.get(n, 1 << 60), leave.get(0, 1 << 60))
+        end = end if end > s else 1 << 60
+        states = {st for k, _, st in after[1:] if k < end}
         print(f"tshark_check: {bus}: node {n}: {len(after)} heartbeats after start, period "
               f"{ms} ms, intervals {min(gaps, default=0):.1f}-{max(gaps, default=0):.1f} ms")
         if off:
