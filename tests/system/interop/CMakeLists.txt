@@ -11,7 +11,7 @@ endif()
 # the scenarios on vcan in the HIL VM (tests/system/interop/run, scripts/hil-vm --host-root):
 # one VM boot for all of them (interop.run, the fixture), then one test per scenario
 set(interop_out ${CMAKE_CURRENT_BINARY_DIR}/results)
-# drives-identity, -readback, -sdo-abort and -master-killed need the start-up of issue 15
+# drives-identity, -readback and -master-killed need the start-up of issue 15
 # (PDOs configured by SDO, 0x1018 compared, 0x1016 and the master's heartbeat)
 set(ENDLESS_INTEROP_SCENARIOS master-winchsim drives-nominal drives-identity drives-readback drives-sdo-abort
                               drives-master-killed)
