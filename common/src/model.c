@@ -36,6 +36,36 @@ static int same_point(const sc_t a[3], const sc_t b[3])
     return sc_abs(a[0] - b[0]) <= tol && sc_abs(a[1] - b[1]) <= tol && sc_abs(a[2] - b[2]) <= tol;
 }
 
+static endless_status_t check_pulley(const ENDLESS_T(model) * model, int i)
+{
+    if (model->pulley[i] == 0u) {
+        return ENDLESS_OK;
+    }
+    if (model->pulley[i] != 1u) {
+        return ENDLESS_E_RANGE;
+    }
+    const sc_t *w = model->pulley_axis[i];
+    const sc_t rp = model->pulley_radius_m[i];
+    if (!sc_isfinite(w[0]) || !sc_isfinite(w[1]) || !sc_isfinite(w[2]) || !sc_isfinite(rp)) {
+        return ENDLESS_E_NONFINITE;
+    }
+    for (int k = 0; k < 3; k++) {
+        if (sc_abs(w[k]) > SC_C(1.01)) {
+            return ENDLESS_E_RANGE;
+        }
+    }
+    sc_flags_t fl = 0;
+    /* |w|^2 in [1 - 2e-3, 1 + 2e-3]: |w| = 1 within 1e-3 */
+    const sc_t n2 = sc_dot3(&fl, w, w);
+    if (fl != 0u || n2 < SC_C(0.998) || n2 > SC_C(1.002)) {
+        return ENDLESS_E_RANGE;
+    }
+    if (rp < SC_C(1e-3) || rp > SC_ONE) {
+        return ENDLESS_E_RANGE;
+    }
+    return ENDLESS_OK;
+}
+
 endless_status_t ENDLESS_N(model_validate)(const ENDLESS_T(model) * model,
                                            endless_model_fault_t *fault)
 {
@@ -71,6 +101,12 @@ endless_status_t ENDLESS_N(model_validate)(const ENDLESS_T(model) * model,
         /* f_max - f_min >= 1e-3 N keeps the inward-rounded scaled bounds of q16 ordered */
         if (hi > fmax_limit || hi - lo < min_band) {
             return fail(fault, ENDLESS_MODEL_FIELD_F_MAX, i, -1, ENDLESS_E_RANGE);
+        }
+    }
+    for (int i = 0; i < m; i++) {
+        endless_status_t st = check_pulley(model, i);
+        if (st != ENDLESS_OK) {
+            return fail(fault, ENDLESS_MODEL_FIELD_PULLEY, i, -1, st);
         }
     }
 #if defined(ENDLESS_FMT_Q16)

@@ -13,6 +13,7 @@ const char *endless_model_field_str(endless_model_field_t field)
     case ENDLESS_MODEL_FIELD_F_MIN: return "f_min";
     case ENDLESS_MODEL_FIELD_F_MAX: return "f_max";
     case ENDLESS_MODEL_FIELD_DUPLICATE: return "duplicate cable";
+    case ENDLESS_MODEL_FIELD_PULLEY: return "pulley";
     default: return "unknown field";
     }
 }

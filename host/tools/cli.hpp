@@ -10,6 +10,7 @@
 
 #include "endless/host/robot.hpp"
 #include "endless/host/workspace.hpp"
+#include "endless/kinematics.h"
 
 namespace endless::cli
 {
@@ -69,10 +70,14 @@ int cmd_workspace(const std::vector<std::string> &argv);
 int cmd_forces(const std::vector<std::string> &argv);
 int cmd_reproduce(const std::vector<std::string> &argv);
 int cmd_interference(const std::vector<std::string> &argv);
-int cmd_monitor(const std::vector<std::string> &argv);  // cmd_monitor.cpp
-int cmd_plot(const std::vector<std::string> &argv);     // cmd_plot.cpp
-int cmd_pack(const std::vector<std::string> &argv);     // cmd_pack.cpp
-int cmd_inspect(const std::vector<std::string> &argv);  // cmd_pack.cpp
-int cmd_winchsim(const std::vector<std::string> &argv); // cmd_winchsim.cpp
+int cmd_monitor(const std::vector<std::string> &argv);    // cmd_monitor.cpp
+int cmd_plot(const std::vector<std::string> &argv);       // cmd_plot.cpp
+int cmd_pack(const std::vector<std::string> &argv);       // cmd_pack.cpp
+int cmd_inspect(const std::vector<std::string> &argv);    // cmd_pack.cpp
+int cmd_winchsim(const std::vector<std::string> &argv);   // cmd_winchsim.cpp
+int cmd_kinematics(const std::vector<std::string> &argv); // cmd_kinematics.cpp
+int cmd_stiffness(const std::vector<std::string> &argv);  // cmd_stiffness.cpp
+// --at X,Y,Z and --orientation constant|rpy:R,P,Y: one pose (cmd_kinematics.cpp)
+endless_pose_f64_t parse_one_pose(const Args &args);
 
 } // namespace endless::cli

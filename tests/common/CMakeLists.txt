@@ -18,6 +18,7 @@ endfunction()
 endless_unit_test(test_linalg)
 endless_unit_test(test_model)
 endless_unit_test(test_kinematics)
+endless_unit_test(test_pulley)
 endless_unit_test(test_forces)
 
 # Debian 12's aarch64-linux-gnu-gcc 12.2 crashes (internal compiler error in

@@ -100,6 +100,11 @@ static inline void tmodel_from(const endless_model_f64_t *in, tmodel_t *out)
         }
         out->f_min[i] = from_d(in->f_min[i]);
         out->f_max[i] = from_d(in->f_max[i]);
+        out->pulley[i] = in->pulley[i];
+        for (int k = 0; k < 3; k++) {
+            out->pulley_axis[i][k] = from_d(in->pulley_axis[i][k]);
+        }
+        out->pulley_radius_m[i] = from_d(in->pulley_radius_m[i]);
     }
 }
 

@@ -74,6 +74,11 @@ void endless_test_model_to_f32(const endless_model_f64_t *in, endless_model_f32_
         }
         out->f_min[i] = (float)in->f_min[i];
         out->f_max[i] = (float)in->f_max[i];
+        out->pulley[i] = in->pulley[i];
+        for (int k = 0; k < 3; k++) {
+            out->pulley_axis[i][k] = (float)in->pulley_axis[i][k];
+        }
+        out->pulley_radius_m[i] = (float)in->pulley_radius_m[i];
     }
 }
 
@@ -89,6 +94,11 @@ int endless_test_model_to_q16(const endless_model_f64_t *in, endless_model_q16_t
         }
         bad |= endless_q16_from_f64(in->f_min[i], &out->f_min[i]);
         bad |= endless_q16_from_f64(in->f_max[i], &out->f_max[i]);
+        out->pulley[i] = in->pulley[i];
+        for (int k = 0; k < 3; k++) {
+            bad |= endless_q16_from_f64(in->pulley_axis[i][k], &out->pulley_axis[i][k]);
+        }
+        bad |= endless_q16_from_f64(in->pulley_radius_m[i], &out->pulley_radius_m[i]);
     }
     return bad ? -1 : 0;
 }

@@ -19,12 +19,13 @@ extern "C" {
 /* Which part of a model failed validation. */
 typedef enum {
     ENDLESS_MODEL_FIELD_NONE = 0,
-    ENDLESS_MODEL_FIELD_COUNT,    /* m outside [ENDLESS_MIN_CABLES, ENDLESS_MAX_CABLES] */
-    ENDLESS_MODEL_FIELD_BASE,     /* base anchor not finite / out of range */
-    ENDLESS_MODEL_FIELD_PLATFORM, /* platform anchor not finite / out of range */
-    ENDLESS_MODEL_FIELD_F_MIN,    /* f_min not finite or negative */
-    ENDLESS_MODEL_FIELD_F_MAX,    /* f_max not finite, out of range, or below f_min */
-    ENDLESS_MODEL_FIELD_DUPLICATE /* two cables with coincident base and platform anchors */
+    ENDLESS_MODEL_FIELD_COUNT,     /* m outside [ENDLESS_MIN_CABLES, ENDLESS_MAX_CABLES] */
+    ENDLESS_MODEL_FIELD_BASE,      /* base anchor not finite / out of range */
+    ENDLESS_MODEL_FIELD_PLATFORM,  /* platform anchor not finite / out of range */
+    ENDLESS_MODEL_FIELD_F_MIN,     /* f_min not finite or negative */
+    ENDLESS_MODEL_FIELD_F_MAX,     /* f_max not finite, out of range, or below f_min */
+    ENDLESS_MODEL_FIELD_DUPLICATE, /* two cables with coincident base and platform anchors */
+    ENDLESS_MODEL_FIELD_PULLEY     /* pulley flag not 0/1, axis not unit, radius out of range */
 } endless_model_field_t;
 
 /* Where a model failed: field, cable index (0-based, -1 when not about one cable) and, for

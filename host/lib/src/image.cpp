@@ -127,6 +127,16 @@ void check_image_limits(const Robot &robot)
             throw InputError("bus name '" + b.name + "': a robot image holds 1 to 15 characters");
         }
     }
+    // The image has no section for the cable model yet (docs/cable-model.md): refuse rather
+    // than let the firmware command straight-cable lengths for a robot with pulleys.
+    for (size_t i = 0; i < robot.cables.size(); i++) {
+        if (robot.cables[i].pulley) {
+            throw InputError("cables[" + std::to_string(i) +
+                             "].pulley: the robot image has no pulley section yet, so the "
+                             "firmware would command straight-cable lengths; remove the pulleys "
+                             "to pack");
+        }
+    }
 }
 
 std::string encode_image(const Robot &robot, const OrientationSet &set, const ImageMaps &maps)

@@ -39,6 +39,13 @@ endless_model_f64_t Robot::model() const
         }
         m.f_min[i] = cables[i].f_min;
         m.f_max[i] = cables[i].f_max;
+        if (cables[i].pulley) {
+            m.pulley[i] = 1;
+            for (int k = 0; k < 3; k++) {
+                m.pulley_axis[i][k] = cables[i].pulley_axis[k];
+            }
+            m.pulley_radius_m[i] = cables[i].pulley_radius_m;
+        }
     }
     endless_model_fault_t fault;
     endless_status_t st = endless_model_validate_f64(&m, &fault);

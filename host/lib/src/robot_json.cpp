@@ -421,9 +421,26 @@ Winch parse_winch(const Checker &c, const Json &v, const std::string &path, size
     return w;
 }
 
+// "pulley": {"axis": unit vector (norm 1 within 1e-3, stored normalised), "radius_m": [1e-3, 1]}
+void parse_pulley(const Checker &c, const Json &v, const std::string &path, Cable &cable)
+{
+    c.object(v, path, "a pulley object", {"axis", "radius_m"});
+    auto w = c.numbers(v["axis"], path + ".axis", 3, 1.01, "");
+    Eigen::Vector3d axis(w[0], w[1], w[2]);
+    const double n = axis.norm();
+    if (!(n >= 0.999 && n <= 1.001)) {
+        c.fail(path + ".axis", "expected a unit vector (norm 1 within 1e-3), found norm " + fmt(n));
+    }
+    cable.pulley = true;
+    cable.pulley_axis = axis / n;
+    cable.pulley_radius_m =
+        c.in_range(v["radius_m"], path + ".radius_m", 1e-3, 1.0, "a number in [0.001, 1] (m)");
+}
+
 Cable parse_cable(const Checker &c, const Json &v, const std::string &path, size_t nbus)
 {
-    c.object(v, path, "a cable object", {"base", "platform", "f_min", "f_max", "winch"});
+    c.object(v, path, "a cable object", {"base", "platform", "f_min", "f_max", "winch"},
+             {"pulley", "ea_n"});
     Cable cable;
     cable.base = c.point(v["base"], path + ".base");
     cable.platform = c.point(v["platform"], path + ".platform");
@@ -434,6 +451,12 @@ Cable parse_cable(const Checker &c, const Json &v, const std::string &path, size
                              "a number in [f_min + 0.001, " + fmt(hi) + "] = [" + fmt_bound(lo) +
                                  ", " + fmt(hi) + "]");
     cable.winch = parse_winch(c, v["winch"], path + ".winch", nbus);
+    if (v.contains("pulley")) {
+        parse_pulley(c, v["pulley"], path + ".pulley", cable);
+    }
+    if (v.contains("ea_n")) {
+        cable.ea_n = c.in_range(v["ea_n"], path + ".ea_n", 1.0, 1e9, "a number in [1, 1e9] (N)");
+    }
     return cable;
 }
 
@@ -624,6 +647,15 @@ Json to_json(const Robot &r)
         jw["max_speed_mps"] = num(w.max_speed_mps, p + ".winch.max_speed_mps");
         jw["max_accel_mps2"] = num(w.max_accel_mps2, p + ".winch.max_accel_mps2");
         jc["winch"] = jw;
+        if (c.pulley) {
+            Json jp = Json::object();
+            jp["axis"] = vec(c.pulley_axis.data(), 3, p + ".pulley.axis");
+            jp["radius_m"] = num(c.pulley_radius_m, p + ".pulley.radius_m");
+            jc["pulley"] = jp;
+        }
+        if (c.ea_n > 0.0) {
+            jc["ea_n"] = num(c.ea_n, p + ".ea_n");
+        }
         cables.push_back(jc);
     }
     doc["cables"] = cables;

@@ -207,6 +207,11 @@ static inline void endless_fw_r_model_from_f64(const endless_model_f64_t *in,
         }
         out->f_min[i] = (endless_fw_real_t)in->f_min[i];
         out->f_max[i] = (endless_fw_real_t)in->f_max[i];
+        out->pulley[i] = in->pulley[i];
+        for (int k = 0; k < 3; k++) {
+            out->pulley_axis[i][k] = (endless_fw_real_t)in->pulley_axis[i][k];
+        }
+        out->pulley_radius_m[i] = (endless_fw_real_t)in->pulley_radius_m[i];
     }
 }
 

@@ -2,6 +2,8 @@
 //
 // Format (docs/robot-format.md): one JSON object
 //   { "name": str, "cables": [ { "base": [x,y,z], "platform": [x,y,z], "f_min": N, "f_max": N,
+//       "pulley": { "axis": [x,y,z] unit, "radius_m": [0.001, 1] }   (optional)
+//       "ea_n": [1, 1e9]                                              (optional, E A [N])
 //       "winch": { "bus": int, "node": 1..127, "drum_radius_m": >0, "gear_ratio": >0,
 //                  "encoder_counts_per_rev": int>0, "rated_torque_nm": >0,
 //                  "max_speed_mps": >0, "max_accel_mps2": >0 } }, ... ],
@@ -45,6 +47,11 @@ struct Cable {
     double f_min = 1.0;                                 // [N]
     double f_max = 10.0;                                // [N]
     Winch winch;
+    // optional swivelling pulley at the base anchor (docs/cable-model.md)
+    bool pulley = false;
+    Eigen::Vector3d pulley_axis = Eigen::Vector3d::UnitZ(); // unit, world, a_i to the winch
+    double pulley_radius_m = 0.0;
+    double ea_n = 0.0; // axial stiffness E A [N]; 0: rigid (absent in the file)
 };
 
 struct CanBus {
