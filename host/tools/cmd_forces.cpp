@@ -19,6 +19,7 @@
 #include "endless/host/output.hpp"
 #include "endless/host/plot.hpp"
 #include "endless/host/robot.hpp"
+#include "endless/host/sag.hpp"
 #include "endless/kinematics.h"
 
 namespace endless::cli
@@ -88,6 +89,55 @@ double residual_of(const endless_model_f64_t &model, endless_data_f64_t &data,
     return st == ENDLESS_OK || st == ENDLESS_E_INFEASIBLE
                ? check.residual
                : std::numeric_limits<double>::quiet_NaN();
+}
+
+// Largest sag per cable over the orientations with forces (Irvine's elastic catenary between
+// the platform anchor and the leave point, docs/cable-model.md); NaN where none was computed.
+std::vector<double> max_sag(const Robot &robot, const Eigen::Vector3d &r,
+                            const std::vector<Orientation> &items, const std::vector<Row> &rows)
+{
+    const size_t m = robot.cables.size();
+    std::vector<double> out(m, std::numeric_limits<double>::quiet_NaN());
+    const endless_model_f64_t model = robot.model();
+    endless_data_f64_t data;
+    if (endless_data_init_f64(&model, &data, nullptr) != ENDLESS_OK) {
+        return out;
+    }
+    for (size_t k = 0; k < rows.size(); k++) {
+        const auto &f = rows[k].res.forces;
+        if (!rows[k].res.feasible || f.size() != static_cast<Eigen::Index>(m)) {
+            continue;
+        }
+        const Eigen::Matrix3d R = items[k].R();
+        endless_pose_f64_t pose;
+        for (int a = 0; a < 3; a++) {
+            pose.r[a] = r[a];
+            for (int b = 0; b < 3; b++) {
+                pose.R[3 * a + b] = R(a, b);
+            }
+        }
+        if (endless_ik_f64(&model, &pose, &data) != ENDLESS_OK) {
+            continue;
+        }
+        for (size_t i = 0; i < m; i++) {
+            const Cable &c = robot.cables[i];
+            const double fi = f[static_cast<Eigen::Index>(i)];
+            if (!(c.mass_per_m_kg > 0) || !(fi > 0)) {
+                continue;
+            }
+            const Eigen::Vector3d p =
+                r + Eigen::Vector3d(data.rb[i][0], data.rb[i][1], data.rb[i][2]);
+            const Eigen::Vector3d d =
+                Eigen::Vector3d(data.leave[i][0], data.leave[i][1], data.leave[i][2]) - p;
+            const double dx = std::hypot(d.x(), d.y());
+            if (dx < 1e-9 * d.norm()) {
+                continue;
+            }
+            const Catenary cat = solve_catenary(dx, d.z(), fi, 9.81 * c.mass_per_m_kg, c.ea_n);
+            out[i] = std::isnan(out[i]) ? cat.sag_m : std::max(out[i], cat.sag_m);
+        }
+    }
+    return out;
 }
 
 } // namespace
@@ -319,6 +369,25 @@ int cmd_forces(const std::vector<std::string> &argv)
                 }
             }
             std::printf("\n");
+            bool massive = false;
+            for (const auto &c : robot.cables) {
+                massive = massive || c.mass_per_m_kg > 0;
+            }
+            if (massive) {
+                const std::vector<double> sag = max_sag(robot, r, set.items, rows);
+                std::printf("largest sag per cable over the orientations [mm]:");
+                for (size_t i = 0; i < m; i++) {
+                    if (i % 6 == 0) {
+                        std::printf("\n ");
+                    }
+                    if (std::isfinite(sag[i])) {
+                        std::printf("  s%-2zu %7.2f", i + 1, 1e3 * sag[i]);
+                    } else {
+                        std::printf("  s%-2zu      --", i + 1);
+                    }
+                }
+                std::printf("\n");
+            }
         }
         std::printf("-> %sforces.csv, %sforces.svg, %sforces.png\n", dir.c_str(), dir.c_str(),
                     dir.c_str());

@@ -440,7 +440,7 @@ void parse_pulley(const Checker &c, const Json &v, const std::string &path, Cabl
 Cable parse_cable(const Checker &c, const Json &v, const std::string &path, size_t nbus)
 {
     c.object(v, path, "a cable object", {"base", "platform", "f_min", "f_max", "winch"},
-             {"pulley", "ea_n"});
+             {"pulley", "ea_n", "mass_per_m_kg"});
     Cable cable;
     cable.base = c.point(v["base"], path + ".base");
     cable.platform = c.point(v["platform"], path + ".platform");
@@ -456,6 +456,10 @@ Cable parse_cable(const Checker &c, const Json &v, const std::string &path, size
     }
     if (v.contains("ea_n")) {
         cable.ea_n = c.in_range(v["ea_n"], path + ".ea_n", 1.0, 1e9, "a number in [1, 1e9] (N)");
+    }
+    if (v.contains("mass_per_m_kg")) {
+        cable.mass_per_m_kg = c.in_range(v["mass_per_m_kg"], path + ".mass_per_m_kg", 1e-9, 10.0,
+                                         "a number in (0, 10] (kg/m)");
     }
     return cable;
 }
@@ -655,6 +659,9 @@ Json to_json(const Robot &r)
         }
         if (c.ea_n > 0.0) {
             jc["ea_n"] = num(c.ea_n, p + ".ea_n");
+        }
+        if (c.mass_per_m_kg > 0.0) {
+            jc["mass_per_m_kg"] = num(c.mass_per_m_kg, p + ".mass_per_m_kg");
         }
         cables.push_back(jc);
     }

@@ -13,6 +13,7 @@
 #include "check.hpp"
 #include "endless/host/error.hpp"
 #include "endless/host/robot.hpp"
+#include "endless/host/sag.hpp"
 #include "endless/host/stiffness.hpp"
 #include "endless/kinematics.h"
 
@@ -151,6 +152,57 @@ void test_stiffness()
                  "cables[3].ea_n");
 }
 
+// Independent of the closed form: the statics give the tension (H, V0 + w s) along the
+// unstretched arc s, and the cable's shape follows from dr/ds = T/|T| (1 + |T|/EA),
+// integrated by RK4 from the platform anchor.
+void sag_case(double dx, double dz, double f, double w, double ea)
+{
+    const endless::Catenary c = endless::solve_catenary(dx, dz, f, w, ea);
+    const int n = 4000;
+    const double h = c.l0_m / n;
+    auto rhs = [&](double s, double &vx, double &vz) {
+        const double tx = c.h_n, tz = c.v0_n + w * s, t = std::hypot(tx, tz);
+        const double stretch = 1.0 + (ea > 0 ? t / ea : 0.0);
+        vx = tx / t * stretch;
+        vz = tz / t * stretch;
+    };
+    double x = 0, z = 0, sag = 0;
+    const double nx = -dz / std::hypot(dx, dz), nz = dx / std::hypot(dx, dz);
+    for (int j = 0; j < n; j++) {
+        const double s = j * h;
+        double k1x, k1z, k2x, k2z, k3x, k3z, k4x, k4z;
+        rhs(s, k1x, k1z);
+        rhs(s + h / 2, k2x, k2z);
+        rhs(s + h / 2, k3x, k3z);
+        rhs(s + h, k4x, k4z);
+        x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+        z += h / 6 * (k1z + 2 * k2z + 2 * k3z + k4z);
+        sag = std::max(sag, std::fabs(x * nx + z * nz));
+    }
+    const std::string what =
+        "sag dx " + std::to_string(dx) + " dz " + std::to_string(dz) + " f " + std::to_string(f);
+    CHECK_MSG(std::fabs(x - dx) < 1e-9 && std::fabs(z - dz) < 1e-9, what + ": end point");
+    CHECK_MSG(std::fabs(sag - c.sag_m) < 1e-7,
+              what + ": sag " + std::to_string(c.sag_m) + " against " + std::to_string(sag));
+    CHECK_MSG(std::fabs(std::hypot(c.h_n, c.v0_n) - f) < 1e-9 * f, what + ": tension");
+}
+
+void test_sag()
+{
+    const double w = 9.81 * 0.0015; // the 1.5 g/m
+    sag_case(4.0, 0.0, 1.0, w, 2e4);
+    sag_case(2.8, 1.5, 1.0, w, 2e4);
+    sag_case(2.8, -1.5, 10.0, w, 2e4);
+    sag_case(0.5, 3.0, 2.0, w, 0.0);
+    sag_case(3.0, 0.3, 1.0, 0.3, 1e3); // a deep catenary: the cable weighs 0.9 N
+    // the figure: 1 N over 4 m sags about 3 cm (parabola w L^2 / (8 H) = 2.94 cm)
+    const endless::Catenary c = endless::solve_catenary(4.0, 0.0, 1.0, w, 2e4);
+    CHECK_MSG(std::fabs(c.sag_m - w * 16 / 8) < 0.02 * c.sag_m,
+              "sag of 4 m at 1 N: " + std::to_string(c.sag_m));
+    CHECK_THROWS(InputError, endless::solve_catenary(-1, 0, 1, w, 0), "dx >= 0");
+    CHECK_THROWS(InputError, endless::solve_catenary(1, 0, 0, w, 0), "f > 0");
+}
+
 void test_robot_file()
 {
     const Robot robot = endless::load_robot(k_robot);
@@ -230,6 +282,12 @@ void test_cli()
     const auto st = nlohmann::json::parse(out);
     CHECK(st["min_translational_n_per_m"].get<double>() > 0);
     CHECK(st["K"].size() == 6);
+    const std::string dir = (fs::temp_directory_path() / "endless-test-cable-forces").string();
+    CHECK(run(k_cli + " forces " + k_robot + " --at 0,0,1.5 --orientation yaw:36 -o " + dir, out) ==
+              0 &&
+          out.find("largest sag per cable") != std::string::npos);
+    std::error_code ec;
+    fs::remove_all(dir, ec);
     CHECK(run(k_cli + " stiffness " + k_src + "/robots/z12.json --at 0,0,1.5", out) == 2 &&
           out.find("ea_n") != std::string::npos);
 }
@@ -243,6 +301,7 @@ int main(int argc, char **argv)
     }
     endless::test::run("robot file", test_robot_file);
     endless::test::run("stiffness", test_stiffness);
+    endless::test::run("sag", test_sag);
     endless::test::run("cli", test_cli);
     return endless::test::finish();
 }

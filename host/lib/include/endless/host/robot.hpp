@@ -4,6 +4,7 @@
 //   { "name": str, "cables": [ { "base": [x,y,z], "platform": [x,y,z], "f_min": N, "f_max": N,
 //       "pulley": { "axis": [x,y,z] unit, "radius_m": [0.001, 1] }   (optional)
 //       "ea_n": [1, 1e9]                                              (optional, E A [N])
+//       "mass_per_m_kg": (0, 10]                                      (optional, kg/m)
 //       "winch": { "bus": int, "node": 1..127, "drum_radius_m": >0, "gear_ratio": >0,
 //                  "encoder_counts_per_rev": int>0, "rated_torque_nm": >0,
 //                  "max_speed_mps": >0, "max_accel_mps2": >0 } }, ... ],
@@ -51,7 +52,8 @@ struct Cable {
     bool pulley = false;
     Eigen::Vector3d pulley_axis = Eigen::Vector3d::UnitZ(); // unit, world, a_i to the winch
     double pulley_radius_m = 0.0;
-    double ea_n = 0.0; // axial stiffness E A [N]; 0: rigid (absent in the file)
+    double ea_n = 0.0;          // axial stiffness E A [N]; 0: rigid (absent in the file)
+    double mass_per_m_kg = 0.0; // [kg/m]; 0: massless (absent in the file), no sag
 };
 
 struct CanBus {
