@@ -133,8 +133,14 @@ std::vector<double> max_sag(const Robot &robot, const Eigen::Vector3d &r,
             if (dx < 1e-9 * d.norm()) {
                 continue;
             }
-            const Catenary cat = solve_catenary(dx, d.z(), fi, 9.81 * c.mass_per_m_kg, c.ea_n);
-            out[i] = std::isnan(out[i]) ? cat.sag_m : std::max(out[i], cat.sag_m);
+            try {
+                const Catenary cat = solve_catenary(dx, d.z(), fi, 9.81 * c.mass_per_m_kg, c.ea_n);
+                out[i] = std::isnan(out[i]) ? cat.sag_m : std::max(out[i], cat.sag_m);
+            } catch (const InputError &) {
+                // no catenary for this force (Newton did not converge): the largest sag is
+                // unknown, reported as such (infinite), and the forces' result stands
+                out[i] = std::numeric_limits<double>::infinity();
+            }
         }
     }
     return out;
@@ -382,6 +388,8 @@ int cmd_forces(const std::vector<std::string> &argv)
                     }
                     if (std::isfinite(sag[i])) {
                         std::printf("  s%-2zu %7.2f", i + 1, 1e3 * sag[i]);
+                    } else if (std::isinf(sag[i])) {
+                        std::printf("  s%-2zu unknown", i + 1);
                     } else {
                         std::printf("  s%-2zu      --", i + 1);
                     }
