@@ -213,17 +213,28 @@ const char *endless_image_error_str(endless_image_error_t reason)
 static const char *section_name(uint32_t id)
 {
     static const char *const names[ENDLESS_IMAGE_N_SECTIONS + 1u] = {
-        "section",         "section.robot",       "section.cables", "section.buses",
-        "section.control", "section.orientation", "section.map.ws", "section.map.if"};
+        "section",         "section.robot",       "section.cables",  "section.buses",
+        "section.control", "section.orientation", "section.map.ws",  "section.map.if",
+        "section.8",       "section.9",           "section.map.cert"};
     return id <= ENDLESS_IMAGE_N_SECTIONS ? names[id] : names[0];
 }
 
-static endless_status_t read_sections(ctx_t *c, uint32_t total,
+/* The ids this parser reads: the required ones in every version; from version 2 the
+ * optional certified map (section 10). */
+static int section_known(uint32_t id, uint32_t version)
+{
+    if (id >= 1u && id <= ENDLESS_IMAGE_N_REQUIRED) {
+        return 1;
+    }
+    return version >= 2u && id == ENDLESS_IMAGE_SEC_CERT_MAP;
+}
+
+static endless_status_t read_sections(ctx_t *c, uint32_t total, uint32_t version,
                                       section_t sec[ENDLESS_IMAGE_N_SECTIONS + 1u])
 {
     const uint8_t *b = c->buf;
     const uint32_t count = rd_u32(b + ENDLESS_IMAGE_HDR_SECTION_COUNT);
-    if (count < ENDLESS_IMAGE_N_SECTIONS || count > ENDLESS_IMAGE_MAX_SECTIONS) {
+    if (count < ENDLESS_IMAGE_N_REQUIRED || count > ENDLESS_IMAGE_MAX_SECTIONS) {
         return fail_at(c, ENDLESS_IMAGE_E_SECTION, "header.section_count", -1,
                        ENDLESS_IMAGE_HDR_SECTION_COUNT);
     }
@@ -243,7 +254,7 @@ static endless_status_t read_sections(ctx_t *c, uint32_t total,
         const uint32_t id = rd_u32(b + at + ENDLESS_IMAGE_SEC_ID);
         const uint32_t off = rd_u32(b + at + ENDLESS_IMAGE_SEC_OFFSET);
         const uint32_t size = rd_u32(b + at + ENDLESS_IMAGE_SEC_SIZE);
-        if (id < 1u || id > ENDLESS_IMAGE_N_SECTIONS) {
+        if (id < 1u || id > ENDLESS_IMAGE_N_SECTIONS || !section_known(id, version)) {
             return fail_idx(c, ENDLESS_IMAGE_E_SECTION, "sections", (int)k, ".id", -1, at);
         }
         if (seen[id] != 0u) {
@@ -264,19 +275,33 @@ static endless_status_t read_sections(ctx_t *c, uint32_t total,
     }
     for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
         if (seen[id] == 0u) {
+            if (id > ENDLESS_IMAGE_N_REQUIRED) {
+                continue; /* optional, absent: offset 0 */
+            }
             return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1,
                            ENDLESS_IMAGE_HDR_SECTION_COUNT);
         }
         for (uint32_t o = id + 1u; o <= ENDLESS_IMAGE_N_SECTIONS; o++) {
+            if (seen[o] == 0u) {
+                continue;
+            }
             const section_t a = sec[id], z = sec[o];
             if (a.offset < z.offset + z.size && z.offset < a.offset + a.size) {
                 return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(o), -1, 0);
             }
         }
     }
-    static const uint32_t fixed[ENDLESS_IMAGE_N_SECTIONS + 1u] = {
-        0, ENDLESS_IMAGE_ROBOT_SIZE, 0, 0, ENDLESS_IMAGE_CONTROL_SIZE, ENDLESS_IMAGE_ORIENT_SIZE, 0,
-        0};
+    static const uint32_t fixed[ENDLESS_IMAGE_N_SECTIONS + 1u] = {0,
+                                                                  ENDLESS_IMAGE_ROBOT_SIZE,
+                                                                  0,
+                                                                  0,
+                                                                  ENDLESS_IMAGE_CONTROL_SIZE,
+                                                                  ENDLESS_IMAGE_ORIENT_SIZE,
+                                                                  0,
+                                                                  0,
+                                                                  0,
+                                                                  0,
+                                                                  0};
     for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
         if (fixed[id] != 0u && sec[id].size != fixed[id]) {
             return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(id), -1, sec[id].offset);
@@ -289,6 +314,11 @@ static endless_status_t read_sections(ctx_t *c, uint32_t total,
                                         ? ENDLESS_IMAGE_SEC_WS_MAP
                                         : ENDLESS_IMAGE_SEC_IF_MAP),
                        -1, 0);
+    }
+    if (seen[ENDLESS_IMAGE_SEC_CERT_MAP] != 0u &&
+        sec[ENDLESS_IMAGE_SEC_CERT_MAP].size < ENDLESS_IMAGE_MAP_HDR_SIZE) {
+        return fail_at(c, ENDLESS_IMAGE_E_SECTION, section_name(ENDLESS_IMAGE_SEC_CERT_MAP), -1,
+                       sec[ENDLESS_IMAGE_SEC_CERT_MAP].offset);
     }
     return ENDLESS_OK;
 }
@@ -680,7 +710,7 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
         return fail_at(&c, ENDLESS_IMAGE_E_CRC, "crc32", -1, total - ENDLESS_IMAGE_CRC_SIZE);
     }
     section_t sec[ENDLESS_IMAGE_N_SECTIONS + 1u];
-    endless_status_t st = read_sections(&c, total, sec);
+    endless_status_t st = read_sections(&c, total, version, sec);
     if (st == ENDLESS_OK) {
         st = read_robot(&c, sec[ENDLESS_IMAGE_SEC_ROBOT]);
     }
@@ -729,6 +759,13 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
     }
     if (st == ENDLESS_OK) {
         st = read_map(&c, sec[ENDLESS_IMAGE_SEC_IF_MAP], "map.if", &out->interference);
+    }
+    if (st == ENDLESS_OK && sec[ENDLESS_IMAGE_SEC_CERT_MAP].offset != 0u) {
+        st = read_map(&c, sec[ENDLESS_IMAGE_SEC_CERT_MAP], "map.cert", &out->certified);
+        if (st == ENDLESS_OK && out->certified.cell_m != out->workspace.cell_m) {
+            st = fail_at(&c, ENDLESS_IMAGE_E_MAP, "map.cert.cell_m (not the workspace map's)", -1,
+                         sec[ENDLESS_IMAGE_SEC_CERT_MAP].offset + ENDLESS_IMAGE_MAP_CELL);
+        }
     }
     if (st == ENDLESS_OK) {
         out->version = version;
@@ -793,7 +830,14 @@ static endless_status_t write_fault(endless_image_fault_t *fault, endless_image_
     return status;
 }
 
-/* Section offsets (index = id) and the total size, in id order as `endless pack` writes. */
+/* The sections the writer writes: the required ones and the optional ones img carries. */
+static uint32_t write_section_count(const endless_image_t *img)
+{
+    return ENDLESS_IMAGE_N_REQUIRED + (img->certified.bits != NULL ? 1u : 0u);
+}
+
+/* Section offsets (index = id, 0 for an absent optional one) and the total size, in id order
+ * as `endless pack` writes. */
 static endless_status_t write_layout(const endless_image_t *img, uint64_t at[], uint64_t size[],
                                      uint64_t *total, endless_image_fault_t *fault)
 {
@@ -812,6 +856,12 @@ static endless_status_t write_layout(const endless_image_t *img, uint64_t at[], 
         return write_fault(fault, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE,
                            "map.if.cells (grids differ)");
     }
+    const endless_image_map_t *ce = &img->certified;
+    if (ce->bits != NULL &&
+        (ce->nx != ws->nx || ce->ny != ws->ny || ce->nz != ws->nz || ce->cell_m != ws->cell_m)) {
+        return write_fault(fault, ENDLESS_IMAGE_E_MAP, ENDLESS_E_RANGE,
+                           "map.cert.cells (grids differ)");
+    }
     const uint64_t map_bytes = ((uint64_t)ws->nx * ws->ny * ws->nz + 7u) / 8u;
     size[0] = 0u;
     size[ENDLESS_IMAGE_SEC_ROBOT] = ENDLESS_IMAGE_ROBOT_SIZE;
@@ -821,10 +871,20 @@ static endless_status_t write_layout(const endless_image_t *img, uint64_t at[], 
     size[ENDLESS_IMAGE_SEC_ORIENT] = ENDLESS_IMAGE_ORIENT_SIZE;
     size[ENDLESS_IMAGE_SEC_WS_MAP] = ENDLESS_IMAGE_MAP_BITS + map_bytes;
     size[ENDLESS_IMAGE_SEC_IF_MAP] = ENDLESS_IMAGE_MAP_BITS + map_bytes;
+    for (uint32_t id = ENDLESS_IMAGE_N_REQUIRED + 1u; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
+        size[id] = 0u;
+    }
+    if (ce->bits != NULL) {
+        size[ENDLESS_IMAGE_SEC_CERT_MAP] = ENDLESS_IMAGE_MAP_BITS + map_bytes;
+    }
     uint64_t end =
-        ENDLESS_IMAGE_HDR_SIZE + (uint64_t)ENDLESS_IMAGE_N_SECTIONS * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
+        ENDLESS_IMAGE_HDR_SIZE + (uint64_t)write_section_count(img) * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
     at[0] = 0u;
     for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
+        at[id] = 0u;
+        if (size[id] == 0u) {
+            continue; /* an optional section the image does not carry */
+        }
         at[id] = align_up(end);
         end = at[id] + size[id];
     }
@@ -920,6 +980,9 @@ static void write_sections(const endless_image_t *img, uint8_t *buf, const uint6
 
     write_map(buf + at[ENDLESS_IMAGE_SEC_WS_MAP], &img->workspace);
     write_map(buf + at[ENDLESS_IMAGE_SEC_IF_MAP], &img->interference);
+    if (img->certified.bits != NULL) {
+        write_map(buf + at[ENDLESS_IMAGE_SEC_CERT_MAP], &img->certified);
+    }
 }
 
 endless_status_t endless_image_write(const endless_image_t *img, uint8_t *buf, size_t cap,
@@ -952,9 +1015,14 @@ endless_status_t endless_image_write(const endless_image_t *img, uint8_t *buf, s
     memcpy(buf + ENDLESS_IMAGE_HDR_MAGIC, ENDLESS_IMAGE_MAGIC, ENDLESS_IMAGE_MAGIC_LEN);
     wr_u32(buf + ENDLESS_IMAGE_HDR_VERSION, ENDLESS_IMAGE_VERSION);
     wr_u32(buf + ENDLESS_IMAGE_HDR_TOTAL_SIZE, size);
-    wr_u32(buf + ENDLESS_IMAGE_HDR_SECTION_COUNT, ENDLESS_IMAGE_N_SECTIONS);
+    wr_u32(buf + ENDLESS_IMAGE_HDR_SECTION_COUNT, write_section_count(img));
+    uint32_t entry = 0;
     for (uint32_t id = 1; id <= ENDLESS_IMAGE_N_SECTIONS; id++) {
-        uint8_t *e = buf + ENDLESS_IMAGE_HDR_SIZE + (id - 1u) * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
+        if (sz[id] == 0u) {
+            continue;
+        }
+        uint8_t *e = buf + ENDLESS_IMAGE_HDR_SIZE + entry * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
+        entry++;
         wr_u32(e + ENDLESS_IMAGE_SEC_ID, id);
         wr_u32(e + ENDLESS_IMAGE_SEC_OFFSET, (uint32_t)at[id]);
         wr_u32(e + ENDLESS_IMAGE_SEC_SIZE, (uint32_t)sz[id]);
@@ -1064,6 +1132,8 @@ endless_status_t endless_image_check_position(const endless_image_t *img, const 
         *verdict = ENDLESS_IMAGE_POS_NOT_WORKSPACE;
     } else if (!all_set(&img->interference, lo, hi)) {
         *verdict = ENDLESS_IMAGE_POS_INTERFERENCE;
+    } else if (img->certified.bits != NULL && !all_set(&img->certified, lo, hi)) {
+        *verdict = ENDLESS_IMAGE_POS_NOT_CERTIFIED;
     } else {
         *verdict = ENDLESS_IMAGE_POS_OK;
     }

@@ -42,6 +42,14 @@ const char k_pack_usage[] =
     "                       exact | nearest (default nearest)\n"
     "  --anchor-zone L      contact zone excluded at a shared anchor [m] (default 0.1)\n"
     "  --threads N          worker threads (default 1)\n"
+    "  --certify            also the certified map (every pose of a cell proved feasible at\n"
+    "                       every yaw of the set's interval, yaw:N = the full turn;\n"
+    "                       docs/workspace.md): the image carries its inside cells (section\n"
+    "                       10) and the firmware then accepts only those\n"
+    "  --certify-depth D    octant splits of a cell at most (default 2)\n"
+    "  --certify-evals N    capacity margins per cell at most, then undecided (default 20000)\n"
+    "  --certify-map FILE   also the three-valued map: one byte per cell, x fastest (0 outside,\n"
+    "                       1 inside, 2 undecided)\n"
     "  -o FILE              the image ('-': standard output; docs/output.md)\n"
     "  --c-array FILE       also a C source holding the image (for MCU builds)\n"
     "  --c-symbol NAME      its array name (default endless_robot_image)\n"
@@ -189,8 +197,9 @@ int cmd_pack(const std::vector<std::string> &argv)
 {
     const Args args(argv,
                     {"grid", "orientation", "fmin", "fmax", "anchor-zone", "threads", "output",
-                     "c-array", "c-symbol", "method"},
-                    {"quiet", "help", "force"});
+                     "c-array", "c-symbol", "method", "certify-depth", "certify-evals",
+                     "certify-map"},
+                    {"quiet", "help", "force", "certify"});
     if (args.flag("help")) {
         std::fputs(k_pack_usage, stdout);
         return 0;
@@ -208,9 +217,34 @@ int cmd_pack(const std::vector<std::string> &argv)
     check_image_ranges(spec.orientations);
     spec.anchor_zone_m = args.number("anchor-zone", spec.anchor_zone_m);
     spec.threads = args.integer("threads", 1);
+    spec.certify = args.flag("certify");
+    if (spec.certify) {
+        (void)YawSet::from(spec.orientations); // a set it cannot certify is refused now
+        spec.certify_depth = args.integer("certify-depth", spec.certify_depth);
+        if (spec.certify_depth < 0 || spec.certify_depth > 10) {
+            throw InputError("--certify-depth: expected 0 to 10, found " +
+                             *args.get("certify-depth"));
+        }
+        spec.certify_evals = args.integer("certify-evals", 20000);
+        if (spec.certify_evals < 1) {
+            throw InputError("--certify-evals: expected an integer >= 1, found " +
+                             *args.get("certify-evals"));
+        }
+    } else {
+        for (const char *opt : {"certify-depth", "certify-evals", "certify-map"}) {
+            if (args.get(opt)) {
+                throw InputError(std::string("--") + opt + " applies to --certify only");
+            }
+        }
+    }
     const auto out = args.get("output");
     if (!out) {
         throw InputError("expected -o FILE (the image)");
+    }
+    const auto cert_out = args.get("certify-map");
+    OutputFile cert_file;
+    if (cert_out) {
+        cert_file = OutputFile(*cert_out, "--certify-map");
     }
     const OutputFile image_out(*out, "-o");
     const auto c_out = args.get("c-array");
@@ -225,6 +259,9 @@ int cmd_pack(const std::vector<std::string> &argv)
                                        {"-o", *out, true}};
         if (c_out) {
             files.push_back({"--c-array", *c_out, true});
+        }
+        if (cert_out) {
+            files.push_back({"--certify-map", *cert_out, true});
         }
         refuse_same_files(files);
     }
@@ -251,8 +288,8 @@ int cmd_pack(const std::vector<std::string> &argv)
             }
             cells *= c;
         }
-        // two maps of a bit per cell, the rest of the image is a few kB
-        const double image_bytes = 2 * std::ceil(cells / 8) + 65536;
+        // two maps (three with --certify) of a bit per cell, the rest of the image is a few kB
+        const double image_bytes = (spec.certify ? 3 : 2) * std::ceil(cells / 8) + 65536;
         if (image_bytes > static_cast<double>(k_max_image_bytes)) {
             throw InputError("--grid " + short_value(spec.cell) + ": an image of about " +
                              short_value(image_bytes / (1 << 20)) +
@@ -279,6 +316,9 @@ int cmd_pack(const std::vector<std::string> &argv)
     if (c_out) {
         c_file.write(c_text);
     }
+    if (cert_out) {
+        cert_file.write(std::string(res.certified.state.begin(), res.certified.state.end()));
+    }
     // with an output on standard output the summary goes to stderr
     FILE *const summary = image_out.kind() == OutputFile::Kind::standard_output ||
                                   (c_out && c_file.kind() == OutputFile::Kind::standard_output)
@@ -298,6 +338,14 @@ int cmd_pack(const std::vector<std::string> &argv)
             spec.orientations.items.size(), res.workspace_cells * v, res.workspace_cells,
             res.free_cells * v, res.both_cells * v, res.workspace_seconds, res.interference_seconds,
             total_s);
+        if (spec.certify) {
+            const CertifiedMap &cm = res.certified;
+            std::fprintf(summary,
+                         "certified: inside %.3f m^3 (%ld cells), outside %ld, undecided %ld "
+                         "cells; %ld margins, %.1f s\n",
+                         cm.inside * v, cm.inside, cm.outside, cm.undecided, cm.evaluations,
+                         cm.seconds);
+        }
     }
     return 0;
 }
@@ -362,6 +410,10 @@ int cmd_inspect(const std::vector<std::string> &argv)
                 m.cell_m, m.nx, m.ny, m.nz,
                 static_cast<unsigned>((static_cast<uint32_t>(m.nx) * m.ny * m.nz + 7) / 8), ws,
                 ws * v, fr, fr * v);
+    if (img.certified.bits != NULL) {
+        const long ce = set_bits(img.certified);
+        std::printf("certified map: %ld cells (%.3f m^3) certified inside\n", ce, ce * v);
+    }
     if (bench > 0) {
         endless_image_t view;
         const auto t0 = std::chrono::steady_clock::now();

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "cli.hpp"
+#include "endless/host/certify.hpp"
 #include "endless/host/error.hpp"
 #include "endless/host/feasibility.hpp"
 #include "endless/host/output.hpp"
@@ -49,6 +50,13 @@ const char k_usage[] =
     "  --threads N          worker threads (default 1)\n"
     "  -o DIR               output directory (created if missing): report.json, mesh.stl,\n"
     "                       mesh.ply and, for a grid, points.csv; every file written atomically\n"
+    "  --certify            with --grid: the certified three-valued map instead (every pose of a\n"
+    "                       cell proved feasible at every yaw of the set's interval, yaw:N = the\n"
+    "                       full turn; exact capacity margins; docs/workspace.md): report.json,\n"
+    "                       certified.u8 (one byte per cell, x fastest: 0 outside, 1 inside,\n"
+    "                       2 undecided), witnesses.csv, points.csv (the inside cells)\n"
+    "  --certify-depth D    octant splits of a cell at most (default 2)\n"
+    "  --certify-evals N    capacity margins per cell at most, then undecided (default 20000)\n"
     "  --force              run a grid the estimate refuses (over 1e10 pose evaluations\n"
     "                       or 8 GiB; docs/output.md)\n"
     "  --quiet              no progress and no summary\n"
@@ -122,8 +130,9 @@ int cmd_workspace(const std::vector<std::string> &argv)
 {
     const Args args(argv,
                     {"orientation", "method", "fmin", "fmax", "hull", "grid", "criterion", "wrench",
-                     "wrench-box", "dykstra-tol", "dykstra-iter", "threads", "output"},
-                    {"quiet", "help", "force"});
+                     "wrench-box", "dykstra-tol", "dykstra-iter", "threads", "output",
+                     "certify-depth", "certify-evals"},
+                    {"quiet", "help", "force", "certify"});
     if (args.flag("help")) {
         std::fputs(k_usage, stdout);
         return 0;
@@ -176,9 +185,31 @@ int cmd_workspace(const std::vector<std::string> &argv)
     if (args.get("wrench") && args.get("wrench-box")) {
         throw InputError("--wrench and --wrench-box exclude each other");
     }
+    const bool certify = args.flag("certify");
+    if (certify) {
+        if (!grid) {
+            throw InputError("--certify needs --grid (a certified map is a grid of cells)");
+        }
+        for (const char *opt : {"method", "criterion", "dykstra-tol", "dykstra-iter"}) {
+            if (args.get(opt)) {
+                throw InputError(std::string("--") + opt +
+                                 " does not apply to --certify (exact margins, total criterion)");
+            }
+        }
+    } else {
+        for (const char *opt : {"certify-depth", "certify-evals"}) {
+            if (args.get(opt)) {
+                throw InputError(std::string("--") + opt + " applies to --certify only");
+            }
+        }
+    }
     const std::string out = output_dir(args);
-    OutputDir odir(out, "-o", {"report.json", "mesh.stl", "mesh.ply", "points.csv"},
-                   {args.positionals()[0]});
+    OutputDir odir(
+        out, "-o",
+        certify
+            ? std::vector<std::string>{"report.json", "certified.u8", "witnesses.csv", "points.csv"}
+            : std::vector<std::string>{"report.json", "mesh.stl", "mesh.ply", "points.csv"},
+        {args.positionals()[0]});
     Robot robot = load_robot_with_limits(args, args.positionals()[0]);
     spec.wrenches = WrenchSet::single(robot.wrench);
     if (auto w = args.get("wrench")) {
@@ -213,6 +244,41 @@ int cmd_workspace(const std::vector<std::string> &argv)
                         args.flag("force"), "--grid");
     }
     spec.progress = progress_wanted(args);
+    if (certify) {
+        CertifySpec cs;
+        cs.cell = gs.cell;
+        cs.box = gs.box;
+        cs.yaw = YawSet::from(spec.orientations);
+        cs.wrenches = spec.wrenches;
+        cs.max_depth = args.integer("certify-depth", cs.max_depth);
+        if (cs.max_depth < 0 || cs.max_depth > 10) {
+            throw InputError("--certify-depth: expected 0 to 10, found " +
+                             *args.get("certify-depth"));
+        }
+        cs.max_evaluations = args.integer("certify-evals", 20000);
+        if (cs.max_evaluations < 1) {
+            throw InputError("--certify-evals: expected an integer >= 1, found " +
+                             *args.get("certify-evals"));
+        }
+        cs.threads = spec.threads;
+        cs.progress = spec.progress;
+        const CertifiedMap map = certify_workspace(robot, cs);
+        const std::string dir = odir.stage();
+        write_certified(dir, robot, spec.orientations.spec, cs, map);
+        odir.commit();
+        if (!args.flag("quiet")) {
+            const double v = map.cell * map.cell * map.cell;
+            std::printf("%s: certified map, %s: inside %ld (%.4f m^3), outside %ld, undecided %ld "
+                        "(%.4f m^3) of %zu cells of %g m\n",
+                        robot.name.c_str(), spec.orientations.spec.c_str(), map.inside,
+                        map.inside * v, map.outside, map.undecided, map.undecided * v,
+                        map.state.size(), map.cell);
+            std::printf("time %.3f s wall, %.3f s CPU, %d thread%s; %ld margins; -> %s\n",
+                        map.seconds, map.cpu_seconds, map.threads, map.threads == 1 ? "" : "s",
+                        map.evaluations, out.c_str());
+        }
+        return 0;
+    }
 
     const WorkspaceResult res =
         hull ? hull_workspace(robot, spec, hs) : grid_workspace(robot, spec, gs);

@@ -123,7 +123,8 @@ static void test_golden_parses(void **state)
     assert_int_equal(endless_image_parse(endless_test_image, endless_test_image_size, &img, &f),
                      ENDLESS_OK);
     assert_int_equal(f.reason, ENDLESS_IMAGE_OK);
-    assert_int_equal(img.version, 1);
+    assert_int_equal(img.version, ENDLESS_IMAGE_VERSION);
+    assert_null(img.certified.bits);
     assert_string_equal(img.robot_name, "endless-z12");
     assert_int_equal(img.model.m, 12);
     assert_int_equal(img.n_buses, 3);

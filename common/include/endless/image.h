@@ -112,6 +112,9 @@ typedef struct {
     endless_image_orientation_t orientation;
     endless_image_map_t workspace;    /* bit set: the cell is in the total-orientation workspace */
     endless_image_map_t interference; /* bit set: the cell is free of cable-cable interference */
+    /* optional (section 10, version >= 2; bits NULL: none): bit set: every pose of the cell is
+     * proved feasible for the whole orientation set; the grid of the workspace map */
+    endless_image_map_t certified;
 } endless_image_t;
 
 /* Parse and validate an image. buf/len: the whole image (the view points into buf).
@@ -164,12 +167,14 @@ typedef enum {
     ENDLESS_IMAGE_POS_OK = 0,        /* inside both maps (conservative, docs/robot-image.md) */
     ENDLESS_IMAGE_POS_OUTSIDE_FRAME, /* outside the map grid */
     ENDLESS_IMAGE_POS_NOT_WORKSPACE, /* a cell it touches is not in the workspace map */
-    ENDLESS_IMAGE_POS_INTERFERENCE   /* a cell it touches is not interference-free */
+    ENDLESS_IMAGE_POS_INTERFERENCE,  /* a cell it touches is not interference-free */
+    ENDLESS_IMAGE_POS_NOT_CERTIFIED  /* the image has a certified map, and a cell it touches
+                                        is not certified inside */
 } endless_image_pos_t;
 
-/* Is position p [m, world frame] in the workspace and interference-free maps, for every
- * orientation of the image's set? O(1); control loop. ENDLESS_E_ARG (NULL),
- * ENDLESS_E_NONFINITE (p not finite: *verdict = OUTSIDE_FRAME). */
+/* Is position p [m, world frame] in the workspace and interference-free maps (and in the
+ * certified map when the image has one), for every orientation of the image's set? O(1); control
+ * loop. ENDLESS_E_ARG (NULL), ENDLESS_E_NONFINITE (p not finite: *verdict = OUTSIDE_FRAME). */
 endless_status_t endless_image_check_position(const endless_image_t *img, const double p_m[3],
                                               endless_image_pos_t *verdict);
 

@@ -1,6 +1,6 @@
-/* Robot image layout, format version 1: the section ids, the sizes and the byte offset of
- * every field. The one copy of the layout: the parser and the writer (common/src/image.c)
- * use these names, docs/robot-image.md describes the meaning and points here.
+/* Robot image layout, format version 2 (version 1 images parse too): the section ids, the sizes and
+ * the byte offset of every field. The one copy of the layout: the parser and the writer
+ * (common/src/image.c) use these names, docs/robot-image.md describes the meaning and points here.
  *
  * Little-endian; u8/u16/u32 unsigned, f64 IEEE 754 binary64, every f64 finite. Offsets of
  * the header are from the start of the image, the others from the start of their section
@@ -11,14 +11,15 @@
  *
  *   [0, 24)                     header
  *   [24, 24 + 16 section_count) section table
- *   aligned                     the seven sections, in any order, not overlapping
+ *   aligned                     the seven required sections and the optional ones present
+ *                               (version >= 2), in any order, not overlapping
  *   [total_size - 4, total_size) CRC-32 of [0, total_size - 4) (endless_image_crc32) */
 #ifndef ENDLESS_IMAGE_LAYOUT_H
 #define ENDLESS_IMAGE_LAYOUT_H
 
 #define ENDLESS_IMAGE_MAGIC "ENDLSIMG" /* 8 bytes, no terminator in the file */
 #define ENDLESS_IMAGE_MAGIC_LEN 8u
-#define ENDLESS_IMAGE_VERSION 1u
+#define ENDLESS_IMAGE_VERSION 2u
 #define ENDLESS_IMAGE_ALIGN 8u
 #define ENDLESS_IMAGE_CRC_SIZE 4u
 
@@ -33,12 +34,13 @@
 /* ---- section table: section_count entries from ENDLESS_IMAGE_HDR_SIZE ------------------- */
 #define ENDLESS_IMAGE_SEC_ENTRY_SIZE 16u
 #define ENDLESS_IMAGE_MAX_SECTIONS 16u
-#define ENDLESS_IMAGE_SEC_ID 0u        /* u32: 1 .. ENDLESS_IMAGE_N_SECTIONS, each exactly once */
+/* u32: a known id, at most once; ids 1 .. ENDLESS_IMAGE_N_REQUIRED each exactly once */
+#define ENDLESS_IMAGE_SEC_ID 0u
 #define ENDLESS_IMAGE_SEC_OFFSET 4u    /* u32: aligned, in [table end, total_size - 4) */
 #define ENDLESS_IMAGE_SEC_SIZE 8u      /* u32: the section's size below */
 #define ENDLESS_IMAGE_SEC_RESERVED 12u /* u32: 0 */
 
-/* Section ids (version 1 has exactly these; `endless pack` writes them in id order). */
+/* Section ids (version 1 has exactly 1 .. 7; `endless pack` writes them in id order). */
 #define ENDLESS_IMAGE_SEC_ROBOT 1u   /* ENDLESS_IMAGE_ROBOT_SIZE bytes */
 #define ENDLESS_IMAGE_SEC_CABLES 2u  /* ENDLESS_IMAGE_CABLE_SIZE x cable_count */
 #define ENDLESS_IMAGE_SEC_BUSES 3u   /* ENDLESS_IMAGE_BUS_SIZE x bus_count */
@@ -46,7 +48,10 @@
 #define ENDLESS_IMAGE_SEC_ORIENT 5u  /* ENDLESS_IMAGE_ORIENT_SIZE */
 #define ENDLESS_IMAGE_SEC_WS_MAP 6u  /* workspace map: ENDLESS_IMAGE_MAP_HDR_SIZE + bytes */
 #define ENDLESS_IMAGE_SEC_IF_MAP 7u  /* interference-free map: the same */
-#define ENDLESS_IMAGE_N_SECTIONS 7u
+#define ENDLESS_IMAGE_N_REQUIRED 7u  /* ids 1 .. 7: in every image */
+/* optional sections (version >= 2; absent: the defaults of docs/robot-image.md) */
+#define ENDLESS_IMAGE_SEC_CERT_MAP 10u /* certified-inside map: the map header + bits */
+#define ENDLESS_IMAGE_N_SECTIONS 10u   /* the largest section id */
 
 /* ---- 1 robot --------------------------------------------------------------------------- */
 #define ENDLESS_IMAGE_ROBOT_SIZE 176u
@@ -127,5 +132,11 @@
  * unused bits of the last byte are 0 */
 #define ENDLESS_IMAGE_MAP_BITS 48u
 #define ENDLESS_IMAGE_MAX_CELLS 2000000000.0
+
+/* ---- 10 certified-inside map (optional): the header and bits of a map (6, 7) ----------------
+ * the grid of the workspace map; bit set: every pose of the cell (the cube of side cell_m
+ * around its centre) is proved wrench-feasible at every orientation of the set (the closed
+ * yaw interval, or the full turn), by `endless pack --certify` (docs/workspace.md). Present:
+ * the firmware accepts a position only where this map is set too. */
 
 #endif

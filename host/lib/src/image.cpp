@@ -187,6 +187,10 @@ std::string encode_image(const Robot &robot, const OrientationSet &set, const Im
     std::vector<uint8_t> ws_bits, if_bits;
     fill_map(img.workspace, ws_bits, robot, maps, maps.workspace);
     fill_map(img.interference, if_bits, robot, maps, maps.free);
+    std::vector<uint8_t> cert_bits;
+    if (!maps.certified.empty()) {
+        fill_map(img.certified, cert_bits, robot, maps, maps.certified);
+    }
 
     size_t size = 0;
     if (endless_image_write_size(&img, &size) != ENDLESS_OK) {
@@ -244,6 +248,25 @@ PackResult pack_image(const Robot &robot, const PackSpec &spec)
     }
     res.workspace_seconds = w.seconds;
     res.interference_seconds = m.seconds;
+    if (spec.certify) {
+        CertifySpec cs;
+        cs.cell = spec.cell;
+        cs.box = robot.frame;
+        cs.yaw = YawSet::from(spec.orientations);
+        cs.wrenches = WrenchSet::single(robot.wrench);
+        cs.max_depth = spec.certify_depth;
+        cs.max_evaluations = spec.certify_evals;
+        cs.threads = spec.threads;
+        cs.progress = spec.progress;
+        res.certified = certify_workspace(robot, cs);
+        if (res.certified.dims != w.grid_dims) {
+            throw Error("pack: the workspace and certified grids differ");
+        }
+        res.maps.certified.resize(res.certified.state.size());
+        for (size_t k = 0; k < res.certified.state.size(); k++) {
+            res.maps.certified[k] = res.certified.state[k] == cert_inside ? 1 : 0;
+        }
+    }
     res.image = encode_image(robot, spec.orientations, res.maps);
     return res;
 }

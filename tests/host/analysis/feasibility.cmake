@@ -3,5 +3,6 @@ endless_analysis_test(test_feasibility SPLIT
   "random-z12=random_z12_10,random_z12_100" "random-cube8=random_cube8_10,random_cube8_100"
   "methods=*"
   "nearest-z12=nearest_z12" "nearest-cube8=nearest_cube8" "nearest-tilted8=nearest_tilted8"
-  "nearest-grid=nearest_grid" "nearest-continuity=nearest_continuity")
+  "nearest-grid=nearest_grid" "nearest-continuity=nearest_continuity"
+  "certify=certify_bound,certify_soundness")
 target_link_libraries(test_feasibility PRIVATE glpk)

@@ -11,7 +11,11 @@
 //   - nearest (the core's semi-smooth Newton) agrees with the LP on random poses of Z12,
 //     cube8 and a tilted cube8 with gravity (border |t*| < 1e-6 N not judged), its forces
 //     verify and equal converged Dykstra's within 1e-6 N; it keeps every cell of the exact
-//     method on the 0.2 m / 24-yaw grid; its forces are continuous along turns.
+//     method on the 0.2 m / 24-yaw grid; its forces are continuous along turns;
+//   - certified maps (certify.hpp): shift_bound holds against the support function and the
+//     capacity margin at random poses of random regions (and small steps: finite
+//     differences); 100 000 random poses in certified-inside cells are LP-feasible and 100 000
+//     in the witness regions of certified-outside cells are LP-infeasible.
 // Prints agreement counts and the time per evaluation of each method (docs/feasibility.md).
 #include <glpk.h>
 
@@ -27,6 +31,7 @@
 
 #include "check.hpp"
 #include "endless/forces.h"
+#include "endless/host/certify.hpp"
 #include "endless/host/error.hpp"
 #include "endless/host/feasibility.hpp"
 #include "endless/host/orientation.hpp"
@@ -1163,6 +1168,218 @@ void nearest_continuity_case()
     CHECK(pairs_r > 3000);
 }
 
+// Support function of the available wrench set in direction c at the pose of `p`.
+double support(const Eigen::MatrixXd &AT, const Eigen::VectorXd &lo, const Eigen::VectorXd &hi,
+               const Eigen::Matrix<double, 6, 1> &c)
+{
+    const Eigen::VectorXd s = AT.transpose() * c;
+    double h = 0.0;
+    for (int i = 0; i < int(s.size()); i++) {
+        h += std::max(s[i] * lo[i], s[i] * hi[i]);
+    }
+    return h;
+}
+
+// shift_bound against the support function (random unit directions and the cable columns) and
+// the capacity margin, at random poses of random regions; and against finite differences of the
+// margin for steps of 1e-4 m / 1e-4 rad.
+void certify_bound_case()
+{
+    long pairs = 0, dirs = 0, violations = 0, fd = 0, fd_violations = 0;
+    double worst_ratio = 0.0, worst_fd_ratio = 0.0;
+    for (int rb = 0; rb < 2; rb++) {
+        const Robot robot = rb == 0 ? z12(10) : make_cube8(1, 100);
+        const int m = int(robot.cables.size());
+        Eigen::VectorXd lo(m), hi(m);
+        for (int i = 0; i < m; i++) {
+            lo[i] = robot.cables[i].f_min;
+            hi[i] = robot.cables[i].f_max;
+        }
+        Pose p0(robot), p1(robot);
+        PoseEvaluator ev(robot, Method::exact);
+        std::mt19937_64 rng(71 + rb);
+        std::uniform_real_distribution<double> u01(0.0, 1.0), sym(-1.0, 1.0);
+        std::normal_distribution<double> gauss(0.0, 1.0);
+        const Eigen::Vector3d bmin = robot.frame.min + Eigen::Vector3d::Constant(0.3);
+        const Eigen::Vector3d bmax = robot.frame.max - Eigen::Vector3d::Constant(0.3);
+        for (int n = 0; n < 3000; n++) {
+            Eigen::Vector3d r0;
+            for (int a = 0; a < 3; a++) {
+                r0[a] = bmin[a] + (bmax[a] - bmin[a]) * u01(rng);
+            }
+            const double roll = 0.2 * sym(rng), pitch = 0.2 * sym(rng), yaw0 = 3.14159 * sym(rng);
+            const Eigen::Vector3d half(0.1 * u01(rng), 0.1 * u01(rng), 0.1 * u01(rng));
+            const double dyaw = (n % 4 == 0) ? 3.14159 : 0.3 * u01(rng);
+            const double H = shift_bound(robot, r0, roll, pitch, yaw0, half, dyaw);
+            if (!std::isfinite(H)) {
+                continue;
+            }
+            const Eigen::Vector3d r1 =
+                r0 + Eigen::Vector3d(half.x() * sym(rng), half.y() * sym(rng), half.z() * sym(rng));
+            const double yaw1 = yaw0 + dyaw * sym(rng);
+            const Eigen::Matrix3d R0 = Orientation{roll, pitch, yaw0}.R();
+            const Eigen::Matrix3d R1 = Orientation{roll, pitch, yaw1}.R();
+            if (!p0.at(r0, R0) || !p1.at(r1, R1)) {
+                continue;
+            }
+            pairs++;
+            const Eigen::MatrixXd A0 = p0.AT(), A1 = p1.AT();
+            for (int k = 0; k < 20 + m; k++) {
+                Eigen::Matrix<double, 6, 1> c;
+                if (k < 20) {
+                    for (int a = 0; a < 6; a++) {
+                        c[a] = gauss(rng);
+                    }
+                } else { // orthogonal to a column: a facet-like direction
+                    for (int a = 0; a < 6; a++) {
+                        c[a] = gauss(rng);
+                    }
+                    const Eigen::VectorXd col = A0.col(k - 20);
+                    c -= col * (col.dot(c) / col.squaredNorm());
+                }
+                c.normalize();
+                const double d = std::fabs(support(A1, lo, hi, c) - support(A0, lo, hi, c));
+                dirs++;
+                worst_ratio = std::max(worst_ratio, d / H);
+                violations += d > H ? 1 : 0;
+            }
+            // the margins of both poses (feasible or not) differ by at most H when both >= 0
+            const double m0 = ev.capacity_margin(r0, R0, Wrench::Zero());
+            const double m1 = ev.capacity_margin(r1, R1, Wrench::Zero());
+            if (m0 >= 0 && m1 >= 0) {
+                violations += std::fabs(m1 - m0) > H * (1 + 1e-12) + 1e-12 ? 1 : 0;
+            }
+            // finite differences: a step of 1e-4 along one coordinate
+            const int axis = n % 4;
+            const double h = 1e-4;
+            Eigen::Vector3d rs = r0, hv = Eigen::Vector3d::Zero();
+            double ys = yaw0, dy = 0.0;
+            if (axis < 3) {
+                rs[axis] += h;
+                hv[axis] = h;
+            } else {
+                ys += h;
+                dy = h;
+            }
+            const double ms =
+                ev.capacity_margin(rs, Orientation{roll, pitch, ys}.R(), Wrench::Zero());
+            const double Hs = shift_bound(robot, r0, roll, pitch, yaw0, hv, dy);
+            if (m0 >= 0 && ms >= 0 && std::isfinite(Hs)) {
+                fd++;
+                const double slope = std::fabs(ms - m0);
+                worst_fd_ratio = std::max(worst_fd_ratio, slope / Hs);
+                fd_violations += slope > Hs * (1 + 1e-9) + 1e-12 ? 1 : 0;
+            }
+        }
+    }
+    std::printf("certify bound: %ld region pairs, %ld directions, %ld violations, largest "
+                "|dh| / H %.3f; finite differences %ld, %ld violations, largest |dm| / H %.3f\n",
+                pairs, dirs, violations, worst_ratio, fd, fd_violations, worst_fd_ratio);
+    CHECK_MSG(pairs > 4000, "enough region pairs: " + std::to_string(pairs));
+    CHECK_MSG(fd > 1000, "enough finite differences: " + std::to_string(fd));
+    CHECK_MSG(violations == 0, std::to_string(violations) + " support / margin changes exceed H");
+    CHECK_MSG(fd_violations == 0, std::to_string(fd_violations) + " finite differences exceed H");
+}
+
+// Certified cells against the LP: random poses (position in the cell, yaw anywhere on the full
+// turn) of certified-inside cells must be LP-feasible; random poses of the witness regions of
+// certified-outside cells must be LP-infeasible. The cells: a row along x and a column along z
+// through the Z12 workspace (f in [1, 10] N, w = 0, 5 cm), crossing its border.
+void certify_soundness_case()
+{
+    long n_in = 100000, n_out = 100000;
+    if (const char *e = std::getenv("ENDLESS_CERTIFY_POSES")) {
+        n_in = n_out = std::max(1L, std::atol(e));
+    }
+    const Robot robot = z12(10);
+    const int m = int(robot.cables.size());
+    Eigen::VectorXd lo(m), hi(m);
+    for (int i = 0; i < m; i++) {
+        lo[i] = robot.cables[i].f_min;
+        hi[i] = robot.cables[i].f_max;
+    }
+    struct Cell {
+        Eigen::Vector3d center, half;
+        double yaw, dyaw;
+    };
+    std::vector<Cell> inside, witnesses;
+    long undecided = 0, evaluations = 0;
+    const Box boxes[2] = {{Eigen::Vector3d(0.0, 0.0, 1.45), Eigen::Vector3d(2.0, 0.05, 1.5)},
+                          {Eigen::Vector3d(0.3, 0.3, 0.3), Eigen::Vector3d(0.35, 0.35, 3.0)}};
+    long point_witnesses = 0;
+    for (const Box &b : boxes) {
+        CertifySpec cs;
+        cs.cell = 0.05;
+        cs.box = b;
+        cs.yaw = YawSet::from(OrientationSet::parse("yaw:360"));
+        cs.max_evaluations = 20000;
+        cs.threads = 2;
+        const CertifiedMap map = certify_workspace(robot, cs);
+        evaluations += map.evaluations;
+        undecided += map.undecided;
+        for (size_t c = 0; c < map.state.size(); c++) {
+            if (map.state[c] == cert_inside) {
+                const long i = long(c) % map.dims.x(), j = long(c) / map.dims.x() % map.dims.y(),
+                           k = long(c) / map.dims.x() / map.dims.y();
+                inside.push_back({b.min + 0.05 * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5),
+                                  Eigen::Vector3d::Constant(0.025), 0.0, 3.14159265358979});
+            }
+        }
+        for (const CertWitness &w : map.witnesses) {
+            witnesses.push_back({w.center, w.half, w.yaw, w.dyaw});
+            point_witnesses += (w.half.isZero() && w.dyaw == 0.0) ? 1 : 0;
+        }
+    }
+    std::printf("certify soundness: %zu inside, %zu outside (%ld point witnesses), %ld undecided "
+                "cells, %ld margins\n",
+                inside.size(), witnesses.size(), point_witnesses, undecided, evaluations);
+    CHECK_MSG(inside.size() >= 5,
+              "certified-inside cells to sample: " + std::to_string(inside.size()));
+    CHECK_MSG(witnesses.size() >= 5,
+              "certified-outside cells to sample: " + std::to_string(witnesses.size()));
+    if (inside.empty() || witnesses.empty()) {
+        return;
+    }
+    Pose pose(robot);
+    Lp lp(m);
+    std::mt19937_64 rng(97);
+    std::uniform_real_distribution<double> sym(-1.0, 1.0);
+    long bad_in = 0, bad_out = 0, lp_fail = 0;
+    double min_t_in = 1e300, max_t_out = -1e300;
+    for (int pass = 0; pass < 2; pass++) {
+        const std::vector<Cell> &cells = pass == 0 ? inside : witnesses;
+        std::uniform_int_distribution<size_t> pick(0, cells.size() - 1);
+        const long n = pass == 0 ? n_in : n_out;
+        for (long s = 0; s < n; s++) {
+            const Cell &c = cells[pick(rng)];
+            const Eigen::Vector3d r =
+                c.center + Eigen::Vector3d(c.half.x() * sym(rng), c.half.y() * sym(rng),
+                                           c.half.z() * sym(rng));
+            const double yaw = c.yaw + c.dyaw * sym(rng);
+            double t = 0.0;
+            if (!pose.at(r, Orientation{0, 0, yaw}.R()) ||
+                !lp.solve(pose.AT(), lo, hi, Wrench::Zero(), t)) {
+                lp_fail++;
+                continue;
+            }
+            if (pass == 0) {
+                min_t_in = std::min(min_t_in, t);
+                bad_in += t < -kLpTol ? 1 : 0;
+            } else {
+                max_t_out = std::max(max_t_out, t);
+                bad_out += t > kLpTol ? 1 : 0;
+            }
+        }
+    }
+    std::printf("certify soundness: %ld poses in inside cells (smallest LP t* %.4g N), %ld in "
+                "witness regions (largest t* %.4g N): %ld + %ld contradictions, %ld LP failures\n",
+                n_in, min_t_in, n_out, max_t_out, bad_in, bad_out, lp_fail);
+    CHECK_MSG(bad_in == 0,
+              std::to_string(bad_in) + " LP-infeasible poses in certified-inside cells");
+    CHECK_MSG(bad_out == 0, std::to_string(bad_out) + " LP-feasible poses in witness regions");
+    CHECK_MSG(lp_fail == 0, std::to_string(lp_fail) + " LP failures");
+}
+
 } // namespace
 
 int main(int argc, char **argv)
@@ -1204,6 +1421,8 @@ int main(int argc, char **argv)
     });
     run("nearest_grid", nearest_grid_case);
     run("nearest_continuity", nearest_continuity_case);
+    run("certify_bound", certify_bound_case);
+    run("certify_soundness", certify_soundness_case);
     std::printf("total %.1f s\n", seconds_since(t0));
     return endless::test::finish();
 }

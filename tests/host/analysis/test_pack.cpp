@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "check.hpp"
+#include "endless/host/certify.hpp"
 #include "endless/host/error.hpp"
 #include "endless/host/image.hpp"
 #include "endless/host/interference.hpp"
@@ -445,6 +446,88 @@ void test_golden(const std::string &dir)
     CHECK_MSG(n >= 4, "cases.txt names the shipped robots");
 }
 
+// Section 10 (certified map): a version-1 image still parses (no certified map); `endless pack
+// --certify` writes the map the library computes and the three-valued file; the position query
+// refuses a cell the certified map lacks; a version-1 header with section 10 is refused.
+void test_certified(const std::string &dir)
+{
+    const endless_image_t v1 =
+        parse_image(slurp(k_src + "/tests/data/image/z12-small-v1.img"), "v1");
+    CHECK_MSG(v1.version == 1 && v1.certified.bits == nullptr, "a version-1 image parses");
+
+    const Robot robot = load_robot(k_src + "/robots/z12.json");
+    const std::string img_file = dir + "/cert.img", map_file = dir + "/cert.u8";
+    const Run r =
+        cli("pack '" + k_src + "/robots/z12.json' --grid 0.5 --orientation yaw:36 --certify " +
+                "--certify-map '" + map_file + "' --quiet -o '" + img_file + "'",
+            dir);
+    CHECK_MSG(r.rc == 0, "endless pack --certify: " + r.err);
+    const std::string bytes = slurp(img_file), tri = slurp(map_file);
+    const endless_image_t img = parse_image(bytes, "cert.img");
+    CHECK_MSG(img.version == 2 && img.certified.bits != nullptr, "the image has a certified map");
+    const long cells = long(img.workspace.nx) * img.workspace.ny * img.workspace.nz;
+    CHECK_MSG(long(tri.size()) == cells, "one byte per cell in --certify-map");
+    long mismatch = 0, bad_state = 0;
+    for (long c = 0; c < long(tri.size()); c++) {
+        const uint32_t i = uint32_t(c % img.workspace.nx),
+                       j = uint32_t(c / img.workspace.nx % img.workspace.ny),
+                       k = uint32_t(c / img.workspace.nx / img.workspace.ny);
+        bad_state += tri[size_t(c)] > 2 ? 1 : 0;
+        mismatch += (tri[size_t(c)] == cert_inside) !=
+                    (endless_image_map_bit(&img.certified, i, j, k) != 0);
+    }
+    CHECK_MSG(bad_state == 0 && mismatch == 0, "the image's certified bits are the inside cells");
+    CertifySpec cs;
+    cs.cell = 0.5;
+    cs.yaw = YawSet::from(OrientationSet::parse("yaw:36"));
+    const CertifiedMap lib = certify_workspace(robot, cs);
+    CHECK_MSG(std::string(lib.state.begin(), lib.state.end()) == tri,
+              "pack's three-valued map is certify_workspace's");
+
+    // the query: ws and free maps everywhere set, the certified map with one cell cleared
+    ImageMaps maps;
+    maps.cell = 0.5;
+    maps.dims = Eigen::Vector3i(img.workspace.nx, img.workspace.ny, img.workspace.nz);
+    maps.workspace.assign(size_t(cells), 1);
+    maps.free.assign(size_t(cells), 1);
+    maps.certified.assign(size_t(cells), 1);
+    const std::string all = encode_image(robot, OrientationSet::parse("yaw:36"), maps);
+    const Eigen::Vector3d p = robot.frame.min + Eigen::Vector3d(1.2, 1.2, 1.2);
+    endless_image_pos_t v = ENDLESS_IMAGE_POS_OUTSIDE_FRAME;
+    endless_image_t view = parse_image(all, "all");
+    CHECK_MSG(endless_image_check_position(&view, p.data(), &v) == ENDLESS_OK &&
+                  v == ENDLESS_IMAGE_POS_OK,
+              "every map set: accepted");
+    // p lies between the centres of cells 1 and 2 on each axis: clear cell (2, 2, 2)
+    maps.certified[size_t(2 + maps.dims.x() * (2 + maps.dims.y() * 2))] = 0;
+    const std::string one = encode_image(robot, OrientationSet::parse("yaw:36"), maps);
+    view = parse_image(one, "one");
+    CHECK_MSG(endless_image_check_position(&view, p.data(), &v) == ENDLESS_OK &&
+                  v == ENDLESS_IMAGE_POS_NOT_CERTIFIED,
+              "a cell not certified: refused (NOT_CERTIFIED)");
+    maps.certified.clear(); // no section 10: the workspace and free maps decide
+    view = parse_image(encode_image(robot, OrientationSet::parse("yaw:36"), maps), "none");
+    CHECK_MSG(view.certified.bits == nullptr &&
+                  endless_image_check_position(&view, p.data(), &v) == ENDLESS_OK &&
+                  v == ENDLESS_IMAGE_POS_OK,
+              "no certified map: accepted");
+    // version 1 with section 10: refused
+    std::string old = one;
+    old[8] = 1;
+    const uint32_t crc =
+        endless_image_crc32(reinterpret_cast<const uint8_t *>(old.data()), old.size() - 4);
+    for (int b = 0; b < 4; b++) {
+        old[old.size() - 4 + size_t(b)] = static_cast<char>((crc >> (8 * b)) & 0xffu);
+    }
+    CHECK_THROWS(InputError, parse_image(old, "v1+cert"), "sections[7].id");
+    expect_bad("pack '" + k_src + "/robots/z12.json' --grid 0.5 --certify --orientation " +
+                   "range:roll=0:0.1:2,yaw=0:1:3 -o '" + dir + "/x.img'",
+               "varies roll or pitch", dir, "pack");
+    expect_bad("pack '" + k_src + "/robots/z12.json' --grid 0.5 --certify-depth 1 -o '" + dir +
+                   "/x.img'",
+               "--certify-depth applies to --certify only", dir, "pack");
+}
+
 int main()
 {
     const std::string dir = endless::test::temp_dir("image");
@@ -453,6 +536,7 @@ int main()
     endless::test::run("orientations", [] { test_orientations(); });
     endless::test::run("cli errors", [&] { test_cli_errors(dir); });
     endless::test::run("golden", [&] { test_golden(dir); });
+    endless::test::run("certified", [&] { test_certified(dir); });
     fs::remove_all(dir);
     return endless::test::finish();
 }

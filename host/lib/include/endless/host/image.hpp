@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "endless/host/certify.hpp"
 #include "endless/host/interference.hpp"
 #include "endless/host/orientation.hpp"
 #include "endless/host/robot.hpp"
@@ -28,6 +29,7 @@ struct ImageMaps {
     Eigen::Vector3i dims = Eigen::Vector3i::Zero();
     std::vector<unsigned char> workspace;
     std::vector<unsigned char> free;
+    std::vector<unsigned char> certified; // empty: none (section 10); 1 = certified inside
 };
 
 // What the format cannot hold: a name over 31 characters, more than ENDLESS_IMAGE_MAX_BUSES
@@ -47,6 +49,9 @@ struct PackSpec {
     Method method = Method::nearest; // force distribution of the workspace map
     int threads = 1;
     bool progress = false;
+    bool certify = false;       // also the certified map (certify_workspace, section 10)
+    int certify_depth = 2;      // CertifySpec::max_depth
+    long certify_evals = 20000; // CertifySpec::max_evaluations
 };
 
 struct PackResult {
@@ -54,13 +59,16 @@ struct PackResult {
     ImageMaps maps;
     long workspace_cells = 0, free_cells = 0, both_cells = 0;
     double workspace_seconds = 0, interference_seconds = 0;
+    CertifiedMap certified; // with PackSpec::certify: the three-valued map
 };
 
 // The maps as the firmware needs them: grid_workspace with spec.method (nearest by default:
 // exact up to the border; criterion total,
 // the robot's wrench, early exit) and numeric_interference_map with CellRule::cell (a cell
 // is free when no pair comes closer than the cable diameter anywhere in it, for the set's
-// orientations and the arcs between them); then encode_image. Throws as those do.
+// orientations and the arcs between them); with spec.certify also certify_workspace (the yaw
+// interval of the set, the robot's wrench), whose inside cells become the certified map; then
+// encode_image. Throws as those do.
 PackResult pack_image(const Robot &robot, const PackSpec &spec);
 
 // A C source that defines `const uint8_t SYMBOL[N]` holding the image and

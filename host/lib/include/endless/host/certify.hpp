@@ -1,0 +1,92 @@
+// Certified workspace maps: every pose of a cell proved wrench-feasible at every yaw of a closed
+// interval (up to the full turn), or one region of the cell proved infeasible, or undecided.
+//
+// The criterion (derivation: docs/workspace.md, "Certified maps"): for a pose p0 with capacity
+// margin m0 (hyperplane shifting, PoseEvaluator::capacity_margin) and a region P of poses
+// around it, shift_bound() gives H >= max over P and over unit wrench directions c of
+// |h_Z(p)(c) - h_Z(p0)(c)|, the change of the support function of the available wrench set.
+// Then m0 - H > slack proves every pose of P feasible, and m0 + H < -slack proves every pose of
+// P infeasible (the facet of p0 that gives m0 separates -w from Z(p) too). A cell is split in
+// yaw and in space until each piece is decided or the depth limit is reached.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "endless/host/feasibility.hpp"
+#include "endless/host/orientation.hpp"
+#include "endless/host/robot.hpp"
+
+namespace endless
+{
+
+// Orientations of a certified map: a fixed tilt (roll, pitch) and a closed yaw interval
+// [yaw_lo, yaw_hi]; full_turn: the whole circle.
+struct YawSet {
+    double roll = 0, pitch = 0;
+    double yaw_lo = 0, yaw_hi = 0;
+    bool full_turn = false;
+    // yaw:N -> the full turn at tilt 0 (N is ignored: every yaw is proved); constant; rpy:R,P,Y
+    // (the one yaw Y); range:roll=A:A:1,pitch=B:B:1,yaw=C:D:N (the interval [C, D]). Throws
+    // InputError for a set whose roll or pitch varies (only yaw is certified continuously).
+    static YawSet from(const OrientationSet &set);
+};
+
+struct CertifySpec {
+    double cell = 0.05; // [m]; the grid of grid_workspace: centres min + (i + 1/2) cell
+    Box box;            // default (all zero): the robot's frame
+    YawSet yaw;
+    WrenchSet wrenches;           // every vertex is certified
+    int max_depth = 2;            // octant splits of a cell at most (2: pieces of cell / 4)
+    long max_evaluations = 20000; // margin evaluations per cell; past them: undecided
+    double slack = 1e-6;          // [N or N m] a margin must clear (rounding of the facets)
+    int threads = 1;
+    bool progress = false;
+};
+
+enum CertState : unsigned char { cert_outside = 0, cert_inside = 1, cert_undecided = 2 };
+
+// A region of poses proved infeasible for one wrench vertex: positions |r - center|_inf <=
+// half (per axis), yaw in [yaw - dyaw, yaw + dyaw] (half = 0, dyaw = 0: the one pose).
+struct CertWitness {
+    long cell = -1; // i + nx (j + ny k)
+    Eigen::Vector3d center = Eigen::Vector3d::Zero(), half = Eigen::Vector3d::Zero();
+    double yaw = 0, dyaw = 0;
+    Wrench wrench = Wrench::Zero();
+    double margin = 0; // at (center, yaw)
+    double bound = 0;  // shift_bound over the region: margin + bound < -slack
+};
+
+struct CertifiedMap {
+    Box box;
+    double cell = 0;
+    Eigen::Vector3i dims = Eigen::Vector3i::Zero();
+    std::vector<unsigned char> state;   // CertState per cell, x fastest
+    std::vector<CertWitness> witnesses; // one per outside cell, in cell order
+    long inside = 0, outside = 0, undecided = 0;
+    long evaluations = 0; // capacity margins computed (pose x wrench vertex)
+    double seconds = 0, cpu_seconds = 0;
+    int threads = 1;
+};
+
+// H: an upper bound of |h_Z(p)(c) - h_Z(p0)(c)| over every unit c in wrench space and every
+// pose p = (r, Rz(yaw) Ry(pitch) Rx(roll)) with |r - r0|_inf <= half (per axis) and
+// |yaw - yaw0| <= dyaw, where p0 = (r0, yaw0) and h_Z is the support function of the available
+// wrench set {A^T f : f_min <= f <= f_max}. Infinity when a cable can reach zero length in the
+// region. Cheap (O(m)); docs/workspace.md derives it.
+double shift_bound(const Robot &robot, const Eigen::Vector3d &r0, double roll, double pitch,
+                   double yaw0, const Eigen::Vector3d &half, double dyaw);
+
+// The three-valued map over spec.box (default the frame) with spec.cell cells. Throws
+// InputError for bad settings (as grid_workspace), an Error from the evaluator is rethrown.
+// The result does not depend on spec.threads.
+CertifiedMap certify_workspace(const Robot &robot, const CertifySpec &spec);
+
+// The files of `endless workspace --certify` (docs/workspace.md): report.json, certified.u8 (one
+// CertState byte per cell, x fastest), witnesses.csv (one row per outside cell) and points.csv
+// (the centres of the inside cells), written atomically into dir (ending in '/').
+void write_certified(const std::string &dir, const Robot &robot, const std::string &orientations,
+                     const CertifySpec &spec, const CertifiedMap &map);
+
+} // namespace endless
