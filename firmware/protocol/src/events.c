@@ -257,6 +257,7 @@ static const char *verdict_name(long v)
     case 1: return "outside the map grid";
     case 2: return "outside the workspace map";
     case 3: return "in the interference map";
+    case 4: return "outside the certified map";
     default: return "unknown verdict";
     }
 }

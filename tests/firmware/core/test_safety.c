@@ -126,6 +126,31 @@ static void test_outside_maps(void **state)
     after_fault(h);
 }
 
+/* an image with a certified map (section 10): a cell the workspace map has but the certified
+ * map lacks is refused like one outside the workspace map */
+static void test_outside_certified(void **state)
+{
+    (void)state;
+    fwh_t *h = ready();
+    static uint8_t cert[sizeof h->ws_bits];
+    memcpy(cert, h->ws_bits, sizeof cert);
+    const double p[3] = {0.0, 0.0, 1.2};
+    const endless_image_map_t *m = &h->img.workspace;
+    uint32_t idx[3];
+    for (int a = 0; a < 3; a++) {
+        idx[a] = (uint32_t)floor((p[a] - m->origin_m[a]) / m->cell_m + 0.5);
+    }
+    const uint32_t b = idx[0] + FWH_MAP_N * (idx[1] + FWH_MAP_N * idx[2]);
+    cert[b / 8] = (uint8_t)(cert[b / 8] & ~(1u << (b % 8)));
+    h->img.certified = h->img.workspace;
+    h->img.certified.bits = cert;
+    const endless_fw_event_t *ev = expect_fault(h, ENDLESS_FW_EV_OUTSIDE_MAPS, 2);
+    assert_true(ev->value == (double)ENDLESS_IMAGE_POS_NOT_CERTIFIED);
+    assert_non_null(strstr(fwh_text(ev), "outside the certified map"));
+    h->img.certified.bits = NULL;
+    after_fault(h);
+}
+
 static void test_cable_speed(void **state)
 {
     (void)state;
@@ -459,6 +484,7 @@ int main(void)
         cmocka_unit_test(test_forces_infeasible),
         cmocka_unit_test(test_nonfinite),
         cmocka_unit_test(test_outside_maps),
+        cmocka_unit_test(test_outside_certified),
         cmocka_unit_test(test_cable_speed),
         cmocka_unit_test(test_tracking),
         cmocka_unit_test(test_drive_fault),
