@@ -55,6 +55,11 @@ Robot load_robot_with_limits(const Args &args, const std::string &path);
 
 // progress on stderr unless --quiet: a bar on a terminal, else a line now and then (parallel.hpp)
 bool progress_wanted(const Args &args);
+// --certify-depth D (0 .. 10) and --certify-evals N (>= 1) into depth and evals (kept when
+// absent); with certify false either one is refused ("applies to --certify only"), and so
+// is every name in also_certify_only.
+void certify_options(const Args &args, bool certify, int &depth, long &evals,
+                     const std::vector<std::string> &also_certify_only = {});
 
 using Command = int (*)(const std::vector<std::string> &argv);
 struct CommandInfo {

@@ -220,23 +220,8 @@ int cmd_pack(const std::vector<std::string> &argv)
     spec.certify = args.flag("certify");
     if (spec.certify) {
         (void)YawSet::from(spec.orientations); // a set it cannot certify is refused now
-        spec.certify_depth = args.integer("certify-depth", spec.certify_depth);
-        if (spec.certify_depth < 0 || spec.certify_depth > 10) {
-            throw InputError("--certify-depth: expected 0 to 10, found " +
-                             *args.get("certify-depth"));
-        }
-        spec.certify_evals = args.integer("certify-evals", 20000);
-        if (spec.certify_evals < 1) {
-            throw InputError("--certify-evals: expected an integer >= 1, found " +
-                             *args.get("certify-evals"));
-        }
-    } else {
-        for (const char *opt : {"certify-depth", "certify-evals", "certify-map"}) {
-            if (args.get(opt)) {
-                throw InputError(std::string("--") + opt + " applies to --certify only");
-            }
-        }
     }
+    certify_options(args, spec.certify, spec.certify_depth, spec.certify_evals, {"certify-map"});
     const auto out = args.get("output");
     if (!out) {
         throw InputError("expected -o FILE (the image)");

@@ -196,13 +196,9 @@ int cmd_workspace(const std::vector<std::string> &argv)
                                  " does not apply to --certify (exact margins, total criterion)");
             }
         }
-    } else {
-        for (const char *opt : {"certify-depth", "certify-evals"}) {
-            if (args.get(opt)) {
-                throw InputError(std::string("--") + opt + " applies to --certify only");
-            }
-        }
     }
+    CertifySpec cs;
+    certify_options(args, certify, cs.max_depth, cs.max_evaluations);
     const std::string out = output_dir(args);
     OutputDir odir(
         out, "-o",
@@ -245,21 +241,10 @@ int cmd_workspace(const std::vector<std::string> &argv)
     }
     spec.progress = progress_wanted(args);
     if (certify) {
-        CertifySpec cs;
         cs.cell = gs.cell;
         cs.box = gs.box;
         cs.yaw = YawSet::from(spec.orientations);
         cs.wrenches = spec.wrenches;
-        cs.max_depth = args.integer("certify-depth", cs.max_depth);
-        if (cs.max_depth < 0 || cs.max_depth > 10) {
-            throw InputError("--certify-depth: expected 0 to 10, found " +
-                             *args.get("certify-depth"));
-        }
-        cs.max_evaluations = args.integer("certify-evals", 20000);
-        if (cs.max_evaluations < 1) {
-            throw InputError("--certify-evals: expected an integer >= 1, found " +
-                             *args.get("certify-evals"));
-        }
         cs.threads = spec.threads;
         cs.progress = spec.progress;
         const CertifiedMap map = certify_workspace(robot, cs);

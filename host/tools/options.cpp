@@ -1,4 +1,5 @@
 // Option parsing shared by the subcommands.
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -126,6 +127,31 @@ Robot load_robot_with_limits(const Args &args, const std::string &path)
         }
     }
     return robot;
+}
+
+void certify_options(const Args &args, bool certify, int &depth, long &evals,
+                     const std::vector<std::string> &also_certify_only)
+{
+    if (!certify) {
+        std::vector<std::string> names = {"certify-depth", "certify-evals"};
+        names.insert(names.end(), also_certify_only.begin(), also_certify_only.end());
+        for (const std::string &opt : names) {
+            if (args.get(opt)) {
+                throw InputError("--" + opt + " applies to --certify only");
+            }
+        }
+        return;
+    }
+    depth = args.integer("certify-depth", depth);
+    if (depth < 0 || depth > 10) {
+        throw InputError("--certify-depth: expected 0 to 10, found " + *args.get("certify-depth"));
+    }
+    const int e = args.integer("certify-evals", static_cast<int>(std::min(evals, 2000000000L)));
+    if (e < 1) {
+        throw InputError("--certify-evals: expected an integer >= 1, found " +
+                         *args.get("certify-evals"));
+    }
+    evals = e;
 }
 
 } // namespace endless::cli

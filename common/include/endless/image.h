@@ -125,14 +125,16 @@ typedef struct {
 endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_image_t *out,
                                      endless_image_fault_t *fault);
 
-/* Bytes endless_image_write needs for img: header, table, the seven sections (padded to
+/* Bytes endless_image_write needs for img: header, table, the seven required sections and
+ * the certified map when img->certified.bits is not NULL (each padded to
  * ENDLESS_IMAGE_ALIGN) and the CRC, from img->model.m, img->n_buses and the workspace map's
  * nx, ny, nz. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL), ENDLESS_E_RANGE (a cable count,
  * bus count or map size the format cannot hold, or an interference map whose grid is not the
  * workspace map's: *size = 0). O(1); anywhere. */
 endless_status_t endless_image_write_size(const endless_image_t *img, size_t *size);
 
-/* Serialise img into buf[0, cap) as `endless pack` does: the seven sections in id order, all
+/* Serialise img into buf[0, cap) as `endless pack` does: the seven required sections, then
+ * section 10 when img->certified.bits is not NULL (its grid must be the workspace map's), all
  * reserved and padding bytes zero, the CRC last. Written: every field of img that the parser
  * fills (robot_name and bus names up to their NUL), the maps' origin, cell, dimensions and
  * bits ((nx ny nz + 7) / 8 bytes from map.bits, LSB first); img->version is not read (the

@@ -551,6 +551,23 @@ void test_cli()
                   "no temporary left");
     }
 
+    // --certify: the three-valued map, one byte per cell, counts as in the report
+    rc = run_cli(robot + " --certify --grid 0.5 --orientation yaw:36 -o " + dir + "/cert --quiet",
+                 err);
+    CHECK_MSG(rc == 0, "certified run exits 0: " + slurp(err));
+    const std::string tri = slurp(dir + "/cert/certified.u8");
+    const std::string crep = slurp(dir + "/cert/report.json");
+    CHECK_MSG(tri.size() == 8 * 8 * 6, "certified.u8: one byte per cell");
+    const long n_out = std::count(tri.begin(), tri.end(), '\0');
+    CHECK_MSG(crep.find("\"outside_cells\": " + std::to_string(n_out)) != std::string::npos &&
+                  crep.find("\"full_turn\": true") != std::string::npos,
+              "report counts the outside cells: " + crep);
+    long rows = -1;
+    for (char ch : slurp(dir + "/cert/witnesses.csv")) {
+        rows += ch == '\n' ? 1 : 0;
+    }
+    CHECK_MSG(rows == n_out, "one witness per outside cell");
+
     // bad input: exit 2, one line "endless workspace: ...", no output directory
     const std::string out = " -o " + dir + "/bad";
     const std::string ok = robot + " --hull depth=2";
@@ -581,6 +598,14 @@ void test_cli()
         {ok + " -o " + robot + "/sub", "not a directory"},
         {robot + " --hull depth=2,center=1.9:1.9:0.1" + out, "not in the workspace"},
         {robot + " --hull depth=2,center=0:0:9" + out, "outside the frame box"},
+        {ok + " --certify" + out, "--certify needs --grid"},
+        {robot + " --grid 0.5 --certify --method exact" + out, "does not apply to --certify"},
+        {robot + " --grid 0.5 --certify-evals 10" + out, "applies to --certify only"},
+        {robot + " --grid 0.5 --certify --certify-depth 11" + out, "--certify-depth"},
+        {robot + " --grid 0.5 --certify --orientation rpy:0.1,0,0 --criterion total" + out,
+         "does not apply"},
+        {robot + " --grid 0.5 --certify --orientation range:roll=0:0.1:2" + out,
+         "varies roll or pitch"},
         {"--hull depth=2" + out, "robot file"},
     };
     for (const auto &b : bad) {
