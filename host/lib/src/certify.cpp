@@ -123,7 +123,11 @@ class CellCertifier
             for (size_t v = 0; v < vertices_.size(); v++) {
                 const double mv = ev_.capacity_margin(it.center, R, vertices_[v]);
                 n++;
-                if (!(mv >= m0)) { // NaN (IK failed) is kept: it decides nothing
+                if (std::isnan(mv)) { // IK failed: the piece decides nothing
+                    m0 = mv;
+                    break;
+                }
+                if (mv < m0) {
                     m0 = mv;
                     worst = v;
                 }
