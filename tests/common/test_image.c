@@ -124,6 +124,7 @@ static void test_golden_parses(void **state)
                      ENDLESS_OK);
     assert_int_equal(f.reason, ENDLESS_IMAGE_OK);
     assert_int_equal(img.version, ENDLESS_IMAGE_VERSION);
+    assert_null(img.certified.bits);
     assert_string_equal(img.robot_name, "endless-z12");
     assert_int_equal(img.model.m, 12);
     assert_int_equal(img.n_buses, 3);

@@ -169,6 +169,9 @@ typedef struct {
     endless_image_map_t interference; /* bit set: the cell is free of cable-cable interference */
     endless_image_brake_t brake[ENDLESS_MAX_CABLES]; /* section 9 SAFETY (zeros without it) */
     endless_image_force_monitor_t force_monitor[ENDLESS_MAX_CABLES]; /* section 9 SAFETY */
+    /* optional (section 10, version >= 2; bits NULL: none): bit set: every pose of the cell is
+     * proved feasible for the whole orientation set; the grid of the workspace map */
+    endless_image_map_t certified;
 } endless_image_t;
 
 /* Parse and validate an image. buf/len: the whole image (the view points into buf).
@@ -179,14 +182,16 @@ typedef struct {
 endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_image_t *out,
                                      endless_image_fault_t *fault);
 
-/* Bytes endless_image_write needs for img: header, table, the eight sections (padded to
+/* Bytes endless_image_write needs for img: header, table, the eight sections and the
+ * certified map when img->certified.bits is not NULL (each padded to
  * ENDLESS_IMAGE_ALIGN) and the CRC, from img->model.m, img->n_buses and the workspace map's
  * nx, ny, nz. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL), ENDLESS_E_RANGE (a cable count,
  * bus count or map size the format cannot hold, or an interference map whose grid is not the
  * workspace map's: *size = 0). O(1); anywhere. */
 endless_status_t endless_image_write_size(const endless_image_t *img, size_t *size);
 
-/* Serialise img into buf[0, cap) as `endless pack` does: the eight sections in id order, all
+/* Serialise img into buf[0, cap) as `endless pack` does: the eight sections in id order, then
+ * section 10 when img->certified.bits is not NULL (its grid must be the workspace map's), all
  * reserved and padding bytes zero, the CRC last. Written: every field of img that the parser
  * fills (robot_name and bus names up to their NUL), the maps' origin, cell, dimensions and
  * bits ((nx ny nz + 7) / 8 bytes from map.bits, LSB first); img->version is not read (the
@@ -221,12 +226,14 @@ typedef enum {
     ENDLESS_IMAGE_POS_OK = 0,        /* inside both maps (conservative, docs/robot-image.md) */
     ENDLESS_IMAGE_POS_OUTSIDE_FRAME, /* outside the map grid */
     ENDLESS_IMAGE_POS_NOT_WORKSPACE, /* a cell it touches is not in the workspace map */
-    ENDLESS_IMAGE_POS_INTERFERENCE   /* a cell it touches is not interference-free */
+    ENDLESS_IMAGE_POS_INTERFERENCE,  /* a cell it touches is not interference-free */
+    ENDLESS_IMAGE_POS_NOT_CERTIFIED  /* the image has a certified map, and a cell it touches
+                                        is not certified inside */
 } endless_image_pos_t;
 
-/* Is position p [m, world frame] in the workspace and interference-free maps, for every
- * orientation of the image's set? O(1); control loop. ENDLESS_E_ARG (NULL),
- * ENDLESS_E_NONFINITE (p not finite: *verdict = OUTSIDE_FRAME). */
+/* Is position p [m, world frame] in the workspace and interference-free maps (and in the
+ * certified map when the image has one), for every orientation of the image's set? O(1); control
+ * loop. ENDLESS_E_ARG (NULL), ENDLESS_E_NONFINITE (p not finite: *verdict = OUTSIDE_FRAME). */
 endless_status_t endless_image_check_position(const endless_image_t *img, const double p_m[3],
                                               endless_image_pos_t *verdict);
 

@@ -53,7 +53,9 @@
 #define ENDLESS_IMAGE_SEC_DRIVES                                                                   \
     8u /* optional: ENDLESS_IMAGE_DRIVES_HDR_SIZE + DRIVE_SIZE x cables */
 #define ENDLESS_IMAGE_N_REQUIRED 7u /* ids 1..7: in every image */
-#define ENDLESS_IMAGE_N_SECTIONS 8u /* the largest id this parser knows */
+/* 9 (SAFETY: brakes, force monitor) is reserved; its fields have their defaults today */
+#define ENDLESS_IMAGE_SEC_CERT_MAP 10u /* optional: certified-inside map: the map header + bits */
+#define ENDLESS_IMAGE_N_SECTIONS 10u   /* the largest id this parser knows */
 
 /* ---- 1 robot --------------------------------------------------------------------------- */
 #define ENDLESS_IMAGE_ROBOT_SIZE 176u
@@ -171,5 +173,10 @@
  * u32 value (< 2^(8 size)); unused entries zero */
 #define ENDLESS_IMAGE_DRIVE_SDO 32u
 #define ENDLESS_IMAGE_DRIVE_SDO_SIZE 8u
+/* ---- 10 certified-inside map (optional): the header and bits of a map (6, 7) ----------------
+ * the grid of the workspace map; bit set: every pose of the cell (the cube of side cell_m
+ * around its centre) is proved wrench-feasible at every orientation of the set (the closed
+ * yaw interval, or the full turn), by `endless pack --certify` (docs/workspace.md). Present:
+ * the firmware accepts a position only where this map is set too. */
 
 #endif
