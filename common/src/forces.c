@@ -521,19 +521,36 @@ static int8_t row_shift_of(const ENDLESS_T(data) * d)
     return (int8_t)e;
 }
 
-/* G = sum over the cables of mask of a_i a_i^T (row-scaled A^T) */
+/* G = sum over the cables of mask of a_i a_i^T (row-scaled A^T): one outer product per cable
+ * of the mask into the lower triangle (every entry sums its cables in increasing order) */
 static void gram_mask(sc_flags_t *fl, ENDLESS_T(data) * d, uint32_t mask)
 {
+    acc_t g[21];
+    for (int n = 0; n < 21; n++) {
+        g[n] = acc_zero();
+    }
+    for (uint8_t i = 0; i < d->m; i++) {
+        if ((mask & (1u << i)) == 0u) {
+            continue;
+        }
+        sc_t a[6];
+        for (int k = 0; k < 6; k++) {
+            a[k] = d->as[k][i];
+        }
+        int n = 0;
+        for (int r = 0; r < 6; r++) {
+            for (int c = 0; c <= r; c++) {
+                g[n] = acc_mac(fl, g[n], a[r], a[c]);
+                n++;
+            }
+        }
+    }
+    int n = 0;
     for (int r = 0; r < 6; r++) {
         for (int c = 0; c <= r; c++) {
-            acc_t s = acc_zero();
-            for (uint8_t i = 0; i < d->m; i++) {
-                if ((mask & (1u << i)) != 0u) {
-                    s = acc_mac(fl, s, d->as[r][i], d->as[c][i]);
-                }
-            }
-            d->gram[6 * r + c] = s;
-            d->gram[6 * c + r] = s;
+            d->gram[6 * r + c] = g[n];
+            d->gram[6 * c + r] = g[n];
+            n++;
         }
     }
 }
@@ -615,10 +632,10 @@ static acc_t dual_residual(sc_flags_t *fl, const ENDLESS_T(data) * d, const sc_t
     return worst;
 }
 
-/* 1 when direction c proves -w_s outside {A_s^T f : f in the scaled box}:
+#if defined(ENDLESS_FMT_Q16)
+/* q16: 1 when direction c proves -w_s outside {A_s^T f : f in the scaled box}:
  * |c^T g| - sum_i |c^T a_i| h_i > margin, g = A_s^T f_m + w_s, h_i the half band. */
-static int separates(const ENDLESS_T(data) * d, const sc_t c_in[6], const acc_t g[6],
-                     const acc_t gabs[6])
+static int separates(const ENDLESS_T(data) * d, const sc_t c_in[6], const acc_t g[6])
 {
     sc_flags_t fl = 0; /* a saturation only weakens the test; it is repeated later */
     sc_t cmax = SC_ZERO;
@@ -645,71 +662,53 @@ static int separates(const ENDLESS_T(data) * d, const sc_t c_in[6], const acc_t 
         off = acc_mac(&fl, off, c[k], acc_get(&fl, g[k]));
     }
     acc_t support = acc_zero();
-#if defined(ENDLESS_FMT_Q16)
-    (void)gabs;
     acc_t margin = acc_of((sc_t)(d->m + 6u));
-#else
-    acc_t margin_sum = acc_zero();
-    for (int k = 0; k < 6; k++) {
-        margin_sum = acc_mac(&fl, margin_sum, sc_abs(c[k]), acc_get(&fl, gabs[k]));
-    }
-#endif
     for (uint8_t i = 0; i < d->m; i++) {
         acc_t s = acc_zero();
-#if !defined(ENDLESS_FMT_Q16)
-        acc_t sabs = acc_zero();
-#endif
         for (int k = 0; k < 6; k++) {
             s = acc_mac(&fl, s, c[k], d->as[k][i]);
-#if !defined(ENDLESS_FMT_Q16)
-            sabs = acc_mac(&fl, sabs, sc_abs(c[k]), sc_abs(d->as[k][i]));
-#endif
         }
         const sc_t si = sc_abs(acc_get(&fl, s));
         const sc_t h = sc_half(sc_sub(&fl, d->hi_s[i], d->lo_s[i]));
         support = acc_mac(&fl, support, si, h);
-#if defined(ENDLESS_FMT_Q16)
         margin = acc_mac(&fl, margin, si, (sc_t)2);
-#else
-        margin_sum = acc_mac(&fl, margin_sum, acc_get(&fl, sabs), h);
-#endif
     }
-#if !defined(ENDLESS_FMT_Q16)
-    const acc_t margin = SEP_REL * margin_sum;
-#endif
     if (fl != 0u) {
         return 0;
     }
     return acc_sub(&fl, acc_sub(&fl, acc_abs(off), support), margin) > acc_zero() && fl == 0u;
 }
-
-/* D(t) = F(lambda + t d)^T d = sum_i clip(z_i - t p_i) p_i + w_s^T d: minus the derivative of
- * the dual function along d, nonincreasing in t (the dual is convex) */
-static acc_t slope_at(sc_flags_t *fl, const ENDLESS_T(data) * d, acc_t c0, sc_t t)
+#else
+/* Floating point: the same test in O(m), with s_i = c^T a_i already formed by the caller
+ * (s = NULL: c is lambda and s_i = f_m,i - z_i from primal(); else A dl from direction()).
+ * The margin is SEP_REL times a bound of the sums of absolute terms: sum_k |c_k| gabs_k for
+ * c^T g, and for the s_i (sums of at most 7 terms) sum_i h_i (|f_m,i| + max_k |c_k| sum_k
+ * |a_ki|) = fh + cmax ah, both sums formed once per call. */
+static int separates_fp(const ENDLESS_T(data) * d, const sc_t c[6], const sc_t *s, const acc_t g[6],
+                        const acc_t gabs[6], sc_t ah, sc_t fh)
 {
-    acc_t s = c0;
-    for (uint8_t i = 0; i < d->m; i++) {
-        sc_t z = sc_sub(fl, d->zs[i], sc_mul(fl, t, d->ps[i]));
-        if (z < d->lo_s[i]) {
-            z = d->lo_s[i];
-        } else if (z > d->hi_s[i]) {
-            z = d->hi_s[i];
-        }
-        s = acc_mac(fl, s, z, d->ps[i]);
-    }
-    return s;
-}
-
-/* Step length along the Newton direction dl: the minimiser of the dual along dl, that is the
- * root of the nonincreasing D: 1 when D(1) ~ 0 or D(1) > 0 after a near-Newton step; else
- * the root in a bracket (0, 1) or (2^(k-1), 2^k) by bisection, then linear interpolation in
- * the last bracket (exact when it lies on one piece of the piecewise linear D). */
-static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], const sc_t dl[6])
-{
-    acc_t c0 = acc_zero();
+    acc_t off = acc_zero();
+    acc_t margin_sum = fh;
+    sc_t cmax = SC_ZERO;
     for (int k = 0; k < 6; k++) {
-        c0 = acc_mac(fl, c0, ws[k], dl[k]);
+        off += c[k] * g[k];
+        margin_sum += sc_abs(c[k]) * gabs[k];
+        cmax = sc_max(cmax, sc_abs(c[k]));
     }
+    margin_sum += cmax * ah;
+    acc_t support = acc_zero();
+    for (uint8_t i = 0; i < d->m; i++) {
+        const sc_t si = (s != NULL) ? s[i] : d->fm_s[i] - d->zs[i];
+        support += sc_abs(si) * sc_half(d->hi_s[i] - d->lo_s[i]);
+    }
+    const acc_t excess = sc_abs(off) - support - SEP_REL * margin_sum;
+    return sc_isfinite(excess) && excess > acc_zero();
+}
+#endif
+
+/* p = A_s dl into d->ps: the line search's direction per cable */
+static void direction(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t dl[6])
+{
     for (uint8_t i = 0; i < d->m; i++) {
         acc_t s = acc_zero();
         for (int k = 0; k < 6; k++) {
@@ -717,13 +716,68 @@ static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], c
         }
         d->ps[i] = acc_get(fl, s);
     }
-    sc_t hi = SC_ONE;
-    acc_t dhi = slope_at(fl, d, c0, hi);
-    sc_t lo = SC_ZERO;
-    acc_t dlo = slope_at(fl, d, c0, lo);
+}
+
+/* D(t) = F(lambda + t d)^T d = sum_i clip(z_i - t p_i) p_i + w_s^T d: minus the derivative of
+ * the dual function along d, nonincreasing and piecewise linear in t (the dual is convex).
+ * *free gets the cables strictly inside their bounds at t, *curv the sum of their p_i^2: minus
+ * the slope of D on the piece through t. */
+static acc_t slope_at(sc_flags_t *fl, const ENDLESS_T(data) * d, acc_t c0, sc_t t, uint32_t *free,
+                      acc_t *curv)
+{
+    acc_t s = c0;
+    acc_t q = acc_zero();
+    uint32_t fr = 0;
+    for (uint8_t i = 0; i < d->m; i++) {
+        sc_t z = sc_sub(fl, d->zs[i], sc_mul(fl, t, d->ps[i]));
+        if (z <= d->lo_s[i]) {
+            z = d->lo_s[i];
+        } else if (z >= d->hi_s[i]) {
+            z = d->hi_s[i];
+        } else {
+            fr |= 1u << i;
+            q = acc_mac(fl, q, d->ps[i], d->ps[i]);
+        }
+        s = acc_mac(fl, s, z, d->ps[i]);
+    }
+    *free = fr;
+    *curv = q;
+    return s;
+}
+
+/* Step length along the Newton direction dl (d->ps = A_s dl, rhs = F): the minimiser of the
+ * dual along dl, that is the root of the nonincreasing D. 1 when D(1) ~ 0 or D(1) > 0 after a
+ * near-Newton step; else the root in a bracket (0, 1) or (2^(k-1), 2^k): Newton steps on the
+ * piece of D through the last point, which are exact as soon as the next point lies on the
+ * same piece (the same free cables at both ends: D is linear between them), kept inside the
+ * bracket by falling back to interpolation between its ends, then bisection; after
+ * ENDLESS_FD_NEAREST_LS_STEPS trials linear interpolation in the last bracket. */
+static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], const sc_t dl[6],
+                        const sc_t rhs[6])
+{
+    acc_t c0 = acc_zero();
+    acc_t dlo = acc_zero(); /* D(0) = F^T dl */
+    for (int k = 0; k < 6; k++) {
+        c0 = acc_mac(fl, c0, ws[k], dl[k]);
+        dlo = acc_mac(fl, dlo, rhs[k], dl[k]);
+    }
+#if defined(ENDLESS_FMT_Q16)
+    /* q16: F narrowed to rhs loses the last bits that decide the sign of D(0) near the
+     * solution; the accumulator's D(0) keeps them */
+    {
+        uint32_t m0;
+        acc_t q0;
+        dlo = slope_at(fl, d, c0, SC_ZERO, &m0, &q0);
+    }
+#endif
     if (!(dlo > acc_zero())) {
         return SC_ONE; /* not a descent direction in this precision: F is at rounding level */
     }
+    uint32_t mlast;
+    acc_t qlast;
+    sc_t hi = SC_ONE;
+    acc_t dhi = slope_at(fl, d, c0, hi, &mlast, &qlast);
+    sc_t lo = SC_ZERO;
     if (dhi >= acc_zero()) {
         /* the dual still decreases at t = 1. A Newton step whose active set is right ends
          * near the minimum (D(1) ~ 0): take it. When D(1) is still above D(0) / 2 the step
@@ -735,8 +789,10 @@ static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], c
         unsigned k = 0;
         for (; k < ENDLESS_FD_NEAREST_EXPAND; k++) {
             sc_flags_t ef = 0;
+            uint32_t m2;
+            acc_t q2;
             const sc_t t2 = sc_add(&ef, hi, hi);
-            const acc_t d2 = slope_at(&ef, d, c0, t2);
+            const acc_t d2 = slope_at(&ef, d, c0, t2, &m2, &q2);
             if (ef != 0u) {
                 break; /* q16: the longer step leaves the format */
             }
@@ -744,6 +800,8 @@ static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], c
             dlo = dhi;
             hi = t2;
             dhi = d2;
+            mlast = m2;
+            qlast = q2;
             if (d2 < acc_zero()) {
                 break;
             }
@@ -752,19 +810,50 @@ static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], c
             return hi;
         }
     }
+    /* D(lo) > 0 > D(hi) = D at the last point */
+    sc_t tlast = hi;
+    acc_t dlast = dhi;
+    int fallbacks = 0;
     for (unsigned s = 0; s < ENDLESS_FD_NEAREST_LS_STEPS; s++) {
-        const sc_t mid = sc_half(sc_add(fl, lo, hi));
-        if (mid <= lo || mid >= hi) {
-            break; /* q16: the bracket is one LSB wide */
+        sc_t t = lo;
+        int newton = 0;
+        if (qlast > acc_zero()) {
+            sc_flags_t nf = 0; /* q16: a Newton point outside the format is not taken */
+            t = (dlast < acc_zero()) ? sc_sub(&nf, tlast, acc_ratio(acc_abs(dlast), qlast))
+                                     : sc_add(&nf, tlast, acc_ratio(dlast, qlast));
+            newton = (nf == 0u && t > lo && t < hi);
         }
-        const acc_t dm = slope_at(fl, d, c0, mid);
-        if (dm >= acc_zero()) {
-            lo = mid;
-            dlo = dm;
+        if (!newton) {
+            /* interpolation between the ends, every other time the midpoint */
+            t = ((fallbacks & 1) == 0)
+                    ? sc_add(fl, lo,
+                             sc_mul(fl, sc_sub(fl, hi, lo), acc_ratio(dlo, acc_sub(fl, dlo, dhi))))
+                    : sc_half(sc_add(fl, lo, hi));
+            fallbacks++;
+            if (!(t > lo && t < hi)) {
+                t = sc_half(sc_add(fl, lo, hi));
+            }
+            if (!(t > lo && t < hi)) {
+                break; /* q16: the bracket is one LSB wide */
+            }
+        }
+        uint32_t mt;
+        acc_t qt;
+        const acc_t dt = slope_at(fl, d, c0, t, &mt, &qt);
+        if ((newton && mt == mlast) || dt == acc_zero()) {
+            return t;
+        }
+        if (dt > acc_zero()) {
+            lo = t;
+            dlo = dt;
         } else {
-            hi = mid;
-            dhi = dm;
+            hi = t;
+            dhi = dt;
         }
+        tlast = t;
+        dlast = dt;
+        mlast = mt;
+        qlast = qt;
     }
     const sc_t r = acc_ratio(dlo, acc_sub(fl, dlo, dhi));
     const sc_t t = sc_add(fl, lo, sc_mul(fl, sc_sub(fl, hi, lo), r));
@@ -820,19 +909,40 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) * model, ENDLESS_T
         ws[k] = sc_ldexp(&fl, ws[k], sh[k]);
     }
     info->row_shift = e;
-    /* g = A_s^T f_m + w_s (= F at lambda = 0) and its absolute sums for the rounding margin */
+    /* g = A_s^T f_m + w_s (= F at lambda = 0) and, floating point, its absolute sums for the
+     * rounding margin of the separation test */
     acc_t g[6];
+#if !defined(ENDLESS_FMT_Q16)
     acc_t gabs[6];
+#endif
     for (int k = 0; k < 6; k++) {
         acc_t s = acc_of(ws[k]);
-        acc_t sa = acc_of(sc_abs(ws[k]));
         for (uint8_t i = 0; i < m; i++) {
             s = acc_mac(&fl, s, d->as[k][i], d->fm_s[i]);
-            sa = acc_mac(&fl, sa, sc_abs(d->as[k][i]), d->fm_s[i]);
         }
         g[k] = s;
+#if !defined(ENDLESS_FMT_Q16)
+        acc_t sa = sc_abs(ws[k]);
+        for (uint8_t i = 0; i < m; i++) {
+            sa += sc_abs(d->as[k][i]) * d->fm_s[i];
+        }
         gabs[k] = sa;
+#endif
     }
+#if !defined(ENDLESS_FMT_Q16)
+    /* the rounding bounds of separates_fp: sum_i h_i |f_m,i| and sum_i h_i sum_k |a_ki| */
+    sc_t fh = SC_ZERO;
+    sc_t ah = SC_ZERO;
+    for (uint8_t i = 0; i < m; i++) {
+        const sc_t h = sc_half(d->hi_s[i] - d->lo_s[i]);
+        sc_t a1 = SC_ZERO;
+        for (int k = 0; k < 6; k++) {
+            a1 += sc_abs(d->as[k][i]);
+        }
+        fh += h * sc_abs(d->fm_s[i]);
+        ah += h * a1;
+    }
+#endif
     if (fl != 0u) {
         info->reason = ENDLESS_FD_NUMERIC;
         return ENDLESS_E_OVERFLOW;
@@ -885,7 +995,12 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) * model, ENDLESS_T
             info->reason = ENDLESS_FD_MAXITER;
             return ENDLESS_E_INFEASIBLE;
         }
-        if (it > 0u && separates(d, lam, g, gabs)) {
+#if defined(ENDLESS_FMT_Q16)
+        const int sep_lam = it > 0u && separates(d, lam, g);
+#else
+        const int sep_lam = it > 0u && separates_fp(d, lam, NULL, g, gabs, ah, fh);
+#endif
+        if (sep_lam) {
             write_forces(&fl, model, d, all & ~free_mask, at_max, f);
             info->reason = ENDLESS_FD_SEPARATED;
             return ENDLESS_E_INFEASIBLE;
@@ -971,13 +1086,19 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) * model, ENDLESS_T
             info->solves = solves;
             return ENDLESS_E_OVERFLOW;
         }
-        if (it > 0u && separates(d, dl, g, gabs)) {
+        direction(&fl, d, dl);
+#if defined(ENDLESS_FMT_Q16)
+        const int sep_dl = it > 0u && separates(d, dl, g);
+#else
+        const int sep_dl = it > 0u && separates_fp(d, dl, d->ps, g, gabs, ah, fh);
+#endif
+        if (sep_dl) {
             write_forces(&fl, model, d, all & ~free_mask, at_max, f);
             info->reason = ENDLESS_FD_SEPARATED;
             info->solves = solves;
             return ENDLESS_E_INFEASIBLE;
         }
-        const sc_t t = step_length(&fl, d, ws, dl);
+        const sc_t t = step_length(&fl, d, ws, dl, rhs);
         for (int k = 0; k < 6; k++) {
             lam[k] = sc_add(&fl, lam[k], (t == SC_ONE) ? dl[k] : sc_mul(&fl, t, dl[k]));
         }
