@@ -131,6 +131,7 @@ struct PoseEvaluator::Impl {
     double g0[6], g1[5], g2[4], g3[3];
 
     bool ik(const Eigen::Vector3d &r, const Eigen::Matrix3d &R);
+    void nearest(const Wrench &w, PoseResult &res);
     void factor();
     bool run_dykstra(const Wrench &w, int max_iterations, PoseResult &res);
     template <int M> bool dykstra_kernel(const Wrench &w, int max_iterations, PoseResult &res);
@@ -617,6 +618,27 @@ PoseEvaluator::PoseEvaluator(const Robot &robot, Method method, const DykstraOpt
     }
 }
 
+// nearest at the pose of the last ik
+void PoseEvaluator::Impl::nearest(const Wrench &w, PoseResult &res)
+{
+    // the host affords the largest cap: only degenerate poses need more than 30 steps
+    endless_fd_opts_f64_t opts;
+    endless_fd_opts_default_f64(&opts);
+    opts.max_iter = ENDLESS_FD_NEAREST_MAX_ITER;
+    endless_fd_info_f64_t info;
+    double f[ENDLESS_MAX_CABLES];
+    const endless_status_t st =
+        endless_fd_nearest_f64(&model, &data, w.data(), &opts, nullptr, f, &info);
+    res.iterations = info.iterations;
+    if (st == ENDLESS_OK) {
+        res.feasible = true;
+        res.forces = Eigen::Map<Eigen::VectorXd>(f, m);
+    } else if (info.reason == ENDLESS_FD_MAXITER) {
+        res.converged = false;
+        unresolved++;
+    }
+}
+
 PoseEvaluator::~PoseEvaluator() = default;
 PoseEvaluator::PoseEvaluator(PoseEvaluator &&) noexcept = default;
 
@@ -643,24 +665,7 @@ PoseResult PoseEvaluator::evaluate(const Eigen::Vector3d &r, const Eigen::Matrix
         }
         return res;
     }
-    case Method::nearest: {
-        // the host affords the largest cap: only degenerate poses need more than 30 steps
-        endless_fd_opts_f64_t opts;
-        endless_fd_opts_default_f64(&opts);
-        opts.max_iter = ENDLESS_FD_NEAREST_MAX_ITER;
-        endless_fd_info_f64_t info;
-        const endless_status_t st =
-            endless_fd_nearest_f64(&s.model, &s.data, w.data(), &opts, nullptr, f, &info);
-        res.iterations = info.iterations;
-        if (st == ENDLESS_OK) {
-            res.feasible = true;
-            res.forces = Eigen::Map<Eigen::VectorXd>(f, s.m);
-        } else if (info.reason == ENDLESS_FD_MAXITER) {
-            res.converged = false;
-            s.unresolved++;
-        }
-        return res;
-    }
+    case Method::nearest: s.nearest(w, res); return res;
     case Method::dykstra:
         s.factor();
         res.feasible = s.run_dykstra(w, s.dykstra.max_iterations, res);
@@ -721,6 +726,25 @@ PoseResult PoseEvaluator::evaluate(const Eigen::Vector3d &r, const Eigen::Matrix
         last.margin = margin;
     }
     return last;
+}
+
+bool PoseEvaluator::feasible(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const Wrench &w)
+{
+    Impl &s = *impl_;
+    if (s.method != Method::nearest) {
+        return evaluate(r, R, w).feasible;
+    }
+    s.evaluations++;
+    if (!w.allFinite() || !s.ik(r, R)) {
+        return false;
+    }
+    double f[ENDLESS_MAX_CABLES];
+    if (endless_fd_icf_f64(&s.model, &s.data, w.data(), nullptr, f, nullptr) == ENDLESS_OK) {
+        return true;
+    }
+    PoseResult res;
+    s.nearest(w, res);
+    return res.feasible;
 }
 
 double PoseEvaluator::capacity_margin(const Eigen::Vector3d &r, const Eigen::Matrix3d &R,

@@ -119,7 +119,7 @@ struct Problem {
     bool feasible(PoseEvaluator &ev, const Eigen::Vector3d &r, int k) const
     {
         for (const Wrench &w : wrenches) {
-            if (!ev.evaluate(r, rot[static_cast<size_t>(k)], w).feasible) {
+            if (!ev.feasible(r, rot[static_cast<size_t>(k)], w)) {
                 return false;
             }
         }

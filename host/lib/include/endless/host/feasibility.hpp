@@ -89,6 +89,11 @@ class PoseEvaluator
     // infeasible, the margin of the failing vertex; when feasible, the smallest margin over
     // the vertices if each had one (has_margin), which margin_always guarantees.
     PoseResult evaluate(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const WrenchSet &ws);
+    // The verdict of evaluate(r, R, w).feasible without the forces. nearest: an ICF
+    // distribution (verified in the core) proves the pose feasible, so ICF runs first and
+    // nearest only where ICF fails (nearest accepts every feasible pose within its cap: the
+    // same verdicts at ICF's cost on most poses; docs/feasibility.md).
+    bool feasible(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const Wrench &w);
 
     // Capacity margin of wrench w at the pose by hyperplane shifting alone, whatever the
     // method (no ICF shortcut) [N or N m]: > 0 strictly feasible, < 0 infeasible;
