@@ -860,6 +860,54 @@ void timing_case()
 // force vector verifies; on every 16th feasible pose Dykstra run to a tight tolerance (1e-10 N
 // iterate change, 10^6 iterations) gives the same forces within 1e-6 N. Prints the counts, the
 // Newton steps and the time per evaluation of nearest and of GLPK.
+// The exact projection from Dykstra's forces fd, by code that shares nothing with nearest's:
+// Dykstra's active set (cables within 1e-6 N of a bound) held at the bounds, the free cables'
+// equality-constrained projection solved with Eigen (f_F = f_m,F - A_F lam, (A_F^T A_F) lam =
+// A_F^T f_m,F + A_C^T f_C + w). Kept only when the KKT conditions of the full problem hold
+// (free forces within their bounds, f_m - A lam beyond the bound of every held cable, 1e-9 N):
+// then it is the projection itself. false otherwise (Dykstra's active set not yet settled).
+bool kkt_polish(const Eigen::MatrixXd &AT, const Eigen::VectorXd &lo, const Eigen::VectorXd &hi,
+                const Wrench &w, const Eigen::VectorXd &fd, Eigen::VectorXd &out)
+{
+    const int m = int(fd.size());
+    const Eigen::VectorXd fm = 0.5 * (lo + hi);
+    Eigen::VectorXd f = fd;
+    Eigen::Matrix<double, 6, 6> G = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> rhs = w;
+    for (int i = 0; i < m; i++) {
+        const bool at_lo = fd[i] <= lo[i] + 1e-6, at_hi = fd[i] >= hi[i] - 1e-6;
+        if (at_lo || at_hi) {
+            f[i] = at_lo ? lo[i] : hi[i];
+            rhs += AT.col(i) * f[i];
+        } else {
+            G += AT.col(i) * AT.col(i).transpose();
+            rhs += AT.col(i) * fm[i];
+        }
+    }
+    const Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>> lu(G);
+    if (lu.rank() < 6) {
+        return false;
+    }
+    const Eigen::Matrix<double, 6, 1> lam = lu.solve(rhs);
+    for (int i = 0; i < m; i++) {
+        const double z = fm[i] - AT.col(i).dot(lam);
+        const bool held = f[i] == lo[i] || f[i] == hi[i];
+        if (!held) {
+            if (z < lo[i] - 1e-9 || z > hi[i] + 1e-9) {
+                return false;
+            }
+            f[i] = z;
+        } else if ((f[i] == lo[i] && z > lo[i] + 1e-9) || (f[i] == hi[i] && z < hi[i] - 1e-9)) {
+            return false;
+        }
+    }
+    if ((AT * f + w).cwiseAbs().maxCoeff() > 1e-9) {
+        return false;
+    }
+    out = f;
+    return true;
+}
+
 struct NearestCase {
     const char *name;
     Robot robot;
@@ -896,9 +944,9 @@ void nearest_lp_case(NearestCase c)
     const Eigen::Vector3d bmax = robot.frame.max - Eigen::Vector3d::Constant(0.1);
     long poses = 0, lp_feasible = 0, border = 0, disagree = 0, unresolved = 0, lp_fail = 0;
     long cap_feasible = 0; // LP-feasible poses where nearest stopped at the iteration cap
-    long steps = 0, feasible = 0, dyk_compared = 0, dyk_capped = 0;
+    long steps = 0, feasible = 0, dyk_compared = 0, dyk_capped = 0, polished = 0;
     int max_steps = 0;
-    double worst_dyk = 0.0;
+    double worst_dyk = 0.0, worst_polish = 0.0;
     Timer t_near, t_lp;
     for (int k = 0; k < c.n; k++) {
         Eigen::Vector3d r;
@@ -972,6 +1020,16 @@ void nearest_lp_case(NearestCase c)
                 worst_dyk = std::max(worst_dyk, d);
                 CHECK_MSG(d <= 1e-5, std::string(c.name) + ": nearest and Dykstra differ by " +
                                          std::to_string(d) + " N");
+                Eigen::VectorXd fp;
+                if (kkt_polish(AT, lo, hi, w, rd.forces, fp)) {
+                    polished++;
+                    const double dp = (fp - rn.forces).cwiseAbs().maxCoeff();
+                    worst_polish = std::max(worst_polish, dp);
+                    CHECK_MSG(dp <= 1e-6, std::string(c.name) +
+                                              ": nearest and the polished "
+                                              "Dykstra projection differ by " +
+                                              std::to_string(dp) + " N");
+                }
             } else {
                 dyk_capped++;
             }
@@ -981,11 +1039,11 @@ void nearest_lp_case(NearestCase c)
                 "%ld, disagreements with the LP %ld (%ld of them at the iteration cap), at the "
                 "iteration cap %ld, LP failures %ld; "
                 "Newton steps mean %.2f, largest %d; Dykstra (1e-10) compared on %ld poses, "
-                "largest difference %.2g N (%ld not converged); us per evaluation: nearest "
-                "%.2f, GLPK %.1f\n",
+                "largest difference %.2g N (%ld not converged); its KKT polish on %ld of them, "
+                "largest difference %.2g N; us per evaluation: nearest %.2f, GLPK %.1f\n",
                 c.name, poses, lp_feasible, border, feasible, disagree, cap_feasible, unresolved,
                 lp_fail, double(steps) / double(std::max(1L, feasible)), max_steps, dyk_compared,
-                worst_dyk, dyk_capped, t_near.us(), t_lp.us());
+                worst_dyk, dyk_capped, polished, worst_polish, t_near.us(), t_lp.us());
     // a verdict (forces, or a separating direction) that contradicts the LP is a defect; the
     // iteration cap on a feasible pose is the known limitation (docs/feasibility.md), counted
     CHECK_MSG(disagree == cap_feasible, std::string(c.name) + ": nearest and LP disagree");
@@ -995,6 +1053,7 @@ void nearest_lp_case(NearestCase c)
     CHECK(unresolved == near.nearest_unresolved());
     CHECK(max_steps <= int(ENDLESS_FD_NEAREST_MAX_ITER));
     CHECK(dyk_compared > 0);
+    CHECK(polished * 2 >= dyk_compared); // most active sets are settled at 1e-10
 }
 
 // The 0.2 m / 24-yaw grid of docs/reproduction.md: nearest keeps exactly the exact method's
