@@ -719,65 +719,39 @@ static void direction(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t dl[6])
 }
 
 /* D(t) = F(lambda + t d)^T d = sum_i clip(z_i - t p_i) p_i + w_s^T d: minus the derivative of
- * the dual function along d, nonincreasing and piecewise linear in t (the dual is convex).
- * *free gets the cables strictly inside their bounds at t, *curv the sum of their p_i^2: minus
- * the slope of D on the piece through t. */
-static acc_t slope_at(sc_flags_t *fl, const ENDLESS_T(data) * d, acc_t c0, sc_t t, uint32_t *free,
-                      acc_t *curv)
+ * the dual function along d, nonincreasing in t (the dual is convex) */
+static acc_t slope_at(sc_flags_t *fl, const ENDLESS_T(data) * d, acc_t c0, sc_t t)
 {
     acc_t s = c0;
-    acc_t q = acc_zero();
-    uint32_t fr = 0;
     for (uint8_t i = 0; i < d->m; i++) {
         sc_t z = sc_sub(fl, d->zs[i], sc_mul(fl, t, d->ps[i]));
-        if (z <= d->lo_s[i]) {
+        if (z < d->lo_s[i]) {
             z = d->lo_s[i];
-        } else if (z >= d->hi_s[i]) {
+        } else if (z > d->hi_s[i]) {
             z = d->hi_s[i];
-        } else {
-            fr |= 1u << i;
-            q = acc_mac(fl, q, d->ps[i], d->ps[i]);
         }
         s = acc_mac(fl, s, z, d->ps[i]);
     }
-    *free = fr;
-    *curv = q;
     return s;
 }
 
-/* Step length along the Newton direction dl (d->ps = A_s dl, rhs = F): the minimiser of the
- * dual along dl, that is the root of the nonincreasing D. 1 when D(1) ~ 0 or D(1) > 0 after a
- * near-Newton step; else the root in a bracket (0, 1) or (2^(k-1), 2^k): Newton steps on the
- * piece of D through the last point, which are exact as soon as the next point lies on the
- * same piece (the same free cables at both ends: D is linear between them), kept inside the
- * bracket by falling back to interpolation between its ends, then bisection; after
- * ENDLESS_FD_NEAREST_LS_STEPS trials linear interpolation in the last bracket. */
-static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], const sc_t dl[6],
-                        const sc_t rhs[6])
+/* Step length along the Newton direction dl (d->ps = A_s dl from direction()): the minimiser of the
+ * dual along dl, that is the root of the nonincreasing D: 1 when D(1) ~ 0 or D(1) > 0 after a
+ * near-Newton step; else the root in a bracket (0, 1) or (2^(k-1), 2^k) by bisection, then linear
+ * interpolation in the last bracket (exact when it lies on one piece of the piecewise linear D). */
+static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], const sc_t dl[6])
 {
     acc_t c0 = acc_zero();
-    acc_t dlo = acc_zero(); /* D(0) = F^T dl */
     for (int k = 0; k < 6; k++) {
         c0 = acc_mac(fl, c0, ws[k], dl[k]);
-        dlo = acc_mac(fl, dlo, rhs[k], dl[k]);
     }
-#if defined(ENDLESS_FMT_Q16)
-    /* q16: F narrowed to rhs loses the last bits that decide the sign of D(0) near the
-     * solution; the accumulator's D(0) keeps them */
-    {
-        uint32_t m0;
-        acc_t q0;
-        dlo = slope_at(fl, d, c0, SC_ZERO, &m0, &q0);
-    }
-#endif
+    sc_t hi = SC_ONE;
+    acc_t dhi = slope_at(fl, d, c0, hi);
+    sc_t lo = SC_ZERO;
+    acc_t dlo = slope_at(fl, d, c0, lo);
     if (!(dlo > acc_zero())) {
         return SC_ONE; /* not a descent direction in this precision: F is at rounding level */
     }
-    uint32_t mlast;
-    acc_t qlast;
-    sc_t hi = SC_ONE;
-    acc_t dhi = slope_at(fl, d, c0, hi, &mlast, &qlast);
-    sc_t lo = SC_ZERO;
     if (dhi >= acc_zero()) {
         /* the dual still decreases at t = 1. A Newton step whose active set is right ends
          * near the minimum (D(1) ~ 0): take it. When D(1) is still above D(0) / 2 the step
@@ -789,10 +763,8 @@ static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], c
         unsigned k = 0;
         for (; k < ENDLESS_FD_NEAREST_EXPAND; k++) {
             sc_flags_t ef = 0;
-            uint32_t m2;
-            acc_t q2;
             const sc_t t2 = sc_add(&ef, hi, hi);
-            const acc_t d2 = slope_at(&ef, d, c0, t2, &m2, &q2);
+            const acc_t d2 = slope_at(&ef, d, c0, t2);
             if (ef != 0u) {
                 break; /* q16: the longer step leaves the format */
             }
@@ -800,8 +772,6 @@ static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], c
             dlo = dhi;
             hi = t2;
             dhi = d2;
-            mlast = m2;
-            qlast = q2;
             if (d2 < acc_zero()) {
                 break;
             }
@@ -810,50 +780,19 @@ static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], c
             return hi;
         }
     }
-    /* D(lo) > 0 > D(hi) = D at the last point */
-    sc_t tlast = hi;
-    acc_t dlast = dhi;
-    int fallbacks = 0;
     for (unsigned s = 0; s < ENDLESS_FD_NEAREST_LS_STEPS; s++) {
-        sc_t t = lo;
-        int newton = 0;
-        if (qlast > acc_zero()) {
-            sc_flags_t nf = 0; /* q16: a Newton point outside the format is not taken */
-            t = (dlast < acc_zero()) ? sc_sub(&nf, tlast, acc_ratio(acc_abs(dlast), qlast))
-                                     : sc_add(&nf, tlast, acc_ratio(dlast, qlast));
-            newton = (nf == 0u && t > lo && t < hi);
+        const sc_t mid = sc_half(sc_add(fl, lo, hi));
+        if (mid <= lo || mid >= hi) {
+            break; /* q16: the bracket is one LSB wide */
         }
-        if (!newton) {
-            /* interpolation between the ends, every other time the midpoint */
-            t = ((fallbacks & 1) == 0)
-                    ? sc_add(fl, lo,
-                             sc_mul(fl, sc_sub(fl, hi, lo), acc_ratio(dlo, acc_sub(fl, dlo, dhi))))
-                    : sc_half(sc_add(fl, lo, hi));
-            fallbacks++;
-            if (!(t > lo && t < hi)) {
-                t = sc_half(sc_add(fl, lo, hi));
-            }
-            if (!(t > lo && t < hi)) {
-                break; /* q16: the bracket is one LSB wide */
-            }
-        }
-        uint32_t mt;
-        acc_t qt;
-        const acc_t dt = slope_at(fl, d, c0, t, &mt, &qt);
-        if ((newton && mt == mlast) || dt == acc_zero()) {
-            return t;
-        }
-        if (dt > acc_zero()) {
-            lo = t;
-            dlo = dt;
+        const acc_t dm = slope_at(fl, d, c0, mid);
+        if (dm >= acc_zero()) {
+            lo = mid;
+            dlo = dm;
         } else {
-            hi = t;
-            dhi = dt;
+            hi = mid;
+            dhi = dm;
         }
-        tlast = t;
-        dlast = dt;
-        mlast = mt;
-        qlast = qt;
     }
     const sc_t r = acc_ratio(dlo, acc_sub(fl, dlo, dhi));
     const sc_t t = sc_add(fl, lo, sc_mul(fl, sc_sub(fl, hi, lo), r));
@@ -1098,7 +1037,7 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) * model, ENDLESS_T
             info->solves = solves;
             return ENDLESS_E_INFEASIBLE;
         }
-        const sc_t t = step_length(&fl, d, ws, dl, rhs);
+        const sc_t t = step_length(&fl, d, ws, dl);
         for (int k = 0; k < 6; k++) {
             lam[k] = sc_add(&fl, lam[k], (t == SC_ONE) ? dl[k] : sc_mul(&fl, t, dl[k]));
         }

@@ -42,8 +42,8 @@ typedef enum {
     ENDLESS_FD_MAXITER    /* nearest: no verdict within the iteration cap (a rejection) */
 } endless_fd_reason_t;
 
-/* fd_nearest: largest and default opts.max_iter, the trials of its line search inside a
- * bracket and its doublings of a step that is far too short (at most 2^30) */
+/* fd_nearest: largest and default opts.max_iter, the bisection steps of its line search and
+ * its doublings of a step that is far too short (at most 2^30) */
 #define ENDLESS_FD_NEAREST_MAX_ITER 100u
 #define ENDLESS_FD_NEAREST_DEFAULT_ITER 30u
 #define ENDLESS_FD_NEAREST_LS_STEPS 24u
