@@ -91,8 +91,9 @@ class PoseEvaluator
     PoseResult evaluate(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const WrenchSet &ws);
     // The verdict of evaluate(r, R, w).feasible without the forces. nearest: an ICF
     // distribution (verified in the core) proves the pose feasible, so ICF runs first and
-    // nearest only where ICF fails (nearest accepts every feasible pose within its cap: the
-    // same verdicts at ICF's cost on most poses; docs/feasibility.md).
+    // nearest only where ICF fails: nearest's verdicts, and feasible also where nearest
+    // would stop at its cap on a pose ICF solves; at ICF's cost on most poses
+    // (docs/benchmarks.md, robot image).
     bool feasible(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const Wrench &w);
 
     // Capacity margin of wrench w at the pose by hyperplane shifting alone, whatever the
