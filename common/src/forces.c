@@ -521,19 +521,36 @@ static int8_t row_shift_of(const ENDLESS_T(data) * d)
     return (int8_t)e;
 }
 
-/* G = sum over the cables of mask of a_i a_i^T (row-scaled A^T) */
+/* G = sum over the cables of mask of a_i a_i^T (row-scaled A^T): one outer product per cable
+ * of the mask into the lower triangle (every entry sums its cables in increasing order) */
 static void gram_mask(sc_flags_t *fl, ENDLESS_T(data) * d, uint32_t mask)
 {
+    acc_t g[21];
+    for (int n = 0; n < 21; n++) {
+        g[n] = acc_zero();
+    }
+    for (uint8_t i = 0; i < d->m; i++) {
+        if ((mask & (1u << i)) == 0u) {
+            continue;
+        }
+        sc_t a[6];
+        for (int k = 0; k < 6; k++) {
+            a[k] = d->as[k][i];
+        }
+        int n = 0;
+        for (int r = 0; r < 6; r++) {
+            for (int c = 0; c <= r; c++) {
+                g[n] = acc_mac(fl, g[n], a[r], a[c]);
+                n++;
+            }
+        }
+    }
+    int n = 0;
     for (int r = 0; r < 6; r++) {
         for (int c = 0; c <= r; c++) {
-            acc_t s = acc_zero();
-            for (uint8_t i = 0; i < d->m; i++) {
-                if ((mask & (1u << i)) != 0u) {
-                    s = acc_mac(fl, s, d->as[r][i], d->as[c][i]);
-                }
-            }
-            d->gram[6 * r + c] = s;
-            d->gram[6 * c + r] = s;
+            d->gram[6 * r + c] = g[n];
+            d->gram[6 * c + r] = g[n];
+            n++;
         }
     }
 }
@@ -615,10 +632,10 @@ static acc_t dual_residual(sc_flags_t *fl, const ENDLESS_T(data) * d, const sc_t
     return worst;
 }
 
-/* 1 when direction c proves -w_s outside {A_s^T f : f in the scaled box}:
+#if defined(ENDLESS_FMT_Q16)
+/* q16: 1 when direction c proves -w_s outside {A_s^T f : f in the scaled box}:
  * |c^T g| - sum_i |c^T a_i| h_i > margin, g = A_s^T f_m + w_s, h_i the half band. */
-static int separates(const ENDLESS_T(data) * d, const sc_t c_in[6], const acc_t g[6],
-                     const acc_t gabs[6])
+static int separates(const ENDLESS_T(data) * d, const sc_t c_in[6], const acc_t g[6])
 {
     sc_flags_t fl = 0; /* a saturation only weakens the test; it is repeated later */
     sc_t cmax = SC_ZERO;
@@ -645,42 +662,60 @@ static int separates(const ENDLESS_T(data) * d, const sc_t c_in[6], const acc_t 
         off = acc_mac(&fl, off, c[k], acc_get(&fl, g[k]));
     }
     acc_t support = acc_zero();
-#if defined(ENDLESS_FMT_Q16)
-    (void)gabs;
     acc_t margin = acc_of((sc_t)(d->m + 6u));
-#else
-    acc_t margin_sum = acc_zero();
-    for (int k = 0; k < 6; k++) {
-        margin_sum = acc_mac(&fl, margin_sum, sc_abs(c[k]), acc_get(&fl, gabs[k]));
-    }
-#endif
     for (uint8_t i = 0; i < d->m; i++) {
         acc_t s = acc_zero();
-#if !defined(ENDLESS_FMT_Q16)
-        acc_t sabs = acc_zero();
-#endif
         for (int k = 0; k < 6; k++) {
             s = acc_mac(&fl, s, c[k], d->as[k][i]);
-#if !defined(ENDLESS_FMT_Q16)
-            sabs = acc_mac(&fl, sabs, sc_abs(c[k]), sc_abs(d->as[k][i]));
-#endif
         }
         const sc_t si = sc_abs(acc_get(&fl, s));
         const sc_t h = sc_half(sc_sub(&fl, d->hi_s[i], d->lo_s[i]));
         support = acc_mac(&fl, support, si, h);
-#if defined(ENDLESS_FMT_Q16)
         margin = acc_mac(&fl, margin, si, (sc_t)2);
-#else
-        margin_sum = acc_mac(&fl, margin_sum, acc_get(&fl, sabs), h);
-#endif
     }
-#if !defined(ENDLESS_FMT_Q16)
-    const acc_t margin = SEP_REL * margin_sum;
-#endif
     if (fl != 0u) {
         return 0;
     }
     return acc_sub(&fl, acc_sub(&fl, acc_abs(off), support), margin) > acc_zero() && fl == 0u;
+}
+#else
+/* Floating point: the same test in O(m), with s_i = c^T a_i already formed by the caller
+ * (s = NULL: c is lambda and s_i = f_m,i - z_i from primal(); else A dl from direction()).
+ * The margin is SEP_REL times a bound of the sums of absolute terms: sum_k |c_k| gabs_k for
+ * c^T g, and for the s_i (sums of at most 7 terms) sum_i h_i (|f_m,i| + max_k |c_k| sum_k
+ * |a_ki|) = fh + cmax ah, both sums formed once per call. */
+static int separates_fp(const ENDLESS_T(data) * d, const sc_t c[6], const sc_t *s, const acc_t g[6],
+                        const acc_t gabs[6], sc_t ah, sc_t fh)
+{
+    acc_t off = acc_zero();
+    acc_t margin_sum = fh;
+    sc_t cmax = SC_ZERO;
+    for (int k = 0; k < 6; k++) {
+        off += c[k] * g[k];
+        margin_sum += sc_abs(c[k]) * gabs[k];
+        cmax = sc_max(cmax, sc_abs(c[k]));
+    }
+    margin_sum += cmax * ah;
+    acc_t support = acc_zero();
+    for (uint8_t i = 0; i < d->m; i++) {
+        const sc_t si = (s != NULL) ? s[i] : d->fm_s[i] - d->zs[i];
+        support += sc_abs(si) * sc_half(d->hi_s[i] - d->lo_s[i]);
+    }
+    const acc_t excess = sc_abs(off) - support - SEP_REL * margin_sum;
+    return sc_isfinite(excess) && excess > acc_zero();
+}
+#endif
+
+/* p = A_s dl into d->ps: the line search's direction per cable */
+static void direction(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t dl[6])
+{
+    for (uint8_t i = 0; i < d->m; i++) {
+        acc_t s = acc_zero();
+        for (int k = 0; k < 6; k++) {
+            s = acc_mac(fl, s, d->as[k][i], dl[k]);
+        }
+        d->ps[i] = acc_get(fl, s);
+    }
 }
 
 /* D(t) = F(lambda + t d)^T d = sum_i clip(z_i - t p_i) p_i + w_s^T d: minus the derivative of
@@ -700,22 +735,15 @@ static acc_t slope_at(sc_flags_t *fl, const ENDLESS_T(data) * d, acc_t c0, sc_t 
     return s;
 }
 
-/* Step length along the Newton direction dl: the minimiser of the dual along dl, that is the
- * root of the nonincreasing D: 1 when D(1) ~ 0 or D(1) > 0 after a near-Newton step; else
- * the root in a bracket (0, 1) or (2^(k-1), 2^k) by bisection, then linear interpolation in
- * the last bracket (exact when it lies on one piece of the piecewise linear D). */
+/* Step length along the Newton direction dl (d->ps = A_s dl from direction()): the minimiser of the
+ * dual along dl, that is the root of the nonincreasing D: 1 when D(1) ~ 0 or D(1) > 0 after a
+ * near-Newton step; else the root in a bracket (0, 1) or (2^(k-1), 2^k) by bisection, then linear
+ * interpolation in the last bracket (exact when it lies on one piece of the piecewise linear D). */
 static sc_t step_length(sc_flags_t *fl, ENDLESS_T(data) * d, const sc_t ws[6], const sc_t dl[6])
 {
     acc_t c0 = acc_zero();
     for (int k = 0; k < 6; k++) {
         c0 = acc_mac(fl, c0, ws[k], dl[k]);
-    }
-    for (uint8_t i = 0; i < d->m; i++) {
-        acc_t s = acc_zero();
-        for (int k = 0; k < 6; k++) {
-            s = acc_mac(fl, s, d->as[k][i], dl[k]);
-        }
-        d->ps[i] = acc_get(fl, s);
     }
     sc_t hi = SC_ONE;
     acc_t dhi = slope_at(fl, d, c0, hi);
@@ -820,19 +848,40 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) * model, ENDLESS_T
         ws[k] = sc_ldexp(&fl, ws[k], sh[k]);
     }
     info->row_shift = e;
-    /* g = A_s^T f_m + w_s (= F at lambda = 0) and its absolute sums for the rounding margin */
+    /* g = A_s^T f_m + w_s (= F at lambda = 0) and, floating point, its absolute sums for the
+     * rounding margin of the separation test */
     acc_t g[6];
+#if !defined(ENDLESS_FMT_Q16)
     acc_t gabs[6];
+#endif
     for (int k = 0; k < 6; k++) {
         acc_t s = acc_of(ws[k]);
-        acc_t sa = acc_of(sc_abs(ws[k]));
         for (uint8_t i = 0; i < m; i++) {
             s = acc_mac(&fl, s, d->as[k][i], d->fm_s[i]);
-            sa = acc_mac(&fl, sa, sc_abs(d->as[k][i]), d->fm_s[i]);
         }
         g[k] = s;
+#if !defined(ENDLESS_FMT_Q16)
+        acc_t sa = sc_abs(ws[k]);
+        for (uint8_t i = 0; i < m; i++) {
+            sa += sc_abs(d->as[k][i]) * d->fm_s[i];
+        }
         gabs[k] = sa;
+#endif
     }
+#if !defined(ENDLESS_FMT_Q16)
+    /* the rounding bounds of separates_fp: sum_i h_i |f_m,i| and sum_i h_i sum_k |a_ki| */
+    sc_t fh = SC_ZERO;
+    sc_t ah = SC_ZERO;
+    for (uint8_t i = 0; i < m; i++) {
+        const sc_t h = sc_half(d->hi_s[i] - d->lo_s[i]);
+        sc_t a1 = SC_ZERO;
+        for (int k = 0; k < 6; k++) {
+            a1 += sc_abs(d->as[k][i]);
+        }
+        fh += h * sc_abs(d->fm_s[i]);
+        ah += h * a1;
+    }
+#endif
     if (fl != 0u) {
         info->reason = ENDLESS_FD_NUMERIC;
         return ENDLESS_E_OVERFLOW;
@@ -885,7 +934,12 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) * model, ENDLESS_T
             info->reason = ENDLESS_FD_MAXITER;
             return ENDLESS_E_INFEASIBLE;
         }
-        if (it > 0u && separates(d, lam, g, gabs)) {
+#if defined(ENDLESS_FMT_Q16)
+        const int sep_lam = it > 0u && separates(d, lam, g);
+#else
+        const int sep_lam = it > 0u && separates_fp(d, lam, NULL, g, gabs, ah, fh);
+#endif
+        if (sep_lam) {
             write_forces(&fl, model, d, all & ~free_mask, at_max, f);
             info->reason = ENDLESS_FD_SEPARATED;
             return ENDLESS_E_INFEASIBLE;
@@ -971,7 +1025,13 @@ endless_status_t ENDLESS_N(fd_nearest)(const ENDLESS_T(model) * model, ENDLESS_T
             info->solves = solves;
             return ENDLESS_E_OVERFLOW;
         }
-        if (it > 0u && separates(d, dl, g, gabs)) {
+        direction(&fl, d, dl);
+#if defined(ENDLESS_FMT_Q16)
+        const int sep_dl = it > 0u && separates(d, dl, g);
+#else
+        const int sep_dl = it > 0u && separates_fp(d, dl, d->ps, g, gabs, ah, fh);
+#endif
+        if (sep_dl) {
             write_forces(&fl, model, d, all & ~free_mask, at_max, f);
             info->reason = ENDLESS_FD_SEPARATED;
             info->solves = solves;
