@@ -54,9 +54,9 @@ foreach(s IN LISTS ENDLESS_HIL_SCENARIOS)
   set_tests_properties(hil.${s} PROPERTIES LABELS "hil" TIMEOUT 30 FIXTURES_REQUIRED hil_results)
 endforeach()
 # the load test: the nominal scenario in the VM while two busy processes of the harness load
-# both host cores (bounded by the run's limit, ended by the harness); its telemetry and
-# RUNNING message counts must equal those of an idle run of the same scenario list (the
-# harness makes that reference itself when hil.run's list differs; docs/hil.md, "CTest")
+# both host cores (bounded by the run's limit, ended by the harness); its cycle, telemetry,
+# RUNNING and per-bus SYNC counts must equal those of an idle run of the same scenario list
+# (the harness makes that reference itself when hil.run's list differs; docs/hil.md, "CTest")
 add_test(NAME hil.load
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run --build-dir ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/results-load
                       --vm --no-build --only nominal --load 2 --same-as ${hil_out})
