@@ -57,14 +57,17 @@ static int commandable(int code)
 void fw_fault(endless_fw_t *fw, endless_fw_output_t *out, const endless_fw_event_t *v)
 {
     const endless_fw_state_t s = fw->sup.state;
-    if (s == ENDLESS_FW_STATE_FAULT && fw->sup.reaction == ENDLESS_FW_REACTION_COORDINATED &&
-        !commandable(v->code)) {
+    /* the end of a fault (SHUTDOWN after QUIT in FAULT) goes on with the fault's reaction: a
+     * fault that persists (a lost heartbeat) must not take it back to FAULT */
+    const int ending_fault = s == ENDLESS_FW_STATE_SHUTDOWN && fw->sup.end_from_fault;
+    if ((s == ENDLESS_FW_STATE_FAULT || ending_fault) &&
+        fw->sup.reaction == ENDLESS_FW_REACTION_COORDINATED && !commandable(v->code)) {
         /* a drive or its communication lost during the coordinated stop: quick stop */
         fw->sup.reaction = ENDLESS_FW_REACTION_QUICK_STOP;
         fw_push_event(fw, out, v);
         return;
     }
-    if (s == ENDLESS_FW_STATE_FAULT || s == ENDLESS_FW_STATE_STOPPED) {
+    if (s == ENDLESS_FW_STATE_FAULT || s == ENDLESS_FW_STATE_STOPPED || ending_fault) {
         return;
     }
     endless_fw_motion_t *mo = &fw->motion;
@@ -550,8 +553,13 @@ static void state_shutdown(endless_fw_t *fw, endless_fw_output_t *out, endless_f
                                 ? ENDLESS_CIA402_CW_DISABLE_VOLTAGE
                                 : ENDLESS_CIA402_CW_SHUTDOWN;
         endless_fw_drives_hold_actual(&fw->drives, i, cw, &r[i]);
-        if (c != ENDLESS_CIA402_READY_TO_SWITCH_ON && c != ENDLESS_CIA402_SWITCH_ON_DISABLED &&
-            c != ENDLESS_CIA402_FAULT) {
+        /* a drive whose heartbeat is lost cannot confirm anything: it stops by its own
+         * communication-loss reaction (0x6007), and waiting for it would only delay the end */
+        const endless_fw_drive_t *d = &fw->drives.drive[i];
+        const int lost = d->hb_monitored && (double)(fw->now_us - d->hb_last_us) >
+                                                fw->img->control.heartbeat_timeout_ms * 1000.0;
+        if (!lost && c != ENDLESS_CIA402_READY_TO_SWITCH_ON &&
+            c != ENDLESS_CIA402_SWITCH_ON_DISABLED && c != ENDLESS_CIA402_FAULT) {
             all = 0;
         }
     }

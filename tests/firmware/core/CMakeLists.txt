@@ -39,7 +39,7 @@ add_executable(endless-fw-framelog framelog.c)
 target_link_libraries(endless-fw-framelog PRIVATE endless_fw_harness m)
 endless_target_flags(endless-fw-framelog)
 add_test(NAME fw.framelog
-         COMMAND bash -c "set -e; while read -r sum name; do case \"$sum\" in \"#\"*) continue ;; esac; got=$($<TARGET_FILE:endless-fw-framelog> \"$name\" 2>/dev/null | sha256sum | cut -d' ' -f1); if [ \"$got\" != \"$sum\" ]; then echo \"fw.framelog: $name: frames changed (sha256 $got, recorded $sum)\"; exit 1; fi; echo \"fw.framelog: $name: identical\"; done < ${PROJECT_SOURCE_DIR}/tests/data/fw-framelog.sha256")
+         COMMAND bash -c "set -e -o pipefail; while read -r sum name; do case \"$sum\" in \"#\"*) continue ;; esac; got=$($<TARGET_FILE:endless-fw-framelog> \"$name\" 2>/dev/null | sha256sum | cut -d' ' -f1); if [ \"$got\" != \"$sum\" ]; then echo \"fw.framelog: $name: frames changed (sha256 $got, recorded $sum)\"; exit 1; fi; echo \"fw.framelog: $name: identical\"; done < ${PROJECT_SOURCE_DIR}/tests/data/fw-framelog.sha256")
 set_tests_properties(fw.framelog PROPERTIES LABELS "unit;firmware" TIMEOUT 300)
 
 # the f32 build of the core against the f64 build: the harness and the frame-log program built

@@ -80,11 +80,36 @@ static void test_final_stop_before_start(void **state)
     free(h);
 }
 
+/* the default end of a fault (QUIT in FAULT: hold, brake, switch off) reaches STOPPED while
+ * the fault persists: a drive's lost heartbeat used to take SHUTDOWN back to FAULT every
+ * cycle, so the run never ended (endless-fw-framelog heartbeat never finished) */
+static void test_fault_end_with_lost_drive(void **state)
+{
+    (void)state;
+    fwh_t *h = calloc(1, sizeof *h);
+    assert_non_null(h);
+    assert_int_equal(fwh_init(h), ENDLESS_OK);
+    assert_true(fwh_ready(h));
+    h->drive[5].silent = 1;
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_FAULT, 500));
+    assert_true(fwh_wait_event(h, ENDLESS_FW_EV_HEARTBEAT_TIMEOUT, 500) >= 0);
+    fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    int s = 0;
+    for (; s < 3000 && !h->out.done; s++) {
+        fwh_step(h, 0);
+        assert_true(h->fw.sup.state != ENDLESS_FW_STATE_FAULT);
+    }
+    assert_true(h->out.done);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPED);
+    free(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_final_stop_while_running),
         cmocka_unit_test(test_final_stop_before_start),
+        cmocka_unit_test(test_fault_end_with_lost_drive),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

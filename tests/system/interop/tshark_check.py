@@ -8,7 +8,9 @@ write), and the order of the master's traffic checked on that decoding alone.
 LOG: a HIL frame log (candump -L) or endless-fw-framelog output, converted by canlog_pcap.py
 into DIR/frames.pcapng (kept). Asserted, per bus:
   - zero frames that tshark marks malformed or with an expert error;
-  - the first frame of the master is NMT;
+  - the master's first frame to each node that gets a PDO is the start-up's probe, an SDO
+    upload of its statusword 0x6041:00, before any NMT command that reaches that node (a
+    master must read a drive's state before it resets anything: docs/can-protocol.md);
   - every node that gets a PDO got SDO downloads (each --require-sdo among them) before its
     NMT start, and its NMT start before its first RPDO;
   - from the first SYNC after the first RPDO to the last RPDO, every SYNC interval carries
@@ -129,8 +131,15 @@ def check_bus(o, bus, fr):
             master.append(r)
     if not master:
         return [f"{bus}: no frame of the master"]
-    if num(master[0]["canopen.function_code"]) != FC_NMT:
-        err.append(f"{bus}: the master's first frame (#{master[0]['frame.number']}) is not NMT")
+    # the first frame of the master that reaches each node: SDO to it, or NMT to it or to all
+    first_to = {}
+    for r in master:
+        fc = num(r["canopen.function_code"])
+        if fc == FC_SDO_RX:
+            first_to.setdefault(num(r["canopen.node_id"]), r)
+        elif fc == FC_NMT:
+            target = num(r["canopen.nmt_ctrl.node_id"])
+            first_to.setdefault(target, r)
     sdo = {}         # node -> [(idx, sub, frame index, data)]
     start = {}       # node -> frame index of its first NMT start
     first_rpdo = {}  # node -> frame index
@@ -155,6 +164,17 @@ def check_bus(o, bus, fr):
             syncs.append((k, float(r["frame.time_epoch"])))
     nodes = sorted(first_rpdo)
     print(f"tshark_check: {bus}: {len(fr)} frames, nodes with PDOs {nodes}, {len(syncs)} SYNCs")
+    for n in nodes:
+        r = first_to.get(n)
+        b = first_to.get(0)
+        if b is not None and (r is None or int(b["frame.number"]) < int(r["frame.number"])):
+            r = b
+        if r is None:
+            err.append(f"{bus}: node {n}: no frame of the master")
+        elif not (num(r["canopen.function_code"]) == FC_SDO_RX and num(r["canopen.sdo.ccs"]) == 2
+                  and num(r["canopen.sdo.main_idx"]) == 0x6041):
+            err.append(f"{bus}: node {n}: the master's first frame to it (#{r['frame.number']}) "
+                       "is not the probe (an SDO upload of 0x6041:00)")
     for n in nodes:
         s = min(start.get(n, 1 << 60), start.get(0, 1 << 60))
         if s == 1 << 60:
@@ -249,7 +269,7 @@ def main(argv):
     for e in errors:
         print(f"tshark_check: FAIL {e}")
     if not errors:
-        print("tshark_check: PASS zero malformed frames; NMT, SDO configuration, NMT start, "
+        print("tshark_check: PASS zero malformed frames; the probe, SDO configuration, NMT start, "
               "RPDO1 of every node between each two SYNCs, heartbeats at their period")
     return 1 if errors else 0
 
