@@ -237,12 +237,16 @@ void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t
     } else if (n.cws.empty() || n.cws.back() != cw) {
         const uint16_t prev = n.cws.empty() ? 0xFFFFu : n.cws.back();
         if (cw == ENDLESS_CIA402_CW_ENABLE_OPERATION) {
-            const bool ok = prev == ENDLESS_CIA402_CW_SWITCH_ON && n.cws.size() >= 2 &&
-                            n.cws[n.cws.size() - 2] == ENDLESS_CIA402_CW_SHUTDOWN;
+            // the enable sequence, or transition 16 out of QUICK STOP ACTIVE (the drive
+            // stays there with 0x605A = 6: docs/can-protocol.md), which re-enables directly
+            const bool ok = (prev == ENDLESS_CIA402_CW_SWITCH_ON && n.cws.size() >= 2 &&
+                             n.cws[n.cws.size() - 2] == ENDLESS_CIA402_CW_SHUTDOWN) ||
+                            prev == ENDLESS_CIA402_CW_QUICK_STOP;
             if (!ok) {
                 problem(r, where,
                         "node " + std::to_string(node) +
-                            ": enable operation 0x000F not preceded by 0x0006 -> 0x0007");
+                            ": enable operation 0x000F not preceded by 0x0006 -> 0x0007 or by "
+                            "quick stop 0x0002");
             }
             n.enabled = true;
         } else if (cw == ENDLESS_CIA402_CW_SWITCH_ON && prev != ENDLESS_CIA402_CW_SHUTDOWN &&

@@ -156,6 +156,13 @@ void test_each_rule_fails()
     e.cycle(ENDLESS_CIA402_CW_ENABLE_OPERATION, 1000);
     r = run(e.text, Options{});
     CHECK_MSG(mentions(r, "not preceded by 0x0006 -> 0x0007"), "0x06 -> 0x0F without 0x07 found");
+    // transition 16: quick stop 0x0002, then enable operation 0x000F directly (QUICK STOP
+    // ACTIVE with 0x605A = 6) is a valid re-enable
+    l = nominal();
+    l.cycle(ENDLESS_CIA402_CW_QUICK_STOP, 1950);
+    l.cycle(ENDLESS_CIA402_CW_ENABLE_OPERATION, 1950);
+    r = run(l.text, o);
+    CHECK_MSG(!mentions(r, "not preceded by"), "0x02 -> 0x0F (transition 16) refused");
     Log e2;
     e2.cycle(ENDLESS_CIA402_CW_SWITCH_ON, 1000);
     r = run(e2.text, Options{});

@@ -126,18 +126,33 @@ def main():
         check(n.op_mode == "CYCLIC SYNCHRONOUS POSITION", f"node {n.id}: mode of operation display {n.op_mode}")
     if failures:
         return finish(net)
-    # CSP over PDOs: winchsim's fixed mapping, set in the library's maps (not uploaded: the
-    # simulator has no 0x1400/0x1600 objects), synchronous; the library sends SYNC and RPDO1
+    # CSP over PDOs: the simulator's factory mapping is RPDO1 = 0x6040, TPDO1 = 0x6041 (type
+    # 255), so the library maps endless's layout into it the CiA 301 way (its save(): COB-ID
+    # bit 31, count 0, the entries, the count, the transmission type, enable), read back by
+    # SDO; synchronous; the library sends SYNC and RPDO1
     start = {}
     for n in nodes:
-        for m, entries in ((n.rpdo[1], (0x6040, 0x607A, 0x60B2)), (n.tpdo[1], (0x6041, 0x6064, 0x6077))):
+        for m, entries, cob, comm, mapping in (
+                (n.rpdo[1], (0x6040, 0x607A, 0x60B2), 0x200 + n.id, 0x1400, 0x1600),
+                (n.tpdo[1], (0x6041, 0x6064, 0x6077), 0x180 + n.id, 0x1800, 0x1A00)):
             m.clear()
             for e in entries:
                 m.add_variable(e)
             m.trans_type = 1
+            m.cob_id = cob
             m.enabled = True
-        n.tpdo[1].cob_id = 0x180 + n.id
-        n.rpdo[1].cob_id = 0x200 + n.id
+            try:
+                m.save()
+            except Exception as e:  # an SDO abort of the simulator names the object
+                check(False, f"node {n.id}: mapping 0x{mapping:04X} through the library: {e}")
+                continue
+            check(n.sdo[mapping][0].raw == len(entries), f"node {n.id}: 0x{mapping:04X}:00 read back")
+            for k, e in enumerate(entries):
+                got = n.sdo[mapping][k + 1].raw
+                check(got >> 16 == e, f"node {n.id}: 0x{mapping:04X}:{k + 1:02X} read back 0x{got:08X}")
+            check(n.sdo[comm][2].raw == 1, f"node {n.id}: 0x{comm:04X}:02 transmission type 1")
+        if failures:
+            return finish(net)
         n.pdo.subscribe()
         start[n.id] = n.sdo[0x6064].raw
         n.rpdo[1]["Controlword"].raw = 0x0F

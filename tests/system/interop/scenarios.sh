@@ -22,7 +22,7 @@ bg() { # bg NAME CMD...: in the background, output in $dir/NAME.log, pid in $NAM
 }
 wait_line() { # wait_line FILE REGEX SECONDS (guest time)
   local i=0
-  until grep -Eq "$2" "$1" 2>/dev/null; do
+  until grep -Eq -- "$2" "$1" 2>/dev/null; do
     i=$((i + 1)); [ "$i" -le $(($3 * 2)) ] || return 1; sleep 0.5
   done
 }
