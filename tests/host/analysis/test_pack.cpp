@@ -506,7 +506,9 @@ void test_certified(const std::string &dir)
                   v == ENDLESS_IMAGE_POS_NOT_CERTIFIED,
               "a cell not certified: refused (NOT_CERTIFIED)");
     maps.certified.clear(); // no section 10: the workspace and free maps decide
-    view = parse_image(encode_image(robot, OrientationSet::parse("yaw:36"), maps), "none");
+    // the view points into the image's bytes: keep them alive while it is read
+    const std::string none = encode_image(robot, OrientationSet::parse("yaw:36"), maps);
+    view = parse_image(none, "none");
     CHECK_MSG(view.certified.bits == nullptr &&
                   endless_image_check_position(&view, p.data(), &v) == ENDLESS_OK &&
                   v == ENDLESS_IMAGE_POS_OK,
