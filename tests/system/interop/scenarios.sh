@@ -66,10 +66,12 @@ start_drives() {
 }
 start_fw() { # start_fw TRAJECTORY [endless-fw options]
   local traj=$1; shift
-  local rt=0
+  # SCHED_FIFO where permitted, else normal scheduling, which endless-fw runs only with
+  # --allow-non-rt
+  local rt="0 --allow-non-rt"
   if chrt -f 50 true 2>/dev/null; then rt=50; fi
   bg fw endless-fw --image "$data/z12.img" --can can0,can1,can2 --trajectory "$traj" --rate "$INTEROP_RATE" \
-    --decimation 10 --rt "$rt" "$@"
+    --decimation 10 --rt $rt "$@"
 }
 stop_drives() { stop "$drives"; sleep 0.2; stop "$canlog"; }
 # the HIL nominal scenario's 40 s yaw turn at (0, 0, 1.5) m
