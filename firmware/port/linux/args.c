@@ -197,12 +197,12 @@ static endless_status_t parse_traj(const char *v, endless_fwargs_t *out, char *m
 }
 
 /* LOOP[,PUB[,LOG]]: up to three integers in lo..hi, '-' or an absent field for "not given"
- * (-1 for --cpu, 0 for --rt); the loop's field is required */
-static endless_status_t parse_threads(const char *v, const char *opt, long lo, long hi, int out[3],
-                                      char *msg, size_t msg_len)
+ * (none: -1 for --cpu, 0 for --rt, whose loop field may not be '-'); the loop's field is
+ * required */
+static endless_status_t parse_threads(const char *v, const char *opt, long lo, long hi, int none,
+                                      int out[3], char *msg, size_t msg_len)
 {
     static const char *const who[3] = {"loop", "publisher", "logger"};
-    const int none = (lo == 0 && hi == 99) ? 0 : -1;
     out[0] = out[1] = out[2] = none;
     const char *p = v;
     for (int k = 0; k < 3; k++) {
@@ -382,7 +382,7 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
             out->decimation = (uint32_t)l;
         } else if (seen == &seen_rt) {
             endless_status_t st =
-                parse_threads(v, "--rt", 0, 99, out->rt_prio_thread, msg, msg_len);
+                parse_threads(v, "--rt", 0, 99, 0, out->rt_prio_thread, msg, msg_len);
             if (st != ENDLESS_OK) {
                 return st;
             }
@@ -395,7 +395,7 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
                 }
             }
         } else if (seen == &seen_cpu) {
-            endless_status_t st = parse_threads(v, "--cpu", 0, 1023, out->cpu, msg, msg_len);
+            endless_status_t st = parse_threads(v, "--cpu", 0, 1023, -1, out->cpu, msg, msg_len);
             if (st != ENDLESS_OK) {
                 return st;
             }
