@@ -91,8 +91,43 @@ class Builder : public nlohmann::json_sax<Json>
         } else {
             cut = what.find("] ");
         }
-        error_ = cut == std::string::npos ? what : what.substr(cut + 2);
+        error_ = clip_last_read(cut == std::string::npos ? what : what.substr(cut + 2));
         return false;
+    }
+
+    // nlohmann quotes the whole token read so far ("last read: '...'", "number overflow
+    // parsing '...'"), which can be a file's worth of whitespace or digits: keep its last 40
+    // characters, bytes outside printable ASCII as \xNN.
+    static std::string clip_last_read(const std::string &what)
+    {
+        size_t at = std::string::npos;
+        for (const char *tag : {"last read: '", "parsing '"}) {
+            const size_t k = what.find(tag);
+            if (k != std::string::npos) {
+                at = k + std::strlen(tag);
+                break;
+            }
+        }
+        const size_t end = what.rfind('\'');
+        if (at == std::string::npos || end == std::string::npos || end < at) {
+            return what;
+        }
+        std::string token = what.substr(at, end - at);
+        std::string shown;
+        if (token.size() > 40) {
+            token = token.substr(token.size() - 40);
+            shown = "...";
+        }
+        for (unsigned char ch : token) {
+            if (ch >= 0x20 && ch < 0x7F) {
+                shown += static_cast<char>(ch);
+            } else {
+                char buf[8];
+                std::snprintf(buf, sizeof buf, "\\x%02X", ch);
+                shown += buf;
+            }
+        }
+        return what.substr(0, at) + shown + what.substr(end);
     }
 
     // The message after "SOURCE: " for a failed parse.
