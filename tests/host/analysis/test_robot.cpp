@@ -336,9 +336,10 @@ void test_bad_input()
                  F + "invalid JSON at line 3, column 3: number overflow parsing '1e400'");
     // the token nlohmann quotes is clipped to its last 40 characters, other bytes as \xNN (the
     // fuzzer found 150 tabs before a 0xFF byte giving a 1322-byte message)
-    expect_error("{\"cables\": " + std::string(150, '\t') + "\xff}",
-                 F + "invalid JSON at line 1, column 162: syntax error while parsing value - "
-                     "invalid literal; last read: '...U+0009><U+0009><U+0009><U+0009><U+0009>\\xFF'");
+    expect_error(
+        "{\"cables\": " + std::string(150, '\t') + "\xff}",
+        F + "invalid JSON at line 1, column 162: syntax error while parsing value - "
+            "invalid literal; last read: '...U+0009><U+0009><U+0009><U+0009><U+0009>\\xFF'");
     expect_error("{\"x\": 1" + std::string(2000, '0') + "e400}",
                  F + "invalid JSON at line 1, column 7: number overflow parsing '..." +
                      std::string(36, '0') + "e400'");
