@@ -116,6 +116,21 @@ endless_status_t endless_fw_init(endless_fw_t *fw, const endless_image_t *img,
         const double h = floor(ctl->heartbeat_timeout_ms / 2.0);
         p->heartbeat_producer_ms = (uint16_t)(h < 1.0 ? 1.0 : (h > 65535.0 ? 65535.0 : h));
     }
+    /* Both heartbeats (the drives' to us, ours to their 0x1016 with the same timeout) are sent
+     * and seen on cycle boundaries: a gap of up to the producer time rounded up to whole
+     * cycles, plus one cycle of wake-up jitter, must stay below the consumer's timeout. */
+    const uint64_t producer_us = (uint64_t)p->heartbeat_producer_ms * 1000u;
+    const uint64_t gap_us =
+        ((producer_us + fw->period_us - 1u) / fw->period_us + 1u) * (uint64_t)fw->period_us;
+    if ((double)gap_us >= ctl->heartbeat_timeout_ms * 1000.0) {
+        const endless_status_t st = refuse(why, ENDLESS_E_RANGE, ENDLESS_FW_DETAIL_INIT_HEARTBEAT,
+                                           (double)p->heartbeat_producer_ms);
+        if (why != NULL) {
+            why->aux[0] = ctl->heartbeat_timeout_ms;
+            why->aux[1] = (double)fw->period_us;
+        }
+        return st;
+    }
     endless_status_t st = fw_motion_init(fw, why);
     if (st == ENDLESS_OK) {
         st = fw_drives_init(fw, why);

@@ -271,6 +271,32 @@ static void test_master_node_refused(void **state)
     free(h);
 }
 
+/* a heartbeat producer that cannot keep the consumer's timeout on whole cycles is refused:
+ * 40 ms at a 2 ms cycle is a gap of up to 42 ms, against a 40 ms timeout */
+static void test_heartbeat_timing_refused(void **state)
+{
+    (void)state;
+    fwh_t *h = calloc(1, sizeof *h);
+    assert_non_null(h);
+    assert_int_equal(fwh_init(h), ENDLESS_OK);
+    h->img.control.heartbeat_timeout_ms = 40.0;
+    h->params.heartbeat_producer_ms = 40;
+    endless_fw_event_t why;
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, &why), ENDLESS_E_RANGE);
+    assert_int_equal(why.detail, ENDLESS_FW_DETAIL_INIT_HEARTBEAT);
+    assert_non_null(strstr(fwh_text(&why), "heartbeat producer 40 ms, sent on 2000 us cycles, "
+                                           "does not fit the consumer timeout 40 ms"));
+    /* 37 ms: up to 38 + 2 = 40 ms, still not below; 36 ms fits (38 ms) */
+    h->params.heartbeat_producer_ms = 37;
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, &why), ENDLESS_E_RANGE);
+    h->params.heartbeat_producer_ms = 36;
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, &why), ENDLESS_OK);
+    /* the default, half the timeout (20 ms, a gap of up to 22 ms), fits */
+    h->params.heartbeat_producer_ms = 0;
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, &why), ENDLESS_OK);
+    free(h);
+}
+
 /* the drive profile's polarity and home count: the same lengths, other counts on the wire */
 static void test_polarity_and_home(void **state)
 {
@@ -339,6 +365,7 @@ int main(void)
         cmocka_unit_test(test_sdo_abort_and_timeout),
         cmocka_unit_test(test_master_heartbeat),
         cmocka_unit_test(test_master_node_refused),
+        cmocka_unit_test(test_heartbeat_timing_refused),
         cmocka_unit_test(test_polarity_and_home),
         cmocka_unit_test(test_fd_brs),
     };

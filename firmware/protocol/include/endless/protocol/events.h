@@ -164,7 +164,9 @@ enum {
     ENDLESS_FW_DETAIL_INIT_BUS_PARAMS = 14,
     ENDLESS_FW_DETAIL_INIT_MASTER_NODE = 15, /* value = master node, aux[0] = bus */
     ENDLESS_FW_DETAIL_INIT_HOME = 16,        /* cable: home count + range beyond int32 */
-    ENDLESS_FW_DETAIL_FORCE_OVERLOAD = 1     /* 120: above the overload limit (0: slack) */
+    /* value = producer [ms], aux[0] = heartbeat timeout [ms], aux[1] = period [us] */
+    ENDLESS_FW_DETAIL_INIT_HEARTBEAT = 17,
+    ENDLESS_FW_DETAIL_FORCE_OVERLOAD = 1 /* 120: above the overload limit (0: slack) */
 };
 
 #define ENDLESS_FW_EVENT_AUX 4
