@@ -49,6 +49,7 @@ endless_status_t endless_port_telemetry_copy(const endless_fw_telemetry_t *in,
     }
     out->f_min_n = in->f_min_n;
     out->f_max_n = in->f_max_n;
+    out->fd_iterations = in->fd_iterations;
     out->period_us = in->period_us;
     out->wake_latency_us = t->wake_latency_us;
     out->wake_latency_max_us = t->wake_latency_max_us;

@@ -325,7 +325,35 @@ static void test_yaw_turn(void **state)
     assert_true(e >= 0);
     assert_true(h->out.events[e].value == 5001.0); /* 10 s at 2 ms, both ends */
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_RUNNING);
-    assert_true(run_to_done(h, 6000));
+    /* the telemetry's Newton steps are those of the warm-started call: every RUNNING cycle
+     * took 1 .. max_iter of them, and in total no more than cold calls on the same poses (at
+     * this centre every CF is feasible: one step each) */
+    long warm_steps = 0;
+    long cold_steps = 0;
+    int done = 0;
+    for (int s = 0; s < 6000 && !done; s++) {
+        fwh_step(h, 0);
+        assert_true(h->fw.sup.state != ENDLESS_FW_STATE_FAULT);
+        done = fwh_event(h, ENDLESS_FW_EV_TRAJ_DONE) >= 0;
+        if (h->fw.sup.state != ENDLESS_FW_STATE_RUNNING || !h->fw.motion.force_valid) {
+            continue;
+        }
+        const int it = h->out.telemetry.fd_iterations;
+        assert_true(it >= 1 && it <= (int)h->fw.motion.fd_opts.max_iter);
+        endless_fw_fd_warm_t cold;
+        endless_fw_r_fd_warm_reset(&cold);
+        endless_fw_real_t f[ENDLESS_MAX_CABLES];
+        endless_fw_fd_info_t info;
+        assert_int_equal(endless_fw_r_fd_nearest(&h->fw.motion.model, &h->fw.motion.data,
+                                                 h->fw.motion.wrench, &h->fw.motion.fd_opts, &cold,
+                                                 f, &info),
+                         ENDLESS_OK);
+        warm_steps += it;
+        cold_steps += (long)info.iterations;
+    }
+    assert_true(done);
+    printf("yaw turn: %ld Newton steps warm, %ld cold\n", warm_steps, cold_steps);
+    assert_true(warm_steps > 0 && warm_steps <= cold_steps);
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     const endless_fw_telemetry_t *tl = &h->out.telemetry;
     assert_true(fabs(tl->rpy_cmd_rad[2] - 2.0 * PI) < 1e-9);

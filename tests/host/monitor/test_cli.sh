@@ -80,11 +80,13 @@ bad_input() { # expected-substring, args...
   expect_in "$err" "$want" "message: $*"
 }
 head -c 5000 "$t/ok.lcm" >"$t/trunc.lcm"
+# ok.lcm holds 300 telemetry events of one size: the cut falls inside the one starting at
+at=$((5000 / ($(stat -c %s "$t/ok.lcm") / 300) * ($(stat -c %s "$t/ok.lcm") / 300)))
 : >"$t/empty.lcm"
 bad_input "endless monitor: --check: rate: expected a number, found 'abc'" monitor --log "$t/ok.lcm" --check rate=abc,duration=1
 bad_input "endless monitor: --check: unknown key 'dur'" monitor --log "$t/ok.lcm" --check rate=1,dur=1
 bad_input "endless monitor: $t/none.lcm: cannot open" monitor --log "$t/none.lcm" --csv "$t/none.csv"
-bad_input "endless monitor: $t/trunc.lcm: event at byte 4512: truncated" monitor --log "$t/trunc.lcm" --csv "$t/trunc.csv"
+bad_input "endless monitor: $t/trunc.lcm: event at byte $at: truncated" monitor --log "$t/trunc.lcm" --csv "$t/trunc.csv"
 bad_input "endless monitor: $t/ok.csv: not an LCM log" monitor --log "$t/ok.csv"
 bad_input "endless monitor: --log and --url exclude each other" monitor --log "$t/ok.lcm" --url memq://
 bad_input "endless monitor: --duration is for live runs" monitor --log "$t/ok.lcm" --duration 3
@@ -94,7 +96,7 @@ bad_input "endless monitor: --duration: expected a time > 0 s" monitor --duratio
 bad_input "endless monitor: unknown option --rate" monitor --rate 3
 bad_input "endless monitor: unexpected argument 'run.lcm' (options only, see --help)" monitor run.lcm
 bad_input "endless plot: $t/gap-events.csv: line 1: column decimation missing" plot "$t/gap-events.csv" -o "$t/p2"
-bad_input "endless plot: $t/trunc.lcm: event at byte 4512" plot "$t/trunc.lcm" -o "$t/p3"
+bad_input "endless plot: $t/trunc.lcm: event at byte $at" plot "$t/trunc.lcm" -o "$t/p3"
 for f in none.csv none.csv.partial trunc.csv trunc.csv.partial trunc-events.csv.partial p2 p3; do
   [ ! -e "$t/$f" ] && ok "nothing left: $f" || bad "left behind: $f"
 done

@@ -62,15 +62,16 @@ wait "$mon"; rc=$?
 if cmp -s <(content "$t/live.csv") <(content "$t/replay.csv"); then ok "live and replayed CSV identical"; else bad "live and replayed CSV differ ($(wc -l <"$t/replay.csv") lines)"; fi
 
 # endless-fw's own telemetry, recorded in the HIL VM (tests/data/monitor/README.md): replayed
-# with lcm-logplayer, a live monitor sees what --log reads
+# with lcm-logplayer (at 4x: the log spans 9.5 s, the monitor listens 5 s), a live monitor
+# sees what --log reads
 fw=${ENDLESS_SOURCE_DIR:?}/tests/data/monitor/fw-turn.lcm
 "$cli" monitor --log "$fw" --csv "$t/fw-log.csv" >"$t/fw-log.out"; rc=$?
-[ "$rc" = 0 ] && grep -qx "10 telemetry messages, missing 0 in 0 gap(s), malformed 0, late 0, out of order 0, events 32" "$t/fw-log.out" &&
-  ok "firmware log: 10 messages, 32 events" || bad "firmware log: exit $rc, $(cat "$t/fw-log.out")"
+[ "$rc" = 0 ] && grep -qx "47 telemetry messages, missing 0 in 0 gap(s), malformed 0, late 0, out of order 0, events 39" "$t/fw-log.out" &&
+  ok "firmware log: 47 messages, 39 events" || bad "firmware log: exit $rc, $(cat "$t/fw-log.out")"
 "$cli" monitor --url "$url" --duration 5 --csv "$t/fw-replay.csv" --quiet &
 pids+=($!); mon=$!
 sleep 0.7
-lcm-logplayer --lcm-url="$url" "$fw" >/dev/null || bad "lcm-logplayer failed on the firmware log"
+lcm-logplayer --speed 4 --lcm-url="$url" "$fw" >/dev/null || bad "lcm-logplayer failed on the firmware log"
 wait "$mon"; rc=$?
 [ "$rc" = 0 ] && ok "firmware replay: exit 0" || bad "firmware replay: exit $rc"
 if cmp -s <(content "$t/fw-log.csv") <(content "$t/fw-replay.csv"); then ok "firmware log and replay CSV identical"; else bad "firmware log and replay CSV differ"; fi

@@ -127,6 +127,7 @@ const std::vector<TelemetryField> &telemetry_scalar_fields()
         ENDLESS_FIELD(tracking_error_m, F64, 1, nullptr),
         ENDLESS_FIELD(f_min_n, F32, 1, nullptr),
         ENDLESS_FIELD(f_max_n, F32, 1, nullptr),
+        ENDLESS_FIELD(fd_iterations, I8, 1, nullptr),
         ENDLESS_FIELD(period_us, I32, 1, nullptr),
         ENDLESS_FIELD(wake_latency_us, I32, 1, nullptr),
         ENDLESS_FIELD(wake_latency_max_us, I32, 1, nullptr),

@@ -42,6 +42,7 @@ static void fill_core(endless_fw_telemetry_t *c, int m)
     }
     c->f_min_n = 1.0f;
     c->f_max_n = 100.0f;
+    c->fd_iterations = 3;
     c->period_us = 1000;
     c->overruns = 777; /* the port's figures replace these */
     c->can_tx_frames = 888;
@@ -108,6 +109,7 @@ static void test_every_telemetry_field(void **state)
     }
     assert_true(o.f_min_n == 1.0f);
     assert_true(o.f_max_n == 100.0f);
+    assert_int_equal(o.fd_iterations, 3);
     assert_int_equal(o.period_us, 1000);
     assert_int_equal(o.wake_latency_us, 42);
     assert_int_equal(o.wake_latency_max_us, 420);
