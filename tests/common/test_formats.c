@@ -187,6 +187,128 @@ static void test_cube8(void **state)
     run_robot(&rc);
 }
 
+/* The q16 force error bound of docs/numerics.md ("q16 nearest: a derived error bound"), checked
+ * on one pose both formats accept with the same active set S (free cables) and the same
+ * sides of the clamped ones, |S| >= 6 and A_S of rank 6. Delta = f16 - f64 splits into its
+ * part in range(A_S), of length sqrt(v^T G^-1 v) with G = A_S^T A_S and v = A_S^T Delta_S =
+ * r16 - r64 - A_C^T Delta_C (the f64 residuals of both answers, the clamped cables' rounding),
+ * and its part in null(A_S^T), which is P_N (f16_S - f_m + A_S mu16) because f64_S - f_m lies in
+ * range(A_S): at most the quantisation (A_S - A16_S) mu16 of the structure matrix times
+ * q16's own multipliers mu16 plus 2 LSB per cable (its rounding of f_m - A16 mu16 and of the
+ * midpoint of the inward-rounded bounds). Returns 1 checked, 0 not applicable, -1 violated. */
+typedef struct {
+    int checked;
+    int skipped;
+    double worst_err;       /* largest |f16 - f64|_2 [N] */
+    double worst_err_bound; /* its bound */
+    double worst_ratio;     /* largest |f16 - f64|_2 / bound */
+    double worst_bound;
+    double worst_v; /* largest |v|_inf [N or N m] */
+    int within_1pc; /* poses whose bound is <= 1 % of the band */
+} q16_bound_t;
+
+static int q16_bound_check(const endless_model_f64_t *m64, const endless_data_f64_t *d64,
+                           const endless_data_q16_t *d16, const double w[6], const double f64[],
+                           const endless_q16_t f16[], uint32_t clamped64,
+                           const endless_fd_warm_q16_t *warm16, q16_bound_t *qb)
+{
+    const int m = m64->m;
+    const double lsb = ldexp(1.0, (int)d16->f_shift - 16); /* one scaled LSB in newtons */
+    double dl[ENDLESS_MAX_CABLES];
+    uint32_t clamped16 = 0;
+    for (int i = 0; i < m; i++) {
+        const double x = endless_q16_to_f64(f16[i]);
+        dl[i] = x - f64[i];
+        const double lo = m64->f_min[i];
+        const double hi = m64->f_max[i];
+        /* q16 clamps to its bounds rounded inwards: within one LSB of the model's */
+        if (x <= lo + lsb || x >= hi - lsb) {
+            clamped16 |= 1u << i;
+        }
+        if ((clamped64 & (1u << i)) != 0u && (fabs(x - f64[i]) > lsb)) {
+            qb->skipped++; /* another side, or q16 free: another active set */
+            return 0;
+        }
+    }
+    int k_free = 0;
+    for (int i = 0; i < m; i++) {
+        k_free += (clamped64 & (1u << i)) == 0u;
+    }
+    if (clamped16 != clamped64 || k_free < 6) {
+        qb->skipped++;
+        return 0;
+    }
+    /* v = r16 - r64 - A_C^T Delta_C and G = A_S^T A_S, in f64 */
+    double v[6];
+    double G[36] = {0};
+    for (int a = 0; a < 6; a++) {
+        double r16 = w[a];
+        double r64 = w[a];
+        double dc = 0.0;
+        for (int i = 0; i < m; i++) {
+            r16 += d64->at[a][i] * endless_q16_to_f64(f16[i]);
+            r64 += d64->at[a][i] * f64[i];
+            if ((clamped64 & (1u << i)) != 0u) {
+                dc += d64->at[a][i] * dl[i];
+            }
+        }
+        v[a] = r16 - r64 - dc;
+        for (int b = 0; b < 6; b++) {
+            for (int i = 0; i < m; i++) {
+                if ((clamped64 & (1u << i)) == 0u) {
+                    G[6 * a + b] += d64->at[a][i] * d64->at[b][i];
+                }
+            }
+        }
+    }
+    endless_chol6_f64_t ch;
+    double x[6];
+    if (endless_chol6_factor_f64(6, G, 1e-12, &ch) != ENDLESS_OK ||
+        endless_chol6_solve_f64(&ch, v, x) != ENDLESS_OK) {
+        qb->skipped++;
+        return 0;
+    }
+    double vgv = 0.0;
+    for (int a = 0; a < 6; a++) {
+        vgv += v[a] * x[a];
+    }
+    /* q16's multipliers in unscaled rows and newtons: z_i = f_m,i - sum_k at_ki mu_k */
+    const int e = warm16->row_shift;
+    double mu[6];
+    for (int a = 0; a < 6; a++) {
+        const int sh = (a < 3) ? ((e < 0) ? -e : 0) : ((e > 0) ? e : 0);
+        mu[a] = ldexp(endless_q16_to_f64(warm16->lambda[a]), sh + (int)d16->f_shift);
+    }
+    double qa = 0.0;
+    double err2 = 0.0;
+    for (int i = 0; i < m; i++) {
+        if ((clamped64 & (1u << i)) != 0u) {
+            continue;
+        }
+        double s = 0.0;
+        for (int a = 0; a < 6; a++) {
+            s += (d64->at[a][i] - endless_q16_to_f64(d16->at[a][i])) * mu[a];
+        }
+        qa += s * s;
+        err2 += dl[i] * dl[i];
+    }
+    const double bound = sqrt(fmax(vgv, 0.0)) + sqrt(qa) + 2.0 * lsb * sqrt((double)k_free);
+    const double err = sqrt(err2);
+    qb->checked++;
+    if (err > qb->worst_err) {
+        qb->worst_err = err;
+        qb->worst_err_bound = bound;
+    }
+    qb->worst_ratio = fmax(qb->worst_ratio, err / bound);
+    qb->worst_bound = fmax(qb->worst_bound, bound);
+    for (int a = 0; a < 6; a++) {
+        qb->worst_v = fmax(qb->worst_v, fabs(v[a]));
+    }
+    qb->within_1pc += bound <= 0.01 * (m64->f_max[0] - m64->f_min[0]);
+    /* the f64 answer's own error (its residual tolerance, 1e-10 2^s) and f64 rounding */
+    return (err <= bound * (1.0 + 1e-9) + 1e-9 * lsb) ? 1 : -1;
+}
+
 /* nearest in f32 and q16 against f64 on NEAR_POSES poses with wrenches, for Z12, cube8 and
  * Z12 scaled by 10 (20 x 20 x 30 m frame, 3 m platform). Every pose where two formats both
  * accept is compared: nearest is unique, so no same-clamped-set filter is needed. */
@@ -212,6 +334,7 @@ static void near_case(const char *name, const endless_model_f64_t *m64, const do
     double e32 = 0.0, e16 = 0.0;
     int both64 = 0, ok64 = 0, differ32 = 0, differ16 = 0, n = 0;
     double worst_pose[6] = {0};
+    q16_bound_t qb = {0};
     for (int k = 0; k < NEAR_POSES; k++) {
         const double x = endless_test_rng_uniform(&rng, lo[0], hi[0]);
         const double y = endless_test_rng_uniform(&rng, lo[1], hi[1]);
@@ -249,11 +372,14 @@ static void near_case(const char *name, const endless_model_f64_t *m64, const do
         f64[m] = GUARD_F64;
         f32[m] = GUARD_F32;
         f16[m] = GUARD_Q16;
-        const int a64 = endless_fd_nearest_f64(m64, &d64, w, NULL, NULL, f64, NULL) == ENDLESS_OK;
+        endless_fd_info_f64_t i64;
+        endless_fd_warm_q16_t warm16; /* reset: a cold call, only to read its multipliers */
+        endless_fd_warm_reset_q16(&warm16);
+        const int a64 = endless_fd_nearest_f64(m64, &d64, w, NULL, NULL, f64, &i64) == ENDLESS_OK;
         const int a32 =
             endless_fd_nearest_f32(&m32, &d32, w32, NULL, NULL, f32, NULL) == ENDLESS_OK;
         const int a16 =
-            endless_fd_nearest_q16(&m16, &d16, w16, NULL, NULL, f16, NULL) == ENDLESS_OK;
+            endless_fd_nearest_q16(&m16, &d16, w16, NULL, &warm16, f16, NULL) == ENDLESS_OK;
         assert_true(f64[m] == GUARD_F64 && f32[m] == GUARD_F32 && f16[m] == GUARD_Q16);
         n++;
         ok64 += a64;
@@ -261,6 +387,11 @@ static void near_case(const char *name, const endless_model_f64_t *m64, const do
         differ16 += a64 != a16;
         if (a64 && a32 && a16) {
             both64++;
+        }
+        if (a64 && a16) {
+            const int c =
+                q16_bound_check(m64, &d64, &d16, w, f64, f16, i64.clamped_mask, &warm16, &qb);
+            assert_true(c >= 0);
         }
         for (int i = 0; i < m; i++) {
             if (a64 && a32) {
@@ -283,8 +414,15 @@ static void near_case(const char *name, const endless_model_f64_t *m64, const do
                   "%.4f, %.4f)); decisions differ f32 %d, q16 %d\n",
                   name, n, ok64, e32, e16, worst_pose[0], worst_pose[1], worst_pose[2],
                   worst_pose[3], worst_pose[4], worst_pose[5], differ32, differ16);
+    print_message("%-16s q16 bound: %d poses of the same active set (%d not: other set or < 6 "
+                  "free), force error <= bound on all; largest error %.3e N (bound %.3e N), "
+                  "largest error / bound %.3f, largest bound %.3e N; bound <= 1 %% of the band "
+                  "on %d; largest |v| %.3e\n",
+                  name, qb.checked, qb.skipped, qb.worst_err, qb.worst_err_bound, qb.worst_ratio,
+                  qb.worst_bound, qb.within_1pc, qb.worst_v);
     assert_true(n >= NEAR_POSES * 9 / 10);
     assert_true(both64 > n / 20);
+    assert_true(qb.checked > both64 / 2);
     /* no force bound asserted yet: where the feasible set is thin the optimum moves far
      * within the formats' equilibrium tolerances (measured: docs/numerics.md) */
     assert_true(differ32 <= n * DECISION_REL);
