@@ -2,6 +2,7 @@
 #include "stopwatch.hpp"
 #include "endless/host/certify.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -40,12 +41,22 @@ Eigen::Matrix3d tilt_matrix(double roll, double pitch)
     return o.R();
 }
 
+// The pose-dependent part of the bounds, computed once per piece centre (r0, yaw0): per cable
+// the length |v_i0| and the derivative J_i (6 x 4) of the column a_i with respect to
+// (x, y, z, yaw); Jbar = sum_i fbar_i J_i, the derivative of the wrench of the mid forces.
+struct Local {
+    std::vector<double> len0;
+    std::vector<Eigen::Matrix<double, 6, 4>> J;
+    Eigen::Matrix<double, 6, 4> Jbar = Eigen::Matrix<double, 6, 4>::Zero();
+};
+
 // Per-cable data of the bound for one tilt.
 struct Geometry {
     int m = 0;
     Eigen::Matrix3d tilt = Eigen::Matrix3d::Identity();
     std::vector<Eigen::Vector3d> base, q; // q_i = tilt b_i
     std::vector<double> qxy, qn, F;       // |q_i,xy|, |b_i|, max(|f_min|, |f_max|)
+    std::vector<double> fbar, fdel;       // (f_min + f_max) / 2, (f_max - f_min) / 2
 
     Geometry(const Robot &robot, double roll, double pitch)
     {
@@ -58,32 +69,101 @@ struct Geometry {
             qxy.push_back(std::hypot(qi.x(), qi.y()));
             qn.push_back(qi.norm());
             F.push_back(std::max(std::fabs(c.f_min), std::fabs(c.f_max)));
+            fbar.push_back(0.5 * (c.f_min + c.f_max));
+            fdel.push_back(0.5 * (c.f_max - c.f_min));
         }
     }
 
-    // shift_bound with this tilt (docs/workspace.md, "Certified maps").
-    double bound(const Eigen::Vector3d &r0, double yaw0, double half_norm, double dyaw) const
+    Local local(const Eigen::Vector3d &r0, double yaw0) const
     {
+        Local L;
         const double c = std::cos(yaw0), s = std::sin(yaw0);
+        for (size_t i = 0; i < static_cast<size_t>(m); i++) {
+            const Eigen::Vector3d rq(c * q[i].x() - s * q[i].y(), s * q[i].x() + c * q[i].y(),
+                                     q[i].z());
+            const Eigen::Vector3d v = base[i] - r0 - rq;
+            const double n = v.norm();
+            L.len0.push_back(n);
+            Eigen::Matrix<double, 6, 4> J = Eigen::Matrix<double, 6, 4>::Zero();
+            if (n > 0.0) {
+                const Eigen::Vector3d u = v / n;
+                const Eigen::Vector3d dq(-rq.y(), rq.x(), 0.0); // d(R q)/d yaw = e_z x R q
+                for (int k = 0; k < 4; k++) {
+                    Eigen::Vector3d dv =
+                        k < 3 ? Eigen::Vector3d(-Eigen::Vector3d::Unit(k)) : Eigen::Vector3d(-dq);
+                    const Eigen::Vector3d du = (dv - u * u.dot(dv)) / n;
+                    Eigen::Vector3d dm = rq.cross(du);
+                    if (k == 3) {
+                        dm += dq.cross(u);
+                    }
+                    J.col(k) << du, dm;
+                }
+            }
+            L.Jbar += fbar[i] * J;
+            L.J.push_back(J);
+        }
+        return L;
+    }
+
+    // shift_bound with this tilt, Lemma 2 (docs/workspace.md, "Certified maps"): every cable's
+    // worst change of its column.
+    double lipschitz(const Local &L, const Eigen::Vector3d &half, double dyaw) const
+    {
+        const double half_norm = half.norm();
         // |Rz(y) q - Rz(y0) q| = 2 |sin((y - y0) / 2)| |q_xy| <= rot |q_xy|
         const double rot = 2.0 * std::sin(0.5 * std::min(std::fabs(dyaw), kPi));
         double H = 0.0;
-        for (int i = 0; i < m; i++) {
-            const Eigen::Vector3d &qi = q[static_cast<size_t>(i)];
-            const Eigen::Vector3d rq(c * qi.x() - s * qi.y(), s * qi.x() + c * qi.y(), qi.z());
-            const double len0 = (base[static_cast<size_t>(i)] - r0 - rq).norm();
-            const double e = rot * qxy[static_cast<size_t>(i)]; // moves of the anchor R b_i
-            const double sv = half_norm + e;                    // moves of v_i = a_i - r - R b_i
-            const double rho = len0 - sv;                       // cable length >= rho
+        for (size_t i = 0; i < static_cast<size_t>(m); i++) {
+            const double e = rot * qxy[i];     // moves of the anchor R b_i
+            const double sv = half_norm + e;   // moves of v_i = a_i - r - R b_i
+            const double rho = L.len0[i] - sv; // cable length >= rho
             if (!(rho > 0.0)) {
                 return std::numeric_limits<double>::infinity();
             }
-            const double du = std::min(2.0, sv / rho);             // |u_i - u_i0|
-            const double dm = e + qn[static_cast<size_t>(i)] * du; // |R b x u - R0 b x u0|
-            H += F[static_cast<size_t>(i)] * std::sqrt(du * du + dm * dm);
+            const double du = std::min(2.0, sv / rho); // |u_i - u_i0|
+            const double dm = e + qn[i] * du;          // |R b x u - R0 b x u0|
+            H += F[i] * std::sqrt(du * du + dm * dm);
         }
         // rounding of the sums above: far below the slack of a certificate
         return H * (1.0 + 1e-12);
+    }
+
+    // The first-order bound, Lemma 3 (docs/workspace.md): the change of the mid-force wrench
+    // and of each cable's column to first order (largest at a vertex of the box), plus the
+    // second-order remainders of the columns.
+    double taylor(const Local &L, const Eigen::Vector3d &half, double dyaw) const
+    {
+        const double hn = half.norm(), d = std::fabs(dyaw);
+        const double rot = 2.0 * std::sin(0.5 * std::min(d, kPi));
+        double rem = 0.0;
+        for (size_t i = 0; i < static_cast<size_t>(m); i++) {
+            const double rho = L.len0[i] - (hn + rot * qxy[i]); // |v_i| >= rho on the piece
+            if (!(rho > 0.0)) {
+                return std::numeric_limits<double>::infinity();
+            }
+            const double v1 = hn + d * qxy[i];                         // |v_i'|
+            const double v2 = d * d * qxy[i];                          // |v_i''|
+            const double u1 = v1 / rho;                                // |u_i'|
+            const double u2 = v2 / rho + 3.0 * v1 * v1 / (rho * rho);  // |u_i''|
+            const double m2 = v2 + 2.0 * d * qxy[i] * u1 + qn[i] * u2; // |(q x u)''|
+            rem += 0.5 * F[i] * std::sqrt(u2 * u2 + m2 * m2);
+        }
+        double T = 0.0; // convex in the step: its largest value is at a vertex (8 up to sign)
+        for (int o = 0; o < 8; o++) {
+            const Eigen::Vector4d v((o & 1) ? half.x() : -half.x(), (o & 2) ? half.y() : -half.y(),
+                                    (o & 4) ? half.z() : -half.z(), d);
+            double t = (L.Jbar * v).norm();
+            for (size_t i = 0; i < static_cast<size_t>(m); i++) {
+                t += fdel[i] * (L.J[i] * v).norm();
+            }
+            T = std::max(T, t);
+        }
+        return (T + rem) * (1.0 + 1e-12);
+    }
+
+    double bound(const Local &L, const Eigen::Vector3d &half, double dyaw) const
+    {
+        return std::min(lipschitz(L, half, dyaw), taylor(L, half, dyaw));
     }
 };
 
@@ -142,8 +222,8 @@ class CellCertifier
             if (undecided && !(m0 < -spec_.slack)) {
                 continue; // the cell cannot be inside any more: only a witness is looked for
             }
-            const double hn = it.half.norm();
-            const double H = geo_.bound(it.center, y0, hn, d);
+            const Local L = geo_.local(it.center, y0);
+            const double H = geo_.bound(L, it.half, d);
             if (m0 < -spec_.slack) {
                 witness.center = it.center;
                 witness.yaw = y0;
@@ -157,7 +237,7 @@ class CellCertifier
                     double ok = 0.0, bad = 1.0;
                     for (int k = 0; k < 14; k++) {
                         const double mid = 0.5 * (ok + bad);
-                        if (m0 + geo_.bound(it.center, y0, mid * hn, mid * d) < -spec_.slack) {
+                        if (m0 + geo_.bound(L, mid * it.half, mid * d) < -spec_.slack) {
                             ok = mid;
                         } else {
                             bad = mid;
@@ -165,7 +245,7 @@ class CellCertifier
                     }
                     witness.half = ok * it.half;
                     witness.dyaw = ok * d;
-                    witness.bound = ok > 0.0 ? geo_.bound(it.center, y0, ok * hn, ok * d) : 0.0;
+                    witness.bound = ok > 0.0 ? geo_.bound(L, ok * it.half, ok * d) : 0.0;
                 }
                 evals += n;
                 return cert_outside;
@@ -173,7 +253,7 @@ class CellCertifier
             if (m0 - H > spec_.slack) {
                 continue; // every pose of the piece is feasible
             }
-            const double H0 = geo_.bound(it.center, y0, hn, 0.0);
+            const double H0 = geo_.bound(L, it.half, 0.0);
             const double room = m0 - spec_.slack;
             const bool can_split = it.depth < spec_.max_depth;
             // Yaw steps cost about 1 / (room - H0) samples; the 8 octants 8 / (room - H0 / 2):
@@ -196,7 +276,7 @@ class CellCertifier
             double ok = 0.0, bad = d;
             for (int k = 0; k < 14; k++) {
                 const double mid = 0.5 * (ok + bad);
-                if (geo_.bound(it.center, y0, hn, mid) < room) {
+                if (geo_.bound(L, it.half, mid) < room) {
                     ok = mid;
                 } else {
                     bad = mid;
@@ -252,8 +332,15 @@ YawSet YawSet::from(const OrientationSet &set)
 double shift_bound(const Robot &robot, const Eigen::Vector3d &r0, double roll, double pitch,
                    double yaw0, const Eigen::Vector3d &half, double dyaw)
 {
+    return shift_bounds(robot, r0, roll, pitch, yaw0, half, dyaw).best();
+}
+
+ShiftBounds shift_bounds(const Robot &robot, const Eigen::Vector3d &r0, double roll, double pitch,
+                         double yaw0, const Eigen::Vector3d &half, double dyaw)
+{
     const Geometry geo(robot, roll, pitch);
-    return geo.bound(r0, yaw0, half.cwiseAbs().norm(), dyaw);
+    const Local L = geo.local(r0, yaw0);
+    return {geo.lipschitz(L, half.cwiseAbs(), dyaw), geo.taylor(L, half.cwiseAbs(), dyaw)};
 }
 
 CertifiedMap certify_workspace(const Robot &robot, const CertifySpec &spec)

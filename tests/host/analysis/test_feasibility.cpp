@@ -1244,8 +1244,8 @@ double support(const Eigen::MatrixXd &AT, const Eigen::VectorXd &lo, const Eigen
 // margin for steps of 1e-4 m / 1e-4 rad.
 void certify_bound_case()
 {
-    long pairs = 0, dirs = 0, violations = 0, fd = 0, fd_violations = 0;
-    double worst_ratio = 0.0, worst_fd_ratio = 0.0;
+    long pairs = 0, dirs = 0, violations = 0, fd = 0, fd_violations = 0, taylor_wins = 0;
+    double worst_ratio = 0.0, worst_fd_ratio = 0.0, worst_lip = 0.0, worst_tay = 0.0;
     for (int rb = 0; rb < 2; rb++) {
         const Robot robot = rb == 0 ? z12(10) : make_cube8(1, 100);
         const int m = int(robot.cables.size());
@@ -1273,6 +1273,10 @@ void certify_bound_case()
             if (!std::isfinite(H)) {
                 continue;
             }
+            // each bound alone must hold; H is the smaller
+            const ShiftBounds sb = shift_bounds(robot, r0, roll, pitch, yaw0, half, dyaw);
+            CHECK(H == sb.best());
+            taylor_wins += sb.taylor < sb.lipschitz ? 1 : 0;
             const Eigen::Vector3d r1 =
                 r0 + Eigen::Vector3d(half.x() * sym(rng), half.y() * sym(rng), half.z() * sym(rng));
             const double yaw1 = yaw0 + dyaw * sym(rng);
@@ -1300,7 +1304,10 @@ void certify_bound_case()
                 const double d = std::fabs(support(A1, lo, hi, c) - support(A0, lo, hi, c));
                 dirs++;
                 worst_ratio = std::max(worst_ratio, d / H);
+                worst_lip = std::max(worst_lip, d / sb.lipschitz);
+                worst_tay = std::max(worst_tay, d / sb.taylor);
                 violations += d > H ? 1 : 0;
+                violations += d > sb.lipschitz || d > sb.taylor ? 1 : 0;
             }
             // the margins of both poses (feasible or not) differ by at most H when both >= 0
             const double m0 = ev.capacity_margin(r0, R0, Wrench::Zero());
@@ -1332,8 +1339,10 @@ void certify_bound_case()
         }
     }
     std::printf("certify bound: %ld region pairs, %ld directions, %ld violations, largest "
-                "|dh| / H %.3f; finite differences %ld, %ld violations, largest |dm| / H %.3f\n",
-                pairs, dirs, violations, worst_ratio, fd, fd_violations, worst_fd_ratio);
+                "|dh| / H %.3f (Lipschitz %.3f, Taylor %.3f; Taylor smaller in %ld pairs); "
+                "finite differences %ld, %ld violations, largest |dm| / H %.3f\n",
+                pairs, dirs, violations, worst_ratio, worst_lip, worst_tay, taylor_wins, fd,
+                fd_violations, worst_fd_ratio);
     CHECK_MSG(pairs > 4000, "enough region pairs: " + std::to_string(pairs));
     CHECK_MSG(fd > 1000, "enough finite differences: " + std::to_string(fd));
     CHECK_MSG(violations == 0, std::to_string(violations) + " support / margin changes exceed H");

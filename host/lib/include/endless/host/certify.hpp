@@ -74,9 +74,19 @@ struct CertifiedMap {
 // pose p = (r, Rz(yaw) Ry(pitch) Rx(roll)) with |r - r0|_inf <= half (per axis) and
 // |yaw - yaw0| <= dyaw, where p0 = (r0, yaw0) and h_Z is the support function of the available
 // wrench set {A^T f : f_min <= f <= f_max}. Infinity when a cable can reach zero length in the
-// region. Cheap (O(m)); docs/workspace.md derives it.
+// region. Cheap (O(m)); docs/workspace.md derives it. The smaller of the two bounds below.
 double shift_bound(const Robot &robot, const Eigen::Vector3d &r0, double roll, double pitch,
                    double yaw0, const Eigen::Vector3d &half, double dyaw);
+
+// Both bounds of the same quantity: lipschitz adds every cable's worst change of its column
+// (Lemma 2), taylor the first-order change of the mid-force wrench and of the columns plus
+// their second-order remainders (Lemma 3). Each alone is an upper bound.
+struct ShiftBounds {
+    double lipschitz = 0, taylor = 0;
+    double best() const { return lipschitz < taylor ? lipschitz : taylor; }
+};
+ShiftBounds shift_bounds(const Robot &robot, const Eigen::Vector3d &r0, double roll, double pitch,
+                         double yaw0, const Eigen::Vector3d &half, double dyaw);
 
 // The three-valued map over spec.box (default the frame) with spec.cell cells. Throws
 // InputError for bad settings (as grid_workspace), an Error from the evaluator is rethrown.
