@@ -50,6 +50,8 @@ const char k_pack_usage[] =
     "  --certify-evals N    capacity margins per cell at most, then undecided (default 20000)\n"
     "  --certify-map FILE   also the three-valued map: one byte per cell, x fastest (0 outside,\n"
     "                       1 inside, 2 undecided)\n"
+    "  --certify-box X0:Y0:Z0:X1:Y1:Z1  certify only the cells whose centre lies in this box\n"
+    "                       (the others stay undecided: the firmware refuses them)\n"
     "  -o FILE              the image ('-': standard output; docs/output.md)\n"
     "  --c-array FILE       also a C source holding the image (for MCU builds)\n"
     "  --c-symbol NAME      its array name (default endless_robot_image)\n"
@@ -198,7 +200,7 @@ int cmd_pack(const std::vector<std::string> &argv)
     const Args args(argv,
                     {"grid", "orientation", "fmin", "fmax", "anchor-zone", "threads", "output",
                      "c-array", "c-symbol", "method", "certify-depth", "certify-evals",
-                     "certify-map"},
+                     "certify-map", "certify-box"},
                     {"quiet", "help", "force", "certify"});
     if (args.flag("help")) {
         std::fputs(k_pack_usage, stdout);
@@ -221,7 +223,17 @@ int cmd_pack(const std::vector<std::string> &argv)
     if (spec.certify) {
         (void)YawSet::from(spec.orientations); // a set it cannot certify is refused now
     }
-    certify_options(args, spec.certify, spec.certify_depth, spec.certify_evals, {"certify-map"});
+    certify_options(args, spec.certify, spec.certify_depth, spec.certify_evals,
+                    {"certify-map", "certify-box"});
+    if (const auto cb = args.get("certify-box")) {
+        const auto b = parse_numbers(*cb, ':', 6, "--certify-box");
+        spec.certify_box.min = Eigen::Vector3d(b[0], b[1], b[2]);
+        spec.certify_box.max = Eigen::Vector3d(b[3], b[4], b[5]);
+        if (!(spec.certify_box.min.array() < spec.certify_box.max.array()).all()) {
+            throw InputError("--certify-box: expected X0 < X1, Y0 < Y1, Z0 < Z1, found '" + *cb +
+                             "'");
+        }
+    }
     const auto out = args.get("output");
     if (!out) {
         throw InputError("expected -o FILE (the image)");

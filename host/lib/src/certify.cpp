@@ -366,6 +366,10 @@ CertifiedMap certify_workspace(const Robot &robot, const CertifySpec &spec)
         !std::isfinite(ys.roll) || !std::isfinite(ys.pitch)) {
         throw InputError("certify: the yaw interval must be finite with lo <= hi");
     }
+    const bool restricted = !(spec.only.min.isZero() && spec.only.max.isZero());
+    if (restricted && !(spec.only.min.array() < spec.only.max.array()).all()) {
+        throw InputError("certify: the box of the certified cells must have min < max per axis");
+    }
     CertifiedMap out;
     out.box = spec.box;
     if (out.box.min.isZero() && out.box.max.isZero()) {
@@ -405,6 +409,10 @@ CertifiedMap certify_workspace(const Robot &robot, const CertifySpec &spec)
             const long idx = i + static_cast<long>(n.x()) * row;
             const Eigen::Vector3d c =
                 out.box.min + spec.cell * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
+            if (restricted && !((c.array() >= spec.only.min.array()).all() &&
+                                (c.array() <= spec.only.max.array()).all())) {
+                continue; // not asked for: undecided
+            }
             CertWitness &w = wit[static_cast<size_t>(idx)];
             out.state[static_cast<size_t>(idx)] = workers[static_cast<size_t>(t)].run(
                 c, 0.5 * spec.cell, w, evals[static_cast<size_t>(t)]);

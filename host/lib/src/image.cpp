@@ -298,6 +298,7 @@ PackResult pack_image(const Robot &robot, const PackSpec &spec)
         cs.wrenches = WrenchSet::single(robot.wrench);
         cs.max_depth = spec.certify_depth;
         cs.max_evaluations = spec.certify_evals;
+        cs.only = spec.certify_box;
         cs.threads = spec.threads;
         cs.progress = spec.progress;
         res.certified = certify_workspace(robot, cs);

@@ -483,6 +483,32 @@ void test_certified(const std::string &dir)
     const CertifiedMap lib = certify_workspace(robot, cs);
     CHECK_MSG(std::string(lib.state.begin(), lib.state.end()) == tri,
               "pack's three-valued map is certify_workspace's");
+    // only the cells whose centre lies in a box (--certify-box): the others stay undecided,
+    // the rest as in the whole map
+    CertifySpec part = cs;
+    part.only.min = robot.frame.min + Eigen::Vector3d::Constant(0.9);
+    part.only.max = robot.frame.max - Eigen::Vector3d::Constant(0.9);
+    const CertifiedMap sub = certify_workspace(robot, part);
+    long in_box = 0, sub_bad = 0;
+    for (long c = 0; c < long(sub.state.size()); c++) {
+        const Eigen::Vector3d ctr =
+            sub.box.min + sub.cell * Eigen::Vector3d(double(c % sub.dims.x()) + 0.5,
+                                                     double(c / sub.dims.x() % sub.dims.y()) + 0.5,
+                                                     double(c / sub.dims.x() / sub.dims.y()) + 0.5);
+        const bool inb = (ctr.array() >= part.only.min.array()).all() &&
+                         (ctr.array() <= part.only.max.array()).all();
+        in_box += inb ? 1 : 0;
+        sub_bad += sub.state[size_t(c)] != (inb ? lib.state[size_t(c)] : cert_undecided) ? 1 : 0;
+    }
+    CHECK_MSG(in_box > 0 && in_box < long(sub.state.size()) && sub_bad == 0,
+              "a certify box: its cells as in the whole map, the others undecided (" +
+                  std::to_string(sub_bad) + " differ)");
+    expect_bad("pack '" + k_src + "/robots/z12.json' --grid 0.5 --certify --certify-box " +
+                   "1:1:1:0:2:2 -o '" + dir + "/x.img'",
+               "--certify-box: expected X0 < X1", dir, "pack");
+    expect_bad("pack '" + k_src + "/robots/z12.json' --grid 0.5 --certify-box " +
+                   "0:0:1:1:1:2 -o '" + dir + "/x.img'",
+               "--certify-box applies to --certify only", dir, "pack");
 
     // the query: ws and free maps everywhere set, the certified map with one cell cleared
     ImageMaps maps;

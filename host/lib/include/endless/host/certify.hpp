@@ -36,6 +36,8 @@ struct YawSet {
 struct CertifySpec {
     double cell = 0.05; // [m]; the grid of grid_workspace: centres min + (i + 1/2) cell
     Box box;            // default (all zero): the robot's frame
+    Box only;           // default (all zero): every cell; else only the cells whose centre lies
+                        // in it are certified, the others stay undecided (not computed)
     YawSet yaw;
     WrenchSet wrenches;           // every vertex is certified
     int max_depth = 2;            // octant splits of a cell at most (2: pieces of cell / 4)

@@ -52,6 +52,7 @@ struct PackSpec {
     bool certify = false;       // also the certified map (certify_workspace, section 10)
     int certify_depth = 2;      // CertifySpec::max_depth
     long certify_evals = 20000; // CertifySpec::max_evaluations
+    Box certify_box;            // CertifySpec::only (default: every cell)
 };
 
 struct PackResult {
