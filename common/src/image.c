@@ -215,19 +215,19 @@ static const char *section_name(uint32_t id)
     static const char *const names[ENDLESS_IMAGE_N_SECTIONS + 1u] = {
         "section",         "section.robot",       "section.cables",  "section.buses",
         "section.control", "section.orientation", "section.map.ws",  "section.map.if",
-        "section.drives",  "section.9",           "section.map.cert"};
+        "section.drives",  "section.safety",      "section.map.cert"};
     return id <= ENDLESS_IMAGE_N_SECTIONS ? names[id] : names[0];
 }
 
 /* The ids this parser reads: the required ones in every version; from version 2 the
- * optional drive profiles (section 8) and certified map (section 10). Section 9 (SAFETY) is
- * not defined yet: refused as unknown. */
+ * optional drive profiles (section 8), safety (9) and certified map (10). */
 static int section_known(uint32_t id, uint32_t version)
 {
     if (id >= 1u && id <= ENDLESS_IMAGE_N_REQUIRED) {
         return 1;
     }
-    return version >= 2u && (id == ENDLESS_IMAGE_SEC_DRIVES || id == ENDLESS_IMAGE_SEC_CERT_MAP);
+    return version >= 2u && (id == ENDLESS_IMAGE_SEC_DRIVES || id == ENDLESS_IMAGE_SEC_SAFETY ||
+                             id == ENDLESS_IMAGE_SEC_CERT_MAP);
 }
 
 static endless_status_t read_sections(ctx_t *c, uint32_t total, uint32_t version,
@@ -788,6 +788,77 @@ static endless_status_t read_drives(ctx_t *c, section_t s)
     return ENDLESS_OK;
 }
 
+/* ---- 9 safety ----------------------------------------------------------------------------- */
+
+static endless_status_t read_safety_entry(ctx_t *c, uint32_t entry, int i)
+{
+    endless_image_t *o = c->out;
+    const uint8_t *p = c->buf + entry;
+    endless_image_brake_t *b = &o->brake[i];
+    b->mode = p[ENDLESS_IMAGE_SAFETY_BRAKE_MODE];
+    b->engage_ms = rd_u16(p + ENDLESS_IMAGE_SAFETY_ENGAGE);
+    b->release_ms = rd_u16(p + ENDLESS_IMAGE_SAFETY_RELEASE);
+    if (b->mode > ENDLESS_IMAGE_BRAKE_OUTPUT) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "safety", i, ".brake_mode", i,
+                        entry + ENDLESS_IMAGE_SAFETY_BRAKE_MODE);
+    }
+    /* a drive that manages its brake times it itself: a time there would be a dead value */
+    const uint32_t tmax = b->mode == ENDLESS_IMAGE_BRAKE_DRIVE ? 0u : ENDLESS_IMAGE_BRAKE_MAX_MS;
+    if (b->engage_ms > tmax) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "safety", i, ".engage_ms", i,
+                        entry + ENDLESS_IMAGE_SAFETY_ENGAGE);
+    }
+    if (b->release_ms > tmax) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "safety", i, ".release_ms", i,
+                        entry + ENDLESS_IMAGE_SAFETY_RELEASE);
+    }
+    if (rd_u16(p + ENDLESS_IMAGE_SAFETY_RESERVED) != 0u) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "safety", i, ".reserved", i,
+                        entry + ENDLESS_IMAGE_SAFETY_RESERVED);
+    }
+    endless_image_force_monitor_t *fm = &o->force_monitor[i];
+    fm->given = p[ENDLESS_IMAGE_SAFETY_FM_GIVEN];
+    if (fm->given > 1u) {
+        return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "safety", i, ".force_monitor_given", i,
+                        entry + ENDLESS_IMAGE_SAFETY_FM_GIVEN);
+    }
+    const int given = fm->given != 0u;
+    const double f_min = o->model.f_min[i], f_max = o->model.f_max[i];
+    /* the control section is read before: one loop period is the shortest filter */
+    const double period_ms = 1000.0 / o->control.rate_hz;
+    endless_status_t st =
+        get_f64_idx(c, entry + ENDLESS_IMAGE_SAFETY_SLACK, 0.0, given ? f_min : 0.0, "safety", i,
+                    ".slack_margin_n", i, &fm->slack_margin_n);
+    if (st == ENDLESS_OK) {
+        st = get_f64_idx(c, entry + ENDLESS_IMAGE_SAFETY_OVERLOAD, 0.0, given ? f_max : 0.0,
+                         "safety", i, ".overload_margin_n", i, &fm->overload_margin_n);
+    }
+    if (st == ENDLESS_OK) {
+        st = get_f64_idx(c, entry + ENDLESS_IMAGE_SAFETY_FILTER, given ? period_ms : 0.0,
+                         given ? ENDLESS_IMAGE_FM_MAX_FILTER_MS : 0.0, "safety", i, ".filter_ms", i,
+                         &fm->filter_ms);
+    }
+    return st;
+}
+
+static endless_status_t read_safety(ctx_t *c, section_t s)
+{
+    if (s.offset == 0u) {
+        return ENDLESS_OK; /* absent: the defaults */
+    }
+    if (s.size != (uint32_t)c->out->model.m * ENDLESS_IMAGE_SAFETY_SIZE) {
+        return fail_at(c, ENDLESS_IMAGE_E_SECTION, "section.safety", -1, s.offset);
+    }
+    for (int i = 0; i < c->out->model.m; i++) {
+        const endless_status_t st =
+            read_safety_entry(c, s.offset + (uint32_t)i * ENDLESS_IMAGE_SAFETY_SIZE, i);
+        if (st != ENDLESS_OK) {
+            return st;
+        }
+    }
+    return ENDLESS_OK;
+}
+
 /* ---- parse ----------------------------------------------------------------------------- */
 
 endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_image_t *out,
@@ -896,6 +967,9 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
         st = read_drives(&c, sec[ENDLESS_IMAGE_SEC_DRIVES]);
     }
     if (st == ENDLESS_OK) {
+        st = read_safety(&c, sec[ENDLESS_IMAGE_SEC_SAFETY]);
+    }
+    if (st == ENDLESS_OK) {
         out->version = version;
     }
     return st;
@@ -958,11 +1032,28 @@ static endless_status_t write_fault(endless_image_fault_t *fault, endless_image_
     return status;
 }
 
+/* Section 9 is written only when a cable's brake or force monitor is not the default, so
+ * that the images of robots without them stay as they were. */
+static int write_has_safety(const endless_image_t *img)
+{
+    for (uint32_t i = 0; i < img->model.m && i < ENDLESS_MAX_CABLES; i++) {
+        const endless_image_brake_t *b = &img->brake[i];
+        const endless_image_force_monitor_t *fm = &img->force_monitor[i];
+        if (b->mode != 0u || b->engage_ms != 0u || b->release_ms != 0u || fm->given != 0u ||
+            fm->slack_margin_n != 0.0 || fm->overload_margin_n != 0.0 || fm->filter_ms != 0.0) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
 /* The sections the writer writes: the required ones and the optional ones img carries. */
 static uint32_t write_section_count(const endless_image_t *img)
 {
-    /* the required ones, the drives (always written), the certified map when there is one */
-    return ENDLESS_IMAGE_N_REQUIRED + 1u + (img->certified.bits != NULL ? 1u : 0u);
+    /* the required ones, the drives (always written), safety and the certified map when the
+     * image has them */
+    return ENDLESS_IMAGE_N_REQUIRED + 1u + (uint32_t)write_has_safety(img) +
+           (img->certified.bits != NULL ? 1u : 0u);
 }
 
 /* Section offsets (index = id, 0 for an absent optional one) and the total size, in id order
@@ -1005,6 +1096,9 @@ static endless_status_t write_layout(const endless_image_t *img, uint64_t at[], 
     }
     size[ENDLESS_IMAGE_SEC_DRIVES] =
         ENDLESS_IMAGE_DRIVES_HDR_SIZE + (uint64_t)img->model.m * ENDLESS_IMAGE_DRIVE_SIZE;
+    if (write_has_safety(img)) {
+        size[ENDLESS_IMAGE_SEC_SAFETY] = (uint64_t)img->model.m * ENDLESS_IMAGE_SAFETY_SIZE;
+    }
     if (ce->bits != NULL) {
         size[ENDLESS_IMAGE_SEC_CERT_MAP] = ENDLESS_IMAGE_MAP_BITS + map_bytes;
     }
@@ -1082,6 +1176,22 @@ static void write_drives(const endless_image_t *img, uint8_t *p)
     }
 }
 
+static void write_safety(const endless_image_t *img, uint8_t *p)
+{
+    for (uint32_t i = 0; i < img->model.m; i++) {
+        uint8_t *e = p + i * ENDLESS_IMAGE_SAFETY_SIZE;
+        const endless_image_brake_t *b = &img->brake[i];
+        const endless_image_force_monitor_t *fm = &img->force_monitor[i];
+        e[ENDLESS_IMAGE_SAFETY_BRAKE_MODE] = b->mode;
+        e[ENDLESS_IMAGE_SAFETY_FM_GIVEN] = fm->given;
+        wr_u16(e + ENDLESS_IMAGE_SAFETY_ENGAGE, b->engage_ms);
+        wr_u16(e + ENDLESS_IMAGE_SAFETY_RELEASE, b->release_ms);
+        wr_f64(e + ENDLESS_IMAGE_SAFETY_SLACK, fm->slack_margin_n);
+        wr_f64(e + ENDLESS_IMAGE_SAFETY_OVERLOAD, fm->overload_margin_n);
+        wr_f64(e + ENDLESS_IMAGE_SAFETY_FILTER, fm->filter_ms);
+    }
+}
+
 static void write_sections(const endless_image_t *img, uint8_t *buf, const uint64_t at[])
 {
     uint8_t *p = buf + at[ENDLESS_IMAGE_SEC_ROBOT];
@@ -1140,6 +1250,9 @@ static void write_sections(const endless_image_t *img, uint8_t *buf, const uint6
     write_map(buf + at[ENDLESS_IMAGE_SEC_WS_MAP], &img->workspace);
     write_map(buf + at[ENDLESS_IMAGE_SEC_IF_MAP], &img->interference);
     write_drives(img, buf + at[ENDLESS_IMAGE_SEC_DRIVES]);
+    if (at[ENDLESS_IMAGE_SEC_SAFETY] != 0u) {
+        write_safety(img, buf + at[ENDLESS_IMAGE_SEC_SAFETY]);
+    }
     if (img->certified.bits != NULL) {
         write_map(buf + at[ENDLESS_IMAGE_SEC_CERT_MAP], &img->certified);
     }

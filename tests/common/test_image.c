@@ -331,6 +331,108 @@ static void test_drives_section(void **state)
     drive_case(ENDLESS_IMAGE_DRIVES_RESERVED, 1u, "drives.reserved");
 }
 
+/* section 9: an image with brakes and force monitors set on some cables round-trips through
+ * the writer; the golden image has no section 9 and gets the defaults; each out-of-range
+ * byte is refused naming the field and cable */
+static uint8_t g_safety[1u << 16];
+static size_t g_safety_len;
+
+static void safety_case(uint32_t entry, uint32_t at, int width, double v, const char *field)
+{
+    uint8_t *b = copy_image(g_safety_len);
+    memcpy(b, g_safety, g_safety_len);
+    const uint32_t e = sec_offset(b, ENDLESS_IMAGE_SEC_SAFETY) + entry * ENDLESS_IMAGE_SAFETY_SIZE;
+    if (width == 1) {
+        b[e + at] = (uint8_t)v;
+    } else if (width == 2) {
+        b[e + at] = (uint8_t)((uint32_t)v & 0xFFu);
+        b[e + at + 1u] = (uint8_t)((uint32_t)v >> 8);
+    } else {
+        wr64(b + e + at, v);
+    }
+    fix_crc(b, g_safety_len);
+    endless_image_fault_t f;
+    endless_image_t img;
+    expect_reject(b, g_safety_len, ENDLESS_IMAGE_E_FIELD, ENDLESS_E_RANGE, field);
+    (void)endless_image_parse(b, g_safety_len, &img, &f);
+    assert_int_equal(f.cable, (int)entry);
+    free(b);
+}
+
+static void test_safety_section(void **state)
+{
+    (void)state;
+    static endless_image_t img, back;
+    assert_int_equal(endless_image_parse(endless_test_image, endless_test_image_size, &img, NULL),
+                     ENDLESS_OK);
+    for (int i = 0; i < img.model.m; i++) {
+        assert_int_equal(img.brake[i].mode, ENDLESS_IMAGE_BRAKE_DRIVE);
+        assert_int_equal(img.force_monitor[i].given, 0);
+    }
+    img.brake[0].mode = ENDLESS_IMAGE_BRAKE_CONTROLWORD;
+    img.brake[0].engage_ms = 120;
+    img.brake[0].release_ms = 80;
+    img.brake[2].mode = ENDLESS_IMAGE_BRAKE_OUTPUT;
+    img.brake[2].engage_ms = ENDLESS_IMAGE_BRAKE_MAX_MS;
+    img.force_monitor[3].given = 1;
+    img.force_monitor[3].slack_margin_n = img.model.f_min[3];
+    img.force_monitor[3].overload_margin_n = 0.0;
+    img.force_monitor[3].filter_ms = 1000.0 / img.control.rate_hz;
+    assert_int_equal(endless_image_write(&img, g_safety, sizeof g_safety, &g_safety_len, NULL),
+                     ENDLESS_OK);
+    /* one more table entry and the section (both multiples of the alignment) */
+    assert_int_equal(g_safety_len, endless_test_image_size + ENDLESS_IMAGE_SEC_ENTRY_SIZE +
+                                       (size_t)img.model.m * ENDLESS_IMAGE_SAFETY_SIZE);
+    assert_int_equal(endless_image_parse(g_safety, g_safety_len, &back, NULL), ENDLESS_OK);
+    assert_int_equal(back.brake[0].mode, ENDLESS_IMAGE_BRAKE_CONTROLWORD);
+    assert_int_equal(back.brake[0].engage_ms, 120);
+    assert_int_equal(back.brake[0].release_ms, 80);
+    assert_int_equal(back.brake[2].mode, ENDLESS_IMAGE_BRAKE_OUTPUT);
+    assert_int_equal(back.brake[2].engage_ms, ENDLESS_IMAGE_BRAKE_MAX_MS);
+    assert_int_equal(back.brake[1].mode, ENDLESS_IMAGE_BRAKE_DRIVE);
+    assert_int_equal(back.force_monitor[3].given, 1);
+    assert_true(back.force_monitor[3].slack_margin_n == img.model.f_min[3]);
+    assert_true(back.force_monitor[3].filter_ms == 1000.0 / img.control.rate_hz);
+    assert_int_equal(back.force_monitor[4].given, 0);
+
+    /* the writer refuses what the parser refuses, naming the field */
+    endless_image_fault_t f;
+    uint8_t *tmp = malloc(sizeof g_safety);
+    size_t n = 0;
+    img.brake[5].engage_ms = 10; /* with the drive's own brake */
+    assert_int_equal(endless_image_write(&img, tmp, sizeof g_safety, &n, &f), ENDLESS_E_RANGE);
+    assert_string_equal(f.field, "safety[5].engage_ms");
+    assert_int_equal(n, 0);
+    img.brake[5].engage_ms = 0;
+    img.force_monitor[6].given = 1;
+    img.force_monitor[6].filter_ms = 20.0;
+    img.force_monitor[6].overload_margin_n = img.model.f_max[6] * 1.5;
+    assert_int_equal(endless_image_write(&img, tmp, sizeof g_safety, &n, &f), ENDLESS_E_RANGE);
+    assert_string_equal(f.field, "safety[6].overload_margin_n");
+    free(tmp);
+
+    const double period_ms = 1000.0 / img.control.rate_hz;
+    safety_case(1, ENDLESS_IMAGE_SAFETY_BRAKE_MODE, 1, 3, "safety[1].brake_mode");
+    safety_case(1, ENDLESS_IMAGE_SAFETY_ENGAGE, 2, 1, "safety[1].engage_ms");
+    safety_case(0, ENDLESS_IMAGE_SAFETY_RELEASE, 2, 2001, "safety[0].release_ms");
+    safety_case(0, ENDLESS_IMAGE_SAFETY_RESERVED, 2, 1, "safety[0].reserved");
+    safety_case(1, ENDLESS_IMAGE_SAFETY_FM_GIVEN, 1, 2, "safety[1].force_monitor_given");
+    safety_case(1, ENDLESS_IMAGE_SAFETY_SLACK, 8, 0.5, "safety[1].slack_margin_n");
+    safety_case(3, ENDLESS_IMAGE_SAFETY_SLACK, 8, img.model.f_min[3] + 1e-9,
+                "safety[3].slack_margin_n");
+    safety_case(3, ENDLESS_IMAGE_SAFETY_OVERLOAD, 8, -1.0, "safety[3].overload_margin_n");
+    safety_case(3, ENDLESS_IMAGE_SAFETY_FILTER, 8, 0.99 * period_ms, "safety[3].filter_ms");
+    safety_case(3, ENDLESS_IMAGE_SAFETY_FILTER, 8, 1000.5, "safety[3].filter_ms");
+
+    /* a version 1 image knows no section 9 */
+    uint8_t *b = copy_image(g_safety_len);
+    memcpy(b, g_safety, g_safety_len);
+    wr32(b + 8, 1u);
+    fix_crc(b, g_safety_len);
+    expect_reject(b, g_safety_len, ENDLESS_IMAGE_E_SECTION, ENDLESS_E_RANGE, NULL);
+    free(b);
+}
+
 static void test_section_table(void **state)
 {
     (void)state;
@@ -983,6 +1085,7 @@ int main(void)
         cmocka_unit_test(test_write_arguments_and_capacity),
         cmocka_unit_test(test_bits_from_cells),
         cmocka_unit_test(test_drives_section),
+        cmocka_unit_test(test_safety_section),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -130,23 +130,32 @@ typedef struct {
     const uint8_t *bits; /* into the caller's image buffer; (nx*ny*nz + 7) / 8 bytes */
 } endless_image_map_t;
 
-/* ---- section 9 SAFETY (engineer stops): per-cable brake. An image without the section
- * gets the default of zeros: the drive manages its own brake (ENDLESS_IMAGE_BRAKE_DRIVE). */
+/* ---- section 9 SAFETY: per-cable brake. An image without the section (or a cable without
+ * a brake) gets the default of zeros: the drive manages its own brake (ENDLESS_IMAGE_BRAKE_DRIVE).
+ */
 #define ENDLESS_IMAGE_BRAKE_DRIVE 0u       /* the drive applies its brake itself at power-off */
 #define ENDLESS_IMAGE_BRAKE_CONTROLWORD 1u /* applied while controlword bit 14 is set */
 #define ENDLESS_IMAGE_BRAKE_OUTPUT 2u      /* applied while 0x60FE sub 1 bit 0 is set */
 typedef struct {
     uint8_t mode;        /* ENDLESS_IMAGE_BRAKE_* */
-    uint16_t engage_ms;  /* from the command to a holding brake */
-    uint16_t release_ms; /* from the command to an open brake */
+    uint16_t engage_ms;  /* from the command to a holding brake; 0 with BRAKE_DRIVE */
+    uint16_t release_ms; /* from the command to an open brake; 0 with BRAKE_DRIVE */
 } endless_image_brake_t;
-/* the measured-force monitor of a cable (section 9 SAFETY); given 0: the defaults, a slack
- * margin of f_min / 2, an overload margin of f_max / 5, a 20 ms filter */
+/* The measured-force monitor's defaults, for a cable whose monitor is not given (the one
+ * place of these numbers: the firmware and the host read them here): slack below
+ * f_min - SLACK_FRACTION f_min, overload above f_max + OVERLOAD_FRACTION f_max, a first-order
+ * low-pass of FILTER_MS. */
+#define ENDLESS_IMAGE_FM_DEFAULT_SLACK_FRACTION 0.5
+#define ENDLESS_IMAGE_FM_DEFAULT_OVERLOAD_FRACTION 0.2
+#define ENDLESS_IMAGE_FM_DEFAULT_FILTER_MS 20.0
+/* the measured-force monitor of a cable (section 9 SAFETY); given 0: the defaults above and
+ * the other fields 0 */
 typedef struct {
     uint8_t given;
-    double slack_margin_n;    /* slack below f_min - slack_margin_n, >= 0 */
-    double overload_margin_n; /* overload above f_max + overload_margin_n, >= 0 */
-    double filter_ms;         /* first-order low-pass of the measured force, > 0 */
+    double slack_margin_n;    /* slack below f_min - slack_margin_n: [0, f_min] */
+    double overload_margin_n; /* overload above f_max + overload_margin_n: [0, f_max] */
+    double filter_ms;         /* first-order low-pass of the measured force: one loop period
+                                 (1000 / rate_hz) .. 1000 */
 } endless_image_force_monitor_t;
 
 typedef struct {

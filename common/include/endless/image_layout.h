@@ -52,8 +52,8 @@
 #define ENDLESS_IMAGE_SEC_IF_MAP 7u  /* interference-free map: the same */
 #define ENDLESS_IMAGE_SEC_DRIVES                                                                   \
     8u /* optional: ENDLESS_IMAGE_DRIVES_HDR_SIZE + DRIVE_SIZE x cables */
-#define ENDLESS_IMAGE_N_REQUIRED 7u /* ids 1..7: in every image */
-/* 9 (SAFETY: brakes, force monitor) is reserved; its fields have their defaults today */
+#define ENDLESS_IMAGE_N_REQUIRED 7u    /* ids 1..7: in every image */
+#define ENDLESS_IMAGE_SEC_SAFETY 9u    /* optional: ENDLESS_IMAGE_SAFETY_SIZE x cables */
 #define ENDLESS_IMAGE_SEC_CERT_MAP 10u /* optional: certified-inside map: the map header + bits */
 #define ENDLESS_IMAGE_N_SECTIONS 10u   /* the largest id this parser knows */
 
@@ -173,6 +173,29 @@
  * u32 value (< 2^(8 size)); unused entries zero */
 #define ENDLESS_IMAGE_DRIVE_SDO 32u
 #define ENDLESS_IMAGE_DRIVE_SDO_SIZE 8u
+/* ---- 9 safety (optional): per cable, the brake and the measured-force monitor ----------------
+ * Absent: every field zero, each field's default (the drive manages its brake, the monitor's
+ * default limits). `endless pack` writes the section only when a cable differs from that. */
+#define ENDLESS_IMAGE_SAFETY_SIZE 32u
+/* u8 brake mode: 0 the drive's own, 1 controlword bit 14, 2 0x60FE:1 bit 0 (ENDLESS_IMAGE_BRAKE_*)
+ */
+#define ENDLESS_IMAGE_SAFETY_BRAKE_MODE 0u
+#define ENDLESS_IMAGE_SAFETY_FM_GIVEN                                                              \
+    1u /* u8: 0 (the monitor's defaults, its f64 fields 0) or 1                                    \
+        */
+/* u16 engage_ms, release_ms: 0 .. ENDLESS_IMAGE_BRAKE_MAX_MS; 0 with brake mode 0 */
+#define ENDLESS_IMAGE_SAFETY_ENGAGE 2u
+#define ENDLESS_IMAGE_SAFETY_RELEASE 4u
+#define ENDLESS_IMAGE_SAFETY_RESERVED 6u /* u16: 0 */
+/* f64 slack_margin_n: [0, f_min] (the slack limit f_min - margin stays >= 0 N) */
+#define ENDLESS_IMAGE_SAFETY_SLACK 8u
+/* f64 overload_margin_n: [0, f_max] (the overload limit f_max + margin at most 2 f_max) */
+#define ENDLESS_IMAGE_SAFETY_OVERLOAD 16u
+/* f64 filter_ms: [1000 / rate_hz, ENDLESS_IMAGE_FM_MAX_FILTER_MS] (one loop period to 1 s) */
+#define ENDLESS_IMAGE_SAFETY_FILTER 24u
+#define ENDLESS_IMAGE_BRAKE_MAX_MS 2000u
+#define ENDLESS_IMAGE_FM_MAX_FILTER_MS 1000.0
+
 /* ---- 10 certified-inside map (optional): the header and bits of a map (6, 7) ----------------
  * the grid of the workspace map; bit set: every pose of the cell (the cube of side cell_m
  * around its centre) is proved wrench-feasible at every orientation of the set (the closed

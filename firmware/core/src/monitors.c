@@ -164,9 +164,9 @@ static void force_limits(const endless_image_t *img, int i, double *lo, double *
         *hi = fmax + fm->overload_margin_n;
         *tau_s = fm->filter_ms * 1e-3;
     } else {
-        *lo = 0.5 * fmin;
-        *hi = 1.2 * fmax;
-        *tau_s = 0.02;
+        *lo = fmin - ENDLESS_IMAGE_FM_DEFAULT_SLACK_FRACTION * fmin;
+        *hi = fmax + ENDLESS_IMAGE_FM_DEFAULT_OVERLOAD_FRACTION * fmax;
+        *tau_s = ENDLESS_IMAGE_FM_DEFAULT_FILTER_MS * 1e-3;
     }
 }
 

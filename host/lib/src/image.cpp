@@ -202,6 +202,15 @@ std::string encode_image(const Robot &robot, const OrientationSet &set, const Im
         for (size_t k = 0; k < dp.sdo.size(); k++) {
             d.sdo[k] = {dp.sdo[k].index, dp.sdo[k].subindex, dp.sdo[k].size, dp.sdo[k].value};
         }
+        // section 9 (the C writer checks the ranges and names the field)
+        const Brake &br = c.winch.brake;
+        img.brake[i].mode = static_cast<uint8_t>(br.mode);
+        img.brake[i].engage_ms = static_cast<uint16_t>(std::clamp(br.engage_ms, 0, 65535));
+        img.brake[i].release_ms = static_cast<uint16_t>(std::clamp(br.release_ms, 0, 65535));
+        const ForceMonitor &fm = c.winch.force_monitor;
+        if (fm.given) {
+            img.force_monitor[i] = {1u, fm.slack_margin_n, fm.overload_margin_n, fm.filter_ms};
+        }
     }
     img.n_buses = static_cast<uint8_t>(robot.buses.size());
     for (size_t b = 0; b < robot.buses.size(); b++) {
@@ -393,6 +402,14 @@ Robot image_robot(const endless_image_t &img)
         dp.home_cnt = d.home_cnt;
         for (uint8_t k = 0; k < d.n_sdo; k++) {
             dp.sdo.push_back({d.sdo[k].index, d.sdo[k].subindex, d.sdo[k].size, d.sdo[k].value});
+        }
+        const endless_image_brake_t &b = img.brake[i];
+        c.winch.brake.mode = static_cast<Brake::Mode>(b.mode <= 2u ? b.mode : 0u);
+        c.winch.brake.engage_ms = b.engage_ms;
+        c.winch.brake.release_ms = b.release_ms;
+        const endless_image_force_monitor_t &fm = img.force_monitor[i];
+        if (fm.given) {
+            c.winch.force_monitor = {true, fm.slack_margin_n, fm.overload_margin_n, fm.filter_ms};
         }
         r.cables.push_back(c);
     }

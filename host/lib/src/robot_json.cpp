@@ -26,6 +26,7 @@
 #include "endless/host/error.hpp"
 #include "endless/host/output.hpp"
 #include "endless/host/robot.hpp"
+#include "endless/image.h"
 #include "endless/image_layout.h"
 
 namespace endless
@@ -598,12 +599,79 @@ Json drive_to_json(const DriveProfile &d)
     return j;
 }
 
+const char *const k_brake_modes[3] = {"drive", "controlword", "output"};
+
+// "brake": {"mode": "drive" | "controlword" | "output", "engage_ms": 0..2000,
+//           "release_ms": 0..2000} (times only with the master commanding the brake)
+Brake parse_brake(const Checker &c, const Json &v, const std::string &path)
+{
+    c.object(v, path, "a brake object", {"mode"}, {"engage_ms", "release_ms"});
+    Brake b;
+    const Json &m = v["mode"];
+    bool known = false;
+    for (int k = 0; k < 3; k++) {
+        if (m.is_string() && m.get_ref<const std::string &>() == k_brake_modes[k]) {
+            b.mode = static_cast<Brake::Mode>(k);
+            known = true;
+        }
+    }
+    if (!known) {
+        c.expected(path + ".mode", "\"drive\", \"controlword\" or \"output\"", m);
+    }
+    const long long tmax = ENDLESS_IMAGE_BRAKE_MAX_MS;
+    const std::string range = "an integer in 0.." + std::to_string(tmax) + " (ms)";
+    int *const t[2] = {&b.engage_ms, &b.release_ms};
+    const char *const key[2] = {"engage_ms", "release_ms"};
+    for (int k = 0; k < 2; k++) {
+        if (!v.contains(key[k])) {
+            continue;
+        }
+        const std::string p = path + "." + key[k];
+        *t[k] = static_cast<int>(c.integer(v[key[k]], p, 0, tmax, range));
+        if (b.mode == Brake::Mode::drive && *t[k] != 0) {
+            c.expected(p, "0 or no field with \"mode\": \"drive\" (the drive times its own brake)",
+                       v[key[k]]);
+        }
+    }
+    return b;
+}
+
+// "force_monitor": {"slack_margin_n": [0, f_min], "overload_margin_n": [0, f_max],
+//                   "filter_ms": (checked against control.rate_hz in convert)}; a field left
+// out gets the firmware's default
+ForceMonitor parse_force_monitor(const Checker &c, const Json &v, const std::string &path,
+                                 double f_min, double f_max)
+{
+    c.object(v, path, "a force_monitor object", {},
+             {"slack_margin_n", "overload_margin_n", "filter_ms"});
+    ForceMonitor fm;
+    fm.given = true;
+    fm.slack_margin_n = ENDLESS_IMAGE_FM_DEFAULT_SLACK_FRACTION * f_min;
+    fm.overload_margin_n = ENDLESS_IMAGE_FM_DEFAULT_OVERLOAD_FRACTION * f_max;
+    fm.filter_ms = ENDLESS_IMAGE_FM_DEFAULT_FILTER_MS;
+    if (v.contains("slack_margin_n")) {
+        fm.slack_margin_n = c.in_range(v["slack_margin_n"], path + ".slack_margin_n", 0.0, f_min,
+                                       "a number in [0, f_min] = [0, " + fmt_bound(f_min) +
+                                           "] (N; the slack limit f_min - " + "margin stays >= 0)");
+    }
+    if (v.contains("overload_margin_n")) {
+        fm.overload_margin_n =
+            c.in_range(v["overload_margin_n"], path + ".overload_margin_n", 0.0, f_max,
+                       "a number in [0, f_max] = [0, " + fmt_bound(f_max) +
+                           "] (N; the overload limit f_max + margin at most 2 f_max)");
+    }
+    if (v.contains("filter_ms")) {
+        fm.filter_ms = c.positive(v["filter_ms"], path + ".filter_ms");
+    }
+    return fm;
+}
+
 Winch parse_winch(const Checker &c, const Json &v, const std::string &path, size_t nbus)
 {
     c.object(v, path, "a winch object",
              {"bus", "node", "drum_radius_m", "gear_ratio", "encoder_counts_per_rev",
               "rated_torque_nm", "max_speed_mps", "max_accel_mps2"},
-             {"drive"});
+             {"drive", "brake", "force_monitor"});
     Winch w;
     const std::string bus_range = nbus == 1 ? "0" : "0.." + std::to_string(nbus - 1);
     w.bus = static_cast<int>(
@@ -621,6 +689,9 @@ Winch parse_winch(const Checker &c, const Json &v, const std::string &path, size
     w.max_accel_mps2 = c.positive(v["max_accel_mps2"], path + ".max_accel_mps2");
     if (v.contains("drive")) {
         w.drive = parse_drive(c, v["drive"], path + ".drive");
+    }
+    if (v.contains("brake")) {
+        w.brake = parse_brake(c, v["brake"], path + ".brake");
     }
     return w;
 }
@@ -655,6 +726,11 @@ Cable parse_cable(const Checker &c, const Json &v, const std::string &path, size
                              "a number in [f_min + 0.001, " + fmt(hi) + "] = [" + fmt_bound(lo) +
                                  ", " + fmt(hi) + "]");
     cable.winch = parse_winch(c, v["winch"], path + ".winch", nbus);
+    if (v["winch"].contains("force_monitor")) {
+        cable.winch.force_monitor =
+            parse_force_monitor(c, v["winch"]["force_monitor"], path + ".winch.force_monitor",
+                                cable.f_min, cable.f_max);
+    }
     if (v.contains("pulley")) {
         parse_pulley(c, v["pulley"], path + ".pulley", cable);
     }
@@ -805,6 +881,26 @@ Robot convert(const Checker &c, const Json &doc)
     }
     r.control.bus_load_limit = x;
 
+    // a force filter shorter than one loop period filters nothing
+    const double period_ms = 1000.0 / r.control.rate_hz;
+    for (size_t i = 0; i < r.cables.size(); i++) {
+        const ForceMonitor &fm = r.cables[i].winch.force_monitor;
+        if (fm.given &&
+            !(fm.filter_ms >= period_ms && fm.filter_ms <= ENDLESS_IMAGE_FM_MAX_FILTER_MS)) {
+            const std::string p = "cables[" + std::to_string(i) + "].winch.force_monitor.filter_ms";
+            const Json &f = cables[i]["winch"]["force_monitor"];
+            const std::string what =
+                "a time constant in [" + fmt_bound(period_ms) +
+                ", 1000] ms (one loop period at control.rate_hz = " + fmt_bound(r.control.rate_hz) +
+                " up to 1 s)";
+            if (!f.contains("filter_ms")) {
+                c.fail(p, "expected " + what + ", found the default " +
+                              fmt(ENDLESS_IMAGE_FM_DEFAULT_FILTER_MS) + ": give filter_ms");
+            }
+            c.expected(p, what, f["filter_ms"]);
+        }
+    }
+
     // geometry as the core sees it (duplicate cables; everything else was checked above)
     try {
         (void)r.model();
@@ -841,6 +937,24 @@ Json num(double v, const std::string &path)
     return Json(v);
 }
 
+Json brake_to_json(const Brake &b)
+{
+    Json j = Json::object();
+    j["mode"] = k_brake_modes[static_cast<int>(b.mode)];
+    j["engage_ms"] = b.engage_ms;
+    j["release_ms"] = b.release_ms;
+    return j;
+}
+
+Json force_monitor_to_json(const ForceMonitor &fm, const std::string &path)
+{
+    Json j = Json::object();
+    j["slack_margin_n"] = num(fm.slack_margin_n, path + ".slack_margin_n");
+    j["overload_margin_n"] = num(fm.overload_margin_n, path + ".overload_margin_n");
+    j["filter_ms"] = num(fm.filter_ms, path + ".filter_ms");
+    return j;
+}
+
 Json to_json(const Robot &r)
 {
     Json doc = Json::object();
@@ -866,6 +980,13 @@ Json to_json(const Robot &r)
         jw["max_accel_mps2"] = num(w.max_accel_mps2, p + ".winch.max_accel_mps2");
         if (!w.drive.is_default()) {
             jw["drive"] = drive_to_json(w.drive);
+        }
+        if (!w.brake.is_default()) {
+            jw["brake"] = brake_to_json(w.brake);
+        }
+        if (w.force_monitor.given) {
+            jw["force_monitor"] =
+                force_monitor_to_json(w.force_monitor, p + ".winch.force_monitor");
         }
         jc["winch"] = jw;
         if (c.pulley) {

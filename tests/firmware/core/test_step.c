@@ -1090,9 +1090,181 @@ static void test_brakes_digital_output(void **state)
     free(h);
 }
 
+/* the brakes and force monitors of image section 9, through the image writer and parser
+ * (what `endless pack` writes and endless-fw reads): h's image with `set` applied is written,
+ * parsed back into h->img and the firmware initialised from that */
+static uint8_t g_img_buf[1u << 20];
+
+static void h_from_written_image(fwh_t *h)
+{
+    size_t len = 0;
+    endless_image_fault_t f;
+    /* the harness's maps cover less than its frame box: the frame box of the maps' grid, as
+     * `endless pack` writes it */
+    for (int a = 0; a < 3; a++) {
+        const endless_image_map_t *m = &h->img.workspace;
+        h->img.frame_min_m[a] = m->origin_m[a] - 0.5 * m->cell_m;
+        h->img.frame_max_m[a] = h->img.frame_min_m[a] + FWH_MAP_N * m->cell_m;
+    }
+    const endless_status_t st = endless_image_write(&h->img, g_img_buf, sizeof g_img_buf, &len, &f);
+    if (st != ENDLESS_OK) {
+        fail_msg("the harness's image is refused: %s (%s)", f.field,
+                 endless_image_error_str(f.reason));
+    }
+    static endless_image_t parsed;
+    assert_int_equal(endless_image_parse(g_img_buf, len, &parsed, &f), ENDLESS_OK);
+    h->img = parsed;
+    for (int i = 0; i < 12; i++) {
+        /* the harness's drives have the brakes the image says */
+        h->drive[i].drv.cfg.brake_mode = h->img.brake[i].mode;
+        h->drive[i].drv.cfg.brake_engage_ms = h->img.brake[i].engage_ms;
+        h->drive[i].drv.cfg.brake_release_ms = h->img.brake[i].release_ms;
+        if (h->img.brake[i].mode == ENDLESS_IMAGE_BRAKE_OUTPUT) {
+            h->drive[i].drv.digital_out = ENDLESS_DRIVE_DO_BRAKE; /* applied at power-up */
+        }
+    }
+    assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
+}
+
+/* 0x60FE:1 writes of this step: per node+bus (index cable), the value + 1 (0: none) */
+static void output_writes(const fwh_t *h, int value_plus1[12])
+{
+    for (int i = 0; i < 12; i++) {
+        value_plus1[i] = 0;
+    }
+    for (uint32_t k = 0; k < h->out.n_tx; k++) {
+        endless_sdo_t v;
+        uint8_t node = 0, to_drive = 0;
+        if (endless_canopen_decode_sdo(&h->out.tx[k].frame, &node, &to_drive, &v) != ENDLESS_OK ||
+            !to_drive || v.index != ENDLESS_CANOPEN_OD_DIGITAL_OUTPUTS || v.subindex != 1u) {
+            continue;
+        }
+        for (int i = 0; i < 12; i++) {
+            if (h->img.winch[i].node == node && h->img.winch[i].bus == h->out.tx[k].bus) {
+                value_plus1[i] = (int)v.value + 1;
+            }
+        }
+    }
+}
+
+/* cables 0-5 braked by the controlword, 6-11 by 0x60FE:1, engage 60 ms and release 30 ms,
+ * from the image: at start the output brakes are released (one 0x60FE:1 = 0 each) only after
+ * every drive is enabled, READY the release time later; at QUIT, after standstill, the
+ * controlword brakes get bit 14 and the output brakes 0x60FE:1 = 1 in the same cycle, and
+ * the switch-off comes 60 ms (30 cycles) later. Without section 9 (the test before) none of
+ * this happens: no 0x60FE write, no bit 14 */
+static void test_safety_from_image(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    for (int i = 0; i < 12; i++) {
+        h->img.brake[i].mode = i < 6 ? ENDLESS_IMAGE_BRAKE_CONTROLWORD : ENDLESS_IMAGE_BRAKE_OUTPUT;
+        h->img.brake[i].engage_ms = 60;
+        h->img.brake[i].release_ms = 30;
+    }
+    h_from_written_image(h);
+    assert_int_equal(h->img.brake[7].mode, ENDLESS_IMAGE_BRAKE_OUTPUT);
+    int released_at = -1, enabled_at = -1, ready_at = -1;
+    int w[12];
+    for (int s = 0; s < 600 && ready_at < 0; s++) {
+        fwh_step(h, 0);
+        int en = 0;
+        for (int i = 0; i < 12; i++) {
+            en += h->drive[i].cia == ENDLESS_CIA402_OPERATION_ENABLED;
+        }
+        if (enabled_at < 0 && en == 12) {
+            enabled_at = s;
+        }
+        output_writes(h, w);
+        for (int i = 0; i < 12; i++) {
+            if (w[i] != 0) {
+                assert_true(i >= 6);
+                assert_int_equal(w[i], 1); /* released */
+                assert_true(released_at < 0 || released_at == s);
+                released_at = s;
+            }
+        }
+        if (h->fw.sup.state == ENDLESS_FW_STATE_READY) {
+            ready_at = s;
+        }
+    }
+    assert_true(enabled_at >= 0 && released_at >= enabled_at && ready_at > released_at);
+    assert_true((ready_at - released_at) * 2 >= 30);
+    for (int i = 0; i < 12; i++) {
+        assert_false(endless_drive_brake_closed(&h->drive[i].drv));
+        assert_int_equal(h->drive[i].drv.stats.moved_braked, 0);
+    }
+    fwh_step(h, ENDLESS_FW_CMD_QUIT);
+    int applied_at = -1, off_at = -1;
+    for (int s = 0; s < 1000 && h->fw.sup.state != ENDLESS_FW_STATE_STOPPED; s++) {
+        fwh_step(h, 0);
+        output_writes(h, w);
+        int outputs = 0;
+        for (int i = 6; i < 12; i++) {
+            outputs += w[i] == 2;
+        }
+        if (applied_at < 0 && (outputs > 0 || brake_bits(h) > 0)) {
+            applied_at = s;
+            assert_int_equal(outputs, 6);
+            assert_int_equal(brake_bits(h), 6); /* cables 0-5 only */
+        }
+        if (off_at < 0 && (fwh_count_rpdo(h, ENDLESS_CIA402_CW_SHUTDOWN | ENDLESS_CIA402_CW_BRAKE) +
+                               fwh_count_rpdo(h, ENDLESS_CIA402_CW_SHUTDOWN) >
+                           0)) {
+            off_at = s;
+        }
+    }
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_STOPPED);
+    assert_true(applied_at >= 0 && off_at > applied_at);
+    assert_true((off_at - applied_at) * 2 >= 60); /* engage_ms from the image */
+    for (int i = 0; i < 12; i++) {
+        assert_true(endless_drive_brake_closed(&h->drive[i].drv));
+        assert_int_equal(h->drive[i].drv.stats.unbraked_off, 0);
+    }
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
+/* the force monitor's margins from the image: 115 N measured on cable 2 (f_max 100 N) is
+ * within the default overload limit (1.2 f_max = 120 N) but over a 10 N margin: fault 120
+ * only with the image's margin */
+static int overload_faults(double margin_n)
+{
+    fwh_t *h = h_new();
+    for (int i = 0; i < 12; i++) {
+        h->img.winch[i].rated_torque_nm = 1.0; /* measures up to 200 N */
+        if (margin_n >= 0.0) {
+            h->img.force_monitor[i].given = 1;
+            h->img.force_monitor[i].slack_margin_n = 0.5;
+            h->img.force_monitor[i].overload_margin_n = margin_n;
+            h->img.force_monitor[i].filter_ms = 10.0;
+        }
+    }
+    h_from_written_image(h);
+    assert_true(fwh_ready(h));
+    for (int s = 0; s < 100; s++) {
+        fwh_step(h, 0);
+    }
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+    h->drive[2].load_given = 1;
+    h->drive[2].load_n = 115.0;
+    const int faulted = fwh_wait_event(h, ENDLESS_FW_EV_FORCE_MEASURED, 300) >= 0;
+    free(h);
+    return faulted;
+}
+
+static void test_force_margins_from_image(void **state)
+{
+    (void)state;
+    assert_false(overload_faults(-1.0)); /* no section 9: the defaults */
+    assert_true(overload_faults(10.0));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_safety_from_image),
+        cmocka_unit_test(test_force_margins_from_image),
         cmocka_unit_test(test_bus_budget),
         cmocka_unit_test(test_feedforward_sign_at_drive),
         cmocka_unit_test(test_brakes_end_of_run),

@@ -111,6 +111,15 @@ bool same(const Robot &a, const Robot &b, std::string &diff)
         if (u.max_accel_mps2 != v.max_accel_mps2) {
             return d(p + ".winch.max_accel_mps2");
         }
+        if (u.brake.mode != v.brake.mode || u.brake.engage_ms != v.brake.engage_ms ||
+            u.brake.release_ms != v.brake.release_ms) {
+            return d(p + ".winch.brake");
+        }
+        const endless::ForceMonitor &fu = u.force_monitor, &fv = v.force_monitor;
+        if (fu.given != fv.given || fu.slack_margin_n != fv.slack_margin_n ||
+            fu.overload_margin_n != fv.overload_margin_n || fu.filter_ms != fv.filter_ms) {
+            return d(p + ".winch.force_monitor");
+        }
     }
     if (a.platform_mass_kg != b.platform_mass_kg) {
         return d("platform.mass_kg");
@@ -200,6 +209,14 @@ void test_round_trip()
         c.winch.rated_torque_nm = 0.3;
         c.winch.max_speed_mps = 2.25;
         c.winch.max_accel_mps2 = 12.0;
+        c.winch.brake.mode = static_cast<endless::Brake::Mode>(i % 3);
+        if (i % 3 != 0) {
+            c.winch.brake.engage_ms = static_cast<int>(10 * i);
+            c.winch.brake.release_ms = 2000;
+        }
+        if (i % 2 == 1) {
+            c.winch.force_monitor = {true, c.f_min / 3.0, 0.0, 0.5 + 1.0 / 3.0};
+        }
     }
     r.platform_mass_kg = 1.75;
     r.platform_com = Eigen::Vector3d(0.01, -0.02, 0.25);
@@ -801,6 +818,106 @@ void test_drive_profile()
                      "(1000000) on a bus with \"fd\": true, found 5000000");
 }
 
+// the brake and the measured-force monitor (image section 9): defaults, values round-trip,
+// fields left out of force_monitor get the firmware's defaults, bad values
+void test_brake_and_force_monitor()
+{
+    const std::string F = k_file + ": ";
+    const endless::Robot plain = endless::parse_robot(z12_doc().dump(2), k_file);
+    endless::test::check(plain.cables[0].winch.brake.is_default() &&
+                             !plain.cables[0].winch.force_monitor.given,
+                         __FILE__, __LINE__, "no \"brake\", no \"force_monitor\": the defaults");
+    const std::string text = mutate([](Json &j) {
+        j["cables"][0]["winch"]["brake"] = {
+            {"mode", "controlword"}, {"engage_ms", 120}, {"release_ms", 80}};
+        j["cables"][1]["winch"]["brake"] = {{"mode", "output"}, {"engage_ms", 2000}};
+        j["cables"][2]["winch"]["brake"] = {{"mode", "drive"}};
+        j["cables"][3]["winch"]["force_monitor"] = {
+            {"slack_margin_n", 0.25}, {"overload_margin_n", 5}, {"filter_ms", 2}};
+        j["cables"][4]["winch"]["force_monitor"] = Json::object();
+    });
+    const endless::Robot r = endless::parse_robot(text, k_file);
+    const auto &w = r.cables;
+    endless::test::check(w[0].winch.brake.mode == endless::Brake::Mode::controlword &&
+                             w[0].winch.brake.engage_ms == 120 &&
+                             w[0].winch.brake.release_ms == 80 &&
+                             w[1].winch.brake.mode == endless::Brake::Mode::output &&
+                             w[1].winch.brake.engage_ms == 2000 &&
+                             w[1].winch.brake.release_ms == 0 && w[2].winch.brake.is_default(),
+                         __FILE__, __LINE__, "the brakes as written");
+    const endless::ForceMonitor &f3 = w[3].winch.force_monitor, &f4 = w[4].winch.force_monitor;
+    endless::test::check(f3.given && f3.slack_margin_n == 0.25 && f3.overload_margin_n == 5.0 &&
+                             f3.filter_ms == 2.0,
+                         __FILE__, __LINE__, "the force monitor as written");
+    endless::test::check(f4.given && f4.slack_margin_n == 0.5 * w[4].f_min &&
+                             f4.overload_margin_n == 0.2 * w[4].f_max && f4.filter_ms == 20.0,
+                         __FILE__, __LINE__, "an empty force_monitor: the firmware's defaults");
+    const std::string canon = endless::robot_to_json(r);
+    const Json cj = Json::parse(canon);
+    endless::test::check(!cj["cables"][2]["winch"].contains("brake") &&
+                             cj["cables"][1]["winch"]["brake"]["release_ms"] == 0 &&
+                             cj["cables"][4]["winch"]["force_monitor"]["filter_ms"] == 20.0 &&
+                             !cj["cables"][5]["winch"].contains("force_monitor"),
+                         __FILE__, __LINE__,
+                         "canonical output: defaults left out, given objects complete");
+    round_trip(r);
+
+    const std::string W = F + "cables[0].winch.";
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["brake"] = {{"mode", "auto"}};
+                 }),
+                 W + "brake.mode: expected \"drive\", \"controlword\" or \"output\", found "
+                     "string \"auto\"");
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["brake"] = {{"engage_ms", 10}};
+                 }),
+                 W + "brake: missing field 'mode'");
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["brake"] = {{"mode", "output"}, {"engage_ms", 2001}};
+                 }),
+                 W + "brake.engage_ms: expected an integer in 0..2000 (ms), found 2001");
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["brake"] = {{"mode", "output"}, {"release_ms", 1.5}};
+                 }),
+                 W + "brake.release_ms: expected an integer in 0..2000 (ms), found 1.5");
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["brake"] = {{"mode", "drive"}, {"engage_ms", 50}};
+                 }),
+                 W + "brake.engage_ms: expected 0 or no field with \"mode\": \"drive\" (the "
+                     "drive times its own brake), found 50");
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["brake"] = {{"mode", "output"}, {"engage_s", 50}};
+                 }),
+                 W + "brake: unknown field 'engage_s' (did you mean 'engage_ms'?)");
+    const std::string fmin = "1", fmax = "10"; // the Z12's force limits
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["force_monitor"] = {{"slack_margin_n", 1e6}};
+                 }),
+                 W + "force_monitor.slack_margin_n: expected a number in [0, f_min] = [0, " + fmin +
+                     "] (N; the slack limit f_min - margin stays >= 0), found 1000000.0");
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["force_monitor"] = {{"overload_margin_n", -1}};
+                 }),
+                 W + "force_monitor.overload_margin_n: expected a number in [0, f_max] = [0, " +
+                     fmax + "] (N; the overload limit f_max + margin at most 2 f_max), found -1");
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["force_monitor"] = {{"filter_ms", 1}};
+                 }),
+                 W + "force_monitor.filter_ms: expected a time constant in [2, 1000] ms (one loop "
+                     "period at control.rate_hz = 500 up to 1 s), found 1");
+    expect_error(mutate([](Json &j) {
+                     j["control"]["rate_hz"] = 20;
+                     j["cables"][0]["winch"]["force_monitor"] = Json::object();
+                 }),
+                 W + "force_monitor.filter_ms: expected a time constant in [50, 1000] ms (one "
+                     "loop period at control.rate_hz = 20 up to 1 s), found the default 20: give "
+                     "filter_ms");
+    expect_error(mutate([](Json &j) {
+                     j["cables"][0]["winch"]["force_monitor"] = {{"filter_ms", 0}};
+                 }),
+                 W + "force_monitor.filter_ms: expected a number > 0, found 0");
+}
+
 int main()
 {
     std::string tmpl = (fs::temp_directory_path() / "endless-test-robot-XXXXXX").string();
@@ -813,6 +930,7 @@ int main()
     endless::test::run("shipped robots", test_shipped);
     endless::test::run("bad input", test_bad_input);
     endless::test::run("drive profile", test_drive_profile);
+    endless::test::run("brake and force monitor", test_brake_and_force_monitor);
     endless::test::run("corruption", test_corruption);
     endless::test::run("files and writer", test_files_and_writer);
     endless::test::run("cli", test_cli);

@@ -8,7 +8,8 @@
 //       "winch": { "bus": int, "node": 1..127, "drum_radius_m": >0, "gear_ratio": >0,
 //                  "encoder_counts_per_rev": int>0, "rated_torque_nm": >0,
 //                  "max_speed_mps": >0, "max_accel_mps2": >0,
-//                  "drive": { ... }  (optional: the drive profile, docs/robot-format.md) } }, ...
+//                  "drive": { ... }  (optional: the drive profile, docs/robot-format.md),
+//                  "brake": { ... }, "force_monitor": { ... }  (optional: image section 9) } }, ...
 //                  ],
 //     "platform": { "mass_kg": >=0, "com": [x,y,z] },
 //     "wrench": [fx,fy,fz,mx,my,mz]            (optional, default zero: the paper's choice)
@@ -65,6 +66,30 @@ struct DriveProfile {
     bool is_default() const;
 };
 
+// The holding brake of a winch (image section 9). The default: the drive manages it.
+struct Brake {
+    enum class Mode {
+        drive,
+        controlword,
+        output
+    }; // who applies it: the drive, controlword
+       // bit 14, or 0x60FE:1 bit 0
+    Mode mode = Mode::drive;
+    int engage_ms = 0;  // from the command to a holding brake, 0..2000; 0 with Mode::drive
+    int release_ms = 0; // from the command to an open brake, 0..2000; 0 with Mode::drive
+    bool is_default() const { return mode == Mode::drive && engage_ms == 0 && release_ms == 0; }
+};
+
+// The measured-force monitor of a cable (image section 9); not given: the firmware's defaults
+// (ENDLESS_IMAGE_FM_DEFAULT_*). Given: every field set (a field the file leaves out gets its
+// default value).
+struct ForceMonitor {
+    bool given = false;
+    double slack_margin_n = 0.0;    // slack below f_min - margin: [0, f_min]
+    double overload_margin_n = 0.0; // overload above f_max + margin: [0, f_max]
+    double filter_ms = 0.0;         // low-pass time constant: [1000 / rate_hz, 1000]
+};
+
 struct Winch {
     int bus = 0;  // index into Robot::buses
     int node = 1; // CANopen node id 1..127, unique per bus
@@ -75,6 +100,8 @@ struct Winch {
     double max_speed_mps = 1.0;
     double max_accel_mps2 = 5.0;
     DriveProfile drive;
+    Brake brake;
+    ForceMonitor force_monitor;
 };
 
 struct Cable {
