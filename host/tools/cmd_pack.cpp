@@ -378,6 +378,20 @@ int cmd_inspect(const std::vector<std::string> &argv)
                     i + 1, img.model.base[i][0], img.model.base[i][1], img.model.base[i][2],
                     img.model.platform[i][0], img.model.platform[i][1], img.model.platform[i][2],
                     img.model.f_min[i], img.model.f_max[i], img.buses[w.bus].name, w.node);
+        // section 9, when the cable has more than the defaults
+        static const char *const modes[3] = {"drive", "controlword", "0x60FE:1"};
+        const endless_image_brake_t &br = img.brake[i];
+        if (br.mode != ENDLESS_IMAGE_BRAKE_DRIVE && br.mode <= ENDLESS_IMAGE_BRAKE_OUTPUT) {
+            std::printf("          brake by %s: engage %u ms, release %u ms\n", modes[br.mode],
+                        br.engage_ms, br.release_ms);
+        }
+        const endless_image_force_monitor_t &fm = img.force_monitor[i];
+        if (fm.given) {
+            std::printf("          force monitor: slack below %g N, overload above %g N, filter "
+                        "%g ms\n",
+                        img.model.f_min[i] - fm.slack_margin_n,
+                        img.model.f_max[i] + fm.overload_margin_n, fm.filter_ms);
+        }
     }
     std::printf("control: %g Hz, cable speed <= %g m/s, tracking tolerance %g m, heartbeat "
                 "timeout %g ms, bus load limit %g\n",

@@ -81,6 +81,9 @@ struct Source {
         int node;
         double counts_per_m, max_speed, max_accel, rated_torque_nm;
         Eigen::Vector3d base, platform;
+        // the brake (image section 9, the robot file's winch.brake): the drive's brake model
+        uint8_t brake_mode;
+        uint16_t brake_engage_ms, brake_release_ms;
     };
     std::vector<W> winches;
     Eigen::Vector3d frame_min, frame_max;
@@ -113,7 +116,8 @@ Source from_image(const std::string &path)
              w.max_speed_mps, w.max_accel_mps2, w.rated_torque_nm,
              Eigen::Vector3d(img.model.base[i][0], img.model.base[i][1], img.model.base[i][2]),
              Eigen::Vector3d(img.model.platform[i][0], img.model.platform[i][1],
-                             img.model.platform[i][2])});
+                             img.model.platform[i][2]),
+             img.brake[i].mode, img.brake[i].engage_ms, img.brake[i].release_ms});
     }
     s.frame_min = Eigen::Vector3d(img.frame_min_m[0], img.frame_min_m[1], img.frame_min_m[2]);
     s.frame_max = Eigen::Vector3d(img.frame_max_m[0], img.frame_max_m[1], img.frame_max_m[2]);
@@ -131,7 +135,9 @@ Source from_robot(const std::string &path)
         const Winch &w = c.winch;
         s.winches.push_back(
             {w.bus, w.node, counts_per_m(w.encoder_counts_per_rev, w.gear_ratio, w.drum_radius_m),
-             w.max_speed_mps, w.max_accel_mps2, w.rated_torque_nm, c.base, c.platform});
+             w.max_speed_mps, w.max_accel_mps2, w.rated_torque_nm, c.base, c.platform,
+             static_cast<uint8_t>(w.brake.mode), static_cast<uint16_t>(w.brake.engage_ms),
+             static_cast<uint16_t>(w.brake.release_ms)});
     }
     s.frame_min = r.frame.min;
     s.frame_max = r.frame.max;
@@ -299,6 +305,9 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
         d.max_speed_mps = w.max_speed;
         d.max_accel_mps2 = w.max_accel;
         d.rated_torque_mnm = static_cast<uint32_t>(std::lround(w.rated_torque_nm * 1000.0));
+        d.brake_mode = w.brake_mode;
+        d.brake_engage_ms = w.brake_engage_ms;
+        d.brake_release_ms = w.brake_release_ms;
         cfg.drives.push_back(d);
         initial.push_back((w.base - start - R * w.platform).norm() * w.counts_per_m);
     }
@@ -352,18 +361,22 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
                      list.c_str(), cfg.faults.size());
     }
     const WinchSimStats st = run_winchsim(sim, ifaces, &g_winchsim_stop, duration, quiet);
-    size_t enabled = 0, faulted = 0;
+    size_t enabled = 0, faulted = 0, braked = 0;
     for (size_t i = 0; i < sim.drive_count(); ++i) {
         enabled += sim.drive_state(i) == ENDLESS_CIA402_OPERATION_ENABLED;
         faulted += sim.drive_state(i) == ENDLESS_CIA402_FAULT;
+        braked += sim.drive_brake_closed(i);
     }
     std::printf(
         "winchsim: rx %llu tx %llu sync %llu bad-rpdo %llu target-jumps %llu faults %llu; "
-        "drives %zu enabled %zu fault %zu\n",
+        "drives %zu enabled %zu fault %zu; brakes closed %zu moved-braked %llu unbraked-off "
+        "%llu\n",
         static_cast<unsigned long long>(st.rx), static_cast<unsigned long long>(st.tx),
         static_cast<unsigned long long>(st.syncs), static_cast<unsigned long long>(st.rpdo_bad),
         static_cast<unsigned long long>(st.target_jumps),
-        static_cast<unsigned long long>(st.faults_started), sim.drive_count(), enabled, faulted);
+        static_cast<unsigned long long>(st.faults_started), sim.drive_count(), enabled, faulted,
+        braked, static_cast<unsigned long long>(st.moved_braked),
+        static_cast<unsigned long long>(st.unbraked_off));
     std::fflush(stdout);
     return 0;
 }

@@ -301,7 +301,11 @@ static int any_brake(const endless_fw_t *fw)
     return 0;
 }
 
-/* the longest engage (applied) or release time of the brakes, in us */
+/* the longest engage (applied) or release time of the master-commanded brakes, in us, plus
+ * one period: the command takes effect up to a cycle after the step that sent it (an SDO
+ * after that cycle's SYNC), the switch-off or the first motion at a SYNC (the HIL's brakes
+ * scenario measured 149.6 ms between the 0x60FE:1 write and the shutdown RPDO for 150 ms);
+ * 0 without such a brake */
 static uint64_t brake_wait_us(const endless_fw_t *fw, uint8_t applied)
 {
     uint32_t ms = 0;
@@ -312,7 +316,7 @@ static uint64_t brake_wait_us(const endless_fw_t *fw, uint8_t applied)
             ms = t;
         }
     }
-    return (uint64_t)ms * 1000u;
+    return any_brake(fw) ? (uint64_t)ms * 1000u + fw->period_us : 0u;
 }
 
 /* the brake command: controlword bit 14 rides on the RPDOs (brake_cw); 0x60FE:1 is written

@@ -203,6 +203,8 @@ endless_status_t endless_drive_emcy(endless_drive_t *d, uint16_t code, endless_d
     return ENDLESS_OK;
 }
 
+static void brake_update(endless_drive_t *d, uint64_t t_us);
+
 endless_status_t endless_drive_poll(endless_drive_t *d, uint64_t t_us, endless_drive_tx_t *tx)
 {
     if (d == NULL || tx == NULL) {
@@ -211,6 +213,8 @@ endless_status_t endless_drive_poll(endless_drive_t *d, uint64_t t_us, endless_d
     if (!d->booted) {
         boot(d, t_us, tx);
     }
+    /* a brake engages and opens in time, also between SYNCs and after the last one */
+    brake_update(d, t_us);
     /* held-back TPDOs leave even if the drive fell silent since: they were on their way */
     for (uint32_t k = 0; k < ENDLESS_DRIVE_LATE_MAX && d->late_n > 0u; ++k) {
         const endless_drive_late_t *l = &d->late[d->late_head];
@@ -564,7 +568,10 @@ static uint32_t od_write(endless_drive_t *d, const endless_sdo_t *req, uint64_t 
         d->torque_offset_permille = t;
         return 0;
     }
-    case ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS: d->digital_out = v; return 0;
+    case ENDLESS_DRIVE_OD_DIGITAL_OUTPUTS:
+        d->digital_out = v;
+        brake_update(d, t_us); /* the brake's time runs from the write, not from a SYNC */
+        return 0;
     default: /* 0x60C2 */
         if (req->subindex == 1u) {
             d->interp_period = (uint8_t)v;

@@ -217,6 +217,10 @@ void validate_winchsim_config(const WinchSimConfig &c)
         if (!ids.insert({d.bus, d.node}).second) {
             throw InputError(w + ": node id used twice on that bus");
         }
+        if (d.brake_mode > ENDLESS_DRIVE_BRAKE_OUTPUT) {
+            throw InputError(w + ": brake mode must be 0 (the drive's), 1 (controlword) or 2 "
+                                 "(0x60FE:1)");
+        }
         for (double v : {d.counts_per_m, d.max_speed_mps, d.max_accel_mps2}) {
             if (!(v > 0.0) || !std::isfinite(v)) {
                 throw InputError(
@@ -258,6 +262,9 @@ WinchSim::WinchSim(WinchSimConfig config, double t0_s) : cfg_(std::move(config))
         c.lag_s = cfg_.lag_s;
         c.heartbeat_ms = cfg_.heartbeat_ms;
         c.torque_permille_per_m = cfg_.torque_permille_per_m;
+        c.brake_mode = dc.brake_mode;
+        c.brake_engage_ms = dc.brake_engage_ms;
+        c.brake_release_ms = dc.brake_release_ms;
         if (endless_drive_init(&d.c, &c, 0.0) != ENDLESS_OK) {
             throw InputError("drive (bus " + std::to_string(dc.bus) + ", node " +
                              std::to_string(dc.node) +
@@ -353,6 +360,8 @@ endless_status_t WinchSim::with_drive(size_t i, const endless_can_frame_t *frame
     }
     stats_.rpdo_bad += d.c.stats.rpdo_bad - before.rpdo_bad;
     stats_.target_jumps += d.c.stats.target_jumps - before.target_jumps;
+    stats_.moved_braked += d.c.stats.moved_braked - before.moved_braked;
+    stats_.unbraked_off += d.c.stats.unbraked_off - before.unbraked_off;
     if (d.c.stats.fault_resets != before.fault_resets) {
         log(who(i) + ": fault reset");
     }

@@ -865,6 +865,16 @@ static fwh_t *h_braked(void)
     return h;
 }
 
+static int all_enabled(const fwh_t *h)
+{
+    for (int i = 0; i < 12; i++) {
+        if (h->drive[i].cia != ENDLESS_CIA402_OPERATION_ENABLED) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 static int brake_bits(const fwh_t *h)
 {
     int n = 0;
@@ -921,11 +931,7 @@ static void test_brakes_end_of_run(void **state)
     int released_at = -1, enabled_at = -1;
     for (int s = 0; s < 500 && h->fw.sup.state != ENDLESS_FW_STATE_READY; s++) {
         fwh_step(h, 0);
-        int en = 0;
-        for (int i = 0; i < 12; i++) {
-            en += h->drive[i].cia == ENDLESS_CIA402_OPERATION_ENABLED;
-        }
-        if (enabled_at < 0 && en == 12) {
+        if (enabled_at < 0 && all_enabled(h)) {
             enabled_at = s;
         }
         if (released_at < 0 && fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION) == 12 &&
@@ -1168,11 +1174,7 @@ static void test_safety_from_image(void **state)
     int w[12];
     for (int s = 0; s < 600 && ready_at < 0; s++) {
         fwh_step(h, 0);
-        int en = 0;
-        for (int i = 0; i < 12; i++) {
-            en += h->drive[i].cia == ENDLESS_CIA402_OPERATION_ENABLED;
-        }
-        if (enabled_at < 0 && en == 12) {
+        if (enabled_at < 0 && all_enabled(h)) {
             enabled_at = s;
         }
         output_writes(h, w);

@@ -125,6 +125,10 @@ void test_round_trip(const std::string &dir)
     Robot robot = load_robot(k_src + "/robots/z12-interference.json");
     robot.frame.min = Eigen::Vector3d(-1.2, -1.2, 0.4);
     robot.frame.max = Eigen::Vector3d(1.2, 1.2, 2.8);
+    // section 9 too: brakes of both master-commanded kinds and a force monitor
+    robot.cables[1].winch.brake = {endless::Brake::Mode::controlword, 120, 80};
+    robot.cables[2].winch.brake = {endless::Brake::Mode::output, 2000, 0};
+    robot.cables[3].winch.force_monitor = {true, 0.25, 1.0 / 3.0, 12.5};
     const std::string robot_file = dir + "/zs.json";
     save_robot(robot, robot_file);
     const std::string img_file = dir + "/z12.img";
@@ -150,6 +154,16 @@ void test_round_trip(const std::string &dir)
     // the robot: every field, through the robot file's own serialisation
     CHECK_MSG(robot_to_json(image_robot(img)) == robot_to_json(robot),
               "the image holds the robot file exactly");
+    CHECK(img.brake[1].mode == ENDLESS_IMAGE_BRAKE_CONTROLWORD && img.brake[1].engage_ms == 120 &&
+          img.brake[2].mode == ENDLESS_IMAGE_BRAKE_OUTPUT && img.force_monitor[3].given == 1 &&
+          img.force_monitor[3].overload_margin_n == 1.0 / 3.0 && img.force_monitor[4].given == 0);
+    const Run ins = cli("inspect '" + img_file + "'", dir);
+    CHECK_MSG(ins.rc == 0 &&
+                  ins.out.find("brake by controlword: engage 120 ms, release 80 ms") !=
+                      std::string::npos &&
+                  ins.out.find("brake by 0x60FE:1: engage 2000 ms") != std::string::npos &&
+                  ins.out.find("force monitor: slack below 0.75 N") != std::string::npos,
+              "inspect shows section 9: " + ins.out);
     const endless_model_f64_t m = robot.model();
     CHECK(img.model.m == m.m);
     bool same_model = true;

@@ -24,6 +24,15 @@
 //   --final-cw CW       the last controlword of every node is CW (e.g. 0x06 after a
 //                       controlled stop)
 //   --no-quick-stop     no node is ever commanded 0x02
+//   --brakes MS         every node's brake is commanded by the master (controlword bit 14
+//                       or 0x60FE:1 bit 0; bit 14 is set aside for the other checks anyway):
+//                       the first release of any brake comes after every node reported
+//                       OPERATION ENABLED; at the end, every brake is applied (and stays so)
+//                       while every node's position actual stood still (its last 3 TPDOs
+//                       at most 1 count apart in turn), no target moves from the first of
+//                       those applies,
+//                       and the first switch-off (0x06 or 0x00) of any node comes at least
+//                       MS ms after the last apply
 //   --strict            drive frames (TPDO1, EMCY, heartbeat, SDO response) must decode too
 //   --verbose           the controlword sequence of every node
 // Prints one summary line ("canlog-check: LOG: ok ..." or "... FAILED, N problems") after
@@ -60,7 +69,31 @@ struct Options {
     bool no_quick_stop = false;
     bool strict = false;
     bool verbose = false;
+    long long brakes_ms = -1;
 };
+
+// a brake command of the master: apply or release, where and when
+struct BrakeEvent {
+    bool apply = false;
+    double t = 0.0;
+    std::string where;
+    bool still = false; // the node's last 3 position actuals: at most 1 count per step
+};
+
+// the firmware's standstill: each TPDO's position at most one count from the one before
+bool standing(const std::vector<int32_t> &pos)
+{
+    if (pos.size() < 3) {
+        return false;
+    }
+    for (size_t k = 1; k < pos.size(); ++k) {
+        const long long d = static_cast<long long>(pos[k]) - pos[k - 1];
+        if (d > 1 || d < -1) {
+            return false;
+        }
+    }
+    return true;
+}
 
 struct NodeState {
     std::vector<uint16_t> cws; // distinct consecutive controlwords
@@ -68,6 +101,17 @@ struct NodeState {
     int32_t first_target = 0, last_target = 0;
     bool enabled = false, quick_stop_after_enable = false;
     long long rpdos = 0;
+    // brakes (--brakes)
+    bool cw_brake = false, out_brake = false; // commanded by bit 14 / by 0x60FE:1
+    bool brake_bit = false;                   // bit 14 in the last RPDO
+    std::vector<BrakeEvent> brake;
+    bool seen_enabled = false;     // a TPDO reported OPERATION ENABLED
+    double enabled_t = 0.0;        // the first one
+    std::vector<int32_t> last_pos; // the last 3 position actuals
+    bool off = false;              // switched off after being enabled
+    double off_t = 0.0;
+    std::string off_where;
+    std::vector<double> moves; // times of the RPDOs whose target differs from the last one
 };
 
 struct BusState {
@@ -208,7 +252,7 @@ void on_sync(Result &r, BusState &b, const Options &o, const std::string &where)
     b.cycle_rpdos = 0;
 }
 
-void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t &f,
+void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t &f, double t,
              const std::string &where)
 {
     uint8_t node = 0;
@@ -229,7 +273,22 @@ void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t
     }
     NodeState &n = b.nodes[node];
     ++n.rpdos;
-    const uint16_t cw = v.controlword;
+    const bool brake_bit = (v.controlword & ENDLESS_CIA402_CW_BRAKE) != 0u;
+    if (brake_bit != n.brake_bit || (brake_bit && n.rpdos == 1)) {
+        n.cw_brake = true;
+        n.brake.push_back({brake_bit, t, where, standing(n.last_pos)});
+    }
+    n.brake_bit = brake_bit;
+    const uint16_t cw = static_cast<uint16_t>(v.controlword & ~ENDLESS_CIA402_CW_BRAKE);
+    if (n.enabled && !n.off &&
+        (cw == ENDLESS_CIA402_CW_SHUTDOWN || cw == ENDLESS_CIA402_CW_DISABLE_VOLTAGE)) {
+        n.off = true;
+        n.off_t = t;
+        n.off_where = where;
+    }
+    if (cw == ENDLESS_CIA402_CW_ENABLE_OPERATION) {
+        n.off = false;
+    }
     if (!known_cw(cw)) {
         problem(r, where,
                 "node " + std::to_string(node) + ": controlword " + hex(cw, 4) +
@@ -265,35 +324,122 @@ void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t
                 "node " + std::to_string(node) + ": torque offset " +
                     std::to_string(v.torque_offset_permille) + " per mille out of [-1000, 1000]");
     }
-    const int32_t t = v.target_pos_cnt;
-    if (t < 0 || (o.max_cnt >= 0 && t > o.max_cnt)) {
+    const int32_t tgt = v.target_pos_cnt;
+    if (tgt < 0 || (o.max_cnt >= 0 && tgt > o.max_cnt)) {
         problem(r, where,
-                "node " + std::to_string(node) + ": target position " + std::to_string(t) +
+                "node " + std::to_string(node) + ": target position " + std::to_string(tgt) +
                     " counts out of [0, " +
                     (o.max_cnt >= 0 ? std::to_string(o.max_cnt) : std::string("int32")) + "]");
     }
     if (n.have_target) {
-        const long long step = static_cast<long long>(t) - n.last_target;
+        const long long step = static_cast<long long>(tgt) - n.last_target;
         if (o.max_step_cnt >= 0 && (step > o.max_step_cnt || -step > o.max_step_cnt)) {
             problem(r, where,
                     "node " + std::to_string(node) + ": target jumps by " + std::to_string(step) +
                         " counts in one cycle (limit " + std::to_string(o.max_step_cnt) + ")");
         }
-        if (o.no_motion && t != n.first_target) {
+        if (o.no_motion && tgt != n.first_target) {
             problem(r, where,
                     "node " + std::to_string(node) + ": target moves (" +
-                        std::to_string(n.first_target) + " -> " + std::to_string(t) +
+                        std::to_string(n.first_target) + " -> " + std::to_string(tgt) +
                         ") where no motion was expected");
         }
     } else {
         n.have_target = true;
-        n.first_target = t;
+        n.first_target = tgt;
     }
-    n.last_target = t;
+    if (n.rpdos > 1 && tgt != n.last_target) {
+        n.moves.push_back(t);
+    }
+    n.last_target = tgt;
     if (o.no_motion && cw == ENDLESS_CIA402_CW_ENABLE_OPERATION) {
         problem(r, where,
                 "node " + std::to_string(node) +
                     ": enable operation sent where no motion was expected");
+    }
+}
+
+// --brakes: the order of brakes, enable and switch-off over every node that got RPDOs
+void check_brakes(Result &r, const Options &o, const std::string &end)
+{
+    double last_enabled = -1.0, first_release = -1.0, first_final = -1.0, last_final = -1.0;
+    double first_off = -1.0;
+    std::string release_where, last_final_who, first_off_where;
+    for (auto &[iface, b] : r.buses) {
+        for (auto &[node, n] : b.nodes) {
+            if (n.rpdos == 0) {
+                continue;
+            }
+            const std::string who = iface + " node " + std::to_string(node);
+            if (n.brake.empty()) {
+                problem(r, end, who + ": no brake command (controlword bit 14 or 0x60FE:1)");
+                continue;
+            }
+            if (!n.seen_enabled) {
+                problem(r, end, who + ": no TPDO reported OPERATION ENABLED");
+            } else {
+                last_enabled = std::max(last_enabled, n.enabled_t);
+            }
+            for (const BrakeEvent &e : n.brake) {
+                if (!e.apply) {
+                    if (first_release < 0.0 || e.t < first_release) {
+                        first_release = e.t;
+                        release_where = e.where;
+                    }
+                    break;
+                }
+            }
+            const BrakeEvent &fin = n.brake.back();
+            if (!fin.apply) {
+                problem(r, fin.where, who + ": the brake is released at the end");
+                continue;
+            }
+            if (!fin.still) {
+                problem(r, fin.where,
+                        who + ": brake applied while the winch moved (more than 1 count "
+                              "between its last 3 position actuals)");
+            }
+            first_final = first_final < 0.0 ? fin.t : std::min(first_final, fin.t);
+            if (fin.t > last_final) {
+                last_final = fin.t;
+                last_final_who = who;
+            }
+            if (!n.off) {
+                problem(r, end, who + ": never switched off (0x06 or 0x00) after enable");
+            } else if (first_off < 0.0 || n.off_t < first_off) {
+                first_off = n.off_t;
+                first_off_where = n.off_where;
+            }
+        }
+    }
+    if (first_release >= 0.0 && first_release <= last_enabled) {
+        problem(r, release_where,
+                "a brake is released before every drive reported OPERATION ENABLED (the last "
+                "one " +
+                    std::to_string(last_enabled - first_release) + " s later)");
+    }
+    for (auto &[iface, b] : r.buses) {
+        for (auto &[node, n] : b.nodes) {
+            for (double t : n.moves) {
+                if (first_final >= 0.0 && t >= first_final && (!n.off || t < n.off_t)) {
+                    problem(r, end,
+                            iface + " node " + std::to_string(node) +
+                                ": target moves while the brakes are applied");
+                    break;
+                }
+            }
+        }
+    }
+    if (first_off >= 0.0 && last_final >= 0.0) {
+        const double waited_ms = (first_off - last_final) * 1000.0;
+        if (waited_ms < static_cast<double>(o.brakes_ms)) {
+            char buf[160];
+            std::snprintf(buf, sizeof buf,
+                          "switched off %.1f ms after the last brake was applied (%s), expected "
+                          "at least %lld ms (the engage time)",
+                          waited_ms, last_final_who.c_str(), o.brakes_ms);
+            problem(r, first_off_where, buf);
+        }
     }
 }
 
@@ -315,6 +461,7 @@ Result check(std::istream &in, const std::string &name, const Options &o)
             continue;
         }
         ++r.frames;
+        const double t = std::strtod(line.c_str() + 1, nullptr); // "(T) ...", parsed above
         BusState &b = r.buses[iface];
         endless_canopen_kind_t kind = ENDLESS_CANOPEN_KIND_UNKNOWN;
         uint8_t node = 0;
@@ -327,7 +474,7 @@ Result check(std::istream &in, const std::string &name, const Options &o)
             }
             on_sync(r, b, o, where);
             break;
-        case ENDLESS_CANOPEN_KIND_RPDO1: on_rpdo(r, b, o, f, where); break;
+        case ENDLESS_CANOPEN_KIND_RPDO1: on_rpdo(r, b, o, f, t, where); break;
         case ENDLESS_CANOPEN_KIND_NMT: {
             uint8_t cmd = 0, nd = 0;
             if (endless_canopen_decode_nmt(&f, &cmd, &nd) != ENDLESS_OK) {
@@ -341,6 +488,12 @@ Result check(std::istream &in, const std::string &name, const Options &o)
             endless_sdo_t v{};
             if (endless_canopen_decode_sdo(&f, &nd, &to, &v) != ENDLESS_OK) {
                 problem(r, where, "SDO request " + hex(f.id, 3) + " does not decode");
+            } else if (v.cmd == ENDLESS_SDO_DOWNLOAD_REQ &&
+                       v.index == ENDLESS_CANOPEN_OD_DIGITAL_OUTPUTS && v.subindex == 1u) {
+                NodeState &n = b.nodes[nd];
+                n.out_brake = true;
+                n.brake.push_back(
+                    {(v.value & ENDLESS_CANOPEN_DO_BRAKE) != 0u, t, where, standing(n.last_pos)});
             }
             ++r.sdo;
             break;
@@ -349,6 +502,16 @@ Result check(std::istream &in, const std::string &name, const Options &o)
             endless_canopen_tpdo1_t v{};
             if (endless_canopen_decode_tpdo1(&f, &node, &v) == ENDLESS_OK) {
                 ++r.tpdo;
+                NodeState &n = b.nodes[node];
+                if (!n.seen_enabled && endless_cia402_decode_statusword(v.statusword) ==
+                                           ENDLESS_CIA402_OPERATION_ENABLED) {
+                    n.seen_enabled = true;
+                    n.enabled_t = t;
+                }
+                n.last_pos.push_back(v.actual_pos_cnt);
+                if (n.last_pos.size() > 3) {
+                    n.last_pos.erase(n.last_pos.begin());
+                }
             } else {
                 ++r.malformed_drive;
                 if (o.strict) {
@@ -415,6 +578,9 @@ Result check(std::istream &in, const std::string &name, const Options &o)
                         std::to_string(o.min_cycles));
         }
         for (auto &[node, n] : b.nodes) {
+            if (n.rpdos == 0) {
+                continue; // a node only heard from (TPDOs) or written to by SDO
+            }
             const std::string who = iface + " node " + std::to_string(node);
             if (o.require_enabled && !n.enabled) {
                 problem(r, end, who + " was never commanded enable operation 0x000F");
@@ -437,6 +603,9 @@ Result check(std::istream &in, const std::string &name, const Options &o)
                 problem(r, end, who + " was enabled but never commanded quick stop 0x0002");
             }
         }
+    }
+    if (o.brakes_ms >= 0) {
+        check_brakes(r, o, end);
     }
     if (o.buses > 0 && sync_buses != o.buses) {
         problem(r, end,
@@ -504,6 +673,8 @@ int main(int argc, char **argv)
             o.require_quick_stop = true;
         } else if (a == "--no-motion") {
             o.no_motion = true;
+        } else if (a == "--brakes") {
+            o.brakes_ms = number(argv[i], value());
         } else if (a == "--strict") {
             o.strict = true;
         } else if (a == "--verbose") {
@@ -513,7 +684,7 @@ int main(int argc, char **argv)
                         "N] [--buses N]\n"
                         "       [--min-cycles N] [--require-enabled] [--require-quick-stop] "
                         "[--no-motion] [--strict]\n"
-                        "       [--final-cw CW] [--no-quick-stop]\n"
+                        "       [--final-cw CW] [--no-quick-stop] [--brakes ENGAGE_MS]\n"
                         "       [--verbose] LOG\n");
             return 0;
         } else if (!a.empty() && a[0] == '-') {
@@ -542,6 +713,9 @@ int main(int argc, char **argv)
     if (o.verbose) {
         for (const auto &[iface, b] : r.buses) {
             for (const auto &[node, n] : b.nodes) {
+                if (n.rpdos == 0) {
+                    continue;
+                }
                 std::string seq;
                 for (uint16_t cw : n.cws) {
                     seq += " " + hex(cw, 2);
@@ -552,10 +726,19 @@ int main(int argc, char **argv)
         }
     }
     std::string sync;
+    int cw_brakes = 0, out_brakes = 0;
     for (const auto &[iface, b] : r.buses) {
         if (b.syncs > 0) {
             sync += (sync.empty() ? "" : " ") + iface + "=" + std::to_string(b.syncs);
         }
+        for (const auto &[node, n] : b.nodes) {
+            cw_brakes += n.cw_brake;
+            out_brakes += n.out_brake;
+        }
+    }
+    if (o.brakes_ms >= 0) {
+        std::printf("canlog-check: brakes: %d by controlword bit 14, %d by 0x60FE:1\n", cw_brakes,
+                    out_brakes);
     }
     std::printf(
         "canlog-check: %s: %s: %lld frames, SYNC %s, RPDO %lld, TPDO %lld, EMCY %lld, heartbeat "

@@ -284,6 +284,93 @@ void test_drive_garbage_and_errors()
               "--strict fails on them");
 }
 
+// brakes: node 1 by controlword bit 14, node 2 by 0x60FE:1, on both buses
+void braked_cycle(Log &l, uint16_t cw, bool brake, int32_t target, uint16_t sw)
+{
+    for (const char *b : {"can0", "can1"}) {
+        l.rpdo(b, 1, static_cast<uint16_t>(cw | (brake ? ENDLESS_CIA402_CW_BRAKE : 0u)), target);
+        l.rpdo(b, 2, cw, target);
+        l.sync(b);
+        l.tpdo(b, 1, sw, target);
+        l.tpdo(b, 2, sw, target);
+    }
+}
+
+void output_brake(Log &l, uint32_t value)
+{
+    for (const char *b : {"can0", "can1"}) {
+        endless_sdo_t s{ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_DIGITAL_OUTPUTS, 1, 4, value};
+        endless_can_frame_t f;
+        endless_canopen_encode_sdo(2, 1, &s, &f);
+        l.add(b, f);
+    }
+}
+
+struct BrakedRun {
+    bool release_early = false, no_standstill = false, move_braked = false;
+    int engaged_cycles = 10; // 1 ms each
+};
+
+Log braked(const BrakedRun &k)
+{
+    Log l;
+    const uint16_t en = ENDLESS_CIA402_CW_ENABLE_OPERATION;
+    braked_cycle(l, ENDLESS_CIA402_CW_SHUTDOWN, true, 1000, 0x0231);
+    braked_cycle(l, ENDLESS_CIA402_CW_SWITCH_ON, true, 1000, 0x0233);
+    if (k.release_early) {
+        output_brake(l, 0);
+    }
+    braked_cycle(l, en, true, 1000, 0x0237);
+    braked_cycle(l, en, true, 1000, 0x0237);
+    if (!k.release_early) {
+        output_brake(l, 0);
+    }
+    for (int c = 0; c < 10; ++c) {
+        braked_cycle(l, en, false, 1000 + 50 * c, 0x0237);
+    }
+    for (int c = 0; c < (k.no_standstill ? 0 : 4); ++c) {
+        braked_cycle(l, en, false, 1450, 0x0237);
+    }
+    output_brake(l, ENDLESS_CANOPEN_DO_BRAKE);
+    for (int c = 0; c < k.engaged_cycles; ++c) {
+        braked_cycle(l, en, true, k.move_braked && c == 3 ? 1451 : 1450, 0x0237);
+    }
+    braked_cycle(l, ENDLESS_CIA402_CW_SHUTDOWN, true, 1450, 0x0233);
+    return l;
+}
+
+void test_brakes()
+{
+    Options o;
+    o.brakes_ms = 9;
+    o.require_enabled = true;
+    o.nodes_per_bus = 2;
+    Result r = run(braked({}).text, o);
+    CHECK_MSG(r.problem_count == 0,
+              "braked run passes: " + (r.problems.empty() ? std::string() : r.problems[0]));
+    BrakedRun k;
+    k.release_early = true;
+    CHECK_MSG(mentions(run(braked(k).text, o), "released before every drive reported"),
+              "a release before enable found");
+    k = {};
+    k.engaged_cycles = 5;
+    CHECK_MSG(mentions(run(braked(k).text, o), "expected at least 9 ms (the engage time)"),
+              "a switch-off before the engage time found");
+    k = {};
+    k.no_standstill = true;
+    CHECK_MSG(mentions(run(braked(k).text, o), "brake applied while the winch moved"),
+              "a brake applied in motion found");
+    k = {};
+    k.move_braked = true;
+    CHECK_MSG(mentions(run(braked(k).text, o), "target moves while the brakes are applied"),
+              "a motion against the brakes found");
+    CHECK_MSG(mentions(run(nominal().text, o), "no brake command"), "an unbraked node found");
+    // without --brakes, bit 14 is set aside and nothing about brakes is checked
+    r = run(braked(k).text, Options{});
+    CHECK_MSG(r.problem_count == 0, "bit 14 passes the CiA 402 checks: " +
+                                        (r.problems.empty() ? std::string() : r.problems[0]));
+}
+
 } // namespace
 
 int main()
@@ -291,5 +378,6 @@ int main()
     endless::test::run("valid log", test_valid);
     endless::test::run("each rule", test_each_rule_fails);
     endless::test::run("garbage", test_drive_garbage_and_errors);
+    endless::test::run("brakes", test_brakes);
     return endless::test::finish();
 }

@@ -9,6 +9,8 @@
 # with `pass "detail"` or `fail "what went wrong"`, which write $dir/result.
 
 bg_pids=""
+# the robot image of the rig and the firmware (a scenario may set another one of $HIL_DATA)
+hil_image=z12.img
 
 # start_bg NAME CMD...: run CMD in the background, output in $dir/NAME.log, pid in $NAME_pid
 start_bg() {
@@ -102,7 +104,7 @@ start_rig() {
   # (fw_rt) where chrt works, as real drives do not wait for the host's scheduler
   _rt=""
   if chrt -f 60 true 2>/dev/null; then _rt="chrt -f 60"; fi
-  start_bg winchsim $_rt endless winchsim --image "$HIL_DATA/z12.img" --can "$HIL_BUSES" --start 0,0,1.5 "$@"
+  start_bg winchsim $_rt endless winchsim --image "$HIL_DATA/$hil_image" --can "$HIL_BUSES" --start 0,0,1.5 "$@"
   sleep 0.5
 }
 
@@ -187,7 +189,7 @@ check_telemetry_nominal() {
 start_fw() {
   _traj=$1
   shift
-  start_bg fw $(fw_cpu) endless-fw --image "$HIL_DATA/z12.img" --can "$HIL_BUSES" --trajectory "$_traj" \
+  start_bg fw $(fw_cpu) endless-fw --image "$HIL_DATA/$hil_image" --can "$HIL_BUSES" --trajectory "$_traj" \
     --rate "$HIL_RATE" --decimation 10 $(fw_rt) "$@"
 }
 

@@ -33,6 +33,9 @@ struct SimDriveConfig {
     double max_speed_mps = 1.0;       // cable speed limit, > 0
     double max_accel_mps2 = 5.0;      // > 0
     uint32_t rated_torque_mnm = 2000; // 0x6076 [mN m]
+    uint8_t brake_mode = ENDLESS_DRIVE_BRAKE_AUTO; // who applies the brake (drive.h)
+    uint16_t brake_engage_ms = 0;                  // from the command to a holding brake
+    uint16_t brake_release_ms = 0;                 // from the command to an open brake
 };
 
 enum class SimFaultKind {
@@ -100,6 +103,8 @@ struct WinchSimStats {
     uint64_t faults_started = 0;
     uint64_t target_jumps = 0; // RPDOs whose target differed from the drive's position by
                                // more than 2 cycles at the speed limit while enabled
+    uint64_t moved_braked = 0; // SYNCs whose target moved against a closed (closing) brake
+    uint64_t unbraked_off = 0; // SYNCs with the power off, the brake open and a load
 };
 
 class WinchSim
@@ -133,6 +138,7 @@ class WinchSim
     double drive_position_cnt(size_t i) const { return drives_.at(i).c.pos_cnt; }
     double drive_velocity_cnt_s(size_t i) const { return drives_.at(i).c.vel_cnt_s; }
     int32_t drive_target_cnt(size_t i) const { return drives_.at(i).c.target_cnt; }
+    bool drive_brake_closed(size_t i) const { return endless_drive_brake_closed(&drives_.at(i).c); }
     const SimDriveConfig &drive_config(size_t i) const { return drives_.at(i).cfg; }
     bool fault_active(size_t k) const { return faults_.at(k).active; }
 
