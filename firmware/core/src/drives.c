@@ -950,14 +950,23 @@ void fw_drives_emit(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_
         f[i].flags = (uint8_t)(f[i].flags | bus_brs(fw, d->bus));
         fw_tx(fw, out, d->bus, &f[i]);
     }
-    if (!any_op && fw->sup.state != ENDLESS_FW_STATE_ENABLING) {
-        return;
-    }
+    /* one-cycle pipeline (docs/can-protocol.md): these RPDOs are on the bus well before the
+     * SYNC of the next cycle's top, at which the synchronous drives apply them */
+    fw->drives.sync_due = (any_op || fw->sup.state == ENDLESS_FW_STATE_ENABLING) ? 1u : 0u;
+}
+
+uint32_t fw_drives_sync_frames(const endless_fw_t *fw, endless_fw_frame_t tx[])
+{
+    uint32_t n = 0;
     for (uint8_t b = 0; b < fw->img->n_buses; b++) {
         endless_can_frame_t sync;
         if (endless_canopen_encode_sync(fw->img->buses[b].fd ? 1u : 0u, &sync) == ENDLESS_OK) {
             sync.flags = (uint8_t)(sync.flags | bus_brs(fw, b));
-            fw_tx(fw, out, b, &sync);
+            tx[n].bus = b;
+            tx[n].rx_us = 0;
+            tx[n].frame = sync;
+            n++;
         }
     }
+    return n;
 }

@@ -46,8 +46,10 @@ void fw_drives_stop_objects(const endless_fw_t *fw, uint8_t i, endless_fw_stop_o
 void fw_drives_nmt_all(endless_fw_t *fw, endless_fw_output_t *out, uint8_t cmd);
 /* The fault reaction of every drive into r. */
 void fw_drives_fault_reaction(const endless_fw_t *fw, endless_fw_rpdo_plan_t r[]);
-/* The RPDOs of r through the gate, then SYNC on every bus. */
+/* The RPDOs of r through the gate; the SYNC that applies them is due at the next top. */
 void fw_drives_emit(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_plan_t r[]);
+/* SYNC on every bus into tx (n_buses frames), with the bus's bit-rate switch; returns the count. */
+uint32_t fw_drives_sync_frames(const endless_fw_t *fw, endless_fw_frame_t tx[]);
 
 /* ---- motion.c: helpers shared with plan.c ---- */
 

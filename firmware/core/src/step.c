@@ -28,7 +28,7 @@ void endless_fw_params_default(endless_fw_params_t *p)
     p->overrun_window_cycles = 0;
     p->check_samples_per_cycle = 25;
     p->max_plan_s = 3600.0;
-    p->tracking_delay_cycles = 1;
+    p->tracking_delay_cycles = 2;
     p->tpdo_max_age_cycles = 10;
     endless_fw_fk_opts_default(&p->fk);
 }
@@ -214,6 +214,7 @@ endless_status_t endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in,
     out->events_dropped = 0;
     out->done = 0;
     fw->now_us = in->now_us;
+    fw->drives.sync_due = 0; /* taken at this cycle's top (endless_fw_sync), or skipped */
     if (fw->cycle == 0) {
         fw->sup.state_since_us = in->now_us;
     }
@@ -248,6 +249,21 @@ endless_status_t endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in,
     return ENDLESS_OK;
 }
 
+endless_status_t endless_fw_sync(endless_fw_t *fw, endless_fw_frame_t tx[], uint32_t *n_tx)
+{
+    if (fw == NULL || tx == NULL || n_tx == NULL || fw->img == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    *n_tx = 0;
+    if (!fw->drives.sync_due) {
+        return ENDLESS_OK;
+    }
+    fw->drives.sync_due = 0;
+    *n_tx = fw_drives_sync_frames(fw, tx);
+    fw->drives.tx_frames += (int64_t)*n_tx;
+    return ENDLESS_OK;
+}
+
 endless_status_t endless_fw_final_stop(endless_fw_t *fw, endless_fw_output_t *out)
 {
     if (fw == NULL || out == NULL || fw->img == NULL) {
@@ -271,11 +287,14 @@ endless_status_t endless_fw_final_stop(endless_fw_t *fw, endless_fw_output_t *ou
             any = 1;
         }
     }
-    for (uint8_t b = 0; any && b < fw->img->n_buses; b++) {
-        endless_can_frame_t sync;
-        if (endless_canopen_encode_sync(fw->img->buses[b].fd ? 1u : 0u, &sync) == ENDLESS_OK) {
-            fw_tx(fw, out, b, &sync);
+    if (any) {
+        /* the last frames: their SYNC goes right behind them (no next top) */
+        endless_fw_frame_t sync[ENDLESS_IMAGE_MAX_BUSES];
+        const uint32_t n = fw_drives_sync_frames(fw, sync);
+        for (uint32_t k = 0; k < n; k++) {
+            fw_tx(fw, out, sync[k].bus, &sync[k].frame);
         }
     }
+    fw->drives.sync_due = 0;
     return ENDLESS_OK;
 }

@@ -2,8 +2,9 @@
  *
  * Start-up (everything checked before the first frame): arguments, robot image, bus budget,
  * trajectory pre-check; then the CAN sockets, LCM, memory locking and SCHED_FIFO. The loop
- * sleeps to absolute deadlines on CLOCK_MONOTONIC, drains the sockets, runs the portable
- * step (firmware/core), sends its frames and hands telemetry and events to the publisher
+ * sleeps to absolute deadlines on CLOCK_MONOTONIC, drains the sockets, sends the SYNC of the
+ * cycle's top (endless_fw_sync), runs the portable step (firmware/core), sends its frames
+ * (the RPDOs that the next SYNC applies) and hands telemetry and events to the publisher
  * thread. SIGINT/SIGTERM: controlled stop (QUIT: slow down, hold, shut the drives down, NMT
  * pre-operational), then a summary line. */
 #define _GNU_SOURCE
@@ -678,7 +679,8 @@ static int start_up(run_t *r)
     if (rc != 0) {
         return rc;
     }
-    r->period_ns = (int64_t)llround(1e9 / r->rate_hz);
+    /* the core's period, the one written to 0x1006 and 0x60C2: the loop runs at exactly it */
+    r->period_ns = (int64_t)g_fw.period_us * 1000;
     if (!r->args.quiet) {
         say("%s: %u cables, %u buses, %g Hz (period %" PRId64
             " us), trajectory of %.3f s checked (%" PRIu32 " samples), decimation %" PRIu32,
@@ -750,18 +752,18 @@ static uint32_t drain_rx(run_t *r)
     return n_rx;
 }
 
-/* the step's frames, per bus in the step's order */
-static void send_tx(const run_t *r)
+/* frames of the core, per bus in their order */
+static void send_frames(const run_t *r, const endless_fw_frame_t *tx, uint32_t n_tx)
 {
     uint32_t n_batch[ENDLESS_IMAGE_MAX_BUSES] = {0};
-    for (uint32_t i = 0; i < g_out.n_tx; ++i) {
-        uint8_t b = g_out.tx[i].bus;
+    for (uint32_t i = 0; i < n_tx; ++i) {
+        uint8_t b = tx[i].bus;
         int fd = 0;
         if (b >= r->args.n_can) {
             continue;
         }
         endless_txq_item_t *it = &g_batch[b][n_batch[b]];
-        if (endless_port_frame_to_linux(&g_out.tx[i].frame, &it->frame, &fd) == ENDLESS_OK) {
+        if (endless_port_frame_to_linux(&tx[i].frame, &it->frame, &fd) == ENDLESS_OK) {
             it->fd = (uint8_t)fd;
             ++n_batch[b];
         }
@@ -769,6 +771,23 @@ static void send_tx(const run_t *r)
     for (uint32_t b = 0; b < r->args.n_can; ++b) {
         (void)endless_txq_push(&g_txq[b], g_batch[b], n_batch[b]);
         (void)endless_txq_flush(&g_txq[b], send_frame, &g_can[b], NULL);
+    }
+}
+
+/* the step's frames */
+static void send_tx(const run_t *r)
+{
+    send_frames(r, g_out.tx, g_out.n_tx);
+}
+
+/* the top of the cycle (endless_fw_sync): SYNC on every bus before the step computes, so that
+ * its jitter is the wake latency alone; the drives apply the last step's RPDOs at it */
+static void send_sync(const run_t *r)
+{
+    endless_fw_frame_t sync[ENDLESS_IMAGE_MAX_BUSES];
+    uint32_t n = 0;
+    if (endless_fw_sync(&g_fw, sync, &n) == ENDLESS_OK) {
+        send_frames(r, sync, n);
     }
 }
 
@@ -824,7 +843,7 @@ static void final_stop(run_t *r)
     }
 }
 
-/* one period: wait, receive, step, send, publish; 1 when the loop ends */
+/* one period: wait, receive, SYNC, step, send, publish; 1 when the loop ends */
 static int cycle(run_t *r)
 {
     struct timespec ts = {(time_t)(r->deadline / 1000000000), (long)(r->deadline % 1000000000)};
@@ -845,7 +864,9 @@ static int cycle(run_t *r)
         r->lat_max = lat;
     }
     r->lat_sum += lat;
+    /* the receive first, so that the drives' answers to this SYNC are the next step's */
     const uint32_t n_rx = drain_rx(r);
+    send_sync(r);
 
     const int64_t elapsed = woke - r->t_start;
     int fault_reset = g_fault_reset;

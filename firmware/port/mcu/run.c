@@ -13,6 +13,7 @@
 static endless_image_t g_img;
 static endless_fw_t g_fw;
 static endless_fw_output_t g_out;
+static endless_fw_frame_t g_tx[ENDLESS_IMAGE_MAX_BUSES + ENDLESS_FW_MAX_TX]; /* top, then step */
 static endless_mcu_loopback_t g_lb;
 /* the loop-back's answers to one step: m TPDOs, heartbeats and SDO answers, far below the
  * step's ENDLESS_FW_MAX_RX (more would be counted in the D line's dropped) */
@@ -167,6 +168,14 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
     uint64_t sum_ticks = 0;
     for (; cycle < ENDLESS_MCU_MAX_CYCLES; ++cycle) {
         const uint64_t now_us = (uint64_t)cycle * g_fw.period_us;
+        /* the top of the cycle: SYNC first (the drives apply the last step's RPDOs), then the
+         * step; a board with CAN sends g_tx[0..n_sync) here, the loop-back takes them below,
+         * ahead of the step's frames */
+        uint32_t n_sync = 0;
+        st = endless_fw_sync(&g_fw, g_tx, &n_sync);
+        if (st != ENDLESS_OK) {
+            return st;
+        }
         endless_fw_input_t in = {now_us, g_rx, n_rx, cmd, 0};
         cmd = 0;
         const uint32_t t0 = endless_mcu_ticks();
@@ -218,8 +227,11 @@ endless_status_t endless_mcu_run(const uint8_t *image, size_t len, endless_mcu_e
         if (g_out.done) {
             break;
         }
-        st = endless_mcu_loopback_step(&g_lb, now_us + g_fw.period_us, g_out.tx, g_out.n_tx, g_rx,
-                                       ENDLESS_MCU_RX_CAP, &n_rx);
+        for (uint32_t k = 0; k < g_out.n_tx; ++k) {
+            g_tx[n_sync + k] = g_out.tx[k];
+        }
+        st = endless_mcu_loopback_step(&g_lb, now_us + g_fw.period_us, g_tx, n_sync + g_out.n_tx,
+                                       g_rx, ENDLESS_MCU_RX_CAP, &n_rx);
         if (st != ENDLESS_OK) {
             return st;
         }

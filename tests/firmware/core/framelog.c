@@ -36,8 +36,8 @@ static void dump(const fwh_t *h)
         printf("\n");
         return;
     }
-    for (uint32_t k = 0; k < h->out.n_tx; k++) {
-        const endless_fw_frame_t *f = &h->out.tx[k];
+    for (uint32_t k = 0; k < h->n_frames; k++) {
+        const endless_fw_frame_t *f = &h->frames[k];
         printf("F %lld %u %03X %u", (long long)h->out.telemetry.cycle, (unsigned)f->bus,
                (unsigned)f->frame.id, (unsigned)f->frame.len);
         for (uint8_t b = 0; b < f->frame.len; b++) {

@@ -369,6 +369,15 @@ void fwh_step(fwh_t *h, uint32_t commands)
     for (int i = 0; i < h->img.model.m; i++) {
         mirror_in(h, &h->drive[i]);
     }
+    /* the top of the cycle, as the ports do it: after the receive, SYNC before the step (the
+     * drives' answers to it are the next step's input) */
+    h->n_sync = 0;
+    if (endless_fw_sync(&h->fw, h->sync, &h->n_sync) != ENDLESS_OK) {
+        h->n_sync = 0;
+    }
+    for (uint32_t k = 0; k < h->n_sync; k++) {
+        deliver(h, &h->sync[k]);
+    }
     endless_fw_input_t in = {h->now_us, rx, n, commands, h->overruns};
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
@@ -376,6 +385,13 @@ void fwh_step(fwh_t *h, uint32_t commands)
     clock_gettime(CLOCK_MONOTONIC, &t1);
     h->step_ns = (uint64_t)((t1.tv_sec - t0.tv_sec) * 1000000000LL + (t1.tv_nsec - t0.tv_nsec));
     h->steps++;
+    h->n_frames = 0;
+    for (uint32_t k = 0; k < h->n_sync; k++) {
+        h->frames[h->n_frames++] = h->sync[k];
+    }
+    for (uint32_t k = 0; k < h->out.n_tx; k++) {
+        h->frames[h->n_frames++] = h->out.tx[k];
+    }
     check_frames(h);
     for (int i = 0; i < h->img.model.m; i++) {
         set_load(h, &h->drive[i]); /* the platform at this cycle's forces */

@@ -64,6 +64,11 @@ typedef struct {
     uint32_t n_inject;
     uint64_t now_us;
     uint64_t overruns;
+    endless_fw_frame_t sync[ENDLESS_IMAGE_MAX_BUSES]; /* the last cycle's top (endless_fw_sync) */
+    uint32_t n_sync;
+    /* the last cycle's frames as the buses saw them: the top's SYNCs, then the step's out.tx */
+    endless_fw_frame_t frames[ENDLESS_IMAGE_MAX_BUSES + ENDLESS_FW_MAX_TX];
+    uint32_t n_frames;
     /* what the steps produced, summed since fwh_init */
     int bad_frames; /* RPDOs with an out-of-range value, or in FAULT neither the quick stop
                        nor (coordinated stop) enable operation */
@@ -84,7 +89,9 @@ typedef struct {
 void fwh_image(fwh_t *h);
 /* fwh_image + params defaults + endless_fw_init + the drives; returns the init status. */
 int fwh_init(fwh_t *h);
-/* One step with commands; drives answer (their frames are the next step's input). */
+/* One cycle with commands, in the ports' order: the top's SYNC (endless_fw_sync, delivered to
+ * the drives at now), the step, its frames to the drives; the drives' answers are the next
+ * step's input. */
 void fwh_step(fwh_t *h, uint32_t commands);
 /* Every drive ideal from now on (lag 0: the position is the target at each SYNC, no limits). */
 void fwh_ideal(fwh_t *h);

@@ -313,9 +313,9 @@ static void test_fd_brs(void **state)
     assert_true(fwh_ready(h));
     fwh_step(h, 0);
     int seen[3] = {0, 0, 0};
-    for (uint32_t k = 0; k < h->out.n_tx; k++) {
-        const endless_can_frame_t *f = &h->out.tx[k].frame;
-        const uint8_t b = h->out.tx[k].bus;
+    for (uint32_t k = 0; k < h->n_frames; k++) {
+        const endless_can_frame_t *f = &h->frames[k].frame;
+        const uint8_t b = h->frames[k].bus;
         if ((f->id & 0x780u) != 0x200u && f->id != 0x080u) {
             continue;
         }

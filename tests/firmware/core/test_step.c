@@ -76,6 +76,66 @@ static void test_bus_budget(void **state)
     free(h);
 }
 
+/* Issue 16 finding 11: SYNC at the top of the cycle, one-cycle pipeline. Every cycle of a
+ * turn: SYNC is the first frame on every bus, taken (endless_fw_sync) before the step gets
+ * the cycle's input, and never among the step's frames; the drives (ideal: at each SYNC the
+ * position is the target) stand at SYNC k + 1 at the targets of step k's RPDOs, one period
+ * after they were computed. The old cycle sent SYNC behind the step's RPDOs, after the
+ * computation, and the drives stood at the targets of the same step. */
+static void test_sync_top_of_cycle(void **state)
+{
+    (void)state;
+    fwh_t *h = h_new();
+    fwh_ideal(h);
+    endless_fw_traj_t t;
+    assert_int_equal(endless_fw_traj_yaw_turn(fwh_centre, 10.0, 1.0, &t), ENDLESS_OK);
+    assert_int_equal(endless_fw_set_trajectory(&h->fw, &t), ENDLESS_OK);
+    assert_true(fwh_ready(h));
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 100));
+    int32_t sent[12];
+    int have = 0, moved = 0;
+    for (int s = 0; s < 1000; s++) {
+        fwh_step(h, 0);
+        assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_RUNNING);
+        assert_int_equal(h->n_sync, 3);
+        int first[3] = {-1, -1, -1};
+        for (uint32_t k = 0; k < h->n_frames; k++) {
+            const uint8_t b = h->frames[k].bus;
+            if (first[b] < 0) {
+                first[b] = (int)h->frames[k].frame.id;
+            }
+            if (k >= h->n_sync) {
+                assert_int_not_equal(h->frames[k].frame.id, 0x080); /* none after the top */
+            }
+        }
+        assert_true(first[0] == 0x080 && first[1] == 0x080 && first[2] == 0x080);
+        int32_t now_sent[12];
+        int n = 0;
+        for (uint32_t k = 0; k < h->out.n_tx; k++) {
+            endless_canopen_rpdo1_t v;
+            uint8_t node = 0;
+            if (endless_canopen_decode_rpdo1(&h->out.tx[k].frame, &node, &v) == ENDLESS_OK) {
+                const int i = endless_fw_drives_find(&h->fw.drives, h->out.tx[k].bus, node);
+                assert_true(i >= 0);
+                now_sent[i] = v.target_pos_cnt;
+                n++;
+            }
+        }
+        assert_int_equal(n, 12);
+        for (int i = 0; have && i < 12; i++) {
+            /* at this cycle's SYNC the drive took the last step's target, not this step's */
+            assert_int_equal(h->drive[i].pos_cnt, sent[i]);
+            moved += now_sent[i] != sent[i];
+        }
+        memcpy(sent, now_sent, sizeof sent);
+        have = 1;
+    }
+    assert_true(moved > 1000); /* the turn moves the targets: the test can tell the cycles apart */
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
 static void test_startup_sequence(void **state)
 {
     (void)state;
@@ -158,16 +218,18 @@ static void test_startup_sequence(void **state)
         assert_int_equal(h->drive[i].nmt, ENDLESS_CANOPEN_HB_OPERATIONAL);
         assert_int_equal(h->drive[i].cia, ENDLESS_CIA402_OPERATION_ENABLED);
     }
-    /* holding: RPDOs (enable operation) then SYNC on every bus, in that order */
+    /* holding: SYNC on every bus at the top of the cycle (the top, endless_fw_sync), then the
+     * step's RPDOs (enable operation), which the next cycle's SYNC applies */
     fwh_step(h, 0);
     assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), 12);
     int sync_seen[3] = {0, 0, 0};
-    for (uint32_t k = 0; k < h->out.n_tx; k++) {
-        const uint8_t b = h->out.tx[k].bus;
-        if (h->out.tx[k].frame.id == 0x080) {
+    for (uint32_t k = 0; k < h->n_frames; k++) {
+        const uint8_t b = h->frames[k].bus;
+        if (h->frames[k].frame.id == 0x080) {
+            assert_true(k < h->n_sync); /* never among the step's frames */
             sync_seen[b]++;
         } else {
-            assert_int_equal(sync_seen[b], 0);
+            assert_int_equal(sync_seen[b], 1);
         }
     }
     assert_true(sync_seen[0] == 1 && sync_seen[1] == 1 && sync_seen[2] == 1);
@@ -335,10 +397,11 @@ static void test_yaw_turn(void **state)
     free(h);
 }
 
-/* The harness's drives report at SYNC k the target of cycle k (read at step k + 1): compared
- * with the command sent one cycle earlier (the default), the tracking error is the FK error
- * only; compared with this cycle's command it is one cycle of motion. Largest error over a
- * 10 s turn for a delay of `delay` cycles. */
+/* One-cycle pipeline: the RPDO of step k is applied at SYNC k + 1 (the top of cycle k + 1) and
+ * the harness's ideal drives report that target at that SYNC, read at step k + 2: compared
+ * with the command sent two cycles earlier (the default), the tracking error is the FK error
+ * only; compared with the command of one cycle earlier it is one cycle of motion. Largest
+ * error over a 10 s turn for a delay of `delay` cycles. */
 static double turn_tracking_max(uint32_t delay)
 {
     fwh_t *h = h_new();
@@ -369,9 +432,9 @@ static double turn_tracking_max(uint32_t delay)
 static void test_tracking_delay(void **state)
 {
     (void)state;
-    const double aligned = turn_tracking_max(1);
-    const double current = turn_tracking_max(0);
-    print_message("tracking error over the turn: delay 1: %g m, delay 0: %g m\n", aligned, current);
+    const double aligned = turn_tracking_max(2);
+    const double current = turn_tracking_max(1);
+    print_message("tracking error over the turn: delay 2: %g m, delay 1: %g m\n", aligned, current);
     /* aligned: the FK error and the counts' quantisation (1 count = 7.7 um here); current: one
      * cycle of platform motion, b_max * 2 pi / 10 s * 2 ms plus the cables' share */
     assert_true(aligned < 5e-5);
@@ -440,6 +503,7 @@ static void test_precheck_refuses(void **state)
     /* the same through START: refused before motion, still READY, nothing moved */
     endless_fw_set_trajectory(&h->fw, &t);
     assert_true(fwh_ready(h));
+    fwh_step(h, 0); /* the hold RPDO of the step that entered READY is applied at this SYNC */
     const int32_t before = h->drive[0].pos_cnt;
     fwh_step(h, ENDLESS_FW_CMD_START);
     const int e = fwh_wait_event(h, ENDLESS_FW_EV_TRAJ_REFUSED, 100);
@@ -638,6 +702,12 @@ static void test_fault_reset_resume(void **state)
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_FAULT, 5));
     fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_READY, 500));
+    /* the faulted drive stopped at the target of one cycle earlier than the others (one-cycle
+     * pipeline): READY settles into the hold pose for a few cycles, and START waits for that */
+    for (int s = 0; s < 10 && h->fw.motion.settling; s++) {
+        fwh_step(h, 0);
+    }
+    assert_false(h->fw.motion.settling);
     fwh_step(h, ENDLESS_FW_CMD_START);
     assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 500));
     assert_true(run_to_done(h, 2000));
@@ -709,8 +779,8 @@ static void test_fd_and_saturation(void **state)
     assert_true(saturated >= 1 && saturated <= 12); /* once per cable, not every cycle */
     assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
     int fd = 0, classic = 0;
-    for (uint32_t k = 0; k < h->out.n_tx; k++) {
-        const endless_fw_frame_t *f = &h->out.tx[k];
+    for (uint32_t k = 0; k < h->n_frames; k++) {
+        const endless_fw_frame_t *f = &h->frames[k];
         if (f->bus == 1) {
             fd += (f->frame.flags & ENDLESS_CAN_FLAG_FD) ? 1 : 0;
         } else {
@@ -1070,6 +1140,9 @@ static void test_brakes_digital_output(void **state)
     }
     assert_int_equal(endless_fw_init(&h->fw, &h->img, &h->params, NULL), ENDLESS_OK);
     assert_true(fwh_ready(h));
+    /* the drive model takes the brake command at SYNC: the first SYNC after the release's wait
+     * is the top of the next cycle, the one that applies READY's first RPDOs */
+    fwh_step(h, 0);
     for (int i = 0; i < 12; i++) {
         assert_int_equal(h->drive[i].drv.digital_out, 0u);
         assert_false(endless_drive_brake_closed(&h->drive[i].drv));
@@ -1099,6 +1172,7 @@ int main(void)
         cmocka_unit_test(test_brakes_digital_output),
         cmocka_unit_test(test_start_from_measured_pose),
         cmocka_unit_test(test_enable_latch),
+        cmocka_unit_test(test_sync_top_of_cycle),
         cmocka_unit_test(test_startup_sequence),
         cmocka_unit_test(test_enable_sequence),
         cmocka_unit_test(test_enable_from_fault_and_quick_stop),

@@ -5,7 +5,8 @@
  * feedback of TPDO1) and what it last sent (controlword, target, feed-forward). The part
  * decodes the received frames into that state, runs the start-up SDO sequence, chooses the
  * controlword of the enable sequence, and turns the supervisor's per-drive decision
- * (endless_fw_rpdo_plan_t) into RPDO1 frames through the gate of winch.h, followed by SYNC.
+ * (endless_fw_rpdo_plan_t) into RPDO1 frames through the gate of winch.h; the SYNC that makes
+ * the drives apply them goes out at the top of the next cycle (endless_fw_sync, step.h).
  * It never decides a state: what it finds goes to the monitors (monitors.h) as facts and
  * to the supervisor as verdicts. Portable C, no heap; every function is O(m) or O(1). */
 #ifndef ENDLESS_FW_DRIVES_H
@@ -94,6 +95,7 @@ typedef struct {
     int64_t error_frames;
     uint8_t master_node;        /* the master's heartbeat id 0x700 + this */
     uint64_t master_hb_next_us; /* when the master's next heartbeat is due */
+    uint8_t sync_due; /* the last step queued RPDOs (or is enabling): SYNC at the next top */
 } endless_fw_drives_t;
 
 /* Index of the drive at (bus, node), or -1. */

@@ -2,10 +2,14 @@
  *
  * endless_fw_step(fw, in, out) is a pure function of its inputs and of the caller-owned state
  * fw: no clock, no socket, no heap, no file, no formatted text. The port (firmware/port/linux/)
- * calls it once per period with the monotonic time, the frames received since the last call,
- * the operator's commands and its overrun count, then sends out->tx in order (per bus: NMT and
- * SDO first, then the RPDOs, then SYNC), publishes out->telemetry (decimated) and every
- * out->events[] entry (their text: endless_fw_event_text, endless/protocol/events.h).
+ * runs one period as: wake -> receive (drain its sockets) -> endless_fw_sync and send its
+ * SYNC frames at once (the top of the cycle: the drives apply the RPDOs of the last step at
+ * this SYNC) -> endless_fw_step with the monotonic time, the frames received, the operator's
+ * commands and its overrun count -> send out->tx in order (per bus: heartbeat, NMT and SDO,
+ * then the RPDOs that the next cycle's SYNC applies) -> publish out->telemetry (decimated)
+ * and every out->events[] entry (their text: endless_fw_event_text, endless/protocol/events.h).
+ * This one-cycle pipeline keeps the computation out of the SYNC's jitter and adds one period
+ * to the command path (docs/can-protocol.md, "The cycle").
  *
  * The step is four parts, each with its header and state inside endless_fw_t:
  *   drives      (drives.h)      the CiA 402 master of every drive
@@ -14,7 +18,7 @@
  *   supervisor  (supervisor.h)  the state machine: the states and what each does
  * One cycle: received frames -> drives; monitors; operator commands; the supervisor's state
  * (which asks motion for this cycle's lengths and forces) -> per-drive decisions -> drives
- * emit RPDOs and SYNC; telemetry.
+ * emit RPDOs (their SYNC is due at the next top); telemetry.
  *
  * Every RPDO passes through endless_fw_winch_rpdo (winch.h): no non-finite or out-of-range
  * value is ever sent. */
@@ -157,8 +161,9 @@ typedef struct {
     uint32_t
         tracking_delay_cycles; /* the tracking error compares the measured pose with the command
                                   sent this many cycles earlier, 0..ENDLESS_FW_TRACK_DELAY_MAX:
-                                  a drive reports at SYNC k the position of cycle k's target,
-                                  which the step of cycle k + 1 reads (1) */
+                                  the RPDO of step k is applied at SYNC k + 1 (the top of cycle
+                                  k + 1), the drive reports its position at that SYNC, and the
+                                  step of cycle k + 2 reads it (2) */
     endless_fw_fk_opts_t fk;   /* forward kinematics (fk.h defaults) */
 } endless_fw_params_t;
 
@@ -255,6 +260,15 @@ endless_status_t endless_fw_check_trajectory_progress(
  * counters; out's frames and events are rewritten (no events). Returns ENDLESS_OK,
  * ENDLESS_E_ARG (NULL, no image). */
 endless_status_t endless_fw_final_stop(endless_fw_t *fw, endless_fw_output_t *out);
+
+/* The top of a cycle: SYNC on every bus (tx: room for ENDLESS_IMAGE_MAX_BUSES frames) when
+ * the last step queued RPDOs or is enabling the drives, else none (*n_tx = 0). The port calls
+ * it after its wake and its receive, sends these frames at once, then runs endless_fw_step;
+ * so SYNC's jitter is the wake latency alone, and CiA 402 synchronous drives (RPDO
+ * transmission type 1) apply at this SYNC the RPDOs the last step sent. Once per step: a
+ * second call, or a step without it, sends no SYNC for that cycle. Returns ENDLESS_OK,
+ * ENDLESS_E_ARG (NULL, no image). O(buses). */
+endless_status_t endless_fw_sync(endless_fw_t *fw, endless_fw_frame_t tx[], uint32_t *n_tx);
 
 /* One control cycle. out is fully rewritten (frames, events, telemetry). Returns ENDLESS_OK,
  * ENDLESS_E_ARG (NULL, rx NULL with n_rx > 0, time going backwards: nothing is sent).
