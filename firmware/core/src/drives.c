@@ -794,6 +794,39 @@ static void receive_heartbeat(endless_fw_t *fw, endless_fw_output_t *out, int i,
     }
 }
 
+/* bus-off recovery (docs/safety.md): the first bus-off frame of a bus asks the port for a
+ * controller restart (out->bus_restart; the fault itself is the monitor's); its restart frame
+ * brings the bus back: its drives lost their communication and may have reacted by
+ * themselves (0x6007), so their state is read again by the crash-safe probe and they are
+ * configured again, at the operator's fault reset, never by themselves */
+static void bus_off_or_restart(endless_fw_t *fw, uint8_t b, uint32_t err_class,
+                               endless_fw_output_t *out)
+{
+    endless_fw_drives_t *ds = &fw->drives;
+    if ((err_class & ENDLESS_CAN_ERR_BUSOFF) != 0u) {
+        if (!ds->bus_off[b]) {
+            ds->bus_off[b] = 1;
+            out->bus_restart |= 1u << b;
+        }
+        return;
+    }
+    if ((err_class & ENDLESS_CAN_ERR_RESTARTED) == 0u || !ds->bus_off[b]) {
+        return;
+    }
+    ds->bus_off[b] = 0;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        endless_fw_drive_t *d = &ds->drive[i];
+        if (d->bus == b) {
+            endless_fw_drives_forget_config(d);
+            d->probe = ENDLESS_FW_PROBE_ASK;
+        }
+    }
+    endless_fw_event_t v;
+    endless_fw_verdict(&v, ENDLESS_FW_EV_BUS_RESTARTED, NULL, -1);
+    v.bus = (int8_t)b;
+    fw_push_event(fw, out, &v);
+}
+
 void fw_drives_receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_fw_output_t *out)
 {
     const endless_can_frame_t *f = &rx->frame;
@@ -808,6 +841,7 @@ void fw_drives_receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_f
         if (rx->bus >= ENDLESS_IMAGE_MAX_BUSES) {
             return;
         }
+        bus_off_or_restart(fw, rx->bus, f->id, out);
         endless_fw_event_t v;
         if (endless_fw_mon_error_frame(&fw->mon, rx->bus, f->id, rx_time(fw, rx->rx_us),
                                        fw->params.error_frames_max, fw->params.error_window_ms,

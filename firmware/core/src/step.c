@@ -213,6 +213,7 @@ endless_status_t endless_fw_step(endless_fw_t *fw, const endless_fw_input_t *in,
     out->n_events = 0;
     out->events_dropped = 0;
     out->done = 0;
+    out->bus_restart = 0;
     fw->now_us = in->now_us;
     fw->drives.sync_due = 0; /* taken at this cycle's top (endless_fw_sync), or skipped */
     if (fw->cycle == 0) {

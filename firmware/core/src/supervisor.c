@@ -159,14 +159,21 @@ static void cmd_fault_reset(endless_fw_t *fw, endless_fw_output_t *out)
     fw->motion.time_scale = 1.0;
     fw->motion.len_prev_valid = 0;
     fw->motion.pose_sent_n = 0;
-    /* a drive lost from NMT needs the whole start-up again */
+    /* a drive lost from NMT needs the whole start-up again; one of a bus restarted after
+     * bus-off first the probe of its state (INIT probes only those) */
     uint8_t lost = 0;
+    uint8_t probe = 0;
     for (uint8_t i = 0; i < fw->m; i++) {
         if (fw->drives.drive[i].operational != 2u || !fw->drives.drive[i].configured) {
             lost = 1;
         }
+        if (fw->drives.drive[i].probe != ENDLESS_FW_PROBE_DONE) {
+            probe = 1;
+        }
     }
-    if (lost) {
+    if (probe) {
+        fw_set_state(fw, out, ENDLESS_FW_STATE_INIT);
+    } else if (lost) {
         for (uint8_t i = 0; i < fw->m; i++) {
             if (fw->drives.drive[i].operational != 2u) {
                 endless_fw_drives_forget_config(&fw->drives.drive[i]);

@@ -780,6 +780,27 @@ static void send_tx(const run_t *r)
     send_frames(r, g_out.tx, g_out.n_tx);
 }
 
+/* bus-off (docs/safety.md): the controller of each bus the step names is asked for a restart;
+ * a refusal (vcan has no controller: EOPNOTSUPP; restart-ms set: the kernel restarts it) is a
+ * warning line, and the run goes on in its fault */
+static void restart_buses(const run_t *r)
+{
+    for (uint32_t b = 0; b < r->args.n_can && g_out.bus_restart != 0u; ++b) {
+        if ((g_out.bus_restart & (1u << b)) == 0u) {
+            continue;
+        }
+        int err = 0;
+        if (endless_socketcan_restart(g_can[b].ifindex, &err) == ENDLESS_OK) {
+            log_port((int64_t)r->cycles, ENDLESS_FW_SEV_WARNING,
+                     "bus %u (%s): bus-off, controller restart requested", b, r->args.can[b]);
+        } else {
+            log_port((int64_t)r->cycles, ENDLESS_FW_SEV_WARNING,
+                     "bus %u (%s): bus-off, controller restart refused: %s", b, r->args.can[b],
+                     strerror(err));
+        }
+    }
+}
+
 /* the top of the cycle (endless_fw_sync): SYNC on every bus before the step computes, so that
  * its jitter is the wake latency alone; the drives apply the last step's RPDOs at it */
 static void send_sync(const run_t *r)
@@ -890,6 +911,7 @@ static int cycle(run_t *r)
         return 1;
     }
     send_tx(r);
+    restart_buses(r);
     publish(r, utime, lat, compute);
     if (endless_port_sup_after(&r->sup, &g_out, elapsed)) {
         if (!g_out.done) {

@@ -10,7 +10,11 @@
 #include <unistd.h>
 
 #include <linux/can/error.h>
+#include <linux/can/netlink.h>
 #include <linux/can/raw.h>
+#include <linux/if_link.h>
+#include <linux/netlink.h>
+#include <linux/rtnetlink.h>
 
 /* CANopen function codes (COB-ID = function + node) the master receives from a drive. */
 static const canid_t rx_functions[ENDLESS_SOCKETCAN_IDS_PER_NODE] = {0x180u, 0x080u, 0x580u,
@@ -300,4 +304,90 @@ void endless_socketcan_close(endless_socketcan_t *s)
         (void)close(s->fd);
         s->fd = -1;
     }
+}
+
+/* ---- controller restart (rtnetlink) ---- */
+
+static struct rtattr *rta_put(struct nlmsghdr *n, size_t cap, unsigned short type, const void *data,
+                              size_t len)
+{
+    const size_t at = NLMSG_ALIGN(n->nlmsg_len);
+    if (at + RTA_SPACE(len) > cap) {
+        return NULL;
+    }
+    struct rtattr *a = (struct rtattr *)((char *)n + at);
+    a->rta_type = type;
+    a->rta_len = (unsigned short)RTA_LENGTH(len);
+    if (len > 0u) {
+        memcpy(RTA_DATA(a), data, len);
+    }
+    n->nlmsg_len = (uint32_t)(at + RTA_SPACE(len));
+    return a;
+}
+
+/* a nest ends where the message ends */
+static void rta_end(struct nlmsghdr *n, struct rtattr *nest)
+{
+    nest->rta_len = (unsigned short)((char *)n + n->nlmsg_len - (char *)nest);
+}
+
+endless_status_t endless_socketcan_restart(int ifindex, int *errno_out)
+{
+    if (errno_out != NULL) {
+        *errno_out = 0;
+    }
+    if (ifindex <= 0) {
+        return ENDLESS_E_ARG;
+    }
+    union {
+        struct nlmsghdr n;
+        char buf[256];
+    } req;
+    memset(&req, 0, sizeof req);
+    req.n.nlmsg_len = NLMSG_LENGTH(sizeof(struct ifinfomsg));
+    req.n.nlmsg_type = RTM_NEWLINK;
+    req.n.nlmsg_flags = NLM_F_REQUEST | NLM_F_ACK;
+    req.n.nlmsg_seq = 1;
+    struct ifinfomsg *ifi = (struct ifinfomsg *)NLMSG_DATA(&req.n);
+    ifi->ifi_family = AF_UNSPEC;
+    ifi->ifi_index = ifindex;
+    const uint32_t one = 1;
+    struct rtattr *info = rta_put(&req.n, sizeof req, IFLA_LINKINFO, NULL, 0);
+    struct rtattr *kind = info ? rta_put(&req.n, sizeof req, IFLA_INFO_KIND, "can", 3) : NULL;
+    struct rtattr *data = kind ? rta_put(&req.n, sizeof req, IFLA_INFO_DATA, NULL, 0) : NULL;
+    if (data == NULL || rta_put(&req.n, sizeof req, IFLA_CAN_RESTART, &one, sizeof one) == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    rta_end(&req.n, data);
+    rta_end(&req.n, info);
+    const int fd = socket(AF_NETLINK, SOCK_RAW | SOCK_CLOEXEC, NETLINK_ROUTE);
+    int err = 0;
+    if (fd < 0) {
+        err = errno;
+    } else {
+        struct sockaddr_nl kernel;
+        memset(&kernel, 0, sizeof kernel);
+        kernel.nl_family = AF_NETLINK;
+        if (sendto(fd, &req, req.n.nlmsg_len, 0, (struct sockaddr *)&kernel, sizeof kernel) < 0) {
+            err = errno;
+        } else {
+            /* the kernel handles the request inside sendto: its answer is queued already */
+            char ans[512];
+            const ssize_t got = recv(fd, ans, sizeof ans, MSG_DONTWAIT);
+            const struct nlmsghdr *a = (const struct nlmsghdr *)ans;
+            if (got < 0) {
+                err = errno;
+            } else if ((size_t)got >= NLMSG_LENGTH(sizeof(struct nlmsgerr)) &&
+                       a->nlmsg_type == NLMSG_ERROR) {
+                err = -((const struct nlmsgerr *)NLMSG_DATA(a))->error;
+            } else {
+                err = EPROTO;
+            }
+        }
+        (void)close(fd);
+    }
+    if (errno_out != NULL) {
+        *errno_out = err;
+    }
+    return err == 0 ? ENDLESS_OK : ENDLESS_E_BUS;
 }

@@ -115,6 +115,15 @@ endless_socketcan_err_t endless_socketcan_error_kind(const struct canfd_frame *f
 /* Short name of an error kind ("bus-off", "error-passive", ...); never NULL. */
 const char *endless_socketcan_err_str(endless_socketcan_err_t kind);
 
+/* Ask the CAN controller of interface index ifindex for a restart after bus-off (rtnetlink
+ * RTM_NEWLINK, kind "can", IFLA_CAN_RESTART; what `ip link set DEV type can restart` does).
+ * The kernel answers at once (the acknowledgement is read without waiting). Returns
+ * ENDLESS_OK (restart accepted: CAN_ERR_RESTARTED follows when the bus is back),
+ * ENDLESS_E_BUS with *errno_out (may be NULL): the kernel's refusal, e.g. EOPNOTSUPP on vcan
+ * (no controller), EPERM without CAP_NET_ADMIN, EINVAL when the controller restarts by itself
+ * (restart-ms set) or is not bus-off. Rare (once per bus-off); a few system calls. */
+endless_status_t endless_socketcan_restart(int ifindex, int *errno_out);
+
 /* Close the socket (idempotent; s->fd = -1). Start-up or shutdown. */
 void endless_socketcan_close(endless_socketcan_t *s);
 

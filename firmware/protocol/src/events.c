@@ -39,6 +39,7 @@ const char *endless_fw_event_str(endless_fw_event_code_t code)
     case ENDLESS_FW_EV_APPROACH: return "approach";
     case ENDLESS_FW_EV_FAULT_RESET: return "fault reset";
     case ENDLESS_FW_EV_DRIVE_PROBED: return "drive probed";
+    case ENDLESS_FW_EV_BUS_RESTARTED: return "bus restarted";
     case ENDLESS_FW_EV_TRAJ_REFUSED: return "trajectory refused";
     case ENDLESS_FW_EV_COMMAND_IGNORED: return "command ignored";
     case ENDLESS_FW_EV_TORQUE_SATURATED: return "torque offset saturated";
@@ -93,6 +94,9 @@ static const endless_fw_event_template_t k_templates[] = {
     {ENDLESS_FW_EV_APPROACH, 0,
      "approach of {aux0:%.3f} s prepended: measured pose {value:%.4f} m from the first sample"},
     {ENDLESS_FW_EV_FAULT_RESET, 0, "fault reset"},
+    {ENDLESS_FW_EV_BUS_RESTARTED, 0,
+     "bus {bus} ({busname}) restarted after bus-off: its drives are probed again at the fault "
+     "reset"},
     {ENDLESS_FW_EV_DRIVE_PROBED, 0,
      "cable {cable}: node {node} found \"{arg:cia}\" (statusword 0x{value:%04X}): reset "
      "communication"},

@@ -106,6 +106,9 @@ void fwh_map_set(fwh_t *h, const double p[3], int value)
 /* the drive's frames become the next step's input */
 static void drive_out(fwh_t *h, const fwh_drive_t *d, const endless_can_frame_t *buf, uint32_t n)
 {
+    if (h->bus_down[d->bus]) {
+        return; /* bus-off: nothing reaches the master */
+    }
     for (uint32_t k = 0; k < n && h->n_rx < FWH_MAX_RX; k++) {
         h->rx[h->n_rx].bus = d->bus;
         h->rx[h->n_rx].frame = buf[k];
@@ -257,6 +260,9 @@ void fwh_reboot(fwh_t *h, int i)
 /* one frame from the firmware on a bus, seen by every drive there */
 static void deliver(fwh_t *h, const endless_fw_frame_t *ff)
 {
+    if (h->bus_down[ff->bus]) {
+        return; /* bus-off: the frame never reaches the drives */
+    }
     for (int i = 0; i < h->img.model.m; i++) {
         fwh_drive_t *d = &h->drive[i];
         if (d->bus != ff->bus) {

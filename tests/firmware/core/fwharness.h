@@ -62,6 +62,7 @@ typedef struct {
     uint32_t n_rx;
     endless_fw_frame_t inject[16]; /* extra frames for the next step */
     uint32_t n_inject;
+    uint8_t bus_down[ENDLESS_IMAGE_MAX_BUSES]; /* 1: the bus is off, no frame passes either way */
     uint64_t now_us;
     uint64_t overruns;
     endless_fw_frame_t sync[ENDLESS_IMAGE_MAX_BUSES]; /* the last cycle's top (endless_fw_sync) */

@@ -388,6 +388,83 @@ static void test_bus_off(void **state)
     after_fault(h);
 }
 
+/* bus-off recovery with restart (docs/safety.md): bus 1 goes bus-off while running (the
+ * harness passes no frame on it either way) -> fault 108 and one restart request to the port;
+ * cut off, its drives react by themselves (their heartbeat consumer, 0x6007), and the master
+ * sees their heartbeats stop. The restart frame brings the bus back: event 9; nothing moves
+ * by itself; the fault reset probes bus 1's drives again (statusword read before anything is
+ * reset), configures and enables them, READY holds, and only START moves the platform. */
+static void test_bus_off_recovery(void **state)
+{
+    (void)state;
+    fwh_t *h = running();
+    h->bus_down[1] = 1;
+    error_frame(h, 1, ENDLESS_CAN_ERR_BUSOFF | ENDLESS_CAN_ERR_CRTL);
+    fwh_step(h, 0);
+    assert_true(fwh_event(h, ENDLESS_FW_EV_BUS_OFF) >= 0);
+    assert_int_equal(h->out.bus_restart, 1u << 1);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
+    error_frame(h, 1, ENDLESS_CAN_ERR_BUSOFF); /* the controller repeats it: asked once */
+    fwh_step(h, 0);
+    assert_int_equal(h->out.bus_restart, 0u);
+    int hb_lost = 0;
+    for (int s = 0; s < 150; s++) { /* 300 ms until the controller's restart */
+        fwh_step(h, 0);
+        assert_int_equal(h->out.bus_restart, 0u);
+        hb_lost += fwh_event(h, ENDLESS_FW_EV_HEARTBEAT_TIMEOUT) >= 0;
+    }
+    assert_true(hb_lost >= 1);
+    for (int i = 4; i < 8; i++) { /* bus 1: stopped by their own communication-loss reaction */
+        assert_int_not_equal(h->drive[i].cia, ENDLESS_CIA402_OPERATION_ENABLED);
+    }
+    h->bus_down[1] = 0;
+    error_frame(h, 1, ENDLESS_CAN_ERR_RESTARTED);
+    fwh_step(h, 0);
+    const int e = fwh_event(h, ENDLESS_FW_EV_BUS_RESTARTED);
+    assert_true(e >= 0);
+    assert_int_equal(h->out.events[e].bus, 1);
+    assert_int_equal(h->out.events[e].severity, ENDLESS_FW_SEV_INFO);
+    assert_non_null(strstr(fwh_text(&h->out.events[e]), "can1"));
+    for (int s = 0; s < 200; s++) { /* the bus is back: still FAULT, no motion by itself */
+        fwh_step(h, 0);
+        assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
+    }
+    const double t_stop = h->fw.motion.t_traj_s;
+    fwh_step(h, ENDLESS_FW_CMD_FAULT_RESET);
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_INIT);
+    int probes[12] = {0};
+    for (int s = 0; s < 2000 && h->fw.sup.state != ENDLESS_FW_STATE_READY; s++) {
+        if (s > 0) {
+            fwh_step(h, 0);
+        }
+        assert_int_not_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
+        for (uint32_t k = 0; k < h->out.n_tx; k++) {
+            const endless_can_frame_t *f = &h->out.tx[k].frame;
+            if ((f->id & 0x780u) == 0x600u && f->data[0] == 0x40u && f->data[1] == 0x41u &&
+                f->data[2] == 0x60u) {
+                const int i = endless_fw_drives_find(&h->fw.drives, h->out.tx[k].bus,
+                                                     (uint8_t)(f->id & 0x7Fu));
+                assert_true(i >= 0);
+                probes[i]++;
+            }
+        }
+    }
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+    for (int i = 0; i < 12; i++) {
+        assert_int_equal(probes[i] > 0, h->drive[i].bus == 1); /* only bus 1's drives */
+        assert_int_equal(h->drive[i].cia, ENDLESS_CIA402_OPERATION_ENABLED);
+    }
+    for (int k = 0; k < 200; k++) { /* held: READY, the trajectory where it stopped */
+        fwh_step(h, 0);
+        assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+    }
+    assert_true(h->fw.motion.t_traj_s == t_stop);
+    fwh_step(h, ENDLESS_FW_CMD_START);
+    assert_true(fwh_run_until(h, ENDLESS_FW_STATE_RUNNING, 2000));
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+}
+
 static void test_error_storm(void **state)
 {
     (void)state;
@@ -630,6 +707,7 @@ int main(void)
         cmocka_unit_test(test_heartbeat_timeout),
         cmocka_unit_test(test_heartbeat_in_time_is_fine),
         cmocka_unit_test(test_bus_off),
+        cmocka_unit_test(test_bus_off_recovery),
         cmocka_unit_test(test_error_storm),
         cmocka_unit_test(test_stale_feedback),
         cmocka_unit_test(test_force_monitor),

@@ -10,7 +10,8 @@
  * bus on a classic interface otherwise), non-blocking receive, a send burst with a tiny socket
  * buffer (ENOBUFS/EAGAIN are counted, never fatal; the counters add up) and the transmit queue
  * retrying until every frame went out in order, a send on the interface set down (ENETDOWN:
- * counted as an error, not retried; needs root), and opening a missing interface.
+ * counted as an error, not retried; needs root), opening a missing interface, and the
+ * controller restart after bus-off refused on vcan (no controller).
  * Prints one line per failed check and a final result line
  *   test_socketcan: PASS|FAIL ...
  * Exit: 0 pass, 1 a check failed, 77 no CAN in this kernel or no such interface (skip). */
@@ -406,6 +407,18 @@ int main(int argc, char **argv)
         CHECK(endless_socketcan_open(&m, ifname, nodes_a, 0, 0, &err) == ENDLESS_E_ARG);
         const uint8_t bad_node[] = {0};
         CHECK(endless_socketcan_open(&m, ifname, bad_node, 1, 0, &err) == ENDLESS_E_RANGE);
+    }
+
+    /* ---- bus-off recovery: the controller restart (IFLA_CAN_RESTART) is refused on vcan,
+     * which has no controller (EOPNOTSUPP; EPERM without CAP_NET_ADMIN): a clear error, the
+     * port goes on (docs/safety.md) ---- */
+    {
+        int rerr = 0;
+        CHECK(endless_socketcan_restart(a.ifindex, &rerr) == ENDLESS_E_BUS);
+        CHECK(rerr == EOPNOTSUPP || rerr == EPERM);
+        printf("test_socketcan: restart of %s refused: %s\n", ifname, strerror(rerr));
+        CHECK(endless_socketcan_restart(0, &rerr) == ENDLESS_E_ARG);
+        CHECK(a.fd >= 0); /* the bus's socket is untouched */
     }
 
     /* ---- receive times: the kernel's stamp of the frame, between the send and the read

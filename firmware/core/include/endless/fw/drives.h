@@ -96,6 +96,7 @@ typedef struct {
     uint8_t master_node;        /* the master's heartbeat id 0x700 + this */
     uint64_t master_hb_next_us; /* when the master's next heartbeat is due */
     uint8_t sync_due; /* the last step queued RPDOs (or is enabling): SYNC at the next top */
+    uint8_t bus_off[ENDLESS_IMAGE_MAX_BUSES]; /* bus-off seen, not restarted since */
 } endless_fw_drives_t;
 
 /* Index of the drive at (bus, node), or -1. */

@@ -128,6 +128,10 @@ typedef struct {
     uint32_t events_dropped;
     endless_fw_telemetry_t telemetry;
     uint8_t done; /* 1 in STOPPED: the port may exit */
+    /* bit b: bus b went bus-off in this step; the port asks its controller for a restart
+     * (SocketCAN: IFLA_CAN_RESTART). The bus is back at its CAN_ERR_RESTARTED error frame:
+     * its drives are probed again at the fault reset (docs/safety.md) */
+    uint32_t bus_restart;
 } endless_fw_output_t;
 
 /* ---- parameters -------------------------------------------------------------------------- */

@@ -60,7 +60,8 @@ typedef enum {
     ENDLESS_FW_EV_TRAJ_DONE = 5,
     ENDLESS_FW_EV_APPROACH = 6,
     ENDLESS_FW_EV_FAULT_RESET = 7,
-    ENDLESS_FW_EV_DRIVE_PROBED = 8, /* a drive's state before anything was reset (INIT) */
+    ENDLESS_FW_EV_DRIVE_PROBED = 8,  /* a drive's state before anything was reset (INIT) */
+    ENDLESS_FW_EV_BUS_RESTARTED = 9, /* a bus-off bus is back (CAN_ERR_RESTARTED) */
     ENDLESS_FW_EV_TRAJ_REFUSED = 20,
     ENDLESS_FW_EV_COMMAND_IGNORED = 21,
     ENDLESS_FW_EV_TORQUE_SATURATED = 22,
