@@ -121,7 +121,7 @@ const char *endless_socketcan_err_str(endless_socketcan_err_t kind);
  * ENDLESS_OK (restart accepted: CAN_ERR_RESTARTED follows when the bus is back),
  * ENDLESS_E_BUS with *errno_out (may be NULL): the kernel's refusal, e.g. EOPNOTSUPP on vcan
  * (no controller), EPERM without CAP_NET_ADMIN, EINVAL when the controller restarts by itself
- * (restart-ms set) or is not bus-off. Rare (once per bus-off); a few system calls. */
+ * (restart-ms set), EBUSY when it is not bus-off. Rare (once per bus-off); a few system calls. */
 endless_status_t endless_socketcan_restart(int ifindex, int *errno_out);
 
 /* Close the socket (idempotent; s->fd = -1). Start-up or shutdown. */

@@ -414,6 +414,7 @@ static void test_bus_off_recovery(void **state)
         hb_lost += fwh_event(h, ENDLESS_FW_EV_HEARTBEAT_TIMEOUT) >= 0;
     }
     assert_true(hb_lost >= 1);
+    expect_reaction(h, ENDLESS_FW_REACTION_QUICK_STOP); /* communication lost: no choice left */
     for (int i = 4; i < 8; i++) { /* bus 1: stopped by their own communication-loss reaction */
         assert_int_not_equal(h->drive[i].cia, ENDLESS_CIA402_OPERATION_ENABLED);
     }
