@@ -794,6 +794,39 @@ static void receive_heartbeat(endless_fw_t *fw, endless_fw_output_t *out, int i,
     }
 }
 
+/* bus-off recovery (docs/safety.md): the first bus-off frame of a bus asks the port for a
+ * controller restart (out->bus_restart; the fault itself is the monitor's); its restart frame
+ * brings the bus back: its drives lost their communication and may have reacted by
+ * themselves (0x6007), so their state is read again by the crash-safe probe and they are
+ * configured again, at the operator's fault reset, never by themselves */
+static void bus_off_or_restart(endless_fw_t *fw, uint8_t b, uint32_t err_class,
+                               endless_fw_output_t *out)
+{
+    endless_fw_drives_t *ds = &fw->drives;
+    if ((err_class & ENDLESS_CAN_ERR_BUSOFF) != 0u) {
+        if (!ds->bus_off[b]) {
+            ds->bus_off[b] = 1;
+            out->bus_restart |= 1u << b;
+        }
+        return;
+    }
+    if ((err_class & ENDLESS_CAN_ERR_RESTARTED) == 0u || !ds->bus_off[b]) {
+        return;
+    }
+    ds->bus_off[b] = 0;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        endless_fw_drive_t *d = &ds->drive[i];
+        if (d->bus == b) {
+            endless_fw_drives_forget_config(d);
+            d->probe = ENDLESS_FW_PROBE_ASK;
+        }
+    }
+    endless_fw_event_t v;
+    endless_fw_verdict(&v, ENDLESS_FW_EV_BUS_RESTARTED, NULL, -1);
+    v.bus = (int8_t)b;
+    fw_push_event(fw, out, &v);
+}
+
 void fw_drives_receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_fw_output_t *out)
 {
     const endless_can_frame_t *f = &rx->frame;
@@ -808,6 +841,7 @@ void fw_drives_receive(endless_fw_t *fw, const endless_fw_frame_t *rx, endless_f
         if (rx->bus >= ENDLESS_IMAGE_MAX_BUSES) {
             return;
         }
+        bus_off_or_restart(fw, rx->bus, f->id, out);
         endless_fw_event_t v;
         if (endless_fw_mon_error_frame(&fw->mon, rx->bus, f->id, rx_time(fw, rx->rx_us),
                                        fw->params.error_frames_max, fw->params.error_window_ms,
@@ -950,14 +984,23 @@ void fw_drives_emit(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_
         f[i].flags = (uint8_t)(f[i].flags | bus_brs(fw, d->bus));
         fw_tx(fw, out, d->bus, &f[i]);
     }
-    if (!any_op && fw->sup.state != ENDLESS_FW_STATE_ENABLING) {
-        return;
-    }
+    /* one-cycle pipeline (docs/can-protocol.md): these RPDOs are on the bus well before the
+     * SYNC of the next cycle's top, at which the synchronous drives apply them */
+    fw->drives.sync_due = (any_op || fw->sup.state == ENDLESS_FW_STATE_ENABLING) ? 1u : 0u;
+}
+
+uint32_t fw_drives_sync_frames(const endless_fw_t *fw, endless_fw_frame_t tx[])
+{
+    uint32_t n = 0;
     for (uint8_t b = 0; b < fw->img->n_buses; b++) {
         endless_can_frame_t sync;
         if (endless_canopen_encode_sync(fw->img->buses[b].fd ? 1u : 0u, &sync) == ENDLESS_OK) {
             sync.flags = (uint8_t)(sync.flags | bus_brs(fw, b));
-            fw_tx(fw, out, b, &sync);
+            tx[n].bus = b;
+            tx[n].rx_us = 0;
+            tx[n].frame = sync;
+            n++;
         }
     }
+    return n;
 }
