@@ -113,14 +113,16 @@ SimFault parse_winchsim_fault(const std::string &spec, const std::vector<std::st
     } else if (kind == "late-tpdo") {
         f.kind = SimFaultKind::late_tpdo;
         f.delay_ms = 20.0;
+    } else if (kind == "frozen") {
+        f.kind = SimFaultKind::frozen;
     } else if (kind == "garbage") {
         f.kind = SimFaultKind::garbage;
     } else if (kind == "error-frames") {
         f.kind = SimFaultKind::error_frames;
     } else {
-        throw InputError(
-            what + ": unknown fault '" + kind +
-            "' (expected heartbeat-stop, emcy, silent, late-tpdo, garbage or error-frames)");
+        throw InputError(what + ": unknown fault '" + kind +
+                         "' (expected heartbeat-stop, emcy, silent, late-tpdo, frozen, garbage or "
+                         "error-frames)");
     }
     bool have_at = false, have_cycle = false;
     std::set<std::string> seen;
@@ -311,6 +313,7 @@ void WinchSim::apply_hooks()
         endless_drive_faults_t &h = drives_[i].c.fault;
         h.silent = active_node_fault(i, SimFaultKind::silent) != nullptr;
         h.heartbeat_stop = active_node_fault(i, SimFaultKind::heartbeat_stop) != nullptr;
+        h.frozen = active_node_fault(i, SimFaultKind::frozen) != nullptr;
         const FaultState *late = active_node_fault(i, SimFaultKind::late_tpdo);
         h.late_tpdo_us =
             late != nullptr ? static_cast<uint32_t>(std::llround(late->spec.delay_ms * 1e3)) : 0u;
@@ -680,7 +683,9 @@ WinchSimStats run_winchsim(WinchSim &sim, const std::vector<std::string> &interf
             throw Error(std::string("poll: ") + std::strerror(errno));
         }
         for (size_t b = 0; n > 0 && b < socks.size(); ++b) {
-            if (!(pfds[b].revents & POLLIN)) {
+            // POLLERR: an interface set down (ENETDOWN) reports its error until a read takes
+            // it; not reading it would make this loop spin (the lost-bus HIL scenario)
+            if (!(pfds[b].revents & (POLLIN | POLLERR))) {
                 continue;
             }
             for (int k = 0; k < 256; ++k) { // bounded drain per wake-up

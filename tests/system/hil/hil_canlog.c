@@ -152,12 +152,17 @@ int main(int argc, char **argv)
             break;
         }
         for (int i = 0; r > 0 && i < n; ++i) {
-            if (!(pfd[i].revents & POLLIN)) {
+            /* POLLERR: an interface set down (ENETDOWN) reports its error until a read takes
+             * it; not reading it would make this loop spin (the lost-bus scenario) */
+            if (!(pfd[i].revents & (POLLIN | POLLERR))) {
                 continue;
             }
             for (;;) {
                 struct canfd_frame f;
                 ssize_t got = read(pfd[i].fd, &f, sizeof f);
+                if (got < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+                    fprintf(stderr, "canlog: %s: %s\n", names[i], strerror(errno));
+                }
                 if (got != CAN_MTU && got != CANFD_MTU) {
                     break;
                 }

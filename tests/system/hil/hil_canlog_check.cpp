@@ -25,11 +25,29 @@
 //                       controlled stop)
 //   --no-quick-stop     no node is ever commanded 0x02
 //   --strict            drive frames (TPDO1, EMCY, heartbeat, SDO response) must decode too
+//   --image IMG         the robot image of the run: every cycle in which each drive of the
+//                       cycle (at least 7 of them: more cables than the pose has degrees of
+//                       freedom) is commanded enable operation must be the IK of one pose:
+//                       the pose fitted to the cycle's target lengths (least squares, the C
+//                       core's IK, endless_ik_f64) leaves no cable more than --ik-tol-m off;
+//                       and from one such cycle to the next every target steps within the
+//                       winch's speed limit (+1 count) and its step changes within the
+//                       acceleration limit (+2 counts), at the image's rate. A cycle is the
+//                       RPDOs up to the next one of a node already seen; (bus name, node)
+//                       pairs map to the image's cables by the image's bus names
+//   --lost-bus NAME     a bus that went away during the run: left out of the SYNC-count
+//                       comparison, of --final-cw and of --require-quick-stop (nothing can
+//                       reach its drives after it went; the IK check takes the cycles in
+//                       which the other drives are at least 7)
+//   --ik-tol-m T        the IK tolerance of --image (default 1e-4 m, 0.1 mm)
+//   --standstill N      with --image: the last N enabled cycles command the same targets
+//                       (the platform stands still before the drives are switched off)
 //   --verbose           the controlword sequence of every node
 // Prints one summary line ("canlog-check: LOG: ok ..." or "... FAILED, N problems") after
 // at most 20 problem lines "LOG:LINE: what". Exit 0 valid, 1 invalid, 2 usage or
 // unreadable file.
 #include <algorithm>
+#include <cmath>
 #include <cinttypes>
 #include <cstdio>
 #include <cstdlib>
@@ -37,11 +55,18 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <Eigen/Dense>
+
+#include "endless/fw/winch.h"
+#include "endless/image.h"
+#include "endless/kinematics.h"
+#include "endless/linalg.h"
 #include "endless/protocol/canopen.h"
 
 namespace
@@ -60,6 +85,34 @@ struct Options {
     bool no_quick_stop = false;
     bool strict = false;
     bool verbose = false;
+    std::string image; // --image: the IK check of every enabled cycle
+    double ik_tol_m = 1e-4;
+    int standstill = 0;
+    std::string lost_bus;
+};
+
+// The geometry of --image: the model, each cable's winch conversion and limits, and which
+// (bus name, node) is which cable.
+struct Geometry {
+    bool loaded = false;
+    endless_model_f64_t model{};
+    int m = 0;
+    double dt_s = 0.0;
+    endless_fw_winch_t winch[ENDLESS_MAX_CABLES]{};
+    double vmax_cnt[ENDLESS_MAX_CABLES]{}; // counts per cycle
+    double amax_cnt[ENDLESS_MAX_CABLES]{}; // counts per cycle per cycle
+    std::map<std::pair<std::string, int>, int> cable;
+    double start[3]{}; // the first fit's warm start: the frame box's centre
+};
+
+// The RPDOs of one cycle, per cable: the k-th RPDO of every node belongs to cycle k (each
+// node gets one per cycle from the same first cycle on: checked by --nodes-per-bus), which
+// does not depend on the order in which the logger read the buses.
+struct IkCycle {
+    int32_t target[ENDLESS_MAX_CABLES]{};
+    bool have[ENDLESS_MAX_CABLES]{};
+    bool all_enabled = true;
+    long long line = 0; // the log line of the cycle's first RPDO
 };
 
 struct NodeState {
@@ -84,6 +137,10 @@ struct Result {
     long long frames = 0, rpdo = 0, tpdo = 0, emcy = 0, heartbeat = 0, sdo = 0, nmt = 0, errors = 0,
               malformed_drive = 0, unknown = 0;
     std::map<std::string, BusState> buses;
+    std::vector<IkCycle> ik_cycles;                            // with --image
+    std::map<std::pair<std::string, int>, long long> ik_index; // RPDOs per (bus, node) so far
+    long long ik_checked = 0, ik_still_end = 0;
+    double ik_err_max_m = 0.0;
 };
 
 void problem(Result &r, const std::string &where, const std::string &what)
@@ -297,7 +354,250 @@ void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t
     }
 }
 
-Result check(std::istream &in, const std::string &name, const Options &o)
+// --image: the model, the winch conversions and limits, (bus name, node) -> cable
+bool load_geometry(const std::string &path, Geometry &g, std::string &why)
+{
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        why = path + ": cannot open";
+        return false;
+    }
+    const std::vector<uint8_t> buf((std::istreambuf_iterator<char>(in)),
+                                   std::istreambuf_iterator<char>());
+    auto img = std::make_unique<endless_image_t>();
+    endless_image_fault_t fault{};
+    const endless_status_t st = endless_image_parse(buf.data(), buf.size(), img.get(), &fault);
+    if (st != ENDLESS_OK) {
+        why = path + ": not a robot image (" + endless_status_str(st) + ")";
+        return false;
+    }
+    g.model = img->model;
+    g.m = static_cast<int>(img->model.m);
+    if (!(img->control.rate_hz > 0.0)) {
+        why = path + ": control rate " + std::to_string(img->control.rate_hz) + " Hz";
+        return false;
+    }
+    g.dt_s = 1.0 / img->control.rate_hz;
+    for (int i = 0; i < g.m; ++i) {
+        const endless_image_winch_t &w = img->winch[i];
+        // the conversion only: any length bound the counts hold
+        const double cpm = w.encoder_counts_per_rev * w.gear_ratio / (2.0 * M_PI * w.drum_radius_m);
+        if (endless_fw_winch_init(&w, 1e9 / cpm, img->model.f_max[i], &g.winch[i]) != ENDLESS_OK ||
+            endless_fw_winch_set_profile(&g.winch[i], &img->drive[i]) != ENDLESS_OK) {
+            why = path + ": cable " + std::to_string(i + 1) + ": winch parameters refused";
+            return false;
+        }
+        g.vmax_cnt[i] = w.max_speed_mps * g.winch[i].counts_per_m * g.dt_s + 1.0;
+        g.amax_cnt[i] = w.max_accel_mps2 * g.winch[i].counts_per_m * g.dt_s * g.dt_s + 2.0;
+        g.cable[{img->buses[w.bus].name, w.node}] = i;
+    }
+    for (int k = 0; k < 3; ++k) {
+        g.start[k] = 0.5 * (img->frame_min_m[k] + img->frame_max_m[k]);
+    }
+    g.loaded = true;
+    return true;
+}
+
+void ik_record(Result &r, const Geometry &g, const std::string &iface, const endless_can_frame_t &f,
+               long long lineno, const std::string &where)
+{
+    uint8_t node = 0;
+    endless_canopen_rpdo1_t v{};
+    if (endless_canopen_decode_rpdo1(&f, &node, &v) != ENDLESS_OK) {
+        return; // a problem already
+    }
+    const auto c = g.cable.find({iface, node});
+    if (c == g.cable.end()) {
+        problem(r, where, iface + " node " + std::to_string(node) + " is no cable of the image");
+        return;
+    }
+    const long long k = r.ik_index[{iface, node}]++;
+    if (k >= static_cast<long long>(r.ik_cycles.size())) {
+        r.ik_cycles.resize(static_cast<size_t>(k) + 1);
+        r.ik_cycles.back().line = lineno;
+    }
+    IkCycle &cy = r.ik_cycles[static_cast<size_t>(k)];
+    cy.have[c->second] = true;
+    cy.target[c->second] = v.target_pos_cnt;
+    const uint16_t cw = static_cast<uint16_t>(v.controlword & ~ENDLESS_CIA402_CW_BRAKE);
+    cy.all_enabled = cy.all_enabled && cw == ENDLESS_CIA402_CW_ENABLE_OPERATION;
+}
+
+// the pose (x, y, z, roll, pitch, yaw) whose IK is closest to len[] over the cables in have[]
+// (Levenberg-Marquardt, numerical Jacobian of the core's IK), warm-started from p; returns the
+// largest |IK length - len| at the result (infinity where the IK fails)
+double fit_pose(const Geometry &g, endless_data_f64_t &d, const double len[], const bool have[],
+                double p[6])
+{
+    auto residual = [&](const double q[6], double e[]) -> bool {
+        endless_pose_f64_t pose;
+        pose.r[0] = q[0];
+        pose.r[1] = q[1];
+        pose.r[2] = q[2];
+        if (endless_rot_from_rpy_f64(q[3], q[4], q[5], pose.R) != ENDLESS_OK ||
+            endless_ik_f64(&g.model, &pose, &d) != ENDLESS_OK) {
+            return false;
+        }
+        for (int i = 0; i < g.m; ++i) {
+            e[i] = have[i] ? d.length[i] - len[i] : 0.0;
+        }
+        return true;
+    };
+    auto cost = [&](const double e[]) {
+        double c = 0.0;
+        for (int i = 0; i < g.m; ++i) {
+            c += e[i] * e[i];
+        }
+        return c;
+    };
+    double e[ENDLESS_MAX_CABLES], e2[ENDLESS_MAX_CABLES];
+    if (!residual(p, e)) {
+        return INFINITY;
+    }
+    double lambda = 1e-3;
+    for (int it = 0; it < 50; ++it) {
+        double J[ENDLESS_MAX_CABLES][6];
+        for (int j = 0; j < 6; ++j) {
+            double q[6];
+            std::copy(p, p + 6, q);
+            const double h = 1e-7;
+            q[j] += h;
+            if (!residual(q, e2)) {
+                return INFINITY;
+            }
+            for (int i = 0; i < g.m; ++i) {
+                J[i][j] = (e2[i] - e[i]) / h;
+            }
+        }
+        Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+        Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+        for (int i = 0; i < g.m; ++i) {
+            for (int j = 0; j < 6; ++j) {
+                b(j) -= J[i][j] * e[i];
+                for (int k = 0; k < 6; ++k) {
+                    A(j, k) += J[i][j] * J[i][k];
+                }
+            }
+        }
+        bool better = false;
+        for (int tries = 0; tries < 10 && !better; ++tries) {
+            Eigen::Matrix<double, 6, 6> Ad = A;
+            for (int j = 0; j < 6; ++j) {
+                Ad(j, j) *= 1.0 + lambda;
+            }
+            const Eigen::Matrix<double, 6, 1> dx = Ad.ldlt().solve(b);
+            double q[6];
+            for (int j = 0; j < 6; ++j) {
+                q[j] = p[j] + dx(j);
+            }
+            if (residual(q, e2) && cost(e2) < cost(e)) {
+                std::copy(q, q + 6, p);
+                std::copy(e2, e2 + g.m, e);
+                lambda = std::max(lambda / 10.0, 1e-9);
+                better = true;
+            } else {
+                lambda *= 10.0;
+            }
+        }
+        if (!better || cost(e) < 1e-20) {
+            break;
+        }
+    }
+    double worst = 0.0;
+    for (int i = 0; i < g.m; ++i) {
+        worst = std::max(worst, std::fabs(e[i]));
+    }
+    return worst;
+}
+
+// after the log: every enabled cycle the IK of one pose, steps within the winches' limits,
+// the last --standstill enabled cycles without motion
+void ik_check(Result &r, const Geometry &g, const Options &o, const std::string &name)
+{
+    endless_data_f64_t *d = new endless_data_f64_t;
+    std::unique_ptr<endless_data_f64_t> own(d);
+    if (endless_data_init_f64(&g.model, d, nullptr) != ENDLESS_OK) {
+        problem(r, name + ":end", "the image's model does not initialise");
+        return;
+    }
+    double p[6] = {g.start[0], g.start[1], g.start[2], 0.0, 0.0, 0.0};
+    const IkCycle *prev = nullptr;
+    double prev_step[ENDLESS_MAX_CABLES]{};
+    bool step_valid = false;
+    long long still = 0;
+    for (const IkCycle &cy : r.ik_cycles) {
+        int n = 0;
+        for (int i = 0; i < g.m; ++i) {
+            n += cy.have[i];
+        }
+        const std::string where = name + ":" + std::to_string(cy.line);
+        if (!cy.all_enabled || n < 7) {
+            prev = nullptr;
+            step_valid = false;
+            continue;
+        }
+        double len[ENDLESS_MAX_CABLES]{};
+        for (int i = 0; i < g.m; ++i) {
+            if (cy.have[i]) {
+                (void)endless_fw_winch_length(&g.winch[i], cy.target[i], &len[i]);
+            }
+        }
+        const double err = fit_pose(g, *d, len, cy.have, p);
+        ++r.ik_checked;
+        r.ik_err_max_m = std::max(r.ik_err_max_m, std::isfinite(err) ? err : 1e300);
+        if (!(err <= o.ik_tol_m)) {
+            char b[160];
+            std::snprintf(b, sizeof b,
+                          "the cycle's targets are no pose's IK: a cable %.3g mm off the best "
+                          "pose's (tolerance %.3g mm)",
+                          err * 1e3, o.ik_tol_m * 1e3);
+            problem(r, where, b);
+            p[0] = g.start[0], p[1] = g.start[1], p[2] = g.start[2];
+            p[3] = p[4] = p[5] = 0.0;
+        }
+        bool moved = false;
+        if (prev != nullptr) {
+            for (int i = 0; i < g.m; ++i) {
+                if (!cy.have[i] || !prev->have[i]) {
+                    continue;
+                }
+                const double step = static_cast<double>(cy.target[i]) - prev->target[i];
+                moved = moved || step != 0.0;
+                if (std::fabs(step) > g.vmax_cnt[i]) {
+                    problem(r, where,
+                            "cable " + std::to_string(i + 1) + ": target steps " +
+                                std::to_string(static_cast<long long>(step)) +
+                                " counts, beyond the winch's speed limit (" +
+                                std::to_string(g.vmax_cnt[i]) + " counts per cycle)");
+                }
+                if (step_valid && std::fabs(step - prev_step[i]) > g.amax_cnt[i]) {
+                    problem(r, where,
+                            "cable " + std::to_string(i + 1) + ": step changes by " +
+                                std::to_string(static_cast<long long>(step - prev_step[i])) +
+                                " counts, beyond the winch's acceleration limit (" +
+                                std::to_string(g.amax_cnt[i]) + " counts per cycle squared)");
+                }
+                prev_step[i] = step;
+            }
+            step_valid = true;
+            still = moved ? 0 : still + 1;
+        }
+        prev = &cy;
+    }
+    r.ik_still_end = still;
+    if (r.ik_checked == 0) {
+        problem(r, name + ":end", "--image: no cycle with every drive enabled to check");
+    }
+    if (o.standstill > 0 && still < o.standstill) {
+        problem(r, name + ":end",
+                "the last " + std::to_string(o.standstill) +
+                    " enabled cycles are not at rest (targets unchanged in the last " +
+                    std::to_string(still) + ")");
+    }
+}
+
+Result check(std::istream &in, const std::string &name, const Options &o,
+             const Geometry *g = nullptr)
 {
     Result r;
     std::string line;
@@ -327,7 +627,12 @@ Result check(std::istream &in, const std::string &name, const Options &o)
             }
             on_sync(r, b, o, where);
             break;
-        case ENDLESS_CANOPEN_KIND_RPDO1: on_rpdo(r, b, o, f, where); break;
+        case ENDLESS_CANOPEN_KIND_RPDO1:
+            on_rpdo(r, b, o, f, where);
+            if (g != nullptr) {
+                ik_record(r, *g, iface, f, lineno, where);
+            }
+            break;
         case ENDLESS_CANOPEN_KIND_NMT: {
             uint8_t cmd = 0, nd = 0;
             if (endless_canopen_decode_nmt(&f, &cmd, &nd) != ENDLESS_OK) {
@@ -404,10 +709,13 @@ Result check(std::istream &in, const std::string &name, const Options &o)
     long long lo = -1, hi = -1;
     int sync_buses = 0;
     for (auto &[iface, b] : r.buses) {
+        const bool lost = iface == o.lost_bus;
         if (b.syncs > 0) {
             ++sync_buses;
-            lo = lo < 0 ? b.syncs : std::min(lo, b.syncs);
-            hi = std::max(hi, b.syncs);
+            if (!lost) {
+                lo = lo < 0 ? b.syncs : std::min(lo, b.syncs);
+                hi = std::max(hi, b.syncs);
+            }
         }
         if (b.syncs < o.min_cycles) {
             problem(r, end,
@@ -419,7 +727,7 @@ Result check(std::istream &in, const std::string &name, const Options &o)
             if (o.require_enabled && !n.enabled) {
                 problem(r, end, who + " was never commanded enable operation 0x000F");
             }
-            if (o.final_cw >= 0 && (n.cws.empty() || n.cws.back() != o.final_cw)) {
+            if (o.final_cw >= 0 && !lost && (n.cws.empty() || n.cws.back() != o.final_cw)) {
                 problem(r, end,
                         who + ": last controlword " +
                             (n.cws.empty() ? std::string("none") : hex(n.cws.back(), 4)) +
@@ -433,7 +741,7 @@ Result check(std::istream &in, const std::string &name, const Options &o)
                     }
                 }
             }
-            if (o.require_quick_stop && n.enabled && !n.quick_stop_after_enable) {
+            if (o.require_quick_stop && !lost && n.enabled && !n.quick_stop_after_enable) {
                 problem(r, end, who + " was enabled but never commanded quick stop 0x0002");
             }
         }
@@ -442,6 +750,9 @@ Result check(std::istream &in, const std::string &name, const Options &o)
         problem(r, end,
                 std::to_string(sync_buses) + " buses carry SYNC, expected " +
                     std::to_string(o.buses));
+    }
+    if (g != nullptr) {
+        ik_check(r, *g, o, name);
     }
     if (hi - lo > 1) {
         problem(r, end,
@@ -496,6 +807,21 @@ int main(int argc, char **argv)
             o.min_cycles = number(argv[i], value());
         } else if (a == "--final-cw") {
             o.final_cw = static_cast<int>(number(argv[i], value()));
+        } else if (a == "--lost-bus") {
+            o.lost_bus = value();
+        } else if (a == "--image") {
+            o.image = value();
+        } else if (a == "--ik-tol-m") {
+            const char *v = value();
+            char *e = nullptr;
+            o.ik_tol_m = std::strtod(v, &e);
+            if (e == v || *e != '\0' || !(o.ik_tol_m > 0.0) || !std::isfinite(o.ik_tol_m)) {
+                std::fprintf(
+                    stderr, "canlog-check: --ik-tol-m: expected a length > 0 [m], found '%s'\n", v);
+                return 2;
+            }
+        } else if (a == "--standstill") {
+            o.standstill = static_cast<int>(number(argv[i], value()));
         } else if (a == "--no-quick-stop") {
             o.no_quick_stop = true;
         } else if (a == "--require-enabled") {
@@ -513,7 +839,9 @@ int main(int argc, char **argv)
                         "N] [--buses N]\n"
                         "       [--min-cycles N] [--require-enabled] [--require-quick-stop] "
                         "[--no-motion] [--strict]\n"
-                        "       [--final-cw CW] [--no-quick-stop]\n"
+                        "       [--final-cw CW] [--no-quick-stop] [--image IMG [--ik-tol-m T] "
+                        "[--standstill N]]\n"
+                        "       [--lost-bus NAME]\n"
                         "       [--verbose] LOG\n");
             return 0;
         } else if (!a.empty() && a[0] == '-') {
@@ -535,7 +863,18 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "canlog-check: %s: cannot open\n", path);
         return 2;
     }
-    const Result r = check(in, path, o);
+    Geometry geo;
+    if (!o.image.empty()) {
+        std::string why;
+        if (!load_geometry(o.image, geo, why)) {
+            std::fprintf(stderr, "canlog-check: --image %s\n", why.c_str());
+            return 2;
+        }
+    } else if (o.standstill > 0) {
+        std::fprintf(stderr, "canlog-check: --standstill needs --image\n");
+        return 2;
+    }
+    const Result r = check(in, path, o, geo.loaded ? &geo : nullptr);
     for (const auto &p : r.problems) {
         std::printf("%s\n", p.c_str());
     }
@@ -551,6 +890,15 @@ int main(int argc, char **argv)
             }
         }
     }
+    std::string ik;
+    if (geo.loaded) {
+        char b[160];
+        std::snprintf(b, sizeof b,
+                      ", IK of one pose in %lld enabled cycles (max %.3g mm off), %lld at rest at "
+                      "the end",
+                      r.ik_checked, r.ik_err_max_m * 1e3, r.ik_still_end);
+        ik = b;
+    }
     std::string sync;
     for (const auto &[iface, b] : r.buses) {
         if (b.syncs > 0) {
@@ -560,12 +908,12 @@ int main(int argc, char **argv)
     std::printf(
         "canlog-check: %s: %s: %lld frames, SYNC %s, RPDO %lld, TPDO %lld, EMCY %lld, heartbeat "
         "%lld, "
-        "SDO %lld, NMT %lld, error frames %lld, malformed drive frames %lld, unknown %lld\n",
+        "SDO %lld, NMT %lld, error frames %lld, malformed drive frames %lld, unknown %lld%s\n",
         path,
         r.problem_count ? ("FAILED, " + std::to_string(r.problem_count) + " problems").c_str()
                         : "ok",
         r.frames, sync.empty() ? "none" : sync.c_str(), r.rpdo, r.tpdo, r.emcy, r.heartbeat, r.sdo,
-        r.nmt, r.errors, r.malformed_drive, r.unknown);
+        r.nmt, r.errors, r.malformed_drive, r.unknown, ik.c_str());
     return r.problem_count ? 1 : 0;
 }
 #endif

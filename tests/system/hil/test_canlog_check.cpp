@@ -284,12 +284,156 @@ void test_drive_garbage_and_errors()
               "--strict fails on them");
 }
 
+// --image: a motion of the Z12 image's platform, every cycle the IK of one pose (the core's
+// IK, converted with the firmware's winch conversion), decelerated to rest and held, then
+// switched off; and each way of breaking the IK check
+struct Motion {
+    const Geometry &g;
+    Log l;
+    endless_data_f64_t *d = new endless_data_f64_t;
+    std::map<int, std::pair<std::string, int>> where; // cable -> (bus, node)
+    explicit Motion(const Geometry &geo) : g(geo)
+    {
+        endless_data_init_f64(&g.model, d, nullptr);
+        for (const auto &[k, c] : g.cable) {
+            where[c] = k;
+        }
+    }
+    Motion(const Motion &) = delete;
+    Motion &operator=(const Motion &) = delete;
+    ~Motion() { delete d; }
+    // one cycle at pose (x, y, z, roll, pitch, yaw); off_m added to cable `bad`'s length;
+    // buses named in `skip` get nothing (a lost bus)
+    void cycle(const double p[6], uint16_t cw, int bad = -1, double off_m = 0.0,
+               const std::string &skip = "")
+    {
+        endless_pose_f64_t pose;
+        pose.r[0] = p[0];
+        pose.r[1] = p[1];
+        pose.r[2] = p[2];
+        endless_rot_from_rpy_f64(p[3], p[4], p[5], pose.R);
+        CHECK_MSG(endless_ik_f64(&g.model, &pose, d) == ENDLESS_OK, "the test's pose has an IK");
+        std::set<std::string> buses;
+        for (int i = 0; i < g.m; ++i) {
+            const auto &[bus, node] = where[i];
+            buses.insert(bus);
+            if (bus == skip) {
+                continue;
+            }
+            int32_t cnt = 0;
+            endless_fw_winch_counts(&g.winch[i], d->length[i] + (i == bad ? off_m : 0.0), &cnt);
+            l.rpdo(bus, static_cast<uint8_t>(node), cw, cnt);
+        }
+        for (const auto &b : buses) {
+            if (b != skip) {
+                l.sync(b);
+            }
+        }
+    }
+};
+
+// the platform from the frame's centre along x: accelerate at a, cruise at v, then (stop_at
+// cycles in) decelerate at a to rest (sudden: at once) and hold `hold` cycles; then shutdown.
+// Returns the log; bad/off_m/at_cycle: one cable off in one cycle; lost: a bus that vanishes
+// halfway
+std::string motion_log(const Geometry &g, bool sudden = false, int hold = 8, int bad = -1,
+                       double off_m = 0.0, int at_cycle = -1, const std::string &lost = "")
+{
+    Motion mo(g);
+    double amin = 1e9;
+    for (int i = 0; i < g.m; ++i) {
+        amin = std::min(amin, (g.amax_cnt[i] - 2.0) / (g.winch[i].counts_per_m * g.dt_s * g.dt_s));
+    }
+    const double a = 0.25 * amin, v = 0.05, dt = g.dt_s;
+    double p[6] = {g.start[0], g.start[1], g.start[2], 0.0, 0.0, 0.0};
+    for (int k = 0; k < 2; ++k) {
+        mo.cycle(p, k == 0 ? ENDLESS_CIA402_CW_SHUTDOWN : ENDLESS_CIA402_CW_SWITCH_ON);
+    }
+    double speed = 0.0;
+    int k = 0;
+    const int cruise_end = static_cast<int>(v / a / dt) + 40;
+    bool stopping = false;
+    int held = 0;
+    for (; held < hold; ++k) {
+        if (k >= cruise_end) {
+            stopping = true;
+        }
+        if (stopping) {
+            speed = sudden ? 0.0 : std::max(0.0, speed - a * dt);
+        } else {
+            speed = std::min(v, speed + a * dt);
+        }
+        p[0] += speed * dt;
+        held += stopping && speed == 0.0;
+        const std::string skip = (!lost.empty() && k > cruise_end / 2) ? lost : "";
+        mo.cycle(p, ENDLESS_CIA402_CW_ENABLE_OPERATION, k == at_cycle ? bad : -1, off_m, skip);
+    }
+    mo.cycle(p, ENDLESS_CIA402_CW_SHUTDOWN, -1, 0.0, lost);
+    return mo.l.text;
+}
+
+void test_ik(const char *image)
+{
+    Geometry g;
+    std::string why;
+    CHECK_MSG(load_geometry(image, g, why), "the Z12 image loads: " + why);
+    if (!g.loaded) {
+        return;
+    }
+    Options o;
+    o.standstill = 5;
+    o.final_cw = ENDLESS_CIA402_CW_SHUTDOWN;
+    o.no_quick_stop = true;
+    auto run_g = [&](const std::string &text, const Options &opt) {
+        std::istringstream in(text);
+        return check(in, "log", opt, &g);
+    };
+    Result r = run_g(motion_log(g), o);
+    CHECK_MSG(r.problem_count == 0, "a decelerated stop of IK poses passes: " +
+                                        (r.problems.empty() ? std::string() : r.problems[0]));
+    CHECK_MSG(r.ik_checked > 50 && r.ik_err_max_m < 2e-5 && r.ik_still_end >= 5,
+              "every enabled cycle checked, within counts' rounding, at rest at the end");
+    r = run_g(motion_log(g, false, 8, 4, 3e-4, 30), o);
+    CHECK_MSG(r.problem_count >= 1 && mentions(r, "no pose's IK"),
+              "one cable 0.3 mm off in one cycle: not the IK of one pose");
+    r = run_g(motion_log(g, false, 8, 4, 5e-5, 30), o);
+    CHECK_MSG(!mentions(r, "no pose's IK"), "0.05 mm off: within the 0.1 mm tolerance");
+    r = run_g(motion_log(g, true), o);
+    CHECK_MSG(mentions(r, "acceleration limit"), "a stop at once: beyond the acceleration limit");
+    r = run_g(motion_log(g, false, 3), o);
+    CHECK_MSG(mentions(r, "not at rest"), "3 cycles at rest where 5 are required");
+    Options lost = o;
+    lost.lost_bus = "can2";
+    r = run_g(motion_log(g, false, 8, -1, 0.0, -1, "can2"), lost);
+    CHECK_MSG(r.problem_count == 0, "can2 lost halfway, the other 8 cables stop as one pose: " +
+                                        (r.problems.empty() ? std::string() : r.problems[0]));
+    r = run_g(motion_log(g, false, 8, -1, 0.0, -1, "can2"), o);
+    CHECK_MSG(mentions(r, "SYNC counts of the buses differ") && mentions(r, "last controlword"),
+              "without --lost-bus: the SYNC counts and can2's last controlword fail");
+    r = run_g(motion_log(g, false, 8, 4, 3e-4, 60, "can2"), lost);
+    CHECK_MSG(mentions(r, "no pose's IK"), "the IK check still works on the remaining cables");
+    Log stray;
+    stray.rpdo("can7", 1, ENDLESS_CIA402_CW_SHUTDOWN, 1000);
+    r = run_g(stray.text, Options{});
+    CHECK_MSG(mentions(r, "no cable of the image") && mentions(r, "no cycle with every drive"),
+              "a node the image does not have; no cycle to check");
+    Geometry none;
+    CHECK_MSG(!load_geometry("/nonexistent.img", none, why) &&
+                  why.find("cannot open") != std::string::npos,
+              "a missing image is named");
+}
+
 } // namespace
 
-int main()
+int main(int argc, char **argv)
 {
+    if (argc != 2) {
+        std::fprintf(stderr, "usage: test_canlog_check Z12_IMAGE\n");
+        return 2;
+    }
     endless::test::run("valid log", test_valid);
     endless::test::run("each rule", test_each_rule_fails);
     endless::test::run("garbage", test_drive_garbage_and_errors);
+    endless::test::run("IK of one pose (--image)", [&] { test_ik(argv[1]); });
     return endless::test::finish();
 }

@@ -434,6 +434,30 @@ void test_heartbeat_stop_and_silent()
     CHECK_MSG(ended, "the log says when the fault ends");
 }
 
+// frozen: the winch stops following while the drive stays enabled and keeps reporting (a
+// stalled motor: the master's tracking monitor has to see it); the other drive follows
+void test_frozen()
+{
+    WinchSimConfig c = two_drives();
+    c.faults.push_back(parse_winchsim_fault("frozen:node=1,bus=0,cycle=5", c.buses));
+    WinchSim s(c);
+    double t = 0.0;
+    s.poll(t);
+    s.set_initial_position(0, 20000.0);
+    s.set_initial_position(1, 20000.0);
+    enable(s, t, 20000);
+    cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 20000); // 4th SYNC
+    int tpdo1 = 0;
+    for (int k = 0; k < 100; ++k) { // from the 5th SYNC: frozen; targets 1 count per cycle on
+        tpdo1 += cycle(s, t, ENDLESS_CIA402_CW_ENABLE_OPERATION, 20001 + k)
+                     .count(ENDLESS_CANOPEN_KIND_TPDO1, 0, 1);
+    }
+    CHECK_MSG(std::fabs(s.drive_position_cnt(0) - 20000.0) < 1.0, "frozen winch does not follow");
+    CHECK_MSG(std::fabs(s.drive_position_cnt(1) - 20100.0) < 5.0, "the other winch follows");
+    CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED, "frozen drive stays enabled");
+    CHECK_MSG(tpdo1 == 100, "frozen drive keeps sending its TPDO every SYNC");
+}
+
 void test_late_tpdo_garbage_error_frames()
 {
     WinchSimConfig c = two_drives();
@@ -501,6 +525,8 @@ void test_fault_specs()
                          "emcy:node=1,at=nan",
                          "emcy:node=1,node=2",
                          "heartbeat-stop:node=1,code=5",
+                         "frozen",
+                         "frozen:node=1,delay=5",
                          "emcy:node=1,x"};
     for (const char *spec : bad) {
         bool threw = false;
@@ -556,6 +582,7 @@ int main()
     endless::test::run("enable and follow", test_enable_and_follow);
     endless::test::run("EMCY and fault reset", test_emcy_and_fault_reset);
     endless::test::run("heartbeat stop, silent", test_heartbeat_stop_and_silent);
+    endless::test::run("frozen", test_frozen);
     endless::test::run("late TPDO, garbage, error frames", test_late_tpdo_garbage_error_frames);
     endless::test::run("fault specs", test_fault_specs);
     endless::test::run("reset node", test_reset_node);

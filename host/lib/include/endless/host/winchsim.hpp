@@ -40,6 +40,8 @@ enum class SimFaultKind {
     emcy,           // EMCY with `code`, fault reaction, FAULT
     silent,         // the drive stops answering: no TPDO, heartbeat, SDO or EMCY
     late_tpdo,      // every TPDO1 goes out delay_ms after its SYNC
+    frozen,         // the winch stops following its target (brakes to a stand, as a stalled
+                    // motor); the drive reports and answers as usual, still enabled
     garbage,        // per SYNC on the bus: `count` frames endless does not use, or drive
                     // frames of the wrong length (seeded, reproducible)
     error_frames    // per SYNC on the bus: `count` error frames (where the interface allows)
