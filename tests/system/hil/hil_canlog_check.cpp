@@ -14,7 +14,9 @@
 //   - torque offsets in [-1000, 1000] per mille; target positions >= 0
 // Options:
 //   --max-cnt C         every target position <= C counts
-//   --max-step-cnt S    consecutive targets of a node differ by at most S counts
+//   --max-step-cnt S    consecutive targets of a node differ by at most S counts (but for a
+//                       target sent with shutdown 0x06 or disable voltage 0x00: the power
+//                       stage goes off, nothing follows it)
 //   --nodes-per-bus N   every cycle carries exactly N RPDOs (one per node)
 //   --buses N           exactly N buses carry SYNC
 //   --require-enabled   every node that got an RPDO was commanded 0x0F
@@ -329,9 +331,15 @@ void on_rpdo(Result &r, BusState &b, const Options &o, const endless_can_frame_t
                     " counts out of [0, " +
                     (o.max_cnt >= 0 ? std::to_string(o.max_cnt) : std::string("int32")) + "]");
     }
+    // a target sent with shutdown 0x06 or disable voltage 0x00 switches the power stage off:
+    // no drive follows it (the firmware's switch-off sends the measured position, which a
+    // winch that stopped following has left behind); the step rule is about what is followed
+    const bool power_off = (cw & ~ENDLESS_CIA402_CW_BRAKE) == ENDLESS_CIA402_CW_SHUTDOWN ||
+                           (cw & ~ENDLESS_CIA402_CW_BRAKE) == ENDLESS_CIA402_CW_DISABLE_VOLTAGE;
     if (n.have_target) {
         const long long step = static_cast<long long>(t) - n.last_target;
-        if (o.max_step_cnt >= 0 && (step > o.max_step_cnt || -step > o.max_step_cnt)) {
+        if (o.max_step_cnt >= 0 && !power_off &&
+            (step > o.max_step_cnt || -step > o.max_step_cnt)) {
             problem(r, where,
                     "node " + std::to_string(node) + ": target jumps by " + std::to_string(step) +
                         " counts in one cycle (limit " + std::to_string(o.max_step_cnt) + ")");
@@ -584,15 +592,16 @@ void ik_check(Result &r, const Geometry &g, const Options &o, const std::string 
         }
         prev = &cy;
     }
-    r.ik_still_end = still;
     if (r.ik_checked == 0) {
         problem(r, name + ":end", "--image: no cycle with every drive enabled to check");
     }
-    if (o.standstill > 0 && still < o.standstill) {
+    // the trailing cycles that command the same targets: one more than the unchanged steps
+    r.ik_still_end = r.ik_checked > 0 ? still + 1 : 0;
+    if (o.standstill > 0 && r.ik_still_end < o.standstill) {
         problem(r, name + ":end",
                 "the last " + std::to_string(o.standstill) +
-                    " enabled cycles are not at rest (targets unchanged in the last " +
-                    std::to_string(still) + ")");
+                    " enabled cycles are not at rest (the same targets in the last " +
+                    std::to_string(r.ik_still_end) + ")");
     }
 }
 

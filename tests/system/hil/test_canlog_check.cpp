@@ -172,6 +172,10 @@ void test_each_rule_fails()
     l.cycle(ENDLESS_CIA402_CW_QUICK_STOP, 1950 + 61);
     r = run(l.text, o);
     CHECK_MSG(mentions(r, "target jumps by 61"), "a 61-count step over the limit found");
+    l = nominal();
+    l.cycle(ENDLESS_CIA402_CW_SHUTDOWN, 1950 + 500);
+    r = run(l.text, o);
+    CHECK_MSG(!mentions(r, "target jumps"), "a switch-off frame's target is not a step");
 
     l = nominal();
     l.cycle(ENDLESS_CIA402_CW_QUICK_STOP, -5);
@@ -401,7 +405,9 @@ void test_ik(const char *image)
     r = run_g(motion_log(g, true), o);
     CHECK_MSG(mentions(r, "acceleration limit"), "a stop at once: beyond the acceleration limit");
     r = run_g(motion_log(g, false, 3), o);
-    CHECK_MSG(mentions(r, "not at rest"), "3 cycles at rest where 5 are required");
+    CHECK_MSG(mentions(r, "not at rest"), "4 cycles at rest where 5 are required");
+    r = run_g(motion_log(g, false, 4), o);
+    CHECK_MSG(r.problem_count == 0 && r.ik_still_end == 5, "5 cycles at rest: enough");
     Options lost = o;
     lost.lost_bus = "can2";
     r = run_g(motion_log(g, false, 8, -1, 0.0, -1, "can2"), lost);

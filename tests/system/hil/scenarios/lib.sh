@@ -239,3 +239,38 @@ sim_clean() {
   echo "$_line" | grep -q 'bad-rpdo 0 target-jumps 0' || { fail "the drives saw bad values: ${_line:-no winchsim summary}"; return 1; }
   return 0
 }
+
+# first_fault: the first fault event (severity 2) in telemetry-events.csv (empty when none)
+first_fault() {
+  awk -F, 'NR > 1 && $5 == 2 { print; exit }' "$dir/telemetry-events.csv"
+}
+
+# fault_exit_first: endless-fw exited 4 (fault stop) and its telemetry decodes; sets $first
+# to the first fault event
+fault_exit_first() {
+  [ "$fw_rc" = 4 ] || { fail "endless-fw exited $fw_rc, expected 4 (fault stop): $(tail -n 1 "$dir/fw.log")"; return 1; }
+  telemetry_csv || { fail "endless monitor could not read the LCM log: $(tail -n 1 "$dir/monitor.log")"; return 1; }
+  first=$(first_fault)
+  [ -n "$first" ] || { fail "exit 4 without a fault event in the telemetry"; return 1; }
+  return 0
+}
+
+# event_text LINE: the text of an events CSV line (the last field, quoted, may hold commas)
+event_text() {
+  echo "$1" | cut -d, -f12- | sed 's/^"//; s/"$//'
+}
+
+# coordinated_stop_check [canlog_check options...]: the frame log of a coordinated stop
+# (docs/safety.md) that ends the run: every cycle with every drive commanded enable operation,
+# the stop included, is the IK of one pose within 0.1 mm with steps within each winch's speed
+# and acceleration limits (hil_canlog_check --image), the last 5 of those cycles stand still
+# (ENDLESS_FW_STANDSTILL_CYCLES before the brakes), no quick stop 0x0002 was ever sent, every
+# drive was enabled and ends with shutdown 0x06
+coordinated_stop_check() {
+  canlog_check --image "$HIL_DATA/z12.img" --standstill 5 --no-quick-stop --final-cw 0x06 --require-enabled "$@"
+}
+
+# ik_summary: what the IK check of the last canlog_check found (its summary line's tail)
+ik_summary() {
+  tail -n 1 "$dir/canlog-check.txt" | sed 's/.*, IK of one pose/IK of one pose/'
+}
