@@ -23,5 +23,5 @@ scenario() {
     *) fail "first fault ${code:-none}, expected 104 (tracking) or 120 (measured force) of the frozen winch: $first"; return ;;
   esac
   coordinated_stop_check --nodes-per-bus 4 --buses 3 || { fail "frame log: $(head -n 1 "$dir/canlog-check.txt")"; return; }
-  pass "fault $code ($(event_field "$first" 7)) -> coordinated stop: $(ik_summary)"
+  pass "fault $code ($(event_text "$first")) -> coordinated stop: $(ik_summary)"
 }
