@@ -42,8 +42,10 @@
 //                       reach its drives after it went; the IK check takes the cycles in
 //                       which the other drives are at least 7)
 //   --ik-tol-m T        the IK tolerance of --image (default 1e-4 m, 0.1 mm)
-//   --standstill N      with --image: the last N enabled cycles command the same targets
-//                       (the platform stands still before the drives are switched off)
+//   --standstill N      with --image: in the last N enabled cycles no target moves by more
+//                       than 1 count from the previous one (the platform stands still before
+//                       the drives are switched off; the firmware's own standstill test,
+//                       on the measured positions, allows the same count)
 //   --verbose           the controlword sequence of every node
 // Prints one summary line ("canlog-check: LOG: ok ..." or "... FAILED, N problems") after
 // at most 20 problem lines "LOG:LINE: what". Exit 0 valid, 1 invalid, 2 usage or
@@ -570,7 +572,7 @@ void ik_check(Result &r, const Geometry &g, const Options &o, const std::string 
                     continue;
                 }
                 const double step = static_cast<double>(cy.target[i]) - prev->target[i];
-                moved = moved || step != 0.0;
+                moved = moved || std::fabs(step) > 1.0; // the firmware's standstill: +-1 count
                 if (std::fabs(step) > g.vmax_cnt[i]) {
                     problem(r, where,
                             "cable " + std::to_string(i + 1) + ": target steps " +
@@ -595,12 +597,12 @@ void ik_check(Result &r, const Geometry &g, const Options &o, const std::string 
     if (r.ik_checked == 0) {
         problem(r, name + ":end", "--image: no cycle with every drive enabled to check");
     }
-    // the trailing cycles that command the same targets: one more than the unchanged steps
+    // the trailing cycles at rest (steps within 1 count): one more than those steps
     r.ik_still_end = r.ik_checked > 0 ? still + 1 : 0;
     if (o.standstill > 0 && r.ik_still_end < o.standstill) {
         problem(r, name + ":end",
                 "the last " + std::to_string(o.standstill) +
-                    " enabled cycles are not at rest (the same targets in the last " +
+                    " enabled cycles are not at rest (within 1 count in the last " +
                     std::to_string(r.ik_still_end) + ")");
     }
 }
