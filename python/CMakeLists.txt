@@ -27,7 +27,7 @@ set_target_properties(endless_analysis PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endless_target_flags(endless_analysis)
 
 nanobind_add_module(_endless NB_STATIC src/module.cpp src/robot.cpp src/pose.cpp
-                    src/workspace.cpp src/interference.cpp)
+                    src/workspace.cpp src/interference.cpp src/design.cpp)
 target_link_libraries(_endless PRIVATE endless_analysis)
 set_target_properties(endless_core_f64 endless_base endless_image PROPERTIES
                       POSITION_INDEPENDENT_CODE ON)

@@ -82,6 +82,7 @@ int cmd_inspect(const std::vector<std::string> &argv);    // cmd_pack.cpp
 int cmd_winchsim(const std::vector<std::string> &argv);   // cmd_winchsim.cpp
 int cmd_kinematics(const std::vector<std::string> &argv); // cmd_kinematics.cpp
 int cmd_stiffness(const std::vector<std::string> &argv);  // cmd_stiffness.cpp
+int cmd_design(const std::vector<std::string> &argv);     // cmd_design.cpp
 // --at X,Y,Z and --orientation constant|rpy:R,P,Y: one pose (cmd_kinematics.cpp)
 endless_pose_f64_t parse_one_pose(const Args &args);
 

@@ -42,6 +42,8 @@ const CommandInfo k_commands[] = {
      endless::cli::cmd_kinematics},
     {"stiffness", "platform stiffness at one pose: K = A^T diag(k) A + geometric term, eigen",
      endless::cli::cmd_stiffness},
+    {"design", "design synthesis: families of 7- and 8-cable endless robots, one design's score",
+     endless::cli::cmd_design},
     {"winchsim",
      "simulated CiA 402 winch drives on SocketCAN (vcan) with fault injection, for HIL tests",
      endless::cli::cmd_winchsim},

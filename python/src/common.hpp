@@ -117,5 +117,6 @@ void bind_robot(nb::module_ &m);
 void bind_pose(nb::module_ &m);
 void bind_workspace(nb::module_ &m);
 void bind_interference(nb::module_ &m);
+void bind_design(nb::module_ &m);
 
 } // namespace endless::py

@@ -121,4 +121,5 @@ NB_MODULE(_endless, m)
     py::bind_pose(m);
     py::bind_workspace(m);
     py::bind_interference(m);
+    py::bind_design(m);
 }

@@ -81,9 +81,6 @@ void Robot::set_force_limits(double f_min, double f_max)
     }
 }
 
-namespace
-{
-
 void assign_buses(Robot &r)
 {
     const size_t per_bus = 4;
@@ -109,6 +106,9 @@ void frame_from_base(Robot &r)
         r.frame.max = r.frame.max.cwiseMax(c.base);
     }
 }
+
+namespace
+{
 
 void check_params(const ZParams &p)
 {

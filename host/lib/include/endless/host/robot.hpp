@@ -157,5 +157,9 @@ Robot make_z12(const ZParams &p);
 // A classic 8-cable spatial robot of crossed type (base on the corners of a 4 x 4 x 3 m
 // frame, platform a 0.2 m cube); same geometry as tests/support/robots.c.
 Robot make_cube8(double f_min = 1.0, double f_max = 10.0);
+// The generators' bus layout (ceil(m / 4) buses can0.., four drives per bus, nodes 1..4) and
+// frame (the bounding box of the base anchors); also used by the design families (design.hpp).
+void assign_buses(Robot &r);
+void frame_from_base(Robot &r);
 
 } // namespace endless

@@ -1,0 +1,1 @@
+endless_analysis_test(test_design)
