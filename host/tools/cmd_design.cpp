@@ -35,6 +35,7 @@ const char k_usage[] =
     "without and with gravity for the mass.\n"
     "\n"
     "  SETTINGS      --cell 0.2 (m)  --yaw 24 (angles of the turn)  --no-interference\n"
+    "                --no-critical-yaw (only the yaw:N samples, as endless workspace)\n"
     "                (--reproduce: --cell 0.1 --yaw 360)\n"
     "  --mass KG     evaluate: the platform's weight replaces the robot's wrench;\n"
     "                --reproduce: the mass of the gravity columns (default 0.5)\n"
@@ -51,6 +52,7 @@ DesignSettings settings(const Args &args, double cell, int yaw)
     s.cell = args.number("cell", cell);
     s.yaw = args.integer("yaw", yaw);
     s.interference = !args.flag("no-interference");
+    s.critical_yaw = !args.flag("no-critical-yaw");
     if (!(s.cell >= 0.01 && s.cell <= 1.0)) {
         throw InputError("--cell: expected 0.01 .. 1 m, found " + *args.get("cell"));
     }
@@ -83,6 +85,7 @@ nlohmann::json score_json(const Robot &r, const DesignSettings &st, const Design
     j["cables"] = r.cables.size();
     j["cell_m"] = st.cell;
     j["yaw"] = st.yaw;
+    j["critical_yaw"] = st.critical_yaw;
     j["wrench"] = std::vector<double>(r.wrench.data(), r.wrench.data() + 6);
     j["cells"] = s.cells;
     j["workspace_cells"] = s.workspace_cells;
@@ -168,7 +171,7 @@ int reproduce(const Args &args)
 int cmd_design(const std::vector<std::string> &argv)
 {
     const Args args(argv, {"cell", "yaw", "mass", "fmin", "fmax", "robots", "output"},
-                    {"help", "reproduce", "no-interference"});
+                    {"help", "reproduce", "no-interference", "no-critical-yaw"});
     if (args.flag("help")) {
         std::fputs(k_usage, stdout);
         return 0;

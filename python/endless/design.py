@@ -24,10 +24,10 @@ import numpy as np
 import endless
 
 # bumped when the objective's code changes meaning, so that old cache rows are not reused
-OBJECTIVE_VERSION = 1
+OBJECTIVE_VERSION = 2
 
 COLUMNS = ["key", "family", "x", "cell", "yaw", "mass_kg", "f_min", "f_max", "interference",
-           "margin_min", "objective", "workspace_m3", "free_m3", "overlap_m3", "best_margin_n",
+           "margin_min", "critical_yaw", "objective", "workspace_m3", "free_m3", "overlap_m3", "best_margin_n",
            "best_at", "margins", "cpu_seconds"]
 
 
@@ -39,7 +39,8 @@ class Settings:
     mass_kg: float = 0.0       # gravity wrench (0, 0, -9.81 mass) at the platform origin
     f_min: float = 1.0
     f_max: float = 10.0
-    interference: bool = True  # the conservative map of the whole turn
+    interference: bool = True  # the interference map of the whole turn (centre rule)
+    critical_yaw: bool = True  # also the critical yaws (docs/design.md)
     margin_min: float = 0.0    # required best worst-case capacity margin [N]
 
 
@@ -65,7 +66,8 @@ def evaluate(family, x, settings):
     robot = endless.design_robot(family, list(x), settings.f_min, settings.f_max,
                                  settings.mass_kg)
     s = endless.evaluate_design(robot, cell=settings.cell, yaw=settings.yaw,
-                                interference=settings.interference)
+                                interference=settings.interference,
+                                critical_yaw=settings.critical_yaw)
     row = {"key": design_key(family, x, settings), "family": family,
            "x": " ".join(f"{v:.12g}" for v in x)}
     row.update({k: v for k, v in dataclasses.asdict(settings).items()})
@@ -171,7 +173,7 @@ def search(client, family, settings, cache, budget, popsize, seed, progress=True
 def _settings(args):
     return Settings(cell=args.cell, yaw=args.yaw, mass_kg=args.mass, f_min=args.fmin,
                     f_max=args.fmax, interference=not args.no_interference,
-                    margin_min=args.margin_min)
+                    margin_min=args.margin_min, critical_yaw=not args.no_critical_yaw)
 
 
 def main(argv=None):
@@ -194,6 +196,8 @@ def main(argv=None):
     p.add_argument("--fmax", type=float, default=10.0)
     p.add_argument("--margin-min", type=float, default=0.0)
     p.add_argument("--no-interference", action="store_true")
+    p.add_argument("--no-critical-yaw", action="store_true",
+                   help="only the yaw:N samples (as endless workspace)")
     p.add_argument("--top", type=int, default=3, help="confirm: best designs per family")
     p.add_argument("--fine-cell", type=float, default=0.1)
     p.add_argument("--fine-yaw", type=int, default=360)

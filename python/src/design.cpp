@@ -31,13 +31,14 @@ void bind_design(nb::module_ &m)
     m.def(
         "evaluate_design",
         [](const Robot &robot, double cell, int yaw, const std::optional<std::array<Vec3, 2>> &box,
-           bool interference, double anchor_zone) {
+           bool interference, double anchor_zone, bool critical_yaw) {
             DesignSettings s;
             s.cell = cell;
             s.yaw = yaw;
             s.box = box_of(box, "box");
             s.interference = interference;
             s.anchor_zone_m = anchor_zone;
+            s.critical_yaw = critical_yaw;
             DesignScore r;
             {
                 nb::gil_scoped_release release;
@@ -59,7 +60,9 @@ void bind_design(nb::module_ &m)
         },
         nb::arg("robot"), nb::arg("cell") = 0.2, nb::arg("yaw") = 24, nb::arg("box") = nb::none(),
         nb::arg("interference") = true, nb::arg("anchor_zone") = 0.1,
-        "The design objective (the robot's wrench, exact method, yaw:N over the full turn, "
+        nb::arg("critical_yaw") = true,
+        "The design objective (the robot's wrench, exact method, yaw:N over the full turn and, "
+        "with critical_yaw, the critical yaws of docs/design.md, "
         "grid over box or the robot's frame) as a dict: workspace_m3 (capacity margin > 0 at "
         "every yaw), free_m3 and overlap_m3 (against the conservative interference map of the "
         "whole turn), best_margin_n (max over cells of min over yaw), margins, cpu_seconds. "

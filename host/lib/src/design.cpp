@@ -179,6 +179,38 @@ Robot design_robot(const DesignFamily &family, const std::vector<double> &x, dou
     return r;
 }
 
+std::vector<double> critical_yaws(const Robot &robot)
+{
+    double psi = 0;
+    bool off_axis = false;
+    for (const auto &c : robot.cables) {
+        if (std::hypot(c.platform.x(), c.platform.y()) > 1e-12) {
+            psi = std::atan2(c.platform.y(), c.platform.x());
+            off_axis = true;
+            break;
+        }
+    }
+    std::vector<double> out;
+    if (!off_axis) {
+        return out;
+    }
+    const size_t m = robot.cables.size();
+    for (size_t i = 0; i < m; i++) {
+        for (size_t j = i + 1; j < m; j++) {
+            const auto &a = robot.cables[i], &b = robot.cables[j];
+            const Eigen::Vector3d d = b.base - a.base;
+            if ((a.platform - b.platform).norm() > 1e-12 || std::hypot(d.x(), d.y()) < 1e-12) {
+                continue;
+            }
+            const double phi = std::atan2(d.y(), d.x()) - psi;
+            for (double f : {phi, phi + k_two_pi / 2}) {
+                out.push_back(std::remainder(f, k_two_pi));
+            }
+        }
+    }
+    return out;
+}
+
 DesignScore evaluate_design(const Robot &robot, const DesignSettings &settings)
 {
     const double cpu0 = thread_cpu();
@@ -206,6 +238,13 @@ DesignScore evaluate_design(const Robot &robot, const DesignSettings &settings)
     std::vector<Eigen::Matrix3d> rot;
     for (const auto &o : turn.items) {
         rot.push_back(o.R());
+    }
+    if (settings.critical_yaw) {
+        for (double phi : critical_yaws(robot)) {
+            Orientation o;
+            o.yaw = phi;
+            rot.push_back(o.R());
+        }
     }
     InterferenceMap map;
     if (settings.interference) {

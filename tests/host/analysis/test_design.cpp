@@ -20,7 +20,11 @@ void test_matches_workspace()
         DesignSettings s;
         s.cell = 0.25;
         s.yaw = 12;
+        s.critical_yaw = false;
         const DesignScore d = evaluate_design(r, s);
+        s.critical_yaw = true;
+        const DesignScore c = evaluate_design(r, s);
+        CHECK(c.workspace_cells <= d.workspace_cells); // more yaws, never more cells
         WorkspaceSpec ws;
         ws.method = Method::exact;
         ws.orientations = OrientationSet::parse("yaw:12");
@@ -67,7 +71,34 @@ void test_family_contains_z12()
     DesignSettings s;
     s.cell = 0.25;
     s.yaw = 12;
+    s.critical_yaw = false; // the order of the anchors changes the critical yaws' order only
     CHECK(evaluate_design(r, s).workspace_cells == evaluate_design(z, s).workspace_cells);
+}
+
+// A two-cable layer fails at its critical yaw (docs/design.md): this L332 design found by the
+// first search at 24 samples has 0.72 m^3 there, none at 360 samples or with the critical yaws.
+void test_critical_yaw()
+{
+    const Robot r = design_robot(parse_family("L332-sym"), {1.62376, 0.0506763, 0.713174, 0.13731,
+                                                            0.0747499, 0.945478, 1.87663});
+    const std::vector<double> crit = critical_yaws(r);
+    CHECK(crit.size() == 2 * (3 + 3 + 1)); // pairs of each layer, two yaws each
+    for (double phi : crit) {
+        CHECK(phi > -M_PI - 1e-12 && phi <= M_PI + 1e-12);
+    }
+    DesignSettings s;
+    s.cell = 0.2;
+    s.yaw = 24;
+    s.interference = false;
+    s.critical_yaw = false;
+    CHECK(evaluate_design(r, s).workspace_cells == 90);
+    s.yaw = 360;
+    CHECK(evaluate_design(r, s).workspace_cells == 0);
+    s.yaw = 24;
+    s.critical_yaw = true;
+    const DesignScore c = evaluate_design(r, s);
+    CHECK(c.workspace_cells == 0 && c.best_margin < 0);
+    CHECK(critical_yaws(make_z9(ZParams{})).size() == 2 * 3 * 3);
 }
 
 // Obviously bad designs score nothing: every top cable from one corner (no yaw torque of
@@ -154,6 +185,7 @@ int main()
     endless::test::run("matches workspace", test_matches_workspace);
     endless::test::run("family contains z12", test_family_contains_z12);
     endless::test::run("bad designs", test_bad_designs);
+    endless::test::run("critical yaw", test_critical_yaw);
     endless::test::run("families and input", test_families_and_input);
     endless::test::run("cli", test_cli);
     return endless::test::finish();

@@ -47,7 +47,11 @@ struct DesignSettings {
     int yaw = 24;               // yaw:N, the full turn
     Box box;                    // all zero: the robot's frame
     double anchor_zone_m = 0.1; // interference map (docs/interference.md)
-    bool interference = true;   // numeric centre-rule map over the whole turn (continuous in yaw)
+    // also test the critical yaws: for every two cables of one platform point, the two yaws
+    // at which the off-axis platform point's radial direction is parallel to the line of
+    // their base anchors (docs/design.md: a two-cable layer fails there, between any samples)
+    bool critical_yaw = true;
+    bool interference = true; // numeric centre-rule map over the whole turn (continuous in yaw)
 };
 
 struct DesignScore {
@@ -64,9 +68,14 @@ struct DesignScore {
     double cpu_seconds = 0;
 };
 
+// The critical yaws of critical_yaw, in (-pi, pi] (none when every platform anchor is on the
+// z axis); the radial direction is that of the first off-axis platform anchor.
+std::vector<double> critical_yaws(const Robot &robot);
+
 // The objective: one thread, deterministic. The workspace cells are the cells whose centre
-// has a positive capacity margin (the robot's wrench) at every yaw of yaw:N (the exact
-// method's verdict, as `endless workspace --method exact --grid`); each cell's scan over the
+// has a positive capacity margin (the robot's wrench) at every yaw of yaw:N and the critical
+// yaws (without those: the exact method's verdict, as `endless workspace --method exact
+// --grid`, cell for cell); each cell's scan over the
 // yaw angles stops once it is below both 0 and the best worst-case margin so far, which
 // changes the cost, not the result. Throws InputError for bad settings.
 DesignScore evaluate_design(const Robot &robot, const DesignSettings &settings);
