@@ -1,5 +1,6 @@
 // Design families and the design objective (host/lib/src/design.cpp, docs/design.md).
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -176,6 +177,20 @@ void test_cli()
     CHECK(endless::test::slurp(dir + "/err.txt") ==
           "endless design: L322-sym: parameter rP = 0.9: expected 0.05 .. 0.6\n");
     CHECK(!std::ifstream(dir + "/bad.json"));
+    // --reproduce on the shipped robots, coarse: one row per robot file, the library's volume
+    CHECK(std::system((cli + " design --reproduce --cell 0.5 --yaw 6 --robots " +
+                       std::string(ENDLESS_SOURCE_DIR) + "/robots -o " + dir + "/table.md")
+                          .c_str()) == 0);
+    const std::string table = endless::test::slurp(dir + "/table.md");
+    CHECK_MSG(table.find("| z9 | 9 | ") != std::string::npos, table);
+    CHECK(table.find("| z12 | 12 | ") != std::string::npos);
+    DesignSettings z;
+    z.cell = 0.5;
+    z.yaw = 6;
+    Robot z12 = load_robot(std::string(ENDLESS_SOURCE_DIR) + "/robots/z12.json");
+    char vol[32];
+    std::snprintf(vol, sizeof vol, "%.3f", evaluate_design(z12, z).workspace_m3);
+    CHECK_MSG(table.find(std::string("| z12 | 12 | ") + vol + " |") != std::string::npos, table);
 }
 
 } // namespace
