@@ -36,7 +36,7 @@ const char k_usage[] =
     "\n"
     "  SETTINGS      --cell 0.2 (m)  --yaw 24 (angles of the turn)  --no-interference\n"
     "                --no-critical-yaw (only the yaw:N samples, as endless workspace)\n"
-    "                (--reproduce: --cell 0.1 --yaw 360)\n"
+    "                (--reproduce: --cell 0.2 --yaw 360)\n"
     "  --mass KG     evaluate: the platform's weight replaces the robot's wrench;\n"
     "                --reproduce: the mass of the gravity columns (default 0.5)\n"
     "  --fmin/--fmax force limits of every cable [N] (1, 10)\n"
@@ -108,6 +108,13 @@ std::string fixed(double v, int digits)
     return buf;
 }
 
+std::string general(double v)
+{
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.3g", v);
+    return buf;
+}
+
 int families()
 {
     for (const auto &name : design_family_names()) {
@@ -125,7 +132,7 @@ int families()
 
 int reproduce(const Args &args)
 {
-    const DesignSettings st = settings(args, 0.1, 360);
+    const DesignSettings st = settings(args, 0.2, 360);
     const double m = mass(args, 0.5);
     const std::string dir = args.get_or("robots", "robots");
     const OutputFile out(args.get_or("output", "-"), "-o");
@@ -150,8 +157,8 @@ int reproduce(const Args &args)
         t << "| " << name << " | " << r.cables.size() << " | " << fixed(a.workspace_m3, 3) << " | "
           << fixed(a.workspace_m3 / static_cast<double>(r.cables.size()), 3) << " | "
           << (st.interference ? fixed(a.overlap_m3, 3) : std::string("-")) << " | "
-          << fixed(a.best_margin, 3) << " | " << fixed(b.workspace_m3, 3) << " | "
-          << fixed(b.best_margin, 3) << " | " << fixed(a.cpu_seconds + b.cpu_seconds, 1) << " |\n";
+          << general(a.best_margin) << " | " << fixed(b.workspace_m3, 3) << " | "
+          << general(b.best_margin) << " | " << fixed(a.cpu_seconds + b.cpu_seconds, 1) << " |\n";
         rows++;
     }
     if (rows == 0) {
@@ -160,8 +167,9 @@ int reproduce(const Args &args)
                          "design-7 (.json) found");
     }
     t << "\nGrid " << st.cell << " m over each robot's frame, yaw:" << st.yaw
-      << " (the full turn), exact method, f as in each robot file; W ∩ I: cells of W in the "
-         "conservative interference map of the whole turn.\n";
+      << " (the full turn) and the critical yaws, exact method, f as in each robot file; W ∩ "
+         "I: cells of W whose centre is in the interference map of the whole turn (centre "
+         "rule, continuous in yaw).\n";
     out.write(t.str());
     return 0;
 }
