@@ -80,24 +80,13 @@ void set_weight(Robot &r, double mass_kg)
 
 nlohmann::json score_json(const Robot &r, const DesignSettings &st, const DesignScore &s)
 {
-    nlohmann::json j;
+    nlohmann::json j = nlohmann::json::parse(design_score_json(s));
     j["robot"] = r.name;
     j["cables"] = r.cables.size();
     j["cell_m"] = st.cell;
     j["yaw"] = st.yaw;
     j["critical_yaw"] = st.critical_yaw;
     j["wrench"] = std::vector<double>(r.wrench.data(), r.wrench.data() + 6);
-    j["cells"] = s.cells;
-    j["workspace_cells"] = s.workspace_cells;
-    j["interference_cells"] = s.interference_cells;
-    j["overlap_cells"] = s.overlap_cells;
-    j["workspace_m3"] = s.workspace_m3;
-    j["free_m3"] = s.free_m3;
-    j["overlap_m3"] = s.overlap_m3;
-    j["best_margin_n"] = s.best_margin;
-    j["best_at"] = {s.best_at.x(), s.best_at.y(), s.best_at.z()};
-    j["margins"] = s.margins;
-    j["cpu_seconds"] = s.cpu_seconds;
     return j;
 }
 

@@ -44,19 +44,7 @@ void bind_design(nb::module_ &m)
                 nb::gil_scoped_release release;
                 r = evaluate_design(robot, s);
             }
-            nb::dict d;
-            d["cells"] = r.cells;
-            d["workspace_cells"] = r.workspace_cells;
-            d["interference_cells"] = r.interference_cells;
-            d["overlap_cells"] = r.overlap_cells;
-            d["workspace_m3"] = r.workspace_m3;
-            d["free_m3"] = r.free_m3;
-            d["overlap_m3"] = r.overlap_m3;
-            d["best_margin_n"] = r.best_margin;
-            d["best_at"] = nb::make_tuple(r.best_at.x(), r.best_at.y(), r.best_at.z());
-            d["margins"] = r.margins;
-            d["cpu_seconds"] = r.cpu_seconds;
-            return d;
+            return nb::module_::import_("json").attr("loads")(design_score_json(r));
         },
         nb::arg("robot"), nb::arg("cell") = 0.2, nb::arg("yaw") = 24, nb::arg("box") = nb::none(),
         nb::arg("interference") = true, nb::arg("anchor_zone") = 0.1,

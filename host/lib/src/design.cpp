@@ -7,6 +7,8 @@
 #include <limits>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "endless/host/error.hpp"
 #include "endless/host/feasibility.hpp"
 #include "endless/host/interference.hpp"
@@ -306,6 +308,23 @@ DesignScore evaluate_design(const Robot &robot, const DesignSettings &settings)
     s.free_m3 = s.workspace_m3 - s.overlap_m3;
     s.cpu_seconds = thread_cpu() - cpu0;
     return s;
+}
+
+std::string design_score_json(const DesignScore &s)
+{
+    nlohmann::json j;
+    j["cells"] = s.cells;
+    j["workspace_cells"] = s.workspace_cells;
+    j["interference_cells"] = s.interference_cells;
+    j["overlap_cells"] = s.overlap_cells;
+    j["workspace_m3"] = s.workspace_m3;
+    j["free_m3"] = s.free_m3;
+    j["overlap_m3"] = s.overlap_m3;
+    j["best_margin_n"] = s.best_margin;
+    j["best_at"] = {s.best_at.x(), s.best_at.y(), s.best_at.z()};
+    j["margins"] = s.margins;
+    j["cpu_seconds"] = s.cpu_seconds;
+    return j.dump();
 }
 
 } // namespace endless

@@ -79,5 +79,8 @@ std::vector<double> critical_yaws(const Robot &robot);
 // yaw angles stops once it is below both 0 and the best worst-case margin so far, which
 // changes the cost, not the result. Throws InputError for bad settings.
 DesignScore evaluate_design(const Robot &robot, const DesignSettings &settings);
+// The score as one JSON object (the field names above, best_margin as best_margin_n, best_at
+// as [x, y, z]): what `endless design evaluate` prints and endless.evaluate_design returns.
+std::string design_score_json(const DesignScore &score);
 
 } // namespace endless
