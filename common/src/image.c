@@ -213,21 +213,22 @@ const char *endless_image_error_str(endless_image_error_t reason)
 static const char *section_name(uint32_t id)
 {
     static const char *const names[ENDLESS_IMAGE_N_SECTIONS + 1u] = {
-        "section",         "section.robot",       "section.cables",  "section.buses",
-        "section.control", "section.orientation", "section.map.ws",  "section.map.if",
-        "section.drives",  "section.9",           "section.map.cert"};
+        "section",         "section.robot",       "section.cables",   "section.buses",
+        "section.control", "section.orientation", "section.map.ws",   "section.map.if",
+        "section.drives",  "section.9",           "section.map.cert", "section.cable"};
     return id <= ENDLESS_IMAGE_N_SECTIONS ? names[id] : names[0];
 }
 
 /* The ids this parser reads: the required ones in every version; from version 2 the
- * optional drive profiles (section 8) and certified map (section 10). Section 9 (SAFETY) is
- * not defined yet: refused as unknown. */
+ * optional drive profiles (section 8), certified map (section 10) and cable model (section
+ * 11). Section 9 (SAFETY) is not defined yet: refused as unknown. */
 static int section_known(uint32_t id, uint32_t version)
 {
     if (id >= 1u && id <= ENDLESS_IMAGE_N_REQUIRED) {
         return 1;
     }
-    return version >= 2u && (id == ENDLESS_IMAGE_SEC_DRIVES || id == ENDLESS_IMAGE_SEC_CERT_MAP);
+    return version >= 2u && (id == ENDLESS_IMAGE_SEC_DRIVES || id == ENDLESS_IMAGE_SEC_CERT_MAP ||
+                             id == ENDLESS_IMAGE_SEC_CABLE);
 }
 
 static endless_status_t read_sections(ctx_t *c, uint32_t total, uint32_t version,
@@ -298,6 +299,7 @@ static endless_status_t read_sections(ctx_t *c, uint32_t total, uint32_t version
                                                                   0,
                                                                   ENDLESS_IMAGE_CONTROL_SIZE,
                                                                   ENDLESS_IMAGE_ORIENT_SIZE,
+                                                                  0,
                                                                   0,
                                                                   0,
                                                                   0,
@@ -788,6 +790,74 @@ static endless_status_t read_drives(ctx_t *c, section_t s)
     return ENDLESS_OK;
 }
 
+/* ---- 11 cable model ------------------------------------------------------------------------ */
+
+static endless_status_t read_cable_model(ctx_t *c, section_t s)
+{
+    endless_image_t *o = c->out;
+    if (s.offset == 0u) {
+        return ENDLESS_OK; /* absent: straight, rigid cables (the model's pulley fields 0) */
+    }
+    if (s.size != (uint32_t)o->model.m * ENDLESS_IMAGE_CABLE_MODEL_SIZE) {
+        return fail_at(c, ENDLESS_IMAGE_E_SECTION, "section.cable", -1, s.offset);
+    }
+    for (int i = 0; i < o->model.m; i++) {
+        const uint32_t e = s.offset + (uint32_t)i * ENDLESS_IMAGE_CABLE_MODEL_SIZE;
+        const uint8_t flag = c->buf[e + ENDLESS_IMAGE_CABLE_MODEL_PULLEY];
+        if (flag > 1u) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".pulley (flag 0 or 1)", i,
+                            e + ENDLESS_IMAGE_CABLE_MODEL_PULLEY);
+        }
+        if (!zero_bytes(c->buf + e + ENDLESS_IMAGE_CABLE_MODEL_RESERVED,
+                        ENDLESS_IMAGE_CABLE_MODEL_AXIS - ENDLESS_IMAGE_CABLE_MODEL_RESERVED)) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".cable_model.reserved", i,
+                            e + ENDLESS_IMAGE_CABLE_MODEL_RESERVED);
+        }
+        double w[3], r = 0.0, ea = 0.0;
+        endless_status_t st = ENDLESS_OK;
+        for (int k = 0; k < 3 && st == ENDLESS_OK; k++) {
+            st = get_f64_idx(c, e + ENDLESS_IMAGE_CABLE_MODEL_AXIS + 8u * (uint32_t)k, -1.01, 1.01,
+                             "cables", i, ".pulley.axis", i, &w[k]);
+        }
+        if (st == ENDLESS_OK) {
+            st = get_f64_idx(c, e + ENDLESS_IMAGE_CABLE_MODEL_RADIUS, 0.0, 1.0, "cables", i,
+                             ".pulley.radius_m", i, &r);
+        }
+        if (st == ENDLESS_OK) {
+            st = get_f64_idx(c, e + ENDLESS_IMAGE_CABLE_MODEL_EA, 0.0, 1e9, "cables", i, ".ea_n", i,
+                             &ea);
+        }
+        if (st != ENDLESS_OK) {
+            return st;
+        }
+        if (ea != 0.0 && ea < 1.0) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".ea_n (0 or [1, 1e9])", i,
+                            e + ENDLESS_IMAGE_CABLE_MODEL_EA);
+        }
+        const double n2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+        if (flag == 0u && (n2 != 0.0 || r != 0.0)) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".pulley (0 with an axis)", i,
+                            e + ENDLESS_IMAGE_CABLE_MODEL_AXIS);
+        }
+        /* the core's rule (endless_model_validate_f64): |w| = 1 within 1e-3 */
+        if (flag == 1u && !(n2 >= 0.998 && n2 <= 1.002)) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".pulley.axis (not unit)", i,
+                            e + ENDLESS_IMAGE_CABLE_MODEL_AXIS);
+        }
+        if (flag == 1u && !(r >= 1e-3)) {
+            return fail_idx(c, ENDLESS_IMAGE_E_FIELD, "cables", i, ".pulley.radius_m", i,
+                            e + ENDLESS_IMAGE_CABLE_MODEL_RADIUS);
+        }
+        o->model.pulley[i] = flag;
+        for (int k = 0; k < 3; k++) {
+            o->model.pulley_axis[i][k] = w[k];
+        }
+        o->model.pulley_radius_m[i] = r;
+        o->ea_n[i] = ea;
+    }
+    return ENDLESS_OK;
+}
+
 /* ---- parse ----------------------------------------------------------------------------- */
 
 endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_image_t *out,
@@ -844,6 +914,9 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
     }
     if (st == ENDLESS_OK) {
         st = read_cables(&c, sec[ENDLESS_IMAGE_SEC_CABLES]);
+    }
+    if (st == ENDLESS_OK) {
+        st = read_cable_model(&c, sec[ENDLESS_IMAGE_SEC_CABLE]);
     }
     if (st == ENDLESS_OK) {
         st = read_control(&c, sec[ENDLESS_IMAGE_SEC_CONTROL]);
@@ -958,11 +1031,24 @@ static endless_status_t write_fault(endless_image_fault_t *fault, endless_image_
     return status;
 }
 
+/* Whether img needs section 11: a cable with a pulley or an EA (m as the writer checks it). */
+static int has_cable_model(const endless_image_t *img)
+{
+    for (uint32_t i = 0; i < img->model.m && i < ENDLESS_MAX_CABLES; i++) {
+        if (img->model.pulley[i] != 0u || img->ea_n[i] != 0.0) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
 /* The sections the writer writes: the required ones and the optional ones img carries. */
 static uint32_t write_section_count(const endless_image_t *img)
 {
-    /* the required ones, the drives (always written), the certified map when there is one */
-    return ENDLESS_IMAGE_N_REQUIRED + 1u + (img->certified.bits != NULL ? 1u : 0u);
+    /* the required ones, the drives (always written), the certified map when there is one,
+     * the cable model when a cable has a pulley or an EA */
+    return ENDLESS_IMAGE_N_REQUIRED + 1u + (img->certified.bits != NULL ? 1u : 0u) +
+           (has_cable_model(img) ? 1u : 0u);
 }
 
 /* Section offsets (index = id, 0 for an absent optional one) and the total size, in id order
@@ -1007,6 +1093,9 @@ static endless_status_t write_layout(const endless_image_t *img, uint64_t at[], 
         ENDLESS_IMAGE_DRIVES_HDR_SIZE + (uint64_t)img->model.m * ENDLESS_IMAGE_DRIVE_SIZE;
     if (ce->bits != NULL) {
         size[ENDLESS_IMAGE_SEC_CERT_MAP] = ENDLESS_IMAGE_MAP_BITS + map_bytes;
+    }
+    if (has_cable_model(img)) {
+        size[ENDLESS_IMAGE_SEC_CABLE] = (uint64_t)img->model.m * ENDLESS_IMAGE_CABLE_MODEL_SIZE;
     }
     uint64_t end =
         ENDLESS_IMAGE_HDR_SIZE + (uint64_t)write_section_count(img) * ENDLESS_IMAGE_SEC_ENTRY_SIZE;
@@ -1142,6 +1231,15 @@ static void write_sections(const endless_image_t *img, uint8_t *buf, const uint6
     write_drives(img, buf + at[ENDLESS_IMAGE_SEC_DRIVES]);
     if (img->certified.bits != NULL) {
         write_map(buf + at[ENDLESS_IMAGE_SEC_CERT_MAP], &img->certified);
+    }
+    if (at[ENDLESS_IMAGE_SEC_CABLE] != 0u) {
+        for (uint32_t i = 0; i < img->model.m; i++) {
+            p = buf + at[ENDLESS_IMAGE_SEC_CABLE] + i * ENDLESS_IMAGE_CABLE_MODEL_SIZE;
+            p[ENDLESS_IMAGE_CABLE_MODEL_PULLEY] = img->model.pulley[i];
+            wr_f64s(p + ENDLESS_IMAGE_CABLE_MODEL_AXIS, img->model.pulley_axis[i], 3u);
+            wr_f64(p + ENDLESS_IMAGE_CABLE_MODEL_RADIUS, img->model.pulley_radius_m[i]);
+            wr_f64(p + ENDLESS_IMAGE_CABLE_MODEL_EA, img->ea_n[i]);
+        }
     }
 }
 

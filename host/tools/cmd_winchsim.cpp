@@ -18,6 +18,7 @@
 #include "endless/host/robot.hpp"
 #include "endless/host/winchsim.hpp"
 #include "endless/image.h"
+#include "endless/kinematics.h"
 
 namespace endless::cli
 {
@@ -84,7 +85,43 @@ struct Source {
     };
     std::vector<W> winches;
     Eigen::Vector3d frame_min, frame_max;
+    endless_model_f64_t model{}; // anchors and pulleys (image section 11 / the robot file)
+    std::vector<double> ea_n;    // per cable E A [N], 0 = rigid
+    std::vector<double> f_min_n; // per cable
 };
+
+// The unstretched cable lengths [m] at a pose (yaw about z): the core's pulley-aware length
+// l, at f_min, l / (1 + f_min / EA) (docs/cable-model.md), what the drives hold before motion.
+std::vector<double> start_lengths(const Source &s, const Eigen::Vector3d &r, double yaw)
+{
+    endless_data_f64_t data;
+    endless_model_fault_t mf{};
+    if (endless_data_init_f64(&s.model, &data, &mf) != ENDLESS_OK) {
+        throw InputError("cables[" + std::to_string(mf.cable) +
+                         "]: " + endless_model_field_str(mf.field) + " is invalid");
+    }
+    endless_pose_f64_t pose{};
+    for (int k = 0; k < 3; k++) {
+        pose.r[k] = r[k];
+    }
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    for (int a = 0; a < 3; a++) {
+        for (int b = 0; b < 3; b++) {
+            pose.R[3 * a + b] = R(a, b);
+        }
+    }
+    if (endless_ik_f64(&s.model, &pose, &data) != ENDLESS_OK) {
+        throw InputError("--start: no cable lengths at this pose (a platform anchor on its base "
+                         "anchor or inside its pulley)");
+    }
+    std::vector<double> out;
+    for (int i = 0; i < s.model.m; i++) {
+        const double ea = s.ea_n[static_cast<size_t>(i)];
+        const double f = s.f_min_n[static_cast<size_t>(i)];
+        out.push_back(ea > 0.0 ? data.length[i] / (1.0 + f / ea) : data.length[i]);
+    }
+    return out;
+}
 
 double counts_per_m(double cpr, double gear, double radius)
 {
@@ -117,6 +154,11 @@ Source from_image(const std::string &path)
     }
     s.frame_min = Eigen::Vector3d(img.frame_min_m[0], img.frame_min_m[1], img.frame_min_m[2]);
     s.frame_max = Eigen::Vector3d(img.frame_max_m[0], img.frame_max_m[1], img.frame_max_m[2]);
+    s.model = img.model;
+    for (unsigned i = 0; i < img.model.m; ++i) {
+        s.ea_n.push_back(img.ea_n[i]);
+        s.f_min_n.push_back(img.model.f_min[i]);
+    }
     return s;
 }
 
@@ -135,6 +177,11 @@ Source from_robot(const std::string &path)
     }
     s.frame_min = r.frame.min;
     s.frame_max = r.frame.max;
+    s.model = r.model();
+    for (const auto &c : r.cables) {
+        s.ea_n.push_back(c.ea_n);
+        s.f_min_n.push_back(c.f_min);
+    }
     return s;
 }
 
@@ -277,12 +324,13 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
             }
         }
     }
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const std::vector<double> start_len = start_lengths(src, start, yaw);
 
     WinchSimConfig cfg;
     cfg.buses = ifaces;
     std::vector<double> initial;
-    for (const auto &w : src.winches) {
+    for (size_t wi = 0; wi < src.winches.size(); ++wi) {
+        const Source::W &w = src.winches[wi];
         int sim_bus = -1;
         for (size_t b = 0; b < robot_bus.size(); ++b) {
             if (robot_bus[b] == w.bus) {
@@ -300,7 +348,7 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
         d.max_accel_mps2 = w.max_accel;
         d.rated_torque_mnm = static_cast<uint32_t>(std::lround(w.rated_torque_nm * 1000.0));
         cfg.drives.push_back(d);
-        initial.push_back((w.base - start - R * w.platform).norm() * w.counts_per_m);
+        initial.push_back(start_len[wi] * w.counts_per_m);
     }
     for (int n : nodes) {
         bool found = false;

@@ -957,6 +957,104 @@ static void test_bits_from_cells(void **state)
     }
 }
 
+/* Section 11 (cable model): an image without it has straight, rigid cables; the writer adds
+ * it for a pulley or an EA, the parser gives the fields back and names each bad one. */
+static void cable_case(const uint8_t *good, size_t len, uint32_t at, int cable, double v, int byte,
+                       endless_image_error_t reason, const char *field)
+{
+    uint8_t *b = malloc(len);
+    assert_non_null(b);
+    memcpy(b, good, len);
+    const uint32_t e = sec_offset(b, ENDLESS_IMAGE_SEC_CABLE) +
+                       (uint32_t)cable * ENDLESS_IMAGE_CABLE_MODEL_SIZE + at;
+    if (byte >= 0) {
+        b[e] = (uint8_t)byte;
+    } else {
+        wr64(b + e, v);
+    }
+    fix_crc(b, len);
+    expect_reject(b, len, reason,
+                  reason == ENDLESS_IMAGE_E_NONFINITE ? ENDLESS_E_NONFINITE : ENDLESS_E_RANGE,
+                  field);
+    free(b);
+}
+
+static void test_cable_section(void **state)
+{
+    (void)state;
+    endless_image_t img, back;
+    assert_int_equal(endless_image_parse(endless_test_image, endless_test_image_size, &img, NULL),
+                     ENDLESS_OK);
+    for (int i = 0; i < img.model.m; i++) {
+        assert_int_equal(img.model.pulley[i], 0);
+        assert_true(img.model.pulley_radius_m[i] == 0.0 && img.ea_n[i] == 0.0);
+    }
+    const size_t plain = endless_test_image_size;
+    /* cable 1: a pulley; cable 4: a pulley and an EA; cable 6: an EA only */
+    img.model.pulley[1] = 1;
+    img.model.pulley_axis[1][2] = -1.0;
+    img.model.pulley_radius_m[1] = 0.025;
+    img.model.pulley[4] = 1;
+    img.model.pulley_axis[4][0] = 0.6;
+    img.model.pulley_axis[4][1] = 0.8;
+    img.model.pulley_radius_m[4] = 0.05;
+    img.ea_n[4] = 20000.0;
+    img.ea_n[6] = 1.0;
+    size_t len = 0;
+    uint8_t *out = write_guarded(&img, &len);
+    assert_int_equal(len,
+                     plain + 8u * ((16u + img.model.m * ENDLESS_IMAGE_CABLE_MODEL_SIZE + 7u) / 8u));
+    assert_int_equal(endless_image_parse(out, len, &back, NULL), ENDLESS_OK);
+    for (int i = 0; i < img.model.m; i++) {
+        assert_int_equal(back.model.pulley[i], img.model.pulley[i]);
+        assert_memory_equal(back.model.pulley_axis[i], img.model.pulley_axis[i],
+                            3 * sizeof(double));
+        assert_true(back.model.pulley_radius_m[i] == img.model.pulley_radius_m[i]);
+        assert_true(back.ea_n[i] == img.ea_n[i]);
+    }
+    const uint32_t e = sec_entry(out, ENDLESS_IMAGE_SEC_CABLE);
+    assert_int_equal(rd32(out + e + 8), img.model.m * ENDLESS_IMAGE_CABLE_MODEL_SIZE);
+
+    const uint32_t P = ENDLESS_IMAGE_CABLE_MODEL_PULLEY, A = ENDLESS_IMAGE_CABLE_MODEL_AXIS;
+    const uint32_t R = ENDLESS_IMAGE_CABLE_MODEL_RADIUS, EA = ENDLESS_IMAGE_CABLE_MODEL_EA;
+    const endless_image_error_t F = ENDLESS_IMAGE_E_FIELD;
+    cable_case(out, len, P, 1, 0, 2, F, "cables[1].pulley (flag 0 or 1)");
+    cable_case(out, len, ENDLESS_IMAGE_CABLE_MODEL_RESERVED + 3u, 1, 0, 1, F,
+               "cables[1].cable_model.reserved");
+    cable_case(out, len, A + 16u, 1, -0.9, -1, F, "cables[1].pulley.axis (not unit)");
+    cable_case(out, len, A, 1, 1.5, -1, F, "cables[1].pulley.axis");
+    cable_case(out, len, A + 8u, 4, NAN, -1, ENDLESS_IMAGE_E_NONFINITE, "cables[4].pulley.axis");
+    cable_case(out, len, R, 1, 5e-4, -1, F, "cables[1].pulley.radius_m");
+    cable_case(out, len, R, 1, 1.5, -1, F, "cables[1].pulley.radius_m");
+    cable_case(out, len, R, 0, 0.02, -1, F, "cables[0].pulley (0 with an axis)");
+    cable_case(out, len, A, 0, 1.0, -1, F, "cables[0].pulley (0 with an axis)");
+    cable_case(out, len, EA, 6, 0.5, -1, F, "cables[6].ea_n (0 or [1, 1e9])");
+    cable_case(out, len, EA, 6, -1.0, -1, F, "cables[6].ea_n");
+    cable_case(out, len, EA, 6, 2e9, -1, F, "cables[6].ea_n");
+    cable_case(out, len, EA, 6, INFINITY, -1, ENDLESS_IMAGE_E_NONFINITE, "cables[6].ea_n");
+    /* a section of the wrong size */
+    uint8_t *b = malloc(len);
+    assert_non_null(b);
+    memcpy(b, out, len);
+    wr32(b + e + 8, ENDLESS_IMAGE_CABLE_MODEL_SIZE);
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_SECTION, ENDLESS_E_RANGE, "section.cable");
+    /* version 1 does not know the section */
+    memcpy(b, out, len);
+    wr32(b + 8, 1u);
+    fix_crc(b, len);
+    expect_reject(b, len, ENDLESS_IMAGE_E_SECTION, ENDLESS_E_RANGE, NULL);
+    free(b);
+    free(out);
+    /* without a pulley or an EA the writer leaves the section out: the image of before */
+    memset(img.model.pulley, 0, sizeof img.model.pulley);
+    memset(img.model.pulley_axis, 0, sizeof img.model.pulley_axis);
+    memset(img.model.pulley_radius_m, 0, sizeof img.model.pulley_radius_m);
+    memset(img.ea_n, 0, sizeof img.ea_n);
+    expect_same_bytes(endless_test_image, endless_test_image_size, &img,
+                      "z12-small, no cable model");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -983,6 +1081,7 @@ int main(void)
         cmocka_unit_test(test_write_arguments_and_capacity),
         cmocka_unit_test(test_bits_from_cells),
         cmocka_unit_test(test_drives_section),
+        cmocka_unit_test(test_cable_section),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

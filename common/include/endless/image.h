@@ -172,6 +172,11 @@ typedef struct {
     /* optional (section 10, version >= 2; bits NULL: none): bit set: every pose of the cell is
      * proved feasible for the whole orientation set; the grid of the workspace map */
     endless_image_map_t certified;
+    /* optional (section 11 CABLE, version >= 2): the pulleys are in model (pulley,
+     * pulley_axis, pulley_radius_m; all zero without the section); ea_n: axial stiffness
+     * E A [N] per cable, 0 = rigid (the default). The writer writes the section when some
+     * cable has a pulley or ea_n > 0. */
+    double ea_n[ENDLESS_MAX_CABLES];
 } endless_image_t;
 
 /* Parse and validate an image. buf/len: the whole image (the view points into buf).
@@ -183,7 +188,8 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
                                      endless_image_fault_t *fault);
 
 /* Bytes endless_image_write needs for img: header, table, the eight sections and the
- * certified map when img->certified.bits is not NULL (each padded to
+ * certified map when img->certified.bits is not NULL, the cable model when a cable has a
+ * pulley or an EA (each padded to
  * ENDLESS_IMAGE_ALIGN) and the CRC, from img->model.m, img->n_buses and the workspace map's
  * nx, ny, nz. Returns ENDLESS_OK, ENDLESS_E_ARG (NULL), ENDLESS_E_RANGE (a cable count,
  * bus count or map size the format cannot hold, or an interference map whose grid is not the
@@ -191,7 +197,8 @@ endless_status_t endless_image_parse(const uint8_t *buf, size_t len, endless_ima
 endless_status_t endless_image_write_size(const endless_image_t *img, size_t *size);
 
 /* Serialise img into buf[0, cap) as `endless pack` does: the eight sections in id order, then
- * section 10 when img->certified.bits is not NULL (its grid must be the workspace map's), all
+ * section 10 when img->certified.bits is not NULL (its grid must be the workspace map's),
+ * section 11 when a cable has a pulley or an EA, all
  * reserved and padding bytes zero, the CRC last. Written: every field of img that the parser
  * fills (robot_name and bus names up to their NUL), the maps' origin, cell, dimensions and
  * bits ((nx ny nz + 7) / 8 bytes from map.bits, LSB first); img->version is not read (the

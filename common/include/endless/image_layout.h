@@ -55,7 +55,8 @@
 #define ENDLESS_IMAGE_N_REQUIRED 7u /* ids 1..7: in every image */
 /* 9 (SAFETY: brakes, force monitor) is reserved; its fields have their defaults today */
 #define ENDLESS_IMAGE_SEC_CERT_MAP 10u /* optional: certified-inside map: the map header + bits */
-#define ENDLESS_IMAGE_N_SECTIONS 10u   /* the largest id this parser knows */
+#define ENDLESS_IMAGE_SEC_CABLE 11u    /* optional: cable model: CABLE_MODEL_SIZE x cables */
+#define ENDLESS_IMAGE_N_SECTIONS 11u   /* the largest id this parser knows */
 
 /* ---- 1 robot --------------------------------------------------------------------------- */
 #define ENDLESS_IMAGE_ROBOT_SIZE 176u
@@ -178,5 +179,19 @@
  * around its centre) is proved wrench-feasible at every orientation of the set (the closed
  * yaw interval, or the full turn), by `endless pack --certify` (docs/workspace.md). Present:
  * the firmware accepts a position only where this map is set too. */
+
+/* ---- 11 cable model (optional): per cable, cable 0 first, the pulley and the stretch ---------
+ * (docs/cable-model.md). Absent: every cable straight from a_i and rigid, as in the paper;
+ * `endless pack` writes it only for a robot with a pulley or an EA on some cable. */
+#define ENDLESS_IMAGE_CABLE_MODEL_SIZE 48u
+/* u8: 0 no pulley (axis and radius then 0), 1 a swivelling pulley at the base anchor */
+#define ENDLESS_IMAGE_CABLE_MODEL_PULLEY 0u
+#define ENDLESS_IMAGE_CABLE_MODEL_RESERVED 1u /* u8[7]: 0 */
+/* f64[3] swivel axis w, world, from a_i towards the winch: |w| = 1 within 1e-3 */
+#define ENDLESS_IMAGE_CABLE_MODEL_AXIS 8u
+#define ENDLESS_IMAGE_CABLE_MODEL_RADIUS 32u /* f64 pulley radius [m]: [1e-3, 1] */
+/* f64 axial stiffness E A [N]: 0 (rigid) or [1, 1e9]; the firmware commands the unstretched
+ * length l / (1 + f / EA) for the planned force f */
+#define ENDLESS_IMAGE_CABLE_MODEL_EA 40u
 
 #endif

@@ -60,6 +60,11 @@ int fw_orientation_ok(const endless_image_t *img, const double pose[6], int *axi
 void fw_clamp_orientation(const endless_image_t *img, double pose[6]);
 /* IK at x, y, z, roll, pitch, yaw in the step's format */
 endless_status_t fw_ik6(const endless_fw_t *fw, endless_fw_data_t *data, const double p[6]);
+/* The elastic cable (image section 11, docs/cable-model.md): the unstretched length the winch
+ * commands for the geometric length l at the planned force f, l0 = l / (1 + f / EA) (never
+ * longer than l), and its inverse l = l0 (1 + f / EA); without an EA both return the length. */
+double fw_unstretched(const endless_fw_t *fw, uint8_t i, double l, double f);
+double fw_stretched(const endless_fw_t *fw, uint8_t i, double l0, double f);
 
 /* ---- motion.c and plan.c ---- */
 

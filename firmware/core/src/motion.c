@@ -111,6 +111,18 @@ endless_status_t fw_ik6(const endless_fw_t *fw, endless_fw_data_t *data, const d
     return endless_fw_r_ik(&fw->motion.model, &pose, data);
 }
 
+double fw_unstretched(const endless_fw_t *fw, uint8_t i, double l, double f)
+{
+    const double ea = fw->img->ea_n[i];
+    return ea > 0.0 ? l / (1.0 + f / ea) : l;
+}
+
+double fw_stretched(const endless_fw_t *fw, uint8_t i, double l0, double f)
+{
+    const double ea = fw->img->ea_n[i];
+    return ea > 0.0 ? l0 * (1.0 + f / ea) : l0;
+}
+
 static void fault_nonfinite(endless_fw_t *fw, endless_fw_output_t *out, uint8_t detail, int cable)
 {
     endless_fw_event_t v;
@@ -164,23 +176,63 @@ endless_status_t fw_motion_init(endless_fw_t *fw, endless_fw_event_t *why)
             mo->b_max_m = bn;
         }
     }
+    mo->elastic = 0;
+    for (uint8_t i = 0; i < fw->m; i++) {
+        mo->elastic = (uint8_t)(mo->elastic | (fw->img->ea_n[i] > 0.0 ? 1u : 0u));
+        mo->stretch_force[i] = fw->img->model.f_min[i];
+    }
     mo->time_scale = 1.0;
     return ENDLESS_OK;
 }
 
 /* ---- per-cycle control ------------------------------------------------------------------- */
 
-int fw_motion_estimate(endless_fw_t *fw, endless_fw_output_t *out, uint8_t max_iter, int strict)
+/* The planned forces at pose p (chk_data, chk_warm) into f; 0 when there is no distribution. */
+static int planned_forces(endless_fw_t *fw, const double p[6], double f[])
+{
+    endless_fw_motion_t *mo = &fw->motion;
+    if (fw_ik6(fw, &mo->chk_data, p) != ENDLESS_OK) {
+        return 0;
+    }
+    endless_fw_real_t fr[ENDLESS_MAX_CABLES];
+    endless_fw_fd_info_t info;
+    memset(&info, 0, sizeof info);
+    if (endless_fw_r_fd_nearest(&mo->model, &mo->chk_data, mo->wrench, &mo->fd_opts, &mo->chk_warm,
+                                fr, &info) != ENDLESS_OK) {
+        return 0;
+    }
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (!isfinite(fr[i])) {
+            return 0;
+        }
+        f[i] = (double)fr[i];
+    }
+    return 1;
+}
+
+/* FK of the measured lengths: the commanded lengths are the unstretched ones, so each is
+ * stretched by the force it was commanded for before the geometric FK */
+static endless_status_t fk_measured(endless_fw_t *fw, double pose[6], const endless_fw_fk_opts_t *o,
+                                    endless_fw_fk_info_t *info)
 {
     endless_fw_motion_t *mo = &fw->motion;
     double len[ENDLESS_MAX_CABLES];
     endless_fw_drives_lengths(&fw->drives, len);
+    for (uint8_t i = 0; i < fw->m; i++) {
+        len[i] = fw_stretched(fw, i, len[i], mo->stretch_force[i]);
+    }
+    return endless_fw_fk(&mo->model, &mo->fk_data, len, pose, o, info);
+}
+
+int fw_motion_estimate(endless_fw_t *fw, endless_fw_output_t *out, uint8_t max_iter, int strict)
+{
+    endless_fw_motion_t *mo = &fw->motion;
     double pose[6];
     memcpy(pose, mo->pose_est, sizeof pose);
     endless_fw_fk_opts_t o = fw->params.fk;
     o.max_iter = max_iter;
     endless_fw_fk_info_t info = {0, 0.0};
-    const endless_status_t st = endless_fw_fk(&mo->model, &mo->fk_data, len, pose, &o, &info);
+    const endless_status_t st = fk_measured(fw, pose, &o, &info);
     const double tol = fw->img->control.tracking_tolerance_m;
     const int usable = (st == ENDLESS_OK || st == ENDLESS_E_TIMEOUT) && fw_finite6(pose) &&
                        isfinite(info.residual_m);
@@ -228,11 +280,27 @@ int fw_motion_hold_measured(endless_fw_t *fw, endless_fw_output_t *out)
     endless_fw_drives_lengths(&fw->drives, mo->len_prev);
     mo->len_prev_valid = 1;
     mo->settling = 0;
+    /* elastic cables: the hold pose's lengths at its planned forces, reached from the
+     * measured ones with the stretch force blended in by the settling */
+    double fh[ENDLESS_MAX_CABLES];
+    const double *fl = mo->stretch_force;
+    if (mo->elastic && planned_forces(fw, mo->pose_hold, fh)) {
+        fl = fh;
+    }
+    memcpy(mo->stretch_from, mo->stretch_force, sizeof mo->stretch_from);
+    mo->settle_w = 1.0;
     if (fw_ik6(fw, &mo->chk_data, mo->pose_hold) == ENDLESS_OK) {
         double far = 0.0;
         for (uint8_t i = 0; i < fw->m; i++) {
-            const double t = fabs((double)mo->chk_data.length[i] - mo->len_prev[i]) /
-                             (0.5 * mo->max_speed_mps[i]);
+            const double lh = fw_unstretched(fw, i, (double)mo->chk_data.length[i], fl[i]);
+            const double dl = fabs(lh - mo->len_prev[i]);
+            double t = dl / (0.5 * mo->max_speed_mps[i]);
+            if (mo->elastic) {
+                /* the pretension's change is centimetres (100 N over 3 m of a 20 kN cable):
+                 * the smoothstep's peak acceleration 6 dl / T^2 also within half the winch's */
+                const double ta = sqrt(6.0 * dl / (0.5 * fw->img->winch[i].max_accel_mps2)) / 1.5;
+                t = ta > t ? ta : t;
+            }
             far = t > far ? t : far;
         }
         if (!(far > fw->dt_s)) {
@@ -241,6 +309,7 @@ int fw_motion_hold_measured(endless_fw_t *fw, endless_fw_output_t *out)
         } else if (isfinite(far)) {
             /* smoothstep: its peak speed is 1.5 x the mean */
             mo->settling = 1;
+            mo->settle_w = 0.0;
             memcpy(mo->settle_from, mo->pose_est, sizeof mo->settle_from);
             mo->settle_t_s = 0.0;
             mo->settle_T_s = 1.5 * far;
@@ -266,6 +335,7 @@ void fw_motion_hold_pose(endless_fw_t *fw)
         mo->settling = 0;
     }
     const double w = u * u * (3.0 - 2.0 * u);
+    mo->settle_w = w;
     for (int k = 0; k < 6; k++) {
         mo->pose_cmd[k] = mo->settle_from[k] + w * (mo->pose_hold[k] - mo->settle_from[k]);
     }
@@ -356,8 +426,41 @@ static void verdict_nonfinite(const endless_fw_t *fw, endless_fw_event_t *v, uin
     v->detail = detail;
 }
 
+/* The force distribution of mo->data (the IK of pose p) into f; 0 with the verdict in why. */
+static int solve_forces(endless_fw_t *fw, const double p[6], double f[], endless_fw_event_t *why)
+{
+    endless_fw_motion_t *mo = &fw->motion;
+    endless_fw_real_t fr[ENDLESS_MAX_CABLES];
+    endless_fw_fd_info_t info;
+    memset(&info, 0, sizeof info);
+    const endless_status_t st = endless_fw_r_fd_nearest(&mo->model, &mo->data, mo->wrench,
+                                                        &mo->fd_opts, &mo->fd_warm, fr, &info);
+    mo->fd_iterations = info.iterations;
+    if (st != ENDLESS_OK) {
+        if (st == ENDLESS_E_NONFINITE) {
+            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_FORCES, -1);
+        } else {
+            endless_fw_verdict(why, ENDLESS_FW_EV_FORCES_INFEASIBLE, &fw->drives, info.worst_cable);
+            why->value = (double)info.reason;
+            why->aux[0] = p[0];
+            why->aux[1] = p[1];
+            why->aux[2] = p[2];
+        }
+        return 0;
+    }
+    for (uint8_t i = 0; i < fw->m; i++) {
+        if (!isfinite(fr[i])) {
+            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_FORCE, i);
+            return 0;
+        }
+        f[i] = (double)fr[i];
+    }
+    return 1;
+}
+
 /* IK at pose p into mo->data, its lengths into len_cmd / speed_cmd (the speed against
- * len_prev), the force distribution into force; 0 with the verdict in why. The one path of
+ * len_prev; with an EA the unstretched lengths for the planned forces), the force
+ * distribution into force; 0 with the verdict in why. The one path of
  * every commanded pose: the plan's, the hold's and the coordinated stop's. */
 static int lengths_forces(endless_fw_t *fw, const double p[6], endless_fw_event_t *why)
 {
@@ -373,11 +476,25 @@ static int lengths_forces(endless_fw_t *fw, const double p[6], endless_fw_event_
         return 0;
     }
     for (uint8_t i = 0; i < fw->m; i++) {
-        const double l = (double)mo->data.length[i];
-        if (!isfinite(l)) {
+        if (!isfinite((double)mo->data.length[i])) {
             verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_LENGTH, i);
             return 0;
         }
+    }
+    /* rigid cables: the speeds are checked before the forces are solved; elastic ones need
+     * the forces first (the commanded length is the unstretched one) */
+    double f[ENDLESS_MAX_CABLES];
+    if (mo->elastic && !solve_forces(fw, p, f, why)) {
+        return 0;
+    }
+    double fs[ENDLESS_MAX_CABLES];
+    for (uint8_t i = 0; i < fw->m; i++) {
+        const double lg = (double)mo->data.length[i];
+        fs[i] = f[i];
+        if (mo->elastic && mo->settling) {
+            fs[i] = mo->stretch_from[i] + mo->settle_w * (f[i] - mo->stretch_from[i]);
+        }
+        const double l = mo->elastic ? fw_unstretched(fw, i, lg, fs[i]) : lg;
         const double v = mo->len_prev_valid ? (l - mo->len_prev[i]) / fw->dt_s : 0.0;
         if (fabs(v) > mo->max_speed_mps[i] * (1.0 + 1e-9)) {
             endless_fw_verdict(why, ENDLESS_FW_EV_CABLE_SPEED, &fw->drives, i);
@@ -388,32 +505,14 @@ static int lengths_forces(endless_fw_t *fw, const double p[6], endless_fw_event_
         mo->len_cmd[i] = l;
         mo->speed_cmd[i] = v;
     }
-    endless_fw_real_t f[ENDLESS_MAX_CABLES];
-    endless_fw_fd_info_t info;
-    memset(&info, 0, sizeof info);
-    st = endless_fw_r_fd_nearest(&mo->model, &mo->data, mo->wrench, &mo->fd_opts, &mo->fd_warm, f,
-                                 &info);
-    mo->fd_iterations = info.iterations;
-    if (st != ENDLESS_OK) {
-        if (st == ENDLESS_E_NONFINITE) {
-            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_FORCES, -1);
-        } else {
-            endless_fw_verdict(why, ENDLESS_FW_EV_FORCES_INFEASIBLE, &fw->drives, info.worst_cable);
-            why->value = (double)info.reason;
-            why->aux[0] = p[0];
-            why->aux[1] = p[1];
-            why->aux[2] = p[2];
-        }
+    if (!mo->elastic && !solve_forces(fw, p, f, why)) {
         return 0;
     }
-    for (uint8_t i = 0; i < fw->m; i++) {
-        if (!isfinite(f[i])) {
-            verdict_nonfinite(fw, why, ENDLESS_FW_DETAIL_NF_FORCE, i);
-            return 0;
-        }
-        mo->force[i] = (double)f[i];
-    }
+    memcpy(mo->force, f, sizeof(double) * fw->m);
     mo->force_valid = 1;
+    if (mo->elastic) {
+        memcpy(mo->stretch_force, fs, sizeof(double) * fw->m);
+    }
     memcpy(mo->len_prev, mo->len_cmd, sizeof mo->len_prev);
     mo->len_prev_valid = 1;
     return 1;
@@ -470,7 +569,8 @@ int fw_motion_stop_begin(endless_fw_t *fw)
             for (uint8_t i = 0; i < fw->m; i++) {
                 len_prev[i] = (double)mo->chk_data.length[i];
                 const double v = fabs(len_last[i] - len_prev[i]) / fw->dt_s;
-                mo->len_prev[i] = len_last[i]; /* the speed check starts from what was sent */
+                /* the speed check starts from what was sent: the last command's own length */
+                mo->len_prev[i] = fw_unstretched(fw, i, len_last[i], mo->stretch_force[i]);
                 const double a = 0.5 * fw->img->winch[i].max_accel_mps2;
                 if (isfinite(v) && a > 0.0 && v / a > st->duration_s) {
                     st->duration_s = v / a;

@@ -174,8 +174,25 @@ static int plan_limits(endless_fw_t *fw, const endless_fw_traj_t *traj, endless_
     return 1;
 }
 
+/* the force distribution of the sample in chk_data into f; 0 when refused */
+static int check_forces(endless_fw_t *fw, uint32_t idx, double t, endless_fw_real_t f[],
+                        endless_fw_fd_info_t *info, endless_fw_event_t *bad)
+{
+    const endless_status_t st =
+        endless_fw_r_fd_nearest(&fw->motion.model, &fw->motion.chk_data, fw->motion.wrench,
+                                &fw->motion.fd_opts, &fw->motion.chk_warm, f, info);
+    if (st != ENDLESS_OK) {
+        refuse(fw, bad, idx, t, -1, ENDLESS_FW_DETAIL_REFUSED_FORCES, 0.0);
+        if (bad != NULL) {
+            bad->arg = (int16_t)info->reason;
+        }
+        return 0;
+    }
+    return 1;
+}
+
 /* one sample's checks after the maps: orientation, IK, winch range, speed, acceleration,
- * forces; 0 when refused */
+ * forces (with an EA: the forces before the winch range); 0 when refused */
 static int check_sample(endless_fw_t *fw, uint32_t idx, double t, const double pose[6],
                         endless_fw_event_t *bad)
 {
@@ -197,8 +214,15 @@ static int check_sample(endless_fw_t *fw, uint32_t idx, double t, const double p
         }
         return 0;
     }
+    /* with an EA the lengths checked are the commanded, unstretched ones: the forces first */
+    endless_fw_real_t f[ENDLESS_MAX_CABLES];
+    endless_fw_fd_info_t info;
+    if (fw->motion.elastic && !check_forces(fw, idx, t, f, &info, bad)) {
+        return 0;
+    }
     for (uint8_t i = 0; i < fw->m; i++) {
-        const double l = (double)fw->motion.chk_data.length[i];
+        const double lg = (double)fw->motion.chk_data.length[i];
+        const double l = fw->motion.elastic ? fw_unstretched(fw, i, lg, (double)f[i]) : lg;
         int32_t cnt = 0;
         if (endless_fw_winch_counts(&fw->drives.drive[i].winch, l, &cnt) != ENDLESS_OK) {
             refuse(fw, bad, idx, t, i, ENDLESS_FW_DETAIL_REFUSED_WINCH_RANGE,
@@ -229,18 +253,7 @@ static int check_sample(endless_fw_t *fw, uint32_t idx, double t, const double p
         c->len_prev[i] = l;
         c->speed_prev[i] = v;
     }
-    endless_fw_real_t f[ENDLESS_MAX_CABLES];
-    endless_fw_fd_info_t info;
-    st = endless_fw_r_fd_nearest(&fw->motion.model, &fw->motion.chk_data, fw->motion.wrench,
-                                 &fw->motion.fd_opts, &fw->motion.chk_warm, f, &info);
-    if (st != ENDLESS_OK) {
-        refuse(fw, bad, idx, t, -1, ENDLESS_FW_DETAIL_REFUSED_FORCES, 0.0);
-        if (bad != NULL) {
-            bad->arg = (int16_t)info.reason;
-        }
-        return 0;
-    }
-    return 1;
+    return fw->motion.elastic || check_forces(fw, idx, t, f, &info, bad);
 }
 
 int fw_motion_check_run(endless_fw_t *fw, uint32_t max, endless_fw_event_t *bad)

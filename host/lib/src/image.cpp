@@ -127,16 +127,6 @@ void check_image_limits(const Robot &robot)
             throw InputError("bus name '" + b.name + "': a robot image holds 1 to 15 characters");
         }
     }
-    // The image has no section for the cable model yet (docs/cable-model.md): refuse rather
-    // than let the firmware command straight-cable lengths for a robot with pulleys.
-    for (size_t i = 0; i < robot.cables.size(); i++) {
-        if (robot.cables[i].pulley) {
-            throw InputError("cables[" + std::to_string(i) +
-                             "].pulley: the robot image has no pulley section yet, so the "
-                             "firmware would command straight-cable lengths; remove the pulleys "
-                             "to pack");
-        }
-    }
 }
 
 std::string encode_image(const Robot &robot, const OrientationSet &set, const ImageMaps &maps)
@@ -162,6 +152,15 @@ std::string encode_image(const Robot &robot, const OrientationSet &set, const Im
         }
         img.model.f_min[i] = c.f_min;
         img.model.f_max[i] = c.f_max;
+        // section 11 (cable model): written by endless_image_write when a cable has either
+        if (c.pulley) {
+            img.model.pulley[i] = 1;
+            for (int a = 0; a < 3; a++) {
+                img.model.pulley_axis[i][a] = c.pulley_axis[a];
+            }
+            img.model.pulley_radius_m[i] = c.pulley_radius_m;
+        }
+        img.ea_n[i] = c.ea_n;
         endless_image_winch_t &w = img.winch[i];
         w.bus = static_cast<uint8_t>(c.winch.bus);
         w.node = static_cast<uint8_t>(c.winch.node);
@@ -368,6 +367,14 @@ Robot image_robot(const endless_image_t &img)
                                      img.model.platform[i][2]);
         c.f_min = img.model.f_min[i];
         c.f_max = img.model.f_max[i];
+        c.pulley = img.model.pulley[i] != 0;
+        if (c.pulley) {
+            c.pulley_axis =
+                Eigen::Vector3d(img.model.pulley_axis[i][0], img.model.pulley_axis[i][1],
+                                img.model.pulley_axis[i][2]);
+            c.pulley_radius_m = img.model.pulley_radius_m[i];
+        }
+        c.ea_n = img.ea_n[i];
         const endless_image_winch_t &w = img.winch[i];
         c.winch.bus = w.bus;
         c.winch.node = w.node;

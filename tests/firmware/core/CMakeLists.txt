@@ -5,7 +5,7 @@ target_include_directories(endless_fw_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(endless_fw_harness PUBLIC endless_fw_core endless_test_support m)
 endless_target_flags(endless_fw_harness)
 
-foreach(name IN ITEMS test_winch test_traj test_fk test_monitors test_step test_safety test_exit test_rx test_startup)
+foreach(name IN ITEMS test_winch test_traj test_fk test_monitors test_step test_safety test_exit test_rx test_startup test_cable)
   add_executable(fw_${name} ${name}.c)
   target_link_libraries(fw_${name} PRIVATE endless_fw_harness PkgConfig::CMOCKA m)
   endless_target_flags(fw_${name})

@@ -12,6 +12,8 @@ const double fwh_centre[6] = {0.0, 0.0, 1.2, 0.0, 0.0, 0.0};
 
 static const endless_image_t *g_last_img;
 
+void (*fwh_image_edit)(endless_image_t *img);
+
 const char *fwh_text(const endless_fw_event_t *e)
 {
     static char buf[4][ENDLESS_FW_TEXT_LEN * 2];
@@ -86,6 +88,9 @@ void fwh_image(fwh_t *h)
     }
     img->workspace.bits = h->ws_bits;
     img->interference.bits = h->if_bits;
+    if (fwh_image_edit != NULL) {
+        fwh_image_edit(img);
+    }
 }
 
 void fwh_map_set(fwh_t *h, const double p[3], int value)
@@ -336,7 +341,11 @@ static void check_frames(fwh_t *h)
     const double dt = (double)h->fw.period_us * 1e-6;
     for (int i = 0; i < h->img.model.m; i++) {
         const double cpm = h->fw.drives.drive[i].winch.counts_per_m;
-        const double err = fabs((double)targets[i] / cpm - data.length[i]);
+        /* an elastic cable (section 11) is commanded its unstretched length */
+        const double ea = h->img.ea_n[i];
+        const double l0 =
+            ea > 0.0 ? data.length[i] / (1.0 + h->fw.motion.force[i] / ea) : data.length[i];
+        const double err = fabs((double)targets[i] / cpm - l0);
         if (err > h->stop_ik_err_max_m) {
             h->stop_ik_err_max_m = err;
         }

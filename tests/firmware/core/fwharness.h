@@ -82,6 +82,8 @@ typedef struct {
 /* Z12 of the paper (f in [1, 100] N, w = 0), 3 buses of 1 Mbit/s with 4 drives each, 500 Hz,
  * maps: every cell set over x, y in [-1, 1], z in [0.4, 2.4] (cell 0.05 m), yaw full turn. */
 void fwh_image(fwh_t *h);
+/* Called at the end of fwh_image when not NULL: a test's changes to the image (section 11). */
+extern void (*fwh_image_edit)(endless_image_t *img);
 /* fwh_image + params defaults + endless_fw_init + the drives; returns the init status. */
 int fwh_init(fwh_t *h);
 /* One step with commands; drives answer (their frames are the next step's input). */

@@ -25,6 +25,7 @@
 #include "endless/host/robot.hpp"
 #include "endless/host/workspace.hpp"
 #include "endless/image.h"
+#include "endless/kinematics.h"
 
 namespace fs = std::filesystem;
 using endless::test::slurp;
@@ -530,6 +531,75 @@ void test_certified(const std::string &dir)
                "--certify-depth applies to --certify only", dir, "pack");
 }
 
+// Section 11 (cable model): `endless pack` of robots/z12-cable.json writes every cable's
+// pulley and EA, the parser and image_robot give them back, and the core's lengths from the
+// image are the robot file's; robots/z12.json's image carries no section 11.
+void test_cable_model(const std::string &dir)
+{
+    const std::string img_file = dir + "/cable.img";
+    const Run r = cli("pack '" + k_src + "/robots/z12-cable.json' --grid 0.5 --orientation yaw:8 " +
+                          "--quiet -o '" + img_file + "'",
+                      dir);
+    CHECK_MSG(r.rc == 0, "endless pack robots/z12-cable.json: " + r.err);
+    const std::string bytes = slurp(img_file);
+    const endless_image_t img = parse_image(bytes, "cable.img");
+    const Robot robot = load_robot(k_src + "/robots/z12-cable.json");
+    CHECK_MSG(img.model.m == robot.cables.size(), "every cable");
+    int same = 0;
+    for (size_t i = 0; i < robot.cables.size(); i++) {
+        const Cable &c = robot.cables[i];
+        same += img.model.pulley[i] == 1 && c.pulley &&
+                img.model.pulley_radius_m[i] == c.pulley_radius_m &&
+                img.model.pulley_axis[i][0] == c.pulley_axis[0] &&
+                img.model.pulley_axis[i][1] == c.pulley_axis[1] &&
+                img.model.pulley_axis[i][2] == c.pulley_axis[2] && img.ea_n[i] == c.ea_n &&
+                c.ea_n > 0.0;
+    }
+    CHECK_MSG(same == int(robot.cables.size()), "each cable's pulley and EA in section 11");
+    const Robot back = image_robot(img);
+    int back_same = 0;
+    for (size_t i = 0; i < robot.cables.size(); i++) {
+        back_same += back.cables[i].pulley &&
+                     back.cables[i].pulley_axis == robot.cables[i].pulley_axis &&
+                     back.cables[i].pulley_radius_m == robot.cables[i].pulley_radius_m &&
+                     back.cables[i].ea_n == robot.cables[i].ea_n;
+    }
+    CHECK_MSG(back_same == int(robot.cables.size()), "image_robot gives them back");
+    // the lengths the firmware computes from the image are the robot file's
+    const endless_model_f64_t from_file = robot.model();
+    endless_data_f64_t a, b;
+    endless_data_init_f64(&from_file, &a, nullptr);
+    endless_data_init_f64(&img.model, &b, nullptr);
+    endless_pose_f64_t pose{};
+    pose.r[2] = 1.5;
+    pose.R[0] = pose.R[4] = pose.R[8] = 1.0;
+    CHECK_MSG(endless_ik_f64(&from_file, &pose, &a) == ENDLESS_OK &&
+                  endless_ik_f64(&img.model, &pose, &b) == ENDLESS_OK,
+              "IK at the centre");
+    bool lengths_same = true;
+    for (int i = 0; i < img.model.m; i++) {
+        lengths_same = lengths_same && a.length[i] == b.length[i] && b.wrap[i] > 0.0;
+    }
+    CHECK_MSG(lengths_same, "the image's pulley lengths are the robot file's");
+    // a rigid, straight robot: no section 11
+    const std::string plain = dir + "/plain.img";
+    const Run p =
+        cli("pack '" + k_src + "/robots/z12.json' --grid 0.5 --orientation yaw:8 --quiet -o '" +
+                plain + "'",
+            dir);
+    CHECK_MSG(p.rc == 0, "endless pack robots/z12.json: " + p.err);
+    const std::string pb = slurp(plain);
+    const uint32_t count = uint32_t(uint8_t(pb[16])) | uint32_t(uint8_t(pb[17])) << 8;
+    bool has11 = false;
+    for (uint32_t k = 0; k < count; k++) {
+        has11 = has11 || uint8_t(pb[24 + 16 * k]) == ENDLESS_IMAGE_SEC_CABLE;
+    }
+    CHECK_MSG(!has11 && count == 8, "robots/z12.json's image has the eight sections of before");
+    const std::string cb = bytes;
+    CHECK_MSG(cb.size() == pb.size() + 16 + 12 * ENDLESS_IMAGE_CABLE_MODEL_SIZE,
+              "section 11 adds its table entry and 12 x 48 bytes");
+}
+
 int main()
 {
     const std::string dir = endless::test::temp_dir("image");
@@ -539,6 +609,7 @@ int main()
     endless::test::run("cli errors", [&] { test_cli_errors(dir); });
     endless::test::run("golden", [&] { test_golden(dir); });
     endless::test::run("certified", [&] { test_certified(dir); });
+    endless::test::run("cable model", [&] { test_cable_model(dir); });
     fs::remove_all(dir);
     return endless::test::finish();
 }

@@ -94,6 +94,13 @@ typedef struct {
     double speed_cmd[ENDLESS_MAX_CABLES];
     double force[ENDLESS_MAX_CABLES];
     uint8_t force_valid;
+    uint8_t elastic; /* some cable has an EA (image section 11): lengths are unstretched */
+    /* the force the commanded (unstretched) lengths were computed for, which FK stretches the
+     * measured lengths by: f_min before the first command (the tension assumed at power-up),
+     * then the planned force, blended from the old one by the settling's smoothstep */
+    double stretch_force[ENDLESS_MAX_CABLES];
+    double stretch_from[ENDLESS_MAX_CABLES];
+    double settle_w; /* the settling's smoothstep weight of this cycle's command */
     double tracking_error_m;
     double t_traj_s;
     endless_fw_stop_t stop;
