@@ -5,6 +5,7 @@
 #   HIL_OUT    artifact root (one directory per scenario)
 #   HIL_RATE   control loop rate [Hz] (the robot's own, 500 Hz for Z12)
 #   HIL_BUSES  the vcan interfaces, comma-separated (can0,can1,can2)
+# A scenario may set HIL_IMAGE (default $HIL_DATA/z12.img): the image start_rig and start_fw use.
 # A scenario is a file NAME.sh defining `scenario` (run with its directory as $dir); it ends
 # with `pass "detail"` or `fail "what went wrong"`, which write $dir/result.
 
@@ -102,7 +103,7 @@ start_rig() {
   # (fw_rt) where chrt works, as real drives do not wait for the host's scheduler
   _rt=""
   if chrt -f 60 true 2>/dev/null; then _rt="chrt -f 60"; fi
-  start_bg winchsim $_rt endless winchsim --image "$HIL_DATA/z12.img" --can "$HIL_BUSES" --start 0,0,1.5 "$@"
+  start_bg winchsim $_rt endless winchsim --image "${HIL_IMAGE:-$HIL_DATA/z12.img}" --can "$HIL_BUSES" --start 0,0,1.5 "$@"
   sleep 0.5
 }
 
@@ -187,7 +188,7 @@ check_telemetry_nominal() {
 start_fw() {
   _traj=$1
   shift
-  start_bg fw $(fw_cpu) endless-fw --image "$HIL_DATA/z12.img" --can "$HIL_BUSES" --trajectory "$_traj" \
+  start_bg fw $(fw_cpu) endless-fw --image "${HIL_IMAGE:-$HIL_DATA/z12.img}" --can "$HIL_BUSES" --trajectory "$_traj" \
     --rate "$HIL_RATE" --decimation 10 $(fw_rt) "$@"
 }
 
