@@ -119,28 +119,13 @@ std::vector<double> max_sag(const Robot &robot, const Eigen::Vector3d &r,
         if (endless_ik_f64(&model, &pose, &data) != ENDLESS_OK) {
             continue;
         }
+        const std::vector<double> sag = cable_sags(robot, r, data, f);
         for (size_t i = 0; i < m; i++) {
-            const Cable &c = robot.cables[i];
-            const double fi = f[static_cast<Eigen::Index>(i)];
-            if (!(c.mass_per_m_kg > 0) || !(fi > 0)) {
+            // a cable without mass (or force) stays NaN: no sag computed
+            if (!(robot.cables[i].mass_per_m_kg > 0) || !(f[static_cast<Eigen::Index>(i)] > 0)) {
                 continue;
             }
-            const Eigen::Vector3d p =
-                r + Eigen::Vector3d(data.rb[i][0], data.rb[i][1], data.rb[i][2]);
-            const Eigen::Vector3d d =
-                Eigen::Vector3d(data.leave[i][0], data.leave[i][1], data.leave[i][2]) - p;
-            const double dx = std::hypot(d.x(), d.y());
-            if (dx < 1e-9 * d.norm()) {
-                continue;
-            }
-            try {
-                const Catenary cat = solve_catenary(dx, d.z(), fi, 9.81 * c.mass_per_m_kg, c.ea_n);
-                out[i] = std::isnan(out[i]) ? cat.sag_m : std::max(out[i], cat.sag_m);
-            } catch (const InputError &) {
-                // no catenary for this force (Newton did not converge): the largest sag is
-                // unknown, reported as such (infinite), and the forces' result stands
-                out[i] = std::numeric_limits<double>::infinity();
-            }
+            out[i] = std::isnan(out[i]) ? sag[i] : std::max(out[i], sag[i]);
         }
     }
     return out;

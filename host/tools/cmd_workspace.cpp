@@ -42,6 +42,10 @@ const char k_usage[] =
     "                       default yaw:360, a full turn)\n"
     "  --method M           cf | icf | dykstra | exact | nearest (default icf)\n"
     "  --criterion C        total | inclusion (default total)\n"
+    "  --min-stiffness K    also: the smallest translational platform stiffness at the\n"
+    "                       distribution >= K [N/m] at each orientation tested (every cable\n"
+    "                       needs ea_n; docs/cable-model.md)\n"
+    "  --max-sag S          also: every cable with a mass per length sags <= S [m]\n"
     "  --fmin N, --fmax N   override every cable's force limits [N]\n"
     "  --wrench W           applied wrench fx,fy,fz,mx,my,mz [N, N m] (default: the robot's)\n"
     "  --wrench-box LO:HI   a box of wrenches, LO and HI six comma-separated numbers each\n"
@@ -131,7 +135,7 @@ int cmd_workspace(const std::vector<std::string> &argv)
     const Args args(argv,
                     {"orientation", "method", "fmin", "fmax", "hull", "grid", "criterion", "wrench",
                      "wrench-box", "dykstra-tol", "dykstra-iter", "threads", "output",
-                     "certify-depth", "certify-evals"},
+                     "certify-depth", "certify-evals", "min-stiffness", "max-sag"},
                     {"quiet", "help", "force", "certify"});
     if (args.flag("help")) {
         std::fputs(k_usage, stdout);
@@ -150,6 +154,16 @@ int cmd_workspace(const std::vector<std::string> &argv)
         spec.criterion = Criterion::inclusion;
     } else {
         throw InputError("--criterion: expected total or inclusion, found '" + crit + "'");
+    }
+    spec.min_stiffness_npm = args.number("min-stiffness", 0.0);
+    if (args.get("min-stiffness") &&
+        !(spec.min_stiffness_npm > 0 && spec.min_stiffness_npm <= 1e12)) {
+        throw InputError("--min-stiffness: expected a stiffness in (0, 1e12] N/m, found " +
+                         *args.get("min-stiffness"));
+    }
+    spec.max_sag_m = args.number("max-sag", 0.0);
+    if (args.get("max-sag") && !(spec.max_sag_m > 0 && spec.max_sag_m <= 100)) {
+        throw InputError("--max-sag: expected a sag in (0, 100] m, found " + *args.get("max-sag"));
     }
     spec.threads = args.integer("threads", 1);
     if (spec.threads < 1 || spec.threads > 1024) {
@@ -190,7 +204,8 @@ int cmd_workspace(const std::vector<std::string> &argv)
         if (!grid) {
             throw InputError("--certify needs --grid (a certified map is a grid of cells)");
         }
-        for (const char *opt : {"method", "criterion", "dykstra-tol", "dykstra-iter"}) {
+        for (const char *opt :
+             {"method", "criterion", "dykstra-tol", "dykstra-iter", "min-stiffness", "max-sag"}) {
             if (args.get(opt)) {
                 throw InputError(std::string("--") + opt +
                                  " does not apply to --certify (exact margins, total criterion)");

@@ -157,6 +157,12 @@ std::string workspace_report_json(const Robot &robot, const WorkspaceSpec &spec,
     j["orientations"] = {{"spec", spec.orientations.spec},
                          {"count", spec.orientations.items.size()}};
     j["criterion"] = spec.criterion == Criterion::total ? "total" : "inclusion";
+    if (spec.min_stiffness_npm > 0) {
+        j["min_stiffness_npm"] = spec.min_stiffness_npm;
+    }
+    if (spec.max_sag_m > 0) {
+        j["max_sag_m"] = spec.max_sag_m;
+    }
     j["wrench_set"] = {{"lo", wrench(spec.wrenches.lo)},
                        {"hi", wrench(spec.wrenches.hi)},
                        {"vertices", spec.wrenches.vertices().size()}};

@@ -2,6 +2,7 @@
 #include "endless/host/sag.hpp"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "endless/host/error.hpp"
@@ -111,6 +112,42 @@ Catenary solve_catenary(double dx, double dz, double f, double w, double ea)
     }
     c.sag_m = dist(0.5 * (lo + hi));
     return c;
+}
+
+} // namespace endless
+
+namespace endless
+{
+
+std::vector<double> cable_sags(const Robot &robot, const Eigen::Vector3d &r,
+                               const endless_data_f64_t &data, const Eigen::VectorXd &f)
+{
+    const size_t m = robot.cables.size();
+    if (f.size() != static_cast<Eigen::Index>(m)) {
+        throw InputError("cable_sags: " + std::to_string(f.size()) + " forces for " +
+                         std::to_string(m) + " cables");
+    }
+    std::vector<double> out(m, 0.0);
+    for (size_t i = 0; i < m; i++) {
+        const Cable &c = robot.cables[i];
+        const double fi = f[static_cast<Eigen::Index>(i)];
+        if (!(c.mass_per_m_kg > 0) || !(fi > 0)) {
+            continue;
+        }
+        const Eigen::Vector3d p = r + Eigen::Vector3d(data.rb[i][0], data.rb[i][1], data.rb[i][2]);
+        const Eigen::Vector3d d =
+            Eigen::Vector3d(data.leave[i][0], data.leave[i][1], data.leave[i][2]) - p;
+        const double dx = std::hypot(d.x(), d.y());
+        if (dx < 1e-9 * d.norm()) {
+            continue; // vertical: no sag
+        }
+        try {
+            out[i] = solve_catenary(dx, d.z(), fi, 9.81 * c.mass_per_m_kg, c.ea_n).sag_m;
+        } catch (const InputError &) {
+            out[i] = std::numeric_limits<double>::infinity();
+        }
+    }
+    return out;
 }
 
 } // namespace endless

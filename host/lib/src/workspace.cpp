@@ -20,6 +20,8 @@
 #include <utility>
 
 #include "endless/host/error.hpp"
+#include "endless/host/sag.hpp"
+#include "endless/host/stiffness.hpp"
 #include "endless/host/parallel.hpp"
 
 namespace endless
@@ -94,23 +96,79 @@ std::vector<int> coarse_to_fine(int n)
     return order;
 }
 
+// The cable-model criteria at one pose for the distribution f (WorkspaceSpec).
+bool cable_criteria(const Robot &robot, const endless_model_f64_t &model, const WorkspaceSpec &spec,
+                    const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const Eigen::VectorXd &f)
+{
+    endless_data_f64_t data;
+    endless_pose_f64_t pose;
+    for (int a = 0; a < 3; a++) {
+        pose.r[a] = r[a];
+        for (int b = 0; b < 3; b++) {
+            pose.R[3 * a + b] = R(a, b);
+        }
+    }
+    if (endless_data_init_f64(&model, &data, nullptr) != ENDLESS_OK ||
+        endless_ik_f64(&model, &pose, &data) != ENDLESS_OK) {
+        return false;
+    }
+    if (spec.min_stiffness_npm > 0) {
+        const Stiffness s = platform_stiffness(robot, model, pose, data, f);
+        if (!(smallest_eigen(s.total().block<3, 3>(0, 0)).value >= spec.min_stiffness_npm)) {
+            return false;
+        }
+    }
+    if (spec.max_sag_m > 0) {
+        for (double sag : cable_sags(robot, r, data, f)) {
+            if (!(sag <= spec.max_sag_m)) {
+                return false;
+            }
+        }
+    }
+    return true;
+}
+
+void check_cable_criteria(const Robot &robot, const WorkspaceSpec &spec)
+{
+    if (!(spec.min_stiffness_npm >= 0) || !std::isfinite(spec.min_stiffness_npm) ||
+        !(spec.max_sag_m >= 0) || !std::isfinite(spec.max_sag_m)) {
+        throw InputError("min stiffness and max sag: expected finite numbers >= 0");
+    }
+    for (size_t i = 0; i < robot.cables.size(); i++) {
+        if (spec.min_stiffness_npm > 0 && !(robot.cables[i].ea_n > 0)) {
+            throw InputError("cables[" + std::to_string(i) +
+                             "].ea_n: the minimum-stiffness criterion needs every cable's EA");
+        }
+    }
+}
+
 // What every thread shares: rotations (in test order), wrenches, criterion.
 struct Problem {
     std::vector<Eigen::Matrix3d> rot;
     std::vector<Wrench> wrenches; // the vertices of spec.wrenches, computed once
     Criterion criterion = Criterion::total;
     bool early_exit = true;
+    // the cable-model criteria (spec.min_stiffness_npm, spec.max_sag_m), when one is set
+    const Robot *robot = nullptr;
+    const WorkspaceSpec *spec = nullptr;
+    endless_model_f64_t model{};
 
-    explicit Problem(const WorkspaceSpec &spec)
-        : wrenches(spec.wrenches.vertices()), criterion(spec.criterion)
+    Problem(const Robot &r, const WorkspaceSpec &s)
+        : wrenches(s.wrenches.vertices()), criterion(s.criterion)
     {
-        const int n = static_cast<int>(spec.orientations.items.size());
+        check_cable_criteria(r, s);
+        if (s.min_stiffness_npm > 0 || s.max_sag_m > 0) {
+            robot = &r;
+            spec = &s;
+            model = r.model();
+        }
+        const int n = static_cast<int>(s.orientations.items.size());
         if (n == 0) {
             throw InputError("the orientation set is empty");
         }
         rot.reserve(static_cast<size_t>(n));
         for (int k : coarse_to_fine(n)) {
-            rot.push_back(spec.orientations.items[static_cast<size_t>(k)].R());
+            rot.push_back(s.orientations.items[static_cast<size_t>(k)].R());
         }
     }
     int size() const { return static_cast<int>(rot.size()); }
@@ -118,8 +176,17 @@ struct Problem {
     // Orientation k feasible at r for every wrench (stops at the first infeasible one).
     bool feasible(PoseEvaluator &ev, const Eigen::Vector3d &r, int k) const
     {
+        const Eigen::Matrix3d &R = rot[static_cast<size_t>(k)];
         for (const Wrench &w : wrenches) {
-            if (!ev.feasible(r, rot[static_cast<size_t>(k)], w)) {
+            if (robot == nullptr) {
+                if (!ev.feasible(r, R, w)) {
+                    return false;
+                }
+                continue;
+            }
+            const PoseResult res = ev.evaluate(r, R, w);
+            if (!res.feasible || res.forces.size() != static_cast<Eigen::Index>(model.m) ||
+                !cable_criteria(*robot, model, *spec, r, R, res.forces)) {
                 return false;
             }
         }
@@ -165,8 +232,9 @@ std::vector<PoseEvaluator> make_evaluators(const Robot &robot, const WorkspaceSp
     std::vector<PoseEvaluator> evs;
     evs.reserve(static_cast<size_t>(n));
     // a workspace needs yes/no only: exact skips the force search of hyperplane-proved poses
+    // (unless a cable-model criterion needs the distribution)
     ExactOptions exact;
-    exact.forces = false;
+    exact.forces = spec.min_stiffness_npm > 0 || spec.max_sag_m > 0; // the criteria need them
     for (int t = 0; t < n; t++) {
         evs.emplace_back(robot, spec.method, spec.dykstra, exact);
     }
@@ -327,6 +395,10 @@ bool position_in_workspace(PoseEvaluator &ev, const Eigen::Vector3d &r, const Wo
     if (spec.orientations.items.empty()) {
         throw InputError("the orientation set is empty");
     }
+    if (spec.min_stiffness_npm > 0 || spec.max_sag_m > 0) {
+        throw InputError("position_in_workspace: the cable-model criteria need the robot "
+                         "(grid_workspace, hull_workspace)");
+    }
     for (const auto &o : spec.orientations.items) {
         const bool ok = ev.evaluate(r, o.R(), spec.wrenches).feasible;
         if (total && !ok) {
@@ -422,7 +494,7 @@ WorkspaceResult hull_workspace(const Robot &robot, const WorkspaceSpec &spec, co
         }
     }
     const Mesh sphere = unit_sphere_mesh(hull.depth);
-    const Problem pb(spec);
+    const Problem pb(robot, spec);
     const int nrays = static_cast<int>(sphere.vertices.size());
     const int threads = std::min(spec.threads, nrays);
     std::vector<PoseEvaluator> evs = make_evaluators(robot, spec, threads);
@@ -584,7 +656,7 @@ WorkspaceResult grid_workspace(const Robot &robot, const WorkspaceSpec &spec, co
         s << "grid: " << cells << " cells, expected at most 2e9 (choose a larger cell)";
         throw InputError(s.str());
     }
-    Problem pb(spec);
+    Problem pb(robot, spec);
     pb.early_exit = gs.early_exit;
     const long rows = static_cast<long>(n.y()) * n.z();
     const int threads = static_cast<int>(std::min<long>(spec.threads, rows));

@@ -1,12 +1,15 @@
 // The cable model of the host library and CLI (docs/cable-model.md): the robot file's pulley
 // and ea_n fields, the platform stiffness against central differences of the cables' wrench at
 // fixed unstretched lengths, and `endless kinematics` / `endless stiffness`.
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -15,6 +18,7 @@
 #include "endless/host/robot.hpp"
 #include "endless/host/sag.hpp"
 #include "endless/host/stiffness.hpp"
+#include "endless/host/workspace.hpp"
 #include "endless/kinematics.h"
 
 namespace fs = std::filesystem;
@@ -292,6 +296,127 @@ void test_cli()
           out.find("ea_n") != std::string::npos);
 }
 
+// The cable-model workspace criteria (WorkspaceSpec min_stiffness_npm, max_sag_m) on a
+// coarse grid of robots/z12-cable.json: each result is a subset of the plain
+// total-orientation workspace, and a cell is in it exactly when every orientation's
+// distribution (ICF) passes the criterion, recomputed here cell by cell; each criterion
+// removes some cells and keeps some.
+struct CellVerdict {
+    bool plain = true;
+    double k_min = 1e300; // smallest translational stiffness over the orientations
+    double sag_max = 0;   // largest sag over the cables and orientations
+};
+
+std::vector<CellVerdict> cell_verdicts(const Robot &robot, const endless::WorkspaceSpec &spec,
+                                       const std::vector<Eigen::Vector3d> &centres)
+{
+    endless::PoseEvaluator ev(robot, spec.method);
+    const endless_model_f64_t model = robot.model();
+    endless_data_f64_t d;
+    (void)endless_data_init_f64(&model, &d, nullptr);
+    std::vector<CellVerdict> out;
+    for (const auto &r : centres) {
+        CellVerdict v;
+        for (const auto &o : spec.orientations.items) {
+            const Eigen::Matrix3d R = o.R();
+            const endless::PoseResult res = ev.evaluate(r, R, robot.wrench);
+            if (!res.feasible) {
+                v.plain = false;
+                break;
+            }
+            endless_pose_f64_t p = make_pose(r.x(), r.y(), r.z(), o.roll, o.pitch, o.yaw);
+            CHECK(endless_ik_f64(&model, &p, &d) == ENDLESS_OK);
+            const endless::Stiffness st =
+                endless::platform_stiffness(robot, model, p, d, res.forces);
+            const Eigen::Matrix3d Kt = st.total().block<3, 3>(0, 0);
+            const Eigen::Matrix3d sym = 0.5 * (Kt + Kt.transpose());
+            v.k_min = std::min(
+                v.k_min, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(sym).eigenvalues()[0]);
+            for (int i = 0; i < model.m; i++) {
+                const auto &c = robot.cables[static_cast<size_t>(i)];
+                const Eigen::Vector3d a(d.rb[i][0], d.rb[i][1], d.rb[i][2]);
+                const Eigen::Vector3d dv =
+                    Eigen::Vector3d(d.leave[i][0], d.leave[i][1], d.leave[i][2]) - (r + a);
+                const endless::Catenary cat =
+                    endless::solve_catenary(std::hypot(dv.x(), dv.y()), dv.z(), res.forces[i],
+                                            9.81 * c.mass_per_m_kg, c.ea_n);
+                v.sag_max = std::max(v.sag_max, cat.sag_m);
+            }
+        }
+        out.push_back(v);
+    }
+    return out;
+}
+
+void test_criteria()
+{
+    const Robot robot = endless::load_robot(k_robot);
+    endless::WorkspaceSpec spec;
+    spec.orientations = endless::OrientationSet::parse("yaw:8");
+    spec.wrenches = endless::WrenchSet::single(robot.wrench);
+    spec.threads = 2;
+    endless::GridSpec g;
+    g.cell = 0.5;
+    const endless::WorkspaceResult plain = endless::grid_workspace(robot, spec, g);
+    std::vector<Eigen::Vector3d> centres;
+    const Eigen::Vector3i n = plain.grid_dims;
+    for (int k = 0; k < n.z(); k++) {
+        for (int j = 0; j < n.y(); j++) {
+            for (int i = 0; i < n.x(); i++) {
+                centres.push_back(robot.frame.min +
+                                  g.cell * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5));
+            }
+        }
+    }
+    const std::vector<CellVerdict> v = cell_verdicts(robot, spec, centres);
+    std::vector<double> ks, sags;
+    for (size_t c = 0; c < v.size(); c++) {
+        CHECK_MSG((plain.grid[c] != 0) == v[c].plain, "the plain workspace cell by cell");
+        if (v[c].plain) {
+            ks.push_back(v[c].k_min);
+            sags.push_back(v[c].sag_max);
+        }
+    }
+    CHECK(ks.size() > 10);
+    std::sort(ks.begin(), ks.end());
+    std::sort(sags.begin(), sags.end());
+    // thresholds between two distinct values near the middle (symmetric cells tie to the
+    // last bits): some cells in, some out
+    const auto between = [](const std::vector<double> &x) {
+        for (size_t d = 0; d < x.size() / 2; d++) {
+            for (size_t h : {x.size() / 2 + d, x.size() / 2 - d}) {
+                if (h >= 1 && h < x.size() && x[h] - x[h - 1] > 1e-6 * std::fabs(x[h])) {
+                    return 0.5 * (x[h - 1] + x[h]);
+                }
+            }
+        }
+        return x.back() + 1.0;
+    };
+    endless::WorkspaceSpec stiff = spec;
+    stiff.min_stiffness_npm = between(ks);
+    endless::WorkspaceSpec sag = spec;
+    sag.max_sag_m = between(sags);
+    const endless::WorkspaceResult rs = endless::grid_workspace(robot, stiff, g);
+    const endless::WorkspaceResult rg = endless::grid_workspace(robot, sag, g);
+    long in_s = 0, in_g = 0, wrong = 0;
+    for (size_t c = 0; c < v.size(); c++) {
+        const bool want_s = v[c].plain && v[c].k_min >= stiff.min_stiffness_npm;
+        const bool want_g = v[c].plain && v[c].sag_max <= sag.max_sag_m;
+        wrong += (rs.grid[c] != 0) != want_s;
+        wrong += (rg.grid[c] != 0) != want_g;
+        in_s += rs.grid[c] != 0;
+        in_g += rg.grid[c] != 0;
+    }
+    CHECK_MSG(wrong == 0, std::to_string(wrong) + " cells differ from the recomputation");
+    CHECK(in_s > 0 && in_s < long(ks.size()) && in_g > 0 && in_g < long(ks.size()));
+    std::printf("criteria: %zu of %zu cells in the plain workspace; min stiffness %.0f N/m keeps "
+                "%ld, max sag %.2f mm keeps %ld\n",
+                ks.size(), v.size(), stiff.min_stiffness_npm, in_s, 1e3 * sag.max_sag_m, in_g);
+    // a robot without EA cannot have the stiffness criterion
+    const Robot rigid = endless::load_robot(k_src + "/robots/z12.json");
+    CHECK_THROWS(InputError, endless::grid_workspace(rigid, stiff, g), "cables[0].ea_n");
+}
+
 } // namespace
 
 int main(int argc, char **argv)
@@ -303,5 +428,6 @@ int main(int argc, char **argv)
     endless::test::run("stiffness", test_stiffness);
     endless::test::run("sag", test_sag);
     endless::test::run("cli", test_cli);
+    endless::test::run("criteria", test_criteria);
     return endless::test::finish();
 }

@@ -11,6 +11,12 @@
 // (the force distribution's cable force) so that (x, z)(L0) = (dx, dz), by Newton's method.
 #pragma once
 
+#include <Eigen/Core>
+#include <vector>
+
+#include "endless/host/robot.hpp"
+#include "endless/kinematics.h"
+
 namespace endless
 {
 
@@ -26,6 +32,13 @@ struct Catenary {
 // Throws InputError for dx < 0 or a chord below 1e-6 m, f, w or EA not finite and > 0 (EA may
 // be 0: inextensible), or no convergence within 100 iterations (message says which).
 Catenary solve_catenary(double dx_m, double dz_m, double f_n, double w_npm, double ea_n);
+
+// The sag [m] of every cable at a pose after endless_ik_f64(model, pose, data) succeeded,
+// for forces f (m values): the catenary between the platform anchor r + R b_i and the leave
+// point for the cable's force; 0 for a cable without mass, a force <= 0 or a vertical chord;
+// +inf where no catenary exists for the force (Newton did not converge).
+std::vector<double> cable_sags(const Robot &robot, const Eigen::Vector3d &r,
+                               const endless_data_f64_t &data, const Eigen::VectorXd &f);
 
 // The point at unstretched arc s of a solved catenary (the closed form above).
 void catenary_point(const Catenary &c, double w_npm, double ea_n, double s_m, double &x_m,

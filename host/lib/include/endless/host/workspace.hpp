@@ -30,6 +30,14 @@ struct WorkspaceSpec {
     WrenchSet wrenches;    // as given (default zero); the CLI uses the robot's wrench
     int threads = 1;       // >= 1
     bool progress = false; // progress bar on stderr
+    // Cable-model criteria (docs/cable-model.md), each on top of wrench feasibility at every
+    // orientation the criterion tests, for the force distribution the method finds there:
+    // > 0: the smallest eigenvalue of the symmetric part of the translational 3 x 3 block of
+    // the platform stiffness K (every cable needs an ea_n) at least this [N/m];
+    double min_stiffness_npm = 0;
+    // > 0: every cable with a mass per length sags at most this [m] (Irvine's catenary
+    // between its leave point and the platform anchor; no catenary for the force: too much).
+    double max_sag_m = 0;
 };
 
 struct HullSpec {
