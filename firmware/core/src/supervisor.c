@@ -27,6 +27,7 @@ void fw_set_state(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_state_t
     }
     const endless_fw_state_t prev = fw->sup.state;
     fw->sup.state = s;
+    fw->sup.start_pending = 0u; /* a START waiting for the settling belongs to that READY */
     fw->sup.state_since_us = fw->now_us;
     fw->sup.state_cycle = fw->cycle;
     endless_fw_event_t v;
@@ -113,6 +114,15 @@ static void ignored(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd, ui
     fw_push_event(fw, out, &v);
 }
 
+/* START in READY: a trajectory a fault interrupted resumes where it stopped, else it starts */
+static void start(endless_fw_t *fw, endless_fw_output_t *out)
+{
+    const double t0 = fw->motion.resume_valid ? fw->motion.resume_t_s : 0.0;
+    if (fw_motion_start_plan(fw, out, t0)) {
+        fw_set_state(fw, out, ENDLESS_FW_STATE_CHECKING);
+    }
+}
+
 static void cmd_quit(endless_fw_t *fw, endless_fw_output_t *out)
 {
     switch (fw->sup.state) {
@@ -195,7 +205,9 @@ static void commands(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd)
         cmd_fault_reset(fw, out);
     }
     if (cmd & ENDLESS_FW_CMD_STOP) {
-        if (fw->sup.state == ENDLESS_FW_STATE_RUNNING) {
+        if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->sup.start_pending) {
+            fw->sup.start_pending = 0u; /* the START that waited for the settling is withdrawn */
+        } else if (fw->sup.state == ENDLESS_FW_STATE_RUNNING) {
             fw_set_state(fw, out, ENDLESS_FW_STATE_STOPPING);
         } else if (fw->sup.state == ENDLESS_FW_STATE_CHECKING) {
             fw_set_state(fw, out, ENDLESS_FW_STATE_READY);
@@ -206,11 +218,11 @@ static void commands(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd)
     if (cmd & ENDLESS_FW_CMD_START) {
         if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->motion.traj != NULL &&
             fw->motion.est_valid && !fw->motion.settling) {
-            /* a trajectory a fault interrupted resumes where it stopped, else it starts */
-            const double t0 = fw->motion.resume_valid ? fw->motion.resume_t_s : 0.0;
-            if (fw_motion_start_plan(fw, out, t0)) {
-                fw_set_state(fw, out, ENDLESS_FW_STATE_CHECKING);
-            }
+            start(fw, out);
+        } else if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->motion.traj != NULL) {
+            /* READY, but the platform still settles into the measured pose (the stretch of an
+             * elastic cable ramps in): START acts on this READY once it has settled */
+            fw->sup.start_pending = 1u;
         } else if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->motion.traj == NULL) {
             ignored(fw, out, ENDLESS_FW_CMD_START, ENDLESS_FW_DETAIL_NO_TRAJECTORY);
         } else {
@@ -603,6 +615,12 @@ void fw_supervise(endless_fw_t *fw, endless_fw_output_t *out, uint32_t cmd,
                   endless_fw_rpdo_plan_t r[])
 {
     commands(fw, out, cmd);
+    /* a START that waited in READY for the settling (the last cycle ended it) */
+    if (fw->sup.state == ENDLESS_FW_STATE_READY && fw->sup.start_pending &&
+        fw->motion.traj != NULL && fw->motion.est_valid && !fw->motion.settling) {
+        fw->sup.start_pending = 0u;
+        start(fw, out);
+    }
     fw_drives_master_heartbeat(fw, out);
     switch (fw->sup.state) {
     case ENDLESS_FW_STATE_INIT: state_init(fw, out); break;

@@ -181,13 +181,20 @@ static void test_fk_inverts_the_model(void **state)
     assert_true(ready_settled(h));
     fwh_step(h, ENDLESS_FW_CMD_START);
     int running = 0;
-    double err = 1.0;
+    double err = 1.0, ref[3] = {0.0, 0.0, 0.0};
+    /* the estimate is of the lengths the drives report, which are the command of
+     * tracking_delay_cycles ago (the one-cycle pipeline): compare with that one */
+    const uint32_t delay = h->fw.params.tracking_delay_cycles;
+    double sent[8][3];
+    assert_true(delay < 8u);
     for (int s = 0; s < 2000 && fwh_event(h, ENDLESS_FW_EV_TRAJ_DONE) < 0; s++) {
         fwh_step(h, 0);
         assert_int_not_equal(h->fw.sup.state, ENDLESS_FW_STATE_FAULT);
-        if (h->fw.sup.state == ENDLESS_FW_STATE_RUNNING) {
+        memcpy(sent[s % 8], h->fw.motion.pose_cmd, sizeof sent[0]);
+        if (h->fw.sup.state == ENDLESS_FW_STATE_RUNNING && s >= (int)delay) {
             const double *e = h->fw.motion.pose_est;
-            const double *q = h->fw.motion.pose_cmd;
+            const double *q = sent[(s - (int)delay) % 8];
+            memcpy(ref, q, sizeof ref);
             err = sqrt((e[0] - q[0]) * (e[0] - q[0]) + (e[1] - q[1]) * (e[1] - q[1]) +
                        (e[2] - q[2]) * (e[2] - q[2]));
             running++;
@@ -203,7 +210,7 @@ static void test_fk_inverts_the_model(void **state)
     endless_fw_fk_info_t info;
     const endless_status_t st = endless_fw_fk(&h->fw.motion.model, &d, len, rigid, NULL, &info);
     assert_true(st == ENDLESS_OK || st == ENDLESS_E_TIMEOUT);
-    const double *q = h->fw.motion.pose_cmd;
+    const double *q = ref;
     const double rigid_err =
         sqrt((rigid[0] - q[0]) * (rigid[0] - q[0]) + (rigid[1] - q[1]) * (rigid[1] - q[1]) +
              (rigid[2] - q[2]) * (rigid[2] - q[2]));
@@ -213,11 +220,57 @@ static void test_fk_inverts_the_model(void **state)
      * the first estimate is a tenth of the tracking tolerance) */
     assert_true(info.residual_m > 0.1 * h->img.control.tracking_tolerance_m);
     /* the counts round the length to 7.7 um and FK stops at its tolerance: the estimate is
-     * the pose within 0.1 mm, against several millimetres without the stretch */
-    if (!(err < 1e-4)) {
-        fail_msg("FK estimate %.3g m from the held pose", err);
+     * the commanded pose within 10 um (1.8 um measured); without the stretch it is 44 um off
+     * and leaves a residual of a millimetre */
+    if (!(err < 1e-5 && rigid_err > 2e-5)) {
+        fail_msg("FK estimate %.3g m from the commanded pose, %.3g m without the stretch", err,
+                 rigid_err);
     }
     free(h);
+}
+
+/* START during the settling after enable (READY, the stretch still ramping in) waits for the
+ * settling and then starts, without an "ignored" event; STOP withdraws it, and so does
+ * leaving READY. The port sends START once, as soon as it sees READY (hil.cable-model). */
+static void test_start_waits_for_settling(void **state)
+{
+    (void)state;
+    for (int withdraw = 0; withdraw < 2; withdraw++) {
+        fwh_t *h = h_new();
+        endless_fw_traj_t t;
+        assert_int_equal(endless_fw_traj_yaw_turn(fwh_centre, 10.0, 1.0, &t), ENDLESS_OK);
+        assert_int_equal(endless_fw_set_trajectory(&h->fw, &t), ENDLESS_OK);
+        assert_true(fwh_ready(h));
+        assert_true(h->fw.motion.settling);
+        fwh_step(h, ENDLESS_FW_CMD_START);
+        assert_true(fwh_event(h, ENDLESS_FW_EV_COMMAND_IGNORED) < 0);
+        assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+        if (withdraw) {
+            fwh_step(h, ENDLESS_FW_CMD_STOP);
+        }
+        int settled_at = -1, started_at = -1;
+        for (int s = 0; s < 2000 && started_at < 0; s++) {
+            fwh_step(h, 0);
+            assert_true(fwh_event(h, ENDLESS_FW_EV_COMMAND_IGNORED) < 0);
+            if (settled_at < 0 && !h->fw.motion.settling) {
+                settled_at = s;
+            }
+            if (h->fw.sup.state != ENDLESS_FW_STATE_READY) {
+                started_at = s;
+            }
+        }
+        assert_true(settled_at > 0);
+        if (withdraw) {
+            assert_int_equal(started_at, -1); /* withdrawn: READY holds */
+            assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_READY);
+        } else {
+            /* the cycle after the one that ended the settling */
+            assert_int_equal(started_at, settled_at + 1);
+            assert_true(h->fw.sup.state == ENDLESS_FW_STATE_CHECKING ||
+                        h->fw.sup.state == ENDLESS_FW_STATE_RUNNING);
+        }
+        free(h);
+    }
 }
 
 /* A robot without section 11 is rigid and straight: the commanded lengths are the core's
@@ -247,6 +300,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_turn_counts_from_the_cable_model),
         cmocka_unit_test(test_fk_inverts_the_model),
+        cmocka_unit_test(test_start_waits_for_settling),
         cmocka_unit_test(test_without_section_rigid),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -56,6 +56,8 @@ typedef struct {
     uint8_t end_phase;       /* 0 hold to standstill, 1 braking, 2 switching off */
     uint32_t still_cycles;   /* cycles every winch moved at most 1 count */
     int32_t last_actual[ENDLESS_MAX_CABLES];
+    uint8_t start_pending;   /* START came in READY while the platform still settled: it
+                              * starts once settled, unless READY is left first or STOP */
     uint64_t state_since_us; /* when the state was entered */
     int64_t state_cycle;     /* the cycle in which it was entered */
 } endless_fw_supervisor_t;
