@@ -435,8 +435,10 @@ void fw_drives_stop_objects(const endless_fw_t *fw, uint8_t i, endless_fw_stop_o
     o->quick_stop_decel_cnt_s2 = a >= 4294967295.0 ? 4294967295u : (uint32_t)lround(a);
 }
 
-/* the software position limits (0x607D) from the range of cable lengths in the frame box */
-static void position_limits(const endless_fw_t *fw, uint8_t i, int32_t lim[2])
+/* the software position limits (0x607D) from the range of cable lengths in the frame box,
+ * in the counts of winch w */
+static void position_limits_of(const endless_fw_t *fw, uint8_t i, const endless_fw_winch_t *w,
+                               int32_t lim[2])
 {
     const endless_image_t *img = fw->img;
     double d2 = 0.0;
@@ -447,13 +449,17 @@ static void position_limits(const endless_fw_t *fw, uint8_t i, int32_t lim[2])
                                                    : a;
         d2 += (a - c) * (a - c);
     }
-    const endless_fw_winch_t *w = &fw->drives.drive[i].winch;
     const double lo = fmax(0.0, sqrt(d2) - fw->motion.b_norm_m[i]);
     int32_t a = 0, b = 0;
     (void)endless_fw_winch_counts(w, lo, &a);
     (void)endless_fw_winch_counts(w, w->max_length_m, &b);
     lim[0] = a < b ? a : b;
     lim[1] = a < b ? b : a;
+}
+
+static void position_limits(const endless_fw_t *fw, uint8_t i, int32_t lim[2])
+{
+    position_limits_of(fw, i, &fw->drives.drive[i].winch, lim);
 }
 
 static uint8_t drive_steps(const endless_fw_t *fw, uint8_t i)
@@ -960,4 +966,78 @@ void fw_drives_emit(endless_fw_t *fw, endless_fw_output_t *out, endless_fw_rpdo_
             fw_tx(fw, out, b, &sync);
         }
     }
+}
+
+/* ---- calibration ------------------------------------------------------------------------- */
+
+int endless_fw_calibration_ready(const endless_fw_t *fw)
+{
+    if (fw == NULL || !fw->params.calibrating || fw->sup.state != ENDLESS_FW_STATE_PREOP) {
+        return 0;
+    }
+    for (uint8_t i = 0; i < fw->m; i++) {
+        const endless_fw_drive_t *d = &fw->drives.drive[i];
+        if (!d->configured || d->operational != 2u || !d->tpdo_seen) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+endless_status_t endless_fw_calibrate(endless_fw_t *fw, const double pose[6], int32_t home_cnt[],
+                                      endless_fw_event_t *why)
+{
+    if (fw == NULL || pose == NULL || home_cnt == NULL) {
+        return ENDLESS_E_ARG;
+    }
+    for (int k = 0; k < 6; k++) {
+        if (!isfinite(pose[k])) {
+            return ENDLESS_E_ARG;
+        }
+    }
+    if (!endless_fw_calibration_ready(fw)) {
+        return ENDLESS_E_STATE;
+    }
+    endless_fw_data_t *data = &fw->motion.chk_data;
+    const endless_status_t st = fw_ik6(fw, data, pose);
+    if (st != ENDLESS_OK) {
+        if (why != NULL) {
+            endless_fw_verdict(
+                why, st == ENDLESS_E_NONFINITE ? ENDLESS_FW_EV_NONFINITE : ENDLESS_FW_EV_IK,
+                &fw->drives, -1);
+            why->arg = (int16_t)st;
+        }
+        return ENDLESS_E_RANGE;
+    }
+    int32_t h[ENDLESS_MAX_CABLES];
+    for (uint8_t i = 0; i < fw->m; i++) {
+        const endless_fw_drive_t *d = &fw->drives.drive[i];
+        endless_fw_winch_t w = d->winch;
+        w.home_cnt = 0;
+        int32_t c = 0;
+        const double l = (double)data->length[i];
+        endless_status_t cs = endless_fw_winch_counts(&w, l, &c);
+        const int64_t home = (int64_t)d->actual_pos_cnt - (int64_t)c;
+        const int64_t far = home + (int64_t)w.pos_sign * (int64_t)w.max_cnt;
+        int ok = cs == ENDLESS_OK && home <= (1 << 30) && home >= -(1 << 30) && far <= INT32_MAX &&
+                 far >= INT32_MIN;
+        if (ok) {
+            int32_t lim[2];
+            w.home_cnt = (int32_t)home;
+            position_limits_of(fw, i, &w, lim);
+            ok = d->actual_pos_cnt >= lim[0] && d->actual_pos_cnt <= lim[1];
+        }
+        if (!ok) {
+            if (why != NULL) {
+                (void)refuse_init(why, ENDLESS_E_RANGE, ENDLESS_FW_DETAIL_INIT_CALIBRATION, i,
+                                  (double)home, (double)(1 << 30));
+                why->aux[0] = l;
+                why->aux[1] = (double)d->actual_pos_cnt;
+            }
+            return ENDLESS_E_RANGE;
+        }
+        h[i] = (int32_t)home;
+    }
+    memcpy(home_cnt, h, sizeof h[0] * fw->m);
+    return ENDLESS_OK;
 }

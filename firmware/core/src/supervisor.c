@@ -242,6 +242,9 @@ static void enable_timeout(endless_fw_t *fw, endless_fw_output_t *out, int i, ui
 static void state_preop(endless_fw_t *fw, endless_fw_output_t *out)
 {
     if (fw_drives_preop(fw, out)) {
+        if (fw->params.calibrating) {
+            return; /* configured, operational, TPDOs on SYNC: the port reads them */
+        }
         for (uint8_t i = 0; i < fw->m; i++) {
             fw->drives.drive[i].cia_since_us = fw->now_us;
             fw->drives.drive[i].hold_latched = 0;

@@ -3,7 +3,7 @@
 #   endless_fw_socketcan  the one SocketCAN adapter: raw CAN sockets and frame conversion, no
 #                         dependency on the core (endless-fw, endless winchsim and
 #                         tests/system/hil/test_socketcan link it)
-#   endless_fw_port       everything of the port but main(): arguments, transmit
+#   endless_fw_port       everything of the port but main(): arguments, calibration file, transmit
 #                         queue, SPSC ring, LCM publisher and telemetry copy (with ENDLESS_WITH_LCM)
 #   endless-fw            the executable
 find_package(Threads REQUIRED)
@@ -14,7 +14,7 @@ target_include_directories(endless_fw_socketcan PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(endless_fw_socketcan PUBLIC endless_canopen endless_base)
 endless_target_flags(endless_fw_socketcan)
 
-add_library(endless_fw_port STATIC args.c txq.c spsc.c supervise.c)
+add_library(endless_fw_port STATIC args.c calibfile.c txq.c spsc.c supervise.c)
 add_library(endless::fw_port ALIAS endless_fw_port)
 target_include_directories(endless_fw_port PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(endless_fw_port PUBLIC endless_fw_socketcan endless_fw_core Threads::Threads m)

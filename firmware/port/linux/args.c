@@ -13,6 +13,7 @@ static const char usage[] =
     "                  [--lcm URL|off] [--channel PREFIX] [--decimation N]\n"
     "                  [--rt LOOP[,PUB[,LOG]]] [--cpu LOOP[,PUB[,LOG]]] [--allow-non-rt]\n"
     "                  [--duration S] [--max-overruns N] [--master-node N] [--hold-on-fault]\n"
+    "                  [--calibration FILE | --pre-homed] [--calibrate X,Y,Z[,R,P,Y]]\n"
     "                  [--quiet]\n"
     "  --image FILE       robot image written by `endless pack` (the only configuration)\n"
     "  --can IF,...       one SocketCAN interface per bus of the image, in its bus order\n"
@@ -36,6 +37,14 @@ static const char usage[] =
     "                     default 127; not a drive's node)\n"
     "  --hold-on-fault    on a fault stay in FAULT (drives quick-stopped) until SIGUSR1\n"
     "                     (fault reset, re-enable, resume) or SIGINT/SIGTERM; default: stop\n"
+    "  --calibration FILE the drives' calibration (default: the image's path with .img\n"
+    "                     replaced by .calib); a run refuses a missing file, another\n"
+    "                     robot or image, a drive whose bus, node or 0x1018 differ\n"
+    "  --pre-homed        no calibration: the drives already count from the image's\n"
+    "                     home_cnt (a simulator or drives homed by their own procedure)\n"
+    "  --calibrate X,Y,Z[,ROLL,PITCH,YAW]  the platform stands at this pose [m, rad]: run\n"
+    "                     the start-up, read every drive's position, write the\n"
+    "                     calibration file (atomically) and exit; enables nothing\n"
     "  --quiet            only warnings, errors and the summary line\n"
     "exit codes: 0 completed or stopped on request, 2 usage or input error, 3 configuration\n"
     "refused (image, bus load, trajectory), 4 fault stop, 5 system error (CAN, LCM, clock)\n";
@@ -126,6 +135,55 @@ static endless_status_t parse_can(const char *v, endless_fwargs_t *out, char *ms
 }
 
 /* turn[:X,Y,Z[,D[,T]]] or hold[:X,Y,Z[,D]]; anything else is a file name. */
+/* comma-separated finite numbers of option opt into f[0, cap); *n = how many. More than cap:
+ * ENDLESS_E_RANGE with no message (the caller says what the option takes). */
+static endless_status_t parse_numbers(const char *opt, const char *v, const char *p, int cap,
+                                      double f[], int *n, char *msg, size_t msg_len)
+{
+    char field[64];
+    *n = 0;
+    for (;;) {
+        const char *comma = strchr(p, ',');
+        size_t len = comma ? (size_t)(comma - p) : strlen(p);
+        if (*n == cap) {
+            return ENDLESS_E_RANGE;
+        }
+        if (len == 0 || len >= sizeof field) {
+            return bad(msg, msg_len, "%s: field %d of '%s' is empty or too long", opt, *n + 1, v);
+        }
+        memcpy(field, p, len);
+        field[len] = '\0';
+        if (!to_double(field, &f[*n])) {
+            return bad(msg, msg_len, "%s: field %d of '%s' ('%s') is not a finite number", opt,
+                       *n + 1, v, field);
+        }
+        ++*n;
+        if (comma == NULL) {
+            return ENDLESS_OK;
+        }
+        p = comma + 1;
+    }
+}
+
+/* --calibrate X,Y,Z[,ROLL,PITCH,YAW] [m, rad] */
+static endless_status_t parse_pose(const char *v, endless_fwargs_t *out, char *msg, size_t msg_len)
+{
+    int n = 0;
+    double f[6] = {0};
+    endless_status_t st = parse_numbers("--calibrate", v, v, 6, f, &n, msg, msg_len);
+    if (st == ENDLESS_E_RANGE || (st == ENDLESS_OK && n != 3 && n != 6)) {
+        return bad(msg, msg_len,
+                   "--calibrate: '%s' is not X,Y,Z or X,Y,Z,ROLL,PITCH,YAW [m, rad] (%d numbers)",
+                   v, n);
+    }
+    if (st != ENDLESS_OK) {
+        return st;
+    }
+    memcpy(out->calib_pose, f, sizeof f);
+    out->calibrate = 1;
+    return ENDLESS_OK;
+}
+
 static endless_status_t parse_traj(const char *v, endless_fwargs_t *out, char *msg, size_t msg_len)
 {
     int turn = strncmp(v, "turn", 4) == 0 && (v[4] == '\0' || v[4] == ':');
@@ -147,30 +205,13 @@ static endless_status_t parse_traj(const char *v, endless_fwargs_t *out, char *m
     const int max_fields = turn ? 5 : 4;
     double f[5] = {0};
     int n = 0;
-    const char *p = v + 5;
-    char field[64];
-    for (;;) {
-        const char *comma = strchr(p, ',');
-        size_t len = comma ? (size_t)(comma - p) : strlen(p);
-        if (n == max_fields) {
-            return bad(msg, msg_len, "--trajectory: %s takes at most %d numbers (%s) in '%s'", name,
-                       max_fields, turn ? "X,Y,Z,DURATION_S,TURNS" : "X,Y,Z,DURATION_S", v);
-        }
-        if (len == 0 || len >= sizeof field) {
-            return bad(msg, msg_len, "--trajectory: field %d of '%s' is empty or too long", n + 1,
-                       v);
-        }
-        memcpy(field, p, len);
-        field[len] = '\0';
-        if (!to_double(field, &f[n])) {
-            return bad(msg, msg_len, "--trajectory: field %d of '%s' ('%s') is not a finite number",
-                       n + 1, v, field);
-        }
-        ++n;
-        if (comma == NULL) {
-            break;
-        }
-        p = comma + 1;
+    endless_status_t st = parse_numbers("--trajectory", v, v + 5, max_fields, f, &n, msg, msg_len);
+    if (st == ENDLESS_E_RANGE) {
+        return bad(msg, msg_len, "--trajectory: %s takes at most %d numbers (%s) in '%s'", name,
+                   max_fields, turn ? "X,Y,Z,DURATION_S,TURNS" : "X,Y,Z,DURATION_S", v);
+    }
+    if (st != ENDLESS_OK) {
+        return st;
     }
     if (n < 3) {
         return bad(msg, msg_len, "--trajectory: %s needs X,Y,Z (got %d number%s in '%s')", name, n,
@@ -265,7 +306,7 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
     }
     int seen_image = 0, seen_can = 0, seen_traj = 0, seen_rate = 0, seen_lcm = 0, seen_dec = 0,
         seen_rt = 0, seen_cpu = 0, seen_dur = 0, seen_channel = 0, seen_overruns = 0,
-        seen_master = 0;
+        seen_master = 0, seen_calibrate = 0, seen_calibration = 0;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         if (strcmp(a, "--quiet") == 0) {
@@ -278,6 +319,10 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
         }
         if (strcmp(a, "--allow-non-rt") == 0) {
             out->allow_non_rt = 1;
+            continue;
+        }
+        if (strcmp(a, "--pre-homed") == 0) {
+            out->pre_homed = 1;
             continue;
         }
         if (strncmp(a, "--", 2) != 0) {
@@ -317,6 +362,10 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
             seen = &seen_overruns;
         } else if (strcmp(name, "--master-node") == 0) {
             seen = &seen_master;
+        } else if (strcmp(name, "--calibrate") == 0) {
+            seen = &seen_calibrate;
+        } else if (strcmp(name, "--calibration") == 0) {
+            seen = &seen_calibration;
         } else {
             return bad(msg, msg_len, "unknown option '%s' (see --help)", name);
         }
@@ -415,6 +464,16 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
                 return bad(msg, msg_len, "--master-node: %s is not a node id in 1..127", v);
             }
             out->master_node = (uint8_t)l;
+        } else if (seen == &seen_calibrate) {
+            endless_status_t st = parse_pose(v, out, msg, msg_len);
+            if (st != ENDLESS_OK) {
+                return st;
+            }
+        } else if (seen == &seen_calibration) {
+            if (*v == '\0') {
+                return bad(msg, msg_len, "--calibration: empty file name");
+            }
+            out->calib_path = v;
         } else if (seen == &seen_channel) {
             size_t n = strlen(v);
             if (n == 0 || n > 48) {
@@ -446,6 +505,14 @@ endless_status_t endless_fwargs_parse(int argc, char *const argv[], endless_fwar
     }
     if (!seen_can) {
         return bad(msg, msg_len, "--can is required (see --help)");
+    }
+    if (out->pre_homed && (seen_calibration || seen_calibrate)) {
+        return bad(msg, msg_len, "--pre-homed reads no calibration: not with %s",
+                   seen_calibrate ? "--calibrate" : "--calibration");
+    }
+    if (seen_calibrate && (seen_traj || seen_dur)) {
+        return bad(msg, msg_len, "--calibrate moves nothing: not with %s",
+                   seen_traj ? "--trajectory" : "--duration");
     }
     if (out->rt_prio == 0 && !out->allow_non_rt) {
         return bad(msg, msg_len,

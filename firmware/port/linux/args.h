@@ -3,7 +3,8 @@
  *   endless-fw --image FILE --can IF[,IF...] [--trajectory SPEC] [--rate HZ] [--lcm URL|off]
  *              [--channel PREFIX] [--decimation N] [--rt LOOP[,PUB[,LOG]]]
  *              [--cpu LOOP[,PUB[,LOG]]] [--allow-non-rt] [--duration S]
- *              [--max-overruns N] [--hold-on-fault] [--quiet]
+ *              [--max-overruns N] [--hold-on-fault] [--calibration FILE | --pre-homed]
+ *              [--calibrate X,Y,Z[,ROLL,PITCH,YAW]] [--quiet]
  *
  * SPEC: turn[:X,Y,Z[,DURATION_S[,TURNS]]]   full yaw turn(s) at (X, Y, Z) [m]; default
  *                                           (0, 0, 1.5), 20 s, 1 turn (TURNS may be negative)
@@ -55,7 +56,11 @@ typedef struct {
     uint8_t master_node;   /* --master-node: 1..127; 0 = core default (127) */
     int hold_on_fault;     /* --hold-on-fault: stay in FAULT, SIGUSR1 resets */
     int quiet;             /* --quiet: no start-up lines, summary only */
-    int help;              /* --help: print usage, exit 0 */
+    const char *calib_path; /* --calibration FILE; NULL = the default (calibfile.h) */
+    int pre_homed;          /* --pre-homed: no calibration file, the image's home counts */
+    int calibrate;          /* --calibrate given: calibrate at calib_pose and exit */
+    double calib_pose[6];   /* x, y, z [m], roll, pitch, yaw [rad] */
+    int help;               /* --help: print usage, exit 0 */
 } endless_fwargs_t;
 
 #define ENDLESS_FWARGS_DEFAULT_DECIMATION 10u
@@ -70,7 +75,9 @@ typedef struct {
  * --max-overruns 1..32,
  * --duration (0, 1e6] s, --channel 1..48 of
  * [A-Za-z0-9_./-], turn/hold numbers finite, durations (0, 1e6] s, turns non-zero with
- * |turns| <= 1000, at most 8 interfaces of 1..15 characters.
+ * |turns| <= 1000, at most 8 interfaces of 1..15 characters, --calibrate 3 or 6 finite
+ * numbers; --pre-homed not with --calibration or --calibrate, --calibrate not with
+ * --trajectory or --duration.
  * Returns ENDLESS_OK, or ENDLESS_E_ARG with one line in msg (capacity msg_len, always
  * NUL-terminated when msg_len > 0) naming the option and the value; with --help, ENDLESS_OK
  * and out->help = 1 (other options are not checked). Start-up. */

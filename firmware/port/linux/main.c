@@ -8,6 +8,7 @@
  * pre-operational), then a summary line. */
 #define _GNU_SOURCE
 #include <errno.h>
+#include <fcntl.h>
 #include <inttypes.h>
 #include <math.h>
 #include <pthread.h>
@@ -24,6 +25,7 @@
 #include <unistd.h>
 
 #include "args.h"
+#include "calibfile.h"
 #include "canframe.h"
 #include "endless/fw/step.h"
 #include "endless/image.h"
@@ -295,6 +297,10 @@ typedef struct {
     int fail_code;         /* a system or step failure overrides the supervisor's exit code */
     const char *fail_reason;
     uint8_t err_warned[ENDLESS_IMAGE_MAX_BUSES];
+    uint32_t image_crc32;  /* of the whole image file: the calibration's tie to it */
+    char calib_path[4096]; /* --calibration, or the default next to the image */
+    int calibrated;        /* --calibrate: the file is written (or refused) */
+    char calib_note[320];  /* the start-up line about the calibration */
 } run_t;
 
 static run_t g_run;
@@ -315,6 +321,7 @@ static int load_image(run_t *r)
                            : strerror(e));
         return EXIT_USAGE;
     }
+    r->image_crc32 = endless_image_crc32(g_image_buf, image_len);
     endless_image_fault_t ifault;
     endless_status_t st = endless_image_parse(g_image_buf, image_len, &g_img, &ifault);
     if (st != ENDLESS_OK) {
@@ -350,6 +357,7 @@ static int configure(run_t *r)
         r->params.overruns_max = r->args.max_overruns;
     }
     r->params.master_node = r->args.master_node;
+    r->params.calibrating = r->args.calibrate ? 1u : 0u;
     r->rate_hz = r->args.rate_hz > 0.0 ? r->args.rate_hz : g_img.control.rate_hz;
     uint16_t hb_ms = r->params.heartbeat_producer_ms;
     if (hb_ms == 0) {
@@ -443,7 +451,10 @@ static int load_trajectory(run_t *r)
     const endless_fwargs_t *a = &r->args;
     const double pose0[6] = {
         a->traj_position_m[0], a->traj_position_m[1], a->traj_position_m[2], 0, 0, 0};
-    if (a->traj == ENDLESS_FWARGS_TRAJ_TURN) {
+    if (a->calibrate) {
+        /* nothing moves; the pose is checked as a hold would be (maps, IK, forces) */
+        st = endless_fw_traj_hold(a->calib_pose, 1.0, &r->traj);
+    } else if (a->traj == ENDLESS_FWARGS_TRAJ_TURN) {
         st = endless_fw_traj_yaw_turn(pose0, a->traj_duration_s, a->traj_turns, &r->traj);
     } else if (a->traj == ENDLESS_FWARGS_TRAJ_HOLD) {
         st = endless_fw_traj_hold(pose0, a->traj_duration_s, &r->traj);
@@ -647,10 +658,189 @@ static int realtime(run_t *r)
     return 0;
 }
 
+/* ---- calibration (docs/flashing.md "Calibration") ---- */
+
+/* the calibration file's path: --calibration, else the image's with .img replaced by .calib
+ * (or .calib appended) */
+static int calib_path(run_t *r)
+{
+    const char *p = r->args.calib_path;
+    int n = 0;
+    if (p != NULL) {
+        n = snprintf(r->calib_path, sizeof r->calib_path, "%s", p);
+    } else {
+        const char *img = r->args.image_path;
+        size_t len = strlen(img);
+        if (len > 4 && strcmp(img + len - 4, ".img") == 0) {
+            len -= 4;
+        }
+        n = snprintf(r->calib_path, sizeof r->calib_path, "%.*s.calib", (int)len, img);
+    }
+    if (n < 0 || (size_t)n >= sizeof r->calib_path) {
+        say("calibration file name too long (%d characters)", n);
+        return EXIT_USAGE;
+    }
+    return 0;
+}
+
+/* the calibration file read, checked against the image and put into its drive profiles
+ * (home counts, every identity field expected); --calibrate: only that its path can be
+ * written over; --pre-homed: nothing. 0 or an exit code */
+static int load_calibration(run_t *r)
+{
+    if (r->args.pre_homed) {
+        (void)snprintf(r->calib_note, sizeof r->calib_note,
+                       "--pre-homed: no calibration, the drives count from the image's home "
+                       "counts");
+        return 0;
+    }
+    int rc = calib_path(r);
+    if (rc != 0) {
+        return rc;
+    }
+    if (r->args.calibrate) {
+        struct stat st;
+        if (lstat(r->calib_path, &st) == 0 && !S_ISREG(st.st_mode)) {
+            say("--calibrate: '%s' exists and is not a regular file (not replaced)", r->calib_path);
+            return EXIT_USAGE;
+        }
+        (void)snprintf(r->calib_note, sizeof r->calib_note,
+                       "--calibrate: the drives' positions at the pose go to '%.200s'",
+                       r->calib_path);
+        return 0;
+    }
+    uint8_t *text = NULL;
+    size_t len = 0;
+    const int e = read_file(r->calib_path, ENDLESS_CALIB_MAX_BYTES * 4u, &text, &len);
+    if (e != 0) {
+        say("calibration '%s': %s%s", r->calib_path,
+            e == EFBIG     ? "too large for a calibration file"
+            : e == ENOTSUP ? "not a regular file"
+                           : strerror(e),
+            e == ENOENT ? " (calibrate first: endless-fw --calibrate X,Y,Z at a known pose; "
+                          "--pre-homed for drives already referenced)"
+                        : "");
+        return EXIT_REFUSED;
+    }
+    endless_calib_t cal;
+    endless_calib_error_t err;
+    endless_status_t st = endless_calib_parse((const char *)text, len, &cal, &err);
+    free(text);
+    if (st != ENDLESS_OK) {
+        say("calibration '%s': %s", r->calib_path, err.text);
+        return EXIT_USAGE;
+    }
+    st = endless_calib_apply(&cal, r->image_crc32, &g_img, &err);
+    if (st != ENDLESS_OK) {
+        say("calibration '%s' refused: %s", r->calib_path, err.text);
+        return EXIT_REFUSED;
+    }
+    (void)snprintf(r->calib_note, sizeof r->calib_note,
+                   "calibration '%.200s': %u drives, home counts; identities incl. serial "
+                   "checked at start-up",
+                   r->calib_path, cal.m);
+    return 0;
+}
+
+/* write text to path atomically: a temporary file beside it, fsync, rename; 0 or an errno */
+static int write_atomic(const char *path, const char *text, size_t len)
+{
+    char tmp[4096 + 32];
+    const int n = snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    if (n < 0 || (size_t)n >= sizeof tmp) {
+        return ENAMETOOLONG;
+    }
+    const int fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0) {
+        return errno;
+    }
+    size_t done = 0;
+    int e = 0;
+    while (done < len && e == 0) {
+        const ssize_t w = write(fd, text + done, len - done);
+        if (w < 0 && errno != EINTR) {
+            e = errno;
+        } else if (w > 0) {
+            done += (size_t)w;
+        }
+    }
+    if (e == 0 && fsync(fd) != 0) {
+        e = errno;
+    }
+    if (close(fd) != 0 && e == 0) {
+        e = errno;
+    }
+    struct stat st;
+    if (e == 0 && lstat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
+        e = ENOTSUP; /* became something else meanwhile: not replaced */
+    }
+    if (e == 0 && rename(tmp, path) != 0) {
+        e = errno;
+    }
+    if (e != 0) {
+        (void)unlink(tmp);
+    }
+    return e;
+}
+
+/* --calibrate, once every drive reports: the home counts of the pose, the file written; the
+ * run then ends (exit 0 written, 3 refused, 5 not written). Runs in the loop, in PREOP,
+ * where nothing is enabled and nothing waits on the period. */
+static void calibrate_now(run_t *r, int64_t elapsed)
+{
+    r->calibrated = 1;
+    int32_t home[ENDLESS_MAX_CABLES];
+    endless_fw_event_t why;
+    memset(&why, 0, sizeof why);
+    const endless_status_t st = endless_fw_calibrate(&g_fw, r->args.calib_pose, home, &why);
+    if (st != ENDLESS_OK) {
+        char text[ENDLESS_FW_TEXT_LEN];
+        (void)endless_fw_event_text(&why, g_bus_names, g_img.n_buses, text, sizeof text);
+        log_port((int64_t)r->cycles, ENDLESS_FW_SEV_FAULT, "calibration refused: %s",
+                 why.code != 0 ? text : endless_status_str(st));
+        endless_port_sup_quit(&r->sup, elapsed, "calibration refused", ENDLESS_SUP_EXIT_REFUSED);
+        return;
+    }
+    endless_calib_t cal;
+    memset(&cal, 0, sizeof cal);
+    memcpy(cal.robot_name, g_img.robot_name, sizeof cal.robot_name);
+    cal.robot_name[sizeof cal.robot_name - 1u] = '\0';
+    cal.image_crc32 = r->image_crc32;
+    memcpy(cal.pose, r->args.calib_pose, sizeof cal.pose);
+    cal.m = g_fw.m;
+    for (uint8_t i = 0; i < g_fw.m; i++) {
+        const endless_fw_drive_t *d = &g_fw.drives.drive[i];
+        cal.cable[i].bus = d->bus;
+        cal.cable[i].node = d->node;
+        memcpy(cal.cable[i].identity, d->identity, sizeof cal.cable[i].identity);
+        cal.cable[i].home_cnt = home[i];
+    }
+    static char text[ENDLESS_CALIB_MAX_BYTES];
+    size_t len = 0;
+    endless_status_t fs = endless_calib_format(&cal, text, sizeof text, &len);
+    const int e = fs == ENDLESS_OK ? write_atomic(r->calib_path, text, len) : 0;
+    if (fs != ENDLESS_OK || e != 0) {
+        log_port((int64_t)r->cycles, ENDLESS_FW_SEV_FAULT, "calibration '%s' not written: %s",
+                 r->calib_path, fs != ENDLESS_OK ? endless_status_str(fs) : strerror(e));
+        r->fail_code = EXIT_SYSTEM;
+        r->fail_reason = "calibration not written";
+        endless_port_sup_quit(&r->sup, elapsed, "calibration not written", ENDLESS_SUP_EXIT_FAULT);
+        return;
+    }
+    log_port((int64_t)r->cycles, ENDLESS_FW_SEV_INFO,
+             "calibrated %u drives at (%g, %g, %g) m, (%g, %g, %g) rad: wrote '%s'", cal.m,
+             cal.pose[0], cal.pose[1], cal.pose[2], cal.pose[3], cal.pose[4], cal.pose[5],
+             r->calib_path);
+    endless_port_sup_quit(&r->sup, elapsed, "calibrated", ENDLESS_SUP_EXIT_DONE);
+}
+
 /* everything before the first cycle; 0 or an exit code */
 static int start_up(run_t *r)
 {
     int rc = load_image(r);
+    if (rc == 0) {
+        rc = load_calibration(r);
+    }
     if (rc == 0) {
         rc = configure(r);
     }
@@ -684,6 +874,7 @@ static int start_up(run_t *r)
             " us), trajectory of %.3f s checked (%" PRIu32 " samples), decimation %" PRIu32,
             g_img.robot_name, g_fw.m, g_img.n_buses, r->rate_hz, r->period_ns / 1000,
             r->traj.duration_s, r->n_checked, r->args.decimation);
+        say("%s", r->calib_note);
     }
     endless_port_sup_init(&r->sup, r->args.hold_on_fault, r->args.duration_s,
                           r->params.stop_time_s + STOP_GRACE_S);
@@ -870,6 +1061,9 @@ static int cycle(run_t *r)
     }
     send_tx(r);
     publish(r, utime, lat, compute);
+    if (r->args.calibrate && !r->calibrated && endless_fw_calibration_ready(&g_fw)) {
+        calibrate_now(r, elapsed);
+    }
     if (endless_port_sup_after(&r->sup, &g_out, elapsed)) {
         if (!g_out.done) {
             say("the controlled stop did not finish within %.1f s", r->sup.stop_limit_s);

@@ -103,6 +103,17 @@ int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out
     return 0;
 }
 
+void endless_port_sup_quit(endless_port_sup_t *s, int64_t elapsed_ns, const char *reason,
+                           int exit_code)
+{
+    if (s->quit_sent) {
+        return;
+    }
+    snprintf(s->reason, sizeof s->reason, "%s", reason);
+    s->exit_code = exit_code;
+    quit(s, elapsed_ns);
+}
+
 int64_t endless_port_next_deadline(int64_t deadline_ns, int64_t end_ns, int64_t period_ns,
                                    uint64_t *overruns)
 {

@@ -64,6 +64,11 @@ uint32_t endless_port_sup_commands(endless_port_sup_t *s, int64_t elapsed_ns, in
 int endless_port_sup_after(endless_port_sup_t *s, const endless_fw_output_t *out,
                            int64_t elapsed_ns);
 
+/* The port's own end of a run (calibration written, or refused): QUIT with this reason and
+ * exit code (ENDLESS_SUP_EXIT_*) unless a quit is already under way. */
+void endless_port_sup_quit(endless_port_sup_t *s, int64_t elapsed_ns, const char *reason,
+                           int exit_code);
+
 /* The loop's next deadline after a cycle whose work ended at end_ns (CLOCK_MONOTONIC):
  * deadline + period, or, when the work overran it, the first deadline after end_ns. Every
  * period skipped counts one overrun into *overruns (a stall of 800 ms at 500 Hz is 400

@@ -232,6 +232,9 @@ static const endless_fw_event_template_t k_templates[] = {
      "master node {value:%u} is also a drive's node on bus {aux0:%u}"},
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_HOME,
      "cable {cable}: home count and cable range do not fit 32-bit counts"},
+    {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_CALIBRATION,
+     "cable {cable}: calibration refused: position {aux1:%.0f} at length {aux0:%.4f} m gives "
+     "home count {value:%.0f}, beyond +-2^30, 32-bit counts or the 0x607D limits"},
 };
 
 const endless_fw_event_template_t *endless_fw_event_templates(size_t *n)

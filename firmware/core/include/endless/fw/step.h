@@ -160,6 +160,10 @@ typedef struct {
                                   a drive reports at SYNC k the position of cycle k's target,
                                   which the step of cycle k + 1 reads (1) */
     endless_fw_fk_opts_t fk;   /* forward kinematics (fk.h defaults) */
+    uint8_t calibrating;       /* 1: calibration (endless-fw --calibrate): the start-up runs,
+                                  then the firmware stays in PREOP with every drive configured
+                                  and operational (TPDOs on SYNC), nothing is enabled; see
+                                  endless_fw_calibrate (0) */
 } endless_fw_params_t;
 
 /* Fill the defaults given above. */
@@ -255,6 +259,25 @@ endless_status_t endless_fw_check_trajectory_progress(
  * counters; out's frames and events are rewritten (no events). Returns ENDLESS_OK,
  * ENDLESS_E_ARG (NULL, no image). */
 endless_status_t endless_fw_final_stop(endless_fw_t *fw, endless_fw_output_t *out);
+
+/* Calibration (params.calibrating): 1 when every drive is configured, operational and has
+ * sent a TPDO1 (its position actual 0x6064 and its identity 0x1018 are known), else 0.
+ * Anywhere. */
+int endless_fw_calibration_ready(const endless_fw_t *fw);
+
+/* The home counts (the count at zero cable length, the drive profile's home_cnt) that make
+ * the drives' present positions the cable lengths of pose [m, rad] (x, y, z, roll, pitch,
+ * yaw): home_cnt[i] = actual - pos_sign * round(l_i * counts_per_m), l_i the straight-cable
+ * IK the firmware commands. Refused: a pose whose IK fails or is not finite (ENDLESS_FW_EV_IK
+ * / _NONFINITE), a length outside [0, the winch's longest], a home count beyond +-2^30 or one
+ * whose range does not fit 32-bit counts, a present position outside the software position
+ * limits (0x607D) that home count gives (ENDLESS_FW_EV_INIT_REFUSED, detail INIT_HOME,
+ * value = the home count). Returns ENDLESS_OK, ENDLESS_E_ARG (NULL, pose not finite),
+ * ENDLESS_E_STATE (not endless_fw_calibration_ready), ENDLESS_E_RANGE (refused: why, may
+ * be NULL, says which cable); home_cnt untouched on error. Uses the pre-check's IK scratch.
+ * Start-up (O(m)). */
+endless_status_t endless_fw_calibrate(endless_fw_t *fw, const double pose[6], int32_t home_cnt[],
+                                      endless_fw_event_t *why);
 
 /* One control cycle. out is fully rewritten (frames, events, telemetry). Returns ENDLESS_OK,
  * ENDLESS_E_ARG (NULL, rx NULL with n_rx > 0, time going backwards: nothing is sent).

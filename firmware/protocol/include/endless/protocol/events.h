@@ -164,6 +164,8 @@ enum {
     ENDLESS_FW_DETAIL_INIT_BUS_PARAMS = 14,
     ENDLESS_FW_DETAIL_INIT_MASTER_NODE = 15, /* value = master node, aux[0] = bus */
     ENDLESS_FW_DETAIL_INIT_HOME = 16,        /* cable: home count + range beyond int32 */
+    ENDLESS_FW_DETAIL_INIT_CALIBRATION = 17, /* cable: value = home count, aux[0] = length
+                                                [m], aux[1] = position actual [counts] */
     ENDLESS_FW_DETAIL_FORCE_OVERLOAD = 1     /* 120: above the overload limit (0: slack) */
 };
 
