@@ -49,6 +49,9 @@ const char k_usage[] =
     "                        | error-frames[:count=N]\n"
     "                      each with [,bus=B][,at=SECONDS | ,cycle=N][,for=SECONDS]; at= counts\n"
     "                      from the first SYNC, cycle= counts SYNCs on the bus (from 1)\n"
+    "  --offsets LIST      each drive's count at zero cable length, one integer per cable\n"
+    "                      of the robot in its order, |n| <= 2^30 (default 0 each): the\n"
+    "                      un-homed drives a calibration (endless-fw --calibrate) references\n"
     "  --lag-ms MS         time constant of the position loop (default 10)\n"
     "  --heartbeat-ms MS   heartbeat period at boot, 0x1017 (default 50; 0 = off)\n"
     "  --duration S        stop after S seconds (default: run until a signal)\n"
@@ -183,9 +186,10 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
             argv.push_back(a);
         }
     }
-    const Args args(
-        argv, {"image", "robot", "can", "nodes", "start", "lag-ms", "heartbeat-ms", "duration"},
-        {"quiet", "help"});
+    const Args args(argv,
+                    {"image", "robot", "can", "nodes", "start", "offsets", "lag-ms", "heartbeat-ms",
+                     "duration"},
+                    {"quiet", "help"});
     if (args.flag("help")) {
         std::fputs(k_usage, stdout);
         return 0;
@@ -279,10 +283,28 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
     }
     const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
 
+    std::vector<double> offset(src.winches.size(), 0.0);
+    if (const auto o = args.get("offsets")) {
+        const std::vector<std::string> parts = split(*o, ',');
+        if (parts.size() != src.winches.size()) {
+            throw InputError("--offsets " + short_value(*o) + ": " + std::to_string(parts.size()) +
+                             " values, the robot has " + std::to_string(src.winches.size()) +
+                             " cables");
+        }
+        for (size_t k = 0; k < parts.size(); ++k) {
+            const double v = parse_number(parts[k], "--offsets");
+            if (v != std::floor(v) || std::fabs(v) > 1073741824.0) {
+                throw InputError("--offsets: value " + std::to_string(k + 1) + " '" + parts[k] +
+                                 "' is not an integer in -2^30..2^30");
+            }
+            offset[k] = v;
+        }
+    }
     WinchSimConfig cfg;
     cfg.buses = ifaces;
     std::vector<double> initial;
-    for (const auto &w : src.winches) {
+    for (size_t wi = 0; wi < src.winches.size(); ++wi) {
+        const auto &w = src.winches[wi];
         int sim_bus = -1;
         for (size_t b = 0; b < robot_bus.size(); ++b) {
             if (robot_bus[b] == w.bus) {
@@ -300,7 +322,7 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
         d.max_accel_mps2 = w.max_accel;
         d.rated_torque_mnm = static_cast<uint32_t>(std::lround(w.rated_torque_nm * 1000.0));
         cfg.drives.push_back(d);
-        initial.push_back((w.base - start - R * w.platform).norm() * w.counts_per_m);
+        initial.push_back((w.base - start - R * w.platform).norm() * w.counts_per_m + offset[wi]);
     }
     for (int n : nodes) {
         bool found = false;

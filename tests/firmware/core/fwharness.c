@@ -290,8 +290,10 @@ static void check_frames(fwh_t *h)
         }
         const fwh_drive_t *d = find(h, h->out.tx[k].bus, n);
         int idx = (int)(d - h->drive);
-        const int32_t max_cnt = h->fw.drives.drive[idx].winch.max_cnt;
-        if (v.target_pos_cnt < 0 || v.target_pos_cnt > max_cnt || v.torque_offset_permille > 1000 ||
+        /* the target as a cable length through the drive's home count and polarity */
+        const endless_fw_winch_t *w = &h->fw.drives.drive[idx].winch;
+        const int64_t c = w->pos_sign * ((int64_t)v.target_pos_cnt - (int64_t)w->home_cnt);
+        if (c < 0 || c > w->max_cnt || v.torque_offset_permille > 1000 ||
             v.torque_offset_permille < -1000) {
             h->bad_frames++;
         }

@@ -295,6 +295,95 @@ static void test_polarity_and_home(void **state)
     free(h);
 }
 
+/* Calibration (issue 15 item 4): drives whose counts are offset by arbitrary amounts; the
+ * calibrating start-up configures them and enables nothing; the home counts at the known pose
+ * are the offsets; a run with them measures the true pose; a drive swapped after the
+ * calibration is refused by its serial before anything is enabled. */
+static void test_calibration(void **state)
+{
+    (void)state;
+    static const int32_t off[12] = {123457,  -987653, 42,     -5,      2000001, -300000,
+                                    7777777, -1,      654321, -424242, 99,      -31415926};
+    fwh_t *h = h_new();
+    for (int i = 0; i < 12; i++) {
+        h->drive[i].drv.pos_cnt += (double)off[i];
+        h->drive[i].drv.target_cnt += off[i];
+    }
+    h->params.calibrating = 1;
+    assert_int_equal(fwh_restart(h), ENDLESS_OK);
+    int32_t home[12];
+    assert_int_equal(endless_fw_calibrate(&h->fw, fwh_centre, home, NULL), ENDLESS_E_STATE);
+    int steps = 0;
+    while (!endless_fw_calibration_ready(&h->fw) && steps < 2000) {
+        fwh_step(h, 0);
+        steps++;
+        assert_int_equal(fwh_count_rpdo(h, ENDLESS_CIA402_CW_ENABLE_OPERATION), 0);
+    }
+    assert_true(endless_fw_calibration_ready(&h->fw));
+    assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_PREOP);
+    for (int k = 0; k < 100; k++) { /* it stays there: nothing is enabled */
+        fwh_step(h, 0);
+        assert_int_equal(h->fw.sup.state, ENDLESS_FW_STATE_PREOP);
+        for (int i = 0; i < 12; i++) {
+            assert_int_equal(h->drive[i].cia, ENDLESS_CIA402_SWITCH_ON_DISABLED);
+        }
+    }
+    const double nan_pose[6] = {0, 0, NAN, 0, 0, 0};
+    assert_int_equal(endless_fw_calibrate(&h->fw, nan_pose, home, NULL), ENDLESS_E_ARG);
+    const double far_pose[6] = {0, 0, 40.0, 0, 0, 0};
+    endless_fw_event_t why;
+    memset(&why, 0, sizeof why);
+    assert_int_equal(endless_fw_calibrate(&h->fw, far_pose, home, &why), ENDLESS_E_RANGE);
+    assert_int_equal(why.code, ENDLESS_FW_EV_INIT_REFUSED);
+    assert_int_equal(why.detail, ENDLESS_FW_DETAIL_INIT_CALIBRATION);
+    assert_non_null(strstr(fwh_text(&why), "calibration refused"));
+    assert_int_equal(endless_fw_calibrate(&h->fw, fwh_centre, home, &why), ENDLESS_OK);
+    uint32_t serial[12];
+    for (int i = 0; i < 12; i++) {
+        assert_true(abs(home[i] - off[i]) <= 1);
+        serial[i] = h->fw.drives.drive[i].identity[3];
+    }
+    /* the calibrated run (what the port's endless_calib_apply puts into the profiles) */
+    endless_image_t cal = h->img;
+    for (int i = 0; i < 12; i++) {
+        cal.drive[i].home_cnt = home[i];
+        cal.drive[i].id_check = ENDLESS_IMAGE_ID_VENDOR | ENDLESS_IMAGE_ID_PRODUCT |
+                                ENDLESS_IMAGE_ID_REVISION | ENDLESS_IMAGE_ID_SERIAL;
+        cal.drive[i].vendor_id = h->fw.drives.drive[i].identity[0];
+        cal.drive[i].product_code = h->fw.drives.drive[i].identity[1];
+        cal.drive[i].revision = h->fw.drives.drive[i].identity[2];
+        cal.drive[i].serial = serial[i];
+    }
+    h->params.calibrating = 0;
+    h->img = cal;
+    assert_int_equal(fwh_restart(h), ENDLESS_OK);
+    assert_true(fwh_ready(h));
+    for (int k = 0; k < 3; k++) {
+        assert_true(fabs(h->out.telemetry.position_est_m[k] - fwh_centre[k]) < 1e-5);
+    }
+    assert_int_equal(h->bad_frames, 0);
+    free(h);
+    /* the same drives with cables 1 and 2 swapped (each other's serial): refused */
+    h = h_new();
+    for (int i = 0; i < 12; i++) {
+        h->drive[i].drv.pos_cnt += (double)off[i];
+        h->drive[i].drv.target_cnt += off[i];
+    }
+    cal.drive[0].serial = serial[1];
+    cal.drive[1].serial = serial[0];
+    h->img = cal;
+    assert_int_equal(fwh_restart(h), ENDLESS_OK);
+    const endless_fw_event_t *e = fault_event(h, ENDLESS_FW_EV_DRIVE_MISMATCH, 400);
+    assert_int_equal(e->detail, ENDLESS_FW_DETAIL_MISMATCH_IDENTITY);
+    assert_int_equal(e->cable, 0);
+    assert_true(e->aux[0] == 0x1018 && e->aux[1] == 4);
+    assert_true(e->value == serial[0] && e->limit == serial[1]);
+    for (int i = 0; i < 12; i++) {
+        assert_true(h->drive[i].cia != ENDLESS_CIA402_OPERATION_ENABLED);
+    }
+    free(h);
+}
+
 /* CAN FD: the bit-rate switch on the FD frames of a bus with a data bit rate (image section 8) */
 static void test_fd_brs(void **state)
 {
@@ -341,6 +430,7 @@ int main(void)
         cmocka_unit_test(test_master_node_refused),
         cmocka_unit_test(test_polarity_and_home),
         cmocka_unit_test(test_fd_brs),
+        cmocka_unit_test(test_calibration),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

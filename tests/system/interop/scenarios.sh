@@ -71,7 +71,7 @@ start_fw() { # start_fw TRAJECTORY [endless-fw options]
   local rt="0 --allow-non-rt"
   if chrt -f 50 true 2>/dev/null; then rt=50; fi
   bg fw endless-fw --image "$data/z12.img" --can can0,can1,can2 --trajectory "$traj" --rate "$INTEROP_RATE" \
-    --decimation 10 --rt $rt "$@"
+    --decimation 10 --rt $rt --pre-homed "$@"
 }
 stop_drives() { stop "$drives"; sleep 0.2; stop "$canlog"; }
 # the HIL nominal scenario's 40 s yaw turn at (0, 0, 1.5) m
@@ -129,7 +129,7 @@ sc_drives-identity() {
   robot_with_identity "$dir/z12-identity.json" || { fail "packing the robot with identities failed"; return; }
   start_drives --identity can1:2=0x000000E5,0x00402002 || return
   bg fw endless-fw --image "$dir/z12-identity.img" --can can0,can1,can2 --trajectory "turn:0,0,1.5,$turn_s" \
-    --rate "$INTEROP_RATE" --decimation 10
+    --rate "$INTEROP_RATE" --decimation 10 --pre-homed
   refused_common "the wrong identity of bus 1 node 2" '1018.*(node 2|2:)|(node 2|2:).*1018|identity'
 }
 

@@ -93,6 +93,21 @@ if [ "$arch" = "$(dpkg --print-architecture)" ] && [ -x "$build/host/endless" ] 
       --decimation "$ENDLESS_DECIMATION" --rt "$ENDLESS_RT_PRIO" $ENDLESS_OPTIONS 2>&1 >/dev/null
   ) && conf_rc=0 || conf_rc=$?
   echo "endless-fw: exit $conf_rc: $conf_err"
+  # no calibration beside the image yet: refused (exit 3) before any socket
+  if [ "$conf_rc" -ne 3 ] || ! grep -q -- "calibration '$tmp/robot.calib'" <<<"$conf_err"; then
+    bad "the default conf without a calibration was not refused (want exit 3 naming $tmp/robot.calib)"
+  fi
+  conf_err=$(
+    set -a
+    # shellcheck disable=SC1091
+    . "$tmp/root/etc/endless/endless.conf"
+    set +a
+    # shellcheck disable=SC2086
+    timeout 60 unshare -n "$tmp/root/usr/bin/endless-fw" --image "$tmp/robot.img" --can can0,can1,can2 \
+      --trajectory "$ENDLESS_TRAJECTORY" --lcm "$ENDLESS_LCM" --channel "$ENDLESS_CHANNEL" \
+      --decimation "$ENDLESS_DECIMATION" --rt "$ENDLESS_RT_PRIO" $ENDLESS_OPTIONS --pre-homed 2>&1 >/dev/null
+  ) && conf_rc=0 || conf_rc=$?
+  echo "endless-fw --pre-homed: exit $conf_rc: $conf_err"
   # (the new network namespace has no CAN interface, whatever the machine has)
   if [ "$conf_rc" -ne 5 ] || ! grep -q -- '--can can0' <<<"$conf_err"; then
     bad "the default conf's options did not get endless-fw to its CAN sockets (want exit 5 at --can can0)"

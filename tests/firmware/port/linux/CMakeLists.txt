@@ -4,7 +4,7 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 
-set(port_tests test_args test_txq test_spsc test_canframe test_supervise)
+set(port_tests test_args test_calibfile test_txq test_spsc test_canframe test_supervise)
 if(ENDLESS_WITH_LCM)
   list(APPEND port_tests test_telemetry test_publisher)
 endif()

@@ -183,12 +183,16 @@ check_telemetry_nominal() {
     }' "$1"
 }
 
-# start_fw TRAJECTORY [endless-fw options...]: the firmware on the rig's buses at the HIL rate
+# start_fw TRAJECTORY [endless-fw options...]: the firmware on the rig's buses at the HIL rate;
+# --pre-homed (winchsim counts from the image's home counts) unless the options name a
+# calibration (--calibration FILE, --calibrate POSE: the calibrate scenario)
 start_fw() {
   _traj=$1
   shift
+  _homing=--pre-homed
+  case " $* " in *" --calibration "* | *" --calibrate "*) _homing= ;; esac
   start_bg fw $(fw_cpu) endless-fw --image "$HIL_DATA/z12.img" --can "$HIL_BUSES" --trajectory "$_traj" \
-    --rate "$HIL_RATE" --decimation 10 $(fw_rt) "$@"
+    --rate "$HIL_RATE" --decimation 10 $(fw_rt) $_homing "$@"
 }
 
 # event_line CODE: the first event of that code in telemetry-events.csv (empty when none)
