@@ -235,7 +235,8 @@ static void enable_timeout(endless_fw_t *fw, endless_fw_output_t *out, int i, ui
     v.detail = detail;
     v.value = (double)fw->drives.drive[i].cia;
     v.arg = (int16_t)fw->drives.drive[i].cia;
-    v.limit = (double)fw->params.enable_timeout_ms;
+    v.limit = (double)(fw->params.calibrating ? fw->params.boot_timeout_ms
+                                              : fw->params.enable_timeout_ms);
     fw_fault(fw, out, &v);
 }
 
@@ -243,7 +244,16 @@ static void state_preop(endless_fw_t *fw, endless_fw_output_t *out)
 {
     if (fw_drives_preop(fw, out)) {
         if (fw->params.calibrating) {
-            return; /* configured, operational, TPDOs on SYNC: the port reads them */
+            /* configured, operational, TPDOs on SYNC: the port reads them; a drive that
+             * sends none within the boot timeout would leave the calibration waiting */
+            for (uint8_t i = 0; i < fw->m; i++) {
+                if (!fw->drives.drive[i].tpdo_seen &&
+                    timed_out(fw, fw->sup.state_since_us, fw->params.boot_timeout_ms)) {
+                    enable_timeout(fw, out, i, ENDLESS_FW_DETAIL_ENABLE_NO_TPDO);
+                    return;
+                }
+            }
+            return;
         }
         for (uint8_t i = 0; i < fw->m; i++) {
             fw->drives.drive[i].cia_since_us = fw->now_us;

@@ -363,6 +363,18 @@ static void test_calibration(void **state)
     }
     assert_int_equal(h->bad_frames, 0);
     free(h);
+    const endless_fw_event_t *e = NULL;
+    /* a drive that sends no TPDO1: the calibration does not wait for ever */
+    h = h_new();
+    h->params.calibrating = 1;
+    assert_int_equal(fwh_restart(h), ENDLESS_OK);
+    h->drive[7].late_tpdo_us = 60000000u;
+    e = fault_event(h, ENDLESS_FW_EV_ENABLE_TIMEOUT, 4000);
+    assert_int_equal(e->detail, ENDLESS_FW_DETAIL_ENABLE_NO_TPDO);
+    assert_int_equal(e->cable, 7);
+    assert_true(e->limit == h->params.boot_timeout_ms);
+    assert_false(endless_fw_calibration_ready(&h->fw));
+    free(h);
     /* the same drives with cables 1 and 2 swapped (each other's serial): refused */
     h = h_new();
     for (int i = 0; i < 12; i++) {
@@ -373,7 +385,7 @@ static void test_calibration(void **state)
     cal.drive[1].serial = serial[0];
     h->img = cal;
     assert_int_equal(fwh_restart(h), ENDLESS_OK);
-    const endless_fw_event_t *e = fault_event(h, ENDLESS_FW_EV_DRIVE_MISMATCH, 400);
+    e = fault_event(h, ENDLESS_FW_EV_DRIVE_MISMATCH, 400);
     assert_int_equal(e->detail, ENDLESS_FW_DETAIL_MISMATCH_IDENTITY);
     assert_int_equal(e->cable, 0);
     assert_true(e->aux[0] == 0x1018 && e->aux[1] == 4);

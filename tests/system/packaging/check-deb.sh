@@ -81,32 +81,27 @@ done
 if [ "$arch" = "$(dpkg --print-architecture)" ] && [ -x "$build/host/endless" ] && unshare -n true 2>/dev/null; then
   echo "--- the default endless.conf with the packaged endless-fw"
   "$build/host/endless" pack "$(dirname "$0")/../../../robots/z12.json" --grid 0.1 --orientation yaw:36 --quiet -o "$tmp/robot.img"
-  conf_err=$(
-    set -a
-    # shellcheck disable=SC1091
-    . "$tmp/root/etc/endless/endless.conf"
-    set +a
-    # the conf's values as ExecStart passes them; the image and the three buses of this one
-    # shellcheck disable=SC2086
-    timeout 60 unshare -n "$tmp/root/usr/bin/endless-fw" --image "$tmp/robot.img" --can can0,can1,can2 \
-      --trajectory "$ENDLESS_TRAJECTORY" --lcm "$ENDLESS_LCM" --channel "$ENDLESS_CHANNEL" \
-      --decimation "$ENDLESS_DECIMATION" --rt "$ENDLESS_RT_PRIO" $ENDLESS_OPTIONS 2>&1 >/dev/null
-  ) && conf_rc=0 || conf_rc=$?
+  # run_conf [OPTION...]: the conf's values as ExecStart passes them, for the image and the
+  # three buses of this one, plus OPTION...; sets conf_err and conf_rc
+  run_conf() {
+    conf_err=$(
+      set -a
+      # shellcheck disable=SC1091
+      . "$tmp/root/etc/endless/endless.conf"
+      set +a
+      # shellcheck disable=SC2086
+      timeout 60 unshare -n "$tmp/root/usr/bin/endless-fw" --image "$tmp/robot.img" --can can0,can1,can2 \
+        --trajectory "$ENDLESS_TRAJECTORY" --lcm "$ENDLESS_LCM" --channel "$ENDLESS_CHANNEL" \
+        --decimation "$ENDLESS_DECIMATION" --rt "$ENDLESS_RT_PRIO" $ENDLESS_OPTIONS "$@" 2>&1 >/dev/null
+    ) && conf_rc=0 || conf_rc=$?
+  }
+  run_conf
   echo "endless-fw: exit $conf_rc: $conf_err"
   # no calibration beside the image yet: refused (exit 3) before any socket
   if [ "$conf_rc" -ne 3 ] || ! grep -q -- "calibration '$tmp/robot.calib'" <<<"$conf_err"; then
     bad "the default conf without a calibration was not refused (want exit 3 naming $tmp/robot.calib)"
   fi
-  conf_err=$(
-    set -a
-    # shellcheck disable=SC1091
-    . "$tmp/root/etc/endless/endless.conf"
-    set +a
-    # shellcheck disable=SC2086
-    timeout 60 unshare -n "$tmp/root/usr/bin/endless-fw" --image "$tmp/robot.img" --can can0,can1,can2 \
-      --trajectory "$ENDLESS_TRAJECTORY" --lcm "$ENDLESS_LCM" --channel "$ENDLESS_CHANNEL" \
-      --decimation "$ENDLESS_DECIMATION" --rt "$ENDLESS_RT_PRIO" $ENDLESS_OPTIONS --pre-homed 2>&1 >/dev/null
-  ) && conf_rc=0 || conf_rc=$?
+  run_conf --pre-homed
   echo "endless-fw --pre-homed: exit $conf_rc: $conf_err"
   # (the new network namespace has no CAN interface, whatever the machine has)
   if [ "$conf_rc" -ne 5 ] || ! grep -q -- '--can can0' <<<"$conf_err"; then
