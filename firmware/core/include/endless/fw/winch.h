@@ -2,11 +2,13 @@
  *
  * Convention (docs/can-protocol.md):
  *   counts_per_m     = encoder_counts_per_rev * gear_ratio / (2 pi drum_radius)
- *   position [counts] = round(cable length [m] * counts_per_m)      (0x607A, 0x6064)
+ *   position [counts] = home_cnt + pos_sign * round(cable length [m] * counts_per_m)
+ *                                                                   (0x607A, 0x6064)
  *   torque offset [per mille] = -round(f * drum_radius / gear_ratio / rated_torque * 1000),
  *                               saturated to [-1000, 1000]          (0x60B2)
- * so the drive's position is the cable length itself (the drive is homed so that count 0 is
- * a cable of zero length) and the torque offset is the motor torque that holds force f: with
+ * so the drive's position is the cable length in counts from home_cnt, the count at zero
+ * cable length (the calibration's, endless_fw_calibrate, or the profile's for pre-homed
+ * drives) and the torque offset is the motor torque that holds force f: with
  * the CiA 402 sign, positive counts = longer cable, a cable pulling with f > 0 needs a
  * negative (reeling-in) torque.
  *
