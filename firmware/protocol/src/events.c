@@ -239,6 +239,9 @@ static const endless_fw_event_template_t k_templates[] = {
     {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_HEARTBEAT,
      "heartbeat producer {value:%.0f} ms, sent on {aux1:%.0f} us cycles, does not fit the "
      "consumer timeout {aux0:%.0f} ms"},
+    {ENDLESS_FW_EV_INIT_REFUSED, ENDLESS_FW_DETAIL_INIT_CALIBRATION,
+     "cable {cable}: calibration refused: position {aux1:%.0f} at length {aux0:%.4f} m gives "
+     "home count {value:%.0f}, beyond +-2^30, 32-bit counts or the 0x607D limits"},
 };
 
 const endless_fw_event_template_t *endless_fw_event_templates(size_t *n)

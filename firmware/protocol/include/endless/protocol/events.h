@@ -167,7 +167,9 @@ enum {
     ENDLESS_FW_DETAIL_INIT_HOME = 16,        /* cable: home count + range beyond int32 */
     /* value = producer [ms], aux[0] = heartbeat timeout [ms], aux[1] = period [us] */
     ENDLESS_FW_DETAIL_INIT_HEARTBEAT = 17,
-    ENDLESS_FW_DETAIL_FORCE_OVERLOAD = 1 /* 120: above the overload limit (0: slack) */
+    ENDLESS_FW_DETAIL_INIT_CALIBRATION = 18, /* cable: value = home count, aux[0] = length
+                                                [m], aux[1] = position actual [counts] */
+    ENDLESS_FW_DETAIL_FORCE_OVERLOAD = 1     /* 120: above the overload limit (0: slack) */
 };
 
 #define ENDLESS_FW_EVENT_AUX 4
