@@ -25,9 +25,10 @@ foreach(s IN LISTS ENDLESS_INTEROP_SCENARIOS)
   set_tests_properties(interop.${s} PROPERTIES LABELS "interop" TIMEOUT 30 FIXTURES_REQUIRED interop_results)
 endforeach()
 # tshark decodes the frame log of drives-nominal (endless-fw against the Python drives, every
-# frame of both sides on the three buses): the drives' heartbeats at the 50 ms of 0x1017
+# frame of both sides on the three buses): the drives' heartbeats at the 50 ms of 0x1017, and
+# the master's own (node 127) at the same 50 ms, half robots/z12.json's 100 ms heartbeat timeout
 add_test(NAME interop.tshark-hil
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tshark_check.py ${interop_out}/drives-nominal/frames.log
                  --out ${interop_out}/drives-nominal/tshark --require-sdo 6060:00 --require-sdo 1017:00
-                 --require-heartbeats --min-cycles 4000)
+                 --require-heartbeats --min-cycles 4000 --heartbeat-ms 127=50)
 set_tests_properties(interop.tshark-hil PROPERTIES LABELS "interop" TIMEOUT 300 FIXTURES_REQUIRED interop_results)

@@ -20,7 +20,8 @@ into DIR/frames.pcapng (kept). Asserted, per bus:
     tshark) or given by --heartbeat-ms; after the node's NMT start, every interval between two
     heartbeats within half a period of it, and the state operational (0x05) in each until the
     next NMT command;
-    --require-heartbeats: every PDO node produces them.
+    --require-heartbeats: every PDO node produces them. A producer without PDOs whose period
+    --heartbeat-ms gives (the master: 127=50) is checked on every interval from its first.
 Exit 0 when all hold, 1 with one line per failure, 2 on bad input.
 """
 import os
@@ -236,6 +237,17 @@ def check_bus(o, bus, fr):
         ms = period.get(n)
         s = min(start.get(n, 1 << 60), start.get(0, 1 << 60))
         after = [(k, t, st) for k, t, st in b if k > s]
+        if n not in nodes and ms:
+            # a producer that gets no PDO (the master, --heartbeat-ms): its period from its
+            # first heartbeat on; its state follows its own state machine, not an NMT start
+            gaps = [1e3 * (t1 - t0) for (_, t0, _), (_, t1, _) in zip(b, b[1:])]
+            off = [g for g in gaps if abs(g - ms) > ms / 2]
+            print(f"tshark_check: {bus}: node {n}: {len(b)} heartbeats, period {ms} ms, "
+                  f"intervals {min(gaps, default=0):.1f}-{max(gaps, default=0):.1f} ms")
+            if len(b) < 2 or off:
+                err.append(f"{bus}: node {n}: {len(off)} heartbeat intervals off the {ms} ms "
+                           f"period" + (f" (first {off[0]:.1f} ms)" if off else ", fewer than 2"))
+            continue
         if ms is None:
             print(f"tshark_check: {bus}: node {n}: {len(b)} heartbeats, no period known")
             continue
