@@ -9,7 +9,7 @@
 turn_s=${HIL_TURN_S:-40}
 cert_fw() {
   start_bg fw $(fw_cpu) endless-fw --image "$HIL_DATA/z12-certified.img" --can "$HIL_BUSES" --trajectory "$1" \
-    --rate "$HIL_RATE" --decimation 10 $(fw_rt)
+    --rate "$HIL_RATE" --decimation 10 $(fw_rt) --pre-homed
 }
 scenario() {
   [ -f "$HIL_DATA/z12-certified.img" ] || { fail "no certified image in $HIL_DATA"; return; }
