@@ -101,18 +101,6 @@ sc_drives-nominal() {
 # compared, 0x1016 / master heartbeat): the drives keep the generic factory mapping of
 # servo402.eds (RPDO1 = controlword, TPDO1 = statusword, type 255)
 
-# a robot file whose every winch expects the identity of servo402.eds: robot_with_identity OUT
-robot_with_identity() {
-  "$py" - "$root/robots/z12.json" "$1" <<'PY'
-import json, sys
-r = json.load(open(sys.argv[1]))
-for c in r["cables"]:
-    c["winch"]["drive"] = {"identity": {"vendor_id": "0x000000E5", "product_code": "0x00402001"}}
-json.dump(r, open(sys.argv[2], "w"), indent=1)
-PY
-  endless pack "$1" -o "$dir/z12-identity.img" --grid 0.1 --orientation yaw:36 --threads 1 --quiet
-}
-
 # refused: refused_common WHAT REGEX — endless-fw ends non-zero before any drive is enabled,
 # with a line matching REGEX (the bus, node and object it names)
 refused_common() {
@@ -126,9 +114,9 @@ refused_common() {
 
 # a drive whose 0x1018 is not the expected one (product code 0x00402002 on can1 node 2)
 sc_drives-identity() {
-  robot_with_identity "$dir/z12-identity.json" || { fail "packing the robot with identities failed"; return; }
+  [ -f "$data/z12-identity.img" ] || { fail "no z12-identity.img in $data (tests/system/interop/run packs it)"; return; }
   start_drives --identity can1:2=0x000000E5,0x00402002 || return
-  bg fw endless-fw --image "$dir/z12-identity.img" --can can0,can1,can2 --trajectory "turn:0,0,1.5,$turn_s" \
+  bg fw endless-fw --image "$data/z12-identity.img" --can can0,can1,can2 --trajectory "turn:0,0,1.5,$turn_s" \
     --rate "$INTEROP_RATE" --decimation 10 --pre-homed
   refused_common "the wrong identity of bus 1 node 2" '1018.*(node 2|2:)|(node 2|2:).*1018|identity'
 }
