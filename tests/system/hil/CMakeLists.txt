@@ -60,13 +60,14 @@ foreach(s IN LISTS ENDLESS_HIL_SCENARIOS)
 endforeach()
 # the load test: the nominal scenario in the VM while two busy processes of the harness load
 # both host cores (bounded by the run's limit, ended by the harness); its cycle, telemetry,
-# RUNNING and per-bus SYNC counts must equal those of an idle run of the same scenario list
-# (the harness makes that reference itself when hil.run's list differs; docs/hil.md, "CTest")
+# RUNNING and per-bus SYNC counts must equal those of an idle run of the same scenario, which
+# the harness makes first (docs/hil.md, "CTest"). Its own work directory, so it runs beside
+# hil.run.
 add_test(NAME hil.load
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run --build-dir ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/results-load
-                      --vm --no-build --only nominal --load 2 --same-as ${hil_out})
-set_tests_properties(hil.load PROPERTIES LABELS "hil" TIMEOUT 3000 FIXTURES_REQUIRED hil_results
-                     RESOURCE_LOCK hil_vcan)
+                      --work ${CMAKE_CURRENT_BINARY_DIR}/work-load --vm --no-build --only nominal
+                      --load 2 --same-as idle)
+set_tests_properties(hil.load PROPERTIES LABELS "hil" TIMEOUT 3000)
 # the native path (vcan in this kernel, private network namespace): skipped with a message
 # where `ip link add type vcan` fails, as on a kernel without CAN
 add_test(NAME hil.native

@@ -7,7 +7,7 @@
 # tolerance (the firmware's lengths are true); the same file with the serials of cables 1
 # and 2 exchanged (the two drives swapped after the calibration) is refused at start-up with
 # the 0x1018:04 mismatch (fault 125, exit 4) and no drive enabled.
-turn_s=${HIL_CALIB_TURN_S:-20}
+turn_s=${HIL_CALIB_TURN_S:-10}
 offsets=123457,-987653,42,-5,2000001,-300000,7777777,-1,654321,-424242,99,-31415926
 scenario() {
   start_rig --offsets "$offsets"

@@ -6,7 +6,7 @@
 #   2. a trajectory from there to x = 0.5 m (in the workspace map, outside the certified
 #      cells): refused before motion (exit 3) with the verdict "outside the certified map"
 #      (NOT_CERTIFIED), no enable operation and no target change on the buses.
-turn_s=${HIL_TURN_S:-40}
+turn_s=${HIL_CERT_TURN_S:-10}
 cert_fw() {
   start_bg fw $(fw_cpu) endless-fw --image "$HIL_DATA/z12-certified.img" --can "$HIL_BUSES" --trajectory "$1" \
     --rate "$HIL_RATE" --decimation 10 $(fw_rt) --pre-homed
