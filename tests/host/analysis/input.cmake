@@ -4,6 +4,3 @@ endless_analysis_test(test_input input
         f06=f06_huge_grid f07=f07_forces_many f08=f08_partial_output
         f09=f09_refused_first,f09_image_fields f10=f10_names_values
         f11=f11_stale_points,f11_consistency f12=f12_messages f13=*)
-if(ENDLESS_SANITIZE)
-  target_compile_definitions(test_input PRIVATE ENDLESS_TEST_SANITIZED=1)
-endif()

@@ -435,12 +435,12 @@ Agreement agreement(const std::string &what, Robot rb, const std::string &orient
 
 void test_agreement_z12()
 {
-    // The acceptance settings (5 cm, 360 yaw angles) in optimised builds; the unoptimised
-    // sanitizer build checks the same properties on a 10 cm grid with 90 angles, which it
-    // runs in a minute instead of a quarter of an hour.
+    // The acceptance settings (5 cm, 360 yaw angles) in the Release pass; the sanitizer build
+    // (ENDLESS_TEST_SANITIZED) checks the same properties on a 10 cm grid with 90 angles,
+    // which its instrumented code runs in a fraction of the time.
     // (The 8-cable robot, test_agreement_cube8, interferes in every cell on a full turn:
-    // nothing to prune, so the unoptimised build gives it a coarser grid still.)
-#ifdef __OPTIMIZE__
+    // nothing to prune, so the sanitizer build gives it a coarser grid still.)
+#ifndef ENDLESS_TEST_SANITIZED
     const double cell = 0.05;
     const char *turn = "yaw:360";
 #else
@@ -458,7 +458,7 @@ void test_agreement_z12()
 
 void test_agreement_cube8()
 {
-#ifdef __OPTIMIZE__
+#ifndef ENDLESS_TEST_SANITIZED
     const double cell8 = 0.05;
     const char *turn8 = "yaw:360";
 #else
@@ -476,9 +476,9 @@ void test_agreement_cube8()
 void test_threads_and_rules()
 {
     const Robot rb = z12(0.3);
-    // the same checks on a coarser grid in the unoptimised sanitizer build (the numeric maps
-    // test a whole yaw arc per cell and pair: 294 s there with 0.1 m cells)
-#ifdef __OPTIMIZE__
+    // the same checks on a coarser grid in the sanitizer build (the numeric maps test a whole
+    // yaw arc per cell and pair: 294 s there with 0.1 m cells at -O0, 102 s at -O1)
+#ifndef ENDLESS_TEST_SANITIZED
     const double cell = 0.1;
 #else
     const double cell = 0.2;

@@ -314,9 +314,9 @@ void test_grid_reference()
                 ref.exact);
             continue;
         }
-#ifndef __OPTIMIZE__
-        if (ref.f_max > 10) { // about 1 s in Release, minutes in the unoptimised sanitizer build
-            std::printf("ref: exact f_max %g skipped in an unoptimised build\n", ref.f_max);
+#ifdef ENDLESS_TEST_SANITIZED
+        if (ref.f_max > 10) { // about 1 s in Release, minutes in the sanitizer build
+            std::printf("ref: exact f_max %g skipped in the sanitizer build\n", ref.f_max);
             continue;
         }
 #endif
