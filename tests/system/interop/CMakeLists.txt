@@ -30,5 +30,5 @@ endforeach()
 add_test(NAME interop.tshark-hil
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tshark_check.py ${interop_out}/drives-nominal/frames.log
                  --out ${interop_out}/drives-nominal/tshark --require-sdo 6060:00 --require-sdo 1017:00
-                 --require-heartbeats --min-cycles 1000 --heartbeat-ms 127=50) # the 10 s turn at 100 Hz
+                 --require-heartbeats --min-cycles 4000 --heartbeat-ms 127=50)
 set_tests_properties(interop.tshark-hil PROPERTIES LABELS "interop" TIMEOUT 300 FIXTURES_REQUIRED interop_results)

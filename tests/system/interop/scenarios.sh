@@ -74,9 +74,8 @@ start_fw() { # start_fw TRAJECTORY [endless-fw options]
     --decimation 10 --rt $rt --pre-homed "$@"
 }
 stop_drives() { stop "$drives"; sleep 0.2; stop "$canlog"; }
-# a 10 s yaw turn at (0, 0, 1.5) m (the interoperability is the point, not the turn: the HIL
-# nominal scenario turns for the demo's 40 s; interop.tshark-hil counts its 1000 SYNCs)
-turn_s=${INTEROP_TURN_S:-10}
+# the HIL nominal scenario's 40 s yaw turn at (0, 0, 1.5) m
+turn_s=${INTEROP_TURN_S:-40}
 
 # the nominal turn against the drives, with endless's mapping as their factory one (today's
 # endless-fw configures no PDO): every drive enabled, followed the turn, the firmware exits 0
