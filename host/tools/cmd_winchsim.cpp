@@ -6,6 +6,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <set>
 #include <string>
 #include <vector>
@@ -58,6 +59,12 @@ const char k_usage[] =
     "                      un-homed drives a calibration (endless-fw --calibrate) references\n"
     "  --lag-ms MS         time constant of the position loop (default 10)\n"
     "  --heartbeat-ms MS   heartbeat period at boot, 0x1017 (default 50; 0 = off)\n"
+    "  --plant ROBOT       the robot the drives move (robot file or image with elastic\n"
+    "                      cables, ea_n): each SYNC the drums' counts give the unstretched\n"
+    "                      lengths, the platform's static equilibrium the tensions, and each\n"
+    "                      drive reports its cable's tension as torque actual 0x6077\n"
+    "                      (docs/cable-model.md, \"The drives' own cable model\")\n"
+    "  --plant-log FILE    CSV of each cycle's equilibrium: pose, targets, positions, tensions\n"
     "  --duration S        stop after S seconds (default: run until a signal)\n"
     "  --quiet             no log lines (the summary line stays)\n"
     "  --help              this text\n"
@@ -91,12 +98,14 @@ struct Source {
         // the brake (image section 9, the robot file's winch.brake): the drive's brake model
         uint8_t brake_mode;
         uint16_t brake_engage_ms, brake_release_ms;
+        double permille_per_n; // drive torque per cable force (docs/can-protocol.md)
     };
     std::vector<W> winches;
     Eigen::Vector3d frame_min, frame_max;
     endless_model_f64_t model{}; // anchors and pulleys (image section 11 / the robot file)
     std::vector<double> ea_n;    // per cable E A [N], 0 = rigid
     std::vector<double> f_min_n; // per cable
+    Eigen::Matrix<double, 6, 1> wrench = Eigen::Matrix<double, 6, 1>::Zero();
 };
 
 // The unstretched cable lengths [m] at a pose (yaw about z): the core's pulley-aware length
@@ -160,11 +169,15 @@ Source from_image(const std::string &path)
              Eigen::Vector3d(img.model.base[i][0], img.model.base[i][1], img.model.base[i][2]),
              Eigen::Vector3d(img.model.platform[i][0], img.model.platform[i][1],
                              img.model.platform[i][2]),
-             img.brake[i].mode, img.brake[i].engage_ms, img.brake[i].release_ms});
+             img.brake[i].mode, img.brake[i].engage_ms, img.brake[i].release_ms,
+             w.drum_radius_m / w.gear_ratio / w.rated_torque_nm * 1000.0});
     }
     s.frame_min = Eigen::Vector3d(img.frame_min_m[0], img.frame_min_m[1], img.frame_min_m[2]);
     s.frame_max = Eigen::Vector3d(img.frame_max_m[0], img.frame_max_m[1], img.frame_max_m[2]);
     s.model = img.model;
+    for (int k = 0; k < 6; ++k) {
+        s.wrench[k] = img.wrench[k];
+    }
     for (unsigned i = 0; i < img.model.m; ++i) {
         s.ea_n.push_back(img.ea_n[i]);
         s.f_min_n.push_back(img.model.f_min[i]);
@@ -185,11 +198,13 @@ Source from_robot(const std::string &path)
             {w.bus, w.node, counts_per_m(w.encoder_counts_per_rev, w.gear_ratio, w.drum_radius_m),
              w.max_speed_mps, w.max_accel_mps2, w.rated_torque_nm, c.base, c.platform,
              static_cast<uint8_t>(w.brake.mode), static_cast<uint16_t>(w.brake.engage_ms),
-             static_cast<uint16_t>(w.brake.release_ms)});
+             static_cast<uint16_t>(w.brake.release_ms),
+             w.drum_radius_m / w.gear_ratio / w.rated_torque_nm * 1000.0});
     }
     s.frame_min = r.frame.min;
     s.frame_max = r.frame.max;
     s.model = r.model();
+    s.wrench = r.wrench;
     for (const auto &c : r.cables) {
         s.ea_n.push_back(c.ea_n);
         s.f_min_n.push_back(c.f_min);
@@ -223,6 +238,114 @@ std::set<int> parse_nodes(const std::string &text)
     return out;
 }
 
+// The plant (--plant FILE): the physical robot behind the drives, from a robot file or an
+// image of its own (it may differ from the one the drives and the firmware were given: the
+// cable-model scenario hangs the cable model behind a plain image). Its drum conversion is
+// its own; the home counts are the drives' (--offsets).
+SimPlantConfig plant_config(const std::string &path, const Source &drives,
+                            const WinchSimConfig &cfg, const std::vector<double> &offset,
+                            const Eigen::Vector3d &start, double yaw)
+{
+    const bool json = path.size() >= 5 && path.compare(path.size() - 5, 5, ".json") == 0;
+    const Source p = json ? from_robot(path) : from_image(path);
+    if (p.winches.size() != drives.winches.size() || cfg.drives.size() != drives.winches.size()) {
+        throw InputError("--plant " + path + ": " + std::to_string(p.winches.size()) +
+                         " cables, and " + std::to_string(cfg.drives.size()) + " of the " +
+                         std::to_string(drives.winches.size()) +
+                         " drives simulated: the plant needs every drive of its robot "
+                         "(no --nodes, every bus in --can)");
+    }
+    SimPlantConfig pc;
+    for (size_t i = 0; i < p.winches.size(); ++i) {
+        const int k = static_cast<int>(i);
+        PlantCable c;
+        for (int a = 0; a < 3; ++a) {
+            c.base[a] = p.model.base[k][a];
+            c.platform[a] = p.model.platform[k][a];
+            c.pulley_axis[a] = p.model.pulley_axis[k][a];
+        }
+        c.pulley = p.model.pulley[k] != 0u;
+        c.pulley_radius_m = p.model.pulley_radius_m[k];
+        c.ea_n = p.ea_n[i];
+        if (!(c.ea_n > 0.0)) {
+            throw InputError("--plant " + path + ": cable " + std::to_string(i + 1) +
+                             " has no E A (ea_n): a plant needs elastic cables");
+        }
+        pc.cables.push_back(c);
+        pc.counts_per_m.push_back(p.winches[i].counts_per_m);
+        pc.home_cnt.push_back(offset[i]);
+        pc.permille_per_n.push_back(p.winches[i].permille_per_n);
+    }
+    pc.wrench = p.wrench;
+    pc.start.r = start;
+    pc.start.q = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
+    return pc;
+}
+
+// --plant-log FILE: one CSV row per equilibrium, written to FILE.tmp and renamed at the end.
+class PlantLog
+{
+  public:
+    PlantLog(const std::string &path, size_t m) : path_(path), tmp_(path + ".tmp")
+    {
+        f_ = std::fopen(tmp_.c_str(), "w");
+        if (f_ == nullptr) {
+            throw InputError("--plant-log " + path + ": cannot write: " + std::strerror(errno));
+        }
+        std::fputs("t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,iterations,converged,residual_n,"
+                   "residual_nm",
+                   f_);
+        for (const char *col : {"target_cnt_", "pos_cnt_", "tension_n_"}) {
+            for (size_t i = 1; i <= m; ++i) {
+                std::fprintf(f_, ",%s%zu", col, i);
+            }
+        }
+        std::fputc('\n', f_);
+    }
+    PlantLog(const PlantLog &) = delete;
+    PlantLog &operator=(const PlantLog &) = delete;
+    ~PlantLog()
+    {
+        if (f_ != nullptr) {
+            std::fclose(f_);
+            std::remove(tmp_.c_str());
+        }
+    }
+    void write(const SimPlantRow &r)
+    {
+        // R = Rz(yaw) Ry(pitch) Rx(roll), as the telemetry's rpy_cmd_rad_*
+        const Eigen::Matrix3d R = r.pose.q.toRotationMatrix();
+        const double pitch = std::asin(std::max(-1.0, std::min(1.0, -R(2, 0))));
+        const double roll = std::atan2(R(2, 1), R(2, 2)), yaw = std::atan2(R(1, 0), R(0, 0));
+        std::fprintf(f_, "%.6f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%d,%d,%.3g,%.3g", r.t_s, r.pose.r[0],
+                     r.pose.r[1], r.pose.r[2], roll, pitch, yaw, r.solve.iterations,
+                     r.solve.converged ? 1 : 0, r.solve.residual_n, r.solve.residual_nm);
+        for (int32_t t : r.target_cnt) {
+            std::fprintf(f_, ",%d", t);
+        }
+        for (double p : r.pos_cnt) {
+            std::fprintf(f_, ",%.3f", p);
+        }
+        for (double t : r.tension_n) {
+            std::fprintf(f_, ",%.6f", t);
+        }
+        std::fputc('\n', f_);
+    }
+    void commit()
+    {
+        const bool ok = std::fclose(f_) == 0;
+        f_ = nullptr;
+        if (!ok || std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+            std::remove(tmp_.c_str());
+            throw Error("--plant-log " + path_ + ": cannot write: " + std::strerror(errno));
+        }
+    }
+
+  private:
+    std::string path_, tmp_;
+    std::FILE *f_ = nullptr;
+};
+
 } // namespace
 
 int cmd_winchsim(const std::vector<std::string> &argv_in)
@@ -244,7 +367,7 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
     }
     const Args args(argv,
                     {"image", "robot", "can", "nodes", "start", "offsets", "lag-ms", "heartbeat-ms",
-                     "duration"},
+                     "duration", "plant", "plant-log"},
                     {"quiet", "help"});
     if (args.flag("help")) {
         std::fputs(k_usage, stdout);
@@ -414,8 +537,19 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
         cfg.faults.push_back(parse_winchsim_fault(spec, ifaces));
     }
     const bool quiet = args.flag("quiet");
+    const auto plant_log = args.get("plant-log");
+    if (const auto plant = args.get("plant")) {
+        cfg.plant = plant_config(*plant, src, cfg, offset, start, yaw);
+    } else if (plant_log) {
+        throw InputError("--plant-log needs --plant ROBOT");
+    }
 
     WinchSim sim(cfg);
+    std::unique_ptr<PlantLog> plog;
+    if (plant_log) {
+        plog = std::make_unique<PlantLog>(*plant_log, sim.drive_count());
+        sim.set_plant_sink([&plog](const SimPlantRow &r) { plog->write(r); });
+    }
     for (size_t i = 0; i < initial.size(); ++i) {
         sim.set_initial_position(i, initial[i]);
     }
@@ -449,6 +583,18 @@ int cmd_winchsim(const std::vector<std::string> &argv_in)
         static_cast<unsigned long long>(st.faults_started), sim.drive_count(), enabled, faulted,
         braked, static_cast<unsigned long long>(st.moved_braked),
         static_cast<unsigned long long>(st.unbraked_off));
+    if (sim.plant() != nullptr) {
+        const PlantPose &x = sim.plant()->pose();
+        const Eigen::Matrix3d R = x.q.toRotationMatrix();
+        std::printf("winchsim: plant solves %llu unconverged %llu; last pose %.6f,%.6f,%.6f m "
+                    "yaw %.6f rad\n",
+                    static_cast<unsigned long long>(st.plant_solves),
+                    static_cast<unsigned long long>(st.plant_unconverged), x.r[0], x.r[1], x.r[2],
+                    std::atan2(R(1, 0), R(0, 0)));
+    }
+    if (plog) {
+        plog->commit();
+    }
     std::fflush(stdout);
     return 0;
 }

@@ -230,6 +230,25 @@ void validate_winchsim_config(const WinchSimConfig &c)
             }
         }
     }
+    if (c.plant) {
+        const SimPlantConfig &p = *c.plant;
+        const size_t n = c.drives.size();
+        if (p.cables.size() != n || p.counts_per_m.size() != n || p.home_cnt.size() != n ||
+            p.permille_per_n.size() != n) {
+            throw InputError("plant: " + std::to_string(p.cables.size()) + " cables for " +
+                             std::to_string(n) +
+                             " drives (the plant needs every drive of its robot)");
+        }
+        for (size_t i = 0; i < n; ++i) {
+            if (!(p.counts_per_m[i] > 0.0) || !std::isfinite(p.counts_per_m[i]) ||
+                !std::isfinite(p.home_cnt[i]) || !(p.permille_per_n[i] > 0.0) ||
+                !std::isfinite(p.permille_per_n[i])) {
+                throw InputError("plant: cable " + std::to_string(i + 1) +
+                                 ": counts per metre and per mille per newton must be finite "
+                                 "and > 0, the home count finite");
+            }
+        }
+    }
     for (const auto &f : c.faults) {
         const std::string w = "--fault '" + f.text + "'";
         if (f.bus >= static_cast<int>(c.buses.size())) {
@@ -283,6 +302,43 @@ WinchSim::WinchSim(WinchSimConfig config, double t0_s) : cfg_(std::move(config))
         }
     }
     bus_syncs_.assign(cfg_.buses.size(), 0);
+    if (cfg_.plant) {
+        plant_ =
+            std::make_unique<CablePlant>(cfg_.plant->cables, cfg_.plant->wrench, cfg_.plant->start);
+    }
+}
+
+void WinchSim::solve_plant(double t_s, bool row)
+{
+    const SimPlantConfig &p = *cfg_.plant;
+    std::vector<double> l0(drives_.size());
+    for (size_t i = 0; i < drives_.size(); ++i) {
+        l0[i] = (drives_[i].c.pos_cnt - p.home_cnt[i]) / p.counts_per_m[i];
+    }
+    const PlantSolve st = plant_->solve(l0);
+    ++stats_.plant_solves;
+    if (!st.converged) {
+        if (stats_.plant_unconverged == 0) {
+            log("plant: no equilibrium within " + std::to_string(CablePlant::k_max_iterations) +
+                " steps (residual " + short_value(st.residual_n) + " N, " +
+                short_value(st.residual_nm) +
+                " N m); the tensions of the best pose found load the drives");
+        }
+        ++stats_.plant_unconverged;
+    }
+    plant_solved_ = true;
+    if (row && plant_sink_) {
+        SimPlantRow r;
+        r.t_s = t_s;
+        for (const auto &d : drives_) {
+            r.target_cnt.push_back(d.c.target_cnt);
+            r.pos_cnt.push_back(d.c.pos_cnt);
+        }
+        r.pose = plant_->pose();
+        r.tension_n = plant_->tension_n();
+        r.solve = st;
+        plant_sink_(r);
+    }
 }
 
 void WinchSim::set_initial_position(size_t i, double pos_cnt)
@@ -290,6 +346,7 @@ void WinchSim::set_initial_position(size_t i, double pos_cnt)
     Drive &d = drives_.at(i);
     d.c.pos_cnt = pos_cnt;
     d.c.target_cnt = static_cast<int32_t>(std::lround(pos_cnt));
+    plant_solved_ = false;
 }
 
 int WinchSim::find_drive(int bus, uint8_t node) const
@@ -351,9 +408,16 @@ endless_status_t WinchSim::with_drive(size_t i, const endless_can_frame_t *frame
     endless_can_frame_t buf[ENDLESS_DRIVE_LATE_MAX + 2];
     endless_drive_tx_t tx{buf, ENDLESS_DRIVE_LATE_MAX + 2, 0};
     const endless_drive_stats_t before = d.c.stats;
-    // the cable carries the force the master's feed-forward asks for, and a cable only pulls:
-    // a feed-forward of the wrong sign leaves a following error (drive.h, "load")
-    d.c.load_permille = std::fabs(static_cast<double>(d.c.torque_offset_permille));
+    if (plant_) {
+        if (!plant_solved_) {
+            solve_plant(t_s, false);
+        }
+        d.c.load_permille = plant_->tension_n()[i] * cfg_.plant->permille_per_n[i];
+    } else {
+        // the cable carries the force the master's feed-forward asks for, and a cable only
+        // pulls: a feed-forward of the wrong sign leaves a following error (drive.h, "load")
+        d.c.load_permille = std::fabs(static_cast<double>(d.c.torque_offset_permille));
+    }
     endless_status_t st = endless_drive_poll(&d.c, to_us(t_s), &tx);
     if (frame != nullptr && st == ENDLESS_OK) {
         st = endless_drive_receive(&d.c, frame, to_us(t_s), &tx);
@@ -490,6 +554,10 @@ void WinchSim::on_sync(int bus, const endless_can_frame_t &frame, double t_s)
         if (drives_[i].cfg.bus == bus) {
             with_drive(i, &frame, t_s);
         }
+    }
+    if (plant_) {
+        // the drums moved: the platform settles before the next step reads the tensions
+        solve_plant(t_s, bus + 1 == static_cast<int>(cfg_.buses.size()));
     }
     bus_noise(bus);
 }

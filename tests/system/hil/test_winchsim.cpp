@@ -2,6 +2,7 @@
 // take_output (host/lib winchsim.hpp). Every frame is made and read with the firmware's
 // codec (endless/protocol/canopen.h), so the two sides agree on the bytes.
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "endless/protocol/canopen.h"
 #include "endless/host/error.hpp"
 #include "endless/host/winchsim.hpp"
+#include "endless/kinematics.h"
 
 using namespace endless;
 
@@ -573,6 +575,309 @@ void test_reset_node()
     CHECK_MSG(s.drive_state(0) == ENDLESS_CIA402_OPERATION_ENABLED, "other bus untouched");
 }
 
+// ---- the plant (cable_plant.hpp) ------------------------------------------------------------
+
+// Eight cables from the corners of a 4 x 3 x 3 m frame to a 0.2 m platform, six of them over
+// pulleys with tilted axes (the two without keep the straight-cable branch tested).
+std::vector<PlantCable> plant_cables()
+{
+    std::vector<PlantCable> c;
+    int k = 0;
+    for (double z : {0.0, 3.0}) {
+        for (double sx : {-1.0, 1.0}) {
+            for (double sy : {-1.0, 1.0}) {
+                PlantCable p;
+                p.base = Eigen::Vector3d(2.0 * sx, 1.5 * sy, z);
+                p.platform = Eigen::Vector3d(0.1 * sx, 0.1 * sy, z > 0 ? 0.1 : -0.1);
+                p.pulley = k % 4 != 3;
+                p.pulley_axis =
+                    Eigen::Vector3d(0.3 * sx, -0.2 * sy, z > 0 ? 1.0 : -1.0).normalized();
+                p.pulley_radius_m = 0.02 + 0.005 * k;
+                p.ea_n = 20000.0 + 1000.0 * k;
+                c.push_back(p);
+                ++k;
+            }
+        }
+    }
+    return c;
+}
+
+// The same robot in the C core's model, whose pulley code is not the plant's.
+struct CoreIk {
+    endless_model_f64_t model{};
+    endless_data_f64_t data{};
+    explicit CoreIk(const std::vector<PlantCable> &cables)
+    {
+        model.m = static_cast<uint8_t>(cables.size());
+        for (size_t i = 0; i < cables.size(); ++i) {
+            for (int a = 0; a < 3; ++a) {
+                model.base[i][a] = cables[i].base[a];
+                model.platform[i][a] = cables[i].platform[a];
+                model.pulley_axis[i][a] = cables[i].pulley_axis[a];
+            }
+            model.pulley[i] = cables[i].pulley ? 1 : 0;
+            model.pulley_radius_m[i] = cables[i].pulley_radius_m;
+            model.f_min[i] = 0.0;
+            model.f_max[i] = 100.0;
+        }
+        endless_model_fault_t mf{};
+        CHECK_MSG(endless_data_init_f64(&model, &data, &mf) == ENDLESS_OK, "core model valid");
+    }
+    bool at(const PlantPose &x)
+    {
+        endless_pose_f64_t p{};
+        const Eigen::Matrix3d R = x.q.toRotationMatrix();
+        for (int a = 0; a < 3; ++a) {
+            p.r[a] = x.r[a];
+            for (int b = 0; b < 3; ++b) {
+                p.R[3 * a + b] = R(a, b);
+            }
+        }
+        return endless_ik_f64(&model, &p, &data) == ENDLESS_OK;
+    }
+};
+
+PlantPose pose_at(double x, double y, double z, double roll, double pitch, double yaw)
+{
+    PlantPose p;
+    p.r = Eigen::Vector3d(x, y, z);
+    p.q = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
+    return p;
+}
+
+void test_plant_path()
+{
+    const std::vector<PlantCable> cables = plant_cables();
+    CoreIk core(cables);
+    double dl_max = 0.0, du_max = 0.0, fd_max = 0.0, wrap_max = 0.0;
+    for (int j = 0; j < 40; ++j) {
+        const PlantPose x = pose_at(-0.8 + 0.04 * j, 0.5 - 0.025 * j, 0.6 + 0.05 * j,
+                                    0.2 - 0.01 * j, -0.15 + 0.008 * j, -2.0 + 0.1 * j);
+        CHECK_MSG(core.at(x), "core IK at pose " + std::to_string(j));
+        const Eigen::Matrix3d R = x.q.toRotationMatrix();
+        for (size_t i = 0; i < cables.size(); ++i) {
+            const Eigen::Vector3d p = x.r + R * cables[i].platform;
+            CablePath path;
+            CHECK(plant_cable_path(cables[i], p, &path));
+            dl_max = std::max(dl_max, std::fabs(path.length_m - core.data.length[i]));
+            wrap_max = std::max(wrap_max, path.wrap_rad);
+            for (int a = 0; a < 3; ++a) {
+                du_max = std::max(du_max, std::fabs(path.unit[a] - core.data.u[i][a]));
+                // the unit vector is minus the gradient of the length at the platform anchor
+                const double h = 1e-6;
+                CablePath plus, minus;
+                CHECK(plant_cable_path(cables[i], p + h * Eigen::Vector3d::Unit(a), &plus) &&
+                      plant_cable_path(cables[i], p - h * Eigen::Vector3d::Unit(a), &minus));
+                const double grad = (plus.length_m - minus.length_m) / (2 * h);
+                fd_max = std::max(fd_max, std::fabs(grad + path.unit[a]));
+            }
+        }
+    }
+    std::printf("    plant path vs the core: |dl| <= %.2e m, |du| <= %.2e, finite differences "
+                "<= %.2e, wraps up to %.2f rad\n",
+                dl_max, du_max, fd_max, wrap_max);
+    CHECK_MSG(dl_max < 1e-9, "lengths agree with the core's pulley model");
+    CHECK_MSG(du_max < 1e-9, "unit vectors agree with the core's");
+    CHECK_MSG(fd_max < 1e-6, "unit = -d length / d p");
+    CHECK_MSG(wrap_max > 0.5, "the poses wrap the pulleys");
+    PlantCable c = cables[0];
+    CablePath path;
+    CHECK_MSG(
+        !plant_cable_path(c, c.base + c.pulley_radius_m * c.pulley_axis.unitOrthogonal(), &path),
+        "a platform anchor on the pulley has no path");
+}
+
+// Equilibrium against the core: forces f at a pose x give the wrench w = -A^T f and the
+// unstretched lengths l0 = l / (1 + f / EA) from the core's lengths; the plant, started 5 cm
+// and 0.1 rad away, must find x and f. Then lengths no pose was made for: the residual of
+// the equilibrium recomputed from the core's lengths and structure matrix at the plant's pose.
+void test_plant_equilibrium()
+{
+    const std::vector<PlantCable> cables = plant_cables();
+    CoreIk core(cables);
+    const PlantPose want = pose_at(0.3, -0.2, 1.4, 0.05, -0.04, 0.7);
+    CHECK(core.at(want));
+    const size_t m = cables.size();
+    std::vector<double> f(m), l0(m);
+    Eigen::Matrix<double, 6, 1> w = Eigen::Matrix<double, 6, 1>::Zero();
+    for (size_t i = 0; i < m; ++i) {
+        f[i] = 2.0 + 0.7 * static_cast<double>(i);
+        l0[i] = core.data.length[i] / (1.0 + f[i] / cables[i].ea_n);
+        for (int k = 0; k < 6; ++k) {
+            w[k] -= core.data.at[k][i] * f[i];
+        }
+    }
+    CablePlant plant(cables, w, pose_at(0.35, -0.17, 1.37, 0.0, 0.05, 0.6));
+    const PlantSolve st = plant.solve(l0);
+    CHECK_MSG(st.converged, "converged in " + std::to_string(st.iterations) + " steps");
+    const Eigen::Matrix3d dR =
+        plant.pose().q.toRotationMatrix() * want.q.toRotationMatrix().transpose();
+    const double dx = (plant.pose().r - want.r).norm();
+    const double dang = Eigen::AngleAxisd(dR).angle();
+    double df = 0.0;
+    for (size_t i = 0; i < m; ++i) {
+        df = std::max(df, std::fabs(plant.tension_n()[i] - f[i]));
+    }
+    std::printf("    equilibrium from 5 cm / 0.1 rad away: %d steps, |dx| %.2e m, %.2e rad, "
+                "|df| %.2e N\n",
+                st.iterations, dx, dang, df);
+    CHECK_MSG(dx < 1e-9 && dang < 1e-9, "the pose the forces were made for");
+    CHECK_MSG(df < 1e-5, "the forces the lengths were made for");
+
+    // shorten cable 1 by 1 mm, lengthen cable 6 by 2 mm: a pose no one computed
+    l0[0] -= 1e-3;
+    l0[5] += 2e-3;
+    const PlantSolve st2 = plant.solve(l0);
+    CHECK_MSG(st2.converged, "converged after the length change");
+    CHECK(core.at(plant.pose()));
+    Eigen::Matrix<double, 6, 1> res = w;
+    for (size_t i = 0; i < m; ++i) {
+        const double fi = cables[i].ea_n * std::max(0.0, core.data.length[i] - l0[i]) / l0[i];
+        CHECK_MSG(std::fabs(fi - plant.tension_n()[i]) < 1e-5, "tension " + std::to_string(i + 1));
+        for (int k = 0; k < 6; ++k) {
+            res[k] += core.data.at[k][i] * fi;
+        }
+    }
+    const double moved = (plant.pose().r - want.r).norm();
+    std::printf("    after a 1 mm / 2 mm change: moved %.2f mm, core residual %.2e N, %.2e N m\n",
+                1e3 * moved, res.head<3>().norm(), res.tail<3>().norm());
+    CHECK_MSG(moved > 1e-4, "the platform moved");
+    CHECK_MSG(res.head<3>().norm() < 1e-5 && res.tail<3>().norm() < 1e-6,
+              "in equilibrium by the core's structure matrix");
+    // stiffness by finite differences: a length change moves the platform by about
+    // K^-1 A^T diag(k) dl; here only its sign: a shorter cable 1 pulls harder
+    CHECK_MSG(plant.tension_n()[0] > f[0], "cable 1 shortened: more tension");
+
+    std::vector<double> bad = l0;
+    bad[2] = std::nan("");
+    const PlantPose before = plant.pose();
+    const PlantSolve st3 = plant.solve(bad);
+    CHECK_MSG(!st3.converged && st3.iterations == 0 && plant.pose().r == before.r,
+              "a NaN length leaves the pose");
+    bool threw = false;
+    try {
+        std::vector<PlantCable> rigid = cables;
+        rigid[4].ea_n = 0.0;
+        CablePlant p(rigid, w, want);
+    } catch (const InputError &e) {
+        threw = std::string(e.what()).find("cable 5") != std::string::npos;
+    }
+    CHECK_MSG(threw, "a rigid cable is refused, naming it");
+}
+
+// The plant behind the drives: a drive enabled at the unstretched length for a force reports
+// the tension as torque actual, -f permille_per_n, and the platform holds the pose.
+void test_plant_drives()
+{
+    const std::vector<PlantCable> cables = plant_cables();
+    CoreIk core(cables);
+    const PlantPose want = pose_at(0.0, 0.0, 1.5, 0.0, 0.0, 0.3);
+    CHECK(core.at(want));
+    const size_t m = cables.size();
+    WinchSimConfig c;
+    c.buses = {"vcan0", "vcan1"};
+    SimPlantConfig pc;
+    pc.cables = cables;
+    pc.start = pose_at(0.01, 0.0, 1.49, 0.0, 0.0, 0.28);
+    std::vector<int32_t> target(m);
+    std::vector<double> f(m);
+    for (size_t i = 0; i < m; ++i) {
+        SimDriveConfig d;
+        d.bus = static_cast<int>(i % 2);
+        d.node = static_cast<uint8_t>(1 + i / 2);
+        d.counts_per_m = 130379.7;
+        c.drives.push_back(d);
+        f[i] = 3.0 + 0.5 * static_cast<double>(i);
+        for (int k = 0; k < 6; ++k) {
+            pc.wrench[k] -= core.data.at[k][i] * f[i];
+        }
+        pc.counts_per_m.push_back(d.counts_per_m);
+        pc.home_cnt.push_back(1000.0 * static_cast<double>(i));
+        pc.permille_per_n.push_back(2.5);
+        target[i] = static_cast<int32_t>(std::lround(
+            pc.home_cnt[i] + core.data.length[i] / (1.0 + f[i] / cables[i].ea_n) * d.counts_per_m));
+    }
+    c.plant = pc;
+    WinchSim s(c);
+    std::vector<SimPlantRow> rows;
+    s.set_plant_sink([&rows](const SimPlantRow &r) { rows.push_back(r); });
+    for (size_t i = 0; i < m; ++i) {
+        s.set_initial_position(i, target[i]);
+    }
+    double t = 0.0;
+    s.poll(t);
+    for (int bus = 0; bus < 2; ++bus) {
+        s.receive(bus, nmt(ENDLESS_CANOPEN_NMT_START, 0), t);
+    }
+    for (size_t i = 0; i < m; ++i) {
+        const int bus = static_cast<int>(i % 2);
+        const uint8_t node = static_cast<uint8_t>(1 + i / 2);
+        s.receive(
+            bus, sdo(node, ENDLESS_SDO_DOWNLOAD_REQ, ENDLESS_CANOPEN_OD_MODE_OF_OPERATION, 0, 1, 8),
+            t);
+        map_pdos(s, bus, node, t);
+    }
+    Seen last = take(s);
+    for (uint16_t cw : {ENDLESS_CIA402_CW_SHUTDOWN, ENDLESS_CIA402_CW_SWITCH_ON,
+                        ENDLESS_CIA402_CW_ENABLE_OPERATION, ENDLESS_CIA402_CW_ENABLE_OPERATION,
+                        ENDLESS_CIA402_CW_ENABLE_OPERATION}) {
+        for (int k = 0; k < 20; ++k) {
+            t += 0.002;
+            for (size_t i = 0; i < m; ++i) {
+                s.receive(static_cast<int>(i % 2),
+                          rpdo(static_cast<uint8_t>(1 + i / 2), cw, target[i],
+                               static_cast<int16_t>(-std::lround(f[i] * 2.5))),
+                          t);
+            }
+            for (int bus = 0; bus < 2; ++bus) {
+                s.receive(bus, sync_frame(), t);
+            }
+            last = take(s);
+        }
+    }
+    CHECK_MSG(!rows.empty() && rows.back().solve.converged, "the plant solved every cycle");
+    CHECK_MSG(s.stats().plant_unconverged == 0, "no unconverged equilibrium");
+    const double dx = (s.plant()->pose().r - want.r).norm();
+    // one count of l0 is 7.7 um of cable, EA / l0 * 7.7 um ~ 0.1 N: the pose within tens of um
+    CHECK_MSG(dx < 1e-4,
+              "the platform at the pose the counts were made for: " + std::to_string(dx));
+    for (size_t i = 0; i < m; ++i) {
+        CHECK_MSG(std::fabs(s.plant()->tension_n()[i] - f[i]) < 0.5,
+                  "cable " + std::to_string(i + 1) + " tension " +
+                      std::to_string(s.plant()->tension_n()[i]) + " N, planned " +
+                      std::to_string(f[i]));
+        endless_canopen_tpdo1_t v{};
+        CHECK_MSG(last.tpdo(static_cast<int>(i % 2), static_cast<uint8_t>(1 + i / 2), v) &&
+                      std::abs(v.torque_actual_permille + std::lround(f[i] * 2.5)) <= 1,
+                  "drive " + std::to_string(i + 1) + " reports the tension as torque actual: " +
+                      std::to_string(v.torque_actual_permille));
+    }
+    // without a feed-forward the drive still reports what its cable pulls (without a plant
+    // it would echo the zero offset): drive 1, offset 0, for 0.4 s
+    for (int k = 0; k < 200; ++k) {
+        t += 0.002;
+        for (size_t i = 0; i < m; ++i) {
+            const int16_t ff = i == 0 ? 0 : static_cast<int16_t>(-std::lround(f[i] * 2.5));
+            s.receive(static_cast<int>(i % 2),
+                      rpdo(static_cast<uint8_t>(1 + i / 2), ENDLESS_CIA402_CW_ENABLE_OPERATION,
+                           target[i], ff),
+                      t);
+        }
+        for (int bus = 0; bus < 2; ++bus) {
+            s.receive(bus, sync_frame(), t);
+        }
+        last = take(s);
+    }
+    endless_canopen_tpdo1_t v{};
+    const double f1 = s.plant()->tension_n()[0];
+    CHECK_MSG(last.tpdo(0, 1, v) && f1 > 1.0 &&
+                  std::abs(v.torque_actual_permille + std::lround(f1 * 2.5)) <= 1,
+              "no feed-forward: torque actual " + std::to_string(v.torque_actual_permille) +
+                  " for a tension of " + std::to_string(f1) + " N");
+}
+
 } // namespace
 
 int main()
@@ -586,5 +891,8 @@ int main()
     endless::test::run("late TPDO, garbage, error frames", test_late_tpdo_garbage_error_frames);
     endless::test::run("fault specs", test_fault_specs);
     endless::test::run("reset node", test_reset_node);
+    endless::test::run("plant: cable path", test_plant_path);
+    endless::test::run("plant: equilibrium", test_plant_equilibrium);
+    endless::test::run("plant: drives loaded by their cables", test_plant_drives);
     return endless::test::finish();
 }

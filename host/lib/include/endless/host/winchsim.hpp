@@ -16,8 +16,13 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "endless/host/cable_plant.hpp"
 
 #include "endless/protocol/canopen.h"
 #include "endless/protocol/drive.h"
@@ -67,6 +72,31 @@ struct SimFault {
     std::string text;       // the SPEC as given (messages)
 };
 
+// The robot behind the drives (optional, `endless winchsim --plant`): at each SYNC the
+// simulator turns every drum's position into its cable's unstretched length with the plant's
+// own conversion, l0 = (pos - home) / counts_per_m, solves the platform's equilibrium
+// (CablePlant) and loads each drive with its cable's tension, load = f permille_per_n: the
+// torque actual 0x6077 the drive reports is then the tension the cable carries (drive.h,
+// "load"), where without a plant it echoes the master's feed-forward.
+struct SimPlantConfig {
+    std::vector<PlantCable> cables; // one per drive, in the order of WinchSimConfig::drives
+    Eigen::Matrix<double, 6, 1> wrench = Eigen::Matrix<double, 6, 1>::Zero();
+    PlantPose start;                    // first guess of the equilibrium
+    std::vector<double> counts_per_m;   // per drive, > 0
+    std::vector<double> home_cnt;       // per drive: the count at zero cable length
+    std::vector<double> permille_per_n; // per drive: drum radius / gear / rated torque x 1000
+};
+
+// One equilibrium, after the SYNC of the last bus (once per control cycle).
+struct SimPlantRow {
+    double t_s = 0.0;
+    std::vector<int32_t> target_cnt; // each drive's target then
+    std::vector<double> pos_cnt;     // and position (the one the plant was solved for)
+    PlantPose pose;
+    std::vector<double> tension_n;
+    PlantSolve solve;
+};
+
 struct WinchSimConfig {
     std::vector<std::string> buses; // interface names, by bus index
     std::vector<SimDriveConfig> drives;
@@ -74,6 +104,7 @@ struct WinchSimConfig {
     uint16_t heartbeat_ms = 50;           // 0x1017 at boot (0 = no heartbeat until written)
     double torque_permille_per_m = 1.0e4; // position loop stiffness (torque per following error)
     std::vector<SimFault> faults;
+    std::optional<SimPlantConfig> plant;
 };
 
 // "KIND[:key=value,...]" with KIND heartbeat-stop | emcy | silent | late-tpdo | garbage |
@@ -85,7 +116,8 @@ struct WinchSimConfig {
 SimFault parse_winchsim_fault(const std::string &spec, const std::vector<std::string> &bus_names);
 
 // Validates a configuration: at least one bus and drive, unique (bus, node), node ids
-// 1..127, positive finite limits, faults naming existing buses and nodes. Throws
+// 1..127, positive finite limits, faults naming existing buses and nodes, a plant with one
+// cable and a finite conversion per drive (its cables: CablePlant's checks). Throws
 // InputError saying which entry is wrong.
 void validate_winchsim_config(const WinchSimConfig &config);
 
@@ -103,10 +135,12 @@ struct WinchSimStats {
     uint64_t rpdo_bad = 0; // RPDO1 frames of a wrong length or with a torque offset out of range
     uint64_t unknown = 0;  // frames of ids the drives do not use
     uint64_t faults_started = 0;
-    uint64_t target_jumps = 0; // RPDOs whose target differed from the drive's position by
-                               // more than 2 cycles at the speed limit while enabled
-    uint64_t moved_braked = 0; // SYNCs whose target moved against a closed (closing) brake
-    uint64_t unbraked_off = 0; // SYNCs with the power off, the brake open and a load
+    uint64_t target_jumps = 0;      // RPDOs whose target differed from the drive's position by
+                                    // more than 2 cycles at the speed limit while enabled
+    uint64_t moved_braked = 0;      // SYNCs whose target moved against a closed (closing) brake
+    uint64_t unbraked_off = 0;      // SYNCs with the power off, the brake open and a load
+    uint64_t plant_solves = 0;      // equilibria solved (with a plant)
+    uint64_t plant_unconverged = 0; // of them: not within the residual tolerance
 };
 
 class WinchSim
@@ -143,6 +177,12 @@ class WinchSim
     bool drive_brake_closed(size_t i) const { return endless_drive_brake_closed(&drives_.at(i).c); }
     const SimDriveConfig &drive_config(size_t i) const { return drives_.at(i).cfg; }
     bool fault_active(size_t k) const { return faults_.at(k).active; }
+    // The plant (nullptr without one) and a receiver of its rows (once per cycle).
+    const CablePlant *plant() const { return plant_.get(); }
+    void set_plant_sink(std::function<void(const SimPlantRow &)> sink)
+    {
+        plant_sink_ = std::move(sink);
+    }
 
   private:
     struct Drive {
@@ -167,6 +207,7 @@ class WinchSim
     void bus_noise(int bus);
     std::string who(size_t drive) const;
     void log(const std::string &line);
+    void solve_plant(double t_s, bool row);
 
     WinchSimConfig cfg_;
     std::vector<Drive> drives_;
@@ -179,6 +220,9 @@ class WinchSim
     double first_sync_s_ = -1.0;
     bool booted_ = false;
     uint32_t rng_ = 1;
+    std::unique_ptr<CablePlant> plant_;
+    std::function<void(const SimPlantRow &)> plant_sink_;
+    bool plant_solved_ = false;
 };
 
 // The SocketCAN loop: one raw socket per bus (CAN FD frames accepted, error frames
