@@ -49,7 +49,9 @@ const char k_usage[] =
     "\n"
     "CSV columns: index, roll_rad, pitch_rad, yaw_rad, feasible (1/0), f1_N..fm_N,\n"
     "residual_N (max |A^T f + w|, N or N m); forces and residual are empty where no\n"
-    "distribution was found.\n"
+    "distribution was found. A robot with mass per length (mass_per_m_kg) adds\n"
+    "sag1_m..sagm_m: each cable's sag [m] by the elastic catenary for its force (empty\n"
+    "without mass, force or distribution; inf where no catenary holds that force).\n"
     "\n"
     "Exit status: 0 every orientation feasible, 1 some are not (or another failure),\n"
     "2 bad input (one line on stderr, no file written).\n";
@@ -91,13 +93,17 @@ double residual_of(const endless_model_f64_t &model, endless_data_f64_t &data,
                : std::numeric_limits<double>::quiet_NaN();
 }
 
-// Largest sag per cable over the orientations with forces (Irvine's elastic catenary between
-// the platform anchor and the leave point, docs/cable-model.md); NaN where none was computed.
-std::vector<double> max_sag(const Robot &robot, const Eigen::Vector3d &r,
-                            const std::vector<Orientation> &items, const std::vector<Row> &rows)
+// The sag of every cable at every orientation with forces (Irvine's elastic catenary between
+// the platform anchor and the leave point, docs/cable-model.md): one vector of m per row, NaN
+// where none was computed (no forces, no mass or no force on the cable), +inf where no
+// catenary exists for the force.
+std::vector<std::vector<double>> sag_rows(const Robot &robot, const Eigen::Vector3d &r,
+                                          const std::vector<Orientation> &items,
+                                          const std::vector<Row> &rows)
 {
     const size_t m = robot.cables.size();
-    std::vector<double> out(m, std::numeric_limits<double>::quiet_NaN());
+    std::vector<std::vector<double>> out(
+        rows.size(), std::vector<double>(m, std::numeric_limits<double>::quiet_NaN()));
     const endless_model_f64_t model = robot.model();
     endless_data_f64_t data;
     if (endless_data_init_f64(&model, &data, nullptr) != ENDLESS_OK) {
@@ -122,10 +128,23 @@ std::vector<double> max_sag(const Robot &robot, const Eigen::Vector3d &r,
         const std::vector<double> sag = cable_sags(robot, r, data, f);
         for (size_t i = 0; i < m; i++) {
             // a cable without mass (or force) stays NaN: no sag computed
-            if (!(robot.cables[i].mass_per_m_kg > 0) || !(f[static_cast<Eigen::Index>(i)] > 0)) {
-                continue;
+            if (robot.cables[i].mass_per_m_kg > 0 && f[static_cast<Eigen::Index>(i)] > 0) {
+                out[k][i] = sag[i];
             }
-            out[i] = std::isnan(out[i]) ? sag[i] : std::max(out[i], sag[i]);
+        }
+    }
+    return out;
+}
+
+// Largest sag per cable over the rows (NaN where no row has one).
+std::vector<double> max_sag(const std::vector<std::vector<double>> &sags, size_t m)
+{
+    std::vector<double> out(m, std::numeric_limits<double>::quiet_NaN());
+    for (const auto &row : sags) {
+        for (size_t i = 0; i < m; i++) {
+            if (!std::isnan(row[i])) {
+                out[i] = std::isnan(out[i]) ? row[i] : std::max(out[i], row[i]);
+            }
         }
     }
     return out;
@@ -301,12 +320,22 @@ int cmd_forces(const std::vector<std::string> &argv)
     plot.marks_label = "infeasible (" + std::to_string(infeasible.size()) + ")";
     const std::string svg = svg_line_plot(plot, 1000, 540);
 
+    bool massive = false;
+    for (const auto &c : robot.cables) {
+        massive = massive || c.mass_per_m_kg > 0;
+    }
+    const std::vector<std::vector<double>> sags =
+        massive ? sag_rows(robot, r, set.items, rows) : std::vector<std::vector<double>>();
     std::ostringstream csv;
     csv << "index,roll_rad,pitch_rad,yaw_rad,feasible";
     for (size_t i = 0; i < m; i++) {
         csv << ",f" << i + 1 << "_N";
     }
-    csv << ",residual_N\n";
+    csv << ",residual_N";
+    for (size_t i = 0; massive && i < m; i++) {
+        csv << ",sag" << i + 1 << "_m";
+    }
+    csv << "\n";
     for (size_t k = 0; k < n; k++) {
         const auto &row = rows[k];
         const bool have = row.res.forces.size() == static_cast<Eigen::Index>(m);
@@ -321,6 +350,10 @@ int cmd_forces(const std::vector<std::string> &argv)
         csv << ",";
         if (have && std::isfinite(row.residual)) {
             csv << g(row.residual, 4);
+        }
+        for (size_t i = 0; massive && i < m; i++) {
+            const double s = sags[k][i];
+            csv << "," << (std::isnan(s) ? std::string() : std::isinf(s) ? "inf" : g(s, 8));
         }
         csv << "\n";
     }
@@ -360,12 +393,8 @@ int cmd_forces(const std::vector<std::string> &argv)
                 }
             }
             std::printf("\n");
-            bool massive = false;
-            for (const auto &c : robot.cables) {
-                massive = massive || c.mass_per_m_kg > 0;
-            }
             if (massive) {
-                const std::vector<double> sag = max_sag(robot, r, set.items, rows);
+                const std::vector<double> sag = max_sag(sags, m);
                 std::printf("largest sag per cable over the orientations [mm]:");
                 for (size_t i = 0; i < m; i++) {
                     if (i % 6 == 0) {

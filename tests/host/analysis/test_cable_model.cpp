@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -159,9 +161,11 @@ void test_stiffness()
 // Independent of the closed form: the statics give the tension (H, V0 + w s) along the
 // unstretched arc s, and the cable's shape follows from dr/ds = T/|T| (1 + |T|/EA),
 // integrated by RK4 from the platform anchor.
-void sag_case(double dx, double dz, double f, double w, double ea)
+struct Rk4Sag {
+    double x = 0, z = 0, sag = 0; // the end point and the largest distance from the chord
+};
+Rk4Sag rk4_sag(const endless::Catenary &c, double dx, double dz, double w, double ea)
 {
-    const endless::Catenary c = endless::solve_catenary(dx, dz, f, w, ea);
     const int n = 4000;
     const double h = c.l0_m / n;
     auto rhs = [&](double s, double &vx, double &vz) {
@@ -183,6 +187,14 @@ void sag_case(double dx, double dz, double f, double w, double ea)
         z += h / 6 * (k1z + 2 * k2z + 2 * k3z + k4z);
         sag = std::max(sag, std::fabs(x * nx + z * nz));
     }
+    return Rk4Sag{x, z, sag};
+}
+
+void sag_case(double dx, double dz, double f, double w, double ea)
+{
+    const endless::Catenary c = endless::solve_catenary(dx, dz, f, w, ea);
+    const Rk4Sag k = rk4_sag(c, dx, dz, w, ea);
+    const double x = k.x, z = k.z, sag = k.sag;
     const std::string what =
         "sag dx " + std::to_string(dx) + " dz " + std::to_string(dz) + " f " + std::to_string(f);
     CHECK_MSG(std::fabs(x - dx) < 1e-9 && std::fabs(z - dz) < 1e-9, what + ": end point");
@@ -294,6 +306,89 @@ void test_cli()
     fs::remove_all(dir, ec);
     CHECK(run(k_cli + " stiffness " + k_src + "/robots/z12.json --at 0,0,1.5", out) == 2 &&
           out.find("ea_n") != std::string::npos);
+}
+
+std::vector<std::string> csv_fields(const std::string &line)
+{
+    std::vector<std::string> out;
+    std::stringstream ss(line);
+    std::string v;
+    while (std::getline(ss, v, ',')) {
+        out.push_back(v);
+    }
+    if (!line.empty() && line.back() == ',') {
+        out.emplace_back();
+    }
+    return out;
+}
+
+// `endless forces` writes the sag of every cable through the turn: each sag column against
+// the shape integrated by RK4 (rk4_sag) on the chord from the core's leave point to the
+// platform anchor, for the row's orientation and force; the plain Z12 (no mass) has none.
+void test_forces_sag()
+{
+    const std::string dir = (fs::temp_directory_path() / "endless-test-cable-sag").string();
+    std::string out;
+    CHECK(run(k_cli + " forces " + k_robot + " --at 0.3,-0.2,1.2 --orientation yaw:12 -o " + dir +
+                  " --quiet",
+              out) == 0);
+    std::ifstream in(dir + "/forces.csv");
+    std::string line;
+    std::getline(in, line);
+    const std::vector<std::string> head = csv_fields(line);
+    const Robot robot = endless::load_robot(k_robot);
+    const size_t m = robot.cables.size();
+    const size_t f0 = 5, s0 = 5 + m + 1;
+    CHECK_MSG(head.size() == s0 + m && head[s0] == "sag1_m" && head[s0 + m - 1] == "sag12_m",
+              "a sag column per cable after residual_N: " + line);
+    const endless_model_f64_t model = robot.model();
+    endless_data_f64_t d;
+    (void)endless_data_init_f64(&model, &d, nullptr);
+    const double w = 9.81 * robot.cables[0].mass_per_m_kg;
+    int rows = 0, values = 0;
+    double worst = 0.0, largest = 0.0;
+    while (std::getline(in, line) && head.size() == s0 + m) {
+        const std::vector<std::string> v = csv_fields(line);
+        CHECK(v.size() == head.size());
+        if (v.size() != head.size() || v[4] != "1") {
+            continue;
+        }
+        rows++;
+        const endless_pose_f64_t p =
+            make_pose(0.3, -0.2, 1.2, std::stod(v[1]), std::stod(v[2]), std::stod(v[3]));
+        CHECK(endless_ik_f64(&model, &p, &d) == ENDLESS_OK);
+        for (size_t i = 0; i < m; i++) {
+            const double f = std::stod(v[f0 + i]);
+            Eigen::Vector3d anchor;
+            for (int a = 0; a < 3; a++) {
+                anchor[a] = p.r[a] + d.rb[i][a];
+            }
+            const Eigen::Vector3d span =
+                Eigen::Vector3d(d.leave[i][0], d.leave[i][1], d.leave[i][2]) - anchor;
+            const double dx = std::hypot(span.x(), span.y());
+            const endless::Catenary c =
+                endless::solve_catenary(dx, span.z(), f, w, robot.cables[i].ea_n);
+            const double want = rk4_sag(c, dx, span.z(), w, robot.cables[i].ea_n).sag;
+            const double got = std::stod(v[s0 + i]);
+            worst = std::max(worst, std::fabs(got - want));
+            largest = std::max(largest, got);
+            values++;
+        }
+    }
+    std::printf("    forces.csv: %d rows, %d sag values, largest %.2f mm, max |csv - RK4| %.2e m\n",
+                rows, values, 1e3 * largest, worst);
+    CHECK_MSG(rows == 12 && values == 12 * static_cast<int>(m), "every orientation and cable");
+    CHECK_MSG(worst < 1e-7, "sag columns against RK4");
+    CHECK_MSG(largest > 1e-3, "the cables sag by millimetres");
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+    CHECK(run(k_cli + " forces " + k_src + "/robots/z12.json --at 0,0,1.5 --orientation yaw:4 -o " +
+                  dir + " --quiet",
+              out) == 0);
+    std::ifstream plain(dir + "/forces.csv");
+    std::getline(plain, line);
+    CHECK_MSG(line.find("sag") == std::string::npos, "no sag columns without mass: " + line);
+    fs::remove_all(dir, ec);
 }
 
 // The cable-model workspace criteria (WorkspaceSpec min_stiffness_npm, max_sag_m) on a
@@ -428,6 +523,7 @@ int main(int argc, char **argv)
     endless::test::run("stiffness", test_stiffness);
     endless::test::run("sag", test_sag);
     endless::test::run("cli", test_cli);
+    endless::test::run("forces sag", test_forces_sag);
     endless::test::run("criteria", test_criteria);
     return endless::test::finish();
 }
