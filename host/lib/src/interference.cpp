@@ -21,6 +21,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "endless/host/cable_plant.hpp"
 #include "endless/host/error.hpp"
 #include "endless/host/parallel.hpp"
 
@@ -970,13 +971,29 @@ std::vector<SectionPolygon> region_section(const Robot &robot, const Orientation
     return out;
 }
 
+Eigen::Vector3d cable_leave_point(const Cable &c, const Eigen::Vector3d &p)
+{
+    if (!c.pulley) {
+        return c.base;
+    }
+    PlantCable pc;
+    pc.base = c.base;
+    pc.pulley = true;
+    pc.pulley_axis = c.pulley_axis;
+    pc.pulley_radius_m = c.pulley_radius_m;
+    CablePath path;
+    // a platform anchor inside the pulley has no path: the segment then ends at a_i
+    return plant_cable_path(pc, p, &path) ? path.leave : c.base;
+}
+
 bool cables_cross(const Robot &robot, int i, int j, const Eigen::Vector3d &r,
                   const Eigen::Matrix3d &R, double tol_m)
 {
     check_pair(robot, i, j);
     const Cable &ci = robot.cables[static_cast<size_t>(i)],
                 &cj = robot.cables[static_cast<size_t>(j)];
-    return segment_distance(r + R * ci.platform, ci.base, r + R * cj.platform, cj.base) <= tol_m;
+    const V3 pi = r + R * ci.platform, pj = r + R * cj.platform;
+    return segment_distance(pi, cable_leave_point(ci, pi), pj, cable_leave_point(cj, pj)) <= tol_m;
 }
 
 bool pair_region_contains(const Robot &robot, int i, int j, const Eigen::Vector3d &r,
@@ -1054,7 +1071,8 @@ bool pair_interferes(const Robot &robot, int i, int j, const Eigen::Vector3d &r,
     const double d = robot.cable_diameter_m;
     const V3 pi = r + R * ci.platform, pj = r + R * cj.platform;
     if (share == AnchorShare::none) {
-        return segment_distance(pi, ci.base, pj, cj.base) < d + margin_m;
+        return segment_distance(pi, cable_leave_point(ci, pi), pj, cable_leave_point(cj, pj)) <
+               d + margin_m;
     }
     const double theta_c = asin1(d / anchor_zone_m);
     if (share == AnchorShare::base) {

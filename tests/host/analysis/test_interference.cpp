@@ -23,6 +23,7 @@
 #include "endless/host/output.hpp"
 #include "endless/host/robot.hpp"
 #include "endless/host/workspace.hpp"
+#include "endless/kinematics.h"
 
 namespace
 {
@@ -714,6 +715,110 @@ int bench(int threads)
     return endless::test::finish();
 }
 
+// -- interference from the leave point (pulleys, docs/cable-model.md) -------------------------
+
+// golden-section minimum of a convex function on [0, 1]
+template <class F> double golden_min(F f)
+{
+    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+    double a = 0, b = 1, c = b - g * (b - a), d = a + g * (b - a);
+    double fc = f(c), fd = f(d);
+    for (int k = 0; k < 80; ++k) {
+        if (fc < fd) {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = f(d);
+        }
+    }
+    return std::min({f(0.0), f(1.0), fc, fd});
+}
+
+// Over random poses of robots/z12-cable.json, every pair without a shared anchor: the
+// segments from the platform anchors to the leave points of the core's pulley kinematics
+// (endless_ik_f64, not the construction interference.cpp uses), their distance by nested
+// golden-section search (|p(s) - q(t)| is convex in (s, t)); pair_interferes must switch
+// exactly there (margins just below and above the distance minus d), and cables_cross too.
+void test_leave_point()
+{
+    const Robot robot =
+        endless::load_robot(std::string(ENDLESS_SOURCE_DIR) + "/robots/z12-cable.json");
+    const endless_model_f64_t model = robot.model();
+    endless_data_f64_t data;
+    CHECK(endless_data_init_f64(&model, &data, nullptr) == ENDLESS_OK);
+    std::mt19937 rng(19);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const int m = static_cast<int>(robot.cables.size());
+    const double d = robot.cable_diameter_m;
+    int pairs = 0, moved = 0;
+    double worst = 0.0, shift_max = 0.0;
+    for (int k = 0; k < 12; ++k) {
+        const Eigen::Vector3d r(0.8 * u(rng), 0.8 * u(rng), 1.5 + 0.6 * u(rng));
+        const Eigen::Matrix3d R = (Eigen::AngleAxisd(3.0 * u(rng), Eigen::Vector3d::UnitZ()) *
+                                   Eigen::AngleAxisd(0.1 * u(rng), Eigen::Vector3d::UnitY()))
+                                      .toRotationMatrix();
+        endless_pose_f64_t pose{};
+        for (int a = 0; a < 3; ++a) {
+            pose.r[a] = r[a];
+            for (int b = 0; b < 3; ++b) {
+                pose.R[3 * a + b] = R(a, b);
+            }
+        }
+        CHECK(endless_ik_f64(&model, &pose, &data) == ENDLESS_OK);
+        for (int i = 0; i < m; ++i) {
+            for (int j = i + 1; j < m; ++j) {
+                if (endless::shared_anchor(robot, i, j) != endless::AnchorShare::none) {
+                    continue;
+                }
+                const Eigen::Vector3d pi = r + R * robot.cables[static_cast<size_t>(i)].platform;
+                const Eigen::Vector3d pj = r + R * robot.cables[static_cast<size_t>(j)].platform;
+                const Eigen::Vector3d qi(data.leave[i][0], data.leave[i][1], data.leave[i][2]);
+                const Eigen::Vector3d qj(data.leave[j][0], data.leave[j][1], data.leave[j][2]);
+                const double dist = golden_min([&](double s) {
+                    const Eigen::Vector3d x = pi + s * (qi - pi);
+                    return golden_min([&](double t) { return (x - pj - t * (qj - pj)).norm(); });
+                });
+                const double straight =
+                    endless::segment_distance(pi, robot.cables[static_cast<size_t>(i)].base, pj,
+                                              robot.cables[static_cast<size_t>(j)].base);
+                shift_max = std::max(shift_max, std::fabs(straight - dist));
+                moved += std::fabs(straight - dist) > 1e-5;
+                const bool below =
+                    endless::pair_interferes(robot, i, j, r, R, 0.1, dist - d - 1e-6);
+                const bool above =
+                    endless::pair_interferes(robot, i, j, r, R, 0.1, dist - d + 1e-6);
+                CHECK_MSG(!below && above, "pair " + std::to_string(i) + "-" + std::to_string(j) +
+                                               " switches at the leave-point distance " +
+                                               std::to_string(dist));
+                CHECK(!endless::cables_cross(robot, i, j, r, R, dist - 1e-6) &&
+                      endless::cables_cross(robot, i, j, r, R, dist + 1e-6));
+                worst = std::max(
+                    worst,
+                    std::fabs(
+                        endless::segment_distance(
+                            pi,
+                            endless::cable_leave_point(robot.cables[static_cast<size_t>(i)], pi),
+                            pj,
+                            endless::cable_leave_point(robot.cables[static_cast<size_t>(j)], pj)) -
+                        dist));
+                pairs++;
+            }
+        }
+    }
+    std::printf("    leave point: %d pairs, |distance - search| <= %.1e m; the pulleys move %d "
+                "distances, by up to %.1f mm from the base-anchor segments\n",
+                pairs, worst, moved, 1e3 * shift_max);
+    CHECK(worst < 1e-7);
+    CHECK_MSG(moved > pairs / 4, "the leave point matters for many pairs");
+}
+
 } // namespace
 
 int main(int argc, char **argv)
@@ -739,6 +844,7 @@ int main(int argc, char **argv)
     run("agreement_cube8", test_agreement_cube8);
     run("threads_and_rules", test_threads_and_rules);
     run("exports", test_exports);
+    run("leave_point", test_leave_point);
     run("cli", test_cli);
     std::printf("test_interference: %.1f s\n",
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -3,7 +3,11 @@
 // over the frame box and the interference-free total-orientation workspace.
 //
 // Model: cable i is the segment from the platform anchor p_i = r + R b_i to the base anchor
-// a_i (world frame, metres), with diameter Robot::cable_diameter_m. Every function here is
+// a_i (world frame, metres), with diameter Robot::cable_diameter_m. A cable over a pulley
+// (docs/cable-model.md) starts at its leave point instead in the numeric tests
+// (cables_cross, pair_interferes and the numeric maps, so the image's interference-free
+// map); the geometric regions (pair_region, pair_region_contains, the geometric map) keep
+// the fixed a_i their closed forms need. Every function here is
 // host-only; none keeps state between calls. Definitions, derivations and measured
 // accuracy and times: docs/interference.md.
 #pragma once
@@ -95,7 +99,8 @@ std::vector<SectionPolygon> region_section(const Robot &robot, const Orientation
 // ---------------------------------------------------------------------------------------
 // Point tests
 
-// Do the zero-thickness segments [p_i, a_i] and [p_j, a_j] meet for rotation R? True when
+// Do the zero-thickness segments [p_i, a_i] and [p_j, a_j] (a: the leave point over a
+// pulley) meet for rotation R? True when
 // their distance is <= tol_m. Meant for hand-built cases: for a fixed R the set of such
 // positions has zero volume.
 bool cables_cross(const Robot &robot, int i, int j, const Eigen::Vector3d &r,
@@ -109,6 +114,10 @@ bool cables_cross(const Robot &robot, int i, int j, const Eigen::Vector3d &r,
 // receives the yaw of a crossing found.
 bool pair_region_contains(const Robot &robot, int i, int j, const Eigen::Vector3d &r,
                           const YawArc &arc, double anchor_zone_m, double *phi_out = nullptr);
+
+// Where cable c's free segment to the platform anchor p (world) starts: the pulley's leave
+// point (the construction of cable_plant.hpp), a_i without a pulley or where p has no path.
+Eigen::Vector3d cable_leave_point(const Cable &c, const Eigen::Vector3d &p);
 
 // Robust minimum distance between the segments [p0, p1] and [q0, q1] [m] (either may have
 // zero length).
