@@ -113,13 +113,16 @@ bool CablePlant::residual(const PlantPose &x, const std::vector<double> &l0_m, V
                           std::vector<double> *f) const
 {
     double energy = 0.0;
-    return evaluate(x, l0_m, res, f, &energy);
+    return evaluate(x, l0_m, res, f, &energy, nullptr);
 }
 
 bool CablePlant::evaluate(const PlantPose &x, const std::vector<double> &l0_m, Vec6 *res,
-                          std::vector<double> *f, double *energy_j) const
+                          std::vector<double> *f, double *energy_j, Mat6 *K) const
 {
     double energy = 0.0;
+    if (K != nullptr) {
+        K->setZero();
+    }
     const Eigen::Matrix3d R = x.q.toRotationMatrix();
     Vec6 sum = wrench_;
     for (size_t i = 0; i < cables_.size(); ++i) {
@@ -131,8 +134,12 @@ bool CablePlant::evaluate(const PlantPose &x, const std::vector<double> &l0_m, V
         const double stretch = std::max(0.0, path.length_m - l0_m[i]);
         const double fi = cables_[i].ea_n * stretch / l0_m[i];
         energy += 0.5 * fi * stretch;
-        sum.head<3>() += fi * path.unit;
-        sum.tail<3>() += fi * rb.cross(path.unit);
+        Vec6 a;
+        a << path.unit, rb.cross(path.unit);
+        sum += fi * a;
+        if (K != nullptr && stretch > 0.0) {
+            K->noalias() += (cables_[i].ea_n / l0_m[i]) * a * a.transpose();
+        }
         if (f != nullptr) {
             (*f)[i] = fi;
         }
@@ -154,10 +161,17 @@ PlantSolve CablePlant::solve(const std::vector<double> &l0_m)
             return out;
         }
     }
+    if (last_converged_ && l0_m == last_l0_) {
+        out.converged = true; // the drums did not move: the platform did not either
+        out.residual_n = last_.residual_n;
+        out.residual_nm = last_.residual_nm;
+        return out;
+    }
     std::vector<double> f(cables_.size(), 0.0);
     Vec6 res;
+    Mat6 K;
     double energy = 0.0;
-    if (!evaluate(pose_, l0_m, &res, &f, &energy)) {
+    if (!evaluate(pose_, l0_m, &res, &f, &energy, &K)) {
         return out;
     }
     double m = merit(res);
@@ -166,19 +180,7 @@ PlantSolve CablePlant::solve(const std::vector<double> &l0_m)
             out.converged = true;
             break;
         }
-        // K of the taut cables at the current pose
-        const Eigen::Matrix3d R = pose_.q.toRotationMatrix();
-        Mat6 K = Mat6::Zero();
-        for (size_t i = 0; i < cables_.size(); ++i) {
-            const Eigen::Vector3d rb = R * cables_[i].platform;
-            CablePath path;
-            if (!plant_cable_path(cables_[i], pose_.r + rb, &path) || path.length_m <= l0_m[i]) {
-                continue;
-            }
-            Vec6 a;
-            a << path.unit, rb.cross(path.unit);
-            K.noalias() += (cables_[i].ea_n / l0_m[i]) * a * a.transpose();
-        }
+        // K (of the taut cables at the current pose) came with the residual
         // Levenberg term: a small fraction of K's scale keeps a singular K (slack cables)
         // solvable without changing a regular step measurably; it grows when no step along
         // the direction is accepted
@@ -205,9 +207,10 @@ PlantSolve CablePlant::solve(const std::vector<double> &l0_m)
                         : pose_.q;
                 trial.q.normalize();
                 Vec6 r2;
+                Mat6 K2;
                 double e2 = 0.0;
                 std::vector<double> f2(cables_.size(), 0.0);
-                if (!evaluate(trial, l0_m, &r2, &f2, &e2)) {
+                if (!evaluate(trial, l0_m, &r2, &f2, &e2, &K2)) {
                     continue;
                 }
                 const double work = t * wrench_.dot(step);
@@ -217,6 +220,7 @@ PlantSolve CablePlant::solve(const std::vector<double> &l0_m)
                     f.swap(f2);
                     m = merit(r2);
                     energy = e2;
+                    K = K2;
                     better = true;
                 }
             }
@@ -230,6 +234,9 @@ PlantSolve CablePlant::solve(const std::vector<double> &l0_m)
     out.residual_n = res.head<3>().norm();
     out.residual_nm = res.tail<3>().norm();
     tension_ = f;
+    last_l0_ = l0_m;
+    last_converged_ = out.converged;
+    last_ = out;
     return out;
 }
 

@@ -331,7 +331,7 @@ void WinchSim::solve_plant(double t_s, bool row)
         SimPlantRow r;
         r.t_s = t_s;
         for (const auto &d : drives_) {
-            r.target_cnt.push_back(d.c.target_cnt);
+            r.target_cnt.push_back(d.synced_target_cnt);
             r.pos_cnt.push_back(d.c.pos_cnt);
         }
         r.pose = plant_->pose();
@@ -552,18 +552,30 @@ void WinchSim::on_sync(int bus, const endless_can_frame_t &frame, double t_s)
     update_faults(bus, t_s);
     for (size_t i = 0; i < drives_.size(); ++i) {
         if (drives_[i].cfg.bus == bus) {
+            drives_[i].synced_target_cnt = drives_[i].c.target_cnt;
             with_drive(i, &frame, t_s);
         }
     }
-    if (plant_) {
-        // the drums moved: the platform settles before the next step reads the tensions
-        solve_plant(t_s, bus + 1 == static_cast<int>(cfg_.buses.size()));
+    if (plant_ && bus + 1 == static_cast<int>(cfg_.buses.size())) {
+        // the drums moved: the platform settles before the next cycle's steps read the
+        // tensions (settle(), once the drives' answers to this SYNC are out)
+        plant_pending_ = true;
+        plant_pending_t_s_ = t_s;
     }
     bus_noise(bus);
 }
 
+void WinchSim::settle()
+{
+    if (plant_pending_) {
+        plant_pending_ = false;
+        solve_plant(plant_pending_t_s_, true);
+    }
+}
+
 void WinchSim::receive(int bus, const endless_can_frame_t &frame, double t_s)
 {
+    settle();
     poll(t_s);
     ++stats_.rx;
     if (bus < 0 || bus >= static_cast<int>(cfg_.buses.size())) {
@@ -777,6 +789,7 @@ WinchSimStats run_winchsim(WinchSim &sim, const std::vector<std::string> &interf
                     sim.receive(static_cast<int>(b), f, monotonic_s());
                 }
                 flush();
+                sim.settle(); // after the answers went out: not in a SYNC's response time
             }
         }
         sim.poll(monotonic_s());

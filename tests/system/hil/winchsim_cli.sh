@@ -38,6 +38,10 @@ expect 2 "--heartbeat-ms" --robot "$robot" --heartbeat-ms 70000
 expect 2 "--duration" --robot "$robot" --duration -1
 expect 2 "unknown fault 'meteor'" --robot "$robot" --fault meteor:node=1
 expect 2 "no simulated drive has node 5" --robot "$robot" --fault emcy:node=5
+expect 2 "cable 1 has no E A" --robot "$robot" --plant "$robot"
+expect 2 "the plant needs every drive" --robot "$robot" --plant "$2/z12-cable.json" --nodes 1
+expect 2 "--plant-log needs --plant" --robot "$robot" --plant-log x.csv
+expect 2 "nosuch.img" --robot "$robot" --plant nosuch.img
 expect 2 "--fault needs a SPEC" --robot "$robot" --fault
 expect 2 "arguments" --robot "$robot" extra
 if "$endless" winchsim --robot "$robot" --can vcan0 --nodes 1-4 --duration 0.2 --quiet >/dev/null 2>&1; then

@@ -76,7 +76,8 @@ class CablePlant
     // Equilibrium for the unstretched lengths l0 [m] (one per cable, > 0), from the pose of
     // the last solve (or the start). When it does not converge within k_max_iterations the
     // best pose found stays (the result says so); a non-finite or non-positive l0 leaves the
-    // pose and tensions untouched and returns converged = false, iterations = 0.
+    // pose and tensions untouched and returns converged = false, iterations = 0. The same
+    // lengths as the last converged solve return at once (0 iterations).
     PlantSolve solve(const std::vector<double> &l0_m);
 
     // sum f_i a_i + w at a pose for unstretched lengths l0 (the residual solve drives to 0);
@@ -90,12 +91,16 @@ class CablePlant
 
   private:
     bool evaluate(const PlantPose &x, const std::vector<double> &l0_m,
-                  Eigen::Matrix<double, 6, 1> *res, std::vector<double> *f, double *energy_j) const;
+                  Eigen::Matrix<double, 6, 1> *res, std::vector<double> *f, double *energy_j,
+                  Eigen::Matrix<double, 6, 6> *K) const;
 
     std::vector<PlantCable> cables_;
     Eigen::Matrix<double, 6, 1> wrench_;
     PlantPose pose_;
     std::vector<double> tension_;
+    std::vector<double> last_l0_; // of the last solve, which converged when last_converged_
+    bool last_converged_ = false;
+    PlantSolve last_;
 };
 
 } // namespace endless

@@ -72,11 +72,11 @@ struct SimFault {
     std::string text;       // the SPEC as given (messages)
 };
 
-// The robot behind the drives (optional, `endless winchsim --plant`): at each SYNC the
-// simulator turns every drum's position into its cable's unstretched length with the plant's
-// own conversion, l0 = (pos - home) / counts_per_m, solves the platform's equilibrium
-// (CablePlant) and loads each drive with its cable's tension, load = f permille_per_n: the
-// torque actual 0x6077 the drive reports is then the tension the cable carries (drive.h,
+// The robot behind the drives (optional, `endless winchsim --plant`): once per cycle (after
+// the SYNC of the last bus) the simulator turns every drum's position into its cable's unstretched
+// length with the plant's own conversion, l0 = (pos - home) / counts_per_m, solves the platform's
+// equilibrium (CablePlant) and loads each drive with its cable's tension, load = f permille_per_n:
+// the torque actual 0x6077 the drive reports is then the tension the cable carries (drive.h,
 // "load"), where without a plant it echoes the master's feed-forward.
 struct SimPlantConfig {
     std::vector<PlantCable> cables; // one per drive, in the order of WinchSimConfig::drives
@@ -90,7 +90,7 @@ struct SimPlantConfig {
 // One equilibrium, after the SYNC of the last bus (once per control cycle).
 struct SimPlantRow {
     double t_s = 0.0;
-    std::vector<int32_t> target_cnt; // each drive's target then
+    std::vector<int32_t> target_cnt; // the target each drive stepped towards at its SYNC
     std::vector<double> pos_cnt;     // and position (the one the plant was solved for)
     PlantPose pose;
     std::vector<double> tension_n;
@@ -155,6 +155,10 @@ class WinchSim
     void set_initial_position(size_t i, double pos_cnt);
     // A frame that arrived on `bus` at time t_s (monotonic seconds, non-decreasing).
     void receive(int bus, const endless_can_frame_t &frame, double t_s);
+    // With a plant: the equilibrium for the drums' positions after the last bus's SYNC, if
+    // one is due (receive does it first as well; the socket loop calls it once the drives'
+    // answers are sent, so that it stays out of a SYNC's response time).
+    void settle();
     // Advance time: heartbeats, delayed TPDOs and fault timers due at or before t_s.
     void poll(double t_s);
     // The earliest time something is due (heartbeat, delayed TPDO), for the socket loop's
@@ -188,6 +192,7 @@ class WinchSim
     struct Drive {
         SimDriveConfig cfg;
         endless_drive_t c{};
+        int32_t synced_target_cnt = 0; // the target of its last SYNC step
     };
     struct FaultState {
         SimFault spec;
@@ -223,6 +228,8 @@ class WinchSim
     std::unique_ptr<CablePlant> plant_;
     std::function<void(const SimPlantRow &)> plant_sink_;
     bool plant_solved_ = false;
+    bool plant_pending_ = false;
+    double plant_pending_t_s_ = 0.0;
 };
 
 // The SocketCAN loop: one raw socket per bus (CAN FD frames accepted, error frames
