@@ -282,7 +282,11 @@ SimPlantConfig plant_config(const std::string &path, const Source &drives,
     return pc;
 }
 
-// --plant-log FILE: one CSV row per equilibrium, written to FILE.tmp and renamed at the end.
+// --plant-log FILE: one CSV row per equilibrium, held in memory as it is (about 400 bytes a
+// row for 12 cables, 500 rows a second at Z12's rate) and formatted and written at the end
+// to FILE.tmp, then renamed: neither number formatting nor file I/O while the drives answer
+// the bus (in the HIL VM the simulator's CPU time counts against the real-time budget the
+// firmware shares with it).
 class PlantLog
 {
   public:
@@ -311,31 +315,47 @@ class PlantLog
             std::remove(tmp_.c_str());
         }
     }
-    void write(const SimPlantRow &r)
+    void write(const SimPlantRow &r) { rows_.push_back(r); }
+    void format(const SimPlantRow &r, std::string &out) const
     {
         // R = Rz(yaw) Ry(pitch) Rx(roll), as the telemetry's rpy_cmd_rad_*
         const Eigen::Matrix3d R = r.pose.q.toRotationMatrix();
         const double pitch = std::asin(std::max(-1.0, std::min(1.0, -R(2, 0))));
         const double roll = std::atan2(R(2, 1), R(2, 2)), yaw = std::atan2(R(1, 0), R(0, 0));
-        std::fprintf(f_, "%.6f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%d,%d,%.3g,%.3g", r.t_s, r.pose.r[0],
-                     r.pose.r[1], r.pose.r[2], roll, pitch, yaw, r.solve.iterations,
-                     r.solve.converged ? 1 : 0, r.solve.residual_n, r.solve.residual_nm);
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%.6f", r.t_s);
+        out += buf;
+        for (double v : {r.pose.r[0], r.pose.r[1], r.pose.r[2], roll, pitch, yaw}) {
+            std::snprintf(buf, sizeof buf, ",%.9f", v);
+            out += buf;
+        }
+        std::snprintf(buf, sizeof buf, ",%d,%d,%.3g,%.3g", r.solve.iterations,
+                      r.solve.converged ? 1 : 0, r.solve.residual_n, r.solve.residual_nm);
+        out += buf;
         for (int32_t t : r.target_cnt) {
-            std::fprintf(f_, ",%d", t);
+            std::snprintf(buf, sizeof buf, ",%d", t);
+            out += buf;
         }
         for (double p : r.pos_cnt) {
-            std::fprintf(f_, ",%.3f", p);
+            std::snprintf(buf, sizeof buf, ",%.3f", p);
+            out += buf;
         }
         for (double t : r.tension_n) {
-            std::fprintf(f_, ",%.6f", t);
+            std::snprintf(buf, sizeof buf, ",%.6f", t);
+            out += buf;
         }
-        std::fputc('\n', f_);
+        out += '\n';
     }
     void commit()
     {
-        const bool ok = std::fclose(f_) == 0;
+        std::string text;
+        for (const SimPlantRow &r : rows_) {
+            format(r, text);
+        }
+        const bool ok = std::fwrite(text.data(), 1, text.size(), f_) == text.size();
+        const bool closed = std::fclose(f_) == 0;
         f_ = nullptr;
-        if (!ok || std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+        if (!ok || !closed || std::rename(tmp_.c_str(), path_.c_str()) != 0) {
             std::remove(tmp_.c_str());
             throw Error("--plant-log " + path_ + ": cannot write: " + std::strerror(errno));
         }
@@ -344,6 +364,7 @@ class PlantLog
   private:
     std::string path_, tmp_;
     std::FILE *f_ = nullptr;
+    std::vector<SimPlantRow> rows_;
 };
 
 } // namespace

@@ -1,7 +1,9 @@
 // The drives' own cable model (cable_plant.hpp).
 #include "endless/host/cable_plant.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <utility>
 
@@ -161,8 +163,18 @@ PlantSolve CablePlant::solve(const std::vector<double> &l0_m)
             return out;
         }
     }
-    if (last_converged_ && l0_m == last_l0_) {
-        out.converged = true; // the drums did not move: the platform did not either
+    // drums that moved less than changes the tensions by the tolerance (EA dl0 / l0, the
+    // platform held) leave the last equilibrium: a drive settling onto its target moves
+    // by ever smaller amounts
+    double df_max = std::numeric_limits<double>::infinity();
+    if (last_converged_ && last_l0_.size() == l0_m.size()) {
+        df_max = 0.0;
+        for (size_t i = 0; i < l0_m.size(); ++i) {
+            df_max = std::max(df_max, cables_[i].ea_n * std::fabs(l0_m[i] - last_l0_[i]) / l0_m[i]);
+        }
+    }
+    if (df_max < k_tol_n) {
+        out.converged = true;
         out.residual_n = last_.residual_n;
         out.residual_nm = last_.residual_nm;
         return out;

@@ -723,7 +723,7 @@ void test_plant_equilibrium()
     std::printf("    equilibrium from 5 cm / 0.1 rad away: %d steps, |dx| %.2e m, %.2e rad, "
                 "|df| %.2e N\n",
                 st.iterations, dx, dang, df);
-    CHECK_MSG(dx < 1e-9 && dang < 1e-9, "the pose the forces were made for");
+    CHECK_MSG(dx < 1e-8 && dang < 1e-8, "the pose the forces were made for");
     CHECK_MSG(df < 1e-5, "the forces the lengths were made for");
 
     // shorten cable 1 by 1 mm, lengthen cable 6 by 2 mm: a pose no one computed

@@ -65,8 +65,8 @@ class CablePlant
 {
   public:
     static constexpr int k_max_iterations = 40;
-    static constexpr double k_tol_n = 1e-6;  // force residual [N]
-    static constexpr double k_tol_nm = 1e-7; // torque residual [N m]
+    static constexpr double k_tol_n = 1e-5;  // force residual [N]
+    static constexpr double k_tol_nm = 1e-6; // torque residual [N m]
 
     // Throws InputError for an empty cable list, EA <= 0 or a non-finite value, a pulley
     // with a radius <= 0 or an axis that is not a unit vector.
@@ -76,8 +76,9 @@ class CablePlant
     // Equilibrium for the unstretched lengths l0 [m] (one per cable, > 0), from the pose of
     // the last solve (or the start). When it does not converge within k_max_iterations the
     // best pose found stays (the result says so); a non-finite or non-positive l0 leaves the
-    // pose and tensions untouched and returns converged = false, iterations = 0. The same
-    // lengths as the last converged solve return at once (0 iterations).
+    // pose and tensions untouched and returns converged = false, iterations = 0. Lengths
+    // that change no tension by k_tol_n (EA |l0 - l0_last| / l0) from the last converged
+    // solve keep it (0 iterations).
     PlantSolve solve(const std::vector<double> &l0_m);
 
     // sum f_i a_i + w at a pose for unstretched lengths l0 (the residual solve drives to 0);
