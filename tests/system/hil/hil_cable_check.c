@@ -29,7 +29,7 @@
  *   neglected terms. Lengths by pulley_ref.h again, nothing of the plant's or the core's.
  * Prints one line (matched messages, the largest pose error, the largest tension error and
  * its tolerance); exit 0 within, 1 when a message is off or fewer than 90 % matched, 2 on
- * bad input. */
+ * bad input. --holding takes the READY and CHECKING messages as well (state 3, 8). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -129,15 +129,20 @@ static double counts_per_m(int i)
     return (double)w->encoder_counts_per_rev * w->gear_ratio / (2.0 * REF_PI * w->drum_radius_m);
 }
 
-static int plant_main(const char *plant_path, const char *image_path, const char *tele_path);
+static int plant_main(const char *plant_path, const char *image_path, const char *tele_path,
+                      int holding);
 
 int main(int argc, char **argv)
 {
     if (argc == 5 && strcmp(argv[1], "--plant") == 0) {
-        return plant_main(argv[2], argv[3], argv[4]);
+        return plant_main(argv[2], argv[3], argv[4], 0);
+    }
+    if (argc == 6 && strcmp(argv[1], "--plant") == 0 && strcmp(argv[3], "--holding") == 0) {
+        return plant_main(argv[2], argv[4], argv[5], 1);
     }
     if (argc != 3) {
-        fprintf(stderr, "usage: hil_cable_check [--plant PLANT.csv] IMAGE TELEMETRY.csv\n");
+        fprintf(stderr,
+                "usage: hil_cable_check [--plant PLANT.csv [--holding]] IMAGE TELEMETRY.csv\n");
         return 2;
     }
     if (load_image(argv[1]) != 0) {
@@ -316,7 +321,8 @@ static int cols(const csv_t *c, const char *prefix, int first, int n, int *out)
 
 #define PLANT_ROWS_MAX 400000
 
-static int plant_main(const char *plant_path, const char *image_path, const char *tele_path)
+static int plant_main(const char *plant_path, const char *image_path, const char *tele_path,
+                      int holding)
 {
     if (load_image(image_path) != 0) {
         return 2;
@@ -383,7 +389,9 @@ static int plant_main(const char *plant_path, const char *image_path, const char
     double lag_max = 0.0;
     int df_cable = 0;
     while (csv_next(&tc)) {
-        if (atoi(tc.v[t_state]) != 4) {
+        const int state = atoi(tc.v[t_state]);
+        /* --holding: READY and CHECKING too (the firmware holds a pose there) */
+        if (state != 4 && !(holding && (state == 3 || state == 8))) {
             continue;
         }
         running++;
