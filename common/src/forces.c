@@ -248,10 +248,50 @@ static endless_status_t begin_call(const ENDLESS_T(model) * model, ENDLESS_T(dat
     return st;
 }
 
-/* CF (icf = 0) and ICF (icf = 1): the same solve; ICF clamps and solves again where CF stops */
+static uint32_t mask_all(uint8_t m)
+{
+    return (m >= 32u) ? 0xFFFFFFFFu : ((1u << m) - 1u);
+}
+
+/* A^T A over the cables outside `clamped` (ICF's matrix after those downdates): their
+ * columns gathered first, then summed as gram_build does */
+static void gram_build_free(sc_flags_t *fl, ENDLESS_T(data) * d, uint32_t clamped)
+{
+    sc_t a[6][ENDLESS_MAX_CABLES];
+    uint8_t n = 0;
+    for (uint8_t i = 0; i < d->m; i++) {
+        if ((clamped & (1u << i)) == 0u) {
+            for (int k = 0; k < 6; k++) {
+                a[k][n] = d->at[k][i];
+            }
+            n++;
+        }
+    }
+    for (int r = 0; r < 6; r++) {
+        for (int c = 0; c <= r; c++) {
+            acc_t s0 = acc_zero();
+            acc_t s1 = acc_zero();
+            uint8_t i = 0;
+            for (; (uint8_t)(i + 1u) < n; i = (uint8_t)(i + 2u)) {
+                s0 = acc_mac(fl, s0, a[r][i], a[c][i]);
+                s1 = acc_mac(fl, s1, a[r][i + 1u], a[c][i + 1u]);
+            }
+            if (i < n) {
+                s0 = acc_mac(fl, s0, a[r][i], a[c][i]);
+            }
+            const acc_t s = acc_add(fl, s0, s1);
+            d->gram[6 * r + c] = s;
+            d->gram[6 * c + r] = s;
+        }
+    }
+}
+
+/* CF (icf = 0) and ICF (icf = 1): the same solve; ICF clamps and solves again where CF stops.
+ * ICF starts with the cables of clamp0 held at their bounds (upper for at_max0), 0 for none. */
 static endless_status_t distribute(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
                                    const sc_t w[6], const ENDLESS_T(fd_opts) * opts, sc_t f[],
-                                   ENDLESS_T(fd_info) * info, int icf)
+                                   ENDLESS_T(fd_info) * info, int icf, uint32_t clamp0,
+                                   uint32_t at_max0)
 {
     ENDLESS_T(fd_info) local_info;
     ENDLESS_T(fd_opts) def;
@@ -263,10 +303,32 @@ static endless_status_t distribute(const ENDLESS_T(model) * model, ENDLESS_T(dat
     sc_flags_t fl = 0;
     acc_t v[6];
     vacc_init(&fl, data, ws, v);
-    gram_build(&fl, data);
     uint32_t clamped = 0;
     uint32_t at_max = 0;
     const uint8_t m = data->m;
+    clamp0 &= mask_all(m);
+    if (clamp0 == 0u) {
+        gram_build(&fl, data);
+    } else {
+        for (uint8_t j = 0; j < m; j++) {
+            const uint32_t bit = 1u << j;
+            if ((clamp0 & bit) != 0u) {
+                const sc_t bound = ((at_max0 & bit) != 0u) ? data->hi_s[j] : data->lo_s[j];
+                at_max |= at_max0 & bit;
+                data->fs[j] = bound;
+                info->clamped++;
+                vacc_clamp(&fl, data, j, bound, v);
+            }
+        }
+        clamped = clamp0;
+        info->clamped_mask = clamped;
+        gram_build_free(&fl, data, clamped);
+        if ((int)m - (int)info->clamped < ENDLESS_DOF) {
+            write_forces(&fl, model, data, clamped, at_max, f);
+            info->reason = ENDLESS_FD_TOO_FEW;
+            return ENDLESS_E_INFEASIBLE;
+        }
+    }
     /* at most m - 5 solves: each failed solve clamps one cable, and 6 must stay free */
     for (uint8_t iter = 0; iter <= (uint8_t)(m - ENDLESS_DOF); iter++) {
         st = solve_free(&fl, data, v, clamped, opts->rank_tol);
@@ -327,14 +389,22 @@ endless_status_t ENDLESS_N(fd_cf)(const ENDLESS_T(model) * model, ENDLESS_T(data
                                   const sc_t w[6], const ENDLESS_T(fd_opts) * opts, sc_t f[],
                                   ENDLESS_T(fd_info) * info)
 {
-    return distribute(model, data, w, opts, f, info, 0);
+    return distribute(model, data, w, opts, f, info, 0, 0u, 0u);
 }
 
 endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
                                    const sc_t w[6], const ENDLESS_T(fd_opts) * opts, sc_t f[],
                                    ENDLESS_T(fd_info) * info)
 {
-    return distribute(model, data, w, opts, f, info, 1);
+    return distribute(model, data, w, opts, f, info, 1, 0u, 0u);
+}
+
+endless_status_t ENDLESS_N(fd_icf_warm)(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
+                                        const sc_t w[6], const ENDLESS_T(fd_opts) * opts,
+                                        uint32_t clamped, uint32_t at_max, sc_t f[],
+                                        ENDLESS_T(fd_info) * info)
+{
+    return distribute(model, data, w, opts, f, info, 1, clamped, at_max);
 }
 
 endless_status_t ENDLESS_N(fd_verify)(const ENDLESS_T(model) * model, const ENDLESS_T(data) * data,
@@ -411,11 +481,6 @@ void ENDLESS_N(fd_warm_reset)(ENDLESS_T(fd_warm) * warm)
     }
     warm->row_shift = 0;
     warm->valid = 0;
-}
-
-static uint32_t mask_all(uint8_t m)
-{
-    return (m >= 32u) ? 0xFFFFFFFFu : ((1u << m) - 1u);
 }
 
 static int popcount32(uint32_t v)

@@ -180,6 +180,123 @@ static void test_cf_and_icf_agree(void **state)
     assert_true(icf_only > 100);
 }
 
+/* the clamp set of an accepted ICF distribution and which of its cables are at f_max */
+static uint32_t at_max_of(const tinfo_t *info, const tsc_t f[])
+{
+    uint32_t mx = 0;
+    for (int i = 0; i < 12; i++) {
+        if ((info->clamped_mask >> i & 1u) != 0u && f[i] == model.f_max[i]) {
+            mx |= 1u << i;
+        }
+    }
+    return mx;
+}
+
+/* fd_icf_warm: started from ICF's own final clamp set it takes one solve and keeps that set;
+ * from no set (bits beyond m only) it is fd_icf; from a random set every accepted vector
+ * verifies, and too few free cables are refused; along a turn, warm-started from the previous
+ * yaw's set, it needs fewer solves than cold ICF, fallbacks included. */
+static void test_icf_warm(void **state)
+{
+    (void)state;
+    load_z12(10.0);
+    endless_test_rng_t rng;
+    endless_test_rng_seed(&rng, 23);
+    int same = 0, random_ok = 0, random_no = 0;
+    for (int n = 0; n < 2000; n++) {
+        tpose_t p;
+        tpose_make(endless_test_rng_uniform(&rng, -1.5, 1.5),
+                   endless_test_rng_uniform(&rng, -1.5, 1.5),
+                   endless_test_rng_uniform(&rng, 0.3, 2.7), 0, 0,
+                   endless_test_rng_uniform(&rng, -PI, PI), &p);
+        if (F(ik)(&model, &p, &data) != ENDLESS_OK) {
+            continue;
+        }
+        tsc_t fi[ENDLESS_MAX_CABLES], fw[ENDLESS_MAX_CABLES];
+        tinfo_t ii, iw;
+        const endless_status_t si = F(fd_icf)(&model, &data, NULL, NULL, fi, &ii);
+        const endless_status_t s0 =
+            F(fd_icf_warm)(&model, &data, NULL, NULL, 0xFFFFF000u, 0u, fw, &iw);
+        assert_int_equal(s0, si);
+        if (si == ENDLESS_OK) {
+            assert_memory_equal(fi, fw, 12 * sizeof(tsc_t));
+            same++;
+            const endless_status_t sw = F(fd_icf_warm)(&model, &data, NULL, NULL, ii.clamped_mask,
+                                                       at_max_of(&ii, fi), fw, &iw);
+            assert_int_equal(sw, ENDLESS_OK);
+            assert_int_equal(iw.solves, 1);
+            assert_int_equal(iw.clamped_mask, ii.clamped_mask);
+            assert_int_equal(F(fd_verify)(&model, &data, NULL, fw, from_d(FIG3_RESIDUAL), NULL),
+                             ENDLESS_OK);
+        }
+        /* a random start: 0-6 cables, each at a random bound */
+        uint32_t cl = 0, mx = 0;
+        const int k = (int)endless_test_rng_uniform(&rng, 0.0, 7.0);
+        for (int j = 0; j < k; j++) {
+            const int c = (int)endless_test_rng_uniform(&rng, 0.0, 12.0) % 12;
+            cl |= 1u << c;
+            mx |= endless_test_rng_uniform(&rng, 0.0, 1.0) < 0.5 ? 1u << c : 0u;
+        }
+        const endless_status_t sr = F(fd_icf_warm)(&model, &data, NULL, NULL, cl, mx, fw, &iw);
+#if defined(ENDLESS_FMT_Q16)
+        if (sr == ENDLESS_E_OVERFLOW) {
+            continue;
+        }
+#endif
+        assert_true(sr == ENDLESS_OK || sr == ENDLESS_E_INFEASIBLE);
+        if (sr == ENDLESS_OK) {
+            random_ok++;
+            assert_int_equal(iw.clamped_mask & cl, cl);
+            assert_int_equal(F(fd_verify)(&model, &data, NULL, fw, from_d(FIG3_RESIDUAL), NULL),
+                             ENDLESS_OK);
+        } else {
+            random_no++;
+        }
+    }
+    /* too few free cables: refused before any solve */
+    tsc_t fw[ENDLESS_MAX_CABLES];
+    tinfo_t iw;
+    tpose_t p;
+    tpose_make(0, 0, 1.5, 0, 0, 0, &p);
+    assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+    assert_int_equal(F(fd_icf_warm)(&model, &data, NULL, NULL, 0x7Fu, 0u, fw, &iw),
+                     ENDLESS_E_INFEASIBLE);
+    assert_int_equal(iw.reason, ENDLESS_FD_TOO_FEW);
+    assert_int_equal(iw.solves, 0);
+    /* a turn at r = (1.0, -0.6, 1.8), where ICF clamps (a rejected start falls back to ICF's
+     * set, as PoseEvaluator::feasible_warm does) */
+    int cold = 0, warm = 0, turn_ok = 0, turn_fallback = 0;
+    uint32_t cl = 0, mx = 0;
+    for (int k = 0; k < 360; k++) {
+        tpose_make(1.0, -0.6, 1.8, 0, 0, -PI + 2.0 * PI * k / 360.0, &p);
+        assert_int_equal(F(ik)(&model, &p, &data), ENDLESS_OK);
+        tsc_t fi[ENDLESS_MAX_CABLES];
+        tinfo_t ii;
+        if (F(fd_icf)(&model, &data, NULL, NULL, fi, &ii) != ENDLESS_OK) {
+            cl = 0;
+            mx = 0;
+            continue;
+        }
+        turn_ok++;
+        cold += ii.solves;
+        if (F(fd_icf_warm)(&model, &data, NULL, NULL, cl, mx, fw, &iw) == ENDLESS_OK) {
+            warm += iw.solves;
+            cl = iw.clamped_mask;
+            mx = at_max_of(&iw, fw);
+        } else {
+            turn_fallback++;
+            warm += iw.solves + ii.solves;
+            cl = ii.clamped_mask;
+            mx = at_max_of(&ii, fi);
+        }
+    }
+    print_message("[%s] icf_warm: %d poses as ICF; random sets %d accepted, %d refused; turn: "
+                  "%d yaws by ICF, %d solves warm (%d fallbacks), %d cold\n",
+                  FMT_NAME, same, random_ok, random_no, turn_ok, warm, turn_fallback, cold);
+    assert_true(same > 300 && random_ok > 100 && turn_ok > 100);
+    assert_true(warm < cold);
+}
+
 static void test_verify(void **state)
 {
     (void)state;
@@ -592,6 +709,7 @@ int main(void)
         cmocka_unit_test(test_bad_input),          cmocka_unit_test(test_huge_wrench),
         cmocka_unit_test(test_nearest_random),     cmocka_unit_test(test_nearest_warm_turn),
         cmocka_unit_test(test_nearest_infeasible), cmocka_unit_test(test_nearest_bad_input),
+        cmocka_unit_test(test_icf_warm),
     };
     return cmocka_run_group_tests_name("forces_" FMT_NAME, tests, NULL, NULL);
 }

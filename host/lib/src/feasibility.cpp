@@ -117,6 +117,9 @@ struct PoseEvaluator::Impl {
     long without_forces = 0;
     long unresolved = 0;
     int m = 0;
+    // feasible_warm: the clamp set of the last distribution it found (ICF's greedy one)
+    uint32_t warm_clamped = 0, warm_at_max = 0;
+    bool warm_valid = false;
 
     // per-evaluator scratch, fixed size (no allocation per evaluation)
     double lo[kMax], hi[kMax], mid[kMax], half[kMax];
@@ -745,6 +748,45 @@ bool PoseEvaluator::feasible(const Eigen::Vector3d &r, const Eigen::Matrix3d &R,
     PoseResult res;
     s.nearest(w, res);
     return res.feasible;
+}
+
+bool PoseEvaluator::feasible_warm(const Eigen::Vector3d &r, const Eigen::Matrix3d &R,
+                                  const Wrench &w)
+{
+    Impl &s = *impl_;
+    if (s.method != Method::nearest) {
+        return evaluate(r, R, w).feasible;
+    }
+    s.evaluations++;
+    if (!w.allFinite() || !s.ik(r, R)) {
+        return false;
+    }
+    double f[ENDLESS_MAX_CABLES];
+    endless_fd_info_f64_t info;
+    // a verified distribution from the last clamp set, else from ICF's own: either proves
+    // the pose feasible; the clamp set found is the next pose's start
+    if ((s.warm_valid &&
+         endless_fd_icf_warm_f64(&s.model, &s.data, w.data(), nullptr, s.warm_clamped,
+                                 s.warm_at_max, f, &info) == ENDLESS_OK) ||
+        endless_fd_icf_f64(&s.model, &s.data, w.data(), nullptr, f, &info) == ENDLESS_OK) {
+        s.warm_clamped = info.clamped_mask;
+        s.warm_at_max = 0;
+        for (int i = 0; i < s.m; i++) {
+            if ((info.clamped_mask >> i & 1u) != 0u && f[i] == s.model.f_max[i]) {
+                s.warm_at_max |= 1u << i;
+            }
+        }
+        s.warm_valid = true;
+        return true;
+    }
+    PoseResult res;
+    s.nearest(w, res);
+    return res.feasible;
+}
+
+void PoseEvaluator::reset_warm()
+{
+    impl_->warm_valid = false;
 }
 
 double PoseEvaluator::capacity_margin(const Eigen::Vector3d &r, const Eigen::Matrix3d &R,

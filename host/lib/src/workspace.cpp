@@ -142,10 +142,17 @@ void check_cable_criteria(const Robot &robot, const WorkspaceSpec &spec)
     }
 }
 
+// position_test's order: the first kWalkCoarse orientations of coarse_to_fine (spread over
+// the set, they reject most positions outside the workspace at once), then the others in the
+// set's own order (for a turn: neighbouring yaws, so each warm-starts from the last one's
+// clamp set, PoseEvaluator::feasible_warm).
+constexpr int kWalkCoarse = 16;
+
 // What every thread shares: rotations (in test order), wrenches, criterion.
 struct Problem {
-    std::vector<Eigen::Matrix3d> rot;
-    std::vector<Wrench> wrenches; // the vertices of spec.wrenches, computed once
+    std::vector<Eigen::Matrix3d> rot; // coarse_to_fine order
+    std::vector<int> walk;            // indices into rot: position_test's order
+    std::vector<Wrench> wrenches;     // the vertices of spec.wrenches, computed once
     Criterion criterion = Criterion::total;
     bool early_exit = true;
     // the cable-model criteria (spec.min_stiffness_npm, spec.max_sag_m), when one is set
@@ -167,19 +174,33 @@ struct Problem {
             throw InputError("the orientation set is empty");
         }
         rot.reserve(static_cast<size_t>(n));
-        for (int k : coarse_to_fine(n)) {
+        const std::vector<int> order = coarse_to_fine(n);
+        std::vector<int> at(static_cast<size_t>(n));
+        for (int k : order) {
+            at[static_cast<size_t>(k)] = static_cast<int>(rot.size());
             rot.push_back(s.orientations.items[static_cast<size_t>(k)].R());
+        }
+        const int coarse = std::min(n, kWalkCoarse);
+        walk.reserve(static_cast<size_t>(n));
+        for (int i = 0; i < coarse; i++) {
+            walk.push_back(i);
+        }
+        for (int k = 0; k < n; k++) {
+            if (at[static_cast<size_t>(k)] >= coarse) {
+                walk.push_back(at[static_cast<size_t>(k)]);
+            }
         }
     }
     int size() const { return static_cast<int>(rot.size()); }
 
-    // Orientation k feasible at r for every wrench (stops at the first infeasible one).
-    bool feasible(PoseEvaluator &ev, const Eigen::Vector3d &r, int k) const
+    // Orientation k feasible at r for every wrench (stops at the first infeasible one); warm:
+    // PoseEvaluator::feasible_warm, started from the last pose ev accepted
+    bool feasible(PoseEvaluator &ev, const Eigen::Vector3d &r, int k, bool warm = false) const
     {
         const Eigen::Matrix3d &R = rot[static_cast<size_t>(k)];
         for (const Wrench &w : wrenches) {
             if (robot == nullptr) {
-                if (!ev.feasible(r, R, w)) {
+                if (!(warm ? ev.feasible_warm(r, R, w) : ev.feasible(r, R, w))) {
                     return false;
                 }
                 continue;
@@ -203,12 +224,13 @@ bool position_test(PoseEvaluator &ev, const Problem &pb, const Eigen::Vector3d &
     const bool total = pb.criterion == Criterion::total;
     bool any = false, all = true;
     const int first = hint;
+    ev.reset_warm();
     for (int i = -1; i < n; i++) {
-        const int k = i < 0 ? first : i;
+        const int k = i < 0 ? first : pb.walk[static_cast<size_t>(i)];
         if (k < 0 || k >= n || (i >= 0 && k == first)) {
             continue;
         }
-        const bool ok = pb.feasible(ev, r, k);
+        const bool ok = pb.feasible(ev, r, k, true);
         any = any || ok;
         all = all && ok;
         if (total && !ok) {

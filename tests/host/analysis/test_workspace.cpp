@@ -266,6 +266,44 @@ bool exact_available(const Robot &robot)
     }
 }
 
+// The nearest grid warm-starts ICF along each position's walk over the orientations
+// (PoseEvaluator::feasible_warm): its cells must be those of the cold verdict of every
+// (cell, orientation), PoseEvaluator::feasible, in a plain loop, for both criteria.
+void test_grid_nearest_warm()
+{
+    const Robot robot = z12(10);
+    PoseEvaluator ev(robot, Method::nearest);
+    for (Criterion c : {Criterion::total, Criterion::inclusion}) {
+        WorkspaceSpec spec = spec_of(Method::nearest, "yaw:36", 2);
+        spec.criterion = c;
+        const WorkspaceResult res = grid_workspace(robot, spec, reference_grid());
+        long agree = 0, in = 0;
+        const Eigen::Vector3i n = res.grid_dims;
+        for (int k = 0; k < n.z(); k++) {
+            for (int j = 0; j < n.y(); j++) {
+                for (int i = 0; i < n.x(); i++) {
+                    const Eigen::Vector3d r =
+                        res.grid_spec.box.min +
+                        res.grid_spec.cell * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
+                    bool all = true, any = false;
+                    for (const auto &o : spec.orientations.items) {
+                        const bool ok = ev.feasible(r, o.R(), Wrench::Zero());
+                        all = all && ok;
+                        any = any || ok;
+                    }
+                    const bool want = c == Criterion::total ? all : any;
+                    const size_t idx = static_cast<size_t>(i + n.x() * (j + n.y() * k));
+                    agree += (res.grid[idx] != 0) == want;
+                    in += want;
+                }
+            }
+        }
+        CHECK_MSG(agree == static_cast<long>(res.grid.size()),
+                  fmt("nearest grid: %g of %g cells as the plain loop", agree, res.grid.size()));
+        CHECK(in > 500);
+    }
+}
+
 void test_grid_reference()
 {
     struct Ref {
@@ -632,6 +670,7 @@ int main()
     run("sphere_subdivision", test_sphere_subdivision);
     run("orientation_handling", test_orientation_handling);
     run("grid_reference", test_grid_reference);
+    run("grid_nearest_warm", test_grid_nearest_warm);
     run("hull_reference", test_hull_reference);
     run("threads", test_threads);
     run("outputs", test_outputs);

@@ -52,6 +52,19 @@ endless_status_t ENDLESS_N(fd_icf)(const ENDLESS_T(model) * model, ENDLESS_T(dat
                                    const ENDLESS_S w[6], const ENDLESS_T(fd_opts) * opts,
                                    ENDLESS_S f[], ENDLESS_T(fd_info) * info);
 
+/* ICF warm-started by a clamp set: the cables of `clamped` (bit i: cable i) are held at their
+ * bounds from the start (the upper bound where `at_max` has bit i, else the lower), then ICF
+ * goes on as fd_icf, clamping the worst violator of the rest until none is left. Along a
+ * sequence of neighbouring poses the previous pose's set (info->clamped_mask, and which of
+ * those forces are at f_max) usually is the final one, so one solve suffices. Returns as
+ * fd_icf; ENDLESS_OK is a verified distribution as there, but a rejection only means that this
+ * start failed (a cable held wrongly is never released): call fd_icf or fd_nearest then.
+ * clamped = 0 is fd_icf. Bits of cables >= m are ignored. */
+endless_status_t ENDLESS_N(fd_icf_warm)(const ENDLESS_T(model) * model, ENDLESS_T(data) * data,
+                                        const ENDLESS_S w[6], const ENDLESS_T(fd_opts) * opts,
+                                        uint32_t clamped, uint32_t at_max, ENDLESS_S f[],
+                                        ENDLESS_T(fd_info) * info);
+
 /* Result of verify. */
 typedef struct {
     ENDLESS_S residual;     /* max_k |(A^T f + w)_k| [N or N m] (saturated in q16) */

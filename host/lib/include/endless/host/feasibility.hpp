@@ -95,6 +95,13 @@ class PoseEvaluator
     // would stop at its cap on a pose ICF solves; at ICF's cost on most poses
     // (docs/benchmarks.md, robot image).
     bool feasible(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const Wrench &w);
+    // The same verdict along a sequence of neighbouring poses (a turn of one position).
+    // nearest: ICF is started from the clamp set of the last distribution found here since
+    // reset_warm() (endless_fd_icf_warm_f64), usually one solve instead of ICF's several;
+    // its verified distribution proves the pose feasible, and when it finds none,
+    // feasible() decides. Other methods: feasible().
+    bool feasible_warm(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const Wrench &w);
+    void reset_warm(); // the next feasible_warm starts ICF without a clamp set
 
     // Capacity margin of wrench w at the pose by hyperplane shifting alone, whatever the
     // method (no ICF shortcut) [N or N m]: > 0 strictly feasible, < 0 infeasible;
