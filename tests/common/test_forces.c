@@ -32,6 +32,16 @@ static void load_z12(double fmax)
     assert_int_equal(F(data_init)(&model, &data, NULL), ENDLESS_OK);
 }
 
+/* ik at a random untilted pose of the frame box; 1 when it succeeded */
+static int random_ik(endless_test_rng_t *rng)
+{
+    tpose_t p;
+    tpose_make(endless_test_rng_uniform(rng, -1.5, 1.5), endless_test_rng_uniform(rng, -1.5, 1.5),
+               endless_test_rng_uniform(rng, 0.3, 2.7), 0, 0,
+               endless_test_rng_uniform(rng, -PI, PI), &p);
+    return F(ik)(&model, &p, &data) == ENDLESS_OK;
+}
+
 /* The paper's Fig. 3: at r = (0, 0, 1.5) every yaw angle of a full turn has all 12 forces in
  * [1, 10] N. 360 angles, each accepted by ICF and independently verified. */
 static void test_fig3_full_turn(void **state)
@@ -124,12 +134,7 @@ static void test_cf_and_icf_agree(void **state)
     endless_test_rng_seed(&rng, 11);
     int cf_ok = 0, icf_ok = 0, icf_only = 0, overflows = 0;
     for (int n = 0; n < 3000; n++) {
-        tpose_t p;
-        tpose_make(endless_test_rng_uniform(&rng, -1.5, 1.5),
-                   endless_test_rng_uniform(&rng, -1.5, 1.5),
-                   endless_test_rng_uniform(&rng, 0.3, 2.7), 0, 0,
-                   endless_test_rng_uniform(&rng, -PI, PI), &p);
-        if (F(ik)(&model, &p, &data) != ENDLESS_OK) {
+        if (!random_ik(&rng)) {
             continue;
         }
         tsc_t fc[ENDLESS_MAX_CABLES], fi[ENDLESS_MAX_CABLES];
@@ -204,12 +209,7 @@ static void test_icf_warm(void **state)
     endless_test_rng_seed(&rng, 23);
     int same = 0, random_ok = 0, random_no = 0;
     for (int n = 0; n < 2000; n++) {
-        tpose_t p;
-        tpose_make(endless_test_rng_uniform(&rng, -1.5, 1.5),
-                   endless_test_rng_uniform(&rng, -1.5, 1.5),
-                   endless_test_rng_uniform(&rng, 0.3, 2.7), 0, 0,
-                   endless_test_rng_uniform(&rng, -PI, PI), &p);
-        if (F(ik)(&model, &p, &data) != ENDLESS_OK) {
+        if (!random_ik(&rng)) {
             continue;
         }
         tsc_t fi[ENDLESS_MAX_CABLES], fw[ENDLESS_MAX_CABLES];

@@ -135,6 +135,8 @@ struct PoseEvaluator::Impl {
 
     bool ik(const Eigen::Vector3d &r, const Eigen::Matrix3d &R);
     void nearest(const Wrench &w, PoseResult &res);
+    bool verdict(PoseEvaluator &ev, const Eigen::Vector3d &r, const Eigen::Matrix3d &R,
+                 const Wrench &w, bool warm);
     void factor();
     bool run_dykstra(const Wrench &w, int max_iterations, PoseResult &res);
     template <int M> bool dykstra_kernel(const Wrench &w, int max_iterations, PoseResult &res);
@@ -731,57 +733,51 @@ PoseResult PoseEvaluator::evaluate(const Eigen::Vector3d &r, const Eigen::Matrix
     return last;
 }
 
-bool PoseEvaluator::feasible(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const Wrench &w)
+// feasible() and feasible_warm(): nearest's verdict, ICF first (from the last clamp set when
+// warm: the clamp set found is the next pose's start); a verified distribution proves the pose
+// feasible, else nearest decides
+bool PoseEvaluator::Impl::verdict(PoseEvaluator &ev, const Eigen::Vector3d &r,
+                                  const Eigen::Matrix3d &R, const Wrench &w, bool warm)
 {
-    Impl &s = *impl_;
-    if (s.method != Method::nearest) {
-        return evaluate(r, R, w).feasible;
+    if (method != Method::nearest) {
+        return ev.evaluate(r, R, w).feasible;
     }
-    s.evaluations++;
-    if (!w.allFinite() || !s.ik(r, R)) {
+    evaluations++;
+    if (!w.allFinite() || !ik(r, R)) {
         return false;
     }
     double f[ENDLESS_MAX_CABLES];
-    if (endless_fd_icf_f64(&s.model, &s.data, w.data(), nullptr, f, nullptr) == ENDLESS_OK) {
+    endless_fd_info_f64_t info;
+    if ((warm && warm_valid &&
+         endless_fd_icf_warm_f64(&model, &data, w.data(), nullptr, warm_clamped, warm_at_max, f,
+                                 &info) == ENDLESS_OK) ||
+        endless_fd_icf_f64(&model, &data, w.data(), nullptr, f, &info) == ENDLESS_OK) {
+        if (warm) {
+            warm_clamped = info.clamped_mask;
+            warm_at_max = 0;
+            for (int i = 0; i < m; i++) {
+                if ((info.clamped_mask >> i & 1u) != 0u && f[i] == model.f_max[i]) {
+                    warm_at_max |= 1u << i;
+                }
+            }
+            warm_valid = true;
+        }
         return true;
     }
     PoseResult res;
-    s.nearest(w, res);
+    nearest(w, res);
     return res.feasible;
+}
+
+bool PoseEvaluator::feasible(const Eigen::Vector3d &r, const Eigen::Matrix3d &R, const Wrench &w)
+{
+    return impl_->verdict(*this, r, R, w, false);
 }
 
 bool PoseEvaluator::feasible_warm(const Eigen::Vector3d &r, const Eigen::Matrix3d &R,
                                   const Wrench &w)
 {
-    Impl &s = *impl_;
-    if (s.method != Method::nearest) {
-        return evaluate(r, R, w).feasible;
-    }
-    s.evaluations++;
-    if (!w.allFinite() || !s.ik(r, R)) {
-        return false;
-    }
-    double f[ENDLESS_MAX_CABLES];
-    endless_fd_info_f64_t info;
-    // a verified distribution from the last clamp set, else from ICF's own: either proves
-    // the pose feasible; the clamp set found is the next pose's start
-    if ((s.warm_valid &&
-         endless_fd_icf_warm_f64(&s.model, &s.data, w.data(), nullptr, s.warm_clamped,
-                                 s.warm_at_max, f, &info) == ENDLESS_OK) ||
-        endless_fd_icf_f64(&s.model, &s.data, w.data(), nullptr, f, &info) == ENDLESS_OK) {
-        s.warm_clamped = info.clamped_mask;
-        s.warm_at_max = 0;
-        for (int i = 0; i < s.m; i++) {
-            if ((info.clamped_mask >> i & 1u) != 0u && f[i] == s.model.f_max[i]) {
-                s.warm_at_max |= 1u << i;
-            }
-        }
-        s.warm_valid = true;
-        return true;
-    }
-    PoseResult res;
-    s.nearest(w, res);
-    return res.feasible;
+    return impl_->verdict(*this, r, R, w, true);
 }
 
 void PoseEvaluator::reset_warm()
