@@ -7,7 +7,8 @@
  * the remaining cables. It fails when fewer than 6 cables remain, when the reduced A^T A
  * loses rank (rank check of the Cholesky factor), or when the equilibrium residual of the
  * result exceeds its tolerance: a least-squares answer that satisfies the bounds but not
- * A^T f + w = 0 is never accepted. At most m - 6 + 1 solves.
+ * A^T f + w = 0 is never accepted. At most m - 6 + 1 solves. fd_icf_warm starts it from a
+ * given clamp set (the previous pose's, along neighbouring poses: usually one solve).
  *
  * Nearest (endless_fd_nearest_*): the force vector nearest to f_m that satisfies A^T f + w = 0
  * and f_min <= f <= f_max (the projection Dykstra converges to), by a semi-smooth Newton
