@@ -276,7 +276,11 @@ void test_grid_nearest_warm()
     for (Criterion c : {Criterion::total, Criterion::inclusion}) {
         WorkspaceSpec spec = spec_of(Method::nearest, "yaw:36", 2);
         spec.criterion = c;
-        const WorkspaceResult res = grid_workspace(robot, spec, reference_grid());
+        GridSpec g = reference_grid();
+#ifndef NDEBUG
+        g.cell = 0.4; // unoptimised builds (ASan): 750 cells instead of 6000
+#endif
+        const WorkspaceResult res = grid_workspace(robot, spec, g);
         long agree = 0, in = 0;
         const Eigen::Vector3i n = res.grid_dims;
         for (int k = 0; k < n.z(); k++) {
@@ -300,7 +304,7 @@ void test_grid_nearest_warm()
         }
         CHECK_MSG(agree == static_cast<long>(res.grid.size()),
                   fmt("nearest grid: %g of %g cells as the plain loop", agree, res.grid.size()));
-        CHECK(in > 500);
+        CHECK(in > static_cast<long>(res.grid.size()) / 12);
     }
 }
 
