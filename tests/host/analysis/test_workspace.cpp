@@ -277,8 +277,8 @@ void test_grid_nearest_warm()
         WorkspaceSpec spec = spec_of(Method::nearest, "yaw:36", 2);
         spec.criterion = c;
         GridSpec g = reference_grid();
-#ifndef NDEBUG
-        g.cell = 0.4; // unoptimised builds (ASan): 750 cells instead of 6000
+#ifdef ENDLESS_TEST_SANITIZED
+        g.cell = 0.4; // the sanitizer build: 750 cells instead of 6000
 #endif
         const WorkspaceResult res = grid_workspace(robot, spec, g);
         long agree = 0, in = 0;
