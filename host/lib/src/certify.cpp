@@ -2,6 +2,7 @@
 #include "stopwatch.hpp"
 #include "endless/host/certify.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -46,8 +47,22 @@ Eigen::Matrix3d tilt_matrix(double roll, double pitch)
 // (x, y, z, yaw); Jbar = sum_i fbar_i J_i, the derivative of the wrench of the mid forces.
 struct Local {
     std::vector<double> len0;
+    std::vector<Eigen::Matrix<double, 6, 1>> a; // the columns a_i at the centre
     std::vector<Eigen::Matrix<double, 6, 4>> J;
     Eigen::Matrix<double, 6, 4> Jbar = Eigen::Matrix<double, 6, 4>::Zero();
+};
+
+constexpr int kMaxCables = 64;
+constexpr int kForcePasses = 1; // reweighting steps of the forces of Lemma 4
+
+// The force certificate's data at a piece centre for one wrench (Geometry::forces).
+struct ForceData {
+    bool ok = false;
+    Eigen::VectorXd f0, s, zn;                  // forces, slacks to the limits, |z_i|
+    Eigen::Matrix<double, 6, 4> Jf;             // sum_i f0_i J_i
+    Eigen::Matrix<double, Eigen::Dynamic, 4> C; // rows z_i^T J_f
+    Eigen::MatrixXd P0;                         // Z^T, m x 6
+    double p2 = 0, r0 = 0, e0 = 0;              // >= |Z^T|_2^2; |M0 f0 + w|; |M0 Z^T - I|_F
 };
 
 // Per-cable data of the bound for one tilt.
@@ -61,6 +76,9 @@ struct Geometry {
     Geometry(const Robot &robot, double roll, double pitch)
     {
         m = static_cast<int>(robot.cables.size());
+        if (m > kMaxCables) {
+            throw InputError("certify: more than " + std::to_string(kMaxCables) + " cables");
+        }
         tilt = tilt_matrix(roll, pitch);
         for (const Cable &c : robot.cables) {
             base.push_back(c.base);
@@ -85,8 +103,10 @@ struct Geometry {
             const double n = v.norm();
             L.len0.push_back(n);
             Eigen::Matrix<double, 6, 4> J = Eigen::Matrix<double, 6, 4>::Zero();
+            Eigen::Matrix<double, 6, 1> a = Eigen::Matrix<double, 6, 1>::Zero();
             if (n > 0.0) {
                 const Eigen::Vector3d u = v / n;
+                a << u, rq.cross(u);
                 const Eigen::Vector3d dq(-rq.y(), rq.x(), 0.0); // d(R q)/d yaw = e_z x R q
                 for (int k = 0; k < 4; k++) {
                     Eigen::Vector3d dv =
@@ -101,28 +121,51 @@ struct Geometry {
             }
             L.Jbar += fbar[i] * J;
             L.J.push_back(J);
+            L.a.push_back(a);
         }
         return L;
+    }
+
+    // Per cable over the piece (half, dyaw) around the centre of L: alpha_i >= |a_i - a_i0|
+    // (Lemma 2) and K_i / 2 >= the second-order remainder of a_i (Lemma 3). False when a cable
+    // can reach zero length on the piece.
+    bool cable_bounds(const Local &L, const Eigen::Vector3d &half, double dyaw, double *alpha,
+                      double *K) const
+    {
+        const double hn = half.norm(), d = std::fabs(dyaw);
+        // |Rz(y) q - Rz(y0) q| = 2 |sin((y - y0) / 2)| |q_xy| <= rot |q_xy|
+        const double rot = 2.0 * std::sin(0.5 * std::min(d, kPi));
+        for (size_t i = 0; i < static_cast<size_t>(m); i++) {
+            const double e = rot * qxy[i];     // moves of the anchor R b_i
+            const double sv = hn + e;          // moves of v_i = a_i - r - R b_i
+            const double rho = L.len0[i] - sv; // cable length >= rho
+            if (!(rho > 0.0)) {
+                return false;
+            }
+            const double du = std::min(2.0, sv / rho); // |u_i - u_i0|
+            const double dm = e + qn[i] * du;          // |R b x u - R0 b x u0|
+            alpha[i] = std::sqrt(du * du + dm * dm);
+            const double v1 = hn + d * qxy[i];                         // |v_i'|
+            const double v2 = d * d * qxy[i];                          // |v_i''|
+            const double u1 = v1 / rho;                                // |u_i'|
+            const double u2 = v2 / rho + 3.0 * v1 * v1 / (rho * rho);  // |u_i''|
+            const double m2 = v2 + 2.0 * d * qxy[i] * u1 + qn[i] * u2; // |(q x u)''|
+            K[i] = std::sqrt(u2 * u2 + m2 * m2);
+        }
+        return true;
     }
 
     // shift_bound with this tilt, Lemma 2 (docs/workspace.md, "Certified maps"): every cable's
     // worst change of its column.
     double lipschitz(const Local &L, const Eigen::Vector3d &half, double dyaw) const
     {
-        const double half_norm = half.norm();
-        // |Rz(y) q - Rz(y0) q| = 2 |sin((y - y0) / 2)| |q_xy| <= rot |q_xy|
-        const double rot = 2.0 * std::sin(0.5 * std::min(std::fabs(dyaw), kPi));
+        double alpha[kMaxCables], K[kMaxCables];
+        if (!cable_bounds(L, half, dyaw, alpha, K)) {
+            return std::numeric_limits<double>::infinity();
+        }
         double H = 0.0;
         for (size_t i = 0; i < static_cast<size_t>(m); i++) {
-            const double e = rot * qxy[i];     // moves of the anchor R b_i
-            const double sv = half_norm + e;   // moves of v_i = a_i - r - R b_i
-            const double rho = L.len0[i] - sv; // cable length >= rho
-            if (!(rho > 0.0)) {
-                return std::numeric_limits<double>::infinity();
-            }
-            const double du = std::min(2.0, sv / rho); // |u_i - u_i0|
-            const double dm = e + qn[i] * du;          // |R b x u - R0 b x u0|
-            H += F[i] * std::sqrt(du * du + dm * dm);
+            H += F[i] * alpha[i];
         }
         // rounding of the sums above: far below the slack of a certificate
         return H * (1.0 + 1e-12);
@@ -133,20 +176,14 @@ struct Geometry {
     // second-order remainders of the columns.
     double taylor(const Local &L, const Eigen::Vector3d &half, double dyaw) const
     {
-        const double hn = half.norm(), d = std::fabs(dyaw);
-        const double rot = 2.0 * std::sin(0.5 * std::min(d, kPi));
+        double alpha[kMaxCables], K[kMaxCables];
+        if (!cable_bounds(L, half, dyaw, alpha, K)) {
+            return std::numeric_limits<double>::infinity();
+        }
+        const double d = std::fabs(dyaw);
         double rem = 0.0;
         for (size_t i = 0; i < static_cast<size_t>(m); i++) {
-            const double rho = L.len0[i] - (hn + rot * qxy[i]); // |v_i| >= rho on the piece
-            if (!(rho > 0.0)) {
-                return std::numeric_limits<double>::infinity();
-            }
-            const double v1 = hn + d * qxy[i];                         // |v_i'|
-            const double v2 = d * d * qxy[i];                          // |v_i''|
-            const double u1 = v1 / rho;                                // |u_i'|
-            const double u2 = v2 / rho + 3.0 * v1 * v1 / (rho * rho);  // |u_i''|
-            const double m2 = v2 + 2.0 * d * qxy[i] * u1 + qn[i] * u2; // |(q x u)''|
-            rem += 0.5 * F[i] * std::sqrt(u2 * u2 + m2 * m2);
+            rem += 0.5 * F[i] * K[i];
         }
         double T = 0.0; // convex in the step: its largest value is at a vertex (8 up to sign)
         for (int o = 0; o < 8; o++) {
@@ -159,6 +196,112 @@ struct Geometry {
             T = std::max(T, t);
         }
         return (T + rem) * (1.0 + 1e-12);
+    }
+
+    // Lemma 4 (docs/workspace.md, "The force certificate"): at the piece centre (M0 = [a_i0]),
+    // forces f0 with M0 f0 = -w, a right inverse P0 = Z^T of M0 and what the bound of the
+    // correction needs. ok = false when M0 is (nearly) rank deficient.
+    ForceData forces(const Local &L, const Wrench &w) const
+    {
+        ForceData D;
+        Eigen::Matrix<double, 6, Eigen::Dynamic> M0(6, m);
+        Eigen::VectorXd fb(m);
+        for (int i = 0; i < m; i++) {
+            M0.col(i) = L.a[static_cast<size_t>(i)];
+            fb[i] = fbar[static_cast<size_t>(i)];
+        }
+        // P0 = Z^T, Z = G0^-1 M0 (G0 = M0 M0^T): the least-norm right inverse of M0. The forces:
+        // f0 = fbar - Z_W^T (M0 fbar + w), Z_W = (M0 W M0^T)^-1 M0 W, the least change from fbar
+        // weighted by W; reweighting steps (an l_8 fit) keep the cables with the least slack
+        // nearest to fbar. Lemma 4 needs only M0 f0 = -w and M0 P0 = I (both checked below).
+        Eigen::VectorXd wt = Eigen::VectorXd::Ones(m);
+        Eigen::Matrix<double, 6, Eigen::Dynamic> Z(6, m);
+        for (int pass = 0; pass < kForcePasses; pass++) {
+            const Eigen::Matrix<double, 6, 6> G = M0 * wt.asDiagonal() * M0.transpose();
+            const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(G);
+            if (es.info() != Eigen::Success ||
+                !(es.eigenvalues()[0] > 1e-9 * es.eigenvalues()[5])) {
+                if (pass == 0) {
+                    return D;
+                }
+                break; // keep the forces of the last step
+            }
+            const Eigen::Matrix<double, 6, 6> Gi = es.eigenvectors() *
+                                                   es.eigenvalues().cwiseInverse().asDiagonal() *
+                                                   es.eigenvectors().transpose();
+            const Eigen::Matrix<double, 6, Eigen::Dynamic> ZW = Gi * M0 * wt.asDiagonal();
+            if (pass == 0) {
+                Z = ZW;
+            }
+            D.f0 = fb - ZW.transpose() * (M0 * fb + w);
+            for (int i = 0; i < m; i++) {
+                const double x = std::fabs(D.f0[i] - fb[i]) / std::max(1e-12, fdel[size_t(i)]);
+                wt[i] = std::pow(x + 0.05, -6.0);
+            }
+            wt /= wt.maxCoeff();
+        }
+        // |P0|_2^2 = lambda_max(Z Z^T), P0 = Z^T; inflated for its rounding
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> ez(Z * Z.transpose());
+        D.p2 = ez.eigenvalues()[5] * (1.0 + 1e-10);
+        D.r0 = (M0 * D.f0 + w).norm(); // the rounding residual of the balance at the centre
+        D.e0 = (M0 * Z.transpose() - Eigen::Matrix<double, 6, 6>::Identity()).norm(); // of M0 P0
+        D.s.resize(m);
+        D.zn.resize(m);
+        D.Jf.setZero();
+        for (int i = 0; i < m; i++) {
+            const size_t k = static_cast<size_t>(i);
+            D.s[i] = std::min(D.f0[i] - (fbar[k] - fdel[k]), (fbar[k] + fdel[k]) - D.f0[i]);
+            D.zn[i] = Z.col(i).norm();
+            D.Jf += D.f0[i] * L.J[k];
+        }
+        D.C = Z.transpose() * D.Jf;
+        D.P0 = Z.transpose();
+        D.ok = true;
+        return D;
+    }
+
+    // min_i (s_i - B_i): B_i bounds |f_i(p) - f0_i| over the piece for the corrected forces
+    // f(p) = f0 - P0 (M(p) P0)^-1 (M(p) f0 + w), which balance w at every pose p of the piece.
+    // > slack proves every pose of the piece feasible for w. -infinity: no bound.
+    double force_room(const Local &L, const ForceData &D, const Eigen::Vector3d &half, double dyaw,
+                      double *bounds = nullptr) const
+    {
+        double alpha[kMaxCables], K[kMaxCables];
+        if (!D.ok || !cable_bounds(L, half, dyaw, alpha, K)) {
+            return -std::numeric_limits<double>::infinity();
+        }
+        const double d = std::fabs(dyaw);
+        double rhoW = D.r0, eps2 = 0.0;
+        for (int i = 0; i < m; i++) {
+            rhoW += 0.5 * std::fabs(D.f0[i]) * K[i];
+            eps2 += alpha[i] * alpha[i];
+        }
+        double maxJ = 0.0; // |J_f step| is convex: largest at a vertex
+        for (int o = 0; o < 8; o++) {
+            const Eigen::Vector4d v((o & 1) ? half.x() : -half.x(), (o & 2) ? half.y() : -half.y(),
+                                    (o & 4) ? half.z() : -half.z(), d);
+            maxJ = std::max(maxJ, (D.Jf * v).norm());
+        }
+        double gz = 0.0; // |E P0|_2 <= sum_i |a_i - a_i0| |z_i|, E = M(p) - M0
+        for (int i = 0; i < m; i++) {
+            gz += alpha[i] * D.zn[i];
+        }
+        const double gamma = std::min(gz, std::sqrt(eps2 * D.p2)) + D.e0; // >= |M(p) P0 - I|_2
+        if (!(gamma < 1.0)) {
+            return -std::numeric_limits<double>::infinity();
+        }
+        const double ymax = (maxJ + rhoW) / (1.0 - gamma); // >= |y|, y = (M(p) P0)^-1 r(p)
+        double room = std::numeric_limits<double>::infinity();
+        for (int i = 0; i < m; i++) {
+            const double lin = std::fabs(D.C(i, 0)) * half.x() + std::fabs(D.C(i, 1)) * half.y() +
+                               std::fabs(D.C(i, 2)) * half.z() + std::fabs(D.C(i, 3)) * d;
+            const double B = (lin + D.zn[i] * (rhoW + gamma * ymax)) * (1.0 + 1e-12);
+            room = std::min(room, D.s[i] - B);
+            if (bounds != nullptr) {
+                bounds[i] = B;
+            }
+        }
+        return room;
     }
 
     double bound(const Local &L, const Eigen::Vector3d &half, double dyaw) const
@@ -181,22 +324,170 @@ class CellCertifier
     {
     }
 
-    // The state of the cell centred at c with half-width h; the witness when outside.
+    long tests = 0; // sampled feasibility tests (PoseEvaluator::feasible)
+
+    // The state of the cell centred at c with half-width h; the witness when outside. First the
+    // sampled check of the centre (the yaw angles of the set), then the subdivision, then, for a
+    // cell left undecided, the sampled check of its 8 corners.
     CertState run(const Eigen::Vector3d &c, double h, CertWitness &witness, long &evals)
+    {
+        const Eigen::Vector3d half = Eigen::Vector3d::Constant(h);
+        if (sampled_witness(c, half, witness, evals)) {
+            return cert_outside;
+        }
+        const CertState s = descend(c, half, witness, evals);
+        if (s != cert_undecided) {
+            return s;
+        }
+        for (int o = 0; o < 8; o++) {
+            const Eigen::Vector3d sgn((o & 1) ? 1.0 : -1.0, (o & 2) ? 1.0 : -1.0,
+                                      (o & 4) ? 1.0 : -1.0);
+            if (sampled_witness(c + sgn.cwiseProduct(half), Eigen::Vector3d::Zero(), witness,
+                                evals)) {
+                return cert_outside;
+            }
+        }
+        return cert_undecided;
+    }
+
+    // True with a witness if the pose r is infeasible at one of the sampled yaw angles of the
+    // set with margin < -slack. The witness region is the largest scaled copy of (room_half,
+    // one sample step in yaw, inside the interval) around the pose that the bound proves.
+    bool sampled_witness(const Eigen::Vector3d &r, const Eigen::Vector3d &room_half,
+                         CertWitness &witness, long &evals)
+    {
+        const YawSet &ys = spec_.yaw;
+        const double step =
+            ys.samples.size() > 1 ? (ys.yaw_hi - ys.yaw_lo) / double(ys.samples.size()) : 0.0;
+        for (double yaw : ys.samples) {
+            const Eigen::Matrix3d R = rot_z(yaw) * geo_.tilt;
+            for (size_t v = 0; v < vertices_.size(); v++) {
+                tests++;
+                if (ev_.feasible(r, R, vertices_[v])) {
+                    continue;
+                }
+                const double m = ev_.capacity_margin(r, R, vertices_[v]);
+                evals++;
+                if (!(m < -spec_.slack)) {
+                    continue; // within the slack of the border: not a witness
+                }
+                double d = step;
+                if (!ys.full_turn) {
+                    d = std::max(0.0, std::min({d, yaw - ys.yaw_lo, ys.yaw_hi - yaw}));
+                }
+                make_witness(r, room_half, yaw, d, v, m, geo_.local(r, yaw), witness);
+                return true;
+            }
+        }
+        return false;
+    }
+
+  private:
+    void push_octants(const Item &it)
+    {
+        const Eigen::Vector3d h2 = 0.5 * it.half;
+        for (int o = 0; o < 8; o++) {
+            const Eigen::Vector3d sgn((o & 1) ? 1.0 : -1.0, (o & 2) ? 1.0 : -1.0,
+                                      (o & 4) ? 1.0 : -1.0);
+            stack_.push_back({it.center + sgn.cwiseProduct(h2), h2, it.ya, it.yb, it.depth + 1});
+        }
+    }
+
+    // The forces of the force certificate at the centre of L, per wrench vertex.
+    void prepare_forces(const Local &L)
+    {
+        fd_.clear();
+        for (const Wrench &w : vertices_) {
+            fd_.push_back(geo_.forces(L, w));
+        }
+    }
+
+    // The force certificate's room over the piece (prepare_forces first), the smallest over the
+    // wrench vertices.
+    double force_room(const Local &L, const Eigen::Vector3d &half, double d) const
+    {
+        double room = std::numeric_limits<double>::infinity();
+        for (const ForceData &D : fd_) {
+            room = std::min(room, geo_.force_room(L, D, half, d));
+        }
+        return room;
+    }
+
+    // The witness of the pose (r, yaw) infeasible for vertex v with margin m0 < -slack: the
+    // largest scaled copy of (half, d) around it with m0 + bound < -slack.
+    void make_witness(const Eigen::Vector3d &r, const Eigen::Vector3d &half, double yaw, double d,
+                      size_t v, double m0, const Local &L, CertWitness &witness) const
+    {
+        witness.center = r;
+        witness.yaw = yaw;
+        witness.wrench = vertices_[v];
+        witness.margin = m0;
+        const double H = geo_.bound(L, half, d);
+        if (m0 + H < -spec_.slack) {
+            witness.half = half;
+            witness.dyaw = d;
+            witness.bound = H;
+            return;
+        }
+        double ok = 0.0, bad = 1.0;
+        for (int k = 0; k < 14; k++) {
+            const double mid = 0.5 * (ok + bad);
+            if (m0 + geo_.bound(L, mid * half, mid * d) < -spec_.slack) {
+                ok = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        witness.half = ok * half;
+        witness.dyaw = ok * d;
+        witness.bound = ok > 0.0 ? geo_.bound(L, ok * half, ok * d) : 0.0;
+    }
+
+    // The subdivision of the box (c, half) over the yaw interval of the set (docs/workspace.md,
+    // "Subdivision").
+    CertState descend(const Eigen::Vector3d &c, const Eigen::Vector3d &half, CertWitness &witness,
+                      long &evals)
     {
         stack_.clear();
         const YawSet &ys = spec_.yaw;
-        stack_.push_back({c, Eigen::Vector3d::Constant(h), ys.yaw_lo, ys.yaw_hi, 0});
+        stack_.push_back({c, half, ys.yaw_lo, ys.yaw_hi, 0});
+        const int max_depth = spec_.max_depth;
+        const long budget = spec_.max_evaluations;
         bool undecided = false;
-        long n = 0;
+        long n = 0, steps = 0; // margins; pieces decided by the force certificate
         while (!stack_.empty()) {
             const Item it = stack_.back();
             stack_.pop_back();
-            if (n >= spec_.max_evaluations) {
+            if (n >= budget || steps >= 10 * budget) {
                 undecided = true;
                 break;
             }
             const double y0 = 0.5 * (it.ya + it.yb), d = 0.5 * (it.yb - it.ya);
+            const Local L = geo_.local(it.center, y0);
+            if (!undecided) { // the force certificate first (Lemma 4): no margin needed
+                prepare_forces(L);
+                steps++;
+                const double fr = force_room(L, it.half, d);
+                if (fr > spec_.slack) {
+                    continue; // every pose of the piece is feasible
+                }
+                if (force_room(L, it.half, 0.0) > spec_.slack) {
+                    double ok = 0.0, bad = d; // the largest yaw half-width it proves
+                    for (int k = 0; k < 14; k++) {
+                        const double mid = 0.5 * (ok + bad);
+                        if (force_room(L, it.half, mid) > spec_.slack) {
+                            ok = mid;
+                        } else {
+                            bad = mid;
+                        }
+                    }
+                    if (ok > 1e-9 * std::max(1.0, d)) {
+                        stack_.push_back({it.center, it.half, it.ya, y0 - ok, it.depth});
+                        stack_.push_back({it.center, it.half, y0 + ok, it.yb, it.depth});
+                        continue;
+                    }
+                }
+            }
             const Eigen::Matrix3d R = rot_z(y0) * geo_.tilt;
             double m0 = std::numeric_limits<double>::infinity();
             size_t worst = 0;
@@ -222,31 +513,9 @@ class CellCertifier
             if (undecided && !(m0 < -spec_.slack)) {
                 continue; // the cell cannot be inside any more: only a witness is looked for
             }
-            const Local L = geo_.local(it.center, y0);
             const double H = geo_.bound(L, it.half, d);
             if (m0 < -spec_.slack) {
-                witness.center = it.center;
-                witness.yaw = y0;
-                witness.wrench = vertices_[worst];
-                witness.margin = m0;
-                if (m0 + H < -spec_.slack) {
-                    witness.half = it.half;
-                    witness.dyaw = d;
-                    witness.bound = H;
-                } else { // the largest scaled piece around the pose that the bound proves
-                    double ok = 0.0, bad = 1.0;
-                    for (int k = 0; k < 14; k++) {
-                        const double mid = 0.5 * (ok + bad);
-                        if (m0 + geo_.bound(L, mid * it.half, mid * d) < -spec_.slack) {
-                            ok = mid;
-                        } else {
-                            bad = mid;
-                        }
-                    }
-                    witness.half = ok * it.half;
-                    witness.dyaw = ok * d;
-                    witness.bound = ok > 0.0 ? geo_.bound(L, ok * it.half, ok * d) : 0.0;
-                }
+                make_witness(it.center, it.half, y0, d, worst, m0, L, witness);
                 evals += n;
                 return cert_outside;
             }
@@ -255,7 +524,7 @@ class CellCertifier
             }
             const double H0 = geo_.bound(L, it.half, 0.0);
             const double room = m0 - spec_.slack;
-            const bool can_split = it.depth < spec_.max_depth;
+            const bool can_split = it.depth < max_depth;
             // Yaw steps cost about 1 / (room - H0) samples; the 8 octants 8 / (room - H0 / 2):
             // splitting pays when H0 > 14/15 room.
             if (H0 >= room || (can_split && H0 > (14.0 / 15.0) * room)) {
@@ -263,13 +532,7 @@ class CellCertifier
                     undecided = true;
                     continue;
                 }
-                const Eigen::Vector3d h2 = 0.5 * it.half;
-                for (int o = 0; o < 8; o++) {
-                    const Eigen::Vector3d sgn((o & 1) ? 1.0 : -1.0, (o & 2) ? 1.0 : -1.0,
-                                              (o & 4) ? 1.0 : -1.0);
-                    stack_.push_back(
-                        {it.center + sgn.cwiseProduct(h2), h2, it.ya, it.yb, it.depth + 1});
-                }
+                push_octants(it);
                 continue;
             }
             // the largest yaw half-width this sample proves: bound(d*) < room, bisection
@@ -293,12 +556,12 @@ class CellCertifier
         return undecided ? cert_undecided : cert_inside;
     }
 
-  private:
     const CertifySpec &spec_;
     const Geometry &geo_;
     PoseEvaluator ev_;
     std::vector<Wrench> vertices_;
     std::vector<Item> stack_;
+    std::vector<ForceData> fd_;
 };
 
 } // namespace
@@ -320,6 +583,7 @@ YawSet YawSet::from(const OrientationSet &set)
         }
         y.yaw_lo = std::min(y.yaw_lo, o.yaw);
         y.yaw_hi = std::max(y.yaw_hi, o.yaw);
+        y.samples.push_back(o.yaw);
     }
     if (set.spec.rfind("yaw:", 0) == 0) {
         y.full_turn = true;
@@ -341,6 +605,29 @@ ShiftBounds shift_bounds(const Robot &robot, const Eigen::Vector3d &r0, double r
     const Geometry geo(robot, roll, pitch);
     const Local L = geo.local(r0, yaw0);
     return {geo.lipschitz(L, half.cwiseAbs(), dyaw), geo.taylor(L, half.cwiseAbs(), dyaw)};
+}
+
+ForceCertificate force_certificate(const Robot &robot, const Eigen::Vector3d &r0, double roll,
+                                   double pitch, double yaw0, const Eigen::Vector3d &half,
+                                   double dyaw, const Wrench &w)
+{
+    const Geometry geo(robot, roll, pitch);
+    const Local L = geo.local(r0, yaw0);
+    const ForceData D = geo.forces(L, w);
+    ForceCertificate fc;
+    if (!D.ok) {
+        return fc;
+    }
+    std::vector<double> b(static_cast<size_t>(geo.m), 0.0);
+    fc.room = geo.force_room(L, D, half.cwiseAbs(), dyaw, b.data());
+    if (!std::isfinite(fc.room)) {
+        return fc;
+    }
+    fc.ok = true;
+    fc.f0 = D.f0;
+    fc.P0 = D.P0;
+    fc.bound = Eigen::Map<const Eigen::VectorXd>(b.data(), geo.m);
+    return fc;
 }
 
 CertifiedMap certify_workspace(const Robot &robot, const CertifySpec &spec)
@@ -414,9 +701,9 @@ CertifiedMap certify_workspace(const Robot &robot, const CertifySpec &spec)
                 continue; // not asked for: undecided
             }
             CertWitness &w = wit[static_cast<size_t>(idx)];
+            w.cell = idx;
             out.state[static_cast<size_t>(idx)] = workers[static_cast<size_t>(t)].run(
                 c, 0.5 * spec.cell, w, evals[static_cast<size_t>(t)]);
-            w.cell = idx;
         }
     });
     for (size_t c = 0; c < out.state.size(); c++) {
@@ -429,8 +716,9 @@ CertifiedMap certify_workspace(const Robot &robot, const CertifySpec &spec)
         default: out.undecided++; break;
         }
     }
-    for (long e : evals) {
-        out.evaluations += e;
+    for (int t = 0; t < threads; t++) {
+        out.evaluations += evals[static_cast<size_t>(t)];
+        out.tests += workers[static_cast<size_t>(t)].tests;
     }
     out.threads = threads;
     out.seconds = sw.wall();
@@ -482,6 +770,7 @@ void write_certified(const std::string &dir, const Robot &robot, const std::stri
     rep["inside_m3"] = double(map.inside) * v;
     rep["undecided_m3"] = double(map.undecided) * v;
     rep["evaluations"] = map.evaluations;
+    rep["sampled_tests"] = map.tests;
     rep["seconds"] = map.seconds;
     rep["cpu_seconds"] = map.cpu_seconds;
     rep["threads"] = map.threads;

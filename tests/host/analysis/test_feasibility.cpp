@@ -1246,6 +1246,8 @@ void certify_bound_case()
 {
     long pairs = 0, dirs = 0, violations = 0, fd = 0, fd_violations = 0, taylor_wins = 0;
     double worst_ratio = 0.0, worst_fd_ratio = 0.0, worst_lip = 0.0, worst_tay = 0.0;
+    long force_checks = 0, force_violations = 0;
+    double worst_force = 0.0, worst_force_fd = 0.0, balance = 0.0;
     for (int rb = 0; rb < 2; rb++) {
         const Robot robot = rb == 0 ? z12(10) : make_cube8(1, 100);
         const int m = int(robot.cables.size());
@@ -1309,6 +1311,32 @@ void certify_bound_case()
                 violations += d > H ? 1 : 0;
                 violations += d > sb.lipschitz || d > sb.taylor ? 1 : 0;
             }
+            // the force certificate (Lemma 4): the corrected forces at p1 balance the wrench and
+            // stay within their bounds; once for the region, once for a step of 1e-4 around p0
+            for (int pass = 0; pass < 2; pass++) {
+                const double sc = pass == 0 ? 1.0 : 1e-4 / std::max(half.maxCoeff(), dyaw);
+                const Eigen::Vector3d rq = r0 + sc * (r1 - r0);
+                const double yq = yaw0 + sc * (yaw1 - yaw0);
+                const Wrench w = Wrench::Constant(0.3 * sym(rng));
+                const ForceCertificate fc =
+                    force_certificate(robot, r0, roll, pitch, yaw0, sc * half, sc * dyaw, w);
+                if (!fc.ok || !p1.at(rq, Orientation{roll, pitch, yq}.R())) {
+                    continue;
+                }
+                const Eigen::MatrixXd M = p1.AT();
+                const Eigen::Matrix<double, 6, 6> MP = M * fc.P0;
+                const Eigen::VectorXd f = fc.f0 - fc.P0 * MP.lu().solve(M * fc.f0 + w);
+                force_checks++;
+                balance = std::max(balance, (M * f + w).norm());
+                for (int i = 0; i < m; i++) {
+                    const double df = std::fabs(f[i] - fc.f0[i]);
+                    force_violations += df > fc.bound[i] ? 1 : 0;
+                    if (fc.bound[i] > 1e-300) {
+                        double &worst = pass == 0 ? worst_force : worst_force_fd;
+                        worst = std::max(worst, df / fc.bound[i]);
+                    }
+                }
+            }
             // the margins of both poses (feasible or not) differ by at most H when both >= 0
             const double m0 = ev.capacity_margin(r0, R0, Wrench::Zero());
             const double m1 = ev.capacity_margin(r1, R1, Wrench::Zero());
@@ -1343,6 +1371,14 @@ void certify_bound_case()
                 "finite differences %ld, %ld violations, largest |dm| / H %.3f\n",
                 pairs, dirs, violations, worst_ratio, worst_lip, worst_tay, taylor_wins, fd,
                 fd_violations, worst_fd_ratio);
+    std::printf("certify force bound: %ld corrected force vectors, %ld cable forces beyond their "
+                "bound, largest |df| / bound %.3f on regions, %.3f on 1e-4 steps, largest "
+                "balance residual %.2g\n",
+                force_checks, force_violations, worst_force, worst_force_fd, balance);
+    CHECK_MSG(force_checks > 2000, "enough force certificates: " + std::to_string(force_checks));
+    CHECK_MSG(force_violations == 0,
+              std::to_string(force_violations) + " corrected forces exceed their bound");
+    CHECK_MSG(balance < 1e-9, "the corrected forces balance the wrench");
     CHECK_MSG(pairs > 4000, "enough region pairs: " + std::to_string(pairs));
     CHECK_MSG(fd > 1000, "enough finite differences: " + std::to_string(fd));
     CHECK_MSG(violations == 0, std::to_string(violations) + " support / margin changes exceed H");

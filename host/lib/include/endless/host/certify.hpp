@@ -27,6 +27,7 @@ struct YawSet {
     double roll = 0, pitch = 0;
     double yaw_lo = 0, yaw_hi = 0;
     bool full_turn = false;
+    std::vector<double> samples; // the yaw angles of the set: the sampled check of a cell
     // yaw:N -> the full turn at tilt 0 (N is ignored: every yaw is proved); constant; rpy:R,P,Y
     // (the one yaw Y); range:roll=A:A:1,pitch=B:B:1,yaw=C:D:N (the interval [C, D]). Throws
     // InputError for a set whose roll or pitch varies (only yaw is certified continuously).
@@ -68,6 +69,7 @@ struct CertifiedMap {
     std::vector<CertWitness> witnesses; // one per outside cell, in cell order
     long inside = 0, outside = 0, undecided = 0;
     long evaluations = 0; // capacity margins computed (pose x wrench vertex)
+    long tests = 0;       // sampled feasibility tests (pose x wrench vertex)
     double seconds = 0, cpu_seconds = 0;
     int threads = 1;
 };
@@ -89,6 +91,22 @@ struct ShiftBounds {
 };
 ShiftBounds shift_bounds(const Robot &robot, const Eigen::Vector3d &r0, double roll, double pitch,
                          double yaw0, const Eigen::Vector3d &half, double dyaw);
+
+// The force certificate (Lemma 4 of docs/workspace.md) of the same region for the wrench w:
+// forces f0 at p0 with M0 f0 = -w (M = [a_i], 6 x m), a right inverse P0 of M0 (m x 6) and
+// per cable bound_i >= |f_i(p) - f0_i| for the corrected forces
+// f(p) = f0 - P0 (M(p) P0)^-1 (M(p) f0 + w), which balance w at every pose of the region.
+// room = min_i (min(f0_i - f_min,i, f_max,i - f0_i) - bound_i): > 0 proves the region feasible.
+// ok = false: no bound (M0 nearly rank deficient, a cable of zero length, or too large a region).
+struct ForceCertificate {
+    bool ok = false;
+    Eigen::VectorXd f0, bound;
+    Eigen::MatrixXd P0;
+    double room = 0;
+};
+ForceCertificate force_certificate(const Robot &robot, const Eigen::Vector3d &r0, double roll,
+                                   double pitch, double yaw0, const Eigen::Vector3d &half,
+                                   double dyaw, const Wrench &w);
 
 // The three-valued map over spec.box (default the frame) with spec.cell cells. Throws
 // InputError for bad settings (as grid_workspace), an Error from the evaluator is rethrown.
