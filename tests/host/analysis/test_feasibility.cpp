@@ -14,7 +14,9 @@
 //     method on the 0.2 m / 24-yaw grid; its forces are continuous along turns;
 //   - certified maps (certify.hpp): shift_bound holds against the support function and the
 //     capacity margin at random poses of random regions (and small steps: finite
-//     differences); 100 000 random poses in certified-inside cells are LP-feasible and 100 000
+//     differences); force_certificate's corrected forces balance the wrench and stay within
+//     their bounds on the same regions; 100 000 random poses in certified-inside cells are
+//     LP-feasible and 100 000
 //     in the witness regions of certified-outside cells are LP-infeasible.
 // Prints agreement counts and the time per evaluation of each method (docs/feasibility.md).
 #include <glpk.h>

@@ -6,8 +6,11 @@
 // around it, shift_bound() gives H >= max over P and over unit wrench directions c of
 // |h_Z(p)(c) - h_Z(p0)(c)|, the change of the support function of the available wrench set.
 // Then m0 - H > slack proves every pose of P feasible, and m0 + H < -slack proves every pose of
-// P infeasible (the facet of p0 that gives m0 separates -w from Z(p) too). A cell is split in
-// yaw and in space until each piece is decided or the depth limit is reached.
+// P infeasible (the facet of p0 that gives m0 separates -w from Z(p) too). Before the margin, a
+// piece is tried with the force certificate (force_certificate(): forces that balance w at
+// every pose of P, bounded per cable). A cell is split in yaw and in space until each piece is
+// decided or the depth limit is reached; the cell's centre (first) and corners (when left
+// undecided) are checked at the sampled yaw angles of the set for a witness.
 #pragma once
 
 #include <Eigen/Core>
