@@ -140,6 +140,9 @@ int main(void)
     g_text = (uintptr_t)endless_fd_reason_str(info.reason);
     g_status[k++] = ENDLESS_N(fd_icf)(&k_z12, &s_data, NULL, &opts, f, &info);
     sink(f, k_z12.m);
+    /* the warm-started ICF from the empty clamp set: fd_icf's result, through its own code */
+    g_status[k++] = ENDLESS_N(fd_icf_warm)(&k_z12, &s_data, NULL, &opts, 0u, 0u, f, &info);
+    sink(f, k_z12.m);
     static ENDLESS_T(fd_warm) s_warm;
     ENDLESS_N(fd_warm_reset)(&s_warm);
     g_status[k++] = ENDLESS_N(fd_nearest)(&k_z12, &s_data, NULL, &opts, &s_warm, f, &info);
