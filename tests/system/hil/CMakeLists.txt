@@ -12,6 +12,9 @@ add_executable(hil_cable_check hil_cable_check.c)
 target_include_directories(hil_cable_check PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_link_libraries(hil_cable_check PRIVATE endless::image m)
 endless_target_flags(hil_cable_check)
+# Debian 12's aarch64-linux-gnu-gcc 12 stops with an internal compiler error (in
+# vect_transform_reduction) vectorising its plant check at -O3; a test tool needs no SIMD
+target_compile_options(hil_cable_check PRIVATE -fno-tree-vectorize)
 add_executable(hil_canlog_check hil_canlog_check.cpp)
 # the firmware core for its winch conversion (counts -> cable length) in the --image IK check
 target_link_libraries(hil_canlog_check PRIVATE endless_host endless_fw_core)
