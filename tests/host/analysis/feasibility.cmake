@@ -9,5 +9,6 @@ target_link_libraries(test_feasibility PRIVATE glpk)
 # the sanitizer pass samples 20 000 + 20 000 poses of the certified cells (the Release pass the
 # issue's 100 000 + 100 000; GLPK's LPs, not our instrumented code, are most of the time)
 if(ENDLESS_SANITIZE)
-  set_tests_properties(analysis.test_feasibility.certify PROPERTIES ENVIRONMENT ENDLESS_CERTIFY_POSES=20000)
+  set_tests_properties(analysis.test_feasibility.certify PROPERTIES ENVIRONMENT ENDLESS_CERTIFY_POSES=20000
+                       TIMEOUT 1500) # the force certificate's larger bound check: 119 s at -O0
 endif()
